@@ -1,0 +1,116 @@
+"""``sitl-autopilot`` / ``python -m autopilot``: the autopilot process (MAVLink 2 over UDP).
+
+Ports (each plus ``-i N``, like PX4 instances): simulator 127.0.0.1:4560 (we send, it answers),
+GCS link local 18570 -> 14550, API link local 14580 -> 14540. See :mod:`autopilot.mavlink_link`
+for routing and telemetry, :mod:`autopilot.commander` for modes and failsafes.
+"""
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from autopilot.flight_stack import CTRL_TYPE_NAMES
+from autopilot.types import OutputKind
+
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sitl-autopilot", description=__doc__.splitlines()[0])
+    p.add_argument("--rate", type=float, default=250.0, help="control rate [Hz] (default 250, PX4's lockstep rate)")
+    p.add_argument("-i", "--instance", type=int, default=0, help="instance N: adds N to every port")
+    p.add_argument("--sim-port", type=int, default=4560, help="simulator UDP port on 127.0.0.1 (default 4560)")
+    p.add_argument("--gcs-port", type=int, default=14550, help="GCS UDP port to send to (default 14550)")
+    p.add_argument("--gcs-local-port", type=int, default=18570, help="local GCS link port (default 18570)")
+    p.add_argument("--api-port", type=int, default=14540, help="API (MAVSDK) UDP port to send to (default 14540)")
+    p.add_argument("--api-local-port", type=int, default=14580, help="local API link port (default 14580)")
+    p.add_argument("--params", metavar="FILE", help="YAML of NAME: value to load at start")
+    p.add_argument("--save-params", metavar="FILE",
+                   help="write the parameters here at exit and on MAV_CMD_PREFLIGHT_STORAGE param1=1")
+    p.add_argument("--controller", choices=sorted(CTRL_TYPE_NAMES.values()),
+                   help="controller (sets CTRL_TYPE; default: CTRL_TYPE)")
+    p.add_argument("--output", choices=[k.value for k in OutputKind], default=OutputKind.MOTORS.value,
+                   help="actuator layout sent to the simulator (default motors)")
+    p.add_argument("--vehicle", metavar="YAML", help="vehicle file for the controller's geometry "
+                                                     "(default config/vehicles/paper_quad.yaml)")
+    p.add_argument("--home", nargs=3, type=float, metavar=("LAT", "LON", "ALT"), default=DEFAULT_HOME,
+                   help="geodetic origin of local NED [deg, deg, m AMSL] (default %(default)s)")
+    p.add_argument("--log-dir", default="logs", help="directory of the .tlog (default ./logs)")
+    p.add_argument("--no-log", action="store_true", help="write no .tlog")
+    p.add_argument("--no-lockstep", action="store_true", help="run on the wall clock, not simulated time")
+    p.add_argument("--duration", type=float, default=None, help="exit after this many wall seconds")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    # imports here so that --help stays fast
+    from autopilot.loop import Autopilot, Runner, SystemClock, tlog_path
+    from autopilot.mavlink_link import AutopilotNode, Link, TlogWriter
+    from autopilot.params import ParamError, ParamStore
+    from simulator.vehicle_config import DEFAULT_VEHICLE, ConfigError, load_vehicle
+
+    n = args.instance
+    if n < 0 or n > 1000:
+        print(f"sitl-autopilot: -i {n}: instance must be in 0..1000", file=sys.stderr)
+        return 2
+    try:
+        vehicle = load_vehicle(args.vehicle or DEFAULT_VEHICLE)
+        params = ParamStore()
+        if args.params:
+            params.load_yaml(args.params)
+        if args.controller:
+            params.set("CTRL_TYPE", {v: k for k, v in CTRL_TYPE_NAMES.items()}[args.controller])
+        autopilot = Autopilot(vehicle, params, rate_hz=args.rate, output_kind=args.output,
+                              lockstep=not args.no_lockstep, home_alt_amsl_m=args.home[2],
+                              params_file=args.params, save_file=args.save_params)
+    except (ConfigError, ParamError, ValueError, OSError) as exc:
+        print(f"sitl-autopilot: {exc}", file=sys.stderr)
+        return 2
+
+    host = "127.0.0.1"
+    try:
+        sim = Link("sim", (host, 0), (host, args.sim_port + n), gcs_side=False)
+        gcs = Link("gcs", (host, args.gcs_local_port + n), (host, args.gcs_port + n), gcs_side=True)
+        api = Link("api", (host, args.api_local_port + n), (host, args.api_port + n), gcs_side=True)
+    except OSError as exc:
+        print(f"sitl-autopilot: cannot open UDP ports: {exc}", file=sys.stderr)
+        return 2
+    tlog = None
+    if not args.no_log:
+        try:
+            tlog = TlogWriter(tlog_path(args.log_dir, n))
+        except OSError as exc:
+            print(f"sitl-autopilot: cannot write a log in {args.log_dir}: {exc}", file=sys.stderr)
+            return 2
+    clock = SystemClock
+    node = AutopilotNode(autopilot, sim, [gcs, api], clock.unix_us, clock.monotonic, home=args.home,
+                         tlog=tlog, instance=n)
+    runner = Runner(autopilot, node, clock)
+    signal.signal(signal.SIGTERM, runner.request_stop)
+    signal.signal(signal.SIGINT, runner.request_stop)
+    print(f"sitl-autopilot: sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{args.gcs_port + n}, "
+          f"api {api.address[1]}->{args.api_port + n}, {args.rate:g} Hz "
+          f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}",
+          file=sys.stderr, flush=True)
+    try:
+        stats = runner.run(args.duration)
+    finally:
+        if tlog is not None:
+            tlog.close()
+        node.close()
+        if args.save_params:
+            try:
+                params.save_yaml(args.save_params)
+            except OSError as exc:
+                print(f"sitl-autopilot: cannot save parameters: {exc}", file=sys.stderr)
+    drops = node.stats["dropped"] + sum(l.stats["dropped"] for l in node.links)
+    print(f"sitl-autopilot: {stats['steps']} control steps, {stats['overruns']} overruns, "
+          f"{stats['control_errors']} control errors, {drops} malformed datagrams dropped, "
+          f"{node.stats['handler_errors']} handler errors", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,118 @@
+"""The flight stack: controller -> (allocation, eq. (8)) -> :class:`ActuatorCommand`.
+
+``FlightStack.update(state, trajectory)`` runs one control period. With ``OutputKind.MOTORS``
+the wrench goes through the saturation-aware allocator and the command reports the wrench the
+rotor speeds actually realise; with ``OutputKind.IDEAL_WRENCH`` the controller's (f, tau) is
+passed through unchanged (an idealised actuator; negative thrust allowed).
+
+Declares the stack's parameters ``CTRL_*``.
+"""
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from autopilot.allocation import Allocator
+from autopilot.controllers.base import CONTROLLER_NAMES, Controller, VehicleModel, make_controller
+from autopilot.params import ParamSpec
+from autopilot.trajectory import Trajectory
+from autopilot.types import ActuatorCommand, OutputKind, VehicleState
+
+# The control period used when the caller gives none [s]: 250 Hz.
+DEFAULT_CONTROL_DT_S = 0.004
+
+CTRL_TYPE_NAMES = {i: name for i, name in enumerate(CONTROLLER_NAMES)}  # 0 paper, 1 paper-adaptive, 2 lee, 3 pid
+
+PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("CTRL_TYPE", 0, 0, len(CONTROLLER_NAMES) - 1, "",
+              "Controller: 0 = paper (differential trajectory), 1 = paper-adaptive, 2 = lee, 3 = pid.",
+              type="int", values=dict(CTRL_TYPE_NAMES)),
+    ParamSpec("CTRL_MASS", 4.0, 0.05, 100.0, "kg",
+              "Vehicle mass the controller assumes (the simulator's true mass may differ)."),
+    ParamSpec("CTRL_THR_PROJ", 0, 0, 1, "",
+              "Collective thrust: 0 = f_d = |m(g e3 - a_d)| (paper), 1 = projected on the body axis, "
+              "max(0, m(g e3 - a_d) . R e3).",
+              type="int", values={0: "paper f_d", 1: "projected on R e3"}),
+)
+
+_SPECS = {s.name: s for s in PARAMS}
+
+
+def _param(params: Mapping[str, float], name: str):
+    spec = _SPECS[name]
+    return spec.validate(params.get(name, spec.default))
+
+
+def controller_name_for(ctrl_type: int) -> str:
+    """The controller name of a CTRL_TYPE value (ValueError when out of range)."""
+    try:
+        return CTRL_TYPE_NAMES[int(ctrl_type)]
+    except (KeyError, ValueError, TypeError):
+        raise ValueError(f"CTRL_TYPE {ctrl_type!r} is not one of {CTRL_TYPE_NAMES}") from None
+
+
+class FlightStack:
+    """One controller and one allocator; see the module docstring.
+
+    Args:
+        controller: any :class:`Controller`.
+        allocator: the eq. (8) allocator; may be None for ``OutputKind.IDEAL_WRENCH``.
+        output_kind: ``OutputKind.MOTORS`` or ``OutputKind.IDEAL_WRENCH`` (or their strings).
+    """
+
+    def __init__(self, controller: Controller, allocator: Allocator | None, output_kind: OutputKind | str):
+        self.controller = controller
+        self.allocator = allocator
+        self.output_kind = OutputKind(output_kind)
+        if self.output_kind is OutputKind.MOTORS and allocator is None:
+            raise ValueError("OutputKind.MOTORS needs an allocator")
+        # Controllers that estimate something from their own commands (paper-adaptive) learn
+        # the wrench actually realised after saturation.
+        self._feedback = getattr(controller, "observe_realised_wrench", None)
+
+    def reset(self) -> None:
+        self.controller.reset()
+
+    def update(self, state: VehicleState, trajectory: Trajectory) -> ActuatorCommand:
+        """One control period: ValueError (from the controller) on a non-finite state."""
+        out = self.controller.update(state, trajectory)
+        if self.output_kind is OutputKind.MOTORS:
+            speeds = self.allocator.allocate(out.thrust_n, out.torque_frd_nm)
+            thrust_n, torque = self.allocator.realised_wrench(speeds)
+            thrust_n = float(thrust_n)
+        else:
+            speeds = None
+            thrust_n, torque = float(out.thrust_n), out.torque_frd_nm
+        if self._feedback is not None:
+            self._feedback(thrust_n, torque)
+        return ActuatorCommand(self.output_kind, thrust_n, np.asarray(torque, dtype=float), speeds, out)
+
+
+def build_flight_stack(
+    vehicle,
+    params: Mapping[str, float],
+    controller_name: str | None = None,
+    output_kind: OutputKind | str = OutputKind.MOTORS,
+    dt_s: float = DEFAULT_CONTROL_DT_S,
+) -> FlightStack:
+    """The flight stack for a :class:`simulator.vehicle_config.VehicleConfig`.
+
+    The controller's :class:`VehicleModel` takes its mass from ``CTRL_MASS`` (what the autopilot
+    believes; the vehicle's ``mass_kg`` is the simulated truth) and the vehicle's inertia and
+    gravity; the allocator takes the vehicle's airframe and motor speed limits. The controller is
+    ``controller_name`` when given, else the one ``CTRL_TYPE`` selects. Names absent from
+    ``params`` take their declared defaults. ``dt_s`` is the control period [s].
+    """
+    name = controller_name if controller_name is not None else controller_name_for(_param(params, "CTRL_TYPE"))
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLER_NAMES)}")
+    model = VehicleModel(
+        mass_kg=float(_param(params, "CTRL_MASS")),
+        inertia_kg_m2=np.array(vehicle.inertia_kg_m2, dtype=float),
+        gravity_m_s2=float(vehicle.gravity_m_s2),
+    )
+    _param(params, "CTRL_THR_PROJ")  # validated here so that a bad value fails before any build
+    controller = make_controller(name, model, params, dt_s)
+    allocator = Allocator(vehicle.airframe, vehicle.motor.max_speed_rad_s, vehicle.motor.min_speed_rad_s)
+    return FlightStack(controller, allocator, output_kind)

@@ -1,0 +1,340 @@
+"""The autopilot's fixed-rate loop: the only place in ``autopilot`` that reads the wall clock,
+through an injected clock (:class:`SystemClock` in production: ``monotonic() -> s``,
+``unix_us() -> us``).
+
+:class:`Autopilot` glues the pure parts (commander, flight stack, parameters) and owns the
+autopilot's clock ``now_s``:
+
+* lockstep (default): ``now_s`` is the simulated time of the latest HIL_SENSOR. A control step
+  runs when simulated time has advanced by >= one period (``1 / rate``) since the last step;
+  otherwise the held command is sent again. Either way exactly one HIL_ACTUATOR_CONTROLS answers
+  each HIL_SENSOR. Simulated time going backwards (a simulator restart) resets the clock, the
+  controller and the commander (disarm). Overruns = control periods skipped because simulated
+  time jumped by >= 2 periods between steps.
+* wall clock (``lockstep=False``): ``now_s`` is wall time since start; steps run on wall
+  deadlines with the latest state; every HIL_SENSOR gets the held command at once. Overruns =
+  deadlines missed.
+
+:class:`Runner` is the select loop around it: simulator datagrams first, then at most
+``gcs_batch`` datagrams per ground link per iteration, telemetry on the autopilot clock,
+wall-clock housekeeping (simulator-loss failsafe after COM_SIM_LOSS_T, datalink failsafes,
+heartbeat while time stands still, tlog flush every second).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import select
+import time
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+
+from autopilot.commander import Commander, Decision, Result
+from autopilot.flight_stack import CTRL_TYPE_NAMES, build_flight_stack
+from autopilot.params import ParamError, ParamStore
+from autopilot.types import OutputKind, VehicleState
+
+LOCKSTEP_FLAG = 1  # HIL_ACTUATOR_CONTROLS.flags bit 0 (PX4)
+IDEAL_WRENCH_FLAG = 2  # bit 1, this project's ideal-wrench layout
+ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
+TLOG_FLUSH_S = 1.0
+LINK_CHECK_S = 0.02
+SELECT_TIMEOUT_S = 0.01
+
+
+class SystemClock:
+    """The production wall clock."""
+
+    @staticmethod
+    def monotonic() -> float:
+        return time.monotonic()
+
+    @staticmethod
+    def unix_us() -> int:
+        return time.time_ns() // 1000
+
+    @staticmethod
+    def local_time() -> time.struct_time:
+        return time.localtime()
+
+
+def tlog_path(log_dir: str | Path, instance: int, clock=SystemClock) -> Path:
+    """``<log_dir>/<YYYY-mm-dd_HH-MM-SS>_i<N>.tlog``, with a numeric suffix if it exists."""
+    stamp = time.strftime("%Y-%m-%d_%H-%M-%S", clock.local_time())
+    base = Path(log_dir) / f"{stamp}_i{instance}"
+    path = base.with_suffix(".tlog")
+    k = 1
+    while path.exists():
+        path = Path(f"{base}_{k}.tlog")
+        k += 1
+    return path
+
+
+class Autopilot:
+    """Commander + flight stack + parameters + the autopilot clock (see the module docstring).
+
+    Args:
+        vehicle: a :class:`simulator.vehicle_config.VehicleConfig` (the controller's geometry).
+        params: the :class:`ParamStore` (CTRL_TYPE selects the controller).
+        rate_hz: control rate [Hz]; the period is the paper's dt.
+        output_kind: 'motors' or 'ideal-wrench'.
+        lockstep: simulated time drives the clock (True) or the wall clock does.
+        params_file / save_file: for MAV_CMD_PREFLIGHT_STORAGE read (0) / write (1).
+    """
+
+    def __init__(self, vehicle, params: ParamStore, *, rate_hz: float = 250.0,
+                 output_kind: OutputKind | str = OutputKind.MOTORS, lockstep: bool = True,
+                 home_alt_amsl_m: float = 0.0, params_file: str | None = None, save_file: str | None = None):
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate must be a positive number of Hz, got {rate_hz}")
+        self.vehicle = vehicle
+        self.params = params
+        self.rate_hz = float(rate_hz)
+        self.period_s = 1.0 / self.rate_hz
+        self.period_us = max(1, int(round(1e6 / self.rate_hz)))
+        self.output_kind = OutputKind(output_kind)
+        self.lockstep = bool(lockstep)
+        self.params_file = params_file
+        self.save_file = save_file
+        self.commander = Commander(params, self.period_s, home_alt_amsl_m)
+        self.stack = build_flight_stack(vehicle, params, None, self.output_kind, dt_s=self.period_s)
+        self.state: VehicleState | None = None
+        self.command = None  # the last ActuatorCommand while flying
+        self.now_s = 0.0
+        self.controls = [0.0] * 16
+        self.stats = {"steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0}
+        self._flying = False
+        self._last_time_usec: int | None = None
+        self._last_step_usec: int | None = None
+        self._max_speed = float(vehicle.motor.max_speed_rad_s)
+
+    # ------------------------------------------------------------------ HIL
+    @property
+    def actuator_mode(self) -> int:
+        return self.commander.base_mode
+
+    @property
+    def actuator_flags(self) -> int:
+        return ((LOCKSTEP_FLAG if self.lockstep else 0)
+                | (IDEAL_WRENCH_FLAG if self.output_kind is OutputKind.IDEAL_WRENCH else 0))
+
+    def hil_sensor(self, time_usec: int, state: VehicleState | None, wall_s: float) -> str:
+        """One HIL_SENSOR; returns 'step', 'held' or 'reset'. The reply is :attr:`controls`."""
+        result = "held"
+        if self._last_time_usec is not None and time_usec < self._last_time_usec:
+            self.clock_reset(time_usec * 1e-6)
+            result = "reset"
+        self._last_time_usec = time_usec
+        if not self.lockstep:
+            if state is not None:
+                self.state = dataclasses.replace(state, t_s=self.now_s)
+            return result
+        self.now_s = time_usec * 1e-6
+        if state is not None:
+            self.state = state
+        last = self._last_step_usec
+        if last is None or time_usec - last >= self.period_us:
+            if last is not None and time_usec - last >= 2 * self.period_us:
+                self.stats["overruns"] += (time_usec - last) // self.period_us - 1
+            self._last_step_usec = time_usec
+            self.step(wall_s)
+            return "step" if result == "held" else result
+        self.stats["held"] += 1
+        return result
+
+    def clock_reset(self, now_s: float) -> None:
+        self.stats["clock_resets"] += 1
+        self.now_s = now_s
+        self._last_step_usec = None
+        self.state = None
+        self.commander.on_clock_reset(now_s)
+        self.stack.reset()
+        self._flying = False
+        self.command = None
+        self.controls = [0.0] * 16
+
+    # ------------------------------------------------------------------ control
+    def step(self, wall_s: float) -> None:
+        """One control period at :attr:`now_s`."""
+        self.stats["steps"] += 1
+        st = self.state
+        traj = self.commander.update(self.now_s, wall_s, st)
+        if traj is None or st is None or not self.commander.armed:
+            self._flying = False
+            self.command = None
+            self.controls = [0.0] * 16
+            return
+        if not self._flying:
+            self.stack.reset()  # a new flight: forget integrators and search points
+            self._flying = True
+        try:
+            cmd = self.stack.update(st, traj)
+        except ValueError as exc:  # a non-finite state: keep the last command, say why
+            self.stats["control_errors"] += 1
+            if self.stats["control_errors"] in (1, 10, 100, 1000):
+                self.commander.events.append((3, f"control step failed: {exc}"[:120]))
+            return
+        self.command = cmd
+        c = [0.0] * 16
+        if cmd.motor_speeds_rad_s is not None and self.output_kind is OutputKind.MOTORS:
+            for i, w in enumerate(cmd.motor_speeds_rad_s[:16]):
+                u = float(w) / self._max_speed
+                c[i] = 0.0 if u != u else min(max(u, 0.0), 1.0)
+        else:
+            c[0] = float(cmd.thrust_n)
+            c[1], c[2], c[3] = (float(t) for t in cmd.torque_frd_nm)
+        self.controls = c
+
+    # ------------------------------------------------------------------ parameters
+    def set_param(self, name: str, value) -> str | None:
+        """Validate, store and apply one parameter; None, or the reason it was rejected."""
+        try:
+            v = self.params.spec(name).validate(value)
+        except ParamError as exc:
+            return str(exc)
+        old = self.params[name]
+        if name == "CTRL_TYPE" and v != old and self.commander.flying:
+            return "CTRL_TYPE changes only when not flying"
+        self.params.set(name, v)
+        try:
+            self._apply(name)
+        except Exception as exc:
+            self.params.set(name, old)
+            self._apply(name)
+            return str(exc)
+        return None
+
+    def _apply(self, name: str | None) -> None:
+        """Push parameters into the controller: rebuild for CTRL_TYPE (or all), else configure()."""
+        ctrl = self.stack.controller
+        if name is None or name == "CTRL_TYPE":
+            self.stack = build_flight_stack(self.vehicle, self.params, None, self.output_kind, dt_s=self.period_s)
+            self._flying = False
+        elif name == "CTRL_MASS":
+            ctrl.model = dataclasses.replace(ctrl.model, mass_kg=float(self.params["CTRL_MASS"]))
+            ctrl.configure(self.params)
+        else:
+            ctrl.configure(self.params)
+
+    def storage(self, op: int) -> Decision:
+        """MAV_CMD_PREFLIGHT_STORAGE: 0 = reload --params FILE, 1 = write --save-params FILE,
+        2 = reset to defaults (0 and 2 only when not flying)."""
+        if op == 1:
+            if not self.save_file:
+                return Decision(Result.DENIED, "no --save-params FILE given")
+            try:
+                self.params.save_yaml(self.save_file)
+            except OSError as exc:
+                return Decision(Result.FAILED, f"saving params failed: {exc}")
+            return Decision(Result.ACCEPTED)
+        if op in (0, 2):
+            if self.commander.flying:
+                return Decision(Result.TEMPORARILY_REJECTED, "parameter reload only when not flying")
+            if op == 0 and not self.params_file:
+                return Decision(Result.DENIED, "no --params FILE given")
+            snapshot = dict(self.params)
+            try:
+                if op == 0:
+                    self.params.load_yaml(self.params_file)
+                else:
+                    self.params.update({n: self.params.spec(n).default for n in self.params})
+                self._apply(None)
+            except Exception as exc:
+                self.params.update(snapshot)
+                self._apply(None)
+                return Decision(Result.FAILED, f"parameter load failed: {exc}"[:150])
+            return Decision(Result.ACCEPTED)
+        return Decision(Result.UNSUPPORTED, f"PREFLIGHT_STORAGE param1={op} unsupported")
+
+
+class Runner:
+    """The select loop (module docstring). ``stop()`` ends it within ~10 ms."""
+
+    def __init__(self, autopilot: Autopilot, node, clock=SystemClock, *, gcs_batch: int = 8,
+                 stop: Callable[[], bool] = lambda: False):
+        self.ap = autopilot
+        self.node = node
+        self.clock = clock
+        self.gcs_batch = int(gcs_batch)
+        self.stop = stop
+        self.stop_requested = False
+        self._last_hil_wall = -math.inf
+        self._next_flush = 0.0
+        self._next_link_check = 0.0
+
+    def request_stop(self, *_args) -> None:
+        self.stop_requested = True
+
+    def run(self, duration_s: float | None = None) -> dict:
+        ap, node, clock = self.ap, self.node, self.clock
+        sim_sock = node.sim.sock
+        socks = [sim_sock] + [l.sock for l in node.gcs_links]
+        gcs_by_sock = {l.sock: l for l in node.gcs_links}
+        start = clock.monotonic()
+        next_deadline = start
+        node.send_heartbeat()
+        while not (self.stop_requested or self.stop()):
+            wall = clock.monotonic()
+            if duration_s is not None and wall - start >= duration_s:
+                break
+            self._housekeeping(wall)
+            timeout = SELECT_TIMEOUT_S
+            if not ap.lockstep:
+                timeout = min(timeout, max(0.0, next_deadline - wall))
+            try:
+                readable, _, _ = select.select(socks, [], [], timeout)
+            except InterruptedError:
+                continue
+            if sim_sock in readable:
+                self._service_sim()
+            for s in readable:
+                link = gcs_by_sock.get(s)
+                if link is not None:
+                    node.poll_gcs(self.gcs_batch, (link,))
+            if not ap.lockstep:
+                wall = clock.monotonic()
+                if wall >= next_deadline:
+                    missed = int((wall - next_deadline) / ap.period_s)
+                    if missed:
+                        ap.stats["overruns"] += missed
+                    next_deadline += (missed + 1) * ap.period_s
+                    ap.now_s = wall - start
+                    ap.step(wall)
+                    node.send_telemetry(ap.now_s)
+                    node.flush_events()
+        return ap.stats
+
+    def _service_sim(self) -> None:
+        ap, node = self.ap, self.node
+        exchanges = node.read_sim()
+        if not exchanges:
+            return
+        wall = self.clock.monotonic()
+        self._last_hil_wall = wall
+        if not ap.commander.sim_ok:
+            ap.commander.set_sim_link(True)
+        for time_usec, state in exchanges:
+            result = ap.hil_sensor(time_usec, state, wall)
+            node.send_actuators(time_usec, ap.controls, ap.actuator_mode, ap.actuator_flags)
+            if result == "reset":
+                node.reset_streams(ap.now_s)
+                node.statustext("simulator time went backwards: clock reset")
+            if ap.lockstep:
+                node.send_telemetry(ap.now_s)
+        node.flush_events()
+
+    def _housekeeping(self, wall: float) -> None:
+        ap, node = self.ap, self.node
+        cmd = ap.commander
+        if wall >= self._next_link_check:
+            self._next_link_check = wall + LINK_CHECK_S
+            if cmd.sim_ok and wall - self._last_hil_wall > float(ap.params["COM_SIM_LOSS_T"]):
+                cmd.set_sim_link(False)
+            cmd.check_links(ap.now_s, wall)
+            node.housekeeping()
+        if wall >= self._next_flush:
+            self._next_flush = wall + TLOG_FLUSH_S
+            if node.tlog is not None:
+                node.tlog.flush()

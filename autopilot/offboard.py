@@ -1,0 +1,314 @@
+"""Offboard setpoints: SET_POSITION_TARGET_LOCAL_NED fields -> validated NED setpoints ->
+the trajectory the flight stack follows. Pure: no sockets, no clocks (times are arguments).
+
+Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's clock ``now``
+(simulated time in lockstep):
+
+* **live stream** (``time_boot_ms <= now + 2 control periods``, e.g. 0 or the past): the setpoint
+  applies on arrival. It becomes a short trajectory extrapolated from it with its own velocity and
+  acceleration over ``horizon_s`` (the stream-loss timeout), so the paper law's nearest-point
+  search (eq. 9) has a path with feed-forward. Velocity- or acceleration-only setpoints start the
+  path at the vehicle's current position (and, for acceleration-only, its velocity).
+* **upload** (``now + 2 periods < time_boot_ms <= now + upload horizon``): the setpoint is
+  appended, in time order, to the upload trajectory, executed in the autopilot's time. Upload
+  samples must be LOCAL_NED with a position; a time not after the previous sample is rejected.
+  A live setpoint clears the upload (the newest source wins); so do :meth:`OffboardInput.clear_upload`
+  (disarm, landing, a simulator restart) and the end of the upload once the clock passes it.
+
+MAVLink semantics (type_mask bit set = field ignored; frames LOCAL_NED 1, LOCAL_OFFSET_NED 7,
+BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4). Body
+frames are PX4's heading frame: vectors rotated by the vehicle's current yaw only (not roll and
+pitch); BODY_NED positions are absolute like LOCAL_NED, BODY_OFFSET_NED positions are offsets
+from the vehicle. ``yaw`` is always absolute [rad]; ``yaw_rate`` [rad/s] turns the yaw along the
+live path (ignored in uploads, whose yaw is per sample).
+
+Any rejection raises :class:`SetpointError` with the reason and changes nothing.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from autopilot.trajectory import Trajectory
+
+# type_mask bits (MAVLink POSITION_TARGET_TYPEMASK): set = ignore the field.
+IGNORE_X, IGNORE_Y, IGNORE_Z = 1, 2, 4
+IGNORE_VX, IGNORE_VY, IGNORE_VZ = 8, 16, 32
+IGNORE_AX, IGNORE_AY, IGNORE_AZ = 64, 128, 256
+FORCE_SET = 512
+IGNORE_YAW, IGNORE_YAW_RATE = 1024, 2048
+_POS_BITS = IGNORE_X | IGNORE_Y | IGNORE_Z
+_VEL_BITS = IGNORE_VX | IGNORE_VY | IGNORE_VZ
+_ACC_BITS = IGNORE_AX | IGNORE_AY | IGNORE_AZ
+_KNOWN_BITS = 0x0FFF
+
+FRAME_LOCAL_NED = 1
+FRAME_LOCAL_OFFSET_NED = 7
+FRAME_BODY_NED = 8
+FRAME_BODY_OFFSET_NED = 9
+FRAME_NAMES = {FRAME_LOCAL_NED: "LOCAL_NED", FRAME_LOCAL_OFFSET_NED: "LOCAL_OFFSET_NED",
+               FRAME_BODY_NED: "BODY_NED", FRAME_BODY_OFFSET_NED: "BODY_OFFSET_NED"}
+
+MAX_POSITION_M = 10_000.0
+MAX_VELOCITY_M_S = 100.0
+MAX_ACCEL_M_S2 = 100.0
+MAX_YAW_RATE_RAD_S = 50.0
+MAX_UPLOAD_SAMPLES = 200_000
+LIVE_SAMPLES = 11  # samples of an extrapolated live path over the horizon
+STREAM_MIN_RATE_HZ = 2.0  # PX4: a stream of >= 2 Hz must exist before offboard is entered
+
+
+class SetpointError(ValueError):
+    """A setpoint was rejected; nothing changed. The message is the reason (for a STATUSTEXT)."""
+
+
+@dataclass(frozen=True)
+class SetpointFields:
+    """The fields of one SET_POSITION_TARGET_LOCAL_NED as received (units of the message)."""
+
+    time_boot_ms: int
+    coordinate_frame: int
+    type_mask: int
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    vz: float = 0.0
+    afx: float = 0.0
+    afy: float = 0.0
+    afz: float = 0.0
+    yaw: float = 0.0
+    yaw_rate: float = 0.0
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A decoded setpoint in LOCAL NED; None = not given.
+
+    Attributes:
+        position_ned_m [m], velocity_ned_m_s [m/s], acceleration_ned_m_s2 [m/s^2]: shape (3,).
+        yaw_rad [rad] absolute; yaw_rate_rad_s [rad/s].
+        time_boot_ms: the message's stamp [ms] (autopilot clock for uploads).
+    """
+
+    position_ned_m: np.ndarray | None
+    velocity_ned_m_s: np.ndarray | None
+    acceleration_ned_m_s2: np.ndarray | None
+    yaw_rad: float | None
+    yaw_rate_rad_s: float | None
+    time_boot_ms: int
+
+
+def yaw_of(q_wxyz) -> float:
+    """Heading psi [rad] of a body->NED quaternion (ZYX Euler yaw)."""
+    w, x, y, z = (float(c) for c in q_wxyz)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _group(mask: int, bits: int, name: str) -> bool:
+    """True when the field group is used; partial groups are rejected."""
+    ignored = mask & bits
+    if ignored == bits:
+        return False
+    if ignored:
+        raise SetpointError(f"setpoint: type_mask {mask} ignores only part of the {name} fields")
+    return True
+
+
+def _vector(fields: SetpointFields, names: tuple[str, str, str], label: str, limit: float) -> np.ndarray:
+    v = np.array([float(getattr(fields, n)) for n in names])
+    if not np.all(np.isfinite(v)):
+        raise SetpointError(f"setpoint: {label} is not finite")
+    if float(np.max(np.abs(v))) > limit:
+        raise SetpointError(f"setpoint: {label} {np.round(v, 3).tolist()} exceeds {limit:g}")
+    return v
+
+
+def _rotate_yaw(v: np.ndarray, yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
+def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float | None = None) -> Setpoint:
+    """Validate ``fields`` and express them in LOCAL NED.
+
+    ``position_ned_m`` [m] and ``yaw_rad`` [rad] are the vehicle's, needed by the offset and body
+    frames (None when unknown: those frames are then rejected). Raises :class:`SetpointError`.
+    """
+    mask = int(fields.type_mask)
+    frame = int(fields.coordinate_frame)
+    if frame not in FRAME_NAMES:
+        raise SetpointError(f"setpoint: coordinate_frame {frame} unsupported (use 1, 7, 8 or 9)")
+    if mask & ~_KNOWN_BITS:
+        raise SetpointError(f"setpoint: type_mask {mask} has unknown bits")
+    if mask & FORCE_SET:
+        raise SetpointError("setpoint: force setpoints (type_mask bit 512) unsupported")
+    use_p = _group(mask, _POS_BITS, "position")
+    use_v = _group(mask, _VEL_BITS, "velocity")
+    use_a = _group(mask, _ACC_BITS, "acceleration")
+    if (use_p, use_v, use_a) not in ((True, False, False), (False, True, False), (False, False, True),
+                                     (True, True, False), (True, True, True)):
+        raise SetpointError(f"setpoint: type_mask {mask} combination unsupported "
+                            "(use pos, vel, acc, pos+vel or pos+vel+acc)")
+    p = _vector(fields, ("x", "y", "z"), "position", MAX_POSITION_M) if use_p else None
+    v = _vector(fields, ("vx", "vy", "vz"), "velocity", MAX_VELOCITY_M_S) if use_v else None
+    a = _vector(fields, ("afx", "afy", "afz"), "acceleration", MAX_ACCEL_M_S2) if use_a else None
+    yaw = None
+    if not mask & IGNORE_YAW:
+        yaw = float(fields.yaw)
+        if not math.isfinite(yaw):
+            raise SetpointError("setpoint: yaw is not finite")
+    yaw_rate = None
+    if not mask & IGNORE_YAW_RATE:
+        yaw_rate = float(fields.yaw_rate)
+        if not math.isfinite(yaw_rate) or abs(yaw_rate) > MAX_YAW_RATE_RAD_S:
+            raise SetpointError(f"setpoint: yaw_rate {fields.yaw_rate} not finite or above {MAX_YAW_RATE_RAD_S:g} rad/s")
+    if frame != FRAME_LOCAL_NED:
+        if position_ned_m is None or yaw_rad is None:
+            raise SetpointError(f"setpoint: frame {FRAME_NAMES[frame]} needs the vehicle state, none yet")
+        here = np.asarray(position_ned_m, dtype=float)
+        if frame in (FRAME_BODY_NED, FRAME_BODY_OFFSET_NED):
+            v = None if v is None else _rotate_yaw(v, yaw_rad)
+            a = None if a is None else _rotate_yaw(a, yaw_rad)
+        if p is not None:
+            if frame == FRAME_LOCAL_OFFSET_NED:
+                p = here + p
+            elif frame == FRAME_BODY_OFFSET_NED:
+                p = here + _rotate_yaw(p, yaw_rad)
+            if float(np.max(np.abs(p))) > MAX_POSITION_M:
+                raise SetpointError(f"setpoint: position {np.round(p, 3).tolist()} exceeds {MAX_POSITION_M:g}")
+    return Setpoint(p, v, a, yaw, yaw_rate, int(fields.time_boot_ms))
+
+
+def live_trajectory(sp: Setpoint, t_s: float, horizon_s: float, position_ned_m=None, velocity_ned_m_s=None,
+                    yaw_rad: float | None = None) -> Trajectory:
+    """The path a live setpoint stands for, from ``t_s`` [s] over ``horizon_s`` [s].
+
+    x(tau) = p + v tau + a tau^2 / 2, v(tau) = v + a tau (missing p = vehicle position, missing v =
+    0, or the vehicle velocity for acceleration-only setpoints); yaw = setpoint yaw, else the
+    vehicle's, turned by yaw_rate. A position-only setpoint is a one-sample hold.
+    """
+    here = None if position_ned_m is None else np.asarray(position_ned_m, dtype=float)
+    p = sp.position_ned_m if sp.position_ned_m is not None else here
+    if p is None:
+        raise SetpointError("setpoint: velocity/acceleration setpoint needs the vehicle position, none yet")
+    yaw0 = sp.yaw_rad if sp.yaw_rad is not None else (yaw_rad if yaw_rad is not None else 0.0)
+    rate = sp.yaw_rate_rad_s or 0.0
+    if sp.velocity_ned_m_s is None and sp.acceleration_ned_m_s2 is None and rate == 0.0:
+        return Trajectory.hold(p, yaw_rad=yaw0, t_s=t_s)
+    v = sp.velocity_ned_m_s
+    if v is None:
+        v = np.asarray(velocity_ned_m_s, dtype=float) if (sp.acceleration_ned_m_s2 is not None
+                                                          and velocity_ned_m_s is not None) else np.zeros(3)
+    a = sp.acceleration_ned_m_s2 if sp.acceleration_ned_m_s2 is not None else np.zeros(3)
+    tau = np.linspace(0.0, max(float(horizon_s), 1e-3), LIVE_SAMPLES)[:, None]
+    pos = p + v * tau + 0.5 * a * tau * tau
+    vel = v + a * tau
+    acc = np.repeat(a[None, :], LIVE_SAMPLES, axis=0)
+    yaw = yaw0 + rate * tau[:, 0]
+    return Trajectory.from_arrays(t_s + tau[:, 0], pos, vel, acc, None, yaw)
+
+
+class OffboardInput:
+    """The offboard setpoint source: the live stream's state and the upload trajectory.
+
+    ``wall_s`` arguments are a wall clock [s] (stream freshness is a link property); ``now_s`` is
+    the autopilot's clock [s] (trajectory times).
+    """
+
+    def __init__(self):
+        self.live: Trajectory | None = None
+        self.upload: Trajectory | None = None
+        self.source: str | None = None  # 'live' | 'upload' | None: the newest accepted
+        self._live_wall: list[float] = []  # arrival wall times of the last two live setpoints
+        self._upload_yaw: float | None = None
+        self.rejected = 0
+
+    def reset(self) -> None:
+        self.__init__()
+
+    def clear_upload(self) -> None:
+        self.upload = None
+        self._upload_yaw = None
+        if self.source == "upload":
+            self.source = "live" if self.live is not None else None
+
+    def is_upload(self, time_boot_ms: int, now_s: float, period_s: float, upload_horizon_s: float) -> bool:
+        """The classification rule of the module docstring."""
+        t = time_boot_ms * 1e-3
+        return now_s + 2.0 * period_s < t <= now_s + upload_horizon_s
+
+    def submit(self, fields: SetpointFields, now_s: float, wall_s: float, period_s: float, horizon_s: float,
+               upload_horizon_s: float, position_ned_m=None, velocity_ned_m_s=None,
+               yaw_rad: float | None = None) -> str:
+        """Accept one setpoint; returns 'live' or 'upload'. Raises :class:`SetpointError`."""
+        try:
+            sp = decode_setpoint(fields, position_ned_m, yaw_rad)
+            if upload_horizon_s > 0 and self.is_upload(sp.time_boot_ms, now_s, period_s, upload_horizon_s):
+                self._append_upload(sp, fields.coordinate_frame, yaw_rad)
+                self.source = "upload"
+                return "upload"
+            traj = live_trajectory(sp, now_s, horizon_s, position_ned_m, velocity_ned_m_s, yaw_rad)
+        except SetpointError:
+            self.rejected += 1
+            raise
+        except ValueError as exc:  # from Trajectory: should not happen after validation
+            self.rejected += 1
+            raise SetpointError(f"setpoint: {exc}") from None
+        self.live = traj
+        self.upload = None
+        self._upload_yaw = None
+        self.source = "live"
+        self._live_wall = (self._live_wall + [wall_s])[-2:]
+        return "live"
+
+    def _append_upload(self, sp: Setpoint, frame: int, vehicle_yaw: float | None) -> None:
+        if frame != FRAME_LOCAL_NED:
+            raise SetpointError(f"upload: frame {FRAME_NAMES[frame]} unsupported, use LOCAL_NED (1)")
+        if sp.position_ned_m is None:
+            raise SetpointError("upload: every sample needs a position")
+        t = sp.time_boot_ms * 1e-3
+        up = self.upload
+        if up is not None and not t > up.t_end_s:
+            raise SetpointError(f"upload: time {sp.time_boot_ms} ms is not after the last sample "
+                                f"({round(up.t_end_s * 1e3)} ms); clear the upload first")
+        if up is not None and len(up) >= MAX_UPLOAD_SAMPLES:
+            raise SetpointError(f"upload: more than {MAX_UPLOAD_SAMPLES} samples")
+        yaw = sp.yaw_rad
+        if yaw is None:
+            yaw = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw or 0.0)
+        if up is None:
+            self.upload = Trajectory.from_arrays(
+                [t], sp.position_ned_m[None, :],
+                None if sp.velocity_ned_m_s is None else sp.velocity_ned_m_s[None, :],
+                None if sp.acceleration_ned_m_s2 is None else sp.acceleration_ned_m_s2[None, :],
+                None, [yaw])
+        else:
+            up.append(t, sp.position_ned_m, sp.velocity_ned_m_s, sp.acceleration_ned_m_s2, yaw)
+        self._upload_yaw = yaw
+
+    def stream_ok(self, wall_s: float, loss_t_s: float) -> bool:
+        """A live stream of >= 2 Hz is running: the last two setpoints came <= 0.5 s apart and
+        the newest within min(0.5 s, ``loss_t_s``) of ``wall_s``."""
+        w = self._live_wall
+        gap = 1.0 / STREAM_MIN_RATE_HZ
+        return (len(w) == 2 and w[1] - w[0] <= gap and wall_s - w[1] <= min(gap, loss_t_s))
+
+    def stream_lost(self, wall_s: float, loss_t_s: float) -> bool:
+        """No live setpoint for more than ``loss_t_s`` [s] of wall time."""
+        return not self._live_wall or wall_s - self._live_wall[-1] > loss_t_s
+
+    def upload_ready(self, now_s: float) -> bool:
+        """An upload exists and the clock has not passed its end."""
+        return self.upload is not None and now_s <= self.upload.t_end_s
+
+    def trajectory(self) -> Trajectory | None:
+        """The newest source's trajectory."""
+        if self.source == "upload":
+            return self.upload
+        if self.source == "live":
+            return self.live
+        return None

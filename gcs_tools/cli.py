@@ -1,0 +1,257 @@
+"""``sitl-gcs``: ground-station tools.
+
+Commands (one sub-parser each; the MAVLink ones arrive with the MAVLink runner):
+
+- ``scenario NAME|FILE --in-process [--controller C] [--rate HZ] [--physics-rate HZ]
+  [--param NAME=VALUE ...] [--report DIR]``: fly one scenario in this process and write its
+  report (without ``--report`` the claims and key metrics are printed).
+- ``scenario --all --in-process --report DIR``: every paper scenario (and paper-3-ideal) with
+  every controller; one report per run in ``DIR/<scenario>/<controller>/`` and the comparison
+  ``DIR/summary.md`` + ``DIR/comparison.json`` (the paper's own comparisons included).
+- ``circle``, ``inject``, ``telemetry``, ``record``, ``plot``, and ``scenario`` without
+  ``--in-process``: not implemented yet (they need the MAVLink runner); exit status 2.
+
+Progress goes to stderr, one line per run. Errors print one line ``sitl-gcs: error: ...`` and
+exit non-zero (2: bad arguments or configuration, 1: a run failed), never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Sequence, TextIO
+
+from autopilot.controllers.base import CONTROLLER_NAMES
+
+PROG = "sitl-gcs"
+EXIT_OK, EXIT_RUN_FAILED, EXIT_USAGE = 0, 1, 2
+ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
+NOT_IMPLEMENTED = "not implemented yet: needs the MAVLink runner"
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status ``code``."""
+
+    def __init__(self, message: str, code: int = EXIT_USAGE):
+        super().__init__(message)
+        self.code = code
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises instead of exiting, so ``main`` returns a status (testable)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's hook
+        raise CliError(f"{self.prog}: {message}")
+
+
+def parse_param(text: str) -> tuple[str, float]:
+    """'NAME=VALUE' -> (NAME, float VALUE); CliError naming the text otherwise."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise CliError(f"--param {text!r}: expected NAME=VALUE")
+    try:
+        v = float(value)
+    except ValueError:
+        raise CliError(f"--param {text!r}: {value!r} is not a number") from None
+    if not math.isfinite(v):
+        raise CliError(f"--param {text!r}: value must be finite")
+    return name.upper(), v
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return v
+
+
+# --- scenario ----------------------------------------------------------------------------------
+
+def _add_scenario(sub) -> None:
+    p = sub.add_parser("scenario", help="fly a scenario (in process, or later through the MAVLink processes)",
+                       description="Fly a scenario and write its report.")
+    p.add_argument("name", nargs="?", metavar="NAME|FILE", help="scenario name (config/scenarios) or YAML file")
+    p.add_argument("--all", action="store_true", help="every paper scenario with every controller")
+    p.add_argument("--in-process", action="store_true", help="plant and flight stack in this process (no UDP)")
+    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
+                   help="controller (default: paper; with --all: every controller)")
+    p.add_argument("--rate", type=_positive_float, default=250.0, metavar="HZ", help="control rate [Hz] (250)")
+    p.add_argument("--physics-rate", type=_positive_float, default=1000.0, metavar="HZ",
+                   help="physics (RK4) rate [Hz], a multiple of --rate (1000)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="autopilot parameter override (repeatable)")
+    p.add_argument("--duration", type=_positive_float, default=None, metavar="S",
+                   help="override the scenario's duration [s]")
+    p.add_argument("--report", type=Path, default=None, metavar="DIR", help="write the report here")
+    p.add_argument("--csv", action="store_true", help="also write the run log as CSV")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.set_defaults(func=cmd_scenario)
+
+
+def _load(name: str, duration: float | None):
+    import dataclasses
+
+    from simulator.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    if duration is not None:
+        scenario = dataclasses.replace(scenario, duration_s=duration,
+                                       events=tuple(e for e in scenario.events if e.t_s <= duration))
+    return scenario
+
+
+def _progress_line(err: TextIO, label: str, log, wall_s: float) -> None:
+    sim = log.duration_s
+    ratio = f"{sim / wall_s:.1f}x" if wall_s > 0 else "-"
+    status = f", DIVERGED at t = {log.metadata.get('diverge_t_s'):.2f} s" if log.diverged else ""
+    err.write(f"{label}: {sim:.2f} s simulated in {wall_s:.2f} s wall (sim/wall {ratio}){status}\n")
+    err.flush()
+
+
+def _run_one(scenario, controller: str, args, params, err: TextIO, label: str):
+    from gcs_tools.inprocess import run_scenario
+
+    t0 = time.perf_counter()
+    log = run_scenario(scenario, controller, control_rate_hz=args.rate, physics_rate_hz=args.physics_rate,
+                       params=params)
+    wall = time.perf_counter() - t0
+    _progress_line(err, label, log, wall)
+    return log, wall
+
+
+def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
+    if not args.in_process:
+        raise CliError(f"scenario without --in-process: {NOT_IMPLEMENTED}")
+    if args.all and args.name:
+        raise CliError("scenario: give NAME|FILE or --all, not both")
+    if not args.all and not args.name:
+        raise CliError("scenario: give NAME|FILE or --all")
+    params = dict(parse_param(p) for p in args.param)
+    if args.all:
+        if args.report is None:
+            raise CliError("scenario --all needs --report DIR")
+        return _run_all(args, params, out, err)
+
+    from gcs_tools.report import write_report
+
+    scenario = _load(args.name, args.duration)
+    controller = args.controller or "paper"
+    log, _ = _run_one(scenario, controller, args, params, err, f"{scenario.name} / {controller}")
+    if args.report is not None:
+        paths = write_report(log, scenario, args.report, plots=not args.no_plots, csv=args.csv)
+        out.write(f"report: {paths['summary']}\n")
+    _print_brief(log, scenario, out)
+    return EXIT_OK
+
+
+def _print_brief(log, scenario, out: TextIO) -> None:
+    from gcs_tools.claims import evaluate_claims
+    from gcs_tools.metrics import compute_metrics
+    from gcs_tools.report import fmt
+
+    m = compute_metrics(log, scenario)
+    keys = ("diverged", "speed_final_mps", "path_err_final_m", "track_err_final_m", "z_err_final_m",
+            "att_err_settle_s", "pos_settle_s", "pos_err_peak_m", "tilt_max_deg")
+    out.write("  ".join(f"{k}={fmt(m[k])}" for k in keys) + "\n")
+    for c in evaluate_claims(scenario, str(log.metadata.get("controller")), m):
+        verdict = {True: "holds", False: "FAILS", None: "n/a"}[c.holds]
+        extra = f" ({c.reason})" if c.reason else ""
+        out.write(f"  [{verdict}] {c.figure} {c.text}: measured {fmt(c.measured, 3)} {c.unit}{extra}\n")
+
+
+def _run_all(args, params, out: TextIO, err: TextIO) -> int:
+    from gcs_tools.report import write_comparison, write_report
+
+    root: Path = args.report
+    controllers = (args.controller,) if args.controller else CONTROLLER_NAMES
+    scenarios = [_load(name, args.duration) for name in ALL_SCENARIOS]
+    runs, failed = [], []
+    total = len(scenarios) * len(controllers)
+    t_all = time.perf_counter()
+    k = 0
+    for scenario in scenarios:
+        for controller in controllers:
+            k += 1
+            label = f"[{k}/{total}] {scenario.name} / {controller}"
+            try:
+                log, wall = _run_one(scenario, controller, args, params, err, label)
+            except Exception as exc:  # one failed run must not lose the others' reports
+                err.write(f"{label}: FAILED: {type(exc).__name__}: {exc}\n")
+                failed.append((scenario.name, controller, f"{type(exc).__name__}: {exc}"))
+                continue
+            sub = root / scenario.name / controller
+            write_report(log, scenario, sub, plots=not args.no_plots, csv=args.csv)
+            runs.append((scenario, controller, log, sub, wall))
+    paths = write_comparison(runs, root, failed=failed, plots=not args.no_plots,
+                             wall_time_s=time.perf_counter() - t_all)
+    out.write(f"comparison: {paths['summary']}\n")
+    err.write(f"all runs: {time.perf_counter() - t_all:.1f} s wall\n")
+    return EXIT_RUN_FAILED if failed else EXIT_OK
+
+
+# --- commands that need the MAVLink runner -----------------------------------------------------
+
+def _not_implemented(args, out: TextIO, err: TextIO) -> int:
+    raise CliError(f"{args.command}: {NOT_IMPLEMENTED}")
+
+
+LATER_COMMANDS = {
+    "circle": "fly a circle through the autopilot (MAVLink offboard)",
+    "inject": "inject a disturbance into the running simulator",
+    "telemetry": "show the autopilot's telemetry",
+    "record": "record a run from the MAVLink link into a run log",
+    "plot": "write the report of a recorded run log",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROG, description="Ground-station tools of difftraj-sitl.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _add_scenario(sub)
+    for name, help_text in LATER_COMMANDS.items():
+        p = sub.add_parser(name, help=f"{help_text} ({NOT_IMPLEMENTED})", description=help_text)
+        p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+        p.set_defaults(func=_not_implemented)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    """Entry point of ``sitl-gcs``; returns the exit status."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    parser = build_parser()
+    try:
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help / --version
+            return int(exc.code or 0)
+        if getattr(args, "func", None) is None:
+            parser.print_usage(err)
+            raise CliError("a COMMAND is required")
+        return args.func(args, out, err)
+    except CliError as exc:
+        err.write(f"{PROG}: error: {exc}\n")
+        return exc.code
+    except KeyboardInterrupt:
+        err.write(f"{PROG}: interrupted\n")
+        return 130
+    except Exception as exc:  # configuration and parameter errors name what was wrong
+        from autopilot.params import ParamError
+        from gcs_tools.inprocess import RunError
+        from gcs_tools.run_log import RunLogError
+        from simulator.vehicle_config import ConfigError
+
+        if isinstance(exc, (ConfigError, ParamError, RunError, RunLogError)):
+            err.write(f"{PROG}: error: {exc}\n")
+            return EXIT_USAGE
+        if isinstance(exc, OSError):
+            err.write(f"{PROG}: error: {exc}\n")
+            return EXIT_RUN_FAILED
+        err.write(f"{PROG}: error: {type(exc).__name__}: {exc}\n")
+        return EXIT_RUN_FAILED

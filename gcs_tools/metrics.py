@@ -1,0 +1,271 @@
+"""Metrics of one run, computed from a :class:`~gcs_tools.run_log.RunLog` and its scenario.
+
+Errors are measured two ways, because the paper's law tracks the *path* (the nearest-point
+reference of eq. (9)) while the baselines track the *schedule* x_d(t):
+
+- path error: distance from x to the nearest point of the geometric path (the circle of
+  eq. (29)/(30), or the hold point of eq. (32));
+- track error: |x - x_d(t)|, the time-indexed schedule.
+
+"Final" values are averages over the last :data:`FINAL_FRACTION` of the logged run. A settle time
+is the first time after which a signal stays below its tolerance until the end of the run; None
+when it is above the tolerance at the end. Times are simulated times [s].
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from gcs_tools.run_log import RunLog
+
+FINAL_FRACTION = 0.2          # "final" = the last 20 % of the run
+POS_SETTLE_TOL_M = 0.05       # |x - x_d(t)| band for pos_settle_s
+PATH_SETTLE_TOL_M = 0.05      # path-distance band for path_settle_s
+Z_SETTLE_TOL_M = 0.05         # |z - z_d| band for z_settle_s ("z converges to 0")
+ATT_SETTLE_TOL_RAD = 0.1      # attitude error band for att_err_settle_s
+ATT_ZERO_TOL_RAD = 0.01       # "attitude error converges to 0"
+SPEED_SETTLE_FRACTION = 0.1   # |v| within 10 % of r*w for speed_settle_s
+EVENT_WINDOW_S = 1.0          # before/after windows around the first event [s]
+DIVERGENCE_RADIUS_M = 100.0   # |x| beyond this counts as diverged (as the runner)
+
+# name -> (unit, description); the order is the order of the report's table.
+METRIC_DOCS: dict[str, tuple[str, str]] = {
+    "diverged": ("", "the run was stopped because the state blew up"),
+    "diverge_t_s": ("s", "time of the divergence"),
+    "run_duration_s": ("s", "logged time span"),
+    "speed_target_mps": ("m/s", "r*|w| of the circle (0 for hold)"),
+    "speed_final_mps": ("m/s", "mean |v|, last 20 %"),
+    "speed_std_final_mps": ("m/s", "std of |v|, last 20 % (oscillation)"),
+    "speed_settle_s": ("s", "|v| stays within 10 % of r*|w| after this"),
+    "path_err_final_m": ("m", "mean distance to the path, last 20 %"),
+    "path_err_peak_m": ("m", "max distance to the path"),
+    "path_settle_s": ("s", "distance to the path stays < 0.05 m after this"),
+    "track_err_final_m": ("m", "mean |x - x_d(t)|, last 20 %"),
+    "lag_final_s": ("s", "mean time by which x trails x_d(t) along the circle, last 20 %"),
+    "pos_err_peak_m": ("m", "max |x - x_d(t)| (the overshoot for hold)"),
+    "pos_settle_s": ("s", "|x - x_d(t)| stays < 0.05 m after this"),
+    "z_err_peak_m": ("m", "max |z - z_d|"),
+    "z_err_final_m": ("m", "mean |z - z_d|, last 20 %"),
+    "z_err_final_max_m": ("m", "max |z - z_d|, last 20 %"),
+    "z_below_max_m": ("m", "max of z - z_d (NED: how far below x_d it fell; < 0 if never)"),
+    "z_settle_s": ("s", "|z - z_d| stays < 0.05 m after this"),
+    "att_err_peak_rad": ("rad", "max attitude error angle of R^T R_d"),
+    "att_err_settle_s": ("s", "attitude error stays < 0.1 rad after this"),
+    "att_err_settle_0p05_s": ("s", "attitude error stays < 0.05 rad after this"),
+    "att_err_settle_0p01_s": ("s", "attitude error stays < 0.01 rad after this"),
+    "att_err_final_rad": ("rad", "mean attitude error, last 20 %"),
+    "att_err_final_max_rad": ("rad", "max attitude error, last 20 % (oscillation amplitude)"),
+    "att_err_total_variation_rad": ("rad", "sum of |change| of the attitude error (smoothness)"),
+    "tilt_max_deg": ("deg", "max angle between body z and NED down"),
+    "thrust_min_n": ("N", "min realised collective thrust"),
+    "thrust_max_n": ("N", "max realised collective thrust"),
+    "motor_speed_max_rad_s": ("rad/s", "max commanded rotor speed (null: ideal wrench)"),
+    "tether_tension_max_n": ("N", "max tether tension"),
+    "mass_initial_kg": ("kg", "true mass at the start"),
+    "event_t_s": ("s", "time of the first event"),
+    "mass_before_event_kg": ("kg", "true mass just before the first event"),
+    "mass_after_event_kg": ("kg", "true mass at the end"),
+    "z_err_after_event_peak_m": ("m", "max |z - z_d| after the first event"),
+    "speed_before_event_mps": ("m/s", "mean |v| in the 1 s before the first event"),
+    "speed_after_event_mps": ("m/s", "mean |v|, last 20 %"),
+    "att_err_before_event_max_rad": ("rad", "max attitude error in the 1 s before the first event"),
+    "att_err_after_event_max_rad": ("rad", "max attitude error in the 1 s after the first event"),
+}
+
+
+# --- signal helpers (pure, vectorised) -----------------------------------------------------------
+
+def settle_time(t_s: np.ndarray, err: np.ndarray, tol: float) -> float | None:
+    """First time after which ``err < tol`` holds until the end; None if it fails at the end.
+
+    Non-finite samples count as outside the band. An empty log gives None.
+    """
+    t_s = np.asarray(t_s, dtype=float)
+    err = np.asarray(err, dtype=float)
+    if len(t_s) == 0:
+        return None
+    outside = ~(err < tol)  # NaN -> outside
+    if not outside.any():
+        return float(t_s[0])
+    last = int(np.flatnonzero(outside)[-1])
+    if last == len(t_s) - 1:
+        return None
+    return float(t_s[last + 1])
+
+
+def final_mask(t_s: np.ndarray, fraction: float = FINAL_FRACTION) -> np.ndarray:
+    """Rows in the last ``fraction`` of the logged time span (at least the last row)."""
+    t_s = np.asarray(t_s, dtype=float)
+    if len(t_s) == 0:
+        return np.zeros(0, dtype=bool)
+    t0, t1 = t_s[0], t_s[-1]
+    mask = t_s >= t1 - fraction * (t1 - t0)
+    mask[-1] = True
+    return mask
+
+
+def tilt_rad(q_wxyz: np.ndarray) -> np.ndarray:
+    """Angle between body z (FRD down) and NED down [rad], per row: cos = R[2,2]."""
+    q = np.asarray(q_wxyz, dtype=float)
+    norm2 = np.sum(q * q, axis=1)
+    r22 = 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2) / np.where(norm2 > 0, norm2, np.nan)
+    return np.arccos(np.clip(r22, -1.0, 1.0))
+
+
+def path_distance_m(position_ned_m: np.ndarray, trajectory) -> np.ndarray:
+    """Distance [m] from each position to the nearest point of the scenario's path.
+
+    ``trajectory`` is a :class:`simulator.scenario.TrajectorySpec`: a horizontal circle
+    (centre, radius) or a hold point.
+    """
+    x = np.asarray(position_ned_m, dtype=float)
+    if trajectory.type == "circle":
+        c = np.asarray(trajectory.center_ned_m, dtype=float)
+        rho = np.hypot(x[:, 0] - c[0], x[:, 1] - c[1])
+        return np.hypot(rho - float(trajectory.radius_m), x[:, 2] - c[2])
+    p = np.asarray(trajectory.position_ned_m, dtype=float)
+    return np.linalg.norm(x - p, axis=1)
+
+
+def circle_lag_s(position_ned_m: np.ndarray, x_desired_ned_m: np.ndarray, trajectory) -> np.ndarray:
+    """Time [s] by which the vehicle's phase on the circle trails that of x_d(t) (NaN for hold)."""
+    x = np.asarray(position_ned_m, dtype=float)
+    if trajectory.type != "circle":
+        return np.full(len(x), np.nan)
+    c = np.asarray(trajectory.center_ned_m, dtype=float)
+    xd = np.asarray(x_desired_ned_m, dtype=float)
+    phase = np.arctan2(x[:, 1] - c[1], x[:, 0] - c[0])
+    phase_d = np.arctan2(xd[:, 1] - c[1], xd[:, 0] - c[0])
+    dphi = np.angle(np.exp(1j * (phase_d - phase)))  # wrapped to (-pi, pi]
+    return dphi / float(trajectory.omega_rad_s)
+
+
+def _mean(a: np.ndarray) -> float | None:
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.mean(a)) if a.size else None
+
+
+def _max(a: np.ndarray) -> float | None:
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.max(a)) if a.size else None
+
+
+def _min(a: np.ndarray) -> float | None:
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.min(a)) if a.size else None
+
+
+def _std(a: np.ndarray) -> float | None:
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.std(a)) if a.size else None
+
+
+def detect_divergence(run_log: RunLog) -> tuple[bool, float | None, str | None]:
+    """(diverged, time, reason) from the metadata, else from the columns themselves."""
+    meta = run_log.metadata
+    if meta.get("diverged"):
+        return True, meta.get("diverge_t_s"), meta.get("diverge_reason")
+    x = run_log.position_ned_m
+    state = np.column_stack([x, run_log.velocity_ned_m_s, run_log.q_wxyz, run_log.omega_frd_rad_s])
+    bad = ~np.all(np.isfinite(state), axis=1)
+    far = np.linalg.norm(np.where(np.isfinite(x), x, 0.0), axis=1) > DIVERGENCE_RADIUS_M
+    hit = np.flatnonzero(bad | far)
+    if hit.size:
+        i = int(hit[0])
+        why = "non-finite state" if bad[i] else f"|x| > {DIVERGENCE_RADIUS_M:g} m"
+        return True, float(run_log.t_s[i]), why
+    return False, None, None
+
+
+# --- the metrics -------------------------------------------------------------------------------
+
+def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
+    """Every metric of :data:`METRIC_DOCS` (None where it does not apply or cannot be computed).
+
+    ``scenario`` (a :class:`simulator.scenario.Scenario`) gives the path and the events; without
+    it the path metrics, the lag and the event metrics are None.
+    """
+    t = run_log.t_s
+    x = run_log.position_ned_m
+    xd = run_log.x_desired_ned_m
+    v = run_log.velocity_ned_m_s
+    att = run_log.att_err_rad
+    speed = np.linalg.norm(v, axis=1)
+    track = np.linalg.norm(x - xd, axis=1)
+    z_err = np.abs(x[:, 2] - xd[:, 2])
+    fin = final_mask(t)
+    traj = scenario.trajectory if scenario is not None else None
+
+    diverged, div_t, _ = detect_divergence(run_log)
+    m: dict[str, Any] = {name: None for name in METRIC_DOCS}
+    m["diverged"] = bool(diverged)
+    m["diverge_t_s"] = div_t
+    m["run_duration_s"] = run_log.duration_s
+    if len(t) == 0:
+        return m
+
+    if traj is not None and traj.type == "circle":
+        target = abs(float(traj.radius_m) * float(traj.omega_rad_s))
+        m["speed_target_mps"] = target
+        m["speed_settle_s"] = settle_time(t, np.abs(speed - target), SPEED_SETTLE_FRACTION * target)
+        m["lag_final_s"] = _mean(circle_lag_s(x, xd, traj)[fin])
+    elif traj is not None:
+        m["speed_target_mps"] = 0.0
+    m["speed_final_mps"] = _mean(speed[fin])
+    m["speed_std_final_mps"] = _std(speed[fin])
+
+    if traj is not None:
+        path = path_distance_m(x, traj)
+        m["path_err_final_m"] = _mean(path[fin])
+        m["path_err_peak_m"] = _max(path)
+        m["path_settle_s"] = settle_time(t, path, PATH_SETTLE_TOL_M)
+    m["track_err_final_m"] = _mean(track[fin])
+    m["pos_err_peak_m"] = _max(track)
+    m["pos_settle_s"] = settle_time(t, track, POS_SETTLE_TOL_M)
+
+    m["z_err_peak_m"] = _max(z_err)
+    m["z_err_final_m"] = _mean(z_err[fin])
+    m["z_err_final_max_m"] = _max(z_err[fin])
+    m["z_below_max_m"] = _max(x[:, 2] - xd[:, 2])
+    m["z_settle_s"] = settle_time(t, z_err, Z_SETTLE_TOL_M)
+
+    m["att_err_peak_rad"] = _max(att)
+    m["att_err_settle_s"] = settle_time(t, att, ATT_SETTLE_TOL_RAD)
+    m["att_err_settle_0p05_s"] = settle_time(t, att, 0.05)
+    m["att_err_settle_0p01_s"] = settle_time(t, att, ATT_ZERO_TOL_RAD)
+    m["att_err_final_rad"] = _mean(att[fin])
+    m["att_err_final_max_rad"] = _max(att[fin])
+    finite_att = att[np.isfinite(att)]
+    m["att_err_total_variation_rad"] = float(np.sum(np.abs(np.diff(finite_att)))) if finite_att.size > 1 else 0.0
+
+    tilt_max = _max(tilt_rad(run_log.q_wxyz))
+    m["tilt_max_deg"] = None if tilt_max is None else math.degrees(tilt_max)
+    m["thrust_min_n"] = _min(run_log.thrust_n)
+    m["thrust_max_n"] = _max(run_log.thrust_n)
+    m["motor_speed_max_rad_s"] = _max(run_log.motor_speeds_rad_s.ravel())
+    m["tether_tension_max_n"] = _max(run_log.tether_tension_n)
+
+    m["mass_initial_kg"] = _mean(run_log.mass_true_kg[:1])
+
+    events = tuple(getattr(scenario, "events", ()) or ())
+    if events and events[0].t_s <= t[-1]:
+        t_ev = float(events[0].t_s)
+        before = (t >= t_ev - EVENT_WINDOW_S) & (t < t_ev)
+        after = t >= t_ev
+        just_after = after & (t <= t_ev + EVENT_WINDOW_S)
+        mass = run_log.mass_true_kg
+        m["event_t_s"] = t_ev
+        m["mass_before_event_kg"] = _mean(mass[before][-1:]) if before.any() else _mean(mass[:1])
+        m["mass_after_event_kg"] = _mean(mass[-1:])
+        m["z_err_after_event_peak_m"] = _max(z_err[after])
+        m["speed_before_event_mps"] = _mean(speed[before])
+        m["speed_after_event_mps"] = _mean(speed[fin & after])
+        m["att_err_before_event_max_rad"] = _max(att[before])
+        m["att_err_after_event_max_rad"] = _max(att[just_after])
+    return m

@@ -1,0 +1,229 @@
+"""The report of one run: ``metrics.json``, ``summary.md``, the figures and the run log.
+
+A function of a :class:`~gcs_tools.run_log.RunLog` and its scenario only, so the in-process runner
+and the MAVLink runner (from a recorded log) write the same report.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from gcs_tools.claims import Claim, evaluate_claims
+from gcs_tools.metrics import METRIC_DOCS, compute_metrics
+from gcs_tools.plots import plot_run
+from gcs_tools.run_log import RunLog, jsonable
+
+RUN_LOG_NAME = "run_log.npz"
+METRICS_NAME = "metrics.json"
+SUMMARY_NAME = "summary.md"
+
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A table cell: numbers to ``digits`` significant digits, None as '-'."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def holds_cell(holds: bool | None) -> str:
+    return {True: "holds", False: "**fails**", None: "n/a"}[holds]
+
+
+def _md_escape(text: str | None) -> str:
+    return "" if text is None else str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def claims_table(claims: Iterable[Claim | Mapping[str, Any]], with_run: bool = False) -> list[str]:
+    """Markdown table rows of claims (dicts from metrics.json or :class:`Claim`)."""
+    rows = []
+    head = "| figure | " + ("run | " if with_run else "") + "claim | paper | measured | result | reason / note |"
+    rows.append(head)
+    rows.append("|" + "---|" * (head.count("|") - 1))
+    for c in claims:
+        c = c.to_dict() if isinstance(c, Claim) else dict(c)
+        measured = "-" if c["measured"] is None else f"{fmt(c['measured'], 3)} {c['unit']}".rstrip()
+        why = "; ".join(x for x in (c.get("reason"), c.get("note")) if x)
+        run = f"{c['scenario']} / {c['controller']} | " if with_run else ""
+        rows.append(f"| {c['figure']} | {run}{_md_escape(c['text'])} | {_md_escape(c['paper_value'])} | "
+                    f"{measured} | {holds_cell(c['holds'])} | {_md_escape(why)} |")
+    return rows
+
+
+def summary_markdown(run_log: RunLog, metrics: Mapping[str, Any], claims: list[Claim],
+                     figures: Mapping[str, Path]) -> str:
+    meta = run_log.metadata
+    title = f"{meta.get('scenario', '?')} / {meta.get('controller', '?')}"
+    lines = [f"# Run {title}", ""]
+    for key in ("scenario", "controller", "actuator", "control_rate_hz", "physics_rate_hz", "duration_s",
+                "realtime_factor", "wall_time_s", "source", "params"):
+        if key in meta:
+            lines.append(f"- {key}: {fmt(meta[key])}")
+    if metrics.get("diverged"):
+        lines.append(f"- **diverged** at t = {fmt(metrics.get('diverge_t_s'))} s: {meta.get('diverge_reason', '')}")
+    if meta.get("actuator") == "ideal-wrench":
+        lines.append("- actuator: **idealised** (commanded thrust and torque applied directly, negative "
+                     "thrust allowed); no rotor can do this")
+    lines.append("")
+    lines.append("## The paper's claims")
+    lines.append("")
+    if claims:
+        n_hold = sum(1 for c in claims if c.holds)
+        lines.append(f"{n_hold} of {len(claims)} hold.")
+        lines.append("")
+        lines.extend(claims_table(claims))
+    else:
+        lines.append("The paper makes no claim about this scenario and controller.")
+    lines += ["", "## Metrics", "", "| metric | value | unit | meaning |", "|---|---|---|---|"]
+    for name, (unit, doc) in METRIC_DOCS.items():
+        if name in metrics and metrics[name] is not None:
+            lines.append(f"| {name} | {fmt(metrics[name])} | {unit} | {_md_escape(doc)} |")
+    lines += ["", "## Figures", ""]
+    for name, path in figures.items():
+        lines.append(f"![{name}]({Path(path).name})")
+    lines.append("")
+    lines.append(f"Run log: [{RUN_LOG_NAME}]({RUN_LOG_NAME}) (columns and metadata; `RunLog.load_npz`).")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def write_report(run_log: RunLog, scenario, out_dir: str | Path, *, plots: bool = True,
+                 csv: bool = False) -> dict[str, Path]:
+    """Write the report of one run into ``out_dir`` (created); returns {what: path}.
+
+    Files: ``metrics.json`` (``metadata``, ``metrics``, ``claims``, ``files``), ``summary.md``,
+    the figures (``plots=False`` skips them), ``run_log.npz`` and, with ``csv``, ``run_log.csv``.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    metrics = compute_metrics(run_log, scenario)
+    controller = str(run_log.metadata.get("controller", ""))
+    claims = evaluate_claims(scenario, controller, metrics) if scenario is not None else []
+    figures = plot_run(run_log, scenario, out_dir) if plots else {}
+    paths: dict[str, Path] = {"run_log": run_log.save_npz(out_dir / RUN_LOG_NAME)}
+    if csv:
+        paths["run_log_csv"] = run_log.save_csv(out_dir / "run_log.csv")
+    paths.update({f"plot_{k}": v for k, v in figures.items()})
+    doc = {
+        "scenario": run_log.metadata.get("scenario"),
+        "controller": controller,
+        "metadata": run_log.metadata,
+        "metrics": metrics,
+        "claims": [c.to_dict() for c in claims],
+        "files": {k: p.name for k, p in paths.items()},
+    }
+    metrics_path = out_dir / METRICS_NAME
+    metrics_path.write_text(json.dumps(jsonable(doc), indent=2, sort_keys=False) + "\n")
+    paths["metrics"] = metrics_path
+    summary_path = out_dir / SUMMARY_NAME
+    summary_path.write_text(summary_markdown(run_log, metrics, claims, figures))
+    paths["summary"] = summary_path
+    return paths
+
+
+# --- the comparison of several runs (sitl-gcs scenario --all) ----------------------------------
+
+COMPARISON_FIGURES = {
+    # name: (scenario, controllers, signals, title)
+    "fig4-6_case1": ("paper-1", ("paper", "pid", "lee"), ("att_err", "z", "speed"),
+                     "Case 1 (Figs. 4-6): attitude error, z (x_d dotted), speed"),
+    "fig10-11_case3": ("paper-3", ("paper", "lee"), ("pos_err", "att_err"),
+                       "Case 3 (Figs. 10-11): position error and attitude error, rotor thrust >= 0"),
+    "fig10-11_case3_ideal": ("paper-3-ideal", ("paper", "lee"), ("pos_err", "att_err"),
+                             "Case 3 (Figs. 10-11), IDEALISED actuator (negative thrust allowed)"),
+}
+
+RUN_TABLE_KEYS = (
+    ("speed_final_mps", "speed [m/s]"), ("speed_target_mps", "target [m/s]"), ("path_err_final_m", "path err [m]"),
+    ("track_err_final_m", "track err [m]"), ("z_err_final_m", "z err [m]"), ("att_err_settle_s", "att<0.1 [s]"),
+    ("pos_settle_s", "pos settle [s]"), ("pos_err_peak_m", "pos peak [m]"), ("tilt_max_deg", "tilt max [deg]"),
+)
+
+
+def write_comparison(runs, out_dir: str | Path, *, failed=(), plots: bool = True,
+                     wall_time_s: float | None = None) -> dict[str, Path]:
+    """``DIR/summary.md`` and ``DIR/comparison.json`` over several runs.
+
+    Args:
+        runs: sequence of ``(scenario, controller, run_log, report_dir, wall_s)``.
+        failed: ``(scenario name, controller, message)`` of runs that raised.
+        plots: also draw the side-by-side figures of the paper's comparisons.
+    """
+    from gcs_tools.claims import evaluate_comparisons
+    from gcs_tools.plots import plot_comparison
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    entries, by_run, logs = [], {}, {}
+    for scenario, controller, log, sub, wall in runs:
+        m = compute_metrics(log, scenario)
+        claims = evaluate_claims(scenario, controller, m)
+        by_run[(scenario.name, controller)] = m
+        logs[(scenario.name, controller)] = log
+        rel = os.path.relpath(Path(sub).resolve(), out_dir.resolve())
+        entries.append({"scenario": scenario.name, "controller": controller, "dir": rel, "wall_time_s": wall,
+                        "metadata": log.metadata, "metrics": m, "claims": [c.to_dict() for c in claims]})
+    comparisons = evaluate_comparisons(by_run)
+
+    figures: dict[str, Path] = {}
+    if plots:
+        for name, (scen, ctrls, signals, title) in COMPARISON_FIGURES.items():
+            sel = {c: logs[(scen, c)] for c in ctrls if (scen, c) in logs}
+            if len(sel) >= 2:
+                figures[name] = plot_comparison(sel, out_dir / f"{name}.png", signals, title)
+
+    lines = ["# Paper scenarios, every controller (in process)", ""]
+    if runs:
+        meta0 = runs[0][2].metadata
+        lines.append(f"- control rate {fmt(meta0.get('control_rate_hz'))} Hz, physics rate "
+                     f"{fmt(meta0.get('physics_rate_hz'))} Hz, vehicle {meta0.get('vehicle', '?')}")
+    if wall_time_s is not None:
+        lines.append(f"- {len(runs)} runs in {wall_time_s:.1f} s wall (reports and figures included)")
+    lines.append("- 'path err': distance to the geometric path; 'track err': |x - x_d(t)|; both are means over "
+                 "the last 20 % of the run. Settle times are null when the signal is outside its band at the end.")
+    lines += ["", "## Runs", ""]
+    head = ["scenario", "controller", "diverged"] + [h for _, h in RUN_TABLE_KEYS] + ["claims held", "sim/wall", "report"]
+    lines.append("| " + " | ".join(head) + " |")
+    lines.append("|" + "---|" * len(head))
+    for e in entries:
+        m = e["metrics"]
+        held = sum(1 for c in e["claims"] if c["holds"])
+        claims_cell = f"{held}/{len(e['claims'])}" if e["claims"] else "-"
+        rtf = e["metadata"].get("realtime_factor")
+        cells = [e["scenario"], e["controller"], "**yes**" if m["diverged"] else "no"]
+        cells += [fmt(m[k], 3) for k, _ in RUN_TABLE_KEYS]
+        cells += [claims_cell, "-" if rtf is None else f"{rtf:.0f}x", f"[report]({e['dir']}/{SUMMARY_NAME})"]
+        lines.append("| " + " | ".join(cells) + " |")
+    for scen, ctrl, msg in failed:
+        lines.append(f"| {scen} | {ctrl} | run failed: {_md_escape(msg)} |")
+    lines += ["", "## The paper's comparisons between controllers", ""]
+    if comparisons:
+        lines.extend(claims_table(comparisons, with_run=True))
+    else:
+        lines.append("(the runs they need are missing)")
+    lines += ["", "## The paper's claims, run by run", ""]
+    all_claims = [c for e in entries for c in e["claims"]]
+    if all_claims:
+        lines.append(f"{sum(1 for c in all_claims if c['holds'])} of {len(all_claims)} hold.")
+        lines.append("")
+        lines.extend(claims_table(all_claims, with_run=True))
+    if figures:
+        lines += ["", "## Figures", ""]
+        for name, path in figures.items():
+            lines.append(f"### {COMPARISON_FIGURES[name][3]}")
+            lines.append("")
+            lines.append(f"![{name}]({path.name})")
+            lines.append("")
+    summary = out_dir / SUMMARY_NAME
+    summary.write_text("\n".join(lines) + "\n")
+    doc = {"runs": entries, "comparisons": [c.to_dict() for c in comparisons],
+           "failed": [{"scenario": s, "controller": c, "error": msg} for s, c, msg in failed],
+           "wall_time_s": wall_time_s, "figures": {k: p.name for k, p in figures.items()}}
+    comparison = out_dir / "comparison.json"
+    comparison.write_text(json.dumps(jsonable(doc), indent=2) + "\n")
+    return {"summary": summary, "comparison": comparison, **{f"plot_{k}": p for k, p in figures.items()}}

@@ -1,0 +1,149 @@
+"""``sitl-sim`` / ``python -m simulator``: the simulator as a MAVLink 2 process over UDP.
+
+Binds 127.0.0.1:(port + instance), answers whoever writes to it (the autopilot, component 1,
+must write first; see ``simulator.mavlink_link``), and runs the lockstep loop (default) or the
+real-time loop (``--realtime``) of ``simulator.loop``. SIGINT / SIGTERM: clean exit, code 0.
+Bad configuration: a message naming the file and key, exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+
+EPILOG = """\
+examples:
+  sitl-sim                                   # landed at the origin, ground on, lockstep, max speed
+  sitl-sim --scenario paper-2c --speed 1     # the paper's mass change, capped at real time
+  sitl-sim --realtime -i 1                   # wall-clock stepping on UDP 4561
+"""
+
+
+def _speed(text: str) -> float:
+    if text.strip().lower() == "max":
+        return 0.0
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"speed must be a number > 0 or 'max', got {text!r}") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise argparse.ArgumentTypeError(f"speed must be a number > 0 or 'max', got {text!r}")
+    return v
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from simulator.session import DEFAULT_HOME
+
+    p = argparse.ArgumentParser(
+        prog="sitl-sim", description="Quadrotor simulator speaking MAVLink 2 (HIL) over UDP.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--vehicle", metavar="FILE", help="vehicle YAML (default config/vehicles/paper_quad.yaml)")
+    p.add_argument("--scenario", metavar="NAME|FILE",
+                   help="scenario name in config/scenarios or a YAML path (default: landed at the origin)")
+    p.add_argument("--port", type=int, default=4560, help="UDP base port (default 4560)")
+    p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance: binds port + N")
+    p.add_argument("--rate", type=_positive, default=250.0, help="exchange rate [Hz] (default 250)")
+    p.add_argument("--physics-rate", type=_positive, default=1000.0,
+                   help="physics rate [Hz], an integer multiple of --rate (default 1000)")
+    p.add_argument("--speed", type=_speed, default=None, metavar="X|max",
+                   help="cap on the real-time factor (default: max in lockstep, 1 with --realtime)")
+    p.add_argument("--realtime", action="store_true", help="no lockstep: step from the wall clock")
+    p.add_argument("--home", type=float, nargs=3, default=list(DEFAULT_HOME), metavar=("LAT", "LON", "ALT"),
+                   help="NED origin: latitude, longitude [deg], altitude AMSL [m]")
+    p.add_argument("--imu-noise", action="store_true", help="add Gaussian noise to IMU, mag and baro")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--truth-rate", type=_positive, default=50.0,
+                   help="rate of truth NAMED_VALUE_FLOAT [Hz of simulated time] (default 50, at most --rate)")
+    p.add_argument("--duration", type=_positive, default=None, metavar="S",
+                   help="exit after S seconds of simulated time (default: run until stopped)")
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    port = args.port + args.instance
+    if not 0 < port < 65536:
+        parser.error(f"port {args.port} + instance {args.instance} = {port} is not a UDP port")
+    lat, lon, alt = args.home
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and math.isfinite(alt)):
+        parser.error(f"--home {lat} {lon} {alt}: latitude must be in [-90, 90], longitude in [-180, 180]")
+    speed = args.speed if args.speed is not None else (1.0 if args.realtime else 0.0)
+
+    stopping = {"flag": False, "in_loop": False}
+
+    def on_signal(signum, frame):
+        stopping["flag"] = True
+        if not stopping["in_loop"]:
+            raise SystemExit(0)  # still starting (imports, JIT): leave now
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+
+    try:
+        from simulator.vehicle_config import ConfigError, DEFAULT_VEHICLE, load_vehicle
+        from simulator.scenario import load_scenario
+        from simulator.session import create_session
+        from simulator.sim_params import ParamError
+
+        try:
+            vehicle = load_vehicle(args.vehicle or DEFAULT_VEHICLE)
+            scenario = load_scenario(args.scenario) if args.scenario else None
+            session = create_session(vehicle, scenario, rate_hz=args.rate, physics_rate_hz=args.physics_rate,
+                                     speed=speed, home=(lat, lon, alt), imu_noise=args.imu_noise,
+                                     seed=args.seed)
+        except (ConfigError, ParamError, ValueError) as exc:
+            print(f"sitl-sim: error: {exc}", file=sys.stderr)
+            return 2
+
+        from simulator.loop import MonotonicClock, run_lockstep, run_realtime
+        from simulator.mavlink_link import SimLink
+
+        try:
+            link = SimLink.bind("127.0.0.1", port)
+        except OSError as exc:
+            print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {exc}", file=sys.stderr)
+            return 2
+        session.measure()  # compile / warm the kernels before the first exchange
+        truth_every = max(1, int(round(args.rate / args.truth_rate)))
+        end_t = math.inf if args.duration is None else session.t_s + args.duration
+
+        def stop() -> bool:
+            return stopping["flag"] or session.t_s >= end_t - 1e-12
+
+        mode = "real time" if args.realtime else "lockstep"
+        print(f"sitl-sim: UDP 127.0.0.1:{port}, vehicle {vehicle.name}, scenario "
+              f"{scenario.name if scenario else '(none: landed at origin)'}, {mode}, "
+              f"exchange {args.rate:g} Hz, physics {args.physics_rate:g} Hz, "
+              f"speed {'max' if speed == 0 else f'{speed:g}'}", file=sys.stderr, flush=True)
+        stopping["in_loop"] = True
+        if stopping["flag"]:
+            return 0
+        run = run_realtime if args.realtime else run_lockstep
+        try:
+            stats = run(link, session, MonotonicClock(), stop, truth_every=truth_every)
+        finally:
+            link.close()
+        print(f"sitl-sim: stopped at t = {session.t_s:.3f} s: {stats.exchanges} exchanges, "
+              f"real-time factor {stats.real_time_factor:.2f}, {stats.resends} re-sends, "
+              f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames",
+              file=sys.stderr, flush=True)
+        return 0
+    except (SystemExit, KeyboardInterrupt) as exc:
+        code = getattr(exc, "code", 0)
+        return code if isinstance(code, int) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

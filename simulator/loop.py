@@ -1,0 +1,200 @@
+"""The simulator's fixed-rate loops: lockstep (default) and real time, as separate functions.
+
+The only place in ``simulator`` that reads the wall clock, through an injected ``clock`` with
+``monotonic() -> float`` [s] (:class:`MonotonicClock` in production). Both loops return a
+:class:`LoopStats` when ``stop()`` becomes true; every wait is bounded (<= ``IDLE_RESEND_S``) so a
+stop request is seen within ~50 ms.
+
+Lockstep (PX4's contract, with the field failures designed out):
+- the simulator owns time; it advances one exchange only after the HIL_ACTUATOR_CONTROLS whose
+  time_usec equals the current state's; older (stale) or other replies are ignored;
+- the wait is bounded: with no matching reply after ``RESEND_S`` (10 ms) the same state (same
+  time_usec) is sent again, so neither side can deadlock at start, at arming or after a restart;
+  with no live autopilot (no reply for 1 s) it re-sends every ``IDLE_RESEND_S``, time frozen;
+- SIM_SPEED (``session.speed``) caps the real-time factor; inf = as fast as possible. The pace
+  is anchored to wall time and re-anchored after a pause, a speed change or a stall, so the
+  factor does not decay or burst;
+- paused: time frozen, the current state is re-sent every ``IDLE_RESEND_S``.
+
+Real time: the simulator steps at the exchange rate times SIM_SPEED from the wall clock, sends
+the state every exchange, and applies the newest reply not older than the last one applied (the
+last command is held meanwhile).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import time
+from typing import Callable
+
+RESEND_S = 0.010  # bounded wait for the reply before re-sending the same state
+IDLE_RESEND_S = 0.025  # no live autopilot, or paused: keep the peer fed at a low rate
+PEER_ALIVE_S = 1.0  # a reply within this wall time means the autopilot is alive
+HEARTBEAT_S = 1.0
+REANCHOR_LAG_S = 0.2  # behind the speed schedule by more than this: do not try to catch up
+
+
+class MonotonicClock:
+    """The wall clock of production runs."""
+
+    @staticmethod
+    def monotonic() -> float:
+        return time.monotonic()
+
+
+@dataclass
+class LoopStats:
+    exchanges: int = 0  # physics exchanges run
+    resends: int = 0  # the same state sent again
+    stale: int = 0  # replies ignored (time_usec not the current state's)
+    overruns: int = 0  # real time: ticks that came too late
+    wall_s: float = 0.0
+    sim_s: float = 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_s / self.wall_s if self.wall_s > 0 else 0.0
+
+
+def _publisher(link, session, truth_every: int):
+    """send(first_time) -> sends the current state (+ truth on the truth grid)."""
+    state = {"meas": session.measure(), "time": session.time_usec}
+
+    def refresh():
+        state["meas"] = session.measure()
+        state["time"] = session.time_usec
+
+    def send(first: bool):
+        meas = state["meas"]
+        on_grid = first and (session.step_index // session.steps_per_exchange) % truth_every == 0
+        link.send_state(meas, to_clients=on_grid)
+        if on_grid:
+            link.send_truth(meas.time_usec // 1000, session.truth())
+
+    return refresh, send
+
+
+def _drain(link, session) -> None:
+    """Operator messages of the session (failed scheduled change, diverged physics) as STATUSTEXT."""
+    while session.messages:
+        link.send_statustext(f"sim: {session.messages.pop(0)}")
+
+
+def _apply(link, session, reply) -> None:
+    problem = session.apply_actuators(reply.controls, reply.ideal_wrench)
+    if problem is not None:
+        link.send_statustext(f"sim: {problem}")
+
+
+def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every: int = 1) -> LoopStats:
+    """Lockstep loop (see module docstring). ``truth_every``: publish truth every N exchanges."""
+    stats = LoopStats()
+    refresh, send = _publisher(link, session, truth_every)
+    start = now = clock.monotonic()
+    next_heartbeat = now
+    sent_at = -math.inf
+    fresh = True  # the current state has not been sent yet
+    last_reply = -math.inf
+    anchor_wall, anchor_sim, anchor_speed = now, session.t_s, session.speed
+    t_start = session.t_s
+    while not stop():
+        now = clock.monotonic()
+        if now >= next_heartbeat:
+            link.send_heartbeat(now)
+            next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
+        alive = now - last_reply < PEER_ALIVE_S
+        interval = RESEND_S if alive and not session.paused else IDLE_RESEND_S
+        if fresh or now - sent_at >= interval:
+            if not fresh:
+                stats.resends += 1
+            send(fresh)
+            fresh = False
+            sent_at = now
+        timeout = min(sent_at + interval, next_heartbeat) - now
+        replies = link.receive(max(timeout, 0.0), now, session)
+        if not replies:
+            continue
+        current = session.time_usec
+        match = None
+        for r in replies:
+            if r.time_usec == current:
+                match = r
+            else:
+                stats.stale += 1
+        if match is None:
+            continue
+        last_reply = now
+        _apply(link, session, match)
+        if session.paused:
+            continue  # time frozen; the same state goes out again at the idle rate
+        if session.advance():
+            stats.exchanges += 1
+        _drain(link, session)
+        refresh()
+        fresh = True
+        # Speed cap: wall time must not run ahead of simulated time / speed.
+        speed = session.speed
+        if speed != anchor_speed or math.isinf(speed):
+            anchor_wall, anchor_sim, anchor_speed = clock.monotonic(), session.t_s, speed
+            continue
+        target = anchor_wall + (session.t_s - anchor_sim) / speed
+        now = clock.monotonic()
+        if now - target > REANCHOR_LAG_S:
+            anchor_wall, anchor_sim = now, session.t_s
+            continue
+        while now < target and not stop():
+            # Keep serving requests while waiting; a reply here is for no new state: ignore.
+            stats.stale += len(link.receive(min(target - now, IDLE_RESEND_S), now, session))
+            now = clock.monotonic()
+    _finish(stats, session, start, clock, t_start)
+    return stats
+
+
+def _finish(stats: LoopStats, session, start: float, clock, t_start: float) -> None:
+    stats.wall_s = clock.monotonic() - start
+    stats.sim_s = session.t_s - t_start
+
+
+def run_realtime(link, session, clock, stop: Callable[[], bool], *, truth_every: int = 1) -> LoopStats:
+    """Real-time loop (see module docstring): wall-clock stepping, last command held."""
+    stats = LoopStats()
+    refresh, send = _publisher(link, session, truth_every)
+    start = now = clock.monotonic()
+    t_start = session.t_s
+    next_heartbeat = now
+    next_tick = now
+    last_applied = -1
+    while not stop():
+        now = clock.monotonic()
+        if now >= next_heartbeat:
+            link.send_heartbeat(now)
+            next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
+        if now >= next_tick:
+            if session.paused:
+                send(False)
+                next_tick = now + IDLE_RESEND_S
+            else:
+                if session.advance():
+                    stats.exchanges += 1
+                _drain(link, session)
+                refresh()
+                send(True)
+                speed = session.speed
+                period = 0.0 if math.isinf(speed) else session.exchange_period_s / speed
+                next_tick += period
+                if now - next_tick > REANCHOR_LAG_S:
+                    stats.overruns += 1
+                    next_tick = now + period
+        timeout = min(next_tick, next_heartbeat) - clock.monotonic()
+        replies = link.receive(max(timeout, 0.0), now, session)
+        current = session.time_usec
+        newest = None
+        for r in replies:
+            if last_applied <= r.time_usec <= current:
+                newest, last_applied = r, r.time_usec
+            else:
+                stats.stale += 1
+        if newest is not None:
+            _apply(link, session, newest)
+    _finish(stats, session, start, clock, t_start)
+    return stats

@@ -1,0 +1,79 @@
+"""Rotors: speed limits, first-order lag, and the body wrench of eq. (7).
+
+Commands are clipped to [min, max] rotor speed (``VehicleConfig.motor``) before they reach the
+kernel. Each rotor speed follows a first-order lag ``w' = (c - w) / tau`` towards its clipped
+command c. The command is held over a step (zero-order hold), so the lag is solved exactly:
+``w(t0 + h) = c + (w(t0) - c) exp(-h / tau)`` at every RK4 stage time. That is exact for any
+tau (no stiffness limit when tau < dt) and gives exactly 63.2 % of a step after tau.
+tau = 0 means ideal rotors: the speed equals the clipped command.
+
+The wrench is eq. (7), ``[f, tau_x, tau_y, tau_z] = B [w_1^2 ... w_n^2]``, with B from
+``simulator.airframe.Airframe.effectiveness()`` (the one place the geometry is declared).
+f >= 0 always: real rotors cannot push (see the ideal-wrench actuator in ``plant`` for the
+idealised alternative).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from simulator.jit import njit
+from simulator.physics.layout import P_MOTOR_CMD, S_MOTOR
+
+
+@njit
+def lag_decay(h_s, time_constant_s):
+    """exp(-h/tau): the fraction of the speed error left after h seconds (0 for ideal rotors)."""
+    if time_constant_s <= 0.0:
+        return 0.0
+    return math.exp(-h_s / time_constant_s)
+
+
+@njit
+def lagged_speed(speed0_rad_s, command_rad_s, decay):
+    """Rotor speed after a hold interval whose lag decay factor is ``decay``."""
+    return command_rad_s + (speed0_rad_s - command_rad_s) * decay
+
+
+@njit
+def rotor_wrench(effectiveness, state, params, decay):
+    """Eq. (7) at the rotor speeds reached ``decay`` into the current hold interval.
+
+    Speeds start at ``state[S_MOTOR:]`` and move towards ``params[P_MOTOR_CMD:]``.
+    Returns (f [N], tau_x, tau_y, tau_z [N m], body FRD).
+    """
+    f = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    for i in range(effectiveness.shape[1]):
+        w = lagged_speed(state[S_MOTOR + i], params[P_MOTOR_CMD + i], decay)
+        w2 = w * w
+        f += effectiveness[0, i] * w2
+        tx += effectiveness[1, i] * w2
+        ty += effectiveness[2, i] * w2
+        tz += effectiveness[3, i] * w2
+    return f, tx, ty, tz
+
+
+@njit
+def advance_rotor_speeds(state, params, decay):
+    """Move the stored rotor speeds to the end of the hold interval (in place)."""
+    n = state.shape[0] - S_MOTOR
+    for i in range(n):
+        state[S_MOTOR + i] = lagged_speed(state[S_MOTOR + i], params[P_MOTOR_CMD + i], decay)
+
+
+def clip_speed_commands(speeds_rad_s, n_motors: int, min_rad_s: float, max_rad_s: float) -> np.ndarray:
+    """Validate and clip rotor speed commands [rad/s] (Python side, not a kernel).
+
+    Raises ValueError naming the problem for a wrong length or a non-finite entry.
+    """
+    cmd = np.asarray(speeds_rad_s, dtype=np.float64).reshape(-1)
+    if cmd.shape[0] != n_motors:
+        raise ValueError(f"motor speed command needs {n_motors} entries, got {cmd.shape[0]}")
+    if not np.all(np.isfinite(cmd)):
+        raise ValueError(f"motor speed command must be finite, got {cmd.tolist()}")
+    return np.clip(cmd, min_rad_s, max_rad_s)
+

@@ -1,0 +1,347 @@
+"""Scenarios: initial state, desired trajectory, environment, actuator and timed events of a run.
+
+Files live in ``config/scenarios/<name>.yaml``; :func:`load_scenario` validates one and returns a
+frozen :class:`Scenario`. Format (all lengths in m, angles in rad, frames NED / body FRD)::
+
+    name: example                      # optional, default: the file name without .yaml
+    duration_s: 15
+    initial:
+      position_ned: [2, 0, 0]
+      velocity_ned: [0, 0, 0]          # optional, default 0
+      attitude: identity               # identity | 3x3 rows of R (body -> NED) | [w, x, y, z]
+      omega_frd: [0, 0, 0]             # optional, default 0 [rad/s]
+    trajectory:                        # x_d(t) = center + r [cos wt, sin wt, 0]
+      {type: circle, radius_m: 2.0, omega_rad_s: 5.25, center_ned: [0, 0, 0], yaw_rad: 0}
+      # or {type: hold, position_ned: [0, 0, 0]}; yaw_rad optional (0: b_1d = [1, 0, 0])
+    environment:                       # optional, every key optional
+      drag: {mu1: 0.172, mu2: 0.0025}  # eq. (4) [N s/m], [N s^2/m^2]; omitted or off = no drag
+      tether: {length_m: 2.0, model: constraint}   # constraint | paper; omitted or off = none
+      wind_ned: [0, 0, 0]              # [m/s]
+      ground: false
+    actuator: motors                   # motors | ideal-wrench; optional, default motors
+    events:                            # optional; each sets one or more of these at t_s
+      - {t_s: 5.0, mass_kg: 6.0}
+      - {t_s: 7.0, drag: {mu1: 0.2, mu2: 0.01}, wind_ned: [1, 0, 0], tether: off}
+
+A 3x3 attitude must be orthonormal within 2e-3 (eq. (32) is printed to 4 digits): it is
+re-orthonormalised (nearest rotation) and stored as a unit quaternion, scalar first, w >= 0.
+Every rejection is a :class:`~simulator.vehicle_config.ConfigError` naming the file and key.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+from typing import Literal, Union
+
+import numpy as np
+
+from simulator.vehicle_config import (
+    CONFIG_DIR,
+    ConfigError,
+    ConfigSection,
+    display_name,
+    read_config_file,
+    readonly,
+)
+
+SCENARIO_DIR = CONFIG_DIR / "scenarios"
+PAPER_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3")
+
+TRAJECTORY_TYPES = ("circle", "hold")
+TETHER_MODELS = ("constraint", "paper")
+ACTUATORS = ("motors", "ideal-wrench")
+ORTHONORMAL_TOL = 2e-3  # eq. (32)'s matrix is printed to 4 digits: |R^T R - I| ~ 1.4e-5
+UNIT_QUATERNION_TOL = 2e-3
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """State at t = 0: NED position [m] and velocity [m/s], q body -> NED [w,x,y,z], FRD rates."""
+
+    position_ned_m: np.ndarray
+    velocity_ned_m_s: np.ndarray
+    q_wxyz: np.ndarray
+    omega_frd_rad_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """Desired trajectory.
+
+    ``circle``: x_d(t) = center_ned_m + radius_m [cos(w t), sin(w t), 0], w = omega_rad_s
+    (eq. (29)/(30)); ``position_ned_m`` is None. ``hold``: x_d = position_ned_m (eq. (32));
+    radius_m, omega_rad_s, center_ned_m are None. yaw_rad: heading of b_1d from north
+    (0: b_1d = [1, 0, 0]).
+    """
+
+    type: Literal["circle", "hold"]
+    radius_m: float | None
+    omega_rad_s: float | None
+    center_ned_m: np.ndarray | None
+    position_ned_m: np.ndarray | None
+    yaw_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class TetherSpec:
+    """Tether of length_m [m]; model 'constraint' (physical, slack allowed) or 'paper' (eq. 6)."""
+
+    length_m: float
+    model: Literal["constraint", "paper"]
+
+
+@dataclass(frozen=True)
+class Environment:
+    """drag: (mu1 [N s/m], mu2 [N s^2/m^2]) of eq. (4), or None; tether or None; wind [m/s]."""
+
+    drag: tuple[float, float] | None
+    tether: TetherSpec | None
+    wind_ned_m_s: np.ndarray
+    ground: bool
+
+
+@dataclass(frozen=True)
+class Event:
+    """Changes applied at t_s [s]; None = unchanged. tether 'off' removes the tether;
+    ``drag: off`` in a file gives drag (0, 0)."""
+
+    t_s: float
+    mass_kg: float | None = None
+    drag: tuple[float, float] | None = None
+    wind_ned_m_s: np.ndarray | None = None
+    tether: Union[TetherSpec, None, Literal["off"]] = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One run. events are sorted by t_s (stable); source is the absolute path of the file."""
+
+    name: str
+    duration_s: float
+    initial: InitialState
+    trajectory: TrajectorySpec
+    environment: Environment
+    actuator: Literal["motors", "ideal-wrench"]
+    events: tuple[Event, ...]
+    source: str
+
+
+# ---------------------------------------------------------------------------------------------
+# Attitude conversions (pure; scalar-first quaternions, body -> NED)
+# ---------------------------------------------------------------------------------------------
+
+
+def nearest_rotation(matrix: np.ndarray) -> np.ndarray:
+    """The rotation matrix closest (Frobenius) to ``matrix``, via SVD; det(matrix) must be > 0."""
+    u, _, vt = np.linalg.svd(np.asarray(matrix, dtype=float))
+    return u @ vt
+
+
+def rotation_to_quat(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternion [w, x, y, z] (w >= 0) of a rotation matrix (Shepperd's method)."""
+    r = np.asarray(rotation, dtype=float)
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    # Pivot on the largest of w, x, y, z so the square root never takes a small argument.
+    pivot = int(np.argmax([trace, r[0, 0], r[1, 1], r[2, 2]]))
+    if pivot == 0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s]
+    elif pivot == 1:
+        s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
+        q = [(r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s]
+    elif pivot == 2:
+        s = 2.0 * math.sqrt(1.0 - r[0, 0] + r[1, 1] - r[2, 2])
+        q = [(r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 - r[0, 0] - r[1, 1] + r[2, 2])
+        q = [(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s]
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0.0 else q
+
+
+def _attitude(sec: ConfigSection, key: str) -> np.ndarray:
+    """'identity', 3x3 rows of R (body -> NED) or [w, x, y, z] -> unit quaternion, w >= 0."""
+    value = sec.raw(key, "identity")
+    if value == "identity":
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    if isinstance(value, list) and len(value) == 4:
+        q = sec.numbers(key, 4)
+        norm = float(np.linalg.norm(q))
+        if abs(norm - 1.0) > UNIT_QUATERNION_TOL:
+            sec.fail(key, f"quaternion [w, x, y, z] must have unit norm (within "
+                          f"{UNIT_QUATERNION_TOL:g}), got norm {norm:.6g}")
+        q = q / norm
+        return -q if q[0] < 0.0 else q
+    if isinstance(value, list) and len(value) == 3:
+        r = sec.matrix(key, (3, 3))
+        err = float(np.max(np.abs(r.T @ r - np.eye(3))))
+        if err > ORTHONORMAL_TOL:
+            sec.fail(key, f"rotation matrix must be orthonormal within {ORTHONORMAL_TOL:g} "
+                          f"(max |R^T R - I| = {err:.3g})")
+        if np.linalg.det(r) <= 0.0:
+            sec.fail(key, "rotation matrix must have determinant +1 (got a reflection)")
+        return rotation_to_quat(nearest_rotation(r))
+    sec.fail(key, f"must be 'identity', 3 rows of 3 numbers (R body -> NED) or a quaternion "
+                  f"[w, x, y, z], got {value!r}")
+
+
+# ---------------------------------------------------------------------------------------------
+# Sections
+# ---------------------------------------------------------------------------------------------
+
+
+def _initial(sec: ConfigSection) -> InitialState:
+    sec.check_keys(required=("position_ned",), optional=("velocity_ned", "attitude", "omega_frd"))
+    zero = np.zeros(3)
+    return InitialState(
+        position_ned_m=readonly(sec.numbers("position_ned", 3)),
+        velocity_ned_m_s=readonly(sec.numbers("velocity_ned", 3, default=zero)),
+        q_wxyz=readonly(_attitude(sec, "attitude")),
+        omega_frd_rad_s=readonly(sec.numbers("omega_frd", 3, default=zero)),
+    )
+
+
+def _trajectory(sec: ConfigSection) -> TrajectorySpec:
+    kind = sec.string("type", TRAJECTORY_TYPES)
+    if kind == "circle":
+        sec.check_keys(
+            required=("type", "radius_m", "omega_rad_s"), optional=("center_ned", "yaw_rad")
+        )
+        omega = sec.number("omega_rad_s")
+        if omega == 0.0:
+            sec.fail("omega_rad_s", "must be non-zero (use type: hold for a fixed point)")
+        return TrajectorySpec(
+            type="circle",
+            radius_m=sec.number("radius_m", gt=0.0),
+            omega_rad_s=omega,
+            center_ned_m=readonly(sec.numbers("center_ned", 3, default=np.zeros(3))),
+            position_ned_m=None,
+            yaw_rad=sec.number("yaw_rad", 0.0),
+        )
+    sec.check_keys(required=("type", "position_ned"), optional=("yaw_rad",))
+    return TrajectorySpec(
+        type="hold",
+        radius_m=None,
+        omega_rad_s=None,
+        center_ned_m=None,
+        position_ned_m=readonly(sec.numbers("position_ned", 3)),
+        yaw_rad=sec.number("yaw_rad", 0.0),
+    )
+
+
+def _is_off(value) -> bool:
+    # YAML 1.1 reads a bare `off` as false; 0 must not count as off.
+    return value is False or value == "off"
+
+
+def _drag(sec: ConfigSection, key: str) -> tuple[float, float] | Literal["off"]:
+    """{mu1, mu2} of eq. (4) [N s/m], [N s^2/m^2], or 'off'."""
+    if _is_off(sec.raw(key)):
+        return "off"
+    if not isinstance(sec.raw(key), dict):
+        sec.fail(key, f"must be off or a mapping {{mu1, mu2}}, got {sec.raw(key)!r}")
+    drag = sec.section(key)
+    drag.check_keys(required=("mu1", "mu2"))
+    return (drag.number("mu1", ge=0.0), drag.number("mu2", ge=0.0))
+
+
+def _tether(sec: ConfigSection, key: str) -> TetherSpec | Literal["off"]:
+    """{length_m, model} (model default 'constraint'), or 'off'."""
+    if _is_off(sec.raw(key)):
+        return "off"
+    if not isinstance(sec.raw(key), dict):
+        sec.fail(key, f"must be off or a mapping {{length_m, model}}, got {sec.raw(key)!r}")
+    tether = sec.section(key)
+    tether.check_keys(required=("length_m",), optional=("model",))
+    return TetherSpec(
+        length_m=tether.number("length_m", gt=0.0),
+        model=tether.string("model", TETHER_MODELS, default="constraint"),
+    )
+
+
+def _environment(sec: ConfigSection | None) -> Environment:
+    """Omitted keys (or `off`) mean: no drag, no tether, no wind, no ground."""
+    if sec is None:
+        return Environment(drag=None, tether=None, wind_ned_m_s=readonly(np.zeros(3)), ground=False)
+    sec.check_keys(required=(), optional=("drag", "tether", "wind_ned", "ground"))
+    drag = _drag(sec, "drag") if sec.has("drag") else "off"
+    tether = _tether(sec, "tether") if sec.has("tether") else "off"
+    return Environment(
+        drag=None if drag == "off" else drag,
+        tether=None if tether == "off" else tether,
+        wind_ned_m_s=readonly(sec.numbers("wind_ned", 3, default=np.zeros(3))),
+        ground=sec.boolean("ground", default=False),
+    )
+
+
+def _event(sec: ConfigSection, duration_s: float) -> Event:
+    changes = ("mass_kg", "drag", "wind_ned", "tether")
+    sec.check_keys(required=("t_s",), optional=changes)
+    if not any(sec.has(k) for k in changes):
+        sec.fail(None, f"an event must change at least one of {', '.join(changes)}")
+    t_s = sec.number("t_s")
+    if not 0.0 <= t_s <= duration_s:
+        sec.fail("t_s", f"must be within [0, duration_s] = [0, {duration_s:g}], got {t_s:g}")
+    wind = sec.numbers("wind_ned", 3) if sec.has("wind_ned") else None
+    drag = _drag(sec, "drag") if sec.has("drag") else None
+    return Event(
+        t_s=t_s,
+        mass_kg=sec.number("mass_kg", gt=0.0) if sec.has("mass_kg") else None,
+        drag=(0.0, 0.0) if drag == "off" else drag,
+        wind_ned_m_s=None if wind is None else readonly(wind),
+        tether=_tether(sec, "tether") if sec.has("tether") else None,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Public API
+# ---------------------------------------------------------------------------------------------
+
+
+def list_scenarios() -> list[str]:
+    """Names (file names without .yaml) of the scenarios in config/scenarios, sorted."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def scenario_path(name_or_path: str | Path) -> Path:
+    """A path (has a separator or ends in .yaml/.yml) as is; a bare name in config/scenarios."""
+    text = str(name_or_path)
+    is_path = "/" in text or "\\" in text or text.endswith((".yaml", ".yml"))
+    if isinstance(name_or_path, Path) or is_path:
+        return Path(name_or_path)
+    path = SCENARIO_DIR / f"{text}.yaml"
+    if not path.is_file():
+        raise ConfigError(
+            f"{display_name(path)}: no scenario named {text!r} "
+            f"(known: {', '.join(list_scenarios()) or 'none'})"
+        )
+    return path
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario by name (``'paper-2a'``) or by path.
+
+    Raises:
+        ConfigError: unknown name, unreadable file, bad YAML, unknown/missing keys, wrong types,
+            non-finite numbers or out-of-range values; the message names the file and the key.
+    """
+    path = scenario_path(name_or_path)
+    top = read_config_file(path)
+    top.check_keys(
+        required=("duration_s", "initial", "trajectory"),
+        optional=("name", "environment", "actuator", "events"),
+    )
+    duration_s = top.number("duration_s", gt=0.0)
+    events = [_event(e, duration_s) for e in top.sections("events", default=[])]
+    return Scenario(
+        name=top.string("name", default=path.stem),
+        duration_s=duration_s,
+        initial=_initial(top.section("initial")),
+        trajectory=_trajectory(top.section("trajectory")),
+        environment=_environment(top.section("environment") if top.has("environment") else None),
+        actuator=top.string("actuator", ACTUATORS, default="motors"),
+        events=tuple(sorted(events, key=lambda e: e.t_s)),
+        source=str(path.resolve()),
+    )

@@ -1,0 +1,342 @@
+"""One simulation run, without I/O: the Plant, the SIM_* parameters, timed changes, pause state.
+
+Pure: no sockets, no clocks. Time is an integer count of physics steps, so a change scheduled at
+t_s lands on the first physics step boundary with ``t >= t_s`` (exactly t_s when it lies on the
+grid, e.g. the paper's mass change at 5 s with a 1 kHz plant), whatever the exchange rate.
+
+:meth:`Session.advance` runs one exchange (``steps_per_exchange`` physics steps), applying due
+changes between steps; :meth:`Session.measure` returns what the simulator publishes for the
+current state: truth, IMU, magnetometer, barometer and geodetic position.
+
+Sensor models (simple on purpose; ``imu_noise`` adds zero-mean Gaussian noise, fixed seed):
+- accelerometer: the Plant's specific force, body FRD [m/s^2], sigma 0.05 m/s^2;
+- gyroscope: the true body rate, FRD [rad/s], sigma 0.005 rad/s;
+- magnetometer: a constant field ``MAG_NED_GAUSS`` rotated into FRD [gauss], sigma 0.002 gauss;
+- barometer: ISA troposphere at altitude ``home_alt_m - z_ned`` [hPa], sigma 0.01 hPa;
+  temperature [degC] from the same model, no noise.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import heapq
+import itertools
+import math
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from simulator.sim_params import (
+    SIM_PARAM_NAMES,
+    ParamError,
+    apply_to_plant,
+    event_changes,
+    initial_values,
+    make_store,
+    speed_factor,
+)
+
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # lat [deg], lon [deg], alt AMSL [m] (PX4's SITL home)
+EARTH_RADIUS_M = 6378137.0
+MAG_NED_GAUSS = (0.21, 0.0, 0.42)  # roughly central Europe; a compass only needs a fixed field
+NOISE_SIGMA = {"accel_m_s2": 0.05, "gyro_rad_s": 0.005, "mag_gauss": 0.002, "baro_hpa": 0.01}
+ACTUATOR_KINDS = ("motors", "ideal-wrench")
+# Truth published for plots (NAMED_VALUE_FLOAT names, <= 10 characters).
+TRUTH_NAMES = ("TRUE_MASS", "TETHER_N", "TETHER_ON", "TETH_TAUT", "ON_GROUND", "THRUST_N")
+
+
+@dataclass(slots=True)
+class Measurement:
+    """What one exchange publishes. Plain floats; units and frames in the names.
+
+    vel_frd_m_s is the body-frame velocity (R^T v), as ODOMETRY carries it. lat/lon [deg] and
+    alt_m (AMSL) come from the home origin and a spherical Earth (fine over a few km).
+    """
+
+    time_usec: int
+    position_ned_m: list
+    velocity_ned_m_s: list
+    q_wxyz: list
+    omega_frd_rad_s: list
+    vel_frd_m_s: tuple
+    accel_frd_m_s2: tuple
+    gyro_frd_rad_s: tuple
+    mag_frd_gauss: tuple
+    abs_pressure_hpa: float
+    pressure_alt_m: float
+    temperature_c: float
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    airspeed_m_s: float
+
+
+def _ned_to_frd(qw, qx, qy, qz, ux, uy, uz):
+    """R^T u for the unit quaternion q (body -> NED): u from NED into body FRD."""
+    # t = 2 (q_v x u); R^T u = u - qw t + q_v x t  (conjugate rotation)
+    tx = 2.0 * (qy * uz - qz * uy)
+    ty = 2.0 * (qz * ux - qx * uz)
+    tz = 2.0 * (qx * uy - qy * ux)
+    return (ux - qw * tx + (qy * tz - qz * ty),
+            uy - qw * ty + (qz * tx - qx * tz),
+            uz - qw * tz + (qx * ty - qy * tx))
+
+
+def isa_pressure_hpa(alt_m: float) -> float:
+    """ISA troposphere static pressure [hPa] at altitude alt_m [m] AMSL."""
+    return 1013.25 * max(1.0 - 2.25577e-5 * alt_m, 1e-6) ** 5.25588
+
+
+class Session:
+    """Plant + SIM_* parameters + scheduled changes + pause, advanced one exchange at a time.
+
+    Args:
+        plant: a ``simulator.physics.plant.Plant`` (reset and configured by the caller).
+        params: ``ParamStore`` over ``SIM_PARAMS`` (see :func:`simulator.sim_params.make_store`).
+        steps_per_exchange: physics steps per exchange (physics rate / exchange rate, integer).
+        physics_rate_hz: 1 / plant.dt_s.
+        actuator: 'motors' or 'ideal-wrench': which HIL_ACTUATOR_CONTROLS layout is accepted.
+        n_motors, max_speed_rad_s: motors layout scaling (controls[i] * max speed).
+        changes: initial schedule of (t_s, SIM_* name, value), e.g. the scenario's events.
+        home: (lat deg, lon deg, alt m AMSL) of the NED origin.
+    """
+
+    def __init__(self, plant, params, *, steps_per_exchange: int, physics_rate_hz: float,
+                 actuator: str = "motors", n_motors: int = 4, max_speed_rad_s: float = 1.0,
+                 changes: Iterable[tuple[float, str, float]] = (), home=DEFAULT_HOME,
+                 imu_noise: bool = False, seed: int = 0):
+        if actuator not in ACTUATOR_KINDS:
+            raise ValueError(f"actuator must be one of {ACTUATOR_KINDS}, got {actuator!r}")
+        if steps_per_exchange < 1:
+            raise ValueError("steps_per_exchange must be >= 1")
+        self.plant = plant
+        self.params = params
+        self.steps_per_exchange = int(steps_per_exchange)
+        self.physics_rate_hz = float(physics_rate_hz)
+        self.actuator = actuator
+        self.n_motors = int(n_motors)
+        self.max_speed_rad_s = float(max_speed_rad_s)
+        self.home = tuple(float(h) for h in home)
+        self._cos_lat0 = math.cos(math.radians(self.home[0]))
+        self._rng = np.random.default_rng(seed) if imu_noise else None
+        self.step_index = 0
+        self.paused = False
+        self.speed = speed_factor(params)
+        self._schedule: list = []  # heap of (step, seq, name, value)
+        self._seq = itertools.count()
+        self._layout_warned = False
+        self.messages: list[str] = []  # for the operator (STATUSTEXT); the loop drains it
+        apply_to_plant(plant, params)
+        for t_s, name, value in changes:
+            self.schedule(name, value, t_s)
+        self._apply_due()
+        self.zero_actuators()
+
+    # --- time ----------------------------------------------------------------------------
+    @property
+    def t_s(self) -> float:
+        return self.step_index / self.physics_rate_hz
+
+    @property
+    def time_usec(self) -> int:
+        return int(round(self.step_index * 1e6 / self.physics_rate_hz))
+
+    @property
+    def exchange_period_s(self) -> float:
+        return self.steps_per_exchange / self.physics_rate_hz
+
+    def set_paused(self, paused: bool) -> None:
+        self.paused = bool(paused)
+
+    def advance(self) -> bool:
+        """Run one exchange of physics unless paused; due changes land between steps."""
+        if self.paused:
+            return False
+        target = self.step_index + self.steps_per_exchange
+        while self.step_index < target:
+            next_change = self._schedule[0][0] if self._schedule else target
+            n = min(target, next_change) - self.step_index
+            if n > 0:
+                try:
+                    self.plant.step(n)
+                except FloatingPointError as exc:
+                    # Dead physics cannot go on; freeze time and say why, keep the process up.
+                    self.paused = True
+                    self.messages.append(f"physics diverged, simulation paused: {exc}"[:200])
+                    return False
+                self.step_index += n
+            self._apply_due()
+        return True
+
+    # --- parameters ----------------------------------------------------------------------
+    def set_param(self, name: str, value) -> float:
+        """Validate, store and apply one SIM_* value now; ParamError (unchanged) if rejected."""
+        old = self.params[name]
+        v = self.params.set(name, value)
+        try:
+            self._on_changed(name)
+        except ValueError as exc:  # the Plant refused it (e.g. a constraint tether shorter than |x|)
+            self.params.set(name, old)
+            raise ParamError(f"{name} = {v:g} refused by the physics: {exc}") from None
+        return v
+
+    def schedule(self, name: str, value, t_s: float) -> int:
+        """Apply ``name = value`` at the first physics step boundary with t >= t_s.
+
+        Validated now (ParamError names what is wrong, nothing is scheduled). NaN t_s = now.
+        Returns the physics step index at which it applies.
+        """
+        self.params.spec(name).validate(value)
+        t_s = float(t_s)
+        if math.isnan(t_s):
+            self.set_param(name, value)
+            return self.step_index
+        if not math.isfinite(t_s) or t_s < 0.0:
+            raise ParamError(f"{name}: time {t_s} s is not a finite time >= 0")
+        # Tolerance: 5.0 s * 1 kHz must give step 5000 even if the product is 4999.999999.
+        step = math.ceil(t_s * self.physics_rate_hz - 1e-6)
+        if step < self.step_index:
+            raise ParamError(f"{name}: time {t_s:g} s is in the past (now {self.t_s:g} s)")
+        heapq.heappush(self._schedule, (step, next(self._seq), name, value))
+        if step == self.step_index:
+            self._apply_due()
+        return step
+
+    def _apply_due(self) -> None:
+        while self._schedule and self._schedule[0][0] <= self.step_index:
+            _, _, name, value = heapq.heappop(self._schedule)
+            try:
+                self.set_param(name, value)
+            except ParamError as exc:  # valid when scheduled, refused by the physics now
+                self.messages.append(f"scheduled change at t = {self.t_s:g} s failed: {exc}")
+
+    def _on_changed(self, name: str) -> None:
+        if name == "SIM_SPEED":
+            self.speed = speed_factor(self.params)
+        else:
+            apply_to_plant(self.plant, self.params, (name,))
+
+    @property
+    def pending_changes(self) -> int:
+        return len(self._schedule)
+
+    # --- actuators -----------------------------------------------------------------------
+    def zero_actuators(self) -> None:
+        """Motors stopped / zero wrench."""
+        if self.actuator == "motors":
+            self.plant.command_motors([0.0] * self.n_motors)
+        else:
+            self.plant.command_wrench(0.0, [0.0, 0.0, 0.0])
+
+    def apply_actuators(self, controls: Sequence[float], ideal_wrench_layout: bool) -> str | None:
+        """Apply one HIL_ACTUATOR_CONTROLS ``controls`` array (the HIL link's layouts).
+
+        motors layout: speed_i = controls[i] * max_speed (the Plant clips to its limits);
+        ideal-wrench layout: controls[0] = thrust [N] along -z body, controls[1:4] = torque FRD [N m].
+        A layout that does not match the configured actuator, or a non-finite value, applies zero
+        thrust; the first such command of an episode returns a message saying why (else None).
+        """
+        wrench = self.actuator == "ideal-wrench"
+        problem = None
+        if ideal_wrench_layout != wrench:
+            problem = (f"actuator layout {'ideal-wrench' if ideal_wrench_layout else 'motors'} "
+                       f"does not match the simulated actuator {self.actuator}: zero thrust")
+        else:
+            n = 4 if wrench else self.n_motors
+            used = controls[:n]
+            if len(used) < n or not all(math.isfinite(c) for c in used):
+                problem = "non-finite or missing actuator controls: zero thrust"
+        if problem is not None:
+            self.zero_actuators()
+            if self._layout_warned:
+                return None
+            self._layout_warned = True
+            return problem
+        self._layout_warned = False
+        if wrench:
+            self.plant.command_wrench(float(controls[0]), [float(controls[1]), float(controls[2]), float(controls[3])])
+        else:
+            m = self.max_speed_rad_s
+            self.plant.command_motors([float(c) * m for c in used])
+        return None
+
+    # --- publishing ----------------------------------------------------------------------
+    def measure(self) -> Measurement:
+        st = self.plant.state
+        p = st.position_ned_m.tolist()
+        v = st.velocity_ned_m_s.tolist()
+        q = st.q_wxyz.tolist()
+        w = st.omega_frd_rad_s.tolist()
+        f = st.specific_force_frd_m_s2.tolist()
+        qw, qx, qy, qz = q
+        vel_frd = _ned_to_frd(qw, qx, qy, qz, v[0], v[1], v[2])
+        mag = _ned_to_frd(qw, qx, qy, qz, *MAG_NED_GAUSS)
+        alt = self.home[2] - p[2]
+        pressure = isa_pressure_hpa(alt)
+        accel, gyro = tuple(f), tuple(w)
+        if self._rng is not None:
+            n = self._rng.standard_normal(10).tolist()
+            sa, sg, sm = NOISE_SIGMA["accel_m_s2"], NOISE_SIGMA["gyro_rad_s"], NOISE_SIGMA["mag_gauss"]
+            accel = (f[0] + sa * n[0], f[1] + sa * n[1], f[2] + sa * n[2])
+            gyro = (w[0] + sg * n[3], w[1] + sg * n[4], w[2] + sg * n[5])
+            mag = (mag[0] + sm * n[6], mag[1] + sm * n[7], mag[2] + sm * n[8])
+            pressure += NOISE_SIGMA["baro_hpa"] * n[9]
+        wn = self.params["SIM_WIND_N"], self.params["SIM_WIND_E"], self.params["SIM_WIND_D"]
+        airspeed = math.sqrt((v[0] - wn[0]) ** 2 + (v[1] - wn[1]) ** 2 + (v[2] - wn[2]) ** 2)
+        return Measurement(
+            time_usec=self.time_usec,
+            position_ned_m=p, velocity_ned_m_s=v, q_wxyz=q, omega_frd_rad_s=w,
+            vel_frd_m_s=vel_frd, accel_frd_m_s2=accel, gyro_frd_rad_s=gyro, mag_frd_gauss=mag,
+            abs_pressure_hpa=pressure, pressure_alt_m=alt, temperature_c=15.0 - 0.0065 * alt,
+            lat_deg=self.home[0] + math.degrees(p[0] / EARTH_RADIUS_M),
+            lon_deg=self.home[1] + math.degrees(p[1] / (EARTH_RADIUS_M * self._cos_lat0)),
+            alt_m=alt, airspeed_m_s=airspeed,
+        )
+
+    def truth(self) -> tuple[tuple[str, float], ...]:
+        """(name, value) pairs of TRUTH_NAMES for plots: true mass [kg], tether tension [N],
+        tether attached (0/1), tether taut (0/1), resting on the ground (0/1), total thrust [N]."""
+        st = self.plant.state
+        return (
+            ("TRUE_MASS", float(st.mass_kg)),
+            ("TETHER_N", float(st.tether_tension_n)),
+            ("TETHER_ON", 0.0 if int(self.params["SIM_TETHER"]) == 0 else 1.0),
+            ("TETH_TAUT", 1.0 if st.tether_taut else 0.0),
+            ("ON_GROUND", 1.0 if st.on_ground else 0.0),
+            ("THRUST_N", float(st.thrust_n)),
+        )
+
+
+def create_session(vehicle, scenario=None, *, rate_hz: float = 250.0, physics_rate_hz: float = 1000.0,
+                   speed: float = 0.0, home=DEFAULT_HOME, imu_noise: bool = False, seed: int = 0) -> Session:
+    """Build the Plant and the Session for a vehicle and an optional scenario.
+
+    Without a scenario: landed at the NED origin, ground on, motors stopped, no drag/tether/wind.
+    Raises ValueError when physics_rate_hz / rate_hz is not a positive integer.
+    """
+    from simulator.physics.plant import Plant
+
+    ratio = physics_rate_hz / rate_hz
+    steps = int(round(ratio))
+    if rate_hz <= 0 or physics_rate_hz <= 0 or steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
+        raise ValueError(f"physics rate {physics_rate_hz:g} Hz must be an integer multiple of "
+                         f"the exchange rate {rate_hz:g} Hz")
+    plant = Plant(vehicle, rate_hz=physics_rate_hz)
+    actuator = "motors"
+    if scenario is None:
+        plant.reset(position_ned_m=(0.0, 0.0, 0.0))
+        changes = []
+    else:
+        init = scenario.initial
+        plant.reset(position_ned_m=init.position_ned_m, velocity_ned_m_s=init.velocity_ned_m_s,
+                    q_wxyz=init.q_wxyz, omega_frd_rad_s=init.omega_frd_rad_s)
+        actuator = scenario.actuator
+        changes = [(ev.t_s, name, value) for ev in scenario.events for name, value in event_changes(ev)]
+    plant.set_actuator(actuator)
+    store = make_store(initial_values(vehicle, scenario, speed))
+    return Session(plant, store, steps_per_exchange=steps, physics_rate_hz=physics_rate_hz,
+                   actuator=actuator, n_motors=vehicle.airframe.n_motors,
+                   max_speed_rad_s=vehicle.motor.max_speed_rad_s, changes=changes, home=home,
+                   imu_noise=imu_noise, seed=seed)
+
+
+__all__ = ["Session", "Measurement", "create_session", "TRUTH_NAMES", "DEFAULT_HOME", "SIM_PARAM_NAMES"]

@@ -1,0 +1,132 @@
+"""The simulator's own parameters (``SIM_*``): the table, initial values, and how each maps onto the Plant.
+
+Pure: no sockets, no clocks. ``simulator.mavlink_link`` serves the table over the MAVLink parameter
+protocol (component 25, every value as ``MAV_PARAM_TYPE_REAL32``); ``simulator.session`` validates
+and applies changes, including the scenario's timed events, which are expressed as the same
+parameter changes so that reading a parameter always tells what the physics uses.
+
+The table order below is the MAVLink ``param_index`` order and the index that
+``MAV_CMD_USER_1`` (schedule a change at simulated time T) takes as param1:
+
+=====  ================  ========  =========================================================
+index  name              unit      Plant call
+=====  ================  ========  =========================================================
+0      SIM_MASS          kg        ``set_mass(m)`` (inertia unchanged)
+1      SIM_DRAG_MU1      N s/m     ``set_drag(mu1, mu2)`` (eq. (4))
+2      SIM_DRAG_MU2      N s2/m2   ``set_drag(mu1, mu2)``
+3      SIM_TETHER        -         ``set_tether(model, length)``: 0 off, 1 constraint, 2 paper (eq. 6)
+4      SIM_TETHER_LEN    m         ``set_tether(model, length)``
+5-7    SIM_WIND_N/E/D    m/s       ``set_wind([n, e, d])`` (NED)
+8      SIM_SPEED         x         none: the loop's real-time factor cap, 0 = as fast as possible
+9      SIM_GROUND        -         ``set_ground(bool, 0.0)`` (ground plane at z_ned = 0)
+=====  ================  ========  =========================================================
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+import math
+from typing import Iterable
+
+from autopilot.params import ParamError, ParamSpec, ParamStore
+
+TETHER_MODELS = {0: "off", 1: "constraint", 2: "paper"}
+TETHER_CODES = {model: code for code, model in TETHER_MODELS.items()}
+
+SIM_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("SIM_MASS", 4.0, 0.01, 1000.0, "kg", "True vehicle mass in the physics (the autopilot is not told)."),
+    ParamSpec("SIM_DRAG_MU1", 0.0, 0.0, 1000.0, "N s/m", "Linear drag coefficient mu1 of eq. (4)."),
+    ParamSpec("SIM_DRAG_MU2", 0.0, 0.0, 1000.0, "N s^2/m^2", "Quadratic drag coefficient mu2 of eq. (4)."),
+    ParamSpec("SIM_TETHER", 0, 0, 2, "", "Tether model.", type="int", values=dict(TETHER_MODELS)),
+    ParamSpec("SIM_TETHER_LEN", 2.0, 0.01, 10000.0, "m", "Tether length l_t."),
+    ParamSpec("SIM_WIND_N", 0.0, -100.0, 100.0, "m/s", "Wind velocity, north component."),
+    ParamSpec("SIM_WIND_E", 0.0, -100.0, 100.0, "m/s", "Wind velocity, east component."),
+    ParamSpec("SIM_WIND_D", 0.0, -100.0, 100.0, "m/s", "Wind velocity, down component."),
+    ParamSpec("SIM_SPEED", 0.0, 0.0, 10000.0, "", "Cap on simulated/real time; 0 = as fast as possible."),
+    ParamSpec("SIM_GROUND", 1, 0, 1, "", "Ground plane at z_ned = 0.", type="int", values={0: "off", 1: "on"}),
+)
+SIM_PARAM_NAMES: tuple[str, ...] = tuple(s.name for s in SIM_PARAMS)
+
+
+def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, float]:
+    """SIM_* values for a run: the vehicle's mass and tether length, the scenario's environment.
+
+    Without a scenario: no drag, no tether, no wind, ground on. ``speed`` 0 = as fast as possible.
+    """
+    values = {
+        "SIM_MASS": vehicle.mass_kg,
+        "SIM_DRAG_MU1": 0.0,
+        "SIM_DRAG_MU2": 0.0,
+        "SIM_TETHER": 0,
+        "SIM_TETHER_LEN": vehicle.tether_length_m,
+        "SIM_WIND_N": 0.0,
+        "SIM_WIND_E": 0.0,
+        "SIM_WIND_D": 0.0,
+        "SIM_SPEED": speed,
+        "SIM_GROUND": 1,
+    }
+    if scenario is not None:
+        env = scenario.environment
+        if env.drag is not None:
+            values["SIM_DRAG_MU1"], values["SIM_DRAG_MU2"] = env.drag
+        if env.tether is not None:
+            values["SIM_TETHER"] = TETHER_CODES[env.tether.model]
+            values["SIM_TETHER_LEN"] = env.tether.length_m
+        values["SIM_WIND_N"], values["SIM_WIND_E"], values["SIM_WIND_D"] = (float(w) for w in env.wind_ned_m_s)
+        values["SIM_GROUND"] = 1 if env.ground else 0
+    return values
+
+
+def make_store(values: dict[str, float]) -> ParamStore:
+    """A ParamStore over SIM_PARAMS whose defaults are ``values``; ParamError names a bad one."""
+    specs = []
+    for spec in SIM_PARAMS:
+        v = spec.validate(values.get(spec.name, spec.default))
+        # The run's starting value is the default a ground station shows and resets to; the
+        # static default in SIM_PARAMS only has to lie within [min, max].
+        specs.append(replace(spec, default=v))
+    return ParamStore(specs)
+
+
+def event_changes(event) -> list[tuple[str, float]]:
+    """A scenario Event as (SIM_* name, value) pairs, in table order."""
+    changes: list[tuple[str, float]] = []
+    if event.mass_kg is not None:
+        changes.append(("SIM_MASS", event.mass_kg))
+    if event.drag is not None:
+        changes += [("SIM_DRAG_MU1", event.drag[0]), ("SIM_DRAG_MU2", event.drag[1])]
+    if event.tether is not None:
+        if event.tether == "off":
+            changes.append(("SIM_TETHER", 0))
+        else:
+            changes += [("SIM_TETHER", TETHER_CODES[event.tether.model]),
+                        ("SIM_TETHER_LEN", event.tether.length_m)]
+    if event.wind_ned_m_s is not None:
+        changes += [(f"SIM_WIND_{c}", float(w)) for c, w in zip("NED", event.wind_ned_m_s)]
+    return changes
+
+
+def apply_to_plant(plant, store: ParamStore, names: Iterable[str] = SIM_PARAM_NAMES) -> None:
+    """Push the current values of ``names`` into the Plant (the Plant applies them at its next step)."""
+    names = set(names)
+    if "SIM_MASS" in names:
+        plant.set_mass(float(store["SIM_MASS"]))
+    if names & {"SIM_DRAG_MU1", "SIM_DRAG_MU2"}:
+        plant.set_drag(float(store["SIM_DRAG_MU1"]), float(store["SIM_DRAG_MU2"]))
+    if names & {"SIM_TETHER", "SIM_TETHER_LEN"}:
+        plant.set_tether(TETHER_MODELS[int(store["SIM_TETHER"])], float(store["SIM_TETHER_LEN"]))
+    if names & {"SIM_WIND_N", "SIM_WIND_E", "SIM_WIND_D"}:
+        plant.set_wind([float(store["SIM_WIND_N"]), float(store["SIM_WIND_E"]), float(store["SIM_WIND_D"])])
+    if "SIM_GROUND" in names:
+        plant.set_ground(bool(store["SIM_GROUND"]), 0.0)
+
+
+def speed_factor(store: ParamStore) -> float:
+    """SIM_SPEED as a real-time factor cap; math.inf for 0 (as fast as possible)."""
+    s = float(store["SIM_SPEED"])
+    return math.inf if s <= 0.0 else s
+
+
+__all__ = [
+    "ParamError", "SIM_PARAMS", "SIM_PARAM_NAMES", "TETHER_MODELS", "TETHER_CODES",
+    "initial_values", "make_store", "event_changes", "apply_to_plant", "speed_factor",
+]

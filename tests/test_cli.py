@@ -1,0 +1,60 @@
+"""sitl-gcs: bad input gives one clear line and a non-zero status; a short in-process run works."""
+import io
+import json
+
+import pytest
+
+from gcs_tools.cli import main
+
+
+def run(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize("argv, message", [
+    ((), "COMMAND is required"),
+    (("frobnicate",), "invalid choice"),
+    (("scenario", "paper-1"), "not implemented yet: needs the MAVLink runner"),
+    (("scenario", "--in-process"), "give NAME|FILE or --all"),
+    (("scenario", "paper-1", "--all", "--in-process"), "not both"),
+    (("scenario", "--all", "--in-process"), "needs --report"),
+    (("scenario", "no-such-scenario", "--in-process"), "no scenario named 'no-such-scenario'"),
+    (("scenario", "paper-1", "--in-process", "--controller", "nope"), "invalid choice: 'nope'"),
+    (("scenario", "paper-1", "--in-process", "--rate", "abc"), "'abc' is not a number"),
+    (("scenario", "paper-1", "--in-process", "--rate", "300"), "integer multiple"),
+    (("scenario", "paper-1", "--in-process", "--param", "PAP_KP"), "expected NAME=VALUE"),
+    (("scenario", "paper-1", "--in-process", "--param", "PAP_KP=x"), "'x' is not a number"),
+    (("scenario", "paper-1", "--in-process", "--param", "NOPE=1"), "NOPE"),
+    (("circle",), "not implemented yet"),
+    (("telemetry",), "not implemented yet"),
+])
+def test_bad_input_exits_non_zero_with_a_message(argv, message):
+    code, out, err = run(*argv)
+    assert code != 0
+    assert message in err
+    assert "Traceback" not in err and err.count("error:") >= 1
+
+
+def test_scenario_file_that_is_not_yaml(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("duration_s: [\n")
+    code, _, err = run("scenario", str(bad), "--in-process")
+    assert code == 2 and "bad.yaml" in err and "Traceback" not in err
+
+
+def test_short_in_process_run_writes_a_report(tmp_path):
+    code, out, err = run("scenario", "paper-1", "--in-process", "--controller", "pid", "--duration", "0.5",
+                         "--param", "CTRL_MASS=4.0", "--report", str(tmp_path),
+                         "--no-plots")
+    assert code == 0, err
+    assert "sim/wall" in err and "paper-1 / pid" in err
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    assert doc["controller"] == "pid" and doc["metadata"]["params"] == {"CTRL_MASS": 4.0}
+    assert doc["metrics"]["run_duration_s"] == pytest.approx(0.5)
+
+
+def test_help_exits_zero(capsys):
+    assert main(["--help"]) == 0
+    assert "scenario" in capsys.readouterr().out
