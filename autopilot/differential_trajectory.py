@@ -57,6 +57,7 @@ class DiffTrajOutput:
         x_ref_ned_m: x_d(t_1) [m], shape (3,).
         at_end: True when t_1 == b (the velocity feed-forward is dropped).
         distance_m: |x_d(t_1) - x| [m].
+        yaw_rad: psi_d(t_1) [rad], the trajectory's yaw at the reference point (eq. 11).
     """
 
     v1_ned_m_s: np.ndarray
@@ -64,6 +65,7 @@ class DiffTrajOutput:
     x_ref_ned_m: np.ndarray
     at_end: bool
     distance_m: float
+    yaw_rad: float = 0.0
 
 
 @njit
@@ -315,4 +317,5 @@ class DifferentialTrajectory:
             x_ref_ned_m=self._ref[0:3].copy(),
             at_end=bool(at_end),
             distance_m=float(dist),
+            yaw_rad=float(self._ref[12]),
         )

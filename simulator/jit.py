@@ -10,13 +10,32 @@ Shared by ``simulator`` and ``autopilot``: it is configuration of the build, not
 """
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
 
 JIT_DISABLED = os.environ.get("DIFFTRAJ_NO_JIT", "") not in ("", "0")
+
+def _source_cache_dir() -> str:
+    """A numba cache folder named after a hash of every kernel source file.
+
+    numba's cache only checks the file that defines a function, so a kernel that calls a
+    helper in another module would keep running stale machine code after that module is
+    edited. Keying the whole cache on all sources makes any edit recompile everything.
+    """
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha1()
+    for package in ("simulator", "autopilot"):
+        for path in sorted((root / package).rglob("*.py")):
+            digest.update(path.relative_to(root).as_posix().encode())
+            digest.update(path.read_bytes())
+    return str(root / ".numba_cache" / digest.hexdigest()[:16])
+
 
 try:  # pragma: no cover - exercised by whichever environment runs the suite
     if JIT_DISABLED:
         raise ImportError("disabled by DIFFTRAJ_NO_JIT")
+    os.environ.setdefault("NUMBA_CACHE_DIR", _source_cache_dir())
     import numba as _numba
 except ImportError:
     _numba = None

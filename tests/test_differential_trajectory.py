@@ -30,7 +30,7 @@ def smooth_curve(n=4000, duration=8.0):
     """A smooth 3-D curve that never comes back near itself (z climbs 0.8 m per radian of t)."""
     t = np.linspace(0.0, duration, n)
     pos = np.stack([3 * np.cos(t) + 0.5 * np.sin(3 * t), 2 * np.sin(t) + 0.3 * np.cos(5 * t), -0.8 * t], axis=1)
-    return Trajectory.from_arrays(t, pos)
+    return Trajectory.from_arrays(t, pos, yaw_rad=np.angle(np.exp(0.7j * t)))
 
 
 def test_nearest_point_matches_brute_force_near_a_circle_and_a_3d_curve():
@@ -48,6 +48,7 @@ def test_nearest_point_matches_brute_force_near_a_circle_and_a_3d_curve():
             assert out.t1_s == pytest.approx(t_ref, abs=1e-9)
             s = traj.sample(out.t1_s)
             np.testing.assert_array_equal(out.x_ref_ned_m, s.position_ned_m)
+            assert out.yaw_rad == s.yaw_rad
             assert out.distance_m == pytest.approx(np.linalg.norm(s.position_ned_m - x), abs=1e-14)
             np.testing.assert_allclose(out.v1_ned_m_s, 2.0 * (s.position_ned_m - x) + s.velocity_ned_m_s, atol=1e-12)
 
