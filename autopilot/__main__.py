@@ -108,7 +108,9 @@ def main(argv=None) -> int:
     drops = node.stats["dropped"] + sum(l.stats["dropped"] for l in node.links)
     print(f"sitl-autopilot: {stats['steps']} control steps, {stats['overruns']} overruns, "
           f"{stats['control_errors']} control errors, {drops} malformed datagrams dropped, "
-          f"{node.stats['handler_errors']} handler errors", file=sys.stderr)
+          f"{node.stats['handler_errors']} handler errors; links "
+          + ", ".join(f"{l.name} rx {l.stats['rx']} tx {l.stats['tx']} send errors {l.stats['send_errors']}"
+                      for l in node.links), file=sys.stderr)
     return 0
 
 

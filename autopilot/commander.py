@@ -11,7 +11,7 @@ state      mode reported          what the flight stack follows
 DISARMED   AUTO.LOITER (Hold), or nothing: motors off
            OFFBOARD when selected
 ARMED      AUTO.LOITER            nothing: armed on the ground, motors idle
-TAKEOFF    AUTO.TAKEOFF           a minimum-jerk climb to MIS_TAKEOFF_ALT (or param7)
+TAKEOFF    AUTO.TAKEOFF           a climb at NAV_TKO_SPEED to MIS_TAKEOFF_ALT (or param7)
 HOLD       AUTO.LOITER            a hold at the position where HOLD began
 OFFBOARD   OFFBOARD               the live setpoint path or the upload (autopilot.offboard)
 LAND       AUTO.LAND              a descent at NAV_LAND_SPEED to 1 m below home
@@ -68,7 +68,7 @@ PARAMS: tuple[ParamSpec, ...] = (
               "Landing: still on the ground this long counts as landed, then disarm."),
     ParamSpec("MIS_TAKEOFF_ALT", 2.5, 0.5, 100.0, "m",
               "Takeoff altitude above home when NAV_TAKEOFF gives none (PX4's name, used by MAVSDK)."),
-    ParamSpec("NAV_TKO_SPEED", 1.5, 0.2, 5.0, "m/s", "Peak climb speed of the takeoff path."),
+    ParamSpec("NAV_TKO_SPEED", 1.5, 0.2, 5.0, "m/s", "Climb speed of the takeoff path."),
     ParamSpec("NAV_LAND_SPEED", 0.7, 0.1, 3.0, "m/s", "Descent speed of the landing path."),
     ParamSpec("NAV_ACC_RAD", 0.3, 0.05, 5.0, "m",
               "Takeoff: altitude within this of the target ends the takeoff (then hold)."),
@@ -171,41 +171,25 @@ class Decision:
 ACCEPTED = Decision(Result.ACCEPTED)
 
 
-def min_jerk_path(p0, p1, peak_speed_m_s: float, t0_s: float, yaw_rad: float) -> Trajectory:
-    """Minimum-jerk straight path p0 -> p1 [m, NED] starting at t0 [s], peak speed as given.
+def ramp_path(p0, p1, speed_m_s: float, t0_s: float, yaw_rad: float) -> Trajectory:
+    """Straight path p0 -> p1 [m, NED] at constant speed [m/s] from t0 [s]; at rest at the end.
 
-    s(u) = 10u^3 - 15u^4 + 6u^5 over duration T = 1.875 d / v_peak (its peak speed is 1.875 d/T).
+    Constant speed from the first sample on, not a smooth start: the paper's reference is the
+    path point nearest the vehicle (eq. 9), and a path that starts at rest where the vehicle is
+    gives v_1 = 0 there, so the vehicle would never set off.
     """
     p0 = np.asarray(p0, dtype=float)
-    d_vec = np.asarray(p1, dtype=float) - p0
+    p1 = np.asarray(p1, dtype=float)
+    d_vec = p1 - p0
     d = float(np.linalg.norm(d_vec))
     if d < 1e-6:
         return Trajectory.hold(p1, yaw_rad, t0_s)
-    T = 1.875 * d / peak_speed_m_s
-    m = max(3, int(math.ceil(T / _PATH_DT_S)) + 1)
-    u = np.linspace(0.0, 1.0, m)
-    s = 10 * u**3 - 15 * u**4 + 6 * u**5
-    ds = (30 * u**2 - 60 * u**3 + 30 * u**4) / T
-    dds = (60 * u - 180 * u**2 + 120 * u**3) / T**2
-    ddds = (60 - 360 * u + 360 * u**2) / T**3
-    e = d_vec[None, :]
-    return Trajectory.from_arrays(t0_s + u * T, p0 + s[:, None] * e, ds[:, None] * e, dds[:, None] * e,
-                                  ddds[:, None] * e, np.full(m, yaw_rad))
-
-
-def descent_path(p0, z_end_m: float, speed_m_s: float, t0_s: float, yaw_rad: float) -> Trajectory:
-    """Constant-speed vertical descent from p0 [m, NED] down to z_end (NED, > p0 z), from t0 [s]."""
-    p0 = np.asarray(p0, dtype=float)
-    depth = z_end_m - p0[2]
-    if depth <= 1e-6:
-        return Trajectory.hold(p0, yaw_rad, t0_s)
-    T = depth / speed_m_s
+    T = d / speed_m_s
     m = max(2, int(math.ceil(T / _PATH_DT_S)) + 1)
     tau = np.linspace(0.0, T, m)
-    pos = np.repeat(p0[None, :], m, axis=0)
-    pos[:, 2] = p0[2] + speed_m_s * tau
-    vel = np.zeros((m, 3))
-    vel[:, 2] = speed_m_s
+    pos = p0 + (tau / T)[:, None] * d_vec
+    vel = np.repeat((d_vec * (speed_m_s / d))[None, :], m, axis=0)
+    vel[-1] = 0.0
     return Trajectory.from_arrays(t0_s + tau, pos, vel, np.zeros((m, 3)), None, np.full(m, yaw_rad))
 
 
@@ -378,7 +362,7 @@ class Commander:
             return Decision(Result.TEMPORARILY_REJECTED, "takeoff denied: no vehicle state")
         alt = float(self._p("MIS_TAKEOFF_ALT")) if altitude_m is None or math.isnan(altitude_m) else float(altitude_m)
         if alt > MAX_TAKEOFF_REL_M and self.home_alt_amsl_m < alt <= self.home_alt_amsl_m + MAX_TAKEOFF_REL_M:
-            alt -= self.home_alt_amsl_m - (-self.home_ned_m[2])
+            alt -= self.home_alt_amsl_m - self.home_ned_m[2]
         if not (0.0 < alt <= MAX_TAKEOFF_REL_M) or not math.isfinite(alt):
             return Decision(Result.DENIED, f"takeoff denied: altitude {altitude_m} m not in (0, {MAX_TAKEOFF_REL_M:g}] "
                                            "above home")
@@ -387,7 +371,7 @@ class Commander:
         if target[2] >= p0[2]:
             return Decision(Result.DENIED, f"takeoff denied: already above {alt:g} m")
         self._takeoff_target = target
-        path = min_jerk_path(p0, target, float(self._p("NAV_TKO_SPEED")), now_s, yaw_of(v.q_wxyz))
+        path = ramp_path(p0, target, float(self._p("NAV_TKO_SPEED")), now_s, yaw_of(v.q_wxyz))
         self._enter(FlightState.TAKEOFF, now_s, path)
         self._event(Severity.INFO, f"takeoff to {alt:.1f} m")
         return ACCEPTED
@@ -410,7 +394,8 @@ class Commander:
         p0 = np.array(v.position_ned_m, dtype=float)
         z_end = (self.home_ned_m[2] + LAND_BELOW_HOME_M) if self._home_on_ground else p0[2] + LAND_FROM_AIR_M
         z_end = max(z_end, p0[2] + LAND_BELOW_HOME_M)
-        path = descent_path(p0, z_end, float(self._p("NAV_LAND_SPEED")), now_s, yaw_of(v.q_wxyz))
+        path = ramp_path(p0, np.array([p0[0], p0[1], z_end]), float(self._p("NAV_LAND_SPEED")), now_s,
+                         yaw_of(v.q_wxyz))
         self._enter(FlightState.LAND, now_s, path)
         self._event(Severity.INFO, why)
 

@@ -27,7 +27,7 @@ import math
 import select
 import time
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Callable
 
 import numpy as np
 
@@ -86,7 +86,8 @@ class Autopilot:
 
     def __init__(self, vehicle, params: ParamStore, *, rate_hz: float = 250.0,
                  output_kind: OutputKind | str = OutputKind.MOTORS, lockstep: bool = True,
-                 home_alt_amsl_m: float = 0.0, params_file: str | None = None, save_file: str | None = None):
+                 home_alt_amsl_m: float = 0.0, params_file: str | None = None, save_file: str | None = None,
+                 warm_up: bool = True):
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"rate must be a positive number of Hz, got {rate_hz}")
         self.vehicle = vehicle
@@ -109,6 +110,20 @@ class Autopilot:
         self._last_time_usec: int | None = None
         self._last_step_usec: int | None = None
         self._max_speed = float(vehicle.motor.max_speed_rad_s)
+        if warm_up:
+            self.warm_up()
+
+    def warm_up(self) -> None:
+        """Run the flight stack once on a dummy hover so that its kernels are compiled (numba)
+        now, not at the first control step in flight, where a compile would stall lockstep."""
+        from autopilot.trajectory import Trajectory
+
+        st = VehicleState(0.0, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
+        for traj in (Trajectory.hold(np.array([0.0, 0.0, -1.0])),
+                     Trajectory.from_arrays([0.0, 1.0], [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]])):
+            traj.sample(0.5)
+            self.stack.update(st, traj)
+        self.stack.reset()
 
     # ------------------------------------------------------------------ HIL
     @property
@@ -212,6 +227,7 @@ class Autopilot:
         if name is None or name == "CTRL_TYPE":
             self.stack = build_flight_stack(self.vehicle, self.params, None, self.output_kind, dt_s=self.period_s)
             self._flying = False
+            self.warm_up()
         elif name == "CTRL_MASS":
             ctrl.model = dataclasses.replace(ctrl.model, mass_kg=float(self.params["CTRL_MASS"]))
             ctrl.configure(self.params)

@@ -499,12 +499,15 @@ class AutopilotNode:
 
     # ------------------------------------------------------------------ periodic
     def flush_events(self) -> None:
-        """Commander events -> STATUSTEXT; a HEARTBEAT right after every visible change."""
+        """Commander events -> STATUSTEXT; HEARTBEAT and EXTENDED_SYS_STATE right after every
+        visible change (clients wait for the mode and the landed state)."""
         cmd = self.host.commander
         for severity, text in cmd.pop_events():
             self.statustext(text, severity)
         if cmd.version != self._heartbeat_version:
             self.send_heartbeat()
+            for msg in self._ext_state_msgs():
+                self._send_msg(msg)
 
     def send_heartbeat(self) -> None:
         cmd = self.host.commander

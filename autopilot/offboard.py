@@ -238,8 +238,8 @@ class OffboardInput:
 
     def is_upload(self, time_boot_ms: int, now_s: float, period_s: float, upload_horizon_s: float) -> bool:
         """The classification rule of the module docstring."""
-        t = time_boot_ms * 1e-3
-        return now_s + 2.0 * period_s < t <= now_s + upload_horizon_s
+        dt = time_boot_ms * 1e-3 - now_s
+        return 2.0 * period_s + 1e-6 < dt <= upload_horizon_s  # 1 us: ms stamps vs float rounding
 
     def submit(self, fields: SetpointFields, now_s: float, wall_s: float, period_s: float, horizon_s: float,
                upload_horizon_s: float, position_ned_m=None, velocity_ned_m_s=None,

@@ -56,40 +56,40 @@ class LoopStats:
         return self.sim_s / self.wall_s if self.wall_s > 0 else 0.0
 
 
-def _publisher(link, session, truth_every: int):
-    """send(first_time) -> sends the current state (+ truth on the truth grid)."""
-    state = {"meas": session.measure(), "time": session.time_usec}
+class _Publisher:
+    """Sends the current state; on a state's first send on the truth grid, truth as well."""
 
-    def refresh():
-        state["meas"] = session.measure()
-        state["time"] = session.time_usec
+    def __init__(self, link, session, truth_every: int):
+        self.link, self.session, self.truth_every = link, session, max(1, int(truth_every))
+        self.meas = session.measure()
 
-    def send(first: bool):
-        meas = state["meas"]
-        on_grid = first and (session.step_index // session.steps_per_exchange) % truth_every == 0
-        link.send_state(meas, to_clients=on_grid)
+    def refresh(self) -> None:
+        self.meas = self.session.measure()
+
+    def send(self, first: bool) -> None:
+        s = self.session
+        on_grid = first and (s.step_index // s.steps_per_exchange) % self.truth_every == 0
+        self.link.send_state(self.meas, to_clients=on_grid)
         if on_grid:
-            link.send_truth(meas.time_usec // 1000, session.truth())
-
-    return refresh, send
+            self.link.send_truth(self.meas.time_usec // 1000, s.truth())
 
 
 def _drain(link, session) -> None:
     """Operator messages of the session (failed scheduled change, diverged physics) as STATUSTEXT."""
     while session.messages:
-        link.send_statustext(f"sim: {session.messages.pop(0)}")
+        link.send_statustext(session.messages.pop(0))
 
 
 def _apply(link, session, reply) -> None:
     problem = session.apply_actuators(reply.controls, reply.ideal_wrench)
     if problem is not None:
-        link.send_statustext(f"sim: {problem}")
+        link.send_statustext(problem)
 
 
 def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every: int = 1) -> LoopStats:
     """Lockstep loop (see module docstring). ``truth_every``: publish truth every N exchanges."""
     stats = LoopStats()
-    refresh, send = _publisher(link, session, truth_every)
+    pub = _Publisher(link, session, truth_every)
     start = now = clock.monotonic()
     next_heartbeat = now
     sent_at = -math.inf
@@ -107,7 +107,7 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
         if fresh or now - sent_at >= interval:
             if not fresh:
                 stats.resends += 1
-            send(fresh)
+            pub.send(fresh)
             fresh = False
             sent_at = now
         timeout = min(sent_at + interval, next_heartbeat) - now
@@ -130,7 +130,7 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
         if session.advance():
             stats.exchanges += 1
         _drain(link, session)
-        refresh()
+        pub.refresh()
         fresh = True
         # Speed cap: wall time must not run ahead of simulated time / speed.
         speed = session.speed
@@ -158,7 +158,7 @@ def _finish(stats: LoopStats, session, start: float, clock, t_start: float) -> N
 def run_realtime(link, session, clock, stop: Callable[[], bool], *, truth_every: int = 1) -> LoopStats:
     """Real-time loop (see module docstring): wall-clock stepping, last command held."""
     stats = LoopStats()
-    refresh, send = _publisher(link, session, truth_every)
+    pub = _Publisher(link, session, truth_every)
     start = now = clock.monotonic()
     t_start = session.t_s
     next_heartbeat = now
@@ -171,14 +171,14 @@ def run_realtime(link, session, clock, stop: Callable[[], bool], *, truth_every:
             next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
         if now >= next_tick:
             if session.paused:
-                send(False)
+                pub.send(False)
                 next_tick = now + IDLE_RESEND_S
             else:
                 if session.advance():
                     stats.exchanges += 1
                 _drain(link, session)
-                refresh()
-                send(True)
+                pub.refresh()
+                pub.send(True)
                 speed = session.speed
                 period = 0.0 if math.isinf(speed) else session.exchange_period_s / speed
                 next_tick += period

@@ -313,7 +313,7 @@ class SimLink:
                 self._message(mid, msg, src_sys, src_comp, addr, now_s, session, replies)
             except Exception as exc:  # a handler bug must not kill the simulator; say so
                 self.stats["dropped"] += 1
-                self.send_statustext(f"sim: error handling {msg.get_type()}: {exc}", to=addr)
+                self.send_statustext(f"error handling {msg.get_type()}: {exc}", to=addr)
 
     def _message(self, mid, msg, src_sys, src_comp, addr, now_s, session, replies) -> None:
         if mid == _MSG_HIL_ACTUATOR_CONTROLS:
@@ -369,7 +369,7 @@ class SimLink:
                 index = params.index(self._param_name(msg.param_id))
         except ParamError as exc:
             if direct:
-                self.send_statustext(f"sim: {exc}", to=addr)
+                self.send_statustext(f"{exc}", to=addr)
             return
         self._send_param(session, index, addr)
 
@@ -380,12 +380,12 @@ class SimLink:
         params = session.params
         if name not in params:
             if msg.target_component == self.component_id:
-                self.send_statustext(f"sim: unknown parameter {name!r}", to=addr)
+                self.send_statustext(f"unknown parameter {name!r}", to=addr)
             return
         try:
             session.set_param(name, msg.param_value)
         except ParamError as exc:
-            self.send_statustext(f"sim: rejected {exc}", to=addr)
+            self.send_statustext(f"rejected {exc}", to=addr)
         self._send_param(session, params.index(name), addr)  # the value now in force
 
     # --- commands ----------------------------------------------------------------------------
@@ -400,7 +400,7 @@ class SimLink:
                 session.set_paused(p1 == 0.0)
                 result = mavlink2.MAV_RESULT_ACCEPTED
             else:
-                self.send_statustext(f"sim: DO_PAUSE_CONTINUE param1 must be 0 or 1, got {p1}", to=addr)
+                self.send_statustext(f"DO_PAUSE_CONTINUE param1 must be 0 or 1, got {p1}", to=addr)
                 result = mavlink2.MAV_RESULT_DENIED
         elif cmd == MAV_CMD_USER_1:
             result = self._schedule(msg, session, addr)
@@ -420,6 +420,6 @@ class SimLink:
             name = params.name_at(int(index))
             session.schedule(name, value, t_s)
         except ParamError as exc:
-            self.send_statustext(f"sim: schedule denied: {exc}", to=addr)
+            self.send_statustext(f"schedule denied: {exc}", to=addr)
             return mavlink2.MAV_RESULT_DENIED
         return mavlink2.MAV_RESULT_ACCEPTED

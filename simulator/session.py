@@ -192,8 +192,10 @@ class Session:
             return self.step_index
         if not math.isfinite(t_s) or t_s < 0.0:
             raise ParamError(f"{name}: time {t_s} s is not a finite time >= 0")
-        # Tolerance: 5.0 s * 1 kHz must give step 5000 even if the product is 4999.999999.
-        step = math.ceil(t_s * self.physics_rate_hz - 1e-6)
+        # Snap to the grid within float32 precision: T arrives as a float32 COMMAND_LONG param
+        # (0.1 s is 0.10000000149 s), and 5.0 s * 1 kHz must not become step 5001.
+        x = t_s * self.physics_rate_hz
+        step = math.ceil(x - (1e-6 + 1e-7 * abs(x)))
         if step < self.step_index:
             raise ParamError(f"{name}: time {t_s:g} s is in the past (now {self.t_s:g} s)")
         heapq.heappush(self._schedule, (step, next(self._seq), name, value))
@@ -238,13 +240,13 @@ class Session:
         wrench = self.actuator == "ideal-wrench"
         problem = None
         if ideal_wrench_layout != wrench:
-            problem = (f"actuator layout {'ideal-wrench' if ideal_wrench_layout else 'motors'} "
-                       f"does not match the simulated actuator {self.actuator}: zero thrust")
+            layout = "ideal-wrench" if ideal_wrench_layout else "motors"
+            problem = f"{layout} layout, {self.actuator} actuator: zero thrust"
         else:
             n = 4 if wrench else self.n_motors
             used = controls[:n]
             if len(used) < n or not all(math.isfinite(c) for c in used):
-                problem = "non-finite or missing actuator controls: zero thrust"
+                problem = "non-finite actuator controls: zero thrust"
         if problem is not None:
             self.zero_actuators()
             if self._layout_warned:

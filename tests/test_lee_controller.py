@@ -18,6 +18,7 @@ from autopilot.controllers.lee import (
     lee_moment,
     lee_step,
 )
+from autopilot.flight_stack import FlightStack
 from autopilot.params import ParamError
 from autopilot.so3 import exp_so3, rotation_angle
 from autopilot.trajectory import Trajectory
@@ -33,6 +34,8 @@ ALLOCATOR = Allocator(VEHICLE.airframe, VEHICLE.motor.max_speed_rad_s, VEHICLE.m
 HOVER_SPEED = VEHICLE.airframe.hover_speed_rad_s(VEHICLE.mass_kg, VEHICLE.gravity_m_s2)
 # Eq. (32) / Lee 2010's flip: 178 deg about x (the printed matrix rounded to 4 digits).
 R_FLIP = exp_so3(np.array([math.radians(178.0), 0.0, 0.0]))
+Q_FLIP = np.array([math.cos(math.radians(89.0)), math.sin(math.radians(89.0)), 0.0, 0.0])
+INF = math.inf
 
 
 def state_of(plant_state) -> VehicleState:
@@ -42,24 +45,29 @@ def state_of(plant_state) -> VehicleState:
 
 
 def fly(controller, trajectory, duration_s, position_ned_m, q_wxyz=(1.0, 0.0, 0.0, 0.0), actuator="ideal-wrench"):
-    """Closed loop on the plant (ideal wrench, or rotors through eq. (8) allocation); returns
-    t, |x - x_d(t)|, attitude error per control period."""
+    """Closed loop on the plant through the flight stack (ideal wrench, or rotors through eq. (8)
+    allocation, which reports the realised thrust back to the law); returns t, |x - x_d(t)|,
+    attitude error per control period. With the ideal wrench the law is told that the actuator
+    can push, so it is Lee 2010 exactly from the first step."""
     plant = Plant(VEHICLE, rate_hz=PHYS_PER_CTRL / DT)
     plant.set_actuator(actuator)
     plant.reset(position_ned_m, q_wxyz=q_wxyz, motor_speeds_rad_s=[HOVER_SPEED] * VEHICLE.airframe.n_motors)
-    controller.reset()
+    stack = FlightStack(controller, ALLOCATOR, actuator)
+    stack.reset()
+    if actuator == "ideal-wrench":
+        controller.set_actuator_can_push(True)
     n = int(round(duration_s / DT))
     t, pos_err, att_err = np.empty(n), np.empty(n), np.empty(n)
     for k in range(n):
         state = state_of(plant.state)
-        out = controller.update(state, trajectory)
+        cmd = stack.update(state, trajectory)
         t[k] = state.t_s
         pos_err[k] = np.linalg.norm(state.position_ned_m - trajectory.sample(state.t_s).position_ned_m)
-        att_err[k] = out.att_err_rad
+        att_err[k] = cmd.control.att_err_rad
         if actuator == "motors":
-            plant.command_motors(ALLOCATOR.allocate(out.thrust_n, out.torque_frd_nm))
+            plant.command_motors(cmd.motor_speeds_rad_s)
         else:
-            plant.command_wrench(out.thrust_n, out.torque_frd_nm)
+            plant.command_wrench(cmd.thrust_n, cmd.torque_frd_nm)
         plant.step(PHYS_PER_CTRL)
     return t, pos_err, att_err
 
@@ -76,9 +84,10 @@ def test_kernels_match_their_python_source():
         x, v, xd, vd, ad, jd, w = (rng.normal(size=3) for _ in range(7))
         R = exp_so3(rng.normal(size=3))
         yaw, yaw_rate = rng.uniform(-3, 3), rng.normal()
-        args = (x, v, R, xd, vd, ad, jd, yaw, yaw_rate, 64.0, 22.4, 4.0, 9.81)
-        for a, b in zip(lee_command(*args), lee_command.py_func(*args)):
-            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+        for f_lo, f_hi in ((-INF, INF), (0.0, INF), (5.0, 50.0)):
+            args = (x, v, R, xd, vd, ad, jd, yaw, yaw_rate, 64.0, 22.4, 4.0, 9.81, f_lo, f_hi)
+            for a, b in zip(lee_command(*args), lee_command.py_func(*args)):
+                np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
         f, Rc, Wc = lee_command(*args)
         b3 = Rc[:, 2].copy()
         for a, b in zip(desired_rotation(b3, w, yaw, yaw_rate, R), desired_rotation.py_func(b3, w, yaw, yaw_rate, R)):
@@ -90,7 +99,8 @@ def test_kernels_match_their_python_source():
         mem_a = np.zeros(10)
         mem_b = np.zeros(10)
         for k in range(3):  # fresh step, then two differencing steps
-            sargs = (0.01 * k, x + 0.01 * k, v, R, w, xd, vd, ad, jd, yaw + 0.01 * k, gains, 4.0, 9.81, J, 0.01)
+            sargs = (0.01 * k, x + 0.01 * k, v, R, w, xd, vd, ad, jd, yaw + 0.01 * k, gains, 4.0, 9.81, J, 0.01,
+                     0.0, 50.0)
             for a, b in zip(lee_step(*sargs, mem_a), lee_step.py_func(*sargs, mem_b)):
                 np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(mem_a, mem_b, rtol=1e-12, atol=1e-12)
@@ -121,8 +131,8 @@ def test_omega_c_feed_forward_matches_finite_difference_of_R_c():
         e = expm(a_cl * t) @ e0
         x, v = xd + e[0], vd + e[1]
         yaw = yaw0 + yaw_rate * t
-        _, Rc, _ = lee_command(x, v, np.eye(3), xd, vd, ad, jd, yaw, yaw_rate, k_x, k_v, m, g)
-        _, Rc, Wc = lee_command(x, v, Rc, xd, vd, ad, jd, yaw, yaw_rate, k_x, k_v, m, g)  # R = R_c
+        _, Rc, _ = lee_command(x, v, np.eye(3), xd, vd, ad, jd, yaw, yaw_rate, k_x, k_v, m, g, -INF, INF)
+        _, Rc, Wc = lee_command(x, v, Rc, xd, vd, ad, jd, yaw, yaw_rate, k_x, k_v, m, g, -INF, INF)  # R = R_c
         return Rc, Wc
 
     h = 1e-5
@@ -147,10 +157,10 @@ def test_omega_c_dot_is_the_filtered_difference_of_omega_c():
         # on the reference, level attitude replaced by R_c so the state is self-consistent
         _, Rc, _ = lee_command(ref.position_ned_m, ref.velocity_ned_m_s, np.eye(3), ref.position_ned_m,
                                ref.velocity_ned_m_s, ref.acceleration_ned_m_s2, ref.jerk_ned_m_s3, 0.0, 0.0,
-                               gains["k_x"], gains["k_v"], m, g)
+                               gains["k_x"], gains["k_v"], m, g, -INF, INF)
         _, _, Wc = lee_command(ref.position_ned_m, ref.velocity_ned_m_s, Rc, ref.position_ned_m,
                                ref.velocity_ned_m_s, ref.acceleration_ned_m_s2, ref.jerk_ned_m_s3, 0.0, 0.0,
-                               gains["k_x"], gains["k_v"], m, g)
+                               gains["k_x"], gains["k_v"], m, g, -INF, INF)
         wc.append(Wc)
         ctrl.update(VehicleState(t, ref.position_ned_m.copy(), ref.velocity_ned_m_s.copy(),
                                  np.array([1.0, 0, 0, 0]), np.zeros(3), R=Rc), traj)
@@ -182,6 +192,112 @@ def test_flip_recovery_paper_case_3():
     assert att[0] == pytest.approx(math.radians(178.0), abs=1e-6)
     assert att[t >= 4.0].max() < 0.05
     assert e[-1] < 0.05
+
+
+def test_omega_c_follows_the_thrust_the_actuator_realises():
+    """Upside down Lee's f = -A . R e3 is negative; rotors realise f' = clip(f, f_lo, f_hi) instead.
+    Omega_c must then be the derivative of R_c along the motion that thrust really produces:
+    a = g e3 - f'/m R e3 (here f' = 0: free fall), checked against a central difference of R_c
+    along x(t) = x0 + v0 t + a t^2 / 2 (R fixed). With f unclipped the prediction is wrong."""
+    m, g, k_x, k_v = 4.0, 9.81, 64.0, 22.4
+    R = R_FLIP
+    x0, v0 = np.array([0.3, -0.2, 0.4]), np.array([0.5, 0.2, 1.0])
+    xd, vd, ad, jd = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    f, Rc, Wc = lee_command(x0, v0, R, xd, vd, ad, jd, 0.0, 0.0, k_x, k_v, m, g, 0.0, INF)
+    assert f < 0.0  # the law asks the rotors to pull the vehicle up while it is upside down
+    a = np.array([0.0, 0.0, g])  # what the rotors do with a negative request: nothing (f' = 0)
+
+    def rc_at(t):
+        return lee_command(x0 + v0 * t + 0.5 * a * t * t, v0 + a * t, R, xd, vd, ad, jd, 0.0, 0.0,
+                           k_x, k_v, m, g, 0.0, INF)[1]
+
+    h = 1e-6
+    W = Rc.T @ (rc_at(h) - rc_at(-h)) / (2.0 * h)
+    fd = np.array([W[2, 1], W[0, 2], W[1, 0]])
+    np.testing.assert_allclose(Wc, fd, atol=1e-6)
+    f2, Rc2, Wc_unclipped = lee_command(x0, v0, R, xd, vd, ad, jd, 0.0, 0.0, k_x, k_v, m, g, -INF, INF)
+    assert f2 == f and np.array_equal(Rc2, Rc)  # the bounds change the prediction only
+    assert np.linalg.norm(Wc_unclipped - fd) > 0.1
+
+
+def test_thrust_prediction_bounds_learn_from_the_realised_wrench():
+    ctrl = LeeController(MODEL, {}, DT)
+    traj = Trajectory.hold((0.0, 0.0, 0.0))
+    flipped = VehicleState(0.0, np.zeros(3), np.zeros(3), Q_FLIP, np.zeros(3))
+    assert ctrl.thrust_prediction_bounds() == (0.0, INF)  # nothing observed: rotors cannot push
+    f = ctrl.update(flipped, traj).thrust_n
+    assert f < 0.0
+    ctrl.observe_realised_wrench(2.0)  # the allocator raised it to what the torque needs
+    assert ctrl.thrust_prediction_bounds() == (2.0, INF)
+    ctrl.update(VehicleState(DT, np.zeros(3), np.zeros(3), Q_FLIP, np.zeros(3)), traj)
+    ctrl.observe_realised_wrench(-1.0e-3)  # above the command, yet negative: this actuator can push
+    assert ctrl.actuator_can_push
+    assert ctrl.thrust_prediction_bounds() == (-1.0e-3, INF)
+    with pytest.raises(ValueError, match="not finite"):
+        ctrl.observe_realised_wrench(math.nan)
+    assert ctrl.thrust_prediction_bounds() == (-1.0e-3, INF)  # unchanged by the bad call
+    ctrl.reset()  # forgets the last command, not what the actuator can do
+    assert ctrl.thrust_prediction_bounds() == (-INF, INF)
+    hover = ctrl.update(hover_state(), Trajectory.hold((0.0, 0.0, -1.0)))
+    ctrl.observe_realised_wrench(hover.thrust_n)  # realised as commanded: nothing assumed
+    assert ctrl.thrust_prediction_bounds() == (-INF, INF)
+    ctrl.set_actuator_can_push(False)
+    ctrl.update(hover_state(DT), Trajectory.hold((0.0, 0.0, -1.0)))
+    ctrl.observe_realised_wrench(30.0)  # saturated below the command (~39 N)
+    assert ctrl.thrust_prediction_bounds() == (0.0, 30.0)
+
+
+def test_ideal_wrench_stack_is_lee_2010_exactly():
+    """Through an ideal-wrench flight stack (realised = commanded, negative allowed) the commands
+    are those of the published law (prediction unbounded) once the stack has reported one
+    realised thrust, and from the first period on when the law is told that the actuator can
+    push. Untold, the first period assumes rotors (f' >= 0), which differs upside down."""
+    traj = Trajectory.hold((0.0, 0.0, 0.0))
+    J = np.ascontiguousarray(MODEL.inertia_kg_m2)
+    for told in (False, True):
+        ctrl = LeeController(MODEL, {}, DT)
+        if told:
+            ctrl.set_actuator_can_push(True)
+        stack = FlightStack(ctrl, None, "ideal-wrench")
+        gains = np.array(list(ctrl.gains.values()))
+        mem_lee, mem_rotor = np.zeros(10), np.zeros(10)
+        rng = np.random.default_rng(5)
+        for k in range(4):
+            R = R_FLIP @ exp_so3(0.05 * rng.normal(size=3))
+            state = VehicleState(k * DT, 0.1 * rng.normal(size=3), rng.normal(size=3), np.array([1.0, 0, 0, 0]),
+                                 rng.normal(size=3), R=R)
+            cmd = stack.update(state, traj)
+            args = (k * DT, state.position_ned_m, state.velocity_ned_m_s, R, state.omega_frd_rad_s, np.zeros(3),
+                    np.zeros(3), np.zeros(3), np.zeros(3), 0.0, gains, MODEL.mass_kg, MODEL.gravity_m_s2, J, DT)
+            ok, f, M_lee, _, _ = lee_step(*args, -INF, INF, mem_lee)
+            # the same law, except that its first period predicted with f' = max(f, 0)
+            _, _, M_rotor_first, _, _ = lee_step(*args, 0.0 if k == 0 else -INF, INF, mem_rotor)
+            assert ok and f < 0.0 and cmd.thrust_n == f  # upside down: Lee asks for negative thrust
+            np.testing.assert_array_equal(cmd.torque_frd_nm, M_lee if told else M_rotor_first)
+        assert ctrl.actuator_can_push  # learnt from the negative realised thrust
+    assert not np.array_equal(M_lee, M_rotor_first)  # the untold first period does matter
+
+
+def test_flip_recovery_with_rotors():
+    """Paper case 3 with rotors (thrust >= 0, eq. (7)) through the allocator.
+
+    Lee's e_R = 1/2 (R_c^T R - R^T R_c)^vee is sin(angle) near the inverted equilibrium, which
+    the law leaves at the linearised rate lambda: J lambda^2 + k_Omega lambda - k_R = 0,
+    lambda = 3.15 1/s, so the error passes 90 deg after ~ln((pi/2) / sin 2 deg) / lambda = 1.2 s.
+    Meanwhile the rotors cannot hold it up: it falls freely (~1.3 s: ~8 m, ~13 m/s), and with at
+    most (4.1 - 1) g of braking it needs a few more metres; the peak is bounded well below the
+    100 m at which the unfixed law (A' predicted from the unrealisable negative thrust) was lost.
+    After the righting, the position loop (omega_n = 4 rad/s, zeta = 0.7) brings it back."""
+    ctrl = LeeController(MODEL, {}, DT)
+    t, e, att = fly(ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 6.0, (0.0, 0.0, 0.0), Q_FLIP, actuator="motors")
+    assert att[0] == pytest.approx(math.radians(178.0), abs=1e-6)
+    assert att[20] < att[0] - 0.01  # the first commands turn it towards upright, not away
+    lam = (-2.54 + math.sqrt(2.54 ** 2 + 4 * 0.082 * 8.81)) / (2 * 0.082)
+    t_90 = math.log((math.pi / 2) / math.sin(math.radians(2.0))) / lam
+    assert t[np.argmax(att < math.pi / 2)] < 1.5 * t_90
+    assert att[t >= 5.0].max() < 0.1
+    assert e.max() < 20.0
+    assert e[-1] < 0.01
 
 
 @pytest.mark.parametrize("actuator", ["ideal-wrench", "motors"])

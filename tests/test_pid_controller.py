@@ -26,14 +26,15 @@ DEFAULTS = {p.name: p.default for p in PARAMS}
 E3 = np.array([0.0, 0.0, 1.0])
 
 
-def fly(controller, trajectory, duration_s, position_ned_m, mass_kg=None, actuator="ideal-wrench"):
+def fly(controller, trajectory, duration_s, position_ned_m, mass_kg=None, actuator="ideal-wrench",
+        q_wxyz=(1.0, 0.0, 0.0, 0.0), record=None):
     """Closed loop on the plant (ideal wrench, or rotors through eq. (8) allocation); returns
-    t, |x - x_d(t)|, attitude error per control period."""
+    t, |x - x_d(t)|, attitude error per control period. ``record(k, out)`` sees every output."""
     plant = Plant(VEHICLE, rate_hz=PHYS_PER_CTRL / DT)
     plant.set_actuator(actuator)
     if mass_kg is not None:
         plant.set_mass(mass_kg)
-    plant.reset(position_ned_m, motor_speeds_rad_s=[HOVER_SPEED] * VEHICLE.airframe.n_motors)
+    plant.reset(position_ned_m, q_wxyz=q_wxyz, motor_speeds_rad_s=[HOVER_SPEED] * VEHICLE.airframe.n_motors)
     controller.reset()
     n = int(round(duration_s / DT))
     t, pos_err, att_err = np.empty(n), np.empty(n), np.empty(n)
@@ -45,6 +46,8 @@ def fly(controller, trajectory, duration_s, position_ned_m, mass_kg=None, actuat
         t[k] = state.t_s
         pos_err[k] = np.linalg.norm(state.position_ned_m - trajectory.sample(state.t_s).position_ned_m)
         att_err[k] = out.att_err_rad
+        if record is not None:
+            record(k, out)
         if actuator == "motors":
             plant.command_motors(ALLOCATOR.allocate(out.thrust_n, out.torque_frd_nm))
         else:
@@ -58,9 +61,10 @@ def still(t_s=0.0, x=(0.0, 0.0, -1.0), v=(0.0, 0.0, 0.0), R=None, omega=(0.0, 0.
                         np.array(omega, float), R=None if R is None else np.array(R, float))
 
 
-def acceleration_setpoint(out, m=MODEL.mass_kg, g=MODEL.gravity_m_s2):
-    """a_sp recovered from the output: f = m |T|, b_3d = T / |T|, T = g e3 - a_sp."""
-    return g * E3 - out.thrust_n / m * out.R_desired[:, 2]
+def acceleration_setpoint(out, R=np.eye(3), m=MODEL.mass_kg, g=MODEL.gravity_m_s2):
+    """a_sp recovered from the output: f = m |T| (b_3d . R e3), b_3d = T / |T|, T = g e3 - a_sp."""
+    b3d = out.R_desired[:, 2]
+    return g * E3 - out.thrust_n / (m * (b3d @ R[:, 2])) * b3d
 
 
 # ------------------------------------------------------------------------------------ kernel
@@ -117,6 +121,39 @@ def test_velocity_integrator_carries_unmodelled_weight():
     assert e.max() > 0.05  # it did sag at first
     assert e[-1] < 0.01
     assert ctrl.velocity_integrator_m_s2[2] == pytest.approx(-0.1 * MODEL.gravity_m_s2, rel=0.05)
+
+
+@pytest.mark.parametrize("actuator", ["ideal-wrench", "motors"])
+def test_flip_recovery_rights_itself_first_with_thrust_near_idle(actuator):
+    """Paper case 3 (178 deg about x, hold at the origin), with either actuator.
+
+    While the thrust axis is more than 90 deg from its setpoint the collective demand projects to
+    zero: the vehicle rights itself first and does not push itself down. The rate setpoint is
+    limited to PID_RATE_MAX, so the righting takes at least t_r = pi / PID_RATE_MAX = 0.83 s; a
+    free fall that long (g t_r^2 / 2 = 3.4 m, g t_r = 8.1 m/s) stopped at a net >= 1 g (the
+    vertical loop asks T_z >= 2 g for that speed error) adds (g t_r)^2 / (2 g): the position error
+    stays below g t_r^2 = 6.7 m. The velocity integrators learn nothing while it rights itself."""
+    ctrl = PidController(MODEL, {}, DT)
+    thrust, vel_i = [], []
+
+    def record(k, out):
+        thrust.append(out.thrust_n)
+        vel_i.append(ctrl.velocity_integrator_m_s2)
+
+    q0 = (math.cos(math.radians(89.0)), math.sin(math.radians(89.0)), 0.0, 0.0)
+    t, e, att = fly(ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 6.0, (0.0, 0.0, 0.0), actuator=actuator, q_wxyz=q0,
+                    record=record)
+    thrust, vel_i = np.array(thrust), np.array(vel_i)
+    assert att[0] == pytest.approx(math.radians(178.0), abs=1e-6)
+    inverted = att > math.pi / 2
+    assert inverted[:10].all() and np.all(thrust[inverted] == 0.0)
+    np.testing.assert_array_equal(vel_i[att > DEFAULTS["PID_I_ATT_MAX"]], 0.0)
+    t_r = math.pi / DEFAULTS["PID_RATE_MAX"]
+    g = MODEL.gravity_m_s2
+    assert e.max() < g * t_r ** 2
+    assert att[t >= 4.0].max() < 0.1
+    # then the cascade's slowest mode (velocity integrator, ~5 s) takes the last centimetres
+    assert e[-1] < 0.1 and e[-1] < e[t >= 4.0][0]
 
 
 # ------------------------------------------------------------------------ integrators, limits

@@ -55,6 +55,7 @@ PARAMS = (
 )
 
 _DEGENERATE = 1e-9  # |A| [N] or |b3 x b1d| below which a direction is undefined
+_THRUST_TOL_N = 1e-6  # realised and commanded thrust differing by less [N] count as equal
 _GAP_PERIODS = 5.0  # a time step longer than this many control periods restarts the differences
 
 # Layout of the controller's memory array (kept in one float64 array so one kernel call does it all).
@@ -117,7 +118,8 @@ def desired_rotation(b3, b3_dot, yaw_rad, yaw_rate_rad_s, R):
 
 
 @njit
-def lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate_rad_s, k_x, k_v, mass_kg, gravity_m_s2):
+def lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate_rad_s, k_x, k_v, mass_kg, gravity_m_s2,
+                f_lo_n, f_hi_n):
     """Translational part of Lee's law: thrust, commanded attitude and its angular velocity.
 
     Args:
@@ -126,6 +128,10 @@ def lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate_rad_s, k_x, k_v, mass
         xd, vd, ad, jd: x_d(t) and its first three derivatives, NED, (3,).
         yaw_rad, yaw_rate_rad_s: heading of b_1d and its rate.
         k_x [N/m], k_v [N s/m]: absolute gains. mass_kg, gravity_m_s2: the assumed model.
+        f_lo_n, f_hi_n: bounds [N] of the thrust the actuator is expected to realise for this
+            command (-inf, inf: it realises f exactly, Lee 2010). Only the acceleration that
+            predicts A' (hence Omega_c) uses ``clip(f, f_lo_n, f_hi_n)``; f itself is returned
+            unclipped.
 
     Returns:
         (f [N] along -z body (negative allowed), R_c (3, 3), Omega_c [rad/s] (3,) body frame of R_c).
@@ -137,10 +143,12 @@ def lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate_rad_s, k_x, k_v, mass
     A[2] -= m * g
     Re3 = R[:, 2].copy()
     f = -_dot(A, Re3)  # Lee (15)
-    # A' with the model-predicted acceleration for this thrust and attitude.
+    # A' with the model-predicted acceleration for the thrust the actuator will realise (see the
+    # module docstring: rotors cannot realise f < 0 nor more than their maximum).
+    f_real = min(max(f, f_lo_n), f_hi_n)
     A_dot = np.empty(3)
     for i in range(3):
-        a_pred = -f / m * Re3[i]
+        a_pred = -f_real / m * Re3[i]
         if i == 2:
             a_pred += g
         A_dot[i] = -k_x * (v[i] - vd[i]) - k_v * (a_pred - ad[i]) + m * jd[i]
@@ -187,10 +195,12 @@ def all_finite(a):
 
 
 @njit
-def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s, mem):
+def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s,
+             f_lo_n, f_hi_n, mem):
     """One control period of Lee's law; updates ``mem`` (the differences' memory) in place.
 
-    ``gains`` = [k_x N/m, k_v N s/m, k_R N m/rad, k_Omega N m s/rad, Omega_c' filter tau s].
+    ``gains`` = [k_x N/m, k_v N s/m, k_R N m/rad, k_Omega N m s/rad, Omega_c' filter tau s];
+    ``f_lo_n``, ``f_hi_n``: the realisable-thrust bounds of :func:`lee_command`.
     Returns ``(ok, f, M, R_c, att_err)``; ``ok`` is False (and ``mem`` untouched) when the state is
     not finite.
     """
@@ -205,7 +215,8 @@ def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravi
         yaw_rate = dyaw / h
     else:  # same instant again: keep the previous period's estimates
         yaw_rate = mem[_M_YAW_RATE]
-    f, Rc, Wc = lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate, gains[0], gains[1], mass_kg, gravity_m_s2)
+    f, Rc, Wc = lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate, gains[0], gains[1], mass_kg, gravity_m_s2,
+                            f_lo_n, f_hi_n)
     Wc_dot = np.empty(3)
     alpha = h / (gains[4] + h) if h > 0.0 else 0.0
     for i in range(3):
@@ -249,6 +260,55 @@ class LeeController(Controller):
 
     def reset(self) -> None:
         self._mem = np.zeros(_MEM_SIZE)
+        # What the actuator realised for the last command (none observed yet after a reset).
+        self._f_cmd_last = math.nan
+        self._f_real_last = math.nan
+        if not hasattr(self, "_can_push"):
+            self._can_push = False  # a property of the actuator: kept across resets
+
+    @property
+    def actuator_can_push(self) -> bool:
+        """True when the actuator is known to realise negative thrust (ideal wrench)."""
+        return self._can_push
+
+    def set_actuator_can_push(self, can_push: bool) -> None:
+        """Tell the law whether the actuator realises negative thrust (default: it does not,
+        until :meth:`observe_realised_wrench` reports a negative realised thrust)."""
+        self._can_push = bool(can_push)
+
+    def observe_realised_wrench(self, thrust_n: float, torque_frd_nm=None) -> None:
+        """The thrust [N] the actuator realised for the last command (after allocation and
+        saturation); the next A' prediction uses it. Called by
+        :class:`autopilot.flight_stack.FlightStack` after allocation. ValueError (nothing changed)
+        when it is not finite."""
+        f = float(thrust_n)
+        if not math.isfinite(f):
+            raise ValueError(f"realised thrust is not finite: {thrust_n!r}")
+        self._f_real_last = f
+        if f < 0.0:
+            self._can_push = True
+
+    def thrust_prediction_bounds(self) -> tuple[float, float]:
+        """(f_lo, f_hi) [N]: the range the next command's realised thrust is predicted to lie in.
+
+        Before any observation: [0, inf) (rotors cannot push), or unbounded if the actuator can
+        push. After one: where the last realised thrust differed from the command, the actuator
+        saturated on that side and the realised value bounds the prediction on that side;
+        where they agree, nothing more is assumed (an exact actuator keeps Lee 2010 exactly).
+        """
+        f_lo = -math.inf if self._can_push else 0.0
+        f_hi = math.inf
+        cmd, real = self._f_cmd_last, self._f_real_last
+        if math.isfinite(cmd) and math.isfinite(real):
+            tol = _THRUST_TOL_N + 1e-9 * abs(cmd)
+            if real > cmd + tol:
+                f_lo = max(f_lo, real)
+            elif real < cmd - tol:
+                f_hi = real
+                f_lo = min(f_lo, f_hi)
+            else:
+                f_lo = -math.inf  # realised as commanded: no bound learned, none assumed
+        return f_lo, f_hi
 
     @property
     def gains(self) -> dict[str, float]:
@@ -262,14 +322,17 @@ class LeeController(Controller):
         if not math.isfinite(t):
             check_finite_state(state)
         ref = trajectory.sample(t)
+        f_lo, f_hi = self.thrust_prediction_bounds()
         ok, f, M, Rc, att_err = lee_step(
             t, state.position_ned_m, state.velocity_ned_m_s, state.R, state.omega_frd_rad_s,
             ref.position_ned_m, ref.velocity_ned_m_s, ref.acceleration_ned_m_s2, ref.jerk_ned_m_s3,
-            ref.yaw_rad, self._gains, self._m, self._g, self._J, self.dt_s, self._mem,
+            ref.yaw_rad, self._gains, self._m, self._g, self._J, self.dt_s, f_lo, f_hi, self._mem,
         )
         if not ok:
             check_finite_state(state)
             raise ValueError("state.R is not finite")
+        self._f_cmd_last = f
+        self._f_real_last = math.nan  # until the stack reports what this command realised
         return ControlOutput(
             thrust_n=f, torque_frd_nm=M, R_desired=Rc, att_err_rad=att_err,
             v_desired_ned_m_s=ref.velocity_ned_m_s, x_ref_ned_m=ref.position_ned_m, t1_s=t,

@@ -1,0 +1,113 @@
+"""Loop-period jitter of the autopilot in real-time (wall-clock) mode, seen from a ground station.
+
+    .venv/bin/python bench/realtime_jitter.py [--rate HZ] [--duration S]
+
+``sitl-sim --realtime`` (wall-clock stepping at the exchange rate) + ``sitl-autopilot
+--no-lockstep`` (control steps on wall deadlines), both at ``rate`` Hz, physics 1 kHz, armed and
+hovering after a takeoff, with the default telemetry streaming to a pymavlink ground station.
+
+The autopilot publishes no per-step timing of its own (it counts only missed deadlines, printed
+at exit), so the step times are observed from outside: the bench asks for ATTITUDE at an interval
+a hair under the control period (SET_MESSAGE_INTERVAL), so that every control step sends exactly
+one ATTITUDE right after its control update, and takes the kernel receive timestamp of each
+datagram (SO_TIMESTAMPNS: the GCS's own scheduling does not count). Loopback delivery adds a few
+microseconds of noise. Period error = inter-arrival - period; jitter = |period error|.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+from sitl_procs import progress, start_pair, take_off  # noqa: E402
+
+_TOL_S = 1e-6  # below the timestamps' meaning (loopback delivery noise): not an overrun
+
+
+def jitter_of_arrivals(arrivals_s: list[float], period_s: float) -> dict:
+    """Statistics of the inter-arrival errors [ms] of step times ``arrivals_s`` [s]."""
+    dts = [b - a for a, b in zip(arrivals_s, arrivals_s[1:])]
+    if len(dts) < 2:
+        return {"p50_ms": math.nan, "p99_ms": math.nan, "max_ms": math.nan, "gt_2_periods": 0, "n": len(dts),
+                "max_interval_ms": math.nan, "mean_period_ms": math.nan}
+    err = sorted(abs(dt - period_s) * 1e3 for dt in dts)
+    q = lambda p: err[min(len(err) - 1, int(round(p * (len(err) - 1))))]  # noqa: E731
+    return {
+        "p50_ms": q(0.50),
+        "p99_ms": q(0.99),
+        "p999_ms": q(0.999),
+        "max_ms": err[-1],
+        "max_interval_ms": max(dts) * 1e3,
+        "gt_1_5_periods": sum(dt > 1.5 * period_s + _TOL_S for dt in dts),
+        "gt_2_periods": sum(dt > 2.0 * period_s + _TOL_S for dt in dts),
+        "mean_period_ms": statistics.fmean(dts) * 1e3,
+        "n": len(dts),
+    }
+
+
+def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, warmup_s: float = 2.0) -> dict:
+    """One real-time run; returns jitter statistics and the processes' own counters."""
+    period = 1.0 / rate_hz
+    pair = start_pair(rate_hz, realtime=True, kernel_timestamps=True)
+    try:
+        take_off(pair)
+        gcs = pair.gcs
+        # one ATTITUDE per control step (an interval just under the period never skips a step)
+        result = gcs.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, float(mavlink2.MAVLINK_MSG_ID_ATTITUDE),
+                             max(1.0, 1e6 * period - 1.0))
+        if result != mavlink2.MAV_RESULT_ACCEPTED:
+            raise RuntimeError(f"SET_MESSAGE_INTERVAL refused: {result}")
+        end = time.monotonic() + warmup_s
+        while time.monotonic() < end:
+            gcs.poll(0.05)
+        overruns_before = gcs.overruns_now()
+        gcs.attitude.clear()
+        t_start = time.monotonic()
+        end = t_start + duration_s
+        while time.monotonic() < end and pair.alive():
+            gcs.poll(0.05)
+        wall = time.monotonic() - t_start
+        gcs.record_attitude = False
+        overruns_after = gcs.overruns_now()
+        arrivals = [w for w, _ in gcs.attitude]
+        armed = bool(gcs.base_mode & 128)
+        ap_ms = [ms for _, ms in gcs.attitude]
+    finally:
+        summary = pair.stop()
+    stats = jitter_of_arrivals(arrivals, period)
+    return {
+        "rate_hz": rate_hz,
+        "duration_s": wall,
+        "steps_seen": len(arrivals),
+        "steps_expected": int(wall * rate_hz),
+        "autopilot_clock_advance_s": (ap_ms[-1] - ap_ms[0]) * 1e-3 if len(ap_ms) > 1 else 0.0,
+        "armed_at_end": armed,
+        # the autopilot's own count of missed deadlines (SYS_STATUS.errors_count1) within the window
+        "overruns_in_window": (overruns_after - overruns_before)
+        if overruns_before is not None and overruns_after is not None else None,
+        **{f"jitter_{k}": v for k, v in stats.items()},
+        **summary,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rate", type=float, default=500.0)
+    ap.add_argument("--duration", type=float, default=60.0)
+    args = ap.parse_args(argv)
+    progress(f"real-time jitter at {args.rate:g} Hz for {args.duration:g} s")
+    r = measure_realtime_jitter(args.rate, args.duration)
+    for k, v in r.items():
+        print(f"  {k:28s} {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

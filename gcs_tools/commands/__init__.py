@@ -1,0 +1,35 @@
+"""The MAVLink commands of ``sitl-gcs``: one module per command, each with
+``add_arguments(parser)`` and ``run(args, out=None, err=None) -> int``.
+
+:data:`COMMANDS` maps the sub-command name to (module name, one-line help); :func:`register`
+adds them all to an argparse sub-parsers object, setting ``func`` to a ``(args, out, err)``
+callable as ``gcs_tools.cli`` expects.
+"""
+from __future__ import annotations
+
+import importlib
+
+COMMANDS = {
+    "circle": ("circle", "fly a circle through the autopilot (arm, take off, upload or stream, offboard)"),
+    "inject": ("inject", "change the simulator's mass, drag, tether or wind now or at simulated time T"),
+    "telemetry": ("telemetry", "live one-line status of the autopilot"),
+    "record": ("record", "record the autopilot's link to .tlog and CSV"),
+    "plot": ("plot", "the paper's figures and report from a recorded log"),
+    "scenario": ("scenario_mavlink", "fly a scenario through the real processes (or --in-process)"),
+}
+
+
+def module(name: str):
+    return importlib.import_module(f"gcs_tools.commands.{COMMANDS[name][0]}")
+
+
+def register(subparsers, names=tuple(COMMANDS), **parser_kwargs) -> dict:
+    """Add the commands ``names`` to ``subparsers``; returns {name: parser}."""
+    parsers = {}
+    for name in names:
+        mod = module(name)
+        p = subparsers.add_parser(name, help=COMMANDS[name][1], description=COMMANDS[name][1], **parser_kwargs)
+        mod.add_arguments(p)
+        p.set_defaults(func=lambda args, out=None, err=None, _run=mod.run: _run(args, out, err))
+        parsers[name] = p
+    return parsers

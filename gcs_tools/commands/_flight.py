@@ -1,0 +1,124 @@
+"""Flying through the autopilot: its clock, trajectory upload, offboard entry, telemetry set-up.
+
+Upload rule of the autopilot (``autopilot.offboard``): a SET_POSITION_TARGET_LOCAL_NED whose
+``time_boot_ms`` lies more than 2 control periods after the autopilot's clock is an upload sample,
+executed at that time of the autopilot's clock (simulated time in lockstep). Samples at or
+before ``now + 2 periods`` cannot be uploaded: :func:`upload_trajectory` drops them (the
+autopilot holds the first uploaded sample until then).
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import numpy as np
+
+from gcs_tools.link import (AUTOPILOT, PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode)
+
+TELEMETRY_IDS = {
+    "LOCAL_POSITION_NED": mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    "ATTITUDE_QUATERNION": mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+    "POSITION_TARGET_LOCAL_NED": mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+    "NAMED_VALUE_FLOAT": mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
+    "DEBUG_VECT": mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
+}
+# Streams are scheduled on the autopilot clock by accumulating the interval; asking for slightly
+# less than the control period makes every control step emit one (never a skipped step from
+# float round-off), and the autopilot cannot emit more often than it steps.
+INTERVAL_MARGIN = 0.975
+
+
+def autopilot_time_s(link: GcsLink, timeout_s: float = 2.0) -> float:
+    """The autopilot's clock [s] (simulated time in lockstep), from a TIMESYNC round trip."""
+    ts1 = int(time.monotonic_ns() & 0x7FFFFFFFFFFFFFFF)
+    for _ in range(4):
+        link._send(link.mav.timesync_encode(0, ts1))
+        try:
+            msg = link.wait_for(lambda m: m.get_type() == "TIMESYNC" and m.ts1 == ts1, timeout_s / 4, "TIMESYNC answer")
+            return msg.tc1 * 1e-9
+        except LinkError:
+            continue
+    raise LinkError("the autopilot does not answer TIMESYNC: cannot read its clock")
+
+
+def request_high_rate(link: GcsLink, rate_hz: float, names=tuple(TELEMETRY_IDS)) -> None:
+    """SET_MESSAGE_INTERVAL for the control-rate telemetry the run log needs."""
+    for name in names:
+        link.set_message_interval(TELEMETRY_IDS[name], rate_hz / INTERVAL_MARGIN)
+
+
+def heartbeat_state(link: GcsLink) -> tuple[bool, str]:
+    hb = link.get("HEARTBEAT", AUTOPILOT)
+    if hb is None:
+        return False, "?"
+    return bool(hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED), mode_name(hb.custom_mode)
+
+
+def wait_mode(link: GcsLink, armed: bool, mode: str, timeout_s: float = 3.0) -> None:
+    """Wait for a HEARTBEAT showing ``armed`` and ``mode`` (LinkError with what was seen)."""
+    def ok(m):
+        return (m.get_type() == "HEARTBEAT" and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
+                and bool(m.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED) == armed
+                and mode_name(m.custom_mode) == mode)
+    hb = link.get("HEARTBEAT", AUTOPILOT)
+    if hb is not None and ok(hb):
+        return
+    try:
+        link.wait_for(ok, timeout_s, f"HEARTBEAT {'armed' if armed else 'disarmed'} in {mode}")
+    except LinkError:
+        seen = heartbeat_state(link)
+        raise LinkError(f"the autopilot did not reach {mode} ({'armed' if armed else 'disarmed'}) within "
+                        f"{timeout_s:g} s; it shows {seen[1]} ({'armed' if seen[0] else 'disarmed'})"
+                        + (f": {link.recent_statustext(-3)}" if link.statustexts else "")) from None
+
+
+def upload_trajectory(link: GcsLink, t_s, position_ned_m, velocity_ned_m_s=None, acceleration_ned_m_s2=None,
+                      yaw_rad=None, *, t0_s: float, now_s: float, period_s: float,
+                      progress: Callable[[int, int], None] | None = None) -> tuple[int, float]:
+    """Upload samples ``x_d(t)`` executed at autopilot time ``t0_s + t`` [s].
+
+    Times become integer milliseconds; samples not strictly after ``now + 2 periods`` (the
+    autopilot would take them as live setpoints) or repeating a millisecond are dropped.
+    Returns (samples sent, autopilot time of the first one [s]). LinkError when nothing is left.
+    """
+    t_s = np.asarray(t_s, dtype=float)
+    ms = np.round((t0_s + t_s) * 1000.0).astype(np.int64)
+    first_ok = math.floor((now_s + 2.0 * period_s) * 1000.0 + 1e-6) + 1
+    keep = ms >= first_ok
+    keep[1:] &= np.diff(ms) > 0
+    idx = np.flatnonzero(keep)
+    if idx.size == 0:
+        raise LinkError("upload: every sample lies in the autopilot's past or present")
+    pos = np.asarray(position_ned_m, dtype=float)
+    vel = None if velocity_ned_m_s is None else np.asarray(velocity_ned_m_s, dtype=float)
+    acc = None if acceleration_ned_m_s2 is None else np.asarray(acceleration_ned_m_s2, dtype=float)
+    yaw = np.zeros(len(t_s)) if yaw_rad is None else np.asarray(yaw_rad, dtype=float)
+
+    def gen():
+        for i in idx:
+            yield link.setpoint_msg(int(ms[i]), pos[i], None if vel is None else vel[i],
+                                    None if acc is None else acc[i], float(yaw[i]))
+
+    total = int(idx.size)
+    link.send_setpoints(gen(), progress=(lambda n: progress(n, total)) if progress else None)
+    # Rejections come back as STATUSTEXT (e.g. a sample not after the previous one).
+    link.pump(0.05)
+    bad = [it[2] for it in link.statustexts if it[0] == 1 and it[2].startswith(("upload:", "setpoint:"))]
+    if bad:
+        raise LinkError(f"upload rejected by the autopilot: {bad[-1]}")
+    return total, ms[idx[0]] * 1e-3
+
+
+def enter_offboard(link: GcsLink, timeout_s: float = 3.0) -> None:
+    """DO_SET_MODE OFFBOARD (PX4 main 6); arm when disarmed (the autopilot then arms straight into
+    OFFBOARD); wait for the heartbeat that shows it."""
+    armed, _ = heartbeat_state(link)
+    link.set_mode(PX4_MAIN_OFFBOARD)
+    if not armed:
+        link.arm()
+    wait_mode(link, True, "OFFBOARD", timeout_s)
+
+
+__all__ = ["autopilot_time_s", "request_high_rate", "heartbeat_state", "wait_mode", "upload_trajectory",
+           "enter_offboard", "TELEMETRY_IDS", "px4_mode"]

@@ -1,0 +1,405 @@
+"""``sitl-gcs scenario NAME|FILE``: fly a scenario through the real processes over MAVLink.
+
+Without ``--attach``: start ``sitl-sim --scenario FILE`` (paused at simulated time 0 before the
+autopilot exists, see :mod:`gcs_tools.processes`) and ``sitl-autopilot`` as children with per-run
+ports; set CTRL_TYPE (and ``--param`` overrides) by PARAM_SET; ask for LOCAL_POSITION_NED,
+ATTITUDE_QUATERNION, POSITION_TARGET_LOCAL_NED, NAMED_VALUE_FLOAT and DEBUG_VECT at the control
+rate; upload the scenario's x_d(t) ahead (stamped on the autopilot's clock, with velocity,
+acceleration feed-forward and yaw); select OFFBOARD and arm (the autopilot arms straight into
+OFFBOARD; the simulator applies the scenario's events itself at their exact simulated time);
+let time run; stop the children when the simulator has run the scenario's duration; turn the
+autopilot's .tlog into a RunLog and write the same report as the in-process runner
+(``gcs_tools.report.write_report``) plus the ``.tlog``; ``metrics.json`` carries
+``realtime_factor`` (simulated / wall seconds of the flight).
+
+With ``--attach``: use the running processes at ``--connect URL``: pause the simulator, set its
+SIM_* environment to the scenario's, schedule the scenario's events relative to the start, and
+fly from the vehicle's current state (the initial state cannot be set over MAVLink); the log's
+time axis starts at the upload's start. ``--all``: every scenario with every controller.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import shutil
+import time
+from pathlib import Path
+from typing import Callable, Mapping, TextIO
+
+import numpy as np
+
+from autopilot.controllers.base import CONTROLLER_NAMES
+from gcs_tools.commands._common import (EXIT_FAILED, EXIT_OK, UsageError, add_connect, guarded, positive_float)
+from gcs_tools.link import AUTOPILOT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
+
+ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
+PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
+TLOG_NAME = "run.tlog"
+# Skipped (not decoded) on the live link while flying: the run log comes from the .tlog.
+_FLOOD_IDS = {mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+              mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
+              mavlink2.MAVLINK_MSG_ID_ATTITUDE, mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+              mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT, mavlink2.MAVLINK_MSG_ID_ODOMETRY,
+              mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION}
+
+
+class RunFailed(LinkError):
+    """The flight could not be completed (a child died, the run timed out)."""
+
+
+def _speed(text: str) -> str:
+    if text.strip().lower() == "max":
+        return "max"
+    v = positive_float(text)
+    return f"{v:g}"
+
+
+def load(name: str, duration_s: float | None = None):
+    from simulator.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    if duration_s is not None:
+        scenario = dataclasses.replace(scenario, duration_s=duration_s,
+                                       events=tuple(e for e in scenario.events if e.t_s <= duration_s))
+    return scenario
+
+
+def scenario_trajectory(scenario, hold_end_s: float):
+    """(t, pos, vel, acc, yaw) of the scenario's x_d(t) as uploaded: the in-process runner's
+    samples (1 ms apart); a hold point becomes two equal samples spanning [0, hold_end_s].
+
+    A circle is uploaded one revolution (+ 1 s) beyond the scenario's duration, on the same 1 ms
+    grid: the autopilot cannot take samples at t <= now + 2 periods, so the upload starts a few ms
+    after x_d(0), and the paper law's first nearest-point search then finds x_d(0) one lap later
+    (eq. (9) picks the earliest exact match; x_d(0) itself is missing). The circle is periodic,
+    so x_d(t1), x_d'(t1) are the same one lap on; without the extra lap the reference would run
+    off the end of the upload one revolution early.
+    """
+    import dataclasses as _dc
+
+    from gcs_tools.inprocess import build_trajectory
+
+    spec = scenario.trajectory
+    if spec.type == "circle":
+        extra = 2.0 * math.pi / abs(spec.omega_rad_s) + 1.0
+        longer = _dc.replace(scenario, duration_s=math.ceil((scenario.duration_s + extra) * 1000.0) / 1000.0)
+        traj = build_trajectory(longer)
+    else:
+        traj = build_trajectory(scenario)
+    if len(traj) == 1:
+        t = np.array([0.0, hold_end_s])
+        rep = lambda a: np.repeat(a[:1], 2, axis=0)  # noqa: E731
+        return t, rep(traj.position_ned_m), rep(traj.velocity_ned_m_s), rep(traj.acceleration_ned_m_s2), \
+            np.repeat(traj.yaw_rad[:1], 2)
+    return traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s, traj.acceleration_ned_m_s2, traj.yaw_rad
+
+
+def _set_environment(link: GcsLink, scenario) -> None:
+    """--attach: the scenario's environment as SIM_* parameters (the tether last: it checks |x|)."""
+    from simulator.sim_params import SIM_PARAM_NAMES, TETHER_CODES
+
+    env = scenario.environment
+    mu = env.drag if env.drag is not None else (0.0, 0.0)
+    values = {"SIM_DRAG_MU1": mu[0], "SIM_DRAG_MU2": mu[1], "SIM_GROUND": 1 if env.ground else 0}
+    values.update({f"SIM_WIND_{c}": float(w) for c, w in zip("NED", env.wind_ned_m_s)})
+    if env.tether is not None:
+        values["SIM_TETHER_LEN"] = env.tether.length_m
+        values["SIM_TETHER"] = TETHER_CODES[env.tether.model]
+    else:
+        values["SIM_TETHER"] = 0
+    for name, value in values.items():
+        assert name in SIM_PARAM_NAMES
+        link.param_set(name, value, target=SIMULATOR, is_int=False)
+
+
+def _schedule_events(link: GcsLink, scenario, t0_s: float) -> None:
+    from simulator.sim_params import SIM_PARAM_NAMES, event_changes
+
+    for ev in scenario.events:
+        for name, value in event_changes(ev):
+            link.schedule_sim_change(SIM_PARAM_NAMES.index(name), float(value), t0_s + ev.t_s)
+
+
+@dataclasses.dataclass
+class FlightResult:
+    tlog: Path
+    t0_s: float  # autopilot time of x_d(0)
+    wall_s: float  # wall time of the flight (unpause -> end)
+    sim_s: float  # simulated time flown
+    first_upload_s: float
+
+    @property
+    def realtime_factor(self) -> float | None:
+        return self.sim_s / self.wall_s if self.wall_s > 0 else None
+
+
+def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Mapping[str, float],
+        work_dir: Path, procs=None, attach: bool = False, wall_timeout_s: float | None = None,
+        progress: Callable[[str], None] | None = None) -> FlightResult:
+    """The flight itself (see the module docstring); the caller owns ``link`` and ``procs``."""
+    from autopilot.flight_stack import CTRL_TYPE_NAMES
+    from gcs_tools.commands._flight import autopilot_time_s, enter_offboard, heartbeat_state, request_high_rate, \
+        upload_trajectory
+    from gcs_tools.link import TlogSink
+
+    say = progress or (lambda s: None)
+    period = 1.0 / rate_hz
+    if attach:
+        link.pause_simulator(True)
+        armed, mode = heartbeat_state(link)
+        if armed:
+            raise UsageError(f"--attach: the vehicle is armed ({mode}); land and disarm it first")
+        link.tlog = TlogSink(work_dir / TLOG_NAME)
+    ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
+    link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
+    for name, value in params.items():
+        link.param_set(name, value)
+    request_high_rate(link, rate_hz)
+    now = autopilot_time_s(link)
+    t0 = 0.0
+    if attach:
+        t0 = math.floor((now + 3 * period) * 1000.0) / 1000.0 + 0.001
+        _set_environment(link, scenario)
+        _schedule_events(link, scenario, t0)
+    t, pos, vel, acc, yaw = scenario_trajectory(scenario, scenario.duration_s + 1.0)
+    say(f"uploading {len(t)} trajectory samples")
+    n, first = upload_trajectory(link, t, pos, vel, acc, yaw, t0_s=t0, now_s=now, period_s=period)
+    say(f"uploaded {n} samples from t = {first:.3f} s; entering OFFBOARD")
+    enter_offboard(link)
+    link.skip_ids = set(_FLOOD_IDS)
+    link.throttle_s = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.05}
+    link.pause_simulator(False)
+    wall0 = time.monotonic()
+    end_t = t0 + scenario.duration_s
+    last_t = now
+    next_report = wall0 + PROGRESS_EVERY_S
+    if wall_timeout_s is None:
+        wall_timeout_s = 120.0 + 20.0 * scenario.duration_s
+    while True:
+        link.pump(0.02)
+        lp = link.get("LOCAL_POSITION_NED", AUTOPILOT)
+        if lp is not None:
+            last_t = max(last_t, lp.time_boot_ms * 1e-3)
+            far = math.sqrt(lp.x ** 2 + lp.y ** 2 + lp.z ** 2)
+            if not math.isfinite(far) or far > 100.0:
+                say(f"t = {last_t:.2f} s: diverged (|x| = {far:.3g} m), stopping")
+                break
+        wall = time.monotonic()
+        if procs is not None:
+            if procs.sim is not None and procs.sim.poll() is not None:
+                break  # the simulator ran its --duration
+            if last_t >= end_t:
+                # the simulator exits right after --duration; do not wait for its teardown
+                if procs.wait_sim_exit(3.0) is None:
+                    procs.check_alive()
+                break
+            procs.check_alive()
+        elif last_t >= end_t + 2 * period:
+            break
+        if wall > next_report:
+            next_report = wall + PROGRESS_EVERY_S
+            rtf = (last_t - now) / (wall - wall0) if wall > wall0 else 0.0
+            speed = math.sqrt(lp.vx ** 2 + lp.vy ** 2 + lp.vz ** 2) if lp is not None else float("nan")
+            say(f"t = {last_t - t0:6.2f} / {scenario.duration_s:g} s  speed {speed:5.2f} m/s  "
+                f"x = [{lp.x:+.2f} {lp.y:+.2f} {lp.z:+.2f}]  {rtf:.1f}x real time" if lp is not None
+                else f"t = {last_t - t0:.2f} s")
+        if wall - wall0 > wall_timeout_s:
+            raise RunFailed(f"the flight did not finish within {wall_timeout_s:g} s wall (simulated time "
+                            f"{last_t:.2f} s of {end_t:.2f} s)")
+    wall_s = time.monotonic() - wall0
+    sim_s = min(last_t, end_t) - now
+    if procs is not None:
+        sim_s = max(sim_s, end_t - now)  # it exits exactly after --duration
+    return FlightResult(tlog=work_dir / TLOG_NAME, t0_s=t0, wall_s=wall_s, sim_s=sim_s, first_upload_s=first)
+
+
+def run_one(name_or_scenario, controller: str = "paper", *, report_dir: Path | None, rate_hz: float = 250.0,
+            speed: str | None = "max", params: Mapping[str, float] | None = None, attach_url: str | None = None,
+            plots: bool = True, progress: Callable[[str], None] | None = None):
+    """Fly one scenario through the processes; returns (RunLog, {what: path}) (paths empty
+    without ``report_dir``). Children are always stopped before this returns or raises."""
+    import tempfile
+
+    from gcs_tools.log_to_runlog import tlog_to_runlog
+    from gcs_tools.processes import SitlProcesses, start_paused
+    from gcs_tools.report import write_report
+
+    scenario = load(name_or_scenario) if isinstance(name_or_scenario, (str, Path)) else name_or_scenario
+    if controller not in CONTROLLER_NAMES:
+        raise UsageError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLER_NAMES)}")
+    params = dict(params or {})
+    tmp = None
+    if report_dir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="sitl-gcs-")
+        work = Path(tmp.name)
+    else:
+        work = Path(report_dir)
+        work.mkdir(parents=True, exist_ok=True)
+    procs = None
+    try:
+        if attach_url:
+            link = open_autopilot(attach_url)
+        else:
+            rate_ratio = 1000.0 / rate_hz
+            if abs(rate_ratio - round(rate_ratio)) > 1e-9 or round(rate_ratio) < 1:
+                raise UsageError(f"--rate {rate_hz:g}: the physics rate 1000 Hz must be an integer multiple of it")
+            procs = SitlProcesses(work / "processes", scenario=scenario.source, rate_hz=rate_hz, speed=speed,
+                                  output=scenario.actuator, truth_rate_hz=rate_hz,
+                                  sim_duration_s=scenario.duration_s + 2.5 / rate_hz)
+            link = start_paused(procs, progress=progress)
+        try:
+            result = fly(link, scenario, controller, rate_hz=rate_hz, params=params, work_dir=work, procs=procs,
+                         attach=bool(attach_url), progress=progress)
+        finally:
+            link.close()
+        if procs is not None:
+            procs.stop()
+            tlogs = procs.tlogs()
+            if not tlogs:
+                raise RunFailed(f"the autopilot wrote no .tlog in {procs.log_dir}")
+            shutil.move(str(tlogs[-1]), str(result.tlog))
+        meta = {"controller": controller, "control_rate_hz": rate_hz, "physics_rate_hz": 1000.0,
+                "params": params, "realtime_factor": result.realtime_factor, "wall_time_s": result.wall_s,
+                "source": "mavlink-processes" if procs is not None else "mavlink-attach",
+                "tlog": TLOG_NAME, "speed": speed, "first_upload_t_s": result.first_upload_s}
+        log = tlog_to_runlog(result.tlog, scenario, control_rate_hz=rate_hz, metadata=meta,
+                             t_end_s=result.t0_s + scenario.duration_s, t_offset_s=result.t0_s)
+        paths: dict = {}
+        if report_dir is not None:
+            paths = write_report(log, scenario, work, plots=plots)
+            paths["tlog"] = result.tlog
+        return log, paths
+    finally:
+        if procs is not None:
+            procs.stop()
+        if tmp is not None:
+            tmp.cleanup()
+
+
+# --- the command -------------------------------------------------------------------------------
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
+    p.add_argument("name", nargs="?", metavar="NAME|FILE", help="scenario name (config/scenarios) or YAML file")
+    p.add_argument("--all", action="store_true", help="every paper scenario with every controller")
+    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
+                   help="controller (CTRL_TYPE; default paper; with --all: every controller)")
+    p.add_argument("--speed", type=_speed, default="max", metavar="X|max",
+                   help="simulator real-time factor cap (default max)")
+    p.add_argument("--rate", type=positive_float, default=250.0, metavar="HZ",
+                   help="control = exchange = telemetry rate [Hz] (default 250; 1000 must be a multiple)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="autopilot parameter set by PARAM_SET before the flight (repeatable)")
+    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
+                   help="override the scenario's duration [s]")
+    p.add_argument("--report", type=Path, default=None, metavar="DIR",
+                   help="write the report (metrics.json, summary.md, plots, run.tlog) here")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--attach", action="store_true",
+                   help="use the processes already running at --connect instead of starting them")
+    add_connect(p)
+
+
+def _parse_params(items) -> dict:
+    out = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        if not sep or not name.strip():
+            raise UsageError(f"--param {text!r}: expected NAME=VALUE")
+        try:
+            v = float(value)
+        except ValueError:
+            raise UsageError(f"--param {text!r}: {value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise UsageError(f"--param {text!r}: value must be finite")
+        out[name.strip().upper()] = v
+    return out
+
+
+def _claims_lines(log, scenario) -> list[str]:
+    from gcs_tools.claims import evaluate_claims
+    from gcs_tools.metrics import compute_metrics
+    from gcs_tools.report import fmt
+
+    m = compute_metrics(log, scenario)
+    keys = ("diverged", "speed_final_mps", "path_err_final_m", "track_err_final_m", "z_err_final_m",
+            "att_err_settle_s", "pos_settle_s", "pos_err_peak_m", "tilt_max_deg")
+    lines = ["  ".join(f"{k}={fmt(m.get(k))}" for k in keys)
+             + f"  realtime_factor={fmt(log.metadata.get('realtime_factor'))}"]
+    for c in evaluate_claims(scenario, str(log.metadata.get("controller")), m):
+        verdict = {True: "holds", False: "FAILS", None: "n/a"}[c.holds]
+        extra = f" ({c.reason})" if c.reason else ""
+        lines.append(f"  [{verdict}] {c.figure} {c.text}: measured {fmt(c.measured, 3)} {c.unit}{extra}")
+    return lines
+
+
+def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    def body(out: TextIO, err: TextIO) -> int:
+        if args.all and args.name:
+            raise UsageError("give NAME|FILE or --all, not both")
+        if not args.all and not args.name:
+            raise UsageError("give NAME|FILE or --all")
+        if args.all and args.report is None:
+            raise UsageError("--all needs --report DIR")
+        if args.all and args.attach:
+            raise UsageError("--all starts its own processes; it cannot --attach")
+        params = _parse_params(args.param)
+        attach = args.connect if args.attach else None
+
+        def progress(label):
+            def say(text):
+                err.write(f"{label}: {text}\n")
+                err.flush()
+            return say
+
+        if not args.all:
+            scenario = load(args.name, args.duration)
+            controller = args.controller or "paper"
+            log, paths = run_one(scenario, controller, report_dir=args.report, rate_hz=args.rate, speed=args.speed,
+                                 params=params, attach_url=attach, plots=not args.no_plots,
+                                 progress=progress(f"{scenario.name} / {controller}"))
+            for line in _claims_lines(log, scenario):
+                out.write(line + "\n")
+            if paths:
+                out.write(f"report: {paths['summary']}\nplots: {Path(paths['summary']).parent}\n"
+                          f"log: {paths['tlog']}\n")
+            return EXIT_FAILED if log.diverged else EXIT_OK
+        return _run_all(args, params, out, err, progress)
+
+    return guarded("scenario", body, out, err)
+
+
+def _run_all(args, params, out, err, progress) -> int:
+    from gcs_tools.report import write_comparison
+
+    root: Path = args.report
+    controllers = (args.controller,) if args.controller else CONTROLLER_NAMES
+    runs, failed = [], []
+    t_all = time.perf_counter()
+    total = len(ALL_SCENARIOS) * len(controllers)
+    k = 0
+    for name in ALL_SCENARIOS:
+        scenario = load(name, args.duration)
+        for controller in controllers:
+            k += 1
+            label = f"[{k}/{total}] {scenario.name} / {controller}"
+            sub = root / scenario.name / controller
+            t0 = time.perf_counter()
+            try:
+                log, _ = run_one(scenario, controller, report_dir=sub, rate_hz=args.rate, speed=args.speed,
+                                 params=params, plots=not args.no_plots, progress=progress(label))
+            except KeyboardInterrupt:
+                raise
+            except Exception as exc:  # one failed run must not lose the others' reports
+                err.write(f"{label}: FAILED: {exc}\n")
+                failed.append((scenario.name, controller, str(exc)))
+                continue
+            runs.append((scenario, controller, log, sub, time.perf_counter() - t0))
+    paths = write_comparison(runs, root, failed=failed, plots=not args.no_plots,
+                             wall_time_s=time.perf_counter() - t_all)
+    out.write(f"comparison: {paths['summary']}\n")
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+__all__ = ["add_arguments", "run", "run_one", "fly", "load", "scenario_trajectory", "ALL_SCENARIOS"]

@@ -1,0 +1,229 @@
+"""A recorded ``.tlog`` (the autopilot's, or ``sitl-gcs record``'s) -> :class:`~gcs_tools.run_log.RunLog`.
+
+One row per control step, keyed by the autopilot's clock (``time_boot_ms`` = simulated time in
+lockstep), rounded to the control period (``time_boot_ms`` is a truncated millisecond count).
+Where each column comes from:
+
+============================  =====================================================================
+column                        message (system 1)
+============================  =====================================================================
+position_ned_m, velocity      LOCAL_POSITION_NED (component 1): the state the control step used
+q_wxyz, omega_frd_rad_s       ATTITUDE_QUATERNION (component 1)
+x_ref_ned_m, v_desired        POSITION_TARGET_LOCAL_NED (component 1): x_d(t1) and v_1 of eq. (9)
+att_err_rad, t1_s             NAMED_VALUE_FLOAT ATT_ERR, T1 (component 1)
+tether_tension_n, mass_true   NAMED_VALUE_FLOAT TETHER_N, TRUE_MASS (simulator, component 25)
+thrust_n                      NAMED_VALUE_FLOAT THRUST_N (component 25) one control period LATER:
+                              the simulator reports the thrust acting over the step that ends at
+                              its timestamp, i.e. the answer to the previous command
+x_desired_ned_m               the scenario's schedule x_d(t) when a scenario is given, else the
+                              uploaded setpoints (SET_POSITION_TARGET_LOCAL_NED, linear in time)
+torque_frd_nm, motor speeds   not on the link: NaN
+============================  =====================================================================
+
+Rows need position and attitude; a row missing the rest keeps NaN there. The log is cut at the
+first non-finite or far (|x| > 100 m) state, which is then marked ``diverged`` as the in-process
+runner does.
+"""
+from __future__ import annotations
+
+import math
+import os
+import struct
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+from gcs_tools.metrics import DIVERGENCE_RADIUS_M  # noqa: E402
+from gcs_tools.run_log import RunLog, RunLogBuilder, RunLogError  # noqa: E402
+
+_IDS = {
+    mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
+    mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, mavlink2.MAVLINK_MSG_ID_PARAM_VALUE,
+    mavlink2.MAVLINK_MSG_ID_HEARTBEAT,
+}
+_STATE_IDS = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+              mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED}
+
+
+def read_tlog(path: str | Path, ids=frozenset(_IDS)):
+    """Yield (unix_us, message) for the messages of ``ids`` in a .tlog (others are skipped undecoded).
+
+    Frames with a bad CRC are skipped; a truncated tail ends the iteration. RunLogError when the
+    file cannot be read or holds no MAVLink at all.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise RunLogError(f"{path}: cannot read: {exc}") from None
+    mav = mavlink2.MAVLink(None)
+    mav.robust_parsing = True
+    i, n, frames = 0, len(data), 0
+    while i + 8 < n:
+        t_us = struct.unpack_from(">Q", data, i)[0]
+        j = i + 8
+        magic = data[j]
+        if magic == 0xFD and j + 10 <= n:
+            length = 12 + data[j + 1] + (13 if data[j + 2] & 1 else 0)
+            mid = data[j + 7] | data[j + 8] << 8 | data[j + 9] << 16
+        elif magic == 0xFE and j + 6 <= n:
+            length = 8 + data[j + 1]
+            mid = data[j + 5]
+        else:  # lost sync: look for the next plausible record
+            i += 1
+            continue
+        if j + length > n:
+            break
+        frames += 1
+        if mid in ids:
+            try:
+                msg = mav.decode(bytearray(data[j:j + length]))
+            except Exception:
+                msg = None
+            if msg is not None:
+                yield t_us, msg
+        i = j + length
+    if frames == 0 and n > 0:
+        raise RunLogError(f"{path}: no MAVLink messages in this file (not a .tlog?)")
+
+
+def _name(msg) -> str:
+    raw = msg.name
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return str(raw).rstrip("\x00")
+
+
+def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | None = None,
+                   metadata: dict | None = None, t_end_s: float | None = None,
+                   t_offset_s: float = 0.0) -> RunLog:
+    """Build the RunLog of the run recorded in ``path`` (see the module docstring).
+
+    Args:
+        scenario: a :class:`simulator.scenario.Scenario` (x_d(t) and metadata), or None.
+        control_rate_hz: the autopilot's rate; None = inferred from the LOCAL_POSITION_NED spacing.
+        metadata: merged into the log's metadata.
+        t_end_s: drop rows after this autopilot time [s] (e.g. the scenario's duration).
+        t_offset_s: autopilot time of the run's t = 0 (rows before it are dropped).
+    """
+    rows: dict[int, dict] = {}
+    truth: dict[str, dict[int, float]] = {"TETHER_N": {}, "TRUE_MASS": {}, "THRUST_N": {}}
+    upload: dict[int, tuple] = {}
+    ctrl_type = None
+    flown_ms: list[int] = []
+    raw_ms: list[tuple[int, int, object]] = []  # (msg id, time_boot_ms, msg) of component 1
+    for _, msg in read_tlog(path):
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        mid = msg.get_msgId()
+        if mid == mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
+            if msg.coordinate_frame == mavlink2.MAV_FRAME_LOCAL_NED and not msg.type_mask & 7:
+                upload[int(msg.time_boot_ms)] = (msg.x, msg.y, msg.z)
+            continue
+        if src[0] != 1:
+            continue
+        if mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
+            name = _name(msg)
+            if src[1] == 25 and name in truth:
+                truth[name][int(msg.time_boot_ms)] = float(msg.value)
+            elif src[1] == 1 and name in ("ATT_ERR", "T1"):
+                raw_ms.append((mid, int(msg.time_boot_ms), (name, float(msg.value))))
+            continue
+        if src[1] != 1:
+            continue
+        if mid == mavlink2.MAVLINK_MSG_ID_PARAM_VALUE:
+            if str(msg.param_id).rstrip("\x00") == "CTRL_TYPE":
+                ctrl_type = struct.unpack("<i", struct.pack("<f", msg.param_value))[0] \
+                    if msg.param_type == mavlink2.MAV_PARAM_TYPE_INT32 else int(msg.param_value)
+            continue
+        if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+            continue
+        raw_ms.append((mid, int(msg.time_boot_ms), msg))
+        if mid == mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            flown_ms.append(int(msg.time_boot_ms))
+
+    if not flown_ms:
+        raise RunLogError(f"{path}: no LOCAL_POSITION_NED from the autopilot in this log")
+    if control_rate_hz is None:
+        d = np.diff(np.unique(np.asarray(flown_ms, dtype=float)))
+        d = d[d > 0]
+        control_rate_hz = 1000.0 / float(np.median(d)) if d.size else 250.0
+    period_ms = 1000.0 / control_rate_hz
+
+    def key(ms: int) -> int:
+        return int(round(ms / period_ms))
+
+    for mid, ms, msg in raw_ms:
+        r = rows.setdefault(key(ms), {})
+        if mid == mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            r["position_ned_m"] = (msg.x, msg.y, msg.z)
+            r["velocity_ned_m_s"] = (msg.vx, msg.vy, msg.vz)
+        elif mid == mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION:
+            r["q_wxyz"] = (msg.q1, msg.q2, msg.q3, msg.q4)
+            r["omega_frd_rad_s"] = (msg.rollspeed, msg.pitchspeed, msg.yawspeed)
+        elif mid == mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED:
+            r["x_ref_ned_m"] = (msg.x, msg.y, msg.z)
+            r["v_desired_ned_m_s"] = (msg.vx, msg.vy, msg.vz)
+        elif mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
+            name, value = msg
+            r["att_err_rad" if name == "ATT_ERR" else "t1_s"] = value
+    tension = {key(ms): v for ms, v in truth["TETHER_N"].items()}
+    mass = {key(ms): v for ms, v in truth["TRUE_MASS"].items()}
+    thrust = {key(ms): v for ms, v in truth["THRUST_N"].items()}
+
+    # Only steps the controller flew (it publishes the target only then) and with a full state.
+    keys = sorted(k for k, r in rows.items() if "position_ned_m" in r and "q_wxyz" in r and "x_ref_ned_m" in r)
+    if not keys:
+        raise RunLogError(f"{path}: no control step with position, attitude and target in this log")
+    if t_end_s is not None:
+        keys = [k for k in keys if k * period_ms * 1e-3 <= t_end_s + 1e-9]
+    keys = [k for k in keys if k * period_ms * 1e-3 >= t_offset_s - 1e-9]
+    if not keys:
+        raise RunLogError(f"{path}: no control step in the requested time window")
+
+    meta = {"source": "mavlink-tlog", "tlog": str(path), "control_rate_hz": float(control_rate_hz)}
+    if ctrl_type is not None:
+        from autopilot.flight_stack import CTRL_TYPE_NAMES
+
+        meta["controller"] = CTRL_TYPE_NAMES.get(int(ctrl_type), str(ctrl_type))
+    if scenario is not None:
+        meta.update(scenario=scenario.name, scenario_source=scenario.source, actuator=scenario.actuator,
+                    duration_s=float(scenario.duration_s))
+    meta.update(metadata or {})
+    log = RunLogBuilder(capacity=len(keys) + 1, n_motors=4, metadata=meta)
+    limit2 = DIVERGENCE_RADIUS_M ** 2
+    diverged, why, t_div = False, None, None
+    for k in keys:
+        r = rows[k]
+        t = k * period_ms * 1e-3 - t_offset_s
+        x = r["position_ned_m"]
+        state = list(x) + list(r["velocity_ned_m_s"]) + list(r["q_wxyz"]) + list(r["omega_frd_rad_s"])
+        if not all(math.isfinite(v) for v in state):
+            diverged, why, t_div = True, "non-finite state", t
+            break
+        if x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > limit2:
+            diverged, why, t_div = True, f"|x| > {DIVERGENCE_RADIUS_M:g} m", t
+            break
+        log.append(t_s=t, **r, tether_tension_n=tension.get(k), mass_true_kg=mass.get(k),
+                   thrust_n=thrust.get(k + 1))
+    if len(log) == 0:
+        raise RunLogError(f"{path}: the first logged state is already diverged ({why})")
+    t_col = log.column("t_s").copy()
+    if scenario is not None:
+        from gcs_tools.inprocess import build_trajectory, schedule_positions
+
+        log.set_column("x_desired_ned_m", schedule_positions(build_trajectory(scenario), t_col))
+    elif upload:
+        ms = np.array(sorted(upload), dtype=float)
+        pos = np.array([upload[int(m)] for m in ms], dtype=float)
+        t_abs = t_col + t_offset_s
+        log.set_column("x_desired_ned_m", np.column_stack([np.interp(t_abs, ms * 1e-3, pos[:, i]) for i in range(3)]))
+    else:
+        log.set_column("x_desired_ned_m", log.column("x_ref_ned_m").copy())
+    return log.build(diverged=diverged, diverge_reason=why, diverge_t_s=t_div)
+
+
+__all__ = ["read_tlog", "tlog_to_runlog"]

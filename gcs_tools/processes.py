@@ -1,0 +1,294 @@
+"""Start ``sitl-sim`` and ``sitl-autopilot`` as child processes for one run, and stop them.
+
+:class:`SitlProcesses` picks free per-run UDP ports on 127.0.0.1 (so runs and tests never share
+a port), writes each child's stdout/stderr to ``<log_dir>/sim.log`` and
+``<log_dir>/autopilot.log``, points the autopilot's ``.tlog`` at ``log_dir``, and stops the
+children on every path out: :meth:`SitlProcesses.stop` sends SIGTERM (both processes exit
+cleanly on it), waits, then SIGKILLs what is left. On Linux each child also gets
+``PR_SET_PDEATHSIG`` = SIGTERM, so even a SIGKILLed ground station leaves no child behind.
+Use it as a context manager.
+
+Start order: the simulator first, paused before anyone steps it (the ground station sends
+MAV_CMD_DO_PAUSE_CONTINUE to the simulator's own port, see :meth:`SitlProcesses.pause_simulator`),
+then the autopilot, so simulated time is still 0 (the scenario's initial state) when the
+ground station arms. Children run as ``python -m simulator`` / ``python -m autopilot`` with this
+interpreter (the console scripts need not be installed).
+"""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+STOP_TIMEOUT_S = 5.0
+
+
+class ProcessError(RuntimeError):
+    """A child could not be started or died; the message names it and points to its log."""
+
+
+def free_udp_ports(n: int, host: str = "127.0.0.1") -> list[int]:
+    """``n`` distinct UDP ports free right now on ``host`` (the kernel's ephemeral choice)."""
+    socks, ports = [], []
+    try:
+        while len(ports) < n:
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind((host, 0))
+            socks.append(s)
+            port = s.getsockname()[1]
+            if port not in ports:
+                ports.append(port)
+    finally:
+        for s in socks:
+            s.close()
+    return ports
+
+
+@dataclass(frozen=True)
+class Ports:
+    """UDP ports of one run on 127.0.0.1. ``gcs`` is where the autopilot sends its GCS link (we
+    listen there); ``*_local`` are the autopilot's own sockets; ``api`` gets the API link."""
+
+    sim: int
+    gcs: int
+    gcs_local: int
+    api: int
+    api_local: int
+
+    @classmethod
+    def allocate(cls) -> "Ports":
+        return cls(*free_udp_ports(5))
+
+    @property
+    def gcs_url(self) -> str:
+        return f"udpin:127.0.0.1:{self.gcs}"
+
+    @property
+    def sim_url(self) -> str:
+        return f"udpout:127.0.0.1:{self.sim}"
+
+
+def _pdeathsig():
+    """preexec_fn: the child gets SIGTERM when its parent dies (Linux prctl PR_SET_PDEATHSIG)."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)
+    except Exception:
+        pass
+
+
+def _child_env() -> dict:
+    env = dict(os.environ)
+    path = env.get("PYTHONPATH", "")
+    env["PYTHONPATH"] = str(REPO_ROOT) + (os.pathsep + path if path else "")
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+@dataclass
+class SitlProcesses:
+    """The two children of one run (see the module docstring).
+
+    Args:
+        log_dir: where the children's logs and the autopilot's .tlog go (created).
+        scenario: ``--scenario`` of the simulator (name or file), None = landed at the origin.
+        controller: ``--controller`` of the autopilot (None: its CTRL_TYPE default).
+        rate_hz: exchange rate of the simulator = control rate of the autopilot [Hz].
+        speed: ``--speed`` of the simulator ('max' or a factor), None = its default.
+        output: 'motors' or 'ideal-wrench' (the autopilot's actuator layout).
+        sim_duration_s: ``--duration`` of the simulator [s of simulated time], None = until stopped.
+        truth_rate_hz: the simulator's truth (NAMED_VALUE_FLOAT) rate, None = its default.
+        extra_sim_args / extra_autopilot_args: appended to the command lines.
+    """
+
+    log_dir: Path
+    scenario: str | None = None
+    controller: str | None = None
+    rate_hz: float = 250.0
+    speed: str | None = None
+    output: str = "motors"
+    sim_duration_s: float | None = None
+    truth_rate_hz: float | None = None
+    vehicle: str | None = None
+    extra_sim_args: Sequence[str] = ()
+    extra_autopilot_args: Sequence[str] = ()
+    ports: Ports = field(default_factory=Ports.allocate)
+    python: str = sys.executable
+    sim: subprocess.Popen | None = None
+    autopilot: subprocess.Popen | None = None
+
+    def __post_init__(self):
+        self.log_dir = Path(self.log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self._files: list = []
+
+    # ------------------------------------------------------------------ command lines
+    def sim_command(self) -> list[str]:
+        cmd = [self.python, "-m", "simulator", "--port", str(self.ports.sim), "--rate", f"{self.rate_hz:g}"]
+        if self.scenario:
+            cmd += ["--scenario", str(self.scenario)]
+        if self.speed is not None:
+            cmd += ["--speed", str(self.speed)]
+        if self.sim_duration_s is not None:
+            cmd += ["--duration", repr(float(self.sim_duration_s))]
+        if self.truth_rate_hz is not None:
+            cmd += ["--truth-rate", f"{self.truth_rate_hz:g}"]
+        if self.vehicle:
+            cmd += ["--vehicle", str(self.vehicle)]
+        return cmd + list(self.extra_sim_args)
+
+    def autopilot_command(self) -> list[str]:
+        p = self.ports
+        cmd = [self.python, "-m", "autopilot", "--rate", f"{self.rate_hz:g}", "--sim-port", str(p.sim),
+               "--gcs-port", str(p.gcs), "--gcs-local-port", str(p.gcs_local), "--api-port", str(p.api),
+               "--api-local-port", str(p.api_local), "--log-dir", str(self.log_dir), "--output", self.output]
+        if self.controller:
+            cmd += ["--controller", self.controller]
+        if self.vehicle:
+            cmd += ["--vehicle", str(self.vehicle)]
+        return cmd + list(self.extra_autopilot_args)
+
+    # ------------------------------------------------------------------ lifecycle
+    def _spawn(self, name: str, cmd: list[str]) -> subprocess.Popen:
+        log = open(self.log_dir / f"{name}.log", "wb")
+        self._files.append(log)
+        log.write((" ".join(cmd) + "\n").encode())
+        log.flush()
+        try:
+            return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                                    env=_child_env(), cwd=str(self.log_dir), preexec_fn=_pdeathsig)
+        except OSError as exc:
+            raise ProcessError(f"cannot start {name} ({cmd[0]}): {exc}") from None
+
+    def start_sim(self) -> subprocess.Popen:
+        self.sim = self._spawn("sim", self.sim_command())
+        return self.sim
+
+    def start_autopilot(self) -> subprocess.Popen:
+        self.autopilot = self._spawn("autopilot", self.autopilot_command())
+        return self.autopilot
+
+    @property
+    def children(self) -> list[subprocess.Popen]:
+        return [p for p in (self.sim, self.autopilot) if p is not None]
+
+    @property
+    def pids(self) -> list[int]:
+        return [p.pid for p in self.children]
+
+    def check_alive(self) -> None:
+        """ProcessError naming a child that has exited, with the tail of its log."""
+        for name, proc in (("sitl-sim", self.sim), ("sitl-autopilot", self.autopilot)):
+            if proc is not None and proc.poll() is not None:
+                raise ProcessError(f"{name} exited with status {proc.returncode}: {self.log_tail(name)}")
+
+    def log_tail(self, name: str, lines: int = 3) -> str:
+        path = self.log_dir / ("sim.log" if "sim" in name and "autopilot" not in name else "autopilot.log")
+        try:
+            text = path.read_text(errors="replace").strip().splitlines()
+        except OSError:
+            return f"(no log at {path})"
+        return " | ".join(text[-lines:]) + f" (log: {path})"
+
+    def wait_sim_exit(self, timeout_s: float) -> int | None:
+        if self.sim is None:
+            return None
+        try:
+            return self.sim.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> dict[str, int | None]:
+        """SIGTERM both children, wait up to ``timeout_s``, SIGKILL what is left; return codes.
+
+        Safe to call more than once and from a signal-interrupted path.
+        """
+        codes: dict[str, int | None] = {}
+        procs = [("autopilot", self.autopilot), ("sim", self.sim)]
+        for _, proc in procs:
+            if proc is not None and proc.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    proc.send_signal(signal.SIGTERM)
+        deadline = time.monotonic() + timeout_s
+        for name, proc in procs:
+            if proc is None:
+                continue
+            try:
+                codes[name] = proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    proc.kill()
+                codes[name] = proc.wait()
+        for f in self._files:
+            with contextlib.suppress(OSError):
+                f.close()
+        self._files.clear()
+        return codes
+
+    def __enter__(self) -> "SitlProcesses":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    # ------------------------------------------------------------------ the paused start
+    def tlogs(self) -> list[Path]:
+        """The autopilot's .tlog files in log_dir, oldest first."""
+        return sorted(self.log_dir.glob("*.tlog"), key=lambda p: p.stat().st_mtime)
+
+
+def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None):
+    """Start the simulator, pause it through its own port before any autopilot exists, then start
+    the autopilot. Returns an open :class:`gcs_tools.link.GcsLink` to the autopilot (heartbeat seen).
+
+    Raises ProcessError / LinkError with the reason (children are left to the caller to stop).
+    """
+    from gcs_tools.link import GcsLink, LinkError
+
+    deadline = time.monotonic() + timeout_s
+    procs.start_sim()
+    if progress:
+        progress("starting sitl-sim (paused)")
+    with GcsLink.open(procs.ports.sim_url) as sim_link:
+        while True:
+            procs.check_alive()
+            if time.monotonic() > deadline:
+                raise ProcessError(f"sitl-sim did not answer within {timeout_s:g} s: {procs.log_tail('sim')}")
+            try:
+                sim_link.pause_simulator(True, timeout_s=0.25, retries=0)
+                break
+            except LinkError:
+                continue
+    if progress:
+        progress("starting sitl-autopilot")
+    procs.start_autopilot()
+    link = GcsLink.open(procs.ports.gcs_url)
+    try:
+        while True:
+            procs.check_alive()
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise ProcessError(f"sitl-autopilot sent no heartbeat within {timeout_s:g} s: "
+                                   f"{procs.log_tail('autopilot')}")
+            try:
+                link.wait_heartbeat(min(1.0, remaining))
+                break
+            except LinkError:
+                continue
+        link.heartbeat(force=True)
+    except BaseException:
+        link.close()
+        raise
+    return link
+
+
+__all__ = ["SitlProcesses", "Ports", "ProcessError", "free_udp_ports", "start_paused"]

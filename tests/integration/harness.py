@@ -1,0 +1,465 @@
+"""Process harness for the integration and real-client tests: ports, processes, a pymavlink GCS.
+
+Everything here talks to 127.0.0.1 only, on ephemeral ports chosen per test. Every wait has a
+timeout; :class:`Proc` terminates (then kills) its process; :class:`Gcs` sends its own 1 Hz
+HEARTBEAT and any periodic traffic (a setpoint stream) from inside its receive loop, so a test
+never needs a thread.
+
+MAVLink 2: ``MAVLINK20`` is set before pymavlink's ``mavutil`` is imported (pymavlink reads it
+when a dialect is chosen).
+"""
+from __future__ import annotations
+
+import math
+import os
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+os.environ["MAVLINK20"] = "1"
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+HOST = "127.0.0.1"
+AUTOPILOT_COMP = 1
+SIM_COMP = 25
+
+# PX4 custom_mode values the autopilot reports (main << 16 | sub << 24)
+HOLD_MODE = 4 << 16 | 3 << 24
+TAKEOFF_MODE = 4 << 16 | 2 << 24
+LAND_MODE = 4 << 16 | 6 << 24
+OFFBOARD_MODE = 6 << 16
+ARMED_FLAG = mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
+# SET_POSITION_TARGET_LOCAL_NED type_mask: position + yaw used (MAVSDK's mask), and pos+vel+yaw
+MASK_POS_YAW = 2552
+MASK_POS_VEL_YAW = 64 | 128 | 256 | 2048
+
+
+def free_udp_ports(n: int) -> list[int]:
+    """``n`` distinct UDP ports on 127.0.0.1 that were free a moment ago (bound together, then closed)."""
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind((HOST, 0))
+            socks.append(s)
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def float_as_int32(value: float) -> int:
+    """PX4-style PARAM_VALUE of an INT32 parameter: the float's bytes read as an int32."""
+    return struct.unpack("<i", struct.pack("<f", value))[0]
+
+
+def int32_as_float(value: int) -> float:
+    """The float whose bytes are the int32 ``value`` (PARAM_SET of an INT32 parameter, PX4 style)."""
+    return struct.unpack("<f", struct.pack("<i", int(value)))[0]
+
+
+class Proc:
+    """A child process with stdout/stderr in files; :meth:`stop` = SIGTERM, then SIGKILL."""
+
+    def __init__(self, name: str, argv: list[str], log_dir: Path, env: dict | None = None, cwd: Path = REPO,
+                 stdin=subprocess.DEVNULL):
+        self.name = name
+        self.argv = argv
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.out_path = log_dir / f"{name}.out"
+        self.err_path = log_dir / f"{name}.err"
+        self._out = open(self.out_path, "wb")
+        self._err = open(self.err_path, "wb")
+        e = dict(os.environ)
+        e["PYTHONUNBUFFERED"] = "1"
+        if env:
+            e.update(env)
+        self.popen = subprocess.Popen(argv, stdout=self._out, stderr=self._err, stdin=stdin, cwd=str(cwd), env=e,
+                                      start_new_session=True)
+        self.returncode: int | None = None
+
+    @property
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def stderr_text(self) -> str:
+        try:
+            return self.err_path.read_text(errors="replace")
+        except OSError:
+            return ""
+
+    def stdout_text(self) -> str:
+        try:
+            return self.out_path.read_text(errors="replace")
+        except OSError:
+            return ""
+
+    def wait_stderr(self, text: str, timeout: float) -> None:
+        """Until ``text`` appears on stderr; AssertionError on timeout or exit."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if text in self.stderr_text():
+                return
+            if not self.alive:
+                break
+            time.sleep(0.05)
+        raise AssertionError(f"{self.name}: {text!r} not on stderr within {timeout} s "
+                             f"(alive={self.alive})\n{self.tail()}")
+
+    def tail(self, n: int = 2000) -> str:
+        return (f"--- {self.name} {' '.join(self.argv[1:])}\n--- stderr:\n{self.stderr_text()[-n:]}"
+                f"\n--- stdout:\n{self.stdout_text()[-n:]}")
+
+    def stop(self, timeout: float = 10.0) -> int | None:
+        """SIGTERM, wait up to ``timeout``, then SIGKILL the process group. Returns the exit code."""
+        p = self.popen
+        if p.poll() is None:
+            try:
+                p.send_signal(signal.SIGTERM)
+                p.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                p.wait(timeout=10.0)
+        # children the client spawned itself (e.g. mavsdk_server) go with the group
+        try:
+            os.killpg(p.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        self.returncode = p.returncode
+        for f in (self._out, self._err):
+            try:
+                f.close()
+            except OSError:
+                pass
+        return self.returncode
+
+
+def sim_argv(port: int, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "simulator", "--port", str(port), *extra]
+
+
+def autopilot_argv(ports: "Ports", log_dir: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "autopilot", "--sim-port", str(ports.sim), "--gcs-port", str(ports.gcs),
+            "--gcs-local-port", str(ports.gcs_local), "--api-port", str(ports.api),
+            "--api-local-port", str(ports.api_local), "--log-dir", str(log_dir), *extra]
+
+
+@dataclass
+class Ports:
+    sim: int
+    gcs: int
+    gcs_local: int
+    api: int
+    api_local: int
+
+    @classmethod
+    def allocate(cls, gcs: int | None = None) -> "Ports":
+        p = free_udp_ports(5)
+        return cls(sim=p[0], gcs=gcs if gcs is not None else p[1], gcs_local=p[2], api=p[3], api_local=p[4])
+
+
+@dataclass
+class _Task:
+    period_s: float
+    fn: Callable[[], None]
+    next_s: float = 0.0
+    active: bool = True
+
+
+class WaitTimeout(AssertionError):
+    pass
+
+
+class Gcs:
+    """A pymavlink ground station on ``udpin:127.0.0.1:port`` (system 255, component 190).
+
+    It learns the autopilot's address from the first packet it receives; :meth:`wait_heartbeat`
+    before sending anything. Keeps the newest message of each (type, source component) in
+    :attr:`latest`, every STATUSTEXT in :attr:`texts`.
+    """
+
+    def __init__(self, port: int = 0, source_system: int = 255, source_component: int = 190,
+                 heartbeat: bool = True):
+        self.conn = mavutil.mavlink_connection(f"udpin:{HOST}:{port}", source_system=source_system,
+                                               source_component=source_component, dialect="common")
+        self.port = self.conn.port.getsockname()[1]
+        self.mav = self.conn.mav
+        self.latest: dict[tuple[str, int], object] = {}
+        self.texts: list[tuple[int, int, str]] = []  # (src component, severity, text)
+        self.counts: dict[str, int] = {}
+        self._tasks: list[_Task] = []
+        self._heartbeat = heartbeat
+        self._next_hb = 0.0
+        self._can_send = False
+        self.observers: list[Callable[[object], None]] = []
+
+    def close(self) -> None:
+        try:
+            self.conn.close()
+        except OSError:
+            pass
+
+    # ------------------------------------------------------------- periodic traffic
+    def every(self, period_s: float, fn: Callable[[], None]) -> _Task:
+        """Call ``fn`` every ``period_s`` of wall time from inside the receive loop."""
+        t = _Task(period_s, fn, time.monotonic())
+        self._tasks.append(t)
+        return t
+
+    def cancel(self, task: _Task) -> None:
+        task.active = False
+        if task in self._tasks:
+            self._tasks.remove(task)
+
+    def pump(self) -> None:
+        now = time.monotonic()
+        if not self._can_send:
+            return
+        if self._heartbeat and now >= self._next_hb:
+            self._next_hb = now + 1.0
+            self.mav.heartbeat_send(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+                                    mavlink2.MAV_STATE_ACTIVE)
+        for t in list(self._tasks):
+            if t.active and now >= t.next_s:
+                t.next_s = max(t.next_s + t.period_s, now)
+                t.fn()
+
+    # ------------------------------------------------------------- receiving
+    def recv(self, timeout: float):
+        """The next message (not BAD_DATA) within ``timeout`` [s] of wall time, else None."""
+        deadline = time.monotonic() + timeout
+        while True:
+            self.pump()
+            m = self.conn.recv_msg()
+            if m is not None:
+                if m.get_type() == "BAD_DATA":
+                    continue
+                self._can_send = True
+                self._observe(m)
+                return m
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return None
+            select.select([self.conn.port], [], [], min(remaining, 0.01))
+
+    def _observe(self, m) -> None:
+        t = m.get_type()
+        self.latest[(t, m.get_srcComponent())] = m
+        self.counts[t] = self.counts.get(t, 0) + 1
+        if t == "STATUSTEXT":
+            self.texts.append((m.get_srcComponent(), m.severity, m.text))
+        for obs in self.observers:
+            obs(m)
+
+    def drain(self, duration: float) -> None:
+        """Receive (and so keep heartbeats and tasks going) for ``duration`` seconds."""
+        deadline = time.monotonic() + duration
+        while time.monotonic() < deadline:
+            self.recv(max(0.0, deadline - time.monotonic()))
+
+    def wait_for(self, mtype: str | Iterable[str], predicate: Callable[[object], bool] | None = None,
+                 timeout: float = 10.0, src_component: int | None = None):
+        """The first message of ``mtype`` (a name or names) satisfying ``predicate``; WaitTimeout."""
+        types = {mtype} if isinstance(mtype, str) else set(mtype)
+        deadline = time.monotonic() + timeout
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                seen = {t: self.latest.get((t, src_component if src_component is not None else AUTOPILOT_COMP))
+                        for t in types}
+                raise WaitTimeout(f"no {sorted(types)} (component {src_component}) matching within {timeout} s; "
+                                  f"latest: {seen}; texts: {self.texts[-8:]}")
+            m = self.recv(remaining)
+            if m is None or m.get_type() not in types:
+                continue
+            if src_component is not None and m.get_srcComponent() != src_component:
+                continue
+            if predicate is None or predicate(m):
+                return m
+
+    def wait_heartbeat(self, timeout: float = 30.0, component: int = AUTOPILOT_COMP):
+        return self.wait_for("HEARTBEAT", None, timeout, component)
+
+    # ------------------------------------------------------------- vehicle state
+    def heartbeat(self):
+        return self.latest.get(("HEARTBEAT", AUTOPILOT_COMP))
+
+    def position(self, timeout: float = 5.0):
+        """A fresh LOCAL_POSITION_NED from the autopilot."""
+        return self.wait_for("LOCAL_POSITION_NED", None, timeout, AUTOPILOT_COMP)
+
+    def sim_time_s(self, timeout: float = 5.0) -> float:
+        """The autopilot clock (simulated time in lockstep) from a fresh LOCAL_POSITION_NED [s]."""
+        return self.position(timeout).time_boot_ms * 1e-3
+
+    def wait_mode(self, custom_mode: int, armed: bool | None = None, timeout: float = 10.0):
+        def ok(m):
+            if m.custom_mode != custom_mode:
+                return False
+            return armed is None or bool(m.base_mode & ARMED_FLAG) == armed
+        return self.wait_for("HEARTBEAT", ok, timeout, AUTOPILOT_COMP)
+
+    def wait_armed(self, armed: bool, timeout: float = 10.0):
+        return self.wait_for("HEARTBEAT", lambda m: bool(m.base_mode & ARMED_FLAG) == armed, timeout, AUTOPILOT_COMP)
+
+    def wait_sim_time(self, t_s: float, timeout: float = 30.0):
+        """Until the autopilot clock reaches ``t_s`` [s]; returns that LOCAL_POSITION_NED."""
+        return self.wait_for("LOCAL_POSITION_NED", lambda m: m.time_boot_ms * 1e-3 >= t_s, timeout, AUTOPILOT_COMP)
+
+    def collect_positions(self, sim_duration_s: float, timeout: float = 60.0) -> list:
+        """LOCAL_POSITION_NED messages over ``sim_duration_s`` of simulated time."""
+        first = self.position()
+        end = first.time_boot_ms * 1e-3 + sim_duration_s
+        out = [first]
+        deadline = time.monotonic() + timeout
+        while out[-1].time_boot_ms * 1e-3 < end:
+            if time.monotonic() > deadline:
+                raise WaitTimeout(f"simulated time stuck at {out[-1].time_boot_ms} ms (wanted {end:.3f} s)")
+            out.append(self.position(max(0.1, deadline - time.monotonic())))
+        return out
+
+    # ------------------------------------------------------------- commands, parameters
+    def command_long(self, command: int, p1: float = 0.0, p2: float = 0.0, p3: float = 0.0, p4: float = 0.0,
+                     p5: float = 0.0, p6: float = 0.0, p7: float = 0.0, target_component: int = AUTOPILOT_COMP,
+                     timeout: float = 1.5, retries: int = 3):
+        """Send COMMAND_LONG (re-sent with confirmation + 1 on silence) and return its COMMAND_ACK."""
+        for confirmation in range(retries):
+            self.mav.command_long_send(1, target_component, command, confirmation, p1, p2, p3, p4, p5, p6, p7)
+            try:
+                return self.wait_for("COMMAND_ACK", lambda m: m.command == command, timeout, target_component)
+            except WaitTimeout:
+                continue
+        raise WaitTimeout(f"no COMMAND_ACK for command {command} to component {target_component} "
+                          f"after {retries} tries; texts: {self.texts[-8:]}")
+
+    def arm(self, force: bool = False):
+        return self.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 21196.0 if force else 0.0)
+
+    def disarm(self, force: bool = False):
+        return self.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 21196.0 if force else 0.0)
+
+    def takeoff(self, altitude_m: float):
+        return self.command_long(mavlink2.MAV_CMD_NAV_TAKEOFF, *([math.nan] * 6), altitude_m)
+
+    def land(self):
+        return self.command_long(mavlink2.MAV_CMD_NAV_LAND, *([math.nan] * 7))
+
+    def set_mode(self, main: int, sub: int = 0):
+        return self.command_long(mavlink2.MAV_CMD_DO_SET_MODE, float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
+                                 float(main), float(sub))
+
+    def set_param(self, name: str, value: float, target_component: int = AUTOPILOT_COMP,
+                  param_type: int = mavlink2.MAV_PARAM_TYPE_REAL32, timeout: float = 1.5, retries: int = 3):
+        """PARAM_SET and the PARAM_VALUE echo of ``name`` (the value in force afterwards).
+
+        For INT32 ``param_type`` ``value`` is the integer, sent PX4 style (its bytes in the float).
+        """
+        raw = int32_as_float(value) if param_type == mavlink2.MAV_PARAM_TYPE_INT32 else float(value)
+        for _ in range(retries):
+            self.mav.param_set_send(1, target_component, name.encode(), raw, param_type)
+            try:
+                return self.wait_for("PARAM_VALUE", lambda m: m.param_id == name, timeout, target_component)
+            except WaitTimeout:
+                continue
+        raise WaitTimeout(f"no PARAM_VALUE echo of {name} from component {target_component}; texts {self.texts[-8:]}")
+
+    def get_param(self, name: str, target_component: int = AUTOPILOT_COMP, timeout: float = 1.5, retries: int = 3):
+        for _ in range(retries):
+            self.mav.param_request_read_send(1, target_component, name.encode(), -1)
+            try:
+                return self.wait_for("PARAM_VALUE", lambda m: m.param_id == name, timeout, target_component)
+            except WaitTimeout:
+                continue
+        raise WaitTimeout(f"no PARAM_VALUE of {name} from component {target_component}")
+
+    def setpoint_local(self, x: float, y: float, z: float, yaw: float = 0.0, vx: float = 0.0, vy: float = 0.0,
+                       vz: float = 0.0, time_boot_ms: int = 0, type_mask: int = MASK_POS_YAW,
+                       frame: int = mavlink2.MAV_FRAME_LOCAL_NED) -> None:
+        self.mav.set_position_target_local_ned_send(time_boot_ms, 1, AUTOPILOT_COMP, frame, type_mask,
+                                                    x, y, z, vx, vy, vz, 0.0, 0.0, 0.0, yaw, 0.0)
+
+
+@dataclass
+class Rig:
+    """A running simulator + autopilot + GCS (see :func:`start_rig`)."""
+
+    ports: Ports
+    gcs: Gcs
+    log_dir: Path
+    sim: Proc | None = None
+    autopilot: Proc | None = None
+    procs: list = field(default_factory=list)
+
+    def start_sim(self, *extra: str, name: str = "sim") -> Proc:
+        p = Proc(name, sim_argv(self.ports.sim, *extra), self.log_dir)
+        self.procs.append(p)
+        self.sim = p
+        return p
+
+    def start_autopilot(self, *extra: str, name: str = "autopilot") -> Proc:
+        p = Proc(name, autopilot_argv(self.ports, self.log_dir / "tlogs", *extra), self.log_dir)
+        self.procs.append(p)
+        self.autopilot = p
+        return p
+
+    def assert_alive(self) -> None:
+        for p in self.procs:
+            assert p.alive, f"{p.name} exited with {p.popen.returncode}\n{p.tail()}"
+
+    def tails(self) -> str:
+        return "\n".join(p.tail() for p in self.procs)
+
+    def wait_lockstep(self, timeout: float = 60.0, advance_s: float = 0.5) -> float:
+        """Heartbeat from component 1 and simulated time advancing by ``advance_s``; returns the time."""
+        try:
+            self.gcs.wait_heartbeat(timeout)
+            t0 = self.gcs.sim_time_s(timeout)
+            return self.gcs.wait_sim_time(t0 + advance_s, timeout).time_boot_ms * 1e-3
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}\n{self.tails()}") from None
+
+    def stop(self) -> None:
+        for p in reversed(self.procs):
+            p.stop()
+        self.gcs.close()
+
+    def tlogs(self) -> list[Path]:
+        return sorted((self.log_dir / "tlogs").glob("*.tlog"))
+
+
+def start_rig(log_dir: Path, sim_args: Iterable[str] = ("--speed", "max"), autopilot_args: Iterable[str] = (),
+              order: str = "sim-first", wait: bool = True) -> Rig:
+    """Start the simulator and the autopilot (``order`` 'sim-first' or 'autopilot-first') with a GCS.
+
+    The caller must call :meth:`Rig.stop` (the ``rig`` fixture does it).
+    """
+    gcs = Gcs(0)
+    rig = Rig(Ports.allocate(gcs=gcs.port), gcs, Path(log_dir))
+    try:
+        if order == "sim-first":
+            rig.start_sim(*sim_args).wait_stderr("sitl-sim: UDP", 60.0)
+            rig.start_autopilot(*autopilot_args)
+        elif order == "autopilot-first":
+            rig.start_autopilot(*autopilot_args)
+            gcs.wait_heartbeat(60.0)
+            rig.start_sim(*sim_args)
+        else:
+            raise ValueError(f"order must be 'sim-first' or 'autopilot-first', got {order!r}")
+        if wait:
+            rig.wait_lockstep()
+    except BaseException:
+        rig.stop()
+        raise
+    return rig

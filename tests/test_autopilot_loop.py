@@ -1,0 +1,143 @@
+"""The autopilot's clock and control stepping (autopilot.loop) and the MAVLink helpers that need
+no sockets (autopilot.mavlink_link): in-process, no network."""
+import math
+import os
+import struct
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+from autopilot.commander import FlightState  # noqa: E402
+from autopilot.loop import Autopilot  # noqa: E402
+from autopilot.mavlink_link import (TlogWriter, decode_param_value, encode_param_value,  # noqa: E402
+                                    ned_to_geodetic)
+from autopilot.params import ParamStore  # noqa: E402
+from autopilot.types import VehicleState  # noqa: E402
+from simulator.vehicle_config import load_vehicle  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_vehicle()
+
+
+@pytest.fixture
+def ap(vehicle):
+    a = Autopilot(vehicle, ParamStore(), rate_hz=250.0)
+    a.commander.set_sim_link(True)
+    return a
+
+
+def ground(t_us):
+    return VehicleState(t_us * 1e-6, np.zeros(3), np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3))
+
+
+def test_lockstep_steps_once_per_period_and_holds_in_between(ap):
+    results = [ap.hil_sensor(k * 1000, ground(k * 1000), 0.0) for k in range(40)]  # 1 kHz sensors
+    assert results.count("step") == 10 and results.count("held") == 30
+    assert results[0] == "step" and results[4] == "step" and results[1:4] == ["held"] * 3
+    assert ap.now_s == pytest.approx(0.039) and ap.stats["overruns"] == 0
+    ap.hil_sensor(39_000, ground(39_000), 0.0)  # a re-sent state (same time): held, no step
+    assert ap.stats["steps"] == 10
+
+
+def test_skipped_periods_count_as_overruns(ap):
+    ap.hil_sensor(0, ground(0), 0.0)
+    ap.hil_sensor(12_000, ground(12_000), 0.0)  # 3 periods later: 2 control periods never ran
+    assert ap.stats["overruns"] == 2
+
+
+def test_disarmed_sends_zero_and_flying_sends_motor_speeds(ap, vehicle):
+    ap.hil_sensor(0, ground(0), 0.0)
+    assert ap.controls == [0.0] * 16 and not ap.actuator_mode & 128
+    assert ap.actuator_flags == 1  # lockstep
+    assert ap.commander.arm(0.0, 0.0, ground(0)).accepted
+    assert ap.commander.takeoff(0.0, ground(0), 2.0).accepted
+    ap.hil_sensor(4000, ground(4000), 0.0)
+    assert ap.actuator_mode & 128
+    u = np.array(ap.controls[:4])
+    assert np.all((u > 0) & (u <= 1)) and ap.controls[4:] == [0.0] * 12
+    # asked to climb from rest: more than hover thrust
+    hover = vehicle.airframe.hover_speed_rad_s(ap.params["CTRL_MASS"], vehicle.gravity_m_s2)
+    assert np.mean(u) * vehicle.motor.max_speed_rad_s > hover
+    assert ap.command is not None and ap.command.control.v_desired_ned_m_s[2] < 0
+
+
+def test_ideal_wrench_layout(vehicle):
+    ap = Autopilot(vehicle, ParamStore(), output_kind="ideal-wrench")
+    ap.commander.set_sim_link(True)
+    ap.commander.arm(0.0, 0.0, ground(0))
+    ap.commander.takeoff(0.0, ground(0), 2.0)
+    ap.hil_sensor(0, ground(0), 0.0)
+    assert ap.actuator_flags == 1 | 2
+    weight = ap.params["CTRL_MASS"] * vehicle.gravity_m_s2
+    assert ap.controls[0] > 0.5 * weight  # thrust [N] in controls[0]
+
+
+def test_time_going_backwards_resets_cleanly(ap):
+    ap.hil_sensor(0, ground(0), 0.0)
+    ap.commander.arm(0.0, 0.0, ground(0))
+    ap.hil_sensor(400_000, ground(400_000), 0.0)
+    assert ap.hil_sensor(4000, ground(4000), 0.0) == "reset"
+    assert ap.commander.state is FlightState.DISARMED and ap.now_s == pytest.approx(0.004)
+    assert ap.stats["clock_resets"] == 1
+    assert ap.hil_sensor(8000, ground(8000), 0.0) == "step"  # steps resume on the new clock
+
+
+def test_parameter_changes_reach_the_controller(ap):
+    ctrl = ap.stack.controller
+    assert ap.set_param("PAP_KV", 2.0) is None and ctrl.k_v == 2.0
+    assert ap.set_param("CTRL_MASS", 5.0) is None and ap.stack.controller.model.mass_kg == 5.0
+    assert "outside" in ap.set_param("PAP_KV", 1e6) and ap.params["PAP_KV"] == 2.0
+    assert ap.set_param("CTRL_TYPE", 2) is None and ap.stack.controller.name == "lee"  # rebuilt: not flying
+    ap.commander.arm(0.0, 0.0, ground(0))
+    ap.commander.takeoff(0.0, ground(0), 2.0)
+    assert "not flying" in ap.set_param("CTRL_TYPE", 0) and ap.params["CTRL_TYPE"] == 2
+
+
+def test_preflight_storage(tmp_path, vehicle):
+    save = tmp_path / "saved.yaml"
+    ap = Autopilot(vehicle, ParamStore(), save_file=str(save), params_file=str(save), warm_up=False)
+    ap.set_param("PAP_KV", 2.5)
+    assert ap.storage(1).accepted and "PAP_KV: 2.5" in save.read_text()
+    ap.set_param("PAP_KV", 1.0)
+    assert ap.storage(0).accepted and ap.params["PAP_KV"] == 2.5 and ap.stack.controller.k_v == 2.5
+    assert ap.storage(2).accepted and ap.params["PAP_KV"] == ap.params.spec("PAP_KV").default
+    assert not Autopilot(vehicle, ParamStore(), warm_up=False).storage(1).accepted  # no file given
+
+
+def test_int_params_are_encoded_bytewise_like_px4():
+    raw = encode_param_value(3, True)
+    assert struct.pack("<f", raw) == struct.pack("<i", 3)
+    assert decode_param_value(raw, mavlink2.MAV_PARAM_TYPE_INT32)[0] == 3
+    assert decode_param_value(2.0, mavlink2.MAV_PARAM_TYPE_REAL32) == [2.0]
+    assert encode_param_value(1.5, False) == 1.5
+
+
+def test_ned_to_geodetic_small_offsets():
+    lat, lon, alt = ned_to_geodetic(47.0, 8.0, 500.0, (111.32, 0.0, -10.0))
+    assert lat == pytest.approx(47.0 + 111.32 / 6378137.0 * 180 / math.pi)
+    assert lon == 8.0 and alt == 510.0
+    _, lon, _ = ned_to_geodetic(60.0, 8.0, 0.0, (0.0, 100.0, 0.0))
+    assert (lon - 8.0) * math.pi / 180 * 6378137.0 * 0.5 == pytest.approx(100.0, rel=1e-9)
+
+
+def test_tlog_is_readable_by_mavutil(tmp_path):
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    path = tmp_path / "x.tlog"
+    w = TlogWriter(path)
+    for k in range(3):
+        w.write(1_700_000_000_000_000 + k * 1000, mav.heartbeat_encode(2, 12, 0, 0, 3).pack(mav))
+    w.write(1_700_000_000_010_000, mav.statustext_encode(6, b"hello").pack(mav))
+    w.close()
+    assert path.stat().st_size == 4 * 8 + 3 * 21 + len(mav.statustext_encode(6, b"hello").pack(mav))
+    log = mavutil.mavlink_connection(str(path))
+    types = []
+    while (m := log.recv_match()) is not None:
+        types.append(m.get_type())
+    assert types == ["HEARTBEAT"] * 3 + ["STATUSTEXT"]
+    assert log.timestamp == pytest.approx(1_700_000_000.01)
