@@ -7,6 +7,7 @@ for routing and telemetry, :mod:`autopilot.commander` for modes and failsafes.
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import signal
 import sys
 
@@ -88,6 +89,7 @@ def main(argv=None) -> int:
     node = AutopilotNode(autopilot, sim, [gcs, api], clock.unix_us, clock.monotonic, home=args.home,
                          tlog=tlog, instance=n)
     runner = Runner(autopilot, node, clock)
+    faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack
     signal.signal(signal.SIGTERM, runner.request_stop)
     signal.signal(signal.SIGINT, runner.request_stop)
     print(f"sitl-autopilot: sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{args.gcs_port + n}, "

@@ -70,6 +70,11 @@ class FlightStack:
         # Controllers that estimate something from their own commands (paper-adaptive) learn
         # the wrench actually realised after saturation.
         self._feedback = getattr(controller, "observe_realised_wrench", None)
+        # Laws that predict their own acceleration (Lee's Omega_c) must know whether negative
+        # thrust can be realised before the first feedback arrives.
+        can_push = getattr(controller, "set_actuator_can_push", None)
+        if can_push is not None:
+            can_push(self.output_kind is OutputKind.IDEAL_WRENCH)
 
     def reset(self) -> None:
         self.controller.reset()

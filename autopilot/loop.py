@@ -114,16 +114,19 @@ class Autopilot:
             self.warm_up()
 
     def warm_up(self) -> None:
-        """Run the flight stack once on a dummy hover so that its kernels are compiled (numba)
-        now, not at the first control step in flight, where a compile would stall lockstep."""
+        """Run every controller once on a dummy hover so that all kernels are compiled (numba)
+        now: a compile inside the loop (first flight, or a CTRL_TYPE change) would stall
+        lockstep for seconds. With numba's disk cache warm this takes well under a second."""
+        from autopilot.controllers.base import CONTROLLER_NAMES
         from autopilot.trajectory import Trajectory
 
         st = VehicleState(0.0, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
-        for traj in (Trajectory.hold(np.array([0.0, 0.0, -1.0])),
-                     Trajectory.from_arrays([0.0, 1.0], [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]])):
-            traj.sample(0.5)
-            self.stack.update(st, traj)
-        self.stack.reset()
+        for name in CONTROLLER_NAMES:
+            stack = build_flight_stack(self.vehicle, self.params, name, self.output_kind, dt_s=self.period_s)
+            for traj in (Trajectory.hold(np.array([0.0, 0.0, -1.0])),
+                         Trajectory.from_arrays([0.0, 1.0], [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]])):
+                traj.sample(0.5)
+                stack.update(st, traj)
 
     # ------------------------------------------------------------------ HIL
     @property
@@ -227,7 +230,6 @@ class Autopilot:
         if name is None or name == "CTRL_TYPE":
             self.stack = build_flight_stack(self.vehicle, self.params, None, self.output_kind, dt_s=self.period_s)
             self._flying = False
-            self.warm_up()
         elif name == "CTRL_MASS":
             ctrl.model = dataclasses.replace(ctrl.model, mass_kg=float(self.params["CTRL_MASS"]))
             ctrl.configure(self.params)
@@ -336,7 +338,7 @@ class Runner:
             node.send_actuators(time_usec, ap.controls, ap.actuator_mode, ap.actuator_flags)
             if result == "reset":
                 node.reset_streams(ap.now_s)
-                node.statustext("simulator time went backwards: clock reset")
+                node.statustext("simulator time went backwards: clock reset", throttle=False)
             if ap.lockstep:
                 node.send_telemetry(ap.now_s)
         node.flush_events()

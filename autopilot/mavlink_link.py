@@ -358,16 +358,19 @@ class AutopilotNode:
         else:
             link.send(buf)
 
-    def statustext(self, text: str, severity: int = mavlink2.MAV_SEVERITY_WARNING, link: Link | None = None) -> None:
-        """STATUSTEXT (chunked by 50 characters) to the ground links; the same text at most once
-        per STATUSTEXT_REPEAT_S of wall time."""
-        now = self.wall_s()
-        last = self._text_sent.get(text)
-        if last is not None and now - last < STATUSTEXT_REPEAT_S:
-            return
-        if len(self._text_sent) > 256:
-            self._text_sent.clear()
-        self._text_sent[text] = now
+    def statustext(self, text: str, severity: int = mavlink2.MAV_SEVERITY_WARNING, link: Link | None = None,
+                   throttle: bool = True) -> None:
+        """STATUSTEXT (chunked by 50 characters) to the ground links. With ``throttle`` (rejection
+        reasons, which a bad stream repeats at its rate) the same text goes out at most once per
+        STATUSTEXT_REPEAT_S of wall time; state changes are never throttled."""
+        if throttle:
+            now = self.wall_s()
+            last = self._text_sent.get(text)
+            if last is not None and now - last < STATUSTEXT_REPEAT_S:
+                return
+            if len(self._text_sent) > 256:
+                self._text_sent.clear()
+            self._text_sent[text] = now
         self.stats["statustext"] += 1
         data = text.encode("ascii", "replace")
         chunks = [data[i:i + 50] for i in range(0, len(data), 50)] or [b""]
@@ -503,7 +506,7 @@ class AutopilotNode:
         visible change (clients wait for the mode and the landed state)."""
         cmd = self.host.commander
         for severity, text in cmd.pop_events():
-            self.statustext(text, severity)
+            self.statustext(text, severity, throttle=False)
         if cmd.version != self._heartbeat_version:
             self.send_heartbeat()
             for msg in self._ext_state_msgs():

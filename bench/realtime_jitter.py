@@ -16,9 +16,14 @@ microseconds of noise. Period error = inter-arrival - period; jitter = |period e
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
+import shutil
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -52,10 +57,30 @@ def jitter_of_arrivals(arrivals_s: list[float], period_s: float) -> dict:
     }
 
 
-def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, warmup_s: float = 2.0) -> dict:
-    """One real-time run; returns jitter statistics and the processes' own counters."""
+def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, warmup_s: float = 2.0,
+                            fifo_priority: int | None = None, gc_probe: bool = True) -> dict:
+    """One real-time run; returns jitter statistics and the processes' own counters.
+
+    ``fifo_priority``: run both processes under ``chrt -f N`` (SCHED_FIFO) — a diagnostic that
+    separates the loop's own jitter from other load on the machine. ``gc_probe``: run the
+    autopilot under :mod:`gc_probe` and report the GC pauses inside the window.
+    """
     period = 1.0 / rate_hz
-    pair = start_pair(rate_hz, realtime=True, kernel_timestamps=True)
+    wrap_sim: tuple = ()
+    wrap_ap: tuple = ()
+    if fifo_priority is not None:
+        chrt = shutil.which("chrt")
+        if chrt is None:
+            raise RuntimeError("chrt not found (util-linux)")
+        if subprocess.run([chrt, "-f", str(fifo_priority), "true"], capture_output=True).returncode != 0:
+            raise RuntimeError("SCHED_FIFO not permitted here (chrt -f failed)")
+        wrap_sim = wrap_ap = (chrt, "-f", str(fifo_priority))
+    gc_out = None
+    if gc_probe:
+        fd, gc_out = tempfile.mkstemp(prefix="difftraj-gc-", suffix=".json")
+        os.close(fd)
+        wrap_ap = (*wrap_ap, sys.executable, str(Path(__file__).resolve().parent / "gc_probe.py"), gc_out)
+    pair = start_pair(rate_hz, realtime=True, kernel_timestamps=True, wrap_sim=wrap_sim, wrap_ap=wrap_ap)
     try:
         take_off(pair)
         gcs = pair.gcs
@@ -82,6 +107,7 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
     finally:
         summary = pair.stop()
     stats = jitter_of_arrivals(arrivals, period)
+    gc_stats = _gc_in_window(gc_out, arrivals) if gc_out else {}
     return {
         "rate_hz": rate_hz,
         "duration_s": wall,
@@ -93,17 +119,35 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
         "overruns_in_window": (overruns_after - overruns_before)
         if overruns_before is not None and overruns_after is not None else None,
         **{f"jitter_{k}": v for k, v in stats.items()},
+        **gc_stats,
         **summary,
     }
+
+
+def _gc_in_window(path: str, arrivals: list[float]) -> dict:
+    """GC pauses of the autopilot: whole run per generation, and the long ones inside the window."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return {}
+    finally:
+        Path(path).unlink(missing_ok=True)
+    out = {f"gc_{g}_{k}": v for g in ("gen0", "gen1", "gen2") for k, v in data.get(g, {}).items()}
+    if arrivals:
+        inside = [p for p in data.get("long", []) if arrivals[0] <= p["wall"] <= arrivals[-1]]
+        out["gc_long_pauses_in_window"] = len(inside)
+        out["gc_max_pause_in_window_ms"] = max((p["ms"] for p in inside), default=0.0)
+    return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=float, default=500.0)
     ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--fifo", type=int, metavar="PRIO", help="run both processes under chrt -f PRIO")
     args = ap.parse_args(argv)
     progress(f"real-time jitter at {args.rate:g} Hz for {args.duration:g} s")
-    r = measure_realtime_jitter(args.rate, args.duration)
+    r = measure_realtime_jitter(args.rate, args.duration, fifo_priority=args.fifo)
     for k, v in r.items():
         print(f"  {k:28s} {v}")
     return 0

@@ -51,9 +51,9 @@ TARGETS = {
 }
 
 FULL = {"inprocess_rounds": 3, "rotorpy_sim_s": 1.5, "floor_s": 3.0, "lockstep_window_s": 12.0,
-        "lockstep_warmup_s": 1.5, "jitter_s": 60.0, "memory_sim_s": 600.0, "memory_warmup_sim_s": 60.0}
+        "lockstep_warmup_s": 1.5, "jitter_s": 60.0, "jitter_fifo_s": 20.0, "memory_sim_s": 600.0, "memory_warmup_sim_s": 60.0}
 QUICK = {"inprocess_rounds": 1, "rotorpy_sim_s": 0.05, "floor_s": 0.2, "lockstep_window_s": 1.0,
-         "lockstep_warmup_s": 0.3, "jitter_s": 1.0, "memory_sim_s": 8.0, "memory_warmup_sim_s": 3.0}
+         "lockstep_warmup_s": 0.3, "jitter_s": 1.0, "jitter_fifo_s": 1.0, "memory_sim_s": 8.0, "memory_warmup_sim_s": 3.0}
 
 
 def machine_info() -> dict:
@@ -152,7 +152,7 @@ def run_inprocess(res: dict, cfg: dict) -> None:
 
 
 def run_floor(res: dict, cfg: dict) -> None:
-    from udp_floor import measure_mavlink_exchange, measure_udp_roundtrip
+    from udp_floor import measure_mavlink_exchange, measure_struct_exchange, measure_udp_roundtrip
 
     progress("floor: raw UDP round trip, bare pymavlink HIL exchange")
     raw = measure_udp_roundtrip(cfg["floor_s"])
@@ -161,6 +161,10 @@ def run_floor(res: dict, cfg: dict) -> None:
     res["udp_roundtrip_p99_us"] = raw["p99_single_us"]
     res["mavlink_exchange_us"] = mav["us"]
     res["mavlink_exchange_p99_us"] = mav["p99_single_us"]
+    # what the stack could save by sending the three state frames in one datagram
+    res["mavlink_exchange_one_datagram_us"] = measure_mavlink_exchange(cfg["floor_s"], one_datagram=True)["us"]
+    # ... and by a struct-based codec for the hot messages instead of pymavlink objects
+    res["mavlink_exchange_struct_us"] = measure_struct_exchange(cfg["floor_s"])["us"]
 
 
 def run_lockstep(res: dict, cfg: dict) -> None:
@@ -193,9 +197,25 @@ def run_jitter(res: dict, cfg: dict) -> None:
     # the autopilot's own count of missed deadlines within the measured window (whole run: ap_overruns)
     res["realtime_overruns"] = r.get("overruns_in_window")
     res["realtime_intervals_gt_2_periods"] = r["jitter_gt_2_periods"]
+    res["realtime_gc_max_pause_in_window_ms"] = r.get("gc_max_pause_in_window_ms")
     res["realtime_details"] = r
     progress(f"  p99 {r['jitter_p99_ms']:.3f} ms, max {r['jitter_max_ms']:.2f} ms, "
-             f"autopilot overruns {r.get('overruns_in_window')} in the window ({r.get('ap_overruns')} in the run)")
+             f"autopilot overruns {r.get('overruns_in_window')} in the window ({r.get('ap_overruns')} in the run), "
+             f"longest GC pause in the window {r.get('gc_max_pause_in_window_ms')} ms")
+    # Diagnostic: the same under SCHED_FIFO, so other load on the machine cannot preempt the loop.
+    progress(f"real-time jitter under SCHED_FIFO (chrt -f 10): {cfg['jitter_fifo_s']:g} s")
+    try:
+        f = measure_realtime_jitter(500.0, cfg["jitter_fifo_s"], warmup_s=1.0 if cfg is QUICK else 2.0,
+                                    fifo_priority=10)
+    except RuntimeError as exc:
+        progress(f"  skipped: {exc}")
+        res["realtime_jitter_p99_ms_fifo"] = res["realtime_jitter_max_ms_fifo"] = None
+        return
+    res["realtime_jitter_p99_ms_fifo"] = f["jitter_p99_ms"]
+    res["realtime_jitter_max_ms_fifo"] = f["jitter_max_ms"]
+    res["realtime_overruns_fifo"] = f.get("overruns_in_window")
+    res["realtime_fifo_details"] = f
+    progress(f"  p99 {f['jitter_p99_ms']:.3f} ms, max {f['jitter_max_ms']:.2f} ms")
 
 
 def run_memory(res: dict, cfg: dict) -> None:
@@ -247,7 +267,9 @@ ROWS = [
     ("rotorpy_rtf", "x", "RotorPy SE3 circle, 1 kHz"),
     ("inprocess_vs_rotorpy", "x", "ratio (target >= 30)"),
     ("udp_roundtrip_us", "us", "raw 64 B UDP ping-pong"),
-    ("mavlink_exchange_us", "us", "bare pymavlink HIL exchange"),
+    ("mavlink_exchange_us", "us", "bare pymavlink HIL exchange (3 state datagrams)"),
+    ("mavlink_exchange_one_datagram_us", "us", "same, 3 state frames in 1 datagram"),
+    ("mavlink_exchange_struct_us", "us", "same, struct codec instead of pymavlink objects"),
     ("lockstep_rtf_250hz", "x", "sim+autopilot lockstep 250 Hz"),
     ("lockstep_rtf_500hz", "x", "sim+autopilot lockstep 500 Hz (target >= 10)"),
     ("lockstep_rtf_1000hz", "x", "sim+autopilot lockstep 1000 Hz"),
@@ -256,7 +278,10 @@ ROWS = [
     ("realtime_jitter_p99_ms", "ms", "500 Hz real-time |period error| p99 (target <= 0.5)"),
     ("realtime_jitter_max_ms", "ms", "... max"),
     ("realtime_max_interval_periods", "periods", "longest step interval (target <= 2)"),
-    ("realtime_overruns", "", "autopilot's missed deadlines"),
+    ("realtime_overruns", "", "autopilot's missed deadlines in the window"),
+    ("realtime_gc_max_pause_in_window_ms", "ms", "longest autopilot GC pause in the window"),
+    ("realtime_jitter_p99_ms_fifo", "ms", "diagnostic: p99 under SCHED_FIFO (20 s)"),
+    ("realtime_jitter_max_ms_fifo", "ms", "diagnostic: max under SCHED_FIFO"),
     ("rss_growth_mb_sim", "MB", "sim RSS growth, 10 min simulated"),
     ("rss_growth_mb_autopilot", "MB", "autopilot RSS growth (logging on)"),
     ("rss_growth_mb", "MB", "max (target < 5)"),

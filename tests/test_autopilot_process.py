@@ -150,6 +150,8 @@ def _stop(proc: subprocess.Popen) -> None:
         try:
             proc.wait(5)
         except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGUSR1)  # the autopilot dumps its stacks to its stderr log
+            time.sleep(0.5)
             proc.kill()
             proc.wait(5)
 
@@ -173,7 +175,7 @@ def stack(tmp_path_factory):
         cwd=REPO, stdout=subprocess.DEVNULL, stderr=open(tmp / "ap.err", "w"))
     try:
         s.gcs.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.system_status == cm.SystemStatus.STANDBY,
-                   timeout=60)
+                   timeout=120)
         yield s
     finally:
         _stop(s.ap)

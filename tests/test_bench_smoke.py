@@ -85,3 +85,25 @@ def test_quick_suite_runs_every_section_and_writes_the_keys(tmp_path):
     m = on_disk["machine"]
     assert m["cpu_count"] >= 1 and m["versions"]["python"] and m["date"]
     assert set(on_disk["targets"]) == set(run_all.TARGETS)
+
+
+def test_fastframe_is_wire_compatible_with_pymavlink():
+    from pymavlink.dialects.v20 import common as mavlink2
+    from udp_floor import FastFrame
+
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
+    mav.robust_parsing = True
+    ours = FastFrame(mavlink2.MAVLink_hil_sensor_message, 1, 25)
+    frame = ours.pack(123456, 0.5, -0.25, -9.81, 0.01, 0.02, 0.03, 0.21, 0.0, 0.42, 955.0, 0.0, 2.5, 15.0, 0x1FFF, 0)
+    (msg,) = mav.parse_buffer(frame)
+    assert msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_HIL_SENSOR  # CRC and framing accepted
+    assert msg.time_usec == 123456 and msg.zacc == pytest.approx(-9.81) and msg.fields_updated == 0x1FFF
+    # the other way: pymavlink's zero-trimmed frame decoded by FastFrame
+    act = FastFrame(mavlink2.MAVLink_hil_actuator_controls_message, 1, 1)
+    buf = mav.hil_actuator_controls_encode(777, [0.25, 0.5] + [0.0] * 14, 128, 1).pack(mav)
+    v = act.unpack(buf)
+    assert v[0] == 777 and v[1] == 1 and v[2:4] == (0.25, 0.5) and v[-1] == 128
+    corrupt = bytearray(buf)
+    corrupt[12] ^= 0xFF
+    assert act.unpack(bytes(corrupt)) is None  # bad CRC rejected
+    assert act.unpack(frame) is None  # another message type

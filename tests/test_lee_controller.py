@@ -249,16 +249,14 @@ def test_thrust_prediction_bounds_learn_from_the_realised_wrench():
 
 def test_ideal_wrench_stack_is_lee_2010_exactly():
     """Through an ideal-wrench flight stack (realised = commanded, negative allowed) the commands
-    are those of the published law (prediction unbounded) once the stack has reported one
-    realised thrust, and from the first period on when the law is told that the actuator can
-    push. Untold, the first period assumes rotors (f' >= 0), which differs upside down."""
+    are those of the published law (prediction unbounded) from the first period on: the stack
+    tells the law that the actuator can push. A bare law that was not told assumes rotors
+    (f' >= 0) in its first period, which differs upside down."""
     traj = Trajectory.hold((0.0, 0.0, 0.0))
     J = np.ascontiguousarray(MODEL.inertia_kg_m2)
-    for told in (False, True):
+    for through_stack in (True, False):
         ctrl = LeeController(MODEL, {}, DT)
-        if told:
-            ctrl.set_actuator_can_push(True)
-        stack = FlightStack(ctrl, None, "ideal-wrench")
+        stack = FlightStack(ctrl, None, "ideal-wrench") if through_stack else None
         gains = np.array(list(ctrl.gains.values()))
         mem_lee, mem_rotor = np.zeros(10), np.zeros(10)
         rng = np.random.default_rng(5)
@@ -266,15 +264,21 @@ def test_ideal_wrench_stack_is_lee_2010_exactly():
             R = R_FLIP @ exp_so3(0.05 * rng.normal(size=3))
             state = VehicleState(k * DT, 0.1 * rng.normal(size=3), rng.normal(size=3), np.array([1.0, 0, 0, 0]),
                                  rng.normal(size=3), R=R)
-            cmd = stack.update(state, traj)
+            if stack is not None:
+                cmd = stack.update(state, traj)
+                thrust_n, torque = cmd.thrust_n, cmd.torque_frd_nm
+            else:
+                out = ctrl.update(state, traj)
+                thrust_n, torque = out.thrust_n, out.torque_frd_nm
+                ctrl.observe_realised_wrench(thrust_n)  # an ideal actuator realises the command
             args = (k * DT, state.position_ned_m, state.velocity_ned_m_s, R, state.omega_frd_rad_s, np.zeros(3),
                     np.zeros(3), np.zeros(3), np.zeros(3), 0.0, gains, MODEL.mass_kg, MODEL.gravity_m_s2, J, DT)
             ok, f, M_lee, _, _ = lee_step(*args, -INF, INF, mem_lee)
             # the same law, except that its first period predicted with f' = max(f, 0)
             _, _, M_rotor_first, _, _ = lee_step(*args, 0.0 if k == 0 else -INF, INF, mem_rotor)
-            assert ok and f < 0.0 and cmd.thrust_n == f  # upside down: Lee asks for negative thrust
-            np.testing.assert_array_equal(cmd.torque_frd_nm, M_lee if told else M_rotor_first)
-        assert ctrl.actuator_can_push  # learnt from the negative realised thrust
+            assert ok and f < 0.0 and thrust_n == f  # upside down: Lee asks for negative thrust
+            np.testing.assert_array_equal(torque, M_lee if through_stack else M_rotor_first)
+        assert ctrl.actuator_can_push  # told by the stack, or learnt from the negative realised thrust
     assert not np.array_equal(M_lee, M_rotor_first)  # the untold first period does matter
 
 

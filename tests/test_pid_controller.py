@@ -29,7 +29,7 @@ E3 = np.array([0.0, 0.0, 1.0])
 def fly(controller, trajectory, duration_s, position_ned_m, mass_kg=None, actuator="ideal-wrench",
         q_wxyz=(1.0, 0.0, 0.0, 0.0), record=None):
     """Closed loop on the plant (ideal wrench, or rotors through eq. (8) allocation); returns
-    t, |x - x_d(t)|, attitude error per control period. ``record(k, out)`` sees every output."""
+    t, |x - x_d(t)|, attitude error per control period. ``record(state, out)`` sees every period."""
     plant = Plant(VEHICLE, rate_hz=PHYS_PER_CTRL / DT)
     plant.set_actuator(actuator)
     if mass_kg is not None:
@@ -47,7 +47,7 @@ def fly(controller, trajectory, duration_s, position_ned_m, mass_kg=None, actuat
         pos_err[k] = np.linalg.norm(state.position_ned_m - trajectory.sample(state.t_s).position_ned_m)
         att_err[k] = out.att_err_rad
         if record is not None:
-            record(k, out)
+            record(state, out)
         if actuator == "motors":
             plant.command_motors(ALLOCATOR.allocate(out.thrust_n, out.torque_frd_nm))
         else:
@@ -61,10 +61,10 @@ def still(t_s=0.0, x=(0.0, 0.0, -1.0), v=(0.0, 0.0, 0.0), R=None, omega=(0.0, 0.
                         np.array(omega, float), R=None if R is None else np.array(R, float))
 
 
-def acceleration_setpoint(out, R=np.eye(3), m=MODEL.mass_kg, g=MODEL.gravity_m_s2):
-    """a_sp recovered from the output: f = m |T| (b_3d . R e3), b_3d = T / |T|, T = g e3 - a_sp."""
-    b3d = out.R_desired[:, 2]
-    return g * E3 - out.thrust_n / (m * (b3d @ R[:, 2])) * b3d
+def acceleration_setpoint(out, m=MODEL.mass_kg, g=MODEL.gravity_m_s2):
+    """a_sp recovered from the output of a vehicle within the tilt limit: f = m |T|,
+    b_3d = T / |T|, T = g e3 - a_sp."""
+    return g * E3 - out.thrust_n / m * out.R_desired[:, 2]
 
 
 # ------------------------------------------------------------------------------------ kernel
@@ -127,32 +127,35 @@ def test_velocity_integrator_carries_unmodelled_weight():
 def test_flip_recovery_rights_itself_first_with_thrust_near_idle(actuator):
     """Paper case 3 (178 deg about x, hold at the origin), with either actuator.
 
-    While the thrust axis is more than 90 deg from its setpoint the collective demand projects to
-    zero: the vehicle rights itself first and does not push itself down. The rate setpoint is
-    limited to PID_RATE_MAX, so the righting takes at least t_r = pi / PID_RATE_MAX = 0.83 s; a
-    free fall that long (g t_r^2 / 2 = 3.4 m, g t_r = 8.1 m/s) stopped at a net >= 1 g (the
-    vertical loop asks T_z >= 2 g for that speed error) adds (g t_r)^2 / (2 g): the position error
-    stays below g t_r^2 = 6.7 m. The velocity integrators learn nothing while it rights itself."""
+    Beyond the tilt limit the collective thrust is cut (to zero at 90 deg): the vehicle rights
+    itself first and does not push itself downwards. The rate setpoint is limited to
+    PID_RATE_MAX, so the righting takes at least t_r = pi / PID_RATE_MAX = 0.83 s; a free fall that
+    long (g t_r^2 / 2 = 3.4 m, g t_r = 8.1 m/s) stopped at a net >= 1 g (the vertical loop asks
+    for T_z > 2 g at that speed error, the rotors give 4.1 g) adds (g t_r)^2 / (2 g): the position
+    error stays below g t_r^2 = 6.7 m (the unfixed cascade diverged with the ideal actuator and
+    fell 18 m with rotors). The velocity integrators learn nothing while the thrust is cut."""
     ctrl = PidController(MODEL, {}, DT)
-    thrust, vel_i = [], []
+    tilt, thrust, vel_i = [], [], []
 
-    def record(k, out):
+    def record(state, out):
+        tilt.append(math.acos(max(-1.0, min(1.0, state.R[2, 2]))))
         thrust.append(out.thrust_n)
         vel_i.append(ctrl.velocity_integrator_m_s2)
 
     q0 = (math.cos(math.radians(89.0)), math.sin(math.radians(89.0)), 0.0, 0.0)
     t, e, att = fly(ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 6.0, (0.0, 0.0, 0.0), actuator=actuator, q_wxyz=q0,
                     record=record)
-    thrust, vel_i = np.array(thrust), np.array(vel_i)
+    tilt, thrust, vel_i = np.array(tilt), np.array(thrust), np.array(vel_i)
     assert att[0] == pytest.approx(math.radians(178.0), abs=1e-6)
-    inverted = att > math.pi / 2
+    inverted = tilt >= math.pi / 2
     assert inverted[:10].all() and np.all(thrust[inverted] == 0.0)
-    np.testing.assert_array_equal(vel_i[att > DEFAULTS["PID_I_ATT_MAX"]], 0.0)
+    np.testing.assert_array_equal(vel_i[tilt > DEFAULTS["PID_TILT_MAX"]], 0.0)
     t_r = math.pi / DEFAULTS["PID_RATE_MAX"]
     g = MODEL.gravity_m_s2
     assert e.max() < g * t_r ** 2
     assert att[t >= 4.0].max() < 0.1
-    # then the cascade's slowest mode (velocity integrator, ~5 s) takes the last centimetres
+    # then the slowest mode of the cascade (horizontal velocity integrator: the real root of
+    # s^3 + 4 s^2 + 7 s + 1.5, ~ -0.24 1/s) takes the last centimetres
     assert e[-1] < 0.1 and e[-1] < e[t >= 4.0][0]
 
 

@@ -14,11 +14,34 @@ SE(3)", CDC 2010)::
         - J (hat(Omega) R^T R_c Omega_c - R^T R_c Omega_c')                   (Lee 16)
 
 The reference is time-indexed: ``x_d(t) = trajectory.sample(state.t_s)``. ``R_c'`` is analytic:
-``A'`` uses the trajectory jerk and the acceleration the model predicts for the thrust commanded
-now (``g e3 - f/m R e3``; drag and tether are unknown to the law), ``b_1d'`` the yaw rate (a
-backward difference of the sampled yaw across control periods). ``Omega_c'`` is a backward
-difference of ``Omega_c`` across control periods through a first-order low-pass
-(``LEE_WDOT_TAU``); Lee et al. leave its computation open.
+``A'`` uses the trajectory jerk and the acceleration the model predicts for the thrust the
+actuator will realise (``g e3 - f'/m R e3``, see below; drag and tether are unknown to the law),
+``b_1d'`` the yaw rate (a backward difference of the sampled yaw across control periods).
+``Omega_c'`` is a backward difference of ``Omega_c`` across control periods through a
+first-order low-pass (``LEE_WDOT_TAU``); Lee et al. leave its computation open.
+
+Deviation needed for rotor actuators: the thrust in the A' prediction. Lee 2010 predicts the
+acceleration with the commanded f, which may be negative (upside down, paper case 3: f = -39 N).
+Rotors cannot realise that (eq. (7): thrust >= 0; the allocator gives the ~2 N the roll torque
+needs) nor more than their maximum (~162 N here). With f < 0 the predicted A', hence Omega_c, is
+wrong, and the feed-forward -k_Omega e_Omega (e_Omega = Omega - R^T R_c Omega_c) outweighs
+-k_R e_R, which is only sin(2 deg) k_R near the inverted equilibrium: M_x = +0.17 N m turned the
+vehicle further upside down and it fell 100 m. So the prediction uses
+``f' = clip(f, f_lo, f_hi)``, the thrust the actuator is expected to realise
+(:meth:`LeeController.thrust_prediction_bounds`): the flight stack reports the realised thrust
+after allocation (:meth:`LeeController.observe_realised_wrench`); where it exceeded the command
+the actuator has a floor there (f_lo = realised), where it fell short a ceiling (f_hi =
+realised), where it matched nothing is assumed. Before any report (first period after a reset)
+f' >= 0 unless the actuator is known to push (told by :meth:`set_actuator_can_push`, or learnt
+from a negative realised thrust; this is a property of the actuator and survives ``reset``). The
+commanded f, R_c and the moment law are Lee's; with the ideal-wrench actuator (realised =
+commanded) the law is exactly Lee 2010.
+
+Known property, not corrected (it is the law, not its implementation): the A' prediction knows
+no external force. On the tethered high-speed circle (paper case 2) the tether tension is
+200-550 N (50-140 m/s^2 on 4 kg), so Omega_c is far off and the vehicle tumbles, with the ideal
+actuator as much as with rotors; predicting A' from the measured acceleration instead (an
+experiment, not Lee's law) kept it upright.
 
 Default gains. Lee's numerical example (m = 4.34 kg, J = diag(0.0820, 0.0845, 0.1377)) uses
 k_x = 16 m, k_v = 5.6 m, k_R = 8.81, k_Omega = 2.54. The translational gains are declared per unit

@@ -8,26 +8,26 @@ mc_att_control + mc_rate_control), in SI units.
     thrust vector   T = g e3 - a_sp (specific force along body z), tilt limit and T_z >= 0.1 g;
                     b_3d = T / |T|; R_d from b_3d and b_1d = [cos yaw, sin yaw, 0]
                     (the same construction as Lee's law)
-    thrust          f = m max(0, T . R e3)     (the demand on the body thrust axis)
+    thrust          f = m |T| clamp(cos(tilt) / cos(PID_TILT_MAX), 0, 1),  cos(tilt) = (R e3) . e3
     attitude P      omega_sp = K_att log(R^T R_d)^vee                  (SO(3) error, no Euler angles)
     rate PID        alpha_sp = K_p e_w + I - K_d d(omega)/dt          (D on measurement)
     torque          tau = J alpha_sp + omega x J omega
 
-Thrust projection: rotors push only along the body axis, so the demand |T| is applied only in
-proportion to how well that axis is aligned with T (cos of the axis error, zero beyond 90 deg).
-Upside down (paper case 3) the vehicle therefore rights itself first with the thrust near idle
-and does not drive itself downwards with a thrust that grows as it falls; within a few degrees
-of the setpoint the factor is ~1 (cos 5 deg = 0.996). ArduPilot does the same with the
-"inverted factor" of its angle boost (throttle cut between 60 and 90 deg of tilt); PX4 applies
-|T| whatever the attitude, which is harmless only because it never flies this far from level.
+Thrust cut beyond the tilt limit: rotors push only along the body axis. Upside down (paper case
+3) a thrust |T| drives the vehicle downwards, and the vertical loop raises it as the vehicle
+falls (this diverged with the ideal actuator and fell 18 m with rotors). So the collective
+thrust is scaled down while the vehicle's own tilt exceeds the tilt limit, to zero at 90 deg and
+beyond: the vehicle rights itself first with the thrust near idle (rotors: what the roll/pitch
+torque needs), then climbs. With the default 60 deg limit the factor is ArduPilot's "inverted
+factor" clamp(2 cos(tilt), 0, 1) (AC_AttitudeControl_Multi, angle boost). Within the tilt limit
+nothing changes, so normal flight is unaffected. (PX4 applies |T| whatever the attitude.)
 
 Anti-windup: each velocity integrator component stops integrating while the tilt/thrust limit
-clips the acceleration in the direction its error pushes, all of them while the thrust axis is
-more than ``PID_I_ATT_MAX`` from its setpoint (the commanded acceleration is then not being
-applied, so the velocity error is no evidence of a force to learn; without this the integrators
-wind up to their bound while the vehicle rights itself and falls, and it then hovers off the
-setpoint for seconds), and each is clamped to ``PID_VEL_I_MAX``;
-the rate integrators are clamped to ``PID_RATE_I_MAX``. Both are in output units (m/s^2,
+clips the acceleration in the direction its error pushes, all of them while the thrust is cut
+as above (the commanded acceleration is not being applied, so the velocity error is no evidence
+of a force to learn; otherwise the integrators wind up while the vehicle rights itself and
+falls, and it then hovers off the setpoint for seconds), and each is clamped to
+``PID_VEL_I_MAX``; the rate integrators are clamped to ``PID_RATE_I_MAX``. Both are in output units (m/s^2,
 rad/s^2), so the clamps do not move when an I gain is retuned.
 
 Default gains (chosen for m = 4 kg, J = diag(0.082, 0.082, 0.149), control at 100-500 Hz; see the
@@ -77,15 +77,13 @@ PARAMS = (
     ParamSpec("PID_YAWRATE_I", 5.0, 0.0, 500.0, "1/s^2", "Yaw rate I gain (rad/s^2 per rad)."),
     ParamSpec("PID_RATE_I_MAX", 10.0, 0.0, 500.0, "rad/s^2", "Bound on each rate-integrator component."),
     ParamSpec("PID_D_LPF_HZ", 30.0, 0.1, 1000.0, "Hz", "Cut-off of the low-pass on both measured derivatives."),
-    ParamSpec("PID_I_ATT_MAX", math.radians(30.0), 0.0, math.pi, "rad",
-              "Velocity integrators freeze while the thrust axis is further than this from its setpoint."),
 )
 
 # Order of the gains array the kernel reads (one array: one kernel call per update).
 _GAIN_NAMES = tuple(s.name for s in PARAMS)
 (_G_POS_XY_P, _G_POS_Z_P, _G_XY_VMAX, _G_Z_VMAX, _G_VXY_P, _G_VXY_I, _G_VXY_D, _G_VZ_P, _G_VZ_I, _G_VZ_D,
  _G_VI_MAX, _G_ACC_FF, _G_TILT, _G_ATT_P, _G_ATT_YAW_P, _G_RATE_MAX, _G_R_P, _G_R_I, _G_R_D, _G_Y_P, _G_Y_I,
- _G_RI_MAX, _G_LPF_HZ, _G_I_ATT) = range(len(PARAMS))
+ _G_RI_MAX, _G_LPF_HZ) = range(len(PARAMS))
 
 _MIN_TZ_G = 0.1  # the thrust vector keeps at least this fraction of g pointing up (PX4: MPC_THR_MIN)
 _GAP_PERIODS = 5.0  # a time step longer than this many control periods restarts the derivatives
@@ -172,25 +170,22 @@ def pid_step(t_s, x, v, R, omega, xd, vd, ad, yaw_rad, gains, mass_kg, gravity_m
     a_sat[2] += g
     nT = math.sqrt(T[0] * T[0] + T[1] * T[1] + T[2] * T[2])
     b3 = T / nT
-    # Collective thrust: the demand projected on the body thrust axis, never negative. Rotors
-    # push only along their own axis, so thrust applied while that axis is far from the
-    # setpoint accelerates the vehicle the wrong way: upside down it would drive it into the
-    # ground. With the projection the vehicle rights itself first with thrust near idle (as
-    # ArduPilot's angle boost, whose inverted factor cuts throttle beyond 60 deg of tilt), and
-    # the full demand returns as the axes align (cos 5 deg = 0.996).
-    cos_axis = T[0] * R[0, 2] + T[1] * R[1, 2] + T[2] * R[2, 2]
-    cos_axis /= nT
-    f = mass_kg * nT * max(0.0, cos_axis)
+    # Collective thrust: |T|, cut while the vehicle itself is tilted beyond the tilt limit, to
+    # zero at 90 deg and beyond (ArduPilot's "inverted factor": with the default 60 deg limit the
+    # factor is clamp(2 cos(tilt), 0, 1), as in its angle boost). Rotors push only along the
+    # body axis: upside down, thrust would drive the vehicle downwards (and the vertical loop
+    # would raise it as it falls), so the vehicle rights itself first with thrust near idle.
+    cos_tilt = R[2, 2]  # (R e3) . e3
+    thr_factor = min(1.0, max(0.0, cos_tilt / math.cos(gains[_G_TILT])))
+    f = mass_kg * nT * thr_factor
     Rd, _ = desired_rotation(b3, np.zeros(3), yaw_rad, 0.0, R)
 
     # Conditional integration: freeze a component while the limits clip it in the direction
-    # its error pushes, and all of them while the thrust axis is far from its setpoint (the
-    # velocity error then says nothing about a force the integrator should learn: the vehicle
-    # is not yet able to apply the commanded acceleration, e.g. while it rights itself).
-    aligned = cos_axis >= math.cos(gains[_G_I_ATT])
+    # its error pushes, and all of them while the thrust is cut (the commanded acceleration is
+    # not being applied, so the velocity error says nothing about a force to learn).
     for i in range(3):
         clipped = a_sp[i] - a_sat[i]
-        if aligned and not (abs(clipped) > 1e-9 and clipped * e_v[i] > 0.0):
+        if thr_factor >= 1.0 and not (abs(clipped) > 1e-9 and clipped * e_v[i] > 0.0):
             vel_i[i] += ki[i] * e_v[i] * h
         vel_i[i] = min(gains[_G_VI_MAX], max(-gains[_G_VI_MAX], vel_i[i]))
 

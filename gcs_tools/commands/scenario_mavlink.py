@@ -67,7 +67,7 @@ def load(name: str, duration_s: float | None = None):
 
 def scenario_trajectory(scenario, hold_end_s: float):
     """(t, pos, vel, acc, yaw) of the scenario's x_d(t) as uploaded: the in-process runner's
-    samples (1 ms apart); a hold point becomes two equal samples spanning [0, hold_end_s].
+    samples (1 ms apart); a hold point becomes equal samples at 0, 0.05 s and hold_end_s.
 
     A circle is uploaded one revolution (+ 1 s) beyond the scenario's duration, on the same 1 ms
     grid: the autopilot cannot take samples at t <= now + 2 periods, so the upload starts a few ms
@@ -88,10 +88,12 @@ def scenario_trajectory(scenario, hold_end_s: float):
     else:
         traj = build_trajectory(scenario)
     if len(traj) == 1:
-        t = np.array([0.0, hold_end_s])
-        rep = lambda a: np.repeat(a[:1], 2, axis=0)  # noqa: E731
+        # x_d(0) itself cannot be uploaded (see above): 0.05 s is the first sample that reaches
+        # the autopilot at every control rate >= 40 Hz; the point is the same, so is the law.
+        t = np.array([0.0, 0.05, max(hold_end_s, 0.1)])
+        rep = lambda a: np.repeat(a[:1], 3, axis=0)  # noqa: E731
         return t, rep(traj.position_ned_m), rep(traj.velocity_ned_m_s), rep(traj.acceleration_ned_m_s2), \
-            np.repeat(traj.yaw_rad[:1], 2)
+            np.repeat(traj.yaw_rad[:1], 3)
     return traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s, traj.acceleration_ned_m_s2, traj.yaw_rad
 
 
@@ -279,6 +281,15 @@ def run_one(name_or_scenario, controller: str = "paper", *, report_dir: Path | N
 
 # --- the command -------------------------------------------------------------------------------
 
+def add_mavlink_arguments(p: argparse.ArgumentParser) -> None:
+    """Only the options the in-process ``scenario`` parser of ``gcs_tools.cli`` lacks."""
+    p.add_argument("--speed", type=_speed, default="max", metavar="X|max",
+                   help="MAVLink runs: simulator real-time factor cap (default max)")
+    p.add_argument("--attach", action="store_true",
+                   help="MAVLink runs: use the processes already running at --connect instead of starting them")
+    add_connect(p)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
     p.add_argument("name", nargs="?", metavar="NAME|FILE", help="scenario name (config/scenarios) or YAML file")
@@ -402,4 +413,4 @@ def _run_all(args, params, out, err, progress) -> int:
     return EXIT_FAILED if failed else EXIT_OK
 
 
-__all__ = ["add_arguments", "run", "run_one", "fly", "load", "scenario_trajectory", "ALL_SCENARIOS"]
+__all__ = ["add_arguments", "add_mavlink_arguments", "run", "run_one", "fly", "load", "scenario_trajectory", "ALL_SCENARIOS"]

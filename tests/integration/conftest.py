@@ -20,9 +20,10 @@ from .harness import Rig, start_rig  # noqa: E402
 def rig_factory(tmp_path, request):
     rigs: list[Rig] = []
 
-    def make(sim_args=("--speed", "max"), autopilot_args=(), order="sim-first", wait=True, name=None) -> Rig:
+    def make(sim_args=("--speed", "max"), autopilot_args=(), order="sim-first", wait=True, name=None,
+             gcs_on="gcs") -> Rig:
         d = tmp_path / (name or f"rig{len(rigs)}")
-        r = start_rig(d, sim_args, autopilot_args, order, wait)
+        r = start_rig(d, sim_args, autopilot_args, order, wait, gcs_on)
         rigs.append(r)
         return r
 

@@ -440,13 +440,23 @@ class Rig:
 
 
 def start_rig(log_dir: Path, sim_args: Iterable[str] = ("--speed", "max"), autopilot_args: Iterable[str] = (),
-              order: str = "sim-first", wait: bool = True) -> Rig:
+              order: str = "sim-first", wait: bool = True, gcs_on: str = "gcs") -> Rig:
     """Start the simulator and the autopilot (``order`` 'sim-first' or 'autopilot-first') with a GCS.
 
-    The caller must call :meth:`Rig.stop` (the ``rig`` fixture does it).
+    ``gcs_on``: the pymavlink GCS listens on the autopilot's 'gcs' link (default) or its 'api'
+    link (leaving the GCS port to a real client). The caller must call :meth:`Rig.stop` (the
+    ``rig`` fixture does it).
     """
     gcs = Gcs(0)
-    rig = Rig(Ports.allocate(gcs=gcs.port), gcs, Path(log_dir))
+    ports = Ports.allocate()
+    if gcs_on == "gcs":
+        ports.gcs = gcs.port
+    elif gcs_on == "api":
+        ports.api = gcs.port
+    else:
+        gcs.close()
+        raise ValueError(f"gcs_on must be 'gcs' or 'api', got {gcs_on!r}")
+    rig = Rig(ports, gcs, Path(log_dir))
     try:
         if order == "sim-first":
             rig.start_sim(*sim_args).wait_stderr("sitl-sim: UDP", 60.0)

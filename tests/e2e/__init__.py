@@ -1,0 +1,1 @@
+"""End-to-end tests: sitl-sim + sitl-autopilot as real child processes, driven over MAVLink."""

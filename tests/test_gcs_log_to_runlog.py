@@ -1,0 +1,88 @@
+"""log_to_runlog: a synthetic .tlog (messages as the autopilot and simulator send them) becomes
+one RunLog row per control step, with the simulator's thrust taken one period later."""
+import os
+import struct
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+from gcs_tools.log_to_runlog import read_tlog, tlog_to_runlog  # noqa: E402
+from gcs_tools.run_log import RunLogError  # noqa: E402
+
+PERIOD_MS = 4
+
+
+def _write(path, msgs):
+    with open(path, "wb") as f:
+        for i, (mav, msg) in enumerate(msgs):
+            f.write(struct.pack(">Q", 1_700_000_000_000_000 + i))
+            buf = msg.pack(mav)
+            mav.seq = (mav.seq + 1) & 0xFF
+            f.write(buf)
+
+
+def _run(path, n=50, diverge_at=None, truncate_ms=True):
+    ap = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    sim = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
+    msgs = []
+    for k in range(n):
+        t_ms = k * PERIOD_MS
+        # the autopilot's time_boot_ms is int(now * 1000): sometimes one ms short
+        ap_ms = t_ms - 1 if (truncate_ms and k % 3 == 1) else t_ms
+        x = 1000.0 if diverge_at is not None and k >= diverge_at else 0.01 * k
+        msgs.append((sim, sim.named_value_float_encode(t_ms, b"THRUST_N", 40.0 + k)))
+        msgs.append((sim, sim.named_value_float_encode(t_ms, b"TETHER_N", 2.0 * k)))
+        msgs.append((sim, sim.named_value_float_encode(t_ms, b"TRUE_MASS", 4.0 if k < 25 else 6.0)))
+        msgs.append((ap, ap.local_position_ned_encode(ap_ms, x, 0.0, -1.0, 0.5, 0.0, 0.0)))
+        msgs.append((ap, ap.attitude_quaternion_encode(ap_ms, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1)))
+        if k >= 2:  # the controller flies from step 2 on
+            msgs.append((ap, ap.position_target_local_ned_encode(ap_ms, 1, 0, 0.02 * k, 0, -1, 1, 0, 0, 0, 0, 0, 0, 0)))
+            msgs.append((ap, ap.named_value_float_encode(ap_ms, b"ATT_ERR", 0.001 * k)))
+            msgs.append((ap, ap.named_value_float_encode(ap_ms, b"T1", 0.5 * k)))
+    _write(path, msgs)
+
+
+def test_rows_per_control_step_with_truth_aligned(tmp_path):
+    p = tmp_path / "a.tlog"
+    _run(p)
+    log = tlog_to_runlog(p, control_rate_hz=250.0)
+    k = np.arange(2, 50)
+    np.testing.assert_allclose(log.t_s, k * PERIOD_MS * 1e-3)
+    np.testing.assert_allclose(log.position_ned_m[:, 0], 0.01 * k, rtol=1e-6)
+    np.testing.assert_allclose(log.x_ref_ned_m[:, 0], 0.02 * k, rtol=1e-6)
+    np.testing.assert_allclose(log.att_err_rad, 0.001 * k, rtol=1e-5)
+    np.testing.assert_allclose(log.tether_tension_n, 2.0 * k)
+    # thrust acting over the step after the command = the simulator's value one period later
+    np.testing.assert_allclose(log.thrust_n[:-1], 40.0 + k[:-1] + 1)
+    assert np.isnan(log.thrust_n[-1])
+    assert log.mass_true_kg[0] == 4.0 and log.mass_true_kg[-1] == 6.0
+    assert np.all(np.isnan(log.motor_speeds_rad_s))
+    assert not log.diverged
+
+
+def test_rate_inferred_and_time_window(tmp_path):
+    p = tmp_path / "a.tlog"
+    _run(p, truncate_ms=False)
+    log = tlog_to_runlog(p, t_end_s=0.1, t_offset_s=0.02)
+    assert log.metadata["control_rate_hz"] == pytest.approx(250.0)
+    assert log.t_s[0] == pytest.approx(0.0) and log.t_s[-1] == pytest.approx(0.08)
+
+
+def test_cut_at_divergence(tmp_path):
+    p = tmp_path / "a.tlog"
+    _run(p, diverge_at=30)
+    log = tlog_to_runlog(p, control_rate_hz=250.0)
+    assert log.diverged and log.metadata["diverge_t_s"] == pytest.approx(30 * PERIOD_MS * 1e-3)
+    assert np.all(np.abs(log.position_ned_m) < 100)
+
+
+def test_not_a_tlog(tmp_path):
+    p = tmp_path / "x.tlog"
+    p.write_bytes(b"hello world, this is not mavlink at all" * 10)
+    with pytest.raises(RunLogError, match="x.tlog"):
+        tlog_to_runlog(p)
+    with pytest.raises(RunLogError, match="cannot read"):
+        list(read_tlog(tmp_path / "missing.tlog"))
