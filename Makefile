@@ -15,5 +15,10 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# The main job: the paper's high-speed scenario with the mass change (case 2c) through the real
+# sitl-sim and sitl-autopilot processes over MAVLink; prints the claim table and the report path.
+demo: $(STAMP)
+	$(VENV)/bin/sitl-gcs scenario paper-2c --controller paper --report reports/demo-paper-2c
+
 clean:
 	rm -rf $(VENV) build *.egg-info .numba_cache

@@ -32,7 +32,7 @@ from typing import Callable
 import numpy as np
 
 from autopilot.commander import Commander, Decision, Result
-from autopilot.flight_stack import CTRL_TYPE_NAMES, build_flight_stack
+from autopilot.flight_stack import build_flight_stack
 from autopilot.params import ParamError, ParamStore
 from autopilot.types import OutputKind, VehicleState
 

@@ -29,7 +29,7 @@ Logs: :class:`TlogWriter` writes every message of the GCS-side links in both dir
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 from pathlib import Path
 import socket

@@ -155,16 +155,17 @@ def run_floor(res: dict, cfg: dict) -> None:
     from udp_floor import measure_mavlink_exchange, measure_struct_exchange, measure_udp_roundtrip
 
     progress("floor: raw UDP round trip, bare pymavlink HIL exchange")
-    raw = measure_udp_roundtrip(cfg["floor_s"])
-    mav = measure_mavlink_exchange(cfg["floor_s"])
-    res["udp_roundtrip_us"] = raw["us"]
-    res["udp_roundtrip_p99_us"] = raw["p99_single_us"]
-    res["mavlink_exchange_us"] = mav["us"]
-    res["mavlink_exchange_p99_us"] = mav["p99_single_us"]
-    # what the stack could save by sending the three state frames in one datagram
-    res["mavlink_exchange_one_datagram_us"] = measure_mavlink_exchange(cfg["floor_s"], one_datagram=True)["us"]
-    # ... and by a struct-based codec for the hot messages instead of pymavlink objects
-    res["mavlink_exchange_struct_us"] = measure_struct_exchange(cfg["floor_s"])["us"]
+    # headline: median of single exchanges (robust to other load on the machine); *_mean_us: the
+    # median over batches of the mean per exchange (includes the preemptions a loop would suffer)
+    d = cfg["floor_s"]
+    for key, r in (("udp_roundtrip", measure_udp_roundtrip(d)), ("mavlink_exchange", measure_mavlink_exchange(d)),
+                   # what the stack could save by sending the three state frames in one datagram,
+                   ("mavlink_exchange_one_datagram", measure_mavlink_exchange(d, one_datagram=True)),
+                   # ... and by a struct-based codec for the hot messages instead of pymavlink objects
+                   ("mavlink_exchange_struct", measure_struct_exchange(d))):
+        res[f"{key}_us"] = r["median_single_us"]
+        res[f"{key}_mean_us"] = r["us"]
+        res[f"{key}_p99_us"] = r["p99_single_us"]
 
 
 def run_lockstep(res: dict, cfg: dict) -> None:
@@ -184,6 +185,9 @@ def run_lockstep(res: dict, cfg: dict) -> None:
     if bare:
         res["lockstep_vs_bare_ceiling"] = res["lockstep_exchange_us_500hz"] / bare
         res["lockstep_bare_ceiling_rtf_500hz"] = 1e6 / (bare * 500.0)
+    fast = res.get("mavlink_exchange_struct_us")
+    if fast:
+        res["lockstep_struct_ceiling_rtf_500hz"] = 1e6 / (fast * 500.0)
 
 
 def run_jitter(res: dict, cfg: dict) -> None:
@@ -275,6 +279,8 @@ ROWS = [
     ("lockstep_rtf_1000hz", "x", "sim+autopilot lockstep 1000 Hz"),
     ("lockstep_exchange_us_500hz", "us", "wall time per exchange at 500 Hz"),
     ("lockstep_vs_bare_ceiling", "x", "lockstep / bare exchange time (500 Hz)"),
+    ("lockstep_bare_ceiling_rtf_500hz", "x", "RTF ceiling of the bare pymavlink exchange, 500 Hz"),
+    ("lockstep_struct_ceiling_rtf_500hz", "x", "RTF ceiling with a struct codec, 500 Hz"),
     ("realtime_jitter_p99_ms", "ms", "500 Hz real-time |period error| p99 (target <= 0.5)"),
     ("realtime_jitter_max_ms", "ms", "... max"),
     ("realtime_max_interval_periods", "periods", "longest step interval (target <= 2)"),
@@ -340,6 +346,10 @@ def main(argv=None) -> int:
     m = res["machine"]
     print(f"machine: {m['cpu_model']}, {m['cpu_count']} cores, {m['platform']}, python {m['versions']['python']}, "
           f"numpy {m['versions']['numpy']}, numba {m['versions']['numba']}, load {m['loadavg_start']}")
+    busy = max(m["loadavg_start"][0], m["loadavg_end"][0])
+    if busy > 1.5:
+        print(f"WARNING: the machine was busy (1-min load average up to {busy:.1f} on {m['cpu_count']} cores): "
+              "process and timing numbers are pessimistic")
     print(format_table(res))
     print(f"wall time {res['wall_s']:.0f} s; results in {args.out}")
     if res["errors"]:

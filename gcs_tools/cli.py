@@ -1,6 +1,6 @@
 """``sitl-gcs``: ground-station tools.
 
-Commands (one sub-parser each; the MAVLink ones arrive with the MAVLink runner):
+Commands (one sub-parser each):
 
 - ``scenario NAME|FILE --in-process [--controller C] [--rate HZ] [--physics-rate HZ]
   [--param NAME=VALUE ...] [--report DIR]``: fly one scenario in this process and write its
@@ -8,8 +8,11 @@ Commands (one sub-parser each; the MAVLink ones arrive with the MAVLink runner):
 - ``scenario --all --in-process --report DIR``: every paper scenario (and paper-3-ideal) with
   every controller; one report per run in ``DIR/<scenario>/<controller>/`` and the comparison
   ``DIR/summary.md`` + ``DIR/comparison.json`` (the paper's own comparisons included).
-- ``circle``, ``inject``, ``telemetry``, ``record``, ``plot``, and ``scenario`` without
-  ``--in-process``: not implemented yet (they need the MAVLink runner); exit status 2.
+- ``scenario NAME|FILE|--all [--speed X|max] [--attach]`` without ``--in-process``: the same
+  through the real ``sitl-sim`` and ``sitl-autopilot`` processes over MAVLink
+  (:mod:`gcs_tools.commands.scenario_mavlink`).
+- ``circle``, ``inject``, ``telemetry``, ``record``, ``plot``: MAVLink tools against a running
+  autopilot (:mod:`gcs_tools.commands`).
 
 Progress goes to stderr, one line per run. Errors print one line ``sitl-gcs: error: ...`` and
 exit non-zero (2: bad arguments or configuration, 1: a run failed), never a traceback.
@@ -28,7 +31,6 @@ from autopilot.controllers.base import CONTROLLER_NAMES
 PROG = "sitl-gcs"
 EXIT_OK, EXIT_RUN_FAILED, EXIT_USAGE = 0, 1, 2
 ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
-NOT_IMPLEMENTED = "not implemented yet: needs the MAVLink runner"
 
 
 class CliError(Exception):
@@ -74,7 +76,7 @@ def _positive_float(text: str) -> float:
 # --- scenario ----------------------------------------------------------------------------------
 
 def _add_scenario(sub) -> None:
-    p = sub.add_parser("scenario", help="fly a scenario (in process, or later through the MAVLink processes)",
+    p = sub.add_parser("scenario", help="fly a scenario through the MAVLink processes, or --in-process",
                        description="Fly a scenario and write its report.")
     p.add_argument("name", nargs="?", metavar="NAME|FILE", help="scenario name (config/scenarios) or YAML file")
     p.add_argument("--all", action="store_true", help="every paper scenario with every controller")
@@ -91,6 +93,9 @@ def _add_scenario(sub) -> None:
     p.add_argument("--report", type=Path, default=None, metavar="DIR", help="write the report here")
     p.add_argument("--csv", action="store_true", help="also write the run log as CSV")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    from gcs_tools.commands.scenario_mavlink import add_mavlink_arguments
+
+    add_mavlink_arguments(p)
     p.set_defaults(func=cmd_scenario)
 
 
@@ -127,7 +132,9 @@ def _run_one(scenario, controller: str, args, params, err: TextIO, label: str):
 
 def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
     if not args.in_process:
-        raise CliError(f"scenario without --in-process: {NOT_IMPLEMENTED}")
+        from gcs_tools.commands.scenario_mavlink import run
+
+        return run(args, out, err)
     if args.all and args.name:
         raise CliError("scenario: give NAME|FILE or --all, not both")
     if not args.all and not args.name:
@@ -195,29 +202,13 @@ def _run_all(args, params, out: TextIO, err: TextIO) -> int:
     return EXIT_RUN_FAILED if failed else EXIT_OK
 
 
-# --- commands that need the MAVLink runner -----------------------------------------------------
-
-def _not_implemented(args, out: TextIO, err: TextIO) -> int:
-    raise CliError(f"{args.command}: {NOT_IMPLEMENTED}")
-
-
-LATER_COMMANDS = {
-    "circle": "fly a circle through the autopilot (MAVLink offboard)",
-    "inject": "inject a disturbance into the running simulator",
-    "telemetry": "show the autopilot's telemetry",
-    "record": "record a run from the MAVLink link into a run log",
-    "plot": "write the report of a recorded run log",
-}
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="Ground-station tools of difftraj-sitl.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     _add_scenario(sub)
-    for name, help_text in LATER_COMMANDS.items():
-        p = sub.add_parser(name, help=f"{help_text} ({NOT_IMPLEMENTED})", description=help_text)
-        p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
-        p.set_defaults(func=_not_implemented)
+    from gcs_tools.commands import register
+
+    register(sub, names=("circle", "inject", "telemetry", "record", "plot"))
     return parser
 
 

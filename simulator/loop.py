@@ -123,6 +123,8 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
                 stats.stale += 1
         if match is None:
             continue
+        if last_reply == -math.inf:  # the real-time factor counts from the first exchange
+            start, t_start = now, session.t_s
         last_reply = now
         _apply(link, session, match)
         if session.paused:

@@ -4,7 +4,6 @@ simulator loss and restart. Ports are ephemeral per module; every wait has a tim
 are killed in finalizers. The simulator runs capped at a few times real time so that the
 client keeps up with telemetry (rates are per simulated second)."""
 import collections
-import math
 import os
 import signal
 import socket

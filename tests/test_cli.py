@@ -16,7 +16,6 @@ def run(*argv):
 @pytest.mark.parametrize("argv, message", [
     ((), "COMMAND is required"),
     (("frobnicate",), "invalid choice"),
-    (("scenario", "paper-1"), "not implemented yet: needs the MAVLink runner"),
     (("scenario", "--in-process"), "give NAME|FILE or --all"),
     (("scenario", "paper-1", "--all", "--in-process"), "not both"),
     (("scenario", "--all", "--in-process"), "needs --report"),
@@ -27,8 +26,6 @@ def run(*argv):
     (("scenario", "paper-1", "--in-process", "--param", "PAP_KP"), "expected NAME=VALUE"),
     (("scenario", "paper-1", "--in-process", "--param", "PAP_KP=x"), "'x' is not a number"),
     (("scenario", "paper-1", "--in-process", "--param", "NOPE=1"), "NOPE"),
-    (("circle",), "not implemented yet"),
-    (("telemetry",), "not implemented yet"),
 ])
 def test_bad_input_exits_non_zero_with_a_message(argv, message):
     code, out, err = run(*argv)

@@ -1,0 +1,104 @@
+"""A MAVSDK-Python (mavsdk-grpc) flight, run as its own process by test_mavsdk.py.
+
+    python mavsdk_flight.py --api-port PORT --grpc-port PORT
+
+Connects (udpin on the autopilot's API port), arms, takes off, starts offboard with
+set_position_ned, flies to a point, stops offboard (-> Hold), lands and waits for the disarm.
+Prints one ``STEP name {json}`` line per milestone and exits 0; on any failure or timeout prints
+``FAIL reason`` and exits 1. Every await has a timeout. The mavsdk_server child is killed at exit
+(and the test kills the whole process group anyway).
+"""
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import math
+import sys
+
+from mavsdk_grpc import System
+from mavsdk_grpc.offboard import OffboardError, PositionNedYaw
+from mavsdk_grpc.telemetry import FlightMode, LandedState
+
+TARGET_NED = (1.5, -1.0, -2.5)
+
+
+def step(name: str, **info) -> None:
+    print(f"STEP {name} {json.dumps(info)}", flush=True)
+
+
+async def first(stream, predicate, timeout: float, what: str):
+    async def go():
+        async for item in stream:
+            if predicate(item):
+                return item
+    try:
+        return await asyncio.wait_for(go(), timeout)
+    except asyncio.TimeoutError:
+        raise AssertionError(f"timeout ({timeout} s) waiting for {what}") from None
+
+
+async def fly(api_port: int, grpc_port: int) -> None:
+    drone = System(port=grpc_port)
+    try:
+        await asyncio.wait_for(drone.connect(system_address=f"udpin://127.0.0.1:{api_port}"), 30)
+        await first(drone.core.connection_state(), lambda s: s.is_connected, 30, "connection")
+        step("connected")
+        mode = await first(drone.telemetry.flight_mode(), lambda m: True, 10, "flight mode")
+        step("mode", mode=str(mode))
+        await asyncio.wait_for(drone.action.set_takeoff_altitude(2.0), 10)
+        alt = await asyncio.wait_for(drone.action.get_takeoff_altitude(), 10)
+        step("takeoff_altitude", value=alt)
+        await asyncio.wait_for(drone.action.arm(), 10)
+        await first(drone.telemetry.armed(), lambda a: a, 10, "armed")
+        step("armed")
+        await asyncio.wait_for(drone.action.takeoff(), 10)
+        pv = await first(drone.telemetry.position_velocity_ned(), lambda p: p.position.down_m < -1.7, 30,
+                         "climb to 1.7 m")
+        step("airborne", down_m=pv.position.down_m)
+        await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 30, "HOLD after takeoff")
+        step("hold")
+
+        await asyncio.wait_for(drone.offboard.set_position_ned(PositionNedYaw(pv.position.north_m,
+                                                                              pv.position.east_m, -2.0, 0.0)), 10)
+        try:
+            await asyncio.wait_for(drone.offboard.start(), 15)
+        except OffboardError as exc:
+            raise AssertionError(f"offboard.start failed: {exc._result.result}") from None
+        await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.OFFBOARD, 10, "OFFBOARD")
+        step("offboard")
+        await asyncio.wait_for(drone.offboard.set_position_ned(PositionNedYaw(*TARGET_NED, 0.0)), 10)
+        pv = await first(drone.telemetry.position_velocity_ned(),
+                         lambda p: math.dist((p.position.north_m, p.position.east_m, p.position.down_m),
+                                             TARGET_NED) < 0.2, 60, "offboard target")
+        step("at_target", north_m=pv.position.north_m, east_m=pv.position.east_m, down_m=pv.position.down_m)
+        await asyncio.wait_for(drone.offboard.stop(), 15)
+        await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 10, "HOLD after offboard")
+        step("offboard_stopped")
+
+        await asyncio.wait_for(drone.action.land(), 10)
+        await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.LAND, 10, "LAND")
+        step("landing")
+        await first(drone.telemetry.armed(), lambda a: not a, 60, "disarm after landing")
+        ls = await first(drone.telemetry.landed_state(), lambda s: s == LandedState.ON_GROUND, 10, "ON_GROUND")
+        step("landed", landed_state=str(ls))
+    finally:
+        drone._stop_mavsdk_server()
+
+
+def main() -> int:
+    p = argparse.ArgumentParser()
+    p.add_argument("--api-port", type=int, required=True)
+    p.add_argument("--grpc-port", type=int, required=True)
+    args = p.parse_args()
+    try:
+        asyncio.run(asyncio.wait_for(fly(args.api_port, args.grpc_port), 240))
+    except Exception as exc:  # report, do not hide: the test prints this
+        print(f"FAIL {type(exc).__name__}: {exc}", flush=True)
+        return 1
+    print("DONE", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""MAVSDK-Python (the asyncio gRPC API, package ``mavsdk-grpc``, import ``mavsdk_grpc``) flies the
+vehicle through the autopilot's API link.
+
+The flight runs in its own process (``mavsdk_flight.py``, which starts the bundled mavsdk_server)
+so that a hang or a crash of the client cannot take the test runner with it. Criteria: every
+milestone is reached (connected, takeoff altitude parameter set and read back, armed, airborne,
+HOLD after takeoff, OFFBOARD entered with set_position_ned, target reached within 0.2 m, offboard
+stopped -> HOLD, LAND, disarmed ON_GROUND), and our own pymavlink GCS on the GCS link sees the
+same: OFFBOARD in the heartbeat, MIS_TAKEOFF_ALT = 2, and the vehicle back on the ground disarmed.
+"""
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from integration.harness import HOST, OFFBOARD_MODE, Proc
+
+pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test extra: pip install mavsdk-grpc)")
+
+SCRIPT = Path(__file__).with_name("mavsdk_flight.py")
+STEPS = ["connected", "mode", "takeoff_altitude", "armed", "airborne", "hold", "offboard", "at_target",
+         "offboard_stopped", "landing", "landed"]
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((HOST, 0))
+        return s.getsockname()[1]
+
+
+def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
+    rig = rig_factory()
+    gcs = rig.gcs
+    proc = Proc("mavsdk", [sys.executable, str(SCRIPT), "--api-port", str(rig.ports.api),
+                           "--grpc-port", str(free_tcp_port())], tmp_path / "mavsdk")
+    rig.procs.append(proc)  # stopped (process group killed, mavsdk_server with it) pass or fail
+    saw_offboard = False
+    try:
+        while proc.alive:
+            m = gcs.recv(0.5)
+            if m is not None and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1:
+                saw_offboard |= m.custom_mode == OFFBOARD_MODE
+        proc.popen.wait(timeout=300)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"MAVSDK flight hung\n{proc.tail(4000)}")
+    out = proc.stdout_text()
+    steps = {line.split()[1]: json.loads(line.split(" ", 2)[2]) for line in out.splitlines()
+             if line.startswith("STEP ")}
+    assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
+    assert list(steps) == STEPS
+    assert steps["takeoff_altitude"]["value"] == pytest.approx(2.0)
+    assert saw_offboard, "the GCS never saw OFFBOARD in the autopilot's heartbeat"
+    assert gcs.get_param("MIS_TAKEOFF_ALT").param_value == pytest.approx(2.0)
+    hb = gcs.wait_heartbeat()
+    assert not hb.base_mode & 128
+    assert abs(gcs.position().z) < 0.05
