@@ -20,5 +20,11 @@ test: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/sitl-gcs scenario paper-2c --controller paper --report reports/demo-paper-2c
 
+# Benchmarks (speed is measured here, never asserted in tests): prints a table and writes
+# bench/results.json. RotorPy (the Python simulator we compare against) is an optional extra.
+bench: $(STAMP)
+	$(PY) -m pip install -q -e '.[bench]' || echo "bench: RotorPy could not be installed; its comparison is skipped"
+	$(PY) bench/run_all.py
+
 clean:
 	rm -rf $(VENV) build *.egg-info .numba_cache

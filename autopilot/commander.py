@@ -17,12 +17,19 @@ OFFBOARD   OFFBOARD               the live setpoint path or the upload (autopilo
 LAND       AUTO.LAND              a descent at NAV_LAND_SPEED to 1 m below home
 =========  =====================  =================================================
 
-Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD when
-armed while moving, i.e. in the air); takeoff (ARMED -> TAKEOFF -> HOLD at the target);
+Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD at the
+current position when armed in the air); takeoff (ARMED -> TAKEOFF -> HOLD at the target);
 set mode Hold / OFFBOARD / Land / Takeoff; land (-> LAND -> DISARMED when landed); disarm (only on
 the ground, unless forced). Automatic: ARMED for COM_DISARM_PRFLT without takeoff -> DISARMED;
 landed = in LAND, still (|v| < LANDED_SPEED) for COM_DISARM_LAND while the descent reference is
 below the vehicle (the ground holds it) -> DISARMED.
+
+In the air (land detector): moving faster than IN_AIR_ARM_SPEED_M_S, or airborne by the IMU.
+The IMU's specific force (HIL_SENSOR xacc/yacc/zacc, :meth:`Commander.on_imu`) reads ~1 g
+upward on a vehicle resting on the ground (the ground's reaction) and ~0 in free fall: below
+AIRBORNE_SPECIFIC_FORCE_G the vehicle is not supported, i.e. airborne, even at v = 0 (a scenario
+that starts in the air, paused). Armed airborne -> HOLD here ('airborne: holding'); ARMED on
+idle and airborne for AIRBORNE_CONFIRM_S -> the same. Without IMU data only the speed counts.
 
 Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (hold/land); an
 upload that ends -> HOLD at its end; GCS heartbeats silent for COM_DL_LOSS_T (wall) while in
@@ -80,6 +87,9 @@ MAX_TAKEOFF_REL_M = 100.0
 LANDED_SPEED_M_S = 0.25
 BLOCKED_M = 0.3  # the landing reference this far below the vehicle: the ground holds it
 IN_AIR_ARM_SPEED_M_S = 0.5  # armed while moving faster: treated as in the air
+STANDARD_G_M_S2 = 9.80665
+AIRBORNE_SPECIFIC_FORCE_G = 0.3  # |specific force| below this [g]: nothing holds the vehicle up
+AIRBORNE_CONFIRM_S = 0.02  # ARMED on idle: airborne this long (autopilot time) before holding
 TAKEOFF_GRACE_S = 5.0  # after the climb's end, hold even if NAV_ACC_RAD was not reached
 LAND_BELOW_HOME_M = 1.0
 LAND_FROM_AIR_M = 100.0  # descent depth when home was set in the air (ground unknown)
@@ -223,6 +233,8 @@ class Commander:
         self._gcs_seen_wall: float | None = None
         self._gcs_lost = False
         self._vehicle: VehicleState | None = None
+        self._specific_force_m_s2: float | None = None  # |IMU specific force| [m/s^2], None = unknown
+        self._free_fall_since_s: float | None = None
 
     # ------------------------------------------------------------------ helpers
     def _p(self, name: str):
@@ -254,6 +266,24 @@ class Commander:
             position = v.position_ned_m if v is not None else self.home_ned_m
         yaw = yaw_of(v.q_wxyz) if v is not None else 0.0
         self._enter(FlightState.HOLD, now_s, Trajectory.hold(np.asarray(position, dtype=float), yaw, now_s))
+
+    def on_imu(self, now_s: float, specific_force_frd_m_s2) -> None:
+        """The IMU's specific force [m/s^2, FRD] (HIL_SENSOR xacc, yacc, zacc) at ``now_s``.
+        A non-finite or mis-shaped reading is ignored (the last one stands)."""
+        f = np.asarray(specific_force_frd_m_s2, dtype=float)
+        if f.shape != (3,) or not np.all(np.isfinite(f)):
+            return
+        self._specific_force_m_s2 = float(math.sqrt(f @ f))
+        if self._specific_force_m_s2 < AIRBORNE_SPECIFIC_FORCE_G * STANDARD_G_M_S2:
+            if self._free_fall_since_s is None:
+                self._free_fall_since_s = float(now_s)
+        else:
+            self._free_fall_since_s = None
+
+    @property
+    def airborne(self) -> bool:
+        """The latest IMU reading says nothing supports the vehicle (module docstring)."""
+        return self._free_fall_since_s is not None
 
     @property
     def armed(self) -> bool:
@@ -311,14 +341,19 @@ class Commander:
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Result.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
         moving = v is not None and float(np.linalg.norm(v.velocity_ned_m_s)) > IN_AIR_ARM_SPEED_M_S
+        airborne = self.airborne
         self.home_ned_m = np.array(v.position_ned_m, dtype=float) if v is not None else np.zeros(3)
         self.home_set = v is not None
-        self._home_on_ground = not moving
+        self._home_on_ground = not (moving or airborne)
         self._gcs_lost = False
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
             self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
             self._event(Severity.INFO, "armed in OFFBOARD")
+        elif airborne:
+            self.selected_offboard = False
+            self._hold_here(now_s, v)
+            self._event(Severity.WARNING, "airborne: holding")
         elif moving:
             self.selected_offboard = False
             self._hold_here(now_s, v)
@@ -480,6 +515,8 @@ class Commander:
         """The simulator restarted (its time went backwards): disarm, forget trajectories."""
         self.offboard.reset()
         self.home_set = False
+        self._specific_force_m_s2 = None
+        self._free_fall_since_s = None
         if self.armed:
             self._disarm(now_s, "simulator restarted: disarmed")
         else:
@@ -529,7 +566,12 @@ class Commander:
         s = self.state
         if s is FlightState.ARMED:
             limit = float(self._p("COM_DISARM_PRFLT"))
-            if limit > 0 and now_s - self._since_s > limit:
+            if self.airborne and now_s - self._free_fall_since_s >= AIRBORNE_CONFIRM_S:
+                # idle motors in the air: falling. Hold here; the ground is unknown below.
+                self._home_on_ground = False
+                self._hold_here(now_s, v)
+                self._event(Severity.WARNING, "airborne: holding")
+            elif limit > 0 and now_s - self._since_s > limit:
                 self._disarm(now_s, f"auto-disarm: no takeoff within {limit:g} s")
         elif s is FlightState.TAKEOFF and v is not None:
             end = self.trajectory.t_end_s

@@ -15,10 +15,17 @@ segment, so t_1 has sub-sample resolution; time is linear along a segment). Then
 x_d'(t_1) are the trajectory's own interpolation at t_1 (:func:`autopilot.trajectory.interpolate_into`),
 so ``x_ref`` equals ``trajectory.sample(t1).position_ned_m``.
 
-* First call after :meth:`DifferentialTrajectory.reset` (or on a different trajectory object):
-  global exact search over all segments; among the points within a small tolerance of the
-  minimum distance the *earliest* is taken (on a multi-loop circle every loop has the same
-  point: flying starts on the first loop), then refined by a local search around it.
+* First call after :meth:`DifferentialTrajectory.reset` (or on a different trajectory object),
+  with a time hint (the controllers pass the current time ``state.t_s``): local search around
+  the hint clamped to [t_start, t_end]; only when that answer is farther than ``far_m``, the
+  global exact search below. So on a repeating path t_1 starts on the loop being flown *now*:
+  an upload that begins a few ms after the current time (uploads must lie > 2 periods ahead)
+  and whose x_d(t_start) is not exactly where the vehicle is would otherwise be matched one
+  lap later by the global search's earliest exact tie.
+* First call without a hint: global exact search over all segments; among the points within a
+  small tolerance of the minimum distance the *earliest* is taken (on a multi-loop circle every
+  loop has the same point: flying starts on the first loop), then refined by a local search
+  around it.
 * Every later call: local search over the segments within ``search_window_s`` of the previous
   t_1, both directions (capped at :data:`MAX_LOCAL_SEGMENTS` per side). This warm start is what
   keeps t_1 advancing loop after loop instead of jumping to another loop that passes through the
@@ -203,10 +210,13 @@ def _coarse_search(t, pos, seg, blk, n, x0, x1, x2, t_prev, window_s, far_m):
 
 
 @njit
-def difftraj_kernel(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, window_s, far_m,
-                    gain_1_s, limit_m_s, ref_out, v1_out):
+def difftraj_kernel(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, t_hint, have_hint, window_s,
+                    far_m, gain_1_s, limit_m_s, ref_out, v1_out):
     """One eq. (9) step. Fills ``ref_out`` (14, see ``interpolate_into``) at t_1 and ``v1_out``
-    (3,); returns ``(t1, distance_m, at_end, segments_examined, used_global)``."""
+    (3,); returns ``(t1, distance_m, at_end, segments_examined, used_global)``.
+
+    Without a previous t_1 (``have_prev`` False) and with ``have_hint``, the search starts
+    locally at ``t_hint`` clamped to the trajectory (module docstring)."""
     x0 = x[0]
     x1 = x[1]
     x2 = x[2]
@@ -215,8 +225,15 @@ def difftraj_kernel(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_pr
     if n == 1:
         t1 = t[0]
     elif not have_prev:
-        _, t1, count = _first_search(t, pos, seg, blk, n, x0, x1, x2, window_s)
-        used_global = True
+        d2 = math.inf
+        t1 = t[0]
+        if have_hint:
+            th = min(max(t_hint, t[0]), t[n - 1])
+            d2, t1, count = _local_search(t, pos, seg, blk, n, x0, x1, x2, th, window_s)
+        if d2 > far_m * far_m:
+            _, t1, cg = _first_search(t, pos, seg, blk, n, x0, x1, x2, window_s)
+            count += cg
+            used_global = True
     else:
         d2, t1, count = _local_search(t, pos, seg, blk, n, x0, x1, x2, t_prev, window_s)
         if d2 > far_m * far_m:
@@ -281,14 +298,18 @@ class DifferentialTrajectory:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the previous t_1: the next update searches globally."""
+        """Forget the previous t_1: the next update starts at its time hint, or searches globally."""
         self._trajectory = None
         self._t1_prev = 0.0
         self.samples_examined = 0
         self.used_global_search = False
 
-    def update(self, position_ned_m, trajectory: Trajectory) -> DiffTrajOutput:
+    def update(self, position_ned_m, trajectory: Trajectory, t_hint_s: float | None = None) -> DiffTrajOutput:
         """v_1 for the vehicle at ``position_ned_m`` (NED [m]) on ``trajectory``.
+
+        ``t_hint_s`` [s]: where to start looking when there is no previous t_1 on this
+        trajectory (after :meth:`reset` or on a new trajectory object), normally the current
+        time; ignored otherwise. None (or non-finite) = the global search (module docstring).
 
         Raises ValueError on a non-finite or mis-shaped position or an empty trajectory (the
         warm start is then unchanged).
@@ -302,8 +323,10 @@ class DifferentialTrajectory:
         if n == 0:
             raise ValueError("trajectory has no samples")
         have_prev = trajectory is self._trajectory
+        have_hint = t_hint_s is not None and math.isfinite(t_hint_s)
         t1, dist, at_end, count, used_global = difftraj_kernel(
-            t, pos, vel, acc, jerk, yaw, trajectory.segments(), trajectory.blocks(), n, x, self._t1_prev, have_prev, self.search_window_s, self.far_m,
+            t, pos, vel, acc, jerk, yaw, trajectory.segments(), trajectory.blocks(), n, x, self._t1_prev, have_prev,
+            float(t_hint_s) if have_hint else 0.0, have_hint, self.search_window_s, self.far_m,
             self.gain_1_s, self.correction_limit_m_s, self._ref, self._v1)
         self._trajectory = trajectory
         self._t1_prev = t1

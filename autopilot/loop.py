@@ -10,7 +10,12 @@ autopilot's clock ``now_s``:
   otherwise the held command is sent again. Either way exactly one HIL_ACTUATOR_CONTROLS answers
   each HIL_SENSOR. Simulated time going backwards (a simulator restart) resets the clock, the
   controller and the commander (disarm). Overruns = control periods skipped because simulated
-  time jumped by >= 2 periods between steps.
+  time jumped by >= 2 periods between steps. When the commander's state (armed, flight state,
+  mode) changed since the last step, the next HIL_SENSOR runs a step at once, also at the same
+  timestamp (time frozen while the ground station arms a paused simulator), without moving the
+  step grid: the reply to that time_usec is then the new state's command, not the old one held
+  for a period (the vehicle would fall on zero thrust for one period and lag the in-process
+  runner by it).
 * wall clock (``lockstep=False``): ``now_s`` is wall time since start; steps run on wall
   deadlines with the latest state; every HIL_SENSOR gets the held command at once. Overruns =
   deadlines missed.
@@ -105,10 +110,12 @@ class Autopilot:
         self.command = None  # the last ActuatorCommand while flying
         self.now_s = 0.0
         self.controls = [0.0] * 16
-        self.stats = {"steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0}
+        self.stats = {"steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0,
+                      "mode_steps": 0}
         self._flying = False
         self._last_time_usec: int | None = None
         self._last_step_usec: int | None = None
+        self._step_mode = None  # the commander's (state, mode) when the last step ran
         self._max_speed = float(vehicle.motor.max_speed_rad_s)
         if warm_up:
             self.warm_up()
@@ -138,13 +145,23 @@ class Autopilot:
         return ((LOCKSTEP_FLAG if self.lockstep else 0)
                 | (IDEAL_WRENCH_FLAG if self.output_kind is OutputKind.IDEAL_WRENCH else 0))
 
-    def hil_sensor(self, time_usec: int, state: VehicleState | None, wall_s: float) -> str:
-        """One HIL_SENSOR; returns 'step', 'held' or 'reset'. The reply is :attr:`controls`."""
+    def _mode_key(self) -> tuple:
+        c = self.commander
+        return (c.state, c.custom_mode)
+
+    def hil_sensor(self, time_usec: int, state: VehicleState | None, wall_s: float,
+                   specific_force_frd_m_s2=None) -> str:
+        """One HIL_SENSOR; returns 'step', 'held' or 'reset'. The reply is :attr:`controls`.
+
+        ``specific_force_frd_m_s2``: the IMU's (xacc, yacc, zacc) [m/s^2, FRD], or None; the
+        commander's land detector uses it."""
         result = "held"
         if self._last_time_usec is not None and time_usec < self._last_time_usec:
             self.clock_reset(time_usec * 1e-6)
             result = "reset"
         self._last_time_usec = time_usec
+        if specific_force_frd_m_s2 is not None:
+            self.commander.on_imu(time_usec * 1e-6 if self.lockstep else self.now_s, specific_force_frd_m_s2)
         if not self.lockstep:
             if state is not None:
                 self.state = dataclasses.replace(state, t_s=self.now_s)
@@ -157,6 +174,12 @@ class Autopilot:
             if last is not None and time_usec - last >= 2 * self.period_us:
                 self.stats["overruns"] += (time_usec - last) // self.period_us - 1
             self._last_step_usec = time_usec
+            self.step(wall_s)
+            return "step" if result == "held" else result
+        if self._mode_key() != self._step_mode:
+            # armed / mode changed since the last step (e.g. armed while time stood still): this
+            # time_usec gets the new state's command now; the step grid stays where it was
+            self.stats["mode_steps"] += 1
             self.step(wall_s)
             return "step" if result == "held" else result
         self.stats["held"] += 1
@@ -179,6 +202,7 @@ class Autopilot:
         self.stats["steps"] += 1
         st = self.state
         traj = self.commander.update(self.now_s, wall_s, st)
+        self._step_mode = self._mode_key()  # after update(): its own transitions count as seen
         if traj is None or st is None or not self.commander.armed:
             self._flying = False
             self.command = None
@@ -333,8 +357,8 @@ class Runner:
         self._last_hil_wall = wall
         if not ap.commander.sim_ok:
             ap.commander.set_sim_link(True)
-        for time_usec, state in exchanges:
-            result = ap.hil_sensor(time_usec, state, wall)
+        for time_usec, state, specific_force in exchanges:
+            result = ap.hil_sensor(time_usec, state, wall, specific_force)
             node.send_actuators(time_usec, ap.controls, ap.actuator_mode, ap.actuator_flags)
             if result == "reset":
                 node.reset_streams(ap.now_s)

@@ -383,8 +383,10 @@ class AutopilotNode:
 
     # ------------------------------------------------------------------ HIL (hot path)
     def read_sim(self, max_n: int = MAX_DATAGRAMS) -> list:
-        """Handle pending simulator datagrams; returns [(time_usec, VehicleState | None)], one per
-        HIL_SENSOR, the state being the latest ODOMETRY's."""
+        """Handle pending simulator datagrams; returns [(time_usec, VehicleState | None,
+        specific force (3,) [m/s^2, FRD] | None)], one per HIL_SENSOR, the state being the latest
+        ODOMETRY's, the specific force the HIL_SENSOR's xacc/yacc/zacc (None when its
+        fields_updated bits 0-2 are not all set)."""
         out = []
         sim = self.sim
         for data in sim.recv(max_n):
@@ -420,7 +422,8 @@ class AutopilotNode:
             self._odom = msg
             return
         self.stats["hil_sensor"] += 1
-        out.append((int(msg.time_usec), self._state_from_odometry(msg.time_usec)))
+        acc = (msg.xacc, msg.yacc, msg.zacc) if msg.fields_updated & 7 == 7 else None
+        out.append((int(msg.time_usec), self._state_from_odometry(msg.time_usec), acc))
 
     def _state_from_odometry(self, time_usec: int) -> VehicleState | None:
         o = self._odom

@@ -17,6 +17,7 @@ import os
 from pathlib import Path
 import re
 import select
+import shutil
 import signal
 import socket
 import struct
@@ -201,6 +202,7 @@ class SitlPair:
     sim_log: Path
     autopilot_log: Path
     workdir: Path
+    owns_workdir: bool = False  # a temporary directory made by start_pair: removed by stop()
     summary: dict = field(default_factory=dict)
 
     def alive(self) -> bool:
@@ -220,6 +222,8 @@ class SitlPair:
         self.gcs.close()
         self.summary = parse_summaries(self.sim_log.read_text(errors="replace"),
                                        self.autopilot_log.read_text(errors="replace"))
+        if self.owns_workdir:
+            shutil.rmtree(self.workdir, ignore_errors=True)
         return self.summary
 
 
@@ -250,6 +254,7 @@ def start_pair(rate_hz: float, *, physics_rate_hz: float = 1000.0, realtime: boo
     ``wrap_sim`` / ``wrap_ap``: a command prefix (e.g. py-spy) for the process. The processes run
     from the repository with this interpreter; their stderr goes to files in ``workdir``.
     """
+    owns = workdir is None
     workdir = Path(workdir or tempfile.mkdtemp(prefix="difftraj-bench-"))
     sim_port, gcs_local, api_local, api_port = free_udp_ports(4)
     gcs = GroundStation(kernel_timestamps=kernel_timestamps)
@@ -275,7 +280,7 @@ def start_pair(rate_hz: float, *, physics_rate_hz: float = 1000.0, realtime: boo
                            stderr=open(sim_log, "w"))
     ap = subprocess.Popen(ap_cmd, cwd=REPO, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                           stderr=open(ap_log, "w"))
-    pair = SitlPair(sim, ap, gcs, sim_log, ap_log, workdir)
+    pair = SitlPair(sim, ap, gcs, sim_log, ap_log, workdir, owns_workdir=owns)
     end = time.monotonic() + START_TIMEOUT_S
     try:
         while not gcs.attitude:

@@ -9,7 +9,8 @@ Lockstep (PX4's contract, with the field failures designed out):
 - the simulator owns time; it advances one exchange only after the HIL_ACTUATOR_CONTROLS whose
   time_usec equals the current state's; older (stale) or other replies are ignored;
 - the wait is bounded: with no matching reply after ``RESEND_S`` (10 ms) the same state (same
-  time_usec) is sent again, so neither side can deadlock at start, at arming or after a restart;
+  time_usec) is sent again (further re-sends of it back off to ``MAX_RESEND_S``), so neither
+  side can deadlock at start, at arming or after a restart;
   with no live autopilot (no reply for 1 s) it re-sends every ``IDLE_RESEND_S``, time frozen;
 - SIM_SPEED (``session.speed``) caps the real-time factor; inf = as fast as possible. The pace
   is anchored to wall time and re-anchored after a pause, a speed change or a stall, so the
@@ -28,6 +29,7 @@ import time
 from typing import Callable
 
 RESEND_S = 0.010  # bounded wait for the reply before re-sending the same state
+MAX_RESEND_S = 0.040  # later re-sends of the same state back off to this
 IDLE_RESEND_S = 0.025  # no live autopilot, or paused: keep the peer fed at a low rate
 PEER_ALIVE_S = 1.0  # a reply within this wall time means the autopilot is alive
 HEARTBEAT_S = 1.0
@@ -94,6 +96,7 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
     next_heartbeat = now
     sent_at = -math.inf
     fresh = True  # the current state has not been sent yet
+    repeats = 0  # re-sends of the current state
     last_reply = -math.inf
     anchor_wall, anchor_sim, anchor_speed = now, session.t_s, session.speed
     t_start = session.t_s
@@ -102,11 +105,18 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
         if now >= next_heartbeat:
             link.send_heartbeat(now)
             next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
-        alive = now - last_reply < PEER_ALIVE_S
-        interval = RESEND_S if alive and not session.paused else IDLE_RESEND_S
+        if fresh:
+            repeats = 0
+        if now - last_reply < PEER_ALIVE_S and not session.paused:
+            # 10, 20, 40, 40 ... ms: quick recovery from a lost datagram, no duplicate flood
+            # into an autopilot that is merely slow (a loaded machine, a JIT warm-up).
+            interval = min(RESEND_S * (1 << min(repeats, 8)), MAX_RESEND_S)
+        else:
+            interval = IDLE_RESEND_S
         if fresh or now - sent_at >= interval:
             if not fresh:
                 stats.resends += 1
+                repeats += 1
             pub.send(fresh)
             fresh = False
             sent_at = now
@@ -123,7 +133,8 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
                 stats.stale += 1
         if match is None:
             continue
-        if last_reply == -math.inf:  # the real-time factor counts from the first exchange
+        first = last_reply == -math.inf
+        if first:  # the real-time factor counts from the first exchange
             start, t_start = now, session.t_s
         last_reply = now
         _apply(link, session, match)
@@ -136,7 +147,8 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
         fresh = True
         # Speed cap: wall time must not run ahead of simulated time / speed.
         speed = session.speed
-        if speed != anchor_speed or math.isinf(speed):
+        if first or repeats or speed != anchor_speed or math.isinf(speed):
+            # A stall (waiting for the autopilot) is not lag to catch up: pace from here.
             anchor_wall, anchor_sim, anchor_speed = clock.monotonic(), session.t_s, speed
             continue
         target = anchor_wall + (session.t_s - anchor_sim) / speed

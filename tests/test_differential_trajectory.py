@@ -98,6 +98,48 @@ def test_first_search_on_a_multi_loop_circle_starts_on_the_first_loop():
     assert out.t1_s < 2 * math.pi / 5.25
 
 
+def upload_like_circle(r=2.0, w=math.pi / 4, t_start=0.009, duration=24.0):
+    """A circle x_d(t) = r (cos wt, sin wt, 0) sampled every 1 ms from t_start (as a MAVLink upload
+    that starts a few ms after now = 0), over several laps."""
+    t = np.round(np.arange(t_start, duration, 1e-3), 9)
+    pos = np.stack([r * np.cos(w * t), r * np.sin(w * t), 0 * t], axis=1)
+    vel = np.stack([-r * w * np.sin(w * t), r * w * np.cos(w * t), 0 * t], axis=1)
+    return Trajectory.from_arrays(t, pos, vel)
+
+
+def test_time_hint_starts_the_first_search_on_the_current_lap():
+    w = math.pi / 4
+    lap = 2 * math.pi / w  # 8 s
+    traj = upload_like_circle(w=w)
+    x0 = np.array([2.0, 0.0, 0.0])  # x_d(0): not a sample; exactly on the path one lap later
+    law = DifferentialTrajectory(gain_1_s=2.0)
+    out = law.update(x0, traj)  # no hint: the earliest exact match, one lap on
+    assert out.t1_s == pytest.approx(lap, abs=1e-6)
+    law.reset()
+    out = law.update(x0, traj, t_hint_s=0.0)  # hint = now, clamped to t_start
+    assert out.t1_s == pytest.approx(traj.t_start_s, abs=1e-9)
+    assert not law.used_global_search
+    # the distance to the first sample is the arc flown in 9 ms
+    assert out.distance_m == pytest.approx(2.0 * w * 0.009, rel=1e-3)
+    # a hint within the path: the point of that lap
+    law.reset()
+    x = traj.sample(13.0).position_ned_m
+    assert law.update(x, traj, t_hint_s=12.8).t1_s == pytest.approx(13.0, abs=1e-6)
+    # the hint only seeds the first search: later calls are warm-started from t1
+    assert law.update(x, traj, t_hint_s=1.0).t1_s == pytest.approx(13.0, abs=1e-6)
+
+
+def test_time_hint_far_from_the_vehicle_falls_back_to_the_global_search():
+    traj = smooth_curve()
+    law = DifferentialTrajectory(gain_1_s=1.0, far_m=1.0)
+    x = traj.sample(6.0).position_ned_m + 0.01  # nowhere near x_d(1 +- window)
+    out = law.update(x, traj, t_hint_s=1.0)
+    assert law.used_global_search and out.t1_s == pytest.approx(6.0, abs=0.02)
+    law.reset()
+    out_nan = law.update(x, traj, t_hint_s=math.nan)  # no usable hint: global
+    assert law.used_global_search and out_nan.t1_s == out.t1_s
+
+
 def test_end_of_trajectory_drops_the_feed_forward():
     traj = Trajectory.from_arrays(np.linspace(0.0, 2.0, 21), np.outer(np.linspace(0.0, 2.0, 21), [1.0, 0.5, 0.0]))
     assert np.any(traj.velocity_ned_m_s[-1] != 0.0)  # the last sample moves: feed-forward would be non-zero
@@ -240,13 +282,15 @@ def test_compiled_kernel_equals_python_source():
     t, pos, vel, acc, jerk, yaw, n = traj.buffers()
     seg, blk = traj.segments(), traj.blocks()
     cases = [(np.array([2.0, 1.0, -1.0]), 0.0, False), (np.array([2.9, 0.2, -0.5]), 0.6, True),
-             (np.array([-3.0, 0.0, -5.0]), 0.1, True), (np.array([0.0, 0.0, -20.0]), 7.9, True)]
+             (np.array([-3.0, 0.0, -5.0]), 0.1, True), (np.array([0.0, 0.0, -20.0]), 7.9, True),
+             (np.array([0.0, 0.0, -20.0]), 0.1, False)]  # far from the hint: global fallback
     for x, t_prev, have_prev in cases:
         r1, v1, r2, v2 = np.empty(14), np.empty(3), np.empty(14), np.empty(3)
-        a = dtmod.difftraj_kernel(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, 0.5, 1.0, 2.0, 3.0,
-                                  r1, v1)
-        b = dtmod.difftraj_kernel.py_func(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, 0.5, 1.0,
-                                          2.0, 3.0, r2, v2)
-        assert tuple(a) == tuple(b)
-        np.testing.assert_array_equal(r1, r2)
-        np.testing.assert_array_equal(v1, v2)
+        for t_hint, have_hint in ((0.0, False), (t_prev + 0.3, True)):
+            a = dtmod.difftraj_kernel(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, t_hint,
+                                      have_hint, 0.5, 1.0, 2.0, 3.0, r1, v1)
+            b = dtmod.difftraj_kernel.py_func(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, t_hint,
+                                              have_hint, 0.5, 1.0, 2.0, 3.0, r2, v2)
+            assert tuple(a) == tuple(b)
+            np.testing.assert_array_equal(r1, r2)
+            np.testing.assert_array_equal(v1, v2)

@@ -176,6 +176,21 @@ def test_configure_keeps_the_search_point():
     assert c.update(_state(x=(2 * math.cos(ang), 2 * math.sin(ang), 0)), traj).t1_s < 2 * math.pi / 5.25
 
 
+@pytest.mark.parametrize("name", ["paper", "paper-adaptive"])
+def test_first_reference_is_on_the_lap_flown_now(name):
+    """An upload of paper-1's circle (r = 2 m, w = pi/4) that starts 9 ms after now = 0 (uploads
+    lie > 2 periods ahead): at x_d(0) = (2, 0, 0), t1 is the first sample, not x_d(0) one lap
+    (8 s) later; and a flight that starts at t = 13 s picks that lap's point."""
+    w = math.pi / 4
+    t = np.round(np.arange(0.009, 24.0, 1e-3), 9)
+    traj = Trajectory.from_arrays(t, np.stack([2 * np.cos(w * t), 2 * np.sin(w * t), 0 * t], axis=1))
+    c = make_controller(name, MODEL, {}, DT)
+    assert c.update(_state(x=(2, 0, 0), t=0.0), traj).t1_s == pytest.approx(0.009, abs=1e-9)
+    c.reset()
+    x13 = traj.sample(13.0).position_ned_m
+    assert c.update(_state(x=x13, t=13.0), traj).t1_s == pytest.approx(13.0, abs=1e-6)
+
+
 def test_kernels_match_their_python_source():
     rng = np.random.default_rng(7)
     for _ in range(20):

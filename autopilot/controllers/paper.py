@@ -7,7 +7,8 @@ Per control period ``dt``:
    end of the path). The paper's gain is ``k_p = 1/dt`` (``PAP_KP_LIT = 1``); the default is the
    finite gain ``PAP_KP``, because ``1/dt`` makes the position loop a stiff, barely damped spring
    (measurements at :data:`DEFAULT_KP_1_S`); ``PAP_VCOR_MAX`` optionally saturates the
-   correction ``k_p (x_d(t1) - x)``.
+   correction ``k_p (x_d(t1) - x)``. The first search of a flight (or of a new trajectory)
+   starts at the current time ``state.t_s``, so t1 begins on the loop being flown now.
 2. eq. (19)-(20) (:mod:`autopilot.position_control`): ``a_d = k_v (v1 - v)``,
    ``f_d = ||m (g e3 - a_d)||``, ``b3d`` its direction.
 3. eq. (10)-(11): ``R_d`` from ``b3d`` and the yaw ``psi_d`` of the trajectory at ``t1``.
@@ -181,7 +182,8 @@ class PaperController(Controller):
         if not all_finite(float(state.t_s), x, v, q, w, R):
             check_finite_state(state)  # raises, naming the field
             raise ValueError("state.R is not finite (is q_wxyz a unit quaternion?)")
-        ref = self._difftraj.update(x, trajectory)
+        # no previous t1 (new flight, new trajectory): start the search at the current time
+        ref = self._difftraj.update(x, trajectory, t_hint_s=float(state.t_s))
         return x, v, R, w, ref
 
     def _yaw(self, trajectory: Trajectory, t1_s: float) -> float:

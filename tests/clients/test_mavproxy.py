@@ -29,7 +29,8 @@ class MavProxy:
         log_dir.mkdir(parents=True, exist_ok=True)
         self.rig = rig
         self.proc = Proc("mavproxy", [sys.executable, str(MAVPROXY), f"--master=udpin:127.0.0.1:{rig.ports.gcs}",
-                                      "--no-state", "--nowait"], log_dir, stdin=subprocess.PIPE, cwd=log_dir)
+                                      "--no-state", "--nowait"], log_dir, stdin=subprocess.PIPE, cwd=log_dir,
+                         term_timeout=2.0)  # it ignores SIGTERM for ~10 s; then the group is killed
         rig.procs.append(self.proc)  # stopped with the rig, pass or fail
 
     def send(self, line: str) -> None:

@@ -71,8 +71,9 @@ class Proc:
     """A child process with stdout/stderr in files; :meth:`stop` = SIGTERM, then SIGKILL."""
 
     def __init__(self, name: str, argv: list[str], log_dir: Path, env: dict | None = None, cwd: Path = REPO,
-                 stdin=subprocess.DEVNULL):
+                 stdin=subprocess.DEVNULL, term_timeout: float = 10.0):
         self.name = name
+        self.term_timeout = term_timeout
         self.argv = argv
         log_dir.mkdir(parents=True, exist_ok=True)
         self.out_path = log_dir / f"{name}.out"
@@ -119,8 +120,10 @@ class Proc:
         return (f"--- {self.name} {' '.join(self.argv[1:])}\n--- stderr:\n{self.stderr_text()[-n:]}"
                 f"\n--- stdout:\n{self.stdout_text()[-n:]}")
 
-    def stop(self, timeout: float = 10.0) -> int | None:
-        """SIGTERM, wait up to ``timeout``, then SIGKILL the process group. Returns the exit code."""
+    def stop(self, timeout: float | None = None) -> int | None:
+        """SIGTERM, wait up to ``timeout`` (default ``term_timeout``), then SIGKILL the process group.
+        Returns the exit code."""
+        timeout = self.term_timeout if timeout is None else timeout
         p = self.popen
         if p.poll() is None:
             try:
@@ -200,7 +203,7 @@ class Gcs:
         self.texts: list[tuple[int, int, str]] = []  # (src component, severity, text)
         self.counts: dict[str, int] = {}
         self._tasks: list[_Task] = []
-        self._heartbeat = heartbeat
+        self.heartbeats = heartbeat  # send our 1 Hz HEARTBEAT (tests may pause it)
         self._next_hb = 0.0
         self._can_send = False
         self.observers: list[Callable[[object], None]] = []
@@ -227,7 +230,7 @@ class Gcs:
         now = time.monotonic()
         if not self._can_send:
             return
-        if self._heartbeat and now >= self._next_hb:
+        if self.heartbeats and now >= self._next_hb:
             self._next_hb = now + 1.0
             self.mav.heartbeat_send(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
                                     mavlink2.MAV_STATE_ACTIVE)

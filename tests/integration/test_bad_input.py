@@ -150,7 +150,7 @@ def test_garbage_from_a_stranger_does_not_steal_the_gcs_link(rig):
     """The GCS link answers whoever wrote last: a datagram that holds no valid MAVLink message
     must not make a stranger the peer (the real GCS would lose its telemetry and answers)."""
     gcs = rig.gcs
-    gcs._heartbeat = False  # the GCS stays silent, so it cannot take the link back by writing
+    gcs.heartbeats = False  # the GCS stays silent, so it cannot take the link back by writing
     gcs.drain(0.2)
     stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
@@ -173,6 +173,6 @@ def test_garbage_from_a_stranger_does_not_steal_the_gcs_link(rig):
                 break
     finally:
         stranger.close()
-        gcs._heartbeat = True
+        gcs.heartbeats = True
     assert got_stranger == 0, f"the autopilot sent {got_stranger} datagrams to a sender of garbage"
     assert got_gcs > 10

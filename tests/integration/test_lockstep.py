@@ -45,9 +45,12 @@ def test_both_start_orders_reach_lockstep(rig_factory, order):
     positions = gcs.collect_positions(3.0, timeout=60.0)
     times = [m.time_boot_ms for m in positions]
     assert times[-1] - times[0] >= 3000
-    # 50 Hz of simulated time, on the 4 ms exchange grid (one exchange of jitter allowed).
+    # 50 Hz of simulated time, on the 4 ms exchange grid (one exchange of jitter allowed); a longer
+    # gap is a datagram lost on the way to us (UDP), never a shorter one.
     steps = [b - a for a, b in zip(times, times[1:])]
-    assert all(LPOS_PERIOD_MS - EXCHANGE_MS - 1 <= d <= LPOS_PERIOD_MS + EXCHANGE_MS + 1 for d in steps), steps
+    on_grid = [LPOS_PERIOD_MS - EXCHANGE_MS - 1 <= d <= LPOS_PERIOD_MS + EXCHANGE_MS + 1 for d in steps]
+    assert min(steps) >= LPOS_PERIOD_MS - EXCHANGE_MS - 1, steps
+    assert sum(on_grid) >= 0.9 * len(steps), steps
     # Resting on the ground at the origin, disarmed.
     last = positions[-1]
     assert abs(last.z) < 0.05 and abs(last.x) < 1e-3 and abs(last.y) < 1e-3
