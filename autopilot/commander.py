@@ -479,17 +479,23 @@ class Commander:
                                        "Hold (4.3), Takeoff (4.2) or Land (4.6)")
 
     def on_setpoint(self, fields: SetpointFields, now_s: float, wall_s: float,
-                    vehicle: VehicleState | None) -> Decision:
-        """One SET_POSITION_TARGET_LOCAL_NED; DENIED with the reason when rejected."""
+                    vehicle: VehicleState | None, sender=None) -> Decision:
+        """One SET_POSITION_TARGET_LOCAL_NED from ``sender`` ((sysid, compid); keys the
+        offset-clock streamer test of :mod:`autopilot.offboard`); DENIED with the reason when
+        rejected."""
         v = self._vehicle_or(vehicle)
         try:
             kind = self.offboard.submit(
                 fields, now_s, wall_s, self.period_s, float(self._p("COM_OF_LOSS_T")),
                 float(self._p("COM_OF_UPL_H")),
                 None if v is None else v.position_ned_m, None if v is None else v.velocity_ned_m_s,
-                None if v is None else yaw_of(v.q_wxyz))
+                None if v is None else yaw_of(v.q_wxyz), sender=sender)
         except SetpointError as exc:
             return Decision(Result.DENIED, str(exc))
+        finally:
+            for text in self.offboard.events:
+                self._event(Severity.NOTICE, text)
+            self.offboard.events.clear()
         if self.state is FlightState.OFFBOARD:
             if kind == "live" or self.trajectory is not self.offboard.upload:
                 self.trajectory = self.offboard.trajectory()

@@ -20,7 +20,13 @@ times the speed-up they would swamp ground stations; LOCAL_POSITION_NED and ATTI
 same state at telemetry rates.
 
 Telemetry (autopilot clock = simulated time in lockstep; SET_MESSAGE_INTERVAL changes any):
-:data:`DEFAULT_RATES_HZ`. Commands, parameters, mission/FTP/PING/TIMESYNC answers: see the
+:data:`DEFAULT_RATES_HZ`. The control step's outputs, for the run log's columns (all the
+command of the latest control step, i.e. what the in-process runner logs on that row):
+POSITION_TARGET_LOCAL_NED x_d(t1), v_1, yaw; NAMED_VALUE_FLOAT ``ATT_ERR`` [rad], ``T1`` [s],
+``THRUST`` [N] (the realised collective thrust f); DEBUG_VECT ``V1`` [m/s NED], ``TAU`` [N m
+FRD] (the realised torque); ACTUATOR_OUTPUT_STATUS: ``actuator[i]`` = commanded speed of motor
+i+1 [rad/s] (paper numbering), ``active`` = bitmask of the motors (0 with the ideal-wrench
+actuator, values NaN), zeros while disarmed. Commands, parameters, mission/FTP/PING/TIMESYNC answers: see the
 handlers below. Every datagram is parsed on its own; malformed input is counted in
 ``stats['dropped']`` and never raises; at most ``max_n`` datagrams per link per poll.
 
@@ -63,8 +69,9 @@ DEFAULT_RATES_HZ = {
     mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
     mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT: 5.0,
     mavlink2.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
-    mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 50.0,  # ATT_ERR [rad] and T1 [s]
-    mavlink2.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,  # V1 [m/s, NED]
+    mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 50.0,  # ATT_ERR [rad], T1 [s], THRUST [N]
+    mavlink2.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,  # V1 [m/s, NED], TAU [N m, FRD]
+    mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 50.0,  # rotor speed commands [rad/s]
 }
 
 _HIL_IDS = frozenset((mavlink2.MAVLINK_MSG_ID_HIL_SENSOR, mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
@@ -315,6 +322,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_HOME_POSITION: self._home_msgs,
             mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: self._named_msgs,
             mavlink2.MAVLINK_MSG_ID_DEBUG_VECT: self._debug_vect_msgs,
+            mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: self._actuator_output_msgs,
             mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._autopilot_version_msgs,
         }
         self._commands = self._command_table()
@@ -332,6 +340,13 @@ class AutopilotNode:
         self._att_err = m.named_value_float_encode(0, b"ATT_ERR", 0.0)
         self._t1 = m.named_value_float_encode(0, b"T1", 0.0)
         self._v1 = m.debug_vect_encode(b"V1", 0, 0.0, 0.0, 0.0)
+        self._thrust = m.named_value_float_encode(0, b"THRUST", 0.0)
+        self._tau = m.debug_vect_encode(b"TAU", 0, 0.0, 0.0, 0.0)
+        self._aos = m.actuator_output_status_encode(0, 0, [0.0] * 32)
+        # motors of the disarmed zeros' bitmask: the vehicle's, then those of the last motor command
+        vehicle, kind = getattr(self.host, "vehicle", None), getattr(self.host, "output_kind", None)
+        motors = vehicle is not None and getattr(kind, "value", kind) != "ideal-wrench"
+        self._n_motors = int(vehicle.airframe.n_motors) if motors else 0
 
     def _pack(self, msg) -> bytes:
         buf = msg.pack(self.mav)
@@ -629,18 +644,41 @@ class AutopilotNode:
         if cmd is None:
             return ()
         t = self._time_boot_ms()
-        self._att_err.time_boot_ms = self._t1.time_boot_ms = t
+        self._att_err.time_boot_ms = self._t1.time_boot_ms = self._thrust.time_boot_ms = t
         self._att_err.value = float(cmd.control.att_err_rad)
         self._t1.value = float(cmd.control.t1_s)
-        return (self._att_err, self._t1)
+        self._thrust.value = float(cmd.thrust_n)
+        return (self._att_err, self._t1, self._thrust)
 
     def _debug_vect_msgs(self):
         cmd = self.host.command
         if cmd is None:
             return ()
+        t_us = int(self.host.now_s * 1e6)
         m = self._v1
-        m.time_usec = int(self.host.now_s * 1e6)
+        m.time_usec = t_us
         m.x, m.y, m.z = (float(v) for v in cmd.control.v_desired_ned_m_s)
+        tau = self._tau
+        tau.time_usec = t_us
+        tau.x, tau.y, tau.z = (float(v) for v in cmd.torque_frd_nm)
+        return (m, tau)
+
+    def _actuator_output_msgs(self):
+        cmd = self.host.command
+        m = self._aos
+        m.time_usec = int(self.host.now_s * 1e6)
+        out = [0.0] * 32
+        if cmd is None:  # disarmed or idle: every motor commanded to stop
+            m.active = (1 << self._n_motors) - 1
+        elif cmd.motor_speeds_rad_s is None:  # ideal wrench: no rotors
+            m.active = 0
+            out = [_NAN] * 32
+        else:
+            w = cmd.motor_speeds_rad_s[:32]
+            self._n_motors = len(w)
+            m.active = (1 << len(w)) - 1
+            out[:len(w)] = (float(v) for v in w)
+        m.actuator = out
         return (m,)
 
     def _global_position_msgs(self):
@@ -865,7 +903,7 @@ class AutopilotNode:
         now, wall, st = self._now_wall_state()
         f = SetpointFields(msg.time_boot_ms, msg.coordinate_frame, msg.type_mask, msg.x, msg.y, msg.z,
                            msg.vx, msg.vy, msg.vz, msg.afx, msg.afy, msg.afz, msg.yaw, msg.yaw_rate)
-        d = self.host.commander.on_setpoint(f, now, wall, st)
+        d = self.host.commander.on_setpoint(f, now, wall, st, sender=(msg.get_srcSystem(), msg.get_srcComponent()))
         if d.reason:
             self.statustext(d.reason, link=link)
 

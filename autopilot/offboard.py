@@ -14,6 +14,21 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   samples must be LOCAL_NED with a position; a time not after the previous sample is rejected.
   A live setpoint clears the upload (the newest source wins); so do :meth:`OffboardInput.clear_upload`
   (disarm, landing, a simulator restart) and the end of the upload once the clock passes it.
+* **offset-clock streamers** (the guard on the rule above): MAVSDK stamps its setpoints with
+  its own uptime [ms], so depending on start order a live 20 Hz stream can look future-stamped
+  by a constant offset. Per sender (sysid, compid), the future-stamped setpoints are compared
+  with the autopilot clock: once the clock has advanced by d_clock >= STREAM_TEST_PERIODS
+  control periods since the sender's reference setpoint (an earlier future-stamped one, no more
+  than the stream-loss timeout of wall time ago), and the stamps advanced by d_stamp with
+  |d_stamp - d_clock| < d_clock / 2 + 1 period, the sender is a live streamer: its setpoints
+  are live from then on (until it is silent for the stream-loss timeout, COM_OF_LOSS_T), the
+  upload it started is discarded, and :attr:`OffboardInput.events` says so (a STATUSTEXT).
+  Otherwise the newest setpoint becomes the reference. An upload burst stays an upload: its
+  stamps advance much faster than the clock, or the clock stands still (the GCS tools pause the
+  simulator while uploading: d_clock = 0 never tests). Limits: an upload sent while the clock
+  runs at about the rate its stamps advance is taken for a stream (pause, or send faster); a
+  stream stamped with wall time while simulated time runs at a real-time factor far from 1 is
+  not recognised (for factors > 1 its stamps fall into the past, i.e. live, after a while).
 
 MAVLink semantics (type_mask bit set = field ignored; frames LOCAL_NED 1, LOCAL_OFFSET_NED 7,
 BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4). Body
@@ -58,6 +73,8 @@ MAX_YAW_RATE_RAD_S = 50.0
 MAX_UPLOAD_SAMPLES = 200_000
 LIVE_SAMPLES = 11  # samples of an extrapolated live path over the horizon
 STREAM_MIN_RATE_HZ = 2.0  # PX4: a stream of >= 2 Hz must exist before offboard is entered
+STREAM_TEST_PERIODS = 5  # offset-clock test: the clock must advance this many periods (quantisation)
+MAX_SENDERS = 32  # senders tracked for the offset-clock test (the least recent is forgotten)
 
 
 class SetpointError(ValueError):
@@ -212,11 +229,22 @@ def live_trajectory(sp: Setpoint, t_s: float, horizon_s: float, position_ned_m=N
     return Trajectory.from_arrays(t_s + tau[:, 0], pos, vel, acc, None, yaw)
 
 
+@dataclass(frozen=True)
+class _Sender:
+    """Offset-clock test state of one sender (module docstring)."""
+
+    ref_stamp_ms: int | None  # reference future-stamped setpoint: its stamp ...
+    ref_now_s: float  # ... the autopilot clock at its arrival [s]
+    last_wall_s: float  # wall time of the sender's newest future-stamped setpoint [s]
+    streamer: bool = False  # recognised as a live streamer with an offset clock
+
+
 class OffboardInput:
     """The offboard setpoint source: the live stream's state and the upload trajectory.
 
     ``wall_s`` arguments are a wall clock [s] (stream freshness is a link property); ``now_s`` is
-    the autopilot's clock [s] (trajectory times).
+    the autopilot's clock [s] (trajectory times). :attr:`events` collects the texts of
+    offset-clock reclassifications for the caller to report (and clear).
     """
 
     def __init__(self):
@@ -225,6 +253,9 @@ class OffboardInput:
         self.source: str | None = None  # 'live' | 'upload' | None: the newest accepted
         self._live_wall: list[float] = []  # arrival wall times of the last two live setpoints
         self._upload_yaw: float | None = None
+        self._upload_sender = None  # who started the current upload
+        self._senders: dict = {}  # sender -> _Sender
+        self.events: list[str] = []
         self.rejected = 0
 
     def reset(self) -> None:
@@ -233,8 +264,31 @@ class OffboardInput:
     def clear_upload(self) -> None:
         self.upload = None
         self._upload_yaw = None
+        self._upload_sender = None
         if self.source == "upload":
             self.source = "live" if self.live is not None else None
+
+    def is_streamer(self, sender, wall_s: float, loss_t_s: float) -> bool:
+        """``sender`` was recognised as an offset-clock live streamer and has not been silent
+        for ``loss_t_s`` [s] of wall time."""
+        st = self._senders.get(sender)
+        return st is not None and st.streamer and wall_s - st.last_wall_s <= loss_t_s
+
+    def _offset_test(self, sender, stamp_ms: int, now_s: float, wall_s: float, period_s: float,
+                     loss_t_s: float) -> tuple[bool, _Sender]:
+        """For a future-stamped setpoint: (is it from a live streamer, the sender's new state).
+        Pure: the caller commits the state once the setpoint is accepted."""
+        st = self._senders.get(sender)
+        if st is None or wall_s - st.last_wall_s > loss_t_s or now_s < st.ref_now_s:
+            return False, _Sender(stamp_ms, now_s, wall_s)  # new, silent too long, or clock reset
+        if st.streamer:
+            return True, _Sender(stamp_ms, now_s, wall_s, True)
+        d_clock = now_s - st.ref_now_s
+        if d_clock < STREAM_TEST_PERIODS * period_s - 1e-9:
+            return False, _Sender(st.ref_stamp_ms, st.ref_now_s, wall_s)  # too soon to tell: keep the reference
+        d_stamp = (stamp_ms - st.ref_stamp_ms) * 1e-3
+        streams = abs(d_stamp - d_clock) < 0.5 * d_clock + period_s
+        return streams, _Sender(stamp_ms, now_s, wall_s, streams)
 
     def is_upload(self, time_boot_ms: int, now_s: float, period_s: float, upload_horizon_s: float) -> bool:
         """The classification rule of the module docstring."""
@@ -243,12 +297,23 @@ class OffboardInput:
 
     def submit(self, fields: SetpointFields, now_s: float, wall_s: float, period_s: float, horizon_s: float,
                upload_horizon_s: float, position_ned_m=None, velocity_ned_m_s=None,
-               yaw_rad: float | None = None) -> str:
-        """Accept one setpoint; returns 'live' or 'upload'. Raises :class:`SetpointError`."""
+               yaw_rad: float | None = None, sender=None) -> str:
+        """Accept one setpoint; returns 'live' or 'upload'. Raises :class:`SetpointError`.
+
+        ``horizon_s`` [s] is the stream-loss timeout (live path length, streamer silence);
+        ``sender`` (e.g. (sysid, compid)) keys the offset-clock test (module docstring)."""
+        tracked = None
         try:
             sp = decode_setpoint(fields, position_ned_m, yaw_rad)
-            if upload_horizon_s > 0 and self.is_upload(sp.time_boot_ms, now_s, period_s, upload_horizon_s):
+            future = upload_horizon_s > 0 and self.is_upload(sp.time_boot_ms, now_s, period_s, upload_horizon_s)
+            if future:
+                streams, tracked = self._offset_test(sender, sp.time_boot_ms, now_s, wall_s, period_s, horizon_s)
+                future = not streams
+            if future:
                 self._append_upload(sp, fields.coordinate_frame, yaw_rad)
+                self._track(sender, tracked)
+                if self._upload_sender is None:
+                    self._upload_sender = sender
                 self.source = "upload"
                 return "upload"
             traj = live_trajectory(sp, now_s, horizon_s, position_ned_m, velocity_ned_m_s, yaw_rad)
@@ -258,12 +323,29 @@ class OffboardInput:
         except ValueError as exc:  # from Trajectory: should not happen after validation
             self.rejected += 1
             raise SetpointError(f"setpoint: {exc}") from None
+        if tracked is not None:
+            old = self._senders.get(sender)
+            if not (old is not None and old.streamer):
+                discarded = self.upload is not None and self._upload_sender == sender
+                who = "/".join(str(v) for v in sender) if isinstance(sender, tuple) else str(sender)
+                self.events.append(f"offboard: {who} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
+                                   f" its setpoints are live" + ("; its upload discarded" if discarded else ""))
+            self._track(sender, tracked)
         self.live = traj
         self.upload = None
         self._upload_yaw = None
+        self._upload_sender = None
         self.source = "live"
         self._live_wall = (self._live_wall + [wall_s])[-2:]
         return "live"
+
+    def _track(self, sender, state: _Sender | None) -> None:
+        if state is None:
+            return
+        self._senders.pop(sender, None)
+        self._senders[sender] = state  # most recent last
+        while len(self._senders) > MAX_SENDERS:
+            self._senders.pop(next(iter(self._senders)))
 
     def _append_upload(self, sp: Setpoint, frame: int, vehicle_yaw: float | None) -> None:
         if frame != FRAME_LOCAL_NED:

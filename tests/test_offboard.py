@@ -192,3 +192,74 @@ def test_stream_rate_rule():
     assert inp.stream_ok(101.1, 1.0)
     assert not inp.stream_ok(101.6, 1.0)  # stale
     assert not inp.stream_lost(101.9, 1.0) and inp.stream_lost(102.1, 1.0)
+
+
+# --------------------------------------------------------------- offset-clock streamers vs uploads
+MAVSDK = (1, 190)
+GCS = (255, 190)
+
+
+def send(inp, sender, t_ms, now, wall, x=0.0):
+    return inp.submit(fields(POS_ONLY, t_ms=t_ms, x=x, z=-2), now, wall, PERIOD, 1.0, 300.0,
+                      np.array([0.0, 0.0, -2.0]), np.zeros(3), 0.0, sender=sender)
+
+
+def test_an_offset_clock_20hz_stream_is_live_and_its_upload_discarded():
+    """MAVSDK stamps with its own uptime, here 5 s ahead of the autopilot clock: its stamps advance
+    50 ms per 50 ms of clock (20 Hz at real time, the clock quantised to 4 ms periods)."""
+    inp = OffboardInput()
+    offset_ms, kinds = 5_000, []
+    for k in range(6):
+        now = round(10.0 + 0.05 * k + (0.002 if k % 2 else 0.0), 3)  # arrival jitter inside a period
+        now = math.floor(now / PERIOD + 1e-9) * PERIOD  # the clock moves in control periods
+        kinds.append(send(inp, MAVSDK, 10_000 + offset_ms + 50 * k, now, 100.0 + 0.05 * k, x=0.1 * k))
+    assert kinds[0] == "upload"  # one setpoint cannot tell
+    assert kinds[1:] == ["live"] * 5
+    assert inp.source == "live" and inp.upload is None  # the upload it had started is gone
+    np.testing.assert_allclose(inp.trajectory().sample(10.3).position_ned_m, [0.5, 0, -2], atol=1e-9)
+    assert len(inp.events) == 1 and "1/190" in inp.events[0] and "+4.9" in inp.events[0]
+    assert "upload discarded" in inp.events[0]
+    # silent for the loss timeout (1 s wall): the next future-stamped setpoint is an upload again
+    assert send(inp, MAVSDK, 20_000, 12.0, 102.0) == "upload"
+
+
+@pytest.mark.parametrize("rate_hz", [2000.0, 5000.0])
+def test_a_fast_upload_burst_with_the_clock_running_stays_an_upload(rate_hz):
+    """1 ms samples sent at 2000 or 5000 per second while the clock runs at real time: stamps
+    advance 2x / 5x as fast as the clock. The clock moves in 4 ms steps: compared over a single
+    step, 2x would pass for a stream (|8 - 4| ms < 4/2 + 4 ms); the test waits for 5 periods."""
+    inp = OffboardInput()
+    for k in range(2000):
+        wall = 100.0 + k / rate_hz
+        now = math.floor((10.0 + k / rate_hz) / PERIOD + 1e-9) * PERIOD
+        assert send(inp, GCS, 10_500 + k, now, wall, x=1e-3 * k) == "upload", k
+    assert inp.source == "upload" and len(inp.upload) == 2000 and not inp.events
+
+
+def test_an_upload_burst_while_the_clock_is_frozen_stays_an_upload():
+    """The GCS tools pause the simulator while uploading: the clock does not move at all, even
+    when the burst takes seconds of wall time at a rate that matches its stamps (1 ms per ms)."""
+    inp = OffboardInput()
+    for k in range(3000):
+        assert send(inp, GCS, 10_050 + k, 10.0, 100.0 + k * 1e-3, x=1e-3 * k) == "upload", k
+    assert len(inp.upload) == 3000 and not inp.events
+
+
+def test_two_uploads_a_while_apart_are_not_a_stream():
+    """The same sender uploads again later, stamped ahead as before: a reference older than the
+    loss timeout (wall) is not compared with, so the second upload is not taken for a stream."""
+    inp = OffboardInput()
+    for k in range(10):
+        send(inp, GCS, 11_000 + 10 * k, 10.0, 100.0)
+    inp.clear_upload()
+    for k in range(10):  # 20 s later on both clocks, again 1 s ahead
+        assert send(inp, GCS, 31_000 + 10 * k, 30.0, 120.0) == "upload"
+    assert not inp.events
+
+
+def test_a_streamer_does_not_reclassify_other_senders():
+    inp = OffboardInput()
+    for k in range(3):
+        send(inp, MAVSDK, 15_000 + 50 * k, 10.0 + 0.048 * k, 100.0 + 0.05 * k)
+    assert inp.events
+    assert send(inp, GCS, 10_500, 10.2, 100.2) == "upload"  # another sender's future stamp
