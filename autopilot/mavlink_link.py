@@ -3,7 +3,8 @@
 Identity: system 1, component 1, HEARTBEAT type QUADROTOR, autopilot PX4 (so clients decode
 PX4's custom_mode: see :mod:`autopilot.commander`).
 
-Links (UDP, each a socket; each answers whoever wrote to it last, else sends to its default):
+Links (UDP, each a socket; each answers whoever last wrote a valid MAVLink message to it, else
+sends to its default: a datagram of garbage does not make its sender the peer):
 - ``sim``: to 127.0.0.1:sim_port from an ephemeral local port. The simulator learns our address
   from our packets, so the 1 Hz HEARTBEAT goes here too (also while the simulator is absent).
 - ``gcs``: local 127.0.0.1:gcs_local_port, default peer 127.0.0.1:gcs_port (QGC, MAVProxy).
@@ -26,9 +27,12 @@ POSITION_TARGET_LOCAL_NED x_d(t1), v_1, yaw; NAMED_VALUE_FLOAT ``ATT_ERR`` [rad]
 ``THRUST`` [N] (the realised collective thrust f); DEBUG_VECT ``V1`` [m/s NED], ``TAU`` [N m
 FRD] (the realised torque); ACTUATOR_OUTPUT_STATUS: ``actuator[i]`` = commanded speed of motor
 i+1 [rad/s] (paper numbering), ``active`` = bitmask of the motors (0 with the ideal-wrench
-actuator, values NaN), zeros while disarmed. Commands, parameters, mission/FTP/PING/TIMESYNC answers: see the
-handlers below. Every datagram is parsed on its own; malformed input is counted in
-``stats['dropped']`` and never raises; at most ``max_n`` datagrams per link per poll.
+actuator, values NaN). None of these while no control step flies (disarmed, armed on idle); a
+stream with nothing to send stays due, so the first command after arming goes out at once.
+
+Commands, parameters, mission/FTP/PING/TIMESYNC answers: see the handlers below. Every datagram
+is parsed on its own; malformed input is counted in ``stats['dropped']`` and never raises; at
+most ``max_n`` datagrams per link per poll.
 
 Logs: :class:`TlogWriter` writes every message of the GCS-side links in both directions as
 ``.tlog`` (8-byte big-endian unix microseconds + raw packet), the format mavlogdump.py reads.
@@ -177,7 +181,8 @@ class TlogWriter:
 
 
 class Link:
-    """One UDP socket: ``peer`` is whoever wrote last, else ``default_peer``."""
+    """One UDP socket: ``peer`` is whoever last sent a valid message (the caller confirms it
+    with :meth:`adopt`), else ``default_peer``."""
 
     def __init__(self, name: str, bind_addr: tuple, default_peer: tuple, gcs_side: bool):
         self.name = name
@@ -206,6 +211,7 @@ class Link:
             self.stats["send_errors"] += 1
 
     def recv(self, max_n: int) -> list:
+        """At most ``max_n`` pending datagrams as [(data, sender address)]."""
         out = []
         for _ in range(max_n):
             try:
@@ -214,10 +220,13 @@ class Link:
                 break
             except OSError:  # ICMP port unreachable from an earlier send
                 continue
-            self.peer = addr
             self.stats["rx"] += 1
-            out.append(data)
+            out.append((data, addr))
         return out
+
+    def adopt(self, addr) -> None:
+        """``addr`` sent a valid message: answer it from now on."""
+        self.peer = addr
 
     def reset_parser(self) -> None:
         p = self.parser
@@ -343,10 +352,6 @@ class AutopilotNode:
         self._thrust = m.named_value_float_encode(0, b"THRUST", 0.0)
         self._tau = m.debug_vect_encode(b"TAU", 0, 0.0, 0.0, 0.0)
         self._aos = m.actuator_output_status_encode(0, 0, [0.0] * 32)
-        # motors of the disarmed zeros' bitmask: the vehicle's, then those of the last motor command
-        vehicle, kind = getattr(self.host, "vehicle", None), getattr(self.host, "output_kind", None)
-        motors = vehicle is not None and getattr(kind, "value", kind) != "ideal-wrench"
-        self._n_motors = int(vehicle.airframe.n_motors) if motors else 0
 
     def _pack(self, msg) -> bytes:
         buf = msg.pack(self.mav)
@@ -404,7 +409,7 @@ class AutopilotNode:
         fields_updated bits 0-2 are not all set)."""
         out = []
         sim = self.sim
-        for data in sim.recv(max_n):
+        for data, addr in sim.recv(max_n):
             n = len(data)
             # One whole unsigned MAVLink 2 frame per datagram (the simulator's way): peek at the
             # message id so that what we do not need is never decoded.
@@ -416,6 +421,7 @@ class AutopilotNode:
                     except Exception:
                         self.stats["dropped"] += 1
                         continue
+                    sim.adopt(addr)
                     self._hil_message(mid, msg, out)
                     continue
                 if mid in _HIL_IDS:
@@ -424,7 +430,10 @@ class AutopilotNode:
                     self.stats["forwarded"] += 1
                     self._send_gcs(data)
                     continue
-            for msg in sim.parse(data):
+            msgs = sim.parse(data)
+            if msgs:
+                sim.adopt(addr)
+            for msg in msgs:
                 mid = msg.get_msgId()
                 if mid == _ID_HIL_SENSOR or mid == _ID_ODOMETRY:
                     self._hil_message(mid, msg, out)
@@ -470,9 +479,12 @@ class AutopilotNode:
         """Read and handle at most ``max_n`` datagrams per ground link; returns how many."""
         count = 0
         for link in (self.gcs_links if links is None else links):
-            for data in link.recv(max_n):
+            for data, addr in link.recv(max_n):
                 count += 1
-                for msg in link.parse(data):
+                msgs = link.parse(data)
+                if msgs:
+                    link.adopt(addr)
+                for msg in msgs:
                     self._log(msg.get_msgbuf())
                     self._dispatch(msg, link)
         return count
@@ -544,6 +556,11 @@ class AutopilotNode:
         for mid, st in self.streams.items():
             if st.interval_s is None or now_s < st.next_s:
                 continue
+            msgs = () if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT else self._builders[mid]()
+            if not msgs and mid != mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+                # nothing yet (no state, no command): the stream stays due, so the first message
+                # goes out at once (e.g. the command of a step run again at the same time on arming)
+                continue
             if now_s > st.next_s + 2 * st.interval_s or now_s < st.next_s - 2 * st.interval_s:
                 st.next_s = now_s + st.interval_s  # late or clock reset: no burst
             else:
@@ -551,7 +568,7 @@ class AutopilotNode:
             if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
                 self.send_heartbeat()
                 continue
-            for msg in self._builders[mid]():
+            for msg in msgs:
                 self._send_msg(msg)
 
     def reset_streams(self, now_s: float) -> None:
@@ -570,7 +587,8 @@ class AutopilotNode:
 
     # ------------------------------------------------------------------ telemetry builders
     def _time_boot_ms(self) -> int:
-        return int(self.host.now_s * 1000.0) & 0xFFFFFFFF
+        # truncated like PX4's, but robust to binary rounding: 0.544 s * 1000 = 543.9999... -> 544
+        return int(math.floor(self.host.now_s * 1000.0 + 1e-6)) & 0xFFFFFFFF
 
     def _heartbeat_msgs(self):
         return ()
@@ -665,20 +683,19 @@ class AutopilotNode:
 
     def _actuator_output_msgs(self):
         cmd = self.host.command
+        if cmd is None:  # no control step output (disarmed, idle): nothing, as for V1, T1, ...
+            return ()
         m = self._aos
         m.time_usec = int(self.host.now_s * 1e6)
-        out = [0.0] * 32
-        if cmd is None:  # disarmed or idle: every motor commanded to stop
-            m.active = (1 << self._n_motors) - 1
-        elif cmd.motor_speeds_rad_s is None:  # ideal wrench: no rotors
+        if cmd.motor_speeds_rad_s is None:  # ideal wrench: no rotors
             m.active = 0
-            out = [_NAN] * 32
+            m.actuator = [_NAN] * 32
         else:
             w = cmd.motor_speeds_rad_s[:32]
-            self._n_motors = len(w)
-            m.active = (1 << len(w)) - 1
+            out = [0.0] * 32
             out[:len(w)] = (float(v) for v in w)
-        m.actuator = out
+            m.active = (1 << len(w)) - 1
+            m.actuator = out
         return (m,)
 
     def _global_position_msgs(self):

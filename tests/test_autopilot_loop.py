@@ -67,6 +67,38 @@ def test_disarmed_sends_zero_and_flying_sends_motor_speeds(ap, vehicle):
     assert ap.command is not None and ap.command.control.v_desired_ned_m_s[2] < 0
 
 
+FREE_FALL = (0.0, 0.0, 0.0)  # IMU specific force [m/s^2 FRD] with nothing holding the vehicle up
+
+
+def test_arming_while_time_stands_still_answers_that_time_with_the_armed_command(ap, vehicle):
+    """The simulator is paused at t = 0 (it re-sends the same HIL_SENSOR) while the ground station
+    arms: the reply to t = 0 after arming must already be the flying command (here: hold in the
+    air, at rest, so the weight of the assumed mass), not the disarmed zeros held for a period."""
+    assert ap.hil_sensor(0, ground(0), 0.0, FREE_FALL) == "step"
+    assert ap.controls == [0.0] * 16
+    assert ap.hil_sensor(0, ground(0), 0.0, FREE_FALL) == "held"  # re-sent, nothing changed
+    assert ap.commander.arm(0.0, 0.0, ground(0)).accepted
+    assert ap.commander.state is FlightState.HOLD  # airborne by the IMU, v = 0
+    assert ap.hil_sensor(0, ground(0), 0.0, FREE_FALL) == "step"
+    assert ap.actuator_mode & 128 and ap.stats["steps"] == 2 and ap.stats["mode_steps"] == 1
+    hover = vehicle.airframe.hover_speed_rad_s(ap.params["CTRL_MASS"], vehicle.gravity_m_s2)
+    speeds = np.array(ap.controls[:4]) * vehicle.motor.max_speed_rad_s
+    np.testing.assert_allclose(speeds, hover, rtol=1e-6)
+    assert ap.hil_sensor(0, ground(0), 0.0, FREE_FALL) == "held"  # once per change
+    assert ap.hil_sensor(4000, ground(4000), 0.0, FREE_FALL) == "step"  # the step grid did not move
+
+
+def test_a_mode_change_between_grid_steps_steps_at_once_and_keeps_the_grid(ap):
+    ap.hil_sensor(0, ground(0), 0.0)
+    ap.commander.arm(0.0, 0.0, ground(0))
+    assert ap.commander.state is FlightState.ARMED  # no IMU data: speed alone, on the ground
+    assert ap.hil_sensor(1000, ground(1000), 0.0) == "step"  # ARMED since the last step
+    assert ap.commander.takeoff(0.0015, ground(1000), 2.0).accepted
+    results = [ap.hil_sensor(k * 1000, ground(k * 1000), 0.0) for k in range(2, 9)]
+    assert results == ["step", "held", "step", "held", "held", "held", "step"]
+    assert ap.controls[0] > 0
+
+
 def test_ideal_wrench_layout(vehicle):
     ap = Autopilot(vehicle, ParamStore(), output_kind="ideal-wrench")
     ap.commander.set_sim_link(True)

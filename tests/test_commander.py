@@ -302,3 +302,71 @@ def test_params_declared_for_the_schema():
     assert {"COM_OF_LOSS_T", "COM_DL_LOSS_T", "COM_DLL_ACT", "COM_SIM_LOSS_T", "MIS_TAKEOFF_ALT"} <= names
     assert all(len(n) <= 16 for n in names)
     assert ParamStore(cm.PARAMS)["COM_OF_LOSS_T"] == 1.0
+
+
+# ------------------------------------------------------------------ land detector: the IMU
+G = 9.81
+ON_GROUND_FRD = (0.0, 0.0, -G)  # resting: the ground's reaction, 1 g upward (-z body)
+FREE_FALL_FRD = (0.0, 0.0, 0.0)
+
+
+def test_armed_at_rest_in_free_fall_holds_where_it_is(c):
+    """A scenario that starts in the air (ground off) at v = 0: speed says 'on the ground', the
+    accelerometer (nothing holds the vehicle up: ~0 g) says airborne."""
+    here = vs(z=-10.0, x=2.0)
+    c.on_imu(0.0, FREE_FALL_FRD)
+    assert c.airborne
+    assert c.arm(0.0, 0.0, here).accepted
+    assert c.state is FlightState.HOLD and c.flying
+    np.testing.assert_allclose(c.trajectory.sample(0.0).position_ned_m, [2.0, 0.0, -10.0])
+    assert (cm.Severity.WARNING, "airborne: holding") in c.pop_events()
+    assert c.landed_state is LandedState.IN_AIR
+    c.land(1.0, here)  # home was set in the air: the descent goes on below it (ground unknown)
+    assert c.trajectory.position_ned_m[-1, 2] > -10.0 + 50.0
+
+
+def test_armed_on_the_ground_reads_one_g_and_idles(c):
+    c.on_imu(0.0, (0.3, -0.2, -G))  # a little tilt/noise: still ~1 g
+    assert not c.airborne
+    assert c.arm(0.0, 0.0, vs()).accepted and c.state is FlightState.ARMED
+
+
+def test_armed_idle_then_falling_holds_after_the_confirmation_time(c):
+    c.on_imu(0.0, ON_GROUND_FRD)
+    assert c.arm(0.0, 0.0, vs()).accepted and c.state is FlightState.ARMED
+    c.pop_events()
+    c.on_imu(1.0, (0.0, 0.0, -0.2 * G))  # below 0.3 g: free fall begins
+    c.update(1.0, 1.0, vs(z=0.01))
+    assert c.state is FlightState.ARMED  # one reading is not enough
+    c.on_imu(1.01, (0.0, 0.0, -0.5 * G))  # back above 0.3 g: the count restarts
+    c.on_imu(1.02, FREE_FALL_FRD)
+    c.update(1.03, 1.03, vs(z=0.02))
+    assert c.state is FlightState.ARMED
+    c.on_imu(1.03 + cm.AIRBORNE_CONFIRM_S, FREE_FALL_FRD)
+    c.update(1.03 + cm.AIRBORNE_CONFIRM_S, 1.1, vs(z=0.05, v=(0, 0, 0.3)))
+    assert c.state is FlightState.HOLD
+    np.testing.assert_allclose(c.trajectory.sample(2.0).position_ned_m, [0, 0, 0.05])
+    assert (cm.Severity.WARNING, "airborne: holding") in c.pop_events()
+
+
+def test_bad_imu_readings_are_ignored_and_a_clock_reset_forgets(c):
+    c.on_imu(0.0, FREE_FALL_FRD)
+    c.on_imu(0.0, (math.nan, 0.0, -G))
+    c.on_imu(0.0, (0.0, -G))
+    assert c.airborne  # the last good reading stands
+    c.on_clock_reset(0.0)
+    assert not c.airborne  # unknown: speed alone decides again
+    assert c.arm(0.0, 0.0, vs(z=-3.0)).accepted and c.state is FlightState.ARMED
+
+
+def test_offset_clock_streamer_is_reported(c):
+    fly_to_hold(c)
+    sender = (1, 190)
+    for k in range(3):  # 20 Hz, stamped 5 s ahead of the clock
+        now = 40.0 + 0.048 * k
+        d = c.on_setpoint(SetpointFields(45_000 + 50 * k, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, -3.0), now,
+                          100.0 + 0.05 * k, vs(z=-2.5), sender=sender)
+        assert d.accepted
+    assert c.offboard.source == "live"
+    texts = [t for sev, t in c.pop_events() if sev == cm.Severity.NOTICE]
+    assert len(texts) == 1 and "1/190" in texts[0] and "live" in texts[0]

@@ -49,6 +49,16 @@ class MavProxy:
             self.rig.gcs.drain(0.1)
         raise AssertionError(f"{text!r} not in MAVProxy's output within {timeout} s\n{self.proc.tail(4000)}")
 
+    def command_until(self, line: str, expect: str, timeout: float = 20.0, every: float = 2.0) -> int:
+        """Repeat ``line`` until ``expect`` follows one of its answers."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                return self.command(line, expect, timeout=min(every, max(0.1, deadline - time.monotonic())))
+            except AssertionError:
+                if time.monotonic() >= deadline:
+                    raise
+
     def check(self, fn, *args, **kwargs):
         """Run a GCS wait; on failure show MAVProxy's output too."""
         try:
@@ -74,7 +84,8 @@ def test_mavproxy_headless_shows_state_sets_params_arms_and_flies(rig_factory, t
     mp.command("param show PAP_KV", "PAP_KV           1.5")
     mp.send("param set PAP_KV 1.6")
     gcs.wait_for("PARAM_VALUE", lambda m: m.param_id == "PAP_KV" and abs(m.param_value - 1.6) < 1e-6, 10.0)
-    mp.command("param show PAP_KV", "PAP_KV           1.60000")
+    # MAVProxy applies the echo in its own loop, asynchronously to its stdin commands: ask again.
+    mp.command_until("param show PAP_KV", "PAP_KV           1.60000", timeout=20.0)
 
     mp.command("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED")
     gcs.wait_armed(True)
