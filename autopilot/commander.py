@@ -61,8 +61,8 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("COM_OBL_ACT", 1, 1, 2, "", "Offboard stream loss action: 1 = hold, 2 = land.",
               type="int", values={1: "hold", 2: "land"}),
     ParamSpec("COM_OF_UPL_H", 300.0, 0.0, 3600.0, "s",
-              "Offboard: setpoints stamped more than 2 control periods and at most this far in the "
-              "future are uploaded trajectory samples; 0 = every setpoint is live."),
+              "Offboard: setpoints stamped at least 1 ms and at most this far in the future are "
+              "uploaded trajectory samples; 0 = every setpoint is live."),
     ParamSpec("COM_DL_LOSS_T", 5.0, 1.0, 300.0, "s",
               "GCS heartbeats silent this long (wall clock) while in offboard triggers COM_DLL_ACT."),
     ParamSpec("COM_DLL_ACT", 1, 0, 2, "", "GCS link loss action in offboard: 0 = none, 1 = hold, 2 = land.",
@@ -208,7 +208,7 @@ class Commander:
 
     Args:
         params: the live parameter mapping (read at each call, so changes apply at once).
-        period_s: control period [s] (upload classification: 2 periods of margin).
+        period_s: control period [s].
         home_alt_amsl_m: altitude of the local origin above mean sea level [m] (for a NAV_TAKEOFF
             param7 given as AMSL altitude, as QGroundControl does for PX4).
     """

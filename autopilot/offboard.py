@@ -4,12 +4,12 @@ the trajectory the flight stack follows. Pure: no sockets, no clocks (times are 
 Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's clock ``now``
 (simulated time in lockstep):
 
-* **live stream** (``time_boot_ms <= now + 2 control periods``, e.g. 0 or the past): the setpoint
+* **live stream** (``time_boot_ms <= now``, e.g. 0 or the past): the setpoint
   applies on arrival. It becomes a short trajectory extrapolated from it with its own velocity and
   acceleration over ``horizon_s`` (the stream-loss timeout), so the paper law's nearest-point
   search (eq. 9) has a path with feed-forward. Velocity- or acceleration-only setpoints start the
   path at the vehicle's current position (and, for acceleration-only, its velocity).
-* **upload** (``now + 2 periods < time_boot_ms <= now + upload horizon``): the setpoint is
+* **upload** (``now < time_boot_ms <= now + upload horizon``, at least 1 ms ahead): the setpoint is
   appended, in time order, to the upload trajectory, executed in the autopilot's time. Upload
   samples must be LOCAL_NED with a position; a time not after the previous sample is rejected.
   A live setpoint clears the upload (the newest source wins); so do :meth:`OffboardInput.clear_upload`
@@ -291,9 +291,11 @@ class OffboardInput:
         return streams, _Sender(stamp_ms, now_s, wall_s, streams)
 
     def is_upload(self, time_boot_ms: int, now_s: float, period_s: float, upload_horizon_s: float) -> bool:
-        """The classification rule of the module docstring."""
+        """The classification rule of the module docstring. No margin beyond 1 ms is needed:
+        clients stamping with their own, offset clock are caught by the streamer test, and an
+        upload made while the clock stands still can then start right at ``now + 1 ms``."""
         dt = time_boot_ms * 1e-3 - now_s
-        return 2.0 * period_s + 1e-6 < dt <= upload_horizon_s  # 1 us: ms stamps vs float rounding
+        return 1e-3 - 1e-6 < dt <= upload_horizon_s  # 1 us: ms stamps vs float rounding
 
     def submit(self, fields: SetpointFields, now_s: float, wall_s: float, period_s: float, horizon_s: float,
                upload_horizon_s: float, position_ned_m=None, velocity_ned_m_s=None,

@@ -12,12 +12,13 @@ q_wxyz, omega_frd_rad_s       ATTITUDE_QUATERNION (component 1)
 x_ref_ned_m, v_desired        POSITION_TARGET_LOCAL_NED (component 1): x_d(t1) and v_1 of eq. (9)
 att_err_rad, t1_s             NAMED_VALUE_FLOAT ATT_ERR, T1 (component 1)
 tether_tension_n, mass_true   NAMED_VALUE_FLOAT TETHER_N, TRUE_MASS (simulator, component 25)
-thrust_n                      NAMED_VALUE_FLOAT THRUST_N (component 25) one control period LATER:
-                              the simulator reports the thrust acting over the step that ends at
-                              its timestamp, i.e. the answer to the previous command
+thrust_n                      NAMED_VALUE_FLOAT THRUST (component 1): the realised thrust of the
+                              step; logs without it: THRUST_N (component 25) one control period
+                              LATER (the simulator reports the thrust of the step that just ended)
+torque_frd_nm                 DEBUG_VECT TAU (component 1), realised torque [N m]
+motor_speeds_rad_s            ACTUATOR_OUTPUT_STATUS (component 1), rotor speed commands [rad/s]
 x_desired_ned_m               the scenario's schedule x_d(t) when a scenario is given, else the
                               uploaded setpoints (SET_POSITION_TARGET_LOCAL_NED, linear in time)
-torque_frd_nm, motor speeds   not on the link: NaN
 ============================  =====================================================================
 
 Rows need position and attitude; a row missing the rest keeps NaN there. The log is cut at the
@@ -43,8 +44,11 @@ _IDS = {
     mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
     mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
     mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, mavlink2.MAVLINK_MSG_ID_PARAM_VALUE,
-    mavlink2.MAVLINK_MSG_ID_HEARTBEAT,
+    mavlink2.MAVLINK_MSG_ID_HEARTBEAT, mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
+    mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
 }
+# NAMED_VALUE_FLOAT of the autopilot (component 1) -> RunLog column
+_NAMED_COLUMNS = {"ATT_ERR": "att_err_rad", "T1": "t1_s", "THRUST": "thrust_n"}
 _STATE_IDS = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
               mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED}
 
@@ -129,7 +133,7 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
             name = _name(msg)
             if src[1] == 25 and name in truth:
                 truth[name][int(msg.time_boot_ms)] = float(msg.value)
-            elif src[1] == 1 and name in ("ATT_ERR", "T1"):
+            elif src[1] == 1 and name in _NAMED_COLUMNS:
                 raw_ms.append((mid, int(msg.time_boot_ms), (name, float(msg.value))))
             continue
         if src[1] != 1:
@@ -140,6 +144,10 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
                     if msg.param_type == mavlink2.MAV_PARAM_TYPE_INT32 else int(msg.param_value)
             continue
         if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+            continue
+        if mid in (mavlink2.MAVLINK_MSG_ID_DEBUG_VECT, mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS):
+            if mid == mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS or _name(msg) == "TAU":
+                raw_ms.append((mid, int(msg.time_usec) // 1000, msg))
             continue
         raw_ms.append((mid, int(msg.time_boot_ms), msg))
         if mid == mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
@@ -169,7 +177,11 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
             r["v_desired_ned_m_s"] = (msg.vx, msg.vy, msg.vz)
         elif mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             name, value = msg
-            r["att_err_rad" if name == "ATT_ERR" else "t1_s"] = value
+            r[_NAMED_COLUMNS[name]] = value
+        elif mid == mavlink2.MAVLINK_MSG_ID_DEBUG_VECT:
+            r["torque_frd_nm"] = (msg.x, msg.y, msg.z)
+        elif mid == mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
+            r["motor_speeds_rad_s"] = tuple(msg.actuator[:4]) if msg.active else (math.nan,) * 4
     tension = {key(ms): v for ms, v in truth["TETHER_N"].items()}
     mass = {key(ms): v for ms, v in truth["TRUE_MASS"].items()}
     thrust = {key(ms): v for ms, v in truth["THRUST_N"].items()}
@@ -207,8 +219,8 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
         if x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > limit2:
             diverged, why, t_div = True, f"|x| > {DIVERGENCE_RADIUS_M:g} m", t
             break
-        log.append(t_s=t, **r, tether_tension_n=tension.get(k), mass_true_kg=mass.get(k),
-                   thrust_n=thrust.get(k + 1))
+        r.setdefault("thrust_n", thrust.get(k + 1))
+        log.append(t_s=t, **r, tether_tension_n=tension.get(k), mass_true_kg=mass.get(k))
     if len(log) == 0:
         raise RunLogError(f"{path}: the first logged state is already diverged ({why})")
     t_col = log.column("t_s").copy()

@@ -141,8 +141,8 @@ def test_upload_vs_live_is_decided_by_time_boot_ms():
     inp = OffboardInput()
     now_ms = 10_000
     assert submit(inp, fields(POS_ONLY, t_ms=0, z=-1)) == "live"
-    assert submit(inp, fields(POS_ONLY, t_ms=now_ms + 8, z=-1)) == "live"  # within 2 periods
-    assert submit(inp, fields(POS_ONLY, t_ms=now_ms + 9, z=-1)) == "upload"
+    assert submit(inp, fields(POS_ONLY, t_ms=now_ms, z=-1)) == "live"  # stamped now
+    assert submit(inp, fields(POS_ONLY, t_ms=now_ms + 1, z=-1)) == "upload"  # 1 ms ahead
     assert inp.source == "upload" and inp.live is not None  # the newest source wins
     inp2 = OffboardInput()
     assert submit(inp2, fields(POS_ONLY, t_ms=now_ms + 301_000, z=-1)) == "live"  # beyond the horizon

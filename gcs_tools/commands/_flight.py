@@ -1,10 +1,10 @@
 """Flying through the autopilot: its clock, trajectory upload, offboard entry, telemetry set-up.
 
 Upload rule of the autopilot (``autopilot.offboard``): a SET_POSITION_TARGET_LOCAL_NED whose
-``time_boot_ms`` lies more than 2 control periods after the autopilot's clock is an upload sample,
-executed at that time of the autopilot's clock (simulated time in lockstep). Samples at or
-before ``now + 2 periods`` cannot be uploaded: :func:`upload_trajectory` drops them (the
-autopilot holds the first uploaded sample until then).
+``time_boot_ms`` lies at least 1 ms after the autopilot's clock is an upload sample, executed at
+that time of the autopilot's clock (simulated time in lockstep). Samples at or before ``now``
+cannot be uploaded: :func:`upload_trajectory` drops them (the autopilot holds the first uploaded
+sample until then).
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ TELEMETRY_IDS = {
     "POSITION_TARGET_LOCAL_NED": mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
     "NAMED_VALUE_FLOAT": mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
     "DEBUG_VECT": mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
+    "ACTUATOR_OUTPUT_STATUS": mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
 }
 # Streams are scheduled on the autopilot clock by accumulating the interval; asking for slightly
 # less than the control period makes every control step emit one (never a skipped step from
@@ -74,17 +75,17 @@ def wait_mode(link: GcsLink, armed: bool, mode: str, timeout_s: float = 3.0) -> 
 
 
 def upload_trajectory(link: GcsLink, t_s, position_ned_m, velocity_ned_m_s=None, acceleration_ned_m_s2=None,
-                      yaw_rad=None, *, t0_s: float, now_s: float, period_s: float,
+                      yaw_rad=None, *, t0_s: float, now_s: float,
                       progress: Callable[[int, int], None] | None = None) -> tuple[int, float]:
     """Upload samples ``x_d(t)`` executed at autopilot time ``t0_s + t`` [s].
 
-    Times become integer milliseconds; samples not strictly after ``now + 2 periods`` (the
-    autopilot would take them as live setpoints) or repeating a millisecond are dropped.
+    Times become integer milliseconds; samples not strictly after ``now`` (the autopilot would
+    take them as live setpoints) or repeating a millisecond are dropped.
     Returns (samples sent, autopilot time of the first one [s]). LinkError when nothing is left.
     """
     t_s = np.asarray(t_s, dtype=float)
     ms = np.round((t0_s + t_s) * 1000.0).astype(np.int64)
-    first_ok = math.floor((now_s + 2.0 * period_s) * 1000.0 + 1e-6) + 1
+    first_ok = math.floor(now_s * 1000.0 + 1e-6) + 1
     keep = ms >= first_ok
     keep[1:] &= np.diff(ms) > 0
     idx = np.flatnonzero(keep)

@@ -117,7 +117,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 t0 = now + (0.05 if paused else 2.0)
                 n, _ = upload_trajectory(link, traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s,
                                          traj.acceleration_ned_m_s2, traj.yaw_rad, t0_s=t0, now_s=now,
-                                         period_s=0.02)
+                                         )
                 say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
                 enter_offboard(link)
                 if paused:

@@ -41,7 +41,7 @@ _FLOOD_IDS = {mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, mavlink2.MAVLINK_MSG_
               mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
               mavlink2.MAVLINK_MSG_ID_ATTITUDE, mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
               mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT, mavlink2.MAVLINK_MSG_ID_ODOMETRY,
-              mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION}
+              mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION, mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS}
 
 
 class RunFailed(LinkError):
@@ -69,27 +69,14 @@ def scenario_trajectory(scenario, hold_end_s: float):
     """(t, pos, vel, acc, yaw) of the scenario's x_d(t) as uploaded: the in-process runner's
     samples (1 ms apart); a hold point becomes equal samples at 0, 0.05 s and hold_end_s.
 
-    A circle is uploaded one revolution (+ 1 s) beyond the scenario's duration, on the same 1 ms
-    grid: the autopilot cannot take samples at t <= now + 2 periods, so the upload starts a few ms
-    after x_d(0), and the paper law's first nearest-point search then finds x_d(0) one lap later
-    (eq. (9) picks the earliest exact match; x_d(0) itself is missing). The circle is periodic,
-    so x_d(t1), x_d'(t1) are the same one lap on; without the extra lap the reference would run
-    off the end of the upload one revolution early.
+    The upload starts 1 ms after x_d(0) (the autopilot takes only samples stamped after its clock);
+    the paper law's first nearest-point search starts at the current time (eq. (9) warm start).
     """
-    import dataclasses as _dc
-
     from gcs_tools.inprocess import build_trajectory
 
-    spec = scenario.trajectory
-    if spec.type == "circle":
-        extra = 2.0 * math.pi / abs(spec.omega_rad_s) + 1.0
-        longer = _dc.replace(scenario, duration_s=math.ceil((scenario.duration_s + extra) * 1000.0) / 1000.0)
-        traj = build_trajectory(longer)
-    else:
-        traj = build_trajectory(scenario)
+    traj = build_trajectory(scenario)
     if len(traj) == 1:
-        # x_d(0) itself cannot be uploaded (see above): 0.05 s is the first sample that reaches
-        # the autopilot at every control rate >= 40 Hz; the point is the same, so is the law.
+        # x_d(0) itself cannot be uploaded (see above); the point is the same, so is the law.
         t = np.array([0.0, 0.05, max(hold_end_s, 0.1)])
         rep = lambda a: np.repeat(a[:1], 3, axis=0)  # noqa: E731
         return t, rep(traj.position_ned_m), rep(traj.velocity_ned_m_s), rep(traj.acceleration_ned_m_s2), \
@@ -166,7 +153,7 @@ def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Map
         _schedule_events(link, scenario, t0)
     t, pos, vel, acc, yaw = scenario_trajectory(scenario, scenario.duration_s + 1.0)
     say(f"uploading {len(t)} trajectory samples")
-    n, first = upload_trajectory(link, t, pos, vel, acc, yaw, t0_s=t0, now_s=now, period_s=period)
+    n, first = upload_trajectory(link, t, pos, vel, acc, yaw, t0_s=t0, now_s=now)
     say(f"uploaded {n} samples from t = {first:.3f} s; entering OFFBOARD")
     enter_offboard(link)
     link.skip_ids = set(_FLOOD_IDS)

@@ -1,9 +1,9 @@
 """Same answer both ways: paper-1 with the paper's law through the processes (lockstep, MAVLink,
 float32 fields) and in process give the same metrics within 1 cm and 0.01 rad.
 
-Known residual (measured, see the report): the processes start the controller one control
-period late (the step at t = 0 is consumed while disarmed) and the upload cannot contain
-x_d(t) for t <= 2 periods; the along-track offset that leaves is ~4 ms * |v|.
+Known residual: the upload cannot contain x_d(0) (the autopilot takes only samples stamped after
+its clock), so it starts at x_d(1 ms), and the processes carry float32 fields; measured
+differences are below 1 mm and 2 mrad.
 """
 import numpy as np
 import pytest
@@ -30,7 +30,7 @@ def test_paper_1_paper_same_metrics(flown):
             if abs(a[name] - b[name]) > TOL[unit]:
                 bad.append(f"{name}: in process {a[name]:.5f}, processes {b[name]:.5f}")
     assert compared >= 10 and not bad, bad
-    # the same flight, step by step (a loose bound: the processes start one period late)
+    # the same flight, step by step
     t = np.round(via_processes.t_s * 250.0).astype(int)
     dx = np.linalg.norm(in_process.position_ned_m[t] - via_processes.position_ned_m, axis=1)
-    assert dx.max() < 0.05
+    assert dx.max() < 0.01
