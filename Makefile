@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo bench clean
+.PHONY: test demo results bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,15 @@ test: $(STAMP)
 # sitl-sim and sitl-autopilot processes over MAVLink; prints the claim table and the report path.
 demo: $(STAMP)
 	$(VENV)/bin/sitl-gcs scenario paper-2c --controller paper --report reports/demo-paper-2c
+
+# docs/results.md: every paper scenario with every controller through the real processes
+# (sitl-gcs scenario --all), copied without the bulky run logs (.npz, .tlog stay in reports/all).
+results: $(STAMP)
+	$(VENV)/bin/sitl-gcs scenario --all --report reports/all
+	rm -rf docs/results && mkdir -p docs/results
+	tar -C reports/all --exclude='*.npz' --exclude='*.tlog' --exclude='*.csv' -cf - . | tar -C docs/results -xf -
+	find docs/results -name summary.md -exec sed -i -E '/run_log\.npz|run\.tlog/d' {} +
+	sed -E 's#\]\(([^)#:]+)\)#](results/\1)#g' docs/results/summary.md > docs/results.md
 
 # Benchmarks (speed is measured here, never asserted in tests): prints a table and writes
 # bench/results.json. RotorPy (the Python simulator we compare against) is an optional extra.

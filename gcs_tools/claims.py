@@ -221,8 +221,8 @@ def _case3(b: _Builder, scenario) -> None:
             if tmin is None or below is None or below <= 0.0:
                 return text
             if tmin > 0.01 * (m.get("thrust_max_n") or 0.0):
-                text += (f"; the thrust never fell below {tmin:.2f} N (the law's f_d = "
-                         f"|m (g e3 - a_d)| is a norm), so while the vehicle was upside down its thrust "
+                text += (f"; the thrust never fell below {tmin:.2f} N (the paper's f_d = "
+                         f"|m (g e3 - a_d)| is a norm, never negative), so while the vehicle was upside down its thrust "
                          f"pushed it down: it fell {below:.2f} m below x_d before it had righted itself")
             elif not ideal:
                 text += (f"; the thrust hit the rotors' floor f >= 0 (eq. (7)), so while upside down the "
