@@ -51,7 +51,7 @@ from typing import Mapping
 import numpy as np
 
 from autopilot.offboard import OffboardInput, SetpointError, SetpointFields, yaw_of
-from autopilot.params import ParamSpec
+from autopilot.params import ParamSpec, read_param
 from autopilot.trajectory import Trajectory
 from autopilot.types import VehicleState
 
@@ -238,8 +238,7 @@ class Commander:
 
     # ------------------------------------------------------------------ helpers
     def _p(self, name: str):
-        spec = _SPECS[name]
-        return spec.validate(self.params.get(name, spec.default))
+        return read_param(_SPECS[name], self.params)
 
     def _event(self, severity: Severity, text: str) -> None:
         self.events.append((int(severity), text))

@@ -70,6 +70,19 @@ class ParamSpec:
         return v
 
 
+def read_param(spec: ParamSpec, params: Mapping[str, float]) -> float | int:
+    """``params[spec.name]`` validated by ``spec``; the spec's default when the name is absent.
+
+    Raises :class:`ParamError` naming the parameter when the value is invalid.
+    """
+    return spec.validate(params.get(spec.name, spec.default))
+
+
+def read_params(specs: Iterable[ParamSpec], params: Mapping[str, float]) -> dict[str, float | int]:
+    """``{name: value}`` of :func:`read_param` for each of ``specs``."""
+    return {s.name: read_param(s, params) for s in specs}
+
+
 def all_param_specs() -> tuple[ParamSpec, ...]:
     """Every autopilot parameter, in a stable order (MAVLink param_index order)."""
     from autopilot import flight_stack, commander

@@ -20,57 +20,23 @@ exit non-zero (2: bad arguments or configuration, 1: a run failed), never a trac
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
 from typing import Sequence, TextIO
 
 from autopilot.controllers.base import CONTROLLER_NAMES
+from gcs_tools.commands._common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, UsageError, failure, parse_params,
+                                        positive_float)
 
 PROG = "sitl-gcs"
-EXIT_OK, EXIT_RUN_FAILED, EXIT_USAGE = 0, 1, 2
-ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
-
-
-class CliError(Exception):
-    """A user error: printed as one line, exit status ``code``."""
-
-    def __init__(self, message: str, code: int = EXIT_USAGE):
-        super().__init__(message)
-        self.code = code
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse that raises instead of exiting, so ``main`` returns a status (testable)."""
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
-        raise CliError(f"{self.prog}: {message}")
-
-
-def parse_param(text: str) -> tuple[str, float]:
-    """'NAME=VALUE' -> (NAME, float VALUE); CliError naming the text otherwise."""
-    name, sep, value = text.partition("=")
-    name = name.strip()
-    if not sep or not name:
-        raise CliError(f"--param {text!r}: expected NAME=VALUE")
-    try:
-        v = float(value)
-    except ValueError:
-        raise CliError(f"--param {text!r}: {value!r} is not a number") from None
-    if not math.isfinite(v):
-        raise CliError(f"--param {text!r}: value must be finite")
-    return name.upper(), v
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
-    return v
+        raise UsageError(f"{self.prog}: {message}")
 
 
 # --- scenario ----------------------------------------------------------------------------------
@@ -83,12 +49,12 @@ def _add_scenario(sub) -> None:
     p.add_argument("--in-process", action="store_true", help="plant and flight stack in this process (no UDP)")
     p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
                    help="controller (default: paper; with --all: every controller)")
-    p.add_argument("--rate", type=_positive_float, default=250.0, metavar="HZ", help="control rate [Hz] (250)")
-    p.add_argument("--physics-rate", type=_positive_float, default=1000.0, metavar="HZ",
+    p.add_argument("--rate", type=positive_float, default=250.0, metavar="HZ", help="control rate [Hz] (250)")
+    p.add_argument("--physics-rate", type=positive_float, default=1000.0, metavar="HZ",
                    help="physics (RK4) rate [Hz], a multiple of --rate (1000)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="autopilot parameter override (repeatable)")
-    p.add_argument("--duration", type=_positive_float, default=None, metavar="S",
+    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="override the scenario's duration [s]")
     p.add_argument("--report", type=Path, default=None, metavar="DIR", help="write the report here")
     p.add_argument("--csv", action="store_true", help="also write the run log as CSV")
@@ -97,18 +63,6 @@ def _add_scenario(sub) -> None:
 
     add_mavlink_arguments(p)
     p.set_defaults(func=cmd_scenario)
-
-
-def _load(name: str, duration: float | None):
-    import dataclasses
-
-    from simulator.scenario import load_scenario
-
-    scenario = load_scenario(name)
-    if duration is not None:
-        scenario = dataclasses.replace(scenario, duration_s=duration,
-                                       events=tuple(e for e in scenario.events if e.t_s <= duration))
-    return scenario
 
 
 def _progress_line(err: TextIO, label: str, log, wall_s: float) -> None:
@@ -136,48 +90,35 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
 
         return run(args, out, err)
     if args.all and args.name:
-        raise CliError("scenario: give NAME|FILE or --all, not both")
+        raise UsageError("scenario: give NAME|FILE or --all, not both")
     if not args.all and not args.name:
-        raise CliError("scenario: give NAME|FILE or --all")
-    params = dict(parse_param(p) for p in args.param)
+        raise UsageError("scenario: give NAME|FILE or --all")
+    params = parse_params(args.param)
     if args.all:
         if args.report is None:
-            raise CliError("scenario --all needs --report DIR")
+            raise UsageError("scenario --all needs --report DIR")
         return _run_all(args, params, out, err)
 
-    from gcs_tools.report import write_report
+    from gcs_tools.commands.scenario_mavlink import load
+    from gcs_tools.report import brief_lines, write_report
 
-    scenario = _load(args.name, args.duration)
+    scenario = load(args.name, args.duration)
     controller = args.controller or "paper"
     log, _ = _run_one(scenario, controller, args, params, err, f"{scenario.name} / {controller}")
     if args.report is not None:
         paths = write_report(log, scenario, args.report, plots=not args.no_plots, csv=args.csv)
         out.write(f"report: {paths['summary']}\n")
-    _print_brief(log, scenario, out)
+    out.writelines(line + "\n" for line in brief_lines(log, scenario))
     return EXIT_OK
 
 
-def _print_brief(log, scenario, out: TextIO) -> None:
-    from gcs_tools.claims import evaluate_claims
-    from gcs_tools.metrics import compute_metrics
-    from gcs_tools.report import fmt
-
-    m = compute_metrics(log, scenario)
-    keys = ("diverged", "speed_final_mps", "path_err_final_m", "track_err_final_m", "z_err_final_m",
-            "att_err_settle_s", "pos_settle_s", "pos_err_peak_m", "tilt_max_deg")
-    out.write("  ".join(f"{k}={fmt(m[k])}" for k in keys) + "\n")
-    for c in evaluate_claims(scenario, str(log.metadata.get("controller")), m):
-        verdict = {True: "holds", False: "FAILS", None: "n/a"}[c.holds]
-        extra = f" ({c.reason})" if c.reason else ""
-        out.write(f"  [{verdict}] {c.figure} {c.text}: measured {fmt(c.measured, 3)} {c.unit}{extra}\n")
-
-
 def _run_all(args, params, out: TextIO, err: TextIO) -> int:
+    from gcs_tools.commands.scenario_mavlink import ALL_SCENARIOS, load
     from gcs_tools.report import write_comparison, write_report
 
     root: Path = args.report
     controllers = (args.controller,) if args.controller else CONTROLLER_NAMES
-    scenarios = [_load(name, args.duration) for name in ALL_SCENARIOS]
+    scenarios = [load(name, args.duration) for name in ALL_SCENARIOS]
     runs, failed = [], []
     total = len(scenarios) * len(controllers)
     t_all = time.perf_counter()
@@ -199,7 +140,7 @@ def _run_all(args, params, out: TextIO, err: TextIO) -> int:
                              wall_time_s=time.perf_counter() - t_all)
     out.write(f"comparison: {paths['summary']}\n")
     err.write(f"all runs: {time.perf_counter() - t_all:.1f} s wall\n")
-    return EXIT_RUN_FAILED if failed else EXIT_OK
+    return EXIT_FAILED if failed else EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -208,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario(sub)
     from gcs_tools.commands import register
 
-    register(sub, names=("circle", "inject", "telemetry", "record", "plot"))
+    register(sub)
     return parser
 
 
@@ -224,25 +165,12 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
             return int(exc.code or 0)
         if getattr(args, "func", None) is None:
             parser.print_usage(err)
-            raise CliError("a COMMAND is required")
+            raise UsageError("a COMMAND is required")
         return args.func(args, out, err)
-    except CliError as exc:
-        err.write(f"{PROG}: error: {exc}\n")
-        return exc.code
     except KeyboardInterrupt:
         err.write(f"{PROG}: interrupted\n")
-        return 130
-    except Exception as exc:  # configuration and parameter errors name what was wrong
-        from autopilot.params import ParamError
-        from gcs_tools.inprocess import RunError
-        from gcs_tools.run_log import RunLogError
-        from simulator.vehicle_config import ConfigError
-
-        if isinstance(exc, (ConfigError, ParamError, RunError, RunLogError)):
-            err.write(f"{PROG}: error: {exc}\n")
-            return EXIT_USAGE
-        if isinstance(exc, OSError):
-            err.write(f"{PROG}: error: {exc}\n")
-            return EXIT_RUN_FAILED
-        err.write(f"{PROG}: error: {type(exc).__name__}: {exc}\n")
-        return EXIT_RUN_FAILED
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # never a traceback: one line naming what was wrong
+        text, code = failure(exc)
+        err.write(f"{PROG}: error: {text}\n")
+        return code

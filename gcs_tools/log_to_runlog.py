@@ -49,8 +49,6 @@ _IDS = {
 }
 # NAMED_VALUE_FLOAT of the autopilot (component 1) -> RunLog column
 _NAMED_COLUMNS = {"ATT_ERR": "att_err_rad", "T1": "t1_s", "THRUST": "thrust_n"}
-_STATE_IDS = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
-              mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED}
 
 
 def read_tlog(path: str | Path, ids=frozenset(_IDS)):

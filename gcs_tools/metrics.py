@@ -13,6 +13,7 @@ when it is above the tolerance at the end. Times are simulated times [s].
 """
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -142,28 +143,17 @@ def circle_lag_s(position_ned_m: np.ndarray, x_desired_ned_m: np.ndarray, trajec
     return dphi / float(trajectory.omega_rad_s)
 
 
-def _mean(a: np.ndarray) -> float | None:
+def _finite_stat(reduce, a) -> float | None:
+    """``reduce`` over the finite entries of ``a``; None when there are none."""
     a = np.asarray(a, dtype=float)
     a = a[np.isfinite(a)]
-    return float(np.mean(a)) if a.size else None
+    return float(reduce(a)) if a.size else None
 
 
-def _max(a: np.ndarray) -> float | None:
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    return float(np.max(a)) if a.size else None
-
-
-def _min(a: np.ndarray) -> float | None:
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    return float(np.min(a)) if a.size else None
-
-
-def _std(a: np.ndarray) -> float | None:
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    return float(np.std(a)) if a.size else None
+_mean = functools.partial(_finite_stat, np.mean)
+_max = functools.partial(_finite_stat, np.max)
+_min = functools.partial(_finite_stat, np.min)
+_std = functools.partial(_finite_stat, np.std)
 
 
 def detect_divergence(run_log: RunLog) -> tuple[bool, float | None, str | None]:

@@ -55,6 +55,23 @@ def claims_table(claims: Iterable[Claim | Mapping[str, Any]], with_run: bool = F
     return rows
 
 
+BRIEF_METRICS = ("diverged", "speed_final_mps", "path_err_final_m", "track_err_final_m", "z_err_final_m",
+                 "att_err_settle_s", "pos_settle_s", "pos_err_peak_m", "tilt_max_deg")
+
+
+def brief_lines(run_log: RunLog, scenario, extra: Mapping[str, Any] | None = None) -> list[str]:
+    """What ``sitl-gcs scenario`` prints for one run: :data:`BRIEF_METRICS` (then ``extra``) as
+    ``name=value`` on one line, then one line per paper claim with its verdict."""
+    m = compute_metrics(run_log, scenario)
+    cells = [f"{k}={fmt(m[k])}" for k in BRIEF_METRICS] + [f"{k}={fmt(v)}" for k, v in (extra or {}).items()]
+    lines = ["  ".join(cells)]
+    for c in evaluate_claims(scenario, str(run_log.metadata.get("controller")), m):
+        verdict = {True: "holds", False: "FAILS", None: "n/a"}[c.holds]
+        reason = f" ({c.reason})" if c.reason else ""
+        lines.append(f"  [{verdict}] {c.figure} {c.text}: measured {fmt(c.measured, 3)} {c.unit}{reason}")
+    return lines
+
+
 def summary_markdown(run_log: RunLog, metrics: Mapping[str, Any], claims: list[Claim],
                      figures: Mapping[str, Path]) -> str:
     meta = run_log.metadata

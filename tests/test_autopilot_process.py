@@ -22,19 +22,12 @@ from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 from autopilot import commander as cm  # noqa: E402
 from autopilot.params import all_param_specs  # noqa: E402
+from gcs_tools.processes import free_udp_ports  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 SPEED = "4"
 NAN = float("nan")
 POS_ONLY = 8 | 16 | 32 | 64 | 128 | 256 | 2048
-
-
-def free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 class Gcs:
@@ -164,7 +157,7 @@ def stack(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("ap")
     s = Stack()
     s.tmp = tmp
-    s.sim_port, s.gcs_port, s.gcs_local, s.api_port, s.api_local = (free_udp_port() for _ in range(5))
+    s.sim_port, s.gcs_port, s.gcs_local, s.api_port, s.api_local = free_udp_ports(5)
     s.sim = _start_sim(s.sim_port, tmp / "sim.err")
     s.gcs = Gcs(s.gcs_port)
     s.ap = subprocess.Popen(

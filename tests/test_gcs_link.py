@@ -12,7 +12,7 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
-from gcs_tools.link import AUTOPILOT, CommandFailed, GcsLink, LinkError, decode_param, encode_int_param  # noqa: E402
+from gcs_tools.link import CommandFailed, GcsLink, LinkError, decode_param, encode_int_param  # noqa: E402
 from gcs_tools.processes import free_udp_ports  # noqa: E402
 
 

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from autopilot.allocation import Allocator
-from autopilot.controllers.base import VehicleModel, make_controller
+from autopilot.controllers.base import make_controller
 from autopilot.controllers.lee import (
     PARAMS,
     LeeController,
@@ -23,53 +22,12 @@ from autopilot.params import ParamError
 from autopilot.so3 import exp_so3, rotation_angle
 from autopilot.trajectory import Trajectory
 from autopilot.types import VehicleState
-from simulator.physics.plant import Plant
-from simulator.vehicle_config import load_vehicle
+from helpers import DT, MODEL, fly, spoil
 
-VEHICLE = load_vehicle()
-MODEL = VehicleModel(VEHICLE.mass_kg, VEHICLE.inertia_kg_m2, VEHICLE.gravity_m_s2)
-DT = 0.01  # 100 Hz control: the slowest rate the stack runs, the hardest for the loops
-PHYS_PER_CTRL = 10  # 1 kHz physics
-ALLOCATOR = Allocator(VEHICLE.airframe, VEHICLE.motor.max_speed_rad_s, VEHICLE.motor.min_speed_rad_s)
-HOVER_SPEED = VEHICLE.airframe.hover_speed_rad_s(VEHICLE.mass_kg, VEHICLE.gravity_m_s2)
 # Eq. (32) / Lee 2010's flip: 178 deg about x (the printed matrix rounded to 4 digits).
 R_FLIP = exp_so3(np.array([math.radians(178.0), 0.0, 0.0]))
 Q_FLIP = np.array([math.cos(math.radians(89.0)), math.sin(math.radians(89.0)), 0.0, 0.0])
 INF = math.inf
-
-
-def state_of(plant_state) -> VehicleState:
-    s = plant_state
-    return VehicleState(s.t_s, s.position_ned_m.copy(), s.velocity_ned_m_s.copy(), s.q_wxyz.copy(),
-                        s.omega_frd_rad_s.copy())
-
-
-def fly(controller, trajectory, duration_s, position_ned_m, q_wxyz=(1.0, 0.0, 0.0, 0.0), actuator="ideal-wrench"):
-    """Closed loop on the plant through the flight stack (ideal wrench, or rotors through eq. (8)
-    allocation, which reports the realised thrust back to the law); returns t, |x - x_d(t)|,
-    attitude error per control period. With the ideal wrench the law is told that the actuator
-    can push, so it is Lee 2010 exactly from the first step."""
-    plant = Plant(VEHICLE, rate_hz=PHYS_PER_CTRL / DT)
-    plant.set_actuator(actuator)
-    plant.reset(position_ned_m, q_wxyz=q_wxyz, motor_speeds_rad_s=[HOVER_SPEED] * VEHICLE.airframe.n_motors)
-    stack = FlightStack(controller, ALLOCATOR, actuator)
-    stack.reset()
-    if actuator == "ideal-wrench":
-        controller.set_actuator_can_push(True)
-    n = int(round(duration_s / DT))
-    t, pos_err, att_err = np.empty(n), np.empty(n), np.empty(n)
-    for k in range(n):
-        state = state_of(plant.state)
-        cmd = stack.update(state, trajectory)
-        t[k] = state.t_s
-        pos_err[k] = np.linalg.norm(state.position_ned_m - trajectory.sample(state.t_s).position_ned_m)
-        att_err[k] = cmd.control.att_err_rad
-        if actuator == "motors":
-            plant.command_motors(cmd.motor_speeds_rad_s)
-        else:
-            plant.command_wrench(cmd.thrust_n, cmd.torque_frd_nm)
-        plant.step(PHYS_PER_CTRL)
-    return t, pos_err, att_err
 
 
 def hover_state(t_s=0.0, x=(0.0, 0.0, -1.0)):
@@ -353,16 +311,8 @@ def test_non_finite_state_raises_and_changes_nothing(field):
     traj = Trajectory.hold((0.0, 0.0, -1.0))
     ctrl.update(hover_state(0.0, (0.1, 0.0, -1.0)), traj)
     mem = ctrl._mem.copy()
-    good = hover_state(DT)
-    values = {f: getattr(good, f) for f in ("t_s", "position_ned_m", "velocity_ned_m_s", "q_wxyz", "omega_frd_rad_s")}
-    if field == "t_s":
-        values["t_s"] = math.nan
-    else:
-        bad = np.array(values[field], float)
-        bad[0] = math.nan
-        values[field] = bad
     with pytest.raises(ValueError, match=field):
-        ctrl.update(VehicleState(**values), traj)
+        ctrl.update(spoil(hover_state(DT), field, math.nan), traj)
     np.testing.assert_array_equal(ctrl._mem, mem)
 
 

@@ -19,6 +19,7 @@ from autopilot.trajectory import Trajectory
 from autopilot.types import OutputKind, VehicleState
 from simulator.physics.plant import Plant
 from simulator.vehicle_config import load_vehicle
+from helpers import closed_loop
 
 VEHICLE = load_vehicle()
 J = np.array(VEHICLE.inertia_kg_m2, dtype=float)
@@ -28,26 +29,20 @@ MODEL = VehicleModel(4.0, J, G)
 
 
 def fly(name, params, trajectory, duration_s, x0=(0, 0, 0), tether=False, mass_event=None):
-    """Rotor plant at 1 kHz, flight stack (motors) at 250 Hz, assumed mass 4 kg throughout."""
+    """Rotor plant at 1 kHz, flight stack (motors) at 250 Hz, assumed mass 4 kg throughout; returns
+    (t, position, mass estimate, stack) arrays."""
     plant = Plant(VEHICLE, 1000.0)
     if tether:
         plant.set_tether("constraint", 2.0)
     plant.reset(x0)
     stack = build_flight_stack(VEHICLE, params, name, OutputKind.MOTORS, DT)
-    ts, xs, masses = [], [], []
-    for k in range(int(round(duration_s / DT))):
-        if mass_event is not None and k * DT >= mass_event[0] and plant.mass_kg != mass_event[1]:
-            plant.set_mass(mass_event[1])
-        s = plant.state
-        state = VehicleState(s.t_s, np.array(s.position_ned_m), np.array(s.velocity_ned_m_s), np.array(s.q_wxyz),
-                             np.array(s.omega_frd_rad_s))
-        cmd = stack.update(state, trajectory)
-        plant.command_motors(cmd.motor_speeds_rad_s)
-        plant.step(4)
-        ts.append(s.t_s)
-        xs.append(np.array(s.position_ned_m))
+    masses = []
+
+    def record(state, cmd):
         masses.append(getattr(stack.controller, "mass_estimate_kg", math.nan))
-    return np.array(ts), np.array(xs), np.array(masses), stack
+
+    t, x, _ = closed_loop(plant, stack, trajectory, duration_s, DT, mass_event, record)
+    return t, x, np.array(masses), stack
 
 
 def test_is_a_separate_controller():

@@ -14,6 +14,7 @@ from autopilot.trajectory import Trajectory
 from autopilot.types import OutputKind, VehicleState
 from simulator.physics.plant import Plant
 from simulator.vehicle_config import load_vehicle
+from helpers import closed_loop
 
 VEHICLE = load_vehicle()
 J = np.array(VEHICLE.inertia_kg_m2, dtype=float)
@@ -35,22 +36,7 @@ def fly(params, trajectory, duration_s, x0=(0, 0, 0), q0=(1, 0, 0, 0), tether=Fa
     plant.set_actuator("motors" if output_kind is OutputKind.MOTORS else "ideal-wrench")
     plant.reset(x0, q_wxyz=q0)
     stack = build_flight_stack(VEHICLE, params, controller_name, output_kind, DT)
-    ts, xs, att = [], [], []
-    for k in range(int(round(duration_s / DT))):
-        if mass_event is not None and k * DT >= mass_event[0] and plant.mass_kg != mass_event[1]:
-            plant.set_mass(mass_event[1])
-        s = plant.state
-        cmd = stack.update(_state(s.position_ned_m, s.velocity_ned_m_s, s.q_wxyz, s.omega_frd_rad_s, s.t_s),
-                           trajectory)
-        if cmd.kind is OutputKind.MOTORS:
-            plant.command_motors(cmd.motor_speeds_rad_s)
-        else:
-            plant.command_wrench(cmd.thrust_n, cmd.torque_frd_nm)
-        plant.step(4)
-        ts.append(s.t_s)
-        xs.append(np.array(s.position_ned_m))
-        att.append(cmd.control.att_err_rad)
-    return np.array(ts), np.array(xs), np.array(att), stack
+    return (*closed_loop(plant, stack, trajectory, duration_s, DT, mass_event), stack)
 
 
 # --------------------------------------------------------------------------- open-loop properties

@@ -6,54 +6,16 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.allocation import Allocator
-from autopilot.controllers.base import VehicleModel, make_controller
+from autopilot.controllers.base import make_controller
 from autopilot.controllers.pid import PARAMS, PidController, pid_step
 from autopilot.params import ParamError
 from autopilot.so3 import exp_so3, rotation_angle
 from autopilot.trajectory import Trajectory
 from autopilot.types import VehicleState
-from simulator.physics.plant import Plant
-from simulator.vehicle_config import load_vehicle
+from helpers import DT, MODEL, fly, spoil
 
-VEHICLE = load_vehicle()
-MODEL = VehicleModel(VEHICLE.mass_kg, VEHICLE.inertia_kg_m2, VEHICLE.gravity_m_s2)
-DT = 0.01  # 100 Hz control: the slowest rate the stack runs, the hardest for the loops
-PHYS_PER_CTRL = 10  # 1 kHz physics
-ALLOCATOR = Allocator(VEHICLE.airframe, VEHICLE.motor.max_speed_rad_s, VEHICLE.motor.min_speed_rad_s)
-HOVER_SPEED = VEHICLE.airframe.hover_speed_rad_s(VEHICLE.mass_kg, VEHICLE.gravity_m_s2)
 DEFAULTS = {p.name: p.default for p in PARAMS}
 E3 = np.array([0.0, 0.0, 1.0])
-
-
-def fly(controller, trajectory, duration_s, position_ned_m, mass_kg=None, actuator="ideal-wrench",
-        q_wxyz=(1.0, 0.0, 0.0, 0.0), record=None):
-    """Closed loop on the plant (ideal wrench, or rotors through eq. (8) allocation); returns
-    t, |x - x_d(t)|, attitude error per control period. ``record(state, out)`` sees every period."""
-    plant = Plant(VEHICLE, rate_hz=PHYS_PER_CTRL / DT)
-    plant.set_actuator(actuator)
-    if mass_kg is not None:
-        plant.set_mass(mass_kg)
-    plant.reset(position_ned_m, q_wxyz=q_wxyz, motor_speeds_rad_s=[HOVER_SPEED] * VEHICLE.airframe.n_motors)
-    controller.reset()
-    n = int(round(duration_s / DT))
-    t, pos_err, att_err = np.empty(n), np.empty(n), np.empty(n)
-    for k in range(n):
-        s = plant.state
-        state = VehicleState(s.t_s, s.position_ned_m.copy(), s.velocity_ned_m_s.copy(), s.q_wxyz.copy(),
-                             s.omega_frd_rad_s.copy())
-        out = controller.update(state, trajectory)
-        t[k] = state.t_s
-        pos_err[k] = np.linalg.norm(state.position_ned_m - trajectory.sample(state.t_s).position_ned_m)
-        att_err[k] = out.att_err_rad
-        if record is not None:
-            record(state, out)
-        if actuator == "motors":
-            plant.command_motors(ALLOCATOR.allocate(out.thrust_n, out.torque_frd_nm))
-        else:
-            plant.command_wrench(out.thrust_n, out.torque_frd_nm)
-        plant.step(PHYS_PER_CTRL)
-    return t, pos_err, att_err
 
 
 def still(t_s=0.0, x=(0.0, 0.0, -1.0), v=(0.0, 0.0, 0.0), R=None, omega=(0.0, 0.0, 0.0)):
@@ -255,16 +217,9 @@ def test_non_finite_state_raises_and_changes_nothing(field):
     ctrl.update(still(0.0, v=(0.2, 0.0, 0.0)), traj)
     ctrl.update(still(DT, v=(0.2, 0.0, 0.0)), traj)
     mem = ctrl._mem.copy()
-    good = still(2 * DT)
-    values = {f: getattr(good, f) for f in ("t_s", "position_ned_m", "velocity_ned_m_s", "q_wxyz", "omega_frd_rad_s")}
-    if field == "t_s":
-        values["t_s"] = math.inf
-    else:
-        bad = np.array(values[field], float)
-        bad[1] = math.nan
-        values[field] = bad
+    bad = spoil(still(2 * DT), field, math.inf if field == "t_s" else math.nan, index=1)
     with pytest.raises(ValueError, match=field):
-        ctrl.update(VehicleState(**values), traj)
+        ctrl.update(bad, traj)
     np.testing.assert_array_equal(ctrl._mem, mem)
 
 

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
+from gcs_tools.processes import free_udp_ports
 from simulator.sim_params import SIM_PARAM_NAMES
 from simulator.vehicle_config import load_vehicle
 
@@ -38,14 +39,6 @@ trajectory: {{type: hold, position_ned: [0, 0, -1.0]}}
 environment: {{ground: false}}
 events: {events}
 """
-
-
-def free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 class Peer:
@@ -157,7 +150,7 @@ def sim(tmp_path):
     procs = []
 
     def start(*args, scenario_text=None):
-        port = free_udp_port()
+        port = free_udp_ports(1)[0]
         cmd = [sys.executable, "-m", "simulator", "--port", str(port), *args]
         if scenario_text is not None:
             path = tmp_path / f"scenario_{len(procs)}.yaml"

@@ -59,7 +59,7 @@ from typing import Mapping
 import numpy as np
 
 from autopilot.controllers.base import Controller, check_finite_state
-from autopilot.params import ParamSpec
+from autopilot.params import ParamSpec, read_params
 from autopilot.so3 import rotation_angle
 from autopilot.trajectory import Trajectory
 from autopilot.types import ControlOutput, VehicleState
@@ -258,14 +258,6 @@ def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravi
             mem[_M_WC_PREV + i] = Wc[i]
             mem[_M_WC_DOT + i] = Wc_dot[i]
     return True, f, M, Rc, att_err
-
-
-def read_params(specs, params: Mapping[str, float]) -> dict[str, float]:
-    """Validated values of ``specs`` from ``params``; a missing name takes its declared default.
-
-    Raises :class:`autopilot.params.ParamError` (a ValueError) naming the bad parameter.
-    """
-    return {s.name: s.validate(params.get(s.name, s.default)) for s in specs}
 
 
 class LeeController(Controller):

@@ -28,11 +28,11 @@ from typing import Mapping
 import numpy as np
 
 from autopilot.attitude_control import attitude_control
-from autopilot.controllers.base import Controller, VehicleModel, check_finite_state
+from autopilot.controllers.base import Controller, check_finite_state
 from autopilot.differential_trajectory import DifferentialTrajectory
-from autopilot.params import ParamSpec
+from autopilot.params import ParamSpec, read_params
 from autopilot.position_control import position_control
-from autopilot.trajectory import Trajectory, interpolate_into
+from autopilot.trajectory import Trajectory
 from autopilot.types import ControlOutput, VehicleState
 from simulator.jit import njit
 
@@ -70,14 +70,6 @@ PARAMS: tuple[ParamSpec, ...] = (
               "Eq. (9) nearest-point search: a local answer farther than this triggers a bounded "
               "global search of the whole path."),
 )
-
-
-def param_value(params: Mapping[str, float], spec: ParamSpec) -> float | int:
-    """``params[spec.name]`` validated by ``spec``; the spec's default when the name is absent.
-
-    Raises :class:`autopilot.params.ParamError` naming the parameter when the value is invalid.
-    """
-    return spec.validate(params.get(spec.name, spec.default))
 
 
 # CTRL_THR_PROJ is declared by autopilot.flight_stack (the stack owns CTRL_*); the controllers
@@ -129,7 +121,7 @@ class PaperController(Controller):
     def configure(self, params: Mapping[str, float]) -> None:
         if not (self.dt_s > 0.0 and math.isfinite(self.dt_s)):
             raise ValueError(f"control period dt_s must be positive and finite, got {self.dt_s!r}")
-        p = {s.name: param_value(params, s) for s in PARAMS}
+        p = read_params(PARAMS, params)
         thr_proj = params.get("CTRL_THR_PROJ", _THR_PROJ_DEFAULT)
         if thr_proj not in (0, 1, 0.0, 1.0):
             raise ValueError(f"CTRL_THR_PROJ must be 0 or 1, got {thr_proj!r}")
@@ -163,7 +155,6 @@ class PaperController(Controller):
             old.correction_limit_m_s = fresh.correction_limit_m_s
             old.search_window_s = fresh.search_window_s
             old.far_m = fresh.far_m
-        self._yaw_buf = np.empty(14)
 
     def reset(self) -> None:
         self._difftraj.reset()
@@ -186,15 +177,8 @@ class PaperController(Controller):
         ref = self._difftraj.update(x, trajectory, t_hint_s=float(state.t_s))
         return x, v, R, w, ref
 
-    def _yaw(self, trajectory: Trajectory, t1_s: float) -> float:
-        """psi_d at t1 (eq. 11), with the trajectory's own interpolation (one compiled call)."""
-        t, pos, vel, acc, jerk, yaw, n = trajectory.buffers()
-        interpolate_into(t, pos, vel, acc, jerk, yaw, n, t1_s, self._yaw_buf)
-        return self._yaw_buf[12]
-
     def update(self, state: VehicleState, trajectory: Trajectory) -> ControlOutput:
         x, v, R, w, ref = self._reference(state, trajectory)
-        yaw = self._yaw(trajectory, ref.t1_s)
-        f, tau, R_d, angle, _ = paper_law(ref.v1_ned_m_s, v, R, w, yaw, self._mass_kg, self._g, self._J,
+        f, tau, R_d, angle, _ = paper_law(ref.v1_ned_m_s, v, R, w, ref.yaw_rad, self._mass_kg, self._g, self._J,
                                           self.k_v, self.k_R, self.k_w, self._zero3, self.project_thrust)
         return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)

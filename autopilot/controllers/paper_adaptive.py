@@ -57,8 +57,8 @@ from typing import Mapping
 
 import numpy as np
 
-from autopilot.controllers.paper import PaperController, paper_law, param_value
-from autopilot.params import ParamSpec
+from autopilot.controllers.paper import PaperController, paper_law
+from autopilot.params import ParamSpec, read_params
 from autopilot.trajectory import Trajectory
 from autopilot.types import ControlOutput, VehicleState
 from simulator.jit import njit
@@ -171,7 +171,7 @@ class PaperAdaptiveController(PaperController):
 
     def configure(self, params: Mapping[str, float]) -> None:
         super().configure(params)
-        p = {s.name: param_value(params, s) for s in PARAMS}
+        p = read_params(PARAMS, params)
         w_e = float(p["ADA_EST_W"])
         g = self._g
         self._gamma = (w_e / g) ** 2 if g > 0 else 0.0
@@ -225,9 +225,8 @@ class PaperAdaptiveController(PaperController):
 
     def update(self, state: VehicleState, trajectory: Trajectory) -> ControlOutput:
         x, v, R, w, ref = self._reference(state, trajectory)
-        yaw = self._yaw(trajectory, ref.t1_s)
         f, tau, R_d, angle, _ = paper_adaptive_law(
-            self._mem, ref.v1_ned_m_s, v, R, w, yaw, self._mass_kg, self._g, self._J, self.k_v, self.k_R,
+            self._mem, ref.v1_ned_m_s, v, R, w, ref.yaw_rad, self._mass_kg, self._g, self._J, self.k_v, self.k_R,
             self.k_w, self.project_thrust, self.dt_s, self._gamma, self._gain_L, self._theta_min,
             self._theta_max, self._f_min_n, self._ki_xy, self._ki_z, self._i_max)
         return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)

@@ -46,8 +46,8 @@ from typing import Mapping
 import numpy as np
 
 from autopilot.controllers.base import Controller, check_finite_state
-from autopilot.controllers.lee import all_finite, desired_rotation, read_params
-from autopilot.params import ParamSpec
+from autopilot.controllers.lee import all_finite, desired_rotation
+from autopilot.params import ParamSpec, read_params
 from autopilot.so3 import log_so3
 from autopilot.trajectory import Trajectory
 from autopilot.types import ControlOutput, VehicleState

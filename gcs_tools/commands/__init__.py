@@ -3,7 +3,8 @@
 
 :data:`COMMANDS` maps the sub-command name to (module name, one-line help); :func:`register`
 adds them all to an argparse sub-parsers object, setting ``func`` to a ``(args, out, err)``
-callable as ``gcs_tools.cli`` expects.
+callable as ``gcs_tools.cli`` expects. (``scenario`` has its own parser in ``gcs_tools.cli``, which
+hands MAVLink runs to :func:`gcs_tools.commands.scenario_mavlink.run`.)
 """
 from __future__ import annotations
 
@@ -15,7 +16,6 @@ COMMANDS = {
     "telemetry": ("telemetry", "live one-line status of the autopilot"),
     "record": ("record", "record the autopilot's link to .tlog and CSV"),
     "plot": ("plot", "the paper's figures and report from a recorded log"),
-    "scenario": ("scenario_mavlink", "fly a scenario through the real processes (or --in-process)"),
 }
 
 

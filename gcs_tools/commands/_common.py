@@ -40,6 +40,24 @@ def positive_float(text: str) -> float:
     return v
 
 
+def parse_params(items) -> dict[str, float]:
+    """``--param NAME=VALUE`` items -> {NAME (upper case): float VALUE}; UsageError naming the item."""
+    params = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise UsageError(f"--param {text!r}: expected NAME=VALUE")
+        try:
+            v = float(value)
+        except ValueError:
+            raise UsageError(f"--param {text!r}: {value!r} is not a number") from None
+        if not math.isfinite(v):
+            raise UsageError(f"--param {text!r}: value must be finite")
+        params[name.upper()] = v
+    return params
+
+
 def finite_float(text: str) -> float:
     try:
         v = float(text)
@@ -75,14 +93,26 @@ def sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, old)
 
 
-def guarded(name: str, body: Callable[[TextIO, TextIO], int], out: TextIO | None, err: TextIO | None) -> int:
-    """Run ``body(out, err)``; map every expected failure to one line and an exit status."""
+def failure(exc: Exception) -> tuple[str, int]:
+    """The one-line message and exit status for an exception a command lets out: bad input
+    (arguments, configuration, parameters, logs) is 2, a failed operation 1; an unexpected
+    exception (a bug) keeps its type name in the message."""
     from autopilot.params import ParamError
+    from gcs_tools.inprocess import RunError
     from gcs_tools.link import LinkError
     from gcs_tools.processes import ProcessError
     from gcs_tools.run_log import RunLogError
     from simulator.vehicle_config import ConfigError
 
+    if isinstance(exc, (UsageError, ConfigError, ParamError, RunError, RunLogError)):
+        return str(exc), EXIT_USAGE
+    if isinstance(exc, (LinkError, ProcessError, OSError)):
+        return str(exc), EXIT_FAILED
+    return f"{type(exc).__name__}: {exc}", EXIT_FAILED
+
+
+def guarded(name: str, body: Callable[[TextIO, TextIO], int], out: TextIO | None, err: TextIO | None) -> int:
+    """Run ``body(out, err)``; map every expected failure to one line and an exit status."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     try:
@@ -91,15 +121,7 @@ def guarded(name: str, body: Callable[[TextIO, TextIO], int], out: TextIO | None
     except KeyboardInterrupt:
         err.write(f"\nsitl-gcs {name}: interrupted\n")
         return EXIT_INTERRUPTED
-    except (UsageError, ConfigError, ParamError, RunLogError) as exc:
-        err.write(f"sitl-gcs {name}: error: {exc}\n")
-        return EXIT_USAGE
-    except (LinkError, ProcessError) as exc:
-        err.write(f"sitl-gcs {name}: error: {exc}\n")
-        return EXIT_FAILED
-    except OSError as exc:
-        err.write(f"sitl-gcs {name}: error: {exc}\n")
-        return EXIT_FAILED
-    except Exception as exc:  # a bug: still one line, with the type, never a traceback
-        err.write(f"sitl-gcs {name}: error: {type(exc).__name__}: {exc}\n")
-        return EXIT_FAILED
+    except Exception as exc:  # never a traceback
+        text, code = failure(exc)
+        err.write(f"sitl-gcs {name}: error: {text}\n")
+        return code

@@ -30,7 +30,8 @@ from typing import Callable, Mapping, TextIO
 import numpy as np
 
 from autopilot.controllers.base import CONTROLLER_NAMES
-from gcs_tools.commands._common import (EXIT_FAILED, EXIT_OK, UsageError, add_connect, guarded, positive_float)
+from gcs_tools.commands._common import (EXIT_FAILED, EXIT_OK, UsageError, add_connect, guarded, parse_params,
+                                        positive_float)
 from gcs_tools.link import AUTOPILOT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
 
 ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
@@ -277,61 +278,6 @@ def add_mavlink_arguments(p: argparse.ArgumentParser) -> None:
     add_connect(p)
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
-    p.add_argument("name", nargs="?", metavar="NAME|FILE", help="scenario name (config/scenarios) or YAML file")
-    p.add_argument("--all", action="store_true", help="every paper scenario with every controller")
-    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
-                   help="controller (CTRL_TYPE; default paper; with --all: every controller)")
-    p.add_argument("--speed", type=_speed, default="max", metavar="X|max",
-                   help="simulator real-time factor cap (default max)")
-    p.add_argument("--rate", type=positive_float, default=250.0, metavar="HZ",
-                   help="control = exchange = telemetry rate [Hz] (default 250; 1000 must be a multiple)")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="autopilot parameter set by PARAM_SET before the flight (repeatable)")
-    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
-                   help="override the scenario's duration [s]")
-    p.add_argument("--report", type=Path, default=None, metavar="DIR",
-                   help="write the report (metrics.json, summary.md, plots, run.tlog) here")
-    p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("--attach", action="store_true",
-                   help="use the processes already running at --connect instead of starting them")
-    add_connect(p)
-
-
-def _parse_params(items) -> dict:
-    out = {}
-    for text in items:
-        name, sep, value = text.partition("=")
-        if not sep or not name.strip():
-            raise UsageError(f"--param {text!r}: expected NAME=VALUE")
-        try:
-            v = float(value)
-        except ValueError:
-            raise UsageError(f"--param {text!r}: {value!r} is not a number") from None
-        if not math.isfinite(v):
-            raise UsageError(f"--param {text!r}: value must be finite")
-        out[name.strip().upper()] = v
-    return out
-
-
-def _claims_lines(log, scenario) -> list[str]:
-    from gcs_tools.claims import evaluate_claims
-    from gcs_tools.metrics import compute_metrics
-    from gcs_tools.report import fmt
-
-    m = compute_metrics(log, scenario)
-    keys = ("diverged", "speed_final_mps", "path_err_final_m", "track_err_final_m", "z_err_final_m",
-            "att_err_settle_s", "pos_settle_s", "pos_err_peak_m", "tilt_max_deg")
-    lines = ["  ".join(f"{k}={fmt(m.get(k))}" for k in keys)
-             + f"  realtime_factor={fmt(log.metadata.get('realtime_factor'))}"]
-    for c in evaluate_claims(scenario, str(log.metadata.get("controller")), m):
-        verdict = {True: "holds", False: "FAILS", None: "n/a"}[c.holds]
-        extra = f" ({c.reason})" if c.reason else ""
-        lines.append(f"  [{verdict}] {c.figure} {c.text}: measured {fmt(c.measured, 3)} {c.unit}{extra}")
-    return lines
-
-
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
         if args.all and args.name:
@@ -342,7 +288,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             raise UsageError("--all needs --report DIR")
         if args.all and args.attach:
             raise UsageError("--all starts its own processes; it cannot --attach")
-        params = _parse_params(args.param)
+        params = parse_params(args.param)
         attach = args.connect if args.attach else None
 
         def progress(label):
@@ -352,13 +298,15 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             return say
 
         if not args.all:
+            from gcs_tools.report import brief_lines
+
             scenario = load(args.name, args.duration)
             controller = args.controller or "paper"
             log, paths = run_one(scenario, controller, report_dir=args.report, rate_hz=args.rate, speed=args.speed,
                                  params=params, attach_url=attach, plots=not args.no_plots,
                                  progress=progress(f"{scenario.name} / {controller}"))
-            for line in _claims_lines(log, scenario):
-                out.write(line + "\n")
+            rtf = {"realtime_factor": log.metadata.get("realtime_factor")}
+            out.writelines(line + "\n" for line in brief_lines(log, scenario, extra=rtf))
             if paths:
                 out.write(f"report: {paths['summary']}\nplots: {Path(paths['summary']).parent}\n"
                           f"log: {paths['tlog']}\n")
@@ -400,4 +348,4 @@ def _run_all(args, params, out, err, progress) -> int:
     return EXIT_FAILED if failed else EXIT_OK
 
 
-__all__ = ["add_arguments", "add_mavlink_arguments", "run", "run_one", "fly", "load", "scenario_trajectory", "ALL_SCENARIOS"]
+__all__ = ["add_mavlink_arguments", "run", "run_one", "fly", "load", "scenario_trajectory", "ALL_SCENARIOS"]

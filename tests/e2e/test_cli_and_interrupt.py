@@ -12,7 +12,7 @@ import pytest
 from gcs_tools.processes import free_udp_ports
 
 pytestmark = pytest.mark.timeout(120)
-GCS = [sys.executable, "-m", "gcs_tools.commands"]
+GCS = [sys.executable, "-m", "gcs_tools"]  # = sitl-gcs
 ROOT = Path(__file__).resolve().parents[2]
 
 

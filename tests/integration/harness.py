@@ -14,7 +14,6 @@ import math
 import os
 import select
 import signal
-import socket
 import struct
 import subprocess
 import sys
@@ -26,6 +25,8 @@ from typing import Callable, Iterable
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
+
+from gcs_tools.processes import free_udp_ports  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 HOST = "127.0.0.1"
@@ -41,20 +42,6 @@ ARMED_FLAG = mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
 # SET_POSITION_TARGET_LOCAL_NED type_mask: position + yaw used (MAVSDK's mask), and pos+vel+yaw
 MASK_POS_YAW = 2552
 MASK_POS_VEL_YAW = 64 | 128 | 256 | 2048
-
-
-def free_udp_ports(n: int) -> list[int]:
-    """``n`` distinct UDP ports on 127.0.0.1 that were free a moment ago (bound together, then closed)."""
-    socks = []
-    try:
-        for _ in range(n):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind((HOST, 0))
-            socks.append(s)
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
 
 
 def float_as_int32(value: float) -> int:
