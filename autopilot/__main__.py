@@ -41,6 +41,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-log", action="store_true", help="write no .tlog")
     p.add_argument("--no-lockstep", action="store_true", help="run on the wall clock, not simulated time")
     p.add_argument("--duration", type=float, default=None, help="exit after this many wall seconds")
+    p.add_argument("--cpu", default=None, metavar="N|auto",
+                   help="pin the process to CPU N; 'auto' picks the CPU from the simulator port, as "
+                        "sitl-sim --cpu auto does, so that a lockstep pair shares one CPU (default: no pinning)")
+    p.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                   help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)")
     return p
 
 
@@ -88,14 +93,30 @@ def main(argv=None) -> int:
     clock = SystemClock
     node = AutopilotNode(autopilot, sim, [gcs, api], clock.unix_us, clock.monotonic, home=args.home,
                          tlog=tlog, instance=n)
+    from simulator.loop import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
+
+    try:
+        cpu = pin_cpu(args.cpu, args.sim_port + n)
+        set_rt_priority(args.rt_priority)
+    except (ValueError, OSError) as exc:
+        print(f"sitl-autopilot: {exc}", file=sys.stderr)
+        if tlog is not None:
+            tlog.close()
+        node.close()
+        return 2
+    if not autopilot.lockstep:
+        tighten_timer_slack()
     runner = Runner(autopilot, node, clock)
     faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack
     signal.signal(signal.SIGTERM, runner.request_stop)
     signal.signal(signal.SIGINT, runner.request_stop)
     print(f"sitl-autopilot: sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{args.gcs_port + n}, "
           f"api {api.address[1]}->{args.api_port + n}, {args.rate:g} Hz "
-          f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}",
+          f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
+          + (f", CPU {cpu}" if cpu is not None else "")
+          + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
           file=sys.stderr, flush=True)
+    gc_after_startup()  # after the warm-up and the sockets: the loop collects by itself from here
     try:
         stats = runner.run(args.duration)
     finally:
@@ -108,8 +129,11 @@ def main(argv=None) -> int:
             except OSError as exc:
                 print(f"sitl-autopilot: cannot save parameters: {exc}", file=sys.stderr)
     drops = node.stats["dropped"] + sum(l.stats["dropped"] for l in node.links)
+    t = runner.timing.summary()
     print(f"sitl-autopilot: {stats['steps']} control steps, {stats['overruns']} overruns, "
           f"{stats['control_errors']} control errors, {drops} malformed datagrams dropped, "
+          f"step period p50 {t['p50_us']:.0f} us p99 {t['p99_us']:.0f} us max {t['max_us']:.0f} us "
+          f"({t['missed']} missed deadlines), "
           f"{node.stats['handler_errors']} handler errors; links "
           + ", ".join(f"{l.name} rx {l.stats['rx']} tx {l.stats['tx']} send errors {l.stats['send_errors']}"
                       for l in node.links), file=sys.stderr)

@@ -67,6 +67,8 @@ class FlightStack:
         self.output_kind = OutputKind(output_kind)
         if self.output_kind is OutputKind.MOTORS and allocator is None:
             raise ValueError("OutputKind.MOTORS needs an allocator")
+        self._effectiveness = None if allocator is None else np.ascontiguousarray(
+            allocator.airframe.effectiveness(), dtype=np.float64)
         # Controllers that estimate something from their own commands (paper-adaptive) learn
         # the wrench actually realised after saturation.
         self._feedback = getattr(controller, "observe_realised_wrench", None)
@@ -84,8 +86,10 @@ class FlightStack:
         out = self.controller.update(state, trajectory)
         if self.output_kind is OutputKind.MOTORS:
             speeds = self.allocator.allocate(out.thrust_n, out.torque_frd_nm)
-            thrust_n, torque = self.allocator.realised_wrench(speeds)
-            thrust_n = float(thrust_n)
+            # eq. (7) on the allocated speeds (finite and inside the limits by construction):
+            # the wrench actually realised, without Allocator.realised_wrench's input checks
+            wrench = self._effectiveness @ (speeds * speeds)
+            thrust_n, torque = float(wrench[0]), wrench[1:4]
         else:
             speeds = None
             thrust_n, torque = float(out.thrust_n), out.torque_frd_nm

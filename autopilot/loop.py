@@ -18,12 +18,16 @@ autopilot's clock ``now_s``:
   runner by it).
 * wall clock (``lockstep=False``): ``now_s`` is wall time since start; steps run on wall
   deadlines with the latest state; every HIL_SENSOR gets the held command at once. Overruns =
-  deadlines missed.
+  deadlines missed. A due deadline is served before pending datagrams (a simulator state that
+  arrived just before it is used from the next step on; it no longer delays this one).
 
 :class:`Runner` is the select loop around it: simulator datagrams first, then at most
 ``gcs_batch`` datagrams per ground link per iteration, telemetry on the autopilot clock,
 wall-clock housekeeping (simulator-loss failsafe after COM_SIM_LOSS_T, datalink failsafes,
-heartbeat while time stands still, tlog flush every second).
+heartbeat while time stands still, tlog flush every second). It measures its own timing
+(:class:`LoopTiming`: step period percentiles, missed deadlines, busy share), published once per
+second and in the exit summary, and collects garbage itself (``simulator.loop.GcPacer``) where
+a pause costs nothing: right after a step's command went out.
 """
 from __future__ import annotations
 
@@ -40,6 +44,7 @@ from autopilot.commander import Commander, Decision, Result
 from autopilot.flight_stack import build_flight_stack
 from autopilot.params import ParamError, ParamStore
 from autopilot.types import OutputKind, VehicleState
+from simulator.loop import GcPacer
 
 LOCKSTEP_FLAG = 1  # HIL_ACTUATOR_CONTROLS.flags bit 0 (PX4)
 IDEAL_WRENCH_FLAG = 2  # bit 1, this project's ideal-wrench layout
@@ -47,6 +52,7 @@ ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
 TLOG_FLUSH_S = 1.0
 LINK_CHECK_S = 0.02
 SELECT_TIMEOUT_S = 0.01
+GC_SLACK_S = 0.001  # wall-clock mode: collect garbage only when the next deadline is this far off
 
 
 class SystemClock:
@@ -221,9 +227,10 @@ class Autopilot:
         self.command = cmd
         c = [0.0] * 16
         if cmd.motor_speeds_rad_s is not None and self.output_kind is OutputKind.MOTORS:
-            for i, w in enumerate(cmd.motor_speeds_rad_s[:16]):
-                u = float(w) / self._max_speed
-                c[i] = 0.0 if u != u else min(max(u, 0.0), 1.0)
+            m = self._max_speed
+            for i, w in enumerate(cmd.motor_speeds_rad_s[:16].tolist()):
+                u = w / m
+                c[i] = 0.0 if u != u else (0.0 if u < 0.0 else 1.0 if u > 1.0 else u)
         else:
             c[0] = float(cmd.thrust_n)
             c[1], c[2], c[3] = (float(t) for t in cmd.torque_frd_nm)
@@ -291,8 +298,106 @@ class Autopilot:
         return Decision(Result.UNSUPPORTED, f"PREFLIGHT_STORAGE param1={op} unsupported")
 
 
+class LoopTiming:
+    """Wall-clock timing of the control steps: the step period [us] (time between the starts of
+    consecutive control steps), missed deadlines, and the busy share of the wall time.
+
+    :meth:`step` per control step and :meth:`busy` per handled exchange / step cost a list append
+    and an add; :meth:`window` (once per REPORT_S) sorts the window's periods. The whole run's
+    periods go into 1-us bins (up to HIST_US) for the exit summary, so memory stays constant.
+    In wall-clock mode the period error |period - 1/rate| is the loop's jitter.
+    """
+
+    REPORT_S = 1.0
+    HIST_US = 20000
+    GAP_US = 1e6
+
+    def __init__(self, period_s: float, start_s: float):
+        self.period_us = period_s * 1e6
+        self._last: float | None = None
+        self._periods: list[float] = []
+        self._window_start = start_s
+        self._busy_s = 0.0
+        self._missed = 0
+        self._hist = [0] * (self.HIST_US + 1)
+        self.max_us = 0.0
+        self.steps = 0
+        self.missed_total = 0
+        self.latest: dict | None = None  # the last window's figures
+
+    def step(self, wall_s: float) -> None:
+        last = self._last
+        self._last = wall_s
+        if last is None:
+            return
+        us = (wall_s - last) * 1e6
+        if us > self.GAP_US:  # time stood still (paused simulator, no simulator): not a period
+            return
+        self._periods.append(us)
+        self.steps += 1
+        self._hist[min(int(us), self.HIST_US)] += 1
+        if us > self.max_us:
+            self.max_us = us
+
+    def busy(self, seconds: float) -> None:
+        self._busy_s += seconds
+
+    def missed(self, n: int) -> None:
+        self._missed += n
+        self.missed_total += n
+
+    def window(self, wall_s: float) -> dict | None:
+        """The figures of the window that ended, once per REPORT_S; else None. Keys: p50_us,
+        p99_us, max_us, jit99_us (p99 of |period - 1/rate|), missed, load (busy share, 0-1)."""
+        span = wall_s - self._window_start
+        if span < self.REPORT_S:
+            return None
+        periods = sorted(self._periods)
+        nominal = self.period_us
+        errors = sorted(abs(p - nominal) for p in periods)
+        out = {"p50_us": _quantile(periods, 0.5), "p99_us": _quantile(periods, 0.99),
+               "max_us": periods[-1] if periods else math.nan, "jit99_us": _quantile(errors, 0.99),
+               "missed": self._missed, "load": min(1.0, self._busy_s / span), "n": len(periods)}
+        self._periods = []
+        self._busy_s = 0.0
+        self._missed = 0
+        self._window_start = wall_s
+        self.latest = out
+        return out
+
+    def summary(self) -> dict:
+        """The whole run: p50/p99 [us] from the 1-us histogram, exact max, missed deadlines."""
+        n = sum(self._hist)
+        out = {"p50_us": math.nan, "p99_us": math.nan, "max_us": self.max_us if n else math.nan,
+               "missed": self.missed_total, "n": n}
+        if n:
+            marks = {"p50_us": 0.5 * (n - 1), "p99_us": 0.99 * (n - 1)}
+            seen = 0
+            for us, count in enumerate(self._hist):
+                seen += count
+                for key, mark in list(marks.items()):
+                    if seen > mark:
+                        out[key] = float(us)
+                        del marks[key]
+                if not marks:
+                    break
+        return out
+
+
+def _quantile(sorted_values: list, q: float) -> float:
+    if not sorted_values:
+        return math.nan
+    return sorted_values[min(len(sorted_values) - 1, int(round(q * (len(sorted_values) - 1))))]
+
+
 class Runner:
-    """The select loop (module docstring). ``stop()`` ends it within ~10 ms."""
+    """The select loop (module docstring). ``stop()`` ends it within ~10 ms.
+
+    Loop timing (:class:`LoopTiming`, :attr:`timing`) goes to the ground links once per second
+    (``node.send_loop_timing``) and into ``SYS_STATUS.load``; garbage is collected by a
+    :class:`simulator.loop.GcPacer` right after a step's command went out (a no-op unless the
+    process switched the automatic collector off, see ``gc_after_startup``).
+    """
 
     def __init__(self, autopilot: Autopilot, node, clock=SystemClock, *, gcs_batch: int = 8,
                  stop: Callable[[], bool] = lambda: False):
@@ -305,6 +410,8 @@ class Runner:
         self._last_hil_wall = -math.inf
         self._next_flush = 0.0
         self._next_link_check = 0.0
+        self.timing = LoopTiming(autopilot.period_s, clock.monotonic())
+        self._gc = GcPacer()
 
     def request_stop(self, *_args) -> None:
         self.stop_requested = True
@@ -329,36 +436,63 @@ class Runner:
                 readable, _, _ = select.select(socks, [], [], timeout)
             except InterruptedError:
                 continue
+            if not ap.lockstep:
+                # the deadline first: a simulator datagram that arrived just before it waits the
+                # step's ~100 us instead of delaying the step (the pair's clocks drift through
+                # each other's phase, which made every other period late by the handling time)
+                next_deadline = self._wall_clock_step(start, next_deadline)
             if sim_sock in readable:
                 self._service_sim()
             for s in readable:
                 link = gcs_by_sock.get(s)
                 if link is not None:
                     node.poll_gcs(self.gcs_batch, (link,))
-            if not ap.lockstep:
-                wall = clock.monotonic()
-                if wall >= next_deadline:
-                    missed = int((wall - next_deadline) / ap.period_s)
-                    if missed:
-                        ap.stats["overruns"] += missed
-                    next_deadline += (missed + 1) * ap.period_s
-                    ap.now_s = wall - start
-                    ap.step(wall)
-                    node.send_telemetry(ap.now_s)
-                    node.flush_events()
         return ap.stats
+
+    def _wall_clock_step(self, start: float, next_deadline: float) -> float:
+        """Wall-clock mode: the control step when its deadline has come; returns the next one."""
+        ap, node, clock = self.ap, self.node, self.clock
+        wall = clock.monotonic()
+        if wall < next_deadline:
+            return next_deadline
+        missed = int((wall - next_deadline) / ap.period_s)
+        if missed:
+            ap.stats["overruns"] += missed
+            self.timing.missed(missed)
+        next_deadline += (missed + 1) * ap.period_s
+        ap.now_s = wall - start
+        self.timing.step(wall)
+        ap.step(wall)
+        node.send_telemetry(ap.now_s)
+        node.flush_events()
+        done = clock.monotonic()
+        self.timing.busy(done - wall)
+        if next_deadline - done > GC_SLACK_S:  # never collect or report into the next deadline
+            self._gc.maybe_collect(done)
+            self._report_timing(done)
+        return next_deadline
+
+    def _report_timing(self, wall: float) -> None:
+        report = self.timing.window(wall)
+        if report is not None:
+            self.ap.stats["load_permille"] = int(round(1000.0 * report["load"]))
+            self.node.send_loop_timing(report, jitter=not self.ap.lockstep)
 
     def _service_sim(self) -> None:
         ap, node = self.ap, self.node
+        clock = self.clock
+        wall = clock.monotonic()
         exchanges = node.read_sim()
         if not exchanges:
             return
-        wall = self.clock.monotonic()
         self._last_hil_wall = wall
         if not ap.commander.sim_ok:
             ap.commander.set_sim_link(True)
+        timing = self.timing
         for time_usec, state, specific_force in exchanges:
             result = ap.hil_sensor(time_usec, state, wall, specific_force)
+            if ap.lockstep and result != "held":
+                timing.step(wall)
             node.send_actuators(time_usec, ap.controls, ap.actuator_mode, ap.actuator_flags)
             if result == "reset":
                 node.reset_streams(ap.now_s)
@@ -366,10 +500,18 @@ class Runner:
             if ap.lockstep:
                 node.send_telemetry(ap.now_s)
         node.flush_events()
+        done = clock.monotonic()
+        timing.busy(done - wall)
+        if ap.lockstep:
+            self._gc.maybe_collect(done)  # the simulator is computing now: our pause costs nothing
 
     def _housekeeping(self, wall: float) -> None:
         ap, node = self.ap, self.node
         cmd = ap.commander
+        if ap.lockstep:  # wall-clock mode reports right after a step, where the slack is
+            self._report_timing(wall)
+            if wall - self._last_hil_wall > 1.0:  # no simulator: nothing else would collect
+                self._gc.maybe_collect(wall)
         if wall >= self._next_link_check:
             self._next_link_check = wall + LINK_CHECK_S
             if cmd.sim_ok and wall - self._last_hil_wall > float(ap.params["COM_SIM_LOSS_T"]):

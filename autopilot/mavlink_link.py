@@ -30,6 +30,16 @@ i+1 [rad/s] (paper numbering), ``active`` = bitmask of the motors (0 with the id
 actuator, values NaN). None of these while no control step flies (disarmed, armed on idle); a
 stream with nothing to send stays due, so the first command after arming goes out at once.
 
+HIL hot path: ODOMETRY / HIL_SENSOR are decoded and HIL_ACTUATOR_CONTROLS packed by
+:mod:`simulator.hil_codec` (struct; frames byte-identical to pymavlink's), one simulator datagram
+may hold several whole frames (the simulator sends one exchange's state, or one instant's truth,
+per datagram); broadcast frames from the simulator are forwarded undecoded, together, with one
+tlog record each. A datagram that is not only whole unsigned MAVLink 2 frames goes to pymavlink.
+Everything on the ground links is pymavlink. Each call of :meth:`AutopilotNode.send_telemetry`
+sends its messages several frames per datagram; :meth:`AutopilotNode.send_loop_timing` publishes
+the loop's timing (NAMED_VALUE_FLOAT ``LOOP_*``, once per second, see there); SYS_STATUS.load is
+the loop's busy share of the wall time [d%].
+
 Commands, parameters, mission/FTP/PING/TIMESYNC answers: see the handlers below. Every datagram
 is parsed on its own; malformed input is counted in ``stats['dropped']`` and never raises; at
 most ``max_n`` datagrams per link per poll.
@@ -52,7 +62,9 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.commander import Decision, Result, FORCE_MAGIC
 from autopilot.offboard import SetpointFields, yaw_of
-from autopilot.types import VehicleState, quat_to_rotation
+from autopilot.types import VehicleState
+from simulator.hil_codec import codecs as hil_codecs, split_frames
+from simulator.jit import njit
 
 SYSTEM_ID = 1
 COMPONENT_ID = 1
@@ -61,6 +73,7 @@ FLIGHT_SW_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  # 0.1.0 release (PX4
 MAX_DATAGRAMS = 32
 PARAM_BURST = 20  # PARAM_VALUEs per poll while a list is being sent
 STATUSTEXT_REPEAT_S = 1.0  # the same text at most once per this wall time
+TELEMETRY_DATAGRAM_BYTES = 1400  # telemetry frames per datagram up to this (below a 1500-byte MTU)
 
 DEFAULT_RATES_HZ = {
     mavlink2.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
@@ -87,6 +100,13 @@ _TARGETED_IDS = frozenset(mid for mid, cls in mavlink2.mavlink_map.items() if "t
 _ID_ODOMETRY = mavlink2.MAVLINK_MSG_ID_ODOMETRY
 _ID_HIL_SENSOR = mavlink2.MAVLINK_MSG_ID_HIL_SENSOR
 _FRAME_BODY_FRD = mavlink2.MAV_FRAME_BODY_FRD
+_HIL_SIM = hil_codecs(SYSTEM_ID, SIM_COMPONENT_ID)  # for the field positions only
+_SENSOR_FIELDS_UPDATED = _HIL_SIM["HIL_SENSOR"].index("fields_updated")
+_ODOM_CHILD_FRAME = _HIL_SIM["ODOMETRY"].index("child_frame_id")
+if (_HIL_SIM["ODOMETRY"].span("x").start, _HIL_SIM["ODOMETRY"].span("yawspeed").stop) != (1, 14) \
+        or _HIL_SIM["HIL_SENSOR"].span("zacc") != slice(3, 4):
+    raise ImportError("ODOMETRY / HIL_SENSOR field positions differ from what read_sim unpacks")
+_STATE_SIZE = 22  # x (3), v (3), q (4), omega (3), R row major (9)
 _INT_TYPES = {mavlink2.MAV_PARAM_TYPE_INT8: "<b", mavlink2.MAV_PARAM_TYPE_UINT8: "<B",
               mavlink2.MAV_PARAM_TYPE_INT16: "<h", mavlink2.MAV_PARAM_TYPE_UINT16: "<H",
               mavlink2.MAV_PARAM_TYPE_INT32: "<i", mavlink2.MAV_PARAM_TYPE_UINT32: "<I"}
@@ -129,6 +149,54 @@ def ned_to_geodetic(home_lat_deg: float, home_lon_deg: float, home_alt_m: float,
     lat = home_lat_deg + math.degrees(n / _EARTH_RADIUS_M)
     lon = home_lon_deg + math.degrees(e / (_EARTH_RADIUS_M * math.cos(math.radians(home_lat_deg))))
     return lat, lon, home_alt_m - d
+
+
+@njit
+def odometry_to_state(x, y, z, qw, qx, qy, qz, vx, vy, vz, p, q, r, body_velocity, out):
+    """ODOMETRY's fields -> the VehicleState block ``out`` (22,): position NED [m], velocity NED
+    [m/s] (rotated from body FRD by R when ``body_velocity``, PX4's convention), q as received,
+    omega FRD [rad/s], R body -> NED (row major) of the normalised q. The caller checks |q| > 0."""
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    w = qw / n
+    a = qx / n
+    b = qy / n
+    c = qz / n
+    r00 = 1.0 - 2.0 * (b * b + c * c)
+    r01 = 2.0 * (a * b - w * c)
+    r02 = 2.0 * (a * c + w * b)
+    r10 = 2.0 * (a * b + w * c)
+    r11 = 1.0 - 2.0 * (a * a + c * c)
+    r12 = 2.0 * (b * c - w * a)
+    r20 = 2.0 * (a * c - w * b)
+    r21 = 2.0 * (b * c + w * a)
+    r22 = 1.0 - 2.0 * (a * a + b * b)
+    out[0] = x
+    out[1] = y
+    out[2] = z
+    if body_velocity:
+        out[3] = r00 * vx + r01 * vy + r02 * vz
+        out[4] = r10 * vx + r11 * vy + r12 * vz
+        out[5] = r20 * vx + r21 * vy + r22 * vz
+    else:
+        out[3] = vx
+        out[4] = vy
+        out[5] = vz
+    out[6] = qw
+    out[7] = qx
+    out[8] = qy
+    out[9] = qz
+    out[10] = p
+    out[11] = q
+    out[12] = r
+    out[13] = r00
+    out[14] = r01
+    out[15] = r02
+    out[16] = r10
+    out[17] = r11
+    out[18] = r12
+    out[19] = r20
+    out[20] = r21
+    out[21] = r22
 
 
 def _clip_int(v: float, lo: int, hi: int) -> int:
@@ -292,6 +360,7 @@ class AutopilotNode:
         self.mav = mavlink2.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
         self.seen: dict[tuple, Link] = {(SYSTEM_ID, SIM_COMPONENT_ID): sim}
         self.streams = {mid: _Stream(1.0 / hz) for mid, hz in DEFAULT_RATES_HZ.items()}
+        self._next_due_s = -math.inf  # the earliest next_s of the enabled streams
         self.stats = {"dropped": 0, "handler_errors": 0, "forwarded": 0, "hil_sensor": 0, "statustext": 0}
         self._param_queue: list = []  # (link, index)
         self._text_sent: dict[str, float] = {}
@@ -339,7 +408,9 @@ class AutopilotNode:
     # ------------------------------------------------------------------ packing / sending
     def _prebuild(self) -> None:
         m = self.mav
-        self._actuators = m.hil_actuator_controls_encode(0, [0.0] * 16, 0, 0)
+        hil = hil_codecs(SYSTEM_ID, COMPONENT_ID)
+        self._c_actuators = hil["HIL_ACTUATOR_CONTROLS"]
+        self._c_odom, self._c_sensor = hil["ODOMETRY"], hil["HIL_SENSOR"]  # decode only
         self._att = m.attitude_encode(0, 0, 0, 0, 0, 0, 0)
         self._attq = m.attitude_quaternion_encode(0, 1, 0, 0, 0, 0, 0, 0)
         self._lpos = m.local_position_ned_encode(0, 0, 0, 0, 0, 0, 0)
@@ -370,6 +441,22 @@ class AutopilotNode:
             for link in self.gcs_links:
                 link.send(buf)
         self._log(buf)
+
+    def _send_batch(self, bufs: list) -> None:
+        """Whole frames to every ground link, as few datagrams as fit TELEMETRY_DATAGRAM_BYTES."""
+        chunk, size = [], 0
+        for buf in bufs:
+            if chunk and size + len(buf) > TELEMETRY_DATAGRAM_BYTES:
+                self._send_joined(chunk)
+                chunk, size = [], 0
+            chunk.append(buf)
+            size += len(buf)
+        self._send_joined(chunk)
+
+    def _send_joined(self, chunk: list) -> None:
+        data = chunk[0] if len(chunk) == 1 else b"".join(chunk)
+        for link in self.gcs_links:
+            link.send(data)
 
     def _send_msg(self, msg, link: Link | None = None) -> None:
         buf = self._pack(msg)
@@ -410,69 +497,90 @@ class AutopilotNode:
         out = []
         sim = self.sim
         for data, addr in sim.recv(max_n):
-            n = len(data)
-            # One whole unsigned MAVLink 2 frame per datagram (the simulator's way): peek at the
-            # message id so that what we do not need is never decoded.
-            if n >= 12 and data[0] == 0xFD and data[1] + 12 == n and not data[2] & 1:
-                mid = data[7] | data[8] << 8 | data[9] << 16
+            # Whole unsigned MAVLink 2 frames (the simulator's way: one exchange's state, or one
+            # instant's truth, per datagram): the HIL state is decoded by simulator.hil_codec,
+            # other ids are peeked at so that what we do not need is never decoded.
+            frames = split_frames(data)
+            if frames is None:
+                self._read_sim_slow(data, addr, out)
+                continue
+            valid = False
+            forward = None
+            single = len(frames) == 1
+            for mid, start, end in frames:
                 if mid == _ID_HIL_SENSOR or mid == _ID_ODOMETRY:
-                    try:
-                        msg = sim.parser.decode(bytearray(data))
-                    except Exception:
+                    frame = data if single else data[start:end]
+                    values = (self._c_sensor if mid == _ID_HIL_SENSOR else self._c_odom).unpack(frame)
+                    if values is None:  # bad CRC
                         self.stats["dropped"] += 1
                         continue
-                    sim.adopt(addr)
-                    self._hil_message(mid, msg, out)
+                    valid = True
+                    self._hil_values(mid, values, out)
+                elif mid in _HIL_IDS:
                     continue
-                if mid in _HIL_IDS:
-                    continue
-                if mid not in _TARGETED_IDS:  # broadcast to the ground links, undecoded
-                    self.stats["forwarded"] += 1
-                    self._send_gcs(data)
-                    continue
-            msgs = sim.parse(data)
-            if msgs:
+                elif mid not in _TARGETED_IDS:  # broadcast to the ground links, undecoded
+                    if forward is None:
+                        forward = []
+                    forward.append(data if single else data[start:end])
+                else:
+                    msgs = sim.parse(data if single else data[start:end])
+                    if msgs:
+                        valid = True
+                    for msg in msgs:
+                        self._dispatch(msg, sim)
+            if valid:
                 sim.adopt(addr)
-            for msg in msgs:
-                mid = msg.get_msgId()
-                if mid == _ID_HIL_SENSOR or mid == _ID_ODOMETRY:
-                    self._hil_message(mid, msg, out)
-                elif mid not in _HIL_IDS:
-                    self._dispatch(msg, sim)
+            if forward:
+                self.stats["forwarded"] += len(forward)
+                for frame in forward:
+                    self._log(frame)  # one tlog record per message
+                joined = forward[0] if len(forward) == 1 else b"".join(forward)
+                for link in self.gcs_links:
+                    link.send(joined)
         return out
 
-    def _hil_message(self, mid: int, msg, out: list) -> None:
+    def _read_sim_slow(self, data: bytes, addr, out: list) -> None:
+        """A datagram that is not only whole unsigned MAVLink 2 frames: pymavlink's parser."""
+        sim = self.sim
+        msgs = sim.parse(data)
+        if msgs:
+            sim.adopt(addr)
+        for msg in msgs:
+            mid = msg.get_msgId()
+            if mid == _ID_HIL_SENSOR or mid == _ID_ODOMETRY:
+                codec = self._c_sensor if mid == _ID_HIL_SENSOR else self._c_odom
+                self._hil_values(mid, codec.values_of(msg), out)
+            elif mid not in _HIL_IDS:
+                self._dispatch(msg, sim)
+
+    def _hil_values(self, mid: int, v: tuple, out: list) -> None:
+        """One decoded ODOMETRY (kept until its HIL_SENSOR) or HIL_SENSOR (closes the exchange)."""
         if mid == _ID_ODOMETRY:
-            self._odom = msg
+            self._odom = v
             return
         self.stats["hil_sensor"] += 1
-        acc = (msg.xacc, msg.yacc, msg.zacc) if msg.fields_updated & 7 == 7 else None
-        out.append((int(msg.time_usec), self._state_from_odometry(msg.time_usec), acc))
+        acc = (v[1], v[2], v[3]) if v[_SENSOR_FIELDS_UPDATED] & 7 == 7 else None
+        out.append((v[0], self._state_from_odometry(v[0]), acc))
 
     def _state_from_odometry(self, time_usec: int) -> VehicleState | None:
         o = self._odom
         if o is None:
             return None
-        q = np.array(o.q, dtype=float)
-        if not np.all(np.isfinite(q)) or float(q @ q) < 1e-12:
+        x, y, z, qw, qx, qy, qz, vx, vy, vz, p, q, r = o[1:14]
+        n2 = qw * qw + qx * qx + qy * qy + qz * qz
+        if not (n2 >= 1e-12 and n2 < math.inf):  # NaN fails both
             self.stats["dropped"] += 1
             return None
-        R = quat_to_rotation(q)
-        v = np.array((o.vx, o.vy, o.vz), dtype=float)
-        if o.child_frame_id == _FRAME_BODY_FRD:
-            v = R @ v
-        return VehicleState(t_s=time_usec * 1e-6, position_ned_m=np.array((o.x, o.y, o.z), dtype=float),
-                            velocity_ned_m_s=v, q_wxyz=q,
-                            omega_frd_rad_s=np.array((o.rollspeed, o.pitchspeed, o.yawspeed), dtype=float), R=R)
+        b = np.empty(_STATE_SIZE)
+        odometry_to_state(x, y, z, qw, qx, qy, qz, vx, vy, vz, p, q, r, o[_ODOM_CHILD_FRAME] == _FRAME_BODY_FRD, b)
+        return VehicleState(time_usec * 1e-6, b[0:3], b[3:6], b[6:10], b[10:13], b[13:22].reshape(3, 3))
 
     def send_actuators(self, time_usec: int, controls, mode: int, flags: int) -> None:
         """The one HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of ``time_usec``."""
-        a = self._actuators
-        a.time_usec = time_usec
-        a.controls = controls
-        a.mode = mode
-        a.flags = flags
-        self.sim.send(self._pack(a))
+        mav = self.mav
+        seq = mav.seq
+        mav.seq = (seq + 1) & 0xFF
+        self.sim.send(self._c_actuators.pack(seq, time_usec, flags, *controls, mode))
 
     # ------------------------------------------------------------------ ground side
     def poll_gcs(self, max_n: int = 8, links=None) -> int:
@@ -552,7 +660,15 @@ class AutopilotNode:
         self._send_gcs(buf)
 
     def send_telemetry(self, now_s: float) -> None:
-        """Every stream due at the autopilot time ``now_s`` [s]."""
+        """Every stream due at the autopilot time ``now_s`` [s].
+
+        Called once per exchange: until the earliest stream is due it costs one comparison. The
+        messages of one call go out together, several frames per datagram (up to
+        :data:`TELEMETRY_DATAGRAM_BYTES`, as PX4 batches its streams): one send per ground link
+        instead of one per message. The tlog still gets one record per message."""
+        if now_s < self._next_due_s:
+            return
+        batch: list[bytes] = []
         for mid, st in self.streams.items():
             if st.interval_s is None or now_s < st.next_s:
                 continue
@@ -569,11 +685,36 @@ class AutopilotNode:
                 self.send_heartbeat()
                 continue
             for msg in msgs:
-                self._send_msg(msg)
+                buf = self._pack(msg)
+                self._log(buf)
+                batch.append(buf)
+        if batch:
+            self._send_batch(batch)
+        self._next_due_s = min((st.next_s for st in self.streams.values() if st.interval_s is not None),
+                               default=math.inf)
+
+    def send_loop_timing(self, report: dict, jitter: bool = True) -> None:
+        """The control loop's timing of the last second as NAMED_VALUE_FLOAT to the ground links
+        (``time_boot_ms`` = autopilot clock): LOOP_P50, LOOP_P99, LOOP_MAX = step period [us]
+        (wall time between control step starts), LOOP_JIT99 = p99 of |period - 1/rate| [us]
+        (wall-clock mode only: in lockstep the period follows the simulator), LOOP_OVR =
+        deadlines missed in that second, LOOP_LOAD = busy share of the wall time [%]."""
+        t = self._time_boot_ms()
+        pairs = [("LOOP_P50", report["p50_us"]), ("LOOP_P99", report["p99_us"]), ("LOOP_MAX", report["max_us"])]
+        if jitter:
+            pairs.append(("LOOP_JIT99", report["jit99_us"]))
+        pairs += [("LOOP_OVR", float(report["missed"])), ("LOOP_LOAD", 100.0 * report["load"])]
+        bufs = []
+        for name, value in pairs:
+            buf = self._pack(self.mav.named_value_float_encode(t, name.encode("ascii"), float(value)))
+            self._log(buf)
+            bufs.append(buf)
+        self._send_batch(bufs)
 
     def reset_streams(self, now_s: float) -> None:
         for st in self.streams.values():
             st.next_s = now_s
+        self._next_due_s = -math.inf
 
     def housekeeping(self) -> None:
         """Wall-clock duties: pending PARAM_VALUEs, heartbeat at 1 Hz wall while the autopilot
@@ -598,8 +739,9 @@ class AutopilotNode:
         health = (_SENSORS | _CONTROL | _PREARM) if cmd.sim_ok else _CONTROL
         enabled = _SENSORS | _PREARM | (_CONTROL if cmd.armed else 0)
         s = self.host.stats
+        load = min(max(int(s.get("load_permille", 0)), 0), 1000)  # d%: busy share of the wall time
         return (self.mav.sys_status_encode(
-            _SENSORS | _CONTROL | _PREARM, enabled, health, 0, 0xFFFF, -1, -1, 0,
+            _SENSORS | _CONTROL | _PREARM, enabled, health, load, 0xFFFF, -1, -1, 0,
             min(self.stats["dropped"] + sum(l.stats["dropped"] for l in self.links), 0xFFFF),
             min(int(s.get("overruns", 0)), 0xFFFF), min(int(s.get("control_errors", 0)), 0xFFFF), 0, 0),)
 
@@ -825,6 +967,7 @@ class AutopilotNode:
         else:
             st.interval_s = max(interval * 1e-6, 1e-3)
         st.next_s = self.host.now_s
+        self._next_due_s = -math.inf  # re-evaluated at the next send_telemetry
         return Decision(Result.ACCEPTED), None
 
     def _cmd_request_message(self, p):

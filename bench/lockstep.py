@@ -4,7 +4,10 @@
 
 Both processes at the same exchange/control rate, physics 1 kHz, ``--speed max``, the vehicle
 armed and taken off (so the controller runs every step), telemetry streaming to a pymavlink
-ground station. Simulated time is read from the autopilot's ATTITUDE.time_boot_ms (its clock is
+ground station. By default both run with ``--cpu auto`` (the recommended lockstep deployment:
+the pair shares one CPU, so each hand-over is a wake-up on the same CPU instead of a cross-CPU
+wake-up of an idle virtual CPU, the largest cost of an exchange on VMs); ``--cpu none`` measures
+them unpinned (the result's ``cpu`` key says which). Simulated time is read from the autopilot's ATTITUDE.time_boot_ms (its clock is
 the HIL time in lockstep) at the GCS port; the factor is simulated seconds advanced per wall
 second over a wall-bounded window after a warm-up, as the median of 1 s sub-windows.
 """
@@ -39,9 +42,14 @@ def rtf_of_samples(samples: list[tuple[float, int]], bin_s: float = 1.0) -> dict
 
 
 def measure_lockstep(rate_hz: float, window_s: float = 12.0, warmup_s: float = 1.5,
-                     physics_rate_hz: float = 1000.0, wrap_sim: tuple = (), wrap_ap: tuple = ()) -> dict:
-    """One lockstep run at ``rate_hz``; returns rtf (median of 1 s bins), exchange_us, summaries."""
-    pair = start_pair(rate_hz, physics_rate_hz=physics_rate_hz, wrap_sim=wrap_sim, wrap_ap=wrap_ap)
+                     physics_rate_hz: float = 1000.0, wrap_sim: tuple = (), wrap_ap: tuple = (),
+                     cpu: str | None = "auto") -> dict:
+    """One lockstep run at ``rate_hz``; returns rtf (median of 1 s bins), exchange_us, summaries.
+
+    ``cpu``: the processes' ``--cpu`` ('auto': one shared CPU; None or 'none': unpinned)."""
+    pin = () if cpu in (None, "none") else ("--cpu", str(cpu))
+    pair = start_pair(rate_hz, physics_rate_hz=physics_rate_hz, wrap_sim=wrap_sim, wrap_ap=wrap_ap,
+                      extra_sim=pin, extra_ap=pin)
     try:
         take_off(pair)
         gcs = pair.gcs
@@ -69,6 +77,7 @@ def measure_lockstep(rate_hz: float, window_s: float = 12.0, warmup_s: float = 1
         "window_wall_s": (samples[-1][0] - samples[0][0]) if len(samples) > 1 else 0.0,
         "window_sim_s": (samples[-1][1] - samples[0][1]) * 1e-3 if len(samples) > 1 else 0.0,
         "armed_at_end": armed,
+        "cpu": "none" if not pin else str(cpu),
         **summary,
     }
     return out
@@ -78,10 +87,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("rates", nargs="*", type=float, default=[250.0, 500.0, 1000.0])
     ap.add_argument("--window", type=float, default=12.0, help="measured wall seconds per rate")
+    ap.add_argument("--cpu", default="auto", help="--cpu of both processes: auto (default), none, or N")
     args = ap.parse_args(argv)
     for rate in args.rates:
-        progress(f"lockstep {rate:g} Hz, {args.window:g} s window")
-        r = measure_lockstep(rate, args.window)
+        progress(f"lockstep {rate:g} Hz, {args.window:g} s window, --cpu {args.cpu}")
+        r = measure_lockstep(rate, args.window, cpu=args.cpu)
         print(f"{rate:6g} Hz: real-time factor {r['rtf']:.2f} (overall {r['rtf_overall']:.2f}, "
               f"bins {r['rtf_bin_min']:.2f}-{r['rtf_bin_max']:.2f}), {r['exchange_us']:.1f} us per exchange, "
               f"re-sends {r.get('sim_resends')}, armed {r['armed_at_end']}")

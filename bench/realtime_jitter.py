@@ -6,8 +6,13 @@
 --no-lockstep`` (control steps on wall deadlines), both at ``rate`` Hz, physics 1 kHz, armed and
 hovering after a takeoff, with the default telemetry streaming to a pymavlink ground station.
 
-The autopilot publishes no per-step timing of its own (it counts only missed deadlines, printed
-at exit), so the step times are observed from outside: the bench asks for ATTITUDE at an interval
+The autopilot's own figures: once per second it publishes NAMED_VALUE_FLOAT LOOP_P50 / LOOP_P99
+/ LOOP_MAX (step period [us]), LOOP_JIT99 (p99 of |period - 1/rate| [us]), LOOP_OVR (missed
+deadlines) and LOOP_LOAD [%]; the bench collects those of the window (``ap_loop_*`` keys: the
+worst second's p99 and max, the median second's p99, the sum of missed deadlines). They are the
+loop's view (step start times from its own clock) and cost the bench nothing.
+
+From outside (independent of the autopilot's clock): the bench asks for ATTITUDE at an interval
 a hair under the control period (SET_MESSAGE_INTERVAL), so that every control step sends exactly
 one ATTITUDE right after its control update, and takes the kernel receive timestamp of each
 datagram (SO_TIMESTAMPNS: the GCS's own scheduling does not count). Loopback delivery adds a few
@@ -93,12 +98,15 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
         while time.monotonic() < end:
             gcs.poll(0.05)
         overruns_before = gcs.overruns_now()
+        loop_reports = _collect_loop_reports(gcs)
         gcs.attitude.clear()
+        first_report = len(loop_reports)
         t_start = time.monotonic()
         end = t_start + duration_s
         while time.monotonic() < end and pair.alive():
             gcs.poll(0.05)
         wall = time.monotonic() - t_start
+        window = loop_reports[first_report + 1:]  # seconds that lie wholly inside the window
         gcs.record_attitude = False
         overruns_after = gcs.overruns_now()
         arrivals = [w for w, _ in gcs.attitude]
@@ -119,8 +127,51 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
         "overruns_in_window": (overruns_after - overruns_before)
         if overruns_before is not None and overruns_after is not None else None,
         **{f"jitter_{k}": v for k, v in stats.items()},
+        **_loop_summary(window),
         **gc_stats,
         **summary,
+    }
+
+
+_LOOP_NAMES = {"LOOP_P50": "p50_us", "LOOP_P99": "p99_us", "LOOP_MAX": "max_us", "LOOP_JIT99": "jit99_us",
+               "LOOP_OVR": "missed", "LOOP_LOAD": "load_pct"}
+
+
+def _collect_loop_reports(gcs) -> list[dict]:
+    """Record the autopilot's once-a-second LOOP_* NAMED_VALUE_FLOATs (one dict per second, with
+    the receive wall time) by wrapping the ground station's message handler."""
+    reports: list[dict] = []
+    handle = gcs._handle
+    named = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
+
+    def on_message(msg, wall):
+        if msg.get_msgId() == named and msg.get_srcComponent() == 1:
+            name = msg.name.decode("ascii", "replace") if isinstance(msg.name, bytes) else str(msg.name)
+            key = _LOOP_NAMES.get(name.rstrip("\x00"))
+            if key is not None:
+                if not reports or reports[-1]["time_boot_ms"] != msg.time_boot_ms or key in reports[-1]:
+                    reports.append({"time_boot_ms": msg.time_boot_ms, "wall": wall})
+                reports[-1][key] = float(msg.value)
+        handle(msg, wall)
+
+    gcs._handle = on_message
+    return reports
+
+
+def _loop_summary(window: list[dict]) -> dict:
+    """The autopilot's own loop figures over the measured window [ms]."""
+    if not window:
+        return {"ap_loop_seconds": 0}
+    get = lambda key: [r[key] for r in window if key in r and math.isfinite(r[key])]  # noqa: E731
+    jit, mx, p99 = get("jit99_us"), get("max_us"), get("p99_us")
+    return {
+        "ap_loop_seconds": len(window),
+        "ap_loop_jit99_ms_worst_second": max(jit) * 1e-3 if jit else math.nan,
+        "ap_loop_jit99_ms_median_second": statistics.median(jit) * 1e-3 if jit else math.nan,
+        "ap_loop_p99_period_ms_worst_second": max(p99) * 1e-3 if p99 else math.nan,
+        "ap_loop_max_period_ms": max(mx) * 1e-3 if mx else math.nan,
+        "ap_loop_missed_deadlines": int(sum(get("missed"))),
+        "ap_loop_load_pct_median": statistics.median(get("load_pct")) if get("load_pct") else math.nan,
     }
 
 

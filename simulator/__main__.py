@@ -14,8 +14,10 @@ import sys
 
 EPILOG = """\
 examples:
-  sitl-sim                                   # landed at the origin, ground on, lockstep, max speed
-  sitl-sim --scenario paper-2c --speed 1     # the paper's mass change, capped at real time
+  sitl-sim                                   # landed at the origin, ground on, lockstep, real time
+  sitl-sim --scenario paper-2c --speed max   # the paper's mass change, as fast as possible
+  sitl-sim --speed max --cpu auto            # fastest lockstep: pin beside an autopilot started
+                                             #   with --cpu auto (same --sim-port): same CPU
   sitl-sim --realtime -i 1                   # wall-clock stepping on UDP 4561
 """
 
@@ -56,8 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=_positive, default=250.0, help="exchange rate [Hz] (default 250)")
     p.add_argument("--physics-rate", type=_positive, default=1000.0,
                    help="physics rate [Hz], an integer multiple of --rate (default 1000)")
-    p.add_argument("--speed", type=_speed, default=None, metavar="X|max",
-                   help="cap on the real-time factor (default: max in lockstep, 1 with --realtime)")
+    p.add_argument("--speed", type=_speed, default=1.0, metavar="X|max",
+                   help="cap on the real-time factor: 1 = real time (default, as PX4 SITL for a ground "
+                        "station), 4 = four times faster, max = as fast as the autopilot answers")
     p.add_argument("--realtime", action="store_true", help="no lockstep: step from the wall clock")
     p.add_argument("--home", type=float, nargs=3, default=list(DEFAULT_HOME), metavar=("LAT", "LON", "ALT"),
                    help="NED origin: latitude, longitude [deg], altitude AMSL [m]")
@@ -67,6 +70,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="rate of truth NAMED_VALUE_FLOAT [Hz of simulated time] (default 50, at most --rate)")
     p.add_argument("--duration", type=_positive, default=None, metavar="S",
                    help="exit after S seconds of simulated time (default: run until stopped)")
+    p.add_argument("--cpu", default=None, metavar="N|auto",
+                   help="pin the process to CPU N; 'auto' picks the CPU from the UDP port, as "
+                        "sitl-autopilot --cpu auto does, so that a lockstep pair shares one CPU "
+                        "(fastest on virtual machines; default: no pinning)")
+    p.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                   help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)")
     return p
 
 
@@ -79,7 +88,7 @@ def main(argv=None) -> int:
     lat, lon, alt = args.home
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and math.isfinite(alt)):
         parser.error(f"--home {lat} {lon} {alt}: latitude must be in [-90, 90], longitude in [-180, 180]")
-    speed = args.speed if args.speed is not None else (1.0 if args.realtime else 0.0)
+    speed = args.speed
 
     stopping = {"flag": False, "in_loop": False}
 
@@ -116,6 +125,18 @@ def main(argv=None) -> int:
             print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {exc}", file=sys.stderr)
             return 2
         session.measure()  # compile / warm the kernels before the first exchange
+        from simulator.loop import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
+
+        try:
+            cpu = pin_cpu(args.cpu, port)
+            set_rt_priority(args.rt_priority)
+        except (ValueError, OSError) as exc:
+            print(f"sitl-sim: error: {exc}", file=sys.stderr)
+            link.close()
+            return 2
+        if args.realtime:
+            tighten_timer_slack()
+        gc_after_startup()
         truth_every = max(1, int(round(args.rate / args.truth_rate)))
         end_t = math.inf if args.duration is None else session.t_s + args.duration
 
@@ -126,7 +147,10 @@ def main(argv=None) -> int:
         print(f"sitl-sim: UDP 127.0.0.1:{port}, vehicle {vehicle.name}, scenario "
               f"{scenario.name if scenario else '(none: landed at origin)'}, {mode}, "
               f"exchange {args.rate:g} Hz, physics {args.physics_rate:g} Hz, "
-              f"speed {'max' if speed == 0 else f'{speed:g}'}", file=sys.stderr, flush=True)
+              f"speed {'max' if speed == 0 else f'{speed:g}'}"
+              + (f", CPU {cpu}" if cpu is not None else "")
+              + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
+              file=sys.stderr, flush=True)
         stopping["in_loop"] = True
         if stopping["flag"]:
             return 0

@@ -13,10 +13,15 @@ Peers (UDP, one bound socket, no configured destination):
   truth and ``ODOMETRY``/``HIL_STATE_QUATERNION`` at the truth rate, until 5 s of silence.
 
 HIL link (docs/architecture.md, "The HIL link"): per exchange ``ODOMETRY``,
-``HIL_STATE_QUATERNION``, ``HIL_SENSOR`` in that order with one ``time_usec``; the reply is one
-``HIL_ACTUATOR_CONTROLS`` echoing it (``flags`` bit 1 = ideal-wrench layout).
+``HIL_STATE_QUATERNION``, ``HIL_SENSOR`` in that order with one ``time_usec``, the three frames
+back to back in one datagram (clients get the first two likewise); the reply is one
+``HIL_ACTUATOR_CONTROLS`` echoing it (``flags`` bit 1 = ideal-wrench layout). These four are
+packed / unpacked by :mod:`simulator.hil_codec` (struct, byte-identical to pymavlink's frames);
+a reply that is not one whole unsigned frame per datagram goes through pymavlink as everything
+else does.
 
-Truth for plots: ``NAMED_VALUE_FLOAT`` from component 25, ``time_boot_ms`` = simulated ms, names
+Truth for plots: ``NAMED_VALUE_FLOAT`` from component 25 (all names of one instant in one
+datagram), ``time_boot_ms`` = simulated ms, names
 in ``simulator.session.TRUTH_NAMES``: TRUE_MASS [kg], TETHER_N [N], TETHER_ON (0/1),
 TETH_TAUT (0/1), ON_GROUND (0/1), THRUST_N [N].
 
@@ -53,6 +58,7 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from simulator.hil_codec import HilCodec, codecs as hil_codecs
 from simulator.sim_params import ParamError
 
 SYSTEM_ID = 1
@@ -64,6 +70,8 @@ MAX_DATAGRAMS_PER_POLL = 256
 CLIENT_TIMEOUT_S = 5.0
 MAX_CLIENTS = 16
 _G0 = 9.80665
+_MILLI_G = 1000.0 / _G0
+_SENSOR_FIELDS = 0x1FFF  # HIL_SENSOR.fields_updated: accel, gyro, mag, baro, temperature
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
 _NAN = float("nan")
 _MSG_HIL_ACTUATOR_CONTROLS = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
@@ -136,17 +144,20 @@ class SimLink:
     def address(self) -> tuple:
         return self.sock.getsockname()
 
-    # --- pre-built messages: the hot path mutates fields and packs ------------------------
+    # --- pre-built messages: the HIL hot path packs with simulator.hil_codec -------------------
     def _prebuild(self) -> None:
         m = self.mav
-        nan_first = [_NAN] + [0.0] * 20  # covariance unknown (MAVLink: NaN in the first element)
-        self._odom = m.odometry_encode(0, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD,
-                                       0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                                       nan_first, list(nan_first), 0, mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN, 100)
-        self._hsq = m.hil_state_quaternion_encode(0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0, 0, 0,
-                                                  0, 0, 0, 0, 0, 0, 0, 0)
-        self._sensor = m.hil_sensor_encode(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                                           0.0, 0.0, 0.0, 0.0, 0x1FFF, 0)  # acc, gyro, mag, baro, temp
+        codec = hil_codecs(self.system_id, self.component_id)
+        self._c_odom = codec["ODOMETRY"]
+        self._c_hsq = codec["HIL_STATE_QUATERNION"]
+        self._c_sensor = codec["HIL_SENSOR"]
+        self._c_actuators = codec["HIL_ACTUATOR_CONTROLS"]  # decode only (the sender id is not checked)
+        # ODOMETRY: time, pose, twist per exchange; the rest never changes (covariance unknown:
+        # NaN in the first element, MAVLink's convention), so it is packed once.
+        self._odom_head, rest = self._c_odom.split("pose_covariance")
+        nan_first = [_NAN] + [0.0] * 20
+        self._odom_rest = rest.pack(*nan_first, *nan_first, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD,
+                                    0, mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN, 100)
         self._named: dict[str, object] = {}
         self._heartbeat = m.heartbeat_encode(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID,
                                              0, 0, mavlink2.MAV_STATE_ACTIVE)
@@ -179,59 +190,58 @@ class SimLink:
             return
         t = meas.time_usec
         p, v, q, w = meas.position_ned_m, meas.velocity_ned_m_s, meas.q_wxyz, meas.omega_frd_rad_s
-        o = self._odom
-        o.time_usec = t
-        o.x, o.y, o.z = p
-        o.q = q
-        o.vx, o.vy, o.vz = meas.vel_frd_m_s
-        o.rollspeed, o.pitchspeed, o.yawspeed = w
-        h = self._hsq
-        h.time_usec = t
-        h.attitude_quaternion = q
-        h.rollspeed, h.pitchspeed, h.yawspeed = w
-        h.lat = _int(meas.lat_deg * 1e7, -900000000, 900000000)
-        h.lon = _int(meas.lon_deg * 1e7, -1800000000, 1800000000)
-        h.alt = _int(meas.alt_m * 1000.0, -2147483648, 2147483647)
-        h.vx = _int(v[0] * 100.0, -32768, 32767)
-        h.vy = _int(v[1] * 100.0, -32768, 32767)
-        h.vz = _int(v[2] * 100.0, -32768, 32767)
-        h.ind_airspeed = h.true_airspeed = _int(meas.airspeed_m_s * 100.0, 0, 65535)
+        qw, qx, qy, qz = q
+        wx, wy, wz = w
+        vb = meas.vel_frd_m_s
         a = meas.accel_frd_m_s2
-        h.xacc = _int(a[0] * (1000.0 / _G0), -32768, 32767)
-        h.yacc = _int(a[1] * (1000.0 / _G0), -32768, 32767)
-        h.zacc = _int(a[2] * (1000.0 / _G0), -32768, 32767)
-        s = self._sensor
-        s.time_usec = t
-        s.xacc, s.yacc, s.zacc = a
-        s.xgyro, s.ygyro, s.zgyro = meas.gyro_frd_rad_s
-        s.xmag, s.ymag, s.zmag = meas.mag_frd_gauss
-        s.abs_pressure = meas.abs_pressure_hpa
-        s.pressure_alt = meas.pressure_alt_m
-        s.temperature = meas.temperature_c
-        b_odom, b_hsq, b_sensor = self._pack(o), self._pack(h), self._pack(s)
+        ax, ay, az = a
+        g = meas.gyro_frd_rad_s
+        mg = meas.mag_frd_gauss
+        mav = self.mav
+        seq = mav.seq
+        mav.seq = (seq + 3) & 0xFF
+        b_odom = self._c_odom.frame_payload(
+            seq, self._odom_head.pack(t, p[0], p[1], p[2], qw, qx, qy, qz, vb[0], vb[1], vb[2], wx, wy, wz)
+            + self._odom_rest)
+        airspeed = _int(meas.airspeed_m_s * 100.0, 0, 65535)
+        b_hsq = self._c_hsq.pack(
+            seq + 1, t, qw, qx, qy, qz, wx, wy, wz,
+            _int(meas.lat_deg * 1e7, -900000000, 900000000),
+            _int(meas.lon_deg * 1e7, -1800000000, 1800000000),
+            _int(meas.alt_m * 1000.0, -2147483648, 2147483647),
+            _int(v[0] * 100.0, -32768, 32767), _int(v[1] * 100.0, -32768, 32767), _int(v[2] * 100.0, -32768, 32767),
+            airspeed, airspeed,
+            _int(ax * _MILLI_G, -32768, 32767), _int(ay * _MILLI_G, -32768, 32767), _int(az * _MILLI_G, -32768, 32767))
+        b_sensor = self._c_sensor.pack(
+            seq + 2, t, ax, ay, az, g[0], g[1], g[2], mg[0], mg[1], mg[2], meas.abs_pressure_hpa, 0.0,
+            meas.pressure_alt_m, meas.temperature_c, _SENSOR_FIELDS, 0)
+        # One datagram per destination, the frames in contract order: one send here and one
+        # wake-up of the autopilot per exchange instead of three.
         if self.hil_peer is not None:
-            peer = self.hil_peer
-            self._sendto(b_odom, peer)
-            self._sendto(b_hsq, peer)
-            self._sendto(b_sensor, peer)
+            self._sendto(b_odom + b_hsq + b_sensor, self.hil_peer)
         if to_clients:
+            pose = None
             for addr in self.clients:
                 if addr != self.hil_peer:
-                    self._sendto(b_odom, addr)
-                    self._sendto(b_hsq, addr)
+                    if pose is None:
+                        pose = b_odom + b_hsq
+                    self._sendto(pose, addr)
 
     def send_truth(self, time_boot_ms: int, pairs) -> None:
         """NAMED_VALUE_FLOAT per (name, value) to the HIL peer and every client."""
         if self.hil_peer is None and not self.clients:
             return
         t = time_boot_ms & 0xFFFFFFFF
+        bufs = []
         for name, value in pairs:
             msg = self._named.get(name)
             if msg is None:
                 msg = self._named[name] = self.mav.named_value_float_encode(0, name.encode()[:10], 0.0)
             msg.time_boot_ms = t
             msg.value = value
-            self._broadcast(self._pack(msg))
+            bufs.append(self._pack(msg))
+        if bufs:
+            self._broadcast(b"".join(bufs))  # all names in one datagram (well below any MTU)
 
     def send_heartbeat(self, now_s: float) -> None:
         """HEARTBEAT to everyone known; forgets clients silent for CLIENT_TIMEOUT_S."""
@@ -286,6 +296,17 @@ class SimLink:
         mav.have_prefix_error = False
 
     def _datagram(self, data: bytes, addr, now_s: float, session, replies: list) -> None:
+        if HilCodec.frame_msgid(data) == _MSG_HIL_ACTUATOR_CONTROLS:
+            # the hot path: one whole unsigned frame per datagram, decoded without pymavlink
+            values = self._c_actuators.unpack(data)
+            if values is None:  # bad CRC
+                self.stats["dropped"] += 1
+                return
+            if data[5] == self.system_id and data[6] == self.component_id:
+                return  # our own packet looped back
+            self.stats["messages"] += 1
+            self._on_actuators(values[0], list(values[2:18]), values[18], values[1], addr, replies)
+            return
         mav = self.mav
         try:
             msgs = mav.parse_buffer(data)
@@ -316,10 +337,7 @@ class SimLink:
 
     def _message(self, mid, msg, src_sys, src_comp, addr, now_s, session, replies) -> None:
         if mid == _MSG_HIL_ACTUATOR_CONTROLS:
-            self.hil_peer = addr
-            self.clients.pop(addr, None)
-            self.stats["replies"] += 1
-            replies.append(ActuatorReply(msg.time_usec, msg.controls, msg.mode, msg.flags))
+            self._on_actuators(msg.time_usec, msg.controls, msg.mode, msg.flags, addr, replies)
             return
         if src_comp == AUTOPILOT_COMPONENT:
             if self.hil_peer != addr:
@@ -338,6 +356,12 @@ class SimLink:
             self._param_set(msg, session, addr)
         elif mid == _MSG_COMMAND_LONG or mid == _MSG_COMMAND_INT:
             self._command(msg, mid == _MSG_COMMAND_INT, src_sys, src_comp, session, addr)
+
+    def _on_actuators(self, time_usec, controls, mode, flags, addr, replies) -> None:
+        self.hil_peer = addr
+        self.clients.pop(addr, None)
+        self.stats["replies"] += 1
+        replies.append(ActuatorReply(time_usec, controls, mode, flags))
 
     def _targets_us(self, target_system: int, target_component: int) -> bool:
         return target_system in (0, self.system_id) and target_component in (0, self.component_id)

@@ -25,6 +25,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from simulator.physics import layout as L
 from simulator.sim_params import (
     SIM_PARAM_NAMES,
     ParamError,
@@ -40,6 +41,8 @@ EARTH_RADIUS_M = 6378137.0
 MAG_NED_GAUSS = (0.21, 0.0, 0.42)  # roughly central Europe; a compass only needs a fixed field
 NOISE_SIGMA = {"accel_m_s2": 0.05, "gyro_rad_s": 0.005, "mag_gauss": 0.002, "baro_hpa": 0.01}
 ACTUATOR_KINDS = ("motors", "ideal-wrench")
+_S_POS, _S_VEL, _S_QUAT, _S_OMEGA = L.S_POS, L.S_VEL, L.S_QUAT, L.S_OMEGA
+_O_SF = L.O_SPECIFIC_FORCE
 # Truth published for plots (NAMED_VALUE_FLOAT names, <= 10 characters).
 TRUTH_NAMES = ("TRUE_MASS", "TETHER_N", "TETHER_ON", "TETH_TAUT", "ON_GROUND", "THRUST_N")
 
@@ -126,6 +129,7 @@ class Session:
         self._layout_warned = False
         self.messages: list[str] = []  # for the operator (STATUSTEXT); the loop drains it
         apply_to_plant(plant, params)
+        self._refresh_wind()
         for t_s, name, value in changes:
             self.schedule(name, value, t_s)
         self._apply_due()
@@ -216,6 +220,13 @@ class Session:
             self.speed = speed_factor(self.params)
         else:
             apply_to_plant(self.plant, self.params, (name,))
+            if name.startswith("SIM_WIND_"):
+                self._refresh_wind()
+
+    def _refresh_wind(self) -> None:
+        # measure() runs every exchange: the airspeed's wind is cached, not read from the store
+        self._wind = (float(self.params["SIM_WIND_N"]), float(self.params["SIM_WIND_E"]),
+                      float(self.params["SIM_WIND_D"]))
 
     @property
     def pending_changes(self) -> int:
@@ -245,7 +256,9 @@ class Session:
         else:
             n = 4 if wrench else self.n_motors
             used = controls[:n]
-            if len(used) < n or not all(math.isfinite(c) for c in used):
+            total = sum(used) if len(used) == n else math.nan
+            # one finiteness check per exchange; only a failed sum looks at each value
+            if total - total != 0.0 and (len(used) < n or not all(math.isfinite(c) for c in used)):
                 problem = "non-finite actuator controls: zero thrust"
         if problem is not None:
             self.zero_actuators()
@@ -263,12 +276,12 @@ class Session:
 
     # --- publishing ----------------------------------------------------------------------
     def measure(self) -> Measurement:
-        st = self.plant.state
-        p = st.position_ned_m.tolist()
-        v = st.velocity_ned_m_s.tolist()
-        q = st.q_wxyz.tolist()
-        w = st.omega_frd_rad_s.tolist()
-        f = st.specific_force_frd_m_s2.tolist()
+        s, o = self.plant.values()  # plain floats: no snapshot of read-only arrays per exchange
+        p = s[_S_POS:_S_POS + 3]
+        v = s[_S_VEL:_S_VEL + 3]
+        q = s[_S_QUAT:_S_QUAT + 4]
+        w = s[_S_OMEGA:_S_OMEGA + 3]
+        f = o[_O_SF:_O_SF + 3]
         qw, qx, qy, qz = q
         vel_frd = _ned_to_frd(qw, qx, qy, qz, v[0], v[1], v[2])
         mag = _ned_to_frd(qw, qx, qy, qz, *MAG_NED_GAUSS)
@@ -282,16 +295,14 @@ class Session:
             gyro = (w[0] + sg * n[3], w[1] + sg * n[4], w[2] + sg * n[5])
             mag = (mag[0] + sm * n[6], mag[1] + sm * n[7], mag[2] + sm * n[8])
             pressure += NOISE_SIGMA["baro_hpa"] * n[9]
-        wn = self.params["SIM_WIND_N"], self.params["SIM_WIND_E"], self.params["SIM_WIND_D"]
-        airspeed = math.sqrt((v[0] - wn[0]) ** 2 + (v[1] - wn[1]) ** 2 + (v[2] - wn[2]) ** 2)
+        wn, we, wd = self._wind
+        airspeed = math.sqrt((v[0] - wn) ** 2 + (v[1] - we) ** 2 + (v[2] - wd) ** 2)
         return Measurement(
-            time_usec=self.time_usec,
-            position_ned_m=p, velocity_ned_m_s=v, q_wxyz=q, omega_frd_rad_s=w,
-            vel_frd_m_s=vel_frd, accel_frd_m_s2=accel, gyro_frd_rad_s=gyro, mag_frd_gauss=mag,
-            abs_pressure_hpa=pressure, pressure_alt_m=alt, temperature_c=15.0 - 0.0065 * alt,
-            lat_deg=self.home[0] + math.degrees(p[0] / EARTH_RADIUS_M),
-            lon_deg=self.home[1] + math.degrees(p[1] / (EARTH_RADIUS_M * self._cos_lat0)),
-            alt_m=alt, airspeed_m_s=airspeed,
+            self.time_usec, p, v, q, w, vel_frd, accel, gyro, mag,
+            pressure, alt, 15.0 - 0.0065 * alt,
+            self.home[0] + math.degrees(p[0] / EARTH_RADIUS_M),
+            self.home[1] + math.degrees(p[1] / (EARTH_RADIUS_M * self._cos_lat0)),
+            alt, airspeed,
         )
 
     def truth(self) -> tuple[tuple[str, float], ...]:

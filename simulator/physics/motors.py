@@ -65,15 +65,26 @@ def advance_rotor_speeds(state, params, decay):
         state[S_MOTOR + i] = lagged_speed(state[S_MOTOR + i], params[P_MOTOR_CMD + i], decay)
 
 
-def clip_speed_commands(speeds_rad_s, n_motors: int, min_rad_s: float, max_rad_s: float) -> np.ndarray:
+def clip_speed_commands(speeds_rad_s, n_motors: int, min_rad_s: float, max_rad_s: float) -> list:
     """Validate and clip rotor speed commands [rad/s] (Python side, not a kernel).
 
+    Returns the clipped commands as a list of n_motors floats (written into the parameter
+    array by the caller). Plain floats: this runs once per exchange, and numpy's clip and
+    isfinite cost more than the whole RK4 step on four values.
     Raises ValueError naming the problem for a wrong length or a non-finite entry.
     """
-    cmd = np.asarray(speeds_rad_s, dtype=np.float64).reshape(-1)
-    if cmd.shape[0] != n_motors:
-        raise ValueError(f"motor speed command needs {n_motors} entries, got {cmd.shape[0]}")
-    if not np.all(np.isfinite(cmd)):
-        raise ValueError(f"motor speed command must be finite, got {cmd.tolist()}")
-    return np.clip(cmd, min_rad_s, max_rad_s)
-
+    if isinstance(speeds_rad_s, (list, tuple)):
+        try:
+            cmd = [float(v) for v in speeds_rad_s]
+        except (TypeError, ValueError):  # nested or non-numeric: let numpy name the problem
+            cmd = None
+    else:
+        cmd = None
+    if cmd is None:
+        cmd = np.asarray(speeds_rad_s, dtype=np.float64).reshape(-1).tolist()
+    if len(cmd) != n_motors:
+        raise ValueError(f"motor speed command needs {n_motors} entries, got {len(cmd)}")
+    total = sum(cmd)
+    if total - total != 0.0 and not all(map(math.isfinite, cmd)):  # one check; a NaN/inf fails it
+        raise ValueError(f"motor speed command must be finite, got {cmd}")
+    return [min_rad_s if v < min_rad_s else max_rad_s if v > max_rad_s else v for v in cmd]

@@ -160,6 +160,14 @@ class Plant:
             self._snapshot = self._make_snapshot()
         return self._snapshot
 
+    def values(self) -> tuple[list, list]:
+        """The current state as plain floats, for a per-step publisher: (state vector, outputs),
+        lists indexed by ``simulator.physics.layout`` (``S_*`` and ``O_*``). The same numbers as
+        :attr:`state` (one outputs kernel call, no snapshot of read-only arrays); fresh lists."""
+        if self._snapshot is None:  # else the outputs of the snapshot are still in self._out
+            evaluate_outputs(self._state, self._params, self._effectiveness, self._out)
+        return self._state.tolist(), self._out.tolist()
+
     def _make_snapshot(self) -> PlantState:
         evaluate_outputs(self._state, self._params, self._effectiveness, self._out)
         # two read-only copies; the fields are views of them (views of read-only arrays stay read-only)
