@@ -154,18 +154,27 @@ def run_inprocess(res: dict, cfg: dict) -> None:
 def run_floor(res: dict, cfg: dict) -> None:
     from udp_floor import measure_mavlink_exchange, measure_struct_exchange, measure_udp_roundtrip
 
-    progress("floor: raw UDP round trip, bare pymavlink HIL exchange")
+    progress("floor: raw UDP round trip, bare pymavlink HIL exchange (both ends on one CPU)")
+    # The floor is measured as the lockstep pair runs (--cpu auto: both processes share one CPU;
+    # the peer inherits this process's affinity), so that the ratios compare like with like.
     # headline: median of single exchanges (robust to other load on the machine); *_mean_us: the
     # median over batches of the mean per exchange (includes the preemptions a loop would suffer)
     d = cfg["floor_s"]
-    for key, r in (("udp_roundtrip", measure_udp_roundtrip(d)), ("mavlink_exchange", measure_mavlink_exchange(d)),
-                   # what the stack could save by sending the three state frames in one datagram,
-                   ("mavlink_exchange_one_datagram", measure_mavlink_exchange(d, one_datagram=True)),
-                   # ... and by a struct-based codec for the hot messages instead of pymavlink objects
-                   ("mavlink_exchange_struct", measure_struct_exchange(d))):
-        res[f"{key}_us"] = r["median_single_us"]
-        res[f"{key}_mean_us"] = r["us"]
-        res[f"{key}_p99_us"] = r["p99_single_us"]
+    allowed = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(allowed)})
+    try:
+        for key, measure in (("udp_roundtrip", lambda: measure_udp_roundtrip(d)),
+                             ("mavlink_exchange", lambda: measure_mavlink_exchange(d)),
+                             # what the stack could save by sending the three state frames in one datagram,
+                             ("mavlink_exchange_one_datagram", lambda: measure_mavlink_exchange(d, one_datagram=True)),
+                             # ... and by a struct-based codec for the hot messages instead of pymavlink objects
+                             ("mavlink_exchange_struct", lambda: measure_struct_exchange(d))):
+            r = measure()
+            res[f"{key}_us"] = r["median_single_us"]
+            res[f"{key}_mean_us"] = r["us"]
+            res[f"{key}_p99_us"] = r["p99_single_us"]
+    finally:
+        os.sched_setaffinity(0, allowed)
 
 
 def run_lockstep(res: dict, cfg: dict) -> None:
@@ -180,6 +189,12 @@ def run_lockstep(res: dict, cfg: dict) -> None:
         res[f"lockstep_exchange_us_{key}"] = r["exchange_us"]
         details[key] = r
         progress(f"  real-time factor {r['rtf']:.2f}, {r['exchange_us']:.0f} us per exchange")
+    # the same loop without pinning: what two processes started by hand without --cpu get
+    progress(f"lockstep 500 Hz unpinned (--cpu none): {cfg['lockstep_window_s']:g} s wall window")
+    r = measure_lockstep(500.0, cfg["lockstep_window_s"], cfg["lockstep_warmup_s"], cpu=None)
+    res["lockstep_rtf_500hz_unpinned"] = r["rtf"]
+    details["500hz_unpinned"] = r
+    progress(f"  real-time factor {r['rtf']:.2f}, {r['exchange_us']:.0f} us per exchange")
     res["lockstep_details"] = details
     bare = res.get("mavlink_exchange_us")
     if bare:
@@ -277,6 +292,7 @@ ROWS = [
     ("lockstep_rtf_250hz", "x", "sim+autopilot lockstep 250 Hz"),
     ("lockstep_rtf_500hz", "x", "sim+autopilot lockstep 500 Hz (target >= 10)"),
     ("lockstep_rtf_1000hz", "x", "sim+autopilot lockstep 1000 Hz"),
+    ("lockstep_rtf_500hz_unpinned", "x", "sim+autopilot lockstep 500 Hz, processes not pinned"),
     ("lockstep_exchange_us_500hz", "us", "wall time per exchange at 500 Hz"),
     ("lockstep_vs_bare_ceiling", "x", "lockstep / bare exchange time (500 Hz)"),
     ("lockstep_bare_ceiling_rtf_500hz", "x", "RTF ceiling of the bare pymavlink exchange, 500 Hz"),

@@ -107,6 +107,8 @@ class SitlProcesses:
         output: 'motors' or 'ideal-wrench' (the autopilot's actuator layout).
         sim_duration_s: ``--duration`` of the simulator [s of simulated time], None = until stopped.
         truth_rate_hz: the simulator's truth (NAMED_VALUE_FLOAT) rate, None = its default.
+        share_cpu: both children with ``--cpu auto`` (one shared CPU: a lockstep hand-over then
+            wakes no idle CPU, ~1.5x faster on VMs; the ground station keeps the other).
         extra_sim_args / extra_autopilot_args: appended to the command lines.
     """
 
@@ -120,6 +122,7 @@ class SitlProcesses:
     truth_rate_hz: float | None = None
     vehicle: str | None = None
     extra_sim_args: Sequence[str] = ()
+    share_cpu: bool = True
     extra_autopilot_args: Sequence[str] = ()
     ports: Ports = field(default_factory=Ports.allocate)
     python: str = sys.executable
@@ -144,6 +147,8 @@ class SitlProcesses:
             cmd += ["--truth-rate", f"{self.truth_rate_hz:g}"]
         if self.vehicle:
             cmd += ["--vehicle", str(self.vehicle)]
+        if self.share_cpu:
+            cmd += ["--cpu", "auto"]
         return cmd + list(self.extra_sim_args)
 
     def autopilot_command(self) -> list[str]:
@@ -155,6 +160,8 @@ class SitlProcesses:
             cmd += ["--controller", self.controller]
         if self.vehicle:
             cmd += ["--vehicle", str(self.vehicle)]
+        if self.share_cpu:
+            cmd += ["--cpu", "auto"]
         return cmd + list(self.extra_autopilot_args)
 
     # ------------------------------------------------------------------ lifecycle
