@@ -130,7 +130,7 @@ class SitlProcesses:
     autopilot: subprocess.Popen | None = None
 
     def __post_init__(self):
-        self.log_dir = Path(self.log_dir)
+        self.log_dir = Path(self.log_dir).resolve()  # the children run in another directory
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self._files: list = []
 

@@ -194,7 +194,9 @@ def write_comparison(runs, out_dir: str | Path, *, failed=(), plots: bool = True
             if len(sel) >= 2:
                 figures[name] = plot_comparison(sel, out_dir / f"{name}.png", signals, title)
 
-    lines = ["# Paper scenarios, every controller (in process)", ""]
+    sources = {r[2].metadata.get("source", "in-process") for r in runs}
+    where = "in process" if sources <= {"in-process"} else "through the sitl-sim and sitl-autopilot processes"
+    lines = [f"# Paper scenarios, every controller ({where})", ""]
     if runs:
         meta0 = runs[0][2].metadata
         lines.append(f"- control rate {fmt(meta0.get('control_rate_hz'))} Hz, physics rate "

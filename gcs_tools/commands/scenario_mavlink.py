@@ -45,6 +45,15 @@ _FLOOD_IDS = {mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, mavlink2.MAVLINK_MSG_
               mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION, mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS}
 
 
+def _vehicle_name(procs) -> str:
+    """The simulated vehicle's name ('?' when attached to processes started elsewhere)."""
+    if procs is None:
+        return "?"
+    from simulator.vehicle_config import DEFAULT_VEHICLE, load_vehicle
+
+    return load_vehicle(procs.vehicle or DEFAULT_VEHICLE).name
+
+
 class RunFailed(LinkError):
     """The flight could not be completed (a child died, the run timed out)."""
 
@@ -250,6 +259,7 @@ def run_one(name_or_scenario, controller: str = "paper", *, report_dir: Path | N
                 raise RunFailed(f"the autopilot wrote no .tlog in {procs.log_dir}")
             shutil.move(str(tlogs[-1]), str(result.tlog))
         meta = {"controller": controller, "control_rate_hz": rate_hz, "physics_rate_hz": 1000.0,
+                "vehicle": _vehicle_name(procs),
                 "params": params, "realtime_factor": result.realtime_factor, "wall_time_s": result.wall_s,
                 "source": "mavlink-processes" if procs is not None else "mavlink-attach",
                 "tlog": TLOG_NAME, "speed": speed, "first_upload_t_s": result.first_upload_s}
