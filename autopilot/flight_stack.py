@@ -15,7 +15,7 @@ import numpy as np
 
 from autopilot.allocation import Allocator
 from autopilot.controllers.base import CONTROLLER_NAMES, Controller, VehicleModel, make_controller
-from autopilot.params import ParamSpec
+from autopilot.params import ParamSpec, read_param
 from autopilot.trajectory import Trajectory
 from autopilot.types import ActuatorCommand, OutputKind, VehicleState
 
@@ -40,8 +40,7 @@ _SPECS = {s.name: s for s in PARAMS}
 
 
 def _param(params: Mapping[str, float], name: str):
-    spec = _SPECS[name]
-    return spec.validate(params.get(name, spec.default))
+    return read_param(_SPECS[name], params)
 
 
 def controller_name_for(ctrl_type: int) -> str:
