@@ -87,18 +87,26 @@ def exp_so3(phi):
 
 
 @njit
-def rotation_angle(R):
-    """Angle [rad] in [0, pi] of the rotation ``R``.
-
-    ``atan2(sin, cos)`` with ``sin`` from the antisymmetric part and ``cos = (tr R - 1) / 2``
-    clipped to [-1, 1]: accurate at both ends, where ``arccos`` alone loses half the digits.
-    """
+def _cos_sin_parts(R):
+    """``(cos t, sin(t) axis_x, _y, _z, sin t)`` of the rotation ``R``: cos from the trace
+    (clipped to [-1, 1]), ``sin(t) axis`` from the antisymmetric part."""
     c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
     c = min(1.0, max(-1.0, c))
     sx = 0.5 * (R[2, 1] - R[1, 2])
     sy = 0.5 * (R[0, 2] - R[2, 0])
     sz = 0.5 * (R[1, 0] - R[0, 1])
     s = math.sqrt(sx * sx + sy * sy + sz * sz)
+    return c, sx, sy, sz, s
+
+
+@njit
+def rotation_angle(R):
+    """Angle [rad] in [0, pi] of the rotation ``R``.
+
+    ``atan2(sin, cos)`` with ``sin`` from the antisymmetric part and ``cos = (tr R - 1) / 2``
+    clipped to [-1, 1]: accurate at both ends, where ``arccos`` alone loses half the digits.
+    """
+    c, sx, sy, sz, s = _cos_sin_parts(R)
     return math.atan2(s, c)
 
 
@@ -114,12 +122,7 @@ def log_so3(R):
       the sign is that of ``sin(t) axis`` from the antisymmetric part. At exactly pi both signs
       are the same rotation; the one with the largest component positive is returned.
     """
-    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    c = min(1.0, max(-1.0, c))
-    sx = 0.5 * (R[2, 1] - R[1, 2])
-    sy = 0.5 * (R[0, 2] - R[2, 0])
-    sz = 0.5 * (R[1, 0] - R[0, 1])
-    s = math.sqrt(sx * sx + sy * sy + sz * sz)
+    c, sx, sy, sz, s = _cos_sin_parts(R)
     t = math.atan2(s, c)
     out = np.empty(3)
     if c > _NEAR_PI_COS:
