@@ -78,7 +78,9 @@ def test_mavproxy_headless_shows_state_sets_params_arms_and_flies(rig_factory, t
     mp = MavProxy(rig, tmp_path / "mavproxy")
     mp.wait_output("Detected vehicle 1:1", 30.0)
     mp.wait_output("Received", 30.0)  # "Received N parameters" (FTP NAKed, fell back to the list)
-    mp.command("status HEARTBEAT", "custom_mode : 50593792")
+    # MAVProxy shows the newest HEARTBEAT of system 1, which may be the simulator component's (1:25):
+    # ask until the autopilot's Hold (AUTO.LOITER = 4 << 16 | 3 << 24) is the one shown.
+    mp.command_until("status HEARTBEAT", "custom_mode : 50593792", timeout=20.0)
     mp.command("status LOCAL_POSITION_NED", "LOCAL_POSITION_NED {time_boot_ms")
     mp.command("mode", "Available modes:")
     mp.command("param show PAP_KV", "PAP_KV           1.5")
