@@ -269,10 +269,15 @@ class Commander:
     def on_imu(self, now_s: float, specific_force_frd_m_s2) -> None:
         """The IMU's specific force [m/s^2, FRD] (HIL_SENSOR xacc, yacc, zacc) at ``now_s``.
         A non-finite or mis-shaped reading is ignored (the last one stands)."""
-        f = np.asarray(specific_force_frd_m_s2, dtype=float)
-        if f.shape != (3,) or not np.all(np.isfinite(f)):
+        # three floats per exchange: plain arithmetic (numpy costs ~7 us here, in the lockstep hot path)
+        try:
+            fx, fy, fz = (float(c) for c in specific_force_frd_m_s2)
+        except (TypeError, ValueError):
             return
-        self._specific_force_m_s2 = float(math.sqrt(f @ f))
+        norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if not math.isfinite(norm):  # NaN or inf in any component
+            return
+        self._specific_force_m_s2 = norm
         if self._specific_force_m_s2 < AIRBORNE_SPECIFIC_FORCE_G * STANDARD_G_M_S2:
             if self._free_fall_since_s is None:
                 self._free_fall_since_s = float(now_s)

@@ -9,7 +9,8 @@ Sections, all in one run so that ratios are measured side by side on the same (n
   (250 Hz control, 1 kHz physics), alternated with RotorPy at 1 kHz (when installed).
 - ``floor``: raw UDP round trip and a bare pymavlink HIL exchange between two processes.
 - ``lockstep``: the closed loop through ``sitl-sim`` + ``sitl-autopilot`` at 250/500/1000 Hz.
-- ``jitter``: the autopilot's control loop at 500 Hz in real-time mode for 60 s.
+- ``jitter``: the autopilot's control loop at 500 Hz in real-time mode for 60 s, then the
+  machine's timer floor (:mod:`timer_floor`: bare Python and C loops at 500 Hz, 60 s).
 - ``memory``: RSS growth of both processes over a 10-minute simulated flight with logging on.
 
 Writes ``bench/results.json`` (machine, date, every number, the targets and whether they are
@@ -51,9 +52,9 @@ TARGETS = {
 }
 
 FULL = {"inprocess_rounds": 3, "rotorpy_sim_s": 1.5, "floor_s": 3.0, "lockstep_window_s": 12.0,
-        "lockstep_warmup_s": 1.5, "jitter_s": 60.0, "jitter_fifo_s": 20.0, "memory_sim_s": 600.0, "memory_warmup_sim_s": 60.0}
+        "lockstep_warmup_s": 1.5, "jitter_s": 60.0, "jitter_fifo_s": 20.0, "jitter_floor_s": 60.0, "memory_sim_s": 600.0, "memory_warmup_sim_s": 60.0}
 QUICK = {"inprocess_rounds": 1, "rotorpy_sim_s": 0.05, "floor_s": 0.2, "lockstep_window_s": 1.0,
-         "lockstep_warmup_s": 0.3, "jitter_s": 1.0, "jitter_fifo_s": 1.0, "memory_sim_s": 8.0, "memory_warmup_sim_s": 3.0}
+         "lockstep_warmup_s": 0.3, "jitter_s": 1.0, "jitter_fifo_s": 1.0, "jitter_floor_s": 1.0, "memory_sim_s": 8.0, "memory_warmup_sim_s": 3.0}
 
 
 def machine_info() -> dict:
@@ -221,6 +222,7 @@ def run_jitter(res: dict, cfg: dict) -> None:
     progress(f"  p99 {r['jitter_p99_ms']:.3f} ms, max {r['jitter_max_ms']:.2f} ms, "
              f"autopilot overruns {r.get('overruns_in_window')} in the window ({r.get('ap_overruns')} in the run), "
              f"longest GC pause in the window {r.get('gc_max_pause_in_window_ms')} ms")
+    run_timer_floor(res, cfg)
     # Diagnostic: the same under SCHED_FIFO, so other load on the machine cannot preempt the loop.
     progress(f"real-time jitter under SCHED_FIFO (chrt -f 10): {cfg['jitter_fifo_s']:g} s")
     try:
@@ -235,6 +237,24 @@ def run_jitter(res: dict, cfg: dict) -> None:
     res["realtime_overruns_fifo"] = f.get("overruns_in_window")
     res["realtime_fifo_details"] = f
     progress(f"  p99 {f['jitter_p99_ms']:.3f} ms, max {f['jitter_max_ms']:.2f} ms")
+
+
+def run_timer_floor(res: dict, cfg: dict) -> None:
+    """What the machine gives a loop that does nothing (the floor under the jitter targets)."""
+    from timer_floor import measure_timer_floor
+
+    progress(f"timer floor: bare Python select() loop and C clock_nanosleep loop at 500 Hz, {cfg['jitter_floor_s']:g} s")
+    floor = measure_timer_floor(500.0, cfg["jitter_floor_s"])
+    for probe, s in floor.items():
+        if "skipped" in s:
+            progress(f"  {probe} probe skipped: {s['skipped']}")
+            continue
+        res[f"realtime_floor_{probe}_p99_ms"] = s["p99_ms"]
+        res[f"realtime_floor_{probe}_max_interval_periods"] = s["max_interval_periods"]
+        res[f"realtime_floor_{probe}_gt_2_periods"] = s["gt_2_periods"]
+        progress(f"  {probe}: p99 {s['p99_ms']:.3f} ms, longest interval {s['max_interval_periods']:.1f} periods, "
+                 f"{s['gt_2_periods']} intervals > 2 periods")
+    res["realtime_floor_details"] = floor
 
 
 def run_memory(res: dict, cfg: dict) -> None:
@@ -300,8 +320,15 @@ ROWS = [
     ("realtime_jitter_p99_ms", "ms", "500 Hz real-time |period error| p99 (target <= 0.5)"),
     ("realtime_jitter_max_ms", "ms", "... max"),
     ("realtime_max_interval_periods", "periods", "longest step interval (target <= 2)"),
+    ("realtime_intervals_gt_2_periods", "", "step intervals > 2 periods in the window"),
     ("realtime_overruns", "", "autopilot's missed deadlines in the window"),
     ("realtime_gc_max_pause_in_window_ms", "ms", "longest autopilot GC pause in the window"),
+    ("realtime_floor_python_p99_ms", "ms", "floor: bare Python select() loop, p99 (same window)"),
+    ("realtime_floor_python_max_interval_periods", "periods", "floor: its longest interval"),
+    ("realtime_floor_python_gt_2_periods", "", "floor: its intervals > 2 periods"),
+    ("realtime_floor_c_p99_ms", "ms", "floor: bare C clock_nanosleep loop, p99"),
+    ("realtime_floor_c_max_interval_periods", "periods", "floor: its longest interval"),
+    ("realtime_floor_c_gt_2_periods", "", "floor: its intervals > 2 periods"),
     ("realtime_jitter_p99_ms_fifo", "ms", "diagnostic: p99 under SCHED_FIFO (20 s)"),
     ("realtime_jitter_max_ms_fifo", "ms", "diagnostic: max under SCHED_FIFO"),
     ("rss_growth_mb_sim", "MB", "sim RSS growth, 10 min simulated"),

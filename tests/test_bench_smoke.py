@@ -21,7 +21,7 @@ from sitl_procs import parse_summaries  # noqa: E402
 KEYS = ("physics_step_us", "controller_update_us", "allocation_us", "inprocess_rtf", "rotorpy_rtf",
         "inprocess_vs_rotorpy", "udp_roundtrip_us", "mavlink_exchange_us", "lockstep_rtf_250hz",
         "lockstep_rtf_500hz", "lockstep_rtf_1000hz", "lockstep_vs_bare_ceiling", "realtime_jitter_p99_ms",
-        "realtime_jitter_max_ms", "realtime_overruns", "rss_growth_mb_sim", "rss_growth_mb_autopilot",
+        "realtime_jitter_max_ms", "realtime_overruns", "realtime_floor_python_p99_ms", "rss_growth_mb_sim", "rss_growth_mb_autopilot",
         "rss_growth_mb")
 
 
@@ -45,6 +45,16 @@ def test_jitter_of_arrivals_finds_late_steps():
     assert s["p50_ms"] == pytest.approx(0.0, abs=1e-9)
     assert s["gt_1_5_periods"] == 2  # the late step's long interval and the missing step's
     assert s["gt_2_periods"] == 0  # exactly 2 periods is not more than 2
+
+
+def test_python_timer_probe_wakes_on_the_period_grid():
+    from timer_floor import python_probe
+
+    wakes = python_probe(500.0, 0.3)
+    assert all(b > a for a, b in zip(wakes, wakes[1:]))
+    assert 0.25 <= wakes[-1] - wakes[0] <= 0.45
+    # a wake-up per period unless the machine stalled: most of the 150 deadlines are seen
+    assert 100 <= len(wakes) <= 152
 
 
 def test_growth_after_warmup_ignores_the_warmup():
