@@ -339,7 +339,8 @@ ROWS = [
 
 def format_table(res: dict) -> str:
     targets = res.get("targets", {})
-    lines = [f"{'key':32s} {'value':>12s}  {'unit':7s} {'met':4s} what", "-" * 100]
+    w = max(len(key) for key, _, _ in ROWS)
+    lines = [f"{'key':{w}s} {'value':>12s}  {'unit':7s} {'met':4s} what", "-" * (w + 70)]
     for key, unit, what in ROWS:
         v = res.get(key)
         if isinstance(v, float):
@@ -350,7 +351,7 @@ def format_table(res: dict) -> str:
             s = f"{v!s:>12s}"
         met = targets.get(key, {}).get("met")
         flag = "" if key not in targets else ("yes" if met else "NO" if met is False else "?")
-        lines.append(f"{key:32s} {s}  {unit:7s} {flag:4s} {what}")
+        lines.append(f"{key:{w}s} {s}  {unit:7s} {flag:4s} {what}")
     return "\n".join(lines)
 
 
