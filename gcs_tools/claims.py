@@ -10,7 +10,7 @@ Tolerances that the paper leaves implicit ("converges to 0") are stated in each 
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 import math
 from typing import Any, Callable, Mapping
 
@@ -32,6 +32,8 @@ class Claim:
         holds: True/False; None when it could not be evaluated.
         reason: why it does not hold (None when it holds).
         note: context worth reading even when it holds.
+        trivial: it holds without the law doing anything (e.g. a signal that starts inside its
+            band): reported as 'holds trivially' and counted apart.
     """
 
     id: str
@@ -45,6 +47,7 @@ class Claim:
     holds: bool | None
     reason: str | None = None
     note: str | None = None
+    trivial: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -86,6 +89,16 @@ class _Builder:
                                  measured, unit, holds, why, note))
 
 
+Z_START_NOTE = "z starts on its target (eq. 29 starts on the circle), so there is nothing to converge"
+
+
+def _trivial_z(claim: Claim, m: Mapping[str, Any]) -> Claim:
+    """A z-convergence claim of a run whose z never left its band (z_settle_s == 0) holds trivially."""
+    if not (claim.holds and m.get("z_settle_s") == 0.0):
+        return claim
+    return replace(claim, trivial=True, note=Z_START_NOTE if claim.note is None else f"{Z_START_NOTE}; {claim.note}")
+
+
 def _le(limit: float) -> Callable[[float | None], bool]:
     return lambda v: v is not None and v <= limit
 
@@ -124,6 +137,7 @@ def _case1(b: _Builder, scenario) -> None:
         b.add("case1.z_2s", "Fig. 5", "z converges to 0 (|z - z_d| < 0.05 m) within 2 s",
               "< 2 s", m["z_settle_s"], "s", _le(2.0),
               lambda: _settle_reason(m["z_settle_s"], "within 0.05 m in z", m["z_err_final_m"], "m"))
+        b.claims[-1] = _trivial_z(b.claims[-1], m)
         lag = m["lag_final_s"]
         b.add("case1.latency_1s", "Fig. 5", "position response latency behind x_d(t) is below 1 s",
               "< 1 s", lag, "s", _lt(1.0),
@@ -163,10 +177,9 @@ def _case2b(b: _Builder, scenario) -> None:
         text = f"measured {_fmt(speed, 'm/s')}"
         drag = _drag_n(scenario, speed)
         if speed is not None and drag is not None and speed > 8.0:
-            mass = m.get("mass_initial_kg") or float("nan")
-            weight = mass * 9.81
-            text += (f"; the eq. (31) drag at that speed is only {drag:.2f} N ({100 * drag / weight:.1f} % "
-                     f"of the {mass:g} kg vehicle's weight), which a small tilt of the thrust cancels, so the "
+            mass = m.get("mass_initial_kg")
+            share = "" if mass is None else f" ({100 * drag / (mass * 9.81):.1f} % of the {mass:g} kg vehicle's weight)"
+            text += (f"; the eq. (31) drag at that speed is only {drag:.2f} N{share}, which a small tilt of the thrust cancels, so the "
                      f"speed loop keeps |v| near r*w; drag this weak cannot slow it to 7-8 m/s "
                      f"(paper-notes estimate that ~14x more is needed)")
         return text
@@ -320,6 +333,7 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         out.append(_cmp("case1.cmp.z_faster_pid", "Fig. 5", "paper-1", "paper vs pid",
                         "z converges faster with the paper's law than with PID (settle time, 0.05 m)",
                         p["z_settle_s"], pid["z_settle_s"], "s", "paper", "pid", diverged=dv))
+        out[-1] = _trivial_z(out[-1], p)
         out.append(_cmp("case1.cmp.latency_pid", "Fig. 5", "paper-1", "paper vs pid",
                         "position latency behind x_d(t) is smaller with the paper's law than with PID",
                         p["lag_final_s"], pid["lag_final_s"], "s", "paper", "pid", none_is_inf=False, diverged=dv))
@@ -341,6 +355,7 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         out.append(_cmp("case1.cmp.z_faster_lee", "Fig. 5", "paper-1", "paper vs lee",
                         "z converges faster with the paper's law than with Lee's (settle time, 0.05 m)",
                         p["z_settle_s"], lee["z_settle_s"], "s", "paper", "lee", diverged=dv))
+        out[-1] = _trivial_z(out[-1], p)
         out.append(_cmp("case1.cmp.att_smoother_lee", "Fig. 4", "paper-1", "paper vs lee",
                         "the paper's attitude error is smoother than Lee's (total variation)",
                         p["att_err_total_variation_rad"], lee["att_err_total_variation_rad"], "rad",

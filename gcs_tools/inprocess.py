@@ -154,7 +154,7 @@ def run_scenario(
         controller: one of :data:`autopilot.controllers.base.CONTROLLER_NAMES`.
         control_rate_hz: flight-stack rate [Hz]; the paper's dt is its period.
         physics_rate_hz: RK4 rate [Hz], an integer multiple of ``control_rate_hz``.
-        params: parameter overrides (MAVLink names, e.g. ``{'PAP_GAIN': 2.0}``).
+        params: parameter overrides (MAVLink names, e.g. ``{'PAP_KP': 2.0}``).
         progress: called as ``progress(t_s, duration_s)`` about once per simulated second.
         vehicle: the vehicle (default ``config/vehicles/paper_quad.yaml``).
         clock: wall clock for the realtime factor (None: not measured).

@@ -151,6 +151,8 @@ def _finite_stat(reduce, a) -> float | None:
 
 
 _mean = functools.partial(_finite_stat, np.mean)
+_first = functools.partial(_finite_stat, lambda a: a[0])  # through MAVLink truth starts a row late
+_last = functools.partial(_finite_stat, lambda a: a[-1])
 _max = functools.partial(_finite_stat, np.max)
 _min = functools.partial(_finite_stat, np.min)
 _std = functools.partial(_finite_stat, np.std)
@@ -241,7 +243,8 @@ def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
     m["motor_speed_max_rad_s"] = _max(run_log.motor_speeds_rad_s.ravel())
     m["tether_tension_max_n"] = _max(run_log.tether_tension_n)
 
-    m["mass_initial_kg"] = _mean(run_log.mass_true_kg[:1])
+    mass = run_log.mass_true_kg
+    m["mass_initial_kg"] = _first(mass)
 
     events = tuple(getattr(scenario, "events", ()) or ())
     if events and events[0].t_s <= t[-1]:
@@ -249,10 +252,9 @@ def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
         before = (t >= t_ev - EVENT_WINDOW_S) & (t < t_ev)
         after = t >= t_ev
         just_after = after & (t <= t_ev + EVENT_WINDOW_S)
-        mass = run_log.mass_true_kg
         m["event_t_s"] = t_ev
-        m["mass_before_event_kg"] = _mean(mass[before][-1:]) if before.any() else _mean(mass[:1])
-        m["mass_after_event_kg"] = _mean(mass[-1:])
+        m["mass_before_event_kg"] = _last(mass[before]) if before.any() else m["mass_initial_kg"]
+        m["mass_after_event_kg"] = _last(mass)
         m["z_err_after_event_peak_m"] = _max(z_err[after])
         m["speed_before_event_mps"] = _mean(speed[before])
         m["speed_after_event_mps"] = _mean(speed[fin & after])

@@ -31,8 +31,18 @@ def fmt(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
-def holds_cell(holds: bool | None) -> str:
+def holds_cell(holds: bool | None, trivial: bool = False) -> str:
+    if holds and trivial:
+        return "holds trivially"
     return {True: "holds", False: "**fails**", None: "n/a"}[holds]
+
+
+def hold_count(claims: Iterable[Claim | Mapping[str, Any]]) -> str:
+    """'N of M hold.' with the trivially held ones counted apart."""
+    dicts = [c.to_dict() if isinstance(c, Claim) else c for c in claims]
+    n_hold = sum(1 for c in dicts if c["holds"])
+    n_trivial = sum(1 for c in dicts if c["holds"] and c.get("trivial"))
+    return f"{n_hold} of {len(dicts)} hold" + (f" ({n_trivial} of them trivially)." if n_trivial else ".")
 
 
 def _md_escape(text: str | None) -> str:
@@ -51,7 +61,7 @@ def claims_table(claims: Iterable[Claim | Mapping[str, Any]], with_run: bool = F
         why = "; ".join(x for x in (c.get("reason"), c.get("note")) if x)
         run = f"{c['scenario']} / {c['controller']} | " if with_run else ""
         rows.append(f"| {c['figure']} | {run}{_md_escape(c['text'])} | {_md_escape(c['paper_value'])} | "
-                    f"{measured} | {holds_cell(c['holds'])} | {_md_escape(why)} |")
+                    f"{measured} | {holds_cell(c['holds'], c.get('trivial', False))} | {_md_escape(why)} |")
     return rows
 
 
@@ -90,8 +100,7 @@ def summary_markdown(run_log: RunLog, metrics: Mapping[str, Any], claims: list[C
     lines.append("## The paper's claims")
     lines.append("")
     if claims:
-        n_hold = sum(1 for c in claims if c.holds)
-        lines.append(f"{n_hold} of {len(claims)} hold.")
+        lines.append(hold_count(claims))
         lines.append("")
         lines.extend(claims_table(claims))
     else:
@@ -228,7 +237,7 @@ def write_comparison(runs, out_dir: str | Path, *, failed=(), plots: bool = True
     lines += ["", "## The paper's claims, run by run", ""]
     all_claims = [c for e in entries for c in e["claims"]]
     if all_claims:
-        lines.append(f"{sum(1 for c in all_claims if c['holds'])} of {len(all_claims)} hold.")
+        lines.append(hold_count(all_claims))
         lines.append("")
         lines.extend(claims_table(all_claims, with_run=True))
     if figures:

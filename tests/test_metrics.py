@@ -145,6 +145,11 @@ def test_event_metrics_on_a_mass_step():
     assert m["speed_before_event_mps"] == pytest.approx(10.5) and m["speed_after_event_mps"] == pytest.approx(10.5)
     claims = {c.id: c for c in evaluate_claims(sc, "paper", m)}
     assert claims["case2c.z_0p2"].holds and claims["case2c.speed_unaffected"].holds
+    # through MAVLink the truth stream starts a row late and may miss rows: the masses are the
+    # first / last samples that are known, never NaN
+    mass[0] = mass[499] = mass[-1] = math.nan
+    m = compute_metrics(make_log(t, x, xd, v, mass=mass, scenario="paper-2c"), sc)
+    assert m["mass_initial_kg"] == 4.0 and m["mass_before_event_kg"] == 4.0 and m["mass_after_event_kg"] == 6.0
 
 
 def test_run_log_validation_and_builder():

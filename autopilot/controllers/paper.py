@@ -49,6 +49,7 @@ from simulator.jit import njit
 # against overshoot; 1.5 settles a step a little faster.
 DEFAULT_KP_1_S = 2.0
 
+# Defaults of k_R, k_w, k_v: the paper's gains, eq. (28).
 PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("PAP_KR", 11.0, 0.0, 200.0, "1/s",
               "Attitude gain k_R of eq. (16)-(17): desired body rate per radian of attitude error."),

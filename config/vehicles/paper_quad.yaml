@@ -23,8 +23,10 @@ motors:
   # motors 1 and 3 counter-clockwise, 2 and 4 clockwise (simulator/airframe.py explains why).
   spin: [ccw, cw, ccw, cw]
   # Not in the paper. Hover needs ~861 rad/s at 4 kg and ~1055 rad/s at 6 kg (case 2c); the
-  # high-speed case peaked ~1650 rad/s in a numerical study. 1750 rad/s gives a thrust/weight
-  # ratio of ~4.1 at 4 kg: high-performance but real. Not tuned to any figure.
+  # high-speed case peaked ~1650 rad/s in a numerical study (paper-notes). 1750 rad/s gives a
+  # thrust/weight ratio of ~4.1 at 4 kg: high-performance but real. Not tuned to any figure. In
+  # this project's runs the paper law peaks at 1482 rad/s in cases 2a/2c and saturates (1750)
+  # while righting in case 3.
   max_speed_rad_s: 1750.0
   # Not in the paper: rotors cannot reverse and eq. (7) has only w^2, so the floor is 0.
   min_speed_rad_s: 0.0
