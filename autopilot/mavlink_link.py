@@ -69,7 +69,12 @@ from simulator.jit import njit
 SYSTEM_ID = 1
 COMPONENT_ID = 1
 SIM_COMPONENT_ID = 25
-FLIGHT_SW_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  # 0.1.0 release (PX4 layout)
+# AUTOPILOT_VERSION.flight_sw_version in PX4's layout (major << 24 | minor << 16 | patch << 8 |
+# type): the PX4 release whose MAVLink interface this autopilot follows (custom modes, bytewise
+# int parameters, offboard), because QGroundControl warns on every connection of a "PX4" below
+# 1.4.1. This project's own version goes in flight_custom_version.
+FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255  # PX4 interface 1.15.0, release
+FLIGHT_CUSTOM_VERSION = list(b"dtsitl01")  # 8 bytes: this project, interface revision 01
 MAX_DATAGRAMS = 32
 PARAM_BURST = 20  # PARAM_VALUEs per poll while a list is being sent
 STATUSTEXT_REPEAT_S = 1.0  # the same text at most once per this wall time
@@ -97,6 +102,8 @@ _HIL_IDS = frozenset((mavlink2.MAVLINK_MSG_ID_HIL_SENSOR, mavlink2.MAVLINK_MSG_I
                       mavlink2.MAVLINK_MSG_ID_HIL_CONTROLS, mavlink2.MAVLINK_MSG_ID_HIL_RC_INPUTS_RAW,
                       mavlink2.MAVLINK_MSG_ID_HIL_OPTICAL_FLOW))
 _TARGETED_IDS = frozenset(mid for mid, cls in mavlink2.mavlink_map.items() if "target_system" in cls.fieldnames)
+# Commands the simulator component (25) answers; a broadcast of one is left to it.
+_SIM_COMMANDS = frozenset((mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, mavlink2.MAV_CMD_USER_1))
 _ID_ODOMETRY = mavlink2.MAVLINK_MSG_ID_ODOMETRY
 _ID_HIL_SENSOR = mavlink2.MAVLINK_MSG_ID_HIL_SENSOR
 _FRAME_BODY_FRD = mavlink2.MAV_FRAME_BODY_FRD
@@ -717,10 +724,12 @@ class AutopilotNode:
         self._next_due_s = -math.inf
 
     def housekeeping(self) -> None:
-        """Wall-clock duties: pending PARAM_VALUEs, heartbeat at 1 Hz wall while the autopilot
-        clock stands still (no simulator in lockstep), events."""
+        """Wall-clock duties: pending PARAM_VALUEs, events, and HEARTBEAT + SYS_STATUS at least
+        once per wall second: the streams run on the autopilot clock, which stands still without
+        a simulator and while it is paused, and is slow below real time; ground stations drop a
+        vehicle after a few seconds without a heartbeat (MAVSDK ~3 s)."""
         self._send_param_burst()
-        if not self.host.commander.sim_ok and self.wall_s() - self._last_hb_wall >= 1.0:
+        if self.wall_s() - self._last_hb_wall >= 1.0:
             self.send_heartbeat()
             for msg in self._sys_status_msgs():
                 self._send_msg(msg)
@@ -879,8 +888,10 @@ class AutopilotNode:
     def _autopilot_version_msgs(self):
         caps = (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE  # int params as PX4 sends them
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
-        return (self.mav.autopilot_version_encode(caps, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
+        return (self.mav.autopilot_version_encode(caps, FLIGHT_SW_VERSION, 0, 0, 0, FLIGHT_CUSTOM_VERSION,
+                                                  [0] * 8, [0] * 8,
                                                   0, 0, 0xD1FF_0000 + self.instance + 1),)
 
     # ------------------------------------------------------------------ handlers
@@ -897,7 +908,9 @@ class AutopilotNode:
 
     def _on_command(self, msg, link: Link) -> None:
         if msg.target_component == 0 and msg.command not in self._commands:
-            return  # a broadcast for another component (it was forwarded)
+            if msg.command in _SIM_COMMANDS:
+                return  # a broadcast the simulator component answers (it was forwarded)
+            # nobody in this system knows it: say so now rather than let the sender time out
         if msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_COMMAND_INT:
             params = [msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z]
         else:

@@ -12,7 +12,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from .harness import AUTOPILOT_COMP, HOLD_MODE, LAND_MODE, TAKEOFF_MODE
+from .harness import AUTOPILOT_COMP, HOLD_MODE, LAND_MODE, SIM_COMP, TAKEOFF_MODE
 
 ACCEPTED = mavlink2.MAV_RESULT_ACCEPTED
 
@@ -87,3 +87,30 @@ def test_unknown_command_is_unsupported_and_takeoff_needs_arming(rig):
     assert ack.result == ACCEPTED
     ver = gcs.wait_for("AUTOPILOT_VERSION", None, 5.0, AUTOPILOT_COMP)
     assert ver.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    # a PX4 interface version QGroundControl accepts (>= 1.4.1), this project's name beside it
+    assert ver.flight_sw_version >> 16 >= (1 << 8) | 4
+    assert bytes(ver.flight_custom_version).startswith(b"dtsitl")
+    # a broadcast command nobody in the system knows is answered too, not left to time out
+    gcs.mav.command_long_send(1, 0, 31998, 0, 0, 0, 0, 0, 0, 0, 0)
+    ack = gcs.wait_for("COMMAND_ACK", lambda m: m.command == 31998, 5.0, AUTOPILOT_COMP)
+    assert ack.result == mavlink2.MAV_RESULT_UNSUPPORTED
+
+
+def test_heartbeat_keeps_coming_while_the_simulator_is_paused(rig):
+    """Telemetry runs on simulated time; the heartbeat must not stop with it, or ground stations
+    drop the vehicle (MAVSDK after ~3 s)."""
+    gcs = rig.gcs
+    gcs.wait_heartbeat()
+    ack = gcs.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 0.0, target_component=SIM_COMP)
+    assert ack.result == ACCEPTED
+    gcs.drain(0.3)
+    last_time_s = lambda: gcs.latest[("LOCAL_POSITION_NED", AUTOPILOT_COMP)].time_boot_ms * 1e-3  # noqa: E731
+    paused_at = last_time_s()
+    seen = []
+    gcs.observers.append(lambda m: seen.append(m) if m.get_type() == "HEARTBEAT"
+                         and m.get_srcComponent() == AUTOPILOT_COMP else None)
+    gcs.drain(3.5)
+    assert last_time_s() == paused_at, "simulated time went on while paused"
+    assert len(seen) >= 3, f"{len(seen)} autopilot heartbeats in 3.5 s of wall time while paused"
+    assert gcs.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 1.0, target_component=SIM_COMP).result == ACCEPTED
+    assert gcs.wait_sim_time(paused_at + 1.0).time_boot_ms * 1e-3 > paused_at
