@@ -94,6 +94,10 @@ DEFAULT_RATES_HZ = {
     mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 50.0,  # ATT_ERR [rad], T1 [s], THRUST [N]
     mavlink2.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,  # V1 [m/s, NED], TAU [N m, FRD]
     mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 50.0,  # rotor speed commands [rad/s]
+    mavlink2.MAVLINK_MSG_ID_VFR_HUD: 4.0,  # as PX4 on a GCS link: speeds, heading, climb
+    mavlink2.MAVLINK_MSG_ID_ALTITUDE: 1.0,
+    mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
+    mavlink2.MAVLINK_MSG_ID_ODOMETRY: None,  # None: off unless asked for (MAVSDK set_rate_odometry)
 }
 
 _HIL_IDS = frozenset((mavlink2.MAVLINK_MSG_ID_HIL_SENSOR, mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
@@ -219,6 +223,7 @@ class Host(Protocol):
     params: object  # autopilot.params.ParamStore
     state: VehicleState | None
     command: object  # autopilot.types.ActuatorCommand | None
+    controls: list  # the HIL_ACTUATOR_CONTROLS controls[16] last sent (motors: speed / max speed)
     now_s: float  # autopilot clock [s]
     stats: dict
 
@@ -334,6 +339,10 @@ class Link:
         self.sock.close()
 
 
+def _interval_s(rate_hz: float | None) -> float | None:
+    return None if rate_hz is None else 1.0 / rate_hz
+
+
 @dataclass
 class _Stream:
     interval_s: float | None  # None = off
@@ -366,7 +375,7 @@ class AutopilotNode:
         self.instance = int(instance)
         self.mav = mavlink2.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
         self.seen: dict[tuple, Link] = {(SYSTEM_ID, SIM_COMPONENT_ID): sim}
-        self.streams = {mid: _Stream(1.0 / hz) for mid, hz in DEFAULT_RATES_HZ.items()}
+        self.streams = {mid: _Stream(_interval_s(hz)) for mid, hz in DEFAULT_RATES_HZ.items()}
         self._next_due_s = -math.inf  # the earliest next_s of the enabled streams
         self.stats = {"dropped": 0, "handler_errors": 0, "forwarded": 0, "hil_sensor": 0, "statustext": 0}
         self._param_queue: list = []  # (link, index)
@@ -408,6 +417,10 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: self._named_msgs,
             mavlink2.MAVLINK_MSG_ID_DEBUG_VECT: self._debug_vect_msgs,
             mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: self._actuator_output_msgs,
+            mavlink2.MAVLINK_MSG_ID_VFR_HUD: self._vfr_hud_msgs,
+            mavlink2.MAVLINK_MSG_ID_ALTITUDE: self._altitude_msgs,
+            mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME: self._system_time_msgs,
+            mavlink2.MAVLINK_MSG_ID_ODOMETRY: self._odometry_msgs,
             mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._autopilot_version_msgs,
         }
         self._commands = self._command_table()
@@ -877,6 +890,53 @@ class AutopilotNode:
             _clip_int(lon * 1e7, -1800000000, 1800000000), _clip_int(alt * 1000.0, -2**31, 2**31 - 1),
             50, 80, _clip_int(ground * 100, 0, 65534), _clip_int(cog * 100, 0, 35999), 16),)
 
+    def _vfr_hud_msgs(self):
+        """Ground speed [m/s] as 'airspeed' too (no airspeed sensor, no wind estimate), heading
+        [deg], throttle = mean normalised rotor speed command [%] (0 for the ideal wrench), AMSL
+        altitude [m], climb rate [m/s, up]."""
+        st = self.host.state
+        if st is None:
+            return ()
+        v = st.velocity_ned_m_s
+        speed = math.sqrt(float(v @ v))
+        cmd = self.host.command
+        throttle = 0
+        if cmd is not None and cmd.motor_speeds_rad_s is not None:
+            throttle = _clip_int(100.0 * float(np.mean(self.host.controls[:len(cmd.motor_speeds_rad_s)])), 0, 100)
+        alt = self.home[2] - float(st.position_ned_m[2])
+        return (self.mav.vfr_hud_encode(speed, math.hypot(v[0], v[1]),
+                                        _clip_int(math.degrees(yaw_of(st.q_wxyz)) % 360.0, 0, 359),
+                                        throttle, alt, -float(v[2])),)
+
+    def _altitude_msgs(self):
+        """Heights [m] of the vehicle: AMSL (home altitude - z), local (-z), above home, and above
+        the ground plane z = 0 (terrain and bottom clearance: the simulated ground is flat)."""
+        st = self.host.state
+        if st is None:
+            return ()
+        up = -float(st.position_ned_m[2])
+        amsl = self.home[2] + up
+        home_up = -float(self.host.commander.home_ned_m[2])
+        return (self.mav.altitude_encode(int(self.host.now_s * 1e6), amsl, amsl, up, up - home_up, up, up),)
+
+    def _system_time_msgs(self):
+        return (self.mav.system_time_encode(self.unix_us(), self._time_boot_ms()),)
+
+    def _odometry_msgs(self):
+        """The full-precision state the autopilot flies on (the simulator's truth over HIL):
+        position NED [m], q, velocity in body FRD [m/s] (child frame, as PX4 sends it), body
+        rates [rad/s]; covariances unknown (NaN)."""
+        st = self.host.state
+        if st is None:
+            return ()
+        v_frd = st.R.T @ st.velocity_ned_m_s
+        unknown = [_NAN] + [0.0] * 20
+        return (self.mav.odometry_encode(
+            int(self.host.now_s * 1e6), mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD,
+            *(float(c) for c in st.position_ned_m), [float(c) for c in st.q_wxyz], *(float(c) for c in v_frd),
+            *(float(c) for c in st.omega_frd_rad_s), unknown, unknown, 0, mavlink2.MAV_ESTIMATOR_TYPE_NAIVE,
+            100),)
+
     def _home_msgs(self):
         h = self.host.commander.home_ned_m
         lat, lon, alt = ned_to_geodetic(*self.home, h)
@@ -973,8 +1033,7 @@ class AutopilotNode:
             return Decision(Result.DENIED, f"SET_MESSAGE_INTERVAL: message {mid} is not streamed here"), None
         interval = p[1]
         if interval is None or interval == 0:
-            hz = DEFAULT_RATES_HZ[mid]
-            st.interval_s = 1.0 / hz
+            st.interval_s = _interval_s(DEFAULT_RATES_HZ[mid])
         elif interval < 0:
             st.interval_s = None
         else:

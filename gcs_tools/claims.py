@@ -179,8 +179,8 @@ def _case2b(b: _Builder, scenario) -> None:
         if speed is not None and drag is not None and speed > 8.0:
             mass = m.get("mass_initial_kg")
             share = "" if mass is None else f" ({100 * drag / (mass * 9.81):.1f} % of the {mass:g} kg vehicle's weight)"
-            text += (f"; the eq. (31) drag at that speed is only {drag:.2f} N{share}, which a small tilt of the thrust cancels, so the "
-                     f"speed loop keeps |v| near r*w; drag this weak cannot slow it to 7-8 m/s "
+            text += (f"; the eq. (31) drag at that speed is only {drag:.2f} N{share}, which a small tilt of "
+                     f"the thrust cancels, so the speed loop keeps |v| near r*w; drag this weak cannot slow it to 7-8 m/s "
                      f"(paper-notes estimate that ~14x more is needed)")
         return text
 

@@ -187,3 +187,35 @@ def test_first_command_after_arming_is_reported_at_once(rig):
     assert aos.time_usec == 12_000 and all(w > 0 for w in aos.actuator[:4])
     assert _of(msgs, "NAMED_VALUE_FLOAT", "THRUST")[0].time_boot_ms == 12
     assert _of(msgs, "DEBUG_VECT", "TAU")[0].time_usec == 12_000
+
+
+def test_hud_altitude_time_and_odometry_streams(rig, vehicle):
+    """VFR_HUD, ALTITUDE, SYSTEM_TIME stream by default (as PX4 on a GCS link); ODOMETRY only when
+    asked for, in PX4's frames (velocity in body FRD)."""
+    ap = rig.ap
+    assert ap.commander.arm(0.0, 0.0, rig.state()).accepted
+    assert ap.commander.takeoff(0.0, rig.state(), 2.0).accepted
+    rig.run(1.0)
+    msgs = rig.received()
+    hud, alt = _of(msgs, "VFR_HUD"), _of(msgs, "ALTITUDE")
+    assert abs(len(hud) - 4) <= 1 and abs(len(alt) - 1) <= 1 and _of(msgs, "SYSTEM_TIME")
+    assert not _of(msgs, "ODOMETRY")
+    assert 0 < hud[-1].throttle <= 100  # climbing: the rotors turn
+    assert hud[-1].alt == pytest.approx(rig.node.home[2]) and hud[-1].climb == 0.0  # the stand-in state
+    assert alt[-1].altitude_relative == pytest.approx(0.0) and alt[-1].bottom_clearance == pytest.approx(0.0)
+
+    rig.set_interval(mavlink2.MAVLINK_MSG_ID_ODOMETRY, 1e5)  # 10 Hz
+    rig.received()
+    # a state moving north at 2 m/s, yawed 90 deg: body FRD velocity is (0, -2, 0)
+    c = np.cos(np.pi / 4)
+    rig.state = lambda: VehicleState(rig.t_us * 1e-6, np.array([1.0, 2.0, -3.0]), np.array([2.0, 0.0, 0.0]),
+                                     np.array([c, 0.0, 0.0, c]), np.array([0.1, 0.2, 0.3]))
+    rig.run(0.5)
+    odo = _of(rig.received(), "ODOMETRY")
+    assert abs(len(odo) - 5) <= 1
+    o = odo[-1]
+    assert (o.frame_id, o.child_frame_id) == (mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD)
+    np.testing.assert_allclose([o.x, o.y, o.z], [1.0, 2.0, -3.0])
+    np.testing.assert_allclose([o.vx, o.vy, o.vz], [0.0, -2.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose([o.rollspeed, o.pitchspeed, o.yawspeed], [0.1, 0.2, 0.3], rtol=1e-6)
+    assert np.isnan(o.pose_covariance[0])

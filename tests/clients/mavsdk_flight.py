@@ -58,6 +58,10 @@ async def fly(api_port: int, grpc_port: int) -> None:
         step("airborne", down_m=pv.position.down_m)
         await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 30, "HOLD after takeoff")
         step("hold")
+        # an off-by-default stream switched on by MAVSDK (SET_MESSAGE_INTERVAL ODOMETRY)
+        await asyncio.wait_for(drone.telemetry.set_rate_odometry(10.0), 10)
+        odo = await first(drone.telemetry.odometry(), lambda o: o.position_body.z_m < -1.7, 10, "odometry")
+        step("odometry", down_m=odo.position_body.z_m)
 
         await asyncio.wait_for(drone.offboard.set_position_ned(PositionNedYaw(pv.position.north_m,
                                                                               pv.position.east_m, -2.0, 0.0)), 10)

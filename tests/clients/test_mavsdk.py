@@ -23,7 +23,7 @@ from integration.harness import HOST, OFFBOARD_MODE, Proc
 pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test extra: pip install mavsdk-grpc)")
 
 SCRIPT = Path(__file__).with_name("mavsdk_flight.py")
-STEPS = ["connected", "mode", "takeoff_altitude", "armed", "airborne", "hold", "offboard", "at_target",
+STEPS = ["connected", "mode", "takeoff_altitude", "armed", "airborne", "hold", "odometry", "offboard", "at_target",
          "offboard_stopped", "landing", "landed"]
 
 
@@ -54,6 +54,7 @@ def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
     assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
     assert list(steps) == STEPS
     assert steps["takeoff_altitude"]["value"] == pytest.approx(2.0)
+    assert steps["odometry"]["down_m"] < -1.7  # MAVSDK's odometry: position in the local NED frame
     assert saw_offboard, "the GCS never saw OFFBOARD in the autopilot's heartbeat"
     assert gcs.get_param("MIS_TAKEOFF_ALT").param_value == pytest.approx(2.0)
     hb = gcs.wait_heartbeat()
