@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import faulthandler
 import signal
+import socket
 import sys
 
 from autopilot.flight_stack import CTRL_TYPE_NAMES
@@ -26,6 +27,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gcs-local-port", type=int, default=18570, help="local GCS link port (default 18570)")
     p.add_argument("--api-port", type=int, default=14540, help="API (MAVSDK) UDP port to send to (default 14540)")
     p.add_argument("--api-local-port", type=int, default=14580, help="local API link port (default 14580)")
+    p.add_argument("--gcs-host", default="127.0.0.1", metavar="IPV4",
+                   help="address the GCS link sends to before a ground station writes to it (default "
+                        "127.0.0.1); another address makes the GCS link listen on all interfaces, for a "
+                        "ground station on another machine, VM or container host")
     p.add_argument("--params", metavar="FILE", help="YAML of NAME: value to load at start")
     p.add_argument("--save-params", metavar="FILE",
                    help="write the parameters here at exit and on MAV_CMD_PREFLIGHT_STORAGE param1=1")
@@ -77,8 +82,14 @@ def main(argv=None) -> int:
 
     host = "127.0.0.1"
     try:
+        gcs_host = socket.inet_ntoa(socket.inet_aton(args.gcs_host))
+    except OSError:
+        print(f"sitl-autopilot: --gcs-host {args.gcs_host!r} is not an IPv4 address", file=sys.stderr)
+        return 2
+    gcs_bind = host if gcs_host.startswith("127.") else "0.0.0.0"  # noqa: S104 (asked for a remote GCS)
+    try:
         sim = Link("sim", (host, 0), (host, args.sim_port + n), gcs_side=False)
-        gcs = Link("gcs", (host, args.gcs_local_port + n), (host, args.gcs_port + n), gcs_side=True)
+        gcs = Link("gcs", (gcs_bind, args.gcs_local_port + n), (gcs_host, args.gcs_port + n), gcs_side=True)
         api = Link("api", (host, args.api_local_port + n), (host, args.api_port + n), gcs_side=True)
     except OSError as exc:
         print(f"sitl-autopilot: cannot open UDP ports: {exc}", file=sys.stderr)
@@ -110,7 +121,7 @@ def main(argv=None) -> int:
     faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack
     signal.signal(signal.SIGTERM, runner.request_stop)
     signal.signal(signal.SIGINT, runner.request_stop)
-    print(f"sitl-autopilot: sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{args.gcs_port + n}, "
+    print(f"sitl-autopilot: sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, "
           f"api {api.address[1]}->{args.api_port + n}, {args.rate:g} Hz "
           f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
           + (f", CPU {cpu}" if cpu is not None else "")

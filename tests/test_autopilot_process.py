@@ -378,3 +378,11 @@ def test_sigterm_exits_cleanly_and_the_tlog_is_complete(stack):
     assert seen["PARAM_SET"] >= 3 and seen["HEARTBEAT"] > 0 and seen["LOCAL_POSITION_NED"] > 0
     assert "HIL_SENSOR" not in seen and "HIL_ACTUATOR_CONTROLS" not in seen
     assert (stack.tmp / "saved.yaml").read_text().count(":") == len(all_param_specs())
+
+
+def test_bad_gcs_host_is_a_clear_error(capsys):
+    from autopilot.__main__ import main
+
+    assert main(["--gcs-host", "not-an-address", "--no-log", "--duration", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--gcs-host 'not-an-address' is not an IPv4 address" in err and "Traceback" not in err
