@@ -1,7 +1,7 @@
 """MAVProxy, headless (commands piped on stdin), on the autopilot's GCS link.
 
 Criteria: MAVProxy detects vehicle 1:1, decodes the PX4 modes (Hold = LOITER, TAKEOFF), shows
-the heartbeat and LOCAL_POSITION_NED, downloads the parameters (it tries MAVLink FTP first; the
+the landed state and LOCAL_POSITION_NED, downloads the parameters (it tries MAVLink FTP first; the
 autopilot NAKs it, so the fallback is quick), shows and sets one, arms with ``arm throttle``,
 takes off with ``takeoff 2`` and lands with ``long NAV_LAND``. Every effect is checked also from our
 own pymavlink GCS on the autopilot's API link (not only from MAVProxy's printout).
@@ -78,9 +78,11 @@ def test_mavproxy_headless_shows_state_sets_params_arms_and_flies(rig_factory, t
     mp = MavProxy(rig, tmp_path / "mavproxy")
     mp.wait_output("Detected vehicle 1:1", 30.0)
     mp.wait_output("Received", 30.0)  # "Received N parameters" (FTP NAKed, fell back to the list)
-    # MAVProxy shows the newest HEARTBEAT of system 1, which may be the simulator component's (1:25):
-    # ask until the autopilot's Hold (AUTO.LOITER = 4 << 16 | 3 << 24) is the one shown.
-    mp.command_until("status HEARTBEAT", "custom_mode : 50593792", timeout=20.0)
+    # The autopilot's HEARTBEAT custom_mode (Hold = AUTO.LOITER = 4 << 16 | 3 << 24) decoded by
+    # MAVProxy's PX4 mode table. ('status HEARTBEAT' cannot show it reliably: MAVProxy keeps one
+    # HEARTBEAT per system, the newest, and the simulator component 1:25 sends one every second.)
+    mp.wait_output("Mode LOITER")
+    mp.command("status EXTENDED_SYS_STATE", "landed_state : 1")  # MAV_LANDED_STATE_ON_GROUND
     mp.command("status LOCAL_POSITION_NED", "LOCAL_POSITION_NED {time_boot_ms")
     mp.command("mode", "Available modes:")
     mp.command("param show PAP_KV", "PAP_KV           1.5")
