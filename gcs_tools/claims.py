@@ -96,7 +96,8 @@ def _trivial_z(claim: Claim, m: Mapping[str, Any]) -> Claim:
     """A z-convergence claim of a run whose z never left its band (z_settle_s == 0) holds trivially."""
     if not (claim.holds and m.get("z_settle_s") == 0.0):
         return claim
-    return replace(claim, trivial=True, note=Z_START_NOTE if claim.note is None else f"{Z_START_NOTE}; {claim.note}")
+    note = Z_START_NOTE if claim.note is None else f"{Z_START_NOTE}; {claim.note}"
+    return replace(claim, trivial=True, note=note)
 
 
 def _le(limit: float) -> Callable[[float | None], bool]:
@@ -178,10 +179,12 @@ def _case2b(b: _Builder, scenario) -> None:
         drag = _drag_n(scenario, speed)
         if speed is not None and drag is not None and speed > 8.0:
             mass = m.get("mass_initial_kg")
-            share = "" if mass is None else f" ({100 * drag / (mass * 9.81):.1f} % of the {mass:g} kg vehicle's weight)"
+            share = ""
+            if mass is not None:
+                share = f" ({100 * drag / (mass * 9.81):.1f} % of the {mass:g} kg vehicle's weight)"
             text += (f"; the eq. (31) drag at that speed is only {drag:.2f} N{share}, which a small tilt of "
-                     f"the thrust cancels, so the speed loop keeps |v| near r*w; drag this weak cannot slow it to 7-8 m/s "
-                     f"(paper-notes estimate that ~14x more is needed)")
+                     f"the thrust cancels, so the speed loop keeps |v| near r*w; drag this weak cannot slow "
+                     f"it to 7-8 m/s (paper-notes estimate that ~14x more is needed)")
         return text
 
     b.add("case2b.speed_7_8", "Fig. 8", "with drag, speed stabilises in (7, 8) m/s", "7-8 m/s",
