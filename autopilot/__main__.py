@@ -19,7 +19,9 @@ DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="sitl-autopilot", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="sitl-autopilot",
+                                description="Quadrotor autopilot (the paper's controller and its baselines) "
+                                            "speaking MAVLink 2 over UDP.")
     p.add_argument("--rate", type=float, default=250.0, help="control rate [Hz] (default 250, PX4's lockstep rate)")
     p.add_argument("-i", "--instance", type=int, default=0, help="instance N: adds N to every port")
     p.add_argument("--sim-port", type=int, default=4560, help="simulator UDP port on 127.0.0.1 (default 4560)")
@@ -45,7 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--log-dir", default="logs", help="directory of the .tlog (default ./logs)")
     p.add_argument("--no-log", action="store_true", help="write no .tlog")
     p.add_argument("--no-lockstep", action="store_true", help="run on the wall clock, not simulated time")
-    p.add_argument("--duration", type=float, default=None, help="exit after this many wall seconds")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="exit after S wall-clock seconds (sitl-sim --duration counts simulated seconds)")
     p.add_argument("--cpu", default=None, metavar="N|auto",
                    help="pin the process to CPU N; 'auto' picks the CPU from the simulator port, as "
                         "sitl-sim --cpu auto does, so that a lockstep pair shares one CPU (default: no pinning)")

@@ -128,6 +128,9 @@ _CONTROL = (mavlink2.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | mavlink2.MAV_S
             | mavlink2.MAV_SYS_STATUS_SENSOR_YAW_POSITION | mavlink2.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
             | mavlink2.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 _PREARM = mavlink2.MAV_SYS_STATUS_PREARM_CHECK
+# No geofence (not present, not enabled), hence never breached: its health bit stays set, else
+# ground stations (MAVProxy's fence module) announce a "fence breach" on connecting.
+_NO_FENCE_BREACH = mavlink2.MAV_SYS_STATUS_GEOFENCE
 _EARTH_RADIUS_M = 6378137.0
 _NAN = float("nan")
 
@@ -758,7 +761,7 @@ class AutopilotNode:
 
     def _sys_status_msgs(self):
         cmd = self.host.commander
-        health = (_SENSORS | _CONTROL | _PREARM) if cmd.sim_ok else _CONTROL
+        health = ((_SENSORS | _CONTROL | _PREARM) if cmd.sim_ok else _CONTROL) | _NO_FENCE_BREACH
         enabled = _SENSORS | _PREARM | (_CONTROL if cmd.armed else 0)
         s = self.host.stats
         load = min(max(int(s.get("load_permille", 0)), 0), 1000)  # d%: busy share of the wall time

@@ -36,7 +36,8 @@ class _Parser(argparse.ArgumentParser):
     """argparse that raises instead of exiting, so ``main`` returns a status (testable)."""
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
-        raise UsageError(f"{self.prog}: {message}")
+        sub = self.prog[len(PROG):].strip()  # 'inject' for the subcommand's parser; the caller names PROG
+        raise UsageError(f"{sub}: {message}" if sub else message)
 
 
 # --- scenario ----------------------------------------------------------------------------------

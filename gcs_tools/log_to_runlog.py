@@ -107,7 +107,8 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
 
     Args:
         scenario: a :class:`simulator.scenario.Scenario` (x_d(t) and metadata), or None.
-        control_rate_hz: the autopilot's rate; None = inferred from the LOCAL_POSITION_NED spacing.
+        control_rate_hz: the autopilot's rate; None = one row per LOCAL_POSITION_NED, at the rate
+            inferred from their spacing (metadata ``sample_rate_hz``; the control rate is unknown).
         metadata: merged into the log's metadata.
         t_end_s: drop rows after this autopilot time [s] (e.g. the scenario's duration).
         t_offset_s: autopilot time of the run's t = 0 (rows before it are dropped).
@@ -153,10 +154,12 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
 
     if not flown_ms:
         raise RunLogError(f"{path}: no LOCAL_POSITION_NED from the autopilot in this log")
-    if control_rate_hz is None:
+    rate_key = "control_rate_hz"
+    if control_rate_hz is None:  # the telemetry's sample rate, which is not the control rate
         d = np.diff(np.unique(np.asarray(flown_ms, dtype=float)))
         d = d[d > 0]
         control_rate_hz = 1000.0 / float(np.median(d)) if d.size else 250.0
+        rate_key = "sample_rate_hz"
     period_ms = 1000.0 / control_rate_hz
 
     def key(ms: int) -> int:
@@ -194,7 +197,7 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
     if not keys:
         raise RunLogError(f"{path}: no control step in the requested time window")
 
-    meta = {"source": "mavlink-tlog", "tlog": str(path), "control_rate_hz": float(control_rate_hz)}
+    meta = {"source": "mavlink-tlog", "tlog": str(path), rate_key: float(control_rate_hz)}
     if ctrl_type is not None:
         from autopilot.flight_stack import CTRL_TYPE_NAMES
 

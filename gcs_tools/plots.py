@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from gcs_tools.run_log import RunLog
+from gcs_tools.run_log import RunLog, run_title
 
 AXES = ("x (north)", "y (east)", "z (down)")
 DPI = 110
@@ -35,7 +35,7 @@ def _title(run_log: RunLog, what: str) -> str:
     meta = run_log.metadata
     actuator = meta.get("actuator")
     suffix = " [idealised actuator]" if actuator == "ideal-wrench" else ""
-    return f"{meta.get('scenario', '?')} / {meta.get('controller', '?')}: {what}{suffix}"
+    return f"{run_title(meta)}: {what}{suffix}"
 
 
 def speed_and_derivative(run_log: RunLog) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ from typing import Any, Iterable, Mapping
 from gcs_tools.claims import Claim, evaluate_claims
 from gcs_tools.metrics import METRIC_DOCS, compute_metrics
 from gcs_tools.plots import plot_run
-from gcs_tools.run_log import RunLog, jsonable
+from gcs_tools.run_log import RunLog, jsonable, run_title
 
 RUN_LOG_NAME = "run_log.npz"
 METRICS_NAME = "metrics.json"
@@ -85,10 +85,9 @@ def brief_lines(run_log: RunLog, scenario, extra: Mapping[str, Any] | None = Non
 def summary_markdown(run_log: RunLog, metrics: Mapping[str, Any], claims: list[Claim],
                      figures: Mapping[str, Path]) -> str:
     meta = run_log.metadata
-    title = f"{meta.get('scenario', '?')} / {meta.get('controller', '?')}"
-    lines = [f"# Run {title}", ""]
-    for key in ("scenario", "controller", "actuator", "control_rate_hz", "physics_rate_hz", "duration_s",
-                "realtime_factor", "wall_time_s", "source", "params"):
+    lines = [f"# Run {run_title(meta)}", ""]
+    for key in ("scenario", "controller", "actuator", "control_rate_hz", "sample_rate_hz", "physics_rate_hz",
+                "duration_s", "realtime_factor", "wall_time_s", "source", "params"):
         if key in meta:
             lines.append(f"- {key}: {fmt(meta[key])}")
     if metrics.get("diverged"):

@@ -236,3 +236,12 @@ class RunLogBuilder:
         meta.update(metadata)
         return RunLog({n: a[: self._n].copy() for n, a in self._cols.items()}, meta)
 
+
+def run_title(metadata: Mapping[str, Any]) -> str:
+    """'scenario / controller' of a run; a recorded log without them is named by its file."""
+    scenario = metadata.get("scenario")
+    if scenario is None:
+        tlog = metadata.get("tlog")
+        scenario = f"recorded {Path(tlog).name}" if tlog else "unnamed run"
+    return f"{scenario} / {metadata.get('controller', 'controller unknown')}"
+

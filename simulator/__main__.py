@@ -16,8 +16,8 @@ EPILOG = """\
 examples:
   sitl-sim                                   # landed at the origin, ground on, lockstep, real time
   sitl-sim --scenario paper-2c --speed max   # the paper's mass change, as fast as possible
-  sitl-sim --speed max --cpu auto            # fastest lockstep: pin beside an autopilot started
-                                             #   with --cpu auto (same --sim-port): same CPU
+  sitl-sim --speed max --cpu auto            # fastest lockstep: pinned to the CPU that
+                                             #   sitl-autopilot --cpu auto picks for this port
   sitl-sim --realtime -i 1                   # wall-clock stepping on UDP 4561
 """
 

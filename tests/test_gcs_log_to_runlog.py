@@ -67,7 +67,8 @@ def test_rate_inferred_and_time_window(tmp_path):
     p = tmp_path / "a.tlog"
     _run(p, truncate_ms=False)
     log = tlog_to_runlog(p, t_end_s=0.1, t_offset_s=0.02)
-    assert log.metadata["control_rate_hz"] == pytest.approx(250.0)
+    # inferred from the telemetry's spacing: a sample rate, not claimed to be the control rate
+    assert log.metadata["sample_rate_hz"] == pytest.approx(250.0) and "control_rate_hz" not in log.metadata
     assert log.t_s[0] == pytest.approx(0.0) and log.t_s[-1] == pytest.approx(0.08)
 
 

@@ -48,24 +48,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     def common(q):
         q.add_argument("--at", type=nonneg_float, default=None, metavar="T",
-                       help="apply at simulated time T [s] (default: now)")
+                       help="apply at simulated time T [s], which must still be to come (default: now)")
         add_connect(q)
 
     q = sub.add_parser("mass", help="true vehicle mass [kg] (the controller is not told)")
-    q.add_argument("mass_kg", type=positive_float, metavar="KG")
+    q.add_argument("mass_kg", type=positive_float, metavar="KG", help="mass [kg], > 0")
     common(q)
     q = sub.add_parser("drag", help="drag coefficients of eq. (4): mu1 [N s/m], mu2 [N s^2/m^2]")
-    q.add_argument("mu1", type=nonneg_float, metavar="MU1")
-    q.add_argument("mu2", type=nonneg_float, metavar="MU2")
+    q.add_argument("mu1", type=nonneg_float, metavar="MU1", help="linear drag coefficient [N s/m], >= 0")
+    q.add_argument("mu2", type=nonneg_float, metavar="MU2", help="quadratic drag coefficient [N s^2/m^2], >= 0")
     common(q)
     q = sub.add_parser("tether", help="tether model off|constraint|paper (eq. 5-6)")
-    q.add_argument("model", choices=TETHER_MODELS)
+    q.add_argument("model", choices=TETHER_MODELS, help="off, constraint (exact, default model) or paper (eq. 6)")
     q.add_argument("--length", type=positive_float, default=None, metavar="L", help="tether length [m]")
     common(q)
     q = sub.add_parser("wind", help="wind velocity NED [m/s]")
-    q.add_argument("north", type=finite_float, metavar="N")
-    q.add_argument("east", type=finite_float, metavar="E")
-    q.add_argument("down", type=finite_float, metavar="D")
+    q.add_argument("north", type=finite_float, metavar="N", help="wind towards north [m/s]")
+    q.add_argument("east", type=finite_float, metavar="E", help="wind towards east [m/s]")
+    q.add_argument("down", type=finite_float, metavar="D", help="wind downwards [m/s]")
     common(q)
 
 

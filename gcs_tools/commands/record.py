@@ -19,7 +19,8 @@ from gcs_tools.link import TlogSink, open_autopilot
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
-    p.add_argument("file", type=Path, metavar="FILE", help="the .tlog to write (the CSV gets suffix .csv)")
+    p.add_argument("file", type=Path, metavar="FILE",
+                   help="the .tlog to write (the CSV beside it, suffix .csv, needs control steps in flight)")
     p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="stop after S wall seconds (default: until Ctrl-C)")
     p.add_argument("--rate", type=positive_float, default=None, metavar="HZ",
@@ -52,10 +53,10 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         try:
             log = tlog_to_runlog(path)
         except RunLogError as exc:
-            err.write(f"no CSV: {exc}\n")
+            err.write(f"no CSV (it has a row per control step flown; the .tlog is complete): {exc}\n")
             return EXIT_OK
         csv = log.save_csv(path.with_suffix(".csv"))
-        out.write(f"{csv}: {len(log)} control steps\n")
+        out.write(f"{csv}: {len(log)} rows\n")
         return EXIT_OK
 
     return guarded("record", body, out, err)

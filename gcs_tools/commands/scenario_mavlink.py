@@ -149,6 +149,8 @@ def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Map
         armed, mode = heartbeat_state(link)
         if armed:
             raise UsageError(f"--attach: the vehicle is armed ({mode}); land and disarm it first")
+        say("attached: flying from the vehicle's current state, not the scenario's initial state "
+            "(not settable over MAVLink): the paper's claims assume the scenario's start")
         link.tlog = TlogSink(work_dir / TLOG_NAME)
     ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
     link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
@@ -318,8 +320,10 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             rtf = {"realtime_factor": log.metadata.get("realtime_factor")}
             out.writelines(line + "\n" for line in brief_lines(log, scenario, extra=rtf))
             if paths:
-                out.write(f"report: {paths['summary']}\nplots: {Path(paths['summary']).parent}\n"
-                          f"log: {paths['tlog']}\n")
+                out.write(f"report: {paths['summary']}\n")
+                if not args.no_plots:
+                    out.write(f"plots: {Path(paths['summary']).parent}\n")
+                out.write(f"log: {paths['tlog']}\n")
             return EXIT_FAILED if log.diverged else EXIT_OK
         return _run_all(args, params, out, err, progress)
 

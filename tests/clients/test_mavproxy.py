@@ -107,3 +107,4 @@ def test_mavproxy_headless_shows_state_sets_params_arms_and_flies(rig_factory, t
     mp.check(gcs.wait_armed, False, timeout=60.0)
     mp.wait_output("landed: disarmed", 20.0)
     assert mp.proc.alive
+    assert "fence breach" not in mp.proc.stdout_text()  # SYS_STATUS: no fence, so never breached
