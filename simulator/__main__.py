@@ -68,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--truth-rate", type=_positive, default=50.0,
                    help="rate of truth NAMED_VALUE_FLOAT [Hz of simulated time] (default 50, at most --rate)")
+    p.add_argument("--paused", action="store_true",
+                   help="start with simulated time frozen until MAV_CMD_DO_PAUSE_CONTINUE param1=1 (e.g. "
+                        "--scenario X --paused, then sitl-gcs scenario X --attach flies it from its start)")
     p.add_argument("--duration", type=_positive, default=None, metavar="S",
                    help="exit after S seconds of simulated time (default: run until stopped)")
     p.add_argument("--cpu", default=None, metavar="N|auto",
@@ -125,6 +128,7 @@ def main(argv=None) -> int:
             print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {exc}", file=sys.stderr)
             return 2
         session.measure()  # compile / warm the kernels before the first exchange
+        session.set_paused(args.paused)
         from simulator.loop import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
 
         try:
@@ -147,7 +151,7 @@ def main(argv=None) -> int:
         print(f"sitl-sim: UDP 127.0.0.1:{port}, vehicle {vehicle.name}, scenario "
               f"{scenario.name if scenario else '(none: landed at origin)'}, {mode}, "
               f"exchange {args.rate:g} Hz, physics {args.physics_rate:g} Hz, "
-              f"speed {'max' if speed == 0 else f'{speed:g}'}"
+              f"speed {'max' if speed == 0 else f'{speed:g}'}{', paused' if args.paused else ''}"
               + (f", CPU {cpu}" if cpu is not None else "")
               + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
               file=sys.stderr, flush=True)

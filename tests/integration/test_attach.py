@@ -1,0 +1,49 @@
+"""``sitl-gcs scenario NAME --attach`` against processes started by hand: ``sitl-sim --scenario
+paper-1 --paused`` keeps the scenario's initial state until the attached run lets time go, so the
+run flies the paper's case 1 from its start, as the runner that starts the processes itself does.
+
+Criteria (physics, not numbers copied from a run): simulated time stands still while paused;
+the attached run starts where eq. (29) starts (x = (2, 0, 0), |x| = r); it ends on the circle's
+radius plus the standing radial offset of the paper's law, e(r + e) = V^2 / (k_v k_p) with V = r w
+(0.35 m for r = 2 m, w = 0.785 rad/s, k_v = 1.5, k_p = 2), within 5 cm."""
+from __future__ import annotations
+
+import io
+import json
+import math
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink2
+
+from gcs_tools.cli import main
+from gcs_tools.report import RUN_LOG_NAME
+from gcs_tools.run_log import RunLog
+from simulator.scenario import load_scenario
+
+from .harness import AUTOPILOT_COMP, SIM_COMP
+
+
+def test_attach_to_a_paused_scenario_flies_it_from_its_start(rig_factory, tmp_path):
+    rig = rig_factory(sim_args=("--scenario", "paper-1", "--paused", "--speed", "max"), wait=False, gcs_on="api")
+    gcs = rig.gcs
+    gcs.wait_heartbeat(60.0)
+    gcs.drain(1.0)
+    lpos = gcs.latest.get(("LOCAL_POSITION_NED", AUTOPILOT_COMP))
+    assert lpos is None or lpos.time_boot_ms == 0, "simulated time ran while --paused"
+
+    out, err = io.StringIO(), io.StringIO()
+    code = main(["scenario", "paper-1", "--attach", "--connect", f"udpin:127.0.0.1:{rig.ports.gcs}",
+                 "--report", str(tmp_path / "report"), "--no-plots"], out=out, err=err)
+    assert code == 0, f"{out.getvalue()}\n{err.getvalue()}\n{rig.tails()}"
+    assert "attached" in err.getvalue()
+    report = tmp_path / "report"
+    m = json.loads((report / "metrics.json").read_text())["metrics"]
+    log = RunLog.load_npz(report / RUN_LOG_NAME)
+    sc = load_scenario("paper-1")
+    r, w = sc.trajectory.radius_m, sc.trajectory.omega_rad_s
+    np.testing.assert_allclose(log.position_ned_m[0], sc.initial.position_ned_m, atol=0.02)
+    e = (-r + math.sqrt(r * r + 4 * (r * w) ** 2 / (1.5 * 2.0))) / 2  # e (r + e) = V^2 / (k_v k_p)
+    assert abs(m["path_err_final_m"] - e) < 0.05, (m["path_err_final_m"], e)
+    # the simulator (component 25) is still reached through the autopilot after the attached run
+    ack = gcs.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 1.0, target_component=SIM_COMP)
+    assert ack.result == mavlink2.MAV_RESULT_ACCEPTED
