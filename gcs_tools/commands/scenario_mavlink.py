@@ -149,8 +149,8 @@ def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Map
         armed, mode = heartbeat_state(link)
         if armed:
             raise UsageError(f"--attach: the vehicle is armed ({mode}); land and disarm it first")
-        say("attached: flying from the vehicle's current state, not the scenario's initial state "
-            "(not settable over MAVLink): the paper's claims assume the scenario's start")
+        say("attached: flying from the vehicle's current state (the initial state is not settable over "
+            "MAVLink); it is the scenario's start only if sitl-sim runs it with --scenario ... --paused")
         link.tlog = TlogSink(work_dir / TLOG_NAME)
     ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
     link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
