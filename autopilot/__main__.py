@@ -24,6 +24,9 @@ def build_parser() -> argparse.ArgumentParser:
                                             "speaking MAVLink 2 over UDP.")
     p.add_argument("--rate", type=float, default=250.0, help="control rate [Hz] (default 250, PX4's lockstep rate)")
     p.add_argument("-i", "--instance", type=int, default=0, help="instance N: adds N to every port")
+    p.add_argument("--sysid", type=int, default=1, metavar="N",
+                   help="MAVLink system id 1..255 (default 1); give each vehicle its own when several share a "
+                        "ground station, and the simulator the same one")
     p.add_argument("--sim-port", type=int, default=4560, help="simulator UDP port on 127.0.0.1 (default 4560)")
     p.add_argument("--gcs-port", type=int, default=14550, help="GCS UDP port to send to (default 14550)")
     p.add_argument("--gcs-local-port", type=int, default=18570, help="local GCS link port (default 18570)")
@@ -69,6 +72,9 @@ def main(argv=None) -> int:
     if n < 0 or n > 1000:
         print(f"sitl-autopilot: -i {n}: instance must be in 0..1000", file=sys.stderr)
         return 2
+    if not 1 <= args.sysid <= 255:
+        print(f"sitl-autopilot: --sysid {args.sysid}: must be in 1..255", file=sys.stderr)
+        return 2
     try:
         vehicle = load_vehicle(args.vehicle or DEFAULT_VEHICLE)
         params = ParamStore()
@@ -106,7 +112,7 @@ def main(argv=None) -> int:
             return 2
     clock = SystemClock
     node = AutopilotNode(autopilot, sim, [gcs, api], clock.unix_us, clock.monotonic, home=args.home,
-                         tlog=tlog, instance=n)
+                         tlog=tlog, instance=n, system_id=args.sysid)
     from simulator.loop import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
 
     try:
@@ -124,7 +130,7 @@ def main(argv=None) -> int:
     faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack
     signal.signal(signal.SIGTERM, runner.request_stop)
     signal.signal(signal.SIGINT, runner.request_stop)
-    print(f"sitl-autopilot: sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, "
+    print(f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, "
           f"api {api.address[1]}->{args.api_port + n}, {args.rate:g} Hz "
           f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
           + (f", CPU {cpu}" if cpu is not None else "")

@@ -10,8 +10,8 @@ sends to its default: a datagram of garbage does not make its sender the peer):
 - ``gcs``: local 127.0.0.1:gcs_local_port, default peer 127.0.0.1:gcs_port (QGC, MAVProxy).
 - ``api``: local 127.0.0.1:api_local_port, default peer 127.0.0.1:api_port (MAVSDK).
 
-Routing (MAVLink routing rules): a message with no target or target_system 0 is handled here and
-forwarded to every other link; target (1, 0) is handled here and forwarded to the links where a
+Routing (MAVLink routing rules; system 1 stands for ``system_id``): a message with no target or
+target_system 0 is handled here and forwarded to every other link; target (1, 0) is handled here and forwarded to the links where a
 system-1 component was seen; a target seen on some link goes there only; (1, 1) is ours only.
 The simulator (1, 25) is pre-seeded on the sim link, so ground stations reach its SIM_*
 parameters and commands through us, and its HEARTBEAT, STATUSTEXT, PARAM_VALUE, COMMAND_ACK and
@@ -66,7 +66,7 @@ from autopilot.types import VehicleState
 from simulator.hil_codec import codecs as hil_codecs, split_frames
 from simulator.jit import njit
 
-SYSTEM_ID = 1
+SYSTEM_ID = 1  # default; --sysid sets another (one per vehicle when several share a ground station)
 COMPONENT_ID = 1
 SIM_COMPONENT_ID = 25
 # AUTOPILOT_VERSION.flight_sw_version in PX4's layout (major << 24 | minor << 16 | patch << 8 |
@@ -362,11 +362,16 @@ class AutopilotNode:
             (both injected by the loop, the only clock reader).
         home: (lat [deg], lon [deg], alt AMSL [m]) of the local NED origin.
         tlog: a :class:`TlogWriter` or None.
+        system_id: our MAVLink system (1 unless several vehicles share a ground station; the
+            simulator must be started with the same ``--sysid``).
     """
 
     def __init__(self, host: Host, sim: Link, gcs_links: list, unix_us: Callable[[], int],
                  wall_s: Callable[[], float], home=(47.397742, 8.545594, 488.0), tlog: TlogWriter | None = None,
-                 instance: int = 0):
+                 instance: int = 0, system_id: int = SYSTEM_ID):
+        if not 1 <= int(system_id) <= 255:
+            raise ValueError(f"system id must be in 1..255, got {system_id}")
+        self.system_id = int(system_id)
         self.host = host
         self.sim = sim
         self.gcs_links = list(gcs_links)
@@ -376,8 +381,8 @@ class AutopilotNode:
         self.home = tuple(float(h) for h in home)
         self.tlog = tlog
         self.instance = int(instance)
-        self.mav = mavlink2.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
-        self.seen: dict[tuple, Link] = {(SYSTEM_ID, SIM_COMPONENT_ID): sim}
+        self.mav = mavlink2.MAVLink(None, srcSystem=self.system_id, srcComponent=COMPONENT_ID)
+        self.seen: dict[tuple, Link] = {(self.system_id, SIM_COMPONENT_ID): sim}
         self.streams = {mid: _Stream(_interval_s(hz)) for mid, hz in DEFAULT_RATES_HZ.items()}
         self._next_due_s = -math.inf  # the earliest next_s of the enabled streams
         self.stats = {"dropped": 0, "handler_errors": 0, "forwarded": 0, "hil_sensor": 0, "statustext": 0}
@@ -431,7 +436,7 @@ class AutopilotNode:
     # ------------------------------------------------------------------ packing / sending
     def _prebuild(self) -> None:
         m = self.mav
-        hil = hil_codecs(SYSTEM_ID, COMPONENT_ID)
+        hil = hil_codecs(self.system_id, COMPONENT_ID)
         self._c_actuators = hil["HIL_ACTUATOR_CONTROLS"]
         self._c_odom, self._c_sensor = hil["ODOMETRY"], hil["HIL_SENSOR"]  # decode only
         self._att = m.attitude_encode(0, 0, 0, 0, 0, 0, 0)
@@ -623,14 +628,15 @@ class AutopilotNode:
     def _dispatch(self, msg, link: Link) -> None:
         """Route one message by the MAVLink rules and handle it when it is for us."""
         src = (msg.get_srcSystem(), msg.get_srcComponent())
-        if src == (SYSTEM_ID, COMPONENT_ID):
+        sysid = self.system_id
+        if src == (sysid, COMPONENT_ID):
             return  # our own, looped back
         self.seen[src] = link
         mid = msg.get_msgId()
         tsys = getattr(msg, "target_system", 0) if mid in _TARGETED_IDS else 0
         tcomp = getattr(msg, "target_component", 0) if mid in _TARGETED_IDS else 0
-        ours = tsys == 0 or (tsys == SYSTEM_ID and tcomp in (0, COMPONENT_ID))
-        if not (tsys == SYSTEM_ID and tcomp == COMPONENT_ID) and mid not in _HIL_IDS:
+        ours = tsys == 0 or (tsys == sysid and tcomp in (0, COMPONENT_ID))
+        if not (tsys == sysid and tcomp == COMPONENT_ID) and mid not in _HIL_IDS:
             self._forward(msg, link, tsys, tcomp)
         if ours:
             handler = self._handlers.get(mid)
@@ -1075,7 +1081,7 @@ class AutopilotNode:
             mavlink2.MAV_PARAM_TYPE_INT32 if is_int else mavlink2.MAV_PARAM_TYPE_REAL32, len(params), index)
 
     def _on_param_list(self, msg, link: Link) -> None:
-        if msg.target_system not in (0, SYSTEM_ID):
+        if msg.target_system not in (0, self.system_id):
             return
         self._param_queue = [q for q in self._param_queue if q[0] is not link]
         self._param_queue.extend((link, i) for i in range(len(self.host.params)))
@@ -1126,7 +1132,7 @@ class AutopilotNode:
 
     # modes, offboard, misc
     def _on_set_mode(self, msg, link: Link) -> None:
-        if msg.target_system != SYSTEM_ID:
+        if msg.target_system != self.system_id:
             return
         now, wall, st = self._now_wall_state()
         cm = int(msg.custom_mode)

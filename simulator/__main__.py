@@ -68,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--truth-rate", type=_positive, default=50.0,
                    help="rate of truth NAMED_VALUE_FLOAT [Hz of simulated time] (default 50, at most --rate)")
+    p.add_argument("--sysid", type=int, default=1, metavar="N",
+                   help="MAVLink system id 1..255 (default 1): the autopilot's --sysid")
     p.add_argument("--paused", action="store_true",
                    help="start with simulated time frozen until MAV_CMD_DO_PAUSE_CONTINUE param1=1 (e.g. "
                         "--scenario X --paused, then sitl-gcs scenario X --attach flies it from its start)")
@@ -88,6 +90,8 @@ def main(argv=None) -> int:
     port = args.port + args.instance
     if not 0 < port < 65536:
         parser.error(f"port {args.port} + instance {args.instance} = {port} is not a UDP port")
+    if not 1 <= args.sysid <= 255:
+        parser.error(f"--sysid {args.sysid}: must be in 1..255")
     lat, lon, alt = args.home
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and math.isfinite(alt)):
         parser.error(f"--home {lat} {lon} {alt}: latitude must be in [-90, 90], longitude in [-180, 180]")
@@ -123,7 +127,7 @@ def main(argv=None) -> int:
         from simulator.mavlink_link import SimLink
 
         try:
-            link = SimLink.bind("127.0.0.1", port)
+            link = SimLink.bind("127.0.0.1", port, system_id=args.sysid)
         except OSError as exc:
             print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {exc}", file=sys.stderr)
             return 2
