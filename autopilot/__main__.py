@@ -130,8 +130,9 @@ def main(argv=None) -> int:
     faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack
     signal.signal(signal.SIGTERM, runner.request_stop)
     signal.signal(signal.SIGINT, runner.request_stop)
-    print(f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n}, gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, "
-          f"api {api.address[1]}->{args.api_port + n}, {args.rate:g} Hz "
+    print(f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n}, "
+          f"gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, api {api.address[1]}->{args.api_port + n}, "
+          f"{args.rate:g} Hz "
           f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
           + (f", CPU {cpu}" if cpu is not None else "")
           + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
