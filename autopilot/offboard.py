@@ -72,7 +72,10 @@ MAX_ACCEL_M_S2 = 100.0
 MAX_YAW_RATE_RAD_S = 50.0
 MAX_UPLOAD_SAMPLES = 200_000
 LIVE_SAMPLES = 11  # samples of an extrapolated live path over the horizon
-STREAM_MIN_RATE_HZ = 2.0  # PX4: a stream of >= 2 Hz must exist before offboard is entered
+# PX4: a stream of >= 2 Hz must exist before offboard is entered. Like PX4's check this means a
+# live setpoint at most 1 / 2 Hz old: one fresh setpoint suffices (MAVSDK's offboard.start()
+# follows its first set_position_ned() at once; its 20 Hz resend may not have begun).
+STREAM_MIN_RATE_HZ = 2.0
 STREAM_TEST_PERIODS = 5  # offset-clock test: the clock must advance this many periods (quantisation)
 MAX_SENDERS = 32  # senders tracked for the offset-clock test (the least recent is forgotten)
 
@@ -251,7 +254,7 @@ class OffboardInput:
         self.live: Trajectory | None = None
         self.upload: Trajectory | None = None
         self.source: str | None = None  # 'live' | 'upload' | None: the newest accepted
-        self._live_wall: list[float] = []  # arrival wall times of the last two live setpoints
+        self._live_wall: float | None = None  # arrival wall time of the newest live setpoint
         self._upload_yaw: float | None = None
         self._upload_sender = None  # who started the current upload
         self._senders: dict = {}  # sender -> _Sender
@@ -338,7 +341,7 @@ class OffboardInput:
         self._upload_yaw = None
         self._upload_sender = None
         self.source = "live"
-        self._live_wall = (self._live_wall + [wall_s])[-2:]
+        self._live_wall = wall_s
         return "live"
 
     def _track(self, sender, state: _Sender | None) -> None:
@@ -375,15 +378,14 @@ class OffboardInput:
         self._upload_yaw = yaw
 
     def stream_ok(self, wall_s: float, loss_t_s: float) -> bool:
-        """A live stream of >= 2 Hz is running: the last two setpoints came <= 0.5 s apart and
-        the newest within min(0.5 s, ``loss_t_s``) of ``wall_s``."""
+        """A live stream of >= 2 Hz is running: the newest live setpoint came within
+        min(0.5 s, ``loss_t_s``) of ``wall_s`` (see :data:`STREAM_MIN_RATE_HZ`)."""
         w = self._live_wall
-        gap = 1.0 / STREAM_MIN_RATE_HZ
-        return (len(w) == 2 and w[1] - w[0] <= gap and wall_s - w[1] <= min(gap, loss_t_s))
+        return w is not None and wall_s - w <= min(1.0 / STREAM_MIN_RATE_HZ, loss_t_s)
 
     def stream_lost(self, wall_s: float, loss_t_s: float) -> bool:
         """No live setpoint for more than ``loss_t_s`` [s] of wall time."""
-        return not self._live_wall or wall_s - self._live_wall[-1] > loss_t_s
+        return self._live_wall is None or wall_s - self._live_wall > loss_t_s
 
     def upload_ready(self, now_s: float) -> bool:
         """An upload exists and the clock has not passed its end."""

@@ -192,8 +192,8 @@ def test_set_mode_decisions(c):
 def test_offboard_needs_a_2hz_stream_and_falls_back_to_hold_when_it_stops(c, params):
     fly_to_hold(c)
     stream(c, 40.0, 100.0, n=1)
-    assert c.start_offboard(40.0, 100.0, vs(z=-2.5)).result is Result.DENIED  # one setpoint is no stream
-    stream(c, 40.1, 100.1, n=1)
+    assert c.start_offboard(40.0, 100.7, vs(z=-2.5)).result is Result.DENIED  # 0.7 s old: no 2 Hz stream
+    stream(c, 40.1, 100.1, n=1)  # one fresh setpoint is enough (as PX4; MAVSDK relies on it)
     assert c.set_mode(40.2, 100.2, vs(z=-2.5), cm.PX4_MAIN_OFFBOARD).accepted
     assert c.state is FlightState.OFFBOARD and c.custom_mode == cm.OFFBOARD_MODE
     np.testing.assert_allclose(c.trajectory.sample(40.2).position_ned_m, [0, 0, -3])

@@ -182,12 +182,14 @@ def test_a_live_setpoint_clears_the_upload_and_a_rejected_one_changes_nothing():
 
 
 def test_stream_rate_rule():
+    """>= 2 Hz as PX4 checks it: the newest live setpoint at most 0.5 s old (one fresh setpoint
+    suffices: MAVSDK starts offboard right after its first setpoint)."""
     inp = OffboardInput()
     assert not inp.stream_ok(100.0, 1.0)
     submit(inp, fields(POS_ONLY, z=-1), wall=100.0)
-    assert not inp.stream_ok(100.0, 1.0)  # one setpoint is not a stream
-    submit(inp, fields(POS_ONLY, z=-1), wall=100.6)
-    assert not inp.stream_ok(100.6, 1.0)  # 1.7 Hz
+    assert inp.stream_ok(100.0, 1.0) and inp.stream_ok(100.5, 1.0)
+    assert not inp.stream_ok(100.6, 1.0)  # older than a 2 Hz period
+    assert not inp.stream_ok(100.35, 0.3)  # and than the loss timeout, when that is shorter
     submit(inp, fields(POS_ONLY, z=-1), wall=101.0)
     assert inp.stream_ok(101.1, 1.0)
     assert not inp.stream_ok(101.6, 1.0)  # stale
