@@ -12,7 +12,8 @@ sends to its default: a datagram of garbage does not make its sender the peer):
 
 Routing (MAVLink routing rules; system 1 stands for ``system_id``): a message with no target or
 target_system 0 is handled here and forwarded to every other link; target (1, 0) is handled here
-and forwarded to the links where a system-1 component was seen; a target seen on some link goes there only; (1, 1) is ours only.
+and forwarded to the links where a system-1 component was seen; a target seen on some link goes
+there only; (1, 1) is ours only.
 The simulator (1, 25) is pre-seeded on the sim link, so ground stations reach its SIM_*
 parameters and commands through us, and its HEARTBEAT, STATUSTEXT, PARAM_VALUE, COMMAND_ACK and
 NAMED_VALUE_FLOAT truth reach them. The HIL messages themselves (HIL_SENSOR, HIL_STATE_QUATERNION,

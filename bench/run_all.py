@@ -52,9 +52,11 @@ TARGETS = {
 }
 
 FULL = {"inprocess_rounds": 3, "rotorpy_sim_s": 1.5, "floor_s": 3.0, "lockstep_window_s": 12.0,
-        "lockstep_warmup_s": 1.5, "jitter_s": 60.0, "jitter_fifo_s": 20.0, "jitter_floor_s": 60.0, "memory_sim_s": 600.0, "memory_warmup_sim_s": 60.0}
+        "lockstep_warmup_s": 1.5, "jitter_s": 60.0, "jitter_fifo_s": 20.0, "jitter_floor_s": 60.0,
+        "memory_sim_s": 600.0, "memory_warmup_sim_s": 60.0}
 QUICK = {"inprocess_rounds": 1, "rotorpy_sim_s": 0.05, "floor_s": 0.2, "lockstep_window_s": 1.0,
-         "lockstep_warmup_s": 0.3, "jitter_s": 1.0, "jitter_fifo_s": 1.0, "jitter_floor_s": 1.0, "memory_sim_s": 8.0, "memory_warmup_sim_s": 3.0}
+         "lockstep_warmup_s": 0.3, "jitter_s": 1.0, "jitter_fifo_s": 1.0, "jitter_floor_s": 1.0,
+         "memory_sim_s": 8.0, "memory_warmup_sim_s": 3.0}
 
 
 def machine_info() -> dict:
@@ -243,7 +245,8 @@ def run_timer_floor(res: dict, cfg: dict) -> None:
     """What the machine gives a loop that does nothing (the floor under the jitter targets)."""
     from timer_floor import measure_timer_floor
 
-    progress(f"timer floor: bare Python select() loop and C clock_nanosleep loop at 500 Hz, {cfg['jitter_floor_s']:g} s")
+    progress(f"timer floor: bare Python select() loop and C clock_nanosleep loop at 500 Hz, "
+             f"{cfg['jitter_floor_s']:g} s")
     floor = measure_timer_floor(500.0, cfg["jitter_floor_s"])
     for probe, s in floor.items():
         if "skipped" in s:
