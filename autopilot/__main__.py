@@ -4,6 +4,7 @@ Ports (each plus ``-i N``, like PX4 instances): simulator 127.0.0.1:4560 (we sen
 GCS link local 18570 -> 14550, API link local 14580 -> 14540. See :mod:`autopilot.mavlink_link`
 for routing and telemetry, :mod:`autopilot.commander` for modes and failsafes.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,44 +20,85 @@ DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="sitl-autopilot",
-                                description="Quadrotor autopilot (the paper's controller and its baselines) "
-                                            "speaking MAVLink 2 over UDP.")
+    p = argparse.ArgumentParser(
+        prog="sitl-autopilot",
+        description="Quadrotor autopilot (the paper's controller and its baselines) speaking MAVLink 2 over UDP.",
+    )
     p.add_argument("--rate", type=float, default=250.0, help="control rate [Hz] (default 250, PX4's lockstep rate)")
     p.add_argument("-i", "--instance", type=int, default=0, help="instance N: adds N to every port")
-    p.add_argument("--sysid", type=int, default=1, metavar="N",
-                   help="MAVLink system id 1..255 (default 1); give each vehicle its own when several share a "
-                        "ground station, and the simulator the same one")
+    p.add_argument(
+        "--sysid",
+        type=int,
+        default=1,
+        metavar="N",
+        help="MAVLink system id 1..255 (default 1); give each vehicle its own when several share a "
+        "ground station, and the simulator the same one",
+    )
     p.add_argument("--sim-port", type=int, default=4560, help="simulator UDP port on 127.0.0.1 (default 4560)")
     p.add_argument("--gcs-port", type=int, default=14550, help="GCS UDP port to send to (default 14550)")
     p.add_argument("--gcs-local-port", type=int, default=18570, help="local GCS link port (default 18570)")
     p.add_argument("--api-port", type=int, default=14540, help="API (MAVSDK) UDP port to send to (default 14540)")
     p.add_argument("--api-local-port", type=int, default=14580, help="local API link port (default 14580)")
-    p.add_argument("--gcs-host", default="127.0.0.1", metavar="IPV4",
-                   help="address the GCS link sends to before a ground station writes to it (default "
-                        "127.0.0.1); another address makes the GCS link listen on all interfaces, for a "
-                        "ground station on another machine, VM or container host")
+    p.add_argument(
+        "--gcs-host",
+        default="127.0.0.1",
+        metavar="IPV4",
+        help="address the GCS link sends to before a ground station writes to it (default "
+        "127.0.0.1); another address makes the GCS link listen on all interfaces, for a "
+        "ground station on another machine, VM or container host",
+    )
     p.add_argument("--params", metavar="FILE", help="YAML of NAME: value to load at start")
-    p.add_argument("--save-params", metavar="FILE",
-                   help="write the parameters here at exit and on MAV_CMD_PREFLIGHT_STORAGE param1=1")
-    p.add_argument("--controller", choices=sorted(CTRL_TYPE_NAMES.values()),
-                   help="controller (sets CTRL_TYPE; default: CTRL_TYPE)")
-    p.add_argument("--output", choices=[k.value for k in OutputKind], default=OutputKind.MOTORS.value,
-                   help="actuator layout sent to the simulator (default motors)")
-    p.add_argument("--vehicle", metavar="YAML", help="vehicle file for the controller's geometry "
-                                                     "(default config/vehicles/paper_quad.yaml)")
-    p.add_argument("--home", nargs=3, type=float, metavar=("LAT", "LON", "ALT"), default=DEFAULT_HOME,
-                   help="geodetic origin of local NED [deg, deg, m AMSL] (default %(default)s)")
+    p.add_argument(
+        "--save-params",
+        metavar="FILE",
+        help="write the parameters here at exit and on MAV_CMD_PREFLIGHT_STORAGE param1=1",
+    )
+    p.add_argument(
+        "--controller", choices=sorted(CTRL_TYPE_NAMES.values()), help="controller (sets CTRL_TYPE; default: CTRL_TYPE)"
+    )
+    p.add_argument(
+        "--output",
+        choices=[k.value for k in OutputKind],
+        default=OutputKind.MOTORS.value,
+        help="actuator layout sent to the simulator (default motors)",
+    )
+    p.add_argument(
+        "--vehicle",
+        metavar="YAML",
+        help="vehicle file for the controller's geometry (default config/vehicles/paper_quad.yaml)",
+    )
+    p.add_argument(
+        "--home",
+        nargs=3,
+        type=float,
+        metavar=("LAT", "LON", "ALT"),
+        default=DEFAULT_HOME,
+        help="geodetic origin of local NED [deg, deg, m AMSL] (default %(default)s)",
+    )
     p.add_argument("--log-dir", default="logs", help="directory of the .tlog (default ./logs)")
     p.add_argument("--no-log", action="store_true", help="write no .tlog")
     p.add_argument("--no-lockstep", action="store_true", help="run on the wall clock, not simulated time")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="exit after S wall-clock seconds (sitl-sim --duration counts simulated seconds)")
-    p.add_argument("--cpu", default=None, metavar="N|auto",
-                   help="pin the process to CPU N; 'auto' picks the CPU from the simulator port, as "
-                        "sitl-sim --cpu auto does, so that a lockstep pair shares one CPU (default: no pinning)")
-    p.add_argument("--rt-priority", type=int, default=None, metavar="N",
-                   help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="exit after S wall-clock seconds (sitl-sim --duration counts simulated seconds)",
+    )
+    p.add_argument(
+        "--cpu",
+        default=None,
+        metavar="N|auto",
+        help="pin the process to CPU N; 'auto' picks the CPU from the simulator port, as "
+        "sitl-sim --cpu auto does, so that a lockstep pair shares one CPU (default: no pinning)",
+    )
+    p.add_argument(
+        "--rt-priority",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)",
+    )
     return p
 
 
@@ -82,9 +124,16 @@ def main(argv=None) -> int:
             params.load_yaml(args.params)
         if args.controller:
             params.set("CTRL_TYPE", {v: k for k, v in CTRL_TYPE_NAMES.items()}[args.controller])
-        autopilot = Autopilot(vehicle, params, rate_hz=args.rate, output_kind=args.output,
-                              lockstep=not args.no_lockstep, home_alt_amsl_m=args.home[2],
-                              params_file=args.params, save_file=args.save_params)
+        autopilot = Autopilot(
+            vehicle,
+            params,
+            rate_hz=args.rate,
+            output_kind=args.output,
+            lockstep=not args.no_lockstep,
+            home_alt_amsl_m=args.home[2],
+            params_file=args.params,
+            save_file=args.save_params,
+        )
     except (ConfigError, ParamError, ValueError, OSError) as exc:
         print(f"sitl-autopilot: {exc}", file=sys.stderr)
         return 2
@@ -111,8 +160,17 @@ def main(argv=None) -> int:
             print(f"sitl-autopilot: cannot write a log in {args.log_dir}: {exc}", file=sys.stderr)
             return 2
     clock = SystemClock
-    node = AutopilotNode(autopilot, sim, [gcs, api], clock.unix_us, clock.monotonic, home=args.home,
-                         tlog=tlog, instance=n, system_id=args.sysid)
+    node = AutopilotNode(
+        autopilot,
+        sim,
+        [gcs, api],
+        clock.unix_us,
+        clock.monotonic,
+        home=args.home,
+        tlog=tlog,
+        instance=n,
+        system_id=args.sysid,
+    )
     from simulator.loop import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
 
     try:
@@ -130,13 +188,16 @@ def main(argv=None) -> int:
     faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack
     signal.signal(signal.SIGTERM, runner.request_stop)
     signal.signal(signal.SIGINT, runner.request_stop)
-    print(f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n}, "
-          f"gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, api {api.address[1]}->{args.api_port + n}, "
-          f"{args.rate:g} Hz "
-          f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
-          + (f", CPU {cpu}" if cpu is not None else "")
-          + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
-          file=sys.stderr, flush=True)
+    print(
+        f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n}, "
+        f"gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, api {api.address[1]}->{args.api_port + n}, "
+        f"{args.rate:g} Hz "
+        f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
+        + (f", CPU {cpu}" if cpu is not None else "")
+        + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
+        file=sys.stderr,
+        flush=True,
+    )
     gc_after_startup()  # after the warm-up and the sockets: the loop collects by itself from here
     try:
         stats = runner.run(args.duration)
@@ -149,15 +210,20 @@ def main(argv=None) -> int:
                 params.save_yaml(args.save_params)
             except OSError as exc:
                 print(f"sitl-autopilot: cannot save parameters: {exc}", file=sys.stderr)
-    drops = node.stats["dropped"] + sum(l.stats["dropped"] for l in node.links)
+    drops = node.stats["dropped"] + sum(lk.stats["dropped"] for lk in node.links)
     t = runner.timing.summary()
-    print(f"sitl-autopilot: {stats['steps']} control steps, {stats['overruns']} overruns, "
-          f"{stats['control_errors']} control errors, {drops} malformed datagrams dropped, "
-          f"step period p50 {t['p50_us']:.0f} us p99 {t['p99_us']:.0f} us max {t['max_us']:.0f} us "
-          f"({t['missed']} missed deadlines), "
-          f"{node.stats['handler_errors']} handler errors; links "
-          + ", ".join(f"{l.name} rx {l.stats['rx']} tx {l.stats['tx']} send errors {l.stats['send_errors']}"
-                      for l in node.links), file=sys.stderr)
+    print(
+        f"sitl-autopilot: {stats['steps']} control steps, {stats['overruns']} overruns, "
+        f"{stats['control_errors']} control errors, {drops} malformed datagrams dropped, "
+        f"step period p50 {t['p50_us']:.0f} us p99 {t['p99_us']:.0f} us max {t['max_us']:.0f} us "
+        f"({t['missed']} missed deadlines), "
+        f"{node.stats['handler_errors']} handler errors; links "
+        + ", ".join(
+            f"{lk.name} rx {lk.stats['rx']} tx {lk.stats['tx']} send errors {lk.stats['send_errors']}"
+            for lk in node.links
+        ),
+        file=sys.stderr,
+    )
     return 0
 
 

@@ -30,6 +30,7 @@ roll/pitch and lowers the thrust; a negative thrust request with zero torque put
 at its minimum (with roll/pitch torque, the least thrust that still makes it without inventing
 yaw torque).
 """
+
 from __future__ import annotations
 
 import math
@@ -184,10 +185,14 @@ class Allocator:
     """
 
     def __init__(self, airframe: Airframe, max_speed_rad_s: float, min_speed_rad_s: float = 0.0):
-        if not (math.isfinite(max_speed_rad_s) and math.isfinite(min_speed_rad_s)
-                and 0.0 <= min_speed_rad_s < max_speed_rad_s):
+        if not (
+            math.isfinite(max_speed_rad_s)
+            and math.isfinite(min_speed_rad_s)
+            and 0.0 <= min_speed_rad_s < max_speed_rad_s
+        ):
             raise ValueError(
-                f"Allocator: need 0 <= min_speed_rad_s < max_speed_rad_s, got {min_speed_rad_s}, {max_speed_rad_s}")
+                f"Allocator: need 0 <= min_speed_rad_s < max_speed_rad_s, got {min_speed_rad_s}, {max_speed_rad_s}"
+            )
         self.airframe = airframe
         self.max_speed_rad_s = float(max_speed_rad_s)
         self.min_speed_rad_s = float(min_speed_rad_s)
@@ -197,8 +202,8 @@ class Allocator:
             raise ValueError("Allocator: every rotor must take a positive share of the thrust (A[:, 0] > 0)")
         if not np.allclose(self._B @ self._A, np.eye(4), atol=1e-9):
             raise ValueError("Allocator: the airframe's effectiveness matrix cannot realise every wrench")
-        self._u_min = self.min_speed_rad_s ** 2
-        self._u_max = self.max_speed_rad_s ** 2
+        self._u_min = self.min_speed_rad_s**2
+        self._u_max = self.max_speed_rad_s**2
         self._info = np.zeros(3)
 
     @property
@@ -240,7 +245,9 @@ class Allocator:
         """Eq. (7): ``(thrust_n, torque_frd_nm)`` produced by the rotor speeds [rad/s]."""
         w = np.asarray(motor_speeds_rad_s, dtype=np.float64)
         if w.shape != (self._B.shape[1],):
-            raise ValueError(f"realised_wrench: motor_speeds_rad_s must have shape ({self._B.shape[1]},), got {w.shape}")
+            raise ValueError(
+                f"realised_wrench: motor_speeds_rad_s must have shape ({self._B.shape[1]},), got {w.shape}"
+            )
         if not np.all(np.isfinite(w)):
             raise ValueError("realised_wrench: motor_speeds_rad_s is not finite")
         wrench = self._B @ (w * w)

@@ -7,6 +7,7 @@ angle in [0, pi]), ``w_d = k_R e_R``, ``e_w = w_d - w`` (eq. 15), ``w_d' = k_w e
 Unlike the geometric controller of Lee et al. (``1/2 (R_d^T R - R^T R_d)^vee``, which vanishes
 again at 180 deg), the logarithm keeps the full angle, so the restoring rate grows up to pi k_R.
 """
+
 from __future__ import annotations
 
 import math

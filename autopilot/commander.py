@@ -41,12 +41,13 @@ Every decision is a :class:`Decision` (MAV_RESULT value + reason); every event w
 is queued in :attr:`Commander.events` as (severity, text). :attr:`Commander.version` increases at
 every change a HEARTBEAT shows.
 """
+
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import Enum, IntEnum
-import math
-from typing import Mapping
 
 import numpy as np
 
@@ -56,29 +57,78 @@ from autopilot.trajectory import Trajectory
 from autopilot.types import VehicleState
 
 PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec("COM_OF_LOSS_T", 1.0, 0.1, 60.0, "s",
-              "Offboard: live setpoint stream silent this long (wall clock) triggers COM_OBL_ACT."),
-    ParamSpec("COM_OBL_ACT", 1, 1, 2, "", "Offboard stream loss action: 1 = hold, 2 = land.",
-              type="int", values={1: "hold", 2: "land"}),
-    ParamSpec("COM_OF_UPL_H", 300.0, 0.0, 3600.0, "s",
-              "Offboard: setpoints stamped at least 1 ms and at most this far in the future are "
-              "uploaded trajectory samples; 0 = every setpoint is live."),
-    ParamSpec("COM_DL_LOSS_T", 5.0, 1.0, 300.0, "s",
-              "GCS heartbeats silent this long (wall clock) while in offboard triggers COM_DLL_ACT."),
-    ParamSpec("COM_DLL_ACT", 1, 0, 2, "", "GCS link loss action in offboard: 0 = none, 1 = hold, 2 = land.",
-              type="int", values={0: "none", 1: "hold", 2: "land"}),
-    ParamSpec("COM_SIM_LOSS_T", 0.5, 0.05, 10.0, "s",
-              "No HIL_SENSOR for this long (wall clock): simulator link lost, system status CRITICAL."),
-    ParamSpec("COM_DISARM_PRFLT", 10.0, 0.0, 300.0, "s",
-              "Armed on the ground without takeoff this long: disarm; 0 = never."),
-    ParamSpec("COM_DISARM_LAND", 1.0, 0.1, 20.0, "s",
-              "Landing: still on the ground this long counts as landed, then disarm."),
-    ParamSpec("MIS_TAKEOFF_ALT", 2.5, 0.5, 100.0, "m",
-              "Takeoff altitude above home when NAV_TAKEOFF gives none (PX4's name, used by MAVSDK)."),
+    ParamSpec(
+        "COM_OF_LOSS_T",
+        1.0,
+        0.1,
+        60.0,
+        "s",
+        "Offboard: live setpoint stream silent this long (wall clock) triggers COM_OBL_ACT.",
+    ),
+    ParamSpec(
+        "COM_OBL_ACT",
+        1,
+        1,
+        2,
+        "",
+        "Offboard stream loss action: 1 = hold, 2 = land.",
+        type="int",
+        values={1: "hold", 2: "land"},
+    ),
+    ParamSpec(
+        "COM_OF_UPL_H",
+        300.0,
+        0.0,
+        3600.0,
+        "s",
+        "Offboard: setpoints stamped at least 1 ms and at most this far in the future are "
+        "uploaded trajectory samples; 0 = every setpoint is live.",
+    ),
+    ParamSpec(
+        "COM_DL_LOSS_T",
+        5.0,
+        1.0,
+        300.0,
+        "s",
+        "GCS heartbeats silent this long (wall clock) while in offboard triggers COM_DLL_ACT.",
+    ),
+    ParamSpec(
+        "COM_DLL_ACT",
+        1,
+        0,
+        2,
+        "",
+        "GCS link loss action in offboard: 0 = none, 1 = hold, 2 = land.",
+        type="int",
+        values={0: "none", 1: "hold", 2: "land"},
+    ),
+    ParamSpec(
+        "COM_SIM_LOSS_T",
+        0.5,
+        0.05,
+        10.0,
+        "s",
+        "No HIL_SENSOR for this long (wall clock): simulator link lost, system status CRITICAL.",
+    ),
+    ParamSpec(
+        "COM_DISARM_PRFLT", 10.0, 0.0, 300.0, "s", "Armed on the ground without takeoff this long: disarm; 0 = never."
+    ),
+    ParamSpec(
+        "COM_DISARM_LAND", 1.0, 0.1, 20.0, "s", "Landing: still on the ground this long counts as landed, then disarm."
+    ),
+    ParamSpec(
+        "MIS_TAKEOFF_ALT",
+        2.5,
+        0.5,
+        100.0,
+        "m",
+        "Takeoff altitude above home when NAV_TAKEOFF gives none (PX4's name, used by MAVSDK).",
+    ),
     ParamSpec("NAV_TKO_SPEED", 1.5, 0.2, 5.0, "m/s", "Climb speed of the takeoff path."),
     ParamSpec("NAV_LAND_SPEED", 0.7, 0.1, 3.0, "m/s", "Descent speed of the landing path."),
-    ParamSpec("NAV_ACC_RAD", 0.3, 0.05, 5.0, "m",
-              "Takeoff: altitude within this of the target ends the takeoff (then hold)."),
+    ParamSpec(
+        "NAV_ACC_RAD", 0.3, 0.05, 5.0, "m", "Takeoff: altitude within this of the target ends the takeoff (then hold)."
+    ),
 )
 _SPECS = {s.name: s for s in PARAMS}
 
@@ -310,8 +360,12 @@ class Commander:
 
     @property
     def base_mode(self) -> int:
-        m = (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_AUTO_ENABLED | MAV_MODE_FLAG_GUIDED_ENABLED
-             | MAV_MODE_FLAG_STABILIZE_ENABLED)
+        m = (
+            MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            | MAV_MODE_FLAG_AUTO_ENABLED
+            | MAV_MODE_FLAG_GUIDED_ENABLED
+            | MAV_MODE_FLAG_STABILIZE_ENABLED
+        )
         return m | MAV_MODE_FLAG_SAFETY_ARMED if self.armed else m
 
     @property
@@ -322,9 +376,12 @@ class Commander:
 
     @property
     def landed_state(self) -> LandedState:
-        return {FlightState.DISARMED: LandedState.ON_GROUND, FlightState.ARMED: LandedState.ON_GROUND,
-                FlightState.TAKEOFF: LandedState.TAKEOFF, FlightState.LAND: LandedState.LANDING}.get(
-                    self.state, LandedState.IN_AIR)
+        return {
+            FlightState.DISARMED: LandedState.ON_GROUND,
+            FlightState.ARMED: LandedState.ON_GROUND,
+            FlightState.TAKEOFF: LandedState.TAKEOFF,
+            FlightState.LAND: LandedState.LANDING,
+        }.get(self.state, LandedState.IN_AIR)
 
     def _offboard_source_ok(self, now_s: float, wall_s: float) -> bool:
         ob = self.offboard
@@ -373,11 +430,15 @@ class Commander:
             return ACCEPTED
         v = self._vehicle_or(vehicle)
         on_ground = self.state is FlightState.ARMED or (
-            self.state is FlightState.LAND and v is not None
-            and float(np.linalg.norm(v.velocity_ned_m_s)) < LANDED_SPEED_M_S)
+            self.state is FlightState.LAND
+            and v is not None
+            and float(np.linalg.norm(v.velocity_ned_m_s)) < LANDED_SPEED_M_S
+        )
         if not (on_ground or force):
-            return Decision(Result.DENIED, f"disarm denied: in flight ({self.state.value}); land first "
-                                           f"or force with param2={FORCE_MAGIC}")
+            return Decision(
+                Result.DENIED,
+                f"disarm denied: in flight ({self.state.value}); land first or force with param2={FORCE_MAGIC}",
+            )
         self._disarm(now_s, "disarmed" + (" (forced)" if force and not on_ground else ""))
         return ACCEPTED
 
@@ -403,8 +464,9 @@ class Commander:
         if alt > MAX_TAKEOFF_REL_M and self.home_alt_amsl_m < alt <= self.home_alt_amsl_m + MAX_TAKEOFF_REL_M:
             alt -= self.home_alt_amsl_m - self.home_ned_m[2]
         if not (0.0 < alt <= MAX_TAKEOFF_REL_M) or not math.isfinite(alt):
-            return Decision(Result.DENIED, f"takeoff denied: altitude {altitude_m} m not in (0, {MAX_TAKEOFF_REL_M:g}] "
-                                           "above home")
+            return Decision(
+                Result.DENIED, f"takeoff denied: altitude {altitude_m} m not in (0, {MAX_TAKEOFF_REL_M:g}] above home"
+            )
         p0 = np.array(v.position_ned_m, dtype=float)
         target = np.array([p0[0], p0[1], self.home_ned_m[2] - alt])
         if target[2] >= p0[2]:
@@ -433,8 +495,7 @@ class Commander:
         p0 = np.array(v.position_ned_m, dtype=float)
         z_end = (self.home_ned_m[2] + LAND_BELOW_HOME_M) if self._home_on_ground else p0[2] + LAND_FROM_AIR_M
         z_end = max(z_end, p0[2] + LAND_BELOW_HOME_M)
-        path = ramp_path(p0, np.array([p0[0], p0[1], z_end]), float(self._p("NAV_LAND_SPEED")), now_s,
-                         yaw_of(v.q_wxyz))
+        path = ramp_path(p0, np.array([p0[0], p0[1], z_end]), float(self._p("NAV_LAND_SPEED")), now_s, yaw_of(v.q_wxyz))
         self._enter(FlightState.LAND, now_s, path)
         self._event(Severity.INFO, why)
 
@@ -479,21 +540,30 @@ class Commander:
                 return self.takeoff(now_s, vehicle, None)
         if main in (PX4_MAIN_MANUAL, PX4_MAIN_ALTCTL, PX4_MAIN_POSCTL, PX4_MAIN_ACRO, PX4_MAIN_STABILIZED):
             return Decision(Result.DENIED, f"mode {main}.{sub} denied: manual modes need RC, none here")
-        return Decision(Result.DENIED, f"mode {main}.{sub} unsupported: use OFFBOARD (6), "
-                                       "Hold (4.3), Takeoff (4.2) or Land (4.6)")
+        return Decision(
+            Result.DENIED, f"mode {main}.{sub} unsupported: use OFFBOARD (6), Hold (4.3), Takeoff (4.2) or Land (4.6)"
+        )
 
-    def on_setpoint(self, fields: SetpointFields, now_s: float, wall_s: float,
-                    vehicle: VehicleState | None, sender=None) -> Decision:
+    def on_setpoint(
+        self, fields: SetpointFields, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None
+    ) -> Decision:
         """One SET_POSITION_TARGET_LOCAL_NED from ``sender`` ((sysid, compid); keys the
         offset-clock streamer test of :mod:`autopilot.offboard`); DENIED with the reason when
         rejected."""
         v = self._vehicle_or(vehicle)
         try:
             kind = self.offboard.submit(
-                fields, now_s, wall_s, self.period_s, float(self._p("COM_OF_LOSS_T")),
+                fields,
+                now_s,
+                wall_s,
+                self.period_s,
+                float(self._p("COM_OF_LOSS_T")),
                 float(self._p("COM_OF_UPL_H")),
-                None if v is None else v.position_ned_m, None if v is None else v.velocity_ned_m_s,
-                None if v is None else yaw_of(v.q_wxyz), sender=sender)
+                None if v is None else v.position_ned_m,
+                None if v is None else v.velocity_ned_m_s,
+                None if v is None else yaw_of(v.q_wxyz),
+                sender=sender,
+            )
         except SetpointError as exc:
             return Decision(Result.DENIED, str(exc))
         finally:
@@ -539,8 +609,11 @@ class Commander:
         if self.state is not FlightState.OFFBOARD:
             return
         ob = self.offboard
-        if (not self._gcs_lost and self._gcs_seen_wall is not None
-                and wall_s - self._gcs_seen_wall > float(self._p("COM_DL_LOSS_T"))):
+        if (
+            not self._gcs_lost
+            and self._gcs_seen_wall is not None
+            and wall_s - self._gcs_seen_wall > float(self._p("COM_DL_LOSS_T"))
+        ):
             self._gcs_lost = True
             act = int(self._p("COM_DLL_ACT"))
             self._event(Severity.CRITICAL, "GCS link lost" + {0: "", 1: ": holding", 2: ": landing"}[act])
@@ -570,8 +643,11 @@ class Commander:
             self.home_ned_m = np.array(v.position_ned_m, dtype=float)
             self.home_set = True
         ob = self.offboard
-        if ob.upload is not None and now_s > ob.upload.t_end_s and not (
-                self.state is FlightState.OFFBOARD and ob.source == "upload"):
+        if (
+            ob.upload is not None
+            and now_s > ob.upload.t_end_s
+            and not (self.state is FlightState.OFFBOARD and ob.source == "upload")
+        ):
             ob.clear_upload()  # stale: never flown
         s = self.state
         if s is FlightState.ARMED:

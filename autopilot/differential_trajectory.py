@@ -36,10 +36,11 @@ so ``x_ref`` equals ``trajectory.sample(t1).position_ned_m``.
   local search there; it replaces the local answer only when at most half as far. So the cost
   per step is bounded whatever the trajectory's length.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -150,7 +151,8 @@ def _local_search(t, pos, seg, blk, n, x0, x1, x2, t_center, window_s):
     hi = min(find_segment(t, n, t_center + window_s), ic + MAX_LOCAL_SEGMENTS) + 1
     bc = ic // BLOCK_SEGMENTS
     best_d2, best_t, count = _scan_fine(
-        t, pos, seg, max(lo, bc * BLOCK_SEGMENTS), min(hi, (bc + 1) * BLOCK_SEGMENTS), x0, x1, x2)
+        t, pos, seg, max(lo, bc * BLOCK_SEGMENTS), min(hi, (bc + 1) * BLOCK_SEGMENTS), x0, x1, x2
+    )
     for b in range(lo // BLOCK_SEGMENTS, (hi - 1) // BLOCK_SEGMENTS + 1):
         if b == bc:
             continue
@@ -161,8 +163,7 @@ def _local_search(t, pos, seg, blk, n, x0, x1, x2, t_center, window_s):
         lb = math.sqrt(dx * dx + dy * dy + dz * dz) - blk[b, 3]
         if lb > 0.0 and lb * lb >= best_d2:
             continue
-        d2, tb, c = _scan_fine(
-            t, pos, seg, max(lo, b * BLOCK_SEGMENTS), min(hi, (b + 1) * BLOCK_SEGMENTS), x0, x1, x2)
+        d2, tb, c = _scan_fine(t, pos, seg, max(lo, b * BLOCK_SEGMENTS), min(hi, (b + 1) * BLOCK_SEGMENTS), x0, x1, x2)
         count += c
         # equal distances: keep the earlier time (the order blocks are visited must not matter)
         if d2 < best_d2 or (d2 == best_d2 and tb < best_t):
@@ -210,8 +211,28 @@ def _coarse_search(t, pos, seg, blk, n, x0, x1, x2, t_prev, window_s, far_m):
 
 
 @njit
-def difftraj_kernel(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, t_hint, have_hint, window_s,
-                    far_m, gain_1_s, limit_m_s, ref_out, v1_out):
+def difftraj_kernel(
+    t,
+    pos,
+    vel,
+    acc,
+    jerk,
+    yaw,
+    seg,
+    blk,
+    n,
+    x,
+    t_prev,
+    have_prev,
+    t_hint,
+    have_hint,
+    window_s,
+    far_m,
+    gain_1_s,
+    limit_m_s,
+    ref_out,
+    v1_out,
+):
     """One eq. (9) step. Fills ``ref_out`` (14, see ``interpolate_into``) at t_1 and ``v1_out``
     (3,); returns ``(t1, distance_m, at_end, segments_examined, used_global)``.
 
@@ -281,8 +302,9 @@ class DifferentialTrajectory:
     ``used_global_search``; ``global_searches`` counts global searches since construction.
     """
 
-    def __init__(self, gain_1_s: float, correction_limit_m_s: float = math.inf, search_window_s: float = 0.5,
-                 far_m: float = 1.0):
+    def __init__(
+        self, gain_1_s: float, correction_limit_m_s: float = math.inf, search_window_s: float = 0.5, far_m: float = 1.0
+    ):
         for name, v in (("gain_1_s", gain_1_s), ("search_window_s", search_window_s), ("far_m", far_m)):
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"DifferentialTrajectory: {name} must be finite and > 0, got {v}")
@@ -325,9 +347,27 @@ class DifferentialTrajectory:
         have_prev = trajectory is self._trajectory
         have_hint = t_hint_s is not None and math.isfinite(t_hint_s)
         t1, dist, at_end, count, used_global = difftraj_kernel(
-            t, pos, vel, acc, jerk, yaw, trajectory.segments(), trajectory.blocks(), n, x, self._t1_prev, have_prev,
-            float(t_hint_s) if have_hint else 0.0, have_hint, self.search_window_s, self.far_m,
-            self.gain_1_s, self.correction_limit_m_s, self._ref, self._v1)
+            t,
+            pos,
+            vel,
+            acc,
+            jerk,
+            yaw,
+            trajectory.segments(),
+            trajectory.blocks(),
+            n,
+            x,
+            self._t1_prev,
+            have_prev,
+            float(t_hint_s) if have_hint else 0.0,
+            have_hint,
+            self.search_window_s,
+            self.far_m,
+            self.gain_1_s,
+            self.correction_limit_m_s,
+            self._ref,
+            self._v1,
+        )
         self._trajectory = trajectory
         self._t1_prev = t1
         self.samples_examined = count

@@ -7,9 +7,10 @@ passed through unchanged (an idealised actuator; negative thrust allowed).
 
 Declares the stack's parameters ``CTRL_*``.
 """
+
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -25,15 +26,35 @@ DEFAULT_CONTROL_DT_S = 0.004
 CTRL_TYPE_NAMES = {i: name for i, name in enumerate(CONTROLLER_NAMES)}  # 0 paper, 1 paper-adaptive, 2 lee, 3 pid
 
 PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec("CTRL_TYPE", 0, 0, len(CONTROLLER_NAMES) - 1, "",
-              "Controller: 0 = paper (differential trajectory), 1 = paper-adaptive, 2 = lee, 3 = pid.",
-              type="int", values=dict(CTRL_TYPE_NAMES)),
-    ParamSpec("CTRL_MASS", 4.0, 0.05, 100.0, "kg",
-              "Vehicle mass the controller assumes (the simulator's true mass may differ)."),
-    ParamSpec("CTRL_THR_PROJ", 0, 0, 1, "",
-              "Collective thrust: 0 = f_d = |m(g e3 - a_d)| (paper), 1 = projected on the body axis, "
-              "max(0, m(g e3 - a_d) . R e3).",
-              type="int", values={0: "paper f_d", 1: "projected on R e3"}),
+    ParamSpec(
+        "CTRL_TYPE",
+        0,
+        0,
+        len(CONTROLLER_NAMES) - 1,
+        "",
+        "Controller: 0 = paper (differential trajectory), 1 = paper-adaptive, 2 = lee, 3 = pid.",
+        type="int",
+        values=dict(CTRL_TYPE_NAMES),
+    ),
+    ParamSpec(
+        "CTRL_MASS",
+        4.0,
+        0.05,
+        100.0,
+        "kg",
+        "Vehicle mass the controller assumes (the simulator's true mass may differ).",
+    ),
+    ParamSpec(
+        "CTRL_THR_PROJ",
+        0,
+        0,
+        1,
+        "",
+        "Collective thrust: 0 = f_d = |m(g e3 - a_d)| (paper), 1 = projected on the body axis, "
+        "max(0, m(g e3 - a_d) . R e3).",
+        type="int",
+        values={0: "paper f_d", 1: "projected on R e3"},
+    ),
 )
 
 _SPECS = {s.name: s for s in PARAMS}
@@ -66,8 +87,9 @@ class FlightStack:
         self.output_kind = OutputKind(output_kind)
         if self.output_kind is OutputKind.MOTORS and allocator is None:
             raise ValueError("OutputKind.MOTORS needs an allocator")
-        self._effectiveness = None if allocator is None else np.ascontiguousarray(
-            allocator.airframe.effectiveness(), dtype=np.float64)
+        self._effectiveness = (
+            None if allocator is None else np.ascontiguousarray(allocator.airframe.effectiveness(), dtype=np.float64)
+        )
         # Controllers that estimate something from their own commands (paper-adaptive) learn
         # the wrench actually realised after saturation.
         self._feedback = getattr(controller, "observe_realised_wrench", None)

@@ -29,14 +29,15 @@ heartbeat while time stands still, tlog flush every second). It measures its own
 second and in the exit summary, and collects garbage itself (``simulator.loop.GcPacer``) where
 a pause costs nothing: right after a step's command went out.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
 import select
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -95,10 +96,19 @@ class Autopilot:
         params_file / save_file: for MAV_CMD_PREFLIGHT_STORAGE read (0) / write (1).
     """
 
-    def __init__(self, vehicle, params: ParamStore, *, rate_hz: float = 250.0,
-                 output_kind: OutputKind | str = OutputKind.MOTORS, lockstep: bool = True,
-                 home_alt_amsl_m: float = 0.0, params_file: str | None = None, save_file: str | None = None,
-                 warm_up: bool = True):
+    def __init__(
+        self,
+        vehicle,
+        params: ParamStore,
+        *,
+        rate_hz: float = 250.0,
+        output_kind: OutputKind | str = OutputKind.MOTORS,
+        lockstep: bool = True,
+        home_alt_amsl_m: float = 0.0,
+        params_file: str | None = None,
+        save_file: str | None = None,
+        warm_up: bool = True,
+    ):
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"rate must be a positive number of Hz, got {rate_hz}")
         self.vehicle = vehicle
@@ -116,8 +126,7 @@ class Autopilot:
         self.command = None  # the last ActuatorCommand while flying
         self.now_s = 0.0
         self.controls = [0.0] * 16
-        self.stats = {"steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0,
-                      "mode_steps": 0}
+        self.stats = {"steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0, "mode_steps": 0}
         self._flying = False
         self._last_time_usec: int | None = None
         self._last_step_usec: int | None = None
@@ -136,8 +145,10 @@ class Autopilot:
         st = VehicleState(0.0, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
         for name in CONTROLLER_NAMES:
             stack = build_flight_stack(self.vehicle, self.params, name, self.output_kind, dt_s=self.period_s)
-            for traj in (Trajectory.hold(np.array([0.0, 0.0, -1.0])),
-                         Trajectory.from_arrays([0.0, 1.0], [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]])):
+            for traj in (
+                Trajectory.hold(np.array([0.0, 0.0, -1.0])),
+                Trajectory.from_arrays([0.0, 1.0], [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]]),
+            ):
                 traj.sample(0.5)
                 stack.update(st, traj)
 
@@ -148,15 +159,17 @@ class Autopilot:
 
     @property
     def actuator_flags(self) -> int:
-        return ((LOCKSTEP_FLAG if self.lockstep else 0)
-                | (IDEAL_WRENCH_FLAG if self.output_kind is OutputKind.IDEAL_WRENCH else 0))
+        return (LOCKSTEP_FLAG if self.lockstep else 0) | (
+            IDEAL_WRENCH_FLAG if self.output_kind is OutputKind.IDEAL_WRENCH else 0
+        )
 
     def _mode_key(self) -> tuple:
         c = self.commander
         return (c.state, c.custom_mode)
 
-    def hil_sensor(self, time_usec: int, state: VehicleState | None, wall_s: float,
-                   specific_force_frd_m_s2=None) -> str:
+    def hil_sensor(
+        self, time_usec: int, state: VehicleState | None, wall_s: float, specific_force_frd_m_s2=None
+    ) -> str:
         """One HIL_SENSOR; returns 'step', 'held' or 'reset'. The reply is :attr:`controls`.
 
         ``specific_force_frd_m_s2``: the IMU's (xacc, yacc, zacc) [m/s^2, FRD], or None; the
@@ -355,9 +368,15 @@ class LoopTiming:
         periods = sorted(self._periods)
         nominal = self.period_us
         errors = sorted(abs(p - nominal) for p in periods)
-        out = {"p50_us": _quantile(periods, 0.5), "p99_us": _quantile(periods, 0.99),
-               "max_us": periods[-1] if periods else math.nan, "jit99_us": _quantile(errors, 0.99),
-               "missed": self._missed, "load": min(1.0, self._busy_s / span), "n": len(periods)}
+        out = {
+            "p50_us": _quantile(periods, 0.5),
+            "p99_us": _quantile(periods, 0.99),
+            "max_us": periods[-1] if periods else math.nan,
+            "jit99_us": _quantile(errors, 0.99),
+            "missed": self._missed,
+            "load": min(1.0, self._busy_s / span),
+            "n": len(periods),
+        }
         self._periods = []
         self._busy_s = 0.0
         self._missed = 0
@@ -368,8 +387,13 @@ class LoopTiming:
     def summary(self) -> dict:
         """The whole run: p50/p99 [us] from the 1-us histogram, exact max, missed deadlines."""
         n = sum(self._hist)
-        out = {"p50_us": math.nan, "p99_us": math.nan, "max_us": self.max_us if n else math.nan,
-               "missed": self.missed_total, "n": n}
+        out = {
+            "p50_us": math.nan,
+            "p99_us": math.nan,
+            "max_us": self.max_us if n else math.nan,
+            "missed": self.missed_total,
+            "n": n,
+        }
         if n:
             marks = {"p50_us": 0.5 * (n - 1), "p99_us": 0.99 * (n - 1)}
             seen = 0
@@ -399,8 +423,15 @@ class Runner:
     process switched the automatic collector off, see ``gc_after_startup``).
     """
 
-    def __init__(self, autopilot: Autopilot, node, clock=SystemClock, *, gcs_batch: int = 8,
-                 stop: Callable[[], bool] = lambda: False):
+    def __init__(
+        self,
+        autopilot: Autopilot,
+        node,
+        clock=SystemClock,
+        *,
+        gcs_batch: int = 8,
+        stop: Callable[[], bool] = lambda: False,
+    ):
         self.ap = autopilot
         self.node = node
         self.clock = clock
@@ -419,8 +450,8 @@ class Runner:
     def run(self, duration_s: float | None = None) -> dict:
         ap, node, clock = self.ap, self.node, self.clock
         sim_sock = node.sim.sock
-        socks = [sim_sock] + [l.sock for l in node.gcs_links]
-        gcs_by_sock = {l.sock: l for l in node.gcs_links}
+        socks = [sim_sock] + [lk.sock for lk in node.gcs_links]
+        gcs_by_sock = {lk.sock: lk for lk in node.gcs_links}
         start = clock.monotonic()
         next_deadline = start
         node.send_heartbeat()

@@ -48,23 +48,25 @@ most ``max_n`` datagrams per link per poll.
 Logs: :class:`TlogWriter` writes every message of the GCS-side links in both directions as
 ``.tlog`` (8-byte big-endian unix microseconds + raw packet), the format mavlogdump.py reads.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
-from pathlib import Path
 import socket
 import struct
-from typing import Callable, Protocol
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
 
 import numpy as np
-
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.commander import Decision, Result, FORCE_MAGIC
+from autopilot.commander import FORCE_MAGIC, Decision, Result
 from autopilot.offboard import SetpointFields, yaw_of
 from autopilot.types import VehicleState
-from simulator.hil_codec import codecs as hil_codecs, split_frames
+from simulator.hil_codec import codecs as hil_codecs
+from simulator.hil_codec import split_frames
 from simulator.jit import njit
 
 SYSTEM_ID = 1  # default; --sysid sets another (one per vehicle when several share a ground station)
@@ -101,11 +103,19 @@ DEFAULT_RATES_HZ = {
     mavlink2.MAVLINK_MSG_ID_ODOMETRY: None,  # None: off unless asked for (MAVSDK set_rate_odometry)
 }
 
-_HIL_IDS = frozenset((mavlink2.MAVLINK_MSG_ID_HIL_SENSOR, mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
-                      mavlink2.MAVLINK_MSG_ID_HIL_GPS, mavlink2.MAVLINK_MSG_ID_ODOMETRY,
-                      mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS, mavlink2.MAVLINK_MSG_ID_HIL_STATE,
-                      mavlink2.MAVLINK_MSG_ID_HIL_CONTROLS, mavlink2.MAVLINK_MSG_ID_HIL_RC_INPUTS_RAW,
-                      mavlink2.MAVLINK_MSG_ID_HIL_OPTICAL_FLOW))
+_HIL_IDS = frozenset(
+    (
+        mavlink2.MAVLINK_MSG_ID_HIL_SENSOR,
+        mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
+        mavlink2.MAVLINK_MSG_ID_HIL_GPS,
+        mavlink2.MAVLINK_MSG_ID_ODOMETRY,
+        mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS,
+        mavlink2.MAVLINK_MSG_ID_HIL_STATE,
+        mavlink2.MAVLINK_MSG_ID_HIL_CONTROLS,
+        mavlink2.MAVLINK_MSG_ID_HIL_RC_INPUTS_RAW,
+        mavlink2.MAVLINK_MSG_ID_HIL_OPTICAL_FLOW,
+    )
+)
 _TARGETED_IDS = frozenset(mid for mid, cls in mavlink2.mavlink_map.items() if "target_system" in cls.fieldnames)
 # Commands the simulator component (25) answers; a broadcast of one is left to it.
 _SIM_COMMANDS = frozenset((mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, mavlink2.MAV_CMD_USER_1))
@@ -115,19 +125,34 @@ _FRAME_BODY_FRD = mavlink2.MAV_FRAME_BODY_FRD
 _HIL_SIM = hil_codecs(SYSTEM_ID, SIM_COMPONENT_ID)  # for the field positions only
 _SENSOR_FIELDS_UPDATED = _HIL_SIM["HIL_SENSOR"].index("fields_updated")
 _ODOM_CHILD_FRAME = _HIL_SIM["ODOMETRY"].index("child_frame_id")
-if (_HIL_SIM["ODOMETRY"].span("x").start, _HIL_SIM["ODOMETRY"].span("yawspeed").stop) != (1, 14) \
-        or _HIL_SIM["HIL_SENSOR"].span("zacc") != slice(3, 4):
+if (_HIL_SIM["ODOMETRY"].span("x").start, _HIL_SIM["ODOMETRY"].span("yawspeed").stop) != (1, 14) or _HIL_SIM[
+    "HIL_SENSOR"
+].span("zacc") != slice(3, 4):
     raise ImportError("ODOMETRY / HIL_SENSOR field positions differ from what read_sim unpacks")
 _STATE_SIZE = 22  # x (3), v (3), q (4), omega (3), R row major (9)
-_INT_TYPES = {mavlink2.MAV_PARAM_TYPE_INT8: "<b", mavlink2.MAV_PARAM_TYPE_UINT8: "<B",
-              mavlink2.MAV_PARAM_TYPE_INT16: "<h", mavlink2.MAV_PARAM_TYPE_UINT16: "<H",
-              mavlink2.MAV_PARAM_TYPE_INT32: "<i", mavlink2.MAV_PARAM_TYPE_UINT32: "<I"}
-_SENSORS = (mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink2.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-            | mavlink2.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink2.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-            | mavlink2.MAV_SYS_STATUS_SENSOR_GPS)
-_CONTROL = (mavlink2.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | mavlink2.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-            | mavlink2.MAV_SYS_STATUS_SENSOR_YAW_POSITION | mavlink2.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-            | mavlink2.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+_INT_TYPES = {
+    mavlink2.MAV_PARAM_TYPE_INT8: "<b",
+    mavlink2.MAV_PARAM_TYPE_UINT8: "<B",
+    mavlink2.MAV_PARAM_TYPE_INT16: "<h",
+    mavlink2.MAV_PARAM_TYPE_UINT16: "<H",
+    mavlink2.MAV_PARAM_TYPE_INT32: "<i",
+    mavlink2.MAV_PARAM_TYPE_UINT32: "<I",
+}
+_SENSORS = (
+    mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | mavlink2.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | mavlink2.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | mavlink2.MAV_SYS_STATUS_SENSOR_GPS
+)
+_CONTROL = (
+    mavlink2.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | mavlink2.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | mavlink2.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+)
 _PREARM = mavlink2.MAV_SYS_STATUS_PREARM_CHECK
 # No geofence (not present, not enabled), hence never breached: its health bit stays set, else
 # ground stations (MAVProxy's fence module) announce a "fence breach" on connecting.
@@ -367,9 +392,18 @@ class AutopilotNode:
             simulator must be started with the same ``--sysid``).
     """
 
-    def __init__(self, host: Host, sim: Link, gcs_links: list, unix_us: Callable[[], int],
-                 wall_s: Callable[[], float], home=(47.397742, 8.545594, 488.0), tlog: TlogWriter | None = None,
-                 instance: int = 0, system_id: int = SYSTEM_ID):
+    def __init__(
+        self,
+        host: Host,
+        sim: Link,
+        gcs_links: list,
+        unix_us: Callable[[], int],
+        wall_s: Callable[[], float],
+        home=(47.397742, 8.545594, 488.0),
+        tlog: TlogWriter | None = None,
+        instance: int = 0,
+        system_id: int = SYSTEM_ID,
+    ):
         if not 1 <= int(system_id) <= 255:
             raise ValueError(f"system id must be in 1..255, got {system_id}")
         self.system_id = int(system_id)
@@ -444,8 +478,9 @@ class AutopilotNode:
         self._attq = m.attitude_quaternion_encode(0, 1, 0, 0, 0, 0, 0, 0)
         self._lpos = m.local_position_ned_encode(0, 0, 0, 0, 0, 0, 0)
         # position + velocity + yaw used; acceleration and yaw rate ignored
-        self._target = m.position_target_local_ned_encode(0, mavlink2.MAV_FRAME_LOCAL_NED, 64 | 128 | 256 | 2048,
-                                                          0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+        self._target = m.position_target_local_ned_encode(
+            0, mavlink2.MAV_FRAME_LOCAL_NED, 64 | 128 | 256 | 2048, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+        )
         self._att_err = m.named_value_float_encode(0, b"ATT_ERR", 0.0)
         self._t1 = m.named_value_float_encode(0, b"T1", 0.0)
         self._v1 = m.debug_vect_encode(b"V1", 0, 0.0, 0.0, 0.0)
@@ -494,8 +529,9 @@ class AutopilotNode:
         else:
             link.send(buf)
 
-    def statustext(self, text: str, severity: int = mavlink2.MAV_SEVERITY_WARNING, link: Link | None = None,
-                   throttle: bool = True) -> None:
+    def statustext(
+        self, text: str, severity: int = mavlink2.MAV_SEVERITY_WARNING, link: Link | None = None, throttle: bool = True
+    ) -> None:
         """STATUSTEXT (chunked by 50 characters) to the ground links. With ``throttle`` (rejection
         reasons, which a bad stream repeats at its rate) the same text goes out at most once per
         STATUSTEXT_REPEAT_S of wall time; state changes are never throttled."""
@@ -509,7 +545,7 @@ class AutopilotNode:
             self._text_sent[text] = now
         self.stats["statustext"] += 1
         data = text.encode("ascii", "replace")
-        chunks = [data[i:i + 50] for i in range(0, len(data), 50)] or [b""]
+        chunks = [data[i : i + 50] for i in range(0, len(data), 50)] or [b""]
         tid = 0
         if len(chunks) > 1:
             self._text_id = self._text_id % 65535 + 1
@@ -615,7 +651,7 @@ class AutopilotNode:
     def poll_gcs(self, max_n: int = 8, links=None) -> int:
         """Read and handle at most ``max_n`` datagrams per ground link; returns how many."""
         count = 0
-        for link in (self.gcs_links if links is None else links):
+        for link in self.gcs_links if links is None else links:
             for data, addr in link.recv(max_n):
                 count += 1
                 msgs = link.parse(data)
@@ -651,9 +687,11 @@ class AutopilotNode:
 
     def _forward(self, msg, src_link: Link, tsys: int, tcomp: int) -> None:
         if tsys == 0:
-            targets = [l for l in self.links if l is not src_link]
+            targets = [lk for lk in self.links if lk is not src_link]
         elif tcomp == 0:
-            targets = list({id(l): l for (s, c), l in self.seen.items() if s == tsys and l is not src_link}.values())
+            targets = list(
+                {id(lk): lk for (s, _c), lk in self.seen.items() if s == tsys and lk is not src_link}.values()
+            )
         else:
             link = self.seen.get((tsys, tcomp))
             targets = [] if link is None or link is src_link else [link]
@@ -684,8 +722,15 @@ class AutopilotNode:
         cmd = self.host.commander
         self._heartbeat_version = cmd.version
         self._last_hb_wall = self.wall_s()
-        buf = self._pack(self.mav.heartbeat_encode(mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_PX4,
-                                                   cmd.base_mode, cmd.custom_mode, int(cmd.system_status)))
+        buf = self._pack(
+            self.mav.heartbeat_encode(
+                mavlink2.MAV_TYPE_QUADROTOR,
+                mavlink2.MAV_AUTOPILOT_PX4,
+                cmd.base_mode,
+                cmd.custom_mode,
+                int(cmd.system_status),
+            )
+        )
         self.sim.send(buf)
         self._send_gcs(buf)
 
@@ -720,8 +765,9 @@ class AutopilotNode:
                 batch.append(buf)
         if batch:
             self._send_batch(batch)
-        self._next_due_s = min((st.next_s for st in self.streams.values() if st.interval_s is not None),
-                               default=math.inf)
+        self._next_due_s = min(
+            (st.next_s for st in self.streams.values() if st.interval_s is not None), default=math.inf
+        )
 
     def send_loop_timing(self, report: dict, jitter: bool = True) -> None:
         """The control loop's timing of the last second as NAMED_VALUE_FLOAT to the ground links
@@ -772,14 +818,30 @@ class AutopilotNode:
         enabled = _SENSORS | _PREARM | (_CONTROL if cmd.armed else 0)
         s = self.host.stats
         load = min(max(int(s.get("load_permille", 0)), 0), 1000)  # d%: busy share of the wall time
-        return (self.mav.sys_status_encode(
-            _SENSORS | _CONTROL | _PREARM, enabled, health, load, 0xFFFF, -1, -1, 0,
-            min(self.stats["dropped"] + sum(l.stats["dropped"] for l in self.links), 0xFFFF),
-            min(int(s.get("overruns", 0)), 0xFFFF), min(int(s.get("control_errors", 0)), 0xFFFF), 0, 0),)
+        return (
+            self.mav.sys_status_encode(
+                _SENSORS | _CONTROL | _PREARM,
+                enabled,
+                health,
+                load,
+                0xFFFF,
+                -1,
+                -1,
+                0,
+                min(self.stats["dropped"] + sum(lk.stats["dropped"] for lk in self.links), 0xFFFF),
+                min(int(s.get("overruns", 0)), 0xFFFF),
+                min(int(s.get("control_errors", 0)), 0xFFFF),
+                0,
+                0,
+            ),
+        )
 
     def _ext_state_msgs(self):
-        return (self.mav.extended_sys_state_encode(mavlink2.MAV_VTOL_STATE_UNDEFINED,
-                                                   int(self.host.commander.landed_state)),)
+        return (
+            self.mav.extended_sys_state_encode(
+                mavlink2.MAV_VTOL_STATE_UNDEFINED, int(self.host.commander.landed_state)
+            ),
+        )
 
     def _attitude_msgs(self):
         st = self.host.state
@@ -867,7 +929,7 @@ class AutopilotNode:
         else:
             w = cmd.motor_speeds_rad_s[:32]
             out = [0.0] * 32
-            out[:len(w)] = (float(v) for v in w)
+            out[: len(w)] = (float(v) for v in w)
             m.active = (1 << len(w)) - 1
             m.actuator = out
         return (m,)
@@ -880,12 +942,19 @@ class AutopilotNode:
         home_z = float(self.host.commander.home_ned_m[2])
         v = st.velocity_ned_m_s
         hdg = math.degrees(yaw_of(st.q_wxyz)) % 360.0
-        return (self.mav.global_position_int_encode(
-            self._time_boot_ms(), _clip_int(lat * 1e7, -900000000, 900000000),
-            _clip_int(lon * 1e7, -1800000000, 1800000000), _clip_int(alt * 1000.0, -2**31, 2**31 - 1),
-            _clip_int((home_z - st.position_ned_m[2]) * 1000.0, -2**31, 2**31 - 1),
-            _clip_int(v[0] * 100, -32768, 32767), _clip_int(v[1] * 100, -32768, 32767),
-            _clip_int(v[2] * 100, -32768, 32767), _clip_int(hdg * 100, 0, 35999)),)
+        return (
+            self.mav.global_position_int_encode(
+                self._time_boot_ms(),
+                _clip_int(lat * 1e7, -900000000, 900000000),
+                _clip_int(lon * 1e7, -1800000000, 1800000000),
+                _clip_int(alt * 1000.0, -(2**31), 2**31 - 1),
+                _clip_int((home_z - st.position_ned_m[2]) * 1000.0, -(2**31), 2**31 - 1),
+                _clip_int(v[0] * 100, -32768, 32767),
+                _clip_int(v[1] * 100, -32768, 32767),
+                _clip_int(v[2] * 100, -32768, 32767),
+                _clip_int(hdg * 100, 0, 35999),
+            ),
+        )
 
     def _gps_msgs(self):
         st = self.host.state
@@ -895,10 +964,20 @@ class AutopilotNode:
         v = st.velocity_ned_m_s
         ground = math.hypot(v[0], v[1])
         cog = math.degrees(math.atan2(v[1], v[0])) % 360.0 if ground > 0.1 else 0.0
-        return (self.mav.gps_raw_int_encode(
-            int(self.host.now_s * 1e6), mavlink2.GPS_FIX_TYPE_3D_FIX, _clip_int(lat * 1e7, -900000000, 900000000),
-            _clip_int(lon * 1e7, -1800000000, 1800000000), _clip_int(alt * 1000.0, -2**31, 2**31 - 1),
-            50, 80, _clip_int(ground * 100, 0, 65534), _clip_int(cog * 100, 0, 35999), 16),)
+        return (
+            self.mav.gps_raw_int_encode(
+                int(self.host.now_s * 1e6),
+                mavlink2.GPS_FIX_TYPE_3D_FIX,
+                _clip_int(lat * 1e7, -900000000, 900000000),
+                _clip_int(lon * 1e7, -1800000000, 1800000000),
+                _clip_int(alt * 1000.0, -(2**31), 2**31 - 1),
+                50,
+                80,
+                _clip_int(ground * 100, 0, 65534),
+                _clip_int(cog * 100, 0, 35999),
+                16,
+            ),
+        )
 
     def _vfr_hud_msgs(self):
         """Ground speed [m/s] as 'airspeed' too (no airspeed sensor, no wind estimate), heading
@@ -912,11 +991,18 @@ class AutopilotNode:
         cmd = self.host.command
         throttle = 0
         if cmd is not None and cmd.motor_speeds_rad_s is not None:
-            throttle = _clip_int(100.0 * float(np.mean(self.host.controls[:len(cmd.motor_speeds_rad_s)])), 0, 100)
+            throttle = _clip_int(100.0 * float(np.mean(self.host.controls[: len(cmd.motor_speeds_rad_s)])), 0, 100)
         alt = self.home[2] - float(st.position_ned_m[2])
-        return (self.mav.vfr_hud_encode(speed, math.hypot(v[0], v[1]),
-                                        _clip_int(math.degrees(yaw_of(st.q_wxyz)) % 360.0, 0, 359),
-                                        throttle, alt, -float(v[2])),)
+        return (
+            self.mav.vfr_hud_encode(
+                speed,
+                math.hypot(v[0], v[1]),
+                _clip_int(math.degrees(yaw_of(st.q_wxyz)) % 360.0, 0, 359),
+                throttle,
+                alt,
+                -float(v[2]),
+            ),
+        )
 
     def _altitude_msgs(self):
         """Heights [m] of the vehicle: AMSL (home altitude - z), local (-z), above home, and above
@@ -941,28 +1027,66 @@ class AutopilotNode:
             return ()
         v_frd = st.R.T @ st.velocity_ned_m_s
         unknown = [_NAN] + [0.0] * 20
-        return (self.mav.odometry_encode(
-            int(self.host.now_s * 1e6), mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD,
-            *(float(c) for c in st.position_ned_m), [float(c) for c in st.q_wxyz], *(float(c) for c in v_frd),
-            *(float(c) for c in st.omega_frd_rad_s), unknown, unknown, 0, mavlink2.MAV_ESTIMATOR_TYPE_NAIVE,
-            100),)
+        return (
+            self.mav.odometry_encode(
+                int(self.host.now_s * 1e6),
+                mavlink2.MAV_FRAME_LOCAL_NED,
+                mavlink2.MAV_FRAME_BODY_FRD,
+                *(float(c) for c in st.position_ned_m),
+                [float(c) for c in st.q_wxyz],
+                *(float(c) for c in v_frd),
+                *(float(c) for c in st.omega_frd_rad_s),
+                unknown,
+                unknown,
+                0,
+                mavlink2.MAV_ESTIMATOR_TYPE_NAIVE,
+                100,
+            ),
+        )
 
     def _home_msgs(self):
         h = self.host.commander.home_ned_m
         lat, lon, alt = ned_to_geodetic(*self.home, h)
-        return (self.mav.home_position_encode(
-            _clip_int(lat * 1e7, -900000000, 900000000), _clip_int(lon * 1e7, -1800000000, 1800000000),
-            _clip_int(alt * 1000.0, -2**31, 2**31 - 1), float(h[0]), float(h[1]), float(h[2]),
-            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(self.host.now_s * 1e6)),)
+        return (
+            self.mav.home_position_encode(
+                _clip_int(lat * 1e7, -900000000, 900000000),
+                _clip_int(lon * 1e7, -1800000000, 1800000000),
+                _clip_int(alt * 1000.0, -(2**31), 2**31 - 1),
+                float(h[0]),
+                float(h[1]),
+                float(h[2]),
+                [1.0, 0.0, 0.0, 0.0],
+                0.0,
+                0.0,
+                0.0,
+                int(self.host.now_s * 1e6),
+            ),
+        )
 
     def _autopilot_version_msgs(self):
-        caps = (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-                | mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-                | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE  # int params as PX4 sends them
-                | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
-        return (self.mav.autopilot_version_encode(caps, FLIGHT_SW_VERSION, 0, 0, 0, FLIGHT_CUSTOM_VERSION,
-                                                  [0] * 8, [0] * 8,
-                                                  0, 0, 0xD1FF_0000 + self.instance + 1),)
+        caps = (
+            mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+            | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+            | mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+            | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+            | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE  # int params as PX4 sends them
+            | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+        )
+        return (
+            self.mav.autopilot_version_encode(
+                caps,
+                FLIGHT_SW_VERSION,
+                0,
+                0,
+                0,
+                FLIGHT_CUSTOM_VERSION,
+                [0] * 8,
+                [0] * 8,
+                0,
+                0,
+                0xD1FF_0000 + self.instance + 1,
+            ),
+        )
 
     # ------------------------------------------------------------------ handlers
     def _on_heartbeat(self, msg, link: Link) -> None:
@@ -971,8 +1095,12 @@ class AutopilotNode:
             self.host.commander.on_gcs_heartbeat(self.wall_s())
 
     def _ack(self, msg, link: Link, command: int, decision: Decision) -> None:
-        self._send_msg(self.mav.command_ack_encode(command, int(decision.result), 0, 0,
-                                                   msg.get_srcSystem(), msg.get_srcComponent()), link)
+        self._send_msg(
+            self.mav.command_ack_encode(
+                command, int(decision.result), 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            ),
+            link,
+        )
         if decision.reason:
             self.statustext(decision.reason, mavlink2.MAV_SEVERITY_WARNING, link)
 
@@ -1078,8 +1206,12 @@ class AutopilotNode:
         spec = params.spec(name)
         is_int = spec.type == "int"
         return self.mav.param_value_encode(
-            name.encode("ascii"), encode_param_value(params[name], is_int),
-            mavlink2.MAV_PARAM_TYPE_INT32 if is_int else mavlink2.MAV_PARAM_TYPE_REAL32, len(params), index)
+            name.encode("ascii"),
+            encode_param_value(params[name], is_int),
+            mavlink2.MAV_PARAM_TYPE_INT32 if is_int else mavlink2.MAV_PARAM_TYPE_REAL32,
+            len(params),
+            index,
+        )
 
     def _on_param_list(self, msg, link: Link) -> None:
         if msg.target_system not in (0, self.system_id):
@@ -1143,16 +1275,31 @@ class AutopilotNode:
 
     def _on_setpoint(self, msg, link: Link) -> None:
         now, wall, st = self._now_wall_state()
-        f = SetpointFields(msg.time_boot_ms, msg.coordinate_frame, msg.type_mask, msg.x, msg.y, msg.z,
-                           msg.vx, msg.vy, msg.vz, msg.afx, msg.afy, msg.afz, msg.yaw, msg.yaw_rate)
+        f = SetpointFields(
+            msg.time_boot_ms,
+            msg.coordinate_frame,
+            msg.type_mask,
+            msg.x,
+            msg.y,
+            msg.z,
+            msg.vx,
+            msg.vy,
+            msg.vz,
+            msg.afx,
+            msg.afy,
+            msg.afz,
+            msg.yaw,
+            msg.yaw_rate,
+        )
         d = self.host.commander.on_setpoint(f, now, wall, st, sender=(msg.get_srcSystem(), msg.get_srcComponent()))
         if d.reason:
             self.statustext(d.reason, link=link)
 
     def _on_ping(self, msg, link: Link) -> None:
         if msg.target_system == 0 and msg.target_component == 0:  # a request, not an answer
-            self._send_msg(self.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()),
-                           link)
+            self._send_msg(
+                self.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()), link
+            )
 
     def _on_timesync(self, msg, link: Link) -> None:
         if msg.tc1 == 0:
@@ -1160,17 +1307,23 @@ class AutopilotNode:
             self._send_msg(reply, link)
 
     def _on_mission_request_list(self, msg, link: Link) -> None:
-        self._send_msg(self.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0,
-                                                     msg.mission_type), link)
+        self._send_msg(
+            self.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type), link
+        )
 
     def _on_mission_clear(self, msg, link: Link) -> None:
-        self._send_msg(self.mav.mission_ack_encode(msg.get_srcSystem(), msg.get_srcComponent(),
-                                                   mavlink2.MAV_MISSION_ACCEPTED, msg.mission_type), link)
+        self._send_msg(
+            self.mav.mission_ack_encode(
+                msg.get_srcSystem(), msg.get_srcComponent(), mavlink2.MAV_MISSION_ACCEPTED, msg.mission_type
+            ),
+            link,
+        )
 
     def _on_mission_count(self, msg, link: Link) -> None:
         result = mavlink2.MAV_MISSION_ACCEPTED if msg.count == 0 else mavlink2.MAV_MISSION_UNSUPPORTED
-        self._send_msg(self.mav.mission_ack_encode(msg.get_srcSystem(), msg.get_srcComponent(), result,
-                                                   msg.mission_type), link)
+        self._send_msg(
+            self.mav.mission_ack_encode(msg.get_srcSystem(), msg.get_srcComponent(), result, msg.mission_type), link
+        )
         if msg.count:
             self.statustext("missions unsupported: use offboard setpoints", link=link)
 
@@ -1183,8 +1336,9 @@ class AutopilotNode:
         payload = bytearray(251)
         struct.pack_into("<HBBBBBxI", payload, 0, (seq + 1) & 0xFFFF, session, 129, 1, opcode, 0, 0)
         payload[12] = 9  # kErrUnknownCommand
-        self._send_msg(self.mav.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(),
-                                                              list(payload)), link)
+        self._send_msg(
+            self.mav.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(), list(payload)), link
+        )
 
     def close(self) -> None:
         for link in self.links:

@@ -39,10 +39,11 @@ live path (ignored in uploads, whose yaw is per sample).
 
 Any rejection raises :class:`SetpointError` with the reason and changes nothing.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -63,8 +64,12 @@ FRAME_LOCAL_NED = 1
 FRAME_LOCAL_OFFSET_NED = 7
 FRAME_BODY_NED = 8
 FRAME_BODY_OFFSET_NED = 9
-FRAME_NAMES = {FRAME_LOCAL_NED: "LOCAL_NED", FRAME_LOCAL_OFFSET_NED: "LOCAL_OFFSET_NED",
-               FRAME_BODY_NED: "BODY_NED", FRAME_BODY_OFFSET_NED: "BODY_OFFSET_NED"}
+FRAME_NAMES = {
+    FRAME_LOCAL_NED: "LOCAL_NED",
+    FRAME_LOCAL_OFFSET_NED: "LOCAL_OFFSET_NED",
+    FRAME_BODY_NED: "BODY_NED",
+    FRAME_BODY_OFFSET_NED: "BODY_OFFSET_NED",
+}
 
 MAX_POSITION_M = 10_000.0
 MAX_VELOCITY_M_S = 100.0
@@ -169,10 +174,16 @@ def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float 
     use_p = _group(mask, _POS_BITS, "position")
     use_v = _group(mask, _VEL_BITS, "velocity")
     use_a = _group(mask, _ACC_BITS, "acceleration")
-    if (use_p, use_v, use_a) not in ((True, False, False), (False, True, False), (False, False, True),
-                                     (True, True, False), (True, True, True)):
-        raise SetpointError(f"setpoint: type_mask {mask} combination unsupported "
-                            "(use pos, vel, acc, pos+vel or pos+vel+acc)")
+    if (use_p, use_v, use_a) not in (
+        (True, False, False),
+        (False, True, False),
+        (False, False, True),
+        (True, True, False),
+        (True, True, True),
+    ):
+        raise SetpointError(
+            f"setpoint: type_mask {mask} combination unsupported (use pos, vel, acc, pos+vel or pos+vel+acc)"
+        )
     p = _vector(fields, ("x", "y", "z"), "position", MAX_POSITION_M) if use_p else None
     v = _vector(fields, ("vx", "vy", "vz"), "velocity", MAX_VELOCITY_M_S) if use_v else None
     a = _vector(fields, ("afx", "afy", "afz"), "acceleration", MAX_ACCEL_M_S2) if use_a else None
@@ -185,7 +196,9 @@ def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float 
     if not mask & IGNORE_YAW_RATE:
         yaw_rate = float(fields.yaw_rate)
         if not math.isfinite(yaw_rate) or abs(yaw_rate) > MAX_YAW_RATE_RAD_S:
-            raise SetpointError(f"setpoint: yaw_rate {fields.yaw_rate} not finite or above {MAX_YAW_RATE_RAD_S:g} rad/s")
+            raise SetpointError(
+                f"setpoint: yaw_rate {fields.yaw_rate} not finite or above {MAX_YAW_RATE_RAD_S:g} rad/s"
+            )
     if frame != FRAME_LOCAL_NED:
         if position_ned_m is None or yaw_rad is None:
             raise SetpointError(f"setpoint: frame {FRAME_NAMES[frame]} needs the vehicle state, none yet")
@@ -203,8 +216,9 @@ def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float 
     return Setpoint(p, v, a, yaw, yaw_rate, int(fields.time_boot_ms))
 
 
-def live_trajectory(sp: Setpoint, t_s: float, horizon_s: float, position_ned_m=None, velocity_ned_m_s=None,
-                    yaw_rad: float | None = None) -> Trajectory:
+def live_trajectory(
+    sp: Setpoint, t_s: float, horizon_s: float, position_ned_m=None, velocity_ned_m_s=None, yaw_rad: float | None = None
+) -> Trajectory:
     """The path a live setpoint stands for, from ``t_s`` [s] over ``horizon_s`` [s].
 
     x(tau) = p + v tau + a tau^2 / 2, v(tau) = v + a tau (missing p = vehicle position, missing v =
@@ -221,8 +235,11 @@ def live_trajectory(sp: Setpoint, t_s: float, horizon_s: float, position_ned_m=N
         return Trajectory.hold(p, yaw_rad=yaw0, t_s=t_s)
     v = sp.velocity_ned_m_s
     if v is None:
-        v = np.asarray(velocity_ned_m_s, dtype=float) if (sp.acceleration_ned_m_s2 is not None
-                                                          and velocity_ned_m_s is not None) else np.zeros(3)
+        v = (
+            np.asarray(velocity_ned_m_s, dtype=float)
+            if (sp.acceleration_ned_m_s2 is not None and velocity_ned_m_s is not None)
+            else np.zeros(3)
+        )
     a = sp.acceleration_ned_m_s2 if sp.acceleration_ned_m_s2 is not None else np.zeros(3)
     tau = np.linspace(0.0, max(float(horizon_s), 1e-3), LIVE_SAMPLES)[:, None]
     pos = p + v * tau + 0.5 * a * tau * tau
@@ -277,8 +294,9 @@ class OffboardInput:
         st = self._senders.get(sender)
         return st is not None and st.streamer and wall_s - st.last_wall_s <= loss_t_s
 
-    def _offset_test(self, sender, stamp_ms: int, now_s: float, wall_s: float, period_s: float,
-                     loss_t_s: float) -> tuple[bool, _Sender]:
+    def _offset_test(
+        self, sender, stamp_ms: int, now_s: float, wall_s: float, period_s: float, loss_t_s: float
+    ) -> tuple[bool, _Sender]:
         """For a future-stamped setpoint: (is it from a live streamer, the sender's new state).
         Pure: the caller commits the state once the setpoint is accepted."""
         st = self._senders.get(sender)
@@ -300,9 +318,19 @@ class OffboardInput:
         dt = time_boot_ms * 1e-3 - now_s
         return 1e-3 - 1e-6 < dt <= upload_horizon_s  # 1 us: ms stamps vs float rounding
 
-    def submit(self, fields: SetpointFields, now_s: float, wall_s: float, period_s: float, horizon_s: float,
-               upload_horizon_s: float, position_ned_m=None, velocity_ned_m_s=None,
-               yaw_rad: float | None = None, sender=None) -> str:
+    def submit(
+        self,
+        fields: SetpointFields,
+        now_s: float,
+        wall_s: float,
+        period_s: float,
+        horizon_s: float,
+        upload_horizon_s: float,
+        position_ned_m=None,
+        velocity_ned_m_s=None,
+        yaw_rad: float | None = None,
+        sender=None,
+    ) -> str:
         """Accept one setpoint; returns 'live' or 'upload'. Raises :class:`SetpointError`.
 
         ``horizon_s`` [s] is the stream-loss timeout (live path length, streamer silence);
@@ -333,8 +361,10 @@ class OffboardInput:
             if not (old is not None and old.streamer):
                 discarded = self.upload is not None and self._upload_sender == sender
                 who = "/".join(str(v) for v in sender) if isinstance(sender, tuple) else str(sender)
-                self.events.append(f"offboard: {who} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
-                                   f" its setpoints are live" + ("; its upload discarded" if discarded else ""))
+                self.events.append(
+                    f"offboard: {who} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
+                    f" its setpoints are live" + ("; its upload discarded" if discarded else "")
+                )
             self._track(sender, tracked)
         self.live = traj
         self.upload = None
@@ -360,8 +390,10 @@ class OffboardInput:
         t = sp.time_boot_ms * 1e-3
         up = self.upload
         if up is not None and not t > up.t_end_s:
-            raise SetpointError(f"upload: time {sp.time_boot_ms} ms is not after the last sample "
-                                f"({round(up.t_end_s * 1e3)} ms); clear the upload first")
+            raise SetpointError(
+                f"upload: time {sp.time_boot_ms} ms is not after the last sample "
+                f"({round(up.t_end_s * 1e3)} ms); clear the upload first"
+            )
         if up is not None and len(up) >= MAX_UPLOAD_SAMPLES:
             raise SetpointError(f"upload: more than {MAX_UPLOAD_SAMPLES} samples")
         yaw = sp.yaw_rad
@@ -369,10 +401,13 @@ class OffboardInput:
             yaw = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw or 0.0)
         if up is None:
             self.upload = Trajectory.from_arrays(
-                [t], sp.position_ned_m[None, :],
+                [t],
+                sp.position_ned_m[None, :],
                 None if sp.velocity_ned_m_s is None else sp.velocity_ned_m_s[None, :],
                 None if sp.acceleration_ned_m_s2 is None else sp.acceleration_ned_m_s2[None, :],
-                None, [yaw])
+                None,
+                [yaw],
+            )
         else:
             up.append(t, sp.position_ned_m, sp.velocity_ned_m_s, sp.acceleration_ned_m_s2, yaw)
         self._upload_yaw = yaw

@@ -4,12 +4,13 @@ Each module that consumes parameters declares its own ``PARAMS`` tuple of :class
 next to the code that reads them; :func:`all_param_specs` gathers them into the one table that
 the MAVLink parameter protocol, ``--params FILE`` and the docs use.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Iterator, Mapping
 
 import yaml
 
@@ -85,8 +86,8 @@ def read_params(specs: Iterable[ParamSpec], params: Mapping[str, float]) -> dict
 
 def all_param_specs() -> tuple[ParamSpec, ...]:
     """Every autopilot parameter, in a stable order (MAVLink param_index order)."""
-    from autopilot import flight_stack, commander
-    from autopilot.controllers import paper, paper_adaptive, lee, pid
+    from autopilot import commander, flight_stack
+    from autopilot.controllers import lee, paper, paper_adaptive, pid
 
     specs: list[ParamSpec] = []
     for module in (flight_stack, paper, paper_adaptive, lee, pid, commander):

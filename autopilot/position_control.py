@@ -8,6 +8,7 @@ Frames: inertial NED (e3 = [0, 0, 1] points down), body FRD. The rotor thrust f 
 
 All functions are :func:`simulator.jit.njit` kernels over float64 arrays of shape (3,) or (3, 3).
 """
+
 from __future__ import annotations
 
 import math
@@ -111,8 +112,9 @@ def desired_attitude(b3d, yaw_rad):
 
 
 @njit
-def position_control(v1_ned_m_s, velocity_ned_m_s, R, yaw_rad, mass_kg, gravity_m_s2, k_v,
-                     accel_bias_ned_m_s2, project_thrust):
+def position_control(
+    v1_ned_m_s, velocity_ned_m_s, R, yaw_rad, mass_kg, gravity_m_s2, k_v, accel_bias_ned_m_s2, project_thrust
+):
     """Eq. (19)-(20) and (10)-(11) in one call.
 
     Args:
@@ -129,8 +131,7 @@ def position_control(v1_ned_m_s, velocity_ned_m_s, R, yaw_rad, mass_kg, gravity_
     Returns:
         (thrust_n, R_d (3, 3), a_d_ned_m_s2 (3,)).
     """
-    force, a_d = thrust_vector(v1_ned_m_s, velocity_ned_m_s, mass_kg, gravity_m_s2, k_v,
-                               accel_bias_ned_m_s2)
+    force, a_d = thrust_vector(v1_ned_m_s, velocity_ned_m_s, mass_kg, gravity_m_s2, k_v, accel_bias_ned_m_s2)
     f_d, b3d = thrust_and_axis(force, R)
     R_d = desired_attitude(b3d, yaw_rad)
     f = projected_thrust(force, R) if project_thrust else f_d

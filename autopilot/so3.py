@@ -9,6 +9,7 @@ that ``scipy.spatial.transform.Rotation`` is scalar last); a rotation vector ``p
 Paper erratum 2: the printed hat map of eq. (2) has ``w1`` in entry (2, 1); the skew-symmetric
 matrix with ``hat(a) b = a x b`` has ``w3`` there. This module implements the standard one.
 """
+
 from __future__ import annotations
 
 import math

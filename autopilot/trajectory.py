@@ -11,10 +11,11 @@ velocities, linear on velocity, acceleration and jerk, linear on yaw along the s
 Outside [t_start, t_end] the trajectory is at rest at its nearest end: the end (or start)
 position and yaw with zero velocity, acceleration and jerk.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -247,7 +248,7 @@ class Trajectory:
         duration_s: float | None = None,
         sample_dt_s: float = 1e-3,
         yaw_rad: float = 0.0,
-    ) -> "Trajectory":
+    ) -> Trajectory:
         """Horizontal circle ``x_d(t) = center + r [cos wt, sin wt, 0]`` for t in [0, duration].
 
         Derivatives are analytic (velocity ``r w [-sin, cos, 0]``, acceleration ``-w^2 (x - c)``,
@@ -256,8 +257,12 @@ class Trajectory:
         revolution, ``2 pi / |w|``). ``omega_rad_s > 0`` runs clockwise seen from above
         (north -> east in NED).
         """
-        for name, v in (("radius_m", radius_m), ("omega_rad_s", omega_rad_s), ("sample_dt_s", sample_dt_s),
-                        ("yaw_rad", yaw_rad)):
+        for name, v in (
+            ("radius_m", radius_m),
+            ("omega_rad_s", omega_rad_s),
+            ("sample_dt_s", sample_dt_s),
+            ("yaw_rad", yaw_rad),
+        ):
             if not math.isfinite(v):
                 raise ValueError(f"circle: {name} is not finite")
         if radius_m <= 0.0:
@@ -279,11 +284,11 @@ class Trajectory:
         pos = c + r * np.stack([cs, sn, z], axis=1)
         vel = r * w * np.stack([-sn, cs, z], axis=1)
         acc = -r * w * w * np.stack([cs, sn, z], axis=1)
-        jerk = r * w ** 3 * np.stack([sn, -cs, z], axis=1)
+        jerk = r * w**3 * np.stack([sn, -cs, z], axis=1)
         return cls._from_validated(t, pos, vel, acc, jerk, np.full(m, float(yaw_rad)))
 
     @classmethod
-    def hold(cls, position_ned_m, yaw_rad: float = 0.0, t_s: float = 0.0) -> "Trajectory":
+    def hold(cls, position_ned_m, yaw_rad: float = 0.0, t_s: float = 0.0) -> Trajectory:
         """One sample: hold ``position_ned_m`` at ``yaw_rad``. Its only time is both a and b,
         so eq. (9) always takes its ``t_1 = b`` branch."""
         p = _as_vectors("hold: position_ned_m", position_ned_m, 1)
@@ -301,7 +306,7 @@ class Trajectory:
         acceleration_ned_m_s2=None,
         jerk_ned_m_s3=None,
         yaw_rad=None,
-    ) -> "Trajectory":
+    ) -> Trajectory:
         """Build from arrays (m samples). Missing velocity / acceleration are estimated from the
         positions by finite differences (as :meth:`append` does), missing jerk and yaw are zero."""
         t = np.asarray(t_s, dtype=float).reshape(-1)
@@ -315,9 +320,14 @@ class Trajectory:
         vel_est = velocity_ned_m_s is None
         acc_est = acceleration_ned_m_s2 is None
         vel = _fd_velocity(t, pos) if vel_est else _as_vectors("from_arrays: velocity_ned_m_s", velocity_ned_m_s, m)
-        acc = (_fd_acceleration(t, pos) if acc_est
-               else _as_vectors("from_arrays: acceleration_ned_m_s2", acceleration_ned_m_s2, m))
-        jerk = np.zeros((m, 3)) if jerk_ned_m_s3 is None else _as_vectors("from_arrays: jerk_ned_m_s3", jerk_ned_m_s3, m)
+        acc = (
+            _fd_acceleration(t, pos)
+            if acc_est
+            else _as_vectors("from_arrays: acceleration_ned_m_s2", acceleration_ned_m_s2, m)
+        )
+        jerk = (
+            np.zeros((m, 3)) if jerk_ned_m_s3 is None else _as_vectors("from_arrays: jerk_ned_m_s3", jerk_ned_m_s3, m)
+        )
         yaw = np.zeros(m) if yaw_rad is None else _as_scalars("from_arrays: yaw_rad", yaw_rad, m)
         traj = cls._from_validated(t, pos, vel, acc, jerk, yaw)
         traj._vel_est[:m] = vel_est
@@ -325,7 +335,7 @@ class Trajectory:
         return traj
 
     @classmethod
-    def _from_validated(cls, t, pos, vel, acc, jerk, yaw) -> "Trajectory":
+    def _from_validated(cls, t, pos, vel, acc, jerk, yaw) -> Trajectory:
         m = len(t)
         traj = cls(capacity=max(m, _INITIAL_CAPACITY))
         traj._t[:m] = t
@@ -344,8 +354,9 @@ class Trajectory:
         return traj
 
     # ----------------------------------------------------------------- streaming
-    def append(self, t_s, position_ned_m, velocity_ned_m_s=None, acceleration_ned_m_s2=None, yaw_rad=None,
-               jerk_ned_m_s3=None) -> None:
+    def append(
+        self, t_s, position_ned_m, velocity_ned_m_s=None, acceleration_ned_m_s2=None, yaw_rad=None, jerk_ned_m_s3=None
+    ) -> None:
         """Append one streamed setpoint at time ``t_s`` > :attr:`t_end_s`.
 
         Missing velocity / acceleration are estimated from the neighbouring positions (one-sided
@@ -362,8 +373,11 @@ class Trajectory:
             raise ValueError(f"append: t_s={t} is not after the last sample time {self._t[n - 1]}")
         p = _as_vectors("append: position_ned_m", position_ned_m, 1)[0]
         v = None if velocity_ned_m_s is None else _as_vectors("append: velocity_ned_m_s", velocity_ned_m_s, 1)[0]
-        a = None if acceleration_ned_m_s2 is None else _as_vectors(
-            "append: acceleration_ned_m_s2", acceleration_ned_m_s2, 1)[0]
+        a = (
+            None
+            if acceleration_ned_m_s2 is None
+            else _as_vectors("append: acceleration_ned_m_s2", acceleration_ned_m_s2, 1)[0]
+        )
         j = np.zeros(3) if jerk_ned_m_s3 is None else _as_vectors("append: jerk_ned_m_s3", jerk_ned_m_s3, 1)[0]
         if yaw_rad is None:
             y = float(self._yaw[n - 1]) if n > 0 else 0.0

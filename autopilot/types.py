@@ -3,6 +3,7 @@
 Frames: inertial NED, body FRD; ``q_wxyz`` is the scalar-first unit quaternion of the rotation
 body -> NED (MAVLink's convention), ``R`` the matching rotation matrix (v_ned = R v_frd).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -6,6 +6,7 @@ Each ``measure_*_us()`` returns the median over several batches of the mean time
 batch, so a later benchmark suite can import and tabulate them. Timings are of the public Python
 entry points (argument checks and result objects included), as the controllers call them.
 """
+
 from __future__ import annotations
 
 import math
@@ -49,7 +50,9 @@ def _difftraj_on(traj: Trajectory, omega: float, radius: float, n_points: int) -
     # the vehicle flies the path 10 cm outside and 20 cm low, one 2 ms control step per call
     law = DifferentialTrajectory(gain_1_s=2.0)
     phases = omega * 0.002 * np.arange(n_points)
-    points = np.stack([(radius + 0.1) * np.cos(phases), (radius + 0.1) * np.sin(phases), np.full(n_points, 0.2)], axis=1)
+    points = np.stack(
+        [(radius + 0.1) * np.cos(phases), (radius + 0.1) * np.sin(phases), np.full(n_points, 0.2)], axis=1
+    )
     law.update(points[0], traj)
     return _median_us(lambda i: law.update(points[i % n_points], traj), n_calls=n_points, batches=9)
 

@@ -10,6 +10,7 @@ Measured while choosing the default eq. (9) gain PAP_KP (plant with rotors, 250 
 held the path within ~2 cm, while the paper-literal 1/dt = 250 1/s tumbled (attitude error pi,
 |x - x_d(t1)| ~ 1.5 m); 1/dt also diverged on the untethered low-speed circle and the flip.
 """
+
 from __future__ import annotations
 
 import statistics

@@ -12,15 +12,16 @@ and the plain/compiled ratio. :func:`measure_physics_step_us` is importable by a
 The flight: the paper's high-speed case, 10.5 m/s on the 2 m tether, level, rotors at hover
 speed (the tether supplies the centripetal force), eq. (4) drag with the paper's coefficients.
 """
+
 from __future__ import annotations
 
 import json
 import os
-from pathlib import Path
 import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
@@ -58,7 +59,9 @@ def _circling_plant() -> Plant:
     plant.set_drag(vehicle.drag_mu1, vehicle.drag_mu2)
     plant.set_tether("constraint", vehicle.tether_length_m)
     hover = vehicle.airframe.hover_speed_rad_s(vehicle.mass_kg, vehicle.gravity_m_s2)
-    plant.reset((vehicle.tether_length_m, 0.0, 0.0), (0.0, 10.5, 0.0), motor_speeds_rad_s=[hover] * vehicle.airframe.n_motors)
+    plant.reset(
+        (vehicle.tether_length_m, 0.0, 0.0), (0.0, 10.5, 0.0), motor_speeds_rad_s=[hover] * vehicle.airframe.n_motors
+    )
     return plant
 
 
@@ -90,8 +93,15 @@ def _plain_python_us() -> dict[str, float]:
         " 'single': b.measure_physics_step_us(steps=2000, batch=1, repeats=5)}))"
     )
     env = dict(os.environ, DIFFTRAJ_NO_JIT="1")
-    res = subprocess.run([sys.executable, "-c", code, str(REPO)], cwd=REPO, env=env,
-                         capture_output=True, text=True, timeout=600, check=True)
+    res = subprocess.run(
+        [sys.executable, "-c", code, str(REPO)],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=True,
+    )
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 

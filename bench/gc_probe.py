@@ -8,6 +8,7 @@ At exit, OUT.json holds per generation the number of collections, the longest an
 kernel receive timestamps), so a benchmark can tell GC pauses from scheduling delays. The probe
 costs one Python callback per collection (~10 per second); the module runs unchanged.
 """
+
 from __future__ import annotations
 
 import atexit

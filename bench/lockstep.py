@@ -7,10 +7,12 @@ armed and taken off (so the controller runs every step), telemetry streaming to 
 ground station. By default both run with ``--cpu auto`` (the recommended lockstep deployment:
 the pair shares one CPU, so each hand-over is a wake-up on the same CPU instead of a cross-CPU
 wake-up of an idle virtual CPU, the largest cost of an exchange on VMs); ``--cpu none`` measures
-them unpinned (the result's ``cpu`` key says which). Simulated time is read from the autopilot's ATTITUDE.time_boot_ms (its clock is
-the HIL time in lockstep) at the GCS port; the factor is simulated seconds advanced per wall
+them unpinned (the result's ``cpu`` key says which). Simulated time is read from the autopilot's
+ATTITUDE.time_boot_ms (its clock is the HIL time in lockstep) at the GCS port; the factor is
+simulated seconds advanced per wall
 second over a wall-bounded window after a warm-up, as the median of 1 s sub-windows.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,15 +43,22 @@ def rtf_of_samples(samples: list[tuple[float, int]], bin_s: float = 1.0) -> dict
     return {"rtf": statistics.median(bins) if bins else overall, "rtf_overall": overall, "rtf_bins": bins}
 
 
-def measure_lockstep(rate_hz: float, window_s: float = 12.0, warmup_s: float = 1.5,
-                     physics_rate_hz: float = 1000.0, wrap_sim: tuple = (), wrap_ap: tuple = (),
-                     cpu: str | None = "auto") -> dict:
+def measure_lockstep(
+    rate_hz: float,
+    window_s: float = 12.0,
+    warmup_s: float = 1.5,
+    physics_rate_hz: float = 1000.0,
+    wrap_sim: tuple = (),
+    wrap_ap: tuple = (),
+    cpu: str | None = "auto",
+) -> dict:
     """One lockstep run at ``rate_hz``; returns rtf (median of 1 s bins), exchange_us, summaries.
 
     ``cpu``: the processes' ``--cpu`` ('auto': one shared CPU; None or 'none': unpinned)."""
     pin = () if cpu in (None, "none") else ("--cpu", str(cpu))
-    pair = start_pair(rate_hz, physics_rate_hz=physics_rate_hz, wrap_sim=wrap_sim, wrap_ap=wrap_ap,
-                      extra_sim=pin, extra_ap=pin)
+    pair = start_pair(
+        rate_hz, physics_rate_hz=physics_rate_hz, wrap_sim=wrap_sim, wrap_ap=wrap_ap, extra_sim=pin, extra_ap=pin
+    )
     try:
         take_off(pair)
         gcs = pair.gcs
@@ -92,9 +101,11 @@ def main(argv=None) -> int:
     for rate in args.rates:
         progress(f"lockstep {rate:g} Hz, {args.window:g} s window, --cpu {args.cpu}")
         r = measure_lockstep(rate, args.window, cpu=args.cpu)
-        print(f"{rate:6g} Hz: real-time factor {r['rtf']:.2f} (overall {r['rtf_overall']:.2f}, "
-              f"bins {r['rtf_bin_min']:.2f}-{r['rtf_bin_max']:.2f}), {r['exchange_us']:.1f} us per exchange, "
-              f"re-sends {r.get('sim_resends')}, armed {r['armed_at_end']}")
+        print(
+            f"{rate:6g} Hz: real-time factor {r['rtf']:.2f} (overall {r['rtf_overall']:.2f}, "
+            f"bins {r['rtf_bin_min']:.2f}-{r['rtf_bin_max']:.2f}), {r['exchange_us']:.1f} us per exchange, "
+            f"re-sends {r.get('sim_resends')}, armed {r['armed_at_end']}"
+        )
     return 0
 
 

@@ -8,6 +8,7 @@ RSS (VmRSS from /proc/PID/status) of each process is sampled every ~0.25 s of wa
 with the simulated time; growth = RSS at the end of the flight - RSS once ``warmup_sim_s`` of
 simulated time has passed (imports, JIT caches, first allocations and buffers are warm by then).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,8 +34,9 @@ def growth_after_warmup(samples: list[tuple[float, float]], warmup_sim_s: float)
     return after[0], after[-1], after[-1] - after[0]
 
 
-def measure_memory(sim_s: float = 600.0, warmup_sim_s: float = 60.0, rate_hz: float = 250.0,
-                   wall_limit_s: float = 240.0) -> dict:
+def measure_memory(
+    sim_s: float = 600.0, warmup_sim_s: float = 60.0, rate_hz: float = 250.0, wall_limit_s: float = 240.0
+) -> dict:
     """One long lockstep flight; per-process RSS growth after warm-up [MB] and the max of both."""
     pair = start_pair(rate_hz, log=True, sim_duration_s=sim_s)
     sim_samples, ap_samples = [], []
@@ -49,8 +51,10 @@ def measure_memory(sim_s: float = 600.0, warmup_sim_s: float = 60.0, rate_hz: fl
             sim_samples.append((t, rss_mb(pair.sim.pid)))
             ap_samples.append((t, rss_mb(pair.autopilot.pid)))
             if t >= next_report:
-                progress(f"  memory: t = {t:.0f} s simulated, RSS sim {sim_samples[-1][1]:.1f} MB, "
-                         f"autopilot {ap_samples[-1][1]:.1f} MB")
+                progress(
+                    f"  memory: t = {t:.0f} s simulated, RSS sim {sim_samples[-1][1]:.1f} MB, "
+                    f"autopilot {ap_samples[-1][1]:.1f} MB"
+                )
                 next_report += 120.0
         wall = time.monotonic() - t0
         tlog_bytes = sum(p.stat().st_size for p in (pair.workdir / "logs").glob("*.tlog"))

@@ -8,15 +8,16 @@ each process for ``--seconds``, and prints, per process, the share of samples (=
 idle included) by frame: 'inclusive' counts a frame anywhere on the stack, 'self' only at the
 top. Divide a share by the exchanges per wall second (printed) to get microseconds per exchange.
 """
+
 from __future__ import annotations
 
 import argparse
-from collections import Counter
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -65,9 +66,25 @@ def profile(rate_hz: float = 500.0, seconds: float = 10.0, sample_hz: int = 250)
         spies = {}
         for name, proc in (("sim", pair.sim), ("autopilot", pair.autopilot)):
             spies[name] = subprocess.Popen(
-                [pyspy, "record", "--pid", str(proc.pid), "--idle", "--rate", str(sample_hz), "--duration",
-                 f"{seconds:g}", "--format", "raw", "--output", str(out_dir / f"{name}.txt"), "--nonblocking"],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                [
+                    pyspy,
+                    "record",
+                    "--pid",
+                    str(proc.pid),
+                    "--idle",
+                    "--rate",
+                    str(sample_hz),
+                    "--duration",
+                    f"{seconds:g}",
+                    "--format",
+                    "raw",
+                    "--output",
+                    str(out_dir / f"{name}.txt"),
+                    "--nonblocking",
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
         gcs.attitude.clear()
         end = time.monotonic() + seconds + 1.0
         while time.monotonic() < end:
@@ -79,8 +96,11 @@ def profile(rate_hz: float = 500.0, seconds: float = 10.0, sample_hz: int = 250)
         pair.stop()
     sim_advance = (samples[-1][1] - samples[0][1]) * 1e-3 if len(samples) > 1 else 0.0
     wall = samples[-1][0] - samples[0][0] if len(samples) > 1 else 0.0
-    result = {"rate_hz": rate_hz, "rtf_while_profiled": sim_advance / wall if wall else 0.0,
-              "exchanges_per_wall_s": sim_advance * rate_hz / wall if wall else 0.0}
+    result = {
+        "rate_hz": rate_hz,
+        "rtf_while_profiled": sim_advance / wall if wall else 0.0,
+        "exchanges_per_wall_s": sim_advance * rate_hz / wall if wall else 0.0,
+    }
     for name in ("sim", "autopilot"):
         path = out_dir / f"{name}.txt"
         result[name] = summarise(path.read_text()) if path.exists() else (0, Counter(), Counter())
@@ -97,8 +117,10 @@ def main(argv=None) -> int:
     progress(f"profiling lockstep at {args.rate:g} Hz for {args.seconds:g} s (py-spy, idle included)")
     r = profile(args.rate, args.seconds)
     per_s = r["exchanges_per_wall_s"]
-    print(f"real-time factor while profiled {r['rtf_while_profiled']:.2f}, {per_s:.0f} exchanges per wall second "
-          f"({1e6 / per_s if per_s else float('nan'):.0f} us per exchange)")
+    print(
+        f"real-time factor while profiled {r['rtf_while_profiled']:.2f}, {per_s:.0f} exchanges per wall second "
+        f"({1e6 / per_s if per_s else float('nan'):.0f} us per exchange)"
+    )
     for name in ("sim", "autopilot"):
         total, incl, self_ = r[name]
         if not total:

@@ -18,6 +18,7 @@ one ATTITUDE right after its control update, and takes the kernel receive timest
 datagram (SO_TIMESTAMPNS: the GCS's own scheduling does not count). Loopback delivery adds a few
 microseconds of noise. Period error = inter-arrival - period; jitter = |period error|.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,7 +36,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
-
 from sitl_procs import progress, start_pair, take_off  # noqa: E402
 
 _TOL_S = 1e-6  # below the timestamps' meaning (loopback delivery noise): not an overrun
@@ -45,8 +45,15 @@ def jitter_of_arrivals(arrivals_s: list[float], period_s: float) -> dict:
     """Statistics of the inter-arrival errors [ms] of step times ``arrivals_s`` [s]."""
     dts = [b - a for a, b in zip(arrivals_s, arrivals_s[1:])]
     if len(dts) < 2:
-        return {"p50_ms": math.nan, "p99_ms": math.nan, "max_ms": math.nan, "gt_2_periods": 0, "n": len(dts),
-                "max_interval_ms": math.nan, "mean_period_ms": math.nan}
+        return {
+            "p50_ms": math.nan,
+            "p99_ms": math.nan,
+            "max_ms": math.nan,
+            "gt_2_periods": 0,
+            "n": len(dts),
+            "max_interval_ms": math.nan,
+            "mean_period_ms": math.nan,
+        }
     err = sorted(abs(dt - period_s) * 1e3 for dt in dts)
     q = lambda p: err[min(len(err) - 1, int(round(p * (len(err) - 1))))]  # noqa: E731
     return {
@@ -62,8 +69,13 @@ def jitter_of_arrivals(arrivals_s: list[float], period_s: float) -> dict:
     }
 
 
-def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, warmup_s: float = 2.0,
-                            fifo_priority: int | None = None, gc_probe: bool = True) -> dict:
+def measure_realtime_jitter(
+    rate_hz: float = 500.0,
+    duration_s: float = 60.0,
+    warmup_s: float = 2.0,
+    fifo_priority: int | None = None,
+    gc_probe: bool = True,
+) -> dict:
     """One real-time run; returns jitter statistics and the processes' own counters.
 
     ``fifo_priority``: run both processes under ``chrt -f N`` (SCHED_FIFO) — a diagnostic that
@@ -90,8 +102,9 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
         take_off(pair)
         gcs = pair.gcs
         # one ATTITUDE per control step (an interval just under the period never skips a step)
-        result = gcs.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, float(mavlink2.MAVLINK_MSG_ID_ATTITUDE),
-                             max(1.0, 1e6 * period - 1.0))
+        result = gcs.command(
+            mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, float(mavlink2.MAVLINK_MSG_ID_ATTITUDE), max(1.0, 1e6 * period - 1.0)
+        )
         if result != mavlink2.MAV_RESULT_ACCEPTED:
             raise RuntimeError(f"SET_MESSAGE_INTERVAL refused: {result}")
         end = time.monotonic() + warmup_s
@@ -106,7 +119,7 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
         while time.monotonic() < end and pair.alive():
             gcs.poll(0.05)
         wall = time.monotonic() - t_start
-        window = loop_reports[first_report + 1:]  # seconds that lie wholly inside the window
+        window = loop_reports[first_report + 1 :]  # seconds that lie wholly inside the window
         gcs.record_attitude = False
         overruns_after = gcs.overruns_now()
         arrivals = [w for w, _ in gcs.attitude]
@@ -125,7 +138,8 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
         "armed_at_end": armed,
         # the autopilot's own count of missed deadlines (SYS_STATUS.errors_count1) within the window
         "overruns_in_window": (overruns_after - overruns_before)
-        if overruns_before is not None and overruns_after is not None else None,
+        if overruns_before is not None and overruns_after is not None
+        else None,
         **{f"jitter_{k}": v for k, v in stats.items()},
         **_loop_summary(window),
         **gc_stats,
@@ -133,8 +147,14 @@ def measure_realtime_jitter(rate_hz: float = 500.0, duration_s: float = 60.0, wa
     }
 
 
-_LOOP_NAMES = {"LOOP_P50": "p50_us", "LOOP_P99": "p99_us", "LOOP_MAX": "max_us", "LOOP_JIT99": "jit99_us",
-               "LOOP_OVR": "missed", "LOOP_LOAD": "load_pct"}
+_LOOP_NAMES = {
+    "LOOP_P50": "p50_us",
+    "LOOP_P99": "p99_us",
+    "LOOP_MAX": "max_us",
+    "LOOP_JIT99": "jit99_us",
+    "LOOP_OVR": "missed",
+    "LOOP_LOAD": "load_pct",
+}
 
 
 def _collect_loop_reports(gcs) -> list[dict]:

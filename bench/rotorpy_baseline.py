@@ -7,6 +7,7 @@ controller flying its circular trajectory, ``sim_rate=1000`` (its controller run
 rate; ours runs at 250 Hz over a 1 kHz plant, the default rates), no plotting, no animation.
 The real-time factor is simulated seconds per wall second of ``Environment.run``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,10 +36,20 @@ def _environment(physics_rate_hz: float):
 
     traj = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([2.0, 2.0, 0.0]), freq=np.array([0.2, 0.2, 0.0]))
     start = traj.update(0.0)["x"]
-    initial = {"x": np.array(start, dtype=float), "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]),
-               "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.full(4, 1788.53)}
-    return Environment(vehicle=Multirotor(quad_params, initial_state=initial), controller=SE3Control(quad_params),
-                       trajectory=traj, sim_rate=physics_rate_hz)
+    initial = {
+        "x": np.array(start, dtype=float),
+        "v": np.zeros(3),
+        "q": np.array([0.0, 0.0, 0.0, 1.0]),
+        "w": np.zeros(3),
+        "wind": np.zeros(3),
+        "rotor_speeds": np.full(4, 1788.53),
+    }
+    return Environment(
+        vehicle=Multirotor(quad_params, initial_state=initial),
+        controller=SE3Control(quad_params),
+        trajectory=traj,
+        sim_rate=physics_rate_hz,
+    )
 
 
 def measure_rotorpy_rtf(sim_s: float = 1.5, physics_rate_hz: float = 1000.0) -> dict:
@@ -62,8 +73,10 @@ def main(argv=None) -> int:
         print(f"RotorPy not installed (pip install '{ROTORPY_REQUIREMENT}')")
         return 0
     r = measure_rotorpy_rtf(args.sim_s)
-    print(f"RotorPy {rotorpy_version()}: real-time factor {r['rtf']:.3f} ({r['sim_s']:.2f} s simulated in "
-          f"{r['wall_s']:.2f} s wall; {r['exit']})")
+    print(
+        f"RotorPy {rotorpy_version()}: real-time factor {r['rtf']:.3f} ({r['sim_s']:.2f} s simulated in "
+        f"{r['wall_s']:.2f} s wall; {r['exit']})"
+    )
     return 0
 
 

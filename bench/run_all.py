@@ -17,6 +17,7 @@ Writes ``bench/results.json`` (machine, date, every number, the targets and whet
 met) and prints a table on stdout; progress lines go to stderr. ``--quick`` runs every section
 with very short durations (a smoke run: its numbers mean little).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,12 +52,30 @@ TARGETS = {
     "rss_growth_mb": ("<", 5.0, "MB"),
 }
 
-FULL = {"inprocess_rounds": 3, "rotorpy_sim_s": 1.5, "floor_s": 3.0, "lockstep_window_s": 12.0,
-        "lockstep_warmup_s": 1.5, "jitter_s": 60.0, "jitter_fifo_s": 20.0, "jitter_floor_s": 60.0,
-        "memory_sim_s": 600.0, "memory_warmup_sim_s": 60.0}
-QUICK = {"inprocess_rounds": 1, "rotorpy_sim_s": 0.05, "floor_s": 0.2, "lockstep_window_s": 1.0,
-         "lockstep_warmup_s": 0.3, "jitter_s": 1.0, "jitter_fifo_s": 1.0, "jitter_floor_s": 1.0,
-         "memory_sim_s": 8.0, "memory_warmup_sim_s": 3.0}
+FULL = {
+    "inprocess_rounds": 3,
+    "rotorpy_sim_s": 1.5,
+    "floor_s": 3.0,
+    "lockstep_window_s": 12.0,
+    "lockstep_warmup_s": 1.5,
+    "jitter_s": 60.0,
+    "jitter_fifo_s": 20.0,
+    "jitter_floor_s": 60.0,
+    "memory_sim_s": 600.0,
+    "memory_warmup_sim_s": 60.0,
+}
+QUICK = {
+    "inprocess_rounds": 1,
+    "rotorpy_sim_s": 0.05,
+    "floor_s": 0.2,
+    "lockstep_window_s": 1.0,
+    "lockstep_warmup_s": 0.3,
+    "jitter_s": 1.0,
+    "jitter_fifo_s": 1.0,
+    "jitter_floor_s": 1.0,
+    "memory_sim_s": 8.0,
+    "memory_warmup_sim_s": 3.0,
+}
 
 
 def machine_info() -> dict:
@@ -92,7 +111,7 @@ def machine_info() -> dict:
         "versions": versions,
         "jit_enabled": bool(JIT_ENABLED),
         "loadavg_start": os.getloadavg(),
-        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     }
 
 
@@ -103,10 +122,12 @@ def run_micro(res: dict, cfg: dict) -> None:
     progress("micro: physics step, controller update, allocation")
     quick = cfg is QUICK
     res["physics_step_us"] = measure_physics_step_us(steps=2000 if quick else 20_000, repeats=3 if quick else 7)
-    res["physics_step_call_us"] = measure_physics_step_us(steps=500 if quick else 20_000, batch=1,
-                                                          repeats=3 if quick else 7)
-    res["controller_update_us"] = measure_controller_update_us("paper", n=500 if quick else 20_000,
-                                                               repeats=3 if quick else 5)
+    res["physics_step_call_us"] = measure_physics_step_us(
+        steps=500 if quick else 20_000, batch=1, repeats=3 if quick else 7
+    )
+    res["controller_update_us"] = measure_controller_update_us(
+        "paper", n=500 if quick else 20_000, repeats=3 if quick else 5
+    )
     try:
         import bench_building_blocks as bb
     except Exception as exc:  # still being written by another engineer
@@ -118,12 +139,13 @@ def run_micro(res: dict, cfg: dict) -> None:
     for name in ("measure_allocate_saturated_us", "measure_difftraj_circle_us", "measure_trajectory_sample_us"):
         f = getattr(bb, name, None)
         if f is not None and not quick:
-            res[name[len("measure_"):]] = f()
+            res[name[len("measure_") :]] = f()
 
 
 def run_inprocess(res: dict, cfg: dict) -> None:
-    from gcs_tools.inprocess import run_scenario
     from rotorpy_baseline import ROTORPY_REQUIREMENT, measure_rotorpy_rtf, rotorpy_version
+
+    from gcs_tools.inprocess import run_scenario
 
     have_rotorpy = rotorpy_version() is not None
     if not have_rotorpy:
@@ -166,12 +188,14 @@ def run_floor(res: dict, cfg: dict) -> None:
     allowed = os.sched_getaffinity(0)
     os.sched_setaffinity(0, {min(allowed)})
     try:
-        for key, measure in (("udp_roundtrip", lambda: measure_udp_roundtrip(d)),
-                             ("mavlink_exchange", lambda: measure_mavlink_exchange(d)),
-                             # what the stack could save by sending the three state frames in one datagram,
-                             ("mavlink_exchange_one_datagram", lambda: measure_mavlink_exchange(d, one_datagram=True)),
-                             # ... and by a struct-based codec for the hot messages instead of pymavlink objects
-                             ("mavlink_exchange_struct", lambda: measure_struct_exchange(d))):
+        for key, measure in (
+            ("udp_roundtrip", lambda: measure_udp_roundtrip(d)),
+            ("mavlink_exchange", lambda: measure_mavlink_exchange(d)),
+            # what the stack could save by sending the three state frames in one datagram,
+            ("mavlink_exchange_one_datagram", lambda: measure_mavlink_exchange(d, one_datagram=True)),
+            # ... and by a struct-based codec for the hot messages instead of pymavlink objects
+            ("mavlink_exchange_struct", lambda: measure_struct_exchange(d)),
+        ):
             r = measure()
             res[f"{key}_us"] = r["median_single_us"]
             res[f"{key}_mean_us"] = r["us"]
@@ -221,15 +245,18 @@ def run_jitter(res: dict, cfg: dict) -> None:
     res["realtime_intervals_gt_2_periods"] = r["jitter_gt_2_periods"]
     res["realtime_gc_max_pause_in_window_ms"] = r.get("gc_max_pause_in_window_ms")
     res["realtime_details"] = r
-    progress(f"  p99 {r['jitter_p99_ms']:.3f} ms, max {r['jitter_max_ms']:.2f} ms, "
-             f"autopilot overruns {r.get('overruns_in_window')} in the window ({r.get('ap_overruns')} in the run), "
-             f"longest GC pause in the window {r.get('gc_max_pause_in_window_ms')} ms")
+    progress(
+        f"  p99 {r['jitter_p99_ms']:.3f} ms, max {r['jitter_max_ms']:.2f} ms, "
+        f"autopilot overruns {r.get('overruns_in_window')} in the window ({r.get('ap_overruns')} in the run), "
+        f"longest GC pause in the window {r.get('gc_max_pause_in_window_ms')} ms"
+    )
     run_timer_floor(res, cfg)
     # Diagnostic: the same under SCHED_FIFO, so other load on the machine cannot preempt the loop.
     progress(f"real-time jitter under SCHED_FIFO (chrt -f 10): {cfg['jitter_fifo_s']:g} s")
     try:
-        f = measure_realtime_jitter(500.0, cfg["jitter_fifo_s"], warmup_s=1.0 if cfg is QUICK else 2.0,
-                                    fifo_priority=10)
+        f = measure_realtime_jitter(
+            500.0, cfg["jitter_fifo_s"], warmup_s=1.0 if cfg is QUICK else 2.0, fifo_priority=10
+        )
     except RuntimeError as exc:
         progress(f"  skipped: {exc}")
         res["realtime_jitter_p99_ms_fifo"] = res["realtime_jitter_max_ms_fifo"] = None
@@ -245,8 +272,9 @@ def run_timer_floor(res: dict, cfg: dict) -> None:
     """What the machine gives a loop that does nothing (the floor under the jitter targets)."""
     from timer_floor import measure_timer_floor
 
-    progress(f"timer floor: bare Python select() loop and C clock_nanosleep loop at 500 Hz, "
-             f"{cfg['jitter_floor_s']:g} s")
+    progress(
+        f"timer floor: bare Python select() loop and C clock_nanosleep loop at 500 Hz, {cfg['jitter_floor_s']:g} s"
+    )
     floor = measure_timer_floor(500.0, cfg["jitter_floor_s"])
     for probe, s in floor.items():
         if "skipped" in s:
@@ -255,8 +283,10 @@ def run_timer_floor(res: dict, cfg: dict) -> None:
         res[f"realtime_floor_{probe}_p99_ms"] = s["p99_ms"]
         res[f"realtime_floor_{probe}_max_interval_periods"] = s["max_interval_periods"]
         res[f"realtime_floor_{probe}_gt_2_periods"] = s["gt_2_periods"]
-        progress(f"  {probe}: p99 {s['p99_ms']:.3f} ms, longest interval {s['max_interval_periods']:.1f} periods, "
-                 f"{s['gt_2_periods']} intervals > 2 periods")
+        progress(
+            f"  {probe}: p99 {s['p99_ms']:.3f} ms, longest interval {s['max_interval_periods']:.1f} periods, "
+            f"{s['gt_2_periods']} intervals > 2 periods"
+        )
     res["realtime_floor_details"] = floor
 
 
@@ -269,12 +299,20 @@ def run_memory(res: dict, cfg: dict) -> None:
     res["rss_growth_mb_autopilot"] = r["rss_growth_mb_autopilot"]
     res["rss_growth_mb"] = r["rss_growth_mb"]
     res["memory_details"] = r
-    progress(f"  growth sim {r['rss_growth_mb_sim']:.2f} MB, autopilot {r['rss_growth_mb_autopilot']:.2f} MB "
-             f"over {r['sim_s_flown']:.0f} s simulated ({r['wall_s']:.0f} s wall)")
+    progress(
+        f"  growth sim {r['rss_growth_mb_sim']:.2f} MB, autopilot {r['rss_growth_mb_autopilot']:.2f} MB "
+        f"over {r['sim_s_flown']:.0f} s simulated ({r['wall_s']:.0f} s wall)"
+    )
 
 
-RUNNERS = {"micro": run_micro, "inprocess": run_inprocess, "floor": run_floor, "lockstep": run_lockstep,
-           "jitter": run_jitter, "memory": run_memory}
+RUNNERS = {
+    "micro": run_micro,
+    "inprocess": run_inprocess,
+    "floor": run_floor,
+    "lockstep": run_lockstep,
+    "jitter": run_jitter,
+    "memory": run_memory,
+}
 
 
 def check_targets(res: dict) -> dict:
@@ -285,8 +323,12 @@ def check_targets(res: dict) -> dict:
         ok = None
         if isinstance(v, (int, float)) and math.isfinite(v):
             ok = v >= bound if op == ">=" else v <= bound if op == "<=" else v < bound
-        out[key] = {"target": f"{op} {bound:g} {unit}", "value": v, "met": ok,
-                    "ratio_to_target": (v / bound) if ok is not None and bound else None}
+        out[key] = {
+            "target": f"{op} {bound:g} {unit}",
+            "value": v,
+            "met": ok,
+            "ratio_to_target": (v / bound) if ok is not None and bound else None,
+        }
     return out
 
 
@@ -391,12 +433,16 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     res = run_suite(args.quick, args.out, tuple(args.skip))
     m = res["machine"]
-    print(f"machine: {m['cpu_model']}, {m['cpu_count']} cores, {m['platform']}, python {m['versions']['python']}, "
-          f"numpy {m['versions']['numpy']}, numba {m['versions']['numba']}, load {m['loadavg_start']}")
+    print(
+        f"machine: {m['cpu_model']}, {m['cpu_count']} cores, {m['platform']}, python {m['versions']['python']}, "
+        f"numpy {m['versions']['numpy']}, numba {m['versions']['numba']}, load {m['loadavg_start']}"
+    )
     busy = max(m["loadavg_start"][0], m["loadavg_end"][0])
     if busy > 1.5:
-        print(f"WARNING: the machine was busy (1-min load average up to {busy:.1f} on {m['cpu_count']} cores): "
-              "process and timing numbers are pessimistic")
+        print(
+            f"WARNING: the machine was busy (1-min load average up to {busy:.1f} on {m['cpu_count']} cores): "
+            "process and timing numbers are pessimistic"
+        )
     print(format_table(res))
     print(f"wall time {res['wall_s']:.0f} s; results in {args.out}")
     if res["errors"]:

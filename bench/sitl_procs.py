@@ -9,12 +9,11 @@ to, parses every datagram with pymavlink's ``parse_buffer`` (what a real GCS pay
 and can take kernel receive timestamps (``SO_TIMESTAMPNS``) so that its own scheduling does not
 show up as autopilot jitter.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 import math
 import os
-from pathlib import Path
 import re
 import select
 import shutil
@@ -25,6 +24,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
@@ -173,14 +174,19 @@ class GroundStation:
                 self.poll(0.02)
                 if command in self.acks:
                     return self.acks[command]
-        raise TimeoutError(f"no COMMAND_ACK for command {command} within {timeout_s:g} s "
-                           f"(status texts: {self.statustext[-5:]})")
+        raise TimeoutError(
+            f"no COMMAND_ACK for command {command} within {timeout_s:g} s (status texts: {self.statustext[-5:]})"
+        )
 
     def overruns_now(self, timeout_s: float = 5.0) -> int | None:
         """The autopilot's overrun count now (SYS_STATUS.errors_count1, asked for by REQUEST_MESSAGE)."""
         seen = self.sys_status_seen
-        if self.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, float(mavlink2.MAVLINK_MSG_ID_SYS_STATUS),
-                        timeout_s=timeout_s) != mavlink2.MAV_RESULT_ACCEPTED:
+        if (
+            self.command(
+                mavlink2.MAV_CMD_REQUEST_MESSAGE, float(mavlink2.MAVLINK_MSG_ID_SYS_STATUS), timeout_s=timeout_s
+            )
+            != mavlink2.MAV_RESULT_ACCEPTED
+        ):
             return None
         end = time.monotonic() + timeout_s
         while self.sys_status_seen == seen and time.monotonic() < end:
@@ -220,15 +226,18 @@ class SitlPair:
                 proc.kill()
                 proc.wait(timeout=STOP_TIMEOUT_S)
         self.gcs.close()
-        self.summary = parse_summaries(self.sim_log.read_text(errors="replace"),
-                                       self.autopilot_log.read_text(errors="replace"))
+        self.summary = parse_summaries(
+            self.sim_log.read_text(errors="replace"), self.autopilot_log.read_text(errors="replace")
+        )
         if self.owns_workdir:
             shutil.rmtree(self.workdir, ignore_errors=True)
         return self.summary
 
 
-_SIM_RE = re.compile(r"stopped at t = ([\d.]+) s: (\d+) exchanges, real-time factor ([\d.]+), (\d+) re-sends, "
-                     r"(\d+) stale replies, (\d+) dropped")
+_SIM_RE = re.compile(
+    r"stopped at t = ([\d.]+) s: (\d+) exchanges, real-time factor ([\d.]+), (\d+) re-sends, "
+    r"(\d+) stale replies, (\d+) dropped"
+)
 _AP_RE = re.compile(r"(\d+) control steps, (\d+) overruns, (\d+) control errors")
 
 
@@ -237,18 +246,35 @@ def parse_summaries(sim_text: str, ap_text: str) -> dict:
     out: dict = {}
     m = _SIM_RE.search(sim_text)
     if m:
-        out.update(sim_t_s=float(m[1]), sim_exchanges=int(m[2]), sim_rtf_incl_startup=float(m[3]),
-                   sim_resends=int(m[4]), sim_stale=int(m[5]), sim_dropped=int(m[6]))
+        out.update(
+            sim_t_s=float(m[1]),
+            sim_exchanges=int(m[2]),
+            sim_rtf_incl_startup=float(m[3]),
+            sim_resends=int(m[4]),
+            sim_stale=int(m[5]),
+            sim_dropped=int(m[6]),
+        )
     m = _AP_RE.search(ap_text)
     if m:
         out.update(ap_steps=int(m[1]), ap_overruns=int(m[2]), ap_control_errors=int(m[3]))
     return out
 
 
-def start_pair(rate_hz: float, *, physics_rate_hz: float = 1000.0, realtime: bool = False,
-               speed: str = "max", log: bool = False, sim_duration_s: float | None = None,
-               kernel_timestamps: bool = False, extra_sim: tuple = (), extra_ap: tuple = (),
-               workdir: Path | None = None, wrap_sim: tuple = (), wrap_ap: tuple = ()) -> SitlPair:
+def start_pair(
+    rate_hz: float,
+    *,
+    physics_rate_hz: float = 1000.0,
+    realtime: bool = False,
+    speed: str = "max",
+    log: bool = False,
+    sim_duration_s: float | None = None,
+    kernel_timestamps: bool = False,
+    extra_sim: tuple = (),
+    extra_ap: tuple = (),
+    workdir: Path | None = None,
+    wrap_sim: tuple = (),
+    wrap_ap: tuple = (),
+) -> SitlPair:
     """Start both processes (lockstep unless ``realtime``) and wait until telemetry flows.
 
     ``wrap_sim`` / ``wrap_ap``: a command prefix (e.g. py-spy) for the process. The processes run
@@ -258,8 +284,18 @@ def start_pair(rate_hz: float, *, physics_rate_hz: float = 1000.0, realtime: boo
     workdir = Path(workdir or tempfile.mkdtemp(prefix="difftraj-bench-"))
     sim_port, gcs_local, api_local, api_port = free_udp_ports(4)
     gcs = GroundStation(kernel_timestamps=kernel_timestamps)
-    sim_cmd = [*wrap_sim, sys.executable, "-m", "simulator", "--port", str(sim_port), "--rate", f"{rate_hz:g}",
-               "--physics-rate", f"{physics_rate_hz:g}"]
+    sim_cmd = [
+        *wrap_sim,
+        sys.executable,
+        "-m",
+        "simulator",
+        "--port",
+        str(sim_port),
+        "--rate",
+        f"{rate_hz:g}",
+        "--physics-rate",
+        f"{physics_rate_hz:g}",
+    ]
     if realtime:
         sim_cmd += ["--realtime", "--speed", "1"]
     else:
@@ -267,27 +303,47 @@ def start_pair(rate_hz: float, *, physics_rate_hz: float = 1000.0, realtime: boo
     if sim_duration_s is not None:
         sim_cmd += ["--duration", f"{sim_duration_s:g}"]
     sim_cmd += list(extra_sim)
-    ap_cmd = [*wrap_ap, sys.executable, "-m", "autopilot", "--rate", f"{rate_hz:g}", "--sim-port", str(sim_port),
-              "--gcs-port", str(gcs.port), "--gcs-local-port", str(gcs_local),
-              "--api-port", str(api_port), "--api-local-port", str(api_local)]
+    ap_cmd = [
+        *wrap_ap,
+        sys.executable,
+        "-m",
+        "autopilot",
+        "--rate",
+        f"{rate_hz:g}",
+        "--sim-port",
+        str(sim_port),
+        "--gcs-port",
+        str(gcs.port),
+        "--gcs-local-port",
+        str(gcs_local),
+        "--api-port",
+        str(api_port),
+        "--api-local-port",
+        str(api_local),
+    ]
     ap_cmd += ["--log-dir", str(workdir / "logs")] if log else ["--no-log"]
     if realtime:
         ap_cmd += ["--no-lockstep"]
     ap_cmd += list(extra_ap)
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     sim_log, ap_log = workdir / "sim.stderr", workdir / "autopilot.stderr"
-    sim = subprocess.Popen(sim_cmd, cwd=REPO, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                           stderr=open(sim_log, "w"))
-    ap = subprocess.Popen(ap_cmd, cwd=REPO, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                          stderr=open(ap_log, "w"))
+    sim = subprocess.Popen(
+        sim_cmd, cwd=REPO, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=open(sim_log, "w")
+    )
+    ap = subprocess.Popen(
+        ap_cmd, cwd=REPO, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=open(ap_log, "w")
+    )
     pair = SitlPair(sim, ap, gcs, sim_log, ap_log, workdir, owns_workdir=owns)
     end = time.monotonic() + START_TIMEOUT_S
     try:
         while not gcs.attitude:
             if time.monotonic() > end or not pair.alive():
-                raise RuntimeError("the SITL processes did not start streaming telemetry:\n--- sim:\n"
-                                   + sim_log.read_text(errors="replace")[-2000:] + "\n--- autopilot:\n"
-                                   + ap_log.read_text(errors="replace")[-2000:])
+                raise RuntimeError(
+                    "the SITL processes did not start streaming telemetry:\n--- sim:\n"
+                    + sim_log.read_text(errors="replace")[-2000:]
+                    + "\n--- autopilot:\n"
+                    + ap_log.read_text(errors="replace")[-2000:]
+                )
             gcs.poll(0.05)
     except BaseException:
         pair.stop()

@@ -17,6 +17,7 @@ Each records its wake-up times and the statistics are those of :func:`realtime_j
 not running the process (on a virtual machine: the vCPU descheduled), which no user-space loop
 can prevent.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -113,10 +114,22 @@ def measure_timer_floor(rate_hz: float = 500.0, duration_s: float = 60.0) -> dic
     period = 1.0 / rate_hz
     with tempfile.TemporaryDirectory(prefix="difftraj-floor-") as tmp:
         c_proc, c_reason = _start_c_probe(rate_hz, duration_s, Path(tmp))
-        py = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--probe", "--rate", f"{rate_hz:g}",
-                             "--duration", f"{duration_s:g}"], capture_output=True, text=True,
-                            timeout=duration_s + 60.0, cwd=str(BENCH.parent),
-                            env=dict(os.environ, PYTHONPATH=str(BENCH.parent)))
+        py = subprocess.run(
+            [
+                sys.executable,
+                str(Path(__file__).resolve()),
+                "--probe",
+                "--rate",
+                f"{rate_hz:g}",
+                "--duration",
+                f"{duration_s:g}",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=duration_s + 60.0,
+            cwd=str(BENCH.parent),
+            env=dict(os.environ, PYTHONPATH=str(BENCH.parent)),
+        )
         if py.returncode != 0:
             raise RuntimeError(f"python timer probe failed: {py.stderr.strip()[-500:]}")
         out = {"python": _stats(json.loads(py.stdout), period)}

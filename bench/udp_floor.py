@@ -16,17 +16,17 @@ Each returns the median over batches of the mean time per exchange in a batch [u
 median of single exchanges), wall-bounded by ``duration_s``. The peer is this file run as a
 child process (``--peer raw|mavlink PORT``).
 """
+
 from __future__ import annotations
 
 import argparse
 import math
-import os
-from pathlib import Path
 import socket
 import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
@@ -57,8 +57,20 @@ class FastFrame:
     def pack(self, *values) -> bytes:
         """One frame of the payload ``values`` in wire order (pymavlink's ordered_fieldnames)."""
         payload = self.fmt.pack(*values).rstrip(b"\0") or b"\0"
-        head = bytes((0xFD, len(payload), 0, 0, self.seq, self.sys, self.comp,
-                      self.msgid & 0xFF, (self.msgid >> 8) & 0xFF, self.msgid >> 16))
+        head = bytes(
+            (
+                0xFD,
+                len(payload),
+                0,
+                0,
+                self.seq,
+                self.sys,
+                self.comp,
+                self.msgid & 0xFF,
+                (self.msgid >> 8) & 0xFF,
+                self.msgid >> 16,
+            )
+        )
         self.seq = (self.seq + 1) & 0xFF
         crc = self._crc(head[1:] + payload + self.crc_extra).crc
         return head + payload + bytes((crc & 0xFF, crc >> 8))
@@ -70,10 +82,10 @@ class FastFrame:
             return None
         if (frame[7] | frame[8] << 8 | frame[9] << 16) != self.msgid:
             return None
-        crc = self._crc(frame[1:n - 2] + self.crc_extra).crc
+        crc = self._crc(frame[1 : n - 2] + self.crc_extra).crc
         if frame[n - 2] != crc & 0xFF or frame[n - 1] != crc >> 8:
             return None
-        payload = frame[10:n - 2]
+        payload = frame[10 : n - 2]
         if len(payload) < self.length:  # zero-trimmed
             payload = payload + bytes(self.length - len(payload))
         return self.fmt.unpack_from(payload)
@@ -129,8 +141,13 @@ class _Peer:
     """The child process on an ephemeral port (it prints the port on stdout)."""
 
     def __init__(self, kind: str):
-        self.proc = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--peer", kind],
-                                     cwd=REPO, stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
+        self.proc = subprocess.Popen(
+            [sys.executable, str(Path(__file__).resolve()), "--peer", kind],
+            cwd=REPO,
+            stdout=subprocess.PIPE,
+            stdin=subprocess.DEVNULL,
+            text=True,
+        )
         line = self.proc.stdout.readline()
         if not line.strip().isdigit():
             self.proc.kill()
@@ -166,9 +183,12 @@ def _batched(exchange, duration_s: float, batch: int, warmup: int) -> dict:
             exchange()
             singles.append(clock() - t0)
         per_batch.append((clock() - t_batch) / batch)
-    return {"us": 1e6 * statistics.median(per_batch), "median_single_us": 1e6 * statistics.median(singles),
-            "p99_single_us": 1e6 * statistics.quantiles(singles, n=100)[98] if len(singles) >= 100 else math.nan,
-            "n": len(singles)}
+    return {
+        "us": 1e6 * statistics.median(per_batch),
+        "median_single_us": 1e6 * statistics.median(singles),
+        "p99_single_us": 1e6 * statistics.quantiles(singles, n=100)[98] if len(singles) >= 100 else math.nan,
+        "n": len(singles),
+    }
 
 
 def measure_udp_roundtrip(duration_s: float = 3.0, batch: int = 500) -> dict:
@@ -203,9 +223,26 @@ def measure_mavlink_exchange(duration_s: float = 3.0, batch: int = 200, one_data
         sock, addr = peer.sock, peer.addr
         mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
         nan_first = [math.nan] + [0.0] * 20
-        odom = mav.odometry_encode(0, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD, 0.0, 0.0, 0.0,
-                                   [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nan_first, list(nan_first),
-                                   0, mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN, 100)
+        odom = mav.odometry_encode(
+            0,
+            mavlink2.MAV_FRAME_LOCAL_NED,
+            mavlink2.MAV_FRAME_BODY_FRD,
+            0.0,
+            0.0,
+            0.0,
+            [1.0, 0.0, 0.0, 0.0],
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            nan_first,
+            list(nan_first),
+            0,
+            mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN,
+            100,
+        )
         hsq = mav.hil_state_quaternion_encode(0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
         sensor = mav.hil_sensor_encode(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0x1FFF, 0)
         act_id = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
@@ -253,12 +290,60 @@ def measure_struct_exchange(duration_s: float = 3.0, batch: int = 200) -> dict:
         def exchange():
             t = state["t"] = state["t"] + 2000
             k = t * 1e-6
-            sock.sendto(odom.pack(t, 2.0 * math.cos(k), 2.0 * math.sin(k), -2.5, 1.0, 0.0, 0.0, 0.0, 0.1, 10.5, 0.0,
-                                  0.0, 0.0, 0.0, *cov, *cov, 1, 12, 0, 0, 100), addr)
-            sock.sendto(hsq.pack(t, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 473977420 + int(k), 85455940, 490500,
-                                 0, 1050, 0, 1050, 1050, 0, 0, -1000), addr)
-            sock.sendto(sensor.pack(t, 0.01, -0.02, -9.81, 0.0, 0.0, 0.0, 0.21, 0.0, 0.42, 955.0, 0.0, 2.5, 15.0,
-                                    0x1FFF, 0), addr)
+            sock.sendto(
+                odom.pack(
+                    t,
+                    2.0 * math.cos(k),
+                    2.0 * math.sin(k),
+                    -2.5,
+                    1.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.1,
+                    10.5,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    *cov,
+                    *cov,
+                    1,
+                    12,
+                    0,
+                    0,
+                    100,
+                ),
+                addr,
+            )
+            sock.sendto(
+                hsq.pack(
+                    t,
+                    1.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    473977420 + int(k),
+                    85455940,
+                    490500,
+                    0,
+                    1050,
+                    0,
+                    1050,
+                    1050,
+                    0,
+                    0,
+                    -1000,
+                ),
+                addr,
+            )
+            sock.sendto(
+                sensor.pack(t, 0.01, -0.02, -9.81, 0.0, 0.0, 0.0, 0.21, 0.0, 0.42, 955.0, 0.0, 2.5, 15.0, 0x1FFF, 0),
+                addr,
+            )
             while True:
                 v = act.unpack(sock.recv(2048))
                 if v is not None and v[0] == t:
@@ -280,7 +365,7 @@ def _run_peer(kind: str) -> int:
     print(sock.getsockname()[1], flush=True)
     try:
         {"raw": _peer_raw, "mavlink": _peer_mavlink, "struct": _peer_struct}[kind](sock)
-    except socket.timeout:
+    except TimeoutError:
         pass
     return 0
 
@@ -296,14 +381,22 @@ def main(argv=None) -> int:
     mav = measure_mavlink_exchange(args.duration)
     one = measure_mavlink_exchange(args.duration, one_datagram=True)
     fast = measure_struct_exchange(args.duration)
-    print(f"UDP raw 64 B round trip: {raw['us']:.1f} us (median single {raw['median_single_us']:.1f}, "
-          f"p99 {raw['p99_single_us']:.1f}, n {raw['n']})")
-    print(f"MAVLink HIL exchange:    {mav['us']:.1f} us (median single {mav['median_single_us']:.1f}, "
-          f"p99 {mav['p99_single_us']:.1f}, n {mav['n']})")
-    print(f"  same, 3 frames in 1 datagram: {one['us']:.1f} us (median single {one['median_single_us']:.1f}, "
-          f"p99 {one['p99_single_us']:.1f}, n {one['n']})")
-    print(f"  same, struct codec (FastFrame): {fast['us']:.1f} us (median single {fast['median_single_us']:.1f}, "
-          f"p99 {fast['p99_single_us']:.1f}, n {fast['n']})")
+    print(
+        f"UDP raw 64 B round trip: {raw['us']:.1f} us (median single {raw['median_single_us']:.1f}, "
+        f"p99 {raw['p99_single_us']:.1f}, n {raw['n']})"
+    )
+    print(
+        f"MAVLink HIL exchange:    {mav['us']:.1f} us (median single {mav['median_single_us']:.1f}, "
+        f"p99 {mav['p99_single_us']:.1f}, n {mav['n']})"
+    )
+    print(
+        f"  same, 3 frames in 1 datagram: {one['us']:.1f} us (median single {one['median_single_us']:.1f}, "
+        f"p99 {one['p99_single_us']:.1f}, n {one['n']})"
+    )
+    print(
+        f"  same, struct codec (FastFrame): {fast['us']:.1f} us (median single {fast['median_single_us']:.1f}, "
+        f"p99 {fast['p99_single_us']:.1f}, n {fast['n']})"
+    )
     return 0
 
 

@@ -1,4 +1,5 @@
 """``python -m gcs_tools``: the same as the ``sitl-gcs`` console script."""
+
 import sys
 
 from gcs_tools.cli import main

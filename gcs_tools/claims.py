@@ -8,11 +8,13 @@ that compare controllers (Figures 4-6 in case 1, Figures 10-11 in case 3) are in
 
 Tolerances that the paper leaves implicit ("converges to 0") are stated in each claim's text.
 """
+
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
 import math
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, replace
+from typing import Any
 
 OURS = ("paper", "paper-adaptive")  # the paper's law and its adaptive variant
 
@@ -75,9 +77,18 @@ class _Builder:
         self.scenario, self.controller, self.m = scenario, controller, metrics
         self.claims: list[Claim] = []
 
-    def add(self, id: str, figure: str, text: str, paper_value: str, measured: float | None,
-            unit: str, ok: Callable[[float | None], bool], reason: Callable[[], str] | None = None,
-            note: str | None = None) -> None:
+    def add(
+        self,
+        id: str,
+        figure: str,
+        text: str,
+        paper_value: str,
+        measured: float | None,
+        unit: str,
+        ok: Callable[[float | None], bool],
+        reason: Callable[[], str] | None = None,
+        note: str | None = None,
+    ) -> None:
         if self.m.get("diverged"):
             holds, why = False, f"the run diverged at t = {_fmt(self.m.get('diverge_t_s'), 's')}"
         else:
@@ -85,8 +96,9 @@ class _Builder:
             why = None
             if not holds:
                 why = reason() if reason is not None else f"measured {_fmt(measured, unit)}; paper: {paper_value}"
-        self.claims.append(Claim(id, figure, self.scenario, self.controller, text, paper_value,
-                                 measured, unit, holds, why, note))
+        self.claims.append(
+            Claim(id, figure, self.scenario, self.controller, text, paper_value, measured, unit, holds, why, note)
+        )
 
 
 Z_START_NOTE = "z starts on its target (eq. 29 starts on the circle), so there is nothing to converge"
@@ -122,50 +134,123 @@ def _drag_n(scenario, speed: float | None) -> float | None:
 
 # --- per-run claims ----------------------------------------------------------------------------
 
+
 def _case1(b: _Builder, scenario) -> None:
     m, ctrl = b.m, b.controller
     if ctrl in OURS or ctrl == "lee":
-        b.add("case1.att_0p05_1s", "Fig. 4", "attitude error falls below 0.05 rad within 1 s and stays",
-              "< 1 s", m["att_err_settle_0p05_s"], "s", _le(1.0),
-              lambda: _settle_reason(m["att_err_settle_0p05_s"], "below 0.05 rad", m["att_err_final_rad"], "rad"))
-        b.add("case1.att_zero_2s", "Fig. 4", "attitude error converges to 0 (< 0.01 rad) within 2 s",
-              "< 2 s", m["att_err_settle_0p01_s"], "s", _le(2.0),
-              lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"))
+        b.add(
+            "case1.att_0p05_1s",
+            "Fig. 4",
+            "attitude error falls below 0.05 rad within 1 s and stays",
+            "< 1 s",
+            m["att_err_settle_0p05_s"],
+            "s",
+            _le(1.0),
+            lambda: _settle_reason(m["att_err_settle_0p05_s"], "below 0.05 rad", m["att_err_final_rad"], "rad"),
+        )
+        b.add(
+            "case1.att_zero_2s",
+            "Fig. 4",
+            "attitude error converges to 0 (< 0.01 rad) within 2 s",
+            "< 2 s",
+            m["att_err_settle_0p01_s"],
+            "s",
+            _le(2.0),
+            lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"),
+        )
     if ctrl == "pid":
-        b.add("case1.pid_att_final", "Fig. 4(b)", "PID attitude error finally stays in (0.01, 0.02) rad",
-              "0.01-0.02 rad", m["att_err_final_rad"], "rad", _between(0.01, 0.02))
+        b.add(
+            "case1.pid_att_final",
+            "Fig. 4(b)",
+            "PID attitude error finally stays in (0.01, 0.02) rad",
+            "0.01-0.02 rad",
+            m["att_err_final_rad"],
+            "rad",
+            _between(0.01, 0.02),
+        )
     if ctrl in OURS:
-        b.add("case1.z_2s", "Fig. 5", "z converges to 0 (|z - z_d| < 0.05 m) within 2 s",
-              "< 2 s", m["z_settle_s"], "s", _le(2.0),
-              lambda: _settle_reason(m["z_settle_s"], "within 0.05 m in z", m["z_err_final_m"], "m"))
+        b.add(
+            "case1.z_2s",
+            "Fig. 5",
+            "z converges to 0 (|z - z_d| < 0.05 m) within 2 s",
+            "< 2 s",
+            m["z_settle_s"],
+            "s",
+            _le(2.0),
+            lambda: _settle_reason(m["z_settle_s"], "within 0.05 m in z", m["z_err_final_m"], "m"),
+        )
         b.claims[-1] = _trivial_z(b.claims[-1], m)
         lag = m["lag_final_s"]
-        b.add("case1.latency_1s", "Fig. 5", "position response latency behind x_d(t) is below 1 s",
-              "< 1 s", lag, "s", _lt(1.0),
-              lambda: f"the vehicle trails x_d(t) by {_fmt(lag, 's')} at the end",
-              note=(f"eq. (9)'s nearest-point reference converges to the path, not to the schedule: "
-                    f"the vehicle ends {_fmt(m['path_err_final_m'], 'm')} from the circle but "
-                    f"{_fmt(m['track_err_final_m'], 'm')} ({_fmt(lag, 's')}) behind x_d(t)"))
-        b.add("case1.speed_3s", "Fig. 6", "speed |v| converges to r*w (within 10 %) within 3 s",
-              "< 3 s", m["speed_settle_s"], "s", _le(3.0),
-              lambda: _settle_reason(m["speed_settle_s"], "within 10 % of r*w", m["speed_final_mps"], "m/s"))
+        b.add(
+            "case1.latency_1s",
+            "Fig. 5",
+            "position response latency behind x_d(t) is below 1 s",
+            "< 1 s",
+            lag,
+            "s",
+            _lt(1.0),
+            lambda: f"the vehicle trails x_d(t) by {_fmt(lag, 's')} at the end",
+            note=(
+                f"eq. (9)'s nearest-point reference converges to the path, not to the schedule: "
+                f"the vehicle ends {_fmt(m['path_err_final_m'], 'm')} from the circle but "
+                f"{_fmt(m['track_err_final_m'], 'm')} ({_fmt(lag, 's')}) behind x_d(t)"
+            ),
+        )
+        b.add(
+            "case1.speed_3s",
+            "Fig. 6",
+            "speed |v| converges to r*w (within 10 %) within 3 s",
+            "< 3 s",
+            m["speed_settle_s"],
+            "s",
+            _le(3.0),
+            lambda: _settle_reason(m["speed_settle_s"], "within 10 % of r*w", m["speed_final_mps"], "m/s"),
+        )
 
 
 def _case2a(b: _Builder, scenario) -> None:
     if b.controller not in OURS:
         return
     m = b.m
-    b.add("case2a.speed_10p5", "Fig. 7", "speed accelerates to the desired 10.5 m/s (within 5 %)",
-          "10.5 m/s", m["speed_final_mps"], "m/s", _between(0.95 * 10.5, 1.05 * 10.5))
-    b.add("case2a.z_4s", "Fig. 7", "z error stabilises at 0 (< 0.05 m) within 4 s", "< 4 s",
-          m["z_settle_s"], "s", _le(4.0),
-          lambda: _settle_reason(m["z_settle_s"], "within 0.05 m in z", m["z_err_final_m"], "m"))
-    b.add("case2a.att_0p1_1s", "Fig. 7", "attitude error falls below 0.1 rad within 1 s", "< 1 s",
-          m["att_err_settle_s"], "s", _le(1.0),
-          lambda: _settle_reason(m["att_err_settle_s"], "below 0.1 rad", m["att_err_final_rad"], "rad"))
-    b.add("case2a.att_zero_8s", "Fig. 7", "attitude error converges to 0 (< 0.01 rad) within 8 s", "< 8 s",
-          m["att_err_settle_0p01_s"], "s", _le(8.0),
-          lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"))
+    b.add(
+        "case2a.speed_10p5",
+        "Fig. 7",
+        "speed accelerates to the desired 10.5 m/s (within 5 %)",
+        "10.5 m/s",
+        m["speed_final_mps"],
+        "m/s",
+        _between(0.95 * 10.5, 1.05 * 10.5),
+    )
+    b.add(
+        "case2a.z_4s",
+        "Fig. 7",
+        "z error stabilises at 0 (< 0.05 m) within 4 s",
+        "< 4 s",
+        m["z_settle_s"],
+        "s",
+        _le(4.0),
+        lambda: _settle_reason(m["z_settle_s"], "within 0.05 m in z", m["z_err_final_m"], "m"),
+    )
+    b.add(
+        "case2a.att_0p1_1s",
+        "Fig. 7",
+        "attitude error falls below 0.1 rad within 1 s",
+        "< 1 s",
+        m["att_err_settle_s"],
+        "s",
+        _le(1.0),
+        lambda: _settle_reason(m["att_err_settle_s"], "below 0.1 rad", m["att_err_final_rad"], "rad"),
+    )
+    b.add(
+        "case2a.att_zero_8s",
+        "Fig. 7",
+        "attitude error converges to 0 (< 0.01 rad) within 8 s",
+        "< 8 s",
+        m["att_err_settle_0p01_s"],
+        "s",
+        _le(8.0),
+        lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"),
+    )
 
 
 def _case2b(b: _Builder, scenario) -> None:
@@ -182,17 +267,41 @@ def _case2b(b: _Builder, scenario) -> None:
             share = ""
             if mass is not None:
                 share = f" ({100 * drag / (mass * 9.81):.1f} % of the {mass:g} kg vehicle's weight)"
-            text += (f"; the eq. (31) drag at that speed is only {drag:.2f} N{share}, which a small tilt of "
-                     f"the thrust cancels, so the speed loop keeps |v| near r*w; drag this weak cannot slow "
-                     f"it to 7-8 m/s (paper-notes estimate that ~14x more is needed)")
+            text += (
+                f"; the eq. (31) drag at that speed is only {drag:.2f} N{share}, which a small tilt of "
+                f"the thrust cancels, so the speed loop keeps |v| near r*w; drag this weak cannot slow "
+                f"it to 7-8 m/s (paper-notes estimate that ~14x more is needed)"
+            )
         return text
 
-    b.add("case2b.speed_7_8", "Fig. 8", "with drag, speed stabilises in (7, 8) m/s", "7-8 m/s",
-          speed, "m/s", _between(7.0, 8.0), speed_reason)
-    b.add("case2b.att_amp_0p1", "Fig. 8", "attitude error oscillation stays below 0.1 rad (last 20 %)",
-          "< 0.1 rad", m["att_err_final_max_rad"], "rad", _lt(0.1))
-    b.add("case2b.follows_path", "Fig. 8", "still follows the desired path (mean path error < 0.1 m, last 20 %)",
-          "follows", m["path_err_final_m"], "m", _lt(0.1))
+    b.add(
+        "case2b.speed_7_8",
+        "Fig. 8",
+        "with drag, speed stabilises in (7, 8) m/s",
+        "7-8 m/s",
+        speed,
+        "m/s",
+        _between(7.0, 8.0),
+        speed_reason,
+    )
+    b.add(
+        "case2b.att_amp_0p1",
+        "Fig. 8",
+        "attitude error oscillation stays below 0.1 rad (last 20 %)",
+        "< 0.1 rad",
+        m["att_err_final_max_rad"],
+        "rad",
+        _lt(0.1),
+    )
+    b.add(
+        "case2b.follows_path",
+        "Fig. 8",
+        "still follows the desired path (mean path error < 0.1 m, last 20 %)",
+        "follows",
+        m["path_err_final_m"],
+        "m",
+        _lt(0.1),
+    )
 
 
 def _case2c(b: _Builder, scenario) -> None:
@@ -205,23 +314,46 @@ def _case2c(b: _Builder, scenario) -> None:
         text = f"|z - z_d| reaches {_fmt(zmax, 'm')} in the last 20 %"
         mb, ma = m["mass_before_event_kg"], m["mass_after_event_kg"]
         if mb is not None and ma is not None and ma > mb:
-            text += (f"; the law has no integral term and still assumes the design mass, so the extra "
-                     f"{(ma - mb) * 9.81:.1f} N of weight is held only by a standing error")
+            text += (
+                f"; the law has no integral term and still assumes the design mass, so the extra "
+                f"{(ma - mb) * 9.81:.1f} N of weight is held only by a standing error"
+            )
         return text
 
-    b.add("case2c.z_0p2", "Fig. 9", "after the mass change at 5 s the z error stabilises within 0.2 m",
-          "< 0.2 m", zmax, "m", _lt(0.2), z_reason)
+    b.add(
+        "case2c.z_0p2",
+        "Fig. 9",
+        "after the mass change at 5 s the z error stabilises within 0.2 m",
+        "< 0.2 m",
+        zmax,
+        "m",
+        _lt(0.2),
+        z_reason,
+    )
     sb, sa = m["speed_before_event_mps"], m["speed_after_event_mps"]
     rel = None if sb in (None, 0.0) or sa is None else abs(sa - sb) / sb
-    b.add("case2c.speed_unaffected", "Fig. 9", "the mass change has almost no effect on speed (< 5 % change)",
-          "~0", rel, "", _lt(0.05),
-          lambda: f"mean speed {_fmt(sb, 'm/s')} in the second before the change, {_fmt(sa, 'm/s')} at the end")
+    b.add(
+        "case2c.speed_unaffected",
+        "Fig. 9",
+        "the mass change has almost no effect on speed (< 5 % change)",
+        "~0",
+        rel,
+        "",
+        _lt(0.05),
+        lambda: f"mean speed {_fmt(sb, 'm/s')} in the second before the change, {_fmt(sa, 'm/s')} at the end",
+    )
     ab, aa = m["att_err_before_event_max_rad"], m["att_err_after_event_max_rad"]
     rise = None if ab is None or aa is None else aa - ab
-    b.add("case2c.att_unaffected", "Fig. 9",
-          "the mass change has almost no effect on attitude (peak error rises < 0.05 rad)",
-          "~0", rise, "rad", _lt(0.05),
-          lambda: f"peak attitude error {_fmt(ab, 'rad')} before, {_fmt(aa, 'rad')} in the second after the change")
+    b.add(
+        "case2c.att_unaffected",
+        "Fig. 9",
+        "the mass change has almost no effect on attitude (peak error rises < 0.05 rad)",
+        "~0",
+        rise,
+        "rad",
+        _lt(0.05),
+        lambda: f"peak attitude error {_fmt(ab, 'rad')} before, {_fmt(aa, 'rad')} in the second after the change",
+    )
 
 
 def _case3(b: _Builder, scenario) -> None:
@@ -231,45 +363,93 @@ def _case3(b: _Builder, scenario) -> None:
 
     def fall_reason(base: str) -> Callable[[], str]:
         """Why the vehicle fell while righting itself, from the logged thrust and height."""
+
         def reason() -> str:
             text = base
             tmin, below = m["thrust_min_n"], m["z_below_max_m"]
             if tmin is None or below is None or below <= 0.0:
                 return text
             if tmin > 0.01 * (m.get("thrust_max_n") or 0.0):
-                text += (f"; the thrust never fell below {tmin:.2f} N (the paper's f_d = "
-                         f"|m (g e3 - a_d)| is a norm, never negative), so while the vehicle was upside down its thrust "
-                         f"pushed it down: it fell {below:.2f} m below x_d before it had righted itself")
+                text += (
+                    f"; the thrust never fell below {tmin:.2f} N (the paper's f_d = "
+                    f"|m (g e3 - a_d)| is a norm, never negative), so while the vehicle was upside down its thrust "
+                    f"pushed it down: it fell {below:.2f} m below x_d before it had righted itself"
+                )
             elif not ideal:
-                text += (f"; the thrust hit the rotors' floor f >= 0 (eq. (7)), so while upside down the "
-                         f"vehicle could not hold height: it fell {below:.2f} m below x_d (paper-3-ideal "
-                         f"shows an actuator that can push)")
+                text += (
+                    f"; the thrust hit the rotors' floor f >= 0 (eq. (7)), so while upside down the "
+                    f"vehicle could not hold height: it fell {below:.2f} m below x_d (paper-3-ideal "
+                    f"shows an actuator that can push)"
+                )
             else:
                 text += f"; it fell {below:.2f} m below x_d while righting itself"
             return text
+
         return reason
 
     if ctrl in OURS:
-        b.add("case3.att_zero_2s", "Fig. 10", "attitude error converges to 0 (< 0.01 rad) within 2 s" + label,
-              "< 2 s", m["att_err_settle_0p01_s"], "s", _le(2.0),
-              lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"))
-        b.add("case3.pos_2s", "Fig. 10", "position error converges to 0 (< 0.05 m) within 2 s" + label,
-              "< 2 s", m["pos_settle_s"], "s", _le(2.0),
-              fall_reason(_settle_reason(m["pos_settle_s"], "within 0.05 m", m["track_err_final_m"], "m")))
-        b.add("case3.overshoot_0p08", "Fig. 10", "maximum position-error overshoot below 0.08 m" + label,
-              "< 0.08 m", m["pos_err_peak_m"], "m", _lt(0.08),
-              fall_reason(f"peak position error {_fmt(m['pos_err_peak_m'], 'm')}"))
+        b.add(
+            "case3.att_zero_2s",
+            "Fig. 10",
+            "attitude error converges to 0 (< 0.01 rad) within 2 s" + label,
+            "< 2 s",
+            m["att_err_settle_0p01_s"],
+            "s",
+            _le(2.0),
+            lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"),
+        )
+        b.add(
+            "case3.pos_2s",
+            "Fig. 10",
+            "position error converges to 0 (< 0.05 m) within 2 s" + label,
+            "< 2 s",
+            m["pos_settle_s"],
+            "s",
+            _le(2.0),
+            fall_reason(_settle_reason(m["pos_settle_s"], "within 0.05 m", m["track_err_final_m"], "m")),
+        )
+        b.add(
+            "case3.overshoot_0p08",
+            "Fig. 10",
+            "maximum position-error overshoot below 0.08 m" + label,
+            "< 0.08 m",
+            m["pos_err_peak_m"],
+            "m",
+            _lt(0.08),
+            fall_reason(f"peak position error {_fmt(m['pos_err_peak_m'], 'm')}"),
+        )
     if ctrl == "lee":
-        b.add("case3.lee_att_1s", "Fig. 11", "Lee: attitude error converges to 0 (< 0.01 rad) within 1 s" + label,
-              "< 1 s", m["att_err_settle_0p01_s"], "s", _le(1.0),
-              lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"))
+        b.add(
+            "case3.lee_att_1s",
+            "Fig. 11",
+            "Lee: attitude error converges to 0 (< 0.01 rad) within 1 s" + label,
+            "< 1 s",
+            m["att_err_settle_0p01_s"],
+            "s",
+            _le(1.0),
+            lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"),
+        )
         settle = m["pos_settle_s"]
-        b.add("case3.lee_pos_5s", "Fig. 11", "Lee: position settling time (0.05 m band) is over 5 s" + label,
-              "> 5 s", settle, "s", lambda v: v is None or v > 5.0,
-              lambda: f"settled within 0.05 m at t = {_fmt(settle, 's')}",
-              note="did not settle within the run" if settle is None else None)
-        b.add("case3.lee_overshoot_0p09", "Fig. 11", "Lee: maximum position-error overshoot is over 0.09 m" + label,
-              "> 0.09 m", m["pos_err_peak_m"], "m", lambda v: v is not None and v > 0.09)
+        b.add(
+            "case3.lee_pos_5s",
+            "Fig. 11",
+            "Lee: position settling time (0.05 m band) is over 5 s" + label,
+            "> 5 s",
+            settle,
+            "s",
+            lambda v: v is None or v > 5.0,
+            lambda: f"settled within 0.05 m at t = {_fmt(settle, 's')}",
+            note="did not settle within the run" if settle is None else None,
+        )
+        b.add(
+            "case3.lee_overshoot_0p09",
+            "Fig. 11",
+            "Lee: maximum position-error overshoot is over 0.09 m" + label,
+            "> 0.09 m",
+            m["pos_err_peak_m"],
+            "m",
+            lambda v: v is not None and v > 0.09,
+        )
 
 
 _CASES: dict[str, Callable[[_Builder, Any], None]] = {
@@ -295,30 +475,64 @@ def evaluate_claims(scenario, controller: str, metrics: Mapping[str, Any]) -> li
 
 # --- comparisons between controllers ----------------------------------------------------------
 
+
 def _inf(v: float | None) -> float:
     return math.inf if v is None else float(v)
 
 
-def _cmp(id: str, figure: str, scenario: str, pair: str, text: str, a: float | None, b: float | None,
-         unit: str, a_name: str, b_name: str, none_is_inf: bool = True,
-         diverged: tuple[bool, bool] = (False, False)) -> Claim:
+def _cmp(
+    id: str,
+    figure: str,
+    scenario: str,
+    pair: str,
+    text: str,
+    a: float | None,
+    b: float | None,
+    unit: str,
+    a_name: str,
+    b_name: str,
+    none_is_inf: bool = True,
+    diverged: tuple[bool, bool] = (False, False),
+) -> Claim:
     """Claim 'a < b' (smaller is better for ``a_name``)."""
     av, bv = (_inf(a), _inf(b)) if none_is_inf else (a, b)
     if diverged[0]:
-        return Claim(id, figure, scenario, pair, text, f"{a_name} < {b_name}", a, unit, False,
-                     f"the {a_name} run diverged")
+        return Claim(
+            id, figure, scenario, pair, text, f"{a_name} < {b_name}", a, unit, False, f"the {a_name} run diverged"
+        )
     if diverged[1]:
-        return Claim(id, figure, scenario, pair, text, f"{a_name} < {b_name}", a, unit, True, None,
-                     f"the {b_name} run diverged ({a_name}: {_fmt(a, unit)})")
+        return Claim(
+            id,
+            figure,
+            scenario,
+            pair,
+            text,
+            f"{a_name} < {b_name}",
+            a,
+            unit,
+            True,
+            None,
+            f"the {b_name} run diverged ({a_name}: {_fmt(a, unit)})",
+        )
     if av is None or bv is None:
-        return Claim(id, figure, scenario, pair, text, f"{a_name} < {b_name}", a, unit, None,
-                     "a value is missing")
+        return Claim(id, figure, scenario, pair, text, f"{a_name} < {b_name}", a, unit, None, "a value is missing")
     holds = av < bv
     values = f"{a_name}: {_fmt(a, unit)}, {b_name}: {_fmt(b, unit)}"
     if a is None or b is None:
         values += " (n/a: never settled)"
-    return Claim(id, figure, scenario, pair, text, f"{a_name} < {b_name}", a, unit, holds,
-                 None if holds else values, values if holds else None)
+    return Claim(
+        id,
+        figure,
+        scenario,
+        pair,
+        text,
+        f"{a_name} < {b_name}",
+        a,
+        unit,
+        holds,
+        None if holds else values,
+        values if holds else None,
+    )
 
 
 def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, Any]]) -> list[Claim]:
@@ -333,55 +547,188 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
     p, pid, lee = get(("paper-1", "paper")), get(("paper-1", "pid")), get(("paper-1", "lee"))
     if p is not None and pid is not None:
         dv = (bool(p["diverged"]), bool(pid["diverged"]))
-        out.append(_cmp("case1.cmp.z_faster_pid", "Fig. 5", "paper-1", "paper vs pid",
-                        "z converges faster with the paper's law than with PID (settle time, 0.05 m)",
-                        p["z_settle_s"], pid["z_settle_s"], "s", "paper", "pid", diverged=dv))
+        out.append(
+            _cmp(
+                "case1.cmp.z_faster_pid",
+                "Fig. 5",
+                "paper-1",
+                "paper vs pid",
+                "z converges faster with the paper's law than with PID (settle time, 0.05 m)",
+                p["z_settle_s"],
+                pid["z_settle_s"],
+                "s",
+                "paper",
+                "pid",
+                diverged=dv,
+            )
+        )
         out[-1] = _trivial_z(out[-1], p)
-        out.append(_cmp("case1.cmp.latency_pid", "Fig. 5", "paper-1", "paper vs pid",
-                        "position latency behind x_d(t) is smaller with the paper's law than with PID",
-                        p["lag_final_s"], pid["lag_final_s"], "s", "paper", "pid", none_is_inf=False, diverged=dv))
-        out.append(_cmp("case1.cmp.speed_settle_pid", "Fig. 6", "paper-1", "paper vs pid",
-                        "PID's speed responds more slowly (settle time within 10 % of r*w)",
-                        p["speed_settle_s"], pid["speed_settle_s"], "s", "paper", "pid", diverged=dv))
+        out.append(
+            _cmp(
+                "case1.cmp.latency_pid",
+                "Fig. 5",
+                "paper-1",
+                "paper vs pid",
+                "position latency behind x_d(t) is smaller with the paper's law than with PID",
+                p["lag_final_s"],
+                pid["lag_final_s"],
+                "s",
+                "paper",
+                "pid",
+                none_is_inf=False,
+                diverged=dv,
+            )
+        )
+        out.append(
+            _cmp(
+                "case1.cmp.speed_settle_pid",
+                "Fig. 6",
+                "paper-1",
+                "paper vs pid",
+                "PID's speed responds more slowly (settle time within 10 % of r*w)",
+                p["speed_settle_s"],
+                pid["speed_settle_s"],
+                "s",
+                "paper",
+                "pid",
+                diverged=dv,
+            )
+        )
         tgt = p["speed_target_mps"]
         ep = None if p["speed_final_mps"] is None else abs(p["speed_final_mps"] - tgt)
         epid = None if pid["speed_final_mps"] is None else abs(pid["speed_final_mps"] - tgt)
-        out.append(_cmp("case1.cmp.speed_error_pid", "Fig. 6", "paper-1", "paper vs pid",
-                        "PID has the larger steady-state speed error (| mean |v| - r*w |, last 20 %)",
-                        ep, epid, "m/s", "paper", "pid", none_is_inf=False, diverged=dv))
-        out.append(_cmp("case1.cmp.speed_osc_pid", "Fig. 6", "paper-1", "paper vs pid",
-                        "PID's speed still oscillates when stable (std of |v|, last 20 %)",
-                        p["speed_std_final_mps"], pid["speed_std_final_mps"], "m/s", "paper", "pid",
-                        none_is_inf=False, diverged=dv))
+        out.append(
+            _cmp(
+                "case1.cmp.speed_error_pid",
+                "Fig. 6",
+                "paper-1",
+                "paper vs pid",
+                "PID has the larger steady-state speed error (| mean |v| - r*w |, last 20 %)",
+                ep,
+                epid,
+                "m/s",
+                "paper",
+                "pid",
+                none_is_inf=False,
+                diverged=dv,
+            )
+        )
+        out.append(
+            _cmp(
+                "case1.cmp.speed_osc_pid",
+                "Fig. 6",
+                "paper-1",
+                "paper vs pid",
+                "PID's speed still oscillates when stable (std of |v|, last 20 %)",
+                p["speed_std_final_mps"],
+                pid["speed_std_final_mps"],
+                "m/s",
+                "paper",
+                "pid",
+                none_is_inf=False,
+                diverged=dv,
+            )
+        )
     if p is not None and lee is not None:
         dv = (bool(p["diverged"]), bool(lee["diverged"]))
-        out.append(_cmp("case1.cmp.z_faster_lee", "Fig. 5", "paper-1", "paper vs lee",
-                        "z converges faster with the paper's law than with Lee's (settle time, 0.05 m)",
-                        p["z_settle_s"], lee["z_settle_s"], "s", "paper", "lee", diverged=dv))
+        out.append(
+            _cmp(
+                "case1.cmp.z_faster_lee",
+                "Fig. 5",
+                "paper-1",
+                "paper vs lee",
+                "z converges faster with the paper's law than with Lee's (settle time, 0.05 m)",
+                p["z_settle_s"],
+                lee["z_settle_s"],
+                "s",
+                "paper",
+                "lee",
+                diverged=dv,
+            )
+        )
         out[-1] = _trivial_z(out[-1], p)
-        out.append(_cmp("case1.cmp.att_smoother_lee", "Fig. 4", "paper-1", "paper vs lee",
-                        "the paper's attitude error is smoother than Lee's (total variation)",
-                        p["att_err_total_variation_rad"], lee["att_err_total_variation_rad"], "rad",
-                        "paper", "lee", none_is_inf=False, diverged=dv))
-        out.append(_cmp("case1.cmp.speed_osc_lee", "Fig. 6", "paper-1", "paper vs lee",
-                        "Lee's speed oscillates more (std of |v|, last 20 %)",
-                        p["speed_std_final_mps"], lee["speed_std_final_mps"], "m/s", "paper", "lee",
-                        none_is_inf=False, diverged=dv))
-        out.append(_cmp("case1.cmp.speed_settle_lee", "Fig. 6", "paper-1", "paper vs lee",
-                        "Lee's speed takes longer to settle (within 10 % of r*w)",
-                        p["speed_settle_s"], lee["speed_settle_s"], "s", "paper", "lee", diverged=dv))
+        out.append(
+            _cmp(
+                "case1.cmp.att_smoother_lee",
+                "Fig. 4",
+                "paper-1",
+                "paper vs lee",
+                "the paper's attitude error is smoother than Lee's (total variation)",
+                p["att_err_total_variation_rad"],
+                lee["att_err_total_variation_rad"],
+                "rad",
+                "paper",
+                "lee",
+                none_is_inf=False,
+                diverged=dv,
+            )
+        )
+        out.append(
+            _cmp(
+                "case1.cmp.speed_osc_lee",
+                "Fig. 6",
+                "paper-1",
+                "paper vs lee",
+                "Lee's speed oscillates more (std of |v|, last 20 %)",
+                p["speed_std_final_mps"],
+                lee["speed_std_final_mps"],
+                "m/s",
+                "paper",
+                "lee",
+                none_is_inf=False,
+                diverged=dv,
+            )
+        )
+        out.append(
+            _cmp(
+                "case1.cmp.speed_settle_lee",
+                "Fig. 6",
+                "paper-1",
+                "paper vs lee",
+                "Lee's speed takes longer to settle (within 10 % of r*w)",
+                p["speed_settle_s"],
+                lee["speed_settle_s"],
+                "s",
+                "paper",
+                "lee",
+                diverged=dv,
+            )
+        )
 
     for scen in ("paper-3", "paper-3-ideal"):
         p, lee = get((scen, "paper")), get((scen, "lee"))
         if p is None or lee is None:
             continue
         dv = (bool(p["diverged"]), bool(lee["diverged"]))
-        out.append(_cmp(f"{scen}.cmp.pos_settle", "Figs. 10-11", scen, "paper vs lee",
-                        "position error settles (0.05 m) sooner with the paper's law than with Lee's",
-                        p["pos_settle_s"], lee["pos_settle_s"], "s", "paper", "lee", diverged=dv))
-        out.append(_cmp(f"{scen}.cmp.overshoot", "Figs. 10-11", scen, "paper vs lee",
-                        "the paper's law overshoots less in position than Lee's",
-                        p["pos_err_peak_m"], lee["pos_err_peak_m"], "m", "paper", "lee",
-                        none_is_inf=False, diverged=dv))
+        out.append(
+            _cmp(
+                f"{scen}.cmp.pos_settle",
+                "Figs. 10-11",
+                scen,
+                "paper vs lee",
+                "position error settles (0.05 m) sooner with the paper's law than with Lee's",
+                p["pos_settle_s"],
+                lee["pos_settle_s"],
+                "s",
+                "paper",
+                "lee",
+                diverged=dv,
+            )
+        )
+        out.append(
+            _cmp(
+                f"{scen}.cmp.overshoot",
+                "Figs. 10-11",
+                scen,
+                "paper vs lee",
+                "the paper's law overshoots less in position than Lee's",
+                p["pos_err_peak_m"],
+                lee["pos_err_peak_m"],
+                "m",
+                "paper",
+                "lee",
+                none_is_inf=False,
+                diverged=dv,
+            )
+        )
     return out
-

@@ -17,17 +17,26 @@ Commands (one sub-parser each):
 Progress goes to stderr, one line per run. Errors print one line ``sitl-gcs: error: ...`` and
 exit non-zero (2: bad arguments or configuration, 1: a run failed), never a traceback.
 """
+
 from __future__ import annotations
 
 import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence, TextIO
+from typing import TextIO
 
 from autopilot.controllers.base import CONTROLLER_NAMES
-from gcs_tools.commands._common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, UsageError, failure, parse_params,
-                                        positive_float)
+from gcs_tools.commands._common import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    UsageError,
+    failure,
+    parse_params,
+    positive_float,
+)
 
 PROG = "sitl-gcs"
 
@@ -36,27 +45,42 @@ class _Parser(argparse.ArgumentParser):
     """argparse that raises instead of exiting, so ``main`` returns a status (testable)."""
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
-        sub = self.prog[len(PROG):].strip()  # 'inject' for the subcommand's parser; the caller names PROG
+        sub = self.prog[len(PROG) :].strip()  # 'inject' for the subcommand's parser; the caller names PROG
         raise UsageError(f"{sub}: {message}" if sub else message)
 
 
 # --- scenario ----------------------------------------------------------------------------------
 
+
 def _add_scenario(sub) -> None:
-    p = sub.add_parser("scenario", help="fly a scenario through the MAVLink processes, or --in-process",
-                       description="Fly a scenario and write its report.")
+    p = sub.add_parser(
+        "scenario",
+        help="fly a scenario through the MAVLink processes, or --in-process",
+        description="Fly a scenario and write its report.",
+    )
     p.add_argument("name", nargs="?", metavar="NAME|FILE", help="scenario name (config/scenarios) or YAML file")
     p.add_argument("--all", action="store_true", help="every paper scenario with every controller")
     p.add_argument("--in-process", action="store_true", help="plant and flight stack in this process (no UDP)")
-    p.add_argument("--controller", choices=CONTROLLER_NAMES, default=None,
-                   help="controller (default: paper; with --all: every controller)")
+    p.add_argument(
+        "--controller",
+        choices=CONTROLLER_NAMES,
+        default=None,
+        help="controller (default: paper; with --all: every controller)",
+    )
     p.add_argument("--rate", type=positive_float, default=250.0, metavar="HZ", help="control rate [Hz] (250)")
-    p.add_argument("--physics-rate", type=positive_float, default=1000.0, metavar="HZ",
-                   help="physics (RK4) rate [Hz], a multiple of --rate (1000)")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="autopilot parameter override (repeatable)")
-    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
-                   help="override the scenario's duration [s]")
+    p.add_argument(
+        "--physics-rate",
+        type=positive_float,
+        default=1000.0,
+        metavar="HZ",
+        help="physics (RK4) rate [Hz], a multiple of --rate (1000)",
+    )
+    p.add_argument(
+        "--param", action="append", default=[], metavar="NAME=VALUE", help="autopilot parameter override (repeatable)"
+    )
+    p.add_argument(
+        "--duration", type=positive_float, default=None, metavar="S", help="override the scenario's duration [s]"
+    )
     p.add_argument("--report", type=Path, default=None, metavar="DIR", help="write the report here")
     p.add_argument("--csv", action="store_true", help="also write the run log as CSV")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
@@ -78,8 +102,9 @@ def _run_one(scenario, controller: str, args, params, err: TextIO, label: str):
     from gcs_tools.inprocess import run_scenario
 
     t0 = time.perf_counter()
-    log = run_scenario(scenario, controller, control_rate_hz=args.rate, physics_rate_hz=args.physics_rate,
-                       params=params)
+    log = run_scenario(
+        scenario, controller, control_rate_hz=args.rate, physics_rate_hz=args.physics_rate, params=params
+    )
     wall = time.perf_counter() - t0
     _progress_line(err, label, log, wall)
     return log, wall
@@ -137,8 +162,9 @@ def _run_all(args, params, out: TextIO, err: TextIO) -> int:
             sub = root / scenario.name / controller
             write_report(log, scenario, sub, plots=not args.no_plots, csv=args.csv)
             runs.append((scenario, controller, log, sub, wall))
-    paths = write_comparison(runs, root, failed=failed, plots=not args.no_plots,
-                             wall_time_s=time.perf_counter() - t_all)
+    paths = write_comparison(
+        runs, root, failed=failed, plots=not args.no_plots, wall_time_s=time.perf_counter() - t_all
+    )
     out.write(f"comparison: {paths['summary']}\n")
     err.write(f"all runs: {time.perf_counter() - t_all:.1f} s wall\n")
     return EXIT_FAILED if failed else EXIT_OK

@@ -15,12 +15,13 @@ Choices where the scenario is silent:
 - the run stops early (``diverged``) when the state is not finite, |x| > 100 m, or the controller
   rejects the state.
 """
+
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Callable, Mapping
 
 import numpy as np
 
@@ -46,8 +47,9 @@ def build_trajectory(scenario: Scenario) -> Trajectory:
     """The scenario's x_d(t): a circle over [0, duration] (eq. (29)/(30)) or a hold point (eq. (32))."""
     spec = scenario.trajectory
     if spec.type == "circle":
-        return Trajectory.circle(spec.radius_m, spec.omega_rad_s, spec.center_ned_m,
-                                 duration_s=scenario.duration_s, yaw_rad=spec.yaw_rad)
+        return Trajectory.circle(
+            spec.radius_m, spec.omega_rad_s, spec.center_ned_m, duration_s=scenario.duration_s, yaw_rad=spec.yaw_rad
+        )
     return Trajectory.hold(spec.position_ned_m, yaw_rad=spec.yaw_rad)
 
 
@@ -123,8 +125,10 @@ def _check_rates(control_rate_hz: float, physics_rate_hz: float) -> int:
     ratio = physics_rate_hz / control_rate_hz
     n = int(round(ratio))
     if n < 1 or abs(ratio - n) > 1e-9 * max(ratio, 1.0):
-        raise RunError(f"physics rate {physics_rate_hz:g} Hz must be an integer multiple of the control "
-                       f"rate {control_rate_hz:g} Hz (ratio {ratio:g})")
+        raise RunError(
+            f"physics rate {physics_rate_hz:g} Hz must be an integer multiple of the control "
+            f"rate {control_rate_hz:g} Hz (ratio {ratio:g})"
+        )
     return n
 
 
@@ -174,8 +178,7 @@ def run_scenario(
     dt_ctrl = 1.0 / control_rate_hz
     output_kind = OutputKind(scenario.actuator)
     try:
-        stack = build_flight_stack(vehicle, store, controller_name=controller, output_kind=output_kind,
-                                   dt_s=dt_ctrl)
+        stack = build_flight_stack(vehicle, store, controller_name=controller, output_kind=output_kind, dt_s=dt_ctrl)
     except ValueError as exc:
         raise RunError(f"cannot build the flight stack: {exc}") from None
     trajectory = build_trajectory(scenario)
@@ -202,15 +205,21 @@ def run_scenario(
     log = RunLogBuilder(capacity=n_periods + 1, n_motors=plant.n_motors, metadata=meta)
     motors = output_kind is OutputKind.MOTORS
     nan_motors = np.full(plant.n_motors, np.nan)
-    limit2 = DIVERGENCE_RADIUS_M ** 2
+    limit2 = DIVERGENCE_RADIUS_M**2
 
     # Rotors start at the first command's speeds (see the module docstring).
     s = plant.state
-    first = stack.update(VehicleState(s.t_s, s.position_ned_m, s.velocity_ned_m_s, s.q_wxyz, s.omega_frd_rad_s),
-                         trajectory)
+    first = stack.update(
+        VehicleState(s.t_s, s.position_ned_m, s.velocity_ned_m_s, s.q_wxyz, s.omega_frd_rad_s), trajectory
+    )
     if motors:
-        plant.reset(s.position_ned_m, s.velocity_ned_m_s, s.q_wxyz, s.omega_frd_rad_s,
-                    motor_speeds_rad_s=first.motor_speeds_rad_s)
+        plant.reset(
+            s.position_ned_m,
+            s.velocity_ned_m_s,
+            s.q_wxyz,
+            s.omega_frd_rad_s,
+            motor_speeds_rad_s=first.motor_speeds_rad_s,
+        )
     stack.reset()
 
     diverged, why, t_div = False, None, None
@@ -236,11 +245,20 @@ def run_scenario(
             break
         c = cmd.control
         log.append(
-            t_s=t, position_ned_m=x, velocity_ned_m_s=s.velocity_ned_m_s, q_wxyz=q,
-            omega_frd_rad_s=s.omega_frd_rad_s, x_ref_ned_m=c.x_ref_ned_m, v_desired_ned_m_s=c.v_desired_ned_m_s,
-            t1_s=c.t1_s, att_err_rad=c.att_err_rad, thrust_n=cmd.thrust_n, torque_frd_nm=cmd.torque_frd_nm,
+            t_s=t,
+            position_ned_m=x,
+            velocity_ned_m_s=s.velocity_ned_m_s,
+            q_wxyz=q,
+            omega_frd_rad_s=s.omega_frd_rad_s,
+            x_ref_ned_m=c.x_ref_ned_m,
+            v_desired_ned_m_s=c.v_desired_ned_m_s,
+            t1_s=c.t1_s,
+            att_err_rad=c.att_err_rad,
+            thrust_n=cmd.thrust_n,
+            torque_frd_nm=cmd.torque_frd_nm,
             motor_speeds_rad_s=cmd.motor_speeds_rad_s if motors else nan_motors,
-            tether_tension_n=s.tether_tension_n, mass_true_kg=s.mass_kg,
+            tether_tension_n=s.tether_tension_n,
+            mass_true_kg=s.mass_kg,
         )
         if i == n_periods:
             break  # the last row logs the state at t = duration; its command is never applied

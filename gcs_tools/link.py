@@ -21,6 +21,7 @@ HEARTBEAT every second while it is used, and gives the operations the ``sitl-gcs
 Errors are :class:`LinkError` with a message for the operator (never a bare socket error).
 Wall-clock waits use the injected ``clock`` (``time.monotonic`` by default).
 """
+
 from __future__ import annotations
 
 import collections
@@ -29,8 +30,8 @@ import os
 import select
 import struct
 import time
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
 
 os.environ.setdefault("MAVLINK20", "1")  # before pymavlink's import: MAVLink 2 framing
 
@@ -48,11 +49,23 @@ FORCE_ARM = 21196
 HEARTBEAT_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 0.5
 RETRIES = 4
-RESULT_NAMES = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED", 4: "FAILED",
-                5: "IN_PROGRESS", 6: "CANCELLED"}
-_INT_PARAM_TYPES = {mavlink2.MAV_PARAM_TYPE_INT8: "<b", mavlink2.MAV_PARAM_TYPE_UINT8: "<B",
-                    mavlink2.MAV_PARAM_TYPE_INT16: "<h", mavlink2.MAV_PARAM_TYPE_UINT16: "<H",
-                    mavlink2.MAV_PARAM_TYPE_INT32: "<i", mavlink2.MAV_PARAM_TYPE_UINT32: "<I"}
+RESULT_NAMES = {
+    0: "ACCEPTED",
+    1: "TEMPORARILY_REJECTED",
+    2: "DENIED",
+    3: "UNSUPPORTED",
+    4: "FAILED",
+    5: "IN_PROGRESS",
+    6: "CANCELLED",
+}
+_INT_PARAM_TYPES = {
+    mavlink2.MAV_PARAM_TYPE_INT8: "<b",
+    mavlink2.MAV_PARAM_TYPE_UINT8: "<B",
+    mavlink2.MAV_PARAM_TYPE_INT16: "<h",
+    mavlink2.MAV_PARAM_TYPE_UINT16: "<H",
+    mavlink2.MAV_PARAM_TYPE_INT32: "<i",
+    mavlink2.MAV_PARAM_TYPE_UINT32: "<I",
+}
 
 
 class LinkError(RuntimeError):
@@ -72,8 +85,18 @@ def px4_mode(custom_mode: int) -> tuple[int, int]:
     return (int(custom_mode) >> 16) & 0xFF, (int(custom_mode) >> 24) & 0xFF
 
 
-PX4_MODE_NAMES = {(4, 3): "HOLD", (4, 2): "TAKEOFF", (4, 6): "LAND", (4, 5): "RTL", (6, 0): "OFFBOARD",
-                  (1, 0): "MANUAL", (2, 0): "ALTCTL", (3, 0): "POSCTL", (5, 0): "ACRO", (7, 0): "STABILIZED"}
+PX4_MODE_NAMES = {
+    (4, 3): "HOLD",
+    (4, 2): "TAKEOFF",
+    (4, 6): "LAND",
+    (4, 5): "RTL",
+    (6, 0): "OFFBOARD",
+    (1, 0): "MANUAL",
+    (2, 0): "ALTCTL",
+    (3, 0): "POSCTL",
+    (5, 0): "ACRO",
+    (7, 0): "STABILIZED",
+}
 
 
 def mode_name(custom_mode: int) -> str:
@@ -87,7 +110,7 @@ def decode_param(value: float, param_type: int) -> float:
     if fmt is None:
         return float(value)
     raw = struct.pack("<f", value)
-    return float(struct.unpack(fmt, raw[:struct.calcsize(fmt)])[0])
+    return float(struct.unpack(fmt, raw[: struct.calcsize(fmt)])[0])
 
 
 def encode_int_param(value: int) -> float:
@@ -125,8 +148,13 @@ class GcsLink:
         sleep: the matching sleep (tests may inject both).
     """
 
-    def __init__(self, conn, url: str = "", clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep):
+    def __init__(
+        self,
+        conn,
+        url: str = "",
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ):
         self.conn = conn
         self.url = url
         self.clock = clock
@@ -147,8 +175,13 @@ class GcsLink:
 
     # ------------------------------------------------------------------ opening
     @classmethod
-    def open(cls, url: str = DEFAULT_URL, *, clock: Callable[[], float] = time.monotonic,
-             sleep: Callable[[float], None] = time.sleep) -> "GcsLink":
+    def open(
+        cls,
+        url: str = DEFAULT_URL,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> GcsLink:
         """Open ``url`` (LinkError naming it when that fails). Does not wait for anyone."""
         if not isinstance(url, str) or ":" not in url:
             raise LinkError(f"--connect {url!r}: expected a pymavlink URL such as {DEFAULT_URL}")
@@ -156,8 +189,9 @@ class GcsLink:
         if kind not in ("udpin", "udpout", "udp", "udpbcast", "tcp", "tcpin") and not url.startswith("/dev/"):
             raise LinkError(f"--connect {url!r}: unknown link type {kind!r} (udpin:, udpout:, tcp:, tcpin:)")
         try:
-            conn = mavutil.mavlink_connection(url, source_system=GCS_SYSTEM, source_component=GCS_COMPONENT,
-                                              dialect="common", autoreconnect=False)
+            conn = mavutil.mavlink_connection(
+                url, source_system=GCS_SYSTEM, source_component=GCS_COMPONENT, dialect="common", autoreconnect=False
+            )
         except Exception as exc:  # socket errors, bad host names, busy ports
             raise LinkError(f"cannot open {url}: {exc}") from None
         conn.mav.robust_parsing = True
@@ -172,7 +206,7 @@ class GcsLink:
         except Exception:
             pass
 
-    def __enter__(self) -> "GcsLink":
+    def __enter__(self) -> GcsLink:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -196,8 +230,11 @@ class GcsLink:
         if force or now >= self._next_heartbeat:
             self._next_heartbeat = now + HEARTBEAT_PERIOD_S
             try:
-                self._send(self.mav.heartbeat_encode(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID,
-                                                     0, 0, mavlink2.MAV_STATE_ACTIVE))
+                self._send(
+                    self.mav.heartbeat_encode(
+                        mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, mavlink2.MAV_STATE_ACTIVE
+                    )
+                )
             except OSError:
                 pass  # udpin before the peer is known: nobody to send to yet
 
@@ -226,7 +263,7 @@ class GcsLink:
                 mid = data[i + 5]
             else:
                 break  # not MAVLink: drop the rest of the datagram
-            frame = data[i:i + length]
+            frame = data[i : i + length]
             i += length
             if len(frame) < length:
                 break
@@ -332,9 +369,12 @@ class GcsLink:
     def wait_heartbeat(self, timeout_s: float = 10.0, component: tuple[int, int] = AUTOPILOT):
         """The HEARTBEAT of ``component`` (default the autopilot, 1/1)."""
         try:
-            return self.wait_for(lambda m: m.get_type() == "HEARTBEAT" and (m.get_srcSystem(), m.get_srcComponent())
-                                 == component, timeout_s, f"HEARTBEAT from system {component[0]} component "
-                                 f"{component[1]} (is the autopilot running and sending to this address?)")
+            return self.wait_for(
+                lambda m: m.get_type() == "HEARTBEAT" and (m.get_srcSystem(), m.get_srcComponent()) == component,
+                timeout_s,
+                f"HEARTBEAT from system {component[0]} component "
+                f"{component[1]} (is the autopilot running and sending to this address?)",
+            )
         except LinkError as exc:
             raise LinkError(str(exc)) from None
 
@@ -343,8 +383,16 @@ class GcsLink:
         return "; ".join(item[2] for item in items)
 
     # ------------------------------------------------------------------ commands
-    def command_long(self, command: int, params: Sequence[float] = (), *, target: tuple[int, int] = AUTOPILOT,
-                     timeout_s: float = ACK_TIMEOUT_S, retries: int = RETRIES, check: bool = True) -> int:
+    def command_long(
+        self,
+        command: int,
+        params: Sequence[float] = (),
+        *,
+        target: tuple[int, int] = AUTOPILOT,
+        timeout_s: float = ACK_TIMEOUT_S,
+        retries: int = RETRIES,
+        check: bool = True,
+    ) -> int:
         """COMMAND_LONG, resent up to ``retries`` times; returns the MAV_RESULT.
 
         Raises LinkError when no COMMAND_ACK comes, CommandFailed (with the autopilot's
@@ -361,8 +409,12 @@ class GcsLink:
                 if remaining <= 0:
                     break
                 msg = self.recv(min(remaining, 0.05))
-                if (msg is None or msg.get_type() != "COMMAND_ACK" or msg.command != command
-                        or (msg.get_srcSystem(), msg.get_srcComponent()) != target):
+                if (
+                    msg is None
+                    or msg.get_type() != "COMMAND_ACK"
+                    or msg.command != command
+                    or (msg.get_srcSystem(), msg.get_srcComponent()) != target
+                ):
                     continue
                 if msg.result == mavlink2.MAV_RESULT_IN_PROGRESS:
                     deadline = self.clock() + timeout_s
@@ -371,11 +423,13 @@ class GcsLink:
                 if check and result != mavlink2.MAV_RESULT_ACCEPTED:
                     self.pump(0.05)  # the reason follows the ACK as a STATUSTEXT
                     why = self.recent_statustext(texts0)
-                    raise CommandFailed(f"{name} {RESULT_NAMES.get(result, result)}" + (f": {why}" if why else ""),
-                                        result)
+                    raise CommandFailed(
+                        f"{name} {RESULT_NAMES.get(result, result)}" + (f": {why}" if why else ""), result
+                    )
                 return result
-        raise LinkError(f"{name}: no COMMAND_ACK from {target[0]}/{target[1]} after {retries + 1} tries "
-                        f"({timeout_s:g} s each)")
+        raise LinkError(
+            f"{name}: no COMMAND_ACK from {target[0]}/{target[1]} after {retries + 1} tries ({timeout_s:g} s each)"
+        )
 
     def arm(self, force: bool = False) -> None:
         self.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1, FORCE_ARM if force else 0))
@@ -406,15 +460,25 @@ class GcsLink:
     # ------------------------------------------------------------------ parameters
     def _wait_param(self, name: str, target: tuple[int, int], timeout_s: float):
         def match(m):
-            return (m.get_type() == "PARAM_VALUE" and (m.get_srcSystem(), m.get_srcComponent()) == target
-                    and str(m.param_id).rstrip("\x00") == name)
+            return (
+                m.get_type() == "PARAM_VALUE"
+                and (m.get_srcSystem(), m.get_srcComponent()) == target
+                and str(m.param_id).rstrip("\x00") == name
+            )
+
         try:
             return self.wait_for(match, timeout_s, f"PARAM_VALUE {name}")
         except LinkError:
             return None
 
-    def param_get(self, name: str, *, target: tuple[int, int] = AUTOPILOT, timeout_s: float = ACK_TIMEOUT_S,
-                  retries: int = RETRIES) -> float:
+    def param_get(
+        self,
+        name: str,
+        *,
+        target: tuple[int, int] = AUTOPILOT,
+        timeout_s: float = ACK_TIMEOUT_S,
+        retries: int = RETRIES,
+    ) -> float:
         """The value of parameter ``name`` on ``target``; LinkError when it never answers."""
         name = name.upper()
         texts0 = len(self.statustexts)
@@ -426,8 +490,16 @@ class GcsLink:
         why = self.recent_statustext(texts0)
         raise LinkError(f"parameter {name} on {target[0]}/{target[1]}: no answer" + (f" ({why})" if why else ""))
 
-    def param_set(self, name: str, value: float, *, target: tuple[int, int] = AUTOPILOT, is_int: bool | None = None,
-                  timeout_s: float = ACK_TIMEOUT_S, retries: int = RETRIES) -> float:
+    def param_set(
+        self,
+        name: str,
+        value: float,
+        *,
+        target: tuple[int, int] = AUTOPILOT,
+        is_int: bool | None = None,
+        timeout_s: float = ACK_TIMEOUT_S,
+        retries: int = RETRIES,
+    ) -> float:
         """Set ``name`` = ``value`` on ``target`` and return the value now in force.
 
         ``is_int`` None: asks the component for the parameter's type first. Raises LinkError when
@@ -440,8 +512,10 @@ class GcsLink:
                 self._send(self.mav.param_request_read_encode(target[0], target[1], name.encode(), -1))
                 msg = self._wait_param(name, target, timeout_s * 2)
                 if msg is None:
-                    raise LinkError(f"parameter {name} on {target[0]}/{target[1]}: unknown or no answer"
-                                    + (f" ({self.recent_statustext()})" if self.statustexts else ""))
+                    raise LinkError(
+                        f"parameter {name} on {target[0]}/{target[1]}: unknown or no answer"
+                        + (f" ({self.recent_statustext()})" if self.statustexts else "")
+                    )
                 is_int = int(msg.param_type) in _INT_PARAM_TYPES
         if is_int:
             if float(value) != int(value):
@@ -465,23 +539,50 @@ class GcsLink:
         raise LinkError(f"parameter {name} on {target[0]}/{target[1]}: no answer to PARAM_SET")
 
     # ------------------------------------------------------------------ offboard
-    def setpoint_msg(self, time_boot_ms: int, position_ned_m, velocity_ned_m_s=None, acceleration_ned_m_s2=None,
-                     yaw_rad: float = 0.0, target: tuple[int, int] = AUTOPILOT):
+    def setpoint_msg(
+        self,
+        time_boot_ms: int,
+        position_ned_m,
+        velocity_ned_m_s=None,
+        acceleration_ned_m_s2=None,
+        yaw_rad: float = 0.0,
+        target: tuple[int, int] = AUTOPILOT,
+    ):
         """One SET_POSITION_TARGET_LOCAL_NED (LOCAL_NED); missing vectors are ignored in type_mask."""
         mask = mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
         v = velocity_ned_m_s if velocity_ned_m_s is not None else (0.0, 0.0, 0.0)
         a = acceleration_ned_m_s2 if acceleration_ned_m_s2 is not None else (0.0, 0.0, 0.0)
         if velocity_ned_m_s is None:
-            mask |= (mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_VY_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE)
+            mask |= (
+                mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE
+                | mavlink2.POSITION_TARGET_TYPEMASK_VY_IGNORE
+                | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+            )
         if acceleration_ned_m_s2 is None:
-            mask |= (mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE)
+            mask |= (
+                mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE
+                | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE
+                | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+            )
         p = position_ned_m
         return self.mav.set_position_target_local_ned_encode(
-            int(time_boot_ms) & 0xFFFFFFFF, target[0], target[1], mavlink2.MAV_FRAME_LOCAL_NED, mask,
-            float(p[0]), float(p[1]), float(p[2]), float(v[0]), float(v[1]), float(v[2]),
-            float(a[0]), float(a[1]), float(a[2]), float(yaw_rad), 0.0)
+            int(time_boot_ms) & 0xFFFFFFFF,
+            target[0],
+            target[1],
+            mavlink2.MAV_FRAME_LOCAL_NED,
+            mask,
+            float(p[0]),
+            float(p[1]),
+            float(p[2]),
+            float(v[0]),
+            float(v[1]),
+            float(v[2]),
+            float(a[0]),
+            float(a[1]),
+            float(a[2]),
+            float(yaw_rad),
+            0.0,
+        )
 
     def send_setpoint(self, *args, **kwargs) -> None:
         self._send(self.setpoint_msg(*args, **kwargs))
@@ -492,14 +593,18 @@ class GcsLink:
         seq = self._ping_seq
         self._send(self.mav.ping_encode(int(self.clock() * 1e6), seq, 0, 0))
         try:
-            self.wait_for(lambda m: m.get_type() == "PING" and m.seq == seq and m.target_system == GCS_SYSTEM,
-                          timeout_s, "PING answer")
+            self.wait_for(
+                lambda m: m.get_type() == "PING" and m.seq == seq and m.target_system == GCS_SYSTEM,
+                timeout_s,
+                "PING answer",
+            )
             return True
         except LinkError:
             return False
 
-    def send_setpoints(self, msgs: Iterable, *, per_datagram: int = 16, chunk: int = 512,
-                       progress: Callable[[int], None] | None = None) -> int:
+    def send_setpoints(
+        self, msgs: Iterable, *, per_datagram: int = 16, chunk: int = 512, progress: Callable[[int], None] | None = None
+    ) -> int:
         """Send many setpoints quickly and losslessly (see the module docstring); returns the count.
 
         On a UDP link ``per_datagram`` messages share a datagram; after every ``chunk`` messages a
@@ -556,6 +661,23 @@ def open_autopilot(url: str = DEFAULT_URL, timeout_s: float = 10.0) -> GcsLink:
     return link
 
 
-__all__ = ["GcsLink", "LinkError", "CommandFailed", "TlogSink", "open_autopilot", "DEFAULT_URL", "AUTOPILOT",
-           "SIMULATOR", "MAV_CMD_USER_1", "mode_name", "px4_mode", "decode_param", "encode_int_param",
-           "mavlink2", "PX4_MAIN_OFFBOARD", "PX4_MAIN_AUTO", "PX4_SUB_AUTO_LOITER", "PX4_SUB_AUTO_LAND"]
+__all__ = [
+    "GcsLink",
+    "LinkError",
+    "CommandFailed",
+    "TlogSink",
+    "open_autopilot",
+    "DEFAULT_URL",
+    "AUTOPILOT",
+    "SIMULATOR",
+    "MAV_CMD_USER_1",
+    "mode_name",
+    "px4_mode",
+    "decode_param",
+    "encode_int_param",
+    "mavlink2",
+    "PX4_MAIN_OFFBOARD",
+    "PX4_MAIN_AUTO",
+    "PX4_SUB_AUTO_LOITER",
+    "PX4_SUB_AUTO_LAND",
+]

@@ -25,6 +25,7 @@ Rows need position and attitude; a row missing the rest keeps NaN there. The log
 first non-finite or far (|x| > 100 m) state, which is then marked ``diverged`` as the in-process
 runner does.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,10 +42,14 @@ from gcs_tools.metrics import DIVERGENCE_RADIUS_M  # noqa: E402
 from gcs_tools.run_log import RunLog, RunLogBuilder, RunLogError  # noqa: E402
 
 _IDS = {
-    mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
-    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
-    mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, mavlink2.MAVLINK_MSG_ID_PARAM_VALUE,
-    mavlink2.MAVLINK_MSG_ID_HEARTBEAT, mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
+    mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+    mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
+    mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED,
+    mavlink2.MAVLINK_MSG_ID_PARAM_VALUE,
+    mavlink2.MAVLINK_MSG_ID_HEARTBEAT,
+    mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
     mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
 }
 # NAMED_VALUE_FLOAT of the autopilot (component 1) -> RunLog column
@@ -83,7 +88,7 @@ def read_tlog(path: str | Path, ids=frozenset(_IDS)):
         frames += 1
         if mid in ids:
             try:
-                msg = mav.decode(bytearray(data[j:j + length]))
+                msg = mav.decode(bytearray(data[j : j + length]))
             except Exception:
                 msg = None
             if msg is not None:
@@ -100,9 +105,15 @@ def _name(msg) -> str:
     return str(raw).rstrip("\x00")
 
 
-def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | None = None,
-                   metadata: dict | None = None, t_end_s: float | None = None,
-                   t_offset_s: float = 0.0) -> RunLog:
+def tlog_to_runlog(
+    path: str | Path,
+    scenario=None,
+    *,
+    control_rate_hz: float | None = None,
+    metadata: dict | None = None,
+    t_end_s: float | None = None,
+    t_offset_s: float = 0.0,
+) -> RunLog:
     """Build the RunLog of the run recorded in ``path`` (see the module docstring).
 
     Args:
@@ -139,8 +150,11 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
             continue
         if mid == mavlink2.MAVLINK_MSG_ID_PARAM_VALUE:
             if str(msg.param_id).rstrip("\x00") == "CTRL_TYPE":
-                ctrl_type = struct.unpack("<i", struct.pack("<f", msg.param_value))[0] \
-                    if msg.param_type == mavlink2.MAV_PARAM_TYPE_INT32 else int(msg.param_value)
+                ctrl_type = (
+                    struct.unpack("<i", struct.pack("<f", msg.param_value))[0]
+                    if msg.param_type == mavlink2.MAV_PARAM_TYPE_INT32
+                    else int(msg.param_value)
+                )
             continue
         if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
             continue
@@ -203,11 +217,15 @@ def tlog_to_runlog(path: str | Path, scenario=None, *, control_rate_hz: float | 
 
         meta["controller"] = CTRL_TYPE_NAMES.get(int(ctrl_type), str(ctrl_type))
     if scenario is not None:
-        meta.update(scenario=scenario.name, scenario_source=scenario.source, actuator=scenario.actuator,
-                    duration_s=float(scenario.duration_s))
+        meta.update(
+            scenario=scenario.name,
+            scenario_source=scenario.source,
+            actuator=scenario.actuator,
+            duration_s=float(scenario.duration_s),
+        )
     meta.update(metadata or {})
     log = RunLogBuilder(capacity=len(keys) + 1, n_motors=4, metadata=meta)
-    limit2 = DIVERGENCE_RADIUS_M ** 2
+    limit2 = DIVERGENCE_RADIUS_M**2
     diverged, why, t_div = False, None, None
     for k in keys:
         r = rows[k]

@@ -11,6 +11,7 @@ reference of eq. (9)) while the baselines track the *schedule* x_d(t):
 is the first time after which a signal stays below its tolerance until the end of the run; None
 when it is above the tolerance at the end. Times are simulated times [s].
 """
+
 from __future__ import annotations
 
 import functools
@@ -21,15 +22,15 @@ import numpy as np
 
 from gcs_tools.run_log import RunLog
 
-FINAL_FRACTION = 0.2          # "final" = the last 20 % of the run
-POS_SETTLE_TOL_M = 0.05       # |x - x_d(t)| band for pos_settle_s
-PATH_SETTLE_TOL_M = 0.05      # path-distance band for path_settle_s
-Z_SETTLE_TOL_M = 0.05         # |z - z_d| band for z_settle_s ("z converges to 0")
-ATT_SETTLE_TOL_RAD = 0.1      # attitude error band for att_err_settle_s
-ATT_ZERO_TOL_RAD = 0.01       # "attitude error converges to 0"
-SPEED_SETTLE_FRACTION = 0.1   # |v| within 10 % of r*w for speed_settle_s
-EVENT_WINDOW_S = 1.0          # before/after windows around the first event [s]
-DIVERGENCE_RADIUS_M = 100.0   # |x| beyond this counts as diverged (as the runner)
+FINAL_FRACTION = 0.2  # "final" = the last 20 % of the run
+POS_SETTLE_TOL_M = 0.05  # |x - x_d(t)| band for pos_settle_s
+PATH_SETTLE_TOL_M = 0.05  # path-distance band for path_settle_s
+Z_SETTLE_TOL_M = 0.05  # |z - z_d| band for z_settle_s ("z converges to 0")
+ATT_SETTLE_TOL_RAD = 0.1  # attitude error band for att_err_settle_s
+ATT_ZERO_TOL_RAD = 0.01  # "attitude error converges to 0"
+SPEED_SETTLE_FRACTION = 0.1  # |v| within 10 % of r*w for speed_settle_s
+EVENT_WINDOW_S = 1.0  # before/after windows around the first event [s]
+DIVERGENCE_RADIUS_M = 100.0  # |x| beyond this counts as diverged (as the runner)
 
 # name -> (unit, description); the order is the order of the report's table.
 METRIC_DOCS: dict[str, tuple[str, str]] = {
@@ -77,6 +78,7 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
 
 
 # --- signal helpers (pure, vectorised) -----------------------------------------------------------
+
 
 def settle_time(t_s: np.ndarray, err: np.ndarray, tol: float) -> float | None:
     """First time after which ``err < tol`` holds until the end; None if it fails at the end.
@@ -176,6 +178,7 @@ def detect_divergence(run_log: RunLog) -> tuple[bool, float | None, str | None]:
 
 
 # --- the metrics -------------------------------------------------------------------------------
+
 
 def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
     """Every metric of :data:`METRIC_DOCS` (None where it does not apply or cannot be computed).

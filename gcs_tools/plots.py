@@ -8,10 +8,11 @@
 Only the object API is used (``Figure`` + ``FigureCanvasAgg``), so no global backend or state is
 touched and figures can be drawn from any thread.
 """
+
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -131,8 +132,9 @@ def plot_run(run_log: RunLog, scenario, out_dir: str | Path) -> dict[str, Path]:
     return paths
 
 
-def plot_comparison(logs: Mapping[str, RunLog], path: str | Path, signals: Sequence[str] = ("att_err", "z", "speed"),
-                    title: str = "") -> Path:
+def plot_comparison(
+    logs: Mapping[str, RunLog], path: str | Path, signals: Sequence[str] = ("att_err", "z", "speed"), title: str = ""
+) -> Path:
     """One column per controller (as Figs. 4-6 and 10-11 put them side by side), one row per signal.
 
     ``signals``: any of 'att_err', 'x', 'y', 'z' (against x_d dotted), 'speed', 'pos_err'.

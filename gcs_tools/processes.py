@@ -14,6 +14,7 @@ then the autopilot, so simulated time is still 0 (the scenario's initial state) 
 ground station arms. Children run as ``python -m simulator`` / ``python -m autopilot`` with this
 interpreter (the console scripts need not be installed).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -24,9 +25,9 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 STOP_TIMEOUT_S = 5.0
@@ -65,7 +66,7 @@ class Ports:
     api_local: int
 
     @classmethod
-    def allocate(cls) -> "Ports":
+    def allocate(cls) -> Ports:
         return cls(*free_udp_ports(5))
 
     @property
@@ -153,9 +154,27 @@ class SitlProcesses:
 
     def autopilot_command(self) -> list[str]:
         p = self.ports
-        cmd = [self.python, "-m", "autopilot", "--rate", f"{self.rate_hz:g}", "--sim-port", str(p.sim),
-               "--gcs-port", str(p.gcs), "--gcs-local-port", str(p.gcs_local), "--api-port", str(p.api),
-               "--api-local-port", str(p.api_local), "--log-dir", str(self.log_dir), "--output", self.output]
+        cmd = [
+            self.python,
+            "-m",
+            "autopilot",
+            "--rate",
+            f"{self.rate_hz:g}",
+            "--sim-port",
+            str(p.sim),
+            "--gcs-port",
+            str(p.gcs),
+            "--gcs-local-port",
+            str(p.gcs_local),
+            "--api-port",
+            str(p.api),
+            "--api-local-port",
+            str(p.api_local),
+            "--log-dir",
+            str(self.log_dir),
+            "--output",
+            self.output,
+        ]
         if self.controller:
             cmd += ["--controller", self.controller]
         if self.vehicle:
@@ -171,8 +190,15 @@ class SitlProcesses:
         log.write((" ".join(cmd) + "\n").encode())
         log.flush()
         try:
-            return subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                                    env=_child_env(), cwd=str(self.log_dir), preexec_fn=_pdeathsig)
+            return subprocess.Popen(
+                cmd,
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=_child_env(),
+                cwd=str(self.log_dir),
+                preexec_fn=_pdeathsig,
+            )
         except OSError as exc:
             raise ProcessError(f"cannot start {name} ({cmd[0]}): {exc}") from None
 
@@ -241,7 +267,7 @@ class SitlProcesses:
         self._files.clear()
         return codes
 
-    def __enter__(self) -> "SitlProcesses":
+    def __enter__(self) -> SitlProcesses:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -284,8 +310,9 @@ def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None):
             procs.check_alive()
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                raise ProcessError(f"sitl-autopilot sent no heartbeat within {timeout_s:g} s: "
-                                   f"{procs.log_tail('autopilot')}")
+                raise ProcessError(
+                    f"sitl-autopilot sent no heartbeat within {timeout_s:g} s: {procs.log_tail('autopilot')}"
+                )
             try:
                 link.wait_heartbeat(min(1.0, remaining))
                 break

@@ -3,12 +3,14 @@
 A function of a :class:`~gcs_tools.run_log.RunLog` and its scenario only, so the in-process runner
 and the MAVLink runner (from a recorded log) write the same report.
 """
+
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 from gcs_tools.claims import Claim, evaluate_claims
 from gcs_tools.metrics import METRIC_DOCS, compute_metrics
@@ -60,13 +62,24 @@ def claims_table(claims: Iterable[Claim | Mapping[str, Any]], with_run: bool = F
         measured = "-" if c["measured"] is None else f"{fmt(c['measured'], 3)} {c['unit']}".rstrip()
         why = "; ".join(x for x in (c.get("reason"), c.get("note")) if x)
         run = f"{c['scenario']} / {c['controller']} | " if with_run else ""
-        rows.append(f"| {c['figure']} | {run}{_md_escape(c['text'])} | {_md_escape(c['paper_value'])} | "
-                    f"{measured} | {holds_cell(c['holds'], c.get('trivial', False))} | {_md_escape(why)} |")
+        rows.append(
+            f"| {c['figure']} | {run}{_md_escape(c['text'])} | {_md_escape(c['paper_value'])} | "
+            f"{measured} | {holds_cell(c['holds'], c.get('trivial', False))} | {_md_escape(why)} |"
+        )
     return rows
 
 
-BRIEF_METRICS = ("diverged", "speed_final_mps", "path_err_final_m", "track_err_final_m", "z_err_final_m",
-                 "att_err_settle_s", "pos_settle_s", "pos_err_peak_m", "tilt_max_deg")
+BRIEF_METRICS = (
+    "diverged",
+    "speed_final_mps",
+    "path_err_final_m",
+    "track_err_final_m",
+    "z_err_final_m",
+    "att_err_settle_s",
+    "pos_settle_s",
+    "pos_err_peak_m",
+    "tilt_max_deg",
+)
 
 
 def brief_lines(run_log: RunLog, scenario, extra: Mapping[str, Any] | None = None) -> list[str]:
@@ -82,19 +95,33 @@ def brief_lines(run_log: RunLog, scenario, extra: Mapping[str, Any] | None = Non
     return lines
 
 
-def summary_markdown(run_log: RunLog, metrics: Mapping[str, Any], claims: list[Claim],
-                     figures: Mapping[str, Path]) -> str:
+def summary_markdown(
+    run_log: RunLog, metrics: Mapping[str, Any], claims: list[Claim], figures: Mapping[str, Path]
+) -> str:
     meta = run_log.metadata
     lines = [f"# Run {run_title(meta)}", ""]
-    for key in ("scenario", "controller", "actuator", "control_rate_hz", "sample_rate_hz", "physics_rate_hz",
-                "duration_s", "realtime_factor", "wall_time_s", "source", "params"):
+    for key in (
+        "scenario",
+        "controller",
+        "actuator",
+        "control_rate_hz",
+        "sample_rate_hz",
+        "physics_rate_hz",
+        "duration_s",
+        "realtime_factor",
+        "wall_time_s",
+        "source",
+        "params",
+    ):
         if key in meta:
             lines.append(f"- {key}: {fmt(meta[key])}")
     if metrics.get("diverged"):
         lines.append(f"- **diverged** at t = {fmt(metrics.get('diverge_t_s'))} s: {meta.get('diverge_reason', '')}")
     if meta.get("actuator") == "ideal-wrench":
-        lines.append("- actuator: **idealised** (commanded thrust and torque applied directly, negative "
-                     "thrust allowed); no rotor can do this")
+        lines.append(
+            "- actuator: **idealised** (commanded thrust and torque applied directly, negative "
+            "thrust allowed); no rotor can do this"
+        )
     lines.append("")
     lines.append("## The paper's claims")
     lines.append("")
@@ -117,8 +144,9 @@ def summary_markdown(run_log: RunLog, metrics: Mapping[str, Any], claims: list[C
     return "\n".join(lines)
 
 
-def write_report(run_log: RunLog, scenario, out_dir: str | Path, *, plots: bool = True,
-                 csv: bool = False) -> dict[str, Path]:
+def write_report(
+    run_log: RunLog, scenario, out_dir: str | Path, *, plots: bool = True, csv: bool = False
+) -> dict[str, Path]:
     """Write the report of one run into ``out_dir`` (created); returns {what: path}.
 
     Files: ``metrics.json`` (``metadata``, ``metrics``, ``claims``, ``files``), ``summary.md``,
@@ -155,23 +183,42 @@ def write_report(run_log: RunLog, scenario, out_dir: str | Path, *, plots: bool 
 
 COMPARISON_FIGURES = {
     # name: (scenario, controllers, signals, title)
-    "fig4-6_case1": ("paper-1", ("paper", "pid", "lee"), ("att_err", "z", "speed"),
-                     "Case 1 (Figs. 4-6): attitude error, z (x_d dotted), speed"),
-    "fig10-11_case3": ("paper-3", ("paper", "lee"), ("pos_err", "att_err"),
-                       "Case 3 (Figs. 10-11): position error and attitude error, rotor thrust >= 0"),
-    "fig10-11_case3_ideal": ("paper-3-ideal", ("paper", "lee"), ("pos_err", "att_err"),
-                             "Case 3 (Figs. 10-11), IDEALISED actuator (negative thrust allowed)"),
+    "fig4-6_case1": (
+        "paper-1",
+        ("paper", "pid", "lee"),
+        ("att_err", "z", "speed"),
+        "Case 1 (Figs. 4-6): attitude error, z (x_d dotted), speed",
+    ),
+    "fig10-11_case3": (
+        "paper-3",
+        ("paper", "lee"),
+        ("pos_err", "att_err"),
+        "Case 3 (Figs. 10-11): position error and attitude error, rotor thrust >= 0",
+    ),
+    "fig10-11_case3_ideal": (
+        "paper-3-ideal",
+        ("paper", "lee"),
+        ("pos_err", "att_err"),
+        "Case 3 (Figs. 10-11), IDEALISED actuator (negative thrust allowed)",
+    ),
 }
 
 RUN_TABLE_KEYS = (
-    ("speed_final_mps", "speed [m/s]"), ("speed_target_mps", "target [m/s]"), ("path_err_final_m", "path err [m]"),
-    ("track_err_final_m", "track err [m]"), ("z_err_final_m", "z err [m]"), ("att_err_settle_s", "att<0.1 [s]"),
-    ("pos_settle_s", "pos settle [s]"), ("pos_err_peak_m", "pos peak [m]"), ("tilt_max_deg", "tilt max [deg]"),
+    ("speed_final_mps", "speed [m/s]"),
+    ("speed_target_mps", "target [m/s]"),
+    ("path_err_final_m", "path err [m]"),
+    ("track_err_final_m", "track err [m]"),
+    ("z_err_final_m", "z err [m]"),
+    ("att_err_settle_s", "att<0.1 [s]"),
+    ("pos_settle_s", "pos settle [s]"),
+    ("pos_err_peak_m", "pos peak [m]"),
+    ("tilt_max_deg", "tilt max [deg]"),
 )
 
 
-def write_comparison(runs, out_dir: str | Path, *, failed=(), plots: bool = True,
-                     wall_time_s: float | None = None) -> dict[str, Path]:
+def write_comparison(
+    runs, out_dir: str | Path, *, failed=(), plots: bool = True, wall_time_s: float | None = None
+) -> dict[str, Path]:
     """``DIR/summary.md`` and ``DIR/comparison.json`` over several runs.
 
     Args:
@@ -191,8 +238,17 @@ def write_comparison(runs, out_dir: str | Path, *, failed=(), plots: bool = True
         by_run[(scenario.name, controller)] = m
         logs[(scenario.name, controller)] = log
         rel = os.path.relpath(Path(sub).resolve(), out_dir.resolve())
-        entries.append({"scenario": scenario.name, "controller": controller, "dir": rel, "wall_time_s": wall,
-                        "metadata": log.metadata, "metrics": m, "claims": [c.to_dict() for c in claims]})
+        entries.append(
+            {
+                "scenario": scenario.name,
+                "controller": controller,
+                "dir": rel,
+                "wall_time_s": wall,
+                "metadata": log.metadata,
+                "metrics": m,
+                "claims": [c.to_dict() for c in claims],
+            }
+        )
     comparisons = evaluate_comparisons(by_run)
 
     figures: dict[str, Path] = {}
@@ -207,14 +263,20 @@ def write_comparison(runs, out_dir: str | Path, *, failed=(), plots: bool = True
     lines = [f"# Paper scenarios, every controller ({where})", ""]
     if runs:
         meta0 = runs[0][2].metadata
-        lines.append(f"- control rate {fmt(meta0.get('control_rate_hz'))} Hz, physics rate "
-                     f"{fmt(meta0.get('physics_rate_hz'))} Hz, vehicle {meta0.get('vehicle', '?')}")
+        lines.append(
+            f"- control rate {fmt(meta0.get('control_rate_hz'))} Hz, physics rate "
+            f"{fmt(meta0.get('physics_rate_hz'))} Hz, vehicle {meta0.get('vehicle', '?')}"
+        )
     if wall_time_s is not None:
         lines.append(f"- {len(runs)} runs in {wall_time_s:.1f} s wall (reports and figures included)")
-    lines.append("- 'path err': distance to the geometric path; 'track err': |x - x_d(t)|; both are means over "
-                 "the last 20 % of the run. Settle times are null when the signal is outside its band at the end.")
+    lines.append(
+        "- 'path err': distance to the geometric path; 'track err': |x - x_d(t)|; both are means over "
+        "the last 20 % of the run. Settle times are null when the signal is outside its band at the end."
+    )
     lines += ["", "## Runs", ""]
-    head = ["scenario", "controller", "diverged"] + [h for _, h in RUN_TABLE_KEYS] + ["claims held", "sim/wall", "report"]
+    head = (
+        ["scenario", "controller", "diverged"] + [h for _, h in RUN_TABLE_KEYS] + ["claims held", "sim/wall", "report"]
+    )
     lines.append("| " + " | ".join(head) + " |")
     lines.append("|" + "---|" * len(head))
     for e in entries:
@@ -248,9 +310,13 @@ def write_comparison(runs, out_dir: str | Path, *, failed=(), plots: bool = True
             lines.append("")
     summary = out_dir / SUMMARY_NAME
     summary.write_text("\n".join(lines) + "\n")
-    doc = {"runs": entries, "comparisons": [c.to_dict() for c in comparisons],
-           "failed": [{"scenario": s, "controller": c, "error": msg} for s, c, msg in failed],
-           "wall_time_s": wall_time_s, "figures": {k: p.name for k, p in figures.items()}}
+    doc = {
+        "runs": entries,
+        "comparisons": [c.to_dict() for c in comparisons],
+        "failed": [{"scenario": s, "controller": c, "error": msg} for s, c, msg in failed],
+        "wall_time_s": wall_time_s,
+        "figures": {k: p.name for k, p in figures.items()},
+    }
     comparison = out_dir / "comparison.json"
     comparison.write_text(json.dumps(jsonable(doc), indent=2) + "\n")
     return {"summary": summary, "comparison": comparison, **{f"plot_{k}": p for k, p in figures.items()}}

@@ -7,33 +7,35 @@ the same report.
 
 Frames: inertial NED, body FRD; ``q_wxyz`` body -> NED, scalar first.
 """
+
 from __future__ import annotations
 
 import csv
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 # name -> shape of one row (() for scalars). The motor column's width is set per log.
 COLUMNS: dict[str, tuple[int, ...]] = {
-    "t_s": (),                       # simulated time of the control step [s]
-    "position_ned_m": (3,),          # x [m]
-    "velocity_ned_m_s": (3,),        # v [m/s]
-    "q_wxyz": (4,),                  # attitude body FRD -> NED
-    "omega_frd_rad_s": (3,),         # angular velocity [rad/s]
-    "x_desired_ned_m": (3,),         # x_d(t): the time-indexed schedule [m]
-    "x_ref_ned_m": (3,),             # the law's reference point (x_d(t_1) for the paper's law) [m]
-    "v_desired_ned_m_s": (3,),       # v_1 of eq. (9) or the baseline's velocity reference [m/s]
-    "t1_s": (),                      # trajectory time of the reference point [s]
-    "att_err_rad": (),               # angle of R^T R_d [rad]
-    "thrust_n": (),                  # realised collective thrust f [N]
-    "torque_frd_nm": (3,),           # realised torque tau [N m]
-    "motor_speeds_rad_s": (4,),      # commanded rotor speeds [rad/s]; NaN for the ideal wrench
-    "tether_tension_n": (),          # tether tension [N]; 0 when slack or off
-    "mass_true_kg": (),              # the simulated (true) mass [kg]
+    "t_s": (),  # simulated time of the control step [s]
+    "position_ned_m": (3,),  # x [m]
+    "velocity_ned_m_s": (3,),  # v [m/s]
+    "q_wxyz": (4,),  # attitude body FRD -> NED
+    "omega_frd_rad_s": (3,),  # angular velocity [rad/s]
+    "x_desired_ned_m": (3,),  # x_d(t): the time-indexed schedule [m]
+    "x_ref_ned_m": (3,),  # the law's reference point (x_d(t_1) for the paper's law) [m]
+    "v_desired_ned_m_s": (3,),  # v_1 of eq. (9) or the baseline's velocity reference [m/s]
+    "t1_s": (),  # trajectory time of the reference point [s]
+    "att_err_rad": (),  # angle of R^T R_d [rad]
+    "thrust_n": (),  # realised collective thrust f [N]
+    "torque_frd_nm": (3,),  # realised torque tau [N m]
+    "motor_speeds_rad_s": (4,),  # commanded rotor speeds [rad/s]; NaN for the ideal wrench
+    "tether_tension_n": (),  # tether tension [N]; 0 when slack or off
+    "mass_true_kg": (),  # the simulated (true) mass [kg]
 }
 
 METADATA_KEY = "__metadata__"
@@ -136,7 +138,7 @@ class RunLog:
         return path
 
     @classmethod
-    def load_npz(cls, path: str | Path) -> "RunLog":
+    def load_npz(cls, path: str | Path) -> RunLog:
         """Read a log written by :meth:`save_npz`; a bad file raises :class:`RunLogError`."""
         path = Path(path)
         try:
@@ -175,7 +177,7 @@ class RunLog:
                     writer.writerow(repr(float(v)) for v in row)
         return path
 
-    def slice_time(self, t0_s: float, t1_s: float) -> "RunLog":
+    def slice_time(self, t0_s: float, t1_s: float) -> RunLog:
         """Rows with t0_s <= t_s <= t1_s (same metadata)."""
         m = (self.columns["t_s"] >= t0_s) & (self.columns["t_s"] <= t1_s)
         return RunLog({n: a[m] for n, a in self.columns.items()}, self.metadata)
@@ -244,4 +246,3 @@ def run_title(metadata: Mapping[str, Any]) -> str:
         tlog = metadata.get("tlog")
         scenario = f"recorded {Path(tlog).name}" if tlog else "unnamed run"
     return f"{scenario} / {metadata.get('controller', 'controller unknown')}"
-

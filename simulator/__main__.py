@@ -5,6 +5,7 @@ must write first; see ``simulator.mavlink_link``), and runs the lockstep loop (d
 real-time loop (``--realtime``) of ``simulator.loop``. SIGINT / SIGTERM: clean exit, code 0.
 Bad configuration: a message naming the file and key, exit code 2.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,39 +49,86 @@ def build_parser() -> argparse.ArgumentParser:
     from simulator.session import DEFAULT_HOME
 
     p = argparse.ArgumentParser(
-        prog="sitl-sim", description="Quadrotor simulator speaking MAVLink 2 (HIL) over UDP.",
-        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+        prog="sitl-sim",
+        description="Quadrotor simulator speaking MAVLink 2 (HIL) over UDP.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--vehicle", metavar="FILE", help="vehicle YAML (default config/vehicles/paper_quad.yaml)")
-    p.add_argument("--scenario", metavar="NAME|FILE",
-                   help="scenario name in config/scenarios or a YAML path (default: landed at the origin)")
+    p.add_argument(
+        "--scenario",
+        metavar="NAME|FILE",
+        help="scenario name in config/scenarios or a YAML path (default: landed at the origin)",
+    )
     p.add_argument("--port", type=int, default=4560, help="UDP base port (default 4560)")
     p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance: binds port + N")
     p.add_argument("--rate", type=_positive, default=250.0, help="exchange rate [Hz] (default 250)")
-    p.add_argument("--physics-rate", type=_positive, default=1000.0,
-                   help="physics rate [Hz], an integer multiple of --rate (default 1000)")
-    p.add_argument("--speed", type=_speed, default=1.0, metavar="X|max",
-                   help="cap on the real-time factor: 1 = real time (default, as PX4 SITL for a ground "
-                        "station), 4 = four times faster, max = as fast as the autopilot answers")
+    p.add_argument(
+        "--physics-rate",
+        type=_positive,
+        default=1000.0,
+        help="physics rate [Hz], an integer multiple of --rate (default 1000)",
+    )
+    p.add_argument(
+        "--speed",
+        type=_speed,
+        default=1.0,
+        metavar="X|max",
+        help="cap on the real-time factor: 1 = real time (default, as PX4 SITL for a ground "
+        "station), 4 = four times faster, max = as fast as the autopilot answers",
+    )
     p.add_argument("--realtime", action="store_true", help="no lockstep: step from the wall clock")
-    p.add_argument("--home", type=float, nargs=3, default=list(DEFAULT_HOME), metavar=("LAT", "LON", "ALT"),
-                   help="NED origin: latitude, longitude [deg], altitude AMSL [m]")
+    p.add_argument(
+        "--home",
+        type=float,
+        nargs=3,
+        default=list(DEFAULT_HOME),
+        metavar=("LAT", "LON", "ALT"),
+        help="NED origin: latitude, longitude [deg], altitude AMSL [m]",
+    )
     p.add_argument("--imu-noise", action="store_true", help="add Gaussian noise to IMU, mag and baro")
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
-    p.add_argument("--truth-rate", type=_positive, default=50.0,
-                   help="rate of truth NAMED_VALUE_FLOAT [Hz of simulated time] (default 50, at most --rate)")
-    p.add_argument("--sysid", type=int, default=1, metavar="N",
-                   help="MAVLink system id 1..255 (default 1): the autopilot's --sysid")
-    p.add_argument("--paused", action="store_true",
-                   help="start with simulated time frozen until MAV_CMD_DO_PAUSE_CONTINUE param1=1 (e.g. "
-                        "--scenario X --paused, then sitl-gcs scenario X --attach flies it from its start)")
-    p.add_argument("--duration", type=_positive, default=None, metavar="S",
-                   help="exit after S seconds of simulated time (default: run until stopped)")
-    p.add_argument("--cpu", default=None, metavar="N|auto",
-                   help="pin the process to CPU N; 'auto' picks the CPU from the UDP port, as "
-                        "sitl-autopilot --cpu auto does, so that a lockstep pair shares one CPU "
-                        "(fastest on virtual machines; default: no pinning)")
-    p.add_argument("--rt-priority", type=int, default=None, metavar="N",
-                   help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)")
+    p.add_argument(
+        "--truth-rate",
+        type=_positive,
+        default=50.0,
+        help="rate of truth NAMED_VALUE_FLOAT [Hz of simulated time] (default 50, at most --rate)",
+    )
+    p.add_argument(
+        "--sysid",
+        type=int,
+        default=1,
+        metavar="N",
+        help="MAVLink system id 1..255 (default 1): the autopilot's --sysid",
+    )
+    p.add_argument(
+        "--paused",
+        action="store_true",
+        help="start with simulated time frozen until MAV_CMD_DO_PAUSE_CONTINUE param1=1 (e.g. "
+        "--scenario X --paused, then sitl-gcs scenario X --attach flies it from its start)",
+    )
+    p.add_argument(
+        "--duration",
+        type=_positive,
+        default=None,
+        metavar="S",
+        help="exit after S seconds of simulated time (default: run until stopped)",
+    )
+    p.add_argument(
+        "--cpu",
+        default=None,
+        metavar="N|auto",
+        help="pin the process to CPU N; 'auto' picks the CPU from the UDP port, as "
+        "sitl-autopilot --cpu auto does, so that a lockstep pair shares one CPU "
+        "(fastest on virtual machines; default: no pinning)",
+    )
+    p.add_argument(
+        "--rt-priority",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)",
+    )
     return p
 
 
@@ -108,17 +156,24 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
 
     try:
-        from simulator.vehicle_config import ConfigError, DEFAULT_VEHICLE, load_vehicle
         from simulator.scenario import load_scenario
         from simulator.session import create_session
         from simulator.sim_params import ParamError
+        from simulator.vehicle_config import DEFAULT_VEHICLE, ConfigError, load_vehicle
 
         try:
             vehicle = load_vehicle(args.vehicle or DEFAULT_VEHICLE)
             scenario = load_scenario(args.scenario) if args.scenario else None
-            session = create_session(vehicle, scenario, rate_hz=args.rate, physics_rate_hz=args.physics_rate,
-                                     speed=speed, home=(lat, lon, alt), imu_noise=args.imu_noise,
-                                     seed=args.seed)
+            session = create_session(
+                vehicle,
+                scenario,
+                rate_hz=args.rate,
+                physics_rate_hz=args.physics_rate,
+                speed=speed,
+                home=(lat, lon, alt),
+                imu_noise=args.imu_noise,
+                seed=args.seed,
+            )
         except (ConfigError, ParamError, ValueError) as exc:
             print(f"sitl-sim: error: {exc}", file=sys.stderr)
             return 2
@@ -152,13 +207,16 @@ def main(argv=None) -> int:
             return stopping["flag"] or session.t_s >= end_t - 1e-12
 
         mode = "real time" if args.realtime else "lockstep"
-        print(f"sitl-sim: UDP 127.0.0.1:{port}, vehicle {vehicle.name}, scenario "
-              f"{scenario.name if scenario else '(none: landed at origin)'}, {mode}, "
-              f"exchange {args.rate:g} Hz, physics {args.physics_rate:g} Hz, "
-              f"speed {'max' if speed == 0 else f'{speed:g}'}{', paused' if args.paused else ''}"
-              + (f", CPU {cpu}" if cpu is not None else "")
-              + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
-              file=sys.stderr, flush=True)
+        print(
+            f"sitl-sim: UDP 127.0.0.1:{port}, vehicle {vehicle.name}, scenario "
+            f"{scenario.name if scenario else '(none: landed at origin)'}, {mode}, "
+            f"exchange {args.rate:g} Hz, physics {args.physics_rate:g} Hz, "
+            f"speed {'max' if speed == 0 else f'{speed:g}'}{', paused' if args.paused else ''}"
+            + (f", CPU {cpu}" if cpu is not None else "")
+            + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
+            file=sys.stderr,
+            flush=True,
+        )
         stopping["in_loop"] = True
         if stopping["flag"]:
             return 0
@@ -167,10 +225,13 @@ def main(argv=None) -> int:
             stats = run(link, session, MonotonicClock(), stop, truth_every=truth_every)
         finally:
             link.close()
-        print(f"sitl-sim: stopped at t = {session.t_s:.3f} s: {stats.exchanges} exchanges, "
-              f"real-time factor {stats.real_time_factor:.2f}, {stats.resends} re-sends, "
-              f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames",
-              file=sys.stderr, flush=True)
+        print(
+            f"sitl-sim: stopped at t = {session.t_s:.3f} s: {stats.exchanges} exchanges, "
+            f"real-time factor {stats.real_time_factor:.2f}, {stats.resends} re-sends, "
+            f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames",
+            file=sys.stderr,
+            flush=True,
+        )
         return 0
     except (SystemExit, KeyboardInterrupt) as exc:
         code = getattr(exc, "code", 0)

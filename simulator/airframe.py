@@ -19,10 +19,11 @@ pushing with thrust T_i along -z_body produces torque r_i x (0, 0, -T_i) = (-r_y
 which reproduces rows 2-3 of eq. (7). A rotor spinning counter-clockwise seen from above drags
 the body clockwise seen from above, which is a positive torque about the FRD z axis (down).
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 

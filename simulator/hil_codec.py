@@ -19,6 +19,7 @@ Values are flat tuples in wire order, arrays expanded in place (``ODOMETRY.q`` i
 consecutive entries); :meth:`HilCodec.index` gives a field's position. Only the two
 ``mavlink_link`` modules use this; everything else speaks MAVLink through pymavlink.
 """
+
 from __future__ import annotations
 
 import struct
@@ -54,14 +55,62 @@ def _frame_crc(frame, end: int, crc_extra: bytes) -> int:
 
 # The field order this project packs and reads, per message (checked against the dialect).
 FIELDS = {
-    "ODOMETRY": ("time_usec", "x", "y", "z", "q", "vx", "vy", "vz", "rollspeed", "pitchspeed", "yawspeed",
-                 "pose_covariance", "velocity_covariance", "frame_id", "child_frame_id", "reset_counter",
-                 "estimator_type", "quality"),
-    "HIL_STATE_QUATERNION": ("time_usec", "attitude_quaternion", "rollspeed", "pitchspeed", "yawspeed", "lat",
-                             "lon", "alt", "vx", "vy", "vz", "ind_airspeed", "true_airspeed", "xacc", "yacc",
-                             "zacc"),
-    "HIL_SENSOR": ("time_usec", "xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag", "zmag",
-                   "abs_pressure", "diff_pressure", "pressure_alt", "temperature", "fields_updated", "id"),
+    "ODOMETRY": (
+        "time_usec",
+        "x",
+        "y",
+        "z",
+        "q",
+        "vx",
+        "vy",
+        "vz",
+        "rollspeed",
+        "pitchspeed",
+        "yawspeed",
+        "pose_covariance",
+        "velocity_covariance",
+        "frame_id",
+        "child_frame_id",
+        "reset_counter",
+        "estimator_type",
+        "quality",
+    ),
+    "HIL_STATE_QUATERNION": (
+        "time_usec",
+        "attitude_quaternion",
+        "rollspeed",
+        "pitchspeed",
+        "yawspeed",
+        "lat",
+        "lon",
+        "alt",
+        "vx",
+        "vy",
+        "vz",
+        "ind_airspeed",
+        "true_airspeed",
+        "xacc",
+        "yacc",
+        "zacc",
+    ),
+    "HIL_SENSOR": (
+        "time_usec",
+        "xacc",
+        "yacc",
+        "zacc",
+        "xgyro",
+        "ygyro",
+        "zgyro",
+        "xmag",
+        "ymag",
+        "zmag",
+        "abs_pressure",
+        "diff_pressure",
+        "pressure_alt",
+        "temperature",
+        "fields_updated",
+        "id",
+    ),
     "HIL_ACTUATOR_CONTROLS": ("time_usec", "flags", "controls", "mode"),
 }
 
@@ -83,8 +132,10 @@ class HilCodec:
         names = tuple(msg_class.ordered_fieldnames)
         expected = FIELDS.get(msg_class.msgname)
         if names != expected:
-            raise ImportError(f"pymavlink's {msg_class.msgname} field order {names} is not the one "
-                              f"simulator.hil_codec codes against ({expected})")
+            raise ImportError(
+                f"pymavlink's {msg_class.msgname} field order {names} is not the one "
+                f"simulator.hil_codec codes against ({expected})"
+            )
         self.name = msg_class.msgname
         self.msgid = int(msg_class.id)
         self.crc_extra = bytes((int(msg_class.crc_extra),))
@@ -146,8 +197,9 @@ class HilCodec:
     def frame_payload(self, seq: int, payload: bytes) -> bytes:
         """One frame around an already packed full-length payload (trailing zeros trimmed here)."""
         body = payload.rstrip(b"\0") or b"\0"
-        head = _HEAD.pack(MAGIC_V2, len(body), 0, 0, seq & 0xFF, self.system_id, self.component_id,
-                          self._id_lo, self._id_hi)
+        head = _HEAD.pack(
+            MAGIC_V2, len(body), 0, 0, seq & 0xFF, self.system_id, self.component_id, self._id_lo, self._id_hi
+        )
         frame = head + body
         return frame + _CRC.pack(_frame_crc(frame, len(frame), self.crc_extra))
 
@@ -161,15 +213,20 @@ class HilCodec:
         A payload shorter than the message (zero-trimmed, or from a dialect without the
         extensions) is zero-filled; a longer one (newer extensions) is cut, as pymavlink does."""
         n = len(frame)
-        if (n < FRAME_OVERHEAD or frame[0] != MAGIC_V2 or frame[1] + FRAME_OVERHEAD != n
-                or frame[2] & _IFLAG_SIGNED or frame[7:10] != self._id_bytes):
+        if (
+            n < FRAME_OVERHEAD
+            or frame[0] != MAGIC_V2
+            or frame[1] + FRAME_OVERHEAD != n
+            or frame[2] & _IFLAG_SIGNED
+            or frame[7:10] != self._id_bytes
+        ):
             return None
         crc = _frame_crc(frame, n - 2, self.crc_extra)
         if frame[n - 2] != (crc & 0xFF) or frame[n - 1] != (crc >> 8):
             return None
         if frame[1] >= self.size:
             return self.struct.unpack_from(frame, HEADER_LEN)
-        return self.struct.unpack_from(frame[HEADER_LEN:n - 2] + self._zeros)
+        return self.struct.unpack_from(frame[HEADER_LEN : n - 2] + self._zeros)
 
     def values_of(self, msg) -> tuple:
         """The flat values of a pymavlink message object of this type (e.g. one that arrived in a

@@ -8,6 +8,7 @@ compare the numbers, so the compiled path can never drift from the readable one.
 
 Shared by ``simulator`` and ``autopilot``: it is configuration of the build, not physics.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -15,6 +16,7 @@ import os
 from pathlib import Path
 
 JIT_DISABLED = os.environ.get("DIFFTRAJ_NO_JIT", "") not in ("", "0")
+
 
 def _source_cache_dir() -> str:
     """A numba cache folder named after a hash of every kernel source file.

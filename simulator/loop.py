@@ -26,14 +26,15 @@ switch the automatic collector off after start-up, :func:`gc_after_startup`). Pr
 shared with ``sitl-autopilot``: :func:`pin_cpu` (``--cpu``), :func:`set_rt_priority`
 (``--rt-priority``), :func:`tighten_timer_slack` (real-time modes).
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import gc
 import math
 import os
 import time
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import dataclass
 
 RESEND_S = 0.010  # bounded wait for the reply before re-sending the same state
 MAX_RESEND_S = 0.040  # later re-sends of the same state back off to this
@@ -119,7 +120,8 @@ def set_rt_priority(priority: int | None) -> None:
     except PermissionError:
         raise PermissionError(
             f"--rt-priority {priority}: SCHED_FIFO not permitted for this user (needs root, CAP_SYS_NICE "
-            f"or an RLIMIT_RTPRIO >= {priority}, e.g. 'ulimit -r {priority}' or rtprio in limits.conf)") from None
+            f"or an RLIMIT_RTPRIO >= {priority}, e.g. 'ulimit -r {priority}' or rtprio in limits.conf)"
+        ) from None
 
 
 def tighten_timer_slack() -> bool:

@@ -49,6 +49,7 @@ frame never swallows the next datagram); bad CRC, bad prefix, truncated frames a
 from malformed bytes are counted in ``stats['dropped']`` and never propagate. At most
 ``MAX_DATAGRAMS_PER_POLL`` datagrams are read per poll so that a flood cannot stall the loop.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,7 +59,8 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from simulator.hil_codec import HilCodec, codecs as hil_codecs
+from simulator.hil_codec import HilCodec
+from simulator.hil_codec import codecs as hil_codecs
 from simulator.sim_params import ParamError
 
 SYSTEM_ID = 1
@@ -132,7 +134,7 @@ class SimLink:
         self._prebuild()
 
     @classmethod
-    def bind(cls, host: str = "127.0.0.1", port: int = 4560, **kwargs) -> "SimLink":
+    def bind(cls, host: str = "127.0.0.1", port: int = 4560, **kwargs) -> SimLink:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.bind((host, port))
         return cls(sock, **kwargs)
@@ -156,11 +158,19 @@ class SimLink:
         # NaN in the first element, MAVLink's convention), so it is packed once.
         self._odom_head, rest = self._c_odom.split("pose_covariance")
         nan_first = [_NAN] + [0.0] * 20
-        self._odom_rest = rest.pack(*nan_first, *nan_first, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD,
-                                    0, mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN, 100)
+        self._odom_rest = rest.pack(
+            *nan_first,
+            *nan_first,
+            mavlink2.MAV_FRAME_LOCAL_NED,
+            mavlink2.MAV_FRAME_BODY_FRD,
+            0,
+            mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN,
+            100,
+        )
         self._named: dict[str, object] = {}
-        self._heartbeat = m.heartbeat_encode(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID,
-                                             0, 0, mavlink2.MAV_STATE_ACTIVE)
+        self._heartbeat = m.heartbeat_encode(
+            mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, mavlink2.MAV_STATE_ACTIVE
+        )
 
     def _pack(self, msg) -> bytes:
         mav = self.mav
@@ -201,20 +211,52 @@ class SimLink:
         seq = mav.seq
         mav.seq = (seq + 3) & 0xFF
         b_odom = self._c_odom.frame_payload(
-            seq, self._odom_head.pack(t, p[0], p[1], p[2], qw, qx, qy, qz, vb[0], vb[1], vb[2], wx, wy, wz)
-            + self._odom_rest)
+            seq,
+            self._odom_head.pack(t, p[0], p[1], p[2], qw, qx, qy, qz, vb[0], vb[1], vb[2], wx, wy, wz)
+            + self._odom_rest,
+        )
         airspeed = _int(meas.airspeed_m_s * 100.0, 0, 65535)
         b_hsq = self._c_hsq.pack(
-            seq + 1, t, qw, qx, qy, qz, wx, wy, wz,
+            seq + 1,
+            t,
+            qw,
+            qx,
+            qy,
+            qz,
+            wx,
+            wy,
+            wz,
             _int(meas.lat_deg * 1e7, -900000000, 900000000),
             _int(meas.lon_deg * 1e7, -1800000000, 1800000000),
             _int(meas.alt_m * 1000.0, -2147483648, 2147483647),
-            _int(v[0] * 100.0, -32768, 32767), _int(v[1] * 100.0, -32768, 32767), _int(v[2] * 100.0, -32768, 32767),
-            airspeed, airspeed,
-            _int(ax * _MILLI_G, -32768, 32767), _int(ay * _MILLI_G, -32768, 32767), _int(az * _MILLI_G, -32768, 32767))
+            _int(v[0] * 100.0, -32768, 32767),
+            _int(v[1] * 100.0, -32768, 32767),
+            _int(v[2] * 100.0, -32768, 32767),
+            airspeed,
+            airspeed,
+            _int(ax * _MILLI_G, -32768, 32767),
+            _int(ay * _MILLI_G, -32768, 32767),
+            _int(az * _MILLI_G, -32768, 32767),
+        )
         b_sensor = self._c_sensor.pack(
-            seq + 2, t, ax, ay, az, g[0], g[1], g[2], mg[0], mg[1], mg[2], meas.abs_pressure_hpa, 0.0,
-            meas.pressure_alt_m, meas.temperature_c, _SENSOR_FIELDS, 0)
+            seq + 2,
+            t,
+            ax,
+            ay,
+            az,
+            g[0],
+            g[1],
+            g[2],
+            mg[0],
+            mg[1],
+            mg[2],
+            meas.abs_pressure_hpa,
+            0.0,
+            meas.pressure_alt_m,
+            meas.temperature_c,
+            _SENSOR_FIELDS,
+            0,
+        )
         # One datagram per destination, the frames in contract order: one send here and one
         # wake-up of the autopilot per exchange instead of three.
         if self.hil_peer is not None:
@@ -252,7 +294,7 @@ class SimLink:
     def send_statustext(self, text: str, severity: int = _SEVERITY_WARNING, to=None) -> None:
         """STATUSTEXT to ``to`` (an address) or to everyone; long texts go out in 50-char chunks."""
         data = text.encode("ascii", "replace")
-        chunks = [data[i:i + 50] for i in range(0, len(data), 50)] or [b""]
+        chunks = [data[i : i + 50] for i in range(0, len(data), 50)] or [b""]
         msg_id = 0
         if len(chunks) > 1:
             self._statustext_id = self._statustext_id % 65535 + 1
@@ -370,8 +412,9 @@ class SimLink:
     def _send_param(self, session, index: int, addr) -> None:
         params = session.params
         name = params.name_at(index)
-        msg = self.mav.param_value_encode(name.encode(), float(params[name]), mavlink2.MAV_PARAM_TYPE_REAL32,
-                                          len(params), index)
+        msg = self.mav.param_value_encode(
+            name.encode(), float(params[name]), mavlink2.MAV_PARAM_TYPE_REAL32, len(params), index
+        )
         self._sendto(self._pack(msg), addr)
 
     @staticmethod

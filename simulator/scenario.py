@@ -27,12 +27,13 @@ A 3x3 attitude must be orthonormal within 2e-3 (eq. (32) is printed to 4 digits)
 re-orthonormalised (nearest rotation) and stored as a unit quaternion, scalar first, w >= 0.
 Every rejection is a :class:`~simulator.vehicle_config.ConfigError` naming the file and key.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
 
@@ -110,7 +111,7 @@ class Event:
     mass_kg: float | None = None
     drag: tuple[float, float] | None = None
     wind_ned_m_s: np.ndarray | None = None
-    tether: Union[TetherSpec, None, Literal["off"]] = None
+    tether: TetherSpec | None | Literal["off"] = None
 
 
 @dataclass(frozen=True)
@@ -170,21 +171,25 @@ def _attitude(sec: ConfigSection, key: str) -> np.ndarray:
         q = sec.numbers(key, 4)
         norm = float(np.linalg.norm(q))
         if abs(norm - 1.0) > UNIT_QUATERNION_TOL:
-            sec.fail(key, f"quaternion [w, x, y, z] must have unit norm (within "
-                          f"{UNIT_QUATERNION_TOL:g}), got norm {norm:.6g}")
+            sec.fail(
+                key,
+                f"quaternion [w, x, y, z] must have unit norm (within {UNIT_QUATERNION_TOL:g}), got norm {norm:.6g}",
+            )
         q = q / norm
         return -q if q[0] < 0.0 else q
     if isinstance(value, list) and len(value) == 3:
         r = sec.matrix(key, (3, 3))
         err = float(np.max(np.abs(r.T @ r - np.eye(3))))
         if err > ORTHONORMAL_TOL:
-            sec.fail(key, f"rotation matrix must be orthonormal within {ORTHONORMAL_TOL:g} "
-                          f"(max |R^T R - I| = {err:.3g})")
+            sec.fail(
+                key, f"rotation matrix must be orthonormal within {ORTHONORMAL_TOL:g} (max |R^T R - I| = {err:.3g})"
+            )
         if np.linalg.det(r) <= 0.0:
             sec.fail(key, "rotation matrix must have determinant +1 (got a reflection)")
         return rotation_to_quat(nearest_rotation(r))
-    sec.fail(key, f"must be 'identity', 3 rows of 3 numbers (R body -> NED) or a quaternion "
-                  f"[w, x, y, z], got {value!r}")
+    sec.fail(
+        key, f"must be 'identity', 3 rows of 3 numbers (R body -> NED) or a quaternion [w, x, y, z], got {value!r}"
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -206,9 +211,7 @@ def _initial(sec: ConfigSection) -> InitialState:
 def _trajectory(sec: ConfigSection) -> TrajectorySpec:
     kind = sec.string("type", TRAJECTORY_TYPES)
     if kind == "circle":
-        sec.check_keys(
-            required=("type", "radius_m", "omega_rad_s"), optional=("center_ned", "yaw_rad")
-        )
+        sec.check_keys(required=("type", "radius_m", "omega_rad_s"), optional=("center_ned", "yaw_rad"))
         omega = sec.number("omega_rad_s")
         if omega == 0.0:
             sec.fail("omega_rad_s", "must be non-zero (use type: hold for a fixed point)")
@@ -314,8 +317,7 @@ def scenario_path(name_or_path: str | Path) -> Path:
     path = SCENARIO_DIR / f"{text}.yaml"
     if not path.is_file():
         raise ConfigError(
-            f"{display_name(path)}: no scenario named {text!r} "
-            f"(known: {', '.join(list_scenarios()) or 'none'})"
+            f"{display_name(path)}: no scenario named {text!r} (known: {', '.join(list_scenarios()) or 'none'})"
         )
     return path
 

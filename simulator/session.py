@@ -15,13 +15,14 @@ Sensor models (simple on purpose; ``imu_noise`` adds zero-mean Gaussian noise, f
 - barometer: ISA troposphere at altitude ``home_alt_m - z_ned`` [hPa], sigma 0.01 hPa;
   temperature [degC] from the same model, no noise.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import heapq
 import itertools
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -79,9 +80,7 @@ def _ned_to_frd(qw, qx, qy, qz, ux, uy, uz):
     tx = 2.0 * (qy * uz - qz * uy)
     ty = 2.0 * (qz * ux - qx * uz)
     tz = 2.0 * (qx * uy - qy * ux)
-    return (ux - qw * tx + (qy * tz - qz * ty),
-            uy - qw * ty + (qz * tx - qx * tz),
-            uz - qw * tz + (qx * ty - qy * tx))
+    return (ux - qw * tx + (qy * tz - qz * ty), uy - qw * ty + (qz * tx - qx * tz), uz - qw * tz + (qx * ty - qy * tx))
 
 
 def isa_pressure_hpa(alt_m: float) -> float:
@@ -103,10 +102,21 @@ class Session:
         home: (lat deg, lon deg, alt m AMSL) of the NED origin.
     """
 
-    def __init__(self, plant, params, *, steps_per_exchange: int, physics_rate_hz: float,
-                 actuator: str = "motors", n_motors: int = 4, max_speed_rad_s: float = 1.0,
-                 changes: Iterable[tuple[float, str, float]] = (), home=DEFAULT_HOME,
-                 imu_noise: bool = False, seed: int = 0):
+    def __init__(
+        self,
+        plant,
+        params,
+        *,
+        steps_per_exchange: int,
+        physics_rate_hz: float,
+        actuator: str = "motors",
+        n_motors: int = 4,
+        max_speed_rad_s: float = 1.0,
+        changes: Iterable[tuple[float, str, float]] = (),
+        home=DEFAULT_HOME,
+        imu_noise: bool = False,
+        seed: int = 0,
+    ):
         if actuator not in ACTUATOR_KINDS:
             raise ValueError(f"actuator must be one of {ACTUATOR_KINDS}, got {actuator!r}")
         if steps_per_exchange < 1:
@@ -225,8 +235,11 @@ class Session:
 
     def _refresh_wind(self) -> None:
         # measure() runs every exchange: the airspeed's wind is cached, not read from the store
-        self._wind = (float(self.params["SIM_WIND_N"]), float(self.params["SIM_WIND_E"]),
-                      float(self.params["SIM_WIND_D"]))
+        self._wind = (
+            float(self.params["SIM_WIND_N"]),
+            float(self.params["SIM_WIND_E"]),
+            float(self.params["SIM_WIND_D"]),
+        )
 
     @property
     def pending_changes(self) -> int:
@@ -277,11 +290,11 @@ class Session:
     # --- publishing ----------------------------------------------------------------------
     def measure(self) -> Measurement:
         s, o = self.plant.values()  # plain floats: no snapshot of read-only arrays per exchange
-        p = s[_S_POS:_S_POS + 3]
-        v = s[_S_VEL:_S_VEL + 3]
-        q = s[_S_QUAT:_S_QUAT + 4]
-        w = s[_S_OMEGA:_S_OMEGA + 3]
-        f = o[_O_SF:_O_SF + 3]
+        p = s[_S_POS : _S_POS + 3]
+        v = s[_S_VEL : _S_VEL + 3]
+        q = s[_S_QUAT : _S_QUAT + 4]
+        w = s[_S_OMEGA : _S_OMEGA + 3]
+        f = o[_O_SF : _O_SF + 3]
         qw, qx, qy, qz = q
         vel_frd = _ned_to_frd(qw, qx, qy, qz, v[0], v[1], v[2])
         mag = _ned_to_frd(qw, qx, qy, qz, *MAG_NED_GAUSS)
@@ -298,11 +311,22 @@ class Session:
         wn, we, wd = self._wind
         airspeed = math.sqrt((v[0] - wn) ** 2 + (v[1] - we) ** 2 + (v[2] - wd) ** 2)
         return Measurement(
-            self.time_usec, p, v, q, w, vel_frd, accel, gyro, mag,
-            pressure, alt, 15.0 - 0.0065 * alt,
+            self.time_usec,
+            p,
+            v,
+            q,
+            w,
+            vel_frd,
+            accel,
+            gyro,
+            mag,
+            pressure,
+            alt,
+            15.0 - 0.0065 * alt,
             self.home[0] + math.degrees(p[0] / EARTH_RADIUS_M),
             self.home[1] + math.degrees(p[1] / (EARTH_RADIUS_M * self._cos_lat0)),
-            alt, airspeed,
+            alt,
+            airspeed,
         )
 
     def truth(self) -> tuple[tuple[str, float], ...]:
@@ -319,8 +343,17 @@ class Session:
         )
 
 
-def create_session(vehicle, scenario=None, *, rate_hz: float = 250.0, physics_rate_hz: float = 1000.0,
-                   speed: float = 0.0, home=DEFAULT_HOME, imu_noise: bool = False, seed: int = 0) -> Session:
+def create_session(
+    vehicle,
+    scenario=None,
+    *,
+    rate_hz: float = 250.0,
+    physics_rate_hz: float = 1000.0,
+    speed: float = 0.0,
+    home=DEFAULT_HOME,
+    imu_noise: bool = False,
+    seed: int = 0,
+) -> Session:
     """Build the Plant and the Session for a vehicle and an optional scenario.
 
     Without a scenario: landed at the NED origin, ground on, motors stopped, no drag/tether/wind.
@@ -331,8 +364,9 @@ def create_session(vehicle, scenario=None, *, rate_hz: float = 250.0, physics_ra
     ratio = physics_rate_hz / rate_hz
     steps = int(round(ratio))
     if rate_hz <= 0 or physics_rate_hz <= 0 or steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
-        raise ValueError(f"physics rate {physics_rate_hz:g} Hz must be an integer multiple of "
-                         f"the exchange rate {rate_hz:g} Hz")
+        raise ValueError(
+            f"physics rate {physics_rate_hz:g} Hz must be an integer multiple of the exchange rate {rate_hz:g} Hz"
+        )
     plant = Plant(vehicle, rate_hz=physics_rate_hz)
     actuator = "motors"
     if scenario is None:
@@ -340,16 +374,29 @@ def create_session(vehicle, scenario=None, *, rate_hz: float = 250.0, physics_ra
         changes = []
     else:
         init = scenario.initial
-        plant.reset(position_ned_m=init.position_ned_m, velocity_ned_m_s=init.velocity_ned_m_s,
-                    q_wxyz=init.q_wxyz, omega_frd_rad_s=init.omega_frd_rad_s)
+        plant.reset(
+            position_ned_m=init.position_ned_m,
+            velocity_ned_m_s=init.velocity_ned_m_s,
+            q_wxyz=init.q_wxyz,
+            omega_frd_rad_s=init.omega_frd_rad_s,
+        )
         actuator = scenario.actuator
         changes = [(ev.t_s, name, value) for ev in scenario.events for name, value in event_changes(ev)]
     plant.set_actuator(actuator)
     store = make_store(initial_values(vehicle, scenario, speed))
-    return Session(plant, store, steps_per_exchange=steps, physics_rate_hz=physics_rate_hz,
-                   actuator=actuator, n_motors=vehicle.airframe.n_motors,
-                   max_speed_rad_s=vehicle.motor.max_speed_rad_s, changes=changes, home=home,
-                   imu_noise=imu_noise, seed=seed)
+    return Session(
+        plant,
+        store,
+        steps_per_exchange=steps,
+        physics_rate_hz=physics_rate_hz,
+        actuator=actuator,
+        n_motors=vehicle.airframe.n_motors,
+        max_speed_rad_s=vehicle.motor.max_speed_rad_s,
+        changes=changes,
+        home=home,
+        imu_noise=imu_noise,
+        seed=seed,
+    )
 
 
 __all__ = ["Session", "Measurement", "create_session", "TRUTH_NAMES", "DEFAULT_HOME", "SIM_PARAM_NAMES"]

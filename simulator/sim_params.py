@@ -21,11 +21,12 @@ index  name              unit      Plant call
 9      SIM_GROUND        -         ``set_ground(bool, 0.0)`` (ground plane at z_ned = 0)
 =====  ================  ========  =========================================================
 """
+
 from __future__ import annotations
 
-from dataclasses import replace
 import math
-from typing import Iterable
+from collections.abc import Iterable
+from dataclasses import replace
 
 from autopilot.params import ParamError, ParamSpec, ParamStore
 
@@ -98,8 +99,7 @@ def event_changes(event) -> list[tuple[str, float]]:
         if event.tether == "off":
             changes.append(("SIM_TETHER", 0))
         else:
-            changes += [("SIM_TETHER", TETHER_CODES[event.tether.model]),
-                        ("SIM_TETHER_LEN", event.tether.length_m)]
+            changes += [("SIM_TETHER", TETHER_CODES[event.tether.model]), ("SIM_TETHER_LEN", event.tether.length_m)]
     if event.wind_ned_m_s is not None:
         changes += [(f"SIM_WIND_{c}", float(w)) for c, w in zip("NED", event.wind_ned_m_s)]
     return changes
@@ -127,6 +127,14 @@ def speed_factor(store: ParamStore) -> float:
 
 
 __all__ = [
-    "ParamError", "SIM_PARAMS", "SIM_PARAM_NAMES", "TETHER_MODELS", "TETHER_CODES",
-    "initial_values", "make_store", "event_changes", "apply_to_plant", "speed_factor",
+    "ParamError",
+    "SIM_PARAMS",
+    "SIM_PARAM_NAMES",
+    "TETHER_MODELS",
+    "TETHER_CODES",
+    "initial_values",
+    "make_store",
+    "event_changes",
+    "apply_to_plant",
+    "speed_factor",
 ]

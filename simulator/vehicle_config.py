@@ -6,12 +6,14 @@ The YAML lives in ``config/vehicles/``; :func:`load_vehicle` validates it. Every
 :func:`read_config_file` and :class:`ConfigSection` are the validating reader that
 ``simulator.scenario`` shares; they know nothing about vehicles.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn, Sequence
+from typing import Any, NoReturn
 
 import numpy as np
 import yaml
@@ -75,16 +77,12 @@ def _construct_unique_mapping(loader, node, deep=False):
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
-            )
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
         seen.add(key)
     return loader.construct_mapping(node, deep=deep)
 
 
-_UniqueKeyLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping
-)
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
 
 
 def display_name(path: Path) -> str:
@@ -95,7 +93,7 @@ def display_name(path: Path) -> str:
         return str(path)
 
 
-def read_config_file(path: str | Path) -> "ConfigSection":
+def read_config_file(path: str | Path) -> ConfigSection:
     """Parse a YAML file whose top level is a mapping; ConfigError names the file otherwise."""
     path = Path(path)
     shown = display_name(path)
@@ -108,9 +106,7 @@ def read_config_file(path: str | Path) -> "ConfigSection":
     except yaml.YAMLError as exc:
         raise ConfigError(f"{shown}: invalid YAML: {exc}") from None
     if not isinstance(data, dict):
-        raise ConfigError(
-            f"{shown}: (top level): must be a mapping of keys, got {_describe(data)}"
-        )
+        raise ConfigError(f"{shown}: (top level): must be a mapping of keys, got {_describe(data)}")
     return ConfigSection(shown, "", data)
 
 
@@ -163,13 +159,13 @@ class ConfigSection:
         return self.data[key]
 
     # -- typed readers -------------------------------------------------------------------------
-    def section(self, key: str) -> "ConfigSection":
+    def section(self, key: str) -> ConfigSection:
         value = self.raw(key)
         if not isinstance(value, dict):
             self.fail(key, f"must be a mapping of keys, got {_describe(value)}")
         return ConfigSection(self.file, self.key_path(key), value)
 
-    def sections(self, key: str, default: Any = _MISSING) -> list["ConfigSection"]:
+    def sections(self, key: str, default: Any = _MISSING) -> list[ConfigSection]:
         """A list of mappings (e.g. events)."""
         if key not in self.data and default is not _MISSING:
             return default
@@ -180,16 +176,11 @@ class ConfigSection:
         base = self.key_path(key)
         for i, item in enumerate(value):
             if not isinstance(item, dict):
-                raise ConfigError(
-                    f"{self.file}: {base}[{i}]: must be a mapping of keys, got "
-                    f"{_describe(item)}"
-                )
+                raise ConfigError(f"{self.file}: {base}[{i}]: must be a mapping of keys, got {_describe(item)}")
             out.append(ConfigSection(self.file, f"{base}[{i}]", item))
         return out
 
-    def string(
-        self, key: str, choices: Sequence[str] | None = None, default: Any = _MISSING
-    ) -> str:
+    def string(self, key: str, choices: Sequence[str] | None = None, default: Any = _MISSING) -> str:
         if key not in self.data and default is not _MISSING:
             return default
         value = self.raw(key)
@@ -243,9 +234,7 @@ class ConfigSection:
             or not all(isinstance(row, (list, tuple)) for row in value)
         ):
             self.fail(key, f"must be a list of {rows} rows of {cols} numbers, got {value!r}")
-        return np.stack(
-            [_check_numbers(row, cols, self.file, f"{base}[{i}]") for i, row in enumerate(value)]
-        )
+        return np.stack([_check_numbers(row, cols, self.file, f"{base}[{i}]") for i, row in enumerate(value)])
 
 
 def _check_string(value: Any, choices: Sequence[str] | None, fail) -> str:
@@ -266,8 +255,11 @@ def _check_number(value: Any, fail) -> float:
                 pass
             else:
                 # PyYAML (YAML 1.1) reads 1e-5 as a string: it wants a dot and a signed exponent.
-                hint = (" (YAML 1.1 reads exponents without a dot or sign as text: write 1.0e-5)"
-                        if "e" in value.lower() else " (write numbers unquoted)")
+                hint = (
+                    " (YAML 1.1 reads exponents without a dot or sign as text: write 1.0e-5)"
+                    if "e" in value.lower()
+                    else " (write numbers unquoted)"
+                )
         fail(f"must be a number, got {_describe(value)}{hint}")
     v = float(value)
     if not math.isfinite(v):
@@ -336,9 +328,16 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE) -> VehicleConfig:
     top = read_config_file(path)
     top.check_keys(
         required=(
-            "name", "mass_kg", "inertia_kg_m2", "gravity_m_s2", "arm_length_m",
-            "thrust_coefficient_n_per_rad2_s2", "moment_coefficient_nm_per_rad2_s2",
-            "motors", "drag", "tether",
+            "name",
+            "mass_kg",
+            "inertia_kg_m2",
+            "gravity_m_s2",
+            "arm_length_m",
+            "thrust_coefficient_n_per_rad2_s2",
+            "moment_coefficient_nm_per_rad2_s2",
+            "motors",
+            "drag",
+            "tether",
         )
     )
     name = top.string("name")
@@ -350,9 +349,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE) -> VehicleConfig:
     c_m = top.number("moment_coefficient_nm_per_rad2_s2", gt=0.0)
 
     motors = top.section("motors")
-    motors.check_keys(
-        required=("azimuth_deg", "spin", "max_speed_rad_s", "min_speed_rad_s", "time_constant_s")
-    )
+    motors.check_keys(required=("azimuth_deg", "spin", "max_speed_rad_s", "min_speed_rad_s", "time_constant_s"))
     azimuth = motors.numbers("azimuth_deg")
     spin_raw = motors.raw("spin")
     if not isinstance(spin_raw, list):
@@ -366,9 +363,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE) -> VehicleConfig:
     min_speed = motors.number("min_speed_rad_s", ge=0.0)
     max_speed = motors.number("max_speed_rad_s")
     if not max_speed > min_speed:
-        motors.fail(
-            "max_speed_rad_s", f"must be > min_speed_rad_s ({min_speed:g}), got {max_speed:g}"
-        )
+        motors.fail("max_speed_rad_s", f"must be > min_speed_rad_s ({min_speed:g}), got {max_speed:g}")
     time_constant = motors.number("time_constant_s", ge=0.0)
 
     drag = top.section("drag")
@@ -411,9 +406,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE) -> VehicleConfig:
         inertia_kg_m2=readonly(inertia),
         gravity_m_s2=gravity,
         airframe=airframe,
-        motor=MotorConfig(
-            max_speed_rad_s=max_speed, min_speed_rad_s=min_speed, time_constant_s=time_constant
-        ),
+        motor=MotorConfig(max_speed_rad_s=max_speed, min_speed_rad_s=min_speed, time_constant_s=time_constant),
         drag_mu1=mu1,
         drag_mu2=mu2,
         tether_length_m=tether_length,

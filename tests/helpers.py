@@ -1,6 +1,7 @@
 """What several test files share: the closed loop of a flight stack on the simulated plant, and
 the paper vehicle at the 100 Hz control rate the Lee and PID tests fly (``from helpers import ...``:
 pytest puts ``tests/`` on ``sys.path`` for the test files in it)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,8 +24,9 @@ HOVER_SPEED = VEHICLE.airframe.hover_speed_rad_s(VEHICLE.mass_kg, VEHICLE.gravit
 def vehicle_state(plant_state) -> VehicleState:
     """The autopilot's view of a plant state (copies: the law cannot alias the plant)."""
     s = plant_state
-    return VehicleState(s.t_s, s.position_ned_m.copy(), s.velocity_ned_m_s.copy(), s.q_wxyz.copy(),
-                        s.omega_frd_rad_s.copy())
+    return VehicleState(
+        s.t_s, s.position_ned_m.copy(), s.velocity_ned_m_s.copy(), s.q_wxyz.copy(), s.omega_frd_rad_s.copy()
+    )
 
 
 def spoil(state: VehicleState, field: str, value: float, index: int = 0) -> VehicleState:
@@ -40,8 +42,9 @@ def spoil(state: VehicleState, field: str, value: float, index: int = 0) -> Vehi
     return VehicleState(**values)
 
 
-def closed_loop(plant: Plant, stack: FlightStack, trajectory, duration_s: float, dt_s: float, mass_event=None,
-                record=None):
+def closed_loop(
+    plant: Plant, stack: FlightStack, trajectory, duration_s: float, dt_s: float, mass_event=None, record=None
+):
     """Fly ``plant`` with ``stack`` (control period ``dt_s``, a multiple of the plant's step) for
     ``duration_s``; returns ``(t, position_ned_m (n, 3), att_err_rad)`` per control period, as seen
     by the stack before its command. ``mass_event = (t_s, mass_kg)`` changes the true mass from
@@ -65,8 +68,16 @@ def closed_loop(plant: Plant, stack: FlightStack, trajectory, duration_s: float,
     return t, x, att
 
 
-def fly(controller, trajectory, duration_s, position_ned_m, q_wxyz=(1.0, 0.0, 0.0, 0.0), actuator="ideal-wrench",
-        mass_kg=None, record=None):
+def fly(
+    controller,
+    trajectory,
+    duration_s,
+    position_ned_m,
+    q_wxyz=(1.0, 0.0, 0.0, 0.0),
+    actuator="ideal-wrench",
+    mass_kg=None,
+    record=None,
+):
     """``controller`` at :data:`DT` through a flight stack on the 1 kHz plant starting at hover
     rotor speed (ideal wrench, or rotors through eq. (8) allocation, which reports the realised
     thrust back to laws that learn from it; with the ideal wrench the stack tells the law the

@@ -1,4 +1,5 @@
 """autopilot.allocation: eq. (8) and its saturation policy (roll/pitch > thrust > yaw)."""
+
 import math
 
 import numpy as np
@@ -25,7 +26,7 @@ def limits_ok(alloc, speeds):
 def max_torques():
     """Largest |tau_x| (= |tau_y|) and |tau_z| the airframe can make at all [N m]."""
     ct, cm, d = AIRFRAME.thrust_coefficient, AIRFRAME.moment_coefficient, AIRFRAME.arm_length_m
-    return d * ct * W_MAX ** 2, 2 * cm * W_MAX ** 2
+    return d * ct * W_MAX**2, 2 * cm * W_MAX**2
 
 
 @pytest.mark.parametrize("min_speed", [0.0, 200.0])
@@ -59,15 +60,15 @@ def test_huge_yaw_at_hover_keeps_thrust_and_roll_pitch_and_gives_up_yaw():
     assert 0.0 < tau_out[2] < tau[2]  # as much yaw as fits, same sign
     assert alloc.last_yaw_scale == pytest.approx(tau_out[2] / tau[2])
     # "as much as fits": some rotor sits on a limit
-    assert speeds.min() ** 2 <= 1e-9 * W_MAX ** 2 or np.isclose(speeds.max(), W_MAX)
+    assert speeds.min() ** 2 <= 1e-9 * W_MAX**2 or np.isclose(speeds.max(), W_MAX)
     # and the yaw given up is not more than necessary: a bit more yaw breaks a limit
     u = alloc._A @ np.array([MASS * G, tau[0], tau[1], tau_out[2] * 1.001])
-    assert u.min() < 0.0 or u.max() > W_MAX ** 2
+    assert u.min() < 0.0 or u.max() > W_MAX**2
 
 
 def test_thrust_above_the_maximum_keeps_roll_pitch_torque():
     alloc = make()
-    f_max = 4 * AIRFRAME.thrust_coefficient * W_MAX ** 2
+    f_max = 4 * AIRFRAME.thrust_coefficient * W_MAX**2
     tau = np.array([1.0, 0.4, 0.2])
     speeds = alloc.allocate(2.0 * f_max, tau)
     assert limits_ok(alloc, speeds)
@@ -90,7 +91,7 @@ def test_negative_thrust_puts_every_rotor_at_its_minimum(min_speed):
     # lower than the mean of 2 and 4 without making yaw torque, which was not asked (yaw is only
     # ever scaled down, never invented): u2 = u_min, u1 = u3 = u_min + tau_x / (2 d c_T).
     ct, d = AIRFRAME.thrust_coefficient, AIRFRAME.arm_length_m
-    assert f == pytest.approx(4 * ct * min_speed ** 2 + 2 * 2.0 / d, rel=1e-9)
+    assert f == pytest.approx(4 * ct * min_speed**2 + 2 * 2.0 / d, rel=1e-9)
     assert tau_out[2] == pytest.approx(0.0, abs=1e-12)
 
 
@@ -105,7 +106,7 @@ def test_roll_pitch_beyond_reach_are_scaled_together_as_a_last_resort():
     assert tau_out[0] / tau_out[1] == pytest.approx(tau[0] / tau[1], rel=1e-9)
     assert 0.0 < alloc.last_roll_pitch_scale < 1.0
     assert tau_out[0] == pytest.approx(alloc.last_roll_pitch_scale * tau[0], rel=1e-9)
-    assert np.isclose(speeds.max(), W_MAX) and speeds.min() ** 2 <= 1e-9 * W_MAX ** 2
+    assert np.isclose(speeds.max(), W_MAX) and speeds.min() ** 2 <= 1e-9 * W_MAX**2
 
 
 def test_outputs_always_within_limits():
@@ -126,8 +127,13 @@ def test_outputs_always_within_limits():
 
 
 def test_hexarotor_round_trip_uses_the_airframe_matrix():
-    hexa = Airframe(arm_length_m=0.4, thrust_coefficient=1e-5, moment_coefficient=1e-7,
-                    motor_azimuth_deg=(0.0, 60.0, 120.0, 180.0, 240.0, 300.0), spin=(1, -1, 1, -1, 1, -1))
+    hexa = Airframe(
+        arm_length_m=0.4,
+        thrust_coefficient=1e-5,
+        moment_coefficient=1e-7,
+        motor_azimuth_deg=(0.0, 60.0, 120.0, 180.0, 240.0, 300.0),
+        spin=(1, -1, 1, -1, 1, -1),
+    )
     alloc = make(airframe=hexa)
     f, tau = 60.0, np.array([0.5, -0.3, 0.05])
     speeds = alloc.allocate(f, tau)
@@ -136,8 +142,9 @@ def test_hexarotor_round_trip_uses_the_airframe_matrix():
     assert f2 == pytest.approx(f) and np.allclose(tau2, tau)
 
 
-@pytest.mark.parametrize("f, tau, match", [(math.nan, [0, 0, 0], "thrust"), (10.0, [0, math.inf, 0], "torque"),
-                                           (10.0, [0, 0], "shape")])
+@pytest.mark.parametrize(
+    "f, tau, match", [(math.nan, [0, 0, 0], "thrust"), (10.0, [0, math.inf, 0], "torque"), (10.0, [0, 0], "shape")]
+)
 def test_bad_input_raises(f, tau, match):
     with pytest.raises(ValueError, match=match):
         make().allocate(f, tau)
@@ -156,8 +163,13 @@ def test_bad_construction_and_realised_wrench_input_raise():
 
 def test_compiled_kernel_equals_python_source():
     alloc = make(100.0)
-    for wrench in ([39.24, 0.1, -0.2, 0.05], [39.24, 0.0, 0.0, 50.0], [400.0, 1.0, 0.4, 0.2], [-5.0, 2.0, 0.0, 0.0],
-                   [39.24, 100.0, -50.0, 0.3]):
+    for wrench in (
+        [39.24, 0.1, -0.2, 0.05],
+        [39.24, 0.0, 0.0, 50.0],
+        [400.0, 1.0, 0.4, 0.2],
+        [-5.0, 2.0, 0.0, 0.0],
+        [39.24, 100.0, -50.0, 0.3],
+    ):
         s1, s2, i1, i2 = np.empty(4), np.empty(4), np.empty(3), np.empty(3)
         allocmod.allocate_kernel(alloc._A, alloc._u_min, alloc._u_max, *wrench, s1, i1)
         allocmod.allocate_kernel.py_func(alloc._A, alloc._u_min, alloc._u_max, *wrench, s2, i2)

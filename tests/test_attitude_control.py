@@ -1,4 +1,5 @@
 """Eq. (12)-(17) of the paper: the law against an independent formulation, and closed loop."""
+
 import math
 
 import numpy as np
@@ -61,8 +62,10 @@ def _simulate(R0, R_d, t_end_s, dt_s=0.002, substeps=4):
         tau, _, angle = attitude_control(R, w, R_d, J, K_R, K_W)
         angles.append(angle)
         for _ in range(substeps):
-            def wdot(w_):
+
+            def wdot(w_, tau=tau):
                 return Jinv @ (tau - np.cross(w_, J @ w_))
+
             k1 = wdot(w)
             k2 = wdot(w + 0.5 * h * k1)
             k3 = wdot(w + 0.5 * h * k2)

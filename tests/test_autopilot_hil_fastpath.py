@@ -1,5 +1,6 @@
 """The autopilot's HIL hot path: state decoding (kernel vs Python vs numpy), read_sim over real
 loopback sockets with the simulator's datagram layouts, the reply frame, loop timing reports."""
+
 from __future__ import annotations
 
 import math
@@ -56,8 +57,21 @@ class _Rig:
         self.c = codecs(1, 25)
 
     def state_frames(self, t_us, x, q, v_body, w, acc, seq=0):
-        odom = self.c["ODOMETRY"].pack(seq, t_us, *x, *q, *v_body, *w, *COV, *COV, mavlink2.MAV_FRAME_LOCAL_NED,
-                                       mavlink2.MAV_FRAME_BODY_FRD, 0, 0, 100)
+        odom = self.c["ODOMETRY"].pack(
+            seq,
+            t_us,
+            *x,
+            *q,
+            *v_body,
+            *w,
+            *COV,
+            *COV,
+            mavlink2.MAV_FRAME_LOCAL_NED,
+            mavlink2.MAV_FRAME_BODY_FRD,
+            0,
+            0,
+            100,
+        )
         hsq = self.c["HIL_STATE_QUATERNION"].pack(seq + 1, t_us, *q, *w, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
         sensor = self.c["HIL_SENSOR"].pack(seq + 2, t_us, *acc, *w, 0.2, 0.0, 0.4, 955.0, 0.0, 2.0, 15.0, 0x1FFF, 0)
         return odom, hsq, sensor
@@ -67,6 +81,7 @@ class _Rig:
 
     def read(self):
         import select
+
         select.select([self.link.sock], [], [], 2.0)
         return self.node.read_sim()
 
@@ -89,7 +104,7 @@ def test_read_sim_decodes_one_datagram_or_three(rig):
     x, vb, w, acc = (1.0, -2.0, -3.0), (0.5, 0.25, -1.0), (0.1, -0.2, 0.3), (0.5, -0.25, -9.5)
     frames = rig.state_frames(123_000, x, q, vb, w, acc)
     rig.send(b"".join(frames))  # the simulator's layout: one datagram per exchange
-    (t, st, f), = rig.read()
+    ((t, st, f),) = rig.read()
     assert t == 123_000 and st.t_s == pytest.approx(0.123)
     q32 = np.array(q, dtype=np.float32).astype(float)
     np.testing.assert_allclose(st.q_wxyz, q32, rtol=0, atol=0)
@@ -113,7 +128,9 @@ def test_read_sim_drops_bad_frames_and_forwards_truth_undecoded(rig):
     rig.send(odom + hsq + bytes(bad))
     assert rig.read() == [] and rig.node.stats["dropped"] == 1
     mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
-    truth = [mav.named_value_float_encode(5, name, v).pack(mav) for name, v in ((b"TRUE_MASS", 4.0), (b"THRUST_N", 39.0))]
+    truth = [
+        mav.named_value_float_encode(5, name, v).pack(mav) for name, v in ((b"TRUE_MASS", 4.0), (b"THRUST_N", 39.0))
+    ]
     rig.records.clear()
     rig.send(b"".join(truth))
     assert rig.read() == []
@@ -126,19 +143,20 @@ def test_read_sim_drops_bad_frames_and_forwards_truth_undecoded(rig):
 
 def test_read_sim_accepts_pymavlink_frames_and_multi_frame_fallback(rig):
     mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
-    odom = mav.odometry_encode(9000, 1, mavlink2.MAV_FRAME_BODY_FRD, 1.0, 2.0, -3.0, [1, 0, 0, 0], 1.0, 0, 0,
-                               0, 0, 0, COV, COV, 0, 0, 100).pack(mav)
+    odom = mav.odometry_encode(
+        9000, 1, mavlink2.MAV_FRAME_BODY_FRD, 1.0, 2.0, -3.0, [1, 0, 0, 0], 1.0, 0, 0, 0, 0, 0, COV, COV, 0, 0, 100
+    ).pack(mav)
     sensor = mav.hil_sensor_encode(9000, 0, 0, -9.8, 0, 0, 0, 0, 0, 0, 955, 0, 0, 15, 0x1FFF, 0).pack(mav)
     rig.send(odom)
     rig.send(sensor)
     got = []
     while not got:
         got = rig.read()
-    (t, st, f), = got
+    ((t, st, f),) = got
     assert t == 9000 and list(st.position_ned_m) == [1.0, 2.0, -3.0] and list(st.velocity_ned_m_s) == [1.0, 0, 0]
     v1 = bytearray(mav.heartbeat_encode(6, 8, 0, 0, 4).pack(mav, force_mavlink1=True))
     rig.send(bytes(v1) + sensor)  # a MAVLink 1 frame in front: pymavlink's parser takes the datagram
-    (t2, _, _), = rig.read()
+    ((t2, _, _),) = rig.read()
     assert t2 == 9000
 
 
@@ -172,12 +190,19 @@ def test_loop_timing_windows_and_summary():
 
 
 def test_loop_timing_goes_out_as_named_value_floats_and_sys_status_load(rig):
-    rig.node.send_loop_timing({"p50_us": 2000.0, "p99_us": 2100.0, "max_us": 2600.0, "jit99_us": 95.0,
-                               "missed": 2, "load": 0.25})
+    rig.node.send_loop_timing(
+        {"p50_us": 2000.0, "p99_us": 2100.0, "max_us": 2600.0, "jit99_us": 95.0, "missed": 2, "load": 0.25}
+    )
     msgs = mavlink2.MAVLink(None).parse_buffer(rig.gcs.recv(65536))
     got = {m.name: m.value for m in msgs}
-    assert got == {"LOOP_P50": 2000.0, "LOOP_P99": 2100.0, "LOOP_MAX": 2600.0, "LOOP_JIT99": 95.0,
-                   "LOOP_OVR": 2.0, "LOOP_LOAD": 25.0}
+    assert got == {
+        "LOOP_P50": 2000.0,
+        "LOOP_P99": 2100.0,
+        "LOOP_MAX": 2600.0,
+        "LOOP_JIT99": 95.0,
+        "LOOP_OVR": 2.0,
+        "LOOP_LOAD": 25.0,
+    }
     rig.ap.stats["load_permille"] = 250
     (status,) = rig.node._sys_status_msgs()
     assert status.load == 250

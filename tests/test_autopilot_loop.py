@@ -1,5 +1,6 @@
 """The autopilot's clock and control stepping (autopilot.loop) and the MAVLink helpers that need
 no sockets (autopilot.mavlink_link): in-process, no network."""
+
 import math
 import os
 import struct
@@ -13,8 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 from autopilot.commander import FlightState  # noqa: E402
 from autopilot.loop import Autopilot  # noqa: E402
-from autopilot.mavlink_link import (TlogWriter, decode_param_value, encode_param_value,  # noqa: E402
-                                    ned_to_geodetic)
+from autopilot.mavlink_link import TlogWriter, decode_param_value, encode_param_value, ned_to_geodetic  # noqa: E402
 from autopilot.params import ParamStore  # noqa: E402
 from autopilot.types import VehicleState  # noqa: E402
 from simulator.vehicle_config import load_vehicle  # noqa: E402

@@ -3,6 +3,7 @@ pymavlink ground station: flight, offboard, parameters, commands, routing, robus
 simulator loss and restart. Ports are ephemeral per module; every wait has a timeout; processes
 are killed in finalizers. The simulator runs capped at a few times real time so that the
 client keeps up with telemetry (rates are per simulated second)."""
+
 import collections
 import os
 import signal
@@ -33,8 +34,17 @@ POS_ONLY = 8 | 16 | 32 | 64 | 128 | 256 | 2048
 class Gcs:
     """A ground station bound on 127.0.0.1:port; a thread drains and parses everything."""
 
-    KEEP = {"COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE", "HEARTBEAT", "MISSION_COUNT", "PING",
-            "AUTOPILOT_VERSION", "FILE_TRANSFER_PROTOCOL", "SYS_STATUS"}
+    KEEP = {
+        "COMMAND_ACK",
+        "STATUSTEXT",
+        "PARAM_VALUE",
+        "HEARTBEAT",
+        "MISSION_COUNT",
+        "PING",
+        "AUTOPILOT_VERSION",
+        "FILE_TRANSFER_PROTOCOL",
+        "SYS_STATUS",
+    }
 
     def __init__(self, port: int, sysid: int = 255, compid: int = 190):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -61,7 +71,7 @@ class Gcs:
                 self.send(self.mav.heartbeat_encode(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0))
             try:
                 data, addr = self.sock.recvfrom(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 return
@@ -132,8 +142,12 @@ class Gcs:
 
 
 def _start_sim(port: int, err_path: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "simulator", "--port", str(port), "--speed", SPEED],
-                            cwd=REPO, stdout=subprocess.DEVNULL, stderr=open(err_path, "w"))
+    return subprocess.Popen(
+        [sys.executable, "-m", "simulator", "--port", str(port), "--speed", SPEED],
+        cwd=REPO,
+        stdout=subprocess.DEVNULL,
+        stderr=open(err_path, "w"),
+    )
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -161,13 +175,33 @@ def stack(tmp_path_factory):
     s.sim = _start_sim(s.sim_port, tmp / "sim.err")
     s.gcs = Gcs(s.gcs_port)
     s.ap = subprocess.Popen(
-        [sys.executable, "-m", "autopilot", "--sim-port", str(s.sim_port), "--gcs-port", str(s.gcs_port),
-         "--gcs-local-port", str(s.gcs_local), "--api-port", str(s.api_port), "--api-local-port", str(s.api_local),
-         "--log-dir", str(tmp / "logs"), "--save-params", str(tmp / "saved.yaml")],
-        cwd=REPO, stdout=subprocess.DEVNULL, stderr=open(tmp / "ap.err", "w"))
+        [
+            sys.executable,
+            "-m",
+            "autopilot",
+            "--sim-port",
+            str(s.sim_port),
+            "--gcs-port",
+            str(s.gcs_port),
+            "--gcs-local-port",
+            str(s.gcs_local),
+            "--api-port",
+            str(s.api_port),
+            "--api-local-port",
+            str(s.api_local),
+            "--log-dir",
+            str(tmp / "logs"),
+            "--save-params",
+            str(tmp / "saved.yaml"),
+        ],
+        cwd=REPO,
+        stdout=subprocess.DEVNULL,
+        stderr=open(tmp / "ap.err", "w"),
+    )
     try:
-        s.gcs.wait("HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.system_status == cm.SystemStatus.STANDBY,
-                   timeout=120)
+        s.gcs.wait(
+            "HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.system_status == cm.SystemStatus.STANDBY, timeout=120
+        )
         yield s
     finally:
         _stop(s.ap)
@@ -199,8 +233,9 @@ def test_arm_takeoff_hold_land_disarm(stack):
     assert ack.result == mavlink2.MAV_RESULT_ACCEPTED and (ack.target_system, ack.target_component) == (255, 190)
     g.wait_until(lambda: _hb(g).base_mode & 128, what="armed heartbeat")
     assert g.command(mavlink2.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, 3.0).result == 0
-    g.wait_until(lambda: _hb(g).custom_mode == cm.TAKEOFF_MODE or _hb(g).custom_mode == cm.HOLD_MODE,
-                 what="takeoff mode")
+    g.wait_until(
+        lambda: _hb(g).custom_mode == cm.TAKEOFF_MODE or _hb(g).custom_mode == cm.HOLD_MODE, what="takeoff mode"
+    )
     g.wait_until(lambda: _hb(g).custom_mode == cm.HOLD_MODE and _z(g) < -2.7, timeout=20, what="hold at 3 m")
     ext = g.latest("EXTENDED_SYS_STATE")
     assert ext.landed_state == mavlink2.MAV_LANDED_STATE_IN_AIR
@@ -226,8 +261,11 @@ def test_offboard_live_stream_then_loss_falls_back_to_hold(stack):
 
     def stream():
         while not stop.is_set():
-            g.send(g.mav.set_position_target_local_ned_encode(0, 1, 1, 1, POS_ONLY, 1.0, 0.0, -2.0,
-                                                              NAN, NAN, NAN, NAN, NAN, NAN, 0.0, NAN))
+            g.send(
+                g.mav.set_position_target_local_ned_encode(
+                    0, 1, 1, 1, POS_ONLY, 1.0, 0.0, -2.0, NAN, NAN, NAN, NAN, NAN, NAN, 0.0, NAN
+                )
+            )
             time.sleep(0.05)
 
     th = threading.Thread(target=stream, daemon=True)
@@ -241,8 +279,11 @@ def test_offboard_live_stream_then_loss_falls_back_to_hold(stack):
         assert abs(tgt.x - 1.0) < 0.3 and abs(tgt.z + 2.0) < 0.3  # the reference the law tracks
         n = g.mark("STATUSTEXT")
         # a NaN setpoint is rejected with a reason and changes nothing
-        g.send(g.mav.set_position_target_local_ned_encode(0, 1, 1, 1, POS_ONLY, NAN, 0.0, -2.0,
-                                                          NAN, NAN, NAN, NAN, NAN, NAN, 0.0, NAN))
+        g.send(
+            g.mav.set_position_target_local_ned_encode(
+                0, 1, 1, 1, POS_ONLY, NAN, 0.0, -2.0, NAN, NAN, NAN, NAN, NAN, NAN, 0.0, NAN
+            )
+        )
         g.text_after(n, "not finite")
     finally:
         stop.set()
@@ -259,8 +300,12 @@ def test_param_list_is_consistent(stack):
     n0 = g.mark("PARAM_VALUE")
     g.send(g.mav.param_request_list_encode(1, 1))
     count = len(all_param_specs())
-    mine = g.wait_until(lambda: (lambda l: l if len({m.param_index for m in l}) == count else None)(
-        [m for m in g.log["PARAM_VALUE"][n0:] if m.get_srcComponent() == 1]), what="all parameters")
+    mine = g.wait_until(
+        lambda: (lambda ms: ms if len({m.param_index for m in ms}) == count else None)(
+            [m for m in g.log["PARAM_VALUE"][n0:] if m.get_srcComponent() == 1]
+        ),
+        what="all parameters",
+    )
     assert {m.param_count for m in mine} == {count}
     assert {m.param_index for m in mine} == set(range(count))
     by_name = {m.param_id: m for m in mine}
@@ -312,8 +357,12 @@ def test_commands_and_requests(stack):
     n = g.mark("AUTOPILOT_VERSION")
     assert g.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, 148).result == 0
     v = g.wait("AUTOPILOT_VERSION", start=n)
-    for cap in (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2, mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT,
-                mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT, mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT):
+    for cap in (
+        mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2,
+        mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT,
+        mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
+        mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT,
+    ):
         assert v.capabilities & cap
     assert g.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, 435).result == mavlink2.MAV_RESULT_UNSUPPORTED
     assert g.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 32, 1e6).result == 0
@@ -338,8 +387,16 @@ def test_malformed_input_neither_crashes_nor_stalls(stack):
     good = g.mav.ping_encode(1, 1, 0, 0).pack(g.mav)
     bad_crc = bytearray(good)
     bad_crc[-1] ^= 0xFF
-    for junk in (b"", b"\xfd", b"\x00" * 300, good[:7], bytes(bad_crc), os.urandom(64), good + good[:5],
-                 b"\xfe\x05" + os.urandom(20)):
+    for junk in (
+        b"",
+        b"\xfd",
+        b"\x00" * 300,
+        good[:7],
+        bytes(bad_crc),
+        os.urandom(64),
+        good + good[:5],
+        b"\xfe\x05" + os.urandom(20),
+    ):
         g.send_raw(junk)
     n = g.mark("PING")
     g.send(g.mav.ping_encode(42, 9, 0, 0))

@@ -2,6 +2,7 @@
 speed commands (ACTUATOR_OUTPUT_STATUS), torque (DEBUG_VECT TAU) and thrust (NAMED_VALUE_FLOAT
 THRUST), their default rate and SET_MESSAGE_INTERVAL. In-process node on 127.0.0.1 ephemeral
 ports, the loop driven by hand (no simulator process)."""
+
 import os
 import socket
 
@@ -66,7 +67,7 @@ class Rig:
         while True:
             try:
                 data, _ = self.rx.recvfrom(65536)
-            except (socket.timeout, BlockingIOError):
+            except (TimeoutError, BlockingIOError):
                 return
             self.inbox.extend(self.parser.parse_buffer(data) or [])
 
@@ -77,9 +78,12 @@ class Rig:
         return out
 
     def set_interval(self, msg_id, interval_us):
-        self.rx.sendto(self.mav.command_long_encode(1, 1, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id,
-                                                     interval_us, 0, 0, 0, 0, 0).pack(self.mav),
-                       self.gcs.address)
+        self.rx.sendto(
+            self.mav.command_long_encode(
+                1, 1, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, interval_us, 0, 0, 0, 0, 0
+            ).pack(self.mav),
+            self.gcs.address,
+        )
         for _ in range(100):
             if self.node.poll_gcs(8):
                 return
@@ -109,8 +113,11 @@ def test_rotor_speeds_thrust_and_torque_are_the_commanded_wrench(rig, vehicle):
     assert ap.commander.takeoff(0.0, rig.state(), 2.0).accepted
     rig.run(0.1)
     msgs = rig.received()
-    aos, thrust, tau = _of(msgs, "ACTUATOR_OUTPUT_STATUS"), _of(msgs, "NAMED_VALUE_FLOAT", "THRUST"), \
-        _of(msgs, "DEBUG_VECT", "TAU")
+    aos, thrust, tau = (
+        _of(msgs, "ACTUATOR_OUTPUT_STATUS"),
+        _of(msgs, "NAMED_VALUE_FLOAT", "THRUST"),
+        _of(msgs, "DEBUG_VECT", "TAU"),
+    )
     assert aos and thrust and tau
     last = aos[-1]
     assert last.active == 0b1111  # four rotors, paper numbering
@@ -180,8 +187,12 @@ def test_first_command_after_arming_is_reported_at_once(rig):
     assert rig.ap.commander.takeoff(0.012, rig.state(), 2.0).accepted
     rig.run(0.004)  # the step at 12 ms (not on the 20 ms grid of a 50 Hz stream)
     msgs = rig.received()
-    for kind, name in (("ACTUATOR_OUTPUT_STATUS", None), ("NAMED_VALUE_FLOAT", "THRUST"), ("DEBUG_VECT", "TAU"),
-                       ("POSITION_TARGET_LOCAL_NED", None)):
+    for kind, name in (
+        ("ACTUATOR_OUTPUT_STATUS", None),
+        ("NAMED_VALUE_FLOAT", "THRUST"),
+        ("DEBUG_VECT", "TAU"),
+        ("POSITION_TARGET_LOCAL_NED", None),
+    ):
         assert len(_of(msgs, kind, name)) == 1, kind
     aos = _of(msgs, "ACTUATOR_OUTPUT_STATUS")[0]
     assert aos.time_usec == 12_000 and all(w > 0 for w in aos.actuator[:4])
@@ -208,8 +219,13 @@ def test_hud_altitude_time_and_odometry_streams(rig, vehicle):
     rig.received()
     # a state moving north at 2 m/s, yawed 90 deg: body FRD velocity is (0, -2, 0)
     c = np.cos(np.pi / 4)
-    rig.state = lambda: VehicleState(rig.t_us * 1e-6, np.array([1.0, 2.0, -3.0]), np.array([2.0, 0.0, 0.0]),
-                                     np.array([c, 0.0, 0.0, c]), np.array([0.1, 0.2, 0.3]))
+    rig.state = lambda: VehicleState(
+        rig.t_us * 1e-6,
+        np.array([1.0, 2.0, -3.0]),
+        np.array([2.0, 0.0, 0.0]),
+        np.array([c, 0.0, 0.0, c]),
+        np.array([0.1, 0.2, 0.3]),
+    )
     rig.run(0.5)
     odo = _of(rig.received(), "ODOMETRY")
     assert abs(len(odo) - 5) <= 1

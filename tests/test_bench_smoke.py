@@ -1,11 +1,12 @@
 """Smoke test of the benchmark suite: every section runs with very short durations and writes the
 documented keys. No timing assertions: speed is measured by ``make bench`` only."""
+
 from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -18,11 +19,27 @@ from memory import growth_after_warmup  # noqa: E402
 from realtime_jitter import jitter_of_arrivals  # noqa: E402
 from sitl_procs import parse_summaries  # noqa: E402
 
-KEYS = ("physics_step_us", "controller_update_us", "allocation_us", "inprocess_rtf", "rotorpy_rtf",
-        "inprocess_vs_rotorpy", "udp_roundtrip_us", "mavlink_exchange_us", "lockstep_rtf_250hz",
-        "lockstep_rtf_500hz", "lockstep_rtf_1000hz", "lockstep_vs_bare_ceiling", "realtime_jitter_p99_ms",
-        "realtime_jitter_max_ms", "realtime_overruns", "realtime_floor_python_p99_ms", "rss_growth_mb_sim", "rss_growth_mb_autopilot",
-        "rss_growth_mb")
+KEYS = (
+    "physics_step_us",
+    "controller_update_us",
+    "allocation_us",
+    "inprocess_rtf",
+    "rotorpy_rtf",
+    "inprocess_vs_rotorpy",
+    "udp_roundtrip_us",
+    "mavlink_exchange_us",
+    "lockstep_rtf_250hz",
+    "lockstep_rtf_500hz",
+    "lockstep_rtf_1000hz",
+    "lockstep_vs_bare_ceiling",
+    "realtime_jitter_p99_ms",
+    "realtime_jitter_max_ms",
+    "realtime_overruns",
+    "realtime_floor_python_p99_ms",
+    "rss_growth_mb_sim",
+    "rss_growth_mb_autopilot",
+    "rss_growth_mb",
+)
 
 
 def test_rtf_of_samples_is_simulated_over_wall_time():
@@ -65,8 +82,10 @@ def test_growth_after_warmup_ignores_the_warmup():
 
 
 def test_parse_summaries_reads_both_exit_lines():
-    sim = ("sitl-sim: stopped at t = 34.138 s: 17069 exchanges, real-time factor 5.19, 122 re-sends, "
-           "0 stale replies, 0 dropped datagrams/frames")
+    sim = (
+        "sitl-sim: stopped at t = 34.138 s: 17069 exchanges, real-time factor 5.19, 122 re-sends, "
+        "0 stale replies, 0 dropped datagrams/frames"
+    )
     ap = "sitl-autopilot: 17069 control steps, 3 overruns, 0 control errors, 0 malformed datagrams dropped"
     s = parse_summaries(sim, ap)
     assert s["sim_exchanges"] == 17069 and s["sim_resends"] == 122 and s["ap_overruns"] == 3
@@ -88,8 +107,16 @@ def test_quick_suite_runs_every_section_and_writes_the_keys(tmp_path):
     on_disk = json.loads(out.read_text())
     for key in KEYS:
         assert key in on_disk, key
-    for key in ("physics_step_us", "controller_update_us", "inprocess_rtf", "udp_roundtrip_us",
-                "mavlink_exchange_us", "lockstep_rtf_250hz", "lockstep_rtf_500hz", "lockstep_rtf_1000hz"):
+    for key in (
+        "physics_step_us",
+        "controller_update_us",
+        "inprocess_rtf",
+        "udp_roundtrip_us",
+        "mavlink_exchange_us",
+        "lockstep_rtf_250hz",
+        "lockstep_rtf_500hz",
+        "lockstep_rtf_1000hz",
+    ):
         assert on_disk[key] > 0, key  # a measured quantity, not a placeholder
     assert on_disk["lockstep_details"]["500hz"]["armed_at_end"] is True  # the controller was flying
     m = on_disk["machine"]

@@ -1,4 +1,5 @@
 """sitl-gcs: bad input gives one clear line and a non-zero status; a short in-process run works."""
+
 import io
 import json
 
@@ -13,20 +14,23 @@ def run(*argv):
     return code, out.getvalue(), err.getvalue()
 
 
-@pytest.mark.parametrize("argv, message", [
-    ((), "COMMAND is required"),
-    (("frobnicate",), "invalid choice"),
-    (("scenario", "--in-process"), "give NAME|FILE or --all"),
-    (("scenario", "paper-1", "--all", "--in-process"), "not both"),
-    (("scenario", "--all", "--in-process"), "needs --report"),
-    (("scenario", "no-such-scenario", "--in-process"), "no scenario named 'no-such-scenario'"),
-    (("scenario", "paper-1", "--in-process", "--controller", "nope"), "invalid choice: 'nope'"),
-    (("scenario", "paper-1", "--in-process", "--rate", "abc"), "'abc' is not a number"),
-    (("scenario", "paper-1", "--in-process", "--rate", "300"), "integer multiple"),
-    (("scenario", "paper-1", "--in-process", "--param", "PAP_KP"), "expected NAME=VALUE"),
-    (("scenario", "paper-1", "--in-process", "--param", "PAP_KP=x"), "'x' is not a number"),
-    (("scenario", "paper-1", "--in-process", "--param", "NOPE=1"), "NOPE"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        ((), "COMMAND is required"),
+        (("frobnicate",), "invalid choice"),
+        (("scenario", "--in-process"), "give NAME|FILE or --all"),
+        (("scenario", "paper-1", "--all", "--in-process"), "not both"),
+        (("scenario", "--all", "--in-process"), "needs --report"),
+        (("scenario", "no-such-scenario", "--in-process"), "no scenario named 'no-such-scenario'"),
+        (("scenario", "paper-1", "--in-process", "--controller", "nope"), "invalid choice: 'nope'"),
+        (("scenario", "paper-1", "--in-process", "--rate", "abc"), "'abc' is not a number"),
+        (("scenario", "paper-1", "--in-process", "--rate", "300"), "integer multiple"),
+        (("scenario", "paper-1", "--in-process", "--param", "PAP_KP"), "expected NAME=VALUE"),
+        (("scenario", "paper-1", "--in-process", "--param", "PAP_KP=x"), "'x' is not a number"),
+        (("scenario", "paper-1", "--in-process", "--param", "NOPE=1"), "NOPE"),
+    ],
+)
 def test_bad_input_exits_non_zero_with_a_message(argv, message):
     code, out, err = run(*argv)
     assert code != 0
@@ -42,9 +46,20 @@ def test_scenario_file_that_is_not_yaml(tmp_path):
 
 
 def test_short_in_process_run_writes_a_report(tmp_path):
-    code, out, err = run("scenario", "paper-1", "--in-process", "--controller", "pid", "--duration", "0.5",
-                         "--param", "CTRL_MASS=4.0", "--report", str(tmp_path),
-                         "--no-plots")
+    code, out, err = run(
+        "scenario",
+        "paper-1",
+        "--in-process",
+        "--controller",
+        "pid",
+        "--duration",
+        "0.5",
+        "--param",
+        "CTRL_MASS=4.0",
+        "--report",
+        str(tmp_path),
+        "--no-plots",
+    )
     assert code == 0, err
     assert "sim/wall" in err and "paper-1 / pid" in err
     doc = json.loads((tmp_path / "metrics.json").read_text())

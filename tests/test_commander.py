@@ -1,4 +1,5 @@
 """The commander's state machine, decisions and failsafes, on a fake clock (autopilot.commander)."""
+
 import math
 
 import numpy as np
@@ -44,8 +45,9 @@ def fly_to_hold(c, alt=2.5):
 
 def stream(c, now, wall, n=2, z=-3.0, dt=0.1):
     for k in range(n):
-        d = c.on_setpoint(SetpointFields(0, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, z), now + k * dt, wall + k * dt,
-                          vs(z=-2.5))
+        d = c.on_setpoint(
+            SetpointFields(0, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, z), now + k * dt, wall + k * dt, vs(z=-2.5)
+        )
         assert d.accepted, d.reason
 
 
@@ -248,8 +250,14 @@ def test_upload_enters_offboard_runs_in_autopilot_time_and_ends_in_hold(c):
     fly_to_hold(c)
     now = 40.0
     for k in range(11):  # 1 m north over 1 s, starting 0.5 s from now
-        d = c.on_setpoint(SetpointFields(int((now + 0.5 + 0.1 * k) * 1000), ob.FRAME_LOCAL_NED, POS_ONLY,
-                                         0.1 * k, 0.0, -2.5, yaw=0.0), now, 100.0, vs(z=-2.5))
+        d = c.on_setpoint(
+            SetpointFields(
+                int((now + 0.5 + 0.1 * k) * 1000), ob.FRAME_LOCAL_NED, POS_ONLY, 0.1 * k, 0.0, -2.5, yaw=0.0
+            ),
+            now,
+            100.0,
+            vs(z=-2.5),
+        )
         assert d.accepted, d.reason
     assert c.offboard.source == "upload"
     assert c.start_offboard(now, 100.0, vs(z=-2.5)).accepted  # an upload is enough, no stream needed
@@ -364,8 +372,13 @@ def test_offset_clock_streamer_is_reported(c):
     sender = (1, 190)
     for k in range(3):  # 20 Hz, stamped 5 s ahead of the clock
         now = 40.0 + 0.048 * k
-        d = c.on_setpoint(SetpointFields(45_000 + 50 * k, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, -3.0), now,
-                          100.0 + 0.05 * k, vs(z=-2.5), sender=sender)
+        d = c.on_setpoint(
+            SetpointFields(45_000 + 50 * k, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, -3.0),
+            now,
+            100.0 + 0.05 * k,
+            vs(z=-2.5),
+            sender=sender,
+        )
         assert d.accepted
     assert c.offboard.source == "live"
     texts = [t for sev, t in c.pop_events() if sev == cm.Severity.NOTICE]

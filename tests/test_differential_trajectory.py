@@ -1,4 +1,5 @@
 """autopilot.differential_trajectory: eq. (9) with the sign corrected, and its nearest-point search."""
+
 import math
 
 import numpy as np
@@ -151,8 +152,9 @@ def test_end_of_trajectory_drops_the_feed_forward():
     np.testing.assert_allclose(out.v1_ned_m_s, 2.0 * (np.array([2.0, 1.0, 0.0]) - x))
     before = law.update(np.array([1.0, 0.6, 0.0]), traj)
     assert not before.at_end
-    np.testing.assert_allclose(before.v1_ned_m_s, 2.0 * (before.x_ref_ned_m - [1.0, 0.6, 0.0]) + [1.0, 0.5, 0.0],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        before.v1_ned_m_s, 2.0 * (before.x_ref_ned_m - [1.0, 0.6, 0.0]) + [1.0, 0.5, 0.0], atol=1e-12
+    )
 
 
 def test_hold_trajectory_is_always_at_its_end():
@@ -270,9 +272,14 @@ def test_bad_input_raises():
     assert law._t1_prev == t1
     with pytest.raises(ValueError, match="no samples"):
         law.update([0.0, 0.0, 0.0], Trajectory())
-    for kwargs in ({"gain_1_s": 0.0}, {"gain_1_s": math.inf}, {"gain_1_s": 1.0, "correction_limit_m_s": 0.0},
-                   {"gain_1_s": 1.0, "correction_limit_m_s": math.nan}, {"gain_1_s": 1.0, "search_window_s": -1.0},
-                   {"gain_1_s": 1.0, "far_m": 0.0}):
+    for kwargs in (
+        {"gain_1_s": 0.0},
+        {"gain_1_s": math.inf},
+        {"gain_1_s": 1.0, "correction_limit_m_s": 0.0},
+        {"gain_1_s": 1.0, "correction_limit_m_s": math.nan},
+        {"gain_1_s": 1.0, "search_window_s": -1.0},
+        {"gain_1_s": 1.0, "far_m": 0.0},
+    ):
         with pytest.raises(ValueError):
             DifferentialTrajectory(**kwargs)
 
@@ -281,16 +288,60 @@ def test_compiled_kernel_equals_python_source():
     traj = smooth_curve(n=600)
     t, pos, vel, acc, jerk, yaw, n = traj.buffers()
     seg, blk = traj.segments(), traj.blocks()
-    cases = [(np.array([2.0, 1.0, -1.0]), 0.0, False), (np.array([2.9, 0.2, -0.5]), 0.6, True),
-             (np.array([-3.0, 0.0, -5.0]), 0.1, True), (np.array([0.0, 0.0, -20.0]), 7.9, True),
-             (np.array([0.0, 0.0, -20.0]), 0.1, False)]  # far from the hint: global fallback
+    cases = [
+        (np.array([2.0, 1.0, -1.0]), 0.0, False),
+        (np.array([2.9, 0.2, -0.5]), 0.6, True),
+        (np.array([-3.0, 0.0, -5.0]), 0.1, True),
+        (np.array([0.0, 0.0, -20.0]), 7.9, True),
+        (np.array([0.0, 0.0, -20.0]), 0.1, False),
+    ]  # far from the hint: global fallback
     for x, t_prev, have_prev in cases:
         r1, v1, r2, v2 = np.empty(14), np.empty(3), np.empty(14), np.empty(3)
         for t_hint, have_hint in ((0.0, False), (t_prev + 0.3, True)):
-            a = dtmod.difftraj_kernel(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, t_hint,
-                                      have_hint, 0.5, 1.0, 2.0, 3.0, r1, v1)
-            b = dtmod.difftraj_kernel.py_func(t, pos, vel, acc, jerk, yaw, seg, blk, n, x, t_prev, have_prev, t_hint,
-                                              have_hint, 0.5, 1.0, 2.0, 3.0, r2, v2)
+            a = dtmod.difftraj_kernel(
+                t,
+                pos,
+                vel,
+                acc,
+                jerk,
+                yaw,
+                seg,
+                blk,
+                n,
+                x,
+                t_prev,
+                have_prev,
+                t_hint,
+                have_hint,
+                0.5,
+                1.0,
+                2.0,
+                3.0,
+                r1,
+                v1,
+            )
+            b = dtmod.difftraj_kernel.py_func(
+                t,
+                pos,
+                vel,
+                acc,
+                jerk,
+                yaw,
+                seg,
+                blk,
+                n,
+                x,
+                t_prev,
+                have_prev,
+                t_hint,
+                have_hint,
+                0.5,
+                1.0,
+                2.0,
+                3.0,
+                r2,
+                v2,
+            )
             assert tuple(a) == tuple(b)
             np.testing.assert_array_equal(r1, r2)
             np.testing.assert_array_equal(v1, v2)

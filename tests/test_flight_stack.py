@@ -1,4 +1,5 @@
 """FlightStack / build_flight_stack: controller selection, model, allocation and pass-through."""
+
 import math
 
 import numpy as np
@@ -22,8 +23,9 @@ def _state(x=(0, 0, 0), v=(0, 0, 0), q=(1, 0, 0, 0), w=(0, 0, 0)):
     return VehicleState(0.0, np.array(x, float), np.array(v, float), np.array(q, float), np.array(w, float))
 
 
-@pytest.mark.parametrize("ctrl_type, cls", [(0, PaperController), (1, PaperAdaptiveController),
-                                            (2, LeeController), (3, PidController)])
+@pytest.mark.parametrize(
+    "ctrl_type, cls", [(0, PaperController), (1, PaperAdaptiveController), (2, LeeController), (3, PidController)]
+)
 def test_ctrl_type_selects_the_controller(ctrl_type, cls):
     stack = build_flight_stack(VEHICLE, {"CTRL_TYPE": ctrl_type})
     assert type(stack.controller) is cls
@@ -58,7 +60,7 @@ def test_motors_output_reports_the_realised_wrench():
     cmd = stack.update(_state(q=q), HOLD)
     assert cmd.kind is OutputKind.MOTORS and cmd.motor_speeds_rad_s.shape == (4,)
     B = VEHICLE.airframe.effectiveness()
-    wrench = B @ cmd.motor_speeds_rad_s ** 2
+    wrench = B @ cmd.motor_speeds_rad_s**2
     assert cmd.thrust_n == pytest.approx(wrench[0])
     np.testing.assert_allclose(cmd.torque_frd_nm, wrench[1:], atol=1e-12)
     # inside the envelope the request is met exactly
@@ -70,7 +72,7 @@ def test_motors_output_reports_the_realised_wrench():
 def test_saturation_is_reported_not_hidden():
     stack = build_flight_stack(VEHICLE, {})
     cmd = stack.update(_state(x=(0, 0, 30.0), v=(0, 0, 20.0)), HOLD)  # far below, sinking fast
-    max_thrust = 4 * VEHICLE.airframe.thrust_coefficient * VEHICLE.motor.max_speed_rad_s ** 2
+    max_thrust = 4 * VEHICLE.airframe.thrust_coefficient * VEHICLE.motor.max_speed_rad_s**2
     assert cmd.control.thrust_n > max_thrust
     assert cmd.thrust_n == pytest.approx(max_thrust, rel=1e-9)
 

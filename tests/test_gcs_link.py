@@ -1,6 +1,7 @@
 """GcsLink against a scripted fake autopilot on 127.0.0.1 (per-test ports): heartbeat wait,
 COMMAND_LONG retries and ACK results, the parameter protocol (PX4 bytewise integers), setpoint
 upload flow control, and bounded failure when nobody answers."""
+
 import os
 import socket
 import struct
@@ -40,8 +41,13 @@ class FakeAutopilot(threading.Thread):
     def pv(self, name):
         is_int = name == "CTRL_TYPE"
         v = struct.unpack("<f", struct.pack("<i", self.params[name]))[0] if is_int else self.params[name]
-        return self.mav.param_value_encode(name.encode(), v, mavlink2.MAV_PARAM_TYPE_INT32 if is_int
-                                           else mavlink2.MAV_PARAM_TYPE_REAL32, 2, list(self.params).index(name))
+        return self.mav.param_value_encode(
+            name.encode(),
+            v,
+            mavlink2.MAV_PARAM_TYPE_INT32 if is_int else mavlink2.MAV_PARAM_TYPE_REAL32,
+            2,
+            list(self.params).index(name),
+        )
 
     def run(self):
         next_hb = 0.0
@@ -51,7 +57,7 @@ class FakeAutopilot(threading.Thread):
                 self.send(self.mav.heartbeat_encode(2, 12, 29, 50593792, 3))
             try:
                 data, addr = self.sock.recvfrom(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             self.gcs = addr
             for m in self.mav.parse_buffer(data) or []:

@@ -1,5 +1,6 @@
 """log_to_runlog: a synthetic .tlog (messages as the autopilot and simulator send them) becomes
 one RunLog row per control step, with the simulator's thrust taken one period later."""
+
 import os
 import struct
 

@@ -1,4 +1,5 @@
 """gcs_tools.processes without flying: per-run ports, command lines, idempotent stop."""
+
 import sys
 
 from gcs_tools.processes import Ports, SitlProcesses, free_udp_ports
@@ -13,8 +14,16 @@ def test_ports_are_distinct_and_free():
 
 
 def test_command_lines_use_the_run_ports_and_log_dir(tmp_path):
-    p = SitlProcesses(tmp_path, scenario="paper-2c", controller="lee", rate_hz=250, speed="max",
-                      output="ideal-wrench", sim_duration_s=15.01, truth_rate_hz=250)
+    p = SitlProcesses(
+        tmp_path,
+        scenario="paper-2c",
+        controller="lee",
+        rate_hz=250,
+        speed="max",
+        output="ideal-wrench",
+        sim_duration_s=15.01,
+        truth_rate_hz=250,
+    )
     sim, ap = p.sim_command(), p.autopilot_command()
     assert sim[:3] == [sys.executable, "-m", "simulator"]
     assert sim[sim.index("--port") + 1] == str(p.ports.sim) and "paper-2c" in sim and "15.01" in sim

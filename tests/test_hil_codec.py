@@ -1,4 +1,5 @@
 """simulator.hil_codec against pymavlink: byte-identical frames, both ways parseable, bad frames rejected."""
+
 from __future__ import annotations
 
 import math
@@ -16,8 +17,15 @@ CLASSES = {
     "HIL_SENSOR": mavlink2.MAVLink_hil_sensor_message,
     "HIL_ACTUATOR_CONTROLS": mavlink2.MAVLink_hil_actuator_controls_message,
 }
-_INT_RANGES = {"B": (0, 255), "b": (-128, 127), "H": (0, 65535), "h": (-32768, 32767), "I": (0, 2**32 - 1),
-               "i": (-2**31, 2**31 - 1), "Q": (0, 2**64 - 1)}
+_INT_RANGES = {
+    "B": (0, 255),
+    "b": (-128, 127),
+    "H": (0, 65535),
+    "h": (-32768, 32767),
+    "I": (0, 2**32 - 1),
+    "i": (-(2**31), 2**31 - 1),
+    "Q": (0, 2**64 - 1),
+}
 
 
 def _codes(cls) -> list[str]:
@@ -54,7 +62,7 @@ def _random_fields(cls, rng: random.Random, zero_tail: int = 0) -> tuple[dict, t
     kwargs, pos = {}, 0
     for name, n in zip(cls.ordered_fieldnames, cls.array_lengths):
         if n:
-            kwargs[name] = flat[pos:pos + n]
+            kwargs[name] = flat[pos : pos + n]
             pos += n
         else:
             kwargs[name] = flat[pos]
@@ -63,8 +71,9 @@ def _random_fields(cls, rng: random.Random, zero_tail: int = 0) -> tuple[dict, t
 
 
 def _same(a, b) -> bool:
-    return all((x == y) or (isinstance(x, float) and math.isnan(x) and math.isnan(y)) for x, y in zip(a, b)) \
-        and len(a) == len(b)
+    return all((x == y) or (isinstance(x, float) and math.isnan(x) and math.isnan(y)) for x, y in zip(a, b)) and len(
+        a
+    ) == len(b)
 
 
 @pytest.mark.parametrize("name", list(FIELDS))
@@ -156,8 +165,11 @@ def test_split_frames():
     mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
     nvf = mav.named_value_float_encode(5, b"TRUE_MASS", 4.0).pack(mav)
     frames = split_frames(b + a + nvf)
-    assert frames == [(331, 0, len(b)), (107, len(b), len(b) + len(a)),
-                      (251, len(b) + len(a), len(b) + len(a) + len(nvf))]
+    assert frames == [
+        (331, 0, len(b)),
+        (107, len(b), len(b) + len(a)),
+        (251, len(b) + len(a), len(b) + len(a) + len(nvf)),
+    ]
     assert split_frames(a) == [(107, 0, len(a))]
     assert split_frames(b + a[:-1]) is None  # truncated last frame
     assert split_frames(b"") is None and split_frames(b"\xfe" + a[1:]) is None  # empty, not MAVLink 2

@@ -1,4 +1,5 @@
 """The in-process runner: closed-loop convergence judged by physics, events, divergence, errors."""
+
 import dataclasses
 import math
 from pathlib import Path
@@ -7,9 +8,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from autopilot.params import ParamStore
 from gcs_tools.inprocess import RunError, advance, run_scenario
 from gcs_tools.metrics import compute_metrics
-from autopilot.params import ParamStore
 from simulator.scenario import load_scenario
 
 
@@ -17,8 +18,8 @@ def radial_offset_m(radius_m, speed_mps, k_v, k_p):
     """Steady radial offset e of the paper's law on a circle (eq. (9) + eq. (19)-(20), no
     acceleration feed-forward): at speed V on radius r + e the centripetal acceleration
     V^2 / (r + e) must come from k_v k_p e, so e (r + e) = V^2 / (k_v k_p)."""
-    c = speed_mps ** 2 / (k_v * k_p)
-    return -radius_m / 2 + math.sqrt(radius_m ** 2 / 4 + c)
+    c = speed_mps**2 / (k_v * k_p)
+    return -radius_m / 2 + math.sqrt(radius_m**2 / 4 + c)
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,7 @@ def case1_paper():
 def test_case1_paper_converges_to_the_circle(case1_paper):
     sc, log = case1_paper
     m = compute_metrics(log, sc)
-    target = sc.trajectory.radius_m * sc.trajectory.omega_rad_s        # 1.571 m/s
+    target = sc.trajectory.radius_m * sc.trajectory.omega_rad_s  # 1.571 m/s
     assert not m["diverged"] and len(log) == round(sc.duration_s * 250) + 1
     assert m["speed_final_mps"] == pytest.approx(target, rel=0.10)
     # Without feed-forward the law needs a radial error to turn; it settles outside the circle
@@ -41,7 +42,7 @@ def test_case1_paper_converges_to_the_circle(case1_paper):
     last = log.t_s > 0.8 * sc.duration_s
     rho = np.hypot(log.position_ned_m[last, 0], log.position_ned_m[last, 1])
     assert np.all(rho > sc.trajectory.radius_m)
-    assert m["z_err_final_m"] < 0.05                                    # holds altitude
+    assert m["z_err_final_m"] < 0.05  # holds altitude
     # the nearest-point reference converges to the path, not to the schedule: x trails x_d(t)
     assert m["lag_final_s"] > 0.0
 
@@ -75,13 +76,14 @@ def test_ideal_wrench_logs_no_motor_speeds_and_may_push():
     log = run_scenario(sc, "paper")
     assert np.isnan(log.motor_speeds_rad_s).all()
     assert log.metadata["actuator"] == "ideal-wrench"
-    assert compute_metrics(log, sc)["tilt_max_deg"] > 170.0   # starts ~178 deg
+    assert compute_metrics(log, sc)["tilt_max_deg"] > 170.0  # starts ~178 deg
 
 
 def test_mass_event_applies_at_its_time(tmp_path):
     text = Path(load_scenario("paper-1").source).read_text()
-    text = text.replace("duration_s: 15.0", "duration_s: 0.4").replace("events: []",
-                                                                      "events:\n  - {t_s: 0.1013, mass_kg: 6.0}")
+    text = text.replace("duration_s: 15.0", "duration_s: 0.4").replace(
+        "events: []", "events:\n  - {t_s: 0.1013, mass_kg: 6.0}"
+    )
     path = tmp_path / "ev.yaml"
     path.write_text(text)
     log = run_scenario(str(path), "paper")
@@ -93,9 +95,11 @@ def test_mass_event_applies_at_its_time(tmp_path):
 
 def test_advance_splits_the_held_command_at_event_steps():
     calls = []
-    plant = SimpleNamespace(step=lambda n: calls.append(("step", n)),
-                            set_mass=lambda m: calls.append(("mass", m)))
-    ev = lambda m: SimpleNamespace(mass_kg=m, drag=None, wind_ned_m_s=None, tether=None)
+    plant = SimpleNamespace(step=lambda n: calls.append(("step", n)), set_mass=lambda m: calls.append(("mass", m)))
+
+    def ev(m):
+        return SimpleNamespace(mass_kg=m, drag=None, wind_ned_m_s=None, tether=None)
+
     events = [(102, ev(6.0)), (104, ev(7.0))]
     i = advance(plant, 100, 4, events, 0)
     assert calls == [("step", 2), ("mass", 6.0), ("step", 2)] and i == 1  # 104 is the next period's
@@ -103,8 +107,11 @@ def test_advance_splits_the_held_command_at_event_steps():
 
 def test_divergence_stops_the_run(tmp_path):
     # Falling at 200 m/s: at most ~3 g of net upward acceleration cannot stop it within 100 m.
-    text = Path(load_scenario("paper-3").source).read_text().replace(
-        "velocity_ned: [0.0, 0.0, 0.0]", "velocity_ned: [0.0, 0.0, 200.0]")
+    text = (
+        Path(load_scenario("paper-3").source)
+        .read_text()
+        .replace("velocity_ned: [0.0, 0.0, 0.0]", "velocity_ned: [0.0, 0.0, 200.0]")
+    )
     path = tmp_path / "fall.yaml"
     path.write_text(text)
     sc = load_scenario(str(path))
@@ -114,13 +121,16 @@ def test_divergence_stops_the_run(tmp_path):
     assert compute_metrics(log, sc)["diverged"]
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"controller": "nope"}, "unknown controller 'nope'"),
-    ({"control_rate_hz": 300.0}, "integer multiple"),
-    ({"control_rate_hz": -1.0}, "positive"),
-    ({"params": {"NOT_A_PARAM": 1.0}}, "NOT_A_PARAM"),
-    ({"params": {"PAP_KV": -5.0}}, "PAP_KV"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"controller": "nope"}, "unknown controller 'nope'"),
+        ({"control_rate_hz": 300.0}, "integer multiple"),
+        ({"control_rate_hz": -1.0}, "positive"),
+        ({"params": {"NOT_A_PARAM": 1.0}}, "NOT_A_PARAM"),
+        ({"params": {"PAP_KV": -5.0}}, "PAP_KV"),
+    ],
+)
 def test_bad_setup_is_rejected_before_running(kwargs, match):
     with pytest.raises(RunError, match=match):
         run_scenario("paper-1", **kwargs)

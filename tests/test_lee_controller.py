@@ -1,10 +1,12 @@
 """Lee, Leok & McClamroch 2010 geometric controller: kernels, derivative, closed-loop physics."""
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pytest
+from helpers import DT, MODEL, fly, spoil
 from scipy.linalg import expm
 
 from autopilot.controllers.base import make_controller
@@ -22,7 +24,6 @@ from autopilot.params import ParamError
 from autopilot.so3 import exp_so3, rotation_angle
 from autopilot.trajectory import Trajectory
 from autopilot.types import VehicleState
-from helpers import DT, MODEL, fly, spoil
 
 # Eq. (32) / Lee 2010's flip: 178 deg about x (the printed matrix rounded to 4 digits).
 R_FLIP = exp_so3(np.array([math.radians(178.0), 0.0, 0.0]))
@@ -57,8 +58,25 @@ def test_kernels_match_their_python_source():
         mem_a = np.zeros(10)
         mem_b = np.zeros(10)
         for k in range(3):  # fresh step, then two differencing steps
-            sargs = (0.01 * k, x + 0.01 * k, v, R, w, xd, vd, ad, jd, yaw + 0.01 * k, gains, 4.0, 9.81, J, 0.01,
-                     0.0, 50.0)
+            sargs = (
+                0.01 * k,
+                x + 0.01 * k,
+                v,
+                R,
+                w,
+                xd,
+                vd,
+                ad,
+                jd,
+                yaw + 0.01 * k,
+                gains,
+                4.0,
+                9.81,
+                J,
+                0.01,
+                0.0,
+                50.0,
+            )
             for a, b in zip(lee_step(*sargs, mem_a), lee_step.py_func(*sargs, mem_b)):
                 np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(mem_a, mem_b, rtol=1e-12, atol=1e-12)
@@ -85,7 +103,7 @@ def test_omega_c_feed_forward_matches_finite_difference_of_R_c():
         xd = np.array([r * c, r * s, -1.0])
         vd = np.array([-r * w * s, r * w * c, 0.0])
         ad = np.array([-r * w * w * c, -r * w * w * s, 0.0])
-        jd = np.array([r * w ** 3 * s, -r * w ** 3 * c, 0.0])
+        jd = np.array([r * w**3 * s, -r * w**3 * c, 0.0])
         e = expm(a_cl * t) @ e0
         x, v = xd + e[0], vd + e[1]
         yaw = yaw0 + yaw_rate * t
@@ -113,15 +131,47 @@ def test_omega_c_dot_is_the_filtered_difference_of_omega_c():
         t = 1.0 + k * DT
         ref = traj.sample(t)
         # on the reference, level attitude replaced by R_c so the state is self-consistent
-        _, Rc, _ = lee_command(ref.position_ned_m, ref.velocity_ned_m_s, np.eye(3), ref.position_ned_m,
-                               ref.velocity_ned_m_s, ref.acceleration_ned_m_s2, ref.jerk_ned_m_s3, 0.0, 0.0,
-                               gains["k_x"], gains["k_v"], m, g, -INF, INF)
-        _, _, Wc = lee_command(ref.position_ned_m, ref.velocity_ned_m_s, Rc, ref.position_ned_m,
-                               ref.velocity_ned_m_s, ref.acceleration_ned_m_s2, ref.jerk_ned_m_s3, 0.0, 0.0,
-                               gains["k_x"], gains["k_v"], m, g, -INF, INF)
+        _, Rc, _ = lee_command(
+            ref.position_ned_m,
+            ref.velocity_ned_m_s,
+            np.eye(3),
+            ref.position_ned_m,
+            ref.velocity_ned_m_s,
+            ref.acceleration_ned_m_s2,
+            ref.jerk_ned_m_s3,
+            0.0,
+            0.0,
+            gains["k_x"],
+            gains["k_v"],
+            m,
+            g,
+            -INF,
+            INF,
+        )
+        _, _, Wc = lee_command(
+            ref.position_ned_m,
+            ref.velocity_ned_m_s,
+            Rc,
+            ref.position_ned_m,
+            ref.velocity_ned_m_s,
+            ref.acceleration_ned_m_s2,
+            ref.jerk_ned_m_s3,
+            0.0,
+            0.0,
+            gains["k_x"],
+            gains["k_v"],
+            m,
+            g,
+            -INF,
+            INF,
+        )
         wc.append(Wc)
-        ctrl.update(VehicleState(t, ref.position_ned_m.copy(), ref.velocity_ned_m_s.copy(),
-                                 np.array([1.0, 0, 0, 0]), np.zeros(3), R=Rc), traj)
+        ctrl.update(
+            VehicleState(
+                t, ref.position_ned_m.copy(), ref.velocity_ned_m_s.copy(), np.array([1.0, 0, 0, 0]), np.zeros(3), R=Rc
+            ),
+            traj,
+        )
     np.testing.assert_allclose(ctrl._mem[7:10], (wc[2] - wc[1]) / DT, atol=1e-9)
     assert np.linalg.norm(ctrl._mem[7:10]) > 1e-3
 
@@ -132,8 +182,9 @@ def test_hover_converges_from_one_metre_offset(actuator):
     """Lee's translational loop: omega_n = sqrt(LEE_KX) = 4 rad/s, zeta = LEE_KV / (2 omega_n) = 0.7,
     so the error decays like exp(-2.8 t) with ~5 % overshoot."""
     target = np.array([0.0, 0.0, -2.0])
-    t, e, att = fly(LeeController(MODEL, {}, DT), Trajectory.hold(target), 5.0, target + [1.0, 0.0, 0.0],
-                    actuator=actuator)
+    t, e, att = fly(
+        LeeController(MODEL, {}, DT), Trajectory.hold(target), 5.0, target + [1.0, 0.0, 0.0], actuator=actuator
+    )
     assert e[0] == pytest.approx(1.0)
     assert e[t >= 3.0].max() < 1e-2
     assert e[-1] < 1e-3
@@ -166,8 +217,9 @@ def test_omega_c_follows_the_thrust_the_actuator_realises():
     a = np.array([0.0, 0.0, g])  # what the rotors do with a negative request: nothing (f' = 0)
 
     def rc_at(t):
-        return lee_command(x0 + v0 * t + 0.5 * a * t * t, v0 + a * t, R, xd, vd, ad, jd, 0.0, 0.0,
-                           k_x, k_v, m, g, 0.0, INF)[1]
+        return lee_command(
+            x0 + v0 * t + 0.5 * a * t * t, v0 + a * t, R, xd, vd, ad, jd, 0.0, 0.0, k_x, k_v, m, g, 0.0, INF
+        )[1]
 
     h = 1e-6
     W = Rc.T @ (rc_at(h) - rc_at(-h)) / (2.0 * h)
@@ -220,8 +272,9 @@ def test_ideal_wrench_stack_is_lee_2010_exactly():
         rng = np.random.default_rng(5)
         for k in range(4):
             R = R_FLIP @ exp_so3(0.05 * rng.normal(size=3))
-            state = VehicleState(k * DT, 0.1 * rng.normal(size=3), rng.normal(size=3), np.array([1.0, 0, 0, 0]),
-                                 rng.normal(size=3), R=R)
+            state = VehicleState(
+                k * DT, 0.1 * rng.normal(size=3), rng.normal(size=3), np.array([1.0, 0, 0, 0]), rng.normal(size=3), R=R
+            )
             if stack is not None:
                 cmd = stack.update(state, traj)
                 thrust_n, torque = cmd.thrust_n, cmd.torque_frd_nm
@@ -229,8 +282,23 @@ def test_ideal_wrench_stack_is_lee_2010_exactly():
                 out = ctrl.update(state, traj)
                 thrust_n, torque = out.thrust_n, out.torque_frd_nm
                 ctrl.observe_realised_wrench(thrust_n)  # an ideal actuator realises the command
-            args = (k * DT, state.position_ned_m, state.velocity_ned_m_s, R, state.omega_frd_rad_s, np.zeros(3),
-                    np.zeros(3), np.zeros(3), np.zeros(3), 0.0, gains, MODEL.mass_kg, MODEL.gravity_m_s2, J, DT)
+            args = (
+                k * DT,
+                state.position_ned_m,
+                state.velocity_ned_m_s,
+                R,
+                state.omega_frd_rad_s,
+                np.zeros(3),
+                np.zeros(3),
+                np.zeros(3),
+                np.zeros(3),
+                0.0,
+                gains,
+                MODEL.mass_kg,
+                MODEL.gravity_m_s2,
+                J,
+                DT,
+            )
             ok, f, M_lee, _, _ = lee_step(*args, -INF, INF, mem_lee)
             # the same law, except that its first period predicted with f' = max(f, 0)
             _, _, M_rotor_first, _, _ = lee_step(*args, 0.0 if k == 0 else -INF, INF, mem_rotor)
@@ -254,7 +322,7 @@ def test_flip_recovery_with_rotors():
     t, e, att = fly(ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 6.0, (0.0, 0.0, 0.0), Q_FLIP, actuator="motors")
     assert att[0] == pytest.approx(math.radians(178.0), abs=1e-6)
     assert att[20] < att[0] - 0.01  # the first commands turn it towards upright, not away
-    lam = (-2.54 + math.sqrt(2.54 ** 2 + 4 * 0.082 * 8.81)) / (2 * 0.082)
+    lam = (-2.54 + math.sqrt(2.54**2 + 4 * 0.082 * 8.81)) / (2 * 0.082)
     t_90 = math.log((math.pi / 2) / math.sin(math.radians(2.0))) / lam
     assert t[np.argmax(att < math.pi / 2)] < 1.5 * t_90
     assert att[t >= 5.0].max() < 0.1
@@ -280,8 +348,14 @@ def test_output_fields_are_the_time_indexed_reference():
     ctrl = make_controller("lee", MODEL, {}, DT)
     assert isinstance(ctrl, LeeController)
     R = exp_so3(np.array([0.1, -0.2, 0.3]))
-    state = VehicleState(1.5, np.array([2.0, 0.5, 0.1]), np.array([0.1, 0.2, 0.3]), np.array([1.0, 0, 0, 0]),
-                         np.array([0.1, 0.0, -0.2]), R=R)
+    state = VehicleState(
+        1.5,
+        np.array([2.0, 0.5, 0.1]),
+        np.array([0.1, 0.2, 0.3]),
+        np.array([1.0, 0, 0, 0]),
+        np.array([0.1, 0.0, -0.2]),
+        R=R,
+    )
     out = ctrl.update(state, traj)
     ref = traj.sample(1.5)
     np.testing.assert_allclose(out.x_ref_ned_m, ref.position_ned_m)
@@ -291,8 +365,12 @@ def test_output_fields_are_the_time_indexed_reference():
     np.testing.assert_allclose(out.R_desired.T @ out.R_desired, np.eye(3), atol=1e-12)
     # f = -A . R e3 (Lee 15), with the absolute gains k = LEE_K* x m
     m, g = MODEL.mass_kg, MODEL.gravity_m_s2
-    A = (-16.0 * m * (state.position_ned_m - ref.position_ned_m) - 5.6 * m * (state.velocity_ned_m_s - ref.velocity_ned_m_s)
-         - m * g * np.array([0, 0, 1.0]) + m * ref.acceleration_ned_m_s2)
+    A = (
+        -16.0 * m * (state.position_ned_m - ref.position_ned_m)
+        - 5.6 * m * (state.velocity_ned_m_s - ref.velocity_ned_m_s)
+        - m * g * np.array([0, 0, 1.0])
+        + m * ref.acceleration_ned_m_s2
+    )
     assert out.thrust_n == pytest.approx(-A @ R[:, 2], rel=1e-12)
     np.testing.assert_allclose(out.R_desired[:, 2], -A / np.linalg.norm(A), atol=1e-12)
 
@@ -318,8 +396,12 @@ def test_non_finite_state_raises_and_changes_nothing(field):
 
 def test_reset_forgets_the_differences():
     traj = Trajectory.circle(2.0, math.pi / 4, duration_s=20.0)
-    states = [VehicleState(k * DT, np.array([2.0, 0.3 * k, 0.0]), np.array([0.0, 1.0, 0.0]),
-                           np.array([1.0, 0, 0, 0]), np.zeros(3)) for k in range(4)]
+    states = [
+        VehicleState(
+            k * DT, np.array([2.0, 0.3 * k, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([1.0, 0, 0, 0]), np.zeros(3)
+        )
+        for k in range(4)
+    ]
     used = LeeController(MODEL, {}, DT)
     for s in states[:3]:
         used.update(s, traj)

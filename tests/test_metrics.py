@@ -1,4 +1,5 @@
 """Metrics and claims on synthetic run logs whose answers are known in closed form."""
+
 import math
 
 import numpy as np
@@ -6,7 +7,12 @@ import pytest
 
 from gcs_tools.claims import evaluate_claims, evaluate_comparisons
 from gcs_tools.metrics import (
-    circle_lag_s, compute_metrics, final_mask, path_distance_m, settle_time, tilt_rad,
+    circle_lag_s,
+    compute_metrics,
+    final_mask,
+    path_distance_m,
+    settle_time,
+    tilt_rad,
 )
 from gcs_tools.run_log import COLUMNS, RunLog, RunLogBuilder, RunLogError
 from simulator.scenario import load_scenario
@@ -48,8 +54,8 @@ def case1():
 def test_settle_time_logic():
     t = np.arange(10.0)
     err = np.array([5, 4, 3, 0.5, 2, 0.4, 0.3, 0.2, 0.1, 0.0])
-    assert settle_time(t, err, 1.0) == 5.0          # after the last excursion at t = 4
-    assert settle_time(t, err, 10.0) == 0.0         # always inside
+    assert settle_time(t, err, 1.0) == 5.0  # after the last excursion at t = 4
+    assert settle_time(t, err, 10.0) == 0.0  # always inside
     assert settle_time(t, np.r_[err[:-1], 3.0], 1.0) is None  # outside at the end
     assert settle_time(t, np.r_[err[:6], np.nan, err[7:]], 1.0) == 7.0  # NaN counts as outside
     assert settle_time(np.array([]), np.array([]), 1.0) is None
@@ -92,7 +98,7 @@ def test_lag_behind_the_schedule(case1):
     x, v = circle(t, phase_lag_s=0.7)
     m = compute_metrics(make_log(t, x, xd, v), case1)
     assert m["path_err_final_m"] == pytest.approx(0.0, abs=1e-12)  # on the path ...
-    assert m["lag_final_s"] == pytest.approx(0.7, rel=1e-9)        # ... but 0.7 s behind
+    assert m["lag_final_s"] == pytest.approx(0.7, rel=1e-9)  # ... but 0.7 s behind
     chord = 2 * R * math.sin(W * 0.7 / 2)
     assert m["track_err_final_m"] == pytest.approx(chord, rel=1e-9)
     assert circle_lag_s(x, xd, case1.trajectory)[-1] == pytest.approx(0.7)
@@ -110,8 +116,8 @@ def test_hold_point_distance_and_tilt():
 def test_attitude_settle_and_overshoot():
     flip = load_scenario("paper-3")
     t = np.linspace(0.0, 10.0, 1001)
-    att = 3.0 * np.exp(-t / 0.5)                 # < 0.1 after 0.5 ln 30 = 1.70 s
-    err = 0.2 * t * np.exp(1.0 - t)              # peak 0.2 m at t = 1 s, then decays
+    att = 3.0 * np.exp(-t / 0.5)  # < 0.1 after 0.5 ln 30 = 1.70 s
+    err = 0.2 * t * np.exp(1.0 - t)  # peak 0.2 m at t = 1 s, then decays
     x = np.column_stack([np.zeros_like(t), np.zeros_like(t), err])
     m = compute_metrics(make_log(t, x, np.zeros_like(x), att=att), flip)
     assert m["att_err_settle_s"] == pytest.approx(0.5 * math.log(30.0), abs=0.011)
@@ -132,7 +138,7 @@ def test_divergence_detected_from_columns(case1):
 
 
 def test_event_metrics_on_a_mass_step():
-    sc = load_scenario("paper-2c")                # mass 4 -> 6 kg at 5 s
+    sc = load_scenario("paper-2c")  # mass 4 -> 6 kg at 5 s
     t = np.linspace(0.0, 15.0, 1501)
     xd, v = circle(t, omega=5.25)
     z = np.where(t >= 5.0, 0.15 * (1 - np.exp(-(t - 5.0))), 0.0)
@@ -158,7 +164,7 @@ def test_run_log_validation_and_builder():
         b.append(t_s=0.1 * i, position_ned_m=[i, 0, 0], motor_speeds_rad_s=[1, 2, 3, 4])
     log = b.build(controller="pid")
     assert len(log) == 5 and log.position_ned_m[4, 0] == 4 and log.metadata["controller"] == "pid"
-    assert np.isnan(log.att_err_rad).all()          # never appended -> NaN
+    assert np.isnan(log.att_err_rad).all()  # never appended -> NaN
     with pytest.raises(RunLogError, match="unknown run log column"):
         b.append(t_s=1.0, not_a_column=1)
     cols = dict(log.columns)
@@ -173,12 +179,13 @@ def test_run_log_validation_and_builder():
 def test_claims_fail_with_measured_reasons_and_diverged_runs_fail_all():
     sc = load_scenario("paper-2b")
     m = {k: None for k in ("att_err_final_max_rad", "path_err_final_m", "diverge_t_s")}
-    m.update(diverged=False, speed_final_mps=10.2, att_err_final_max_rad=0.02, path_err_final_m=0.01,
-             mass_initial_kg=4.0)
+    m.update(
+        diverged=False, speed_final_mps=10.2, att_err_final_max_rad=0.02, path_err_final_m=0.01, mass_initial_kg=4.0
+    )
     claims = {c.id: c for c in evaluate_claims(sc, "paper", m)}
     speed = claims["case2b.speed_7_8"]
     assert speed.holds is False and speed.measured == 10.2
-    drag = 0.172 * 10.2 + 0.0025 * 10.2 ** 2      # eq. (4) with eq. (31) at the measured speed
+    drag = 0.172 * 10.2 + 0.0025 * 10.2**2  # eq. (4) with eq. (31) at the measured speed
     assert f"{drag:.2f} N" in speed.reason
     assert claims["case2b.att_amp_0p1"].holds and claims["case2b.follows_path"].holds
     m7 = dict(m, speed_final_mps=7.5)
@@ -186,33 +193,68 @@ def test_claims_fail_with_measured_reasons_and_diverged_runs_fail_all():
     dead = dict(m, diverged=True, diverge_t_s=1.5)
     out = evaluate_claims(sc, "paper", dead)
     assert out and all(c.holds is False and "diverged" in c.reason for c in out)
-    assert evaluate_claims(sc, "pid", m) == []    # the paper says nothing about PID in case 2
+    assert evaluate_claims(sc, "pid", m) == []  # the paper says nothing about PID in case 2
 
 
 def test_comparisons_rank_controllers():
-    base = dict(diverged=False, z_settle_s=1.0, lag_final_s=0.5, speed_settle_s=2.0, speed_final_mps=1.57,
-                speed_target_mps=1.5708, speed_std_final_mps=0.01, att_err_total_variation_rad=1.0,
-                pos_settle_s=1.0, pos_err_peak_m=0.05)
-    worse = dict(base, z_settle_s=None, lag_final_s=0.9, speed_settle_s=4.0, speed_final_mps=1.4,
-                 speed_std_final_mps=0.05, att_err_total_variation_rad=2.0, pos_settle_s=6.0, pos_err_peak_m=0.1)
-    runs = {("paper-1", "paper"): base, ("paper-1", "pid"): worse, ("paper-1", "lee"): worse,
-            ("paper-3", "paper"): base, ("paper-3", "lee"): worse}
+    base = dict(
+        diverged=False,
+        z_settle_s=1.0,
+        lag_final_s=0.5,
+        speed_settle_s=2.0,
+        speed_final_mps=1.57,
+        speed_target_mps=1.5708,
+        speed_std_final_mps=0.01,
+        att_err_total_variation_rad=1.0,
+        pos_settle_s=1.0,
+        pos_err_peak_m=0.05,
+    )
+    worse = dict(
+        base,
+        z_settle_s=None,
+        lag_final_s=0.9,
+        speed_settle_s=4.0,
+        speed_final_mps=1.4,
+        speed_std_final_mps=0.05,
+        att_err_total_variation_rad=2.0,
+        pos_settle_s=6.0,
+        pos_err_peak_m=0.1,
+    )
+    runs = {
+        ("paper-1", "paper"): base,
+        ("paper-1", "pid"): worse,
+        ("paper-1", "lee"): worse,
+        ("paper-3", "paper"): base,
+        ("paper-3", "lee"): worse,
+    }
     out = evaluate_comparisons(runs)
     assert out and all(c.holds for c in out)
     flipped = {k: (worse if k[1] == "paper" else base) for k in runs}
     assert not any(c.holds for c in evaluate_comparisons(flipped))
 
 
-@pytest.mark.parametrize("scenario, tmin, expect", [
-    ("paper-3", 29.0, "never fell below 29.00 N"),      # the law's own thrust pushed it down
-    ("paper-3", 0.0, "f >= 0"),                         # clipped at the rotor floor
-    ("paper-3-ideal", 29.0, "never fell below 29.00 N"),
-])
+@pytest.mark.parametrize(
+    "scenario, tmin, expect",
+    [
+        ("paper-3", 29.0, "never fell below 29.00 N"),  # the law's own thrust pushed it down
+        ("paper-3", 0.0, "f >= 0"),  # clipped at the rotor floor
+        ("paper-3-ideal", 29.0, "never fell below 29.00 N"),
+    ],
+)
 def test_flip_reason_follows_the_logged_thrust(scenario, tmin, expect):
     sc = load_scenario(scenario)
-    m = dict(diverged=False, diverge_t_s=None, att_err_settle_0p01_s=3.5, att_err_final_rad=0.001,
-             pos_settle_s=6.0, track_err_final_m=0.004, pos_err_peak_m=2.6, thrust_min_n=tmin,
-             thrust_max_n=120.0, z_below_max_m=2.5)
+    m = dict(
+        diverged=False,
+        diverge_t_s=None,
+        att_err_settle_0p01_s=3.5,
+        att_err_final_rad=0.001,
+        pos_settle_s=6.0,
+        track_err_final_m=0.004,
+        pos_err_peak_m=2.6,
+        thrust_min_n=tmin,
+        thrust_max_n=120.0,
+        z_below_max_m=2.5,
+    )
     claims = {c.id: c for c in evaluate_claims(sc, "paper", m)}
     over = claims["case3.overshoot_0p08"]
     assert over.holds is False and expect in over.reason and "2.50 m below x_d" in over.reason

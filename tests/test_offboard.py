@@ -1,4 +1,5 @@
 """Offboard setpoint decoding, validation and trajectory building (autopilot.offboard)."""
+
 import math
 
 import numpy as np
@@ -26,8 +27,9 @@ def test_mavsdk_masks_match_the_mavlink_bits():
     assert POS_VEL_ACC == 2048
 
 
-@pytest.mark.parametrize("mask, has", [
-    (POS_ONLY, "p"), (VEL_ONLY, "v"), (ACC_ONLY, "a"), (POS_VEL, "pv"), (POS_VEL_ACC, "pva")])
+@pytest.mark.parametrize(
+    "mask, has", [(POS_ONLY, "p"), (VEL_ONLY, "v"), (ACC_ONLY, "a"), (POS_VEL, "pv"), (POS_VEL_ACC, "pva")]
+)
 def test_supported_combinations_decode(mask, has):
     sp = decode_setpoint(fields(mask, x=1, y=2, z=-3, vx=0.5, vy=0, vz=-1, afx=0.1, afy=0, afz=0, yaw=0.3))
     assert (sp.position_ned_m is not None) == ("p" in has)
@@ -37,15 +39,18 @@ def test_supported_combinations_decode(mask, has):
     assert sp.yaw_rate_rad_s is None
 
 
-@pytest.mark.parametrize("mask, why", [
-    (ob._POS_BITS | ob.IGNORE_YAW_RATE, "combination"),  # vel + acc
-    (ob._VEL_BITS | ob.IGNORE_YAW_RATE, "combination"),  # pos + acc
-    (ob._POS_BITS | ob._VEL_BITS | ob._ACC_BITS, "combination"),  # nothing but yaw
-    (POS_ONLY | ob.IGNORE_X, "part of the position"),
-    (ob._POS_BITS | ob._ACC_BITS | ob.IGNORE_VY, "part of the velocity"),
-    (POS_VEL_ACC | ob.FORCE_SET, "force"),
-    (POS_ONLY | 0x4000, "unknown bits"),
-])
+@pytest.mark.parametrize(
+    "mask, why",
+    [
+        (ob._POS_BITS | ob.IGNORE_YAW_RATE, "combination"),  # vel + acc
+        (ob._VEL_BITS | ob.IGNORE_YAW_RATE, "combination"),  # pos + acc
+        (ob._POS_BITS | ob._VEL_BITS | ob._ACC_BITS, "combination"),  # nothing but yaw
+        (POS_ONLY | ob.IGNORE_X, "part of the position"),
+        (ob._POS_BITS | ob._ACC_BITS | ob.IGNORE_VY, "part of the velocity"),
+        (POS_VEL_ACC | ob.FORCE_SET, "force"),
+        (POS_ONLY | 0x4000, "unknown bits"),
+    ],
+)
 def test_unsupported_masks_are_rejected_with_a_reason(mask, why):
     with pytest.raises(SetpointError, match=why):
         decode_setpoint(fields(mask))
@@ -57,11 +62,21 @@ def test_unsupported_frames_are_rejected(frame):
         decode_setpoint(fields(POS_ONLY, frame=frame), np.zeros(3), 0.0)
 
 
-@pytest.mark.parametrize("name, value, mask", [
-    ("x", NAN, POS_ONLY), ("z", math.inf, POS_ONLY), ("vy", NAN, VEL_ONLY), ("afz", -math.inf, ACC_ONLY),
-    ("yaw", NAN, POS_ONLY), ("yaw_rate", NAN, POS_ONLY & ~ob.IGNORE_YAW_RATE),
-    ("x", 10_000.5, POS_ONLY), ("vx", 100.5, VEL_ONLY), ("afy", -101.0, ACC_ONLY),
-    ("yaw_rate", 60.0, POS_ONLY & ~ob.IGNORE_YAW_RATE)])
+@pytest.mark.parametrize(
+    "name, value, mask",
+    [
+        ("x", NAN, POS_ONLY),
+        ("z", math.inf, POS_ONLY),
+        ("vy", NAN, VEL_ONLY),
+        ("afz", -math.inf, ACC_ONLY),
+        ("yaw", NAN, POS_ONLY),
+        ("yaw_rate", NAN, POS_ONLY & ~ob.IGNORE_YAW_RATE),
+        ("x", 10_000.5, POS_ONLY),
+        ("vx", 100.5, VEL_ONLY),
+        ("afy", -101.0, ACC_ONLY),
+        ("yaw_rate", 60.0, POS_ONLY & ~ob.IGNORE_YAW_RATE),
+    ],
+)
 def test_bad_used_fields_are_rejected(name, value, mask):
     with pytest.raises(SetpointError):
         decode_setpoint(fields(mask, **{name: value}))
@@ -69,8 +84,22 @@ def test_bad_used_fields_are_rejected(name, value, mask):
 
 def test_nan_in_ignored_fields_is_fine():
     # MAVSDK and others fill ignored fields with NaN
-    sp = decode_setpoint(fields(POS_ONLY | ob.IGNORE_YAW, x=1, y=2, z=-3, vx=NAN, vy=NAN, vz=NAN, afx=NAN,
-                                afy=NAN, afz=NAN, yaw=NAN, yaw_rate=NAN))
+    sp = decode_setpoint(
+        fields(
+            POS_ONLY | ob.IGNORE_YAW,
+            x=1,
+            y=2,
+            z=-3,
+            vx=NAN,
+            vy=NAN,
+            vz=NAN,
+            afx=NAN,
+            afy=NAN,
+            afz=NAN,
+            yaw=NAN,
+            yaw_rate=NAN,
+        )
+    )
     np.testing.assert_allclose(sp.position_ned_m, [1, 2, -3])
     assert sp.yaw_rad is None
 
@@ -99,8 +128,9 @@ def test_relative_frames_need_the_vehicle_and_an_offset_may_not_leave_range():
 
 def test_live_path_extrapolates_with_velocity_and_acceleration():
     p, v, a, H = np.array([1.0, 2, -3]), np.array([2.0, 0, -1]), np.array([0.0, 1, 0]), 1.0
-    sp = decode_setpoint(fields(POS_VEL_ACC, x=p[0], y=p[1], z=p[2], vx=v[0], vy=v[1], vz=v[2],
-                                afx=a[0], afy=a[1], afz=a[2], yaw=0.5))
+    sp = decode_setpoint(
+        fields(POS_VEL_ACC, x=p[0], y=p[1], z=p[2], vx=v[0], vy=v[1], vz=v[2], afx=a[0], afy=a[1], afz=a[2], yaw=0.5)
+    )
     traj = live_trajectory(sp, 10.0, H)
     assert traj.t_start_s == 10.0 and traj.t_end_s == pytest.approx(10.0 + H)
     end = traj.sample(10.0 + H)
@@ -157,8 +187,10 @@ def test_upload_appends_in_time_order_and_rejects_going_back():
     assert len(up) == 5 and up.t_start_s == pytest.approx(11.0) and up.t_end_s == pytest.approx(11.4)
     np.testing.assert_allclose(up.sample(11.2).position_ned_m, [2, 0, -2], atol=1e-9)
     version = up.version
-    for bad in (fields(POS_ONLY, t_ms=11_400, x=9, z=-2),  # same time
-                fields(POS_ONLY, t_ms=11_300, x=9, z=-2)):  # earlier
+    for bad in (
+        fields(POS_ONLY, t_ms=11_400, x=9, z=-2),  # same time
+        fields(POS_ONLY, t_ms=11_300, x=9, z=-2),
+    ):  # earlier
         with pytest.raises(SetpointError, match="not after"):
             submit(inp, bad)
     assert inp.upload is up and up.version == version and len(up) == 5  # nothing changed
@@ -202,8 +234,18 @@ GCS = (255, 190)
 
 
 def send(inp, sender, t_ms, now, wall, x=0.0):
-    return inp.submit(fields(POS_ONLY, t_ms=t_ms, x=x, z=-2), now, wall, PERIOD, 1.0, 300.0,
-                      np.array([0.0, 0.0, -2.0]), np.zeros(3), 0.0, sender=sender)
+    return inp.submit(
+        fields(POS_ONLY, t_ms=t_ms, x=x, z=-2),
+        now,
+        wall,
+        PERIOD,
+        1.0,
+        300.0,
+        np.array([0.0, 0.0, -2.0]),
+        np.zeros(3),
+        0.0,
+        sender=sender,
+    )
 
 
 def test_an_offset_clock_20hz_stream_is_live_and_its_upload_discarded():

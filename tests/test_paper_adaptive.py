@@ -1,8 +1,10 @@
 """``paper-adaptive``: mass estimation + bounded integral, on the simulated plant."""
+
 import math
 
 import numpy as np
 import pytest
+from helpers import closed_loop
 
 from autopilot.controllers.base import VehicleModel, make_controller
 from autopilot.controllers.paper import PaperController
@@ -19,7 +21,6 @@ from autopilot.trajectory import Trajectory
 from autopilot.types import OutputKind, VehicleState
 from simulator.physics.plant import Plant
 from simulator.vehicle_config import load_vehicle
-from helpers import closed_loop
 
 VEHICLE = load_vehicle()
 J = np.array(VEHICLE.inertia_kg_m2, dtype=float)
@@ -129,8 +130,29 @@ def test_kernel_matches_python_source():
         mem[5] = 1.0  # ready
         mem[4] = 45.0
         mem[10] = 0.9
-        args = (rng.normal(0, 3, 3), rng.normal(0, 3, 3), exp_so3(rng.normal(0, 0.5, 3)), rng.normal(0, 1, 3),
-                0.3, 4.0, G, J, 1.5, 11.0, 4.8, False, DT, 6.0, 50.0, 0.33, 2.0, 10.0, 0.5, 1.0, 5.0)
+        args = (
+            rng.normal(0, 3, 3),
+            rng.normal(0, 3, 3),
+            exp_so3(rng.normal(0, 0.5, 3)),
+            rng.normal(0, 1, 3),
+            0.3,
+            4.0,
+            G,
+            J,
+            1.5,
+            11.0,
+            4.8,
+            False,
+            DT,
+            6.0,
+            50.0,
+            0.33,
+            2.0,
+            10.0,
+            0.5,
+            1.0,
+            5.0,
+        )
         m1, m2 = mem.copy(), mem.copy()
         for a, b in zip(paper_adaptive_law(m1, *args), paper_adaptive_law.py_func(m2, *args)):
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)

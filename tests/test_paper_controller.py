@@ -1,9 +1,11 @@
 """The paper's controller (Section 3): the law's pieces, its diagnostics, and closed loops on the
 simulated plant (`simulator.physics.plant.Plant`)."""
+
 import math
 
 import numpy as np
 import pytest
+from helpers import closed_loop
 
 from autopilot.controllers.base import VehicleModel, make_controller
 from autopilot.controllers.paper import PARAMS, PaperController, all_finite, paper_law
@@ -14,7 +16,6 @@ from autopilot.trajectory import Trajectory
 from autopilot.types import OutputKind, VehicleState
 from simulator.physics.plant import Plant
 from simulator.vehicle_config import load_vehicle
-from helpers import closed_loop
 
 VEHICLE = load_vehicle()
 J = np.array(VEHICLE.inertia_kg_m2, dtype=float)
@@ -27,8 +28,17 @@ def _state(x=(0, 0, 0), v=(0, 0, 0), q=(1, 0, 0, 0), w=(0, 0, 0), t=0.0):
     return VehicleState(t, np.array(x, float), np.array(v, float), np.array(q, float), np.array(w, float))
 
 
-def fly(params, trajectory, duration_s, x0=(0, 0, 0), q0=(1, 0, 0, 0), tether=False,
-        output_kind=OutputKind.MOTORS, controller_name=None, mass_event=None):
+def fly(
+    params,
+    trajectory,
+    duration_s,
+    x0=(0, 0, 0),
+    q0=(1, 0, 0, 0),
+    tether=False,
+    output_kind=OutputKind.MOTORS,
+    controller_name=None,
+    mass_event=None,
+):
     """Plant at 1 kHz, flight stack at 250 Hz; returns (t, position, att_err, stack) arrays."""
     plant = Plant(VEHICLE, 1000.0)
     if tether:
@@ -65,8 +75,7 @@ def test_diagnostics_follow_eq_9():
     out = c.update(_state(x=x, v=(0, 5, 0)), traj)
     ref = traj.sample(out.t1_s)
     np.testing.assert_allclose(out.x_ref_ned_m, ref.position_ned_m, atol=1e-12)
-    np.testing.assert_allclose(out.v_desired_ned_m_s, 3.0 * (ref.position_ned_m - x) + ref.velocity_ned_m_s,
-                               atol=1e-9)
+    np.testing.assert_allclose(out.v_desired_ned_m_s, 3.0 * (ref.position_ned_m - x) + ref.velocity_ned_m_s, atol=1e-9)
     # x_d(t1) is the nearest point of the circle: along the radius through x, in the plane z = 0
     r_xy = x[:2] / np.linalg.norm(x[:2]) * 2.0
     np.testing.assert_allclose(out.x_ref_ned_m, [r_xy[0], r_xy[1], 0.0], atol=1e-3)  # polyline search
@@ -94,12 +103,15 @@ def test_thrust_projection_option():
         np.testing.assert_allclose(proj.torque_frd_nm, paper.torque_frd_nm)
 
 
-@pytest.mark.parametrize("field, value", [
-    ("position_ned_m", [0, math.nan, 0]),
-    ("velocity_ned_m_s", [math.inf, 0, 0]),
-    ("q_wxyz", [math.nan, 0, 0, 0]),
-    ("omega_frd_rad_s", [0, 0, -math.inf]),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("position_ned_m", [0, math.nan, 0]),
+        ("velocity_ned_m_s", [math.inf, 0, 0]),
+        ("q_wxyz", [math.nan, 0, 0, 0]),
+        ("omega_frd_rad_s", [0, 0, -math.inf]),
+    ],
+)
 def test_non_finite_state_is_rejected_and_changes_nothing(field, value):
     traj = Trajectory.circle(2.0, 5.25, duration_s=5.0)
     good = _state(x=(2.0, 0.1, 0.0), v=(0, 10, 0))
@@ -180,8 +192,21 @@ def test_first_reference_is_on_the_lap_flown_now(name):
 def test_kernels_match_their_python_source():
     rng = np.random.default_rng(7)
     for _ in range(20):
-        args = (rng.normal(0, 3, 3), rng.normal(0, 3, 3), exp_so3(rng.normal(0, 2, 3)), rng.normal(0, 2, 3),
-                rng.uniform(-3, 3), 4.0, G, J, 1.5, 11.0, 4.8, rng.normal(0, 1, 3), bool(rng.integers(2)))
+        args = (
+            rng.normal(0, 3, 3),
+            rng.normal(0, 3, 3),
+            exp_so3(rng.normal(0, 2, 3)),
+            rng.normal(0, 2, 3),
+            rng.uniform(-3, 3),
+            4.0,
+            G,
+            J,
+            1.5,
+            11.0,
+            4.8,
+            rng.normal(0, 1, 3),
+            bool(rng.integers(2)),
+        )
         for a, b in zip(paper_law(*args), paper_law.py_func(*args)):
             np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
     x = np.zeros(3)

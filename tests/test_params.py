@@ -1,4 +1,5 @@
 """autopilot.params: the declared schema and ParamStore."""
+
 import math
 
 import pytest
@@ -23,15 +24,18 @@ def test_spec_rejects_bad_declarations():
         ParamSpec("B", 0, 0, 1, "", "x", type="str")
 
 
-@pytest.mark.parametrize("name, value, match", [
-    ("A_GAIN", "abc", "not a number"),
-    ("A_GAIN", math.nan, "not finite"),
-    ("A_GAIN", math.inf, "not finite"),
-    ("A_GAIN", 11.0, "outside"),
-    ("A_MODE", 1.5, "not an integer"),
-    ("A_MODE", 3, "not one of"),
-    ("A_COUNT", -1, "outside"),
-])
+@pytest.mark.parametrize(
+    "name, value, match",
+    [
+        ("A_GAIN", "abc", "not a number"),
+        ("A_GAIN", math.nan, "not finite"),
+        ("A_GAIN", math.inf, "not finite"),
+        ("A_GAIN", 11.0, "outside"),
+        ("A_MODE", 1.5, "not an integer"),
+        ("A_MODE", 3, "not one of"),
+        ("A_COUNT", -1, "outside"),
+    ],
+)
 def test_bad_values_are_rejected_and_change_nothing(name, value, match):
     store = ParamStore(specs=SPECS)
     before = dict(store)

@@ -4,22 +4,24 @@ Two checks: every kernel ``f`` against ``f.py_func`` on a state with every effec
 whole flight (rotor lag, drag, wind, tether, ground, ideal wrench, paper tether) run in a
 subprocess with DIFFTRAJ_NO_JIT=1, where nothing is compiled, against the same flight here.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import json
 import math
 import os
-from pathlib import Path
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from simulator import jit
 from simulator.airframe import Airframe
-from simulator.physics import aerodynamics, ground, integrator, layout as L, motors, rigid_body, tether
+from simulator.physics import aerodynamics, ground, integrator, motors, rigid_body, tether
+from simulator.physics import layout as L
 from simulator.physics.plant import Plant
 from simulator.vehicle_config import MotorConfig, VehicleConfig
 
@@ -97,7 +99,7 @@ needs_jit = pytest.mark.skipif(not jit.JIT_ENABLED, reason="numba disabled: f is
 def _pure_cases():
     plant = busy_plant()
     s, p, b = plant._state, plant._params, plant._effectiveness
-    q = tuple(s[L.S_QUAT:L.S_QUAT + 4])
+    q = tuple(s[L.S_QUAT : L.S_QUAT + 4])
     return [
         (rigid_body.normalised_quaternion, (1.0, 2.0, -0.5, 0.1)),
         (rigid_body.rotate_body_to_ned, q + (0.3, -1.0, 2.0)),
@@ -156,7 +158,7 @@ def test_reference_flight_visits_every_mode():
     """Guards the equivalence test below: the flight must exercise what it claims to."""
     states = np.array(run_reference_flight())
     assert states[0, L.S_POS + 2] < 0.0  # took off
-    radii = np.linalg.norm(states[:8, L.S_POS:L.S_POS + 3], axis=1)
+    radii = np.linalg.norm(states[:8, L.S_POS : L.S_POS + 3], axis=1)
     assert np.any(np.isclose(radii, 1.0, atol=1e-9))  # rope taut at some phase end
     assert states[-1, L.S_ON_GROUND] == 1.0  # landed again
 
@@ -171,7 +173,11 @@ def test_whole_flight_without_jit_matches_compiled():
     env = dict(os.environ, DIFFTRAJ_NO_JIT="1")
     res = subprocess.run(
         [sys.executable, "-c", code, str(REPO / "tests")],
-        cwd=REPO, env=env, capture_output=True, text=True, timeout=120,
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert res.returncode == 0, res.stderr
     plain = np.array(json.loads(res.stdout.strip().splitlines()[-1]))

@@ -3,6 +3,7 @@
 Every expectation is derived from the equations (closed-form solutions or conservation laws),
 not from a recorded run.
 """
+
 from __future__ import annotations
 
 import dataclasses

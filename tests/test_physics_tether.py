@@ -1,4 +1,5 @@
 """Tether: the unilateral constraint model vs the paper's eq. (6), derived from mechanics."""
+
 from __future__ import annotations
 
 import dataclasses

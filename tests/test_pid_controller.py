@@ -1,10 +1,12 @@
 """Cascaded PID baseline: kernel, closed-loop physics, integrators, limits, interface."""
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pytest
+from helpers import DT, MODEL, fly, spoil
 
 from autopilot.controllers.base import make_controller
 from autopilot.controllers.pid import PARAMS, PidController, pid_step
@@ -12,15 +14,20 @@ from autopilot.params import ParamError
 from autopilot.so3 import exp_so3, rotation_angle
 from autopilot.trajectory import Trajectory
 from autopilot.types import VehicleState
-from helpers import DT, MODEL, fly, spoil
 
 DEFAULTS = {p.name: p.default for p in PARAMS}
 E3 = np.array([0.0, 0.0, 1.0])
 
 
 def still(t_s=0.0, x=(0.0, 0.0, -1.0), v=(0.0, 0.0, 0.0), R=None, omega=(0.0, 0.0, 0.0)):
-    return VehicleState(t_s, np.array(x, float), np.array(v, float), np.array([1.0, 0, 0, 0]),
-                        np.array(omega, float), R=None if R is None else np.array(R, float))
+    return VehicleState(
+        t_s,
+        np.array(x, float),
+        np.array(v, float),
+        np.array([1.0, 0, 0, 0]),
+        np.array(omega, float),
+        R=None if R is None else np.array(R, float),
+    )
 
 
 def acceleration_setpoint(out, m=MODEL.mass_kg, g=MODEL.gravity_m_s2):
@@ -105,8 +112,9 @@ def test_flip_recovery_rights_itself_first_with_thrust_near_idle(actuator):
         vel_i.append(ctrl.velocity_integrator_m_s2)
 
     q0 = (math.cos(math.radians(89.0)), math.sin(math.radians(89.0)), 0.0, 0.0)
-    t, e, att = fly(ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 6.0, (0.0, 0.0, 0.0), actuator=actuator, q_wxyz=q0,
-                    record=record)
+    t, e, att = fly(
+        ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 6.0, (0.0, 0.0, 0.0), actuator=actuator, q_wxyz=q0, record=record
+    )
     tilt, thrust, vel_i = np.array(tilt), np.array(thrust), np.array(vel_i)
     assert att[0] == pytest.approx(math.radians(178.0), abs=1e-6)
     inverted = tilt >= math.pi / 2
@@ -114,7 +122,7 @@ def test_flip_recovery_rights_itself_first_with_thrust_near_idle(actuator):
     np.testing.assert_array_equal(vel_i[tilt > DEFAULTS["PID_TILT_MAX"]], 0.0)
     t_r = math.pi / DEFAULTS["PID_RATE_MAX"]
     g = MODEL.gravity_m_s2
-    assert e.max() < g * t_r ** 2
+    assert e.max() < g * t_r**2
     assert att[t >= 4.0].max() < 0.1
     # then the slowest mode of the cascade (horizontal velocity integrator: the real root of
     # s^3 + 4 s^2 + 7 s + 1.5, ~ -0.24 1/s) takes the last centimetres
@@ -154,8 +162,9 @@ def test_reset_clears_integrators():
     np.testing.assert_array_equal(ctrl.velocity_integrator_m_s2, 0.0)
     np.testing.assert_array_equal(ctrl.rate_integrator_rad_s2, 0.0)
     s = still(1.0, v=(-0.3, 0.2, 0.1), omega=(0.2, -0.1, 0.3))
-    np.testing.assert_array_equal(ctrl.update(s, traj).torque_frd_nm,
-                                  PidController(MODEL, {}, DT).update(s, traj).torque_frd_nm)
+    np.testing.assert_array_equal(
+        ctrl.update(s, traj).torque_frd_nm, PidController(MODEL, {}, DT).update(s, traj).torque_frd_nm
+    )
 
 
 def test_derivative_acts_on_measurement_not_on_setpoint():
@@ -198,8 +207,9 @@ def test_output_fields():
     np.testing.assert_allclose(out.R_desired.T @ out.R_desired, np.eye(3), atol=1e-12)
     # velocity setpoint = feed-forward + position P
     kp = np.array([DEFAULTS["PID_POS_XY_P"]] * 2 + [DEFAULTS["PID_POS_Z_P"]])
-    np.testing.assert_allclose(out.v_desired_ned_m_s,
-                               ref.velocity_ned_m_s + kp * (ref.position_ned_m - [2.0, 0.5, 0.1]), atol=1e-12)
+    np.testing.assert_allclose(
+        out.v_desired_ned_m_s, ref.velocity_ned_m_s + kp * (ref.position_ned_m - [2.0, 0.5, 0.1]), atol=1e-12
+    )
     # heading: b_1d = [cos 0, sin 0, 0] lies in the plane of body x and z of R_d
     assert out.R_desired[:, 1] @ np.array([1.0, 0.0, 0.0]) == pytest.approx(0.0, abs=1e-12)
 

@@ -1,4 +1,5 @@
 """Eq. (19)-(20) and the desired attitude eq. (10)-(11): properties, not recorded numbers."""
+
 import math
 
 import numpy as np

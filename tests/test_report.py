@@ -1,4 +1,5 @@
 """The report of one run: every file is written, metrics.json parses, the run log round-trips."""
+
 import dataclasses
 import json
 
@@ -11,9 +12,20 @@ from gcs_tools.run_log import RunLog, RunLogError
 from simulator.scenario import load_scenario
 
 REQUIRED_METRICS = (
-    "diverged", "speed_final_mps", "path_err_final_m", "track_err_final_m", "z_err_peak_m", "z_err_final_m",
-    "att_err_settle_s", "att_err_final_rad", "pos_err_peak_m", "pos_settle_s", "tilt_max_deg",
-    "motor_speed_max_rad_s", "tether_tension_max_n", "speed_target_mps",
+    "diverged",
+    "speed_final_mps",
+    "path_err_final_m",
+    "track_err_final_m",
+    "z_err_peak_m",
+    "z_err_final_m",
+    "att_err_settle_s",
+    "att_err_final_rad",
+    "pos_err_peak_m",
+    "pos_settle_s",
+    "tilt_max_deg",
+    "motor_speed_max_rad_s",
+    "tether_tension_max_n",
+    "speed_target_mps",
 )
 
 
@@ -30,8 +42,15 @@ def short_runs():
 def test_report_writes_every_file(short_runs, tmp_path):
     sc, log = short_runs["paper-2c"]
     paths = write_report(log, sc, tmp_path / "r", csv=True)
-    for key in ("metrics", "summary", "run_log", "run_log_csv", "plot_position", "plot_velocity",
-                "plot_attitude_error"):
+    for key in (
+        "metrics",
+        "summary",
+        "run_log",
+        "run_log_csv",
+        "plot_position",
+        "plot_velocity",
+        "plot_attitude_error",
+    ):
         assert paths[key].is_file() and paths[key].stat().st_size > 0, key
     assert paths["plot_position"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     doc = json.loads(paths["metrics"].read_text())
@@ -42,7 +61,9 @@ def test_report_writes_every_file(short_runs, tmp_path):
     summary = paths["summary"].read_text()
     assert "position.png" in summary and "| Fig. 9 |" in summary
     header = paths["run_log_csv"].read_text().splitlines()
-    assert header[[i for i, l in enumerate(header) if not l.startswith("#")][0]].startswith("t_s,position_ned_m[0]")
+    assert header[[i for i, line in enumerate(header) if not line.startswith("#")][0]].startswith(
+        "t_s,position_ned_m[0]"
+    )
 
 
 def test_hold_report_has_position_error_figure(short_runs, tmp_path):

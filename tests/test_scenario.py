@@ -1,4 +1,5 @@
 """Scenario files and loader: the paper's eq. (29)-(32) load as written; bad input is named."""
+
 from __future__ import annotations
 
 import copy
@@ -142,8 +143,11 @@ def test_loaded_arrays_are_frozen():
 
 
 def _initial_q(tmp_path, attitude):
-    data = {"duration_s": 1, "initial": {"position_ned": [0, 0, 0], "attitude": attitude},
-            "trajectory": {"type": "hold", "position_ned": [0, 0, 0]}}
+    data = {
+        "duration_s": 1,
+        "initial": {"position_ned": [0, 0, 0], "attitude": attitude},
+        "trajectory": {"type": "hold", "position_ned": [0, 0, 0]},
+    }
     return load_scenario(write(tmp_path, data)).initial.q_wxyz
 
 
@@ -197,12 +201,14 @@ def test_nearest_rotation_repairs_printed_precision():
 BASE = {
     "name": "base",
     "duration_s": 15.0,
-    "initial": {"position_ned": [2, 0, 0], "velocity_ned": [0, 0, 0], "attitude": "identity",
-                "omega_frd": [0, 0, 0]},
+    "initial": {"position_ned": [2, 0, 0], "velocity_ned": [0, 0, 0], "attitude": "identity", "omega_frd": [0, 0, 0]},
     "trajectory": {"type": "circle", "radius_m": 2.0, "omega_rad_s": 5.25, "center_ned": [0, 0, 0]},
-    "environment": {"drag": {"mu1": 0.172, "mu2": 0.0025},
-                    "tether": {"length_m": 2.0, "model": "constraint"},
-                    "wind_ned": [0, 0, 0], "ground": False},
+    "environment": {
+        "drag": {"mu1": 0.172, "mu2": 0.0025},
+        "tether": {"length_m": 2.0, "model": "constraint"},
+        "wind_ned": [0, 0, 0],
+        "ground": False,
+    },
     "actuator": "motors",
     "events": [{"t_s": 5.0, "mass_kg": 6.0}],
 }

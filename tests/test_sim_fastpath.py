@@ -1,6 +1,7 @@
 """The simulator's per-exchange path: cheap measurement and actuator application (same numbers as
 the snapshot path), the struct-coded HIL frames (the same bytes pymavlink would send), the reply
 fast path, and the process tuning helpers and CLI defaults."""
+
 from __future__ import annotations
 
 import gc
@@ -29,8 +30,15 @@ def _flying_session():
     s = create_session(VEHICLE, rate_hz=250.0)
     s.set_param("SIM_GROUND", 0)
     s.set_param("SIM_WIND_E", 2.0)
-    s.apply_actuators([1.05 * HOVER / VEHICLE.motor.max_speed_rad_s, HOVER / VEHICLE.motor.max_speed_rad_s,
-                       0.95 * HOVER / VEHICLE.motor.max_speed_rad_s, HOVER / VEHICLE.motor.max_speed_rad_s], False)
+    s.apply_actuators(
+        [
+            1.05 * HOVER / VEHICLE.motor.max_speed_rad_s,
+            HOVER / VEHICLE.motor.max_speed_rad_s,
+            0.95 * HOVER / VEHICLE.motor.max_speed_rad_s,
+            HOVER / VEHICLE.motor.max_speed_rad_s,
+        ],
+        False,
+    )
     for _ in range(50):  # tilting and climbing: every state component non-trivial
         s.advance()
     return s
@@ -72,17 +80,47 @@ def _old_state_frames(link: SimLink, meas) -> bytes:
     nan_first = [math.nan] + [0.0] * 20
     p, v, q, w = meas.position_ned_m, meas.velocity_ned_m_s, meas.q_wxyz, meas.omega_frd_rad_s
     from simulator.mavlink_link import _G0, _int
+
     a = meas.accel_frd_m_s2
     msgs = [
-        mav.odometry_encode(meas.time_usec, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD, *p, q,
-                            *meas.vel_frd_m_s, *w, nan_first, nan_first, 0, mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN, 100),
+        mav.odometry_encode(
+            meas.time_usec,
+            mavlink2.MAV_FRAME_LOCAL_NED,
+            mavlink2.MAV_FRAME_BODY_FRD,
+            *p,
+            q,
+            *meas.vel_frd_m_s,
+            *w,
+            nan_first,
+            nan_first,
+            0,
+            mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN,
+            100,
+        ),
         mav.hil_state_quaternion_encode(
-            meas.time_usec, q, *w, _int(meas.lat_deg * 1e7, -900000000, 900000000),
-            _int(meas.lon_deg * 1e7, -1800000000, 1800000000), _int(meas.alt_m * 1000.0, -2**31, 2**31 - 1),
-            *(_int(c * 100.0, -32768, 32767) for c in v), _int(meas.airspeed_m_s * 100.0, 0, 65535),
-            _int(meas.airspeed_m_s * 100.0, 0, 65535), *(_int(c * (1000.0 / _G0), -32768, 32767) for c in a)),
-        mav.hil_sensor_encode(meas.time_usec, *a, *meas.gyro_frd_rad_s, *meas.mag_frd_gauss, meas.abs_pressure_hpa,
-                              0.0, meas.pressure_alt_m, meas.temperature_c, 0x1FFF, 0),
+            meas.time_usec,
+            q,
+            *w,
+            _int(meas.lat_deg * 1e7, -900000000, 900000000),
+            _int(meas.lon_deg * 1e7, -1800000000, 1800000000),
+            _int(meas.alt_m * 1000.0, -(2**31), 2**31 - 1),
+            *(_int(c * 100.0, -32768, 32767) for c in v),
+            _int(meas.airspeed_m_s * 100.0, 0, 65535),
+            _int(meas.airspeed_m_s * 100.0, 0, 65535),
+            *(_int(c * (1000.0 / _G0), -32768, 32767) for c in a),
+        ),
+        mav.hil_sensor_encode(
+            meas.time_usec,
+            *a,
+            *meas.gyro_frd_rad_s,
+            *meas.mag_frd_gauss,
+            meas.abs_pressure_hpa,
+            0.0,
+            meas.pressure_alt_m,
+            meas.temperature_c,
+            0x1FFF,
+            0,
+        ),
     ]
     out = b""
     for m in msgs:

@@ -3,6 +3,7 @@
 Each test starts its own ``python -m simulator`` on a free port and kills it at the end. Every
 wait has a timeout; no assertion depends on how fast the machine is.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,8 +30,11 @@ HOVER_U = VEHICLE.airframe.hover_speed_rad_s(VEHICLE.mass_kg, VEHICLE.gravity_m_
 G = VEHICLE.gravity_m_s2
 STARTUP_S = 60.0  # first start may compile the kernels
 WAIT_S = 5.0
-STATE_IDS = (mavlink2.MAVLINK_MSG_ID_ODOMETRY, mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
-             mavlink2.MAVLINK_MSG_ID_HIL_SENSOR)
+STATE_IDS = (
+    mavlink2.MAVLINK_MSG_ID_ODOMETRY,
+    mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
+    mavlink2.MAVLINK_MSG_ID_HIL_SENSOR,
+)
 
 AIRBORNE = """
 duration_s: 5
@@ -61,9 +65,16 @@ class Peer:
         self.mav.seq = (self.mav.seq + 1) % 256
 
     def heartbeat(self):
-        self.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_QUADROTOR if self.mav.srcComponent == 1
-                                                     else mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_GENERIC,
-                                                     0, 0, mavlink2.MAV_STATE_ACTIVE, 3))
+        self.send(
+            mavlink2.MAVLink_heartbeat_message(
+                mavlink2.MAV_TYPE_QUADROTOR if self.mav.srcComponent == 1 else mavlink2.MAV_TYPE_GCS,
+                mavlink2.MAV_AUTOPILOT_GENERIC,
+                0,
+                0,
+                mavlink2.MAV_STATE_ACTIVE,
+                3,
+            )
+        )
 
     def wait_up(self, timeout_s=STARTUP_S):
         """Ask for SIM_MASS every 50 ms until the simulator answers (it may still be starting)."""
@@ -83,7 +94,7 @@ class Peer:
                 return None
             try:
                 data = self.sock.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 if keepalive:
                     self.heartbeat()
                 continue
@@ -156,8 +167,13 @@ def sim(tmp_path):
             path = tmp_path / f"scenario_{len(procs)}.yaml"
             path.write_text(scenario_text)
             cmd += ["--scenario", str(path)]
-        p = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                             env={**os.environ, "PYTHONPATH": str(REPO)})
+        p = subprocess.Popen(
+            cmd,
+            cwd=REPO,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            env={**os.environ, "PYTHONPATH": str(REPO)},
+        )
         procs.append(p)
         return port, p
 
@@ -197,7 +213,7 @@ def test_lockstep_exchange_hover_then_free_fall(sim, peers):
     assert sensor.zacc == pytest.approx(-G, rel=1e-4)  # specific force of hover: -g along z body
     # Motors stopped: free fall, z = z0 + g t^2 / 2 (RK4 is exact for constant acceleration).
     odom = ap.step_to(odom, 1_200_000, u=0.0)
-    assert odom.z - (-1.0) == pytest.approx(0.5 * G * 0.2 ** 2, rel=1e-3)
+    assert odom.z - (-1.0) == pytest.approx(0.5 * G * 0.2**2, rel=1e-3)
     assert odom.vz == pytest.approx(G * 0.2, rel=1e-3)
 
 
@@ -264,8 +280,12 @@ def test_param_protocol(sim, peers):
 
     def set_and_echo(name, value):
         gcs.send(mavlink2.MAVLink_param_set_message(1, 25, name.encode(), value, mavlink2.MAV_PARAM_TYPE_REAL32))
-        echo = gcs.wait_for(lambda m: (m.get_msgId() == mavlink2.MAVLINK_MSG_ID_STATUSTEXT and texts.append(m.text))
-                            or (is_value(m) and m.param_id == name))
+        echo = gcs.wait_for(
+            lambda m: (
+                (m.get_msgId() == mavlink2.MAVLINK_MSG_ID_STATUSTEXT and texts.append(m.text))
+                or (is_value(m) and m.param_id == name)
+            )
+        )
         texts.extend(m.text for m in gcs.collect(0.1) if m.get_msgId() == mavlink2.MAVLINK_MSG_ID_STATUSTEXT)
         return echo
 
@@ -346,14 +366,17 @@ def test_actuator_layout_mismatch_applies_zero_thrust(sim, peers):
     wrench = [VEHICLE.mass_kg * G, 0.0, 0.0, 0.0] + [0.0] * 12
     while odom.time_usec < 200_000:
         ap.reply(odom.time_usec, flags=1 | 2, controls=wrench)  # ideal-wrench layout to a motors sim
-        m = ap.wait_for(lambda m: m.get_msgId() in (STATE_IDS[0], mavlink2.MAVLINK_MSG_ID_STATUSTEXT)
-                        and getattr(m, "time_usec", -1) != odom.time_usec)
+        m = ap.wait_for(
+            lambda m, t=odom.time_usec: (
+                m.get_msgId() in (STATE_IDS[0], mavlink2.MAVLINK_MSG_ID_STATUSTEXT) and getattr(m, "time_usec", -1) != t
+            )
+        )
         if m.get_msgId() == mavlink2.MAVLINK_MSG_ID_STATUSTEXT:
             texts.append(m.text)
         else:
             odom = m
     assert len(texts) == 1 and "ideal-wrench" in texts[0]
-    assert odom.z + 1.0 == pytest.approx(0.5 * G * 0.2 ** 2, rel=1e-3)  # zero thrust: free fall
+    assert odom.z + 1.0 == pytest.approx(0.5 * G * 0.2**2, rel=1e-3)  # zero thrust: free fall
 
 
 def test_junk_input_leaves_it_running(sim, peers):
@@ -384,7 +407,7 @@ def test_junk_input_leaves_it_running(sim, peers):
             junker.sendto(good, ("127.0.0.1", port))
             try:
                 data = junker.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             for m in mav.parse_buffer(data) or []:
                 answered |= m.get_msgId() == mavlink2.MAVLINK_MSG_ID_PARAM_VALUE

@@ -1,4 +1,5 @@
 """Pure parts of sitl-sim: SIM_* table, Session (timed changes, actuators, sensors), loops with a fake clock."""
+
 from __future__ import annotations
 
 import math
@@ -13,7 +14,12 @@ from simulator.physics.plant import Plant
 from simulator.scenario import load_scenario
 from simulator.session import Session, _ned_to_frd, create_session, isa_pressure_hpa
 from simulator.sim_params import (
-    SIM_PARAM_NAMES, SIM_PARAMS, ParamError, event_changes, initial_values, make_store,
+    SIM_PARAM_NAMES,
+    SIM_PARAMS,
+    ParamError,
+    event_changes,
+    initial_values,
+    make_store,
 )
 from simulator.vehicle_config import load_vehicle
 
@@ -26,13 +32,31 @@ def airborne_session(changes=(), actuator="motors", rate=250.0):
     plant.reset((0.0, 0.0, -1.0))
     values = initial_values(VEHICLE)
     values["SIM_GROUND"] = 0
-    return Session(plant, make_store(values), steps_per_exchange=int(1000 / rate), physics_rate_hz=1000.0,
-                   actuator=actuator, n_motors=4, max_speed_rad_s=VEHICLE.motor.max_speed_rad_s, changes=changes)
+    return Session(
+        plant,
+        make_store(values),
+        steps_per_exchange=int(1000 / rate),
+        physics_rate_hz=1000.0,
+        actuator=actuator,
+        n_motors=4,
+        max_speed_rad_s=VEHICLE.motor.max_speed_rad_s,
+        changes=changes,
+    )
 
 
 def test_table_is_complete_and_ordered():
-    assert SIM_PARAM_NAMES == ("SIM_MASS", "SIM_DRAG_MU1", "SIM_DRAG_MU2", "SIM_TETHER", "SIM_TETHER_LEN",
-                               "SIM_WIND_N", "SIM_WIND_E", "SIM_WIND_D", "SIM_SPEED", "SIM_GROUND")
+    assert SIM_PARAM_NAMES == (
+        "SIM_MASS",
+        "SIM_DRAG_MU1",
+        "SIM_DRAG_MU2",
+        "SIM_TETHER",
+        "SIM_TETHER_LEN",
+        "SIM_WIND_N",
+        "SIM_WIND_E",
+        "SIM_WIND_D",
+        "SIM_SPEED",
+        "SIM_GROUND",
+    )
     assert all(s.min < s.max and s.unit is not None for s in SIM_PARAMS)
 
 

@@ -1,4 +1,5 @@
 """autopilot.so3: hat/vee (eq. 2 corrected), exp/log (eq. 13-14), quaternions, against scipy."""
+
 import math
 
 import numpy as np
@@ -59,7 +60,11 @@ def test_log_matches_scipy_on_random_rotations_and_inverts_exp():
 
 @pytest.mark.parametrize("angle", [1e-9, 1e-4, 0.5, 2.0, 2.1, math.pi - 1e-3, math.pi - 1e-6, math.pi - 1e-9])
 def test_log_recovers_axis_and_angle_near_zero_and_near_pi(angle):
-    axes = [np.eye(3)[i] for i in range(3)] + [-np.eye(3)[i] for i in range(3)] + [unit(RNG.normal(size=3)) for _ in range(10)]
+    axes = (
+        [np.eye(3)[i] for i in range(3)]
+        + [-np.eye(3)[i] for i in range(3)]
+        + [unit(RNG.normal(size=3)) for _ in range(10)]
+    )
     for axis in axes:
         R = rodrigues(axis, angle)
         phi = so3.log_so3(R)
@@ -120,7 +125,16 @@ def test_compiled_kernels_equal_python_source():
     R_pi = rodrigues([0.0, 0.6, 0.8], math.pi - 1e-7)
     phi = np.array([0.3, -1.2, 0.4])
     q = np.array([0.5, 0.5, -0.5, 0.5])
-    for fn, arg in [(so3.hat, phi), (so3.vee, so3.hat(phi)), (so3.exp_so3, phi), (so3.exp_so3, phi * 1e-6),
-                    (so3.log_so3, R), (so3.log_so3, R_pi), (so3.log_so3, np.eye(3)), (so3.rotation_angle, R),
-                    (so3.quat_to_rotation, q), (so3.rotation_to_quat, R)]:
+    for fn, arg in [
+        (so3.hat, phi),
+        (so3.vee, so3.hat(phi)),
+        (so3.exp_so3, phi),
+        (so3.exp_so3, phi * 1e-6),
+        (so3.log_so3, R),
+        (so3.log_so3, R_pi),
+        (so3.log_so3, np.eye(3)),
+        (so3.rotation_angle, R),
+        (so3.quat_to_rotation, q),
+        (so3.rotation_to_quat, R),
+    ]:
         np.testing.assert_array_equal(np.asarray(fn(arg)), np.asarray(fn.py_func(arg)))

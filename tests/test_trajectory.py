@@ -1,4 +1,5 @@
 """autopilot.trajectory: samples, interpolation, circle/hold generators, streamed append."""
+
 import math
 
 import numpy as np
@@ -8,8 +9,8 @@ from autopilot import trajectory as trajmod
 from autopilot.trajectory import BLOCK_SEGMENTS, Trajectory
 
 
-def circle_point(t, r, w, c=np.zeros(3)):
-    return c + r * np.array([math.cos(w * t), math.sin(w * t), 0.0])
+def circle_point(t, r, w, c=(0.0, 0.0, 0.0)):
+    return np.asarray(c, dtype=float) + r * np.array([math.cos(w * t), math.sin(w * t), 0.0])
 
 
 def test_circle_samples_and_analytic_derivatives():
@@ -47,8 +48,10 @@ def test_hermite_interpolation_is_accurate_between_samples():
     # cubic Hermite error bound: h^4/384 max|x''''| = (w dt)^4 r / 384
     assert err <= r * (w * dt) ** 4 / 384 * 1.01
     # linear interpolation error bound on velocity: h^2/8 max|v''| = (w dt)^2 r w / 8
-    verr = max(np.linalg.norm(traj.sample(t).velocity_ned_m_s - r * w * np.array([-math.sin(w * t), math.cos(w * t), 0]))
-               for t in ts)
+    verr = max(
+        np.linalg.norm(traj.sample(t).velocity_ned_m_s - r * w * np.array([-math.sin(w * t), math.cos(w * t), 0]))
+        for t in ts
+    )
     assert verr <= r * w * (w * dt) ** 2 / 8 * 1.01
 
 
@@ -57,10 +60,10 @@ def test_hermite_is_exact_for_cubics_and_linear_parts_are_linear():
     coef = np.array([[1.0, -2.0, 0.5], [0.3, 1.0, -1.0], [-0.7, 0.2, 2.0], [0.25, -0.5, 0.1]])  # c0..c3 per axis
 
     def p(tt):
-        return coef[0] + coef[1] * tt + coef[2] * tt ** 2 + coef[3] * tt ** 3
+        return coef[0] + coef[1] * tt + coef[2] * tt**2 + coef[3] * tt**3
 
     def v(tt):
-        return coef[1] + 2 * coef[2] * tt + 3 * coef[3] * tt ** 2
+        return coef[1] + 2 * coef[2] * tt + 3 * coef[3] * tt**2
 
     acc = np.array([[float(k), 0.0, -float(k)] for k in range(5)])
     traj = Trajectory.from_arrays(t, [p(x) for x in t], [v(x) for x in t], acc, acc * 2, np.linspace(0, 1, 5))
@@ -125,8 +128,13 @@ def test_append_keeps_given_values_and_grows_past_the_initial_capacity():
     n = 1000  # > 64, forces several reallocations
     for k in range(n):
         tk = 0.01 * k
-        traj.append(tk, circle_point(tk, 1.0, 1.0), velocity_ned_m_s=[k, 0, 0], acceleration_ned_m_s2=[0, k, 0],
-                    yaw_rad=0.1 if k == 0 else None)
+        traj.append(
+            tk,
+            circle_point(tk, 1.0, 1.0),
+            velocity_ned_m_s=[k, 0, 0],
+            acceleration_ned_m_s2=[0, k, 0],
+            yaw_rad=0.1 if k == 0 else None,
+        )
     assert len(traj) == n and traj.version == n
     np.testing.assert_array_equal(traj.velocity_ned_m_s[:, 0], np.arange(n))
     np.testing.assert_array_equal(traj.acceleration_ned_m_s2[:, 1], np.arange(n))
@@ -138,13 +146,22 @@ def test_append_keeps_given_values_and_grows_past_the_initial_capacity():
 
 @pytest.mark.parametrize(
     "args, match",
-    [((0.5, [0, 0, 0]), "not after"), ((1.0, [0, 0, 0]), "not after"), ((float("nan"), [0, 0, 0]), "t_s"),
-     ((2.0, [0, np.nan, 0]), "position"), ((2.0, [0, 0]), "shape"), ((2.0, [0, 0, 0], [np.inf, 0, 0]), "velocity"),
-     ((2.0, [0, 0, 0], None, [0, 0, np.nan]), "acceleration"), ((2.0, [0, 0, 0], None, None, float("nan")), "yaw")],
+    [
+        ((0.5, [0, 0, 0]), "not after"),
+        ((1.0, [0, 0, 0]), "not after"),
+        ((float("nan"), [0, 0, 0]), "t_s"),
+        ((2.0, [0, np.nan, 0]), "position"),
+        ((2.0, [0, 0]), "shape"),
+        ((2.0, [0, 0, 0], [np.inf, 0, 0]), "velocity"),
+        ((2.0, [0, 0, 0], None, [0, 0, np.nan]), "acceleration"),
+        ((2.0, [0, 0, 0], None, None, float("nan")), "yaw"),
+    ],
 )
 def test_bad_append_raises_and_changes_nothing(args, match):
     traj = Trajectory.from_arrays([0.0, 1.0], [[0, 0, 0], [1, 0, 0]])
-    before = {k: getattr(traj, k).copy() for k in ("t_s", "position_ned_m", "velocity_ned_m_s", "acceleration_ned_m_s2")}
+    before = {
+        k: getattr(traj, k).copy() for k in ("t_s", "position_ned_m", "velocity_ned_m_s", "acceleration_ned_m_s2")
+    }
     with pytest.raises(ValueError, match=match):
         traj.append(*args)
     assert len(traj) == 2 and traj.version == 0
@@ -184,7 +201,7 @@ def test_segment_blocks_bound_their_segments_after_appends():
         traj.append(0.1 * k, rng.normal(size=3) * 3)
         pos, n, blk = traj.position_ned_m, len(traj), traj.blocks()
         for b in range((n - 2) // BLOCK_SEGMENTS + 1 if n > 1 else 0):
-            verts = pos[b * BLOCK_SEGMENTS: min(b * BLOCK_SEGMENTS + BLOCK_SEGMENTS, n - 1) + 1]
+            verts = pos[b * BLOCK_SEGMENTS : min(b * BLOCK_SEGMENTS + BLOCK_SEGMENTS, n - 1) + 1]
             assert np.all(np.linalg.norm(verts - blk[b, :3], axis=1) <= blk[b, 3])
     seg = traj.segments()
     np.testing.assert_allclose(seg[: len(traj) - 1, :3], np.diff(traj.position_ned_m, axis=0))

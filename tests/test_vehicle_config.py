@@ -1,4 +1,5 @@
 """Vehicle file and its validating loader: the paper's values load; every bad input is named."""
+
 from __future__ import annotations
 
 import copy
@@ -117,10 +118,8 @@ BAD = [
     ("inertia_kg_m2", [[0.082, 0, 0], [0, 0.082, 0]], "inertia_kg_m2", "rows"),
     ("inertia_kg_m2", [[0.082, 0, 0], [0, 0.082], [0, 0, 0.149]], "inertia_kg_m2[1]", "3 entries"),
     ("inertia_kg_m2", [[0.082, 0, 0], [0, "a", 0], [0, 0, 0.149]], "inertia_kg_m2[1][1]", "number"),
-    ("inertia_kg_m2", [[0.082, 0.01, 0], [0, 0.082, 0], [0, 0, 0.149]], "inertia_kg_m2",
-     "symmetric"),
-    ("inertia_kg_m2", [[0.082, 0, 0], [0, -0.082, 0], [0, 0, 0.149]], "inertia_kg_m2",
-     "positive definite"),
+    ("inertia_kg_m2", [[0.082, 0.01, 0], [0, 0.082, 0], [0, 0, 0.149]], "inertia_kg_m2", "symmetric"),
+    ("inertia_kg_m2", [[0.082, 0, 0], [0, -0.082, 0], [0, 0, 0.149]], "inertia_kg_m2", "positive definite"),
     ("inertia_kg_m2", [[0.082, 0, 0], [0, 0.082, 0], [0, 0, 0.2]], "inertia_kg_m2", "triangle"),
     ("inertia_kg_m2", [[0.1, 0.09, 0], [0.09, 0.1, 0], [0, 0, 0.1]], "inertia_kg_m2", "triangle"),
     ("motors.max_speed_rad_s", 0.0, "motors.max_speed_rad_s", "must be > min_speed_rad_s (0)"),
@@ -162,8 +161,11 @@ def test_bad_value_is_rejected_naming_file_and_key(tmp_path, paper_dict, key, va
 def test_message_format_matches_the_contract(tmp_path, paper_dict):
     data = copy.deepcopy(paper_dict)
     data["motors"]["max_speed_rad_s"] = 0
-    with pytest.raises(ConfigError, match=r"paper_quad\.yaml: motors\.max_speed_rad_s: must be > "
-                                          r"min_speed_rad_s \(0\)"):
+    with pytest.raises(
+        ConfigError,
+        match=r"paper_quad\.yaml: motors\.max_speed_rad_s: must be > "
+        r"min_speed_rad_s \(0\)",
+    ):
         load_vehicle(write(tmp_path, data, "paper_quad.yaml"))
 
 

@@ -51,10 +51,11 @@ Lee's translational closed loop (omega_n = 4 rad/s, zeta = 0.7) for our 4 kg veh
 his J_yy), so k_R = 8.81 N m/rad and k_Omega = 2.54 N m s/rad keep his roll/pitch loop
 (omega_n ~ 10.4 rad/s, zeta ~ 1.5); with our J_zz = 0.149 (Lee 0.1377) yaw is ~8 % slower.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -66,15 +67,34 @@ from autopilot.types import ControlOutput, VehicleState
 from simulator.jit import njit
 
 PARAMS = (
-    ParamSpec("LEE_KX", 16.0, 0.0, 1000.0, "1/s^2",
-              "Lee position gain per unit assumed mass: k_x = LEE_KX * m (Lee 2010 example: 16)."),
-    ParamSpec("LEE_KV", 5.6, 0.0, 200.0, "1/s",
-              "Lee velocity gain per unit assumed mass: k_v = LEE_KV * m (Lee 2010 example: 5.6)."),
+    ParamSpec(
+        "LEE_KX",
+        16.0,
+        0.0,
+        1000.0,
+        "1/s^2",
+        "Lee position gain per unit assumed mass: k_x = LEE_KX * m (Lee 2010 example: 16).",
+    ),
+    ParamSpec(
+        "LEE_KV",
+        5.6,
+        0.0,
+        200.0,
+        "1/s",
+        "Lee velocity gain per unit assumed mass: k_v = LEE_KV * m (Lee 2010 example: 5.6).",
+    ),
     ParamSpec("LEE_KR", 8.81, 0.0, 1000.0, "N m/rad", "Lee attitude gain k_R (Lee 2010 example: 8.81)."),
-    ParamSpec("LEE_KOMEGA", 2.54, 0.0, 200.0, "N m s/rad",
-              "Lee angular-velocity gain k_Omega (Lee 2010 example: 2.54)."),
-    ParamSpec("LEE_WDOT_TAU", 0.02, 0.0, 1.0, "s",
-              "Time constant of the low-pass on the finite-difference Omega_c' feed-forward."),
+    ParamSpec(
+        "LEE_KOMEGA", 2.54, 0.0, 200.0, "N m s/rad", "Lee angular-velocity gain k_Omega (Lee 2010 example: 2.54)."
+    ),
+    ParamSpec(
+        "LEE_WDOT_TAU",
+        0.02,
+        0.0,
+        1.0,
+        "s",
+        "Time constant of the low-pass on the finite-difference Omega_c' feed-forward.",
+    ),
 )
 
 _DEGENERATE = 1e-9  # |A| [N] or |b3 x b1d| below which a direction is undefined
@@ -141,8 +161,7 @@ def desired_rotation(b3, b3_dot, yaw_rad, yaw_rate_rad_s, R):
 
 
 @njit
-def lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate_rad_s, k_x, k_v, mass_kg, gravity_m_s2,
-                f_lo_n, f_hi_n):
+def lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate_rad_s, k_x, k_v, mass_kg, gravity_m_s2, f_lo_n, f_hi_n):
     """Translational part of Lee's law: thrust, commanded attitude and its angular velocity.
 
     Args:
@@ -218,8 +237,7 @@ def all_finite(a):
 
 
 @njit
-def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s,
-             f_lo_n, f_hi_n, mem):
+def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s, f_lo_n, f_hi_n, mem):
     """One control period of Lee's law; updates ``mem`` (the differences' memory) in place.
 
     ``gains`` = [k_x N/m, k_v N s/m, k_R N m/rad, k_Omega N m s/rad, Omega_c' filter tau s];
@@ -238,8 +256,9 @@ def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravi
         yaw_rate = dyaw / h
     else:  # same instant again: keep the previous period's estimates
         yaw_rate = mem[_M_YAW_RATE]
-    f, Rc, Wc = lee_command(x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate, gains[0], gains[1], mass_kg, gravity_m_s2,
-                            f_lo_n, f_hi_n)
+    f, Rc, Wc = lee_command(
+        x, v, R, xd, vd, ad, jd, yaw_rad, yaw_rate, gains[0], gains[1], mass_kg, gravity_m_s2, f_lo_n, f_hi_n
+    )
     Wc_dot = np.empty(3)
     alpha = h / (gains[4] + h) if h > 0.0 else 0.0
     for i in range(3):
@@ -339,9 +358,24 @@ class LeeController(Controller):
         ref = trajectory.sample(t)
         f_lo, f_hi = self.thrust_prediction_bounds()
         ok, f, M, Rc, att_err = lee_step(
-            t, state.position_ned_m, state.velocity_ned_m_s, state.R, state.omega_frd_rad_s,
-            ref.position_ned_m, ref.velocity_ned_m_s, ref.acceleration_ned_m_s2, ref.jerk_ned_m_s3,
-            ref.yaw_rad, self._gains, self._m, self._g, self._J, self.dt_s, f_lo, f_hi, self._mem,
+            t,
+            state.position_ned_m,
+            state.velocity_ned_m_s,
+            state.R,
+            state.omega_frd_rad_s,
+            ref.position_ned_m,
+            ref.velocity_ned_m_s,
+            ref.acceleration_ned_m_s2,
+            ref.jerk_ned_m_s3,
+            ref.yaw_rad,
+            self._gains,
+            self._m,
+            self._g,
+            self._J,
+            self.dt_s,
+            f_lo,
+            f_hi,
+            self._mem,
         )
         if not ok:
             check_finite_state(state)
@@ -349,6 +383,11 @@ class LeeController(Controller):
         self._f_cmd_last = f
         self._f_real_last = math.nan  # until the stack reports what this command realised
         return ControlOutput(
-            thrust_n=f, torque_frd_nm=M, R_desired=Rc, att_err_rad=att_err,
-            v_desired_ned_m_s=ref.velocity_ned_m_s, x_ref_ned_m=ref.position_ned_m, t1_s=t,
+            thrust_n=f,
+            torque_frd_nm=M,
+            R_desired=Rc,
+            att_err_rad=att_err,
+            v_desired_ned_m_s=ref.velocity_ned_m_s,
+            x_ref_ned_m=ref.position_ned_m,
+            t1_s=t,
         )

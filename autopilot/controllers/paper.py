@@ -20,10 +20,11 @@ The mass and inertia are the :class:`VehicleModel`'s (``CTRL_MASS``), not the si
 Steps 2-4 are one numba kernel, :func:`paper_law`, so an update costs one nearest-point search
 plus one compiled call.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -51,25 +52,69 @@ DEFAULT_KP_1_S = 2.0
 
 # Defaults of k_R, k_w, k_v: the paper's gains, eq. (28).
 PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec("PAP_KR", 11.0, 0.0, 200.0, "1/s",
-              "Attitude gain k_R of eq. (16)-(17): desired body rate per radian of attitude error."),
-    ParamSpec("PAP_KW", 4.8, 0.0, 200.0, "1/s",
-              "Rate gain k_w of eq. (16)-(17): desired angular acceleration per rad/s of rate error."),
-    ParamSpec("PAP_KV", 1.5, 0.0, 100.0, "1/s",
-              "Velocity gain k_v of eq. (20): desired acceleration per m/s of velocity error."),
-    ParamSpec("PAP_KP", DEFAULT_KP_1_S, 0.01, 1000.0, "1/s",
-              "Finite gain of the eq. (9) position correction (used when PAP_KP_LIT is 0)."),
-    ParamSpec("PAP_KP_LIT", 0, 0, 1, "",
-              "Eq. (9) gain: 0 = finite gain PAP_KP, 1 = paper-literal 1/dt (control period).",
-              type="int", values={0: "finite PAP_KP", 1: "paper-literal 1/dt"}),
-    ParamSpec("PAP_VCOR_MAX", 0.0, 0.0, 100.0, "m/s",
-              "Saturation of the eq. (9) position-correction velocity; 0 = no limit."),
-    ParamSpec("PAP_SRCH_WIN", 0.5, 0.001, 100.0, "s",
-              "Eq. (9) nearest-point search: half-width of the window around the previous t1; "
-              "keep it shorter than one loop of a repeating path."),
-    ParamSpec("PAP_SRCH_FAR", 1.0, 0.001, 1000.0, "m",
-              "Eq. (9) nearest-point search: a local answer farther than this triggers a bounded "
-              "global search of the whole path."),
+    ParamSpec(
+        "PAP_KR",
+        11.0,
+        0.0,
+        200.0,
+        "1/s",
+        "Attitude gain k_R of eq. (16)-(17): desired body rate per radian of attitude error.",
+    ),
+    ParamSpec(
+        "PAP_KW",
+        4.8,
+        0.0,
+        200.0,
+        "1/s",
+        "Rate gain k_w of eq. (16)-(17): desired angular acceleration per rad/s of rate error.",
+    ),
+    ParamSpec(
+        "PAP_KV",
+        1.5,
+        0.0,
+        100.0,
+        "1/s",
+        "Velocity gain k_v of eq. (20): desired acceleration per m/s of velocity error.",
+    ),
+    ParamSpec(
+        "PAP_KP",
+        DEFAULT_KP_1_S,
+        0.01,
+        1000.0,
+        "1/s",
+        "Finite gain of the eq. (9) position correction (used when PAP_KP_LIT is 0).",
+    ),
+    ParamSpec(
+        "PAP_KP_LIT",
+        0,
+        0,
+        1,
+        "",
+        "Eq. (9) gain: 0 = finite gain PAP_KP, 1 = paper-literal 1/dt (control period).",
+        type="int",
+        values={0: "finite PAP_KP", 1: "paper-literal 1/dt"},
+    ),
+    ParamSpec(
+        "PAP_VCOR_MAX", 0.0, 0.0, 100.0, "m/s", "Saturation of the eq. (9) position-correction velocity; 0 = no limit."
+    ),
+    ParamSpec(
+        "PAP_SRCH_WIN",
+        0.5,
+        0.001,
+        100.0,
+        "s",
+        "Eq. (9) nearest-point search: half-width of the window around the previous t1; "
+        "keep it shorter than one loop of a repeating path.",
+    ),
+    ParamSpec(
+        "PAP_SRCH_FAR",
+        1.0,
+        0.001,
+        1000.0,
+        "m",
+        "Eq. (9) nearest-point search: a local answer farther than this triggers a bounded "
+        "global search of the whole path.",
+    ),
 )
 
 
@@ -93,15 +138,29 @@ def all_finite(t_s, x, v, q, w, R):
 
 
 @njit
-def paper_law(v1_ned_m_s, velocity_ned_m_s, R, omega_frd_rad_s, yaw_rad, mass_kg, gravity_m_s2,
-              inertia_kg_m2, k_v, k_R, k_w, accel_bias_ned_m_s2, project_thrust):
+def paper_law(
+    v1_ned_m_s,
+    velocity_ned_m_s,
+    R,
+    omega_frd_rad_s,
+    yaw_rad,
+    mass_kg,
+    gravity_m_s2,
+    inertia_kg_m2,
+    k_v,
+    k_R,
+    k_w,
+    accel_bias_ned_m_s2,
+    project_thrust,
+):
     """Eq. (19)-(20), (10)-(11), (12)-(17) given ``v1`` of eq. (9).
 
     Returns:
         (thrust_n, torque_frd_nm (3,), R_d (3, 3), attitude error angle [rad], a_d (3,)).
     """
-    f, R_d, a_d = position_control(v1_ned_m_s, velocity_ned_m_s, R, yaw_rad, mass_kg, gravity_m_s2,
-                                   k_v, accel_bias_ned_m_s2, project_thrust)
+    f, R_d, a_d = position_control(
+        v1_ned_m_s, velocity_ned_m_s, R, yaw_rad, mass_kg, gravity_m_s2, k_v, accel_bias_ned_m_s2, project_thrust
+    )
     tau, e_R, angle = attitude_control(R, omega_frd_rad_s, R_d, inertia_kg_m2, k_R, k_w)
     return f, tau, R_d, angle, a_d
 
@@ -146,7 +205,8 @@ class PaperController(Controller):
         self._J = J
         self._zero3 = np.zeros(3)
         fresh = DifferentialTrajectory(  # validates the eq. (9) settings
-            self.k_p, self.correction_limit_m_s, search_window_s=self._search_window_s, far_m=self._far_m)
+            self.k_p, self.correction_limit_m_s, search_window_s=self._search_window_s, far_m=self._far_m
+        )
         old = getattr(self, "_difftraj", None)
         if old is None:
             self._difftraj = fresh
@@ -180,6 +240,19 @@ class PaperController(Controller):
 
     def update(self, state: VehicleState, trajectory: Trajectory) -> ControlOutput:
         x, v, R, w, ref = self._reference(state, trajectory)
-        f, tau, R_d, angle, _ = paper_law(ref.v1_ned_m_s, v, R, w, ref.yaw_rad, self._mass_kg, self._g, self._J,
-                                          self.k_v, self.k_R, self.k_w, self._zero3, self.project_thrust)
+        f, tau, R_d, angle, _ = paper_law(
+            ref.v1_ned_m_s,
+            v,
+            R,
+            w,
+            ref.yaw_rad,
+            self._mass_kg,
+            self._g,
+            self._J,
+            self.k_v,
+            self.k_R,
+            self.k_w,
+            self._zero3,
+            self.project_thrust,
+        )
         return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)

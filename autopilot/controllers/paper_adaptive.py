@@ -50,10 +50,11 @@ Bounds and anti-windup.
 * :meth:`freeze_adaptation` (for a landed detector) stops both. Resting on the ground looks to
   the observer like a very light vehicle; the bounds limit what that can do.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -64,20 +65,34 @@ from autopilot.types import ControlOutput, VehicleState
 from simulator.jit import njit
 
 PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec("ADA_EST_W", 25.0, 0.0, 50.0, "rad/s",
-              "Bandwidth of the thrust-effectiveness (mass) estimator; 0 = no estimation."),
-    ParamSpec("ADA_EST_FMIN", 0.3, 0.0, 2.0, "",
-              "The mass estimator learns only while the thrust exceeds this fraction of the assumed weight."),
-    ParamSpec("ADA_MRAT_MIN", 0.5, 0.05, 1.0, "",
-              "Lower bound of the estimated mass, as a fraction of CTRL_MASS."),
-    ParamSpec("ADA_MRAT_MAX", 3.0, 1.0, 20.0, "",
-              "Upper bound of the estimated mass, as a multiple of CTRL_MASS."),
-    ParamSpec("ADA_KI_Z", 0.0, 0.0, 20.0, "1/s",
-              "Integral gain on the vertical velocity error (desired acceleration per m/s per s)."),
-    ParamSpec("ADA_KI_XY", 0.0, 0.0, 20.0, "1/s",
-              "Integral gain on the horizontal velocity error (0 = none)."),
-    ParamSpec("ADA_I_MAX", 5.0, 0.0, 50.0, "m/s^2",
-              "Bound of each component of the integral acceleration term."),
+    ParamSpec(
+        "ADA_EST_W",
+        25.0,
+        0.0,
+        50.0,
+        "rad/s",
+        "Bandwidth of the thrust-effectiveness (mass) estimator; 0 = no estimation.",
+    ),
+    ParamSpec(
+        "ADA_EST_FMIN",
+        0.3,
+        0.0,
+        2.0,
+        "",
+        "The mass estimator learns only while the thrust exceeds this fraction of the assumed weight.",
+    ),
+    ParamSpec("ADA_MRAT_MIN", 0.5, 0.05, 1.0, "", "Lower bound of the estimated mass, as a fraction of CTRL_MASS."),
+    ParamSpec("ADA_MRAT_MAX", 3.0, 1.0, 20.0, "", "Upper bound of the estimated mass, as a multiple of CTRL_MASS."),
+    ParamSpec(
+        "ADA_KI_Z",
+        0.0,
+        0.0,
+        20.0,
+        "1/s",
+        "Integral gain on the vertical velocity error (desired acceleration per m/s per s).",
+    ),
+    ParamSpec("ADA_KI_XY", 0.0, 0.0, 20.0, "1/s", "Integral gain on the horizontal velocity error (0 = none)."),
+    ParamSpec("ADA_I_MAX", 5.0, 0.0, 50.0, "m/s^2", "Bound of each component of the integral acceleration term."),
 )
 
 # Layout of the adaptive memory array (one float64 array, updated in place by the kernel).
@@ -97,8 +112,7 @@ _SAT_TOL_N = 1e-6
 
 
 @njit
-def adaptive_update(mem, v_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n, ki_xy, ki_z,
-                    i_max):
+def adaptive_update(mem, v_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n, ki_xy, ki_z, i_max):
     """Advance the estimator and the integral by one period (in place on ``mem``).
 
     ``v_ned_m_s`` is the velocity measured now, ``v1_ned_m_s`` the eq. (9) velocity now; the
@@ -141,19 +155,54 @@ def adaptive_predict(mem, v_ned_m_s, thrust_n, R22, dt_s, gravity_m_s2, mass_mod
 
 
 @njit
-def paper_adaptive_law(mem, v1_ned_m_s, velocity_ned_m_s, R, omega_frd_rad_s, yaw_rad, mass_model_kg,
-                       gravity_m_s2, inertia_kg_m2, k_v, k_R, k_w, project_thrust, dt_s, gamma, gain_L,
-                       theta_min, theta_max, f_min_n, ki_xy, ki_z, i_max):
+def paper_adaptive_law(
+    mem,
+    v1_ned_m_s,
+    velocity_ned_m_s,
+    R,
+    omega_frd_rad_s,
+    yaw_rad,
+    mass_model_kg,
+    gravity_m_s2,
+    inertia_kg_m2,
+    k_v,
+    k_R,
+    k_w,
+    project_thrust,
+    dt_s,
+    gamma,
+    gain_L,
+    theta_min,
+    theta_max,
+    f_min_n,
+    ki_xy,
+    ki_z,
+    i_max,
+):
     """Estimator + integral update, then the paper's law with ``m_hat`` and ``a_I``; one call.
 
     Returns ``(thrust_n, torque_frd_nm, R_d, attitude error angle, m_hat_kg)``.
     """
-    theta = adaptive_update(mem, velocity_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n,
-                            ki_xy, ki_z, i_max)
+    theta = adaptive_update(
+        mem, velocity_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n, ki_xy, ki_z, i_max
+    )
     m_hat = mass_model_kg / theta
-    bias = mem[M_I:M_I + 3].copy()
-    f, tau, R_d, angle, _ = paper_law(v1_ned_m_s, velocity_ned_m_s, R, omega_frd_rad_s, yaw_rad, m_hat,
-                                      gravity_m_s2, inertia_kg_m2, k_v, k_R, k_w, bias, project_thrust)
+    bias = mem[M_I : M_I + 3].copy()
+    f, tau, R_d, angle, _ = paper_law(
+        v1_ned_m_s,
+        velocity_ned_m_s,
+        R,
+        omega_frd_rad_s,
+        yaw_rad,
+        m_hat,
+        gravity_m_s2,
+        inertia_kg_m2,
+        k_v,
+        k_R,
+        k_w,
+        bias,
+        project_thrust,
+    )
     adaptive_predict(mem, velocity_ned_m_s, f, R[2, 2], dt_s, gravity_m_s2, mass_model_kg, gain_L)
     return f, tau, R_d, angle, m_hat
 
@@ -185,7 +234,7 @@ class PaperAdaptiveController(PaperController):
         if getattr(self, "_mem", None) is not None:
             # keep the estimate, inside the (possibly new) bounds
             self._mem[M_THETA] = min(self._theta_max, max(self._theta_min, self._mem[M_THETA]))
-            np.clip(self._mem[M_I:M_I + 3], -self._i_max, self._i_max, out=self._mem[M_I:M_I + 3])
+            np.clip(self._mem[M_I : M_I + 3], -self._i_max, self._i_max, out=self._mem[M_I : M_I + 3])
 
     def reset(self) -> None:
         super().reset()
@@ -200,7 +249,7 @@ class PaperAdaptiveController(PaperController):
     @property
     def integral_accel_ned_m_s2(self) -> np.ndarray:
         """a_I [m/s^2], NED, the integral term added to a_d."""
-        return self._mem[M_I:M_I + 3].copy()
+        return self._mem[M_I : M_I + 3].copy()
 
     def freeze_adaptation(self, frozen: bool = True) -> None:
         """Stop (or resume) the estimator and the integral, e.g. while landed."""
@@ -226,7 +275,27 @@ class PaperAdaptiveController(PaperController):
     def update(self, state: VehicleState, trajectory: Trajectory) -> ControlOutput:
         x, v, R, w, ref = self._reference(state, trajectory)
         f, tau, R_d, angle, _ = paper_adaptive_law(
-            self._mem, ref.v1_ned_m_s, v, R, w, ref.yaw_rad, self._mass_kg, self._g, self._J, self.k_v, self.k_R,
-            self.k_w, self.project_thrust, self.dt_s, self._gamma, self._gain_L, self._theta_min,
-            self._theta_max, self._f_min_n, self._ki_xy, self._ki_z, self._i_max)
+            self._mem,
+            ref.v1_ned_m_s,
+            v,
+            R,
+            w,
+            ref.yaw_rad,
+            self._mass_kg,
+            self._g,
+            self._J,
+            self.k_v,
+            self.k_R,
+            self.k_w,
+            self.project_thrust,
+            self.dt_s,
+            self._gamma,
+            self._gain_L,
+            self._theta_min,
+            self._theta_max,
+            self._f_min_n,
+            self._ki_xy,
+            self._ki_z,
+            self._i_max,
+        )
         return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)

@@ -34,14 +34,16 @@ Default gains (chosen for m = 4 kg, J = diag(0.082, 0.082, 0.149), control at 10
 ``PARAMS`` descriptions). The loops are spaced in bandwidth as a PX4 tune is: rate ~20 rad/s
 (yaw ~10), attitude 6.5 1/s (PX4's MC_ROLL_P default), velocity 4 1/s, position 1.5 1/s
 horizontally (PX4 MPC_XY_P 0.95: raised because it halved the circle-tracking lag here without
-overshoot) and 1 1/s vertically (PX4 MPC_Z_P 1, MPC_Z_VEL_P_ACC 4, MPC_Z_VEL_I_ACC 2). The rate D term is small: it mainly adds damping against
-the one-period delay at 100 Hz. The tilt limit is 60 deg (PX4 default 45 deg; raised so that the
+overshoot) and 1 1/s vertically (PX4 MPC_Z_P 1, MPC_Z_VEL_P_ACC 4, MPC_Z_VEL_I_ACC 2). The rate D
+term is small: it mainly adds damping against the one-period delay at 100 Hz. The tilt limit is 60
+deg (PX4 default 45 deg; raised so that the
 baseline is not handicapped on fast circles; it is a parameter).
 """
+
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -54,10 +56,16 @@ from autopilot.types import ControlOutput, VehicleState
 from simulator.jit import njit
 
 PARAMS = (
-    ParamSpec("PID_POS_XY_P", 1.5, 0.0, 20.0, "1/s", "Horizontal position gain (velocity setpoint per metre of error)."),
+    ParamSpec(
+        "PID_POS_XY_P", 1.5, 0.0, 20.0, "1/s", "Horizontal position gain (velocity setpoint per metre of error)."
+    ),
     ParamSpec("PID_POS_Z_P", 1.0, 0.0, 20.0, "1/s", "Vertical position gain (velocity setpoint per metre of error)."),
-    ParamSpec("PID_XY_VEL_MAX", 12.0, 0.0, 50.0, "m/s", "Limit on the horizontal velocity setpoint (feed-forward included)."),
-    ParamSpec("PID_Z_VEL_MAX", 5.0, 0.0, 50.0, "m/s", "Limit on the vertical velocity setpoint (feed-forward included)."),
+    ParamSpec(
+        "PID_XY_VEL_MAX", 12.0, 0.0, 50.0, "m/s", "Limit on the horizontal velocity setpoint (feed-forward included)."
+    ),
+    ParamSpec(
+        "PID_Z_VEL_MAX", 5.0, 0.0, 50.0, "m/s", "Limit on the vertical velocity setpoint (feed-forward included)."
+    ),
     ParamSpec("PID_VEL_XY_P", 4.0, 0.0, 50.0, "1/s", "Horizontal velocity P gain (m/s^2 per m/s)."),
     ParamSpec("PID_VEL_XY_I", 1.0, 0.0, 50.0, "1/s^2", "Horizontal velocity I gain (m/s^2 per m)."),
     ParamSpec("PID_VEL_XY_D", 0.1, 0.0, 5.0, "", "Horizontal velocity D gain on the measured acceleration."),
@@ -81,9 +89,31 @@ PARAMS = (
 
 # Order of the gains array the kernel reads (one array: one kernel call per update).
 _GAIN_NAMES = tuple(s.name for s in PARAMS)
-(_G_POS_XY_P, _G_POS_Z_P, _G_XY_VMAX, _G_Z_VMAX, _G_VXY_P, _G_VXY_I, _G_VXY_D, _G_VZ_P, _G_VZ_I, _G_VZ_D,
- _G_VI_MAX, _G_ACC_FF, _G_TILT, _G_ATT_P, _G_ATT_YAW_P, _G_RATE_MAX, _G_R_P, _G_R_I, _G_R_D, _G_Y_P, _G_Y_I,
- _G_RI_MAX, _G_LPF_HZ) = range(len(PARAMS))
+(
+    _G_POS_XY_P,
+    _G_POS_Z_P,
+    _G_XY_VMAX,
+    _G_Z_VMAX,
+    _G_VXY_P,
+    _G_VXY_I,
+    _G_VXY_D,
+    _G_VZ_P,
+    _G_VZ_I,
+    _G_VZ_D,
+    _G_VI_MAX,
+    _G_ACC_FF,
+    _G_TILT,
+    _G_ATT_P,
+    _G_ATT_YAW_P,
+    _G_RATE_MAX,
+    _G_R_P,
+    _G_R_I,
+    _G_R_D,
+    _G_Y_P,
+    _G_Y_I,
+    _G_RI_MAX,
+    _G_LPF_HZ,
+) = range(len(PARAMS))
 
 _MIN_TZ_G = 0.1  # the thrust vector keeps at least this fraction of g pointing up (PX4: MPC_THR_MIN)
 _GAP_PERIODS = 5.0  # a time step longer than this many control periods restarts the derivatives
@@ -245,12 +275,12 @@ class PidController(Controller):
     @property
     def velocity_integrator_m_s2(self) -> np.ndarray:
         """Velocity-loop integrator (NED) [m/s^2], a copy."""
-        return self._mem[_M_VEL_I:_M_VEL_I + 3].copy()
+        return self._mem[_M_VEL_I : _M_VEL_I + 3].copy()
 
     @property
     def rate_integrator_rad_s2(self) -> np.ndarray:
         """Rate-loop integrator (FRD) [rad/s^2], a copy."""
-        return self._mem[_M_RATE_I:_M_RATE_I + 3].copy()
+        return self._mem[_M_RATE_I : _M_RATE_I + 3].copy()
 
     def update(self, state: VehicleState, trajectory: Trajectory) -> ControlOutput:
         """One control period at ``state.t_s``; ValueError (state unchanged) on a non-finite state."""
@@ -259,14 +289,31 @@ class PidController(Controller):
             check_finite_state(state)
         ref = trajectory.sample(t)
         ok, f, tau, Rd, att_err, v_sp = pid_step(
-            t, state.position_ned_m, state.velocity_ned_m_s, state.R, state.omega_frd_rad_s,
-            ref.position_ned_m, ref.velocity_ned_m_s, ref.acceleration_ned_m_s2, ref.yaw_rad,
-            self._gains, self._m, self._g, self._J, self.dt_s, self._mem,
+            t,
+            state.position_ned_m,
+            state.velocity_ned_m_s,
+            state.R,
+            state.omega_frd_rad_s,
+            ref.position_ned_m,
+            ref.velocity_ned_m_s,
+            ref.acceleration_ned_m_s2,
+            ref.yaw_rad,
+            self._gains,
+            self._m,
+            self._g,
+            self._J,
+            self.dt_s,
+            self._mem,
         )
         if not ok:
             check_finite_state(state)
             raise ValueError("state.R is not finite")
         return ControlOutput(
-            thrust_n=f, torque_frd_nm=tau, R_desired=Rd, att_err_rad=att_err,
-            v_desired_ned_m_s=v_sp, x_ref_ned_m=ref.position_ned_m, t1_s=t,
+            thrust_n=f,
+            torque_frd_nm=tau,
+            R_desired=Rd,
+            att_err_rad=att_err,
+            v_desired_ned_m_s=v_sp,
+            x_ref_ned_m=ref.position_ned_m,
+            t1_s=t,
         )

@@ -6,6 +6,7 @@ adds them all to an argparse sub-parsers object, setting ``func`` to a ``(args, 
 callable as ``gcs_tools.cli`` expects. (``scenario`` has its own parser in ``gcs_tools.cli``, which
 hands MAVLink runs to :func:`gcs_tools.commands.scenario_mavlink.run`.)
 """
+
 from __future__ import annotations
 
 import importlib

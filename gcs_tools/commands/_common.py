@@ -5,6 +5,7 @@ A command module exposes ``add_arguments(parser)`` and ``run(args, out=None, err
 (unreachable autopilot, rejected command, bad file) print one line ``sitl-gcs <cmd>: error: ...``
 and return a non-zero status (2 bad input, 1 the operation failed, 130 interrupted).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -12,7 +13,8 @@ import contextlib
 import math
 import signal
 import sys
-from typing import Callable, TextIO
+from collections.abc import Callable
+from typing import TextIO
 
 from gcs_tools.link import DEFAULT_URL
 
@@ -24,10 +26,19 @@ class UsageError(ValueError):
 
 
 def add_connect(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
-                   help=f"pymavlink URL of the autopilot's GCS link (default {DEFAULT_URL})")
-    p.add_argument("--timeout", type=positive_float, default=10.0, metavar="S",
-                   help="how long to wait for the autopilot's heartbeat [s] (default 10)")
+    p.add_argument(
+        "--connect",
+        default=DEFAULT_URL,
+        metavar="URL",
+        help=f"pymavlink URL of the autopilot's GCS link (default {DEFAULT_URL})",
+    )
+    p.add_argument(
+        "--timeout",
+        type=positive_float,
+        default=10.0,
+        metavar="S",
+        help="how long to wait for the autopilot's heartbeat [s] (default 10)",
+    )
 
 
 def positive_float(text: str) -> float:

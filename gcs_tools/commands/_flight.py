@@ -6,15 +6,16 @@ that time of the autopilot's clock (simulated time in lockstep). Samples at or b
 cannot be uploaded: :func:`upload_trajectory` drops them (the autopilot holds the first uploaded
 sample until then).
 """
+
 from __future__ import annotations
 
 import math
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
-from gcs_tools.link import (AUTOPILOT, PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode)
+from gcs_tools.link import AUTOPILOT, PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode
 
 TELEMETRY_IDS = {
     "LOCAL_POSITION_NED": mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
@@ -58,10 +59,15 @@ def heartbeat_state(link: GcsLink) -> tuple[bool, str]:
 
 def wait_mode(link: GcsLink, armed: bool, mode: str, timeout_s: float = 3.0) -> None:
     """Wait for a HEARTBEAT showing ``armed`` and ``mode`` (LinkError with what was seen)."""
+
     def ok(m):
-        return (m.get_type() == "HEARTBEAT" and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
-                and bool(m.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED) == armed
-                and mode_name(m.custom_mode) == mode)
+        return (
+            m.get_type() == "HEARTBEAT"
+            and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
+            and bool(m.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED) == armed
+            and mode_name(m.custom_mode) == mode
+        )
+
     hb = link.get("HEARTBEAT", AUTOPILOT)
     if hb is not None and ok(hb):
         return
@@ -69,14 +75,25 @@ def wait_mode(link: GcsLink, armed: bool, mode: str, timeout_s: float = 3.0) -> 
         link.wait_for(ok, timeout_s, f"HEARTBEAT {'armed' if armed else 'disarmed'} in {mode}")
     except LinkError:
         seen = heartbeat_state(link)
-        raise LinkError(f"the autopilot did not reach {mode} ({'armed' if armed else 'disarmed'}) within "
-                        f"{timeout_s:g} s; it shows {seen[1]} ({'armed' if seen[0] else 'disarmed'})"
-                        + (f": {link.recent_statustext(-3)}" if link.statustexts else "")) from None
+        raise LinkError(
+            f"the autopilot did not reach {mode} ({'armed' if armed else 'disarmed'}) within "
+            f"{timeout_s:g} s; it shows {seen[1]} ({'armed' if seen[0] else 'disarmed'})"
+            + (f": {link.recent_statustext(-3)}" if link.statustexts else "")
+        ) from None
 
 
-def upload_trajectory(link: GcsLink, t_s, position_ned_m, velocity_ned_m_s=None, acceleration_ned_m_s2=None,
-                      yaw_rad=None, *, t0_s: float, now_s: float,
-                      progress: Callable[[int, int], None] | None = None) -> tuple[int, float]:
+def upload_trajectory(
+    link: GcsLink,
+    t_s,
+    position_ned_m,
+    velocity_ned_m_s=None,
+    acceleration_ned_m_s2=None,
+    yaw_rad=None,
+    *,
+    t0_s: float,
+    now_s: float,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[int, float]:
     """Upload samples ``x_d(t)`` executed at autopilot time ``t0_s + t`` [s].
 
     Times become integer milliseconds; samples not strictly after ``now`` (the autopilot would
@@ -98,8 +115,9 @@ def upload_trajectory(link: GcsLink, t_s, position_ned_m, velocity_ned_m_s=None,
 
     def gen():
         for i in idx:
-            yield link.setpoint_msg(int(ms[i]), pos[i], None if vel is None else vel[i],
-                                    None if acc is None else acc[i], float(yaw[i]))
+            yield link.setpoint_msg(
+                int(ms[i]), pos[i], None if vel is None else vel[i], None if acc is None else acc[i], float(yaw[i])
+            )
 
     total = int(idx.size)
     link.send_setpoints(gen(), progress=(lambda n: progress(n, total)) if progress else None)
@@ -121,5 +139,13 @@ def enter_offboard(link: GcsLink, timeout_s: float = 3.0) -> None:
     wait_mode(link, True, "OFFBOARD", timeout_s)
 
 
-__all__ = ["autopilot_time_s", "request_high_rate", "heartbeat_state", "wait_mode", "upload_trajectory",
-           "enter_offboard", "TELEMETRY_IDS", "px4_mode"]
+__all__ = [
+    "autopilot_time_s",
+    "request_high_rate",
+    "heartbeat_state",
+    "wait_mode",
+    "upload_trajectory",
+    "enter_offboard",
+    "TELEMETRY_IDS",
+    "px4_mode",
+]

@@ -11,6 +11,7 @@ then either
 Progress once per second; at the end the tracking result over the second half: mean distance to
 the circle [m] and mean speed [m/s] against r*|w|.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,9 +21,16 @@ from typing import TextIO
 
 import numpy as np
 
-from gcs_tools.commands._common import EXIT_FAILED, EXIT_OK, UsageError, add_connect, finite_float, guarded, \
-    positive_float
-from gcs_tools.link import AUTOPILOT, LinkError, PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, mavlink2, open_autopilot
+from gcs_tools.commands._common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    UsageError,
+    add_connect,
+    finite_float,
+    guarded,
+    positive_float,
+)
+from gcs_tools.link import AUTOPILOT, PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2, open_autopilot
 
 DEFAULT_ALTITUDE_M = 2.5
 
@@ -30,19 +38,40 @@ DEFAULT_ALTITUDE_M = 2.5
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
     p.add_argument("--radius", type=positive_float, required=True, metavar="R", help="radius r [m]")
-    p.add_argument("--omega", type=finite_float, required=True, metavar="W",
-                   help="angular rate w [rad/s], > 0 clockwise seen from above (north -> east)")
-    p.add_argument("--center", type=finite_float, nargs=3, default=None, metavar=("N", "E", "D"),
-                   help=f"centre NED [m] (default: above the vehicle, D = -{DEFAULT_ALTITUDE_M:g} m when landed)")
-    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
-                   help="flight time on the circle [s of the autopilot's clock] (default: 2 revolutions)")
+    p.add_argument(
+        "--omega",
+        type=finite_float,
+        required=True,
+        metavar="W",
+        help="angular rate w [rad/s], > 0 clockwise seen from above (north -> east)",
+    )
+    p.add_argument(
+        "--center",
+        type=finite_float,
+        nargs=3,
+        default=None,
+        metavar=("N", "E", "D"),
+        help=f"centre NED [m] (default: above the vehicle, D = -{DEFAULT_ALTITUDE_M:g} m when landed)",
+    )
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="flight time on the circle [s of the autopilot's clock] (default: 2 revolutions)",
+    )
     p.add_argument("--yaw", type=finite_float, default=0.0, metavar="RAD", help="heading psi_d [rad] (default 0)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--upload", action="store_true", help="upload the whole circle ahead (default)")
     mode.add_argument("--stream", action="store_true", help="stream live setpoints instead")
     p.add_argument("--rate", type=positive_float, default=50.0, metavar="HZ", help="--stream rate [Hz] (default 50)")
-    p.add_argument("--sample-dt", type=positive_float, default=0.005, metavar="S",
-                   help="--upload sample spacing [s] (default 0.005; whole milliseconds)")
+    p.add_argument(
+        "--sample-dt",
+        type=positive_float,
+        default=0.005,
+        metavar="S",
+        help="--upload sample spacing [s] (default 0.005; whole milliseconds)",
+    )
     add_connect(p)
 
 
@@ -60,8 +89,10 @@ def _ensure_airborne(link, altitude_m: float, say, timeout_s: float = 120.0) -> 
             ext = link.wait_for(lambda m: m.get_type() == "EXTENDED_SYS_STATE", 3.0, "EXTENDED_SYS_STATE")
         except LinkError:
             ext = None
-    landed = ext is None or ext.landed_state in (mavlink2.MAV_LANDED_STATE_ON_GROUND,
-                                                 mavlink2.MAV_LANDED_STATE_UNDEFINED)
+    landed = ext is None or ext.landed_state in (
+        mavlink2.MAV_LANDED_STATE_ON_GROUND,
+        mavlink2.MAV_LANDED_STATE_UNDEFINED,
+    )
     armed, mode = heartbeat_state(link)
     if not landed and armed:
         return
@@ -91,7 +122,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             raise UsageError("--omega must be non-zero")
         with open_autopilot(args.connect, args.timeout) as link:
             lp = link.get("LOCAL_POSITION_NED", AUTOPILOT) or link.wait_for(
-                lambda m: m.get_type() == "LOCAL_POSITION_NED", 3.0, "LOCAL_POSITION_NED")
+                lambda m: m.get_type() == "LOCAL_POSITION_NED", 3.0, "LOCAL_POSITION_NED"
+            )
             if args.center is not None:
                 center = tuple(args.center)
             else:
@@ -100,11 +132,22 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 center = (lp.x, lp.y, lp.z if in_air else lp.z - DEFAULT_ALTITUDE_M)
             _ensure_airborne(link, max(0.5, lp.z - center[2]), say)
             duration = args.duration or 2 * 2 * math.pi / abs(args.omega)
-            traj = Trajectory.circle(args.radius, args.omega, center, duration_s=duration,
-                                     sample_dt_s=max(args.sample_dt, 1e-3), yaw_rad=args.yaw)
+            traj = Trajectory.circle(
+                args.radius,
+                args.omega,
+                center,
+                duration_s=duration,
+                sample_dt_s=max(args.sample_dt, 1e-3),
+                yaw_rad=args.yaw,
+            )
             positions = []
-            link.handlers.append(lambda m: positions.append((m.time_boot_ms * 1e-3, (m.x, m.y, m.z), (m.vx, m.vy, m.vz)))
-                                 if m.get_type() == "LOCAL_POSITION_NED" else None)
+            link.handlers.append(
+                lambda m: (
+                    positions.append((m.time_boot_ms * 1e-3, (m.x, m.y, m.z), (m.vx, m.vy, m.vz)))
+                    if m.get_type() == "LOCAL_POSITION_NED"
+                    else None
+                )
+            )
             if args.stream:
                 t0, t_end = _stream(link, traj, args, say)
             else:
@@ -115,9 +158,16 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                     paused = False  # no simulator answering (or not ours): upload further ahead
                 now = autopilot_time_s(link)
                 t0 = now + (0.05 if paused else 2.0)
-                n, _ = upload_trajectory(link, traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s,
-                                         traj.acceleration_ned_m_s2, traj.yaw_rad, t0_s=t0, now_s=now,
-                                         )
+                n, _ = upload_trajectory(
+                    link,
+                    traj.t_s,
+                    traj.position_ned_m,
+                    traj.velocity_ned_m_s,
+                    traj.acceleration_ned_m_s2,
+                    traj.yaw_rad,
+                    t0_s=t0,
+                    now_s=now,
+                )
                 say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
                 enter_offboard(link)
                 if paused:
@@ -131,8 +181,10 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 return EXIT_FAILED
             err_m = float(np.mean([path_distance(x, center, args.radius) for _, x, _ in fl]))
             speed = float(np.mean([math.sqrt(sum(c * c for c in v)) for _, _, v in fl]))
-            out.write(f"tracking (second half): path error {err_m:.3f} m, speed {speed:.2f} m/s "
-                      f"(r*|w| = {args.radius * abs(args.omega):.2f} m/s)\n")
+            out.write(
+                f"tracking (second half): path error {err_m:.3f} m, speed {speed:.2f} m/s "
+                f"(r*|w| = {args.radius * abs(args.omega):.2f} m/s)\n"
+            )
         return EXIT_OK
 
     return guarded("circle", body, out, err)
@@ -148,8 +200,10 @@ def _follow(link, t0, t_end, center, radius, say) -> None:
             return
         if time.monotonic() > next_report and lp is not None:
             next_report = time.monotonic() + 1.0
-            say(f"t = {t - t0:6.2f} s  path error {path_distance((lp.x, lp.y, lp.z), center, radius):.3f} m  "
-                f"speed {math.sqrt(lp.vx ** 2 + lp.vy ** 2 + lp.vz ** 2):.2f} m/s")
+            say(
+                f"t = {t - t0:6.2f} s  path error {path_distance((lp.x, lp.y, lp.z), center, radius):.3f} m  "
+                f"speed {math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2):.2f} m/s"
+            )
 
 
 def _stream(link, traj, args, say):
@@ -177,9 +231,11 @@ def _stream(link, traj, args, say):
         link.pump(period)
         if time.monotonic() > next_report and lp is not None:
             next_report = time.monotonic() + 1.0
-            say(f"t = {t - t0:6.2f} s  path error "
+            say(
+                f"t = {t - t0:6.2f} s  path error "
                 f"{path_distance((lp.x, lp.y, lp.z), center, args.radius):.3f} m  "
-                f"speed {math.sqrt(lp.vx ** 2 + lp.vy ** 2 + lp.vz ** 2):.2f} m/s")
+                f"speed {math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2):.2f} m/s"
+            )
     link.set_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER)
     return t0, t_end
 

@@ -7,13 +7,21 @@
   MAV_CMD_USER_1 = 31010: param1 = SIM_* index, param2 = value, param3 = T; the change lands at the
   first physics step boundary with t >= T; DENIED with a reason when T is in the past).
 """
+
 from __future__ import annotations
 
 import argparse
 from typing import TextIO
 
-from gcs_tools.commands._common import EXIT_OK, UsageError, add_connect, finite_float, guarded, nonneg_float, \
-    positive_float
+from gcs_tools.commands._common import (
+    EXIT_OK,
+    UsageError,
+    add_connect,
+    finite_float,
+    guarded,
+    nonneg_float,
+    positive_float,
+)
 from gcs_tools.link import SIMULATOR, open_autopilot
 
 TETHER_MODELS = ("off", "constraint", "paper")
@@ -47,8 +55,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     sub.required = True
 
     def common(q):
-        q.add_argument("--at", type=nonneg_float, default=None, metavar="T",
-                       help="apply at simulated time T [s], which must still be to come (default: now)")
+        q.add_argument(
+            "--at",
+            type=nonneg_float,
+            default=None,
+            metavar="T",
+            help="apply at simulated time T [s], which must still be to come (default: now)",
+        )
         add_connect(q)
 
     q = sub.add_parser("mass", help="true vehicle mass [kg] (the controller is not told)")

@@ -4,6 +4,7 @@ LOG is a ``.tlog`` (the autopilot's, ``record``'s or a scenario report's ``run.t
 log ``.npz``. With ``--scenario NAME|FILE`` the metrics and claims are those of that scenario
 (x_d(t) from it); else the path comes from the uploaded setpoints in the log.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -18,8 +19,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", type=Path, metavar="LOG", help=".tlog or run_log .npz")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="write figures and report here")
     p.add_argument("--scenario", default=None, metavar="NAME|FILE", help="the scenario the log flew")
-    p.add_argument("--rate", type=positive_float, default=None, metavar="HZ",
-                   help="control rate (default: inferred from the log)")
+    p.add_argument(
+        "--rate", type=positive_float, default=None, metavar="HZ", help="control rate (default: inferred from the log)"
+    )
 
 
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:

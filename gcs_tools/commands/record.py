@@ -5,6 +5,7 @@ and ``sitl-gcs plot`` read. ``--rate HZ`` asks for the run-log telemetry at that
 (SET_MESSAGE_INTERVAL). At the end (``--duration`` or Ctrl-C) the .tlog becomes a run log and
 ``FILE`` with suffix ``.csv`` is written (one row per control step; none when nothing flew).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,12 +20,26 @@ from gcs_tools.link import TlogSink, open_autopilot
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
-    p.add_argument("file", type=Path, metavar="FILE",
-                   help="the .tlog to write (the CSV beside it, suffix .csv, needs control steps in flight)")
-    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
-                   help="stop after S wall seconds (default: until Ctrl-C)")
-    p.add_argument("--rate", type=positive_float, default=None, metavar="HZ",
-                   help="request the run-log telemetry at this rate first (e.g. the control rate)")
+    p.add_argument(
+        "file",
+        type=Path,
+        metavar="FILE",
+        help="the .tlog to write (the CSV beside it, suffix .csv, needs control steps in flight)",
+    )
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="stop after S wall seconds (default: until Ctrl-C)",
+    )
+    p.add_argument(
+        "--rate",
+        type=positive_float,
+        default=None,
+        metavar="HZ",
+        help="request the run-log telemetry at this rate first (e.g. the control rate)",
+    )
     add_connect(p)
 
 

@@ -17,6 +17,7 @@ SIM_* environment to the scenario's, schedule the scenario's events relative to 
 fly from the vehicle's current state (the initial state cannot be set over MAVLink); the log's
 time axis starts at the upload's start. ``--all``: every scenario with every controller.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,25 +25,40 @@ import dataclasses
 import math
 import shutil
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Callable, Mapping, TextIO
+from typing import TextIO
 
 import numpy as np
 
 from autopilot.controllers.base import CONTROLLER_NAMES
-from gcs_tools.commands._common import (EXIT_FAILED, EXIT_OK, UsageError, add_connect, guarded, parse_params,
-                                        positive_float)
+from gcs_tools.commands._common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    UsageError,
+    add_connect,
+    guarded,
+    parse_params,
+    positive_float,
+)
 from gcs_tools.link import AUTOPILOT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
 
 ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
 TLOG_NAME = "run.tlog"
 # Skipped (not decoded) on the live link while flying: the run log comes from the .tlog.
-_FLOOD_IDS = {mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
-              mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
-              mavlink2.MAVLINK_MSG_ID_ATTITUDE, mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
-              mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT, mavlink2.MAVLINK_MSG_ID_ODOMETRY,
-              mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION, mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS}
+_FLOOD_IDS = {
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED,
+    mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
+    mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE,
+    mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+    mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT,
+    mavlink2.MAVLINK_MSG_ID_ODOMETRY,
+    mavlink2.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
+    mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
+}
 
 
 def _vehicle_name(procs) -> str:
@@ -70,8 +86,9 @@ def load(name: str, duration_s: float | None = None):
 
     scenario = load_scenario(name)
     if duration_s is not None:
-        scenario = dataclasses.replace(scenario, duration_s=duration_s,
-                                       events=tuple(e for e in scenario.events if e.t_s <= duration_s))
+        scenario = dataclasses.replace(
+            scenario, duration_s=duration_s, events=tuple(e for e in scenario.events if e.t_s <= duration_s)
+        )
     return scenario
 
 
@@ -89,8 +106,13 @@ def scenario_trajectory(scenario, hold_end_s: float):
         # x_d(0) itself cannot be uploaded (see above); the point is the same, so is the law.
         t = np.array([0.0, 0.05, max(hold_end_s, 0.1)])
         rep = lambda a: np.repeat(a[:1], 3, axis=0)  # noqa: E731
-        return t, rep(traj.position_ned_m), rep(traj.velocity_ned_m_s), rep(traj.acceleration_ned_m_s2), \
-            np.repeat(traj.yaw_rad[:1], 3)
+        return (
+            t,
+            rep(traj.position_ned_m),
+            rep(traj.velocity_ned_m_s),
+            rep(traj.acceleration_ned_m_s2),
+            np.repeat(traj.yaw_rad[:1], 3),
+        )
     return traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s, traj.acceleration_ned_m_s2, traj.yaw_rad
 
 
@@ -133,13 +155,28 @@ class FlightResult:
         return self.sim_s / self.wall_s if self.wall_s > 0 else None
 
 
-def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Mapping[str, float],
-        work_dir: Path, procs=None, attach: bool = False, wall_timeout_s: float | None = None,
-        progress: Callable[[str], None] | None = None) -> FlightResult:
+def fly(
+    link: GcsLink,
+    scenario,
+    controller: str,
+    *,
+    rate_hz: float,
+    params: Mapping[str, float],
+    work_dir: Path,
+    procs=None,
+    attach: bool = False,
+    wall_timeout_s: float | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> FlightResult:
     """The flight itself (see the module docstring); the caller owns ``link`` and ``procs``."""
     from autopilot.flight_stack import CTRL_TYPE_NAMES
-    from gcs_tools.commands._flight import autopilot_time_s, enter_offboard, heartbeat_state, request_high_rate, \
-        upload_trajectory
+    from gcs_tools.commands._flight import (
+        autopilot_time_s,
+        enter_offboard,
+        heartbeat_state,
+        request_high_rate,
+        upload_trajectory,
+    )
     from gcs_tools.link import TlogSink
 
     say = progress or (lambda s: None)
@@ -149,8 +186,10 @@ def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Map
         armed, mode = heartbeat_state(link)
         if armed:
             raise UsageError(f"--attach: the vehicle is armed ({mode}); land and disarm it first")
-        say("attached: flying from the vehicle's current state (the initial state is not settable over "
-            "MAVLink); it is the scenario's start only if sitl-sim runs it with --scenario ... --paused")
+        say(
+            "attached: flying from the vehicle's current state (the initial state is not settable over "
+            "MAVLink); it is the scenario's start only if sitl-sim runs it with --scenario ... --paused"
+        )
         link.tlog = TlogSink(work_dir / TLOG_NAME)
     ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
     link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
@@ -182,7 +221,7 @@ def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Map
         lp = link.get("LOCAL_POSITION_NED", AUTOPILOT)
         if lp is not None:
             last_t = max(last_t, lp.time_boot_ms * 1e-3)
-            far = math.sqrt(lp.x ** 2 + lp.y ** 2 + lp.z ** 2)
+            far = math.sqrt(lp.x**2 + lp.y**2 + lp.z**2)
             if not math.isfinite(far) or far > 100.0:
                 say(f"t = {last_t:.2f} s: diverged (|x| = {far:.3g} m), stopping")
                 break
@@ -201,13 +240,18 @@ def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Map
         if wall > next_report:
             next_report = wall + PROGRESS_EVERY_S
             rtf = (last_t - now) / (wall - wall0) if wall > wall0 else 0.0
-            speed = math.sqrt(lp.vx ** 2 + lp.vy ** 2 + lp.vz ** 2) if lp is not None else float("nan")
-            say(f"t = {last_t - t0:6.2f} / {scenario.duration_s:g} s  speed {speed:5.2f} m/s  "
-                f"x = [{lp.x:+.2f} {lp.y:+.2f} {lp.z:+.2f}]  {rtf:.1f}x real time" if lp is not None
-                else f"t = {last_t - t0:.2f} s")
+            speed = math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2) if lp is not None else float("nan")
+            say(
+                f"t = {last_t - t0:6.2f} / {scenario.duration_s:g} s  speed {speed:5.2f} m/s  "
+                f"x = [{lp.x:+.2f} {lp.y:+.2f} {lp.z:+.2f}]  {rtf:.1f}x real time"
+                if lp is not None
+                else f"t = {last_t - t0:.2f} s"
+            )
         if wall - wall0 > wall_timeout_s:
-            raise RunFailed(f"the flight did not finish within {wall_timeout_s:g} s wall (simulated time "
-                            f"{last_t:.2f} s of {end_t:.2f} s)")
+            raise RunFailed(
+                f"the flight did not finish within {wall_timeout_s:g} s wall (simulated time "
+                f"{last_t:.2f} s of {end_t:.2f} s)"
+            )
     wall_s = time.monotonic() - wall0
     sim_s = min(last_t, end_t) - now
     if procs is not None:
@@ -215,9 +259,18 @@ def fly(link: GcsLink, scenario, controller: str, *, rate_hz: float, params: Map
     return FlightResult(tlog=work_dir / TLOG_NAME, t0_s=t0, wall_s=wall_s, sim_s=sim_s, first_upload_s=first)
 
 
-def run_one(name_or_scenario, controller: str = "paper", *, report_dir: Path | None, rate_hz: float = 250.0,
-            speed: str | None = "max", params: Mapping[str, float] | None = None, attach_url: str | None = None,
-            plots: bool = True, progress: Callable[[str], None] | None = None):
+def run_one(
+    name_or_scenario,
+    controller: str = "paper",
+    *,
+    report_dir: Path | None,
+    rate_hz: float = 250.0,
+    speed: str | None = "max",
+    params: Mapping[str, float] | None = None,
+    attach_url: str | None = None,
+    plots: bool = True,
+    progress: Callable[[str], None] | None = None,
+):
     """Fly one scenario through the processes; returns (RunLog, {what: path}) (paths empty
     without ``report_dir``). Children are always stopped before this returns or raises."""
     import tempfile
@@ -245,13 +298,28 @@ def run_one(name_or_scenario, controller: str = "paper", *, report_dir: Path | N
             rate_ratio = 1000.0 / rate_hz
             if abs(rate_ratio - round(rate_ratio)) > 1e-9 or round(rate_ratio) < 1:
                 raise UsageError(f"--rate {rate_hz:g}: the physics rate 1000 Hz must be an integer multiple of it")
-            procs = SitlProcesses(work / "processes", scenario=scenario.source, rate_hz=rate_hz, speed=speed,
-                                  output=scenario.actuator, truth_rate_hz=rate_hz,
-                                  sim_duration_s=scenario.duration_s + 2.5 / rate_hz)
+            procs = SitlProcesses(
+                work / "processes",
+                scenario=scenario.source,
+                rate_hz=rate_hz,
+                speed=speed,
+                output=scenario.actuator,
+                truth_rate_hz=rate_hz,
+                sim_duration_s=scenario.duration_s + 2.5 / rate_hz,
+            )
             link = start_paused(procs, progress=progress)
         try:
-            result = fly(link, scenario, controller, rate_hz=rate_hz, params=params, work_dir=work, procs=procs,
-                         attach=bool(attach_url), progress=progress)
+            result = fly(
+                link,
+                scenario,
+                controller,
+                rate_hz=rate_hz,
+                params=params,
+                work_dir=work,
+                procs=procs,
+                attach=bool(attach_url),
+                progress=progress,
+            )
         finally:
             link.close()
         if procs is not None:
@@ -260,13 +328,27 @@ def run_one(name_or_scenario, controller: str = "paper", *, report_dir: Path | N
             if not tlogs:
                 raise RunFailed(f"the autopilot wrote no .tlog in {procs.log_dir}")
             shutil.move(str(tlogs[-1]), str(result.tlog))
-        meta = {"controller": controller, "control_rate_hz": rate_hz, "physics_rate_hz": 1000.0,
-                "vehicle": _vehicle_name(procs),
-                "params": params, "realtime_factor": result.realtime_factor, "wall_time_s": result.wall_s,
-                "source": "mavlink-processes" if procs is not None else "mavlink-attach",
-                "tlog": TLOG_NAME, "speed": speed, "first_upload_t_s": result.first_upload_s}
-        log = tlog_to_runlog(result.tlog, scenario, control_rate_hz=rate_hz, metadata=meta,
-                             t_end_s=result.t0_s + scenario.duration_s, t_offset_s=result.t0_s)
+        meta = {
+            "controller": controller,
+            "control_rate_hz": rate_hz,
+            "physics_rate_hz": 1000.0,
+            "vehicle": _vehicle_name(procs),
+            "params": params,
+            "realtime_factor": result.realtime_factor,
+            "wall_time_s": result.wall_s,
+            "source": "mavlink-processes" if procs is not None else "mavlink-attach",
+            "tlog": TLOG_NAME,
+            "speed": speed,
+            "first_upload_t_s": result.first_upload_s,
+        }
+        log = tlog_to_runlog(
+            result.tlog,
+            scenario,
+            control_rate_hz=rate_hz,
+            metadata=meta,
+            t_end_s=result.t0_s + scenario.duration_s,
+            t_offset_s=result.t0_s,
+        )
         paths: dict = {}
         if report_dir is not None:
             paths = write_report(log, scenario, work, plots=plots)
@@ -281,12 +363,21 @@ def run_one(name_or_scenario, controller: str = "paper", *, report_dir: Path | N
 
 # --- the command -------------------------------------------------------------------------------
 
+
 def add_mavlink_arguments(p: argparse.ArgumentParser) -> None:
     """Only the options the in-process ``scenario`` parser of ``gcs_tools.cli`` lacks."""
-    p.add_argument("--speed", type=_speed, default="max", metavar="X|max",
-                   help="MAVLink runs: simulator real-time factor cap (default max)")
-    p.add_argument("--attach", action="store_true",
-                   help="MAVLink runs: use the processes already running at --connect instead of starting them")
+    p.add_argument(
+        "--speed",
+        type=_speed,
+        default="max",
+        metavar="X|max",
+        help="MAVLink runs: simulator real-time factor cap (default max)",
+    )
+    p.add_argument(
+        "--attach",
+        action="store_true",
+        help="MAVLink runs: use the processes already running at --connect instead of starting them",
+    )
     add_connect(p)
 
 
@@ -307,6 +398,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             def say(text):
                 err.write(f"{label}: {text}\n")
                 err.flush()
+
             return say
 
         if not args.all:
@@ -314,9 +406,17 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
 
             scenario = load(args.name, args.duration)
             controller = args.controller or "paper"
-            log, paths = run_one(scenario, controller, report_dir=args.report, rate_hz=args.rate, speed=args.speed,
-                                 params=params, attach_url=attach, plots=not args.no_plots,
-                                 progress=progress(f"{scenario.name} / {controller}"))
+            log, paths = run_one(
+                scenario,
+                controller,
+                report_dir=args.report,
+                rate_hz=args.rate,
+                speed=args.speed,
+                params=params,
+                attach_url=attach,
+                plots=not args.no_plots,
+                progress=progress(f"{scenario.name} / {controller}"),
+            )
             rtf = {"realtime_factor": log.metadata.get("realtime_factor")}
             out.writelines(line + "\n" for line in brief_lines(log, scenario, extra=rtf))
             if paths:
@@ -347,8 +447,16 @@ def _run_all(args, params, out, err, progress) -> int:
             sub = root / scenario.name / controller
             t0 = time.perf_counter()
             try:
-                log, _ = run_one(scenario, controller, report_dir=sub, rate_hz=args.rate, speed=args.speed,
-                                 params=params, plots=not args.no_plots, progress=progress(label))
+                log, _ = run_one(
+                    scenario,
+                    controller,
+                    report_dir=sub,
+                    rate_hz=args.rate,
+                    speed=args.speed,
+                    params=params,
+                    plots=not args.no_plots,
+                    progress=progress(label),
+                )
             except KeyboardInterrupt:
                 raise
             except Exception as exc:  # one failed run must not lose the others' reports
@@ -356,8 +464,9 @@ def _run_all(args, params, out, err, progress) -> int:
                 failed.append((scenario.name, controller, str(exc)))
                 continue
             runs.append((scenario, controller, log, sub, time.perf_counter() - t0))
-    paths = write_comparison(runs, root, failed=failed, plots=not args.no_plots,
-                             wall_time_s=time.perf_counter() - t_all)
+    paths = write_comparison(
+        runs, root, failed=failed, plots=not args.no_plots, wall_time_s=time.perf_counter() - t_all
+    )
     out.write(f"comparison: {paths['summary']}\n")
     return EXIT_FAILED if failed else EXIT_OK
 

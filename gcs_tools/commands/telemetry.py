@@ -4,6 +4,7 @@ Shows the autopilot's mode and armed state, position [m] and speed [m/s] (LOCAL_
 attitude error [rad] (NAMED_VALUE_FLOAT ATT_ERR), tether tension [N] (the simulator's TETHER_N)
 and the autopilot's clock (simulated time in lockstep). Not a terminal: one line per refresh.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,9 +24,10 @@ def status_line(link) -> str:
         armed = bool(hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
         parts.append(f"{mode_name(hb.custom_mode):8s} {'ARMED' if armed else 'disarmed':8s}")
     if lp is not None:
-        speed = math.sqrt(lp.vx ** 2 + lp.vy ** 2 + lp.vz ** 2)
-        parts.append(f"t {lp.time_boot_ms * 1e-3:8.2f} s  x [{lp.x:+7.2f} {lp.y:+7.2f} {lp.z:+7.2f}] m  "
-                     f"|v| {speed:5.2f} m/s")
+        speed = math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2)
+        parts.append(
+            f"t {lp.time_boot_ms * 1e-3:8.2f} s  x [{lp.x:+7.2f} {lp.y:+7.2f} {lp.z:+7.2f}] m  |v| {speed:5.2f} m/s"
+        )
     att = getattr(link, "_att_err", None)
     ten = getattr(link, "_tension", None)
     parts.append(f"att err {att:.3f} rad" if att is not None else "att err -")
@@ -42,13 +44,19 @@ def _track_named(link):
                 link._att_err = float(msg.value)
             elif src == SIMULATOR and name == "TETHER_N":
                 link._tension = float(msg.value)
+
     link.handlers.append(handler)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
-    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
-                   help="stop after S wall seconds (default: until Ctrl-C)")
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="stop after S wall seconds (default: until Ctrl-C)",
+    )
     p.add_argument("--refresh", type=positive_float, default=5.0, metavar="HZ", help="refresh rate (default 5)")
     add_connect(p)
 

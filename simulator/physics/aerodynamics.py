@@ -5,6 +5,7 @@ is the same thing in still air. The wind is a constant NED vector set by the sce
 is zero at va = 0 (the direction is undefined there but the magnitude vanishes).
 mu1 [N s/m], mu2 [N s^2/m^2]; the paper's eq. (31) values are in ``VehicleConfig``.
 """
+
 from __future__ import annotations
 
 import math

@@ -15,6 +15,7 @@ before take-off and after landing, not to study landing dynamics:
 - lift-off: as soon as a_z < 0 (e.g. thrust above weight when level) the step is integrated
   normally and the vehicle is airborne.
 """
+
 from __future__ import annotations
 
 from simulator.jit import njit
@@ -41,11 +42,7 @@ def hold_on_ground(state, params):
 @njit
 def stays_on_ground(state, params, free_accel_z):
     """True when the vehicle rests on the ground and the net free force does not lift it."""
-    return (
-        params[P_GROUND_ENABLED] != 0.0
-        and state[S_ON_GROUND] != 0.0
-        and free_accel_z >= 0.0
-    )
+    return params[P_GROUND_ENABLED] != 0.0 and state[S_ON_GROUND] != 0.0 and free_accel_z >= 0.0
 
 
 @njit
@@ -55,4 +52,3 @@ def resolve_ground_contact(state, params):
         hold_on_ground(state, params)
     else:
         state[S_ON_GROUND] = 0.0
-

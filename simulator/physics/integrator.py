@@ -19,6 +19,7 @@ Per step (commands held constant over it, zero-order hold):
 Derivative, eq. (1): ``m v' = m g e3 - f R e3 + f_a + F_t``, with f_a from eq. (4) on airspeed
 (``aerodynamics``) and F_t from the selected tether model, which sees all the other forces.
 """
+
 from __future__ import annotations
 
 import math
@@ -43,8 +44,8 @@ from simulator.physics.layout import (
     P_MASS,
     P_MOTOR_TAU,
     P_WRENCH_CMD,
-    S_ON_GROUND,
     S_OMEGA,
+    S_ON_GROUND,
     S_POS,
     S_QUAT,
     S_STEPS,
@@ -104,9 +105,7 @@ def derivative(y, f, tx, ty, tz, tether_on, params, dy):
     dy[S_VEL + 1] = (fy + tfy) / m
     dy[S_VEL + 2] = (fz + tfz) / m
     # q' is linear in q: the raw stage quaternion keeps RK4 consistent (norm fixed after the step)
-    dqw, dqx, dqy, dqz = quaternion_derivative(
-        y[S_QUAT + 0], y[S_QUAT + 1], y[S_QUAT + 2], y[S_QUAT + 3], wx, wy, wz
-    )
+    dqw, dqx, dqy, dqz = quaternion_derivative(y[S_QUAT + 0], y[S_QUAT + 1], y[S_QUAT + 2], y[S_QUAT + 3], wx, wy, wz)
     dy[S_QUAT + 0] = dqw
     dy[S_QUAT + 1] = dqx
     dy[S_QUAT + 2] = dqy
@@ -128,9 +127,7 @@ def actuator_wrench(effectiveness, state, params, decay):
 
 @njit
 def renormalise_attitude(state):
-    qw, qx, qy, qz = normalised_quaternion(
-        state[S_QUAT + 0], state[S_QUAT + 1], state[S_QUAT + 2], state[S_QUAT + 3]
-    )
+    qw, qx, qy, qz = normalised_quaternion(state[S_QUAT + 0], state[S_QUAT + 1], state[S_QUAT + 2], state[S_QUAT + 3])
     state[S_QUAT + 0] = qw
     state[S_QUAT + 1] = qx
     state[S_QUAT + 2] = qy
@@ -209,9 +206,7 @@ def evaluate_outputs(state, params, effectiveness, out):
         ax = 0.0
         ay = 0.0
         az = 0.0
-    qw, qx, qy, qz = normalised_quaternion(
-        state[S_QUAT + 0], state[S_QUAT + 1], state[S_QUAT + 2], state[S_QUAT + 3]
-    )
+    qw, qx, qy, qz = normalised_quaternion(state[S_QUAT + 0], state[S_QUAT + 1], state[S_QUAT + 2], state[S_QUAT + 3])
     sx, sy, sz = rotate_ned_to_body(qw, qx, qy, qz, ax, ay, az - params[P_GRAVITY])
     out[O_SPECIFIC_FORCE + 0] = sx
     out[O_SPECIFIC_FORCE + 1] = sy

@@ -24,6 +24,7 @@ Three arrays cross the Python/kernel boundary (``simulator.physics.integrator``)
 The rotor effectiveness matrix of eq. (7) travels separately as a (4, n) array built by
 ``simulator.airframe.Airframe.effectiveness()``.
 """
+
 from __future__ import annotations
 
 # --- state -----------------------------------------------------------------------------------

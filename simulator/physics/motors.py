@@ -12,6 +12,7 @@ The wrench is eq. (7), ``[f, tau_x, tau_y, tau_z] = B [w_1^2 ... w_n^2]``, with 
 f >= 0 always: real rotors cannot push (see the ideal-wrench actuator in ``plant`` for the
 idealised alternative).
 """
+
 from __future__ import annotations
 
 import math

@@ -30,16 +30,18 @@ Modelling choices (details in each module's docstring):
 Every input error raises ``ValueError`` naming what was wrong, before anything changes.
 A state that stops being finite during :meth:`Plant.step` raises ``FloatingPointError``.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
-from typing import Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from simulator.physics import layout as L
-from simulator.physics.integrator import evaluate_outputs, step as _step_kernel
+from simulator.physics.integrator import evaluate_outputs
+from simulator.physics.integrator import step as _step_kernel
 from simulator.physics.motors import clip_speed_commands
 from simulator.vehicle_config import VehicleConfig
 
@@ -175,15 +177,15 @@ class Plant:
         o = _readonly(self._out)
         return PlantState(
             t_s=self.t_s,
-            position_ned_m=s[L.S_POS:L.S_POS + 3],
-            velocity_ned_m_s=s[L.S_VEL:L.S_VEL + 3],
-            q_wxyz=s[L.S_QUAT:L.S_QUAT + 4],
-            omega_frd_rad_s=s[L.S_OMEGA:L.S_OMEGA + 3],
-            motor_speeds_rad_s=s[L.S_MOTOR:],
-            specific_force_frd_m_s2=o[L.O_SPECIFIC_FORCE:L.O_SPECIFIC_FORCE + 3],
-            acceleration_ned_m_s2=o[L.O_ACCEL:L.O_ACCEL + 3],
+            position_ned_m=s[L.S_POS : L.S_POS + 3],
+            velocity_ned_m_s=s[L.S_VEL : L.S_VEL + 3],
+            q_wxyz=s[L.S_QUAT : L.S_QUAT + 4],
+            omega_frd_rad_s=s[L.S_OMEGA : L.S_OMEGA + 3],
+            motor_speeds_rad_s=s[L.S_MOTOR :],
+            specific_force_frd_m_s2=o[L.O_SPECIFIC_FORCE : L.O_SPECIFIC_FORCE + 3],
+            acceleration_ned_m_s2=o[L.O_ACCEL : L.O_ACCEL + 3],
             thrust_n=float(o[L.O_THRUST]),
-            torque_frd_nm=o[L.O_TORQUE:L.O_TORQUE + 3],
+            torque_frd_nm=o[L.O_TORQUE : L.O_TORQUE + 3],
             tether_tension_n=float(o[L.O_TENSION]),
             tether_taut=bool(o[L.O_TAUT] != 0.0),
             on_ground=bool(s[L.S_ON_GROUND] != 0.0),
@@ -225,14 +227,14 @@ class Plant:
         x = self._checked_tether_start(x, p[L.P_TETHER_MODEL], p[L.P_TETHER_LENGTH], "position_ned_m")
 
         s = np.zeros_like(self._state)
-        s[L.S_POS:L.S_POS + 3] = x
-        s[L.S_VEL:L.S_VEL + 3] = v
-        s[L.S_QUAT:L.S_QUAT + 4] = q / qn
-        s[L.S_OMEGA:L.S_OMEGA + 3] = w
-        s[L.S_MOTOR:] = speeds
+        s[L.S_POS : L.S_POS + 3] = x
+        s[L.S_VEL : L.S_VEL + 3] = v
+        s[L.S_QUAT : L.S_QUAT + 4] = q / qn
+        s[L.S_OMEGA : L.S_OMEGA + 3] = w
+        s[L.S_MOTOR :] = speeds
         self._state[:] = s
         self._t0_s = t0
-        p[L.P_MOTOR_CMD:] = speeds
+        p[L.P_MOTOR_CMD :] = speeds
         self._settle_on_ground()
         self._snapshot = None
 
@@ -252,8 +254,8 @@ class Plant:
         z_g = p[L.P_GROUND_Z]
         if s[L.S_POS + 2] >= z_g - GROUND_START_TOL_M and s[L.S_VEL + 2] >= 0.0:
             s[L.S_POS + 2] = z_g
-            s[L.S_VEL:L.S_VEL + 3] = 0.0
-            s[L.S_OMEGA:L.S_OMEGA + 3] = 0.0
+            s[L.S_VEL : L.S_VEL + 3] = 0.0
+            s[L.S_OMEGA : L.S_OMEGA + 3] = 0.0
             s[L.S_ON_GROUND] = 1.0
         else:
             s[L.S_ON_GROUND] = 0.0
@@ -275,7 +277,7 @@ class Plant:
 
         Held until the next command; act only while the 'motors' actuator is selected.
         """
-        self._params[L.P_MOTOR_CMD:] = clip_speed_commands(
+        self._params[L.P_MOTOR_CMD :] = clip_speed_commands(
             speeds_rad_s, self.n_motors, self._min_speed, self._max_speed
         )
 
@@ -289,7 +291,7 @@ class Plant:
         tau = _vector(torque_frd_nm, 3, "torque_frd_nm")
         p = self._params
         p[L.P_WRENCH_CMD] = f
-        p[L.P_WRENCH_CMD + 1:L.P_WRENCH_CMD + 4] = tau
+        p[L.P_WRENCH_CMD + 1 : L.P_WRENCH_CMD + 4] = tau
         if p[L.P_ACTUATOR] != L.ACTUATOR_MOTORS:
             self._snapshot = None
 
@@ -300,7 +302,7 @@ class Plant:
 
     @property
     def inertia_kg_m2(self) -> np.ndarray:
-        return self._params[L.P_INERTIA:L.P_INERTIA + 9].reshape(3, 3).copy()
+        return self._params[L.P_INERTIA : L.P_INERTIA + 9].reshape(3, 3).copy()
 
     def set_mass(self, mass_kg: float, inertia_kg_m2=None) -> None:
         """Simulated mass [kg] (and optionally inertia, body FRD [kg m^2], symmetric positive definite)."""
@@ -314,8 +316,8 @@ class Plant:
             if np.min(np.linalg.eigvalsh(j)) <= 0.0:
                 raise ValueError(f"inertia_kg_m2 must be positive definite, got {j.tolist()}")
             p = self._params
-            p[L.P_INERTIA:L.P_INERTIA + 9] = j.reshape(-1)
-            p[L.P_INERTIA_INV:L.P_INERTIA_INV + 9] = np.linalg.inv(j).reshape(-1)
+            p[L.P_INERTIA : L.P_INERTIA + 9] = j.reshape(-1)
+            p[L.P_INERTIA_INV : L.P_INERTIA_INV + 9] = np.linalg.inv(j).reshape(-1)
         self._params[L.P_MASS] = m
         self._snapshot = None
 
@@ -333,11 +335,11 @@ class Plant:
 
     @property
     def wind_ned_m_s(self) -> np.ndarray:
-        return self._params[L.P_WIND:L.P_WIND + 3].copy()
+        return self._params[L.P_WIND : L.P_WIND + 3].copy()
 
     def set_wind(self, wind_ned_m_s: Sequence[float]) -> None:
         """Constant wind velocity, NED [m/s]; drag acts on the airspeed v - wind."""
-        self._params[L.P_WIND:L.P_WIND + 3] = _vector(wind_ned_m_s, 3, "wind_ned_m_s")
+        self._params[L.P_WIND : L.P_WIND + 3] = _vector(wind_ned_m_s, 3, "wind_ned_m_s")
         self._snapshot = None
 
     @property
@@ -360,9 +362,9 @@ class Plant:
         p = self._params
         length = p[L.P_TETHER_LENGTH] if length_m is None else _scalar(length_m, "length_m", 0.0, strict=True)
         code = L.TETHER_MODELS[model]
-        x = self._state[L.S_POS:L.S_POS + 3].copy()
+        x = self._state[L.S_POS : L.S_POS + 3].copy()
         x = self._checked_tether_start(x, code, length, "the vehicle")
-        self._state[L.S_POS:L.S_POS + 3] = x
+        self._state[L.S_POS : L.S_POS + 3] = x
         p[L.P_TETHER_MODEL] = code
         p[L.P_TETHER_LENGTH] = length
         self._snapshot = None
@@ -396,5 +398,5 @@ class Plant:
         self._snapshot = None
         if status != L.STATUS_OK:
             raise FloatingPointError(
-                f"plant state became non-finite by t = {self.t_s:.6f} s: {self._state[:L.N_RIGID].tolist()}"
+                f"plant state became non-finite by t = {self.t_s:.6f} s: {self._state[: L.N_RIGID].tolist()}"
             )

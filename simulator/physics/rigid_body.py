@@ -21,6 +21,7 @@ are never computed with a non-orthonormal R.
 All functions are scalar kernels (numba-compiled via ``simulator.jit.njit``) returning tuples,
 so the integrator composes them without allocating.
 """
+
 from __future__ import annotations
 
 import math

@@ -31,6 +31,7 @@ Eq. (5): F_t = f_t p_t with p_t = -x/|x| (towards the anchor); f_t is the tensio
     model is selected: no tension >= 0 clamp (it can push), no drag term, |v| not |v_t|, no drift
     correction. Undefined at x = 0 (division by |x|); this implementation returns zero force there.
 """
+
 from __future__ import annotations
 
 import math
@@ -104,8 +105,18 @@ def tether_force(px, py, pz, vx, vy, vz, fx, fy, fz, gx, gy, gz, engaged, params
     model = params[P_TETHER_MODEL]
     if model == TETHER_CONSTRAINT and engaged:
         tension = constraint_tension(
-            px, py, pz, vx, vy, vz, fx, fy, fz,
-            params[P_MASS], params[P_TETHER_LENGTH], params[P_TETHER_STAB],
+            px,
+            py,
+            pz,
+            vx,
+            vy,
+            vz,
+            fx,
+            fy,
+            fz,
+            params[P_MASS],
+            params[P_TETHER_LENGTH],
+            params[P_TETHER_STAB],
         )
     elif model == TETHER_PAPER:
         tension = paper_tension(px, py, pz, vx, vy, vz, gx, gy, gz, params[P_MASS])

@@ -5,6 +5,7 @@ importable is skipped with the reason. The rigs run the simulator at a modest sp
 2``): the clients keep wall-clock timeouts (MAVSDK's offboard wants an OFFBOARD heartbeat within
 ~3 s of wall time, and COM_DISARM_PRFLT counts simulated time between arming and takeoff).
 """
+
 from __future__ import annotations
 
 import os
@@ -12,7 +13,6 @@ import os
 os.environ["MAVLINK20"] = "1"  # before anything imports pymavlink's mavutil
 
 import pytest  # noqa: E402
-
 from integration.harness import Rig, start_rig  # noqa: E402
 
 CLIENT_SIM_ARGS = ("--speed", "2")
@@ -22,8 +22,7 @@ CLIENT_SIM_ARGS = ("--speed", "2")
 def rig_factory(tmp_path):
     rigs: list[Rig] = []
 
-    def make(sim_args=CLIENT_SIM_ARGS, autopilot_args=(), order="sim-first", wait=True, name=None,
-             gcs_on="gcs") -> Rig:
+    def make(sim_args=CLIENT_SIM_ARGS, autopilot_args=(), order="sim-first", wait=True, name=None, gcs_on="gcs") -> Rig:
         r = start_rig(tmp_path / (name or f"rig{len(rigs)}"), sim_args, autopilot_args, order, wait, gcs_on)
         rigs.append(r)
         return r

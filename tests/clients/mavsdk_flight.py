@@ -8,6 +8,7 @@ Prints one ``STEP name {json}`` line per milestone and exits 0; on any failure o
 ``FAIL reason`` and exits 1. Every await has a timeout. The mavsdk_server child is killed at exit
 (and the test kills the whole process group anyway).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,9 +33,10 @@ async def first(stream, predicate, timeout: float, what: str):
         async for item in stream:
             if predicate(item):
                 return item
+
     try:
         return await asyncio.wait_for(go(), timeout)
-    except asyncio.TimeoutError:
+    except TimeoutError:
         raise AssertionError(f"timeout ({timeout} s) waiting for {what}") from None
 
 
@@ -53,8 +55,9 @@ async def fly(api_port: int, grpc_port: int) -> None:
         await first(drone.telemetry.armed(), lambda a: a, 10, "armed")
         step("armed")
         await asyncio.wait_for(drone.action.takeoff(), 10)
-        pv = await first(drone.telemetry.position_velocity_ned(), lambda p: p.position.down_m < -1.7, 30,
-                         "climb to 1.7 m")
+        pv = await first(
+            drone.telemetry.position_velocity_ned(), lambda p: p.position.down_m < -1.7, 30, "climb to 1.7 m"
+        )
         step("airborne", down_m=pv.position.down_m)
         await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 30, "HOLD after takeoff")
         step("hold")
@@ -63,8 +66,9 @@ async def fly(api_port: int, grpc_port: int) -> None:
         odo = await first(drone.telemetry.odometry(), lambda o: o.position_body.z_m < -1.7, 10, "odometry")
         step("odometry", down_m=odo.position_body.z_m)
 
-        await asyncio.wait_for(drone.offboard.set_position_ned(PositionNedYaw(pv.position.north_m,
-                                                                              pv.position.east_m, -2.0, 0.0)), 10)
+        await asyncio.wait_for(
+            drone.offboard.set_position_ned(PositionNedYaw(pv.position.north_m, pv.position.east_m, -2.0, 0.0)), 10
+        )
         try:
             await asyncio.wait_for(drone.offboard.start(), 15)
         except OffboardError as exc:
@@ -72,9 +76,12 @@ async def fly(api_port: int, grpc_port: int) -> None:
         await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.OFFBOARD, 10, "OFFBOARD")
         step("offboard")
         await asyncio.wait_for(drone.offboard.set_position_ned(PositionNedYaw(*TARGET_NED, 0.0)), 10)
-        pv = await first(drone.telemetry.position_velocity_ned(),
-                         lambda p: math.dist((p.position.north_m, p.position.east_m, p.position.down_m),
-                                             TARGET_NED) < 0.2, 60, "offboard target")
+        pv = await first(
+            drone.telemetry.position_velocity_ned(),
+            lambda p: math.dist((p.position.north_m, p.position.east_m, p.position.down_m), TARGET_NED) < 0.2,
+            60,
+            "offboard target",
+        )
         step("at_target", north_m=pv.position.north_m, east_m=pv.position.east_m, down_m=pv.position.down_m)
         await asyncio.wait_for(drone.offboard.stop(), 15)
         await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 10, "HOLD after offboard")

@@ -6,6 +6,7 @@ autopilot NAKs it, so the fallback is quick), shows and sets one, arms with ``ar
 takes off with ``takeoff 2`` and lands with ``long NAV_LAND``. Every effect is checked also from our
 own pymavlink GCS on the autopilot's API link (not only from MAVProxy's printout).
 """
+
 from __future__ import annotations
 
 import subprocess
@@ -14,7 +15,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from integration.harness import HOLD_MODE, LAND_MODE, TAKEOFF_MODE, Proc
 
 pytest.importorskip("MAVProxy", reason="MAVProxy is not installed (test extra: pip install MAVProxy)")
@@ -28,9 +28,14 @@ class MavProxy:
             pytest.skip(f"MAVProxy is importable but {MAVPROXY} is missing")
         log_dir.mkdir(parents=True, exist_ok=True)
         self.rig = rig
-        self.proc = Proc("mavproxy", [sys.executable, str(MAVPROXY), f"--master=udpin:127.0.0.1:{rig.ports.gcs}",
-                                      "--no-state", "--nowait"], log_dir, stdin=subprocess.PIPE, cwd=log_dir,
-                         term_timeout=2.0)  # it ignores SIGTERM for ~10 s; then the group is killed
+        self.proc = Proc(
+            "mavproxy",
+            [sys.executable, str(MAVPROXY), f"--master=udpin:127.0.0.1:{rig.ports.gcs}", "--no-state", "--nowait"],
+            log_dir,
+            stdin=subprocess.PIPE,
+            cwd=log_dir,
+            term_timeout=2.0,
+        )  # it ignores SIGTERM for ~10 s; then the group is killed
         rig.procs.append(self.proc)  # stopped with the rig, pass or fail
 
     def send(self, line: str) -> None:

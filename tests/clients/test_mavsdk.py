@@ -8,6 +8,7 @@ HOLD after takeoff, OFFBOARD entered with set_position_ned, target reached withi
 stopped -> HOLD, LAND, disarmed ON_GROUND), and our own pymavlink GCS on the GCS link sees the
 same: OFFBOARD in the heartbeat, MIS_TAKEOFF_ALT = 2, and the vehicle back on the ground disarmed.
 """
+
 from __future__ import annotations
 
 import json
@@ -17,14 +18,25 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from integration.harness import HOST, OFFBOARD_MODE, Proc
 
 pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test extra: pip install mavsdk-grpc)")
 
 SCRIPT = Path(__file__).with_name("mavsdk_flight.py")
-STEPS = ["connected", "mode", "takeoff_altitude", "armed", "airborne", "hold", "odometry", "offboard", "at_target",
-         "offboard_stopped", "landing", "landed"]
+STEPS = [
+    "connected",
+    "mode",
+    "takeoff_altitude",
+    "armed",
+    "airborne",
+    "hold",
+    "odometry",
+    "offboard",
+    "at_target",
+    "offboard_stopped",
+    "landing",
+    "landed",
+]
 
 
 def free_tcp_port() -> int:
@@ -36,8 +48,11 @@ def free_tcp_port() -> int:
 def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
     rig = rig_factory()
     gcs = rig.gcs
-    proc = Proc("mavsdk", [sys.executable, str(SCRIPT), "--api-port", str(rig.ports.api),
-                           "--grpc-port", str(free_tcp_port())], tmp_path / "mavsdk")
+    proc = Proc(
+        "mavsdk",
+        [sys.executable, str(SCRIPT), "--api-port", str(rig.ports.api), "--grpc-port", str(free_tcp_port())],
+        tmp_path / "mavsdk",
+    )
     rig.procs.append(proc)  # stopped (process group killed, mavsdk_server with it) pass or fail
     saw_offboard = False
     try:
@@ -49,8 +64,9 @@ def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
     except subprocess.TimeoutExpired:
         pytest.fail(f"MAVSDK flight hung\n{proc.tail(4000)}")
     out = proc.stdout_text()
-    steps = {line.split()[1]: json.loads(line.split(" ", 2)[2]) for line in out.splitlines()
-             if line.startswith("STEP ")}
+    steps = {
+        line.split()[1]: json.loads(line.split(" ", 2)[2]) for line in out.splitlines() if line.startswith("STEP ")
+    }
     assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
     assert list(steps) == STEPS
     assert steps["takeoff_altitude"]["value"] == pytest.approx(2.0)

@@ -1,5 +1,6 @@
 """Shared e2e fixtures: each (scenario, controller) is flown through the processes once per
 session at --speed max (per-run ports), and its report kept for every test that needs it."""
+
 import pytest
 
 from gcs_tools.commands.scenario_mavlink import run_one

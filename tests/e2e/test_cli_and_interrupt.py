@@ -1,5 +1,6 @@
 """The commands as processes: bad input and unreachable autopilots give a message and a
 non-zero exit within a bounded time; Ctrl-C during ``scenario`` leaves no child process behind."""
+
 import os
 import signal
 import subprocess
@@ -22,10 +23,16 @@ def _run(*args, timeout=60):
     return p.returncode, p.stdout, p.stderr, time.monotonic() - t0
 
 
-@pytest.mark.parametrize("command", [
-    ("telemetry",), ("record", "x.tlog", "--duration", "1"), ("inject", "mass", "5"),
-    ("circle", "--radius", "2", "--omega", "1"), ("scenario", "paper-1", "--attach"),
-])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ("telemetry",),
+        ("record", "x.tlog", "--duration", "1"),
+        ("inject", "mass", "5"),
+        ("circle", "--radius", "2", "--omega", "1"),
+        ("scenario", "paper-1", "--attach"),
+    ],
+)
 def test_unreachable_autopilot(command, tmp_path):
     port = free_udp_ports(1)[0]
     args = list(command) + ["--connect", f"udpin:127.0.0.1:{port}", "--timeout", "1"]
@@ -37,17 +44,20 @@ def test_unreachable_autopilot(command, tmp_path):
     assert wall < 30
 
 
-@pytest.mark.parametrize("args, message", [
-    (("circle", "--radius", "0", "--omega", "1"), "must be a positive number"),
-    (("circle", "--omega", "1"), "--radius"),
-    (("inject", "tether", "loose"), "invalid choice"),
-    (("inject", "drag", "-1", "0"), "must be >= 0"),
-    (("scenario", "no-such-scenario"), "no-such-scenario"),
-    (("scenario",), "give NAME|FILE or --all"),
-    (("scenario", "--all"), "--all needs --report"),
-    (("scenario", "paper-1", "--speed", "fast"), "is not a number"),
-    (("plot", "missing.tlog", "--out", "x"), "no such file"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("circle", "--radius", "0", "--omega", "1"), "must be a positive number"),
+        (("circle", "--omega", "1"), "--radius"),
+        (("inject", "tether", "loose"), "invalid choice"),
+        (("inject", "drag", "-1", "0"), "must be >= 0"),
+        (("scenario", "no-such-scenario"), "no-such-scenario"),
+        (("scenario",), "give NAME|FILE or --all"),
+        (("scenario", "--all"), "--all needs --report"),
+        (("scenario", "paper-1", "--speed", "fast"), "is not a number"),
+        (("plot", "missing.tlog", "--out", "x"), "no such file"),
+    ],
+)
 def test_bad_arguments(args, message):
     code, out, err, _ = _run(*args)
     assert code == 2
@@ -76,8 +86,13 @@ def _alive(pid):
 
 
 def test_ctrl_c_mid_run_leaves_no_child(tmp_path):
-    p = subprocess.Popen(GCS + ["scenario", "paper-2a", "--report", str(tmp_path / "r"), "--no-plots"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    p = subprocess.Popen(
+        GCS + ["scenario", "paper-2a", "--report", str(tmp_path / "r"), "--no-plots"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
     kids, deadline = set(), time.monotonic() + 90
     try:
         for line in p.stderr:  # wait until it flies
@@ -101,9 +116,11 @@ def test_ctrl_c_mid_run_leaves_no_child(tmp_path):
 
 def test_killed_ground_station_leaves_no_child(tmp_path):
     """Even SIGKILL (no clean-up possible) takes the children down: PR_SET_PDEATHSIG."""
-    script = ("import sys, time\nfrom gcs_tools.processes import SitlProcesses\n"
-              f"p = SitlProcesses({str(tmp_path)!r}); p.start_sim(); p.start_autopilot()\n"
-              "print(p.pids, flush=True); time.sleep(60)\n")
+    script = (
+        "import sys, time\nfrom gcs_tools.processes import SitlProcesses\n"
+        f"p = SitlProcesses({str(tmp_path)!r}); p.start_sim(); p.start_autopilot()\n"
+        "print(p.pids, flush=True); time.sleep(60)\n"
+    )
     p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=ROOT)
     try:
         pids = eval(p.stdout.readline())

@@ -11,6 +11,7 @@ Criteria (r = 2 m, m = 4 kg, g = 9.81):
 - paper-3: from ~178 deg the attitude recovers (error < 0.05 rad at the end, upright) and the
   vehicle comes back to the hold point (< 0.2 m).
 """
+
 import numpy as np
 import pytest
 
@@ -43,7 +44,7 @@ def test_paper_2a_tether_carries_the_centripetal_force(flown):
     v, r, mass = 10.5, 2.0, 4.0
     assert m["speed_final_mps"] == pytest.approx(v, rel=0.05)
     tension = log.tether_tension_n[final_mask(log.t_s)]
-    assert np.mean(tension) == pytest.approx(mass * v ** 2 / r, rel=0.15)
+    assert np.mean(tension) == pytest.approx(mass * v**2 / r, rel=0.15)
 
 
 def test_paper_2b_drag_slows_the_circle(flown):

@@ -5,6 +5,7 @@ Known residual: the upload cannot contain x_d(0) (the autopilot takes only sampl
 its clock), so it starts at x_d(1 ms), and the processes carry float32 fields; measured
 differences are below 1 mm and 2 mrad.
 """
+
 import numpy as np
 import pytest
 

@@ -5,6 +5,7 @@ starts more or differently configured ones (see :func:`integration.harness.start
 them are stopped (SIGTERM, then SIGKILL) at the end of the test, pass or fail. The processes'
 stderr/stdout and the autopilot's .tlog are in the test's ``tmp_path``.
 """
+
 from __future__ import annotations
 
 import os
@@ -20,8 +21,9 @@ from .harness import Rig, start_rig  # noqa: E402
 def rig_factory(tmp_path, request):
     rigs: list[Rig] = []
 
-    def make(sim_args=("--speed", "max"), autopilot_args=(), order="sim-first", wait=True, name=None,
-             gcs_on="gcs") -> Rig:
+    def make(
+        sim_args=("--speed", "max"), autopilot_args=(), order="sim-first", wait=True, name=None, gcs_on="gcs"
+    ) -> Rig:
         d = tmp_path / (name or f"rig{len(rigs)}")
         r = start_rig(d, sim_args, autopilot_args, order, wait, gcs_on)
         rigs.append(r)

@@ -8,6 +8,7 @@ never needs a thread.
 MAVLink 2: ``MAVLINK20`` is set before pymavlink's ``mavutil`` is imported (pymavlink reads it
 when a dialect is chosen).
 """
+
 from __future__ import annotations
 
 import math
@@ -18,9 +19,9 @@ import struct
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
@@ -57,8 +58,16 @@ def int32_as_float(value: int) -> float:
 class Proc:
     """A child process with stdout/stderr in files; :meth:`stop` = SIGTERM, then SIGKILL."""
 
-    def __init__(self, name: str, argv: list[str], log_dir: Path, env: dict | None = None, cwd: Path = REPO,
-                 stdin=subprocess.DEVNULL, term_timeout: float = 10.0):
+    def __init__(
+        self,
+        name: str,
+        argv: list[str],
+        log_dir: Path,
+        env: dict | None = None,
+        cwd: Path = REPO,
+        stdin=subprocess.DEVNULL,
+        term_timeout: float = 10.0,
+    ):
         self.name = name
         self.term_timeout = term_timeout
         self.argv = argv
@@ -71,8 +80,9 @@ class Proc:
         e["PYTHONUNBUFFERED"] = "1"
         if env:
             e.update(env)
-        self.popen = subprocess.Popen(argv, stdout=self._out, stderr=self._err, stdin=stdin, cwd=str(cwd), env=e,
-                                      start_new_session=True)
+        self.popen = subprocess.Popen(
+            argv, stdout=self._out, stderr=self._err, stdin=stdin, cwd=str(cwd), env=e, start_new_session=True
+        )
         self.returncode: int | None = None
 
     @property
@@ -100,12 +110,15 @@ class Proc:
             if not self.alive:
                 break
             time.sleep(0.05)
-        raise AssertionError(f"{self.name}: {text!r} not on stderr within {timeout} s "
-                             f"(alive={self.alive})\n{self.tail()}")
+        raise AssertionError(
+            f"{self.name}: {text!r} not on stderr within {timeout} s (alive={self.alive})\n{self.tail()}"
+        )
 
     def tail(self, n: int = 2000) -> str:
-        return (f"--- {self.name} {' '.join(self.argv[1:])}\n--- stderr:\n{self.stderr_text()[-n:]}"
-                f"\n--- stdout:\n{self.stdout_text()[-n:]}")
+        return (
+            f"--- {self.name} {' '.join(self.argv[1:])}\n--- stderr:\n{self.stderr_text()[-n:]}"
+            f"\n--- stdout:\n{self.stdout_text()[-n:]}"
+        )
 
     def stop(self, timeout: float | None = None) -> int | None:
         """SIGTERM, wait up to ``timeout`` (default ``term_timeout``), then SIGKILL the process group.
@@ -140,10 +153,25 @@ def sim_argv(port: int, *extra: str) -> list[str]:
     return [sys.executable, "-m", "simulator", "--port", str(port), *extra]
 
 
-def autopilot_argv(ports: "Ports", log_dir: Path, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "autopilot", "--sim-port", str(ports.sim), "--gcs-port", str(ports.gcs),
-            "--gcs-local-port", str(ports.gcs_local), "--api-port", str(ports.api),
-            "--api-local-port", str(ports.api_local), "--log-dir", str(log_dir), *extra]
+def autopilot_argv(ports: Ports, log_dir: Path, *extra: str) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "autopilot",
+        "--sim-port",
+        str(ports.sim),
+        "--gcs-port",
+        str(ports.gcs),
+        "--gcs-local-port",
+        str(ports.gcs_local),
+        "--api-port",
+        str(ports.api),
+        "--api-local-port",
+        str(ports.api_local),
+        "--log-dir",
+        str(log_dir),
+        *extra,
+    ]
 
 
 @dataclass
@@ -155,7 +183,7 @@ class Ports:
     api_local: int
 
     @classmethod
-    def allocate(cls, gcs: int | None = None) -> "Ports":
+    def allocate(cls, gcs: int | None = None) -> Ports:
         p = free_udp_ports(5)
         return cls(sim=p[0], gcs=gcs if gcs is not None else p[1], gcs_local=p[2], api=p[3], api_local=p[4])
 
@@ -180,10 +208,10 @@ class Gcs:
     :attr:`latest`, every STATUSTEXT in :attr:`texts`.
     """
 
-    def __init__(self, port: int = 0, source_system: int = 255, source_component: int = 190,
-                 heartbeat: bool = True):
-        self.conn = mavutil.mavlink_connection(f"udpin:{HOST}:{port}", source_system=source_system,
-                                               source_component=source_component, dialect="common")
+    def __init__(self, port: int = 0, source_system: int = 255, source_component: int = 190, heartbeat: bool = True):
+        self.conn = mavutil.mavlink_connection(
+            f"udpin:{HOST}:{port}", source_system=source_system, source_component=source_component, dialect="common"
+        )
         self.port = self.conn.port.getsockname()[1]
         self.mav = self.conn.mav
         self.latest: dict[tuple[str, int], object] = {}
@@ -219,8 +247,9 @@ class Gcs:
             return
         if self.heartbeats and now >= self._next_hb:
             self._next_hb = now + 1.0
-            self.mav.heartbeat_send(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
-                                    mavlink2.MAV_STATE_ACTIVE)
+            self.mav.heartbeat_send(
+                mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, mavlink2.MAV_STATE_ACTIVE
+            )
         for t in list(self._tasks):
             if t.active and now >= t.next_s:
                 t.next_s = max(t.next_s + t.period_s, now)
@@ -259,18 +288,27 @@ class Gcs:
         while time.monotonic() < deadline:
             self.recv(max(0.0, deadline - time.monotonic()))
 
-    def wait_for(self, mtype: str | Iterable[str], predicate: Callable[[object], bool] | None = None,
-                 timeout: float = 10.0, src_component: int | None = None):
+    def wait_for(
+        self,
+        mtype: str | Iterable[str],
+        predicate: Callable[[object], bool] | None = None,
+        timeout: float = 10.0,
+        src_component: int | None = None,
+    ):
         """The first message of ``mtype`` (a name or names) satisfying ``predicate``; WaitTimeout."""
         types = {mtype} if isinstance(mtype, str) else set(mtype)
         deadline = time.monotonic() + timeout
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                seen = {t: self.latest.get((t, src_component if src_component is not None else AUTOPILOT_COMP))
-                        for t in types}
-                raise WaitTimeout(f"no {sorted(types)} (component {src_component}) matching within {timeout} s; "
-                                  f"latest: {seen}; texts: {self.texts[-8:]}")
+                seen = {
+                    t: self.latest.get((t, src_component if src_component is not None else AUTOPILOT_COMP))
+                    for t in types
+                }
+                raise WaitTimeout(
+                    f"no {sorted(types)} (component {src_component}) matching within {timeout} s; "
+                    f"latest: {seen}; texts: {self.texts[-8:]}"
+                )
             m = self.recv(remaining)
             if m is None or m.get_type() not in types:
                 continue
@@ -299,6 +337,7 @@ class Gcs:
             if m.custom_mode != custom_mode:
                 return False
             return armed is None or bool(m.base_mode & ARMED_FLAG) == armed
+
         return self.wait_for("HEARTBEAT", ok, timeout, AUTOPILOT_COMP)
 
     def wait_armed(self, armed: bool, timeout: float = 10.0):
@@ -321,9 +360,20 @@ class Gcs:
         return out
 
     # ------------------------------------------------------------- commands, parameters
-    def command_long(self, command: int, p1: float = 0.0, p2: float = 0.0, p3: float = 0.0, p4: float = 0.0,
-                     p5: float = 0.0, p6: float = 0.0, p7: float = 0.0, target_component: int = AUTOPILOT_COMP,
-                     timeout: float = 1.5, retries: int = 3):
+    def command_long(
+        self,
+        command: int,
+        p1: float = 0.0,
+        p2: float = 0.0,
+        p3: float = 0.0,
+        p4: float = 0.0,
+        p5: float = 0.0,
+        p6: float = 0.0,
+        p7: float = 0.0,
+        target_component: int = AUTOPILOT_COMP,
+        timeout: float = 1.5,
+        retries: int = 3,
+    ):
         """Send COMMAND_LONG (re-sent with confirmation + 1 on silence) and return its COMMAND_ACK."""
         for confirmation in range(retries):
             self.mav.command_long_send(1, target_component, command, confirmation, p1, p2, p3, p4, p5, p6, p7)
@@ -331,8 +381,10 @@ class Gcs:
                 return self.wait_for("COMMAND_ACK", lambda m: m.command == command, timeout, target_component)
             except WaitTimeout:
                 continue
-        raise WaitTimeout(f"no COMMAND_ACK for command {command} to component {target_component} "
-                          f"after {retries} tries; texts: {self.texts[-8:]}")
+        raise WaitTimeout(
+            f"no COMMAND_ACK for command {command} to component {target_component} "
+            f"after {retries} tries; texts: {self.texts[-8:]}"
+        )
 
     def arm(self, force: bool = False):
         return self.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 21196.0 if force else 0.0)
@@ -347,11 +399,19 @@ class Gcs:
         return self.command_long(mavlink2.MAV_CMD_NAV_LAND, *([math.nan] * 7))
 
     def set_mode(self, main: int, sub: int = 0):
-        return self.command_long(mavlink2.MAV_CMD_DO_SET_MODE, float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
-                                 float(main), float(sub))
+        return self.command_long(
+            mavlink2.MAV_CMD_DO_SET_MODE, float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(main), float(sub)
+        )
 
-    def set_param(self, name: str, value: float, target_component: int = AUTOPILOT_COMP,
-                  param_type: int = mavlink2.MAV_PARAM_TYPE_REAL32, timeout: float = 1.5, retries: int = 3):
+    def set_param(
+        self,
+        name: str,
+        value: float,
+        target_component: int = AUTOPILOT_COMP,
+        param_type: int = mavlink2.MAV_PARAM_TYPE_REAL32,
+        timeout: float = 1.5,
+        retries: int = 3,
+    ):
         """PARAM_SET and the PARAM_VALUE echo of ``name`` (the value in force afterwards).
 
         For INT32 ``param_type`` ``value`` is the integer, sent PX4 style (its bytes in the float).
@@ -374,11 +434,22 @@ class Gcs:
                 continue
         raise WaitTimeout(f"no PARAM_VALUE of {name} from component {target_component}")
 
-    def setpoint_local(self, x: float, y: float, z: float, yaw: float = 0.0, vx: float = 0.0, vy: float = 0.0,
-                       vz: float = 0.0, time_boot_ms: int = 0, type_mask: int = MASK_POS_YAW,
-                       frame: int = mavlink2.MAV_FRAME_LOCAL_NED) -> None:
-        self.mav.set_position_target_local_ned_send(time_boot_ms, 1, AUTOPILOT_COMP, frame, type_mask,
-                                                    x, y, z, vx, vy, vz, 0.0, 0.0, 0.0, yaw, 0.0)
+    def setpoint_local(
+        self,
+        x: float,
+        y: float,
+        z: float,
+        yaw: float = 0.0,
+        vx: float = 0.0,
+        vy: float = 0.0,
+        vz: float = 0.0,
+        time_boot_ms: int = 0,
+        type_mask: int = MASK_POS_YAW,
+        frame: int = mavlink2.MAV_FRAME_LOCAL_NED,
+    ) -> None:
+        self.mav.set_position_target_local_ned_send(
+            time_boot_ms, 1, AUTOPILOT_COMP, frame, type_mask, x, y, z, vx, vy, vz, 0.0, 0.0, 0.0, yaw, 0.0
+        )
 
 
 @dataclass
@@ -429,8 +500,14 @@ class Rig:
         return sorted((self.log_dir / "tlogs").glob("*.tlog"))
 
 
-def start_rig(log_dir: Path, sim_args: Iterable[str] = ("--speed", "max"), autopilot_args: Iterable[str] = (),
-              order: str = "sim-first", wait: bool = True, gcs_on: str = "gcs") -> Rig:
+def start_rig(
+    log_dir: Path,
+    sim_args: Iterable[str] = ("--speed", "max"),
+    autopilot_args: Iterable[str] = (),
+    order: str = "sim-first",
+    wait: bool = True,
+    gcs_on: str = "gcs",
+) -> Rig:
     """Start the simulator and the autopilot (``order`` 'sim-first' or 'autopilot-first') with a GCS.
 
     ``gcs_on``: the pymavlink GCS listens on the autopilot's 'gcs' link (default) or its 'api'

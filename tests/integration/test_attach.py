@@ -6,6 +6,7 @@ Criteria (physics, not numbers copied from a run): simulated time stands still w
 the attached run starts where eq. (29) starts (x = (2, 0, 0), |x| = r); it ends on the circle's
 radius plus the standing radial offset of the paper's law, e(r + e) = V^2 / (k_v k_p) with V = r w
 (0.35 m for r = 2 m, w = 0.785 rad/s, k_v = 1.5, k_p = 2), within 5 cm."""
+
 from __future__ import annotations
 
 import io
@@ -32,8 +33,20 @@ def test_attach_to_a_paused_scenario_flies_it_from_its_start(rig_factory, tmp_pa
     assert lpos is None or lpos.time_boot_ms == 0, "simulated time ran while --paused"
 
     out, err = io.StringIO(), io.StringIO()
-    code = main(["scenario", "paper-1", "--attach", "--connect", f"udpin:127.0.0.1:{rig.ports.gcs}",
-                 "--report", str(tmp_path / "report"), "--no-plots"], out=out, err=err)
+    code = main(
+        [
+            "scenario",
+            "paper-1",
+            "--attach",
+            "--connect",
+            f"udpin:127.0.0.1:{rig.ports.gcs}",
+            "--report",
+            str(tmp_path / "report"),
+            "--no-plots",
+        ],
+        out=out,
+        err=err,
+    )
     assert code == 0, f"{out.getvalue()}\n{err.getvalue()}\n{rig.tails()}"
     assert "attached" in err.getvalue()
     report = tmp_path / "report"

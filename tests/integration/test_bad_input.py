@@ -11,6 +11,7 @@ simulator gets one control step, no control period skipped: SYS_STATUS errors_co
 malformed input was seen and counted (SYS_STATUS errors_comm > 0) and changed nothing: the
 vehicle stays within 0.1 m of its hold point, still in HOLD.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,23 +42,52 @@ def bad_datagrams(rng: random.Random, src_component: int = 190) -> list[bytes]:
     unknown = bytes([0xFD, 4, 0, 0, 7, 255, src_component]) + struct.pack("<I", 0x3ABCD)[:3] + b"\1\2\3\4\0\0"
     signed_flag = bytearray(hb)
     signed_flag[2] = 0x01  # incompat flag 'signed' but no signature follows
-    nan_setpoint = bytes(mav.set_position_target_local_ned_encode(
-        0, 1, AUTOPILOT_COMP, mavlink2.MAV_FRAME_LOCAL_NED, MASK_POS_YAW, math.nan, 0.0, -2.0,
-        0, 0, 0, 0, 0, 0, 0.0, 0.0).pack(mav))
-    far_setpoint = bytes(mav.set_position_target_local_ned_encode(
-        0, 1, AUTOPILOT_COMP, 99, MASK_POS_YAW, 1e9, 0.0, -2.0, 0, 0, 0, 0, 0, 0, 0.0, 0.0).pack(mav))
-    nan_param = bytes(mav.param_set_encode(1, AUTOPILOT_COMP, b"PAP_KV", math.nan,
-                                           mavlink2.MAV_PARAM_TYPE_REAL32).pack(mav))
-    nan_sim_param = bytes(mav.param_set_encode(1, SIM_COMP, b"SIM_MASS", math.nan,
-                                               mavlink2.MAV_PARAM_TYPE_REAL32).pack(mav))
+    nan_setpoint = bytes(
+        mav.set_position_target_local_ned_encode(
+            0,
+            1,
+            AUTOPILOT_COMP,
+            mavlink2.MAV_FRAME_LOCAL_NED,
+            MASK_POS_YAW,
+            math.nan,
+            0.0,
+            -2.0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0.0,
+            0.0,
+        ).pack(mav)
+    )
+    far_setpoint = bytes(
+        mav.set_position_target_local_ned_encode(
+            0, 1, AUTOPILOT_COMP, 99, MASK_POS_YAW, 1e9, 0.0, -2.0, 0, 0, 0, 0, 0, 0, 0.0, 0.0
+        ).pack(mav)
+    )
+    nan_param = bytes(
+        mav.param_set_encode(1, AUTOPILOT_COMP, b"PAP_KV", math.nan, mavlink2.MAV_PARAM_TYPE_REAL32).pack(mav)
+    )
+    nan_sim_param = bytes(
+        mav.param_set_encode(1, SIM_COMP, b"SIM_MASS", math.nan, mavlink2.MAV_PARAM_TYPE_REAL32).pack(mav)
+    )
     return [
         rng.randbytes(rng.randint(1, 300)),
         b"\xfd" + rng.randbytes(40),  # a plausible start byte, then noise
         b"\xfe" + rng.randbytes(20),  # MAVLink 1 start byte, then noise
         good[: rng.randint(1, len(good) - 1)],  # truncated
-        bytes(corrupted), bytes(wrong_crc), bytes(wrong_len), unknown, bytes(signed_flag),
+        bytes(corrupted),
+        bytes(wrong_crc),
+        bytes(wrong_len),
+        unknown,
+        bytes(signed_flag),
         good + good[:7],  # a whole frame followed by a truncated one
-        nan_setpoint, far_setpoint, nan_param, nan_sim_param,
+        nan_setpoint,
+        far_setpoint,
+        nan_param,
+        nan_sim_param,
         rng.randbytes(60_000),
     ]
 
@@ -136,8 +166,7 @@ def test_nan_setpoints_in_offboard_are_rejected_and_the_vehicle_keeps_its_target
     assert gcs.set_mode(6).result == mavlink2.MAV_RESULT_ACCEPTED
     n_texts = len(gcs.texts)
     bad = gcs.every(0.05, lambda: gcs.setpoint_local(math.nan, math.inf, -2.0))
-    near = gcs.wait_for("LOCAL_POSITION_NED", lambda m: math.dist((m.x, m.y, m.z), target) < 0.1, 60.0,
-                        AUTOPILOT_COMP)
+    near = gcs.wait_for("LOCAL_POSITION_NED", lambda m: math.dist((m.x, m.y, m.z), target) < 0.1, 60.0, AUTOPILOT_COMP)
     gcs.wait_sim_time(near.time_boot_ms * 1e-3 + 3.0)
     hover_check(gcs, target, 2.0)
     gcs.cancel(bad)

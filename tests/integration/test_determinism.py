@@ -8,6 +8,7 @@ and only then is time let go. The autopilot's .tlog (every telemetry message it 
 unlike the UDP stream a GCS receives) is compared between the two runs: LOCAL_POSITION_NED and
 ATTITUDE must be identical at every simulated time.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -23,8 +24,9 @@ FLIGHT_S = 8.0
 def pause_sim(conn, paused: bool) -> None:
     """DO_PAUSE_CONTINUE straight to the simulator's port (we are one of its clients)."""
     for _ in range(5):
-        conn.mav.command_long_send(1, SIM_COMP, mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 0,
-                                   0.0 if paused else 1.0, 0, 0, 0, 0, 0, 0)
+        conn.mav.command_long_send(
+            1, SIM_COMP, mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 0, 0.0 if paused else 1.0, 0, 0, 0, 0, 0, 0
+        )
         ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=1.0)
         if ack is not None and ack.command == mavlink2.MAV_CMD_DO_PAUSE_CONTINUE:
             assert ack.result == mavlink2.MAV_RESULT_ACCEPTED
@@ -57,8 +59,9 @@ def fly_once(log_dir: Path) -> dict:
     direct = None
     try:
         rig.start_sim("--speed", "max").wait_stderr("sitl-sim: UDP", 60.0)
-        direct = mavutil.mavlink_connection(f"udpout:{HOST}:{rig.ports.sim}", source_system=255,
-                                            source_component=191, dialect="common")
+        direct = mavutil.mavlink_connection(
+            f"udpout:{HOST}:{rig.ports.sim}", source_system=255, source_component=191, dialect="common"
+        )
         pause_sim(direct, True)
         rig.start_autopilot()
         gcs.wait_for("HEARTBEAT", lambda m: m.system_status == mavlink2.MAV_STATE_STANDBY, 60.0, AUTOPILOT_COMP)

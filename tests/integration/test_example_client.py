@@ -5,6 +5,7 @@ failsafe: a client that sent no heartbeat was sent to HOLD by it).
 Criteria: it exits 0, reports OFFBOARD, and the circle it flew with the paper's law lies outside
 the commanded 2 m (no acceleration feed-forward in eq. 20: ~2.7 m on this circle at 2 m/s) but
 within 1.2 m of it."""
+
 from __future__ import annotations
 
 import re
@@ -21,8 +22,7 @@ def test_readme_example_flies_the_circle_after_another_ground_station_left(rig_f
     rig.gcs.close()
     instance = rig.ports.gcs - 14550  # the example listens on 14550 + INSTANCE
     try:
-        run = subprocess.run([sys.executable, str(EXAMPLE), str(instance)], capture_output=True, text=True,
-                             timeout=120)
+        run = subprocess.run([sys.executable, str(EXAMPLE), str(instance)], capture_output=True, text=True, timeout=120)
     except subprocess.TimeoutExpired as exc:
         raise AssertionError(f"the example hung\n{exc.stdout}\n{rig.tails()}") from None
     out = run.stdout + run.stderr

@@ -6,6 +6,7 @@ no wind, no drag, the controller's mass is the true mass, so the position loop's
 error is zero); HOLD keeps the position within 0.1 m for 5 s of simulated time; LAND brings it
 down to the ground plane (z = 0) and the autopilot disarms by itself, reporting ON_GROUND.
 """
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,9 @@ ACCEPTED = mavlink2.MAV_RESULT_ACCEPTED
 
 
 def landed_state(gcs, timeout=10.0, want=None):
-    return gcs.wait_for("EXTENDED_SYS_STATE", None if want is None else (lambda m: m.landed_state == want),
-                        timeout, AUTOPILOT_COMP).landed_state
+    return gcs.wait_for(
+        "EXTENDED_SYS_STATE", None if want is None else (lambda m: m.landed_state == want), timeout, AUTOPILOT_COMP
+    ).landed_state
 
 
 def take_off(gcs, altitude_m: float = 2.0, settle_s: float = 6.0):
@@ -53,7 +55,7 @@ def test_takeoff_hold_land_disarm(rig):
     for m in hold:
         assert math.hypot(m.x - x0, m.y - y0) < 0.1, m
         assert abs(m.z - (home.z - 2.0)) < 0.1, m
-        assert math.sqrt(m.vx ** 2 + m.vy ** 2 + m.vz ** 2) < 0.2, m
+        assert math.sqrt(m.vx**2 + m.vy**2 + m.vz**2) < 0.2, m
     assert gcs.heartbeat().custom_mode == HOLD_MODE
 
     assert gcs.land().result == ACCEPTED
@@ -107,8 +109,9 @@ def test_heartbeat_keeps_coming_while_the_simulator_is_paused(rig):
     last_time_s = lambda: gcs.latest[("LOCAL_POSITION_NED", AUTOPILOT_COMP)].time_boot_ms * 1e-3  # noqa: E731
     paused_at = last_time_s()
     seen = []
-    gcs.observers.append(lambda m: seen.append(m) if m.get_type() == "HEARTBEAT"
-                         and m.get_srcComponent() == AUTOPILOT_COMP else None)
+    gcs.observers.append(
+        lambda m: seen.append(m) if m.get_type() == "HEARTBEAT" and m.get_srcComponent() == AUTOPILOT_COMP else None
+    )
     gcs.drain(3.5)
     assert last_time_s() == paused_at, "simulated time went on while paused"
     assert len(seen) >= 3, f"{len(seen)} autopilot heartbeats in 3.5 s of wall time while paused"

@@ -8,12 +8,12 @@ Criteria (docs/architecture.md, "The HIL link"; mavlink-compat notes, PX4 lockst
   counts the processes print at exit agree to within the one exchange in flight at shutdown),
   and no control period is skipped (SYS_STATUS errors_count2 = overruns = 0).
 """
+
 from __future__ import annotations
 
 import re
 
 import pytest
-
 from pymavlink.dialects.v20 import common as mavlink2
 
 from .harness import AUTOPILOT_COMP, SIM_COMP, TAKEOFF_MODE
@@ -73,8 +73,7 @@ def test_autopilot_alone_is_critical_and_refuses_to_arm(rig_factory):
     rig.sim.stop()  # take it away again before it ever runs (or right after)
     gcs = rig.gcs
     # Once the simulator is gone the autopilot says so (CRITICAL) within COM_SIM_LOSS_T + 1 s.
-    hb = gcs.wait_for("HEARTBEAT", lambda m: m.system_status == mavlink2.MAV_STATE_CRITICAL, 10.0,
-                      AUTOPILOT_COMP)
+    hb = gcs.wait_for("HEARTBEAT", lambda m: m.system_status == mavlink2.MAV_STATE_CRITICAL, 10.0, AUTOPILOT_COMP)
     assert not hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
     ack = gcs.arm()
     assert ack.result == mavlink2.MAV_RESULT_TEMPORARILY_REJECTED

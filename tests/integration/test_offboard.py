@@ -9,6 +9,7 @@ Criteria (mavlink-compat notes, PX4 offboard semantics):
   centripetal acceleration 0.25 m/s^2) are flown in simulated time: the vehicle stays near the
   circle (0.3 m), goes around it, and the end of the upload brings HOLD at the path's end.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,8 +36,7 @@ def test_offboard_live_stream_goes_to_the_point_and_falls_back_to_hold(rig):
     gcs.drain(0.3)  # >= 2 Hz for a while: PX4's condition to enter offboard
     assert gcs.set_mode(6).result == ACCEPTED, gcs.texts
     gcs.wait_mode(OFFBOARD_MODE, armed=True)
-    near = gcs.wait_for("LOCAL_POSITION_NED",
-                        lambda m: math.dist((m.x, m.y, m.z), target) < 0.15, 60.0, AUTOPILOT_COMP)
+    near = gcs.wait_for("LOCAL_POSITION_NED", lambda m: math.dist((m.x, m.y, m.z), target) < 0.15, 60.0, AUTOPILOT_COMP)
     # ... and stays there (settled: 3 s of simulated time within 0.15 m, slow).
     gcs.wait_sim_time(near.time_boot_ms * 1e-3 + 5.0)
     for m in gcs.collect_positions(3.0):
@@ -86,8 +86,9 @@ def test_offboard_upload_follows_a_circle_in_simulated_time_then_holds(rig):
     t0 = paused_at + 2.0
     samples = circle_samples(center, r, w, t0, duration, 0.1)
     for i, (t, p, v) in enumerate(samples):
-        gcs.setpoint_local(*p, yaw=0.0, vx=v[0], vy=v[1], vz=v[2], time_boot_ms=int(round(t * 1000)),
-                           type_mask=MASK_POS_VEL_YAW)
+        gcs.setpoint_local(
+            *p, yaw=0.0, vx=v[0], vy=v[1], vz=v[2], time_boot_ms=int(round(t * 1000)), type_mask=MASK_POS_VEL_YAW
+        )
         if i % 10 == 9:
             gcs.drain(0.01)  # pace: no receive-buffer overflow
     gcs.drain(0.2)

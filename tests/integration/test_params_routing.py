@@ -11,6 +11,7 @@ hover a true mass m above the controller's mass m_c (CTRL_MASS) leaves a steady 
 e with m_c (g + k_v k_p e) = m g (eq. 9 and 19-20 with v = 0), i.e. the vehicle sags by
 e = (m / m_c - 1) g / (k_v k_p).
 """
+
 from __future__ import annotations
 
 import math
@@ -48,10 +49,13 @@ def param_list(gcs, component: int, timeout: float = 20.0) -> dict:
     return {"count": count, "by_index": got}
 
 
-@pytest.mark.parametrize("component, names", [
-    (AUTOPILOT_COMP, [s.name for s in all_param_specs()]),
-    (SIM_COMP, list(SIM_PARAM_NAMES)),
-])
+@pytest.mark.parametrize(
+    "component, names",
+    [
+        (AUTOPILOT_COMP, [s.name for s in all_param_specs()]),
+        (SIM_COMP, list(SIM_PARAM_NAMES)),
+    ],
+)
 def test_param_list_is_complete_and_consistent(rig, component, names):
     listing = param_list(rig.gcs, component)
     count, by_index = listing["count"], listing["by_index"]

@@ -4,6 +4,7 @@ Criteria: with --sysid 7 the pair runs lockstep (simulated time advances), every
 autopilot and of the simulator component comes from system 7, system 7 takes commands and
 parameter requests (the simulator's through the autopilot), and system 1 is nobody: a command
 to it gets no answer."""
+
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -27,8 +28,7 @@ def test_both_processes_speak_as_the_given_system(rig_factory):
     assert p.get_srcSystem() == SYSID and p.param_value > 0
 
     gcs.mav.command_long_send(SYSID, AUTOPILOT_COMP, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-    ack = gcs.wait_for("COMMAND_ACK", lambda m: m.command == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 5.0,
-                       AUTOPILOT_COMP)
+    ack = gcs.wait_for("COMMAND_ACK", lambda m: m.command == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 5.0, AUTOPILOT_COMP)
     assert ack.result == mavlink2.MAV_RESULT_ACCEPTED and ack.get_srcSystem() == SYSID
     gcs.wait_for("HEARTBEAT", lambda m: m.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED, 5.0, AUTOPILOT_COMP)
 

@@ -6,6 +6,7 @@ the COMMAND_LONG and PARAM_SET it sent) and what the autopilot answered (COMMAND
 PARAM_VALUE, telemetry); record time stamps (unix time) are non-decreasing and lie within the
 test's wall-clock span; mavlogdump.py prints the same messages.
 """
+
 from __future__ import annotations
 
 import os
@@ -64,9 +65,13 @@ def test_tlog_is_readable_and_holds_the_gcs_traffic(rig):
     tool = Path(sys.executable).with_name("mavlogdump.py")
     assert tool.exists(), tool
     env = dict(os.environ, MAVLINK20="1")
-    out = subprocess.run([sys.executable, str(tool), "--dialect", "common", "--types",
-                          "COMMAND_ACK,PARAM_SET,HEARTBEAT", str(path)],
-                         capture_output=True, text=True, timeout=60, env=env)
+    out = subprocess.run(
+        [sys.executable, str(tool), "--dialect", "common", "--types", "COMMAND_ACK,PARAM_SET,HEARTBEAT", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
     assert out.returncode == 0, out.stderr
     assert "COMMAND_ACK" in out.stdout and "PARAM_SET" in out.stdout and "PAP_KV" in out.stdout
     assert out.stdout.count("HEARTBEAT") >= types[("HEARTBEAT", 1)] + types[("HEARTBEAT", 255)]
