@@ -87,7 +87,8 @@ def _alive(pid):
 
 def test_ctrl_c_mid_run_leaves_no_child(tmp_path):
     p = subprocess.Popen(
-        GCS + ["scenario", "paper-2a", "--report", str(tmp_path / "r"), "--no-plots"],
+        # --speed 1: the 15 s flight lasts 15 s of wall time, so the interrupt lands mid-run
+        GCS + ["scenario", "paper-2a", "--report", str(tmp_path / "r"), "--no-plots", "--speed", "1"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
