@@ -2,7 +2,7 @@
 
 Ports (each plus ``-i N``, like PX4 instances): simulator 127.0.0.1:4560 (we send, it answers),
 GCS link local 18570 -> 14550, API link local 14580 -> 14540. See :mod:`autopilot.mavlink_link`
-for routing and telemetry, :mod:`autopilot.commander` for modes and failsafes.
+for routing and telemetry, :mod:`autopilot.vehicle.commander` for modes and failsafes.
 """
 
 from __future__ import annotations
@@ -13,10 +13,9 @@ import signal
 import socket
 import sys
 
-from autopilot.flight_stack import CTRL_TYPE_NAMES
-from autopilot.types import OutputKind
-
-DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES, ctrl_type_of
+from autopilot.laws.types import OutputKind
+from sitl_common.geodesy import DEFAULT_HOME
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -105,10 +104,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     # imports here so that --help stays fast
-    from autopilot.loop import Autopilot, Runner, SystemClock, tlog_path
-    from autopilot.mavlink_link import AutopilotNode, Link, TlogWriter
-    from autopilot.params import ParamError, ParamStore
-    from simulator.vehicle_config import DEFAULT_VEHICLE, ConfigError, load_vehicle
+    from autopilot.core import Autopilot
+    from autopilot.laws.model import load_model
+    from autopilot.loop import Runner, SystemClock
+    from autopilot.mavlink.node import AutopilotNode
+    from autopilot.mavlink.tlog import TlogWriter, tlog_path
+    from autopilot.mavlink.transport import Link
+    from autopilot.param_table import make_param_store
+    from sitl_common.params import ParamError
+    from sitl_common.vehicle_config import DEFAULT_VEHICLE, ConfigError
 
     n = args.instance
     if n < 0 or n > 1000:
@@ -118,12 +122,12 @@ def main(argv=None) -> int:
         print(f"sitl-autopilot: --sysid {args.sysid}: must be in 1..255", file=sys.stderr)
         return 2
     try:
-        vehicle = load_vehicle(args.vehicle or DEFAULT_VEHICLE)
-        params = ParamStore()
+        vehicle = load_model(args.vehicle or DEFAULT_VEHICLE)
+        params = make_param_store()
         if args.params:
             params.load_yaml(args.params)
         if args.controller:
-            params.set("CTRL_TYPE", {v: k for k, v in CTRL_TYPE_NAMES.items()}[args.controller])
+            params.set("CTRL_TYPE", ctrl_type_of(args.controller))
         autopilot = Autopilot(
             vehicle,
             params,
@@ -145,17 +149,28 @@ def main(argv=None) -> int:
         print(f"sitl-autopilot: --gcs-host {args.gcs_host!r} is not an IPv4 address", file=sys.stderr)
         return 2
     gcs_bind = host if gcs_host.startswith("127.") else "0.0.0.0"  # noqa: S104 (asked for a remote GCS)
-    try:
-        sim = Link("sim", (host, 0), (host, args.sim_port + n), gcs_side=False)
-        gcs = Link("gcs", (gcs_bind, args.gcs_local_port + n), (gcs_host, args.gcs_port + n), gcs_side=True)
-        api = Link("api", (host, args.api_local_port + n), (host, args.api_port + n), gcs_side=True)
-    except OSError as exc:
-        print(f"sitl-autopilot: cannot open UDP ports: {exc}", file=sys.stderr)
-        return 2
+    links = []
+    for name, bind, peer in (
+        ("sim", (host, 0), (host, args.sim_port + n)),
+        ("gcs", (gcs_bind, args.gcs_local_port + n), (gcs_host, args.gcs_port + n)),
+        ("api", (host, args.api_local_port + n), (host, args.api_port + n)),
+    ):
+        try:
+            links.append(Link(name, bind, peer, gcs_side=name != "sim", system_id=args.sysid))
+        except OSError as exc:
+            for lk in links:
+                lk.close()
+            print(
+                f"sitl-autopilot: cannot open the {name} link's UDP port {bind[0]}:{bind[1]}: {exc.strerror}"
+                + (" (another autopilot runs there? give this one -i 1)" if exc.errno == 98 else ""),
+                file=sys.stderr,
+            )
+            return 2
+    sim, gcs, api = links
     tlog = None
     if not args.no_log:
         try:
-            tlog = TlogWriter(tlog_path(args.log_dir, n))
+            tlog = TlogWriter(tlog_path(args.log_dir, n, SystemClock.local_time()))
         except OSError as exc:
             print(f"sitl-autopilot: cannot write a log in {args.log_dir}: {exc}", file=sys.stderr)
             return 2
@@ -171,7 +186,7 @@ def main(argv=None) -> int:
         instance=n,
         system_id=args.sysid,
     )
-    from simulator.loop import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
+    from sitl_common.process_tuning import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
 
     try:
         cpu = pin_cpu(args.cpu, args.sim_port + n)
@@ -210,7 +225,7 @@ def main(argv=None) -> int:
                 params.save_yaml(args.save_params)
             except OSError as exc:
                 print(f"sitl-autopilot: cannot save parameters: {exc}", file=sys.stderr)
-    drops = node.stats["dropped"] + sum(lk.stats["dropped"] for lk in node.links)
+    drops = node.dropped
     t = runner.timing.summary()
     print(
         f"sitl-autopilot: {stats['steps']} control steps, {stats['overruns']} overruns, "

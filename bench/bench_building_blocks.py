@@ -19,12 +19,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from autopilot import so3  # noqa: E402
-from autopilot.allocation import Allocator  # noqa: E402
-from autopilot.differential_trajectory import DifferentialTrajectory  # noqa: E402
-from autopilot.trajectory import Trajectory  # noqa: E402
-from simulator.airframe import Airframe  # noqa: E402
-from simulator.jit import JIT_ENABLED  # noqa: E402
+from autopilot.laws import so3  # noqa: E402
+from autopilot.laws.allocation import Allocator  # noqa: E402
+from autopilot.laws.differential_trajectory import DifferentialTrajectory  # noqa: E402
+from autopilot.laws.trajectory import Trajectory  # noqa: E402
+from sitl_common.airframe import Airframe  # noqa: E402
+from sitl_common.jit import JIT_ENABLED  # noqa: E402
 
 
 def _median_us(call, n_calls: int = 2000, batches: int = 15) -> float:

@@ -22,9 +22,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from autopilot.controllers.base import VehicleModel, make_controller  # noqa: E402
-from autopilot.trajectory import Trajectory  # noqa: E402
-from autopilot.types import VehicleState  # noqa: E402
+from autopilot.laws.controllers.registry import make_controller  # noqa: E402
+from autopilot.laws.model import VehicleModel  # noqa: E402
+from autopilot.laws.trajectory import Trajectory  # noqa: E402
+from autopilot.laws.types import VehicleState  # noqa: E402
 
 J_PAPER = np.diag([0.0820, 0.0820, 0.1490])  # eq. (27)
 

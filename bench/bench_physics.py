@@ -29,14 +29,14 @@ if str(REPO) not in sys.path:
 
 import numpy as np  # noqa: E402
 
-from simulator.airframe import Airframe  # noqa: E402
+from sitl_common.airframe import Airframe  # noqa: E402
 from simulator.physics.plant import Plant  # noqa: E402
-from simulator.vehicle_config import MotorConfig, VehicleConfig  # noqa: E402
+from sitl_common.vehicle_config import MotorConfig, VehicleConfig  # noqa: E402
 
 
 def _vehicle() -> VehicleConfig:
     try:
-        from simulator.vehicle_config import load_vehicle
+        from sitl_common.vehicle_config import load_vehicle
 
         return load_vehicle()
     except Exception:  # the loader may not exist yet; the paper's values
@@ -87,7 +87,7 @@ def measure_physics_step_us(steps: int = 20_000, batch: int = 1000, repeats: int
 def _plain_python_us() -> dict[str, float]:
     code = (
         "import json, sys; sys.path.insert(0, sys.argv[1]);"
-        "from simulator import jit; assert not jit.JIT_ENABLED;"
+        "from sitl_common import jit; assert not jit.JIT_ENABLED;"
         "import bench.bench_physics as b;"
         "print(json.dumps({'batch': b.measure_physics_step_us(steps=2000, batch=1000, repeats=5),"
         " 'single': b.measure_physics_step_us(steps=2000, batch=1, repeats=5)}))"
@@ -106,7 +106,7 @@ def _plain_python_us() -> dict[str, float]:
 
 
 def main() -> None:
-    from simulator import jit
+    from sitl_common import jit
 
     print("physics step: 1 kHz RK4, drag + constraint tether, 10.5 m/s circle (median us/step)")
     if jit.JIT_ENABLED:

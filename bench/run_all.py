@@ -102,7 +102,7 @@ def machine_info() -> dict:
         versions["fastcrc"] = version("fastcrc")
     except Exception:
         versions["fastcrc"] = None
-    from simulator.jit import JIT_ENABLED
+    from sitl_common.jit import JIT_ENABLED
 
     return {
         "platform": platform.platform(),

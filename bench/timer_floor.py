@@ -70,7 +70,7 @@ def python_probe(rate_hz: float, duration_s: float) -> list[float]:
     import socket
     import time
 
-    from simulator.loop import tighten_timer_slack
+    from sitl_common.process_tuning import tighten_timer_slack
 
     tighten_timer_slack()
     period = 1.0 / rate_hz

@@ -27,7 +27,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
-from autopilot.controllers.base import CONTROLLER_NAMES
+from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from gcs_tools.commands._common import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,

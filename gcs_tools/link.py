@@ -38,14 +38,27 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink's import: MAVLink 2 
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
+from sitl_common.hil import AUTOPILOT_COMPONENT_ID, DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID  # noqa: E402
+from sitl_common.px4 import (  # noqa: E402
+    FORCE_ARM_MAGIC,
+    PX4_MAIN_AUTO,
+    PX4_MAIN_OFFBOARD,
+    PX4_SUB_AUTO_LAND,
+    PX4_SUB_AUTO_LOITER,
+    decode_param_value,
+    encode_param_value,
+    is_int_param_type,
+    main_sub,
+    mode_name,
+)
+from sitl_common.sim_commands import MAV_CMD_SCHEDULE_SIM_CHANGE  # noqa: E402
+
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 GCS_SYSTEM, GCS_COMPONENT = 255, 190  # MAV_COMP_ID_MISSIONPLANNER
-AUTOPILOT = (1, 1)
-SIMULATOR = (1, 25)
-MAV_CMD_USER_1 = 31010  # the simulator's "schedule a SIM_* change at simulated time T"
-PX4_MAIN_OFFBOARD = 6
-PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, PX4_SUB_AUTO_LAND, PX4_SUB_AUTO_TAKEOFF = 4, 3, 6, 2
-FORCE_ARM = 21196
+AUTOPILOT = (DEFAULT_SYSTEM_ID, AUTOPILOT_COMPONENT_ID)
+SIMULATOR = (DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID)
+MAV_CMD_USER_1 = MAV_CMD_SCHEDULE_SIM_CHANGE  # the simulator's "schedule a SIM_* change at simulated time T"
+FORCE_ARM = FORCE_ARM_MAGIC
 HEARTBEAT_PERIOD_S = 1.0
 ACK_TIMEOUT_S = 0.5
 RETRIES = 4
@@ -57,14 +70,6 @@ RESULT_NAMES = {
     4: "FAILED",
     5: "IN_PROGRESS",
     6: "CANCELLED",
-}
-_INT_PARAM_TYPES = {
-    mavlink2.MAV_PARAM_TYPE_INT8: "<b",
-    mavlink2.MAV_PARAM_TYPE_UINT8: "<B",
-    mavlink2.MAV_PARAM_TYPE_INT16: "<h",
-    mavlink2.MAV_PARAM_TYPE_UINT16: "<H",
-    mavlink2.MAV_PARAM_TYPE_INT32: "<i",
-    mavlink2.MAV_PARAM_TYPE_UINT32: "<I",
 }
 
 
@@ -80,42 +85,13 @@ class CommandFailed(LinkError):
         self.result = result
 
 
-def px4_mode(custom_mode: int) -> tuple[int, int]:
-    """(main, sub) of PX4's custom_mode (main in bits 16-23, sub in bits 24-31)."""
-    return (int(custom_mode) >> 16) & 0xFF, (int(custom_mode) >> 24) & 0xFF
-
-
-PX4_MODE_NAMES = {
-    (4, 3): "HOLD",
-    (4, 2): "TAKEOFF",
-    (4, 6): "LAND",
-    (4, 5): "RTL",
-    (6, 0): "OFFBOARD",
-    (1, 0): "MANUAL",
-    (2, 0): "ALTCTL",
-    (3, 0): "POSCTL",
-    (5, 0): "ACRO",
-    (7, 0): "STABILIZED",
-}
-
-
-def mode_name(custom_mode: int) -> str:
-    main, sub = px4_mode(custom_mode)
-    return PX4_MODE_NAMES.get((main, sub), PX4_MODE_NAMES.get((main, 0), f"{main}.{sub}"))
-
-
-def decode_param(value: float, param_type: int) -> float:
-    """PARAM_VALUE.param_value as a number: integer types are bytewise (PX4's convention)."""
-    fmt = _INT_PARAM_TYPES.get(int(param_type))
-    if fmt is None:
-        return float(value)
-    raw = struct.pack("<f", value)
-    return float(struct.unpack(fmt, raw[: struct.calcsize(fmt)])[0])
+px4_mode = main_sub  # (main, sub) of a PX4 custom_mode
+decode_param = decode_param_value
 
 
 def encode_int_param(value: int) -> float:
     """An int32 as the float whose bytes it is (PARAM_SET of a MAV_PARAM_TYPE_INT32)."""
-    return struct.unpack("<f", struct.pack("<i", int(value)))[0]
+    return encode_param_value(value, True)
 
 
 class TlogSink:
@@ -516,7 +492,7 @@ class GcsLink:
                         f"parameter {name} on {target[0]}/{target[1]}: unknown or no answer"
                         + (f" ({self.recent_statustext()})" if self.statustexts else "")
                     )
-                is_int = int(msg.param_type) in _INT_PARAM_TYPES
+                is_int = is_int_param_type(msg.param_type)
         if is_int:
             if float(value) != int(value):
                 raise LinkError(f"parameter {name} is an integer, got {value}")

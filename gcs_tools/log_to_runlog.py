@@ -213,7 +213,7 @@ def tlog_to_runlog(
 
     meta = {"source": "mavlink-tlog", "tlog": str(path), rate_key: float(control_rate_hz)}
     if ctrl_type is not None:
-        from autopilot.flight_stack import CTRL_TYPE_NAMES
+        from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
 
         meta["controller"] = CTRL_TYPE_NAMES.get(int(ctrl_type), str(ctrl_type))
     if scenario is not None:
@@ -244,7 +244,7 @@ def tlog_to_runlog(
         raise RunLogError(f"{path}: the first logged state is already diverged ({why})")
     t_col = log.column("t_s").copy()
     if scenario is not None:
-        from gcs_tools.inprocess import build_trajectory, schedule_positions
+        from gcs_tools.scenario_flight import build_trajectory, schedule_positions
 
         log.set_column("x_desired_ned_m", schedule_positions(build_trajectory(scenario), t_col))
     elif upload:

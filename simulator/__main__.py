@@ -46,7 +46,7 @@ def _positive(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from simulator.session import DEFAULT_HOME
+    from sitl_common.geodesy import DEFAULT_HOME
 
     p = argparse.ArgumentParser(
         prog="sitl-sim",
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
         from simulator.scenario import load_scenario
         from simulator.session import create_session
         from simulator.sim_params import ParamError
-        from simulator.vehicle_config import DEFAULT_VEHICLE, ConfigError, load_vehicle
+        from sitl_common.vehicle_config import DEFAULT_VEHICLE, ConfigError, load_vehicle
 
         try:
             vehicle = load_vehicle(args.vehicle or DEFAULT_VEHICLE)
@@ -188,7 +188,7 @@ def main(argv=None) -> int:
             return 2
         session.measure()  # compile / warm the kernels before the first exchange
         session.set_paused(args.paused)
-        from simulator.loop import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
+        from sitl_common.process_tuning import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
 
         try:
             cpu = pin_cpu(args.cpu, port)

@@ -12,13 +12,12 @@ Peers (UDP, one bound socket, no configured destination):
 - every other sender is a client (ground tools): it gets answers to its requests, heartbeats,
   truth and ``ODOMETRY``/``HIL_STATE_QUATERNION`` at the truth rate, until 5 s of silence.
 
-HIL link (docs/architecture.md, "The HIL link"): per exchange ``ODOMETRY``,
-``HIL_STATE_QUATERNION``, ``HIL_SENSOR`` in that order with one ``time_usec``, the three frames
-back to back in one datagram (clients get the first two likewise); the reply is one
-``HIL_ACTUATOR_CONTROLS`` echoing it (``flags`` bit 1 = ideal-wrench layout). These four are
-packed / unpacked by :mod:`simulator.hil_codec` (struct, byte-identical to pymavlink's frames);
-a reply that is not one whole unsigned frame per datagram goes through pymavlink as everything
-else does.
+HIL link (the contract: :mod:`sitl_common.hil`; the values: :mod:`simulator.hil_values`): per
+exchange ``ODOMETRY`` and ``HIL_SENSOR`` with one ``time_usec``, back to back in one datagram;
+the reply is one ``HIL_ACTUATOR_CONTROLS`` echoing it. Tools get ``ODOMETRY`` and
+``HIL_STATE_QUATERNION`` at the truth rate instead. These messages are packed / unpacked by
+:mod:`sitl_common.hil_codec` (struct, byte-identical to pymavlink's frames); a reply that is not
+one whole unsigned frame per datagram goes through pymavlink as everything else does.
 
 Truth for plots: ``NAMED_VALUE_FLOAT`` from component 25 (all names of one instant in one
 datagram), ``time_boot_ms`` = simulated ms, names
@@ -36,12 +35,13 @@ Commands (``COMMAND_LONG`` and ``COMMAND_INT``; ``COMMAND_ACK`` to the sender, t
 to it). Every command addressed to component 25 is acknowledged; broadcast (component 0)
 commands only when known here, so the vehicle's own commands never get a second, UNSUPPORTED ack.
 - ``MAV_CMD_DO_PAUSE_CONTINUE`` (193): param1 0 = pause simulated time, 1 = continue; else DENIED.
-- ``MAV_CMD_USER_1`` (31010), project command "schedule a SIM_* change at simulated time T":
-  param1 = index of the SIM_* parameter in table order (``simulator.sim_params``: 0 SIM_MASS,
-  1 SIM_DRAG_MU1, 2 SIM_DRAG_MU2, 3 SIM_TETHER, 4 SIM_TETHER_LEN, 5-7 SIM_WIND_N/E/D,
-  8 SIM_SPEED, 9 SIM_GROUND), param2 = value, param3 = T [s] of simulated time (NaN = now).
-  The change lands at the first physics step boundary with t >= T. ACCEPTED, or DENIED with a
-  STATUSTEXT (bad index, value rejected by the parameter's range, T non-finite or in the past).
+- ``MAV_CMD_USER_1`` (31010, ``sitl_common.sim_commands.MAV_CMD_SCHEDULE_SIM_CHANGE``): project
+  command "schedule a SIM_* change at simulated time T": param1 = index of the SIM_* parameter
+  in table order (``simulator.sim_params``: 0 SIM_MASS, 1 SIM_DRAG_MU1, 2 SIM_DRAG_MU2, 3
+  SIM_TETHER, 4 SIM_TETHER_LEN, 5-7 SIM_WIND_N/E/D, 8 SIM_SPEED, 9 SIM_GROUND), param2 = value,
+  param3 = T [s] of simulated time (NaN = now). The change lands at the first physics step
+  boundary with t >= T. ACCEPTED, or DENIED with a STATUSTEXT (bad index, value rejected by the
+  parameter's range, T non-finite or in the past).
 - anything else: ``MAV_RESULT_UNSUPPORTED``.
 
 Robustness: each datagram is parsed on its own (the parser is reset after it, so a truncated
@@ -55,61 +55,33 @@ from __future__ import annotations
 import math
 import select
 import socket
-from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from simulator.hil_codec import HilCodec
-from simulator.hil_codec import codecs as hil_codecs
+import simulator.hil_values as hv
 from simulator.sim_params import ParamError
+from sitl_common.datagram import DatagramParser
+from sitl_common.hil import (
+    AUTOPILOT_COMPONENT_ID,
+    DEFAULT_SYSTEM_ID,
+    MSGID_HIL_ACTUATOR_CONTROLS,
+    SIM_COMPONENT_ID,
+    ActuatorReply,
+    HilCodec,
+    actuator_reply,
+    codecs,
+)
+from sitl_common.sim_commands import MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE
 
-SYSTEM_ID = 1
-COMPONENT_ID = 25  # MAV_COMP_ID_USER1
-AUTOPILOT_COMPONENT = 1
-MAV_CMD_USER_1 = 31010
-IDEAL_WRENCH_FLAG = 2  # HIL_ACTUATOR_CONTROLS.flags bit 1 (project's)
 MAX_DATAGRAMS_PER_POLL = 256
 CLIENT_TIMEOUT_S = 5.0
 MAX_CLIENTS = 16
-_G0 = 9.80665
-_MILLI_G = 1000.0 / _G0
-_SENSOR_FIELDS = 0x1FFF  # HIL_SENSOR.fields_updated: accel, gyro, mag, baro, temperature
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
-_NAN = float("nan")
-_MSG_HIL_ACTUATOR_CONTROLS = mavlink2.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 _MSG_PARAM_REQUEST_LIST = mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST
 _MSG_PARAM_REQUEST_READ = mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ
 _MSG_PARAM_SET = mavlink2.MAVLINK_MSG_ID_PARAM_SET
 _MSG_COMMAND_LONG = mavlink2.MAVLINK_MSG_ID_COMMAND_LONG
 _MSG_COMMAND_INT = mavlink2.MAVLINK_MSG_ID_COMMAND_INT
-
-
-class ActuatorReply(NamedTuple):
-    """One decoded HIL_ACTUATOR_CONTROLS: time_usec echoes the state it answers."""
-
-    time_usec: int
-    controls: list
-    mode: int
-    flags: int
-
-    @property
-    def ideal_wrench(self) -> bool:
-        return bool(self.flags & IDEAL_WRENCH_FLAG)
-
-    @property
-    def armed(self) -> bool:
-        return bool(self.mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
-
-
-def _int(value: float, lo: int, hi: int) -> int:
-    """Round and clip into an integer field; NaN (a diverged plant) becomes 0, never an exception."""
-    if value != value:
-        return 0
-    if value >= hi:
-        return hi
-    if value <= lo:
-        return lo
-    return int(round(value))
 
 
 class SimLink:
@@ -120,13 +92,15 @@ class SimLink:
     ``schedule``, ``set_paused`` and ``t_s`` (see ``simulator.session.Session``).
     """
 
-    def __init__(self, sock: socket.socket, *, system_id: int = SYSTEM_ID, component_id: int = COMPONENT_ID):
+    def __init__(
+        self, sock: socket.socket, *, system_id: int = DEFAULT_SYSTEM_ID, component_id: int = SIM_COMPONENT_ID
+    ):
         sock.setblocking(False)
         self.sock = sock
         self.system_id = system_id
         self.component_id = component_id
-        self.mav = mavlink2.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
-        self.mav.robust_parsing = True  # bad frames become BAD_DATA messages, not exceptions
+        self._parser = DatagramParser(system_id, component_id)
+        self.mav = self._parser.mav  # our encoder too: one sequence counter per link
         self.hil_peer: tuple | None = None
         self.clients: dict[tuple, float] = {}
         self.stats = {"datagrams": 0, "messages": 0, "dropped": 0, "replies": 0, "sent": 0, "send_errors": 0}
@@ -146,27 +120,17 @@ class SimLink:
     def address(self) -> tuple:
         return self.sock.getsockname()
 
-    # --- pre-built messages: the HIL hot path packs with simulator.hil_codec -------------------
+    # --- pre-built messages: the HIL hot path packs with sitl_common.hil_codec -------------------
     def _prebuild(self) -> None:
         m = self.mav
-        codec = hil_codecs(self.system_id, self.component_id)
+        codec = codecs(self.system_id, self.component_id)
         self._c_odom = codec["ODOMETRY"]
         self._c_hsq = codec["HIL_STATE_QUATERNION"]
         self._c_sensor = codec["HIL_SENSOR"]
         self._c_actuators = codec["HIL_ACTUATOR_CONTROLS"]  # decode only (the sender id is not checked)
-        # ODOMETRY: time, pose, twist per exchange; the rest never changes (covariance unknown:
-        # NaN in the first element, MAVLink's convention), so it is packed once.
+        # ODOMETRY: time, pose, twist per exchange; the rest never changes, so it is packed once.
         self._odom_head, rest = self._c_odom.split("pose_covariance")
-        nan_first = [_NAN] + [0.0] * 20
-        self._odom_rest = rest.pack(
-            *nan_first,
-            *nan_first,
-            mavlink2.MAV_FRAME_LOCAL_NED,
-            mavlink2.MAV_FRAME_BODY_FRD,
-            0,
-            mavlink2.MAV_ESTIMATOR_TYPE_UNKNOWN,
-            100,
-        )
+        self._odom_rest = rest.pack(*hv.ODOMETRY_REST)
         self._named: dict[str, object] = {}
         self._heartbeat = m.heartbeat_encode(
             mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, mavlink2.MAV_STATE_ACTIVE
@@ -195,78 +159,23 @@ class SimLink:
 
     # --- sending ---------------------------------------------------------------------------
     def send_state(self, meas, to_clients: bool = False) -> None:
-        """ODOMETRY, HIL_STATE_QUATERNION, HIL_SENSOR of one Measurement, same time_usec, in order."""
+        """One Measurement: ODOMETRY + HIL_SENSOR (same time_usec, in contract order, one
+        datagram) to the HIL peer; with ``to_clients`` ODOMETRY + HIL_STATE_QUATERNION to every
+        client (tools), which the autopilot never gets."""
         if self.hil_peer is None and not (to_clients and self.clients):
             return
-        t = meas.time_usec
-        p, v, q, w = meas.position_ned_m, meas.velocity_ned_m_s, meas.q_wxyz, meas.omega_frd_rad_s
-        qw, qx, qy, qz = q
-        wx, wy, wz = w
-        vb = meas.vel_frd_m_s
-        a = meas.accel_frd_m_s2
-        ax, ay, az = a
-        g = meas.gyro_frd_rad_s
-        mg = meas.mag_frd_gauss
         mav = self.mav
         seq = mav.seq
         mav.seq = (seq + 3) & 0xFF
-        b_odom = self._c_odom.frame_payload(
-            seq,
-            self._odom_head.pack(t, p[0], p[1], p[2], qw, qx, qy, qz, vb[0], vb[1], vb[2], wx, wy, wz)
-            + self._odom_rest,
-        )
-        airspeed = _int(meas.airspeed_m_s * 100.0, 0, 65535)
-        b_hsq = self._c_hsq.pack(
-            seq + 1,
-            t,
-            qw,
-            qx,
-            qy,
-            qz,
-            wx,
-            wy,
-            wz,
-            _int(meas.lat_deg * 1e7, -900000000, 900000000),
-            _int(meas.lon_deg * 1e7, -1800000000, 1800000000),
-            _int(meas.alt_m * 1000.0, -2147483648, 2147483647),
-            _int(v[0] * 100.0, -32768, 32767),
-            _int(v[1] * 100.0, -32768, 32767),
-            _int(v[2] * 100.0, -32768, 32767),
-            airspeed,
-            airspeed,
-            _int(ax * _MILLI_G, -32768, 32767),
-            _int(ay * _MILLI_G, -32768, 32767),
-            _int(az * _MILLI_G, -32768, 32767),
-        )
-        b_sensor = self._c_sensor.pack(
-            seq + 2,
-            t,
-            ax,
-            ay,
-            az,
-            g[0],
-            g[1],
-            g[2],
-            mg[0],
-            mg[1],
-            mg[2],
-            meas.abs_pressure_hpa,
-            0.0,
-            meas.pressure_alt_m,
-            meas.temperature_c,
-            _SENSOR_FIELDS,
-            0,
-        )
-        # One datagram per destination, the frames in contract order: one send here and one
-        # wake-up of the autopilot per exchange instead of three.
+        b_odom = self._c_odom.frame_payload(seq, self._odom_head.pack(*hv.odometry_head(meas)) + self._odom_rest)
         if self.hil_peer is not None:
-            self._sendto(b_odom + b_hsq + b_sensor, self.hil_peer)
+            self._sendto(b_odom + self._c_sensor.pack(seq + 1, *hv.sensor_values(meas)), self.hil_peer)
         if to_clients:
             pose = None
             for addr in self.clients:
                 if addr != self.hil_peer:
                     if pose is None:
-                        pose = b_odom + b_hsq
+                        pose = b_odom + self._c_hsq.pack(seq + 2, *hv.state_quaternion_values(meas))
                     self._sendto(pose, addr)
 
     def send_truth(self, time_boot_ms: int, pairs) -> None:
@@ -330,15 +239,8 @@ class SimLink:
             self._datagram(data, addr, now_s, session, replies)
         return replies
 
-    def _reset_parser(self) -> None:
-        mav = self.mav
-        mav.buf = bytearray()
-        mav.buf_index = 0
-        mav.expected_length = mavlink2.HEADER_LEN_V1 + 2
-        mav.have_prefix_error = False
-
     def _datagram(self, data: bytes, addr, now_s: float, session, replies: list) -> None:
-        if HilCodec.frame_msgid(data) == _MSG_HIL_ACTUATOR_CONTROLS:
+        if HilCodec.frame_msgid(data) == MSGID_HIL_ACTUATOR_CONTROLS:
             # the hot path: one whole unsigned frame per datagram, decoded without pymavlink
             values = self._c_actuators.unpack(data)
             if values is None:  # bad CRC
@@ -347,26 +249,14 @@ class SimLink:
             if data[5] == self.system_id and data[6] == self.component_id:
                 return  # our own packet looped back
             self.stats["messages"] += 1
-            self._on_actuators(values[0], list(values[2:18]), values[18], values[1], addr, replies)
+            self._on_actuators(actuator_reply(values), addr, replies)
             return
-        mav = self.mav
-        try:
-            msgs = mav.parse_buffer(data)
-        except Exception:  # malformed bytes must never reach the loop
-            msgs = None
-            self.stats["dropped"] += 1
-            self._reset_parser()
-        if mav.buf_len() > 0:  # a truncated frame: drop it with its datagram
-            self.stats["dropped"] += 1
-            self._reset_parser()
-        if not msgs:
-            return
+        parser = self._parser
+        before = parser.dropped
+        msgs = parser.parse(data)
+        self.stats["dropped"] += parser.dropped - before
         for msg in msgs:
             mid = msg.get_msgId()
-            if mid < 0:  # BAD_DATA (bad CRC, prefix, length) or UNKNOWN
-                if mid == -1:
-                    self.stats["dropped"] += 1
-                continue
             src_sys, src_comp = msg.get_srcSystem(), msg.get_srcComponent()
             if src_sys == self.system_id and src_comp == self.component_id:
                 continue  # our own packet looped back
@@ -378,10 +268,10 @@ class SimLink:
                 self.send_statustext(f"error handling {msg.get_type()}: {exc}", to=addr)
 
     def _message(self, mid, msg, src_sys, src_comp, addr, now_s, session, replies) -> None:
-        if mid == _MSG_HIL_ACTUATOR_CONTROLS:
-            self._on_actuators(msg.time_usec, msg.controls, msg.mode, msg.flags, addr, replies)
+        if mid == MSGID_HIL_ACTUATOR_CONTROLS:
+            self._on_actuators(ActuatorReply(msg.time_usec, list(msg.controls), msg.mode, msg.flags), addr, replies)
             return
-        if src_comp == AUTOPILOT_COMPONENT:
+        if src_comp == AUTOPILOT_COMPONENT_ID:
             if self.hil_peer != addr:
                 self.clients.pop(addr, None)
             self.hil_peer = addr
@@ -399,11 +289,11 @@ class SimLink:
         elif mid == _MSG_COMMAND_LONG or mid == _MSG_COMMAND_INT:
             self._command(msg, mid == _MSG_COMMAND_INT, src_sys, src_comp, session, addr)
 
-    def _on_actuators(self, time_usec, controls, mode, flags, addr, replies) -> None:
+    def _on_actuators(self, reply: ActuatorReply, addr, replies) -> None:
         self.hil_peer = addr
         self.clients.pop(addr, None)
         self.stats["replies"] += 1
-        replies.append(ActuatorReply(time_usec, controls, mode, flags))
+        replies.append(reply)
 
     def _targets_us(self, target_system: int, target_component: int) -> bool:
         return target_system in (0, self.system_id) and target_component in (0, self.component_id)
@@ -460,7 +350,7 @@ class SimLink:
             return
         direct = msg.target_component == self.component_id
         cmd = msg.command
-        if cmd == mavlink2.MAV_CMD_DO_PAUSE_CONTINUE:
+        if cmd == MAV_CMD_DO_PAUSE_CONTINUE:
             p1 = msg.param1
             if p1 == 0.0 or p1 == 1.0:
                 session.set_paused(p1 == 0.0)
@@ -468,7 +358,7 @@ class SimLink:
             else:
                 self.send_statustext(f"DO_PAUSE_CONTINUE param1 must be 0 or 1, got {p1}", to=addr)
                 result = mavlink2.MAV_RESULT_DENIED
-        elif cmd == MAV_CMD_USER_1:
+        elif cmd == MAV_CMD_SCHEDULE_SIM_CHANGE:
             result = self._schedule(msg, session, addr)
         elif direct:
             result = mavlink2.MAV_RESULT_UNSUPPORTED

@@ -25,7 +25,7 @@ frozen :class:`Scenario`. Format (all lengths in m, angles in rad, frames NED / 
 
 A 3x3 attitude must be orthonormal within 2e-3 (eq. (32) is printed to 4 digits): it is
 re-orthonormalised (nearest rotation) and stored as a unit quaternion, scalar first, w >= 0.
-Every rejection is a :class:`~simulator.vehicle_config.ConfigError` naming the file and key.
+Every rejection is a :class:`~sitl_common.vehicle_config.ConfigError` naming the file and key.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from typing import Literal
 
 import numpy as np
 
-from simulator.vehicle_config import (
+from sitl_common.vehicle_config import (
     CONFIG_DIR,
     ConfigError,
     ConfigSection,

@@ -36,9 +36,10 @@ from simulator.sim_params import (
     make_store,
     speed_factor,
 )
+from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
+from sitl_common.hil import LAYOUT_IDEAL_WRENCH, LAYOUT_ROTOR_SPEEDS
+from sitl_common.rotation import ned_to_frd
 
-DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # lat [deg], lon [deg], alt AMSL [m] (PX4's SITL home)
-EARTH_RADIUS_M = 6378137.0
 MAG_NED_GAUSS = (0.21, 0.0, 0.42)  # roughly central Europe; a compass only needs a fixed field
 NOISE_SIGMA = {"accel_m_s2": 0.05, "gyro_rad_s": 0.005, "mag_gauss": 0.002, "baro_hpa": 0.01}
 ACTUATOR_KINDS = ("motors", "ideal-wrench")
@@ -52,8 +53,8 @@ TRUTH_NAMES = ("TRUE_MASS", "TETHER_N", "TETHER_ON", "TETH_TAUT", "ON_GROUND", "
 class Measurement:
     """What one exchange publishes. Plain floats; units and frames in the names.
 
-    vel_frd_m_s is the body-frame velocity (R^T v), as ODOMETRY carries it. lat/lon [deg] and
-    alt_m (AMSL) come from the home origin and a spherical Earth (fine over a few km).
+    lat/lon [deg] and alt_m (AMSL) come from the home origin on a local tangent plane
+    (``sitl_common.geodesy``).
     """
 
     time_usec: int
@@ -61,7 +62,6 @@ class Measurement:
     velocity_ned_m_s: list
     q_wxyz: list
     omega_frd_rad_s: list
-    vel_frd_m_s: tuple
     accel_frd_m_s2: tuple
     gyro_frd_rad_s: tuple
     mag_frd_gauss: tuple
@@ -72,15 +72,8 @@ class Measurement:
     lon_deg: float
     alt_m: float
     airspeed_m_s: float
-
-
-def _ned_to_frd(qw, qx, qy, qz, ux, uy, uz):
-    """R^T u for the unit quaternion q (body -> NED): u from NED into body FRD."""
-    # t = 2 (q_v x u); R^T u = u - qw t + q_v x t  (conjugate rotation)
-    tx = 2.0 * (qy * uz - qz * uy)
-    ty = 2.0 * (qz * ux - qx * uz)
-    tz = 2.0 * (qx * uy - qy * ux)
-    return (ux - qw * tx + (qy * tz - qz * ty), uy - qw * ty + (qz * tx - qx * tz), uz - qw * tz + (qx * ty - qy * tx))
+    tether_tension_n: float  # truth for plots (published as TETHER_N)
+    mass_kg: float  # truth for plots (TRUE_MASS)
 
 
 def isa_pressure_hpa(alt_m: float) -> float:
@@ -129,7 +122,7 @@ class Session:
         self.n_motors = int(n_motors)
         self.max_speed_rad_s = float(max_speed_rad_s)
         self.home = tuple(float(h) for h in home)
-        self._cos_lat0 = math.cos(math.radians(self.home[0]))
+        self._ltp = LocalTangentPlane.at(self.home)
         self._rng = np.random.default_rng(seed) if imu_noise else None
         self.step_index = 0
         self.paused = False
@@ -253,18 +246,19 @@ class Session:
         else:
             self.plant.command_wrench(0.0, [0.0, 0.0, 0.0])
 
-    def apply_actuators(self, controls: Sequence[float], ideal_wrench_layout: bool) -> str | None:
-        """Apply one HIL_ACTUATOR_CONTROLS ``controls`` array (the HIL link's layouts).
+    def apply_actuators(self, controls: Sequence[float], layout: str) -> str | None:
+        """Apply one HIL_ACTUATOR_CONTROLS ``controls`` array in the given layout
+        (``sitl_common.hil.layout_of`` its flags):
 
-        motors layout: speed_i = controls[i] * max_speed (the Plant clips to its limits);
-        ideal-wrench layout: controls[0] = thrust [N] along -z body, controls[1:4] = torque FRD [N m].
+        rotor speeds: speed_i = controls[i] [rad/s]; normalised (PX4): speed_i = controls[i] *
+        this vehicle's maximum speed; both clipped to the rotor limits by the Plant; ideal
+        wrench: controls[0] = thrust [N] along -z body, controls[1:4] = torque FRD [N m].
         A layout that does not match the configured actuator, or a non-finite value, applies zero
         thrust; the first such command of an episode returns a message saying why (else None).
         """
         wrench = self.actuator == "ideal-wrench"
         problem = None
-        if ideal_wrench_layout != wrench:
-            layout = "ideal-wrench" if ideal_wrench_layout else "motors"
+        if (layout == LAYOUT_IDEAL_WRENCH) != wrench:
             problem = f"{layout} layout, {self.actuator} actuator: zero thrust"
         else:
             n = 4 if wrench else self.n_motors
@@ -282,6 +276,8 @@ class Session:
         self._layout_warned = False
         if wrench:
             self.plant.command_wrench(float(controls[0]), [float(controls[1]), float(controls[2]), float(controls[3])])
+        elif layout == LAYOUT_ROTOR_SPEEDS:
+            self.plant.command_motors(used)
         else:
             m = self.max_speed_rad_s
             self.plant.command_motors([float(c) * m for c in used])
@@ -295,9 +291,7 @@ class Session:
         q = s[_S_QUAT : _S_QUAT + 4]
         w = s[_S_OMEGA : _S_OMEGA + 3]
         f = o[_O_SF : _O_SF + 3]
-        qw, qx, qy, qz = q
-        vel_frd = _ned_to_frd(qw, qx, qy, qz, v[0], v[1], v[2])
-        mag = _ned_to_frd(qw, qx, qy, qz, *MAG_NED_GAUSS)
+        mag = ned_to_frd(q[0], q[1], q[2], q[3], *MAG_NED_GAUSS)
         alt = self.home[2] - p[2]
         pressure = isa_pressure_hpa(alt)
         accel, gyro = tuple(f), tuple(w)
@@ -310,24 +304,11 @@ class Session:
             pressure += NOISE_SIGMA["baro_hpa"] * n[9]
         wn, we, wd = self._wind
         airspeed = math.sqrt((v[0] - wn) ** 2 + (v[1] - we) ** 2 + (v[2] - wd) ** 2)
+        lat, lon, _ = self._ltp.to_geodetic(p[0], p[1], p[2])
         return Measurement(
-            self.time_usec,
-            p,
-            v,
-            q,
-            w,
-            vel_frd,
-            accel,
-            gyro,
-            mag,
-            pressure,
-            alt,
-            15.0 - 0.0065 * alt,
-            self.home[0] + math.degrees(p[0] / EARTH_RADIUS_M),
-            self.home[1] + math.degrees(p[1] / (EARTH_RADIUS_M * self._cos_lat0)),
-            alt,
-            airspeed,
-        )
+            self.time_usec, p, v, q, w, accel, gyro, mag, pressure, alt, 15.0 - 0.0065 * alt, lat, lon, alt, airspeed,
+            o[L.O_TENSION], self.plant.mass_kg,
+        )  # fmt: skip
 
     def truth(self) -> tuple[tuple[str, float], ...]:
         """(name, value) pairs of TRUTH_NAMES for plots: true mass [kg], tether tension [N],
@@ -399,4 +380,4 @@ def create_session(
     )
 
 
-__all__ = ["Session", "Measurement", "create_session", "TRUTH_NAMES", "DEFAULT_HOME", "SIM_PARAM_NAMES"]
+__all__ = ["Session", "Measurement", "create_session", "TRUTH_NAMES", "SIM_PARAM_NAMES"]

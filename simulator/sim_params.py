@@ -28,7 +28,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import replace
 
-from autopilot.params import ParamError, ParamSpec, ParamStore
+from sitl_common.params import ParamError, ParamSpec, ParamStore
 
 TETHER_MODELS = {0: "off", 1: "constraint", 2: "paper"}
 TETHER_CODES = {model: code for code, model in TETHER_MODELS.items()}

@@ -1,7 +1,7 @@
 # The quadrotor of the paper, eq. (27): m, d, l_t, c_T, c_M, J as printed.
 # Every other value is not given by the paper; each one says what was chosen and why.
 # Frames: body FRD; motor numbering, azimuths and spins as in simulator/airframe.py.
-# Read by simulator.vehicle_config.load_vehicle (unknown keys are rejected).
+# Read by sitl_common.vehicle_config.load_vehicle (unknown keys are rejected).
 
 name: paper_quad
 

@@ -108,12 +108,12 @@ def failure(exc: Exception) -> tuple[str, int]:
     """The one-line message and exit status for an exception a command lets out: bad input
     (arguments, configuration, parameters, logs) is 2, a failed operation 1; an unexpected
     exception (a bug) keeps its type name in the message."""
-    from autopilot.params import ParamError
     from gcs_tools.inprocess import RunError
     from gcs_tools.link import LinkError
     from gcs_tools.processes import ProcessError
     from gcs_tools.run_log import RunLogError
-    from simulator.vehicle_config import ConfigError
+    from sitl_common.params import ParamError
+    from sitl_common.vehicle_config import ConfigError
 
     if isinstance(exc, (UsageError, ConfigError, ParamError, RunError, RunLogError)):
         return str(exc), EXIT_USAGE

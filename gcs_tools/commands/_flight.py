@@ -1,6 +1,6 @@
 """Flying through the autopilot: its clock, trajectory upload, offboard entry, telemetry set-up.
 
-Upload rule of the autopilot (``autopilot.offboard``): a SET_POSITION_TARGET_LOCAL_NED whose
+Upload rule of the autopilot (``autopilot.vehicle.offboard``): a SET_POSITION_TARGET_LOCAL_NED whose
 ``time_boot_ms`` lies at least 1 ms after the autopilot's clock is an upload sample, executed at
 that time of the autopilot's clock (simulated time in lockstep). Samples at or before ``now``
 cannot be uploaded: :func:`upload_trajectory` drops them (the autopilot holds the first uploaded
@@ -9,13 +9,11 @@ sample until then).
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 
-import numpy as np
-
 from gcs_tools.link import AUTOPILOT, PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode
+from gcs_tools.scenario_flight import upload_samples
 
 TELEMETRY_IDS = {
     "LOCAL_POSITION_NED": mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
@@ -100,18 +98,14 @@ def upload_trajectory(
     take them as live setpoints) or repeating a millisecond are dropped.
     Returns (samples sent, autopilot time of the first one [s]). LinkError when nothing is left.
     """
-    t_s = np.asarray(t_s, dtype=float)
-    ms = np.round((t0_s + t_s) * 1000.0).astype(np.int64)
-    first_ok = math.floor(now_s * 1000.0 + 1e-6) + 1
-    keep = ms >= first_ok
-    keep[1:] &= np.diff(ms) > 0
-    idx = np.flatnonzero(keep)
-    if idx.size == 0:
-        raise LinkError("upload: every sample lies in the autopilot's past or present")
-    pos = np.asarray(position_ned_m, dtype=float)
-    vel = None if velocity_ned_m_s is None else np.asarray(velocity_ned_m_s, dtype=float)
-    acc = None if acceleration_ned_m_s2 is None else np.asarray(acceleration_ned_m_s2, dtype=float)
-    yaw = np.zeros(len(t_s)) if yaw_rad is None else np.asarray(yaw_rad, dtype=float)
+    try:
+        up = upload_samples(
+            t_s, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad, t0_s=t0_s, now_s=now_s
+        )
+    except ValueError as exc:
+        raise LinkError(str(exc)) from None
+    ms, pos, vel, acc, yaw = up
+    idx = range(len(ms))
 
     def gen():
         for i in idx:
@@ -119,14 +113,14 @@ def upload_trajectory(
                 int(ms[i]), pos[i], None if vel is None else vel[i], None if acc is None else acc[i], float(yaw[i])
             )
 
-    total = int(idx.size)
+    total = len(ms)
     link.send_setpoints(gen(), progress=(lambda n: progress(n, total)) if progress else None)
     # Rejections come back as STATUSTEXT (e.g. a sample not after the previous one).
     link.pump(0.05)
     bad = [it[2] for it in link.statustexts if it[0] == 1 and it[2].startswith(("upload:", "setpoint:"))]
     if bad:
         raise LinkError(f"upload rejected by the autopilot: {bad[-1]}")
-    return total, ms[idx[0]] * 1e-3
+    return total, ms[0] * 1e-3
 
 
 def enter_offboard(link: GcsLink, timeout_s: float = 3.0) -> None:

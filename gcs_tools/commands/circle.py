@@ -111,7 +111,7 @@ def _ensure_airborne(link, altitude_m: float, say, timeout_s: float = 120.0) -> 
 
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
-        from autopilot.trajectory import Trajectory
+        from autopilot.laws.trajectory import Trajectory
         from gcs_tools.commands._flight import autopilot_time_s, enter_offboard, upload_trajectory, wait_mode
 
         def say(text):

@@ -29,9 +29,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TextIO
 
-import numpy as np
-
-from autopilot.controllers.base import CONTROLLER_NAMES
+from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from gcs_tools.commands._common import (
     EXIT_FAILED,
     EXIT_OK,
@@ -42,6 +40,7 @@ from gcs_tools.commands._common import (
     positive_float,
 )
 from gcs_tools.link import AUTOPILOT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
+from gcs_tools.scenario_flight import trajectory_samples
 
 ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
@@ -65,7 +64,7 @@ def _vehicle_name(procs) -> str:
     """The simulated vehicle's name ('?' when attached to processes started elsewhere)."""
     if procs is None:
         return "?"
-    from simulator.vehicle_config import DEFAULT_VEHICLE, load_vehicle
+    from sitl_common.vehicle_config import DEFAULT_VEHICLE, load_vehicle
 
     return load_vehicle(procs.vehicle or DEFAULT_VEHICLE).name
 
@@ -90,30 +89,6 @@ def load(name: str, duration_s: float | None = None):
             scenario, duration_s=duration_s, events=tuple(e for e in scenario.events if e.t_s <= duration_s)
         )
     return scenario
-
-
-def scenario_trajectory(scenario, hold_end_s: float):
-    """(t, pos, vel, acc, yaw) of the scenario's x_d(t) as uploaded: the in-process runner's
-    samples (1 ms apart); a hold point becomes equal samples at 0, 0.05 s and hold_end_s.
-
-    The upload starts 1 ms after x_d(0) (the autopilot takes only samples stamped after its clock);
-    the paper law's first nearest-point search starts at the current time (eq. (9) warm start).
-    """
-    from gcs_tools.inprocess import build_trajectory
-
-    traj = build_trajectory(scenario)
-    if len(traj) == 1:
-        # x_d(0) itself cannot be uploaded (see above); the point is the same, so is the law.
-        t = np.array([0.0, 0.05, max(hold_end_s, 0.1)])
-        rep = lambda a: np.repeat(a[:1], 3, axis=0)  # noqa: E731
-        return (
-            t,
-            rep(traj.position_ned_m),
-            rep(traj.velocity_ned_m_s),
-            rep(traj.acceleration_ned_m_s2),
-            np.repeat(traj.yaw_rad[:1], 3),
-        )
-    return traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s, traj.acceleration_ned_m_s2, traj.yaw_rad
 
 
 def _set_environment(link: GcsLink, scenario) -> None:
@@ -169,7 +144,7 @@ def fly(
     progress: Callable[[str], None] | None = None,
 ) -> FlightResult:
     """The flight itself (see the module docstring); the caller owns ``link`` and ``procs``."""
-    from autopilot.flight_stack import CTRL_TYPE_NAMES
+    from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
     from gcs_tools.commands._flight import (
         autopilot_time_s,
         enter_offboard,
@@ -202,7 +177,7 @@ def fly(
         t0 = math.floor((now + 3 * period) * 1000.0) / 1000.0 + 0.001
         _set_environment(link, scenario)
         _schedule_events(link, scenario, t0)
-    t, pos, vel, acc, yaw = scenario_trajectory(scenario, scenario.duration_s + 1.0)
+    t, pos, vel, acc, yaw = trajectory_samples(scenario, scenario.duration_s + 1.0)
     say(f"uploading {len(t)} trajectory samples")
     n, first = upload_trajectory(link, t, pos, vel, acc, yaw, t0_s=t0, now_s=now)
     say(f"uploaded {n} samples from t = {first:.3f} s; entering OFFBOARD")
@@ -471,4 +446,4 @@ def _run_all(args, params, out, err, progress) -> int:
     return EXIT_FAILED if failed else EXIT_OK
 
 
-__all__ = ["add_mavlink_arguments", "run", "run_one", "fly", "load", "scenario_trajectory", "ALL_SCENARIOS"]
+__all__ = ["add_mavlink_arguments", "run", "run_one", "fly", "load", "ALL_SCENARIOS"]

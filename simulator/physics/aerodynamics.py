@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 
-from simulator.jit import njit
 from simulator.physics.layout import P_DRAG_MU1, P_DRAG_MU2, P_WIND
+from sitl_common.jit import njit
 
 
 @njit

@@ -18,7 +18,6 @@ before take-off and after landing, not to study landing dynamics:
 
 from __future__ import annotations
 
-from simulator.jit import njit
 from simulator.physics.layout import (
     P_GROUND_ENABLED,
     P_GROUND_Z,
@@ -27,6 +26,7 @@ from simulator.physics.layout import (
     S_POS,
     S_VEL,
 )
+from sitl_common.jit import njit
 
 
 @njit

@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 
-from simulator.jit import njit
 from simulator.physics.aerodynamics import drag_force
 from simulator.physics.ground import hold_on_ground, resolve_ground_contact, stays_on_ground
 from simulator.physics.layout import (
@@ -62,6 +61,7 @@ from simulator.physics.rigid_body import (
     rotate_ned_to_body,
 )
 from simulator.physics.tether import catch_on_sphere, tether_engaged, tether_force
+from sitl_common.jit import njit
 
 
 @njit

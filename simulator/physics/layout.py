@@ -10,7 +10,7 @@ Three arrays cross the Python/kernel boundary (``simulator.physics.integrator``)
     ``S_OMEGA .. +3``    omega, angular velocity, body FRD [rad/s]
     ``S_STEPS``          number of steps since the last reset (float64, exact up to 2^53)
     ``S_ON_GROUND``      1.0 while resting on the ground plane, else 0.0
-    ``S_MOTOR .. +n``    rotor speeds [rad/s], paper numbering (``simulator.airframe``)
+    ``S_MOTOR .. +n``    rotor speeds [rad/s], paper numbering (``sitl_common.airframe``)
     ==================== ===================================================================
     The first ``N_RIGID`` entries are the rigid-body state of eq. (1) that RK4 integrates.
 
@@ -22,7 +22,7 @@ Three arrays cross the Python/kernel boundary (``simulator.physics.integrator``)
     reports for telemetry: IMU specific force, acceleration, applied wrench, tether tension.
 
 The rotor effectiveness matrix of eq. (7) travels separately as a (4, n) array built by
-``simulator.airframe.Airframe.effectiveness()``.
+``sitl_common.airframe.Airframe.effectiveness()``.
 """
 
 from __future__ import annotations

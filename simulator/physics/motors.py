@@ -8,7 +8,7 @@ tau (no stiffness limit when tau < dt) and gives exactly 63.2 % of a step after 
 tau = 0 means ideal rotors: the speed equals the clipped command.
 
 The wrench is eq. (7), ``[f, tau_x, tau_y, tau_z] = B [w_1^2 ... w_n^2]``, with B from
-``simulator.airframe.Airframe.effectiveness()`` (the one place the geometry is declared).
+``sitl_common.airframe.Airframe.effectiveness()`` (the one place the geometry is declared).
 f >= 0 always: real rotors cannot push (see the ideal-wrench actuator in ``plant`` for the
 idealised alternative).
 """
@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from simulator.jit import njit
 from simulator.physics.layout import P_MOTOR_CMD, S_MOTOR
+from sitl_common.jit import njit
 
 
 @njit

@@ -43,7 +43,7 @@ from simulator.physics import layout as L
 from simulator.physics.integrator import evaluate_outputs
 from simulator.physics.integrator import step as _step_kernel
 from simulator.physics.motors import clip_speed_commands
-from simulator.vehicle_config import VehicleConfig
+from sitl_common.vehicle_config import VehicleConfig
 
 # Baumgarte rate of the tether constraint as a fraction of the step rate: k = 0.1 / dt is well
 # inside RK4's stability region (k dt = 0.1) and removes constraint drift within ~10 steps.

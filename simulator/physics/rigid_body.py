@@ -18,7 +18,7 @@ renormalisation removes it, so the attitude stays orthonormal to round-off (test
 of tumbling). The derivative also normalises the stage quaternion before building R, so forces
 are never computed with a non-orthonormal R.
 
-All functions are scalar kernels (numba-compiled via ``simulator.jit.njit``) returning tuples,
+All functions are scalar kernels (numba-compiled via ``sitl_common.jit.njit``) returning tuples,
 so the integrator composes them without allocating.
 """
 
@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import math
 
-from simulator.jit import njit
 from simulator.physics.layout import P_INERTIA, P_INERTIA_INV
+from sitl_common.jit import njit
 
 
 @njit

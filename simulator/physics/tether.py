@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import math
 
-from simulator.jit import njit
 from simulator.physics.layout import (
     P_MASS,
     P_TETHER_LENGTH,
@@ -47,6 +46,7 @@ from simulator.physics.layout import (
     TETHER_CONSTRAINT,
     TETHER_PAPER,
 )
+from sitl_common.jit import njit
 
 # |x| >= l (1 - TAUT_REL_TOL) counts as on the sphere: after the projection |x| is within a few
 # ulp of l, and RK4 leaves it within ~1e-12 l of it; 1e-7 (0.2 um on 2 m) has a wide margin.

@@ -1,9 +1,9 @@
-"""Same answer both ways: paper-1 with the paper's law through the processes (lockstep, MAVLink,
-float32 fields) and in process give the same metrics within 1 cm and 0.01 rad.
-
-Known residual: the upload cannot contain x_d(0) (the autopilot takes only samples stamped after
-its clock), so it starts at x_d(1 ms), and the processes carry float32 fields; measured
-differences are below 1 mm and 2 mrad.
+"""Same answer both ways, by construction: the in-process runner flies the real autopilot and
+simulator joined by an in-memory HIL transport that rounds as the wire does, and uploads the
+trajectory as SET_POSITION_TARGET_LOCAL_NED carries it; so the flight through the processes
+(lockstep, MAVLink over UDP) is the same flight, step by step. The only differences left are in
+what is logged: the run log through the processes comes from telemetry (float32 fields), so
+metrics agree to float32 rounding, not bit for bit.
 """
 
 import numpy as np
@@ -14,13 +14,14 @@ from gcs_tools.metrics import METRIC_DOCS, compute_metrics
 from simulator.scenario import load_scenario
 
 pytestmark = pytest.mark.timeout(240)
-TOL = {"m": 0.01, "rad": 0.01}
+TOL = {"m": 1e-5, "rad": 1e-5}  # float32 telemetry of the same numbers
 
 
-def test_paper_1_paper_same_metrics(flown):
+@pytest.mark.parametrize("controller", ["paper", "lee"])
+def test_paper_1_same_flight_both_ways(flown, controller):
     scenario = load_scenario("paper-1")
-    via_processes, _ = flown("paper-1", "paper")
-    in_process = run_scenario(scenario, "paper", control_rate_hz=250.0, physics_rate_hz=1000.0)
+    via_processes, _ = flown("paper-1", controller)
+    in_process = run_scenario(scenario, controller, control_rate_hz=250.0, physics_rate_hz=1000.0)
     a, b = compute_metrics(in_process, scenario), compute_metrics(via_processes, scenario)
     assert a["diverged"] is False and b["diverged"] is False
     compared, bad = 0, []
@@ -29,9 +30,8 @@ def test_paper_1_paper_same_metrics(flown):
             assert isinstance(b[name], float), name
             compared += 1
             if abs(a[name] - b[name]) > TOL[unit]:
-                bad.append(f"{name}: in process {a[name]:.5f}, processes {b[name]:.5f}")
+                bad.append(f"{name}: in process {a[name]:.7f}, processes {b[name]:.7f}")
     assert compared >= 10 and not bad, bad
-    # the same flight, step by step
+    # the same flight, step by step: the positions both logs hold are the same float32 numbers
     t = np.round(via_processes.t_s * 250.0).astype(int)
-    dx = np.linalg.norm(in_process.position_ned_m[t] - via_processes.position_ned_m, axis=1)
-    assert dx.max() < 0.01
+    assert len(t) == len(in_process) and np.array_equal(in_process.position_ned_m[t], via_processes.position_ned_m)

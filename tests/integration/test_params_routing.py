@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.params import all_param_specs
+from autopilot.param_table import all_param_specs
 from simulator.sim_params import SIM_PARAM_NAMES
 
 from .harness import AUTOPILOT_COMP, SIM_COMP, float_as_int32

@@ -1,0 +1,254 @@
+"""The autopilot itself, without I/O: commander + flight stack + parameters + the autopilot's
+clock ``now_s``. Pure: no sockets, no clocks (wall times are arguments); the HIL adapter
+(``autopilot.mavlink.hil``) or the in-process transport feeds it one exchange at a time.
+
+* lockstep (default): ``now_s`` is the simulated time of the latest HIL_SENSOR. A control step
+  runs when simulated time has advanced by >= one period (``1 / rate``) since the last step;
+  otherwise the held command is sent again. Either way exactly one reply answers each
+  HIL_SENSOR (:attr:`Autopilot.controls`). Simulated time going backwards (a simulator restart)
+  resets the clock, the controller and the commander (disarm). Overruns = control periods
+  skipped because simulated time jumped by >= 2 periods between steps. When the commander's
+  state (armed, flight state, mode) changed since the last step, the next HIL_SENSOR runs a
+  step at once, also at the same timestamp (time frozen while the ground station arms a paused
+  simulator), without moving the step grid: the reply to that time_usec is then the new
+  state's command, not the old one held for a period (the vehicle would fall on zero thrust
+  for one period).
+* wall clock (``lockstep=False``): the loop sets ``now_s`` from the wall clock and calls
+  :meth:`Autopilot.step` on its deadlines; every HIL_SENSOR gets the held command at once.
+
+The reply follows the HIL contract (``sitl_common.hil``): rotor speeds [rad/s] with the
+``FLAG_ROTOR_SPEEDS`` layout, or the ideal wrench; all zero while no control step flies.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from autopilot.laws.controllers.registry import CONTROLLER_NAMES
+from autopilot.laws.flight_stack import build_flight_stack
+from autopilot.laws.model import VehicleModel
+from autopilot.laws.trajectory import Trajectory
+from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
+from autopilot.vehicle.commander import Commander
+from autopilot.vehicle.decisions import Decision, Level, Outcome
+from sitl_common.hil import FLAG_IDEAL_WRENCH, FLAG_LOCKSTEP, FLAG_ROTOR_SPEEDS, N_CONTROLS
+from sitl_common.params import ParamError, ParamStore
+
+_ZERO_CONTROLS = (0.0,) * N_CONTROLS
+
+
+class Autopilot:
+    """Commander + flight stack + parameters + the autopilot clock (see the module docstring).
+
+    Args:
+        vehicle: the autopilot's :class:`VehicleModel` (or a vehicle file's contents).
+        params: the :class:`ParamStore` (CTRL_TYPE selects the controller).
+        rate_hz: control rate [Hz]; the period is the paper's dt.
+        output_kind: 'motors' or 'ideal-wrench'.
+        lockstep: simulated time drives the clock (True) or the wall clock does.
+        params_file / save_file: for MAV_CMD_PREFLIGHT_STORAGE read (0) / write (1).
+    """
+
+    def __init__(
+        self,
+        vehicle,
+        params: ParamStore,
+        *,
+        rate_hz: float = 250.0,
+        output_kind: OutputKind | str = OutputKind.MOTORS,
+        lockstep: bool = True,
+        home_alt_amsl_m: float = 0.0,
+        params_file: str | None = None,
+        save_file: str | None = None,
+        warm_up: bool = True,
+    ):
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate must be a positive number of Hz, got {rate_hz}")
+        self.vehicle = VehicleModel.of(vehicle)
+        self.params = params
+        self.rate_hz = float(rate_hz)
+        self.period_s = 1.0 / self.rate_hz
+        self.period_us = max(1, int(round(1e6 / self.rate_hz)))
+        self.output_kind = OutputKind(output_kind)
+        self.lockstep = bool(lockstep)
+        self.params_file = params_file
+        self.save_file = save_file
+        self.commander = Commander(params, self.period_s, home_alt_amsl_m)
+        self.stack = build_flight_stack(self.vehicle, params, None, self.output_kind, dt_s=self.period_s)
+        self.state: VehicleState | None = None
+        self.command: ActuatorCommand | None = None  # the last command while flying
+        self.now_s = 0.0
+        self.controls = _ZERO_CONTROLS  # the reply to the latest HIL_SENSOR (sitl_common.hil)
+        self.stats = {"steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0, "mode_steps": 0}
+        self._flying = False
+        self._last_time_usec: int | None = None
+        self._last_step_usec: int | None = None
+        self._step_mode = None  # the commander's (state, OFFBOARD shown) when the last step ran
+        if warm_up:
+            self.warm_up()
+
+    def warm_up(self) -> None:
+        """Run every controller once on a dummy hover so that all kernels are compiled (numba)
+        now: a compile inside the loop (first flight, or a CTRL_TYPE change) would stall
+        lockstep for seconds. With numba's disk cache warm this takes well under a second."""
+        st = VehicleState(0.0, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3))
+        for name in CONTROLLER_NAMES:
+            stack = build_flight_stack(self.vehicle, self.params, name, self.output_kind, dt_s=self.period_s)
+            for traj in (
+                Trajectory.hold(np.array([0.0, 0.0, -1.0])),
+                Trajectory.from_arrays([0.0, 1.0], [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]]),
+            ):
+                traj.sample(0.5)
+                stack.update(st, traj)
+
+    # ------------------------------------------------------------------ HIL
+    @property
+    def actuator_flags(self) -> int:
+        """HIL_ACTUATOR_CONTROLS.flags: lockstep and the controls layout (sitl_common.hil)."""
+        layout = FLAG_IDEAL_WRENCH if self.output_kind is OutputKind.IDEAL_WRENCH else FLAG_ROTOR_SPEEDS
+        return (FLAG_LOCKSTEP if self.lockstep else 0) | layout
+
+    def _mode_key(self) -> tuple:
+        c = self.commander
+        return (c.state, c.offboard_shown)
+
+    def hil_sensor(self, time_usec: int, state: VehicleState | None, wall_s: float, specific_force=None) -> str:
+        """One HIL_SENSOR; returns 'step', 'held' or 'reset'. The reply is :attr:`controls`.
+
+        ``specific_force``: the IMU's (xacc, yacc, zacc) [m/s^2, FRD], or None; the commander's
+        land detector uses it."""
+        result = "held"
+        if self._last_time_usec is not None and time_usec < self._last_time_usec:
+            self.clock_reset(time_usec * 1e-6)
+            result = "reset"
+        self._last_time_usec = time_usec
+        if specific_force is not None:
+            fx, fy, fz = specific_force
+            self.commander.on_imu(time_usec * 1e-6 if self.lockstep else self.now_s, fx, fy, fz)
+        if not self.lockstep:
+            if state is not None:
+                self.state = dataclasses.replace(state, t_s=self.now_s)
+            return result
+        self.now_s = time_usec * 1e-6
+        if state is not None:
+            self.state = state
+        last = self._last_step_usec
+        if last is None or time_usec - last >= self.period_us:
+            if last is not None and time_usec - last >= 2 * self.period_us:
+                self.stats["overruns"] += (time_usec - last) // self.period_us - 1
+            self._last_step_usec = time_usec
+            self.step(wall_s)
+            return "step" if result == "held" else result
+        if self._mode_key() != self._step_mode:
+            # armed / mode changed since the last step (e.g. armed while time stood still): this
+            # time_usec gets the new state's command now; the step grid stays where it was
+            self.stats["mode_steps"] += 1
+            self.step(wall_s)
+            return "step" if result == "held" else result
+        self.stats["held"] += 1
+        return result
+
+    def clock_reset(self, now_s: float) -> None:
+        self.stats["clock_resets"] += 1
+        self.now_s = now_s
+        self._last_step_usec = None
+        self.state = None
+        self.commander.on_clock_reset(now_s)
+        self.stack.reset()
+        self._flying = False
+        self.command = None
+        self.controls = _ZERO_CONTROLS
+
+    # ------------------------------------------------------------------ control
+    def step(self, wall_s: float) -> None:
+        """One control period at :attr:`now_s`."""
+        self.stats["steps"] += 1
+        st = self.state
+        traj = self.commander.update(self.now_s, wall_s, st)
+        self._step_mode = self._mode_key()  # after update(): its own transitions count as seen
+        if traj is None or st is None or not self.commander.armed:
+            self._flying = False
+            self.command = None
+            self.controls = _ZERO_CONTROLS
+            return
+        if not self._flying:
+            self.stack.reset()  # a new flight: forget integrators and search points
+            self._flying = True
+        try:
+            cmd = self.stack.update(st, traj)
+        except (ValueError, ArithmeticError) as exc:  # a law's bug must not stop the loop: keep the last command
+            self.stats["control_errors"] += 1
+            if self.stats["control_errors"] in (1, 10, 100, 1000):
+                self.commander.events.append((Level.ERROR, f"control step failed: {exc}"[:120]))
+            return
+        self.command = cmd
+        if cmd.motor_speeds_rad_s is not None:
+            speeds = cmd.motor_speeds_rad_s.tolist()
+            self.controls = tuple(speeds[:N_CONTROLS]) + _ZERO_CONTROLS[len(speeds) :]
+        else:
+            tau = cmd.torque_frd_nm
+            self.controls = (float(cmd.thrust_n), float(tau[0]), float(tau[1]), float(tau[2])) + _ZERO_CONTROLS[4:]
+
+    # ------------------------------------------------------------------ parameters
+    def set_param(self, name: str, value) -> str | None:
+        """Validate, store and apply one parameter; None, or the reason it was rejected."""
+        try:
+            v = self.params.spec(name).validate(value)
+        except ParamError as exc:
+            return str(exc)
+        old = self.params[name]
+        if name == "CTRL_TYPE" and v != old and self.commander.flying:
+            return "CTRL_TYPE changes only when not flying"
+        self.params.set(name, v)
+        try:
+            self._apply(name)
+        except Exception as exc:
+            self.params.set(name, old)
+            self._apply(name)
+            return str(exc)
+        return None
+
+    def _apply(self, name: str | None) -> None:
+        """Push parameters into the controller: rebuild for CTRL_TYPE (or all), else configure()."""
+        ctrl = self.stack.controller
+        if name is None or name == "CTRL_TYPE":
+            self.stack = build_flight_stack(self.vehicle, self.params, None, self.output_kind, dt_s=self.period_s)
+            self._flying = False
+        elif name == "CTRL_MASS":
+            ctrl.model = dataclasses.replace(ctrl.model, mass_kg=float(self.params["CTRL_MASS"]))
+            ctrl.configure(self.params)
+        else:
+            ctrl.configure(self.params)
+
+    def storage(self, op: int) -> Decision:
+        """MAV_CMD_PREFLIGHT_STORAGE: 0 = reload --params FILE, 1 = write --save-params FILE,
+        2 = reset to defaults (0 and 2 only when not flying)."""
+        if op == 1:
+            if not self.save_file:
+                return Decision(Outcome.DENIED, "no --save-params FILE given")
+            try:
+                self.params.save_yaml(self.save_file)
+            except OSError as exc:
+                return Decision(Outcome.FAILED, f"saving params failed: {exc}")
+            return Decision(Outcome.ACCEPTED)
+        if op in (0, 2):
+            if self.commander.flying:
+                return Decision(Outcome.TEMPORARILY_REJECTED, "parameter reload only when not flying")
+            if op == 0 and not self.params_file:
+                return Decision(Outcome.DENIED, "no --params FILE given")
+            snapshot = dict(self.params)
+            try:
+                if op == 0:
+                    self.params.load_yaml(self.params_file)
+                else:
+                    self.params.update({n: self.params.spec(n).default for n in self.params})
+                self._apply(None)
+            except Exception as exc:
+                self.params.update(snapshot)
+                self._apply(None)
+                return Decision(Outcome.FAILED, f"parameter load failed: {exc}"[:150])
+            return Decision(Outcome.ACCEPTED)
+        return Decision(Outcome.UNSUPPORTED, f"PREFLIGHT_STORAGE param1={op} unsupported")

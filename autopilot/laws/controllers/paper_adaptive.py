@@ -1,0 +1,300 @@
+"""``paper-adaptive``: the paper's law plus online thrust-effectiveness (mass) estimation and an
+optional bounded integral on the velocity error. A separate controller; ``paper`` is unchanged.
+
+Why. The paper's position law ``a_d = k_v e_v`` has no integral term (paper-notes erratum 4:
+the text mentions "proportional-integral" and "adaptive", no equation has either). When the
+mass grows from 4 to 6 kg while the law still assumes 4 kg, the rotors give only 2/3 of the
+needed acceleration: the vertical velocity error must stand at ~3.3 m/s to hold altitude and
+the vehicle sags. With ``k_v = 1.5 1/s`` (eq. 28) an integral on ``e_v`` alone cannot be fast:
+the position/velocity/integral loop becomes unstable for integral gains above ~3 1/s at the
+2/3 effectiveness, and at that gain it takes many seconds to recover a sag of a metre.
+
+What. The mass appears as a gain on the thrust, so it is estimated as one: the vertical model
+``v_z' = g - theta (f / m_c) (R e3)_z`` with ``theta = m_c / m`` (1 when the assumed mass
+``m_c`` = ``CTRL_MASS`` is right). A velocity observer of that model,
+
+    vhat' = g - theta_hat u + L (v_z - vhat),      u = f_realised / m_c * R[2, 2],
+    theta_hat' = -gamma u (v_z - vhat)             (Lyapunov: V = e^2/2 + theta_err^2/(2 gamma)),
+
+needs no differentiated velocity. Linearised, the estimation error obeys
+``e'' + L e' + gamma u^2 e = 0``; with ``u ~ g``, ``gamma = (w_e / g)^2`` and ``L = 2 w_e``
+(``ADA_EST_W``) give a critically damped estimate of bandwidth ``w_e``. The law then runs with
+the mass ``m_hat = m_c / theta_hat``. At a steady state the estimate also absorbs any constant
+vertical force (a tether's vertical pull, drag), so the vertical steady-state error goes to
+zero: the estimator doubles as a vertical disturbance observer. An optional integral on the
+velocity error, ``a_I' = k_i e_v`` (``ADA_KI_Z`` vertical, ``ADA_KI_XY`` horizontal), is added
+to ``a_d``; both default to 0 because the estimator already removes constant vertical forces,
+and the integral's phase lag on the paper's slow ``k_v`` loop made the responses below worse
+(on a circle the horizontal error also rotates, which an integrator lags).
+
+Measured (rotors, 1 kHz plant, 250 Hz and 100 Hz control alike, assumed mass 4 kg, true mass
+4 -> 6 kg; max |z error| from 3 s after the change): hover without tether, change at 3 s:
+``paper`` 2.7 m (sagging), w_e = 20: 0.019 m, 25: 0.015 m, 30: 0.013 m (peaks 0.09, 0.07,
+0.06 m). Tethered high-speed circle (case 2c, change at 5 s): ``paper`` 0.14 m, w_e = 20:
+0.007 m, 25: 0.002 m. With the tether the estimate also cancels the tether's vertical
+stiffness (which otherwise carries the extra weight with a ~0.12 m sag) and hands the vertical
+loop to the paper's gains; a slower estimator (w_e = 6-15) then leaves a slow 5-10 cm mode.
+Default ``w_e = 25 rad/s``. The observer is discrete with period dt: keep ``2 w_e dt`` below
+~1 (it is 0.2 at 250 Hz). Motor lag is not modelled by the estimator: with a lag time constant
+comparable to ``1/w_e`` lower ``ADA_EST_W``.
+
+Bounds and anti-windup.
+* ``m_hat`` is projected onto ``[ADA_MRAT_MIN, ADA_MRAT_MAX] * m_c`` (``theta_hat`` clipped).
+* The estimator learns only while the data are informative: the realised thrust is above
+  ``ADA_EST_FMIN`` of the assumed weight and the body is within 60 deg of level
+  (``R[2,2] > 0.5``). It uses the wrench actually realised after allocation/saturation when
+  the flight stack reports it (:meth:`observe_realised_wrench`), else the commanded thrust.
+* The integral is clipped to ``|a_I| <= ADA_I_MAX`` per axis and frozen while the rotors
+  saturate in the direction the integral would push (realised thrust below the command while
+  more thrust is asked for, or above it while less is).
+* :meth:`freeze_adaptation` (for a landed detector) stops both. Resting on the ground looks to
+  the observer like a very light vehicle; the bounds limit what that can do.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from autopilot.laws.controllers.paper import PaperController, paper_law
+from autopilot.laws.trajectory import Trajectory
+from autopilot.laws.types import ControlOutput, VehicleState
+from sitl_common.jit import njit
+from sitl_common.params import ParamSpec, read_params
+
+PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(
+        "ADA_EST_W",
+        25.0,
+        0.0,
+        50.0,
+        "rad/s",
+        "Bandwidth of the thrust-effectiveness (mass) estimator; 0 = no estimation.",
+    ),
+    ParamSpec(
+        "ADA_EST_FMIN",
+        0.3,
+        0.0,
+        2.0,
+        "",
+        "The mass estimator learns only while the thrust exceeds this fraction of the assumed weight.",
+    ),
+    ParamSpec("ADA_MRAT_MIN", 0.5, 0.05, 1.0, "", "Lower bound of the estimated mass, as a fraction of CTRL_MASS."),
+    ParamSpec("ADA_MRAT_MAX", 3.0, 1.0, 20.0, "", "Upper bound of the estimated mass, as a multiple of CTRL_MASS."),
+    ParamSpec(
+        "ADA_KI_Z",
+        0.0,
+        0.0,
+        20.0,
+        "1/s",
+        "Integral gain on the vertical velocity error (desired acceleration per m/s per s).",
+    ),
+    ParamSpec("ADA_KI_XY", 0.0, 0.0, 20.0, "1/s", "Integral gain on the horizontal velocity error (0 = none)."),
+    ParamSpec("ADA_I_MAX", 5.0, 0.0, 50.0, "m/s^2", "Bound of each component of the integral acceleration term."),
+)
+
+# Layout of the adaptive memory array (one float64 array, updated in place by the kernel).
+M_THETA = 0  # theta_hat = m_c / m_hat
+M_VHAT = 1  # observer's vertical velocity [m/s]
+M_U = 2  # vertical specific thrust of the previous period, u = f / m_c * R[2,2] [m/s^2]
+M_F_CMD = 3  # thrust commanded in the previous period [N]
+M_F_REAL = 4  # thrust realised in the previous period [N] (= commanded unless reported)
+M_READY = 5  # 1.0 once the observer has a previous period
+M_I = 6  # integral acceleration term a_I, NED [m/s^2], 3 entries
+M_FROZEN = 9  # 1.0: adaptation frozen
+M_R22 = 10  # R[2, 2] of the previous period: the thrust axis the last command acted along
+M_SIZE = 11
+
+_LEVEL_R22 = 0.5  # learn only within 60 deg of level
+_SAT_TOL_N = 1e-6
+
+
+@njit
+def adaptive_update(mem, v_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n, ki_xy, ki_z, i_max):
+    """Advance the estimator and the integral by one period (in place on ``mem``).
+
+    ``v_ned_m_s`` is the velocity measured now, ``v1_ned_m_s`` the eq. (9) velocity now; the
+    previous period's command is in ``mem``.
+    """
+    if mem[M_READY] > 0.0 and mem[M_FROZEN] == 0.0:
+        e = v_ned_m_s[2] - mem[M_VHAT]
+        u = mem[M_U]
+        if gamma > 0.0 and mem[M_F_REAL] > f_min_n and mem[M_R22] > _LEVEL_R22:
+            th = mem[M_THETA] - gamma * u * e * dt_s
+            mem[M_THETA] = min(theta_max, max(theta_min, th))
+        # vertical integral, frozen while saturation blocks its direction (NED: a_I,z < 0 asks
+        # for more thrust)
+        ez = v1_ned_m_s[2] - v_ned_m_s[2]
+        short = mem[M_F_REAL] < mem[M_F_CMD] - _SAT_TOL_N  # rotors gave less than asked
+        excess = mem[M_F_REAL] > mem[M_F_CMD] + _SAT_TOL_N  # rotors gave more than asked
+        dz = ki_z * ez * dt_s
+        if not ((short and dz < 0.0) or (excess and dz > 0.0)):
+            mem[M_I + 2] = min(i_max, max(-i_max, mem[M_I + 2] + dz))
+        if ki_xy > 0.0 and not (short or excess):
+            for k in range(2):
+                d = ki_xy * (v1_ned_m_s[k] - v_ned_m_s[k]) * dt_s
+                mem[M_I + k] = min(i_max, max(-i_max, mem[M_I + k] + d))
+    else:
+        mem[M_VHAT] = v_ned_m_s[2]
+    return mem[M_THETA]
+
+
+@njit
+def adaptive_predict(mem, v_ned_m_s, thrust_n, R22, dt_s, gravity_m_s2, mass_model_kg, gain_L):
+    """Store this period's command and propagate the observer to the next period."""
+    e = v_ned_m_s[2] - mem[M_VHAT] if mem[M_READY] > 0.0 else 0.0
+    u = thrust_n / mass_model_kg * R22
+    mem[M_VHAT] = mem[M_VHAT] + dt_s * (gravity_m_s2 - mem[M_THETA] * u + gain_L * e)
+    mem[M_U] = u
+    mem[M_F_CMD] = thrust_n
+    mem[M_F_REAL] = thrust_n
+    mem[M_R22] = R22
+    mem[M_READY] = 1.0
+
+
+@njit
+def paper_adaptive_law(
+    mem,
+    v1_ned_m_s,
+    velocity_ned_m_s,
+    R,
+    omega_frd_rad_s,
+    yaw_rad,
+    mass_model_kg,
+    gravity_m_s2,
+    inertia_kg_m2,
+    k_v,
+    k_R,
+    k_w,
+    project_thrust,
+    dt_s,
+    gamma,
+    gain_L,
+    theta_min,
+    theta_max,
+    f_min_n,
+    ki_xy,
+    ki_z,
+    i_max,
+):
+    """Estimator + integral update, then the paper's law with ``m_hat`` and ``a_I``; one call.
+
+    Returns ``(thrust_n, torque_frd_nm, R_d, attitude error angle, m_hat_kg)``.
+    """
+    theta = adaptive_update(
+        mem, velocity_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n, ki_xy, ki_z, i_max
+    )
+    m_hat = mass_model_kg / theta
+    bias = mem[M_I : M_I + 3].copy()
+    f, tau, R_d, angle, _ = paper_law(
+        v1_ned_m_s,
+        velocity_ned_m_s,
+        R,
+        omega_frd_rad_s,
+        yaw_rad,
+        m_hat,
+        gravity_m_s2,
+        inertia_kg_m2,
+        k_v,
+        k_R,
+        k_w,
+        bias,
+        project_thrust,
+    )
+    adaptive_predict(mem, velocity_ned_m_s, f, R[2, 2], dt_s, gravity_m_s2, mass_model_kg, gain_L)
+    return f, tau, R_d, angle, m_hat
+
+
+class PaperAdaptiveController(PaperController):
+    """The paper's law with mass estimation and a bounded vertical integral (module docstring).
+
+    Reads the :class:`PaperController` parameters plus ADA_EST_W, ADA_EST_FMIN, ADA_MRAT_MIN,
+    ADA_MRAT_MAX, ADA_KI_Z, ADA_KI_XY, ADA_I_MAX.
+
+    Diagnostics: :attr:`mass_estimate_kg`, :attr:`integral_accel_ned_m_s2`.
+    """
+
+    name = "paper-adaptive"
+    ctrl_type = 1  # CTRL_TYPE value, fixed
+    PARAMS = PARAMS
+
+    def configure(self, params: Mapping[str, float]) -> None:
+        super().configure(params)
+        p = read_params(PARAMS, params)
+        w_e = float(p["ADA_EST_W"])
+        g = self._g
+        self._gamma = (w_e / g) ** 2 if g > 0 else 0.0
+        self._gain_L = 2.0 * w_e
+        self._theta_min = 1.0 / float(p["ADA_MRAT_MAX"])
+        self._theta_max = 1.0 / float(p["ADA_MRAT_MIN"])
+        self._f_min_n = float(p["ADA_EST_FMIN"]) * self._mass_kg * g
+        self._ki_z = float(p["ADA_KI_Z"])
+        self._ki_xy = float(p["ADA_KI_XY"])
+        self._i_max = float(p["ADA_I_MAX"])
+        if getattr(self, "_mem", None) is not None:
+            # keep the estimate, inside the (possibly new) bounds
+            self._mem[M_THETA] = min(self._theta_max, max(self._theta_min, self._mem[M_THETA]))
+            np.clip(self._mem[M_I : M_I + 3], -self._i_max, self._i_max, out=self._mem[M_I : M_I + 3])
+
+    def reset(self) -> None:
+        super().reset()
+        self._mem = np.zeros(M_SIZE)
+        self._mem[M_THETA] = 1.0
+
+    @property
+    def mass_estimate_kg(self) -> float:
+        """m_hat [kg], the mass the law currently uses."""
+        return self._mass_kg / float(self._mem[M_THETA])
+
+    @property
+    def integral_accel_ned_m_s2(self) -> np.ndarray:
+        """a_I [m/s^2], NED, the integral term added to a_d."""
+        return self._mem[M_I : M_I + 3].copy()
+
+    def freeze_adaptation(self, frozen: bool = True) -> None:
+        """Stop (or resume) the estimator and the integral, e.g. while landed."""
+        self._mem[M_FROZEN] = 1.0 if frozen else 0.0
+
+    def observe_realised_wrench(self, thrust_n: float, torque_frd_nm=None) -> None:
+        """The thrust [N] the actuators realised for the last command (after saturation).
+
+        The estimator learns from it, and the integral freezes while it falls short of the
+        command. Called by :class:`autopilot.laws.flight_stack.FlightStack` after allocation.
+        """
+        f = float(thrust_n)
+        mem = self._mem
+        if mem[M_READY] > 0.0:
+            # re-propagate the observer with the realised instead of the commanded thrust
+            u_real = f / self._mass_kg * mem[M_R22]
+            mem[M_VHAT] -= self.dt_s * mem[M_THETA] * (u_real - mem[M_U])
+            mem[M_U] = u_real
+            mem[M_F_REAL] = f
+
+    def update(self, state: VehicleState, trajectory: Trajectory) -> ControlOutput:
+        x, v, R, w, ref = self._reference(state, trajectory)
+        f, tau, R_d, angle, _ = paper_adaptive_law(
+            self._mem,
+            ref.v1_ned_m_s,
+            v,
+            R,
+            w,
+            ref.yaw_rad,
+            self._mass_kg,
+            self._g,
+            self._J,
+            self.k_v,
+            self.k_R,
+            self.k_w,
+            self.project_thrust,
+            self.dt_s,
+            self._gamma,
+            self._gain_L,
+            self._theta_min,
+            self._theta_max,
+            self._f_min_n,
+            self._ki_xy,
+            self._ki_z,
+            self._i_max,
+        )
+        return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)

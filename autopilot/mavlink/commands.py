@@ -1,0 +1,147 @@
+"""COMMAND_LONG / COMMAND_INT and the other requests a ground station makes of the vehicle
+(SET_MODE, SET_POSITION_TARGET_LOCAL_NED, its HEARTBEAT), turned into calls of the commander.
+
+Every command addressed to us gets exactly one COMMAND_ACK (MAV_RESULT of the commander's
+decision, target fields set to the sender); a decision with a reason also gets a STATUSTEXT.
+Unused parameters arrive as NaN (MAVSDK): NaN means "unset". A command nobody in the system
+handles is UNSUPPORTED, also when broadcast, except the simulator component's own, which it
+answers itself.
+"""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.mavlink import modes
+from autopilot.vehicle.decisions import Decision, Outcome
+from autopilot.vehicle.offboard import SetpointFields
+from sitl_common.px4 import FORCE_ARM_MAGIC
+from sitl_common.sim_commands import SIM_COMMANDS
+
+
+class Commands:
+    """Args: ``host`` (the autopilot core), ``node`` (``mav``, ``send_msg``, ``statustext``,
+    ``wall_s``, the telemetry ``streams`` and ``build``, ``request_heartbeat``)."""
+
+    def __init__(self, host, node):
+        self.host = host
+        self.node = node
+        self.table = {
+            mavlink2.MAV_CMD_COMPONENT_ARM_DISARM: self._arm,
+            mavlink2.MAV_CMD_NAV_TAKEOFF: self._takeoff,
+            mavlink2.MAV_CMD_NAV_LAND: self._land,
+            mavlink2.MAV_CMD_DO_SET_MODE: self._set_mode,
+            mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL: self._message_interval,
+            mavlink2.MAV_CMD_REQUEST_MESSAGE: self._request_message,
+            mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._capabilities,
+            mavlink2.MAV_CMD_PREFLIGHT_STORAGE: self._storage,
+        }
+
+    def _now_wall_state(self):
+        h = self.host
+        return h.now_s, self.node.wall_s(), h.state
+
+    # ------------------------------------------------------------------ messages
+    def on_command(self, msg, link) -> None:
+        if msg.target_component == 0 and msg.command not in self.table and msg.command in SIM_COMMANDS:
+            return  # a broadcast the simulator component answers (it was forwarded)
+        if msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_COMMAND_INT:
+            params = [msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z]
+        else:
+            params = [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7]
+        params = [None if (p is None or p != p) else float(p) for p in params]  # NaN = unset
+        handler = self.table.get(msg.command)
+        decision, after = (Decision(Outcome.UNSUPPORTED), None) if handler is None else handler(params)
+        node = self.node
+        node.send_msg(
+            node.mav.command_ack_encode(
+                msg.command, modes.MAV_RESULT[decision.outcome], 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            ),
+            link,
+        )
+        if decision.reason:
+            node.statustext(decision.reason, mavlink2.MAV_SEVERITY_WARNING, link)
+        if after is not None and decision.accepted:
+            for m in after:
+                node.send_msg(m, link)
+
+    def on_heartbeat(self, msg, link) -> None:
+        # any heartbeat arriving on a ground link (GCS, MAVSDK, companion) keeps the datalink alive
+        if link.gcs_side:
+            self.host.commander.on_gcs_heartbeat(self.node.wall_s())
+
+    def on_set_mode(self, msg, link) -> None:
+        if msg.target_system != self.node.system_id:
+            return
+        cm = int(msg.custom_mode)
+        d = self._mode(cm >> 16 & 0xFF, cm >> 24 & 0xFF)
+        if d.reason:
+            self.node.statustext(d.reason, link=link)
+
+    def on_setpoint(self, msg, link) -> None:
+        now, wall, st = self._now_wall_state()
+        f = SetpointFields(
+            msg.time_boot_ms, msg.coordinate_frame, msg.type_mask, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz,
+            msg.afx, msg.afy, msg.afz, msg.yaw, msg.yaw_rate,
+        )  # fmt: skip
+        d = self.host.commander.on_setpoint(f, now, wall, st, sender=(msg.get_srcSystem(), msg.get_srcComponent()))
+        if d.reason:
+            self.node.statustext(d.reason, link=link)
+
+    # ------------------------------------------------------------------ commands
+    def _mode(self, main: int, sub: int) -> Decision:
+        mode = modes.requested_mode(main, sub)
+        if isinstance(mode, Decision):
+            return mode
+        now, wall, st = self._now_wall_state()
+        return self.host.commander.set_mode(now, wall, st, mode)
+
+    def _arm(self, p):
+        now, wall, st = self._now_wall_state()
+        force = p[1] is not None and int(p[1]) == FORCE_ARM_MAGIC
+        if p[0] is not None and p[0] >= 0.5:
+            return self.host.commander.arm(now, wall, st, force), None
+        d = self.host.commander.disarm(now, st, force)
+        if not d.accepted and not force:
+            d = Decision(d.outcome, f"{d.reason} (param2={FORCE_ARM_MAGIC})")
+        return d, None
+
+    def _takeoff(self, p):
+        now, wall, st = self._now_wall_state()
+        return self.host.commander.takeoff(now, st, p[6]), None
+
+    def _land(self, p):
+        now, wall, st = self._now_wall_state()
+        return self.host.commander.land(now, st), None
+
+    def _set_mode(self, p):
+        base = int(p[0] or 0)
+        if not base & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return Decision(Outcome.DENIED, "set mode denied: only custom (PX4) modes, set base mode bit 1"), None
+        return self._mode(int(p[1] or 0), int(p[2] or 0)), None
+
+    def _message_interval(self, p):
+        if p[0] is None:
+            return Decision(Outcome.DENIED, "SET_MESSAGE_INTERVAL: param1 (message id) missing"), None
+        mid = int(p[0])
+        if not self.node.streams.set_interval(mid, p[1], self.host.now_s):
+            return Decision(Outcome.DENIED, f"SET_MESSAGE_INTERVAL: message {mid} is not streamed here"), None
+        return Decision(Outcome.ACCEPTED), None
+
+    def _request_message(self, p):
+        mid = -1 if p[0] is None else int(p[0])
+        if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+            self.node.request_heartbeat()
+            return Decision(Outcome.ACCEPTED), ()
+        msgs = self.node.build(mid)
+        if msgs is None:
+            return Decision(Outcome.UNSUPPORTED), None
+        if not msgs:
+            return Decision(Outcome.TEMPORARILY_REJECTED, f"message {mid} not available yet"), None
+        return Decision(Outcome.ACCEPTED), msgs
+
+    def _capabilities(self, p):
+        return Decision(Outcome.ACCEPTED), self.node.build(mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+
+    def _storage(self, p):
+        return self.host.storage(int(p[0] or 0)), None

@@ -1,0 +1,106 @@
+"""The autopilot's side of the HIL link (contract: ``sitl_common.hil``): the simulator's
+ODOMETRY + HIL_SENSOR values -> (time, :class:`VehicleState`, specific force), and the reply's
+values. Pure (no socket): the node feeds it decoded frames, the in-process transport the same
+values without the framing, so both paths share every conversion.
+
+This is where outside data enters the autopilot, so it is checked here once: a state whose pose
+or twist is not finite, or whose quaternion is not normalisable, is dropped (counted in
+:attr:`HilDecoder.dropped`); the laws below trust what they get.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.laws.types import VehicleState
+from sitl_common.hil import FRAME_BODY_FRD, ODOM_CHILD_FRAME, SENSOR_FIELDS_UPDATED
+from sitl_common.jit import njit
+
+_STATE_SIZE = 22  # x (3), v (3), q (4), omega (3), R row major (9)
+
+
+@njit
+def odometry_to_state(x, y, z, qw, qx, qy, qz, vx, vy, vz, p, q, r, body_velocity, out):
+    """ODOMETRY's fields -> the VehicleState block ``out`` (22,): position NED [m], velocity NED
+    [m/s] (rotated from body FRD by R when ``body_velocity``), q as received, omega FRD [rad/s],
+    R body -> NED (row major) of the normalised q. Returns False (``out`` unspecified) when a
+    value is not finite or q cannot be normalised."""
+    n2 = qw * qw + qx * qx + qy * qy + qz * qz
+    s = x + y + z + vx + vy + vz + p + q + r
+    if not (n2 >= 1e-12 and math.isfinite(n2) and math.isfinite(s)):  # NaN fails every comparison
+        return False
+    n = math.sqrt(n2)
+    w = qw / n
+    a = qx / n
+    b = qy / n
+    c = qz / n
+    r00 = 1.0 - 2.0 * (b * b + c * c)
+    r01 = 2.0 * (a * b - w * c)
+    r02 = 2.0 * (a * c + w * b)
+    r10 = 2.0 * (a * b + w * c)
+    r11 = 1.0 - 2.0 * (a * a + c * c)
+    r12 = 2.0 * (b * c - w * a)
+    r20 = 2.0 * (a * c - w * b)
+    r21 = 2.0 * (b * c + w * a)
+    r22 = 1.0 - 2.0 * (a * a + b * b)
+    out[0] = x
+    out[1] = y
+    out[2] = z
+    if body_velocity:
+        out[3] = r00 * vx + r01 * vy + r02 * vz
+        out[4] = r10 * vx + r11 * vy + r12 * vz
+        out[5] = r20 * vx + r21 * vy + r22 * vz
+    else:
+        out[3] = vx
+        out[4] = vy
+        out[5] = vz
+    out[6] = qw
+    out[7] = qx
+    out[8] = qy
+    out[9] = qz
+    out[10] = p
+    out[11] = q
+    out[12] = r
+    out[13] = r00
+    out[14] = r01
+    out[15] = r02
+    out[16] = r10
+    out[17] = r11
+    out[18] = r12
+    out[19] = r20
+    out[20] = r21
+    out[21] = r22
+    return True
+
+
+class HilDecoder:
+    """ODOMETRY values are kept until the HIL_SENSOR that closes the exchange."""
+
+    def __init__(self):
+        self._odom: tuple | None = None
+        self.dropped = 0  # states rejected (not finite, q not normalisable)
+        self.sensors = 0
+
+    def odometry(self, values: tuple) -> None:
+        self._odom = values
+
+    def sensor(self, values: tuple) -> tuple:
+        """One HIL_SENSOR's values -> (time_usec, VehicleState | None, specific force (fx, fy,
+        fz) [m/s^2, FRD] | None). The state is the latest ODOMETRY's (None without one, or when
+        it was rejected); the specific force is None unless fields_updated bits 0-2 are set."""
+        self.sensors += 1
+        time_usec = values[0]
+        acc = (values[1], values[2], values[3]) if values[SENSOR_FIELDS_UPDATED] & 7 == 7 else None
+        return time_usec, self._state(time_usec), acc
+
+    def _state(self, time_usec: int) -> VehicleState | None:
+        o = self._odom
+        if o is None:
+            return None
+        b = np.empty(_STATE_SIZE)
+        if not odometry_to_state(*o[1:14], o[ODOM_CHILD_FRAME] == FRAME_BODY_FRD, b):
+            self.dropped += 1
+            return None
+        return VehicleState.of_arrays(time_usec * 1e-6, b[0:3], b[3:6], b[6:10], b[10:13], b[13:22].reshape(3, 3))

@@ -1,0 +1,427 @@
+"""The autopilot's MAVLink node: its links, and the services that answer on them.
+
+Identity: system S (1 unless ``--sysid``), component 1, HEARTBEAT type QUADROTOR, autopilot PX4
+(so clients decode PX4's custom_mode: :mod:`autopilot.mavlink.modes`).
+
+Links (:mod:`autopilot.mavlink.transport`; each answers whoever last wrote a valid MAVLink
+message to it, else sends to its default: a datagram of garbage does not make its sender the peer):
+- ``sim``: to the simulator's port from an ephemeral local port. The simulator learns our
+  address from our packets, so the 1 Hz HEARTBEAT goes here too (also while it is absent).
+- ``gcs``: local gcs_local_port, default peer gcs_port (QGC, MAVProxy).
+- ``api``: local api_local_port, default peer api_port (MAVSDK).
+
+Services: the HIL adapter (:mod:`~autopilot.mavlink.hil`), routing (:mod:`~autopilot.mavlink.router`),
+telemetry (:mod:`~autopilot.mavlink.telemetry`), parameters (:mod:`~autopilot.mavlink.params_protocol`),
+commands (:mod:`~autopilot.mavlink.commands`), PING/TIMESYNC/mission/FTP
+(:mod:`~autopilot.mavlink.microservices`), the ``.tlog`` (:mod:`~autopilot.mavlink.tlog`).
+
+HIL hot path: ODOMETRY / HIL_SENSOR are decoded and HIL_ACTUATOR_CONTROLS packed by
+:mod:`sitl_common.hil_codec` (struct; frames byte-identical to pymavlink's); one simulator
+datagram may hold several whole frames; broadcast frames from the simulator (its heartbeat,
+truth, texts) are forwarded undecoded, together, with one tlog record each. A datagram that is
+not only whole unsigned MAVLink 2 frames goes to pymavlink. Everything on the ground links is
+pymavlink. Every datagram is parsed on its own; malformed input is counted and never raises; at
+most ``max_n`` datagrams per link per poll.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.mavlink import modes, telemetry
+from autopilot.mavlink.commands import Commands
+from autopilot.mavlink.hil import HilDecoder
+from autopilot.mavlink.microservices import Microservices
+from autopilot.mavlink.params_protocol import ParamProtocol
+from autopilot.mavlink.router import TARGETED_IDS, Router
+from autopilot.mavlink.tlog import TlogWriter
+from autopilot.mavlink.transport import Link
+from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
+from sitl_common.hil import (
+    AUTOPILOT_COMPONENT_ID,
+    DEFAULT_SYSTEM_ID,
+    HIL_MESSAGE_IDS,
+    MSGID_HIL_SENSOR,
+    MSGID_ODOMETRY,
+    SIM_COMPONENT_ID,
+    codecs,
+)
+from sitl_common.hil_codec import split_frames
+
+MAX_DATAGRAMS = 32
+STATUSTEXT_REPEAT_S = 1.0  # the same text at most once per this wall time
+TELEMETRY_DATAGRAM_BYTES = 1400  # telemetry frames per datagram up to this (below a 1500-byte MTU)
+HEARTBEAT_FLOOR_S = 1.0
+
+
+class AutopilotNode:
+    """Everything MAVLink of the autopilot (module docstring).
+
+    Args:
+        host: the autopilot core (:class:`autopilot.core.Autopilot`): ``commander``, ``params``,
+            ``state``, ``command``, ``now_s``, ``stats``, ``vehicle``, ``set_param``, ``storage``.
+        sim: the simulator link; gcs_links: the ground-side links (gcs, api).
+        unix_us: wall clock for tlog stamps [us since the epoch]; wall_s: monotonic wall clock [s]
+            (both injected by the loop, the only clock reader).
+        home: (lat [deg], lon [deg], alt AMSL [m]) of the local NED origin.
+        tlog: a :class:`TlogWriter` or None.
+        system_id: our MAVLink system (the simulator must use the same).
+    """
+
+    def __init__(
+        self,
+        host,
+        sim: Link,
+        gcs_links: list,
+        unix_us: Callable[[], int],
+        wall_s: Callable[[], float],
+        home=DEFAULT_HOME,
+        tlog: TlogWriter | None = None,
+        instance: int = 0,
+        system_id: int = DEFAULT_SYSTEM_ID,
+    ):
+        if not 1 <= int(system_id) <= 255:
+            raise ValueError(f"system id must be in 1..255, got {system_id}")
+        self.system_id = int(system_id)
+        self.host = host
+        self.sim = sim
+        self.gcs_links = list(gcs_links)
+        self.links = [sim] + self.gcs_links
+        self.unix_us = unix_us
+        self.wall_s = wall_s
+        self.ltp = LocalTangentPlane.at(home)
+        self.tlog = tlog
+        self.instance = int(instance)
+        self.mav = mavlink2.MAVLink(None, srcSystem=self.system_id, srcComponent=AUTOPILOT_COMPONENT_ID)
+        self.stats = {"dropped": 0, "handler_errors": 0, "hil_sensor": 0, "statustext": 0}
+        self.router = Router(self.system_id, self.links, sim, self._log)
+        self.streams = telemetry.Streams()
+        self.messages = telemetry.Messages(self.mav)
+        self.hil = HilDecoder()
+        hil = codecs(self.system_id, AUTOPILOT_COMPONENT_ID)
+        self._c_actuators = hil["HIL_ACTUATOR_CONTROLS"]
+        self._c_odom, self._c_sensor = hil["ODOMETRY"], hil["HIL_SENSOR"]  # decode only
+        self.params_protocol = ParamProtocol(host, self)
+        self.commands = Commands(host, self)
+        services = Microservices(host, self)
+        self._handlers = {
+            mavlink2.MAVLINK_MSG_ID_HEARTBEAT: self.commands.on_heartbeat,
+            mavlink2.MAVLINK_MSG_ID_COMMAND_LONG: self.commands.on_command,
+            mavlink2.MAVLINK_MSG_ID_COMMAND_INT: self.commands.on_command,
+            mavlink2.MAVLINK_MSG_ID_SET_MODE: self.commands.on_set_mode,
+            mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: self.commands.on_setpoint,
+            mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self.params_protocol.on_list,
+            mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self.params_protocol.on_read,
+            mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,
+            **services.handlers(),
+        }
+        self._text_sent: dict[str, float] = {}
+        self._text_id = 0
+        self._heartbeat_version = -1
+        self._last_hb_wall = -math.inf
+
+    @property
+    def dropped(self) -> int:
+        """Malformed datagrams and rejected HIL states, on every link."""
+        return self.stats["dropped"] + self.hil.dropped + sum(lk.dropped for lk in self.links)
+
+    # ------------------------------------------------------------------ packing / sending
+    def _pack(self, msg) -> bytes:
+        buf = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        return buf
+
+    def _log(self, buf: bytes) -> None:
+        if self.tlog is not None:
+            self.tlog.write(self.unix_us(), buf)
+
+    def _send_batch(self, bufs: list) -> None:
+        """Whole frames to every ground link, as few datagrams as fit TELEMETRY_DATAGRAM_BYTES."""
+        chunk, size = [], 0
+        for buf in bufs:
+            if chunk and size + len(buf) > TELEMETRY_DATAGRAM_BYTES:
+                self._send_joined(chunk)
+                chunk, size = [], 0
+            chunk.append(buf)
+            size += len(buf)
+        if chunk:
+            self._send_joined(chunk)
+
+    def _send_joined(self, chunk: list) -> None:
+        data = chunk[0] if len(chunk) == 1 else b"".join(chunk)
+        for link in self.gcs_links:
+            link.send(data)
+
+    def send_msg(self, msg, link: Link | None = None) -> None:
+        """To ``link``, or to every ground link; logged when it goes to a ground link."""
+        buf = self._pack(msg)
+        if link is not None and not link.gcs_side:
+            link.send(buf)
+            return
+        for lk in self.gcs_links if link is None else (link,):
+            lk.send(buf)
+        self._log(buf)
+
+    def statustext(
+        self, text: str, severity: int = mavlink2.MAV_SEVERITY_WARNING, link: Link | None = None, throttle: bool = True
+    ) -> None:
+        """STATUSTEXT (chunked by 50 characters) to the ground links. With ``throttle`` (rejection
+        reasons, which a bad stream repeats at its rate) the same text goes out at most once per
+        STATUSTEXT_REPEAT_S of wall time; state changes are never throttled."""
+        if throttle:
+            now = self.wall_s()
+            last = self._text_sent.get(text)
+            if last is not None and now - last < STATUSTEXT_REPEAT_S:
+                return
+            if len(self._text_sent) > 256:
+                self._text_sent.clear()
+            self._text_sent[text] = now
+        self.stats["statustext"] += 1
+        data = text.encode("ascii", "replace")
+        chunks = [data[i : i + 50] for i in range(0, len(data), 50)] or [b""]
+        tid = 0
+        if len(chunks) > 1:
+            self._text_id = self._text_id % 65535 + 1
+            tid = self._text_id
+        for seq, chunk in enumerate(chunks):
+            self.send_msg(self.mav.statustext_encode(severity, chunk, tid, seq), link)
+
+    # ------------------------------------------------------------------ HIL (hot path)
+    def read_sim(self, max_n: int = MAX_DATAGRAMS) -> list:
+        """Handle pending simulator datagrams; returns [(time_usec, VehicleState | None,
+        specific force | None)], one per HIL_SENSOR (:meth:`HilDecoder.sensor`)."""
+        out = []
+        sim = self.sim
+        hil = self.hil
+        for data, addr in sim.recv(max_n):
+            # Whole unsigned MAVLink 2 frames (the simulator's way: one exchange's state, or one
+            # instant's truth, per datagram): the HIL state is decoded by the struct codec, other
+            # ids are peeked at so that what we do not need is never decoded.
+            frames = split_frames(data)
+            if frames is None:
+                self._read_sim_slow(data, addr, out)
+                continue
+            valid = False
+            forward = None
+            single = len(frames) == 1
+            for mid, start, end in frames:
+                if mid == MSGID_HIL_SENSOR or mid == MSGID_ODOMETRY:
+                    frame = data if single else data[start:end]
+                    values = (self._c_sensor if mid == MSGID_HIL_SENSOR else self._c_odom).unpack(frame)
+                    if values is None:  # bad CRC
+                        self.stats["dropped"] += 1
+                        continue
+                    valid = True
+                    if mid == MSGID_ODOMETRY:
+                        hil.odometry(values)
+                    else:
+                        self.stats["hil_sensor"] += 1
+                        out.append(hil.sensor(values))
+                elif mid in HIL_MESSAGE_IDS:
+                    continue
+                elif mid not in TARGETED_IDS:  # broadcast to the ground links, undecoded
+                    if forward is None:
+                        forward = []
+                    forward.append(data if single else data[start:end])
+                else:
+                    msgs = sim.parse(data if single else data[start:end])
+                    if msgs:
+                        valid = True
+                    for msg in msgs:
+                        self._dispatch(msg, sim)
+            if valid:
+                sim.adopt(addr)
+            if forward:
+                self.router.forwarded += len(forward)
+                for frame in forward:
+                    self._log(frame)  # one tlog record per message
+                self._send_joined(forward)
+        return out
+
+    def _read_sim_slow(self, data: bytes, addr, out: list) -> None:
+        """A datagram that is not only whole unsigned MAVLink 2 frames: pymavlink's parser."""
+        sim = self.sim
+        msgs = sim.parse(data)
+        if msgs:
+            sim.adopt(addr)
+        for msg in msgs:
+            mid = msg.get_msgId()
+            if mid == MSGID_ODOMETRY:
+                self.hil.odometry(self._c_odom.values_of(msg))
+            elif mid == MSGID_HIL_SENSOR:
+                self.stats["hil_sensor"] += 1
+                out.append(self.hil.sensor(self._c_sensor.values_of(msg)))
+            elif mid not in HIL_MESSAGE_IDS:
+                self._dispatch(msg, sim)
+
+    def send_actuators(self, time_usec: int, controls, flags: int) -> None:
+        """The one HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of ``time_usec``."""
+        mav = self.mav
+        seq = mav.seq
+        mav.seq = (seq + 1) & 0xFF
+        mode = modes.base_mode(self.host.commander.armed)
+        self.sim.send(self._c_actuators.pack(seq, time_usec, flags, *controls, mode))
+
+    # ------------------------------------------------------------------ ground side
+    def poll_gcs(self, max_n: int = 8, links=None) -> int:
+        """Read and handle at most ``max_n`` datagrams per ground link; returns how many."""
+        count = 0
+        for link in self.gcs_links if links is None else links:
+            for data, addr in link.recv(max_n):
+                count += 1
+                msgs = link.parse(data)
+                if msgs:
+                    link.adopt(addr)
+                for msg in msgs:
+                    self._log(msg.get_msgbuf())
+                    self._dispatch(msg, link)
+        return count
+
+    def _dispatch(self, msg, link: Link) -> None:
+        """Route one message by the MAVLink rules and handle it when it is for us."""
+        if self.router.route(msg, link):
+            handler = self._handlers.get(msg.get_msgId())
+            if handler is not None:
+                try:
+                    handler(msg, link)
+                except Exception as exc:  # a handler bug must not stop the loop: count and say so
+                    self.stats["handler_errors"] += 1
+                    self.statustext(f"autopilot: error handling {msg.get_type()}: {exc}"[:150], link=link)
+        self.flush_events()
+
+    # ------------------------------------------------------------------ periodic
+    def flush_events(self) -> None:
+        """Commander events -> STATUSTEXT; HEARTBEAT and EXTENDED_SYS_STATE right after every
+        visible change (clients wait for the mode and the landed state)."""
+        cmd = self.host.commander
+        for level, text in cmd.pop_events():
+            self.statustext(text, modes.MAV_SEVERITY[level], throttle=False)
+        if cmd.version != self._heartbeat_version:
+            self.send_heartbeat()
+            for msg in self.build(mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE):
+                self.send_msg(msg)
+
+    def request_heartbeat(self) -> None:
+        """A HEARTBEAT at the next :meth:`flush_events` (REQUEST_MESSAGE 0)."""
+        self._heartbeat_version = -1
+
+    def send_heartbeat(self) -> None:
+        cmd = self.host.commander
+        self._heartbeat_version = cmd.version
+        self._last_hb_wall = self.wall_s()
+        buf = self._pack(
+            self.mav.heartbeat_encode(
+                mavlink2.MAV_TYPE_QUADROTOR,
+                mavlink2.MAV_AUTOPILOT_PX4,
+                modes.base_mode(cmd.armed),
+                modes.custom_mode(cmd),
+                modes.MAV_STATE[cmd.health],
+            )
+        )
+        self.sim.send(buf)
+        for link in self.gcs_links:
+            link.send(buf)
+        self._log(buf)
+
+    def snapshot(self) -> telemetry.Snapshot:
+        h = self.host
+        cmd = h.commander
+        return telemetry.Snapshot(
+            h.now_s,
+            self.unix_us(),
+            h.state,
+            h.command,
+            cmd.trajectory,
+            cmd.home_ned_m,
+            self.ltp,
+            cmd.armed,
+            cmd.sim_ok,
+            modes.MAV_LANDED_STATE[cmd.landed_state],
+            h.stats,
+            self.dropped,
+            self.instance,
+            h.vehicle.max_speed_rad_s,
+        )
+
+    def build(self, mid: int) -> tuple | None:
+        """The messages of ``mid`` now (empty when there is nothing to say yet), None when no
+        builder exists for it."""
+        builder = telemetry.BUILDERS.get(mid)
+        return None if builder is None else builder(self.messages, self.snapshot())
+
+    def send_telemetry(self, now_s: float) -> None:
+        """Every stream due at the autopilot time ``now_s`` [s].
+
+        Called once per exchange: until the earliest stream is due it costs one comparison. The
+        messages of one call go out together, several frames per datagram (up to
+        :data:`TELEMETRY_DATAGRAM_BYTES`, as PX4 batches its streams): one send per ground link
+        instead of one per message. The tlog still gets one record per message."""
+        streams = self.streams
+        due = streams.due(now_s)
+        if not due:
+            if now_s >= streams.next_due_s:
+                streams.refresh()
+            return
+        snap = self.snapshot()
+        batch: list[bytes] = []
+        for mid in due:
+            if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+                streams.sent(mid, now_s)
+                self.send_heartbeat()
+                continue
+            msgs = telemetry.BUILDERS[mid](self.messages, snap)
+            if not msgs:
+                # nothing yet (no state, no command): the stream stays due, so the first message
+                # goes out at once (e.g. the command of a step run again at the same time on arming)
+                continue
+            streams.sent(mid, now_s)
+            for msg in msgs:
+                buf = self._pack(msg)
+                self._log(buf)
+                batch.append(buf)
+        if batch:
+            self._send_batch(batch)
+        streams.refresh()
+
+    def send_loop_timing(self, report: dict, jitter: bool = True) -> None:
+        """The control loop's timing of the last second as NAMED_VALUE_FLOAT to the ground links
+        (``time_boot_ms`` = autopilot clock): LOOP_P50, LOOP_P99, LOOP_MAX = step period [us]
+        (wall time between control step starts), LOOP_JIT99 = p99 of |period - 1/rate| [us]
+        (wall-clock mode only: in lockstep the period follows the simulator), LOOP_OVR =
+        deadlines missed in that second, LOOP_LOAD = busy share of the wall time [%]."""
+        t = int(math.floor(self.host.now_s * 1000.0 + 1e-6)) & 0xFFFFFFFF
+        pairs = [("LOOP_P50", report["p50_us"]), ("LOOP_P99", report["p99_us"]), ("LOOP_MAX", report["max_us"])]
+        if jitter:
+            pairs.append(("LOOP_JIT99", report["jit99_us"]))
+        pairs += [("LOOP_OVR", float(report["missed"])), ("LOOP_LOAD", 100.0 * report["load"])]
+        bufs = []
+        for name, value in pairs:
+            buf = self._pack(self.mav.named_value_float_encode(t, name.encode("ascii"), float(value)))
+            self._log(buf)
+            bufs.append(buf)
+        self._send_batch(bufs)
+
+    def reset_streams(self, now_s: float) -> None:
+        self.streams.reset(now_s)
+
+    def housekeeping(self) -> None:
+        """Wall-clock duties: pending PARAM_VALUEs, events, and HEARTBEAT + SYS_STATUS at least
+        once per wall second: the streams run on the autopilot clock, which stands still without
+        a simulator and while it is paused, and is slow below real time; ground stations drop a
+        vehicle after a few seconds without a heartbeat (MAVSDK ~3 s)."""
+        self.params_protocol.burst()
+        if self.wall_s() - self._last_hb_wall >= HEARTBEAT_FLOOR_S:
+            self.send_heartbeat()
+            for msg in self.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS):
+                self.send_msg(msg)
+        self.flush_events()
+
+    def close(self) -> None:
+        for link in self.links:
+            link.close()
+
+
+__all__ = ["AutopilotNode", "Link", "TlogWriter", "SIM_COMPONENT_ID"]

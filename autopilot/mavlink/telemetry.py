@@ -1,0 +1,446 @@
+"""Telemetry: which streams run at which rate, and the messages each is built from.
+
+Every builder is a function of a :class:`Snapshot` of the autopilot (taken once per send, only
+when a stream is due) and of the :class:`Messages` it fills: no I/O, no clock. The node decides
+when (:class:`Streams`, on the autopilot clock = simulated time in lockstep) and where.
+
+Streams and default rates: :data:`DEFAULT_RATES_HZ` (as PX4 on a GCS link, plus the control
+step's outputs at 50 Hz for plots). The control step's outputs, for the run log's columns (all
+the command of the latest control step, i.e. what the in-process runner logs on that row):
+POSITION_TARGET_LOCAL_NED x_d(t1), v_1, yaw; NAMED_VALUE_FLOAT ``ATT_ERR`` [rad], ``T1`` [s],
+``THRUST`` [N] (the realised collective thrust f); DEBUG_VECT ``V1`` [m/s NED], ``TAU`` [N m
+FRD] (the realised torque); ACTUATOR_OUTPUT_STATUS: ``actuator[i]`` = commanded speed of motor
+i+1 [rad/s] (paper numbering), ``active`` = bitmask of the motors (0 with the ideal-wrench
+actuator, values NaN). None of these while no control step flies (disarmed, armed on idle); a
+stream with nothing to send stays due, so the first command after arming goes out at once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.laws.types import ActuatorCommand, VehicleState
+from sitl_common.geodesy import LocalTangentPlane
+from sitl_common.rotation import euler_zyx, yaw_of
+
+# AUTOPILOT_VERSION.flight_sw_version in PX4's layout (major << 24 | minor << 16 | patch << 8 |
+# type): the PX4 release whose MAVLink interface this autopilot follows (custom modes, bytewise
+# int parameters, offboard), because QGroundControl warns on every connection of a "PX4" below
+# 1.4.1. This project's own version goes in flight_custom_version.
+FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255  # PX4 interface 1.15.0, release
+FLIGHT_CUSTOM_VERSION = list(b"dtsitl01")  # 8 bytes: this project, interface revision 01
+CAPABILITIES = (
+    mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE  # int params as PX4 sends them
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+)
+
+DEFAULT_RATES_HZ: dict[int, float | None] = {
+    mavlink2.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    mavlink2.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE: 50.0,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 50.0,
+    mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 50.0,
+    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 50.0,
+    mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
+    mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT: 5.0,
+    mavlink2.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 50.0,  # ATT_ERR [rad], T1 [s], THRUST [N]
+    mavlink2.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,  # V1 [m/s, NED], TAU [N m, FRD]
+    mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 50.0,  # rotor speed commands [rad/s]
+    mavlink2.MAVLINK_MSG_ID_VFR_HUD: 4.0,  # as PX4 on a GCS link: speeds, heading, climb
+    mavlink2.MAVLINK_MSG_ID_ALTITUDE: 1.0,
+    mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
+    mavlink2.MAVLINK_MSG_ID_ODOMETRY: None,  # None: off unless asked for (MAVSDK set_rate_odometry)
+}
+MIN_INTERVAL_S = 1e-3
+
+_SENSORS = (
+    mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | mavlink2.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | mavlink2.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | mavlink2.MAV_SYS_STATUS_SENSOR_GPS
+)
+_CONTROL = (
+    mavlink2.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | mavlink2.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | mavlink2.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+)
+_PREARM = mavlink2.MAV_SYS_STATUS_PREARM_CHECK
+# No geofence (not present, not enabled), hence never breached: its health bit stays set, else
+# ground stations (MAVProxy's fence module) announce a "fence breach" on connecting.
+_NO_FENCE_BREACH = mavlink2.MAV_SYS_STATUS_GEOFENCE
+_NAN = float("nan")
+
+
+class Snapshot(NamedTuple):
+    """What the builders read, taken once per telemetry send. Units as in the names; ``stats``
+    the autopilot's counters (steps, overruns, control_errors, load_permille)."""
+
+    now_s: float
+    unix_us: int
+    state: VehicleState | None
+    command: ActuatorCommand | None
+    trajectory: Any  # autopilot.laws.trajectory.Trajectory | None
+    home_ned_m: Any  # (3,)
+    ltp: LocalTangentPlane
+    armed: bool
+    sim_ok: bool
+    landed_state: int  # MAV_LANDED_STATE
+    stats: dict
+    dropped: int
+    instance: int
+    max_speed_rad_s: float
+
+    @property
+    def time_boot_ms(self) -> int:
+        # truncated like PX4's, but robust to binary rounding: 0.544 s * 1000 = 543.9999... -> 544
+        return int(math.floor(self.now_s * 1000.0 + 1e-6)) & 0xFFFFFFFF
+
+    @property
+    def time_usec(self) -> int:
+        return int(self.now_s * 1e6)
+
+
+class Messages:
+    """The messages the high-rate builders fill in place (building one costs several times more)."""
+
+    def __init__(self, mav):
+        self.mav = mav
+        self.att = mav.attitude_encode(0, 0, 0, 0, 0, 0, 0)
+        self.attq = mav.attitude_quaternion_encode(0, 1, 0, 0, 0, 0, 0, 0)
+        self.lpos = mav.local_position_ned_encode(0, 0, 0, 0, 0, 0, 0)
+        # position + velocity + yaw used; acceleration and yaw rate ignored
+        self.target = mav.position_target_local_ned_encode(
+            0, mavlink2.MAV_FRAME_LOCAL_NED, 64 | 128 | 256 | 2048, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
+        )
+        self.att_err = mav.named_value_float_encode(0, b"ATT_ERR", 0.0)
+        self.t1 = mav.named_value_float_encode(0, b"T1", 0.0)
+        self.thrust = mav.named_value_float_encode(0, b"THRUST", 0.0)
+        self.v1 = mav.debug_vect_encode(b"V1", 0, 0.0, 0.0, 0.0)
+        self.tau = mav.debug_vect_encode(b"TAU", 0, 0.0, 0.0, 0.0)
+        self.aos = mav.actuator_output_status_encode(0, 0, [0.0] * 32)
+
+
+def clip_int(v: float, lo: int, hi: int) -> int:
+    """Round and clip into an integer field; NaN becomes 0, never an exception."""
+    if v != v:
+        return 0
+    return lo if v <= lo else hi if v >= hi else int(round(v))
+
+
+def _lat_lon_alt(s: Snapshot, ned) -> tuple[int, int, int]:
+    """degE7, degE7, mm AMSL of a NED point."""
+    lat, lon, alt = s.ltp.to_geodetic(float(ned[0]), float(ned[1]), float(ned[2]))
+    return (
+        clip_int(lat * 1e7, -900000000, 900000000),
+        clip_int(lon * 1e7, -1800000000, 1800000000),
+        clip_int(alt * 1000.0, -(2**31), 2**31 - 1),
+    )
+
+
+def sys_status(m: Messages, s: Snapshot) -> tuple:
+    health = ((_SENSORS | _CONTROL | _PREARM) if s.sim_ok else _CONTROL) | _NO_FENCE_BREACH
+    enabled = _SENSORS | _PREARM | (_CONTROL if s.armed else 0)
+    load = min(max(int(s.stats.get("load_permille", 0)), 0), 1000)  # d%: busy share of the wall time
+    return (
+        m.mav.sys_status_encode(
+            _SENSORS | _CONTROL | _PREARM, enabled, health, load, 0xFFFF, -1, -1, 0,
+            min(s.dropped, 0xFFFF),
+            min(int(s.stats.get("overruns", 0)), 0xFFFF),
+            min(int(s.stats.get("control_errors", 0)), 0xFFFF),
+            0, 0,
+        ),
+    )  # fmt: skip
+
+
+def extended_sys_state(m: Messages, s: Snapshot) -> tuple:
+    return (m.mav.extended_sys_state_encode(mavlink2.MAV_VTOL_STATE_UNDEFINED, s.landed_state),)
+
+
+def attitude(m: Messages, s: Snapshot) -> tuple:
+    st = s.state
+    if st is None:
+        return ()
+    a = m.att
+    a.time_boot_ms = s.time_boot_ms
+    a.roll, a.pitch, a.yaw = euler_zyx(st.q_wxyz)
+    a.rollspeed, a.pitchspeed, a.yawspeed = (float(c) for c in st.omega_frd_rad_s)
+    return (a,)
+
+
+def attitude_quaternion(m: Messages, s: Snapshot) -> tuple:
+    st = s.state
+    if st is None:
+        return ()
+    a = m.attq
+    a.time_boot_ms = s.time_boot_ms
+    a.q1, a.q2, a.q3, a.q4 = (float(c) for c in st.q_wxyz)
+    a.rollspeed, a.pitchspeed, a.yawspeed = (float(c) for c in st.omega_frd_rad_s)
+    return (a,)
+
+
+def local_position(m: Messages, s: Snapshot) -> tuple:
+    st = s.state
+    if st is None:
+        return ()
+    p = m.lpos
+    p.time_boot_ms = s.time_boot_ms
+    p.x, p.y, p.z = (float(c) for c in st.position_ned_m)
+    p.vx, p.vy, p.vz = (float(c) for c in st.velocity_ned_m_s)
+    return (p,)
+
+
+def position_target(m: Messages, s: Snapshot) -> tuple:
+    cmd, traj = s.command, s.trajectory
+    if cmd is None or traj is None:
+        return ()
+    c = cmd.control
+    t = m.target
+    t.time_boot_ms = s.time_boot_ms
+    t.x, t.y, t.z = (float(v) for v in c.x_ref_ned_m)
+    t.vx, t.vy, t.vz = (float(v) for v in c.v_desired_ned_m_s)
+    try:
+        t.yaw = float(traj.sample(c.t1_s).yaw_rad)
+    except ValueError:
+        t.yaw = 0.0
+    return (t,)
+
+
+def named_values(m: Messages, s: Snapshot) -> tuple:
+    cmd = s.command
+    if cmd is None:
+        return ()
+    m.att_err.time_boot_ms = m.t1.time_boot_ms = m.thrust.time_boot_ms = s.time_boot_ms
+    m.att_err.value = float(cmd.control.att_err_rad)
+    m.t1.value = float(cmd.control.t1_s)
+    m.thrust.value = float(cmd.thrust_n)
+    return (m.att_err, m.t1, m.thrust)
+
+
+def debug_vectors(m: Messages, s: Snapshot) -> tuple:
+    cmd = s.command
+    if cmd is None:
+        return ()
+    t_us = s.time_usec
+    m.v1.time_usec = m.tau.time_usec = t_us
+    m.v1.x, m.v1.y, m.v1.z = (float(v) for v in cmd.control.v_desired_ned_m_s)
+    m.tau.x, m.tau.y, m.tau.z = (float(v) for v in cmd.torque_frd_nm)
+    return (m.v1, m.tau)
+
+
+def actuator_outputs(m: Messages, s: Snapshot) -> tuple:
+    cmd = s.command
+    if cmd is None:  # no control step output (disarmed, idle): nothing, as for V1, T1, ...
+        return ()
+    a = m.aos
+    a.time_usec = s.time_usec
+    if cmd.motor_speeds_rad_s is None:  # ideal wrench: no rotors
+        a.active = 0
+        a.actuator = [_NAN] * 32
+    else:
+        w = cmd.motor_speeds_rad_s[:32].tolist()
+        a.active = (1 << len(w)) - 1
+        a.actuator = w + [0.0] * (32 - len(w))
+    return (a,)
+
+
+def global_position(m: Messages, s: Snapshot) -> tuple:
+    st = s.state
+    if st is None:
+        return ()
+    lat, lon, alt = _lat_lon_alt(s, st.position_ned_m)
+    v = st.velocity_ned_m_s
+    hdg = math.degrees(yaw_of(st.q_wxyz)) % 360.0
+    return (
+        m.mav.global_position_int_encode(
+            s.time_boot_ms, lat, lon, alt,
+            clip_int((float(s.home_ned_m[2]) - st.position_ned_m[2]) * 1000.0, -(2**31), 2**31 - 1),
+            clip_int(v[0] * 100, -32768, 32767),
+            clip_int(v[1] * 100, -32768, 32767),
+            clip_int(v[2] * 100, -32768, 32767),
+            clip_int(hdg * 100, 0, 35999),
+        ),
+    )  # fmt: skip
+
+
+def gps_raw(m: Messages, s: Snapshot) -> tuple:
+    st = s.state
+    if st is None:
+        return ()
+    lat, lon, alt = _lat_lon_alt(s, st.position_ned_m)
+    v = st.velocity_ned_m_s
+    ground = math.hypot(v[0], v[1])
+    cog = math.degrees(math.atan2(v[1], v[0])) % 360.0 if ground > 0.1 else 0.0
+    return (
+        m.mav.gps_raw_int_encode(
+            s.time_usec, mavlink2.GPS_FIX_TYPE_3D_FIX, lat, lon, alt, 50, 80,
+            clip_int(ground * 100, 0, 65534), clip_int(cog * 100, 0, 35999), 16,
+        ),
+    )  # fmt: skip
+
+
+def vfr_hud(m: Messages, s: Snapshot) -> tuple:
+    """Ground speed [m/s] as 'airspeed' too (no airspeed sensor, no wind estimate), heading
+    [deg], throttle = mean rotor speed command / maximum [%] (0 for the ideal wrench), AMSL
+    altitude [m], climb rate [m/s, up]."""
+    st = s.state
+    if st is None:
+        return ()
+    v = st.velocity_ned_m_s
+    cmd = s.command
+    throttle = 0
+    if cmd is not None and cmd.motor_speeds_rad_s is not None and s.max_speed_rad_s > 0:
+        throttle = clip_int(100.0 * float(cmd.motor_speeds_rad_s.mean()) / s.max_speed_rad_s, 0, 100)
+    return (
+        m.mav.vfr_hud_encode(
+            math.sqrt(float(v @ v)), math.hypot(v[0], v[1]),
+            clip_int(math.degrees(yaw_of(st.q_wxyz)) % 360.0, 0, 359), throttle,
+            s.ltp.alt0_m - float(st.position_ned_m[2]), -float(v[2]),
+        ),
+    )  # fmt: skip
+
+
+def altitude(m: Messages, s: Snapshot) -> tuple:
+    """Heights [m] of the vehicle: AMSL (home altitude - z), local (-z), above home, and above
+    the ground plane z = 0 (terrain and bottom clearance: the simulated ground is flat)."""
+    st = s.state
+    if st is None:
+        return ()
+    up = -float(st.position_ned_m[2])
+    amsl = s.ltp.alt0_m + up
+    home_up = -float(s.home_ned_m[2])
+    return (m.mav.altitude_encode(s.time_usec, amsl, amsl, up, up - home_up, up, up),)
+
+
+def system_time(m: Messages, s: Snapshot) -> tuple:
+    return (m.mav.system_time_encode(s.unix_us, s.time_boot_ms),)
+
+
+def odometry(m: Messages, s: Snapshot) -> tuple:
+    """The full-precision state the autopilot flies on (the simulator's truth over HIL):
+    position NED [m], q, velocity in body FRD [m/s] (child frame, as PX4 sends it), body
+    rates [rad/s]; covariances unknown (NaN)."""
+    st = s.state
+    if st is None:
+        return ()
+    v_frd = st.R.T @ st.velocity_ned_m_s
+    unknown = [_NAN] + [0.0] * 20
+    return (
+        m.mav.odometry_encode(
+            s.time_usec, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD,
+            *(float(c) for c in st.position_ned_m), [float(c) for c in st.q_wxyz],
+            *(float(c) for c in v_frd), *(float(c) for c in st.omega_frd_rad_s),
+            unknown, unknown, 0, mavlink2.MAV_ESTIMATOR_TYPE_NAIVE, 100,
+        ),
+    )  # fmt: skip
+
+
+def home_position(m: Messages, s: Snapshot) -> tuple:
+    h = s.home_ned_m
+    lat, lon, alt = _lat_lon_alt(s, h)
+    return (
+        m.mav.home_position_encode(
+            lat, lon, alt, float(h[0]), float(h[1]), float(h[2]), [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, s.time_usec
+        ),
+    )
+
+
+def autopilot_version(m: Messages, s: Snapshot) -> tuple:
+    return (
+        m.mav.autopilot_version_encode(
+            CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, FLIGHT_CUSTOM_VERSION, [0] * 8, [0] * 8, 0, 0,
+            0xD1FF_0000 + s.instance + 1,
+        ),
+    )  # fmt: skip
+
+
+# Builders by message id: the streamed ones, and those only sent on request.
+BUILDERS = {
+    mavlink2.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: attitude_quaternion,
+    mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position,
+    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: position_target,
+    mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position,
+    mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw,
+    mavlink2.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: named_values,
+    mavlink2.MAVLINK_MSG_ID_DEBUG_VECT: debug_vectors,
+    mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: actuator_outputs,
+    mavlink2.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    mavlink2.MAVLINK_MSG_ID_ALTITUDE: altitude,
+    mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
+    mavlink2.MAVLINK_MSG_ID_ODOMETRY: odometry,
+    mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+}
+
+
+@dataclass
+class Stream:
+    interval_s: float | None  # None = off
+    next_s: float = 0.0
+
+
+def interval_of(rate_hz: float | None) -> float | None:
+    return None if rate_hz is None else 1.0 / rate_hz
+
+
+class Streams:
+    """The stream schedule on the autopilot clock: :meth:`due` lists the message ids to send at
+    ``now_s`` and advances their deadlines (late, or after a clock reset: no burst)."""
+
+    def __init__(self):
+        self.streams = {mid: Stream(interval_of(hz)) for mid, hz in DEFAULT_RATES_HZ.items()}
+        self.next_due_s = -math.inf  # the earliest deadline of the enabled streams
+
+    def set_interval(self, mid: int, interval_us: float | None, now_s: float) -> bool:
+        """SET_MESSAGE_INTERVAL semantics: None or 0 = the default rate, < 0 = off, else [us]
+        (at most one per :data:`MIN_INTERVAL_S`). False when ``mid`` is not streamed here."""
+        st = self.streams.get(mid)
+        if st is None:
+            return False
+        if interval_us is None or interval_us == 0:
+            st.interval_s = interval_of(DEFAULT_RATES_HZ[mid])
+        elif interval_us < 0:
+            st.interval_s = None
+        else:
+            st.interval_s = max(interval_us * 1e-6, MIN_INTERVAL_S)
+        st.next_s = now_s
+        self.next_due_s = -math.inf
+        return True
+
+    def due(self, now_s: float) -> list[int]:
+        if now_s < self.next_due_s:
+            return []
+        return [mid for mid, st in self.streams.items() if st.interval_s is not None and now_s >= st.next_s]
+
+    def sent(self, mid: int, now_s: float) -> None:
+        st = self.streams[mid]
+        if now_s > st.next_s + 2 * st.interval_s or now_s < st.next_s - 2 * st.interval_s:
+            st.next_s = now_s + st.interval_s  # late or clock reset: no burst
+        else:
+            st.next_s += st.interval_s
+
+    def refresh(self) -> None:
+        self.next_due_s = min(
+            (st.next_s for st in self.streams.values() if st.interval_s is not None), default=math.inf
+        )
+
+    def reset(self, now_s: float) -> None:
+        for st in self.streams.values():
+            st.next_s = now_s
+        self.next_due_s = -math.inf

@@ -1,0 +1,467 @@
+"""Offboard setpoints: SET_POSITION_TARGET_LOCAL_NED fields -> validated NED setpoints ->
+the trajectory the flight stack follows. Pure: no sockets, no clocks (times are arguments).
+
+Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's clock ``now``
+(simulated time in lockstep):
+
+* **live stream** (``time_boot_ms <= now``, e.g. 0 or the past): the setpoint
+  applies on arrival. It becomes a short trajectory extrapolated from it with its own velocity and
+  acceleration over ``horizon_s`` (the stream-loss timeout), so the paper law's nearest-point
+  search (eq. 9) has a path with feed-forward. Velocity- or acceleration-only setpoints start the
+  path at the vehicle's current position (and, for acceleration-only, its velocity).
+* **upload** (``now < time_boot_ms <= now + upload horizon``, at least 1 ms ahead): the setpoint is
+  appended, in time order, to the upload trajectory, executed in the autopilot's time. Upload
+  samples must be LOCAL_NED with a position; a time not after the previous sample is rejected.
+  A live setpoint clears the upload (the newest source wins); so do :meth:`OffboardInput.clear_upload`
+  (disarm, landing, a simulator restart) and the end of the upload once the clock passes it.
+* **offset-clock streamers** (the guard on the rule above): MAVSDK stamps its setpoints with
+  its own uptime [ms], so depending on start order a live 20 Hz stream can look future-stamped
+  by a constant offset. Per sender (sysid, compid), the future-stamped setpoints are compared
+  with the autopilot clock: once the clock has advanced by d_clock >= STREAM_TEST_PERIODS
+  control periods since the sender's reference setpoint (an earlier future-stamped one, no more
+  than the stream-loss timeout of wall time ago), and the stamps advanced by d_stamp with
+  |d_stamp - d_clock| < d_clock / 2 + 1 period, the sender is a live streamer: its setpoints
+  are live from then on (until it is silent for the stream-loss timeout, COM_OF_LOSS_T), the
+  upload it started is discarded, and :attr:`OffboardInput.events` says so (a STATUSTEXT).
+  Otherwise the newest setpoint becomes the reference. An upload burst stays an upload: its
+  stamps advance much faster than the clock, or the clock stands still (the GCS tools pause the
+  simulator while uploading: d_clock = 0 never tests). Limits: an upload sent while the clock
+  runs at about the rate its stamps advance is taken for a stream (pause, or send faster); a
+  stream stamped with wall time while simulated time runs at a real-time factor far from 1 is
+  not recognised (for factors > 1 its stamps fall into the past, i.e. live, after a while).
+
+MAVLink semantics (type_mask bit set = field ignored; frames LOCAL_NED 1, LOCAL_OFFSET_NED 7,
+BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4). Body
+frames are PX4's heading frame: vectors rotated by the vehicle's current yaw only (not roll and
+pitch); BODY_NED positions are absolute like LOCAL_NED, BODY_OFFSET_NED positions are offsets
+from the vehicle. ``yaw`` is always absolute [rad]; ``yaw_rate`` [rad/s] turns the yaw along the
+live path (ignored in uploads, whose yaw is per sample).
+
+Any rejection raises :class:`SetpointError` with the reason and changes nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.laws.trajectory import Trajectory
+
+# type_mask bits (MAVLink POSITION_TARGET_TYPEMASK): set = ignore the field.
+IGNORE_X, IGNORE_Y, IGNORE_Z = 1, 2, 4
+IGNORE_VX, IGNORE_VY, IGNORE_VZ = 8, 16, 32
+IGNORE_AX, IGNORE_AY, IGNORE_AZ = 64, 128, 256
+FORCE_SET = 512
+IGNORE_YAW, IGNORE_YAW_RATE = 1024, 2048
+_POS_BITS = IGNORE_X | IGNORE_Y | IGNORE_Z
+_VEL_BITS = IGNORE_VX | IGNORE_VY | IGNORE_VZ
+_ACC_BITS = IGNORE_AX | IGNORE_AY | IGNORE_AZ
+_KNOWN_BITS = 0x0FFF
+
+FRAME_LOCAL_NED = 1
+FRAME_LOCAL_OFFSET_NED = 7
+FRAME_BODY_NED = 8
+FRAME_BODY_OFFSET_NED = 9
+FRAME_NAMES = {
+    FRAME_LOCAL_NED: "LOCAL_NED",
+    FRAME_LOCAL_OFFSET_NED: "LOCAL_OFFSET_NED",
+    FRAME_BODY_NED: "BODY_NED",
+    FRAME_BODY_OFFSET_NED: "BODY_OFFSET_NED",
+}
+
+MAX_POSITION_M = 10_000.0
+MAX_VELOCITY_M_S = 100.0
+MAX_ACCEL_M_S2 = 100.0
+MAX_YAW_RATE_RAD_S = 50.0
+MAX_UPLOAD_SAMPLES = 200_000
+LIVE_SAMPLES = 11  # samples of an extrapolated live path over the horizon
+# PX4: a stream of >= 2 Hz must exist before offboard is entered. Like PX4's check this means a
+# live setpoint at most 1 / 2 Hz old: one fresh setpoint suffices (MAVSDK's offboard.start()
+# follows its first set_position_ned() at once; its 20 Hz resend may not have begun).
+STREAM_MIN_RATE_HZ = 2.0
+STREAM_TEST_PERIODS = 5  # offset-clock test: the clock must advance this many periods (quantisation)
+MAX_SENDERS = 32  # senders tracked for the offset-clock test (the least recent is forgotten)
+
+
+class SetpointError(ValueError):
+    """A setpoint was rejected; nothing changed. The message is the reason (for a STATUSTEXT)."""
+
+
+@dataclass(frozen=True)
+class SetpointFields:
+    """The fields of one SET_POSITION_TARGET_LOCAL_NED as received (units of the message)."""
+
+    time_boot_ms: int
+    coordinate_frame: int
+    type_mask: int
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    vz: float = 0.0
+    afx: float = 0.0
+    afy: float = 0.0
+    afz: float = 0.0
+    yaw: float = 0.0
+    yaw_rate: float = 0.0
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A decoded setpoint in LOCAL NED; None = not given.
+
+    Attributes:
+        position_ned_m [m], velocity_ned_m_s [m/s], acceleration_ned_m_s2 [m/s^2]: shape (3,).
+        yaw_rad [rad] absolute; yaw_rate_rad_s [rad/s].
+        time_boot_ms: the message's stamp [ms] (autopilot clock for uploads).
+    """
+
+    position_ned_m: np.ndarray | None
+    velocity_ned_m_s: np.ndarray | None
+    acceleration_ned_m_s2: np.ndarray | None
+    yaw_rad: float | None
+    yaw_rate_rad_s: float | None
+    time_boot_ms: int
+
+
+def _group(mask: int, bits: int, name: str) -> bool:
+    """True when the field group is used; partial groups are rejected."""
+    ignored = mask & bits
+    if ignored == bits:
+        return False
+    if ignored:
+        raise SetpointError(f"setpoint: type_mask {mask} ignores only part of the {name} fields")
+    return True
+
+
+def _vector(fields: SetpointFields, names: tuple[str, str, str], label: str, limit: float) -> np.ndarray:
+    v = np.array([float(getattr(fields, n)) for n in names])
+    if not np.all(np.isfinite(v)):
+        raise SetpointError(f"setpoint: {label} is not finite")
+    if float(np.max(np.abs(v))) > limit:
+        raise SetpointError(f"setpoint: {label} {np.round(v, 3).tolist()} exceeds {limit:g}")
+    return v
+
+
+def _rotate_yaw(v: np.ndarray, yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
+def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float | None = None) -> Setpoint:
+    """Validate ``fields`` and express them in LOCAL NED.
+
+    ``position_ned_m`` [m] and ``yaw_rad`` [rad] are the vehicle's, needed by the offset and body
+    frames (None when unknown: those frames are then rejected). Raises :class:`SetpointError`.
+    """
+    mask = int(fields.type_mask)
+    frame = int(fields.coordinate_frame)
+    if frame not in FRAME_NAMES:
+        raise SetpointError(f"setpoint: coordinate_frame {frame} unsupported (use 1, 7, 8 or 9)")
+    if mask & ~_KNOWN_BITS:
+        raise SetpointError(f"setpoint: type_mask {mask} has unknown bits")
+    if mask & FORCE_SET:
+        raise SetpointError("setpoint: force setpoints (type_mask bit 512) unsupported")
+    use_p = _group(mask, _POS_BITS, "position")
+    use_v = _group(mask, _VEL_BITS, "velocity")
+    use_a = _group(mask, _ACC_BITS, "acceleration")
+    if (use_p, use_v, use_a) not in (
+        (True, False, False),
+        (False, True, False),
+        (False, False, True),
+        (True, True, False),
+        (True, True, True),
+    ):
+        raise SetpointError(
+            f"setpoint: type_mask {mask} combination unsupported (use pos, vel, acc, pos+vel or pos+vel+acc)"
+        )
+    p = _vector(fields, ("x", "y", "z"), "position", MAX_POSITION_M) if use_p else None
+    v = _vector(fields, ("vx", "vy", "vz"), "velocity", MAX_VELOCITY_M_S) if use_v else None
+    a = _vector(fields, ("afx", "afy", "afz"), "acceleration", MAX_ACCEL_M_S2) if use_a else None
+    yaw = None
+    if not mask & IGNORE_YAW:
+        yaw = float(fields.yaw)
+        if not math.isfinite(yaw):
+            raise SetpointError("setpoint: yaw is not finite")
+    yaw_rate = None
+    if not mask & IGNORE_YAW_RATE:
+        yaw_rate = float(fields.yaw_rate)
+        if not math.isfinite(yaw_rate) or abs(yaw_rate) > MAX_YAW_RATE_RAD_S:
+            raise SetpointError(
+                f"setpoint: yaw_rate {fields.yaw_rate} not finite or above {MAX_YAW_RATE_RAD_S:g} rad/s"
+            )
+    if frame != FRAME_LOCAL_NED:
+        if position_ned_m is None or yaw_rad is None:
+            raise SetpointError(f"setpoint: frame {FRAME_NAMES[frame]} needs the vehicle state, none yet")
+        here = np.asarray(position_ned_m, dtype=float)
+        if frame in (FRAME_BODY_NED, FRAME_BODY_OFFSET_NED):
+            v = None if v is None else _rotate_yaw(v, yaw_rad)
+            a = None if a is None else _rotate_yaw(a, yaw_rad)
+        if p is not None:
+            if frame == FRAME_LOCAL_OFFSET_NED:
+                p = here + p
+            elif frame == FRAME_BODY_OFFSET_NED:
+                p = here + _rotate_yaw(p, yaw_rad)
+            if float(np.max(np.abs(p))) > MAX_POSITION_M:
+                raise SetpointError(f"setpoint: position {np.round(p, 3).tolist()} exceeds {MAX_POSITION_M:g}")
+    return Setpoint(p, v, a, yaw, yaw_rate, int(fields.time_boot_ms))
+
+
+def live_trajectory(
+    sp: Setpoint, t_s: float, horizon_s: float, position_ned_m=None, velocity_ned_m_s=None, yaw_rad: float | None = None
+) -> Trajectory:
+    """The path a live setpoint stands for, from ``t_s`` [s] over ``horizon_s`` [s].
+
+    x(tau) = p + v tau + a tau^2 / 2, v(tau) = v + a tau (missing p = vehicle position, missing v =
+    0, or the vehicle velocity for acceleration-only setpoints); yaw = setpoint yaw, else the
+    vehicle's, turned by yaw_rate. A position-only setpoint is a one-sample hold.
+    """
+    here = None if position_ned_m is None else np.asarray(position_ned_m, dtype=float)
+    p = sp.position_ned_m if sp.position_ned_m is not None else here
+    if p is None:
+        raise SetpointError("setpoint: velocity/acceleration setpoint needs the vehicle position, none yet")
+    yaw0 = sp.yaw_rad if sp.yaw_rad is not None else (yaw_rad if yaw_rad is not None else 0.0)
+    rate = sp.yaw_rate_rad_s or 0.0
+    if sp.velocity_ned_m_s is None and sp.acceleration_ned_m_s2 is None and rate == 0.0:
+        return Trajectory.hold(p, yaw_rad=yaw0, t_s=t_s)
+    v = sp.velocity_ned_m_s
+    if v is None:
+        v = (
+            np.asarray(velocity_ned_m_s, dtype=float)
+            if (sp.acceleration_ned_m_s2 is not None and velocity_ned_m_s is not None)
+            else np.zeros(3)
+        )
+    a = sp.acceleration_ned_m_s2 if sp.acceleration_ned_m_s2 is not None else np.zeros(3)
+    tau = np.linspace(0.0, max(float(horizon_s), 1e-3), LIVE_SAMPLES)[:, None]
+    pos = p + v * tau + 0.5 * a * tau * tau
+    vel = v + a * tau
+    acc = np.repeat(a[None, :], LIVE_SAMPLES, axis=0)
+    yaw = yaw0 + rate * tau[:, 0]
+    return Trajectory.from_arrays(t_s + tau[:, 0], pos, vel, acc, None, yaw)
+
+
+@dataclass(frozen=True)
+class _Sender:
+    """Offset-clock test state of one sender (module docstring)."""
+
+    ref_stamp_ms: int | None  # reference future-stamped setpoint: its stamp ...
+    ref_now_s: float  # ... the autopilot clock at its arrival [s]
+    last_wall_s: float  # wall time of the sender's newest future-stamped setpoint [s]
+    streamer: bool = False  # recognised as a live streamer with an offset clock
+
+
+class OffboardInput:
+    """The offboard setpoint source: the live stream's state and the upload trajectory.
+
+    ``wall_s`` arguments are a wall clock [s] (stream freshness is a link property); ``now_s`` is
+    the autopilot's clock [s] (trajectory times). :attr:`events` collects the texts of
+    offset-clock reclassifications for the caller to report (and clear).
+    """
+
+    def __init__(self):
+        self.live: Trajectory | None = None
+        self.upload: Trajectory | None = None
+        self.source: str | None = None  # 'live' | 'upload' | None: the newest accepted
+        self._live_wall: float | None = None  # arrival wall time of the newest live setpoint
+        self._upload_yaw: float | None = None
+        self._upload_sender = None  # who started the current upload
+        self._senders: dict = {}  # sender -> _Sender
+        self.events: list[str] = []
+        self.rejected = 0
+
+    def reset(self) -> None:
+        self.__init__()
+
+    def clear_upload(self) -> None:
+        self.upload = None
+        self._upload_yaw = None
+        self._upload_sender = None
+        if self.source == "upload":
+            self.source = "live" if self.live is not None else None
+
+    def _offset_test(
+        self, sender, stamp_ms: int, now_s: float, wall_s: float, period_s: float, loss_t_s: float
+    ) -> tuple[bool, _Sender]:
+        """For a future-stamped setpoint: (is it from a live streamer, the sender's new state).
+        Pure: the caller commits the state once the setpoint is accepted."""
+        st = self._senders.get(sender)
+        if st is None or wall_s - st.last_wall_s > loss_t_s or now_s < st.ref_now_s:
+            return False, _Sender(stamp_ms, now_s, wall_s)  # new, silent too long, or clock reset
+        if st.streamer:
+            return True, _Sender(stamp_ms, now_s, wall_s, True)
+        d_clock = now_s - st.ref_now_s
+        if d_clock < STREAM_TEST_PERIODS * period_s - 1e-9:
+            return False, _Sender(st.ref_stamp_ms, st.ref_now_s, wall_s)  # too soon to tell: keep the reference
+        d_stamp = (stamp_ms - st.ref_stamp_ms) * 1e-3
+        streams = abs(d_stamp - d_clock) < 0.5 * d_clock + period_s
+        return streams, _Sender(stamp_ms, now_s, wall_s, streams)
+
+    def is_upload(self, time_boot_ms: int, now_s: float, period_s: float, upload_horizon_s: float) -> bool:
+        """The classification rule of the module docstring. No margin beyond 1 ms is needed:
+        clients stamping with their own, offset clock are caught by the streamer test, and an
+        upload made while the clock stands still can then start right at ``now + 1 ms``."""
+        dt = time_boot_ms * 1e-3 - now_s
+        return 1e-3 - 1e-6 < dt <= upload_horizon_s  # 1 us: ms stamps vs float rounding
+
+    def submit(
+        self,
+        fields: SetpointFields,
+        now_s: float,
+        wall_s: float,
+        period_s: float,
+        horizon_s: float,
+        upload_horizon_s: float,
+        position_ned_m=None,
+        velocity_ned_m_s=None,
+        yaw_rad: float | None = None,
+        sender=None,
+    ) -> str:
+        """Accept one setpoint; returns 'live' or 'upload'. Raises :class:`SetpointError`.
+
+        ``horizon_s`` [s] is the stream-loss timeout (live path length, streamer silence);
+        ``sender`` (e.g. (sysid, compid)) keys the offset-clock test (module docstring)."""
+        tracked = None
+        try:
+            sp = decode_setpoint(fields, position_ned_m, yaw_rad)
+            future = upload_horizon_s > 0 and self.is_upload(sp.time_boot_ms, now_s, period_s, upload_horizon_s)
+            if future:
+                streams, tracked = self._offset_test(sender, sp.time_boot_ms, now_s, wall_s, period_s, horizon_s)
+                future = not streams
+            if future:
+                self._append_upload(sp, fields.coordinate_frame, yaw_rad)
+                self._track(sender, tracked)
+                if self._upload_sender is None:
+                    self._upload_sender = sender
+                self.source = "upload"
+                return "upload"
+            traj = live_trajectory(sp, now_s, horizon_s, position_ned_m, velocity_ned_m_s, yaw_rad)
+        except SetpointError:
+            self.rejected += 1
+            raise
+        except ValueError as exc:  # from Trajectory: should not happen after validation
+            self.rejected += 1
+            raise SetpointError(f"setpoint: {exc}") from None
+        if tracked is not None:
+            old = self._senders.get(sender)
+            if not (old is not None and old.streamer):
+                discarded = self.upload is not None and self._upload_sender == sender
+                who = "/".join(str(v) for v in sender) if isinstance(sender, tuple) else str(sender)
+                self.events.append(
+                    f"offboard: {who} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
+                    f" its setpoints are live" + ("; its upload discarded" if discarded else "")
+                )
+            self._track(sender, tracked)
+        self.live = traj
+        self.upload = None
+        self._upload_yaw = None
+        self._upload_sender = None
+        self.source = "live"
+        self._live_wall = wall_s
+        return "live"
+
+    def _track(self, sender, state: _Sender | None) -> None:
+        if state is None:
+            return
+        self._senders.pop(sender, None)
+        self._senders[sender] = state  # most recent last
+        while len(self._senders) > MAX_SENDERS:
+            self._senders.pop(next(iter(self._senders)))
+
+    def upload_batch(self, time_boot_ms, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad,
+                     now_s: float, upload_horizon_s: float) -> int:  # fmt: skip
+        """A whole upload at once, as if its samples had arrived one by one as LOCAL_NED
+        SET_POSITION_TARGET_LOCAL_NED (position, velocity, acceleration and yaw set): the same
+        rules (every value finite and within the setpoint limits, times strictly increasing,
+        stamped at least 1 ms after ``now_s`` and at most ``upload_horizon_s`` ahead) and the same
+        trajectory. For callers that hold the samples in memory (the in-process runner), where
+        one call per sample would cost more than the flight. Starts a new upload (an existing one
+        must be cleared first). Returns the sample count; SetpointError (nothing changed)."""
+        if self.upload is not None:
+            raise SetpointError("upload: an upload exists; clear the upload first")
+        t_ms = np.asarray(time_boot_ms, dtype=np.int64)
+        n = len(t_ms)
+        arrays = {
+            "position": (position_ned_m, MAX_POSITION_M),
+            "velocity": (velocity_ned_m_s, MAX_VELOCITY_M_S),
+            "acceleration": (acceleration_ned_m_s2, MAX_ACCEL_M_S2),
+        }
+        checked = {}
+        for label, (a, limit) in arrays.items():
+            a = np.asarray(a, dtype=float)
+            if a.shape != (n, 3) or not np.all(np.isfinite(a)):
+                raise SetpointError(f"upload: {label} must be {n} finite NED vectors")
+            if n and float(np.max(np.abs(a))) > limit:
+                raise SetpointError(f"upload: a {label} exceeds {limit:g}")
+            checked[label] = a
+        yaw = np.asarray(yaw_rad, dtype=float)
+        if yaw.shape != (n,) or not np.all(np.isfinite(yaw)):
+            raise SetpointError(f"upload: yaw must be {n} finite angles")
+        if n == 0 or n > MAX_UPLOAD_SAMPLES:
+            raise SetpointError(f"upload: {n} samples, need 1 to {MAX_UPLOAD_SAMPLES}")
+        if not (upload_horizon_s > 0 and self.is_upload(int(t_ms[0]), now_s, 0.0, upload_horizon_s)
+                and self.is_upload(int(t_ms[-1]), now_s, 0.0, upload_horizon_s)):  # fmt: skip
+            raise SetpointError("upload: samples must be stamped 1 ms to the upload horizon after the clock")
+        if n > 1 and not np.all(np.diff(t_ms) > 0):
+            raise SetpointError("upload: sample times must increase strictly")
+        self.upload = Trajectory.from_arrays(
+            t_ms * 1e-3, checked["position"], checked["velocity"], checked["acceleration"], None, yaw
+        )
+        self._upload_yaw = float(yaw[-1])
+        self._upload_sender = None
+        self.source = "upload"
+        return n
+
+    def _append_upload(self, sp: Setpoint, frame: int, vehicle_yaw: float | None) -> None:
+        if frame != FRAME_LOCAL_NED:
+            raise SetpointError(f"upload: frame {FRAME_NAMES[frame]} unsupported, use LOCAL_NED (1)")
+        if sp.position_ned_m is None:
+            raise SetpointError("upload: every sample needs a position")
+        t = sp.time_boot_ms * 1e-3
+        up = self.upload
+        if up is not None and not t > up.t_end_s:
+            raise SetpointError(
+                f"upload: time {sp.time_boot_ms} ms is not after the last sample "
+                f"({round(up.t_end_s * 1e3)} ms); clear the upload first"
+            )
+        if up is not None and len(up) >= MAX_UPLOAD_SAMPLES:
+            raise SetpointError(f"upload: more than {MAX_UPLOAD_SAMPLES} samples")
+        yaw = sp.yaw_rad
+        if yaw is None:
+            yaw = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw or 0.0)
+        if up is None:
+            self.upload = Trajectory.from_arrays(
+                [t],
+                sp.position_ned_m[None, :],
+                None if sp.velocity_ned_m_s is None else sp.velocity_ned_m_s[None, :],
+                None if sp.acceleration_ned_m_s2 is None else sp.acceleration_ned_m_s2[None, :],
+                None,
+                [yaw],
+            )
+        else:
+            up.append(t, sp.position_ned_m, sp.velocity_ned_m_s, sp.acceleration_ned_m_s2, yaw)
+        self._upload_yaw = yaw
+
+    def stream_ok(self, wall_s: float, loss_t_s: float) -> bool:
+        """A live stream of >= 2 Hz is running: the newest live setpoint came within
+        min(0.5 s, ``loss_t_s``) of ``wall_s`` (see :data:`STREAM_MIN_RATE_HZ`)."""
+        w = self._live_wall
+        return w is not None and wall_s - w <= min(1.0 / STREAM_MIN_RATE_HZ, loss_t_s)
+
+    def stream_lost(self, wall_s: float, loss_t_s: float) -> bool:
+        """No live setpoint for more than ``loss_t_s`` [s] of wall time."""
+        return self._live_wall is None or wall_s - self._live_wall > loss_t_s
+
+    def upload_ready(self, now_s: float) -> bool:
+        """An upload exists and the clock has not passed its end."""
+        return self.upload is not None and now_s <= self.upload.t_end_s
+
+    def trajectory(self) -> Trajectory | None:
+        """The newest source's trajectory."""
+        if self.source == "upload":
+            return self.upload
+        if self.source == "live":
+            return self.live
+        return None

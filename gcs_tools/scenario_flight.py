@@ -1,0 +1,89 @@
+"""What flying a scenario means, shared by the in-process runner and the runner through the
+processes, so that both fly exactly the same thing:
+
+- :func:`build_trajectory`: the scenario's x_d(t), a circle over [0, duration] (eq. (29)/(30))
+  or a hold point (eq. (32));
+- :func:`upload_samples`: the samples uploaded to the autopilot as SET_POSITION_TARGET_LOCAL_NED,
+  quantised as the message carries them (integer milliseconds on the autopilot clock, float32
+  position, velocity, acceleration and yaw), and only those the autopilot takes as an upload
+  (stamped at least 1 ms after its clock, strictly increasing);
+- :func:`schedule_positions`: x_d(t) at the log's times, for the run log.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from autopilot.laws.trajectory import Trajectory
+
+
+class UploadSamples(NamedTuple):
+    """Upload samples as SET_POSITION_TARGET_LOCAL_NED carries them: time_boot_ms [ms] (int64),
+    position NED [m], velocity NED [m/s], acceleration NED [m/s^2] (n, 3) (None: not sent, the
+    autopilot estimates it), yaw [rad] (n,); float32 values held in float64 arrays."""
+
+    time_boot_ms: np.ndarray
+    position_ned_m: np.ndarray
+    velocity_ned_m_s: np.ndarray | None
+    acceleration_ned_m_s2: np.ndarray | None
+    yaw_rad: np.ndarray
+
+
+def build_trajectory(scenario) -> Trajectory:
+    """The scenario's x_d(t)."""
+    spec = scenario.trajectory
+    if spec.type == "circle":
+        return Trajectory.circle(
+            spec.radius_m, spec.omega_rad_s, spec.center_ned_m, duration_s=scenario.duration_s, yaw_rad=spec.yaw_rad
+        )
+    return Trajectory.hold(spec.position_ned_m, yaw_rad=spec.yaw_rad)
+
+
+def schedule_positions(trajectory: Trajectory, t_s: np.ndarray) -> np.ndarray:
+    """x_d(t) [m] at each time (linear between samples, clamped at the ends, as ``sample``)."""
+    tt, pos = trajectory.t_s, trajectory.position_ned_m
+    if len(tt) == 1:
+        return np.repeat(pos[:1], len(t_s), axis=0)
+    return np.column_stack([np.interp(t_s, tt, pos[:, k]) for k in range(3)])
+
+
+def trajectory_samples(scenario, hold_end_s: float) -> tuple:
+    """(t, pos, vel, acc, yaw) of the scenario's x_d(t) to upload: the trajectory's samples (1 ms
+    apart); a hold point becomes equal samples at 0, 0.05 s and ``hold_end_s`` (x_d(0) itself
+    cannot be uploaded, see :func:`upload_samples`; the point is the same, so is the law)."""
+    traj = build_trajectory(scenario)
+    if len(traj) == 1:
+        t = np.array([0.0, 0.05, max(hold_end_s, 0.1)])
+
+        def rep(a):
+            return np.repeat(a[:1], 3, axis=0)
+
+        return (t, rep(traj.position_ned_m), rep(traj.velocity_ned_m_s), rep(traj.acceleration_ned_m_s2),
+                np.repeat(traj.yaw_rad[:1], 3))  # fmt: skip
+    return traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s, traj.acceleration_ned_m_s2, traj.yaw_rad
+
+
+def upload_samples(t_s, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad, *, t0_s: float,
+                   now_s: float) -> UploadSamples:  # fmt: skip
+    """Samples ``x_d(t)`` executed at autopilot time ``t0_s + t`` [s], as they travel.
+
+    Times become integer milliseconds; samples not strictly after ``now_s`` (the autopilot would
+    take them as live setpoints) or repeating a millisecond are dropped. ValueError when nothing
+    is left."""
+    t_s = np.asarray(t_s, dtype=float)
+    ms = np.round((t0_s + t_s) * 1000.0).astype(np.int64)
+    first_ok = math.floor(now_s * 1000.0 + 1e-6) + 1
+    keep = ms >= first_ok
+    keep[1:] &= np.diff(ms) > 0
+    idx = np.flatnonzero(keep)
+    if idx.size == 0:
+        raise ValueError("upload: every sample lies in the autopilot's past or present")
+
+    def f32(a):
+        return None if a is None else np.asarray(a, dtype=float)[idx].astype(np.float32).astype(np.float64)
+
+    yaw = f32(np.zeros(len(t_s)) if yaw_rad is None else yaw_rad)
+    return UploadSamples(ms[idx], f32(position_ned_m), f32(velocity_ned_m_s), f32(acceleration_ned_m_s2), yaw)

@@ -1,0 +1,68 @@
+"""The simulator's side of the HIL contract (``sitl_common.hil``): one :class:`Measurement` as
+the value tuples of ODOMETRY, HIL_SENSOR and HIL_STATE_QUATERNION, in the codecs' wire order.
+
+Pure: the link packs these into frames, the in-process transport passes them (rounded as the
+wire rounds them) straight to the autopilot's HIL adapter, so both paths share every conversion.
+"""
+
+from __future__ import annotations
+
+from sitl_common.hil import FRAME_LOCAL_NED, SENSOR_FIELDS_ALL
+
+_NAN = float("nan")
+_G0 = 9.80665
+_MILLI_G = 1000.0 / _G0
+_UNKNOWN_COVARIANCE = (_NAN,) + (0.0,) * 20  # NaN in the first element: unknown (MAVLink)
+_ESTIMATOR_NAIVE = 1  # MAV_ESTIMATOR_TYPE_NAIVE: the truth, no estimator
+# ODOMETRY's fields from pose_covariance on: the same every exchange (packed once by the link)
+ODOMETRY_REST = (*_UNKNOWN_COVARIANCE, *_UNKNOWN_COVARIANCE, FRAME_LOCAL_NED, FRAME_LOCAL_NED, 0, _ESTIMATOR_NAIVE, 100)
+
+
+def clip_int(value: float, lo: int, hi: int) -> int:
+    """Round and clip into an integer field; NaN (a diverged plant) becomes 0, never an exception."""
+    if value != value:
+        return 0
+    if value >= hi:
+        return hi
+    if value <= lo:
+        return lo
+    return int(round(value))
+
+
+def odometry_head(meas) -> tuple:
+    """ODOMETRY up to its twist: time [us], position NED [m], q body -> NED, velocity NED [m/s]
+    (child frame LOCAL_NED), body rates FRD [rad/s]."""
+    p, v, q, w = meas.position_ned_m, meas.velocity_ned_m_s, meas.q_wxyz, meas.omega_frd_rad_s
+    return (meas.time_usec, p[0], p[1], p[2], q[0], q[1], q[2], q[3], v[0], v[1], v[2], w[0], w[1], w[2])
+
+
+def odometry_values(meas) -> tuple:
+    return odometry_head(meas) + ODOMETRY_REST
+
+
+def sensor_values(meas) -> tuple:
+    """HIL_SENSOR: specific force FRD [m/s^2], gyro FRD [rad/s], mag FRD [gauss], pressure [hPa],
+    pressure altitude [m], temperature [degC], all fields updated."""
+    a, g, mg = meas.accel_frd_m_s2, meas.gyro_frd_rad_s, meas.mag_frd_gauss
+    return (
+        meas.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], mg[0], mg[1], mg[2],
+        meas.abs_pressure_hpa, 0.0, meas.pressure_alt_m, meas.temperature_c, SENSOR_FIELDS_ALL, 0,
+    )  # fmt: skip
+
+
+def state_quaternion_values(meas) -> tuple:
+    """HIL_STATE_QUATERNION for tools: lat/lon [degE7], alt [mm], NED velocity [cm/s], airspeed
+    [cm/s], specific force [mG]."""
+    q, w, v, a = meas.q_wxyz, meas.omega_frd_rad_s, meas.velocity_ned_m_s, meas.accel_frd_m_s2
+    airspeed = clip_int(meas.airspeed_m_s * 100.0, 0, 65535)
+    return (
+        meas.time_usec, q[0], q[1], q[2], q[3], w[0], w[1], w[2],
+        clip_int(meas.lat_deg * 1e7, -900000000, 900000000),
+        clip_int(meas.lon_deg * 1e7, -1800000000, 1800000000),
+        clip_int(meas.alt_m * 1000.0, -2147483648, 2147483647),
+        clip_int(v[0] * 100.0, -32768, 32767), clip_int(v[1] * 100.0, -32768, 32767),
+        clip_int(v[2] * 100.0, -32768, 32767),
+        airspeed, airspeed,
+        clip_int(a[0] * _MILLI_G, -32768, 32767), clip_int(a[1] * _MILLI_G, -32768, 32767),
+        clip_int(a[2] * _MILLI_G, -32768, 32767),
+    )  # fmt: skip

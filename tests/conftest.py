@@ -1,0 +1,28 @@
+"""Test levels, one folder each, each a pytest marker given by its folder:
+
+- ``unit``: pure code, in this process, no sockets (``make test-fast``);
+- ``process``: one real component over loopback UDP (an in-process node, or one child process);
+- ``integration``: sitl-sim and sitl-autopilot as real processes;
+- ``e2e``: the paper's scenarios and the sitl-gcs command line end to end;
+- ``clients``: MAVSDK and MAVProxy against the real processes.
+
+Network tests send only to 127.0.0.1, on ports the kernel picks.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+LEVELS = ("unit", "process", "integration", "e2e", "clients")
+_HERE = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        rel = Path(str(item.fspath)).resolve().relative_to(_HERE)
+        level = rel.parts[0] if len(rel.parts) > 1 else None
+        if level not in LEVELS:
+            raise pytest.UsageError(f"{rel}: every test lives in one of tests/{{{','.join(LEVELS)}}}/")
+        item.add_marker(getattr(pytest.mark, level))
