@@ -147,7 +147,10 @@ class Runner:
         ap, node = self.ap, self.node
         clock = self.clock
         wall = clock.monotonic()
-        exchanges = node.read_sim()
+        # one datagram per readiness: in lockstep the simulator sends one per exchange, and a
+        # second read would only hit an empty socket (a syscall per exchange); more queued
+        # datagrams make the next select() return at once
+        exchanges = node.read_sim(1)
         if not exchanges:
             return
         self._last_hil_wall = wall
@@ -171,18 +174,19 @@ class Runner:
             self._gc.maybe_collect(done)  # the simulator is computing now: our pause costs nothing
 
     def _housekeeping(self, wall: float) -> None:
+        if wall < self._next_link_check:  # every iteration: one comparison until something is due
+            return
         ap, node = self.ap, self.node
         cmd = ap.commander
         if ap.lockstep:  # wall-clock mode reports right after a step, where the slack is
             self._report_timing(wall)
             if wall - self._last_hil_wall > 1.0:  # no simulator: nothing else would collect
                 self._gc.maybe_collect(wall)
-        if wall >= self._next_link_check:
-            self._next_link_check = wall + LINK_CHECK_S
-            if cmd.sim_ok and wall - self._last_hil_wall > float(ap.params["COM_SIM_LOSS_T"]):
-                cmd.set_sim_link(False)
-            cmd.check_links(ap.now_s, wall)
-            node.housekeeping()
+        self._next_link_check = wall + LINK_CHECK_S
+        if cmd.sim_ok and wall - self._last_hil_wall > float(ap.params["COM_SIM_LOSS_T"]):
+            cmd.set_sim_link(False)
+        cmd.check_links(ap.now_s, wall)
+        node.housekeeping()
         if wall >= self._next_flush:
             self._next_flush = wall + TLOG_FLUSH_S
             if node.tlog is not None:

@@ -29,8 +29,8 @@ if str(REPO) not in sys.path:
 
 import numpy as np  # noqa: E402
 
-from sitl_common.airframe import Airframe  # noqa: E402
 from simulator.physics.plant import Plant  # noqa: E402
+from sitl_common.airframe import Airframe  # noqa: E402
 from sitl_common.vehicle_config import MotorConfig, VehicleConfig  # noqa: E402
 
 

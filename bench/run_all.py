@@ -46,7 +46,8 @@ LOCKSTEP_RATES_HZ = (250.0, 500.0, 1000.0)
 # key -> (comparison, bound, unit); a target is met when `value <op> bound`
 TARGETS = {
     "inprocess_vs_rotorpy": (">=", 30.0, "x"),
-    "lockstep_rtf_500hz": (">=", 10.0, "x"),
+    "lockstep_rtf_500hz": (">=", 13.0, "x"),
+    "lockstep_cost_ratio_500hz": ("<=", 1.0, "x"),
     "realtime_jitter_p99_ms": ("<=", 0.5, "ms"),
     "realtime_max_interval_periods": ("<=", 2.0, "periods"),
     "rss_growth_mb": ("<", 5.0, "MB"),
@@ -58,6 +59,7 @@ FULL = {
     "floor_s": 3.0,
     "lockstep_window_s": 12.0,
     "lockstep_warmup_s": 1.5,
+    "lockstep_500_windows": 3,
     "jitter_s": 60.0,
     "jitter_fifo_s": 20.0,
     "jitter_floor_s": 60.0,
@@ -70,6 +72,7 @@ QUICK = {
     "floor_s": 0.2,
     "lockstep_window_s": 1.0,
     "lockstep_warmup_s": 0.3,
+    "lockstep_500_windows": 1,
     "jitter_s": 1.0,
     "jitter_fifo_s": 1.0,
     "jitter_floor_s": 1.0,
@@ -206,9 +209,10 @@ def run_floor(res: dict, cfg: dict) -> None:
 
 def run_lockstep(res: dict, cfg: dict) -> None:
     from lockstep import measure_lockstep
+    from udp_floor import measure_mavlink_exchange
 
     details = {}
-    for rate in LOCKSTEP_RATES_HZ:
+    for rate in (250.0, 1000.0):
         progress(f"lockstep {rate:g} Hz: {cfg['lockstep_window_s']:g} s wall window")
         r = measure_lockstep(rate, cfg["lockstep_window_s"], cfg["lockstep_warmup_s"])
         key = f"{rate:g}hz"
@@ -216,6 +220,35 @@ def run_lockstep(res: dict, cfg: dict) -> None:
         res[f"lockstep_exchange_us_{key}"] = r["exchange_us"]
         details[key] = r
         progress(f"  real-time factor {r['rtf']:.2f}, {r['exchange_us']:.0f} us per exchange")
+    # 500 Hz, the target rate: several windows, each right after a window of the bare pymavlink
+    # exchange on the same CPU (the floor), so that every cost ratio compares like with like
+    rtfs, costs, ratios, floors = [], [], [], []
+    n = cfg["lockstep_500_windows"]
+    for k in range(n):
+        allowed = os.sched_getaffinity(0)
+        os.sched_setaffinity(0, {min(allowed)})  # the floor's two ends share one CPU, as the pair does
+        try:
+            floor_us = measure_mavlink_exchange(cfg["floor_s"])["median_single_us"]
+        finally:
+            os.sched_setaffinity(0, allowed)
+        progress(f"lockstep 500 Hz, window {k + 1}/{n}: {cfg['lockstep_window_s']:g} s wall (floor {floor_us:.0f} us)")
+        r = measure_lockstep(500.0, cfg["lockstep_window_s"], cfg["lockstep_warmup_s"])
+        rtfs.append(r["rtf"])
+        costs.append(r["exchange_us"])
+        floors.append(floor_us)
+        ratios.append(r["exchange_us"] / floor_us)
+        details[f"500hz_window{k + 1}"] = r
+        progress(
+            f"  real-time factor {r['rtf']:.2f}, {r['exchange_us']:.0f} us per exchange, {ratios[-1]:.2f} x the floor"
+        )
+    res["lockstep_rtf_500hz"] = statistics.median(rtfs)
+    res["lockstep_rtf_500hz_windows"] = rtfs
+    res["lockstep_rtf_500hz_spread"] = [min(rtfs), max(rtfs)]
+    res["lockstep_exchange_us_500hz"] = statistics.median(costs)
+    res["lockstep_floor_us_500hz_windows"] = floors
+    res["lockstep_cost_ratio_500hz"] = statistics.median(ratios)
+    res["lockstep_cost_ratio_500hz_windows"] = ratios
+    res["lockstep_cost_ratio_500hz_spread"] = [min(ratios), max(ratios)]
     # the same loop without pinning: what two processes started by hand without --cpu get
     progress(f"lockstep 500 Hz unpinned (--cpu none): {cfg['lockstep_window_s']:g} s wall window")
     r = measure_lockstep(500.0, cfg["lockstep_window_s"], cfg["lockstep_warmup_s"], cpu=None)
@@ -225,7 +258,6 @@ def run_lockstep(res: dict, cfg: dict) -> None:
     res["lockstep_details"] = details
     bare = res.get("mavlink_exchange_us")
     if bare:
-        res["lockstep_vs_bare_ceiling"] = res["lockstep_exchange_us_500hz"] / bare
         res["lockstep_bare_ceiling_rtf_500hz"] = 1e6 / (bare * 500.0)
     fast = res.get("mavlink_exchange_struct_us")
     if fast:
@@ -355,11 +387,11 @@ ROWS = [
     ("mavlink_exchange_one_datagram_us", "us", "same, 3 state frames in 1 datagram"),
     ("mavlink_exchange_struct_us", "us", "same, struct codec instead of pymavlink objects"),
     ("lockstep_rtf_250hz", "x", "sim+autopilot lockstep 250 Hz"),
-    ("lockstep_rtf_500hz", "x", "sim+autopilot lockstep 500 Hz (target >= 10)"),
+    ("lockstep_rtf_500hz", "x", "sim+autopilot lockstep 500 Hz, median of windows (target >= 13)"),
     ("lockstep_rtf_1000hz", "x", "sim+autopilot lockstep 1000 Hz"),
     ("lockstep_rtf_500hz_unpinned", "x", "sim+autopilot lockstep 500 Hz, processes not pinned"),
-    ("lockstep_exchange_us_500hz", "us", "wall time per exchange at 500 Hz"),
-    ("lockstep_vs_bare_ceiling", "x", "lockstep / bare exchange time (500 Hz)"),
+    ("lockstep_exchange_us_500hz", "us", "wall time per exchange at 500 Hz, median of windows"),
+    ("lockstep_cost_ratio_500hz", "x", "... / the bare pymavlink exchange of the same window (target <= 1)"),
     ("lockstep_bare_ceiling_rtf_500hz", "x", "RTF ceiling of the bare pymavlink exchange, 500 Hz"),
     ("lockstep_struct_ceiling_rtf_500hz", "x", "RTF ceiling with a struct codec, 500 Hz"),
     ("realtime_jitter_p99_ms", "ms", "500 Hz real-time |period error| p99 (target <= 0.5)"),

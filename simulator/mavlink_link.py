@@ -131,7 +131,7 @@ class SimLink:
         # ODOMETRY: time, pose, twist per exchange; the rest never changes, so it is packed once.
         self._odom_head, rest = self._c_odom.split("pose_covariance")
         self._odom_rest = rest.pack(*hv.ODOMETRY_REST)
-        self._named: dict[str, object] = {}
+        self._c_named = HilCodec(mavlink2.MAVLink_named_value_float_message, self.system_id, self.component_id)
         self._heartbeat = m.heartbeat_encode(
             mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, mavlink2.MAV_STATE_ACTIVE
         )
@@ -183,14 +183,12 @@ class SimLink:
         if self.hil_peer is None and not self.clients:
             return
         t = time_boot_ms & 0xFFFFFFFF
+        mav, codec = self.mav, self._c_named
         bufs = []
         for name, value in pairs:
-            msg = self._named.get(name)
-            if msg is None:
-                msg = self._named[name] = self.mav.named_value_float_encode(0, name.encode()[:10], 0.0)
-            msg.time_boot_ms = t
-            msg.value = value
-            bufs.append(self._pack(msg))
+            seq = mav.seq
+            mav.seq = (seq + 1) & 0xFF
+            bufs.append(codec.pack(seq, t, value, name.encode()[:10]))
         if bufs:
             self._broadcast(b"".join(bufs))  # all names in one datagram (well below any MTU)
 
@@ -217,8 +215,8 @@ class SimLink:
 
     # --- receiving -------------------------------------------------------------------------
     def receive(self, timeout_s: float, now_s: float, session) -> list[ActuatorReply]:
-        """Wait up to timeout_s for datagrams, handle all that are queued (at most
-        MAX_DATAGRAMS_PER_POLL), and return the HIL_ACTUATOR_CONTROLS among them, in order."""
+        """Wait up to timeout_s for datagrams, handle those queued up to and including the first
+        HIL_ACTUATOR_CONTROLS (at most MAX_DATAGRAMS_PER_POLL), and return the replies among them."""
         replies: list[ActuatorReply] = []
         sock = self.sock
         if timeout_s > 0.0:
@@ -237,6 +235,10 @@ class SimLink:
                 continue
             self.stats["datagrams"] += 1
             self._datagram(data, addr, now_s, session, replies)
+            if replies:
+                # the exchange's answer: stop here rather than probe an empty socket (a
+                # syscall per exchange); anything queued behind it is read at the next call
+                break
         return replies
 
     def _datagram(self, data: bytes, addr, now_s: float, session, replies: list) -> None:

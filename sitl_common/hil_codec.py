@@ -1,10 +1,12 @@
-"""A struct-based MAVLink 2 codec for exactly the four HIL messages of the lockstep hot path.
+"""A struct-based MAVLink 2 codec for the messages of the hot paths: the HIL exchange and the
+control-rate telemetry.
 
-ODOMETRY (331), HIL_STATE_QUATERNION (115), HIL_SENSOR (107), HIL_ACTUATOR_CONTROLS (93): one
-exchange pays three packs on the simulator, three unpacks and one pack on the autopilot and one
-unpack on the simulator. pymavlink builds a message object, a header object and several
-intermediate buffers per frame (~20 us each); this codec packs the payload with one
-``struct.Struct`` and frames it with a few byte operations (~2 us).
+The four HIL messages (ODOMETRY 331, HIL_STATE_QUATERNION 115, HIL_SENSOR 107,
+HIL_ACTUATOR_CONTROLS 93) are packed and unpacked every exchange, the telemetry of the control
+step's outputs at up to the control rate. pymavlink builds a message object, a header object
+and several intermediate buffers per frame; this codec packs the payload with one
+``struct.Struct`` and frames it with a few byte operations (measured costs:
+``bench/results.json``, keys ``mavlink_exchange_*``).
 
 Wire format (MAVLink 2, unsigned): ``FD len incompat=0 compat=0 seq sys comp msgid(3, LE)
 payload crc(2, LE)``; the payload is the fields in pymavlink's ``ordered_fieldnames`` order
@@ -12,12 +14,12 @@ payload crc(2, LE)``; the payload is the fields in pymavlink's ``ordered_fieldna
 one byte kept), exactly as pymavlink packs it. The CRC is CRC-16/MCRF4XX over everything after
 the magic byte plus the message's CRC_EXTRA byte (fastcrc when installed, else pymavlink's
 x25crc). Message ids, CRC_EXTRA, payload formats and field order all come from pymavlink's
-dialect classes, never from constants here; :data:`FIELDS` pins the field order this project
-codes against, and an import fails loudly if the dialect ever disagrees.
+dialect classes, never from constants here; :data:`FIELDS` pins the field order the HIL
+contract codes against, and an import fails loudly if the dialect ever disagrees.
 
-Values are flat tuples in wire order, arrays expanded in place (``ODOMETRY.q`` is four
-consecutive entries); :meth:`HilCodec.index` gives a field's position. Only the two
-``mavlink_link`` modules use this; everything else speaks MAVLink through pymavlink.
+Values are flat tuples in wire order, numeric arrays expanded in place (``ODOMETRY.q`` is four
+consecutive entries), a char array one bytes value; :meth:`HilCodec.index` gives a field's
+position. Only the processes' MAVLink modules use this; everything else speaks pymavlink.
 """
 
 from __future__ import annotations
@@ -130,7 +132,7 @@ class HilCodec:
 
     def __init__(self, msg_class, system_id: int, component_id: int):
         names = tuple(msg_class.ordered_fieldnames)
-        expected = FIELDS.get(msg_class.msgname)
+        expected = FIELDS.get(msg_class.msgname, names)  # the HIL messages' order is pinned
         if names != expected:
             raise ImportError(
                 f"pymavlink's {msg_class.msgname} field order {names} is not the one "
@@ -146,8 +148,9 @@ class HilCodec:
         self._zeros = bytes(self.size)
         self._slots: dict[str, tuple[int, int]] = {}
         pos = 0
+        types = dict(zip(msg_class.fieldnames, msg_class.fieldtypes))
         for name, n in zip(names, msg_class.array_lengths):
-            count = max(1, int(n))
+            count = 1 if types.get(name) == "char" else max(1, int(n))  # char[n] is one bytes value
             self._slots[name] = (pos, count)
             pos += count
         self.n_values = pos

@@ -173,6 +173,19 @@ def allocate_kernel(A, u_min, u_max, f, tx, ty, tz, speeds_out, info_out):
     info_out[2] = s
 
 
+@njit
+def allocate_realised_kernel(A, B, u_min, u_max, f, tx, ty, tz, speeds_out, info_out, wrench_out):
+    """:func:`allocate_kernel`, then eq. (7) on the allocated speeds: ``wrench_out`` (4,) = [f,
+    tau_x, tau_y, tau_z], the wrench actually realised (one compiled call per control period)."""
+    allocate_kernel(A, u_min, u_max, f, tx, ty, tz, speeds_out, info_out)
+    n = A.shape[0]
+    for r in range(4):
+        acc = 0.0
+        for i in range(n):
+            acc += B[r, i] * speeds_out[i] * speeds_out[i]
+        wrench_out[r] = acc
+
+
 class Allocator:
     """Wrench -> rotor speeds (eq. 8) and rotor speeds -> wrench (eq. 7) for one airframe.
 
@@ -241,6 +254,16 @@ class Allocator:
             self._info,
         )
         return speeds
+
+    def allocate_realised(self, thrust_n, torque_frd_nm) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`allocate`, and the wrench [f, tau_x, tau_y, tau_z] (4,) the speeds realise (eq. 7)."""
+        speeds = np.empty(self._A.shape[0])
+        wrench = np.empty(4)
+        allocate_realised_kernel(
+            self._A, self._B, self._u_min, self._u_max, float(thrust_n),
+            float(torque_frd_nm[0]), float(torque_frd_nm[1]), float(torque_frd_nm[2]), speeds, self._info, wrench,
+        )  # fmt: skip
+        return speeds, wrench
 
     def realised_wrench(self, motor_speeds_rad_s) -> tuple[float, np.ndarray]:
         """Eq. (7): ``(thrust_n, torque_frd_nm)`` produced by the rotor speeds [rad/s]."""

@@ -40,7 +40,7 @@ so ``x_ref`` equals ``trajectory.sample(t1).position_ned_m``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -55,9 +55,8 @@ _FALLBACK_TIE_FRACTION = 0.1  # coarse candidates within far_m * this of the bes
 _FALLBACK_RATIO = 0.5  # the global candidate must be at most this fraction of the local distance
 
 
-@dataclass(frozen=True)
-class DiffTrajOutput:
-    """Result of one eq. (9) evaluation.
+class DiffTrajOutput(NamedTuple):
+    """Result of one eq. (9) evaluation (an immutable record).
 
     Attributes:
         v1_ned_m_s: v_1, desired velocity in NED [m/s], shape (3,).

@@ -80,9 +80,6 @@ class FlightStack:
         self.output_kind = OutputKind(output_kind)
         if self.output_kind is OutputKind.MOTORS and allocator is None:
             raise ValueError("OutputKind.MOTORS needs an allocator")
-        self._effectiveness = (
-            None if allocator is None else np.ascontiguousarray(allocator.airframe.effectiveness(), dtype=np.float64)
-        )
         # Controllers that estimate something from their own commands (paper-adaptive) learn
         # the wrench actually realised after saturation; the others skip the call.
         self._feedback = controller.observe_realised_wrench if controller.wants_realised_wrench() else None
@@ -97,17 +94,15 @@ class FlightStack:
         """One control period: ValueError (from the controller) on a non-finite state."""
         out = self.controller.update(state, trajectory)
         if self.output_kind is OutputKind.MOTORS:
-            speeds = self.allocator.allocate(out.thrust_n, out.torque_frd_nm)
-            # eq. (7) on the allocated speeds (finite and inside the limits by construction):
-            # the wrench actually realised, without Allocator.realised_wrench's input checks
-            wrench = self._effectiveness @ (speeds * speeds)
+            # eq. (8), then eq. (7) on the allocated speeds: the wrench actually realised
+            speeds, wrench = self.allocator.allocate_realised(out.thrust_n, out.torque_frd_nm)
             thrust_n, torque = float(wrench[0]), wrench[1:4]
         else:
             speeds = None
-            thrust_n, torque = float(out.thrust_n), out.torque_frd_nm
+            thrust_n, torque = float(out.thrust_n), np.asarray(out.torque_frd_nm, dtype=float)
         if self._feedback is not None:
             self._feedback(thrust_n, torque)
-        return ActuatorCommand(self.output_kind, thrust_n, np.asarray(torque, dtype=float), speeds, out)
+        return ActuatorCommand(self.output_kind, thrust_n, torque, speeds, out)
 
 
 def build_flight_stack(

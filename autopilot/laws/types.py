@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -61,9 +62,9 @@ class OutputKind(str, Enum):
     IDEAL_WRENCH = "ideal-wrench"
 
 
-@dataclass(frozen=True)
-class ControlOutput:
-    """The wrench a controller asks for, plus internals worth plotting.
+class ControlOutput(NamedTuple):
+    """The wrench a controller asks for, plus internals worth plotting (an immutable record,
+    built every control period: a NamedTuple, cheaper to build than a frozen dataclass).
 
     Attributes:
         thrust_n: collective thrust f [N], along -z_body; may be negative only for the
@@ -87,9 +88,8 @@ class ControlOutput:
     t1_s: float
 
 
-@dataclass(frozen=True)
-class ActuatorCommand:
-    """What leaves the autopilot each control period.
+class ActuatorCommand(NamedTuple):
+    """What leaves the autopilot each control period (an immutable record).
 
     ``motor_speeds_rad_s`` (shape (n,)) when ``kind`` is MOTORS; ``thrust_n`` and
     ``torque_frd_nm`` are always the wrench actually realised (after allocation and

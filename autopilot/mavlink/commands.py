@@ -62,8 +62,8 @@ class Commands:
         if decision.reason:
             node.statustext(decision.reason, mavlink2.MAV_SEVERITY_WARNING, link)
         if after is not None and decision.accepted:
-            for m in after:
-                node.send_msg(m, link)
+            for frame in after:
+                node.send_frame(frame, link)
 
     def on_heartbeat(self, msg, link) -> None:
         # any heartbeat arriving on a ground link (GCS, MAVSDK, companion) keeps the datalink alive

@@ -99,7 +99,7 @@ class AutopilotNode:
         self.stats = {"dropped": 0, "handler_errors": 0, "hil_sensor": 0, "statustext": 0}
         self.router = Router(self.system_id, self.links, sim, self._log)
         self.streams = telemetry.Streams()
-        self.messages = telemetry.Messages(self.mav)
+        self.encoder = telemetry.Encoder(self.mav)
         self.hil = HilDecoder()
         hil = codecs(self.system_id, AUTOPILOT_COMPONENT_ID)
         self._c_actuators = hil["HIL_ACTUATOR_CONTROLS"]
@@ -130,9 +130,7 @@ class AutopilotNode:
 
     # ------------------------------------------------------------------ packing / sending
     def _pack(self, msg) -> bytes:
-        buf = msg.pack(self.mav)
-        self.mav.seq = (self.mav.seq + 1) & 0xFF
-        return buf
+        return self.encoder.message(msg)
 
     def _log(self, buf: bytes) -> None:
         if self.tlog is not None:
@@ -156,8 +154,11 @@ class AutopilotNode:
             link.send(data)
 
     def send_msg(self, msg, link: Link | None = None) -> None:
-        """To ``link``, or to every ground link; logged when it goes to a ground link."""
-        buf = self._pack(msg)
+        """A pymavlink message to ``link``, or to every ground link; logged when it goes to a ground link."""
+        self.send_frame(self._pack(msg), link)
+
+    def send_frame(self, buf: bytes, link: Link | None = None) -> None:
+        """A packed frame to ``link``, or to every ground link; logged when it goes to a ground link."""
         if link is not None and not link.gcs_side:
             link.send(buf)
             return
@@ -301,8 +302,8 @@ class AutopilotNode:
             self.statustext(text, modes.MAV_SEVERITY[level], throttle=False)
         if cmd.version != self._heartbeat_version:
             self.send_heartbeat()
-            for msg in self.build(mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE):
-                self.send_msg(msg)
+            for buf in self.build(mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE):
+                self.send_frame(buf)
 
     def request_heartbeat(self) -> None:
         """A HEARTBEAT at the next :meth:`flush_events` (REQUEST_MESSAGE 0)."""
@@ -347,10 +348,10 @@ class AutopilotNode:
         )
 
     def build(self, mid: int) -> tuple | None:
-        """The messages of ``mid`` now (empty when there is nothing to say yet), None when no
-        builder exists for it."""
+        """The frames of message ``mid`` now (empty when there is nothing to say yet), None when
+        no builder exists for it."""
         builder = telemetry.BUILDERS.get(mid)
-        return None if builder is None else builder(self.messages, self.snapshot())
+        return None if builder is None else builder(self.encoder, self.snapshot())
 
     def send_telemetry(self, now_s: float) -> None:
         """Every stream due at the autopilot time ``now_s`` [s].
@@ -372,14 +373,13 @@ class AutopilotNode:
                 streams.sent(mid, now_s)
                 self.send_heartbeat()
                 continue
-            msgs = telemetry.BUILDERS[mid](self.messages, snap)
-            if not msgs:
+            frames = telemetry.BUILDERS[mid](self.encoder, snap)
+            if not frames:
                 # nothing yet (no state, no command): the stream stays due, so the first message
                 # goes out at once (e.g. the command of a step run again at the same time on arming)
                 continue
             streams.sent(mid, now_s)
-            for msg in msgs:
-                buf = self._pack(msg)
+            for buf in frames:
                 self._log(buf)
                 batch.append(buf)
         if batch:
@@ -415,8 +415,8 @@ class AutopilotNode:
         self.params_protocol.burst()
         if self.wall_s() - self._last_hb_wall >= HEARTBEAT_FLOOR_S:
             self.send_heartbeat()
-            for msg in self.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS):
-                self.send_msg(msg)
+            for buf in self.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS):
+                self.send_frame(buf)
         self.flush_events()
 
     def close(self) -> None:

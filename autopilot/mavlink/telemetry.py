@@ -1,8 +1,11 @@
 """Telemetry: which streams run at which rate, and the messages each is built from.
 
 Every builder is a function of a :class:`Snapshot` of the autopilot (taken once per send, only
-when a stream is due) and of the :class:`Messages` it fills: no I/O, no clock. The node decides
-when (:class:`Streams`, on the autopilot clock = simulated time in lockstep) and where.
+when a stream is due) that returns packed frames, using the :class:`Encoder` (its sequence
+counter is the node's): no I/O, no clock. The messages streamed at up to the control rate are
+packed by the struct codec (``sitl_common.hil_codec``, byte-identical to pymavlink), the rest by
+pymavlink. The node decides when (:class:`Streams`, on the autopilot clock = simulated time in
+lockstep) and where.
 
 Streams and default rates: :data:`DEFAULT_RATES_HZ` (as PX4 on a GCS link, plus the control
 step's outputs at 50 Hz for plots). The control step's outputs, for the run log's columns (all
@@ -25,6 +28,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.laws.types import ActuatorCommand, VehicleState
 from sitl_common.geodesy import LocalTangentPlane
+from sitl_common.hil_codec import HilCodec
 from sitl_common.rotation import euler_zyx, yaw_of
 
 # AUTOPILOT_VERSION.flight_sw_version in PX4's layout (major << 24 | minor << 16 | patch << 8 |
@@ -114,24 +118,44 @@ class Snapshot(NamedTuple):
         return int(self.now_s * 1e6)
 
 
-class Messages:
-    """The messages the high-rate builders fill in place (building one costs several times more)."""
+# the streams at up to the control rate: packed by the struct codec
+FAST_MESSAGES = (
+    "ATTITUDE",
+    "ATTITUDE_QUATERNION",
+    "LOCAL_POSITION_NED",
+    "POSITION_TARGET_LOCAL_NED",
+    "NAMED_VALUE_FLOAT",
+    "DEBUG_VECT",
+    "ACTUATOR_OUTPUT_STATUS",
+)
+_TARGET_MASK = 64 | 128 | 256 | 2048  # POSITION_TARGET_LOCAL_NED: position, velocity, yaw used
+_NO_OFFSET_Q = (0.0, 0.0, 0.0, 0.0)  # ATTITUDE_QUATERNION.repr_offset_q: none
+_NAN32 = (_NAN,) * 32
+
+
+class Encoder:
+    """Packs frames with the node's pymavlink encoder ``mav`` (one sequence counter per link)."""
 
     def __init__(self, mav):
         self.mav = mav
-        self.att = mav.attitude_encode(0, 0, 0, 0, 0, 0, 0)
-        self.attq = mav.attitude_quaternion_encode(0, 1, 0, 0, 0, 0, 0, 0)
-        self.lpos = mav.local_position_ned_encode(0, 0, 0, 0, 0, 0, 0)
-        # position + velocity + yaw used; acceleration and yaw rate ignored
-        self.target = mav.position_target_local_ned_encode(
-            0, mavlink2.MAV_FRAME_LOCAL_NED, 64 | 128 | 256 | 2048, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0
-        )
-        self.att_err = mav.named_value_float_encode(0, b"ATT_ERR", 0.0)
-        self.t1 = mav.named_value_float_encode(0, b"T1", 0.0)
-        self.thrust = mav.named_value_float_encode(0, b"THRUST", 0.0)
-        self.v1 = mav.debug_vect_encode(b"V1", 0, 0.0, 0.0, 0.0)
-        self.tau = mav.debug_vect_encode(b"TAU", 0, 0.0, 0.0, 0.0)
-        self.aos = mav.actuator_output_status_encode(0, 0, [0.0] * 32)
+        self._codecs = {
+            name: HilCodec(getattr(mavlink2, f"MAVLink_{name.lower()}_message"), mav.srcSystem, mav.srcComponent)
+            for name in FAST_MESSAGES
+        }
+
+    def frame(self, name: str, *values) -> bytes:
+        """One frame of a :data:`FAST_MESSAGES` message from its flat values (wire order)."""
+        mav = self.mav
+        seq = mav.seq
+        mav.seq = (seq + 1) & 0xFF
+        return self._codecs[name].pack(seq, *values)
+
+    def message(self, msg) -> bytes:
+        """One frame of a pymavlink message object."""
+        mav = self.mav
+        buf = msg.pack(mav)
+        mav.seq = (mav.seq + 1) & 0xFF
+        return buf
 
 
 def clip_int(v: float, lo: int, hi: int) -> int:
@@ -151,113 +175,102 @@ def _lat_lon_alt(s: Snapshot, ned) -> tuple[int, int, int]:
     )
 
 
-def sys_status(m: Messages, s: Snapshot) -> tuple:
+def sys_status(e: Encoder, s: Snapshot) -> tuple:
     health = ((_SENSORS | _CONTROL | _PREARM) if s.sim_ok else _CONTROL) | _NO_FENCE_BREACH
     enabled = _SENSORS | _PREARM | (_CONTROL if s.armed else 0)
     load = min(max(int(s.stats.get("load_permille", 0)), 0), 1000)  # d%: busy share of the wall time
     return (
-        m.mav.sys_status_encode(
+        e.message(e.mav.sys_status_encode(
             _SENSORS | _CONTROL | _PREARM, enabled, health, load, 0xFFFF, -1, -1, 0,
             min(s.dropped, 0xFFFF),
             min(int(s.stats.get("overruns", 0)), 0xFFFF),
             min(int(s.stats.get("control_errors", 0)), 0xFFFF),
             0, 0,
-        ),
+        )),
     )  # fmt: skip
 
 
-def extended_sys_state(m: Messages, s: Snapshot) -> tuple:
-    return (m.mav.extended_sys_state_encode(mavlink2.MAV_VTOL_STATE_UNDEFINED, s.landed_state),)
+def extended_sys_state(e: Encoder, s: Snapshot) -> tuple:
+    return (e.message(e.mav.extended_sys_state_encode(mavlink2.MAV_VTOL_STATE_UNDEFINED, s.landed_state)),)
 
 
-def attitude(m: Messages, s: Snapshot) -> tuple:
+def attitude(e: Encoder, s: Snapshot) -> tuple:
     st = s.state
     if st is None:
         return ()
-    a = m.att
-    a.time_boot_ms = s.time_boot_ms
-    a.roll, a.pitch, a.yaw = euler_zyx(st.q_wxyz)
-    a.rollspeed, a.pitchspeed, a.yawspeed = (float(c) for c in st.omega_frd_rad_s)
-    return (a,)
+    w = st.omega_frd_rad_s
+    return (e.frame("ATTITUDE", s.time_boot_ms, *euler_zyx(st.q_wxyz), w[0], w[1], w[2]),)
 
 
-def attitude_quaternion(m: Messages, s: Snapshot) -> tuple:
+def attitude_quaternion(e: Encoder, s: Snapshot) -> tuple:
     st = s.state
     if st is None:
         return ()
-    a = m.attq
-    a.time_boot_ms = s.time_boot_ms
-    a.q1, a.q2, a.q3, a.q4 = (float(c) for c in st.q_wxyz)
-    a.rollspeed, a.pitchspeed, a.yawspeed = (float(c) for c in st.omega_frd_rad_s)
-    return (a,)
+    q, w = st.q_wxyz, st.omega_frd_rad_s
+    return (e.frame("ATTITUDE_QUATERNION", s.time_boot_ms, q[0], q[1], q[2], q[3], w[0], w[1], w[2], *_NO_OFFSET_Q),)
 
 
-def local_position(m: Messages, s: Snapshot) -> tuple:
+def local_position(e: Encoder, s: Snapshot) -> tuple:
     st = s.state
     if st is None:
         return ()
-    p = m.lpos
-    p.time_boot_ms = s.time_boot_ms
-    p.x, p.y, p.z = (float(c) for c in st.position_ned_m)
-    p.vx, p.vy, p.vz = (float(c) for c in st.velocity_ned_m_s)
-    return (p,)
+    p, v = st.position_ned_m, st.velocity_ned_m_s
+    return (e.frame("LOCAL_POSITION_NED", s.time_boot_ms, p[0], p[1], p[2], v[0], v[1], v[2]),)
 
 
-def position_target(m: Messages, s: Snapshot) -> tuple:
+def position_target(e: Encoder, s: Snapshot) -> tuple:
     cmd, traj = s.command, s.trajectory
     if cmd is None or traj is None:
         return ()
     c = cmd.control
-    t = m.target
-    t.time_boot_ms = s.time_boot_ms
-    t.x, t.y, t.z = (float(v) for v in c.x_ref_ned_m)
-    t.vx, t.vy, t.vz = (float(v) for v in c.v_desired_ned_m_s)
     try:
-        t.yaw = float(traj.sample(c.t1_s).yaw_rad)
+        yaw = float(traj.sample(c.t1_s).yaw_rad)
     except ValueError:
-        t.yaw = 0.0
-    return (t,)
+        yaw = 0.0
+    x, v = c.x_ref_ned_m, c.v_desired_ned_m_s
+    return (
+        e.frame(
+            "POSITION_TARGET_LOCAL_NED", s.time_boot_ms, x[0], x[1], x[2], v[0], v[1], v[2], 0.0, 0.0, 0.0, yaw, 0.0,
+            _TARGET_MASK, mavlink2.MAV_FRAME_LOCAL_NED,
+        ),
+    )  # fmt: skip
 
 
-def named_values(m: Messages, s: Snapshot) -> tuple:
+def named_values(e: Encoder, s: Snapshot) -> tuple:
     cmd = s.command
     if cmd is None:
         return ()
-    m.att_err.time_boot_ms = m.t1.time_boot_ms = m.thrust.time_boot_ms = s.time_boot_ms
-    m.att_err.value = float(cmd.control.att_err_rad)
-    m.t1.value = float(cmd.control.t1_s)
-    m.thrust.value = float(cmd.thrust_n)
-    return (m.att_err, m.t1, m.thrust)
+    t = s.time_boot_ms
+    return (
+        e.frame("NAMED_VALUE_FLOAT", t, cmd.control.att_err_rad, b"ATT_ERR"),
+        e.frame("NAMED_VALUE_FLOAT", t, cmd.control.t1_s, b"T1"),
+        e.frame("NAMED_VALUE_FLOAT", t, cmd.thrust_n, b"THRUST"),
+    )
 
 
-def debug_vectors(m: Messages, s: Snapshot) -> tuple:
+def debug_vectors(e: Encoder, s: Snapshot) -> tuple:
     cmd = s.command
     if cmd is None:
         return ()
     t_us = s.time_usec
-    m.v1.time_usec = m.tau.time_usec = t_us
-    m.v1.x, m.v1.y, m.v1.z = (float(v) for v in cmd.control.v_desired_ned_m_s)
-    m.tau.x, m.tau.y, m.tau.z = (float(v) for v in cmd.torque_frd_nm)
-    return (m.v1, m.tau)
+    v, tau = cmd.control.v_desired_ned_m_s, cmd.torque_frd_nm
+    return (
+        e.frame("DEBUG_VECT", t_us, v[0], v[1], v[2], b"V1"),
+        e.frame("DEBUG_VECT", t_us, tau[0], tau[1], tau[2], b"TAU"),
+    )
 
 
-def actuator_outputs(m: Messages, s: Snapshot) -> tuple:
+def actuator_outputs(e: Encoder, s: Snapshot) -> tuple:
     cmd = s.command
     if cmd is None:  # no control step output (disarmed, idle): nothing, as for V1, T1, ...
         return ()
-    a = m.aos
-    a.time_usec = s.time_usec
     if cmd.motor_speeds_rad_s is None:  # ideal wrench: no rotors
-        a.active = 0
-        a.actuator = [_NAN] * 32
-    else:
-        w = cmd.motor_speeds_rad_s[:32].tolist()
-        a.active = (1 << len(w)) - 1
-        a.actuator = w + [0.0] * (32 - len(w))
-    return (a,)
+        return (e.frame("ACTUATOR_OUTPUT_STATUS", s.time_usec, 0, *_NAN32),)
+    w = cmd.motor_speeds_rad_s[:32].tolist()
+    return (e.frame("ACTUATOR_OUTPUT_STATUS", s.time_usec, (1 << len(w)) - 1, *w, *(0.0,) * (32 - len(w))),)
 
 
-def global_position(m: Messages, s: Snapshot) -> tuple:
+def global_position(e: Encoder, s: Snapshot) -> tuple:
     st = s.state
     if st is None:
         return ()
@@ -265,18 +278,18 @@ def global_position(m: Messages, s: Snapshot) -> tuple:
     v = st.velocity_ned_m_s
     hdg = math.degrees(yaw_of(st.q_wxyz)) % 360.0
     return (
-        m.mav.global_position_int_encode(
+        e.message(e.mav.global_position_int_encode(
             s.time_boot_ms, lat, lon, alt,
             clip_int((float(s.home_ned_m[2]) - st.position_ned_m[2]) * 1000.0, -(2**31), 2**31 - 1),
             clip_int(v[0] * 100, -32768, 32767),
             clip_int(v[1] * 100, -32768, 32767),
             clip_int(v[2] * 100, -32768, 32767),
             clip_int(hdg * 100, 0, 35999),
-        ),
+        )),
     )  # fmt: skip
 
 
-def gps_raw(m: Messages, s: Snapshot) -> tuple:
+def gps_raw(e: Encoder, s: Snapshot) -> tuple:
     st = s.state
     if st is None:
         return ()
@@ -285,14 +298,14 @@ def gps_raw(m: Messages, s: Snapshot) -> tuple:
     ground = math.hypot(v[0], v[1])
     cog = math.degrees(math.atan2(v[1], v[0])) % 360.0 if ground > 0.1 else 0.0
     return (
-        m.mav.gps_raw_int_encode(
+        e.message(e.mav.gps_raw_int_encode(
             s.time_usec, mavlink2.GPS_FIX_TYPE_3D_FIX, lat, lon, alt, 50, 80,
             clip_int(ground * 100, 0, 65534), clip_int(cog * 100, 0, 35999), 16,
-        ),
+        )),
     )  # fmt: skip
 
 
-def vfr_hud(m: Messages, s: Snapshot) -> tuple:
+def vfr_hud(e: Encoder, s: Snapshot) -> tuple:
     """Ground speed [m/s] as 'airspeed' too (no airspeed sensor, no wind estimate), heading
     [deg], throttle = mean rotor speed command / maximum [%] (0 for the ideal wrench), AMSL
     altitude [m], climb rate [m/s, up]."""
@@ -305,15 +318,15 @@ def vfr_hud(m: Messages, s: Snapshot) -> tuple:
     if cmd is not None and cmd.motor_speeds_rad_s is not None and s.max_speed_rad_s > 0:
         throttle = clip_int(100.0 * float(cmd.motor_speeds_rad_s.mean()) / s.max_speed_rad_s, 0, 100)
     return (
-        m.mav.vfr_hud_encode(
+        e.message(e.mav.vfr_hud_encode(
             math.sqrt(float(v @ v)), math.hypot(v[0], v[1]),
             clip_int(math.degrees(yaw_of(st.q_wxyz)) % 360.0, 0, 359), throttle,
             s.ltp.alt0_m - float(st.position_ned_m[2]), -float(v[2]),
-        ),
+        )),
     )  # fmt: skip
 
 
-def altitude(m: Messages, s: Snapshot) -> tuple:
+def altitude(e: Encoder, s: Snapshot) -> tuple:
     """Heights [m] of the vehicle: AMSL (home altitude - z), local (-z), above home, and above
     the ground plane z = 0 (terrain and bottom clearance: the simulated ground is flat)."""
     st = s.state
@@ -322,14 +335,14 @@ def altitude(m: Messages, s: Snapshot) -> tuple:
     up = -float(st.position_ned_m[2])
     amsl = s.ltp.alt0_m + up
     home_up = -float(s.home_ned_m[2])
-    return (m.mav.altitude_encode(s.time_usec, amsl, amsl, up, up - home_up, up, up),)
+    return (e.message(e.mav.altitude_encode(s.time_usec, amsl, amsl, up, up - home_up, up, up)),)
 
 
-def system_time(m: Messages, s: Snapshot) -> tuple:
-    return (m.mav.system_time_encode(s.unix_us, s.time_boot_ms),)
+def system_time(e: Encoder, s: Snapshot) -> tuple:
+    return (e.message(e.mav.system_time_encode(s.unix_us, s.time_boot_ms)),)
 
 
-def odometry(m: Messages, s: Snapshot) -> tuple:
+def odometry(e: Encoder, s: Snapshot) -> tuple:
     """The full-precision state the autopilot flies on (the simulator's truth over HIL):
     position NED [m], q, velocity in body FRD [m/s] (child frame, as PX4 sends it), body
     rates [rad/s]; covariances unknown (NaN)."""
@@ -339,31 +352,33 @@ def odometry(m: Messages, s: Snapshot) -> tuple:
     v_frd = st.R.T @ st.velocity_ned_m_s
     unknown = [_NAN] + [0.0] * 20
     return (
-        m.mav.odometry_encode(
+        e.message(e.mav.odometry_encode(
             s.time_usec, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_BODY_FRD,
             *(float(c) for c in st.position_ned_m), [float(c) for c in st.q_wxyz],
             *(float(c) for c in v_frd), *(float(c) for c in st.omega_frd_rad_s),
             unknown, unknown, 0, mavlink2.MAV_ESTIMATOR_TYPE_NAIVE, 100,
-        ),
+        )),
     )  # fmt: skip
 
 
-def home_position(m: Messages, s: Snapshot) -> tuple:
+def home_position(e: Encoder, s: Snapshot) -> tuple:
     h = s.home_ned_m
     lat, lon, alt = _lat_lon_alt(s, h)
     return (
-        m.mav.home_position_encode(
-            lat, lon, alt, float(h[0]), float(h[1]), float(h[2]), [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, s.time_usec
+        e.message(
+            e.mav.home_position_encode(
+                lat, lon, alt, float(h[0]), float(h[1]), float(h[2]), [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, s.time_usec
+            )
         ),
     )
 
 
-def autopilot_version(m: Messages, s: Snapshot) -> tuple:
+def autopilot_version(e: Encoder, s: Snapshot) -> tuple:
     return (
-        m.mav.autopilot_version_encode(
+        e.message(e.mav.autopilot_version_encode(
             CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, FLIGHT_CUSTOM_VERSION, [0] * 8, [0] * 8, 0, 0,
             0xD1FF_0000 + s.instance + 1,
-        ),
+        )),
     )  # fmt: skip
 
 

@@ -31,7 +31,8 @@ KEYS = (
     "lockstep_rtf_250hz",
     "lockstep_rtf_500hz",
     "lockstep_rtf_1000hz",
-    "lockstep_vs_bare_ceiling",
+    "lockstep_cost_ratio_500hz",
+    "lockstep_rtf_500hz_spread",
     "realtime_jitter_p99_ms",
     "realtime_jitter_max_ms",
     "realtime_overruns",
@@ -118,7 +119,7 @@ def test_quick_suite_runs_every_section_and_writes_the_keys(tmp_path):
         "lockstep_rtf_1000hz",
     ):
         assert on_disk[key] > 0, key  # a measured quantity, not a placeholder
-    assert on_disk["lockstep_details"]["500hz"]["armed_at_end"] is True  # the controller was flying
+    assert on_disk["lockstep_details"]["500hz_window1"]["armed_at_end"] is True  # the controller was flying
     m = on_disk["machine"]
     assert m["cpu_count"] >= 1 and m["versions"]["python"] and m["date"]
     assert set(on_disk["targets"]) == set(run_all.TARGETS)

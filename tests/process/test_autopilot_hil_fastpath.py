@@ -215,5 +215,5 @@ def test_loop_timing_goes_out_as_named_value_floats_and_sys_status_load(rig):
         "LOOP_LOAD": 25.0,
     }
     rig.ap.stats["load_permille"] = 250
-    (status,) = rig.node.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS)
+    (status,) = mavlink2.MAVLink(None).parse_buffer(rig.node.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS)[0])
     assert status.load == 250

@@ -21,9 +21,9 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
-from sitl_common import px4  # noqa: E402
 from autopilot.param_table import all_param_specs  # noqa: E402
 from gcs_tools.processes import free_udp_ports  # noqa: E402
+from sitl_common import px4  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 SPEED = "4"
@@ -200,7 +200,9 @@ def stack(tmp_path_factory):
     )
     try:
         s.gcs.wait(
-            "HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.system_status == mavlink2.MAV_STATE_STANDBY, timeout=120
+            "HEARTBEAT",
+            lambda m: m.get_srcComponent() == 1 and m.system_status == mavlink2.MAV_STATE_STANDBY,
+            timeout=120,
         )
         yield s
     finally:

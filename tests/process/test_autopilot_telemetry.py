@@ -236,3 +236,30 @@ def test_hud_altitude_time_and_odometry_streams(rig, vehicle):
     np.testing.assert_allclose([o.vx, o.vy, o.vz], [0.0, -2.0, 0.0], atol=1e-6)
     np.testing.assert_allclose([o.rollspeed, o.pitchspeed, o.yawspeed], [0.1, 0.2, 0.3], rtol=1e-6)
     assert np.isnan(o.pose_covariance[0])
+
+
+def test_struct_coded_telemetry_is_byte_identical_to_pymavlink(vehicle):
+    """The control-rate streams are packed by the struct codec: the same bytes pymavlink packs."""
+    from autopilot.mavlink.telemetry import Encoder
+
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    ref = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    enc = Encoder(mav)
+    cases = [
+        ("ATTITUDE", (123, 0.1, -0.2, 0.3, 1.0, 2.0, 3.0), ref.attitude_encode(123, 0.1, -0.2, 0.3, 1.0, 2.0, 3.0)),
+        (
+            "ATTITUDE_QUATERNION",
+            (7, 0.9, 0.1, 0.2, 0.3, 0.5, 0.0, -0.5, 0.0, 0.0, 0.0, 0.0),
+            ref.attitude_quaternion_encode(7, 0.9, 0.1, 0.2, 0.3, 0.5, 0.0, -0.5),
+        ),
+        ("NAMED_VALUE_FLOAT", (9, 1.25, b"ATT_ERR"), ref.named_value_float_encode(9, b"ATT_ERR", 1.25)),
+        ("DEBUG_VECT", (10**6, 1.0, 2.0, 3.0, b"TAU"), ref.debug_vect_encode(b"TAU", 10**6, 1.0, 2.0, 3.0)),
+        (
+            "ACTUATOR_OUTPUT_STATUS",
+            (5, 15, 800.0, 810.0, 790.0, 800.0, *([0.0] * 28)),
+            ref.actuator_output_status_encode(5, 15, [800.0, 810.0, 790.0, 800.0] + [0.0] * 28),
+        ),
+    ]
+    for name, values, msg in cases:
+        mav.seq = ref.seq = 200
+        assert enc.frame(name, *values) == msg.pack(ref), name
