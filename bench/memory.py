@@ -57,7 +57,7 @@ def measure_memory(
                 )
                 next_report += 120.0
         wall = time.monotonic() - t0
-        tlog_bytes = sum(p.stat().st_size for p in (pair.workdir / "logs").glob("*.tlog"))
+        tlog_bytes = sum(p.stat().st_size for p in pair.procs.tlogs())
     finally:
         summary = pair.stop()
         shutil.rmtree(pair.workdir, ignore_errors=True)

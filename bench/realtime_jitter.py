@@ -159,9 +159,8 @@ _LOOP_NAMES = {
 
 def _collect_loop_reports(gcs) -> list[dict]:
     """Record the autopilot's once-a-second LOOP_* NAMED_VALUE_FLOATs (one dict per second, with
-    the receive wall time) by wrapping the ground station's message handler."""
+    the receive wall time) with an observer on the ground station."""
     reports: list[dict] = []
-    handle = gcs._handle
     named = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 
     def on_message(msg, wall):
@@ -172,9 +171,8 @@ def _collect_loop_reports(gcs) -> list[dict]:
                 if not reports or reports[-1]["time_boot_ms"] != msg.time_boot_ms or key in reports[-1]:
                     reports.append({"time_boot_ms": msg.time_boot_ms, "wall": wall})
                 reports[-1][key] = float(msg.value)
-        handle(msg, wall)
 
-    gcs._handle = on_message
+    gcs.observers.append(on_message)
     return reports
 
 

@@ -1,29 +1,25 @@
-"""Launch ``sitl-sim`` + ``sitl-autopilot`` on free loopback ports and watch them as a GCS.
+"""Launch ``sitl-sim`` + ``sitl-autopilot`` on free loopback ports and watch them as a GCS, with
+the project's own launcher and client (``gcs_tools.processes``, ``gcs_tools.link``).
 
 Shared by the process benchmarks (lockstep, real-time jitter, memory). Nothing here is timed
-by itself; every wait is bounded and every process started here is stopped by its own PID.
+by itself; every wait is bounded and every process started here is stopped.
 
-The ground station (:class:`GroundStation`) binds the UDP port the autopilot streams telemetry
-to, parses every datagram with pymavlink's ``parse_buffer`` (what a real GCS pays), keeps
-``(wall_s, time_boot_ms)`` of each ATTITUDE (the autopilot clock: simulated time in lockstep),
-and can take kernel receive timestamps (``SO_TIMESTAMPNS``) so that its own scheduling does not
-show up as autopilot jitter.
+The ground station (:class:`GroundStation`) is a :class:`gcs_tools.link.GcsLink` on the UDP port
+the autopilot streams telemetry to: it keeps ``(wall_s, time_boot_ms)`` of each ATTITUDE (the
+autopilot clock: simulated time in lockstep), optionally with kernel receive timestamps
+(``SO_TIMESTAMPNS``) so that its own scheduling does not show up as autopilot jitter; the
+telemetry it does not need is logged nowhere and not decoded.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import re
-import select
 import shutil
-import signal
-import socket
-import struct
-import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,30 +29,27 @@ if str(REPO) not in sys.path:
 
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
+from gcs_tools.link import AUTOPILOT, CommandFailed, GcsLink, LinkError  # noqa: E402
+from gcs_tools.processes import Ports, SitlProcesses, free_udp_ports  # noqa: E402, F401 (re-exported)
+
 START_TIMEOUT_S = 60.0  # imports + JIT cache load of a cold process on a busy 2-core machine
 STOP_TIMEOUT_S = 10.0
-_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
-_TIMESPEC = struct.Struct("qq")
+# decoded by the ground station; the rest of the telemetry is skipped undecoded
+_WANTED = frozenset(
+    (
+        mavlink2.MAVLINK_MSG_ID_ATTITUDE,
+        mavlink2.MAVLINK_MSG_ID_HEARTBEAT,
+        mavlink2.MAVLINK_MSG_ID_SYS_STATUS,
+        mavlink2.MAVLINK_MSG_ID_COMMAND_ACK,
+        mavlink2.MAVLINK_MSG_ID_STATUSTEXT,
+        mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT,
+    )
+)
 
 
 def progress(text: str) -> None:
     """One progress line on stderr."""
     print(f"[bench] {text}", file=sys.stderr, flush=True)
-
-
-def free_udp_ports(n: int) -> list[int]:
-    """``n`` distinct UDP ports free on 127.0.0.1 right now (bound then released)."""
-    socks, ports = [], []
-    try:
-        for _ in range(n):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-            ports.append(s.getsockname()[1])
-    finally:
-        for s in socks:
-            s.close()
-    return ports
 
 
 def rss_mb(pid: int) -> float:
@@ -72,75 +65,30 @@ def rss_mb(pid: int) -> float:
 
 
 class GroundStation:
-    """A pymavlink listener on the autopilot's GCS port; sends commands back to it."""
+    """The bench's view of the autopilot through one :class:`GcsLink` (module docstring)."""
 
     def __init__(self, kernel_timestamps: bool = False):
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-        self.sock.bind(("127.0.0.1", 0))
-        self.sock.setblocking(False)
-        self.port = self.sock.getsockname()[1]
-        self.kernel_timestamps = kernel_timestamps
-        if kernel_timestamps:
-            self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
-        self.mav = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
-        self.mav.robust_parsing = True
-        self.peer: tuple | None = None  # the autopilot's GCS link (learned from its packets)
+        self.link = GcsLink.open("udpin:127.0.0.1:0", kernel_timestamps=kernel_timestamps)
+        self.link.skip_ids = set(mavlink2.mavlink_map) - _WANTED
+        self.port = self.link.conn.port.getsockname()[1]
         self.attitude: list[tuple[float, int]] = []  # (receive wall [s], time_boot_ms)
-        self.acks: dict[int, int] = {}  # command -> MAV_RESULT
         self.statustext: list[str] = []
         self.base_mode = 0
         self.sys_status_overruns: int | None = None  # SYS_STATUS.errors_count1 (the autopilot's overruns)
         self.sys_status_seen = 0
         self.record_attitude = True
-        self.datagrams = 0
-        self._next_hb = 0.0
+        self.observers: list[Callable[[object, float], None]] = []  # (message, receive wall [s])
+        self.link.handlers.append(self._handle)
 
     def close(self) -> None:
-        self.sock.close()
-
-    def _recv_one(self) -> tuple[bytes, float]:
-        if not self.kernel_timestamps:
-            data, addr = self.sock.recvfrom(65536)
-            self.peer = addr
-            return data, time.time()
-        data, anc, _flags, addr = self.sock.recvmsg(65536, 64)
-        self.peer = addr
-        for level, kind, payload in anc:
-            if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(payload) >= 16:
-                sec, nsec = _TIMESPEC.unpack(payload[:16])
-                return data, sec + nsec * 1e-9
-        return data, time.time()
+        self.link.close()
 
     def poll(self, timeout_s: float) -> int:
-        """Receive and parse whatever arrives within ``timeout_s``; returns datagrams read."""
-        n = 0
-        end = time.monotonic() + timeout_s
-        while True:
-            left = end - time.monotonic()
-            r, _, _ = select.select([self.sock], [], [], max(left, 0.0))
-            if not r:
-                break
-            while True:
-                try:
-                    data, wall = self._recv_one()
-                except (BlockingIOError, InterruptedError):
-                    break
-                except OSError:  # ICMP unreachable from an earlier send
-                    continue
-                n += 1
-                for msg in self.mav.parse_buffer(data) or ():
-                    self._handle(msg, wall)
-            if time.monotonic() >= end:
-                break
-        self.datagrams += n
-        now = time.monotonic()
-        if self.peer is not None and now >= self._next_hb:
-            self._next_hb = now + 1.0
-            self.send(self.mav.heartbeat_encode(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0))
-        return n
+        """Handle whatever arrives within ``timeout_s``; returns the messages decoded."""
+        return self.link.pump(timeout_s)
 
-    def _handle(self, msg, wall: float) -> None:
+    def _handle(self, msg) -> None:
+        wall = self.link.rx_wall_s
         mid = msg.get_msgId()
         if mid == mavlink2.MAVLINK_MSG_ID_ATTITUDE:
             if self.record_attitude:
@@ -150,43 +98,29 @@ class GroundStation:
         elif mid == mavlink2.MAVLINK_MSG_ID_SYS_STATUS and msg.get_srcComponent() == 1:
             self.sys_status_overruns = msg.errors_count1
             self.sys_status_seen += 1
-        elif mid == mavlink2.MAVLINK_MSG_ID_COMMAND_ACK:
-            self.acks[msg.command] = msg.result
         elif mid == mavlink2.MAVLINK_MSG_ID_STATUSTEXT:
             self.statustext.append(msg.text)
-
-    def send(self, msg) -> None:
-        if self.peer is not None:
-            try:
-                self.sock.sendto(msg.pack(self.mav), self.peer)
-            except OSError:
-                pass
+        for obs in self.observers:
+            obs(msg, wall)
 
     def command(self, command: int, *params: float, timeout_s: float = 10.0, retry_s: float = 0.5) -> int:
-        """COMMAND_LONG to the autopilot (1, 1), re-sent until acknowledged; returns MAV_RESULT."""
+        """COMMAND_LONG to the autopilot, re-sent until acknowledged; returns the MAV_RESULT."""
         p = list(params) + [math.nan] * (7 - len(params))
-        end = time.monotonic() + timeout_s
-        self.acks.pop(command, None)
-        while time.monotonic() < end:
-            self.send(self.mav.command_long_encode(1, 1, command, 0, *p))
-            t_retry = time.monotonic() + retry_s
-            while time.monotonic() < min(t_retry, end):
-                self.poll(0.02)
-                if command in self.acks:
-                    return self.acks[command]
-        raise TimeoutError(
-            f"no COMMAND_ACK for command {command} within {timeout_s:g} s (status texts: {self.statustext[-5:]})"
-        )
+        retries = max(0, int(timeout_s / retry_s) - 1)
+        try:
+            return self.link.command_long(command, p, target=AUTOPILOT, timeout_s=retry_s, retries=retries, check=False)
+        except CommandFailed as exc:
+            return exc.result
+        except LinkError as exc:
+            raise TimeoutError(f"{exc} (status texts: {self.statustext[-5:]})") from None
 
     def overruns_now(self, timeout_s: float = 5.0) -> int | None:
         """The autopilot's overrun count now (SYS_STATUS.errors_count1, asked for by REQUEST_MESSAGE)."""
         seen = self.sys_status_seen
-        if (
-            self.command(
-                mavlink2.MAV_CMD_REQUEST_MESSAGE, float(mavlink2.MAVLINK_MSG_ID_SYS_STATUS), timeout_s=timeout_s
-            )
-            != mavlink2.MAV_RESULT_ACCEPTED
-        ):
+        result = self.command(
+            mavlink2.MAV_CMD_REQUEST_MESSAGE, float(mavlink2.MAVLINK_MSG_ID_SYS_STATUS), timeout_s=timeout_s
+        )
+        if result != mavlink2.MAV_RESULT_ACCEPTED:
             return None
         end = time.monotonic() + timeout_s
         while self.sys_status_seen == seen and time.monotonic() < end:
@@ -202,33 +136,28 @@ class GroundStation:
 class SitlPair:
     """A running ``sitl-sim`` + ``sitl-autopilot`` pair and its ground station."""
 
-    sim: subprocess.Popen
-    autopilot: subprocess.Popen
+    procs: SitlProcesses
     gcs: GroundStation
-    sim_log: Path
-    autopilot_log: Path
     workdir: Path
     owns_workdir: bool = False  # a temporary directory made by start_pair: removed by stop()
     summary: dict = field(default_factory=dict)
+
+    @property
+    def sim(self):
+        return self.procs.sim
+
+    @property
+    def autopilot(self):
+        return self.procs.autopilot
 
     def alive(self) -> bool:
         return self.sim.poll() is None and self.autopilot.poll() is None
 
     def stop(self) -> dict:
-        """SIGTERM both (autopilot first, so the simulator sees no stale peer), wait, parse summaries."""
-        for proc in (self.autopilot, self.sim):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
-        for proc in (self.autopilot, self.sim):
-            try:
-                proc.wait(timeout=STOP_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=STOP_TIMEOUT_S)
+        """Stop both (autopilot first, so the simulator sees no stale peer) and parse their summaries."""
+        self.procs.stop(STOP_TIMEOUT_S)
         self.gcs.close()
-        self.summary = parse_summaries(
-            self.sim_log.read_text(errors="replace"), self.autopilot_log.read_text(errors="replace")
-        )
+        self.summary = parse_summaries(self.sim.stderr_text(), self.autopilot.stderr_text())
         if self.owns_workdir:
             shutil.rmtree(self.workdir, ignore_errors=True)
         return self.summary
@@ -278,71 +207,38 @@ def start_pair(
     """Start both processes (lockstep unless ``realtime``) and wait until telemetry flows.
 
     ``wrap_sim`` / ``wrap_ap``: a command prefix (e.g. py-spy) for the process. The processes run
-    from the repository with this interpreter; their stderr goes to files in ``workdir``.
+    with this interpreter; their output goes to ``sim.log`` / ``autopilot.log`` in ``workdir``.
     """
     owns = workdir is None
     workdir = Path(workdir or tempfile.mkdtemp(prefix="difftraj-bench-"))
-    sim_port, gcs_local, api_local, api_port = free_udp_ports(4)
     gcs = GroundStation(kernel_timestamps=kernel_timestamps)
-    sim_cmd = [
-        *wrap_sim,
-        sys.executable,
-        "-m",
-        "simulator",
-        "--port",
-        str(sim_port),
-        "--rate",
-        f"{rate_hz:g}",
-        "--physics-rate",
-        f"{physics_rate_hz:g}",
-    ]
-    if realtime:
-        sim_cmd += ["--realtime", "--speed", "1"]
-    else:
-        sim_cmd += ["--speed", speed]
-    if sim_duration_s is not None:
-        sim_cmd += ["--duration", f"{sim_duration_s:g}"]
-    sim_cmd += list(extra_sim)
-    ap_cmd = [
-        *wrap_ap,
-        sys.executable,
-        "-m",
-        "autopilot",
-        "--rate",
-        f"{rate_hz:g}",
-        "--sim-port",
-        str(sim_port),
-        "--gcs-port",
-        str(gcs.port),
-        "--gcs-local-port",
-        str(gcs_local),
-        "--api-port",
-        str(api_port),
-        "--api-local-port",
-        str(api_local),
-    ]
-    ap_cmd += ["--log-dir", str(workdir / "logs")] if log else ["--no-log"]
-    if realtime:
-        ap_cmd += ["--no-lockstep"]
-    ap_cmd += list(extra_ap)
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    sim_log, ap_log = workdir / "sim.stderr", workdir / "autopilot.stderr"
-    sim = subprocess.Popen(
-        sim_cmd, cwd=REPO, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=open(sim_log, "w")
+    procs = SitlProcesses(
+        workdir,
+        rate_hz=rate_hz,
+        physics_rate_hz=physics_rate_hz,
+        realtime=realtime,
+        speed="1" if realtime else speed,
+        sim_duration_s=sim_duration_s,
+        share_cpu=False,
+        autopilot_log=log,
+        extra_sim_args=tuple(extra_sim),
+        extra_autopilot_args=(("--no-lockstep",) if realtime else ()) + tuple(extra_ap),
+        wrap_sim=tuple(wrap_sim),
+        wrap_autopilot=tuple(wrap_ap),
+        ports=Ports.allocate(gcs=gcs.port),
     )
-    ap = subprocess.Popen(
-        ap_cmd, cwd=REPO, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=open(ap_log, "w")
-    )
-    pair = SitlPair(sim, ap, gcs, sim_log, ap_log, workdir, owns_workdir=owns)
+    pair = SitlPair(procs, gcs, workdir, owns_workdir=owns)
     end = time.monotonic() + START_TIMEOUT_S
     try:
+        procs.start_sim()
+        procs.start_autopilot()
         while not gcs.attitude:
             if time.monotonic() > end or not pair.alive():
                 raise RuntimeError(
                     "the SITL processes did not start streaming telemetry:\n--- sim:\n"
-                    + sim_log.read_text(errors="replace")[-2000:]
+                    + procs.sim.stderr_text()[-2000:]
                     + "\n--- autopilot:\n"
-                    + ap_log.read_text(errors="replace")[-2000:]
+                    + procs.autopilot.stderr_text()[-2000:]
                 )
             gcs.poll(0.05)
     except BaseException:

@@ -28,6 +28,7 @@ import collections
 import math
 import os
 import select
+import socket
 import struct
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -71,6 +72,19 @@ RESULT_NAMES = {
     5: "IN_PROGRESS",
     6: "CANCELLED",
 }
+
+
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux
+_TIMESPEC = struct.Struct("qq")
+
+
+def _kernel_time(ancillary) -> float:
+    """The SO_TIMESTAMPNS receive time [s since the epoch] in a recvmsg ancillary list, else now."""
+    for level, kind, payload in ancillary:
+        if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(payload) >= 16:
+            sec, nsec = _TIMESPEC.unpack(payload[:16])
+            return sec + nsec * 1e-9
+    return time.time()
 
 
 class LinkError(RuntimeError):
@@ -146,6 +160,9 @@ class GcsLink:
         self._next_decode: dict[int, float] = {}
         self._pending: collections.deque = collections.deque()
         self._udp = isinstance(conn, mavutil.mavudp)
+        self.send_heartbeats = True  # our 1 Hz HEARTBEAT while the link is used
+        self.kernel_timestamps = False
+        self.rx_wall_s = math.nan  # wall time [s since the epoch] the latest datagram arrived
         self._next_heartbeat = -math.inf
         self._ping_seq = 0
 
@@ -157,8 +174,14 @@ class GcsLink:
         *,
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
+        source_system: int = GCS_SYSTEM,
+        source_component: int = GCS_COMPONENT,
+        kernel_timestamps: bool = False,
     ) -> GcsLink:
-        """Open ``url`` (LinkError naming it when that fails). Does not wait for anyone."""
+        """Open ``url`` (LinkError naming it when that fails). Does not wait for anyone.
+
+        ``kernel_timestamps`` (UDP): :attr:`rx_wall_s` is the kernel's receive time of each
+        datagram (SO_TIMESTAMPNS) rather than the time it was read, for timing measurements."""
         if not isinstance(url, str) or ":" not in url:
             raise LinkError(f"--connect {url!r}: expected a pymavlink URL such as {DEFAULT_URL}")
         kind = url.split(":", 1)[0]
@@ -166,12 +189,18 @@ class GcsLink:
             raise LinkError(f"--connect {url!r}: unknown link type {kind!r} (udpin:, udpout:, tcp:, tcpin:)")
         try:
             conn = mavutil.mavlink_connection(
-                url, source_system=GCS_SYSTEM, source_component=GCS_COMPONENT, dialect="common", autoreconnect=False
-            )
+                url, source_system=source_system, source_component=source_component, dialect="common",
+                autoreconnect=False,
+            )  # fmt: skip
         except Exception as exc:  # socket errors, bad host names, busy ports
             raise LinkError(f"cannot open {url}: {exc}") from None
         conn.mav.robust_parsing = True
-        return cls(conn, url, clock=clock, sleep=sleep)
+        link = cls(conn, url, clock=clock, sleep=sleep)
+        if kernel_timestamps and link._udp:
+            conn.port.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+            conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+            link.kernel_timestamps = True
+        return link
 
     def close(self) -> None:
         if self.tlog is not None:
@@ -203,7 +232,7 @@ class GcsLink:
     def heartbeat(self, force: bool = False) -> None:
         """A GCS HEARTBEAT at most once per second (keeps the autopilot's datalink alive)."""
         now = self.clock()
-        if force or now >= self._next_heartbeat:
+        if force or (self.send_heartbeats and now >= self._next_heartbeat):
             self._next_heartbeat = now + HEARTBEAT_PERIOD_S
             try:
                 self._send(
@@ -220,7 +249,12 @@ class GcsLink:
         :attr:`skip_ids`, or throttled by :attr:`throttle_s`, are logged but not decoded)."""
         conn = self.conn
         try:
-            data, addr = conn.port.recvfrom(65536)
+            if self.kernel_timestamps:
+                data, anc, _flags, addr = conn.port.recvmsg(65536, 64)
+                self.rx_wall_s = _kernel_time(anc)
+            else:
+                data, addr = conn.port.recvfrom(65536)
+                self.rx_wall_s = time.time()
         except (BlockingIOError, InterruptedError):
             return False
         except OSError:  # ICMP port unreachable from an earlier send: not ours to fix

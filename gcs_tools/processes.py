@@ -1,4 +1,9 @@
-"""Start ``sitl-sim`` and ``sitl-autopilot`` as child processes for one run, and stop them.
+"""Start ``sitl-sim`` and ``sitl-autopilot`` as child processes for one run, and stop them: the
+one process launcher of the project (``sitl-gcs``, the tests and the benchmarks use it).
+
+:class:`ChildProcess` is one child: its output in files, stopped on every path out (SIGTERM,
+then SIGKILL of its process group), and given ``PR_SET_PDEATHSIG`` so a SIGKILLed parent leaves
+nothing behind.
 
 :class:`SitlProcesses` picks free per-run UDP ports on 127.0.0.1 (so runs and tests never share
 a port), writes each child's stdout/stderr to ``<log_dir>/sim.log`` and
@@ -66,8 +71,10 @@ class Ports:
     api_local: int
 
     @classmethod
-    def allocate(cls) -> Ports:
-        return cls(*free_udp_ports(5))
+    def allocate(cls, gcs: int | None = None) -> Ports:
+        """Free ports; ``gcs`` fixes the ground-station port (e.g. one a client already listens on)."""
+        p = free_udp_ports(5)
+        return cls(p[0], gcs if gcs is not None else p[1], p[2], p[3], p[4])
 
     @property
     def gcs_url(self) -> str:
@@ -78,8 +85,10 @@ class Ports:
         return f"udpout:127.0.0.1:{self.sim}"
 
 
-def _pdeathsig():
-    """preexec_fn: the child gets SIGTERM when its parent dies (Linux prctl PR_SET_PDEATHSIG)."""
+def _child_setup():
+    """preexec_fn: a process group of its own (stopped as a whole), and SIGTERM when the parent
+    dies (Linux prctl PR_SET_PDEATHSIG)."""
+    os.setpgrp()
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGTERM, 0, 0, 0)
@@ -93,6 +102,138 @@ def _child_env() -> dict:
     env["PYTHONPATH"] = str(REPO_ROOT) + (os.pathsep + path if path else "")
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env
+
+
+class ChildProcess:
+    """A child process with stdout and stderr in files (one merged file unless ``stderr_path`` is
+    given); a process group of its own; :meth:`stop` = SIGTERM, then SIGKILL of the group.
+
+    Popen-like: ``pid``, ``returncode``, :meth:`poll`, :meth:`wait`, :meth:`send_signal`, :meth:`kill`.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        argv: Sequence[str],
+        stdout_path: Path,
+        stderr_path: Path | None = None,
+        *,
+        env: dict | None = None,
+        cwd: Path | str = REPO_ROOT,
+        stdin=subprocess.DEVNULL,
+        term_timeout_s: float = STOP_TIMEOUT_S,
+    ):
+        self.name = name
+        self.argv = list(argv)
+        self.term_timeout_s = term_timeout_s
+        self.stdout_path = Path(stdout_path)
+        self.stderr_path = Path(stderr_path) if stderr_path is not None else self.stdout_path
+        self.stdout_path.parent.mkdir(parents=True, exist_ok=True)
+        self._files = [open(self.stdout_path, "wb")]  # noqa: SIM115 (closed by stop())
+        if self.stderr_path != self.stdout_path:
+            self._files.append(open(self.stderr_path, "wb"))  # noqa: SIM115
+        else:
+            self._files[0].write((" ".join(self.argv) + "\n").encode())
+            self._files[0].flush()
+        stderr = self._files[1] if len(self._files) > 1 else subprocess.STDOUT
+        try:
+            self.popen = subprocess.Popen(
+                self.argv,
+                stdin=stdin,
+                stdout=self._files[0],
+                stderr=stderr,
+                env={**_child_env(), **(env or {})},
+                cwd=str(cwd),
+                preexec_fn=_child_setup,
+            )
+        except OSError as exc:
+            self._close_files()
+            raise ProcessError(f"cannot start {name} ({self.argv[0]}): {exc}") from None
+
+    # Popen-like
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    @property
+    def returncode(self) -> int | None:
+        return self.popen.returncode
+
+    @property
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def poll(self) -> int | None:
+        return self.popen.poll()
+
+    def wait(self, timeout: float | None = None) -> int:
+        return self.popen.wait(timeout)
+
+    def send_signal(self, sig: int) -> None:
+        with contextlib.suppress(ProcessLookupError):
+            self.popen.send_signal(sig)
+
+    def kill(self) -> None:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(self.popen.pid, signal.SIGKILL)
+
+    # output
+    def stdout_text(self) -> str:
+        try:
+            return self.stdout_path.read_text(errors="replace")
+        except OSError:
+            return ""
+
+    def stderr_text(self) -> str:
+        try:
+            return self.stderr_path.read_text(errors="replace")
+        except OSError:
+            return ""
+
+    def wait_stderr(self, text: str, timeout_s: float) -> None:
+        """Until ``text`` appears on stderr; ProcessError on timeout or exit."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if text in self.stderr_text():
+                return
+            if not self.alive:
+                break
+            time.sleep(0.05)
+        raise ProcessError(
+            f"{self.name}: {text!r} not on stderr within {timeout_s} s (alive={self.alive})\n{self.tail()}"
+        )
+
+    def tail(self, n: int = 2000) -> str:
+        out = f"--- {self.name} {' '.join(self.argv[1:])}\n--- stderr:\n{self.stderr_text()[-n:]}"
+        if self.stderr_path != self.stdout_path:
+            out += f"\n--- stdout:\n{self.stdout_text()[-n:]}"
+        return out
+
+    def log_tail(self, lines: int = 3) -> str:
+        text = self.stderr_text().strip().splitlines()
+        return " | ".join(text[-lines:]) + f" (log: {self.stderr_path})"
+
+    def stop(self, timeout_s: float | None = None) -> int | None:
+        """SIGTERM, wait up to ``timeout_s`` (default ``term_timeout_s``), then SIGKILL the process
+        group (children it spawned itself, e.g. mavsdk_server, go with it). Returns the exit code;
+        safe to call more than once."""
+        timeout_s = self.term_timeout_s if timeout_s is None else timeout_s
+        p = self.popen
+        if p.poll() is None:
+            self.send_signal(signal.SIGTERM)
+            try:
+                p.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                self.kill()
+                p.wait(timeout=10.0)
+        self.kill()
+        self._close_files()
+        return p.returncode
+
+    def _close_files(self) -> None:
+        for f in self._files:
+            with contextlib.suppress(OSError):
+                f.close()
 
 
 @dataclass
@@ -125,19 +266,36 @@ class SitlProcesses:
     extra_sim_args: Sequence[str] = ()
     share_cpu: bool = True
     extra_autopilot_args: Sequence[str] = ()
+    physics_rate_hz: float | None = None
+    realtime: bool = False
+    autopilot_log: bool = True
+    wrap_sim: Sequence[str] = ()
+    wrap_autopilot: Sequence[str] = ()
     ports: Ports = field(default_factory=Ports.allocate)
     python: str = sys.executable
-    sim: subprocess.Popen | None = None
-    autopilot: subprocess.Popen | None = None
+    sim: ChildProcess | None = None
+    autopilot: ChildProcess | None = None
 
     def __post_init__(self):
         self.log_dir = Path(self.log_dir).resolve()  # the children run in another directory
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        self._files: list = []
 
     # ------------------------------------------------------------------ command lines
     def sim_command(self) -> list[str]:
-        cmd = [self.python, "-m", "simulator", "--port", str(self.ports.sim), "--rate", f"{self.rate_hz:g}"]
+        cmd = [
+            *self.wrap_sim,
+            self.python,
+            "-m",
+            "simulator",
+            "--port",
+            str(self.ports.sim),
+            "--rate",
+            f"{self.rate_hz:g}",
+        ]
+        if self.physics_rate_hz is not None:
+            cmd += ["--physics-rate", f"{self.physics_rate_hz:g}"]
+        if self.realtime:
+            cmd += ["--realtime"]
         if self.scenario:
             cmd += ["--scenario", str(self.scenario)]
         if self.speed is not None:
@@ -155,6 +313,7 @@ class SitlProcesses:
     def autopilot_command(self) -> list[str]:
         p = self.ports
         cmd = [
+            *self.wrap_autopilot,
             self.python,
             "-m",
             "autopilot",
@@ -175,6 +334,8 @@ class SitlProcesses:
             "--output",
             self.output,
         ]
+        if not self.autopilot_log:
+            cmd += ["--no-log"]
         if self.controller:
             cmd += ["--controller", self.controller]
         if self.vehicle:
@@ -184,30 +345,16 @@ class SitlProcesses:
         return cmd + list(self.extra_autopilot_args)
 
     # ------------------------------------------------------------------ lifecycle
-    def _spawn(self, name: str, cmd: list[str]) -> subprocess.Popen:
-        log = open(self.log_dir / f"{name}.log", "wb")
-        self._files.append(log)
-        log.write((" ".join(cmd) + "\n").encode())
-        log.flush()
-        try:
-            return subprocess.Popen(
-                cmd,
-                stdin=subprocess.DEVNULL,
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                env=_child_env(),
-                cwd=str(self.log_dir),
-                preexec_fn=_pdeathsig,
-            )
-        except OSError as exc:
-            raise ProcessError(f"cannot start {name} ({cmd[0]}): {exc}") from None
+    def spawn(self, name: str, cmd: Sequence[str]) -> ChildProcess:
+        """A child named ``name`` with its output in ``<log_dir>/<name>.log``, run in log_dir."""
+        return ChildProcess(name, cmd, self.log_dir / f"{name}.log", cwd=self.log_dir)
 
-    def start_sim(self) -> subprocess.Popen:
-        self.sim = self._spawn("sim", self.sim_command())
+    def start_sim(self) -> ChildProcess:
+        self.sim = self.spawn("sim", self.sim_command())
         return self.sim
 
-    def start_autopilot(self) -> subprocess.Popen:
-        self.autopilot = self._spawn("autopilot", self.autopilot_command())
+    def start_autopilot(self) -> ChildProcess:
+        self.autopilot = self.spawn("autopilot", self.autopilot_command())
         return self.autopilot
 
     @property
@@ -222,15 +369,11 @@ class SitlProcesses:
         """ProcessError naming a child that has exited, with the tail of its log."""
         for name, proc in (("sitl-sim", self.sim), ("sitl-autopilot", self.autopilot)):
             if proc is not None and proc.poll() is not None:
-                raise ProcessError(f"{name} exited with status {proc.returncode}: {self.log_tail(name)}")
+                raise ProcessError(f"{name} exited with status {proc.returncode}: {proc.log_tail()}")
 
     def log_tail(self, name: str, lines: int = 3) -> str:
-        path = self.log_dir / ("sim.log" if "sim" in name and "autopilot" not in name else "autopilot.log")
-        try:
-            text = path.read_text(errors="replace").strip().splitlines()
-        except OSError:
-            return f"(no log at {path})"
-        return " | ".join(text[-lines:]) + f" (log: {path})"
+        proc = self.sim if "sim" in name and "autopilot" not in name else self.autopilot
+        return proc.log_tail(lines) if proc is not None else "(not started)"
 
     def wait_sim_exit(self, timeout_s: float) -> int | None:
         if self.sim is None:
@@ -241,31 +384,15 @@ class SitlProcesses:
             return None
 
     def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> dict[str, int | None]:
-        """SIGTERM both children, wait up to ``timeout_s``, SIGKILL what is left; return codes.
-
-        Safe to call more than once and from a signal-interrupted path.
-        """
-        codes: dict[str, int | None] = {}
+        """SIGTERM both children (the autopilot first, so the simulator sees no stale peer), wait
+        up to ``timeout_s``, SIGKILL what is left; their exit codes. Safe to call more than once
+        and from a signal-interrupted path."""
         procs = [("autopilot", self.autopilot), ("sim", self.sim)]
         for _, proc in procs:
             if proc is not None and proc.poll() is None:
-                with contextlib.suppress(ProcessLookupError):
-                    proc.send_signal(signal.SIGTERM)
+                proc.send_signal(signal.SIGTERM)
         deadline = time.monotonic() + timeout_s
-        for name, proc in procs:
-            if proc is None:
-                continue
-            try:
-                codes[name] = proc.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                with contextlib.suppress(ProcessLookupError):
-                    proc.kill()
-                codes[name] = proc.wait()
-        for f in self._files:
-            with contextlib.suppress(OSError):
-                f.close()
-        self._files.clear()
-        return codes
+        return {name: proc.stop(max(0.0, deadline - time.monotonic())) for name, proc in procs if proc is not None}
 
     def __enter__(self) -> SitlProcesses:
         return self

@@ -1,22 +1,19 @@
-"""Process harness for the integration and real-client tests: ports, processes, a pymavlink GCS.
+"""Test harness for the integration and real-client tests, on the project's own launcher and
+ground-station client (``gcs_tools.processes``, ``gcs_tools.link``): per-test ports, the two
+processes, and a ground station with the waits the tests need.
 
 Everything here talks to 127.0.0.1 only, on ephemeral ports chosen per test. Every wait has a
-timeout; :class:`Proc` terminates (then kills) its process; :class:`Gcs` sends its own 1 Hz
-HEARTBEAT and any periodic traffic (a setpoint stream) from inside its receive loop, so a test
-never needs a thread.
-
-MAVLink 2: ``MAVLINK20`` is set before pymavlink's ``mavutil`` is imported (pymavlink reads it
-when a dialect is chosen).
+timeout; :class:`Proc` terminates (then kills) its process group; :class:`Gcs` sends its own 1 Hz
+HEARTBEAT (the link's) and any periodic traffic (a setpoint stream) from inside its receive loop,
+so a test never needs a thread.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
-import select
-import signal
 import struct
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterable
@@ -24,21 +21,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 os.environ["MAVLINK20"] = "1"
-from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
-from gcs_tools.processes import free_udp_ports  # noqa: E402
+from gcs_tools.link import GcsLink  # noqa: E402
+from gcs_tools.processes import REPO_ROOT, ChildProcess, Ports, ProcessError, SitlProcesses  # noqa: E402
+from sitl_common import px4  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = REPO_ROOT
 HOST = "127.0.0.1"
 AUTOPILOT_COMP = 1
 SIM_COMP = 25
 
 # PX4 custom_mode values the autopilot reports (main << 16 | sub << 24)
-HOLD_MODE = 4 << 16 | 3 << 24
-TAKEOFF_MODE = 4 << 16 | 2 << 24
-LAND_MODE = 4 << 16 | 6 << 24
-OFFBOARD_MODE = 6 << 16
+HOLD_MODE = px4.HOLD_MODE
+TAKEOFF_MODE = px4.TAKEOFF_MODE
+LAND_MODE = px4.LAND_MODE
+OFFBOARD_MODE = px4.OFFBOARD_MODE
 ARMED_FLAG = mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
 # SET_POSITION_TARGET_LOCAL_NED type_mask: position + yaw used (MAVSDK's mask), and pos+vel+yaw
 MASK_POS_YAW = 2552
@@ -55,98 +53,29 @@ def int32_as_float(value: int) -> float:
     return struct.unpack("<f", struct.pack("<i", int(value)))[0]
 
 
-class Proc:
-    """A child process with stdout/stderr in files; :meth:`stop` = SIGTERM, then SIGKILL."""
+class Proc(ChildProcess):
+    """A child with ``<name>.out`` / ``<name>.err`` in ``log_dir``; AssertionError (not
+    ProcessError) when a wait fails, as the tests expect."""
 
-    def __init__(
-        self,
-        name: str,
-        argv: list[str],
-        log_dir: Path,
-        env: dict | None = None,
-        cwd: Path = REPO,
-        stdin=subprocess.DEVNULL,
-        term_timeout: float = 10.0,
-    ):
-        self.name = name
-        self.term_timeout = term_timeout
-        self.argv = argv
-        log_dir.mkdir(parents=True, exist_ok=True)
-        self.out_path = log_dir / f"{name}.out"
-        self.err_path = log_dir / f"{name}.err"
-        self._out = open(self.out_path, "wb")
-        self._err = open(self.err_path, "wb")
-        e = dict(os.environ)
-        e["PYTHONUNBUFFERED"] = "1"
-        if env:
-            e.update(env)
-        self.popen = subprocess.Popen(
-            argv, stdout=self._out, stderr=self._err, stdin=stdin, cwd=str(cwd), env=e, start_new_session=True
-        )
-        self.returncode: int | None = None
+    def __init__(self, name: str, argv: list[str], log_dir: Path, env: dict | None = None, cwd: Path = REPO,
+                 stdin=None, term_timeout: float = 10.0):  # fmt: skip
+        import subprocess
 
-    @property
-    def alive(self) -> bool:
-        return self.popen.poll() is None
-
-    def stderr_text(self) -> str:
-        try:
-            return self.err_path.read_text(errors="replace")
-        except OSError:
-            return ""
-
-    def stdout_text(self) -> str:
-        try:
-            return self.out_path.read_text(errors="replace")
-        except OSError:
-            return ""
+        super().__init__(
+            name, argv, Path(log_dir) / f"{name}.out", Path(log_dir) / f"{name}.err", env=env, cwd=cwd,
+            stdin=subprocess.DEVNULL if stdin is None else stdin, term_timeout_s=term_timeout,
+        )  # fmt: skip
 
     def wait_stderr(self, text: str, timeout: float) -> None:
-        """Until ``text`` appears on stderr; AssertionError on timeout or exit."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if text in self.stderr_text():
-                return
-            if not self.alive:
-                break
-            time.sleep(0.05)
-        raise AssertionError(
-            f"{self.name}: {text!r} not on stderr within {timeout} s (alive={self.alive})\n{self.tail()}"
-        )
-
-    def tail(self, n: int = 2000) -> str:
-        return (
-            f"--- {self.name} {' '.join(self.argv[1:])}\n--- stderr:\n{self.stderr_text()[-n:]}"
-            f"\n--- stdout:\n{self.stdout_text()[-n:]}"
-        )
-
-    def stop(self, timeout: float | None = None) -> int | None:
-        """SIGTERM, wait up to ``timeout`` (default ``term_timeout``), then SIGKILL the process group.
-        Returns the exit code."""
-        timeout = self.term_timeout if timeout is None else timeout
-        p = self.popen
-        if p.poll() is None:
-            try:
-                p.send_signal(signal.SIGTERM)
-                p.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                try:
-                    os.killpg(p.pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
-                p.wait(timeout=10.0)
-        # children the client spawned itself (e.g. mavsdk_server) go with the group
         try:
-            os.killpg(p.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
-        self.returncode = p.returncode
-        for f in (self._out, self._err):
-            try:
-                f.close()
-            except OSError:
-                pass
-        return self.returncode
+            super().wait_stderr(text, timeout)
+        except ProcessError as exc:
+            raise AssertionError(str(exc)) from None
+
+
+def _commands(ports: Ports, log_dir: Path) -> SitlProcesses:
+    """The launcher's command lines, without the options the tests give themselves."""
+    return SitlProcesses(log_dir, ports=ports, rate_hz=250.0, share_cpu=False)
 
 
 def sim_argv(port: int, *extra: str) -> list[str]:
@@ -154,38 +83,12 @@ def sim_argv(port: int, *extra: str) -> list[str]:
 
 
 def autopilot_argv(ports: Ports, log_dir: Path, *extra: str) -> list[str]:
-    return [
-        sys.executable,
-        "-m",
-        "autopilot",
-        "--sim-port",
-        str(ports.sim),
-        "--gcs-port",
-        str(ports.gcs),
-        "--gcs-local-port",
-        str(ports.gcs_local),
-        "--api-port",
-        str(ports.api),
-        "--api-local-port",
-        str(ports.api_local),
-        "--log-dir",
-        str(log_dir),
-        *extra,
-    ]
-
-
-@dataclass
-class Ports:
-    sim: int
-    gcs: int
-    gcs_local: int
-    api: int
-    api_local: int
-
-    @classmethod
-    def allocate(cls, gcs: int | None = None) -> Ports:
-        p = free_udp_ports(5)
-        return cls(sim=p[0], gcs=gcs if gcs is not None else p[1], gcs_local=p[2], api=p[3], api_local=p[4])
+    cmd = _commands(ports, log_dir).autopilot_command()
+    i = cmd.index("--rate")
+    del cmd[i : i + 2]  # the tests choose their own rate (default 250 Hz)
+    j = cmd.index("--output")
+    del cmd[j : j + 2]
+    return cmd + list(extra)
 
 
 @dataclass
@@ -201,7 +104,8 @@ class WaitTimeout(AssertionError):
 
 
 class Gcs:
-    """A pymavlink ground station on ``udpin:127.0.0.1:port`` (system 255, component 190).
+    """A ground station on ``udpin:127.0.0.1:port`` (system 255, component 190): the project's
+    :class:`gcs_tools.link.GcsLink` plus the waits and shortcuts the tests use.
 
     It learns the autopilot's address from the first packet it receives; :meth:`wait_heartbeat`
     before sending anything. Keeps the newest message of each (type, source component) in
@@ -209,25 +113,29 @@ class Gcs:
     """
 
     def __init__(self, port: int = 0, source_system: int = 255, source_component: int = 190, heartbeat: bool = True):
-        self.conn = mavutil.mavlink_connection(
-            f"udpin:{HOST}:{port}", source_system=source_system, source_component=source_component, dialect="common"
-        )
+        self.link = GcsLink.open(f"udpin:{HOST}:{port}", source_system=source_system, source_component=source_component)
+        self.conn = self.link.conn
         self.port = self.conn.port.getsockname()[1]
-        self.mav = self.conn.mav
+        self.mav = self.link.mav
         self.latest: dict[tuple[str, int], object] = {}
         self.texts: list[tuple[int, int, str]] = []  # (src component, severity, text)
         self.counts: dict[str, int] = {}
         self._tasks: list[_Task] = []
-        self.heartbeats = heartbeat  # send our 1 Hz HEARTBEAT (tests may pause it)
-        self._next_hb = 0.0
-        self._can_send = False
         self.observers: list[Callable[[object], None]] = []
+        self.link.handlers.append(self._observe)
+        self.heartbeats = heartbeat
+
+    @property
+    def heartbeats(self) -> bool:
+        """Whether the link sends its 1 Hz HEARTBEAT (tests pause it to lose the datalink)."""
+        return self.link.send_heartbeats
+
+    @heartbeats.setter
+    def heartbeats(self, on: bool) -> None:
+        self.link.send_heartbeats = bool(on)
 
     def close(self) -> None:
-        try:
-            self.conn.close()
-        except OSError:
-            pass
+        self.link.close()
 
     # ------------------------------------------------------------- periodic traffic
     def every(self, period_s: float, fn: Callable[[], None]) -> _Task:
@@ -242,14 +150,9 @@ class Gcs:
             self._tasks.remove(task)
 
     def pump(self) -> None:
-        now = time.monotonic()
-        if not self._can_send:
+        if not self.latest:  # nobody to send to before the autopilot has spoken
             return
-        if self.heartbeats and now >= self._next_hb:
-            self._next_hb = now + 1.0
-            self.mav.heartbeat_send(
-                mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, mavlink2.MAV_STATE_ACTIVE
-            )
+        now = time.monotonic()
         for t in list(self._tasks):
             if t.active and now >= t.next_s:
                 t.next_s = max(t.next_s + t.period_s, now)
@@ -257,21 +160,15 @@ class Gcs:
 
     # ------------------------------------------------------------- receiving
     def recv(self, timeout: float):
-        """The next message (not BAD_DATA) within ``timeout`` [s] of wall time, else None."""
+        """The next message within ``timeout`` [s] of wall time, else None."""
         deadline = time.monotonic() + timeout
         while True:
             self.pump()
-            m = self.conn.recv_msg()
+            m = self.link.recv(max(0.0, min(deadline - time.monotonic(), 0.01)))
             if m is not None:
-                if m.get_type() == "BAD_DATA":
-                    continue
-                self._can_send = True
-                self._observe(m)
                 return m
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            if time.monotonic() >= deadline:
                 return None
-            select.select([self.conn.port], [], [], min(remaining, 0.01))
 
     def _observe(self, m) -> None:
         t = m.get_type()
@@ -477,7 +374,7 @@ class Rig:
 
     def assert_alive(self) -> None:
         for p in self.procs:
-            assert p.alive, f"{p.name} exited with {p.popen.returncode}\n{p.tail()}"
+            assert p.alive, f"{p.name} exited with {p.returncode}\n{p.tail()}"
 
     def tails(self) -> str:
         return "\n".join(p.tail() for p in self.procs)
@@ -517,9 +414,9 @@ def start_rig(
     gcs = Gcs(0)
     ports = Ports.allocate()
     if gcs_on == "gcs":
-        ports.gcs = gcs.port
+        ports = dataclasses.replace(ports, gcs=gcs.port)
     elif gcs_on == "api":
-        ports.api = gcs.port
+        ports = dataclasses.replace(ports, api=gcs.port)
     else:
         gcs.close()
         raise ValueError(f"gcs_on must be 'gcs' or 'api', got {gcs_on!r}")
