@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo results bench clean
+.PHONY: test test-fast check demo results bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -13,8 +13,19 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --no-deps 'MAVProxy>=1.8.75'
 	touch $(STAMP)
 
-test: $(STAMP)
+# The whole suite, after the code checks: ruff (lint and format) and the import contracts
+# (pyproject.toml [tool.importlinter]: no package cycle, the autopilot's layers, pure laws).
+test: check
 	$(PY) -m pytest -q
+
+# The unit tests only (pure code in this process, no sockets): under a minute.
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -m unit
+
+check: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/lint-imports
 
 # The main job: the paper's high-speed scenario with the mass change (case 2c) through the real
 # sitl-sim and sitl-autopilot processes over MAVLink; prints the claim table and the report path.

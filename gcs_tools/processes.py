@@ -250,7 +250,7 @@ class SitlProcesses:
         sim_duration_s: ``--duration`` of the simulator [s of simulated time], None = until stopped.
         truth_rate_hz: the simulator's truth (NAMED_VALUE_FLOAT) rate, None = its default.
         share_cpu: both children with ``--cpu auto`` (one shared CPU: a lockstep hand-over then
-            wakes no idle CPU, ~1.5x faster on VMs; the ground station keeps the other).
+            wakes no idle CPU, faster on VMs: docs/tuning.md; the ground station keeps the other).
         extra_sim_args / extra_autopilot_args: appended to the command lines.
     """
 

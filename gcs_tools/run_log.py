@@ -177,11 +177,6 @@ class RunLog:
                     writer.writerow(repr(float(v)) for v in row)
         return path
 
-    def slice_time(self, t0_s: float, t1_s: float) -> RunLog:
-        """Rows with t0_s <= t_s <= t1_s (same metadata)."""
-        m = (self.columns["t_s"] >= t0_s) & (self.columns["t_s"] <= t1_s)
-        return RunLog({n: a[m] for n, a in self.columns.items()}, self.metadata)
-
 
 class RunLogBuilder:
     """Append-friendly builder: preallocated arrays, grown by doubling, one row per call.

@@ -22,9 +22,8 @@ Eq. (5): F_t = f_t p_t with p_t = -x/|x| (towards the anchor); f_t is the tensio
     (:func:`tether_engaged`: |x| on the sphere within TAUT_REL_TOL), and held over the RK4
     stages; each stage then applies max(T, 0). The intermediate stage points lie O(dt^2) off
     the sphere on either side; switching the rope off at a stage that happens to fall inside it
-    would bleed energy out of every step (measured: a 10.5 m/s circle lost 20 % of its speed in
-    60 s). A rope that becomes taut during a step that started inside the sphere is caught at
-    the end of that step.
+    would bleed energy out of every step (docs/tuning.md). A rope that becomes taut during a
+    step that started inside the sphere is caught at the end of that step.
 
 'paper'
     Eq. (6) literally: f_t = m |v|^2/|x| - (m g e3 . p_t - f R e3 . p_t), applied whenever the

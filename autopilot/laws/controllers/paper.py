@@ -37,17 +37,8 @@ from autopilot.laws.types import ControlOutput, VehicleState
 from sitl_common.jit import njit
 from sitl_common.params import ParamSpec, read_params
 
-# The finite eq. (9) gain [1/s] used unless PAP_KP_LIT = 1. Chosen from closed-loop runs on the
-# plant (rotors, 1 kHz RK4, 250 Hz control, paper gains k_R, k_w, k_v):
-#   k_p [1/s]                     0.5    1     1.5   2     3     4     1/dt = 250
-#   case 2a (tether) |x - x_d(t1)|  all <= 2 cm after 5 s                tumbled (att err pi)
-#   case 1 path error [m]         1.09   0.65  0.47  0.37  0.26  0.20  diverged
-#   1 m step: overshoot [m]       0.00   0.09  0.19  0.28  0.43  0.59  diverged
-#   1 m step: settle to 5 cm [s]  4.6    4.4   3.6   4.4   4.6   5.0   -
-#   case 3 flip: settle 10 cm [s] 6.4    5.9   4.9   5.6   4.8   5.1   diverged
-# Linearised, the position loop is s^2 + k_v s + k_v k_p: zeta = sqrt(k_v / k_p) / 2 = 0.43 at 2,
-# 0.04 at 1/dt (the paper-notes' "stiff, barely damped spring"). 2 1/s balances path error
-# against overshoot; 1.5 settles a step a little faster.
+# The finite eq. (9) gain [1/s] used unless PAP_KP_LIT = 1, chosen from closed-loop runs that
+# balance path error against overshoot (the table: docs/tuning.md).
 DEFAULT_KP_1_S = 2.0
 
 # Defaults of k_R, k_w, k_v: the paper's gains, eq. (28).
