@@ -454,6 +454,7 @@ def _case3(b: _Builder, scenario) -> None:
 
 _CASES: dict[str, Callable[[_Builder, Any], None]] = {
     "paper-1": _case1,
+    "paper-1-free": _case1,
     "paper-2a": _case2a,
     "paper-2b": _case2b,
     "paper-2c": _case2c,
@@ -538,20 +539,29 @@ def _cmp(
 def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, Any]]) -> list[Claim]:
     """Claims that compare controllers, from ``{(scenario, controller): metrics}``.
 
-    Case 1 (Figs. 4-6): paper vs PID vs Lee; case 3 and its ideal-wrench variant (Figs. 10-11):
-    paper vs Lee. A comparison whose runs are missing is left out.
+    Case 1 (Figs. 4-6), on the tether (paper-1) and without it (paper-1-free): paper vs PID vs
+    Lee; case 3 and its ideal-wrench variant (Figs. 10-11): paper vs Lee. A comparison whose runs
+    are missing is left out.
     """
     out: list[Claim] = []
     get = metrics_by_run.get
+    for scen, key in (("paper-1", "case1"), ("paper-1-free", "case1-free")):
+        out.extend(_case1_comparisons(get, scen, key))
+    out.extend(_case3_comparisons(get))
+    return out
 
-    p, pid, lee = get(("paper-1", "paper")), get(("paper-1", "pid")), get(("paper-1", "lee"))
+
+def _case1_comparisons(get, scen: str, key: str) -> list[Claim]:
+    """Figs. 4-6 on the runs of ``scen``; claim ids start with ``key``."""
+    out: list[Claim] = []
+    p, pid, lee = get((scen, "paper")), get((scen, "pid")), get((scen, "lee"))
     if p is not None and pid is not None:
         dv = (bool(p["diverged"]), bool(pid["diverged"]))
         out.append(
             _cmp(
-                "case1.cmp.z_faster_pid",
+                f"{key}.cmp.z_faster_pid",
                 "Fig. 5",
-                "paper-1",
+                scen,
                 "paper vs pid",
                 "z converges faster with the paper's law than with PID (settle time, 0.05 m)",
                 p["z_settle_s"],
@@ -565,9 +575,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         out[-1] = _trivial_z(out[-1], p)
         out.append(
             _cmp(
-                "case1.cmp.latency_pid",
+                f"{key}.cmp.latency_pid",
                 "Fig. 5",
-                "paper-1",
+                scen,
                 "paper vs pid",
                 "position latency behind x_d(t) is smaller with the paper's law than with PID",
                 p["lag_final_s"],
@@ -581,9 +591,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         )
         out.append(
             _cmp(
-                "case1.cmp.speed_settle_pid",
+                f"{key}.cmp.speed_settle_pid",
                 "Fig. 6",
-                "paper-1",
+                scen,
                 "paper vs pid",
                 "PID's speed responds more slowly (settle time within 10 % of r*w)",
                 p["speed_settle_s"],
@@ -599,9 +609,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         epid = None if pid["speed_final_mps"] is None else abs(pid["speed_final_mps"] - tgt)
         out.append(
             _cmp(
-                "case1.cmp.speed_error_pid",
+                f"{key}.cmp.speed_error_pid",
                 "Fig. 6",
-                "paper-1",
+                scen,
                 "paper vs pid",
                 "PID has the larger steady-state speed error (| mean |v| - r*w |, last 20 %)",
                 ep,
@@ -615,9 +625,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         )
         out.append(
             _cmp(
-                "case1.cmp.speed_osc_pid",
+                f"{key}.cmp.speed_osc_pid",
                 "Fig. 6",
-                "paper-1",
+                scen,
                 "paper vs pid",
                 "PID's speed still oscillates when stable (std of |v|, last 20 %)",
                 p["speed_std_final_mps"],
@@ -633,9 +643,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         dv = (bool(p["diverged"]), bool(lee["diverged"]))
         out.append(
             _cmp(
-                "case1.cmp.z_faster_lee",
+                f"{key}.cmp.z_faster_lee",
                 "Fig. 5",
-                "paper-1",
+                scen,
                 "paper vs lee",
                 "z converges faster with the paper's law than with Lee's (settle time, 0.05 m)",
                 p["z_settle_s"],
@@ -649,9 +659,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         out[-1] = _trivial_z(out[-1], p)
         out.append(
             _cmp(
-                "case1.cmp.att_smoother_lee",
+                f"{key}.cmp.att_smoother_lee",
                 "Fig. 4",
-                "paper-1",
+                scen,
                 "paper vs lee",
                 "the paper's attitude error is smoother than Lee's (total variation)",
                 p["att_err_total_variation_rad"],
@@ -665,9 +675,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         )
         out.append(
             _cmp(
-                "case1.cmp.speed_osc_lee",
+                f"{key}.cmp.speed_osc_lee",
                 "Fig. 6",
-                "paper-1",
+                scen,
                 "paper vs lee",
                 "Lee's speed oscillates more (std of |v|, last 20 %)",
                 p["speed_std_final_mps"],
@@ -681,9 +691,9 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         )
         out.append(
             _cmp(
-                "case1.cmp.speed_settle_lee",
+                f"{key}.cmp.speed_settle_lee",
                 "Fig. 6",
-                "paper-1",
+                scen,
                 "paper vs lee",
                 "Lee's speed takes longer to settle (within 10 % of r*w)",
                 p["speed_settle_s"],
@@ -694,7 +704,12 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
                 diverged=dv,
             )
         )
+    return out
 
+
+def _case3_comparisons(get) -> list[Claim]:
+    """Figs. 10-11 on paper-3 and paper-3-ideal."""
+    out: list[Claim] = []
     for scen in ("paper-3", "paper-3-ideal"):
         p, lee = get((scen, "paper")), get((scen, "lee"))
         if p is None or lee is None:

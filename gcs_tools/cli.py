@@ -5,7 +5,7 @@ Commands (one sub-parser each):
 - ``scenario NAME|FILE --in-process [--controller C] [--rate HZ] [--physics-rate HZ]
   [--param NAME=VALUE ...] [--report DIR]``: fly one scenario in this process and write its
   report (without ``--report`` the claims and key metrics are printed).
-- ``scenario --all --in-process --report DIR``: every paper scenario (and paper-3-ideal) with
+- ``scenario --all --in-process --report DIR``: every paper scenario (and paper-1-free, paper-3-ideal) with
   every controller; one report per run in ``DIR/<scenario>/<controller>/`` and the comparison
   ``DIR/summary.md`` + ``DIR/comparison.json`` (the paper's own comparisons included).
 - ``scenario NAME|FILE|--all [--speed X|max] [--attach]`` without ``--in-process``: the same

@@ -44,6 +44,7 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
     "path_err_final_m": ("m", "mean distance to the path, last 20 %"),
     "path_err_peak_m": ("m", "max distance to the path"),
     "path_settle_s": ("s", "distance to the path stays < 0.05 m after this"),
+    "radius_final_m": ("m", "mean horizontal distance from the circle's centre, last 20 %"),
     "track_err_final_m": ("m", "mean |x - x_d(t)|, last 20 %"),
     "lag_final_s": ("s", "mean time by which x trails x_d(t) along the circle, last 20 %"),
     "pos_err_peak_m": ("m", "max |x - x_d(t)| (the overshoot for hold)"),
@@ -210,6 +211,8 @@ def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
         m["speed_target_mps"] = target
         m["speed_settle_s"] = settle_time(t, np.abs(speed - target), SPEED_SETTLE_FRACTION * target)
         m["lag_final_s"] = _mean(circle_lag_s(x, xd, traj)[fin])
+        c = np.asarray(traj.center_ned_m, dtype=float)
+        m["radius_final_m"] = _mean(np.hypot(x[fin, 0] - c[0], x[fin, 1] - c[1]))
     elif traj is not None:
         m["speed_target_mps"] = 0.0
     m["speed_final_mps"] = _mean(speed[fin])

@@ -187,7 +187,13 @@ COMPARISON_FIGURES = {
         "paper-1",
         ("paper", "pid", "lee"),
         ("att_err", "z", "speed"),
-        "Case 1 (Figs. 4-6): attitude error, z (x_d dotted), speed",
+        "Case 1 (Figs. 4-6), on the 2 m tether: attitude error, z (x_d dotted), speed",
+    ),
+    "fig4-6_case1_free": (
+        "paper-1-free",
+        ("paper", "pid", "lee"),
+        ("att_err", "z", "speed"),
+        "Case 1 (Figs. 4-6), without the tether: attitude error, z (x_d dotted), speed",
     ),
     "fig10-11_case3": (
         "paper-3",

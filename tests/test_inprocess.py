@@ -10,7 +10,7 @@ import pytest
 
 from autopilot.params import ParamStore
 from gcs_tools.inprocess import RunError, advance, run_scenario
-from gcs_tools.metrics import compute_metrics
+from gcs_tools.metrics import circle_lag_s, compute_metrics, final_mask
 from simulator.scenario import load_scenario
 
 
@@ -28,23 +28,67 @@ def case1_paper():
     return sc, run_scenario(sc, "paper")
 
 
-def test_case1_paper_converges_to_the_circle(case1_paper):
+@pytest.fixture(scope="module")
+def case1_free_paper():
+    sc = load_scenario("paper-1-free")
+    return sc, run_scenario(sc, "paper")
+
+
+def test_case1_on_the_tether_flies_the_circle_with_a_bounded_lag(case1_paper):
+    """On the tether (paper-1) the constraint holds |x| = l_t = r, so eq. (9)'s nearest point is
+    the vehicle's own position and v1 = x_d'(t1): the tether carries the centripetal force that
+    eq. (20) does not command, and the lag behind x_d(t) stops growing at what the vehicle lost
+    spinning up from rest, 1/k_v for a_d = k_v (v1 - v)."""
     sc, log = case1_paper
     m = compute_metrics(log, sc)
-    target = sc.trajectory.radius_m * sc.trajectory.omega_rad_s  # 1.571 m/s
+    r, w = sc.trajectory.radius_m, sc.trajectory.omega_rad_s
+    target = r * w  # 1.571 m/s
     assert not m["diverged"] and len(log) == round(sc.duration_s * 250) + 1
-    assert m["speed_final_mps"] == pytest.approx(target, rel=0.10)
-    # Without feed-forward the law needs a radial error to turn; it settles outside the circle
-    # by the offset predicted from its gains (finite eq. (9) gain PAP_KP, the default).
+    assert m["path_err_final_m"] < 1e-3 and m["z_err_final_m"] < 1e-3  # on the circle, not near it
+    assert m["speed_final_mps"] == pytest.approx(target, rel=0.01)
+    fin = final_mask(log.t_s)
+    mass = log.mass_true_kg[0]
+    assert np.mean(log.tether_tension_n[fin]) == pytest.approx(
+        mass * target**2 / sc.environment.tether.length_m, rel=0.05
+    )
     p = ParamStore()
-    e = radial_offset_m(sc.trajectory.radius_m, target, p["PAP_KV"], p["PAP_KP"])
-    assert m["path_err_final_m"] == pytest.approx(e, rel=0.25)
+    assert m["lag_final_s"] == pytest.approx(1.0 / p["PAP_KV"], rel=0.05)
+    lag = circle_lag_s(log.position_ned_m, log.x_desired_ned_m, sc.trajectory)
+    half = log.t_s >= 0.5 * sc.duration_s
+    assert np.ptp(lag[half]) < 0.01  # bounded: no longer grows
+    # nothing turns once the tether makes the centripetal force: R_d ends level, the error -> 0
+    assert m["att_err_final_rad"] < 1e-4
+
+
+def test_case1_free_settles_outside_the_circle_by_the_radial_offset(case1_free_paper):
+    sc, log = case1_free_paper
+    m = compute_metrics(log, sc)
+    r, w = sc.trajectory.radius_m, sc.trajectory.omega_rad_s
+    assert not m["diverged"] and len(log) == round(sc.duration_s * 250) + 1
+    assert m["speed_final_mps"] == pytest.approx(r * w, rel=0.10)
+    # Without feed-forward the law needs a radial error to turn; it settles outside the circle
+    # by the offset predicted from its gains (finite eq. (9) gain PAP_KP, the default) at the
+    # speed it flies.
+    p = ParamStore()
+    u = m["speed_final_mps"]
+    e = radial_offset_m(r, u, p["PAP_KV"], p["PAP_KP"])
+    assert m["radius_final_m"] - r == pytest.approx(e, rel=0.05)
+    assert m["path_err_final_m"] == pytest.approx(e, rel=0.05)
     last = log.t_s > 0.8 * sc.duration_s
     rho = np.hypot(log.position_ned_m[last, 0], log.position_ned_m[last, 1])
-    assert np.all(rho > sc.trajectory.radius_m)
+    assert np.all(rho > r)
     assert m["z_err_final_m"] < 0.05  # holds altitude
-    # the nearest-point reference converges to the path, not to the schedule: x trails x_d(t)
-    assert m["lag_final_s"] > 0.0
+    # the nearest-point reference converges to the path, not to the schedule: on the larger
+    # radius the vehicle turns at u / (r + e) < w, so its lag behind x_d(t) grows at 1 - u / ((r + e) w)
+    lag = circle_lag_s(log.position_ned_m, log.x_desired_ned_m, sc.trajectory)
+    half = log.t_s >= 0.5 * sc.duration_s
+    slope = np.polyfit(log.t_s[half], lag[half], 1)[0]
+    assert slope == pytest.approx(1.0 - u / (m["radius_final_m"] * w), rel=0.10)
+    # eq. (15) has no rate feed-forward: following the tilt atan(u^2 / ((r + e) g)) as it turns at
+    # u / (r + e) leaves a standing attitude error tilt * rate / k_R
+    rate = u / m["radius_final_m"]
+    tilt = math.atan(u * rate / 9.81)
+    assert m["att_err_final_rad"] == pytest.approx(tilt * rate / p["PAP_KR"], rel=0.10)
 
 
 def test_case1_log_columns_are_consistent(case1_paper):
@@ -57,8 +101,13 @@ def test_case1_log_columns_are_consistent(case1_paper):
     # motors: commanded speeds within the vehicle's limits, thrust >= 0 (eq. 7)
     assert np.all(log.motor_speeds_rad_s >= 0) and np.all(log.motor_speeds_rad_s <= 1750.0 + 1e-9)
     assert np.all(log.thrust_n >= 0)
-    assert np.all(log.mass_true_kg == 4.0) and np.all(log.tether_tension_n == 0.0)
+    assert np.all(log.mass_true_kg == 4.0) and np.all(log.tether_tension_n >= 0.0)  # a rope cannot push
     assert log.metadata["realtime_factor"] > 0 and log.metadata["controller"] == "paper"
+
+
+def test_case1_free_logs_no_tether(case1_free_paper):
+    _, log = case1_free_paper
+    assert np.all(log.tether_tension_n == 0.0)
 
 
 def test_case2a_high_speed_converges():
@@ -137,7 +186,7 @@ def test_bad_setup_is_rejected_before_running(kwargs, match):
 
 
 def test_param_override_reaches_the_controller():
-    sc = load_scenario("paper-1")
+    sc = load_scenario("paper-1-free")  # untethered: the gain decides the distance to the path
     short = dataclasses.replace(sc, duration_s=4.0)
     base = compute_metrics(run_scenario(short, "paper"), short)
     stiff = compute_metrics(run_scenario(short, "paper", params={"PAP_KP": 4.0}), short)

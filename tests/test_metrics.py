@@ -224,11 +224,20 @@ def test_comparisons_rank_controllers():
         ("paper-1", "paper"): base,
         ("paper-1", "pid"): worse,
         ("paper-1", "lee"): worse,
+        ("paper-1-free", "paper"): base,
+        ("paper-1-free", "pid"): worse,
+        ("paper-1-free", "lee"): worse,
         ("paper-3", "paper"): base,
         ("paper-3", "lee"): worse,
     }
     out = evaluate_comparisons(runs)
     assert out and all(c.holds for c in out)
+    # case 1 is compared on the tether and without it, under distinct ids
+    ids = [c.id for c in out]
+    assert len(ids) == len(set(ids))
+    tethered = {c.id.split(".", 1)[1] for c in out if c.scenario == "paper-1"}
+    free = {c.id.split(".", 1)[1] for c in out if c.scenario == "paper-1-free"}
+    assert tethered and tethered == free
     flipped = {k: (worse if k[1] == "paper" else base) for k in runs}
     assert not any(c.holds for c in evaluate_comparisons(flipped))
 

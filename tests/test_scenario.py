@@ -75,12 +75,26 @@ def _assert_circle(s, omega):
     assert s.actuator == "motors" and s.duration_s == 15.0
 
 
-def test_paper_1_is_eq29():
+def test_paper_1_is_eq29_on_the_tether_of_eq27():
     s = load_scenario("paper-1")
     _assert_circle(s, math.pi / 4)
-    assert s.environment.drag is None and s.environment.tether is None
+    # the paper flies its simulations on the tether, l_t = 2 m (eq. 27): x0 lies on its sphere
+    assert s.environment.tether == TetherSpec(length_m=2.0, model="constraint")
+    assert np.linalg.norm(s.initial.position_ned_m) == pytest.approx(s.environment.tether.length_m)
+    assert s.environment.drag is None
     np.testing.assert_array_equal(s.environment.wind_ned_m_s, [0, 0, 0])
     assert s.events == ()
+
+
+def test_paper_1_free_differs_from_paper_1_only_in_the_tether():
+    tethered, free = load_scenario("paper-1"), load_scenario("paper-1-free")
+    _assert_circle(free, math.pi / 4)
+    assert free.environment.tether is None and free.environment.drag is None
+    np.testing.assert_array_equal(free.trajectory.center_ned_m, tethered.trajectory.center_ned_m)
+    assert free.duration_s == tethered.duration_s and free.events == tethered.events
+    assert free.actuator == tethered.actuator
+    np.testing.assert_array_equal(free.initial.position_ned_m, tethered.initial.position_ned_m)
+    np.testing.assert_array_equal(free.initial.q_wxyz, tethered.initial.q_wxyz)
 
 
 def test_paper_2_family_is_eq30_with_its_disturbances():

@@ -1,8 +1,11 @@
 """Each paper scenario through the real processes (lockstep, max speed), judged by physics.
 
 Criteria (r = 2 m, m = 4 kg, g = 9.81):
-- paper-1: the vehicle circles at r*w = 1.57 m/s (within 5 %) at the path's altitude, within
-  20 % of r of the path, attitude error settled below 0.01 rad;
+- paper-1 (on the 2 m tether, as the paper flew it): the vehicle circles at r*w = 1.57 m/s
+  (within 5 %) at the path's altitude, attitude error settled below 0.01 rad; the tether holds
+  the radius (within 1 cm of the path) and carries the centripetal force m (r w)^2 / l_t = 4.9 N
+  (mean tension over the last 20 % within 15 % of it), and the lag behind x_d(t) stays bounded
+  below the paper's 1 s (it is what the spin-up from rest lost, 1/k_v);
 - paper-2a: 10.5 m/s (within 5 %); the tether, not the rotors, supplies the centripetal force
   m v^2 / r = 220 N (mean tension over the last 20 % within 15 % of it);
 - paper-2b: drag of eq. (4) can only slow the vehicle: speed below 2a's, still a stable circle;
@@ -29,14 +32,17 @@ def _metrics(flown, name, controller="paper"):
     return log, compute_metrics(log, load_scenario(name))
 
 
-def test_paper_1_circles_at_r_omega(flown):
+def test_paper_1_circles_at_r_omega_on_the_tether(flown):
     log, m = _metrics(flown, "paper-1")
-    target = 2.0 * np.pi / 4
+    target, r, mass = 2.0 * np.pi / 4, 2.0, 4.0
     assert not m["diverged"]
     assert m["speed_final_mps"] == pytest.approx(target, rel=0.05)
-    assert m["path_err_final_m"] < 0.2 * 2.0
+    assert m["path_err_final_m"] < 0.01
     assert m["z_err_final_m"] < 0.05
     assert m["att_err_final_rad"] < 0.01
+    tension = log.tether_tension_n[final_mask(log.t_s)]
+    assert np.mean(tension) == pytest.approx(mass * target**2 / r, rel=0.15)
+    assert 0.0 < m["lag_final_s"] < 1.0
 
 
 def test_paper_2a_tether_carries_the_centripetal_force(flown):

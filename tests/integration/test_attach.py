@@ -1,6 +1,7 @@
 """``sitl-gcs scenario NAME --attach`` against processes started by hand: ``sitl-sim --scenario
-paper-1 --paused`` keeps the scenario's initial state until the attached run lets time go, so the
-run flies the paper's case 1 from its start, as the runner that starts the processes itself does.
+paper-1-free --paused`` keeps the scenario's initial state until the attached run lets time go, so
+the run flies the paper's case 1 (untethered) from its start, as the runner that starts the
+processes itself does.
 
 Criteria (physics, not numbers copied from a run): simulated time stands still while paused;
 the attached run starts where eq. (29) starts (x = (2, 0, 0), |x| = r); it ends on the circle's
@@ -25,7 +26,7 @@ from .harness import AUTOPILOT_COMP, SIM_COMP
 
 
 def test_attach_to_a_paused_scenario_flies_it_from_its_start(rig_factory, tmp_path):
-    rig = rig_factory(sim_args=("--scenario", "paper-1", "--paused", "--speed", "max"), wait=False, gcs_on="api")
+    rig = rig_factory(sim_args=("--scenario", "paper-1-free", "--paused", "--speed", "max"), wait=False, gcs_on="api")
     gcs = rig.gcs
     gcs.wait_heartbeat(60.0)
     gcs.drain(1.0)
@@ -36,7 +37,7 @@ def test_attach_to_a_paused_scenario_flies_it_from_its_start(rig_factory, tmp_pa
     code = main(
         [
             "scenario",
-            "paper-1",
+            "paper-1-free",
             "--attach",
             "--connect",
             f"udpin:127.0.0.1:{rig.ports.gcs}",
@@ -52,7 +53,7 @@ def test_attach_to_a_paused_scenario_flies_it_from_its_start(rig_factory, tmp_pa
     report = tmp_path / "report"
     m = json.loads((report / "metrics.json").read_text())["metrics"]
     log = RunLog.load_npz(report / RUN_LOG_NAME)
-    sc = load_scenario("paper-1")
+    sc = load_scenario("paper-1-free")
     r, w = sc.trajectory.radius_m, sc.trajectory.omega_rad_s
     np.testing.assert_allclose(log.position_ned_m[0], sc.initial.position_ned_m, atol=0.02)
     e = (-r + math.sqrt(r * r + 4 * (r * w) ** 2 / (1.5 * 2.0))) / 2  # e (r + e) = V^2 / (k_v k_p)
