@@ -73,8 +73,10 @@ def _settle_reason(value: float | None, tol_text: str, final: float | None, unit
 class _Builder:
     """Collects the claims of one run with a short, uniform call per claim."""
 
-    def __init__(self, scenario: str, controller: str, metrics: Mapping[str, Any]):
-        self.scenario, self.controller, self.m = scenario, controller, metrics
+    def __init__(
+        self, scenario: str, controller: str, metrics: Mapping[str, Any], metadata: Mapping[str, Any] | None = None
+    ):
+        self.scenario, self.controller, self.m, self.metadata = scenario, controller, metrics, metadata
         self.claims: list[Claim] = []
 
     def add(
@@ -135,8 +137,97 @@ def _drag_n(scenario, speed: float | None) -> float | None:
 # --- per-run claims ----------------------------------------------------------------------------
 
 
+def _paper_gains(metadata: Mapping[str, Any] | None) -> dict[str, float] | None:
+    """k_v, k_p (eq. 9) and k_R of the paper's law in a run: the autopilot's defaults with the
+    run's parameter overrides (``metadata['params']``); None when they cannot be known."""
+    from autopilot.params import ParamError, ParamStore  # lazy: only case 1's explanations need it
+
+    meta = metadata or {}
+    try:
+        p = ParamStore(values=meta.get("params") or {})
+    except ParamError:
+        return None
+    k_p = float(p["PAP_KP"])
+    if p["PAP_KP_LIT"]:  # the paper-literal 1/dt
+        rate = meta.get("control_rate_hz")
+        if not rate:
+            return None
+        k_p = float(rate)
+    return {"k_v": float(p["PAP_KV"]), "k_p": k_p, "k_R": float(p["PAP_KR"])}
+
+
+GRAVITY_M_S2 = 9.81
+ON_PATH_TOL_M = 0.05  # a tethered run within this of the circle is 'on the circle' (metrics' path band)
+
+
+def _case1_physics(m: Mapping[str, Any], scenario, gains: Mapping[str, float] | None) -> dict[str, str]:
+    """Why case 1 turns out as it does with the paper's law, from the measured metrics.
+
+    Keys: 'path' (how the vehicle keeps to the circle), 'lag' (why it lags x_d(t) as it does),
+    'att' (the attitude error it keeps). Empty strings where a number is missing.
+    """
+    out = {"path": "", "lag": "", "att": ""}
+    traj = getattr(scenario, "trajectory", None)
+    u, rho = m.get("speed_final_mps"), m.get("radius_final_m")
+    if traj is None or traj.type != "circle" or u is None or rho is None or rho <= 0.0:
+        return out
+    r, w = float(traj.radius_m), abs(float(traj.omega_rad_s))
+    tether = scenario.environment.tether
+    if tether is not None:
+        mass, tension = m.get("mass_initial_kg"), m.get("tether_tension_max_n")
+        if mass is not None and tension is not None:
+            out["path"] = (
+                f"the {tether.length_m:g} m tether holds the radius "
+                f"and carries the centripetal force m u^2 / l_t = {mass * u * u / tether.length_m:.2f} N "
+                f"(max tension {tension:.2f} N), which eq. (20) (no acceleration feed-forward) does not command"
+            )
+        path = m.get("path_err_final_m")
+        if gains is not None and path is not None and path < ON_PATH_TOL_M:
+            out["lag"] = (
+                f"on the circle eq. (9)'s nearest point moves with the vehicle and v1 = x_d'(t1), so the lag "
+                f"stops growing at what the vehicle lost spinning up from v0 = 0: with a_d = k_v (v1 - v), "
+                f"|v| = r w (1 - exp(-k_v t)) loses 1/k_v = {1.0 / gains['k_v']:.3f} s"
+            )
+        out["att"] = (
+            f"the tether, not the thrust, makes the centripetal force, so R_d ends level and does not turn: "
+            f"final mean error {_fmt(m['att_err_final_rad'], 'rad')}"
+        )
+        return out
+    e = rho - r
+    rate = u / rho
+    out["lag"] = (
+        f"eq. (9)'s nearest-point reference converges to the path, not to the schedule: the vehicle flies "
+        f"at {u:.3f} m/s on a {rho:.3f} m radius, i.e. at {rate:.3f} rad/s against w = {w:.3f} rad/s, "
+        f"so it falls behind x_d(t) by a further {1.0 - rate / w:.3f} s every second"
+    )
+    if gains is not None:
+        kvkp = gains["k_v"] * gains["k_p"]
+        predicted = -r / 2 + math.sqrt(r * r / 4 + u * u / kvkp)
+        out["path"] = (
+            f"eq. (20) has no acceleration feed-forward: the centripetal u^2 / (r + e) comes only from a "
+            f"standing radial error e, k_v k_p e = u^2 / (r + e), i.e. e (r + e) = u^2 / (k_v k_p): "
+            f"{predicted:.3f} m outside predicted (k_v k_p = {kvkp:g} 1/s^2), {e:.3f} m measured"
+        )
+        tilt = math.atan(u * u / (rho * GRAVITY_M_S2))
+        out["att"] = (
+            f"without the tether the thrust must tilt atan(u^2 / ((r + e) g)) = {math.degrees(tilt):.1f} deg "
+            f"toward the centre, a tilt that turns with the vehicle at {rate:.3f} rad/s; eq. (15)'s "
+            f"w_d = k_R e_R has no rate feed-forward, so it follows with a standing error tilt * rate / k_R "
+            f"= {tilt * rate / gains['k_R']:.4f} rad (final mean {_fmt(m['att_err_final_rad'], 'rad')})"
+        )
+        if m.get("att_err_final_rad") is not None:
+            out["att"] += f", which fills {100 * m['att_err_final_rad'] / 0.01:.0f} % of the 0.01 rad band"
+    return out
+
+
+def _join(*parts: str) -> str | None:
+    text = "; ".join(p for p in parts if p)
+    return text or None
+
+
 def _case1(b: _Builder, scenario) -> None:
     m, ctrl = b.m, b.controller
+    why = _case1_physics(m, scenario, _paper_gains(b.metadata)) if ctrl in OURS else {}
     if ctrl in OURS or ctrl == "lee":
         b.add(
             "case1.att_0p05_1s",
@@ -148,6 +239,7 @@ def _case1(b: _Builder, scenario) -> None:
             _le(1.0),
             lambda: _settle_reason(m["att_err_settle_0p05_s"], "below 0.05 rad", m["att_err_final_rad"], "rad"),
         )
+        settle = _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad")
         b.add(
             "case1.att_zero_2s",
             "Fig. 4",
@@ -156,7 +248,8 @@ def _case1(b: _Builder, scenario) -> None:
             m["att_err_settle_0p01_s"],
             "s",
             _le(2.0),
-            lambda: _settle_reason(m["att_err_settle_0p01_s"], "below 0.01 rad", m["att_err_final_rad"], "rad"),
+            lambda: _join(settle, why.get("att", "")),
+            note=(why.get("att") or None) if _le(2.0)(m["att_err_settle_0p01_s"]) else None,  # else in the reason
         )
     if ctrl == "pid":
         b.add(
@@ -189,11 +282,12 @@ def _case1(b: _Builder, scenario) -> None:
             lag,
             "s",
             _lt(1.0),
-            lambda: f"the vehicle trails x_d(t) by {_fmt(lag, 's')} at the end",
-            note=(
-                f"eq. (9)'s nearest-point reference converges to the path, not to the schedule: "
-                f"the vehicle ends {_fmt(m['path_err_final_m'], 'm')} from the circle but "
-                f"{_fmt(m['track_err_final_m'], 'm')} ({_fmt(lag, 's')}) behind x_d(t)"
+            lambda: _join(f"the vehicle trails x_d(t) by {_fmt(lag, 's')} at the end", why.get("lag", "")),
+            note=_join(
+                f"the vehicle ends {_fmt(m['path_err_final_m'], 'm')} from the circle and "
+                f"{_fmt(m['track_err_final_m'], 'm')} ({_fmt(lag, 's')}) behind x_d(t)",
+                why.get("lag", "") if _lt(1.0)(lag) else "",  # else in the reason
+                why.get("path", ""),
             ),
         )
         b.add(
@@ -463,13 +557,19 @@ _CASES: dict[str, Callable[[_Builder, Any], None]] = {
 }
 
 
-def evaluate_claims(scenario, controller: str, metrics: Mapping[str, Any]) -> list[Claim]:
-    """The paper's claims about one run of ``scenario`` with ``controller`` (may be empty)."""
+def evaluate_claims(
+    scenario, controller: str, metrics: Mapping[str, Any], metadata: Mapping[str, Any] | None = None
+) -> list[Claim]:
+    """The paper's claims about one run of ``scenario`` with ``controller`` (may be empty).
+
+    ``metadata`` (the run log's) gives the run's parameter overrides and control rate, from which
+    the explanations of case 1 take the gains; without it the autopilot's defaults are assumed.
+    """
     name = getattr(scenario, "name", str(scenario))
     case = _CASES.get(name)
     if case is None:
         return []
-    b = _Builder(name, controller, metrics)
+    b = _Builder(name, controller, metrics, metadata)
     case(b, scenario)
     return b.claims
 

@@ -88,7 +88,7 @@ def brief_lines(run_log: RunLog, scenario, extra: Mapping[str, Any] | None = Non
     m = compute_metrics(run_log, scenario)
     cells = [f"{k}={fmt(m[k])}" for k in BRIEF_METRICS] + [f"{k}={fmt(v)}" for k, v in (extra or {}).items()]
     lines = ["  ".join(cells)]
-    for c in evaluate_claims(scenario, str(run_log.metadata.get("controller")), m):
+    for c in evaluate_claims(scenario, str(run_log.metadata.get("controller")), m, run_log.metadata):
         verdict = {True: "holds", False: "FAILS", None: "n/a"}[c.holds]
         reason = f" ({c.reason})" if c.reason else ""
         lines.append(f"  [{verdict}] {c.figure} {c.text}: measured {fmt(c.measured, 3)} {c.unit}{reason}")
@@ -156,7 +156,7 @@ def write_report(
     out_dir.mkdir(parents=True, exist_ok=True)
     metrics = compute_metrics(run_log, scenario)
     controller = str(run_log.metadata.get("controller", ""))
-    claims = evaluate_claims(scenario, controller, metrics) if scenario is not None else []
+    claims = evaluate_claims(scenario, controller, metrics, run_log.metadata) if scenario is not None else []
     figures = plot_run(run_log, scenario, out_dir) if plots else {}
     paths: dict[str, Path] = {"run_log": run_log.save_npz(out_dir / RUN_LOG_NAME)}
     if csv:
@@ -240,7 +240,7 @@ def write_comparison(
     entries, by_run, logs = [], {}, {}
     for scenario, controller, log, sub, wall in runs:
         m = compute_metrics(log, scenario)
-        claims = evaluate_claims(scenario, controller, m)
+        claims = evaluate_claims(scenario, controller, m, log.metadata)
         by_run[(scenario.name, controller)] = m
         logs[(scenario.name, controller)] = log
         rel = os.path.relpath(Path(sub).resolve(), out_dir.resolve())

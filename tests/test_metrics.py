@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from autopilot.params import ParamStore
 from gcs_tools.claims import evaluate_claims, evaluate_comparisons
 from gcs_tools.metrics import (
     circle_lag_s,
@@ -279,3 +280,70 @@ def test_a_diverged_competitor_loses_the_comparison():
     assert len(out) == 2 and all(c.holds and "diverged" in c.note for c in out)
     out = evaluate_comparisons({("paper-3", "paper"): dead, ("paper-3", "lee"): good})
     assert all(c.holds is False for c in out)
+
+
+def _case1_metrics(**kw):
+    m = dict(
+        diverged=False,
+        diverge_t_s=None,
+        att_err_settle_0p05_s=0.9,
+        att_err_settle_0p01_s=1.9,
+        att_err_final_rad=1e-9,
+        z_settle_s=0.0,
+        z_err_final_m=0.0,
+        speed_settle_s=1.5,
+        mass_initial_kg=4.0,
+        tether_tension_max_n=0.0,
+    )
+    m.update(kw)
+    return m
+
+
+def test_case1_on_the_tether_explains_its_bounded_lag_and_the_tether_force():
+    sc = load_scenario("paper-1")
+    kv = ParamStore()["PAP_KV"]
+    v = R * W
+    m = _case1_metrics(
+        lag_final_s=0.66,
+        path_err_final_m=1e-6,
+        track_err_final_m=1.0,
+        radius_final_m=R,
+        speed_final_mps=v,
+        tether_tension_max_n=4.0 * v * v / R,
+    )
+    claims = {c.id: c for c in evaluate_claims(sc, "paper", m)}
+    assert all(c.holds for c in claims.values())
+    lat = claims["case1.latency_1s"]
+    assert f"1/k_v = {1 / kv:.3f} s" in lat.note  # the spin-up loss of a_d = k_v (v1 - v) from rest
+    assert f"m u^2 / l_t = {4.0 * v * v / R:.2f} N" in lat.note  # the tether makes the centripetal force
+
+
+def test_case1_free_explains_its_offset_lag_growth_and_attitude_error():
+    sc = load_scenario("paper-1-free")
+    p = ParamStore()
+    u, e = 1.62, 0.37
+    rho = R + e
+    rate = u / rho
+    tilt = math.atan(u * rate / 9.81)
+    m = _case1_metrics(
+        att_err_settle_0p01_s=2.4,
+        att_err_final_rad=tilt * rate / p["PAP_KR"],
+        lag_final_s=2.3,
+        path_err_final_m=e,
+        track_err_final_m=3.4,
+        radius_final_m=rho,
+        speed_final_mps=u,
+    )
+    claims = {c.id: c for c in evaluate_claims(sc, "paper", m)}
+    lat = claims["case1.latency_1s"]
+    assert lat.holds is False
+    assert f"by a further {1 - rate / W:.3f} s every second" in lat.reason  # turns at u / (r + e) < w
+    offset = -R / 2 + math.sqrt(R * R / 4 + u * u / (p["PAP_KV"] * p["PAP_KP"]))  # e (r + e) = u^2 / (k_v k_p)
+    assert f"{offset:.3f} m outside predicted" in lat.note
+    att = claims["case1.att_zero_2s"]
+    assert att.holds is False and f"tilt * rate / k_R = {tilt * rate / p['PAP_KR']:.4f} rad" in att.reason
+    assert claims["case1.att_0p05_1s"].holds and claims["case1.speed_3s"].holds
+    # the run's own gains are the ones explained: a stiffer eq. (9) gain predicts a smaller offset
+    stiff = {c.id: c for c in evaluate_claims(sc, "paper", m, {"params": {"PAP_KP": 4.0}})}
+    offset4 = -R / 2 + math.sqrt(R * R / 4 + u * u / (p["PAP_KV"] * 4.0))
+    assert f"{offset4:.3f} m outside predicted" in stiff["case1.latency_1s"].note
