@@ -152,6 +152,7 @@ def test_kernel_matches_python_source():
             0.5,
             1.0,
             5.0,
+            rng.normal(0, 2, 3),  # acceleration feed-forward [m/s^2]
         )
         m1, m2 = mem.copy(), mem.copy()
         for a, b in zip(paper_adaptive_law(m1, *args), paper_adaptive_law.py_func(m2, *args)):

@@ -1,5 +1,6 @@
-"""``paper-adaptive``: the paper's law plus online thrust-effectiveness (mass) estimation and an
-optional bounded integral on the velocity error. A separate controller; ``paper`` is unchanged.
+"""``paper-adaptive``: the paper's law plus online thrust-effectiveness (mass) estimation, an
+acceleration feed-forward and an optional bounded integral on the velocity error. A separate
+controller; ``paper`` is unchanged.
 
 Why. The paper's position law ``a_d = k_v e_v`` has no integral term (paper-notes erratum 4:
 the text mentions "proportional-integral" and "adaptive", no equation has either). When the
@@ -38,6 +39,20 @@ Default ``w_e = 25 rad/s``. The observer is discrete with period dt: keep ``2 w_
 ~1 (it is 0.2 at 250 Hz). Motor lag is not modelled by the estimator: with a lag time constant
 comparable to ``1/w_e`` lower ``ADA_EST_W``.
 
+Acceleration feed-forward (``ADA_FF``, derivation and measurements in docs/feedforward.md).
+Eq. (20) ``a_d = k_v (v1 - v)`` has none: on a curved path the acceleration v1 asks for is made
+by a standing velocity error, and on a circle that is a radial offset e with
+``e (r + e) = V^2 / (k_v k_p)`` (0.53 m at 2 m/s on r = 2 m). Here ``a_d = k_v (v1 - v) + a_ff``
+with ``a_ff`` the derivative of eq. (9)'s v1 along the flight (:func:`v1_rate`). By default
+(``ADA_FF = 1``) only its path term ``x_d''(t1) t1'``: a pure feed-forward that leaves the loop's
+characteristic polynomial (s^2 + k_v s + k_v k_p with the attitude loop) as it is. The other term,
+``k_p (x_d'(t1) t1' - v)`` (``ADA_FF = 2``), is velocity feedback: it raises the velocity gain
+from k_v to k_v + k_p and, with the eq. (28) attitude gains, leaves the attitude mode with a
+damping ratio of 0.06 (the flip case then ends in a 0.056 rad oscillation). ``ADA_FF_AMAX`` keeps
+the feed-forward off paths whose acceleration the rotors cannot produce (cases 2a-2c ask for
+55 m/s^2; the tether carries it): feeding it forward would saturate the rotors and fight the
+tether. A hold point has x_d'' = 0: no feed-forward (case 3 is unchanged).
+
 Bounds and anti-windup.
 * ``m_hat`` is projected onto ``[ADA_MRAT_MIN, ADA_MRAT_MAX] * m_c`` (``theta_hat`` clipped).
 * The estimator learns only while the data are informative: the realised thrust is above
@@ -60,7 +75,7 @@ import numpy as np
 
 from autopilot.controllers.paper import PaperController, paper_law
 from autopilot.params import ParamSpec, read_params
-from autopilot.trajectory import Trajectory
+from autopilot.trajectory import Trajectory, interpolate_into
 from autopilot.types import ControlOutput, VehicleState
 from simulator.jit import njit
 
@@ -93,6 +108,26 @@ PARAMS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec("ADA_KI_XY", 0.0, 0.0, 20.0, "1/s", "Integral gain on the horizontal velocity error (0 = none)."),
     ParamSpec("ADA_I_MAX", 5.0, 0.0, 50.0, "m/s^2", "Bound of each component of the integral acceleration term."),
+    ParamSpec(
+        "ADA_FF",
+        1,
+        0,
+        2,
+        "",
+        "Acceleration feed-forward dv1/dt (docs/feedforward.md): 0 = off (the paper's eq. (20)), "
+        "1 = path term x_d''(t1) dt1/dt, 2 = full derivative of eq. (9).",
+        type="int",
+        values={0: "off", 1: "path term", 2: "full dv1/dt"},
+    ),
+    ParamSpec(
+        "ADA_FF_AMAX",
+        10.0,
+        0.0,
+        1000.0,
+        "m/s^2",
+        "Path acceleration |x_d''(t1)| up to which the feed-forward is applied in full; it fades to 0 at "
+        "twice this value (a path the rotors cannot fly); 0 = no limit.",
+    ),
 )
 
 # Layout of the adaptive memory array (one float64 array, updated in place by the kernel).
@@ -108,6 +143,13 @@ M_R22 = 10  # R[2, 2] of the previous period: the thrust axis the last command a
 M_SIZE = 11
 
 _LEVEL_R22 = 0.5  # learn only within 60 deg of level
+FF_OFF, FF_PATH, FF_FULL = 0, 1, 2
+# dt1/dt divides by |x_d'|^2 + (x_d - x) . x_d'' (the nearest-point condition differentiated); it
+# vanishes at the centre of curvature, where the nearest point is not unique. Below this fraction
+# of |x_d'|^2 the denominator is held (on a circle: closer to the centre than r / 2, where t1'
+# would exceed twice the schedule's rate at the nominal speed).
+_TDOT_DEN_MIN = 0.5
+_TINY_SPEED2 = 1e-12  # |x_d'|^2 [m^2/s^2] below which the reference point is at rest
 _SAT_TOL_N = 1e-6
 
 
@@ -155,6 +197,71 @@ def adaptive_predict(mem, v_ned_m_s, thrust_n, R22, dt_s, gravity_m_s2, mass_mod
 
 
 @njit
+def v1_rate(t, pos, vel, acc, jerk, yaw, n, t1_s, at_end, x_ned_m, v_ned_m_s, k_p, corr_limit, mode, a_max, buf, out):
+    """Acceleration feed-forward: dv1/dt of eq. (9) along the flight [m/s^2], NED, into ``out``.
+
+    ``v1 = c + x_d'(t1)`` with the correction ``c = k_p (x_d(t1) - x)`` (saturated at
+    ``corr_limit`` [m/s]); ``t, pos, ...`` are the trajectory's buffers, ``buf`` scratch (14,).
+    The chain rule through t1 (docs/feedforward.md):
+
+        dv1/dt = x_d''(t1) t1'  +  dc/dt,     dc/dt = k_p (x_d'(t1) t1' - v)  (unsaturated)
+        t1' = v . x_d'(t1) / (|x_d'(t1)|^2 + (x_d(t1) - x) . x_d''(t1))
+
+    (t1' from differentiating the nearest-point condition ``(x_d(t1) - x) . x_d'(t1) = 0``).
+    ``mode`` FF_PATH keeps the first term (what dv1/dt reduces to on the path), FF_FULL both,
+    FF_OFF none. At the end of the path (and for a hold point) eq. (9) drops x_d', so only
+    dc/dt with t1' = 0 remains. Feasibility gate ``a_max`` [m/s^2] > 0: the feed-forward is scaled
+    by ``clip(2 - |x_d''(t1)| / a_max, 0, 1)`` (full up to a_max, none from 2 a_max on).
+    Returns t1' [-].
+    """
+    for i in range(3):
+        out[i] = 0.0
+    if mode == FF_OFF:
+        return 0.0
+    interpolate_into(t, pos, vel, acc, jerk, yaw, n, t1_s, buf)
+    tdot = 0.0
+    if not at_end:
+        s2 = buf[3] * buf[3] + buf[4] * buf[4] + buf[5] * buf[5]
+        if s2 > _TINY_SPEED2:
+            den = s2
+            num = 0.0
+            for i in range(3):
+                den += (buf[i] - x_ned_m[i]) * buf[6 + i]
+                num += v_ned_m_s[i] * buf[3 + i]
+            den = max(den, _TDOT_DEN_MIN * s2)
+            tdot = num / den
+            # the nearest point cannot run back past the start of the path
+            if t1_s <= t[0] and tdot < 0.0:
+                tdot = 0.0
+        for i in range(3):
+            out[i] = buf[6 + i] * tdot
+    if mode == FF_FULL:
+        # dc/dt; the reference point moves at x_d' t1' (at rest at the end)
+        dd = np.empty(3)
+        dist2 = 0.0
+        for i in range(3):
+            dd[i] = (0.0 if at_end else buf[3 + i] * tdot) - v_ned_m_s[i]
+            dist2 += (buf[i] - x_ned_m[i]) ** 2
+        dist = math.sqrt(dist2)
+        if k_p * dist > corr_limit:
+            # c = L u, u = (x_d - x) / |x_d - x|: dc/dt = (L / |x_d - x|) (dd - u (u . dd))
+            ud = 0.0
+            for i in range(3):
+                ud += (buf[i] - x_ned_m[i]) / dist * dd[i]
+            for i in range(3):
+                out[i] += corr_limit / dist * (dd[i] - (buf[i] - x_ned_m[i]) / dist * ud)
+        else:
+            for i in range(3):
+                out[i] += k_p * dd[i]
+    if a_max > 0.0:
+        a_path = math.sqrt(buf[6] * buf[6] + buf[7] * buf[7] + buf[8] * buf[8])
+        scale = min(1.0, max(0.0, 2.0 - a_path / a_max))
+        for i in range(3):
+            out[i] *= scale
+    return tdot
+
+
+@njit
 def paper_adaptive_law(
     mem,
     v1_ned_m_s,
@@ -178,8 +285,12 @@ def paper_adaptive_law(
     ki_xy,
     ki_z,
     i_max,
+    accel_ff_ned_m_s2,
 ):
-    """Estimator + integral update, then the paper's law with ``m_hat`` and ``a_I``; one call.
+    """Estimator + integral update, then the paper's law with ``m_hat`` and ``a_I + a_ff``; one call.
+
+    ``accel_ff_ned_m_s2`` [m/s^2], NED: the acceleration feed-forward (:func:`v1_rate`), added to
+    eq. (20)'s ``a_d = k_v (v1 - v)`` as the integral is.
 
     Returns ``(thrust_n, torque_frd_nm, R_d, attitude error angle, m_hat_kg)``.
     """
@@ -187,7 +298,7 @@ def paper_adaptive_law(
         mem, velocity_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n, ki_xy, ki_z, i_max
     )
     m_hat = mass_model_kg / theta
-    bias = mem[M_I : M_I + 3].copy()
+    bias = mem[M_I : M_I + 3] + accel_ff_ned_m_s2
     f, tau, R_d, angle, _ = paper_law(
         v1_ned_m_s,
         velocity_ned_m_s,
@@ -231,6 +342,10 @@ class PaperAdaptiveController(PaperController):
         self._ki_z = float(p["ADA_KI_Z"])
         self._ki_xy = float(p["ADA_KI_XY"])
         self._i_max = float(p["ADA_I_MAX"])
+        self._ff_mode = int(p["ADA_FF"])
+        self._ff_amax = float(p["ADA_FF_AMAX"])
+        self._ff = np.zeros(3)
+        self._ff_buf = np.empty(14)
         if getattr(self, "_mem", None) is not None:
             # keep the estimate, inside the (possibly new) bounds
             self._mem[M_THETA] = min(self._theta_max, max(self._theta_min, self._mem[M_THETA]))
@@ -272,8 +387,33 @@ class PaperAdaptiveController(PaperController):
             mem[M_U] = u_real
             mem[M_F_REAL] = f
 
+    @property
+    def feedforward_accel_ned_m_s2(self) -> np.ndarray:
+        """a_ff [m/s^2], NED, the acceleration feed-forward of the last update (zeros when off)."""
+        return self._ff.copy()
+
     def update(self, state: VehicleState, trajectory: Trajectory) -> ControlOutput:
         x, v, R, w, ref = self._reference(state, trajectory)
+        t, pos, vel, acc, jerk, yaw, n = trajectory.buffers()
+        v1_rate(
+            t,
+            pos,
+            vel,
+            acc,
+            jerk,
+            yaw,
+            n,
+            ref.t1_s,
+            ref.at_end,
+            x,
+            v,
+            self.k_p,
+            self.correction_limit_m_s,
+            self._ff_mode,
+            self._ff_amax,
+            self._ff_buf,
+            self._ff,
+        )
         f, tau, R_d, angle, _ = paper_adaptive_law(
             self._mem,
             ref.v1_ned_m_s,
@@ -297,5 +437,6 @@ class PaperAdaptiveController(PaperController):
             self._ki_xy,
             self._ki_z,
             self._i_max,
+            self._ff,
         )
         return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)
