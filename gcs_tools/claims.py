@@ -452,6 +452,68 @@ def _case3(b: _Builder, scenario) -> None:
         )
 
 
+CIRCLE_WIND_MASS = "circle-wind-mass"  # beyond the paper (issue 15), config/scenarios/circle-wind-mass.yaml
+
+
+def _hold_tilt_limit_deg(mass_kg: float | None) -> float | None:
+    """Tilt [deg] beyond which the paper vehicle's rotors at full speed can no longer hold the
+    weight of ``mass_kg``: acos(m g / f_max), f_max = n c_T w_max^2 (config/vehicles)."""
+    if mass_kg is None:
+        return None
+    from simulator.vehicle_config import DEFAULT_VEHICLE, load_vehicle
+
+    v = load_vehicle(DEFAULT_VEHICLE)
+    f_max = v.airframe.n_motors * v.airframe.thrust_coefficient * v.motor.max_speed_rad_s**2
+    return math.degrees(math.acos(min(1.0, mass_kg * v.gravity_m_s2 / f_max)))
+
+
+def _circle_wind_mass(b: _Builder, scenario) -> None:
+    """Issue 15's targets on a circle the paper did not fly (2 m/s, no tether, eq. (31) drag, 2 m/s
+    wind, 4 -> 6 kg at 5 s), checked for every controller; the comparisons are in
+    :func:`evaluate_comparisons`."""
+    m = b.m
+    fig = "beyond the paper"
+    b.add(
+        "circle-wind-mass.path_0p05",
+        fig,
+        "target: mean path error below 0.05 m in the last 20 % (no tether: the law makes the 2 m/s^2 "
+        "centripetal acceleration itself)",
+        "< 0.05 m",
+        m["path_err_final_m"],
+        "m",
+        _lt(0.05),
+    )
+    b.add(
+        "circle-wind-mass.z_0p05",
+        fig,
+        "target: mean z error below 0.05 m in the last 20 % (the mass grew 4 -> 6 kg at 5 s)",
+        "< 0.05 m",
+        m["z_err_final_m"],
+        "m",
+        _lt(0.05),
+    )
+    b.add(
+        "circle-wind-mass.z_peak_0p1",
+        fig,
+        "target: z error after the mass change peaks below 0.1 m",
+        "< 0.1 m",
+        m["z_err_after_event_peak_m"],
+        "m",
+        _lt(0.1),
+    )
+    limit = _hold_tilt_limit_deg(m.get("mass_after_event_kg"))
+    b.add(
+        "circle-wind-mass.tilt",
+        fig,
+        "target: tilt stays within the vehicle's limit, the tilt at which full rotor thrust still "
+        f"holds the final weight ({_fmt(limit, 'deg')})",
+        f"< {_fmt(limit, 'deg')}",
+        m["tilt_max_deg"],
+        "deg",
+        (lambda v: False) if limit is None else _lt(limit),
+    )
+
+
 _CASES: dict[str, Callable[[_Builder, Any], None]] = {
     "paper-1": _case1,
     "paper-2a": _case2a,
@@ -459,6 +521,7 @@ _CASES: dict[str, Callable[[_Builder, Any], None]] = {
     "paper-2c": _case2c,
     "paper-3": _case3,
     "paper-3-ideal": _case3,
+    CIRCLE_WIND_MASS: _circle_wind_mass,
 }
 
 
@@ -539,7 +602,8 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
     """Claims that compare controllers, from ``{(scenario, controller): metrics}``.
 
     Case 1 (Figs. 4-6): paper vs PID vs Lee; case 3 and its ideal-wrench variant (Figs. 10-11):
-    paper vs Lee. A comparison whose runs are missing is left out.
+    paper vs Lee; beyond the paper, circle-wind-mass: paper-adaptive vs paper, Lee and PID. A
+    comparison whose runs are missing is left out.
     """
     out: list[Claim] = []
     get = metrics_by_run.get
@@ -694,6 +758,33 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
                 diverged=dv,
             )
         )
+
+    ada = get((CIRCLE_WIND_MASS, "paper-adaptive"))
+    for other in ("paper", "lee", "pid"):
+        o = get((CIRCLE_WIND_MASS, other))
+        if ada is None or o is None:
+            continue
+        dv = (bool(ada["diverged"]), bool(o["diverged"]))
+        for key, what, unit in (
+            ("path_err_final_m", "mean path error (last 20 %)", "m"),
+            ("z_err_after_event_peak_m", "z error peak after the mass change", "m"),
+        ):
+            out.append(
+                _cmp(
+                    f"{CIRCLE_WIND_MASS}.cmp.{key}_{other}",
+                    "beyond the paper",
+                    CIRCLE_WIND_MASS,
+                    f"paper-adaptive vs {other}",
+                    f"{what} is smaller with paper-adaptive than with {other}",
+                    ada[key],
+                    o[key],
+                    unit,
+                    "paper-adaptive",
+                    other,
+                    none_is_inf=False,
+                    diverged=dv,
+                )
+            )
 
     for scen in ("paper-3", "paper-3-ideal"):
         p, lee = get((scen, "paper")), get((scen, "lee"))

@@ -57,7 +57,8 @@ def test_every_file_loads_with_its_own_name(name):
     assert s.source == str((SCENARIO_DIR / f"{name}.yaml").resolve())
     assert np.linalg.norm(s.initial.q_wxyz) == pytest.approx(1.0, abs=1e-12)
     assert not s.environment.ground  # the paper's scenarios start airborne
-    assert SCENARIO_DIR.joinpath(f"{name}.yaml").read_text().startswith("# Paper case")
+    # each file says where it comes from: the paper, or beyond it
+    assert SCENARIO_DIR.joinpath(f"{name}.yaml").read_text().startswith(("# Paper case", "# Beyond the paper"))
 
 
 def _assert_circle(s, omega):

@@ -43,7 +43,7 @@ from gcs_tools.commands._common import (
 )
 from gcs_tools.link import AUTOPILOT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
 
-ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal")
+ALL_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3", "paper-3-ideal", "circle-wind-mass")
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
 TLOG_NAME = "run.tlog"
 # Skipped (not decoded) on the live link while flying: the run log comes from the .tlog.
