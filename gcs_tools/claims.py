@@ -473,6 +473,10 @@ def _circle_wind_mass(b: _Builder, scenario) -> None:
     :func:`evaluate_comparisons`."""
     m = b.m
     fig = "beyond the paper"
+
+    def missed(key: str, unit: str, target: str) -> Callable[[], str]:
+        return lambda: f"measured {_fmt(m[key], unit)}; target {target}"
+
     b.add(
         "circle-wind-mass.path_0p05",
         fig,
@@ -482,6 +486,7 @@ def _circle_wind_mass(b: _Builder, scenario) -> None:
         m["path_err_final_m"],
         "m",
         _lt(0.05),
+        missed("path_err_final_m", "m", "< 0.05 m"),
     )
     b.add(
         "circle-wind-mass.z_0p05",
@@ -491,6 +496,7 @@ def _circle_wind_mass(b: _Builder, scenario) -> None:
         m["z_err_final_m"],
         "m",
         _lt(0.05),
+        missed("z_err_final_m", "m", "< 0.05 m"),
     )
     b.add(
         "circle-wind-mass.z_peak_0p1",
@@ -500,6 +506,7 @@ def _circle_wind_mass(b: _Builder, scenario) -> None:
         m["z_err_after_event_peak_m"],
         "m",
         _lt(0.1),
+        missed("z_err_after_event_peak_m", "m", "< 0.1 m"),
     )
     limit = _hold_tilt_limit_deg(m.get("mass_after_event_kg"))
     b.add(
@@ -511,6 +518,7 @@ def _circle_wind_mass(b: _Builder, scenario) -> None:
         m["tilt_max_deg"],
         "deg",
         (lambda v: False) if limit is None else _lt(limit),
+        missed("tilt_max_deg", "deg", f"< {_fmt(limit, 'deg')}"),
     )
 
 
