@@ -44,8 +44,8 @@ Eq. (20) ``a_d = k_v (v1 - v)`` has none: on a curved path the acceleration v1 a
 by a standing velocity error, and on a circle that is a radial offset e with
 ``e (r + e) = V^2 / (k_v k_p)`` (0.53 m at 2 m/s on r = 2 m). Here ``a_d = k_v (v1 - v) + a_ff``
 with ``a_ff`` the derivative of eq. (9)'s v1 along the flight (:func:`v1_rate`). By default
-(``ADA_FF = 1``) only its path term ``x_d''(t1) t1'``: a pure feed-forward that leaves the loop's
-characteristic polynomial (s^2 + k_v s + k_v k_p with the attitude loop) as it is. The other term,
+(``ADA_FF = 1``) only its path term ``x_d''(t1) t1'``: zero at a hold point, so the hover loop
+stays the paper's, and on a path a function of the state only through t1'. The other term,
 ``k_p (x_d'(t1) t1' - v)`` (``ADA_FF = 2``), is velocity feedback: it raises the velocity gain
 from k_v to k_v + k_p and, with the eq. (28) attitude gains, leaves the attitude mode with a
 damping ratio of 0.06 (the flip case then ends in a 0.056 rad oscillation). ``ADA_FF_AMAX`` keeps
@@ -204,8 +204,8 @@ def v1_rate(t, pos, vel, acc, jerk, yaw, n, t1_s, at_end, x_ned_m, v_ned_m_s, k_
     ``corr_limit`` [m/s]); ``t, pos, ...`` are the trajectory's buffers, ``buf`` scratch (14,).
     The chain rule through t1 (docs/feedforward.md):
 
-        dv1/dt = x_d''(t1) t1'  +  dc/dt,     dc/dt = k_p (x_d'(t1) t1' - v)  (unsaturated)
-        t1' = v . x_d'(t1) / (|x_d'(t1)|^2 + (x_d(t1) - x) . x_d''(t1))
+        dv1/dt = x_d''(t1) t1'  +  dc/dt,     dc/dt = k_p (x_d'(t1) t1' - v)  (unsaturated)   (FF-1)
+        t1' = v . x_d'(t1) / (|x_d'(t1)|^2 + (x_d(t1) - x) . x_d''(t1))                      (FF-2)
 
     (t1' from differentiating the nearest-point condition ``(x_d(t1) - x) . x_d'(t1) = 0``).
     ``mode`` FF_PATH keeps the first term (what dv1/dt reduces to on the path), FF_FULL both,
