@@ -1,6 +1,6 @@
 # The quadrotor of the paper, eq. (27): m, d, l_t, c_T, c_M, J as printed.
 # Every other value is not given by the paper; each one says what was chosen and why.
-# Frames: body FRD; motor numbering, azimuths and spins as in simulator/airframe.py.
+# Frames: body FRD; motor numbering, azimuths and spins as in sitl_common/airframe.py.
 # Read by sitl_common.vehicle_config.load_vehicle (unknown keys are rejected).
 
 name: paper_quad
@@ -20,7 +20,7 @@ motors:
   # '+' frame of eq. (7): 1 front, 2 right, 3 back, 4 left (azimuth from body x towards body y).
   azimuth_deg: [0.0, 90.0, 180.0, 270.0]
   # Seen from above. Eq. (7)'s yaw row is [c_M, -c_M, c_M, -c_M]; with this numbering that is
-  # motors 1 and 3 counter-clockwise, 2 and 4 clockwise (simulator/airframe.py explains why).
+  # motors 1 and 3 counter-clockwise, 2 and 4 clockwise (sitl_common/airframe.py explains why).
   spin: [ccw, cw, ccw, cw]
   # Not in the paper. Hover needs ~861 rad/s at 4 kg and ~1055 rad/s at 6 kg (case 2c); the
   # high-speed case peaked ~1650 rad/s in a numerical study (paper-notes). 1750 rad/s gives a
