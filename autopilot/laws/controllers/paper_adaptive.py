@@ -25,19 +25,12 @@ vertical force (a tether's vertical pull, drag), so the vertical steady-state er
 zero: the estimator doubles as a vertical disturbance observer. An optional integral on the
 velocity error, ``a_I' = k_i e_v`` (``ADA_KI_Z`` vertical, ``ADA_KI_XY`` horizontal), is added
 to ``a_d``; both default to 0 because the estimator already removes constant vertical forces,
-and the integral's phase lag on the paper's slow ``k_v`` loop made the responses below worse
+and the integral's phase lag on the paper's slow ``k_v`` loop made the responses worse
 (on a circle the horizontal error also rotates, which an integrator lags).
 
-Measured (rotors, 1 kHz plant, 250 Hz and 100 Hz control alike, assumed mass 4 kg, true mass
-4 -> 6 kg; max |z error| from 3 s after the change): hover without tether, change at 3 s:
-``paper`` 2.7 m (sagging), w_e = 20: 0.019 m, 25: 0.015 m, 30: 0.013 m (peaks 0.09, 0.07,
-0.06 m). Tethered high-speed circle (case 2c, change at 5 s): ``paper`` 0.14 m, w_e = 20:
-0.007 m, 25: 0.002 m. With the tether the estimate also cancels the tether's vertical
-stiffness (which otherwise carries the extra weight with a ~0.12 m sag) and hands the vertical
-loop to the paper's gains; a slower estimator (w_e = 6-15) then leaves a slow 5-10 cm mode.
-Default ``w_e = 25 rad/s``. The observer is discrete with period dt: keep ``2 w_e dt`` below
-~1 (it is 0.2 at 250 Hz). Motor lag is not modelled by the estimator: with a lag time constant
-comparable to ``1/w_e`` lower ``ADA_EST_W``.
+Default ``w_e = 25 rad/s``, chosen from hover and case 2c runs (docs/tuning.md). The observer is
+discrete with period dt: keep ``2 w_e dt`` below ~1 (it is 0.2 at 250 Hz). Motor lag is not
+modelled by the estimator: with a lag time constant comparable to ``1/w_e`` lower ``ADA_EST_W``.
 
 Acceleration feed-forward (``ADA_FF``, derivation and measurements in docs/feedforward.md).
 Eq. (20) ``a_d = k_v (v1 - v)`` has none: on a curved path the acceleration v1 asks for is made
