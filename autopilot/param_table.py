@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 from autopilot.laws import flight_stack
 from autopilot.laws.controllers.registry import CONTROLLERS
-from autopilot.vehicle import commander, land_detector
+from autopilot.vehicle import commander, failsafes, land_detector
 from sitl_common.params import ParamSpec, ParamStore
 
 
@@ -18,7 +18,7 @@ def all_param_specs() -> tuple[ParamSpec, ...]:
     for cls in CONTROLLERS:
         if not any(cls.PARAMS is g for g in groups):  # subclasses may share their parent's
             groups.append(cls.PARAMS)
-    groups += [commander.PARAMS, land_detector.PARAMS]
+    groups += [commander.PARAMS, failsafes.PARAMS, land_detector.PARAMS]
     specs = tuple(s for g in groups for s in g)
     ParamStore(specs)  # raises on a name declared twice
     return specs

@@ -43,7 +43,9 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
+from autopilot.vehicle import failsafes
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
+from autopilot.vehicle.failsafes import LAND, LinkFailsafes
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
 from autopilot.vehicle.paths import ramp_path
@@ -60,16 +62,6 @@ PARAMS: tuple[ParamSpec, ...] = (
         "Offboard: live setpoint stream silent this long (wall clock) triggers COM_OBL_ACT.",
     ),
     ParamSpec(
-        "COM_OBL_ACT",
-        1,
-        1,
-        2,
-        "",
-        "Offboard stream loss action: 1 = hold, 2 = land.",
-        type="int",
-        values={1: "hold", 2: "land"},
-    ),
-    ParamSpec(
         "COM_OF_UPL_H",
         300.0,
         0.0,
@@ -77,24 +69,6 @@ PARAMS: tuple[ParamSpec, ...] = (
         "s",
         "Offboard: setpoints stamped at least 1 ms and at most this far in the future are "
         "uploaded trajectory samples; 0 = every setpoint is live.",
-    ),
-    ParamSpec(
-        "COM_DL_LOSS_T",
-        5.0,
-        1.0,
-        300.0,
-        "s",
-        "GCS heartbeats silent this long (wall clock) while in offboard triggers COM_DLL_ACT.",
-    ),
-    ParamSpec(
-        "COM_DLL_ACT",
-        1,
-        0,
-        2,
-        "",
-        "GCS link loss action in offboard: 0 = none, 1 = hold, 2 = land.",
-        type="int",
-        values={0: "none", 1: "hold", 2: "land"},
     ),
     ParamSpec(
         "COM_SIM_LOSS_T",
@@ -124,7 +98,7 @@ PARAMS: tuple[ParamSpec, ...] = (
         "NAV_ACC_RAD", 0.3, 0.05, 5.0, "m", "Takeoff: altitude within this of the target ends the takeoff (then hold)."
     ),
 )
-_SPECS = {s.name: s for s in PARAMS}
+_SPECS = {s.name: s for s in PARAMS + failsafes.PARAMS}
 
 MAX_TAKEOFF_REL_M = 100.0
 TAKEOFF_GRACE_S = 5.0  # after the climb's end, hold even if NAV_ACC_RAD was not reached
@@ -160,8 +134,7 @@ class Commander:
         self._since_s = 0.0  # autopilot time the current state began
         self._still_since_s: float | None = None
         self._takeoff_target: np.ndarray | None = None
-        self._gcs_seen_wall: float | None = None
-        self._gcs_lost = False
+        self.failsafes = LinkFailsafes(params)
         self._vehicle: VehicleState | None = None
         self.land_detector = LandDetector(params)
 
@@ -256,7 +229,7 @@ class Commander:
         self.home_ned_m = np.array(v.position_ned_m, dtype=float) if v is not None else np.zeros(3)
         self.home_set = v is not None
         self._home_on_ground = not (moving or airborne)
-        self._gcs_lost = False
+        self.failsafes.rearm()
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
             self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
@@ -371,7 +344,7 @@ class Commander:
             self.version += 1
             return ACCEPTED
         self._vehicle_or(vehicle)
-        self._gcs_lost = False
+        self.failsafes.rearm()
         self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
         self._event(Level.INFO, "offboard (" + str(self.offboard.source) + ")")
         return ACCEPTED
@@ -430,10 +403,9 @@ class Commander:
         return ACCEPTED
 
     def on_gcs_heartbeat(self, wall_s: float) -> None:
-        if self._gcs_lost:
-            self._event(Level.INFO, "GCS link regained")
-        self._gcs_seen_wall = wall_s
-        self._gcs_lost = False
+        text = self.failsafes.gcs_heartbeat(wall_s)
+        if text:
+            self._event(Level.INFO, text)
 
     def set_sim_link(self, ok: bool) -> None:
         if ok == self.sim_ok:
@@ -461,25 +433,11 @@ class Commander:
         """Wall-clock failsafes (call often, also when no control step runs)."""
         if self.state is not FlightState.OFFBOARD:
             return
-        ob = self.offboard
-        if (
-            not self._gcs_lost
-            and self._gcs_seen_wall is not None
-            and wall_s - self._gcs_seen_wall > float(self._p("COM_DL_LOSS_T"))
-        ):
-            self._gcs_lost = True
-            act = int(self._p("COM_DLL_ACT"))
-            self._event(Level.CRITICAL, "GCS link lost" + {0: "", 1: ": holding", 2: ": landing"}[act])
-            if act:
-                self._failsafe(now_s, act == 2)
+        for fs in self.failsafes.check(self.offboard, wall_s, float(self._p("COM_OF_LOSS_T"))):
+            self._event(fs.level, fs.text)
+            if fs.action is not None:
+                self._failsafe(now_s, fs.action == LAND)
                 return
-        if ob.source == "live" and ob.stream_lost(wall_s, float(self._p("COM_OF_LOSS_T"))):
-            land = int(self._p("COM_OBL_ACT")) == 2
-            self._event(Level.WARNING, "offboard setpoints lost: " + ("landing" if land else "holding"))
-            self._failsafe(now_s, land)
-        elif ob.source is None:
-            self._event(Level.WARNING, "offboard: no setpoint source: holding")
-            self._failsafe(now_s, False)
 
     def _failsafe(self, now_s: float, land: bool) -> None:
         v = self._vehicle

@@ -8,7 +8,7 @@ import pytest
 from autopilot.laws.types import VehicleState
 from autopilot.mavlink import modes
 from autopilot.vehicle import commander as cm
-from autopilot.vehicle import land_detector
+from autopilot.vehicle import failsafes, land_detector
 from autopilot.vehicle import offboard as ob
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Health, LandedState, Level, Mode, Outcome
@@ -29,7 +29,7 @@ def vs(z=0.0, v=(0.0, 0.0, 0.0), x=0.0, t=0.0):
 
 @pytest.fixture
 def params():
-    return ParamStore(cm.PARAMS)
+    return ParamStore(cm.PARAMS + failsafes.PARAMS)
 
 
 @pytest.fixture
@@ -323,7 +323,7 @@ def test_clock_reset_disarms_and_forgets(c):
 
 
 def test_params_declared_for_the_schema():
-    names = {s.name for s in cm.PARAMS}
+    names = {s.name for s in cm.PARAMS + failsafes.PARAMS}
     assert {"COM_OF_LOSS_T", "COM_DL_LOSS_T", "COM_DLL_ACT", "COM_SIM_LOSS_T", "MIS_TAKEOFF_ALT"} <= names
     assert all(len(n) <= 16 for n in names)
     assert ParamStore(cm.PARAMS)["COM_OF_LOSS_T"] == 1.0
