@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast check demo results bench clean
+.PHONY: test test-fast check demo results bench faults clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -46,6 +46,13 @@ results: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[bench]' || echo "bench: RotorPy could not be installed; its comparison is skipped"
 	$(PY) bench/run_all.py
+
+# The fault campaign (tests/faults) at full size: 10^5 mutated datagrams per port, longer floods,
+# more fuzzed commands; its figures into docs/reliability.md (make test runs it reduced).
+faults: $(STAMP)
+	rm -f reports/faults/figures.json
+	FAULTS_FULL=1 FAULTS_FIGURES=reports/faults/figures.json $(PY) -m pytest -q -m faults; status=$$?; \
+	$(PY) tests/faults/report.py reports/faults/figures.json docs/reliability.md; exit $$status
 
 clean:
 	rm -rf $(VENV) build *.egg-info .numba_cache

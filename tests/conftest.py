@@ -4,7 +4,8 @@
 - ``process``: one real component over loopback UDP (an in-process node, or one child process);
 - ``integration``: sitl-sim and sitl-autopilot as real processes;
 - ``e2e``: the paper's scenarios and the sitl-gcs command line end to end;
-- ``clients``: MAVSDK and MAVProxy against the real processes.
+- ``clients``: MAVSDK and MAVProxy against the real processes;
+- ``faults``: the fault campaign against the real processes (reduced here, whole in ``make faults``).
 
 Network tests send only to 127.0.0.1, on ports the kernel picks.
 """
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-LEVELS = ("unit", "process", "integration", "e2e", "clients")
+LEVELS = ("unit", "process", "integration", "e2e", "clients", "faults")
 _HERE = Path(__file__).resolve().parent
 
 

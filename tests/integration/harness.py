@@ -366,8 +366,9 @@ class Rig:
         self.sim = p
         return p
 
-    def start_autopilot(self, *extra: str, name: str = "autopilot") -> Proc:
-        p = Proc(name, autopilot_argv(self.ports, self.log_dir / "tlogs", *extra), self.log_dir)
+    def start_autopilot(self, *extra: str, name: str = "autopilot", wrapper: tuple = ()) -> Proc:
+        """``wrapper``: a command to run the autopilot under (e.g. ``prlimit --fsize=N``)."""
+        p = Proc(name, [*wrapper, *autopilot_argv(self.ports, self.log_dir / "tlogs", *extra)], self.log_dir)
         self.procs.append(p)
         self.autopilot = p
         return p
@@ -404,6 +405,7 @@ def start_rig(
     order: str = "sim-first",
     wait: bool = True,
     gcs_on: str = "gcs",
+    autopilot_wrapper: tuple = (),
 ) -> Rig:
     """Start the simulator and the autopilot (``order`` 'sim-first' or 'autopilot-first') with a GCS.
 
@@ -424,9 +426,9 @@ def start_rig(
     try:
         if order == "sim-first":
             rig.start_sim(*sim_args).wait_stderr("sitl-sim: UDP", 60.0)
-            rig.start_autopilot(*autopilot_args)
+            rig.start_autopilot(*autopilot_args, wrapper=autopilot_wrapper)
         elif order == "autopilot-first":
-            rig.start_autopilot(*autopilot_args)
+            rig.start_autopilot(*autopilot_args, wrapper=autopilot_wrapper)
             gcs.wait_heartbeat(60.0)
             rig.start_sim(*sim_args)
         else:

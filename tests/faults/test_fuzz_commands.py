@@ -1,0 +1,157 @@
+"""Command-parameter fuzz over every command, and setpoint / upload fuzz, from a fixed seed.
+
+Commands: every command the autopilot and the simulator implement, plus unknown ones, as
+COMMAND_LONG and COMMAND_INT with parameters drawn from NaN, +-inf, +-1e30, 2^31, 2^63, -1, 0,
+1, 21196 (the force magic), small integers and random values; one at a time from the genuine
+ground station, 300 in ``make test``, 3000 under ``make faults``. What must hold: every command
+gets exactly one COMMAND_ACK from the component it was addressed to; no STATUSTEXT carries an
+exception's text; both processes keep running and answer afterwards. (The commands may fly,
+land or disarm the vehicle: they come from the genuine station.)
+
+Setpoints: in OFFBOARD, hovering at 3 m on a genuine 20 Hz stream, a stranger-free fuzz of
+SET_POSITION_TARGET_LOCAL_NED that is invalid by construction (a used field NaN, infinite or
+beyond 10^7 m, an unsupported frame, an upload sample far beyond the horizon or implying a
+speed far beyond the vehicle's). What must hold: the vehicle stays within 0.1 m of its hover
+point in OFFBOARD; rejections come with a reason (STATUSTEXT).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+
+from integration.harness import AUTOPILOT_COMP, MASK_POS_YAW, OFFBOARD_MODE, SIM_COMP, WaitTimeout
+from pymavlink.dialects.v20 import common as mavlink2
+
+from sitl_common.sim_commands import SIM_COMMANDS
+
+from .campaign import scaled
+
+N_COMMANDS = scaled(300, 3000)
+N_SETPOINTS = scaled(2000, 20000)
+_SPECIAL = [math.nan, math.inf, -math.inf, 1e30, -1e30, 2.0**31, 2.0**63, -1.0, 0.0, 1.0, 21196.0]
+EXCEPTION_WORDS = ("Traceback", "Error:", "Exception", "object has no attribute", "invalid literal", "NoneType")
+
+
+def fuzz_param(rng: random.Random) -> float:
+    r = rng.random()
+    if r < 0.4:
+        return rng.choice(_SPECIAL)
+    if r < 0.7:
+        return float(rng.randint(0, 300))
+    return rng.uniform(-1e6, 1e6)
+
+
+def autopilot_commands() -> list[int]:
+    from autopilot.mavlink.commands import Commands
+
+    class _Node:  # Commands only reads its table here
+        pass
+
+    return sorted(Commands(None, _Node()).table)
+
+
+def test_command_parameter_fuzz(hover, figures):
+    h = hover
+    gcs = h.gcs
+    rng = random.Random(420)
+    commands = [(c, AUTOPILOT_COMP) for c in autopilot_commands()]
+    commands += [(c, SIM_COMP) for c in sorted(SIM_COMMANDS)]
+    commands += [(c, AUTOPILOT_COMP) for c in (0, 1, 400 + 7, 31999, 65535)]  # unknown here
+    texts0 = len(gcs.texts)
+    acks0 = gcs.counts.get("COMMAND_ACK", 0)
+    missing = []
+    t0 = time.time()
+    for i in range(N_COMMANDS):
+        cmd, comp = rng.choice(commands)
+        p = [fuzz_param(rng) for _ in range(7)]
+        if i % 2:
+            x, y = (int(v) if math.isfinite(v) and abs(v) < 2**31 else 0 for v in p[4:6])
+            gcs.mav.command_int_send(1, comp, 0, cmd, 0, 0, *p[:4], x, y, p[6])
+        else:
+            gcs.mav.command_long_send(1, comp, cmd, 0, *p)
+        try:
+            gcs.wait_for("COMMAND_ACK", lambda m, c=cmd: m.command == c, 2.0, comp)
+        except WaitTimeout:
+            missing.append((cmd, comp, p))
+    gcs.drain(1.0)  # a second ACK for any of them would arrive now
+    acks = gcs.counts.get("COMMAND_ACK", 0) - acks0
+    bad_texts = [t for _c, _s, t in gcs.texts[texts0:] if any(w in t for w in EXCEPTION_WORDS)]
+    gcs.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 1.0, target_component=SIM_COMP)  # resume, if paused
+    ack = gcs.command_long(mavlink2.MAV_CMD_REQUEST_MESSAGE, float(mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
+    fig = h.figures(t0, time.time(), after_s=0.0)
+    figures.record(
+        "command-parameter fuzz over every command",
+        "exactly one COMMAND_ACK each, no exception text, processes up and answering",
+        commands=N_COMMANDS,
+        without_ack=len(missing),
+        acks=acks,
+        exception_texts=len(bad_texts),
+        **{k: v for k, v in fig.items() if k in ("hb_gap_max_s", "rss_growth_mb_autopilot", "rss_growth_mb_sim")},
+    )
+    h.rig.assert_alive()
+    assert not missing, missing[:5]
+    assert acks == N_COMMANDS
+    assert not bad_texts, bad_texts[:5]
+    assert ack.result == mavlink2.MAV_RESULT_ACCEPTED
+
+
+def invalid_setpoint(rng: random.Random, now_ms: int) -> tuple:
+    """(time_boot_ms, frame, type_mask, x, y, z, vx, vy, vz, yaw): invalid by construction."""
+    x, y, z, vx, vy, vz, yaw = 0.0, 0.0, -3.0, 0.0, 0.0, 0.0, 0.0
+    kind = rng.randrange(5)
+    t = 0
+    frame = mavlink2.MAV_FRAME_LOCAL_NED
+    if kind == 0:  # a used position field not finite
+        bad = rng.choice([math.nan, math.inf, -math.inf])
+        x, y, z = [bad if rng.random() < 0.5 else v for v in (x, y, z)]
+        if all(math.isfinite(v) for v in (x, y, z)):
+            x = bad
+    elif kind == 1:  # absurdly far
+        x = rng.choice([1e7, -1e9, 3.4e38])
+    elif kind == 2:  # a frame that is not supported
+        frame = rng.choice([0, 2, 5, 6, 10, 11, 200])
+    elif kind == 3:  # an upload sample far beyond any horizon
+        t = now_ms + rng.randint(10**7, 2**31)
+    else:  # an upload sample implying an impossible speed (10 km in 1 ms)
+        t = now_ms + 100 + rng.randint(0, 50)
+        x = 1e4 * rng.choice([-1, 1])
+    return t, frame, MASK_POS_YAW, x, y, z, vx, vy, vz, yaw
+
+
+def test_setpoint_and_upload_fuzz(hover, figures):
+    h = hover
+    gcs = h.gcs
+    hx, hy, hz = h.monitor.hover_ned_m
+    stream = gcs.every(0.05, lambda: gcs.setpoint_local(hx, hy, hz))
+    gcs.drain(0.3)
+    assert gcs.set_mode(6).result == mavlink2.MAV_RESULT_ACCEPTED
+    gcs.wait_mode(OFFBOARD_MODE, timeout=10.0)
+    gcs.drain(1.0)
+    rng = random.Random(86)
+    texts0 = len(gcs.texts)
+    t0 = time.time()
+    now_ms = 0
+    for i in range(N_SETPOINTS):
+        if i % 200 == 0:
+            now_ms = int(gcs.sim_time_s() * 1e3)
+        t, frame, mask, x, y, z, vx, vy, vz, yaw = invalid_setpoint(rng, now_ms)
+        gcs.mav.set_position_target_local_ned_send(t, 1, 1, frame, mask, x, y, z, vx, vy, vz, 0, 0, 0, yaw, 0)
+        if i % 50 == 49:
+            gcs.recv(0.0)
+    fig = h.figures(t0, time.time(), after_s=2.0)
+    hb = gcs.wait_heartbeat()
+    gcs.cancel(stream)
+    reasons = len(gcs.texts) - texts0
+    figures.record(
+        "setpoint and upload fuzz (invalid by construction) in OFFBOARD",
+        "hover within 0.1 m in OFFBOARD, rejections with a reason",
+        setpoints=N_SETPOINTS,
+        reason_texts=reasons,
+        **fig,
+    )
+    h.rig.assert_alive()
+    assert hb.custom_mode == OFFBOARD_MODE, hb
+    assert fig["hold_err_max_m"] < 0.1, fig
+    assert reasons > 0
