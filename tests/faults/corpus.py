@@ -96,7 +96,7 @@ def hil_corpus(log_dir: Path, sim_port: int) -> dict[str, list[bytes]]:
                 sock.sendto(hb, (HOST, sim_port))
                 continue
             sim_out.append(data)
-            for mid, a, b in split_frames(data) or ():
+            for mid, a, _b in split_frames(data) or ():
                 if mid == MSGID_HIL_SENSOR:
                     time_usec = int.from_bytes(data[a + 10 : a + 18], "little")
                     seq = (seq + 1) & 0xFF
