@@ -252,14 +252,20 @@ class HilCodec:
         return frame[7] | frame[8] << 8 | frame[9] << 16
 
 
-def split_frames(data) -> list[tuple[int, int, int]] | None:
+def split_frames(data, max_frames: int = 1 << 30) -> list[tuple[int, int, int]] | None:
     """[(message id, start, end)] of a datagram made only of whole unsigned MAVLink 2 frames
     (one or several, back to back), else None (MAVLink 1, signed, garbage, a truncated frame):
-    such datagrams are for pymavlink's parser. Checks the framing only, not the CRCs."""
+    such datagrams are for pymavlink's parser. Checks the framing only, not the CRCs.
+
+    At most ``max_frames`` frames are looked at (a receiver's message budget: a 64 KB datagram
+    can hold ~5000 tiny frames); when the list stops early its last ``end`` is < ``len(data)``
+    and the rest of the datagram is unchecked, for the caller to drop."""
     n = len(data)
     out = []
     i = 0
     while i < n:
+        if len(out) >= max_frames:
+            break
         if n - i < FRAME_OVERHEAD or data[i] != MAGIC_V2 or data[i + 2] & _IFLAG_SIGNED:
             return None
         end = i + data[i + 1] + FRAME_OVERHEAD
