@@ -228,7 +228,8 @@ def main(argv=None) -> int:
         print(
             f"sitl-sim: stopped at t = {session.t_s:.3f} s: {stats.exchanges} exchanges, "
             f"real-time factor {stats.real_time_factor:.2f}, {stats.resends} re-sends, "
-            f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames",
+            f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames, "
+            f"{link.stats['strangers']} strangers' frames, {link.stats['peer_switches']} HIL peer switches",
             file=sys.stderr,
             flush=True,
         )

@@ -5,12 +5,19 @@ HEARTBEAT type ``MAV_TYPE_ONBOARD_CONTROLLER``, autopilot ``MAV_AUTOPILOT_INVALI
 client mistakes it for the vehicle.
 
 Peers (UDP, one bound socket, no configured destination):
-- the HIL peer (the autopilot) is the source address of the latest valid packet from
-  component 1 (any message) or of any ``HIL_ACTUATOR_CONTROLS``: a restarted autopilot on a new
-  port is followed at its first packet. It receives every exchange's state, truth and heartbeats.
-  The autopilot must therefore write first (e.g. its 1 Hz HEARTBEAT to the sim port).
+- the HIL peer (the autopilot) is pinned: one source address, adopted only by a ``HEARTBEAT``
+  from (the configured system, component 1) when there is no peer yet or the current one has
+  been silent (no valid message from its address) for at least ``PEER_SILENCE_S`` of wall time.
+  A restarted autopilot on a new port is so followed at its first heartbeat after the old one
+  fell silent. The peer receives every exchange's state, truth and heartbeats; the autopilot
+  must therefore write first (its 1 Hz HEARTBEAT to the sim port). ``HIL_ACTUATOR_CONTROLS`` is
+  taken only from the peer's address and from (system, component 1).
+- a stranger is any other sender of a component-1 message or of ``HIL_ACTUATOR_CONTROLS``: its
+  frames are counted in ``stats['strangers']`` and dropped, it never becomes a client, and
+  nothing is sent back to it.
 - every other sender is a client (ground tools): it gets answers to its requests, heartbeats,
-  truth and ``ODOMETRY``/``HIL_STATE_QUATERNION`` at the truth rate, until 5 s of silence.
+  truth and ``ODOMETRY``/``HIL_STATE_QUATERNION`` at the truth rate (never ``HIL_SENSOR``),
+  until 5 s of silence; at most ``MAX_CLIENTS``.
 
 HIL link (the contract: :mod:`sitl_common.hil`; the values: :mod:`simulator.hil_values`): per
 exchange ``ODOMETRY`` and ``HIL_SENSOR`` with one ``time_usec``, back to back in one datagram;
@@ -41,13 +48,17 @@ commands only when known here, so the vehicle's own commands never get a second,
   SIM_TETHER, 4 SIM_TETHER_LEN, 5-7 SIM_WIND_N/E/D, 8 SIM_SPEED, 9 SIM_GROUND), param2 = value,
   param3 = T [s] of simulated time (NaN = now). The change lands at the first physics step
   boundary with t >= T. ACCEPTED, or DENIED with a STATUSTEXT (bad index, value rejected by the
-  parameter's range, T non-finite or in the past).
+  parameter's range, T non-finite or in the past, ``simulator.session.MAX_PENDING_CHANGES``
+  changes already pending).
 - anything else: ``MAV_RESULT_UNSUPPORTED``.
 
 Robustness: each datagram is parsed on its own (the parser is reset after it, so a truncated
 frame never swallows the next datagram); bad CRC, bad prefix, truncated frames and exceptions
-from malformed bytes are counted in ``stats['dropped']`` and never propagate. At most
-``MAX_DATAGRAMS_PER_POLL`` datagrams are read per poll so that a flood cannot stall the loop.
+from malformed bytes are counted in ``stats['dropped']`` and never propagate. Work per poll
+is bounded by messages, not datagrams: at most ``MAX_MESSAGES_PER_POLL`` frames (a datagram
+counts at least one; the frames of a datagram beyond the budget are dropped unparsed, counted in
+``stats['over_budget']``) and ``MAX_DATAGRAMS_PER_POLL`` datagrams, so that a flood (e.g. 64 KB
+datagrams of thousands of tiny frames) cannot stall lockstep or the heartbeat.
 """
 
 from __future__ import annotations
@@ -74,6 +85,8 @@ from sitl_common.hil import (
 from sitl_common.sim_commands import MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE
 
 MAX_DATAGRAMS_PER_POLL = 256
+MAX_MESSAGES_PER_POLL = 64  # frames handled per receive(): an exchange needs one
+PEER_SILENCE_S = 1.0  # wall time without a message from the HIL peer before another may take over
 CLIENT_TIMEOUT_S = 5.0
 MAX_CLIENTS = 16
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
@@ -82,6 +95,7 @@ _MSG_PARAM_REQUEST_READ = mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ
 _MSG_PARAM_SET = mavlink2.MAVLINK_MSG_ID_PARAM_SET
 _MSG_COMMAND_LONG = mavlink2.MAVLINK_MSG_ID_COMMAND_LONG
 _MSG_COMMAND_INT = mavlink2.MAVLINK_MSG_ID_COMMAND_INT
+_MSG_HEARTBEAT = mavlink2.MAVLINK_MSG_ID_HEARTBEAT
 
 
 class SimLink:
@@ -102,8 +116,12 @@ class SimLink:
         self._parser = DatagramParser(system_id, component_id)
         self.mav = self._parser.mav  # our encoder too: one sequence counter per link
         self.hil_peer: tuple | None = None
+        self._peer_seen_s = -math.inf  # wall time of the HIL peer's latest valid message
         self.clients: dict[tuple, float] = {}
-        self.stats = {"datagrams": 0, "messages": 0, "dropped": 0, "replies": 0, "sent": 0, "send_errors": 0}
+        self.stats = {
+            "datagrams": 0, "messages": 0, "dropped": 0, "replies": 0, "sent": 0, "send_errors": 0,
+            "strangers": 0, "over_budget": 0, "peer_switches": 0,
+        }  # fmt: skip
         self._statustext_id = 0
         self._prebuild()
 
@@ -127,7 +145,7 @@ class SimLink:
         self._c_odom = codec["ODOMETRY"]
         self._c_hsq = codec["HIL_STATE_QUATERNION"]
         self._c_sensor = codec["HIL_SENSOR"]
-        self._c_actuators = codec["HIL_ACTUATOR_CONTROLS"]  # decode only (the sender id is not checked)
+        self._c_actuators = codec["HIL_ACTUATOR_CONTROLS"]  # decode only (the sender is checked by address and id)
         # ODOMETRY: time, pose, twist per exchange; the rest never changes, so it is packed once.
         self._odom_head, rest = self._c_odom.split("pose_covariance")
         self._odom_rest = rest.pack(*hv.ODOMETRY_REST)
@@ -216,7 +234,8 @@ class SimLink:
     # --- receiving -------------------------------------------------------------------------
     def receive(self, timeout_s: float, now_s: float, session) -> list[ActuatorReply]:
         """Wait up to timeout_s for datagrams, handle those queued up to and including the first
-        HIL_ACTUATOR_CONTROLS (at most MAX_DATAGRAMS_PER_POLL), and return the replies among them."""
+        accepted HIL_ACTUATOR_CONTROLS (at most MAX_MESSAGES_PER_POLL frames in at most
+        MAX_DATAGRAMS_PER_POLL datagrams), and return the replies among them."""
         replies: list[ActuatorReply] = []
         sock = self.sock
         if timeout_s > 0.0:
@@ -226,6 +245,7 @@ class SimLink:
                 return replies
             if not ready:
                 return replies
+        budget = MAX_MESSAGES_PER_POLL
         for _ in range(MAX_DATAGRAMS_PER_POLL):
             try:
                 data, addr = sock.recvfrom(65536)
@@ -234,52 +254,81 @@ class SimLink:
             except OSError:  # e.g. ICMP port unreachable reported by the kernel: not ours to fix
                 continue
             self.stats["datagrams"] += 1
-            self._datagram(data, addr, now_s, session, replies)
-            if replies:
+            budget -= self._datagram(data, addr, now_s, session, replies, budget)
+            if replies or budget <= 0:
                 # the exchange's answer: stop here rather than probe an empty socket (a
                 # syscall per exchange); anything queued behind it is read at the next call
                 break
         return replies
 
-    def _datagram(self, data: bytes, addr, now_s: float, session, replies: list) -> None:
+    def _datagram(self, data: bytes, addr, now_s: float, session, replies: list, budget: int = 1 << 30) -> int:
+        """Handle one datagram, looking at no more than ``budget`` frames; returns the frames
+        looked at (at least 1)."""
         if HilCodec.frame_msgid(data) == MSGID_HIL_ACTUATOR_CONTROLS:
-            # the hot path: one whole unsigned frame per datagram, decoded without pymavlink
+            # the hot path: one whole unsigned frame per datagram, decoded without pymavlink;
+            # only the pinned peer's (one address comparison), and only as (system, component 1)
+            if addr != self.hil_peer or data[5] != self.system_id or data[6] != AUTOPILOT_COMPONENT_ID:
+                if not (data[5] == self.system_id and data[6] == self.component_id):  # not our own, looped back
+                    self.stats["strangers"] += 1
+                return 1
             values = self._c_actuators.unpack(data)
             if values is None:  # bad CRC
                 self.stats["dropped"] += 1
-                return
-            if data[5] == self.system_id and data[6] == self.component_id:
-                return  # our own packet looped back
+                return 1
             self.stats["messages"] += 1
-            self._on_actuators(actuator_reply(values), addr, replies)
-            return
+            self.stats["replies"] += 1
+            self._peer_seen_s = now_s
+            replies.append(actuator_reply(values))
+            return 1
         parser = self._parser
         before = parser.dropped
-        msgs = parser.parse(data)
+        msgs, used, cut = parser.parse_bounded(data, max(1, budget))
         self.stats["dropped"] += parser.dropped - before
+        self.stats["over_budget"] += cut
         for msg in msgs:
             mid = msg.get_msgId()
             src_sys, src_comp = msg.get_srcSystem(), msg.get_srcComponent()
             if src_sys == self.system_id and src_comp == self.component_id:
                 continue  # our own packet looped back
+            if addr == self.hil_peer:
+                self._peer_seen_s = now_s
+            elif src_comp == AUTOPILOT_COMPONENT_ID or mid == MSGID_HIL_ACTUATOR_CONTROLS:
+                if not self._adopt(mid, src_sys, src_comp, addr, now_s):
+                    self.stats["strangers"] += 1  # an autopilot that is not ours: drop, say nothing
+                    continue
             self.stats["messages"] += 1
             try:
                 self._message(mid, msg, src_sys, src_comp, addr, now_s, session, replies)
             except Exception as exc:  # a handler bug must not kill the simulator; say so
                 self.stats["dropped"] += 1
                 self.send_statustext(f"error handling {msg.get_type()}: {exc}", to=addr)
+        return used
+
+    def _adopt(self, mid: int, src_sys: int, src_comp: int, addr, now_s: float) -> bool:
+        """A component-1 message from another address: the new HIL peer if it is a HEARTBEAT of
+        our system and the current peer is absent or silent for PEER_SILENCE_S."""
+        if mid != _MSG_HEARTBEAT or src_sys != self.system_id or src_comp != AUTOPILOT_COMPONENT_ID:
+            return False
+        if self.hil_peer is not None and now_s - self._peer_seen_s < PEER_SILENCE_S:
+            return False
+        if self.hil_peer is not None:
+            self.stats["peer_switches"] += 1
+        self.hil_peer = addr
+        self._peer_seen_s = now_s
+        self.clients.pop(addr, None)
+        return True
 
     def _message(self, mid, msg, src_sys, src_comp, addr, now_s, session, replies) -> None:
-        if mid == MSGID_HIL_ACTUATOR_CONTROLS:
-            self._on_actuators(ActuatorReply(msg.time_usec, list(msg.controls), msg.mode, msg.flags), addr, replies)
-            return
-        if src_comp == AUTOPILOT_COMPONENT_ID:
-            if self.hil_peer != addr:
-                self.clients.pop(addr, None)
-            self.hil_peer = addr
-        elif addr != self.hil_peer:
-            if addr in self.clients or len(self.clients) < MAX_CLIENTS:
-                self.clients[addr] = now_s
+        if addr == self.hil_peer:
+            if mid == MSGID_HIL_ACTUATOR_CONTROLS:
+                if src_sys == self.system_id and src_comp == AUTOPILOT_COMPONENT_ID:
+                    self.stats["replies"] += 1
+                    replies.append(ActuatorReply(msg.time_usec, list(msg.controls), msg.mode, msg.flags))
+                else:
+                    self.stats["strangers"] += 1
+                return
+        elif addr in self.clients or len(self.clients) < MAX_CLIENTS:
+            self.clients[addr] = now_s
         if mid == _MSG_PARAM_REQUEST_LIST:
             if self._targets_us(msg.target_system, msg.target_component):
                 for i in range(len(session.params)):
@@ -290,12 +339,6 @@ class SimLink:
             self._param_set(msg, session, addr)
         elif mid == _MSG_COMMAND_LONG or mid == _MSG_COMMAND_INT:
             self._command(msg, mid == _MSG_COMMAND_INT, src_sys, src_comp, session, addr)
-
-    def _on_actuators(self, reply: ActuatorReply, addr, replies) -> None:
-        self.hil_peer = addr
-        self.clients.pop(addr, None)
-        self.stats["replies"] += 1
-        replies.append(reply)
 
     def _targets_us(self, target_system: int, target_component: int) -> bool:
         return target_system in (0, self.system_id) and target_component in (0, self.component_id)

@@ -43,6 +43,9 @@ from sitl_common.rotation import ned_to_frd
 MAG_NED_GAUSS = (0.21, 0.0, 0.42)  # roughly central Europe; a compass only needs a fixed field
 NOISE_SIGMA = {"accel_m_s2": 0.05, "gyro_rad_s": 0.005, "mag_gauss": 0.002, "baro_hpa": 0.01}
 ACTUATOR_KINDS = ("motors", "ideal-wrench")
+# Pending scheduled changes (scenario events + MAV_CMD_USER_1) at most: the schedule is fed from
+# the network, so it is bounded; beyond it a change is refused (ParamError) and nothing is queued.
+MAX_PENDING_CHANGES = 256
 _S_POS, _S_VEL, _S_QUAT, _S_OMEGA = L.S_POS, L.S_VEL, L.S_QUAT, L.S_OMEGA
 _O_SF = L.O_SPECIFIC_FORCE
 # Truth published for plots (NAMED_VALUE_FLOAT names, <= 10 characters).
@@ -190,6 +193,7 @@ class Session:
         """Apply ``name = value`` at the first physics step boundary with t >= t_s.
 
         Validated now (ParamError names what is wrong, nothing is scheduled). NaN t_s = now.
+        At most MAX_PENDING_CHANGES changes wait at a time (ParamError beyond).
         Returns the physics step index at which it applies.
         """
         self.params.spec(name).validate(value)
@@ -205,6 +209,8 @@ class Session:
         step = math.ceil(x - (1e-6 + 1e-7 * abs(x)))
         if step < self.step_index:
             raise ParamError(f"{name}: time {t_s:g} s is in the past (now {self.t_s:g} s)")
+        if len(self._schedule) >= MAX_PENDING_CHANGES:
+            raise ParamError(f"{name}: {MAX_PENDING_CHANGES} changes already pending, no more until some apply")
         heapq.heappush(self._schedule, (step, next(self._seq), name, value))
         if step == self.step_index:
             self._apply_due()
@@ -380,4 +386,4 @@ def create_session(
     )
 
 
-__all__ = ["Session", "Measurement", "create_session", "TRUTH_NAMES", "SIM_PARAM_NAMES"]
+__all__ = ["Session", "Measurement", "create_session", "TRUTH_NAMES", "SIM_PARAM_NAMES", "MAX_PENDING_CHANGES"]

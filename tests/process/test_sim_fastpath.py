@@ -184,6 +184,11 @@ def test_reply_fast_path_and_fallback():
         controls = [0.5, 0.25, 0.125, 1.0] + [0.0] * 12
         good = act.pack(0, 4000, 3, *controls, 128)
         replies = []
+        link._datagram(good, ap.getsockname(), 0.0, _Session(), replies)  # not the peer yet: a stranger's
+        assert replies == [] and link.stats["strangers"] == 1 and link.hil_peer is None
+        mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+        hb = mav.heartbeat_encode(mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_PX4, 0, 0, 3).pack(mav)
+        link._datagram(hb, ap.getsockname(), 0.0, _Session(), replies)  # its heartbeat pins it
         link._datagram(good, ap.getsockname(), 0.0, _Session(), replies)
         (r,) = replies
         assert (r.time_usec, r.controls, r.mode, r.flags) == (4000, controls, 128, 3)
