@@ -204,7 +204,7 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, runner.request_stop)
     signal.signal(signal.SIGINT, runner.request_stop)
     print(
-        f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n}, "
+        f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n} from {sim.address[1]}, "
         f"gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, api {api.address[1]}->{args.api_port + n}, "
         f"{args.rate:g} Hz "
         f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
@@ -232,7 +232,9 @@ def main(argv=None) -> int:
         f"{stats['control_errors']} control errors, {drops} malformed datagrams dropped, "
         f"step period p50 {t['p50_us']:.0f} us p99 {t['p99_us']:.0f} us max {t['max_us']:.0f} us "
         f"({t['missed']} missed deadlines), "
-        f"{node.stats['handler_errors']} handler errors; links "
+        f"{node.stats['handler_errors']} handler errors, "
+        f"{node.stats['sim_strangers']} strangers' datagrams/frames on the sim link, "
+        f"{stats['time_past'] + stats['time_future']} HIL times out of range; links "
         + ", ".join(
             f"{lk.name} rx {lk.stats['rx']} tx {lk.stats['tx']} send errors {lk.stats['send_errors']}"
             for lk in node.links

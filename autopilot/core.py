@@ -16,6 +16,25 @@ clock ``now_s``. Pure: no sockets, no clocks (wall times are arguments); the HIL
 * wall clock (``lockstep=False``): the loop sets ``now_s`` from the wall clock and calls
   :meth:`Autopilot.step` on its deadlines; every HIL_SENSOR gets the held command at once.
 
+Time sanity (HIL_SENSOR.time_usec, from the pinned simulator; see docs/architecture.md):
+- a clock reset (above) only when the time goes back to below :data:`CLOCK_RESET_WINDOW_US`
+  (1 s): a restarted simulator starts at 0;
+- a time before the last accepted one but not near zero, a time more than
+  :data:`MAX_TIME_JUMP_US` (1 s) after it (lockstep only: on the wall clock the simulator may
+  run on without us), and any time >= :data:`MAX_TIME_USEC` (2^53 us, 285 years: beyond it
+  seconds are no longer exact in a float) are dropped: :meth:`Autopilot.hil_sensor` returns
+  'dropped', nothing else changes, and the state gets no reply; counted in ``stats``
+  ('time_past', 'time_future');
+- if the simulator sends nothing but such times (below MAX_TIME_USEC) for :data:`TIME_RESYNC_S`
+  (2 s) of wall time, they are its real time (a simulator stepping on the wall clock while we
+  were stopped, or restarted while we did not listen): accepted ('time_resyncs'), a clock reset
+  when backwards.
+
+State sanity: an exchange without a good state (HIL_SENSOR without pose, or a pose dropped by
+the HIL adapter) flies on the last good state (its ``t_s`` moved to now) and tells the commander
+the state is bad (health DEGRADED) until :data:`STATE_RECOVER_N` good states in a row have
+come ('bad_states' counts them).
+
 The reply follows the HIL contract (``sitl_common.hil``): rotor speeds [rad/s] with the
 ``FLAG_ROTOR_SPEEDS`` layout, or the ideal wrench; all zero while no control step flies.
 """
@@ -38,6 +57,11 @@ from sitl_common.hil import FLAG_IDEAL_WRENCH, FLAG_LOCKSTEP, FLAG_ROTOR_SPEEDS,
 from sitl_common.params import ParamError, ParamStore
 
 _ZERO_CONTROLS = (0.0,) * N_CONTROLS
+CLOCK_RESET_WINDOW_US = 1_000_000  # a time back below this is a simulator restart
+MAX_TIME_JUMP_US = 1_000_000  # lockstep: a time further ahead of the last accepted one is dropped
+MAX_TIME_USEC = 1 << 53  # no simulated time reaches this (285 years); uint64 values above are dropped
+TIME_RESYNC_S = 2.0  # wall time of nothing but out-of-range times before they are taken as the truth
+STATE_RECOVER_N = 50  # good states in a row that end a DEGRADED state (0.2 s at 250 Hz)
 
 
 class Autopilot:
@@ -82,9 +106,15 @@ class Autopilot:
         self.command: ActuatorCommand | None = None  # the last command while flying
         self.now_s = 0.0
         self.controls = _ZERO_CONTROLS  # the reply to the latest HIL_SENSOR (sitl_common.hil)
-        self.stats = {"steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0, "mode_steps": 0}
+        self.stats = {
+            "steps": 0, "overruns": 0, "held": 0, "control_errors": 0, "clock_resets": 0, "mode_steps": 0,
+            "time_past": 0, "time_future": 0, "time_resyncs": 0, "bad_states": 0,
+        }  # fmt: skip
         self._flying = False
         self._last_time_usec: int | None = None
+        self._max_jump_us = MAX_TIME_JUMP_US if self.lockstep else MAX_TIME_USEC
+        self._out_of_range_since: float | None = None  # wall time the current run of dropped times began
+        self._good_states = STATE_RECOVER_N  # good states in a row
         self._last_step_usec: int | None = None
         self._step_mode = None  # the commander's (state, OFFBOARD shown) when the last step ran
         if warm_up:
@@ -116,14 +146,20 @@ class Autopilot:
         return (c.state, c.offboard_shown)
 
     def hil_sensor(self, time_usec: int, state: VehicleState | None, wall_s: float, specific_force=None) -> str:
-        """One HIL_SENSOR; returns 'step', 'held' or 'reset'. The reply is :attr:`controls`.
+        """One HIL_SENSOR; returns 'step', 'held', 'reset' or 'dropped' (its time is not
+        accepted, module docstring: nothing changed, send no reply). The reply is :attr:`controls`.
 
+        ``state``: None when the exchange had no good state (fly on the last good one).
         ``specific_force``: the IMU's (xacc, yacc, zacc) [m/s^2, FRD], or None; the commander's
         land detector uses it."""
         result = "held"
-        if self._last_time_usec is not None and time_usec < self._last_time_usec:
-            self.clock_reset(time_usec * 1e-6)
-            result = "reset"
+        last = self._last_time_usec
+        if time_usec >= MAX_TIME_USEC or (last is not None and not last <= time_usec <= last + self._max_jump_us):
+            result = self._check_time(time_usec, last, wall_s)
+            if result == "dropped":
+                return result
+        elif self._out_of_range_since is not None:
+            self._out_of_range_since = None
         self._last_time_usec = time_usec
         if specific_force is not None:
             fx, fy, fz = specific_force
@@ -131,10 +167,18 @@ class Autopilot:
         if not self.lockstep:
             if state is not None:
                 self.state = dataclasses.replace(state, t_s=self.now_s)
+                if self._good_states < STATE_RECOVER_N:
+                    self._good_state()
+            else:
+                self._bad_state()
             return result
         self.now_s = time_usec * 1e-6
         if state is not None:
             self.state = state
+            if self._good_states < STATE_RECOVER_N:
+                self._good_state()
+        else:
+            self._bad_state()
         last = self._last_step_usec
         if last is None or time_usec - last >= self.period_us:
             if last is not None and time_usec - last >= 2 * self.period_us:
@@ -150,6 +194,45 @@ class Autopilot:
             return "step" if result == "held" else result
         self.stats["held"] += 1
         return result
+
+    def _check_time(self, time_usec: int, last: int | None, wall_s: float) -> str:
+        """A time outside the normal window: 'reset', 'held' (accepted) or 'dropped'."""
+        if last is not None and time_usec < last and time_usec < CLOCK_RESET_WINDOW_US:
+            self._out_of_range_since = None
+            self.clock_reset(time_usec * 1e-6)
+            return "reset"
+        backwards = last is not None and time_usec < last
+        self.stats["time_past" if backwards else "time_future"] += 1
+        if time_usec >= MAX_TIME_USEC:
+            return "dropped"
+        since = self._out_of_range_since
+        if since is None:
+            self._out_of_range_since = wall_s
+            return "dropped"
+        if wall_s - since < TIME_RESYNC_S:
+            return "dropped"
+        self._out_of_range_since = None
+        self.stats["time_resyncs"] += 1
+        if backwards:
+            self.clock_reset(time_usec * 1e-6)
+            return "reset"
+        self._last_step_usec = None  # a new step grid from here, no burst of overruns
+        return "held"
+
+    def _bad_state(self) -> None:
+        """An exchange without a good state: fly on the last good one, moved to now."""
+        self.stats["bad_states"] += 1
+        self._good_states = 0
+        st = self.state
+        if st is not None and st.t_s != self.now_s:
+            self.state = dataclasses.replace(st, t_s=self.now_s)
+        if self.commander.state_ok:
+            self.commander.set_state_ok(False)
+
+    def _good_state(self) -> None:
+        self._good_states += 1
+        if self._good_states >= STATE_RECOVER_N and not self.commander.state_ok:
+            self.commander.set_state_ok(True)
 
     def clock_reset(self, now_s: float) -> None:
         self.stats["clock_resets"] += 1

@@ -153,18 +153,21 @@ class Runner:
         exchanges = node.read_sim(1)
         if not exchanges:
             return
-        self._last_hil_wall = wall
-        if not ap.commander.sim_ok:
-            ap.commander.set_sim_link(True)
         timing = self.timing
         for time_usec, state, specific_force in exchanges:
             result = ap.hil_sensor(time_usec, state, wall, specific_force)
+            if result == "dropped":  # a time out of range (autopilot.core): no reply, nothing changed
+                node.statustext("simulator time out of range: state dropped")
+                continue
+            self._last_hil_wall = wall  # only accepted states keep the simulator link up
+            if not ap.commander.sim_ok:
+                ap.commander.set_sim_link(True)
             if ap.lockstep and result != "held":
                 timing.step(wall)
             node.send_actuators(time_usec, ap.controls, ap.actuator_flags)
             if result == "reset":
                 node.reset_streams(ap.now_s)
-                node.statustext("simulator time went backwards: clock reset", throttle=False)
+                node.statustext("simulator time went back to near zero: clock reset", throttle=False)
             if ap.lockstep:
                 node.send_telemetry(ap.now_s)
         node.flush_events()

@@ -5,7 +5,11 @@ values without the framing, so both paths share every conversion.
 
 This is where outside data enters the autopilot, so it is checked here once: a state whose pose
 or twist is not finite, or whose quaternion is not normalisable, is dropped (counted in
-:attr:`HilDecoder.dropped`); the laws below trust what they get.
+:attr:`HilDecoder.dropped`); a HIL_SENSOR without an ODOMETRY of its own ``time_usec`` (a
+sensor without pose, or a pose left over from an earlier exchange) has no state (counted in
+:attr:`HilDecoder.no_pose`). Either way the core flies on the last good state and reports the
+state as bad (``autopilot.core``); the laws below trust what they get. Who may send these
+(the pinned simulator) and which times are accepted is decided by the node and the core.
 """
 
 from __future__ import annotations
@@ -76,11 +80,13 @@ def odometry_to_state(x, y, z, qw, qx, qy, qz, vx, vy, vz, p, q, r, body_velocit
 
 
 class HilDecoder:
-    """ODOMETRY values are kept until the HIL_SENSOR that closes the exchange."""
+    """ODOMETRY values are kept until the HIL_SENSOR that closes the exchange (and used by it
+    only: one pose per exchange)."""
 
     def __init__(self):
         self._odom: tuple | None = None
         self.dropped = 0  # states rejected (not finite, q not normalisable)
+        self.no_pose = 0  # HIL_SENSORs without an ODOMETRY of the same time_usec
         self.sensors = 0
 
     def odometry(self, values: tuple) -> None:
@@ -88,8 +94,9 @@ class HilDecoder:
 
     def sensor(self, values: tuple) -> tuple:
         """One HIL_SENSOR's values -> (time_usec, VehicleState | None, specific force (fx, fy,
-        fz) [m/s^2, FRD] | None). The state is the latest ODOMETRY's (None without one, or when
-        it was rejected); the specific force is None unless fields_updated bits 0-2 are set."""
+        fz) [m/s^2, FRD] | None). The state is the latest ODOMETRY's when it has this
+        time_usec (None without one, or when it was rejected); the specific force is None unless
+        fields_updated bits 0-2 are set."""
         self.sensors += 1
         time_usec = values[0]
         acc = (values[1], values[2], values[3]) if values[SENSOR_FIELDS_UPDATED] & 7 == 7 else None
@@ -97,7 +104,9 @@ class HilDecoder:
 
     def _state(self, time_usec: int) -> VehicleState | None:
         o = self._odom
-        if o is None:
+        self._odom = None  # consumed: a later sensor without pose must not reuse it
+        if o is None or o[0] != time_usec:
+            self.no_pose += 1
             return None
         b = np.empty(_STATE_SIZE)
         if not odometry_to_state(*o[1:14], o[ODOM_CHILD_FRAME] == FRAME_BODY_FRD, b):

@@ -25,6 +25,7 @@ MAV_STATE = {
     Health.STANDBY: mavlink2.MAV_STATE_STANDBY,
     Health.ACTIVE: mavlink2.MAV_STATE_ACTIVE,
     Health.CRITICAL: mavlink2.MAV_STATE_CRITICAL,
+    Health.DEGRADED: mavlink2.MAV_STATE_CRITICAL,  # PX4's state in a failsafe; SYS_STATUS says which sensors
 }
 MAV_LANDED_STATE = {
     LandedState.ON_GROUND: mavlink2.MAV_LANDED_STATE_ON_GROUND,

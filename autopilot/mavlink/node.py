@@ -5,8 +5,12 @@ Identity: system S (1 unless ``--sysid``), component 1, HEARTBEAT type QUADROTOR
 
 Links (:mod:`autopilot.mavlink.transport`; each answers whoever last wrote a valid MAVLink
 message to it, else sends to its default: a datagram of garbage does not make its sender the peer):
-- ``sim``: to the simulator's port from an ephemeral local port. The simulator learns our
-  address from our packets, so the 1 Hz HEARTBEAT goes here too (also while it is absent).
+- ``sim``: to the simulator's port from an ephemeral local port, pinned: it takes datagrams only
+  from the address it was started with (its default peer) and frames only from (our system,
+  component 25), and sends only there; other datagrams and frames are counted
+  (``stats['sim_strangers']``) and dropped unparsed, and nothing is ever sent back to them. The
+  simulator learns our address from our packets, so the 1 Hz HEARTBEAT goes here too (also
+  while it is absent).
 - ``gcs``: local gcs_local_port, default peer gcs_port (QGC, MAVProxy).
 - ``api``: local api_local_port, default peer api_port (MAVSDK).
 
@@ -21,7 +25,10 @@ datagram may hold several whole frames; broadcast frames from the simulator (its
 truth, texts) are forwarded undecoded, together, with one tlog record each. A datagram that is
 not only whole unsigned MAVLink 2 frames goes to pymavlink. Everything on the ground links is
 pymavlink. Every datagram is parsed on its own; malformed input is counted and never raises; at
-most ``max_n`` datagrams per link per poll.
+most ``max_n`` datagrams per link per poll. On the sim link the work per poll is bounded by
+frames: at most ``MAX_SIM_MESSAGES_PER_POLL`` frames of the simulator's datagrams (the rest of a
+datagram beyond it is dropped unparsed, ``stats['sim_over_budget']``) and at most
+``MAX_SIM_STRANGERS_PER_POLL`` strangers' datagrams skipped.
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ from autopilot.mavlink.params_protocol import ParamProtocol
 from autopilot.mavlink.router import TARGETED_IDS, Router
 from autopilot.mavlink.tlog import TlogWriter
 from autopilot.mavlink.transport import Link
+from sitl_common.datagram import DatagramParser
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import (
     AUTOPILOT_COMPONENT_ID,
@@ -52,6 +60,8 @@ from sitl_common.hil import (
 from sitl_common.hil_codec import split_frames
 
 MAX_DATAGRAMS = 32
+MAX_SIM_MESSAGES_PER_POLL = 64  # frames of the simulator per read_sim(): an exchange has two, truth six
+MAX_SIM_STRANGERS_PER_POLL = 64  # strangers' datagrams skipped per read_sim() looking for the simulator's
 STATUSTEXT_REPEAT_S = 1.0  # the same text at most once per this wall time
 TELEMETRY_DATAGRAM_BYTES = 1400  # telemetry frames per datagram up to this (below a 1500-byte MTU)
 HEARTBEAT_FLOOR_S = 1.0
@@ -96,7 +106,12 @@ class AutopilotNode:
         self.tlog = tlog
         self.instance = int(instance)
         self.mav = mavlink2.MAVLink(None, srcSystem=self.system_id, srcComponent=AUTOPILOT_COMPONENT_ID)
-        self.stats = {"dropped": 0, "handler_errors": 0, "hil_sensor": 0, "statustext": 0}
+        self.stats = {
+            "dropped": 0, "handler_errors": 0, "hil_sensor": 0, "statustext": 0, "sim_strangers": 0,
+            "sim_over_budget": 0,
+        }  # fmt: skip
+        self.sim_address = tuple(sim.default_peer)  # pinned: the simulator we were started with
+        self._sim_parser = DatagramParser(self.system_id, AUTOPILOT_COMPONENT_ID)
         self.router = Router(self.system_id, self.links, sim, self._log)
         self.streams = telemetry.Streams()
         self.encoder = telemetry.Encoder(self.mav)
@@ -125,8 +140,14 @@ class AutopilotNode:
 
     @property
     def dropped(self) -> int:
-        """Malformed datagrams and rejected HIL states, on every link."""
-        return self.stats["dropped"] + self.hil.dropped + sum(lk.dropped for lk in self.links)
+        """Malformed datagrams, strangers' datagrams on the sim link and rejected HIL states
+        (not finite, without pose, out-of-range time), on every link."""
+        st, hs = self.stats, self.host.stats
+        return (
+            st["dropped"] + st["sim_strangers"] + st["sim_over_budget"] + self._sim_parser.dropped
+            + self.hil.dropped + self.hil.no_pose + hs.get("time_past", 0) + hs.get("time_future", 0)
+            + sum(lk.dropped for lk in self.links)
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ packing / sending
     def _pack(self, msg) -> bytes:
@@ -192,63 +213,88 @@ class AutopilotNode:
 
     # ------------------------------------------------------------------ HIL (hot path)
     def read_sim(self, max_n: int = MAX_DATAGRAMS) -> list:
-        """Handle pending simulator datagrams; returns [(time_usec, VehicleState | None,
-        specific force | None)], one per HIL_SENSOR (:meth:`HilDecoder.sensor`)."""
+        """Handle pending simulator datagrams (at most ``max_n`` of them and
+        MAX_SIM_MESSAGES_PER_POLL frames); returns [(time_usec, VehicleState | None, specific
+        force | None)], one per HIL_SENSOR (:meth:`HilDecoder.sensor`)."""
         out = []
         sim = self.sim
-        hil = self.hil
-        for data, addr in sim.recv(max_n):
-            # Whole unsigned MAVLink 2 frames (the simulator's way: one exchange's state, or one
-            # instant's truth, per datagram): the HIL state is decoded by the struct codec, other
-            # ids are peeked at so that what we do not need is never decoded.
-            frames = split_frames(data)
-            if frames is None:
-                self._read_sim_slow(data, addr, out)
+        pinned = self.sim_address
+        budget = MAX_SIM_MESSAGES_PER_POLL
+        n = strangers = 0
+        while n < max_n and budget > 0:
+            got = sim.recv(1)  # one at a time: the budget decides whether to read another
+            if not got:
+                break
+            data, addr = got[0]
+            if addr != pinned:  # not the simulator we were started with: drop it unread
+                strangers += 1
+                if strangers >= MAX_SIM_STRANGERS_PER_POLL:
+                    break
                 continue
-            valid = False
-            forward = None
-            single = len(frames) == 1
-            for mid, start, end in frames:
-                if mid == MSGID_HIL_SENSOR or mid == MSGID_ODOMETRY:
-                    frame = data if single else data[start:end]
-                    values = (self._c_sensor if mid == MSGID_HIL_SENSOR else self._c_odom).unpack(frame)
-                    if values is None:  # bad CRC
-                        self.stats["dropped"] += 1
-                        continue
-                    valid = True
-                    if mid == MSGID_ODOMETRY:
-                        hil.odometry(values)
-                    else:
-                        self.stats["hil_sensor"] += 1
-                        out.append(hil.sensor(values))
-                elif mid in HIL_MESSAGE_IDS:
-                    continue
-                elif mid not in TARGETED_IDS:  # broadcast to the ground links, undecoded
-                    if forward is None:
-                        forward = []
-                    forward.append(data if single else data[start:end])
-                else:
-                    msgs = sim.parse(data if single else data[start:end])
-                    if msgs:
-                        valid = True
-                    for msg in msgs:
-                        self._dispatch(msg, sim)
-            if valid:
-                sim.adopt(addr)
-            if forward:
-                self.router.forwarded += len(forward)
-                for frame in forward:
-                    self._log(frame)  # one tlog record per message
-                self._send_joined(forward)
+            n += 1
+            budget -= self._sim_datagram(data, out, budget)
+        if strangers:
+            self.stats["sim_strangers"] += strangers
         return out
 
-    def _read_sim_slow(self, data: bytes, addr, out: list) -> None:
-        """A datagram that is not only whole unsigned MAVLink 2 frames: pymavlink's parser."""
-        sim = self.sim
-        msgs = sim.parse(data)
-        if msgs:
-            sim.adopt(addr)
+    def _sim_datagram(self, data: bytes, out: list, budget: int) -> int:
+        """One datagram of the simulator, at most ``budget`` frames of it; returns the frames
+        looked at."""
+        # Whole unsigned MAVLink 2 frames (the simulator's way: one exchange's state, or one
+        # instant's truth, per datagram): the HIL state is decoded by the struct codec, other
+        # ids are peeked at so that what we do not need is never decoded.
+        frames = split_frames(data, budget)
+        if frames is None:
+            return self._read_sim_slow(data, out, budget)
+        hil = self.hil
+        stats = self.stats
+        n = len(data)
+        if frames[-1][2] != n:  # frames beyond the budget: dropped unparsed
+            stats["sim_over_budget"] += 1
+        single = len(frames) == 1 and frames[0][2] == n
+        sys_id = self.system_id
+        forward = None
+        for mid, start, end in frames:
+            if data[start + 5] != sys_id or data[start + 6] != SIM_COMPONENT_ID:
+                stats["sim_strangers"] += 1  # from the simulator's address but not the simulator
+                continue
+            if mid == MSGID_HIL_SENSOR or mid == MSGID_ODOMETRY:
+                frame = data if single else data[start:end]
+                values = (self._c_sensor if mid == MSGID_HIL_SENSOR else self._c_odom).unpack(frame)
+                if values is None:  # bad CRC
+                    stats["dropped"] += 1
+                    continue
+                if mid == MSGID_ODOMETRY:
+                    hil.odometry(values)
+                else:
+                    stats["hil_sensor"] += 1
+                    out.append(hil.sensor(values))
+            elif mid in HIL_MESSAGE_IDS:
+                continue
+            elif mid not in TARGETED_IDS:  # broadcast to the ground links, undecoded
+                if forward is None:
+                    forward = []
+                forward.append(data if single else data[start:end])
+            else:
+                for msg in self._sim_parser.parse(data if single else data[start:end]):
+                    self._dispatch(msg, self.sim)
+        if forward:
+            self.router.forwarded += len(forward)
+            for frame in forward:
+                self._log(frame)  # one tlog record per message
+            self._send_joined(forward)
+        return len(frames)
+
+    def _read_sim_slow(self, data: bytes, out: list, budget: int = MAX_SIM_MESSAGES_PER_POLL) -> int:
+        """A datagram that is not only whole unsigned MAVLink 2 frames: pymavlink's parser, at
+        most ``budget`` frames; returns the frames looked at."""
+        msgs, used, cut = self._sim_parser.parse_bounded(data, max(1, budget))
+        self.stats["sim_over_budget"] += cut
+        sys_id = self.system_id
         for msg in msgs:
+            if msg.get_srcSystem() != sys_id or msg.get_srcComponent() != SIM_COMPONENT_ID:
+                self.stats["sim_strangers"] += 1
+                continue
             mid = msg.get_msgId()
             if mid == MSGID_ODOMETRY:
                 self.hil.odometry(self._c_odom.values_of(msg))
@@ -256,7 +302,8 @@ class AutopilotNode:
                 self.stats["hil_sensor"] += 1
                 out.append(self.hil.sensor(self._c_sensor.values_of(msg)))
             elif mid not in HIL_MESSAGE_IDS:
-                self._dispatch(msg, sim)
+                self._dispatch(msg, self.sim)
+        return used
 
     def send_actuators(self, time_usec: int, controls, flags: int) -> None:
         """The one HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of ``time_usec``."""
@@ -339,7 +386,7 @@ class AutopilotNode:
             cmd.home_ned_m,
             self.ltp,
             cmd.armed,
-            cmd.sim_ok,
+            cmd.sim_ok and cmd.state_ok,  # SYS_STATUS: sensors unhealthy while the state is bad
             modes.MAV_LANDED_STATE[cmd.landed_state],
             h.stats,
             self.dropped,

@@ -115,7 +115,8 @@ class Snapshot(NamedTuple):
 
     @property
     def time_usec(self) -> int:
-        return int(self.now_s * 1e6)
+        # uint64 fields: int(2**64 - 1 us * 1e-6 * 1e6) rounds up to 2**64, which struct refuses
+        return min(int(self.now_s * 1e6), 0xFFFFFFFFFFFFFFFF)
 
 
 # the streams at up to the control rate: packed by the struct codec

@@ -27,7 +27,9 @@ Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (
 upload that ends -> HOLD at its end; GCS heartbeats silent for COM_DL_LOSS_T (wall) while in
 OFFBOARD -> COM_DLL_ACT (none/hold/land), only once a GCS heartbeat has been seen; simulator
 link lost -> health CRITICAL (the loop detects it with COM_SIM_LOSS_T and calls
-:meth:`Commander.set_sim_link`).
+:meth:`Commander.set_sim_link`); simulator state bad (no pose, or not finite: the core flies on
+the last good one and calls :meth:`Commander.set_state_ok`) -> health DEGRADED and no arming
+until good states resume.
 
 Every decision is a :class:`~autopilot.vehicle.decisions.Decision` (outcome + reason); every
 event worth telling the operator is queued in :attr:`Commander.events` as (Level, text).
@@ -129,6 +131,7 @@ class Commander:
         self.home_set = False
         self._home_on_ground = True
         self.sim_ok = False
+        self.state_ok = True  # the simulator's latest states were good (set_state_ok)
         self.events: list[tuple[Level, str]] = []
         self.version = 0
         self._since_s = 0.0  # autopilot time the current state began
@@ -195,6 +198,8 @@ class Commander:
     def health(self) -> Health:
         if not self.sim_ok:
             return Health.CRITICAL
+        if not self.state_ok:
+            return Health.DEGRADED
         return Health.ACTIVE if self.armed else Health.STANDBY
 
     @property
@@ -222,6 +227,8 @@ class Commander:
                 return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: simulator link down")
             if v is None:
                 return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: no vehicle state yet")
+            if not self.state_ok:
+                return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: simulator state invalid")
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
         moving = v is not None and self.land_detector.moving(float(np.linalg.norm(v.velocity_ned_m_s)))
@@ -416,6 +423,17 @@ class Commander:
             self._event(Level.INFO, "simulator link up")
         else:
             self._event(Level.CRITICAL, "simulator link lost")
+
+    def set_state_ok(self, ok: bool) -> None:
+        """The simulator's state went bad (the vehicle flies on the last good one) or good again."""
+        if ok == self.state_ok:
+            return
+        self.state_ok = ok
+        self.version += 1
+        if ok:
+            self._event(Level.INFO, "simulator state valid again")
+        else:
+            self._event(Level.CRITICAL, "simulator state invalid: flying on the last good state")
 
     def on_clock_reset(self, now_s: float) -> None:
         """The simulator restarted (its time went backwards): disarm, forget trajectories."""

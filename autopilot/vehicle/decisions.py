@@ -74,8 +74,9 @@ class LandedState(Enum):
 
 class Health(Enum):
     """The vehicle's overall status: STANDBY on the ground, ACTIVE armed, CRITICAL without its
-    simulator link."""
+    simulator link, DEGRADED while the simulator's state is bad (flying on the last good one)."""
 
     STANDBY = "standby"
     ACTIVE = "active"
     CRITICAL = "critical"
+    DEGRADED = "degraded"
