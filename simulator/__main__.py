@@ -1,8 +1,9 @@
 """``sitl-sim`` / ``python -m simulator``: the simulator as a MAVLink 2 process over UDP.
 
 Binds 127.0.0.1:(port + instance), answers whoever writes to it (the autopilot, component 1,
-must write first; see ``simulator.mavlink_link``), and runs the lockstep loop (default) or the
-real-time loop (``--realtime``) of ``simulator.loop``. SIGINT / SIGTERM: clean exit, code 0.
+must write first: its HEARTBEAT pins it as the HIL peer; see ``simulator.mavlink_link``), and
+runs the lockstep loop (default) or the real-time loop (``--realtime``) of ``simulator.loop``.
+SIGINT / SIGTERM: clean exit, code 0.
 Bad configuration: a message naming the file and key, exit code 2.
 """
 

@@ -234,7 +234,8 @@ def test_no_reply_freezes_time_and_resends_stale_replies_ignored(sim, peers):
     ap.reply(t1)
     odom = ap.wait_for(lambda m: m.get_msgId() == STATE_IDS[0] and m.time_usec != t1)
     assert odom.time_usec == t1 + 4000
-    # A restarted autopilot on a new port is followed and gets the same state.
+    # A restarted autopilot on a new port is followed (its heartbeat, once the old one was silent
+    # for 1 s) and gets the same state.
     ap2 = peers(FakeAutopilot, port)
     odom2, _ = ap2.connect()
     assert odom2.time_usec == t1 + 4000
