@@ -1,8 +1,9 @@
 """``sitl-sim`` / ``python -m simulator``: the simulator as a MAVLink 2 process over UDP.
 
 Binds 127.0.0.1:(port + instance), answers whoever writes to it (the autopilot, component 1,
-must write first; see ``simulator.mavlink_link``), and runs the lockstep loop (default) or the
-real-time loop (``--realtime``) of ``simulator.loop``. SIGINT / SIGTERM: clean exit, code 0.
+must write first: its HEARTBEAT pins it as the HIL peer; see ``simulator.mavlink_link``), and
+runs the lockstep loop (default) or the real-time loop (``--realtime``) of ``simulator.loop``.
+SIGINT / SIGTERM: clean exit, code 0.
 Bad configuration: a message naming the file and key, exit code 2.
 """
 
@@ -228,7 +229,8 @@ def main(argv=None) -> int:
         print(
             f"sitl-sim: stopped at t = {session.t_s:.3f} s: {stats.exchanges} exchanges, "
             f"real-time factor {stats.real_time_factor:.2f}, {stats.resends} re-sends, "
-            f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames",
+            f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames, "
+            f"{link.stats['strangers']} strangers' frames, {link.stats['peer_switches']} HIL peer switches",
             file=sys.stderr,
             flush=True,
         )
