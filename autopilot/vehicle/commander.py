@@ -121,7 +121,7 @@ class Commander:
         self.params = params
         self.period_s = float(period_s)
         self.home_alt_amsl_m = float(home_alt_amsl_m)
-        self.offboard = OffboardInput()
+        self.offboard = OffboardInput(params)
         self.state = FlightState.DISARMED
         self.selected_offboard = False  # OFFBOARD selected while disarmed
         self.trajectory: Trajectory | None = None

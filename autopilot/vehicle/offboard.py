@@ -11,9 +11,15 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   path at the vehicle's current position (and, for acceleration-only, its velocity).
 * **upload** (``now < time_boot_ms <= now + upload horizon``, at least 1 ms ahead): the setpoint is
   appended, in time order, to the upload trajectory, executed in the autopilot's time. Upload
-  samples must be LOCAL_NED with a position; a time not after the previous sample is rejected.
+  samples must be LOCAL_NED with a position; a time not after the previous sample is rejected,
+  and so is a sample whose implied speed or acceleration is beyond ``COM_OF_UPL_V`` /
+  ``COM_OF_UPL_A`` (:mod:`autopilot.vehicle.upload_limits`).
   A live setpoint clears the upload (the newest source wins); so do :meth:`OffboardInput.clear_upload`
   (disarm, landing, a simulator restart) and the end of the upload once the clock passes it.
+* **beyond the upload horizon** (``time_boot_ms > now + upload horizon``): rejected with the
+  reason (neither an upload sample nor live), unless its sender is an offset-clock streamer
+  (below); the streamer test still counts such setpoints, so that a client whose clock runs far
+  ahead of the autopilot's is recognised after a few control periods.
 * **offset-clock streamers** (the guard on the rule above): MAVSDK stamps its setpoints with
   its own uptime [ms], so depending on start order a live 20 Hz stream can look future-stamped
   by a constant offset. Per sender (sysid, compid), the future-stamped setpoints are compared
@@ -31,7 +37,9 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   not recognised (for factors > 1 its stamps fall into the past, i.e. live, after a while).
 
 MAVLink semantics (type_mask bit set = field ignored; frames LOCAL_NED 1, LOCAL_OFFSET_NED 7,
-BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4). Body
+BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4; bit 512
+(force) is accepted when the acceleration fields are ignored, as ArduPilot does, so that the
+position-only mask 0b0000111111111000 = 4088 of dronekit and ArduPilot tutorials works). Body
 frames are PX4's heading frame: vectors rotated by the vehicle's current yaw only (not roll and
 pitch); BODY_NED positions are absolute like LOCAL_NED, BODY_OFFSET_NED positions are offsets
 from the vehicle. ``yaw`` is always absolute [rad]; ``yaw_rate`` [rad/s] turns the yaw along the
@@ -48,6 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
+from autopilot.vehicle import upload_limits
 
 # type_mask bits (MAVLink POSITION_TARGET_TYPEMASK): set = ignore the field.
 IGNORE_X, IGNORE_Y, IGNORE_Z = 1, 2, 4
@@ -72,8 +81,8 @@ FRAME_NAMES = {
 }
 
 MAX_POSITION_M = 10_000.0
-MAX_VELOCITY_M_S = 100.0
-MAX_ACCEL_M_S2 = 100.0
+MAX_VELOCITY_M_S = upload_limits.MAX_UPLOAD_SPEED_M_S  # 100 m/s
+MAX_ACCEL_M_S2 = upload_limits.MAX_UPLOAD_ACCEL_M_S2  # 200 m/s^2: 10.5 m/s on a 1 m radius is 110
 MAX_YAW_RATE_RAD_S = 50.0
 MAX_UPLOAD_SAMPLES = 200_000
 LIVE_SAMPLES = 11  # samples of an extrapolated live path over the horizon
@@ -163,11 +172,11 @@ def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float 
         raise SetpointError(f"setpoint: coordinate_frame {frame} unsupported (use 1, 7, 8 or 9)")
     if mask & ~_KNOWN_BITS:
         raise SetpointError(f"setpoint: type_mask {mask} has unknown bits")
-    if mask & FORCE_SET:
-        raise SetpointError("setpoint: force setpoints (type_mask bit 512) unsupported")
     use_p = _group(mask, _POS_BITS, "position")
     use_v = _group(mask, _VEL_BITS, "velocity")
     use_a = _group(mask, _ACC_BITS, "acceleration")
+    if mask & FORCE_SET and use_a:
+        raise SetpointError("setpoint: force setpoints (type_mask bit 512 with accelerations used) unsupported")
     if (use_p, use_v, use_a) not in (
         (True, False, False),
         (False, True, False),
@@ -258,10 +267,13 @@ class OffboardInput:
 
     ``wall_s`` arguments are a wall clock [s] (stream freshness is a link property); ``now_s`` is
     the autopilot's clock [s] (trajectory times). :attr:`events` collects the texts of
-    offset-clock reclassifications for the caller to report (and clear).
+    offset-clock reclassifications for the caller to report (and clear). ``params``: the live
+    parameter mapping the upload limits (``COM_OF_UPL_V``, ``COM_OF_UPL_A``) are read from at each
+    sample (None: their defaults).
     """
 
-    def __init__(self):
+    def __init__(self, params=None):
+        self.params = params
         self.live: Trajectory | None = None
         self.upload: Trajectory | None = None
         self.source: str | None = None  # 'live' | 'upload' | None: the newest accepted
@@ -273,7 +285,7 @@ class OffboardInput:
         self.rejected = 0
 
     def reset(self) -> None:
-        self.__init__()
+        self.__init__(self.params)
 
     def clear_upload(self) -> None:
         self.upload = None
@@ -326,10 +338,18 @@ class OffboardInput:
         tracked = None
         try:
             sp = decode_setpoint(fields, position_ned_m, yaw_rad)
+            ahead_s = sp.time_boot_ms * 1e-3 - now_s
+            beyond = upload_horizon_s > 0 and ahead_s > upload_horizon_s
             future = upload_horizon_s > 0 and self.is_upload(sp.time_boot_ms, now_s, period_s, upload_horizon_s)
-            if future:
+            if future or beyond:
                 streams, tracked = self._offset_test(sender, sp.time_boot_ms, now_s, wall_s, period_s, horizon_s)
                 future = not streams
+                if beyond and not streams:
+                    self._track(sender, tracked)  # the streamer test goes on (module docstring)
+                    raise SetpointError(
+                        f"setpoint: time_boot_ms {sp.time_boot_ms} is {ahead_s:.3f} s ahead of the clock, beyond "
+                        f"the upload horizon COM_OF_UPL_H = {upload_horizon_s:g} s"
+                    )
             if future:
                 self._append_upload(sp, fields.coordinate_frame, yaw_rad)
                 self._track(sender, tracked)
@@ -406,6 +426,12 @@ class OffboardInput:
             raise SetpointError("upload: samples must be stamped 1 ms to the upload horizon after the clock")
         if n > 1 and not np.all(np.diff(t_ms) > 0):
             raise SetpointError("upload: sample times must increase strictly")
+        v_max, a_max = upload_limits.limits(self.params)
+        try:
+            upload_limits.check_fields(checked["velocity"], checked["acceleration"], v_max, a_max, "upload")
+            upload_limits.check_all(t_ms * 1e-3, checked["position"], v_max, a_max)
+        except ValueError as exc:
+            raise SetpointError(str(exc)) from None
         self.upload = Trajectory.from_arrays(
             t_ms * 1e-3, checked["position"], checked["velocity"], checked["acceleration"], None, yaw
         )
@@ -428,6 +454,13 @@ class OffboardInput:
             )
         if up is not None and len(up) >= MAX_UPLOAD_SAMPLES:
             raise SetpointError(f"upload: more than {MAX_UPLOAD_SAMPLES} samples")
+        v_max, a_max = upload_limits.limits(self.params)
+        try:
+            upload_limits.check_fields(sp.velocity_ned_m_s, sp.acceleration_ned_m_s2, v_max, a_max, "upload")
+            if up is not None:
+                upload_limits.check_next(up.t_s, up.position_ned_m, t, sp.position_ned_m, v_max, a_max)
+        except ValueError as exc:
+            raise SetpointError(str(exc)) from None
         yaw = sp.yaw_rad
         if yaw is None:
             yaw = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw or 0.0)

@@ -73,7 +73,7 @@ def test_unsupported_frames_are_rejected(frame):
         ("yaw_rate", NAN, POS_ONLY & ~ob.IGNORE_YAW_RATE),
         ("x", 10_000.5, POS_ONLY),
         ("vx", 100.5, VEL_ONLY),
-        ("afy", -101.0, ACC_ONLY),
+        ("afy", -201.0, ACC_ONLY),
         ("yaw_rate", 60.0, POS_ONLY & ~ob.IGNORE_YAW_RATE),
     ],
 )
@@ -175,7 +175,9 @@ def test_upload_vs_live_is_decided_by_time_boot_ms():
     assert submit(inp, fields(POS_ONLY, t_ms=now_ms + 1, z=-1)) == "upload"  # 1 ms ahead
     assert inp.source == "upload" and inp.live is not None  # the newest source wins
     inp2 = OffboardInput()
-    assert submit(inp2, fields(POS_ONLY, t_ms=now_ms + 301_000, z=-1)) == "live"  # beyond the horizon
+    with pytest.raises(SetpointError, match="beyond the upload horizon"):
+        submit(inp2, fields(POS_ONLY, t_ms=now_ms + 301_000, z=-1))
+    assert inp2.source is None and inp2.live is None and inp2.upload is None
     assert submit(inp2, fields(POS_ONLY, t_ms=now_ms + 1000, z=-1), upload_h=0.0) == "live"  # uploads off
 
 
