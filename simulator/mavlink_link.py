@@ -43,10 +43,16 @@ commands only when known here, so the vehicle's own commands never get a second,
   boundary with t >= T. ACCEPTED, or DENIED with a STATUSTEXT (bad index, value rejected by the
   parameter's range, T non-finite or in the past).
 - anything else: ``MAV_RESULT_UNSUPPORTED``.
+Parameters are checked before either handler: +-inf or beyond +-2^31 is DENIED with the reason
+(:mod:`sitl_common.command_params`); NaN is "unset". A handler that raises is answered
+``MAV_RESULT_FAILED`` with a fixed STATUSTEXT; the exception goes to stderr (at most once per
+10 s per kind) and ``stats['handler_errors']``, never to the network.
 
 Robustness: each datagram is parsed on its own (the parser is reset after it, so a truncated
 frame never swallows the next datagram); bad CRC, bad prefix, truncated frames and exceptions
-from malformed bytes are counted in ``stats['dropped']`` and never propagate. At most
+from malformed bytes are counted in ``stats['dropped']`` and never propagate; a handler's
+exception is counted (``stats['handler_errors']``), logged to stderr and answered with a fixed
+text, never with the exception's. At most
 ``MAX_DATAGRAMS_PER_POLL`` datagrams are read per poll so that a flood cannot stall the loop.
 """
 
@@ -60,7 +66,9 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 import simulator.hil_values as hv
 from simulator.sim_params import ParamError
+from sitl_common.command_params import command_params, param_problem
 from sitl_common.datagram import DatagramParser
+from sitl_common.error_log import ErrorLog
 from sitl_common.hil import (
     AUTOPILOT_COMPONENT_ID,
     DEFAULT_SYSTEM_ID,
@@ -104,6 +112,8 @@ class SimLink:
         self.hil_peer: tuple | None = None
         self.clients: dict[tuple, float] = {}
         self.stats = {"datagrams": 0, "messages": 0, "dropped": 0, "replies": 0, "sent": 0, "send_errors": 0}
+        self.stats["handler_errors"] = 0
+        self.errors = ErrorLog("sitl-sim")
         self._statustext_id = 0
         self._prebuild()
 
@@ -265,9 +275,10 @@ class SimLink:
             self.stats["messages"] += 1
             try:
                 self._message(mid, msg, src_sys, src_comp, addr, now_s, session, replies)
-            except Exception as exc:  # a handler bug must not kill the simulator; say so
+            except Exception as exc:  # a handler bug must not kill the simulator: count, log, a fixed text
                 self.stats["dropped"] += 1
-                self.send_statustext(f"error handling {msg.get_type()}: {exc}", to=addr)
+                self._handler_error(msg.get_type(), exc, now_s)
+                self.send_statustext(f"internal error on {msg.get_type()}", to=addr)
 
     def _message(self, mid, msg, src_sys, src_comp, addr, now_s, session, replies) -> None:
         if mid == MSGID_HIL_ACTUATOR_CONTROLS:
@@ -289,7 +300,7 @@ class SimLink:
         elif mid == _MSG_PARAM_SET:
             self._param_set(msg, session, addr)
         elif mid == _MSG_COMMAND_LONG or mid == _MSG_COMMAND_INT:
-            self._command(msg, mid == _MSG_COMMAND_INT, src_sys, src_comp, session, addr)
+            self._command(msg, mid == _MSG_COMMAND_INT, src_sys, src_comp, session, addr, now_s)
 
     def _on_actuators(self, reply: ActuatorReply, addr, replies) -> None:
         self.hil_peer = addr
@@ -347,21 +358,22 @@ class SimLink:
         self._send_param(session, params.index(name), addr)  # the value now in force
 
     # --- commands ----------------------------------------------------------------------------
-    def _command(self, msg, is_int, src_sys, src_comp, session, addr) -> None:
+    def _handler_error(self, what: str, exc: BaseException, now_s: float) -> None:
+        self.stats["handler_errors"] += 1
+        self.errors.report(what, exc, now_s)
+
+    def _command(self, msg, is_int, src_sys, src_comp, session, addr, now_s: float = 0.0) -> None:
         if not self._targets_us(msg.target_system, msg.target_component):
             return
         direct = msg.target_component == self.component_id
         cmd = msg.command
-        if cmd == MAV_CMD_DO_PAUSE_CONTINUE:
-            p1 = msg.param1
-            if p1 == 0.0 or p1 == 1.0:
-                session.set_paused(p1 == 0.0)
-                result = mavlink2.MAV_RESULT_ACCEPTED
-            else:
-                self.send_statustext(f"DO_PAUSE_CONTINUE param1 must be 0 or 1, got {p1}", to=addr)
-                result = mavlink2.MAV_RESULT_DENIED
-        elif cmd == MAV_CMD_SCHEDULE_SIM_CHANGE:
-            result = self._schedule(msg, session, addr)
+        if cmd in (MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE):
+            try:
+                result = self._known_command(cmd, command_params(msg, is_int), session, addr)
+            except Exception as exc:  # one ACK all the same; the exception to stderr only
+                self._handler_error(f"command {cmd}", exc, now_s)
+                self.send_statustext(f"command {cmd} failed: internal error", to=addr)
+                result = mavlink2.MAV_RESULT_FAILED
         elif direct:
             result = mavlink2.MAV_RESULT_UNSUPPORTED
         else:
@@ -369,13 +381,27 @@ class SimLink:
         ack = self.mav.command_ack_encode(cmd, result, 0, 0, src_sys, src_comp)
         self._sendto(self._pack(ack), addr)
 
-    def _schedule(self, msg, session, addr) -> int:
-        params = session.params
-        index, value, t_s = msg.param1, msg.param2, msg.param3
+    def _known_command(self, cmd: int, params: list, session, addr) -> int:
+        """DO_PAUSE_CONTINUE or the schedule command, ``params`` = param1..7 (None = NaN = unset)."""
+        problem = param_problem(params)
+        if problem is not None:
+            self.send_statustext(f"command {cmd} denied: {problem}", to=addr)
+            return mavlink2.MAV_RESULT_DENIED
+        if cmd == MAV_CMD_SCHEDULE_SIM_CHANGE:
+            return self._schedule(params, session, addr)
+        p1 = params[0]
+        if p1 == 0.0 or p1 == 1.0:
+            session.set_paused(p1 == 0.0)
+            return mavlink2.MAV_RESULT_ACCEPTED
+        self.send_statustext(f"DO_PAUSE_CONTINUE param1 must be 0 or 1, got {math.nan if p1 is None else p1}", to=addr)
+        return mavlink2.MAV_RESULT_DENIED
+
+    def _schedule(self, params: list, session, addr) -> int:
+        index, value, t_s = (math.nan if p is None else p for p in params[:3])  # param3 NaN = now
         try:
             if not (math.isfinite(index) and index == int(index)):
                 raise ParamError(f"MAV_CMD_USER_1 param1 must be a parameter index, got {index}")
-            name = params.name_at(int(index))
+            name = session.params.name_at(int(index))
             session.schedule(name, value, t_s)
         except ParamError as exc:
             self.send_statustext(f"schedule denied: {exc}", to=addr)

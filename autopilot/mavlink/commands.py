@@ -5,7 +5,10 @@ Every command addressed to us gets exactly one COMMAND_ACK (MAV_RESULT of the co
 decision, target fields set to the sender); a decision with a reason also gets a STATUSTEXT.
 Unused parameters arrive as NaN (MAVSDK): NaN means "unset". A command nobody in the system
 handles is UNSUPPORTED, also when broadcast, except the simulator component's own, which it
-answers itself.
+answers itself. Before any handler runs, a parameter that is +-inf or beyond +-2^31 makes the
+command DENIED with the reason (:mod:`sitl_common.command_params`). A handler that raises is
+answered FAILED with a fixed reason ("internal error"); the exception goes to stderr and the
+node's ``handler_errors`` count (``node.handler_error``), never to the network.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from autopilot.mavlink import modes
 from autopilot.vehicle.decisions import Decision, Outcome
 from autopilot.vehicle.offboard import SetpointFields
+from sitl_common.command_params import command_params, param_problem
 from sitl_common.px4 import FORCE_ARM_MAGIC
 from sitl_common.sim_commands import SIM_COMMANDS
 
@@ -45,14 +49,12 @@ class Commands:
     def on_command(self, msg, link) -> None:
         if msg.target_component == 0 and msg.command not in self.table and msg.command in SIM_COMMANDS:
             return  # a broadcast the simulator component answers (it was forwarded)
-        if msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_COMMAND_INT:
-            params = [msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z]
-        else:
-            params = [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7]
-        params = [None if (p is None or p != p) else float(p) for p in params]  # NaN = unset
-        handler = self.table.get(msg.command)
-        decision, after = (Decision(Outcome.UNSUPPORTED), None) if handler is None else handler(params)
         node = self.node
+        try:
+            decision, after = self._decide(msg)
+        except Exception as exc:  # a handler bug: one ACK all the same, the exception to stderr only
+            node.handler_error(f"command {msg.command}", exc)
+            decision, after = Decision(Outcome.FAILED, f"command {msg.command} failed: internal error"), None
         node.send_msg(
             node.mav.command_ack_encode(
                 msg.command, modes.MAV_RESULT[decision.outcome], 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
@@ -64,6 +66,16 @@ class Commands:
         if after is not None and decision.accepted:
             for frame in after:
                 node.send_frame(frame, link)
+
+    def _decide(self, msg) -> tuple[Decision, tuple | None]:
+        handler = self.table.get(msg.command)
+        if handler is None:
+            return Decision(Outcome.UNSUPPORTED), None
+        params = command_params(msg, msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_COMMAND_INT)
+        problem = param_problem(params)
+        if problem is not None:
+            return Decision(Outcome.DENIED, f"command {msg.command} denied: {problem}"), None
+        return handler(params)
 
     def on_heartbeat(self, msg, link) -> None:
         # any heartbeat arriving on a ground link (GCS, MAVSDK, companion) keeps the datalink alive

@@ -39,6 +39,7 @@ from autopilot.mavlink.params_protocol import ParamProtocol
 from autopilot.mavlink.router import TARGETED_IDS, Router
 from autopilot.mavlink.tlog import TlogWriter
 from autopilot.mavlink.transport import Link
+from sitl_common.error_log import ErrorLog
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import (
     AUTOPILOT_COMPONENT_ID,
@@ -118,6 +119,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,
             **services.handlers(),
         }
+        self.errors = ErrorLog("sitl-autopilot")
         self._text_sent: dict[str, float] = {}
         self._text_id = 0
         self._heartbeat_version = -1
@@ -288,10 +290,16 @@ class AutopilotNode:
             if handler is not None:
                 try:
                     handler(msg, link)
-                except Exception as exc:  # a handler bug must not stop the loop: count and say so
-                    self.stats["handler_errors"] += 1
-                    self.statustext(f"autopilot: error handling {msg.get_type()}: {exc}"[:150], link=link)
+                except Exception as exc:  # a handler bug must not stop the loop: count it, say a fixed text
+                    self.handler_error(msg.get_type(), exc)
+                    self.statustext(f"internal error on {msg.get_type()}", link=link)
         self.flush_events()
+
+    def handler_error(self, what: str, exc: BaseException) -> None:
+        """A handler's exception: counted (``stats['handler_errors']``), its traceback on stderr
+        (at most once per 10 s per ``what``), never sent: the sender gets a fixed reason."""
+        self.stats["handler_errors"] += 1
+        self.errors.report(what, exc, self.wall_s())
 
     # ------------------------------------------------------------------ periodic
     def flush_events(self) -> None:
