@@ -17,6 +17,8 @@ from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES, ctrl_type_of
 from autopilot.laws.types import OutputKind
 from sitl_common.geodesy import DEFAULT_HOME
 
+MIN_LOG_MB = 0.01  # 10 kB: far above one record (<= 288 bytes)
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -76,6 +78,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--log-dir", default="logs", help="directory of the .tlog (default ./logs)")
     p.add_argument("--no-log", action="store_true", help="write no .tlog")
+    p.add_argument(
+        "--log-max-mb",
+        type=float,
+        default=None,
+        metavar="N",
+        help="start a new .tlog (same naming scheme) before one would exceed N MB (10^6 bytes; "
+        f"fractions allowed, at least {MIN_LOG_MB:g}); default: one file",
+    )
     p.add_argument("--no-lockstep", action="store_true", help="run on the wall clock, not simulated time")
     p.add_argument(
         "--duration",
@@ -120,6 +130,9 @@ def main(argv=None) -> int:
         return 2
     if not 1 <= args.sysid <= 255:
         print(f"sitl-autopilot: --sysid {args.sysid}: must be in 1..255", file=sys.stderr)
+        return 2
+    if args.log_max_mb is not None and not (MIN_LOG_MB <= args.log_max_mb < 1e9):
+        print(f"sitl-autopilot: --log-max-mb {args.log_max_mb:g}: must be at least {MIN_LOG_MB:g}", file=sys.stderr)
         return 2
     try:
         vehicle = load_model(args.vehicle or DEFAULT_VEHICLE)
@@ -169,8 +182,13 @@ def main(argv=None) -> int:
     sim, gcs, api = links
     tlog = None
     if not args.no_log:
+        max_bytes = None if args.log_max_mb is None else int(args.log_max_mb * 1e6)
         try:
-            tlog = TlogWriter(tlog_path(args.log_dir, n, SystemClock.local_time()))
+            tlog = TlogWriter(
+                tlog_path(args.log_dir, n, SystemClock.local_time()),
+                max_bytes=max_bytes,
+                next_path=lambda: tlog_path(args.log_dir, n, SystemClock.local_time()),
+            )
         except OSError as exc:
             print(f"sitl-autopilot: cannot write a log in {args.log_dir}: {exc}", file=sys.stderr)
             return 2
@@ -201,8 +219,13 @@ def main(argv=None) -> int:
         tighten_timer_slack()
     runner = Runner(autopilot, node, clock)
     faulthandler.register(signal.SIGUSR1)  # `kill -USR1 <pid>` prints every thread's stack
-    signal.signal(signal.SIGTERM, runner.request_stop)
-    signal.signal(signal.SIGINT, runner.request_stop)
+    # SIGTERM, SIGINT and SIGHUP (a closed terminal; unless started under nohup) end the loop:
+    # the tlog is flushed and closed, the parameters saved. A file over RLIMIT_FSIZE must fail the
+    # write (EFBIG: logging stops, the vehicle flies on), not kill the process (SIGXFSZ's default).
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+        if not (sig == signal.SIGHUP and signal.getsignal(sig) == signal.SIG_IGN):
+            signal.signal(sig, runner.request_stop)
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     print(
         f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n}, "
         f"gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, api {api.address[1]}->{args.api_port + n}, "
@@ -218,7 +241,14 @@ def main(argv=None) -> int:
         stats = runner.run(args.duration)
     finally:
         if tlog is not None:
-            tlog.close()
+            problem = tlog.close()
+            if problem:
+                print(f"sitl-autopilot: {problem}", file=sys.stderr)
+            print(
+                f"sitl-autopilot: tlog {tlog.messages} records in {len(tlog.paths)} file(s), {tlog.lost} lost"
+                + (f" ({tlog.error})" if tlog.error else ""),
+                file=sys.stderr,
+            )
         node.close()
         if args.save_params:
             try:

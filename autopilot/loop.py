@@ -6,27 +6,32 @@ through an injected clock (:class:`SystemClock` in production: ``monotonic() -> 
 and its MAVLink node: simulator datagrams first, then at most ``gcs_batch`` datagrams per ground
 link per iteration, telemetry on the autopilot clock, wall-clock housekeeping (simulator-loss
 failsafe after COM_SIM_LOSS_T, datalink failsafes, heartbeat while time stands still, tlog flush
-every second). In lockstep the simulator's HIL_SENSOR drives each step; on the wall clock
-(``--no-lockstep``) the loop steps on its own deadlines and a due deadline is served before
-pending datagrams (a simulator state that arrived just before it is used from the next step on;
-it no longer delays this one). It measures its own timing (:class:`autopilot.timing.LoopTiming`:
-step period percentiles, missed deadlines, busy share), published once per second and in the
-exit summary, and collects garbage itself (``sitl_common.process_tuning.GcPacer``) where a pause
-costs nothing: right after a step's command went out.
+every TLOG_FLUSH_S of wall time, which bounds what a SIGKILL loses; a tlog failure is reported
+once, by STATUSTEXT and on stderr, and the loop flies on). In lockstep the simulator's
+HIL_SENSOR drives each step; on the wall clock (``--no-lockstep``) the loop steps on its own
+deadlines and a due deadline is served before pending datagrams (a simulator state that arrived
+just before it is used from the next step on; it no longer delays this one). It measures its own
+timing (:class:`autopilot.timing.LoopTiming`: step period percentiles, missed deadlines, busy
+share), published once per second and in the exit summary, and collects garbage itself
+(``sitl_common.process_tuning.GcPacer``) where a pause costs nothing: right after a step's
+command went out.
 """
 
 from __future__ import annotations
 
 import math
 import select
+import sys
 import time
 from collections.abc import Callable
 
 from autopilot.core import Autopilot
+from autopilot.mavlink.modes import MAV_SEVERITY
 from autopilot.timing import LoopTiming
+from autopilot.vehicle.decisions import Level
 from sitl_common.process_tuning import GcPacer
 
-TLOG_FLUSH_S = 1.0
+TLOG_FLUSH_S = 0.1  # records a SIGKILL may lose [s of wall time]; one write() per flush
 LINK_CHECK_S = 0.02
 SELECT_TIMEOUT_S = 0.01
 GC_SLACK_S = 0.001  # wall-clock mode: collect garbage only when the next deadline is this far off
@@ -190,4 +195,7 @@ class Runner:
         if wall >= self._next_flush:
             self._next_flush = wall + TLOG_FLUSH_S
             if node.tlog is not None:
-                node.tlog.flush()
+                problem = node.tlog.flush()
+                if problem:  # once: logging is off from here on, the vehicle flies on
+                    print(f"sitl-autopilot: {problem}", file=sys.stderr, flush=True)
+                    node.statustext(problem, MAV_SEVERITY[Level.ERROR], throttle=False)
