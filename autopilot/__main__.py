@@ -243,7 +243,7 @@ def main(argv=None) -> int:
         if tlog is not None:
             problem = tlog.close()
             if problem:
-                print(f"sitl-autopilot: {problem}", file=sys.stderr)
+                print(f"sitl-autopilot: {problem} ({tlog.path})", file=sys.stderr)
             print(
                 f"sitl-autopilot: tlog {tlog.messages} records in {len(tlog.paths)} file(s), {tlog.lost} lost"
                 + (f" ({tlog.error})" if tlog.error else ""),

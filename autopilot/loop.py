@@ -197,5 +197,5 @@ class Runner:
             if node.tlog is not None:
                 problem = node.tlog.flush()
                 if problem:  # once: logging is off from here on, the vehicle flies on
-                    print(f"sitl-autopilot: {problem}", file=sys.stderr, flush=True)
+                    print(f"sitl-autopilot: {problem} ({node.tlog.path})", file=sys.stderr, flush=True)
                     node.statustext(problem, MAV_SEVERITY[Level.ERROR], throttle=False)

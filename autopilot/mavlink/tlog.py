@@ -160,7 +160,7 @@ class TlogWriter:
     def _fail(self, exc: OSError) -> None:
         """Stop logging: cut the file back to whole records, close it, keep the reason."""
         why = os.strerror(exc.errno) if exc.errno else str(exc)
-        self.error = f"tlog: writing {self.path.name} failed ({why}); logging off"
+        self.error = f"tlog stopped: {why}"  # short: one STATUSTEXT (the loop names the file on stderr)
         self._report_pending = True
         self.lost += self._buf_records
         self._buf = bytearray()

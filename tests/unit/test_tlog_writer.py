@@ -97,7 +97,7 @@ def test_a_write_error_stops_logging_once_and_leaves_whole_records(tmp_path, err
             reasons.append(w.flush())
     reasons.append(w.close())
     errors = [r for r in reasons if r]
-    assert errors == [f"tlog: writing x.tlog failed ({os.strerror(err)}); logging off"]
+    assert errors == [f"tlog stopped: {os.strerror(err)}"] and len(errors[0]) <= 50  # one STATUSTEXT
     assert not w.active and w.error == errors[0] and fake.closed
     kept = whole_records(bytes(fake.data))  # the partial write was cut back
     assert 0 < kept < 2000 and len(fake.data) <= 5000
