@@ -32,6 +32,13 @@ from .test_flight import take_off
 NAME = re.compile(r"^\d{4}-\d\d-\d\d_\d\d-\d\d-\d\d_i0(_\d+)?\.tlog$")
 
 
+def log_order(path):
+    """Files of the scheme in the order written: by stamp, then by the numeric suffix."""
+    m = NAME.match(path.name)
+    assert m, path.name
+    return path.name[:22], int(m.group(1)[1:]) if m.group(1) else 0
+
+
 def read_log(path):
     """(messages, BAD_DATA positions as indices into the record sequence)."""
     log = mavutil.mavlink_connection(str(path), dialect="common")
@@ -78,13 +85,7 @@ def test_log_max_mb_rotates_into_files_under_the_limit(rig_factory):
     paths = rig.tlogs()
     assert len(paths) >= 3, paths
     stamps = []
-    for p in sorted(
-        paths,
-        key=lambda q: (
-            q.name[:22],
-            int(NAME.match(q.name).group(1)[1:] or 0) if NAME.match(q.name) and NAME.match(q.name).group(1) else 0,
-        ),
-    ):
+    for p in sorted(paths, key=log_order):
         assert NAME.match(p.name), p.name
         assert 0 < p.stat().st_size <= 20_000, (p, p.stat().st_size)
         msgs, bad = read_log(p)
