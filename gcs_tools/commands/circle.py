@@ -31,6 +31,7 @@ from gcs_tools.commands._common import (
     positive_float,
 )
 from gcs_tools.link import AUTOPILOT, PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2, open_autopilot
+from gcs_tools.link.tables import Track
 
 DEFAULT_ALTITUDE_M = 2.5
 
@@ -140,11 +141,11 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 sample_dt_s=max(args.sample_dt, 1e-3),
                 yaw_rad=args.yaw,
             )
-            positions = []
+            positions = Track()  # the autopilot's only, and bounded: anyone may send LOCAL_POSITION_NED
             link.handlers.append(
                 lambda m: (
                     positions.append((m.time_boot_ms * 1e-3, (m.x, m.y, m.z), (m.vx, m.vy, m.vz)))
-                    if m.get_type() == "LOCAL_POSITION_NED"
+                    if m.get_type() == "LOCAL_POSITION_NED" and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
                     else None
                 )
             )

@@ -19,6 +19,7 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink's import: MAVLink 2 
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
+from gcs_tools.link.tables import LatestTable, StatusTexts  # noqa: E402
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID, DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID  # noqa: E402
 from sitl_common.px4 import (  # noqa: E402
     FORCE_ARM_MAGIC,
@@ -124,8 +125,8 @@ class Transport:
         self.clock = clock
         self.sleep = sleep
         self.mav = conn.mav
-        self.latest: dict[tuple[str, int, int], object] = {}
-        self.statustexts: collections.deque = collections.deque(maxlen=200)
+        self.latest: dict[tuple[str, int, int], object] = LatestTable(pinned=(AUTOPILOT, SIMULATOR))  # bounded
+        self.statustexts = StatusTexts()  # bounded; len() = texts ever received (gcs_tools.link.tables)
         self.handlers: list[Callable[[object], None]] = []
         self.tlog: TlogSink | None = None
         self.received = 0
@@ -313,11 +314,7 @@ class Transport:
         if t == "STATUSTEXT":
             text = str(msg.text).rstrip("\x00")
             sid = int(getattr(msg, "id", 0) or 0)
-            last = self.statustexts[-1] if self.statustexts else None
-            if sid and last is not None and last[3] == sid and last[0] == msg.get_srcComponent():
-                self.statustexts[-1] = (last[0], last[1], last[2] + text, sid)  # chunks of one long text
-            else:
-                self.statustexts.append((msg.get_srcComponent(), int(msg.severity), text, sid))
+            self.statustexts.add(msg.get_srcComponent(), int(msg.severity), text, sid)  # joins chunks
         for handler in self.handlers:
             handler(msg)
 
@@ -363,7 +360,6 @@ class Transport:
             raise LinkError(str(exc)) from None
 
     def recent_statustext(self, since: int = 0) -> str:
-        items = list(self.statustexts)[since:]
-        return "; ".join(item[2] for item in items)
+        return "; ".join(item[2] for item in self.statustexts.since(since))
 
     # ------------------------------------------------------------------ commands
