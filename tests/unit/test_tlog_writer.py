@@ -178,3 +178,11 @@ def test_tlog_path_names_follow_the_scheme(tmp_path):
     assert first.name == "2026-01-10_12-30-05_i3.tlog"
     first.write_bytes(b"")
     assert tlog_mod.tlog_path(tmp_path, 3, t).name == "2026-01-10_12-30-05_i3_1.tlog"
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "0.001", "nan", "inf"])
+def test_a_bad_log_max_mb_is_a_clear_error(value, capsys):
+    from autopilot.__main__ import main
+
+    assert main(["--log-max-mb", value, "--no-log", "--duration", "0"]) == 2
+    assert "--log-max-mb" in capsys.readouterr().err
