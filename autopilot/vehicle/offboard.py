@@ -16,10 +16,10 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   ``COM_OF_UPL_A`` (:mod:`autopilot.vehicle.upload_limits`).
   A live setpoint clears the upload (the newest source wins); so do :meth:`OffboardInput.clear_upload`
   (disarm, landing, a simulator restart) and the end of the upload once the clock passes it.
-* **beyond the upload horizon** (``time_boot_ms > now + upload horizon``): rejected with the
-  reason (neither an upload sample nor live), unless its sender is an offset-clock streamer
-  (below); the streamer test still counts such setpoints, so that a client whose clock runs far
-  ahead of the autopilot's is recognised after a few control periods.
+* **beyond the upload horizon** (``time_boot_ms > now + upload horizon``): from the sender of the
+  upload in progress, rejected with the reason; from anyone else live (a clock of its own: MAVSDK
+  stamps with the machine's uptime and enters OFFBOARD right after its first setpoint, PX4
+  ignores the stamp), said once per sender (:attr:`OffboardInput.events`) and silence.
 * **offset-clock streamers** (the guard on the rule above): MAVSDK stamps its setpoints with
   its own uptime [ms], so depending on start order a live 20 Hz stream can look future-stamped
   by a constant offset. Per sender (sysid, compid), the future-stamped setpoints are compared
@@ -252,6 +252,10 @@ def live_trajectory(
     return Trajectory.from_arrays(t_s + tau[:, 0], pos, vel, acc, None, yaw)
 
 
+def _who(sender) -> str:
+    return "/".join(str(v) for v in sender) if isinstance(sender, tuple) else str(sender)
+
+
 @dataclass(frozen=True)
 class _Sender:
     """Offset-clock test state of one sender (module docstring)."""
@@ -267,9 +271,8 @@ class OffboardInput:
 
     ``wall_s`` arguments are a wall clock [s] (stream freshness is a link property); ``now_s`` is
     the autopilot's clock [s] (trajectory times). :attr:`events` collects the texts of
-    offset-clock reclassifications for the caller to report (and clear). ``params``: the live
-    parameter mapping the upload limits (``COM_OF_UPL_V``, ``COM_OF_UPL_A``) are read from at each
-    sample (None: their defaults).
+    offset-clock reclassifications for the caller to report (and clear). ``params``: where the
+    upload limits are read at each sample (None: their defaults).
     """
 
     def __init__(self, params=None):
@@ -281,6 +284,7 @@ class OffboardInput:
         self._upload_yaw: float | None = None
         self._upload_sender = None  # who started the current upload
         self._senders: dict = {}  # sender -> _Sender
+        self._far: dict = {}  # sender -> wall time of its newest setpoint beyond the upload horizon
         self.events: list[str] = []
         self.rejected = 0
 
@@ -339,17 +343,12 @@ class OffboardInput:
         try:
             sp = decode_setpoint(fields, position_ned_m, yaw_rad)
             ahead_s = sp.time_boot_ms * 1e-3 - now_s
-            beyond = upload_horizon_s > 0 and ahead_s > upload_horizon_s
+            if upload_horizon_s > 0 and ahead_s > upload_horizon_s:
+                self._beyond_horizon(sender, ahead_s, wall_s, horizon_s, upload_horizon_s)
             future = upload_horizon_s > 0 and self.is_upload(sp.time_boot_ms, now_s, period_s, upload_horizon_s)
-            if future or beyond:
+            if future:
                 streams, tracked = self._offset_test(sender, sp.time_boot_ms, now_s, wall_s, period_s, horizon_s)
                 future = not streams
-                if beyond and not streams:
-                    self._track(sender, tracked)  # the streamer test goes on (module docstring)
-                    raise SetpointError(
-                        f"setpoint: time_boot_ms {sp.time_boot_ms} is {ahead_s:.3f} s ahead of the clock, beyond "
-                        f"the upload horizon COM_OF_UPL_H = {upload_horizon_s:g} s"
-                    )
             if future:
                 self._append_upload(sp, fields.coordinate_frame, yaw_rad)
                 self._track(sender, tracked)
@@ -368,9 +367,8 @@ class OffboardInput:
             old = self._senders.get(sender)
             if not (old is not None and old.streamer):
                 discarded = self.upload is not None and self._upload_sender == sender
-                who = "/".join(str(v) for v in sender) if isinstance(sender, tuple) else str(sender)
                 self.events.append(
-                    f"offboard: {who} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
+                    f"offboard: {_who(sender)} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
                     f" its setpoints are live" + ("; its upload discarded" if discarded else "")
                 )
             self._track(sender, tracked)
@@ -381,6 +379,18 @@ class OffboardInput:
         self.source = "live"
         self._live_wall = wall_s
         return "live"
+
+    def _beyond_horizon(self, sender, ahead_s: float, wall_s: float, loss_t_s: float, upload_horizon_s: float) -> None:
+        """A stamp beyond the upload horizon: SetpointError from the upload's sender, else live."""
+        if self.upload is not None and sender is not None and sender == self._upload_sender:
+            raise SetpointError(
+                f"upload: sample {ahead_s:.3f} s ahead of the clock, beyond COM_OF_UPL_H = {upload_horizon_s:g} s"
+            )
+        if self._far.pop(sender, -math.inf) < wall_s - loss_t_s:  # new, or silent for the loss timeout
+            self.events.append(f"offboard: {_who(sender)} own clock {ahead_s:+.0f} s: live")
+        self._far[sender] = wall_s
+        if len(self._far) > MAX_SENDERS:
+            self._far.pop(next(iter(self._far)))
 
     def _track(self, sender, state: _Sender | None) -> None:
         if state is None:
@@ -426,12 +436,8 @@ class OffboardInput:
             raise SetpointError("upload: samples must be stamped 1 ms to the upload horizon after the clock")
         if n > 1 and not np.all(np.diff(t_ms) > 0):
             raise SetpointError("upload: sample times must increase strictly")
-        v_max, a_max = upload_limits.limits(self.params)
-        try:
-            upload_limits.check_fields(checked["velocity"], checked["acceleration"], v_max, a_max, "upload")
-            upload_limits.check_all(t_ms * 1e-3, checked["position"], v_max, a_max)
-        except ValueError as exc:
-            raise SetpointError(str(exc)) from None
+        if problem := upload_limits.batch_problem(t_ms * 1e-3, *checked.values(), self.params):
+            raise SetpointError(problem)
         self.upload = Trajectory.from_arrays(
             t_ms * 1e-3, checked["position"], checked["velocity"], checked["acceleration"], None, yaw
         )
@@ -454,13 +460,8 @@ class OffboardInput:
             )
         if up is not None and len(up) >= MAX_UPLOAD_SAMPLES:
             raise SetpointError(f"upload: more than {MAX_UPLOAD_SAMPLES} samples")
-        v_max, a_max = upload_limits.limits(self.params)
-        try:
-            upload_limits.check_fields(sp.velocity_ned_m_s, sp.acceleration_ned_m_s2, v_max, a_max, "upload")
-            if up is not None:
-                upload_limits.check_next(up.t_s, up.position_ned_m, t, sp.position_ned_m, v_max, a_max)
-        except ValueError as exc:
-            raise SetpointError(str(exc)) from None
+        if problem := upload_limits.sample_problem(up, t, sp, self.params):
+            raise SetpointError(problem)
         yaw = sp.yaw_rad
         if yaw is None:
             yaw = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw or 0.0)

@@ -155,3 +155,29 @@ def check_all(t_s: np.ndarray, position_ned_m: np.ndarray, speed_max: float, acc
             f"upload: samples {i - 1}..{i + 1} imply {accel[i - 1]:.4g} m/s^2 at sample {i}, "
             f"above COM_OF_UPL_A = {accel_max:g} m/s^2"
         )
+
+
+def sample_problem(upload, t_new_s: float, sample, params: Mapping[str, float] | None) -> str | None:
+    """Why one new sample at ``t_new_s`` [s] (``position_ned_m``, ``velocity_ned_m_s``,
+    ``acceleration_ned_m_s2``; None = not given) cannot follow ``upload`` (a Trajectory, or None
+    for the first sample) under ``params``' limits, or None when it can."""
+    v_max, a_max = limits(params)
+    try:
+        check_fields(sample.velocity_ned_m_s, sample.acceleration_ned_m_s2, v_max, a_max, "upload")
+        if upload is not None:
+            check_next(upload.t_s, upload.position_ned_m, t_new_s, sample.position_ned_m, v_max, a_max)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+def batch_problem(t_s, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2,
+                  params: Mapping[str, float] | None) -> str | None:  # fmt: skip
+    """:func:`sample_problem` for a whole upload at once (arrays (n,), (n, 3))."""
+    v_max, a_max = limits(params)
+    try:
+        check_fields(velocity_ned_m_s, acceleration_ned_m_s2, v_max, a_max, "upload")
+        check_all(t_s, position_ned_m, v_max, a_max)
+    except ValueError as exc:
+        return str(exc)
+    return None

@@ -175,9 +175,8 @@ def test_upload_vs_live_is_decided_by_time_boot_ms():
     assert submit(inp, fields(POS_ONLY, t_ms=now_ms + 1, z=-1)) == "upload"  # 1 ms ahead
     assert inp.source == "upload" and inp.live is not None  # the newest source wins
     inp2 = OffboardInput()
-    with pytest.raises(SetpointError, match="beyond the upload horizon"):
-        submit(inp2, fields(POS_ONLY, t_ms=now_ms + 301_000, z=-1))
-    assert inp2.source is None and inp2.live is None and inp2.upload is None
+    assert submit(inp2, fields(POS_ONLY, t_ms=now_ms + 301_000, z=-1)) == "live"  # a clock of its own
+    assert inp2.events == ["offboard: None own clock +301 s: live"]  # said, not silent
     assert submit(inp2, fields(POS_ONLY, t_ms=now_ms + 1000, z=-1), upload_h=0.0) == "live"  # uploads off
 
 

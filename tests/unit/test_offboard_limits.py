@@ -155,28 +155,28 @@ def test_the_limits_are_parameters_and_hold_the_fields_too():
 
 
 # --------------------------------------------------------------------------- horizon, masks
-def test_a_stamp_beyond_the_upload_horizon_is_refused_not_live():
+def test_an_upload_sample_beyond_the_upload_horizon_is_refused_not_live():
     inp = OffboardInput()
-    with pytest.raises(SetpointError, match="beyond the upload horizon COM_OF_UPL_H = 300"):
-        submit_sample(inp, 10_000 + 300_001, (1.0, 0.0, -3.0))
-    assert inp.source is None and inp.live is None and inp.upload is None and inp.trajectory() is None
+    assert submit_sample(inp, 10_100, (1.0, 0.0, -3.0)) == "upload"
+    up, version = inp.upload, inp.upload.version
+    with pytest.raises(SetpointError, match="beyond COM_OF_UPL_H = 300"):
+        submit_sample(inp, 10_000 + 300_001, (1.0, 0.0, -3.0))  # the upload's sender, 1 ms too far
+    assert inp.source == "upload" and inp.upload is up and up.version == version and inp.live is None
     assert submit_sample(inp, 10_000 + 300_000, (1.0, 0.0, -3.0)) == "upload"  # the horizon itself
     assert submit_sample(OffboardInput(), 10_000 + 300_001, (1.0, 0.0, -3.0), upload_h=0.0) == "live"  # uploads off
 
 
-def test_a_streamer_whose_clock_is_far_ahead_is_recognised_and_then_live():
-    """MAVSDK stamps with its own uptime: 1000 s ahead, advancing with the clock (20 Hz)."""
+def test_a_client_stamping_with_its_own_clock_far_ahead_is_live_and_said_once():
+    """MAVSDK stamps with the machine's uptime, hours ahead of a simulator just started, and
+    enters OFFBOARD right after its first setpoint: it must be live at once (PX4 ignores the stamp)."""
     inp = OffboardInput()
-    kinds = []
-    for k in range(6):
-        now = round(10.0 + 0.048 * k, 3)
-        try:
-            kinds.append(submit_sample(inp, 1_010_000 + 48 * k, (0.1 * k, 0.0, -3.0), now=now, wall=100 + 0.05 * k))
-        except SetpointError as exc:
-            assert "beyond the upload horizon" in str(exc)
-            kinds.append("refused")
-    assert kinds[0] == "refused" and kinds[-1] == "live", kinds
-    assert inp.source == "live" and inp.upload is None
+    kinds = [submit_sample(inp, 10_619_629 + 50 * k, (0.1 * k, 0.0, -3.0), sender=(245, 190), now=10.0 + 0.05 * k,
+                           wall=100.0 + 0.05 * k) for k in range(20)]  # fmt: skip
+    assert kinds == ["live"] * 20 and inp.source == "live" and inp.upload is None
+    assert inp.events == ["offboard: 245/190 own clock +10610 s: live"]
+    inp.events.clear()
+    submit_sample(inp, 10_700_000, (0.0, 0.0, -3.0), sender=(245, 190), now=20.0, wall=105.0)  # after silence
+    assert len(inp.events) == 1
 
 
 def test_the_ardupilot_position_only_mask_with_bit_512_is_accepted():
