@@ -11,9 +11,15 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   path at the vehicle's current position (and, for acceleration-only, its velocity).
 * **upload** (``now < time_boot_ms <= now + upload horizon``, at least 1 ms ahead): the setpoint is
   appended, in time order, to the upload trajectory, executed in the autopilot's time. Upload
-  samples must be LOCAL_NED with a position; a time not after the previous sample is rejected.
+  samples must be LOCAL_NED with a position; a time not after the previous sample is rejected,
+  and so is a sample whose implied speed or acceleration is beyond ``COM_OF_UPL_V`` /
+  ``COM_OF_UPL_A`` (:mod:`autopilot.vehicle.upload_limits`).
   A live setpoint clears the upload (the newest source wins); so do :meth:`OffboardInput.clear_upload`
   (disarm, landing, a simulator restart) and the end of the upload once the clock passes it.
+* **beyond the upload horizon** (``time_boot_ms > now + upload horizon``): from the sender of the
+  upload in progress, rejected with the reason; from anyone else live (a clock of its own: MAVSDK
+  stamps with the machine's uptime and enters OFFBOARD right after its first setpoint, PX4
+  ignores the stamp), said once per sender (:attr:`OffboardInput.events`) and silence.
 * **offset-clock streamers** (the guard on the rule above): MAVSDK stamps its setpoints with
   its own uptime [ms], so depending on start order a live 20 Hz stream can look future-stamped
   by a constant offset. Per sender (sysid, compid), the future-stamped setpoints are compared
@@ -31,7 +37,9 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   not recognised (for factors > 1 its stamps fall into the past, i.e. live, after a while).
 
 MAVLink semantics (type_mask bit set = field ignored; frames LOCAL_NED 1, LOCAL_OFFSET_NED 7,
-BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4). Body
+BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4; bit 512
+(force) is accepted when the acceleration fields are ignored, as ArduPilot does, so that the
+position-only mask 0b0000111111111000 = 4088 of dronekit and ArduPilot tutorials works). Body
 frames are PX4's heading frame: vectors rotated by the vehicle's current yaw only (not roll and
 pitch); BODY_NED positions are absolute like LOCAL_NED, BODY_OFFSET_NED positions are offsets
 from the vehicle. ``yaw`` is always absolute [rad]; ``yaw_rate`` [rad/s] turns the yaw along the
@@ -48,6 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
+from autopilot.vehicle import upload_limits
 
 # type_mask bits (MAVLink POSITION_TARGET_TYPEMASK): set = ignore the field.
 IGNORE_X, IGNORE_Y, IGNORE_Z = 1, 2, 4
@@ -72,8 +81,8 @@ FRAME_NAMES = {
 }
 
 MAX_POSITION_M = 10_000.0
-MAX_VELOCITY_M_S = 100.0
-MAX_ACCEL_M_S2 = 100.0
+MAX_VELOCITY_M_S = upload_limits.MAX_UPLOAD_SPEED_M_S  # 100 m/s
+MAX_ACCEL_M_S2 = upload_limits.MAX_UPLOAD_ACCEL_M_S2  # 200 m/s^2: 10.5 m/s on a 1 m radius is 110
 MAX_YAW_RATE_RAD_S = 50.0
 MAX_UPLOAD_SAMPLES = 200_000
 LIVE_SAMPLES = 11  # samples of an extrapolated live path over the horizon
@@ -163,11 +172,11 @@ def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float 
         raise SetpointError(f"setpoint: coordinate_frame {frame} unsupported (use 1, 7, 8 or 9)")
     if mask & ~_KNOWN_BITS:
         raise SetpointError(f"setpoint: type_mask {mask} has unknown bits")
-    if mask & FORCE_SET:
-        raise SetpointError("setpoint: force setpoints (type_mask bit 512) unsupported")
     use_p = _group(mask, _POS_BITS, "position")
     use_v = _group(mask, _VEL_BITS, "velocity")
     use_a = _group(mask, _ACC_BITS, "acceleration")
+    if mask & FORCE_SET and use_a:
+        raise SetpointError("setpoint: force setpoints (type_mask bit 512 with accelerations used) unsupported")
     if (use_p, use_v, use_a) not in (
         (True, False, False),
         (False, True, False),
@@ -243,6 +252,10 @@ def live_trajectory(
     return Trajectory.from_arrays(t_s + tau[:, 0], pos, vel, acc, None, yaw)
 
 
+def _who(sender) -> str:
+    return "/".join(str(v) for v in sender) if isinstance(sender, tuple) else str(sender)
+
+
 @dataclass(frozen=True)
 class _Sender:
     """Offset-clock test state of one sender (module docstring)."""
@@ -258,10 +271,12 @@ class OffboardInput:
 
     ``wall_s`` arguments are a wall clock [s] (stream freshness is a link property); ``now_s`` is
     the autopilot's clock [s] (trajectory times). :attr:`events` collects the texts of
-    offset-clock reclassifications for the caller to report (and clear).
+    offset-clock reclassifications for the caller to report (and clear). ``params``: where the
+    upload limits are read at each sample (None: their defaults).
     """
 
-    def __init__(self):
+    def __init__(self, params=None):
+        self.params = params
         self.live: Trajectory | None = None
         self.upload: Trajectory | None = None
         self.source: str | None = None  # 'live' | 'upload' | None: the newest accepted
@@ -269,11 +284,12 @@ class OffboardInput:
         self._upload_yaw: float | None = None
         self._upload_sender = None  # who started the current upload
         self._senders: dict = {}  # sender -> _Sender
+        self._far: dict = {}  # sender -> wall time of its newest setpoint beyond the upload horizon
         self.events: list[str] = []
         self.rejected = 0
 
     def reset(self) -> None:
-        self.__init__()
+        self.__init__(self.params)
 
     def clear_upload(self) -> None:
         self.upload = None
@@ -326,6 +342,9 @@ class OffboardInput:
         tracked = None
         try:
             sp = decode_setpoint(fields, position_ned_m, yaw_rad)
+            ahead_s = sp.time_boot_ms * 1e-3 - now_s
+            if upload_horizon_s > 0 and ahead_s > upload_horizon_s:
+                self._beyond_horizon(sender, ahead_s, wall_s, horizon_s, upload_horizon_s)
             future = upload_horizon_s > 0 and self.is_upload(sp.time_boot_ms, now_s, period_s, upload_horizon_s)
             if future:
                 streams, tracked = self._offset_test(sender, sp.time_boot_ms, now_s, wall_s, period_s, horizon_s)
@@ -348,9 +367,8 @@ class OffboardInput:
             old = self._senders.get(sender)
             if not (old is not None and old.streamer):
                 discarded = self.upload is not None and self._upload_sender == sender
-                who = "/".join(str(v) for v in sender) if isinstance(sender, tuple) else str(sender)
                 self.events.append(
-                    f"offboard: {who} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
+                    f"offboard: {_who(sender)} streams with clock offset {sp.time_boot_ms * 1e-3 - now_s:+.3f} s:"
                     f" its setpoints are live" + ("; its upload discarded" if discarded else "")
                 )
             self._track(sender, tracked)
@@ -361,6 +379,18 @@ class OffboardInput:
         self.source = "live"
         self._live_wall = wall_s
         return "live"
+
+    def _beyond_horizon(self, sender, ahead_s: float, wall_s: float, loss_t_s: float, upload_horizon_s: float) -> None:
+        """A stamp beyond the upload horizon: SetpointError from the upload's sender, else live."""
+        if self.upload is not None and sender is not None and sender == self._upload_sender:
+            raise SetpointError(
+                f"upload: sample {ahead_s:.3f} s ahead of the clock, beyond COM_OF_UPL_H = {upload_horizon_s:g} s"
+            )
+        if self._far.pop(sender, -math.inf) < wall_s - loss_t_s:  # new, or silent for the loss timeout
+            self.events.append(f"offboard: {_who(sender)} own clock {ahead_s:+.0f} s: live")
+        self._far[sender] = wall_s
+        if len(self._far) > MAX_SENDERS:
+            self._far.pop(next(iter(self._far)))
 
     def _track(self, sender, state: _Sender | None) -> None:
         if state is None:
@@ -406,6 +436,8 @@ class OffboardInput:
             raise SetpointError("upload: samples must be stamped 1 ms to the upload horizon after the clock")
         if n > 1 and not np.all(np.diff(t_ms) > 0):
             raise SetpointError("upload: sample times must increase strictly")
+        if problem := upload_limits.batch_problem(t_ms * 1e-3, *checked.values(), self.params):
+            raise SetpointError(problem)
         self.upload = Trajectory.from_arrays(
             t_ms * 1e-3, checked["position"], checked["velocity"], checked["acceleration"], None, yaw
         )
@@ -428,6 +460,8 @@ class OffboardInput:
             )
         if up is not None and len(up) >= MAX_UPLOAD_SAMPLES:
             raise SetpointError(f"upload: more than {MAX_UPLOAD_SAMPLES} samples")
+        if problem := upload_limits.sample_problem(up, t, sp, self.params):
+            raise SetpointError(problem)
         yaw = sp.yaw_rad
         if yaw is None:
             yaw = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw or 0.0)
