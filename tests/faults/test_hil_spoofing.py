@@ -8,7 +8,8 @@
 
 What must hold: the vehicle stays within 0.1 m of its hover point, armed, in HOLD; the
 autopilot's clock (LOCAL_POSITION_NED time_boot_ms) never goes backwards nor jumps; no
-flapping of the simulator link (at most one loss: a loaded machine can stall once); the stranger gets no HIL stream (hijack) and nothing back (spoofing).
+flapping of the simulator link (at most one loss: a loaded machine can stall once); the
+stranger gets no HIL stream (hijack) and nothing back (spoofing).
 """
 
 from __future__ import annotations
