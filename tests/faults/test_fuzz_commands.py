@@ -8,11 +8,12 @@ gets exactly one COMMAND_ACK from the component it was addressed to; no STATUSTE
 exception's text; both processes keep running and answer afterwards. (The commands may fly,
 land or disarm the vehicle: they come from the genuine station.)
 
-Setpoints: in OFFBOARD, hovering at 3 m on a genuine 20 Hz stream, a stranger-free fuzz of
-SET_POSITION_TARGET_LOCAL_NED that is invalid by construction (a used field NaN, infinite or
-beyond 10^7 m, an unsupported frame, an upload sample far beyond the horizon or implying a
-speed far beyond the vehicle's). What must hold: the vehicle stays within 0.1 m of its hover
-point in OFFBOARD; rejections come with a reason (STATUSTEXT).
+Setpoints: in OFFBOARD, hovering at 3 m on a genuine 20 Hz stream, the genuine station sends
+live setpoints that are invalid by construction (a used field NaN or infinite, beyond 10^7 m,
+an unsupported frame), then an upload of the hover point in which every valid sample is
+followed by an invalid one (5 km in 1 ms, NaN, a time not later than the last, beyond the
+upload horizon). What must hold: the vehicle stays within 0.1 m of its hover point in
+OFFBOARD; rejections come with a reason (STATUSTEXT).
 """
 
 from __future__ import annotations
@@ -97,34 +98,44 @@ def test_command_parameter_fuzz(hover, figures):
     assert ack.result == mavlink2.MAV_RESULT_ACCEPTED
 
 
-def invalid_setpoint(rng: random.Random, now_ms: int) -> tuple:
-    """(time_boot_ms, frame, type_mask, x, y, z, vx, vy, vz, yaw): invalid by construction."""
-    x, y, z, vx, vy, vz, yaw = 0.0, 0.0, -3.0, 0.0, 0.0, 0.0, 0.0
-    kind = rng.randrange(5)
-    t = 0
+def invalid_setpoint(rng: random.Random, hover: tuple) -> tuple:
+    """(frame, x, y, z) of a live setpoint that is invalid by construction: a used position
+    field not finite, absurdly far, or an unsupported frame."""
+    x, y, z = hover
+    kind = rng.randrange(3)
     frame = mavlink2.MAV_FRAME_LOCAL_NED
-    if kind == 0:  # a used position field not finite
+    if kind == 0:
         bad = rng.choice([math.nan, math.inf, -math.inf])
         x, y, z = [bad if rng.random() < 0.5 else v for v in (x, y, z)]
         if all(math.isfinite(v) for v in (x, y, z)):
             x = bad
-    elif kind == 1:  # absurdly far
+    elif kind == 1:
         x = rng.choice([1e7, -1e9, 3.4e38])
-    elif kind == 2:  # a frame that is not supported
+    else:
         frame = rng.choice([0, 2, 5, 6, 10, 11, 200])
-    elif kind == 3:  # an upload sample far beyond any horizon
-        t = now_ms + rng.randint(10**7, 2**31)
-    else:  # an upload sample implying an impossible speed (10 km in 1 ms)
-        t = now_ms + 100 + rng.randint(0, 50)
-        x = 1e4 * rng.choice([-1, 1])
-    return t, frame, MASK_POS_YAW, x, y, z, vx, vy, vz, yaw
+    return frame, x, y, z
+
+
+def invalid_upload_sample(rng: random.Random, last_t_ms: int, hover: tuple) -> tuple:
+    """(time_boot_ms, x, y, z) that an upload whose last sample is the hover point at
+    ``last_t_ms`` must refuse: 5 km in 1 ms, not finite, not later than the last one, or beyond
+    the upload horizon."""
+    x, y, z = hover
+    kind = rng.randrange(4)
+    if kind == 0:
+        return last_t_ms + 1, x + rng.choice((-5e3, 5e3)), y, z
+    if kind == 1:
+        return last_t_ms + 20, math.nan, y, z
+    if kind == 2:
+        return last_t_ms - rng.randint(0, 500), x + 1.0, y, z
+    return last_t_ms + rng.randint(10**7, 2**31), x + 1.0, y, z
 
 
 def test_setpoint_and_upload_fuzz(hover, figures):
     h = hover
     gcs = h.gcs
-    hx, hy, hz = h.monitor.hover_ned_m
-    stream = gcs.every(0.05, lambda: gcs.setpoint_local(hx, hy, hz))
+    hover_pt = h.monitor.hover_ned_m
+    stream = gcs.every(0.05, lambda: gcs.setpoint_local(*hover_pt))
     gcs.drain(0.3)
     assert gcs.set_mode(6).result == mavlink2.MAV_RESULT_ACCEPTED
     gcs.wait_mode(OFFBOARD_MODE, timeout=10.0)
@@ -132,12 +143,21 @@ def test_setpoint_and_upload_fuzz(hover, figures):
     rng = random.Random(86)
     texts0 = len(gcs.texts)
     t0 = time.time()
-    now_ms = 0
-    for i in range(N_SETPOINTS):
-        if i % 200 == 0:
-            now_ms = int(gcs.sim_time_s() * 1e3)
-        t, frame, mask, x, y, z, vx, vy, vz, yaw = invalid_setpoint(rng, now_ms)
-        gcs.mav.set_position_target_local_ned_send(t, 1, 1, frame, mask, x, y, z, vx, vy, vz, 0, 0, 0, yaw, 0)
+    send = gcs.mav.set_position_target_local_ned_send
+    # live setpoints, invalid by construction
+    for i in range(N_SETPOINTS // 2):
+        frame, x, y, z = invalid_setpoint(rng, hover_pt)
+        send(0, 1, 1, frame, MASK_POS_YAW, x, y, z, 0, 0, 0, 0, 0, 0, 0.0, 0)
+        if i % 50 == 49:
+            gcs.recv(0.0)
+    # an upload of the hover point (a sample every 20 ms), each valid sample followed by a fuzzed
+    # invalid one
+    t_ms = int(gcs.sim_time_s() * 1e3) + 200
+    for i in range(N_SETPOINTS // 2):
+        send(t_ms, 1, 1, mavlink2.MAV_FRAME_LOCAL_NED, MASK_POS_YAW, *hover_pt, 0, 0, 0, 0, 0, 0, 0.0, 0)
+        t_bad, x, y, z = invalid_upload_sample(rng, t_ms, hover_pt)
+        send(t_bad, 1, 1, mavlink2.MAV_FRAME_LOCAL_NED, MASK_POS_YAW, x, y, z, 0, 0, 0, 0, 0, 0, 0.0, 0)
+        t_ms += 20
         if i % 50 == 49:
             gcs.recv(0.0)
     fig = h.figures(t0, time.time(), after_s=2.0)
