@@ -42,9 +42,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--gcs-host",
         default="127.0.0.1",
         metavar="IPV4",
-        help="address the GCS link sends to before a ground station writes to it (default "
-        "127.0.0.1); another address makes the GCS link listen on all interfaces, for a "
-        "ground station on another machine, VM or container host",
+        help="default destination of the GCS link (default 127.0.0.1); another address makes "
+        "the GCS link listen on all interfaces, for a ground station on another machine, VM or "
+        "container host (give --signing-key too: without it anyone who reaches the port commands the vehicle)",
+    )
+    p.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="MAVLink 2 signing on the GCS and API links with the key in FILE (64 hex characters, "
+        "`sitl-gcs keygen FILE`); a missing or empty FILE takes the first SETUP_SIGNING (trust on first use)",
     )
     p.add_argument("--params", metavar="FILE", help="YAML of NAME: value to load at start")
     p.add_argument(
@@ -108,10 +114,12 @@ def main(argv=None) -> int:
     from autopilot.laws.model import load_model
     from autopilot.loop import Runner, SystemClock
     from autopilot.mavlink.node import AutopilotNode
+    from autopilot.mavlink.signing import GroundSigning
     from autopilot.mavlink.tlog import TlogWriter, tlog_path
     from autopilot.mavlink.transport import Link
     from autopilot.param_table import make_param_store
     from sitl_common.params import ParamError
+    from sitl_common.signing import KeyFileError, fingerprint, loose_permissions
     from sitl_common.vehicle_config import DEFAULT_VEHICLE, ConfigError
 
     n = args.instance
@@ -149,6 +157,21 @@ def main(argv=None) -> int:
         print(f"sitl-autopilot: --gcs-host {args.gcs_host!r} is not an IPv4 address", file=sys.stderr)
         return 2
     gcs_bind = host if gcs_host.startswith("127.") else "0.0.0.0"  # noqa: S104 (asked for a remote GCS)
+    signing = None
+    if args.signing_key:
+        try:
+            signing = GroundSigning.from_file(args.signing_key, SystemClock.unix_us)
+        except (KeyFileError, OSError) as exc:
+            print(f"sitl-autopilot: --signing-key: {exc}", file=sys.stderr)
+            return 2
+        if signing.active and loose_permissions(args.signing_key):
+            print(f"sitl-autopilot: warning: {args.signing_key} is readable by others (chmod 600 it)", file=sys.stderr)
+    elif gcs_bind != host:
+        print(
+            f"sitl-autopilot: warning: --gcs-host {gcs_host} without --signing-key: anyone who can send a UDP "
+            f"datagram to port {args.gcs_local_port + n} of this machine can command the vehicle (README, Security)",
+            file=sys.stderr,
+        )
     links = []
     for name, bind, peer in (
         ("sim", (host, 0), (host, args.sim_port + n)),
@@ -185,6 +208,7 @@ def main(argv=None) -> int:
         tlog=tlog,
         instance=n,
         system_id=args.sysid,
+        signing=signing,
     )
     from sitl_common.process_tuning import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
 
@@ -209,6 +233,13 @@ def main(argv=None) -> int:
         f"{args.rate:g} Hz "
         f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
         + (f", CPU {cpu}" if cpu is not None else "")
+        + (
+            ""
+            if signing is None
+            else f", signing key {fingerprint(signing.key)}"
+            if signing.active
+            else f", signing: no key in {args.signing_key} yet (the first SETUP_SIGNING sets it)"
+        )
         + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
         file=sys.stderr,
         flush=True,
@@ -232,7 +263,9 @@ def main(argv=None) -> int:
         f"{stats['control_errors']} control errors, {drops} malformed datagrams dropped, "
         f"step period p50 {t['p50_us']:.0f} us p99 {t['p99_us']:.0f} us max {t['max_us']:.0f} us "
         f"({t['missed']} missed deadlines), "
-        f"{node.stats['handler_errors']} handler errors; links "
+        f"{node.stats['handler_errors']} handler errors; "
+        + ", ".join(f"{k} {v}" for k, v in node.security_stats().items())
+        + "; links "
         + ", ".join(
             f"{lk.name} rx {lk.stats['rx']} tx {lk.stats['tx']} send errors {lk.stats['send_errors']}"
             for lk in node.links

@@ -3,8 +3,8 @@ through an injected clock (:class:`SystemClock` in production: ``monotonic() -> 
 ``unix_us() -> us``).
 
 :class:`Runner` is the select loop around the autopilot core (:class:`autopilot.core.Autopilot`)
-and its MAVLink node: simulator datagrams first, then at most ``gcs_batch`` datagrams per ground
-link per iteration, telemetry on the autopilot clock, wall-clock housekeeping (simulator-loss
+and its MAVLink node: simulator datagrams first, then at most ``gcs_batch`` MAVLink frames (not
+datagrams) per ground link per iteration, telemetry on the autopilot clock, wall-clock housekeeping (simulator-loss
 failsafe after COM_SIM_LOSS_T, datalink failsafes, heartbeat while time stands still, tlog flush
 every second). In lockstep the simulator's HIL_SENSOR drives each step; on the wall clock
 (``--no-lockstep``) the loop steps on its own deadlines and a due deadline is served before
@@ -63,7 +63,7 @@ class Runner:
         node,
         clock=SystemClock,
         *,
-        gcs_batch: int = 8,
+        gcs_batch: int = 16,
         stop: Callable[[], bool] = lambda: False,
     ):
         self.ap = autopilot
@@ -85,7 +85,7 @@ class Runner:
         ap, node, clock = self.ap, self.node, self.clock
         sim_sock = node.sim.sock
         socks = [sim_sock] + [lk.sock for lk in node.gcs_links]
-        gcs_by_sock = {lk.sock: lk for lk in node.gcs_links}
+        gcs_links = node.gcs_links
         start = clock.monotonic()
         next_deadline = start
         node.send_heartbeat()
@@ -95,7 +95,10 @@ class Runner:
                 break
             self._housekeeping(wall)
             timeout = SELECT_TIMEOUT_S
-            if not ap.lockstep:
+            pending = node.ground_pending()
+            if pending:  # frames of a datagram read earlier wait: no sleeping
+                timeout = 0.0
+            elif not ap.lockstep:
                 timeout = min(timeout, max(0.0, next_deadline - wall))
             try:
                 readable, _, _ = select.select(socks, [], [], timeout)
@@ -108,9 +111,8 @@ class Runner:
                 next_deadline = self._wall_clock_step(start, next_deadline)
             if sim_sock in readable:
                 self._service_sim()
-            for s in readable:
-                link = gcs_by_sock.get(s)
-                if link is not None:
+            for link in gcs_links:
+                if link.sock in readable or (pending and link.pending):
                     node.poll_gcs(self.gcs_batch, (link,))
         return ap.stats
 

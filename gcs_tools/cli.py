@@ -33,6 +33,7 @@ from gcs_tools.commands._common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     UsageError,
+    add_signing_key,
     failure,
     parse_params,
     positive_float,
@@ -172,6 +173,7 @@ def _run_all(args, params, out: TextIO, err: TextIO) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="Ground-station tools of difftraj-sitl.")
+    add_signing_key(parser)  # also before the command: sitl-gcs --signing-key FILE COMMAND ...
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     _add_scenario(sub)
     from gcs_tools.commands import register

@@ -406,9 +406,11 @@ class SitlProcesses:
         return sorted(self.log_dir.glob("*.tlog"), key=lambda p: p.stat().st_mtime)
 
 
-def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None):
+def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None, signing_key: bytes | None = None):
     """Start the simulator, pause it through its own port before any autopilot exists, then start
-    the autopilot. Returns an open :class:`gcs_tools.link.GcsLink` to the autopilot (heartbeat seen).
+    the autopilot. Returns an open :class:`gcs_tools.link.GcsLink` to the autopilot (heartbeat seen),
+    signing with ``signing_key`` (the autopilot must be started with the same key: give
+    ``--signing-key FILE`` in ``procs.extra_autopilot_args``; the simulator's link is never signed).
 
     Raises ProcessError / LinkError with the reason (children are left to the caller to stop).
     """
@@ -431,7 +433,7 @@ def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None):
     if progress:
         progress("starting sitl-autopilot")
     procs.start_autopilot()
-    link = GcsLink.open(procs.ports.gcs_url)
+    link = GcsLink.open(procs.ports.gcs_url, signing_key=signing_key)
     try:
         while True:
             procs.check_alive()

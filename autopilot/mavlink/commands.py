@@ -26,6 +26,7 @@ class Commands:
     def __init__(self, host, node):
         self.host = host
         self.node = node
+        self._link = None  # the link (a ground link's reply view) of the command being handled
         self.table = {
             mavlink2.MAV_CMD_COMPONENT_ARM_DISARM: self._arm,
             mavlink2.MAV_CMD_NAV_TAKEOFF: self._takeoff,
@@ -51,6 +52,7 @@ class Commands:
             params = [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7]
         params = [None if (p is None or p != p) else float(p) for p in params]  # NaN = unset
         handler = self.table.get(msg.command)
+        self._link = link
         decision, after = (Decision(Outcome.UNSUPPORTED), None) if handler is None else handler(params)
         node = self.node
         node.send_msg(
@@ -66,8 +68,10 @@ class Commands:
                 node.send_frame(frame, link)
 
     def on_heartbeat(self, msg, link) -> None:
-        # any heartbeat arriving on a ground link (GCS, MAVSDK, companion) keeps the datalink alive
-        if link.gcs_side:
+        # the GCS-loss failsafe counts only ground stations: MAV_TYPE_GCS heartbeats from a peer
+        # of a ground link (with a signing key the link adopts only signed heartbeats); a
+        # companion's or a stranger's heartbeats must not hide the loss of the operator
+        if link.gcs_side and msg.type == mavlink2.MAV_TYPE_GCS and getattr(link, "is_peer", False):
             self.host.commander.on_gcs_heartbeat(self.node.wall_s())
 
     def on_set_mode(self, msg, link) -> None:
@@ -124,8 +128,15 @@ class Commands:
         if p[0] is None:
             return Decision(Outcome.DENIED, "SET_MESSAGE_INTERVAL: param1 (message id) missing"), None
         mid = int(p[0])
-        if not self.node.streams.set_interval(mid, p[1], self.host.now_s):
+        streams = getattr(self._link, "streams", None) or self.node.streams  # per ground link
+        if not streams.set_interval(mid, p[1], self.host.now_s):
             return Decision(Outcome.DENIED, f"SET_MESSAGE_INTERVAL: message {mid} is not streamed here"), None
+        if streams.clamps(p[1]):
+            # faster than the control steps that produce telemetry: served at every step instead
+            return Decision(
+                Outcome.ACCEPTED,
+                f"SET_MESSAGE_INTERVAL: message {mid} limited to {1e6 * streams.floor_s:.0f} us (the control rate)",
+            ), None
         return Decision(Outcome.ACCEPTED), None
 
     def _request_message(self, p):

@@ -3,12 +3,16 @@
 Identity: system S (1 unless ``--sysid``), component 1, HEARTBEAT type QUADROTOR, autopilot PX4
 (so clients decode PX4's custom_mode: :mod:`autopilot.mavlink.modes`).
 
-Links (:mod:`autopilot.mavlink.transport`; each answers whoever last wrote a valid MAVLink
-message to it, else sends to its default: a datagram of garbage does not make its sender the peer):
+Links (:mod:`autopilot.mavlink.transport`):
 - ``sim``: to the simulator's port from an ephemeral local port. The simulator learns our
   address from our packets, so the 1 Hz HEARTBEAT goes here too (also while it is absent).
-- ``gcs``: local gcs_local_port, default peer gcs_port (QGC, MAVProxy).
-- ``api``: local api_local_port, default peer api_port (MAVSDK).
+  It answers whoever last wrote a valid MAVLink message to it, else its default.
+- ``gcs``: local gcs_local_port, default destination gcs_port (QGC, MAVProxy).
+- ``api``: local api_local_port, default destination api_port (MAVSDK).
+The two ground links are :class:`~autopilot.mavlink.ground_link.GroundLink`: telemetry to
+the default destination and to each ground-station peer (an address that heartbeats to the
+link), replies to the sender that asked, MAVLink 2 signing when a key is set
+(:mod:`~autopilot.mavlink.signing`), at most ``max_n`` frames per link per poll.
 
 Services: the HIL adapter (:mod:`~autopilot.mavlink.hil`), routing (:mod:`~autopilot.mavlink.router`),
 telemetry (:mod:`~autopilot.mavlink.telemetry`), parameters (:mod:`~autopilot.mavlink.params_protocol`),
@@ -21,7 +25,7 @@ datagram may hold several whole frames; broadcast frames from the simulator (its
 truth, texts) are forwarded undecoded, together, with one tlog record each. A datagram that is
 not only whole unsigned MAVLink 2 frames goes to pymavlink. Everything on the ground links is
 pymavlink. Every datagram is parsed on its own; malformed input is counted and never raises; at
-most ``max_n`` datagrams per link per poll.
+most ``max_n`` datagrams per poll on the simulator link.
 """
 
 from __future__ import annotations
@@ -33,10 +37,12 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import modes, telemetry
 from autopilot.mavlink.commands import Commands
+from autopilot.mavlink.ground_link import GroundLink, ground_links, security_stats
 from autopilot.mavlink.hil import HilDecoder
 from autopilot.mavlink.microservices import Microservices
 from autopilot.mavlink.params_protocol import ParamProtocol
 from autopilot.mavlink.router import TARGETED_IDS, Router
+from autopilot.mavlink.signing import GroundSigning
 from autopilot.mavlink.tlog import TlogWriter
 from autopilot.mavlink.transport import Link
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
@@ -52,6 +58,7 @@ from sitl_common.hil import (
 from sitl_common.hil_codec import split_frames
 
 MAX_DATAGRAMS = 32
+GROUND_FRAMES_PER_POLL = 16  # MAVLink frames (not datagrams) per ground link per poll
 STATUSTEXT_REPEAT_S = 1.0  # the same text at most once per this wall time
 TELEMETRY_DATAGRAM_BYTES = 1400  # telemetry frames per datagram up to this (below a 1500-byte MTU)
 HEARTBEAT_FLOOR_S = 1.0
@@ -69,6 +76,7 @@ class AutopilotNode:
         home: (lat [deg], lon [deg], alt AMSL [m]) of the local NED origin.
         tlog: a :class:`TlogWriter` or None.
         system_id: our MAVLink system (the simulator must use the same).
+        signing: the ground links' :class:`GroundSigning` (``--signing-key``); None: no signing.
     """
 
     def __init__(
@@ -82,13 +90,18 @@ class AutopilotNode:
         tlog: TlogWriter | None = None,
         instance: int = 0,
         system_id: int = DEFAULT_SYSTEM_ID,
+        signing: GroundSigning | None = None,
     ):
         if not 1 <= int(system_id) <= 255:
             raise ValueError(f"system id must be in 1..255, got {system_id}")
         self.system_id = int(system_id)
         self.host = host
         self.sim = sim
-        self.gcs_links = list(gcs_links)
+        self.signing = GroundSigning(None, unix_us) if signing is None else signing
+        self.gcs_links = ground_links(
+            gcs_links, self.signing, self.system_id, self._announce, lambda: self.host.commander.armed,
+            telemetry.Streams, telemetry.FLOOR_PERIODS * float(getattr(host, "period_s", 0.0)),
+        )  # fmt: skip
         self.links = [sim] + self.gcs_links
         self.unix_us = unix_us
         self.wall_s = wall_s
@@ -98,7 +111,6 @@ class AutopilotNode:
         self.mav = mavlink2.MAVLink(None, srcSystem=self.system_id, srcComponent=AUTOPILOT_COMPONENT_ID)
         self.stats = {"dropped": 0, "handler_errors": 0, "hil_sensor": 0, "statustext": 0}
         self.router = Router(self.system_id, self.links, sim, self._log)
-        self.streams = telemetry.Streams()
         self.encoder = telemetry.Encoder(self.mav)
         self.hil = HilDecoder()
         hil = codecs(self.system_id, AUTOPILOT_COMPONENT_ID)
@@ -136,21 +148,22 @@ class AutopilotNode:
         if self.tlog is not None:
             self.tlog.write(self.unix_us(), buf)
 
-    def _send_batch(self, bufs: list) -> None:
-        """Whole frames to every ground link, as few datagrams as fit TELEMETRY_DATAGRAM_BYTES."""
+    def _send_batch(self, bufs: list, links=None) -> None:
+        """Whole frames to every ground link (or ``links``), as few datagrams as fit
+        TELEMETRY_DATAGRAM_BYTES (signing adds 13 bytes per frame: a 1500-byte MTU still holds)."""
         chunk, size = [], 0
         for buf in bufs:
             if chunk and size + len(buf) > TELEMETRY_DATAGRAM_BYTES:
-                self._send_joined(chunk)
+                self._send_joined(chunk, links)
                 chunk, size = [], 0
             chunk.append(buf)
             size += len(buf)
         if chunk:
-            self._send_joined(chunk)
+            self._send_joined(chunk, links)
 
-    def _send_joined(self, chunk: list) -> None:
+    def _send_joined(self, chunk: list, links=None) -> None:
         data = chunk[0] if len(chunk) == 1 else b"".join(chunk)
-        for link in self.gcs_links:
+        for link in self.gcs_links if links is None else links:
             link.send(data)
 
     def send_msg(self, msg, link: Link | None = None) -> None:
@@ -189,6 +202,11 @@ class AutopilotNode:
             tid = self._text_id
         for seq, chunk in enumerate(chunks):
             self.send_msg(self.mav.statustext_encode(severity, chunk, tid, seq), link)
+
+    def _announce(self, text: str, severity: int, link=None) -> None:
+        """The ground links' notices (peers, signing): never throttled by text (they rate-limit
+        themselves)."""
+        self.statustext(text, severity, link=link, throttle=False)
 
     # ------------------------------------------------------------------ HIL (hot path)
     def read_sim(self, max_n: int = MAX_DATAGRAMS) -> list:
@@ -267,19 +285,27 @@ class AutopilotNode:
         self.sim.send(self._c_actuators.pack(seq, time_usec, flags, *controls, mode))
 
     # ------------------------------------------------------------------ ground side
-    def poll_gcs(self, max_n: int = 8, links=None) -> int:
-        """Read and handle at most ``max_n`` datagrams per ground link; returns how many."""
+    def poll_gcs(self, max_n: int = GROUND_FRAMES_PER_POLL, links=None) -> int:
+        """Read and handle at most ``max_n`` MAVLink frames per ground link (frames, not
+        datagrams: a datagram's remaining frames wait for the next poll, see
+        :attr:`GroundLink.pending`); returns how many valid messages were read. What a message
+        may do is the link's call (:meth:`GroundLink.admit`: signing, peers); the handlers get
+        a :class:`~autopilot.mavlink.ground_link.ReplyTo` of the sender."""
         count = 0
+        wall = self.wall_s()
         for link in self.gcs_links if links is None else links:
-            for data, addr in link.recv(max_n):
+            for msg, addr in link.receive(max_n):
                 count += 1
-                msgs = link.parse(data)
-                if msgs:
-                    link.adopt(addr)
-                for msg in msgs:
-                    self._log(msg.get_msgbuf())
-                    self._dispatch(msg, link)
+                reply = link.admit(msg, addr, wall)
+                if reply is None:
+                    continue
+                self._log(msg.get_msgbuf())
+                self._dispatch(msg, reply)
         return count
+
+    def ground_pending(self) -> bool:
+        """A ground link holds frames of a datagram read earlier (poll it without waiting)."""
+        return any(link.pending for link in self.gcs_links)
 
     def _dispatch(self, msg, link: Link) -> None:
         """Route one message by the MAVLink rules and handle it when it is for us."""
@@ -356,35 +382,46 @@ class AutopilotNode:
     def send_telemetry(self, now_s: float) -> None:
         """Every stream due at the autopilot time ``now_s`` [s].
 
-        Called once per exchange: until the earliest stream is due it costs one comparison. The
-        messages of one call go out together, several frames per datagram (up to
-        :data:`TELEMETRY_DATAGRAM_BYTES`, as PX4 batches its streams): one send per ground link
-        instead of one per message. The tlog still gets one record per message."""
-        streams = self.streams
-        due = streams.due(now_s)
-        if not due:
-            if now_s >= streams.next_due_s:
-                streams.refresh()
-            return
-        snap = self.snapshot()
-        batch: list[bytes] = []
-        for mid in due:
-            if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+        Called once per exchange: until the earliest stream of a link is due it costs one
+        comparison per link. Each ground link has its own schedule (SET_MESSAGE_INTERVAL is per
+        link); a message due on several links is built once. The messages of one call go out
+        together, several frames per datagram (up to :data:`TELEMETRY_DATAGRAM_BYTES`, as PX4
+        batches its streams): one send per link instead of one per message. The tlog gets one
+        record per message. A due HEARTBEAT goes out once, on every link."""
+        built: dict[int, tuple] = {}
+        snap = None
+        heartbeat = False
+        for link in self.gcs_links:
+            streams = link.streams
+            due = streams.due(now_s)
+            if not due:
+                if now_s >= streams.next_due_s:
+                    streams.refresh()
+                continue
+            batch: list[bytes] = []
+            for mid in due:
+                if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+                    streams.sent(mid, now_s)
+                    heartbeat = True
+                    continue
+                frames = built.get(mid)
+                if frames is None:
+                    if snap is None:
+                        snap = self.snapshot()
+                    frames = built[mid] = telemetry.BUILDERS[mid](self.encoder, snap)
+                    for buf in frames:
+                        self._log(buf)
+                if not frames:
+                    # nothing yet (no state, no command): the stream stays due, so the first message
+                    # goes out at once (e.g. the command of a step run again at the same time on arming)
+                    continue
                 streams.sent(mid, now_s)
-                self.send_heartbeat()
-                continue
-            frames = telemetry.BUILDERS[mid](self.encoder, snap)
-            if not frames:
-                # nothing yet (no state, no command): the stream stays due, so the first message
-                # goes out at once (e.g. the command of a step run again at the same time on arming)
-                continue
-            streams.sent(mid, now_s)
-            for buf in frames:
-                self._log(buf)
-                batch.append(buf)
-        if batch:
-            self._send_batch(batch)
-        streams.refresh()
+                batch.extend(frames)
+            if batch:
+                self._send_batch(batch, (link,))
+            streams.refresh()
+        if heartbeat:
+            self.send_heartbeat()
 
     def send_loop_timing(self, report: dict, jitter: bool = True) -> None:
         """The control loop's timing of the last second as NAMED_VALUE_FLOAT to the ground links
@@ -404,8 +441,18 @@ class AutopilotNode:
             bufs.append(buf)
         self._send_batch(bufs)
 
+    @property
+    def streams(self) -> telemetry.Streams:
+        """The first ground link's telemetry schedule (each link has its own)."""
+        return self.gcs_links[0].streams
+
     def reset_streams(self, now_s: float) -> None:
-        self.streams.reset(now_s)
+        for link in self.gcs_links:
+            link.streams.reset(now_s)
+
+    def security_stats(self) -> dict:
+        """Counters of the ground links' trust (:func:`autopilot.mavlink.ground_link.security_stats`)."""
+        return security_stats(self.signing, self.gcs_links, self.router)
 
     def housekeeping(self) -> None:
         """Wall-clock duties: pending PARAM_VALUEs, events, and HEARTBEAT + SYS_STATUS at least
@@ -413,7 +460,10 @@ class AutopilotNode:
         a simulator and while it is paused, and is slow below real time; ground stations drop a
         vehicle after a few seconds without a heartbeat (MAVSDK ~3 s)."""
         self.params_protocol.burst()
-        if self.wall_s() - self._last_hb_wall >= HEARTBEAT_FLOOR_S:
+        wall = self.wall_s()
+        for link in self.gcs_links:
+            link.expire(wall)
+        if wall - self._last_hb_wall >= HEARTBEAT_FLOOR_S:
             self.send_heartbeat()
             for buf in self.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS):
                 self.send_frame(buf)
@@ -424,4 +474,4 @@ class AutopilotNode:
             link.close()
 
 
-__all__ = ["AutopilotNode", "Link", "TlogWriter", "SIM_COMPONENT_ID"]
+__all__ = ["AutopilotNode", "GroundLink", "Link", "TlogWriter", "SIM_COMPONENT_ID"]

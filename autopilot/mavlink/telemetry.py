@@ -66,6 +66,9 @@ DEFAULT_RATES_HZ: dict[int, float | None] = {
     mavlink2.MAVLINK_MSG_ID_ODOMETRY: None,  # None: off unless asked for (MAVSDK set_rate_odometry)
 }
 MIN_INTERVAL_S = 1e-3
+# SET_MESSAGE_INTERVAL floor, in control periods: a hair under one, so that a stream asked for
+# at the control rate (sitl-gcs asks 0.975 periods) goes out at every step without skipping one
+FLOOR_PERIODS = 0.9
 
 _SENSORS = (
     mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO
@@ -415,16 +418,27 @@ def interval_of(rate_hz: float | None) -> float | None:
 
 
 class Streams:
-    """The stream schedule on the autopilot clock: :meth:`due` lists the message ids to send at
-    ``now_s`` and advances their deadlines (late, or after a clock reset: no burst)."""
+    """The stream schedule of one ground link on the autopilot clock: :meth:`due` lists the
+    message ids to send at ``now_s`` and advances their deadlines (late, or after a clock
+    reset: no burst).
 
-    def __init__(self):
+    ``floor_s``: the shortest interval a stream may have (at least :data:`MIN_INTERVAL_S`).
+    The node sets it to :data:`FLOOR_PERIODS` control periods: telemetry goes out at most
+    once per control step, so a faster request could not be served anyway; it is clamped
+    (:meth:`clamps` says so, and the command is ACCEPTED with a STATUSTEXT)."""
+
+    def __init__(self, floor_s: float = MIN_INTERVAL_S):
         self.streams = {mid: Stream(interval_of(hz)) for mid, hz in DEFAULT_RATES_HZ.items()}
         self.next_due_s = -math.inf  # the earliest deadline of the enabled streams
+        self.floor_s = max(float(floor_s), MIN_INTERVAL_S)
+
+    def clamps(self, interval_us: float | None) -> bool:
+        """Whether SET_MESSAGE_INTERVAL ``interval_us`` asks for more than the floor allows."""
+        return interval_us is not None and 0 < interval_us * 1e-6 < self.floor_s
 
     def set_interval(self, mid: int, interval_us: float | None, now_s: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: None or 0 = the default rate, < 0 = off, else [us]
-        (at most one per :data:`MIN_INTERVAL_S`). False when ``mid`` is not streamed here."""
+        (at most one per ``floor_s``). False when ``mid`` is not streamed here."""
         st = self.streams.get(mid)
         if st is None:
             return False
@@ -433,7 +447,7 @@ class Streams:
         elif interval_us < 0:
             st.interval_s = None
         else:
-            st.interval_s = max(interval_us * 1e-6, MIN_INTERVAL_S)
+            st.interval_s = max(interval_us * 1e-6, self.floor_s)
         st.next_s = now_s
         self.next_due_s = -math.inf
         return True

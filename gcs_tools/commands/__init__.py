@@ -17,6 +17,7 @@ COMMANDS = {
     "telemetry": ("telemetry", "live one-line status of the autopilot"),
     "record": ("record", "record the autopilot's link to .tlog and CSV"),
     "plot": ("plot", "the paper's figures and report from a recorded log"),
+    "keygen": ("keygen", "write a new MAVLink 2 signing key file (64 hex characters, mode 0600)"),
 }
 
 

@@ -1,4 +1,5 @@
-"""What every MAVLink command shares: the ``--connect`` option, error reporting, signals.
+"""What every MAVLink command shares: the ``--connect`` and ``--signing-key`` options, error
+reporting, signals.
 
 A command module exposes ``add_arguments(parser)`` and ``run(args, out=None, err=None) -> int``
 (``gcs_tools.cli`` hooks them in). ``run`` never lets a traceback out: operator errors
@@ -39,6 +40,40 @@ def add_connect(p: argparse.ArgumentParser) -> None:
         metavar="S",
         help="how long to wait for the autopilot's heartbeat [s] (default 10)",
     )
+    add_signing_key(p, argparse.SUPPRESS)
+
+
+def add_signing_key(p: argparse.ArgumentParser, default=None) -> None:
+    """``--signing-key FILE``: MAVLink 2 signing with the key in FILE (``sitl-gcs keygen``).
+    ``sitl-gcs`` takes it before the command too; the command's own (default SUPPRESS) wins."""
+    p.add_argument(
+        "--signing-key",
+        default=default,
+        metavar="FILE",
+        help="sign everything sent and accept only frames signed with the key in FILE (64 hex "
+        "characters, `sitl-gcs keygen FILE`); the autopilot needs --signing-key with the same key",
+    )
+
+
+def signing_key_of(args) -> bytes | None:
+    """The key of ``--signing-key`` (None without it); UsageError for a missing, empty or
+    malformed file."""
+    return load_signing_key(getattr(args, "signing_key", None))
+
+
+def load_signing_key(path) -> bytes | None:
+    """The key in the file ``path`` (None for None); UsageError when it holds none or is bad."""
+    if path is None:
+        return None
+    from sitl_common.signing import KeyFileError, load_key
+
+    try:
+        key = load_key(path)
+    except (KeyFileError, OSError) as exc:
+        raise UsageError(f"--signing-key: {exc}") from None
+    if key is None:
+        raise UsageError(f"--signing-key {path}: no key in it (sitl-gcs keygen {path} writes one)")
+    return key
 
 
 def positive_float(text: str) -> float:

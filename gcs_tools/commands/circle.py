@@ -29,6 +29,7 @@ from gcs_tools.commands._common import (
     finite_float,
     guarded,
     positive_float,
+    signing_key_of,
 )
 from gcs_tools.link import AUTOPILOT, PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2, open_autopilot
 
@@ -120,7 +121,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
 
         if args.omega == 0:
             raise UsageError("--omega must be non-zero")
-        with open_autopilot(args.connect, args.timeout) as link:
+        with open_autopilot(args.connect, args.timeout, signing_key_of(args)) as link:
             lp = link.get("LOCAL_POSITION_NED", AUTOPILOT) or link.wait_for(
                 lambda m: m.get_type() == "LOCAL_POSITION_NED", 3.0, "LOCAL_POSITION_NED"
             )

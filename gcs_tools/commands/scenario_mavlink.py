@@ -36,6 +36,7 @@ from gcs_tools.commands._common import (
     UsageError,
     add_connect,
     guarded,
+    load_signing_key,
     parse_params,
     positive_float,
 )
@@ -254,9 +255,11 @@ def run_one(
     attach_url: str | None = None,
     plots: bool = True,
     progress: Callable[[str], None] | None = None,
+    signing_key_file: str | None = None,
 ):
     """Fly one scenario through the processes; returns (RunLog, {what: path}) (paths empty
-    without ``report_dir``). Children are always stopped before this returns or raises."""
+    without ``report_dir``). Children are always stopped before this returns or raises.
+    ``signing_key_file``: MAVLink 2 signing with its key (the started autopilot gets it too)."""
     import tempfile
 
     from gcs_tools.log_to_runlog import tlog_to_runlog
@@ -276,8 +279,9 @@ def run_one(
         work.mkdir(parents=True, exist_ok=True)
     procs = None
     try:
+        key = load_signing_key(signing_key_file)
         if attach_url:
-            link = open_autopilot(attach_url)
+            link = open_autopilot(attach_url, signing_key=key)
         else:
             rate_ratio = 1000.0 / rate_hz
             if abs(rate_ratio - round(rate_ratio)) > 1e-9 or round(rate_ratio) < 1:
@@ -290,8 +294,9 @@ def run_one(
                 output=scenario.actuator,
                 truth_rate_hz=rate_hz,
                 sim_duration_s=scenario.duration_s + 2.5 / rate_hz,
+                extra_autopilot_args=() if signing_key_file is None else ("--signing-key", str(signing_key_file)),
             )
-            link = start_paused(procs, progress=progress)
+            link = start_paused(procs, progress=progress, signing_key=key)
         try:
             result = fly(
                 link,
@@ -400,6 +405,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 attach_url=attach,
                 plots=not args.no_plots,
                 progress=progress(f"{scenario.name} / {controller}"),
+                signing_key_file=getattr(args, "signing_key", None),
             )
             rtf = {"realtime_factor": log.metadata.get("realtime_factor")}
             out.writelines(line + "\n" for line in brief_lines(log, scenario, extra=rtf))
@@ -440,6 +446,7 @@ def _run_all(args, params, out, err, progress) -> int:
                     params=params,
                     plots=not args.no_plots,
                     progress=progress(label),
+                    signing_key_file=getattr(args, "signing_key", None),
                 )
             except KeyboardInterrupt:
                 raise

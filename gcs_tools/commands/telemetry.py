@@ -12,7 +12,7 @@ import math
 import time
 from typing import TextIO
 
-from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, positive_float
+from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, positive_float, signing_key_of
 from gcs_tools.link import AUTOPILOT, SIMULATOR, mavlink2, mode_name, open_autopilot
 
 
@@ -63,7 +63,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
-        with open_autopilot(args.connect, args.timeout) as link:
+        with open_autopilot(args.connect, args.timeout, signing_key_of(args)) as link:
             _track_named(link)
             tty = hasattr(out, "isatty") and out.isatty()
             end = math.inf if args.duration is None else time.monotonic() + args.duration

@@ -16,7 +16,9 @@ HEARTBEAT every second while it is used, and gives the operations the ``sitl-gcs
   autopilot has read everything sent before it, so an upload cannot overflow its socket);
 - :meth:`GcsLink.recv` / :meth:`GcsLink.pump`: the receive loop; the latest message of each type
   per (system, component) is kept in :attr:`GcsLink.latest`, STATUSTEXTs in
-  :attr:`GcsLink.statustexts`; every received and sent message can go to a ``.tlog``.
+  :attr:`GcsLink.statustexts`; every received and sent message can go to a ``.tlog``;
+- :meth:`GcsLink.enable_signing` (``GcsLink.open(..., signing_key=KEY)``): MAVLink 2 signing,
+  everything sent signed, only frames signed with the key accepted.
 
 Errors are :class:`LinkError` with a message for the operator (never a bare socket error).
 Wall-clock waits use the injected ``clock`` (``time.monotonic`` by default).
@@ -46,9 +48,10 @@ class GcsLink(VehicleOperations, Transport):
     """The ground station's link (module docstring): transport plus vehicle operations."""
 
 
-def open_autopilot(url: str = DEFAULT_URL, timeout_s: float = 10.0) -> GcsLink:
-    """Open ``url`` and wait for the autopilot's heartbeat; LinkError (link closed) otherwise."""
-    link = GcsLink.open(url)
+def open_autopilot(url: str = DEFAULT_URL, timeout_s: float = 10.0, signing_key: bytes | None = None) -> GcsLink:
+    """Open ``url`` (MAVLink 2 signing with ``signing_key``) and wait for the autopilot's
+    heartbeat; LinkError (link closed) otherwise."""
+    link = GcsLink.open(url, signing_key=signing_key)
     try:
         link.wait_heartbeat(timeout_s)
     except LinkError:

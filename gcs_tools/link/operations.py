@@ -255,6 +255,7 @@ class VehicleOperations:
         PING round trip waits until the autopilot has read them. LinkError if it stops answering.
         """
         packed = hasattr(self.conn, "port") and self.url.startswith("udp")
+        self._sign_clock()  # packed here, not by _send
         batch: list[bytes] = []
         sent = 0
         lost_pings = 0

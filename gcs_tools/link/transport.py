@@ -1,6 +1,7 @@
 """The ground station's MAVLink connection: opening a pymavlink URL, the receive loop (UDP fast
 path, latest message per (type, system, component), STATUSTEXTs, the .tlog), the 1 Hz HEARTBEAT,
-waits with timeouts. :class:`gcs_tools.link.GcsLink` adds the vehicle operations."""
+waits with timeouts, MAVLink 2 signing (:meth:`Transport.enable_signing`). :class:`gcs_tools.link.GcsLink`
+adds the vehicle operations."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink's import: MAVLink 2 
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
+from sitl_common import signing as sg  # noqa: E402
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID, DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID  # noqa: E402
 from sitl_common.px4 import (  # noqa: E402
     FORCE_ARM_MAGIC,
@@ -139,6 +141,10 @@ class Transport:
         self.rx_wall_s = math.nan  # wall time [s since the epoch] the latest datagram arrived
         self._next_heartbeat = -math.inf
         self._ping_seq = 0
+        self.signing_key: bytes | None = None
+        self._verifier: sg.StreamVerifier | None = None
+        self._decoder = None
+        self.signing_rejected = collections.Counter()  # verdict -> frames dropped (signing on)
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -151,8 +157,10 @@ class Transport:
         source_system: int = GCS_SYSTEM,
         source_component: int = GCS_COMPONENT,
         kernel_timestamps: bool = False,
+        signing_key: bytes | None = None,
     ) -> Transport:
         """Open ``url`` (LinkError naming it when that fails). Does not wait for anyone.
+        ``signing_key``: MAVLink 2 signing (:meth:`enable_signing`).
 
         ``kernel_timestamps`` (UDP): :attr:`rx_wall_s` is the kernel's receive time of each
         datagram (SO_TIMESTAMPNS) rather than the time it was read, for timing measurements."""
@@ -174,7 +182,29 @@ class Transport:
             conn.port.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
             conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
             link.kernel_timestamps = True
+        if signing_key is not None:
+            link.enable_signing(signing_key)
         return link
+
+    def enable_signing(self, key: bytes, link_id: int | None = None) -> None:
+        """Sign everything sent with ``key`` (pymavlink's signer, its timestamps kept at least at
+        the wall clock) and accept only frames correctly signed with it: on the UDP path the
+        signature is checked before the stream's timestamp is committed
+        (:class:`sitl_common.signing.StreamVerifier`), so a forged frame cannot block the
+        vehicle's stream; the rest are dropped and counted in :attr:`signing_rejected`."""
+        self.conn.setup_signing(bytes(key), sign_outgoing=True, allow_unsigned_callback=None, link_id=link_id)
+        self.signing_key = bytes(key)
+        self._verifier = sg.StreamVerifier(self.signing_key)
+        self._decoder = mavlink2.MAVLink(None)  # keyless: the verifier has checked the frame
+        self._sign_clock()
+
+    def _sign_clock(self) -> None:
+        """pymavlink's outgoing timestamp counts up from the wall clock at setup by one per
+        message; a long-lived quiet link would fall behind, and a restarted vehicle rejects a new
+        stream more than 60 s in the past: keep it at least at the wall clock."""
+        if self.signing_key is not None:
+            signing = self.conn.mav.signing
+            signing.timestamp = max(signing.timestamp, sg.timestamp_of_unix_us(time.time_ns() // 1000))
 
     def close(self) -> None:
         if self.tlog is not None:
@@ -193,6 +223,7 @@ class Transport:
 
     # ------------------------------------------------------------------ sending
     def _send(self, msg) -> None:
+        self._sign_clock()
         self.conn.mav.send(msg)
         if self.tlog is not None:
             self.tlog.write(msg.get_msgbuf())
@@ -263,7 +294,14 @@ class Transport:
                     continue
                 self._next_decode[mid] = now + every
             try:
-                msg = self.mav.decode(bytearray(frame))
+                if self._verifier is not None:
+                    verdict = self._verifier.verify(frame, sg.timestamp_of_unix_us(time.time_ns() // 1000))
+                    if verdict != sg.OK:
+                        self.signing_rejected[verdict] += 1
+                        continue
+                    msg = self._decoder.decode(bytearray(frame))
+                else:
+                    msg = self.mav.decode(bytearray(frame))
             except Exception:
                 continue
             self._pending.append(msg)
@@ -360,6 +398,15 @@ class Transport:
                 f"{component[1]} (is the autopilot running and sending to this address?)",
             )
         except LinkError as exc:
+            rejected = sum(self.signing_rejected.values())
+            if rejected:
+                why = ", ".join(f"{n} {verdict}" for verdict, n in self.signing_rejected.items())
+                hint = (
+                    "is the autopilot started with --signing-key and the same key?"
+                    if self.signing_rejected.get(sg.UNSIGNED, 0) < rejected
+                    else "the autopilot does not sign: is it started with --signing-key?"
+                )
+                raise LinkError(f"{exc}; {rejected} frames rejected by signing ({why}): {hint}") from None
             raise LinkError(str(exc)) from None
 
     def recent_statustext(self, since: int = 0) -> str:

@@ -1,0 +1,307 @@
+"""A ground link of the autopilot (GCS or API): one UDP socket (:class:`Link`) plus who may use
+it and how much work a poll may cost.
+
+Destinations: every frame sent on the link goes to its configured default destination (so that
+QGroundControl on 14550 and MAVSDK on 14540 get telemetry without sending first) and to each
+peer (:mod:`autopilot.mavlink.peers`: an address that heartbeats to the link's local port;
+with a signing key only signed heartbeats count), signed when a key is set
+(:mod:`autopilot.mavlink.signing`). A stranger's message never redirects that telemetry:
+today's answer-the-last-sender is gone. Replies to a request (COMMAND_ACK, PARAM_VALUE,
+PING, the reasons' STATUSTEXT) go to the address that asked, through a :class:`ReplyTo`
+handed to the handlers in place of the link, when the sender may ask at all (with a key: its
+frame was signed).
+
+Work per poll is counted in MAVLink frames, not datagrams (one 64 KB datagram can hold ~4000
+frames): :meth:`GroundLink.receive` parses at most ``budget`` frames (or bad-frame segments)
+and keeps the rest of a datagram for the next poll (:attr:`GroundLink.pending`), reading the
+next datagram only when the current one is used up, so the socket buffer is the only queue.
+"""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.mavlink import peers as peers_mod
+from autopilot.mavlink.signing import UNSIGNED_ACCEPTED, GroundSigning
+from autopilot.mavlink.telemetry import Streams
+from autopilot.mavlink.transport import Link
+from sitl_common import signing as sg
+
+MAX_REPLY_VIEWS = 32  # addresses with a ReplyTo kept (the parameter queue holds them)
+_SEVERITY_INFO = mavlink2.MAV_SEVERITY_INFO
+_SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
+
+
+class FrameReader:
+    """pymavlink's parser, one datagram at a time, one frame per :meth:`next` (robust mode:
+    malformed bytes become one counted bad segment each; a truncated frame dies with its
+    datagram, never joining the next one)."""
+
+    def __init__(self, system_id: int):
+        self.mav = mavlink2.MAVLink(None, srcSystem=system_id, srcComponent=1)
+        self.mav.robust_parsing = True
+        self.addr = None
+        self.dropped = 0
+
+    @property
+    def pending(self) -> bool:
+        return self.mav.buf_len() > 0
+
+    def _reset(self) -> None:
+        p = self.mav
+        p.buf = bytearray()
+        p.buf_index = 0
+        p.expected_length = mavlink2.HEADER_LEN_V1 + 2
+        p.have_prefix_error = False
+
+    def feed(self, data: bytes, addr) -> None:
+        self._reset()
+        self.mav.buf = bytearray(data)
+        self.addr = addr
+
+    def next(self):
+        """The next valid message of the datagram, or None (a bad segment, or the end)."""
+        p = self.mav
+        try:
+            m = p.parse_char(b"")
+        except Exception:  # malformed bytes must never reach the loop: drop the rest
+            self.dropped += 1
+            self._reset()
+            return None
+        if m is None:
+            if p.buf_len() > 0:  # a truncated frame
+                self.dropped += 1
+                self._reset()
+            return None
+        if m.get_msgId() < 0:  # BAD_DATA (bad CRC, prefix, length) or UNKNOWN
+            self.dropped += 1
+            return None
+        return m
+
+
+class ReplyTo:
+    """The link as a handler sees it for one sender: :meth:`send` goes to ``addr`` only.
+    ``is_peer``: the sender is one of the link's ground-station peers."""
+
+    gcs_side = True
+
+    def __init__(self, via: GroundLink, addr: tuple):
+        self.via = via
+        self.addr = addr
+        self.is_peer = False
+
+    @property
+    def name(self) -> str:
+        return self.via.name
+
+    @property
+    def streams(self) -> Streams:
+        return self.via.streams
+
+    def send(self, buf: bytes) -> None:
+        self.via.send_to(buf, self.addr)
+
+
+class GroundLink:
+    """A ground link (module docstring).
+
+    Args:
+        transport: the socket (``gcs_side``); its ``default_peer`` is the default destination.
+        link_id: the signing link id of frames sent here (0 GCS, 1 API).
+        signing: the node's :class:`GroundSigning` (shared by the ground links).
+        system_id: ours; announce: ``(text, severity, link)`` -> a STATUSTEXT (``link`` None:
+            every ground link); armed: whether the vehicle is armed (SETUP_SIGNING).
+        streams: this link's telemetry schedule (SET_MESSAGE_INTERVAL is per link).
+    """
+
+    gcs_side = True
+
+    def __init__(
+        self,
+        transport: Link,
+        link_id: int,
+        signing: GroundSigning,
+        system_id: int,
+        announce: Callable,
+        armed: Callable[[], bool],
+        streams: Streams,
+        max_peers: int = peers_mod.MAX_PEERS,
+        peer_timeout_s: float = peers_mod.PEER_TIMEOUT_S,
+    ):
+        self.transport = transport
+        self.name = transport.name
+        self.sock = transport.sock
+        self.default_peer = transport.default_peer
+        self.link_id = int(link_id) & 0xFF
+        self.signing = signing
+        self.system_id = int(system_id)
+        self.announce = announce
+        self.armed = armed
+        self.streams = streams
+        self.peers = peers_mod.PeerTable(max_peers, peer_timeout_s)
+        self._reader = FrameReader(system_id)
+        self._views: collections.OrderedDict[tuple, ReplyTo] = collections.OrderedDict()
+        self._destinations = (self.default_peer,)
+        self._dest_version = 0
+
+    # ------------------------------------------------------------------ the socket
+    @property
+    def stats(self) -> dict:
+        return self.transport.stats
+
+    @property
+    def address(self) -> tuple:
+        return self.transport.address
+
+    @property
+    def dropped(self) -> int:
+        return self._reader.dropped + self.transport.dropped
+
+    @property
+    def pending(self) -> bool:
+        """Frames of a datagram read earlier wait for the next poll."""
+        return self._reader.pending
+
+    def fileno(self) -> int:
+        return self.transport.fileno()
+
+    def close(self) -> None:
+        self.transport.close()
+
+    # ------------------------------------------------------------------ sending
+    def destinations(self) -> tuple:
+        """The default destination and every peer, each once."""
+        if self._dest_version != self.peers.version:
+            self._dest_version = self.peers.version
+            self._destinations = tuple(dict.fromkeys((self.default_peer, *self.peers.addresses())))
+        return self._destinations
+
+    def _sendto(self, data: bytes, addr) -> None:
+        stats = self.transport.stats
+        try:
+            self.sock.sendto(data, addr)
+            stats["tx"] += 1
+        except OSError:  # nobody listening, buffer full: drop, never stall
+            stats["send_errors"] += 1
+
+    def send(self, buf: bytes) -> None:
+        """Frames to every destination (signed once, when a key is set)."""
+        data = self.signing.sign(buf, self.link_id)
+        for addr in self.destinations():
+            self._sendto(data, addr)
+
+    def send_to(self, buf: bytes, addr) -> None:
+        """Frames to one address (a reply)."""
+        self._sendto(self.signing.sign(buf, self.link_id), addr)
+
+    # ------------------------------------------------------------------ receiving
+    def receive(self, budget: int) -> list:
+        """At most ``budget`` frames (bad segments count too) as [(message, sender address)]."""
+        out = []
+        reader = self._reader
+        for _ in range(max(0, int(budget))):
+            if not reader.pending:
+                got = self.transport.recv(1)
+                if not got:
+                    break
+                reader.feed(*got[0])
+            msg = reader.next()
+            if msg is not None:
+                out.append((msg, reader.addr))
+        return out
+
+    def expire(self, wall_s: float) -> None:
+        for peer in self.peers.expire(wall_s):
+            self.announce(f"{self.name} link: peer {peer.describe()} gone", _SEVERITY_INFO, None)
+
+    def admit(self, msg, addr: tuple, wall_s: float) -> ReplyTo | None:
+        """What one received message may do: the :class:`ReplyTo` to hand to the handlers, or
+        None when it goes no further (rejected by signing, an unsigned HEARTBEAT or RADIO_STATUS
+        accepted with a key, SETUP_SIGNING, which is handled here)."""
+        mid = msg.get_msgId()
+        signing = self.signing
+        signed = False
+        if signing.active:
+            verdict = signing.check(msg.get_msgbuf(), mid)
+            if verdict == UNSIGNED_ACCEPTED:
+                return None
+            if verdict != sg.OK:
+                self._rejected(msg, addr, verdict, wall_s)
+                if mid != mavlink2.MAVLINK_MSG_ID_SETUP_SIGNING:
+                    return None
+            signed = verdict == sg.OK
+        if mid == mavlink2.MAVLINK_MSG_ID_SETUP_SIGNING:
+            self._setup_signing(msg, addr, signed, signing.active)
+            return None
+        if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+            self._heartbeat(msg, addr, wall_s)
+        view = self._view(addr)
+        view.is_peer = addr in self.peers
+        return view
+
+    def _view(self, addr) -> ReplyTo:
+        view = self._views.get(addr)
+        if view is None:
+            view = self._views[addr] = ReplyTo(self, addr)
+            while len(self._views) > MAX_REPLY_VIEWS:
+                self._views.popitem(last=False)
+        else:
+            self._views.move_to_end(addr)
+        return view
+
+    def _heartbeat(self, msg, addr, wall_s: float) -> None:
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if src[0] == self.system_id and src[1] == 1:
+            return  # our own heartbeat looped back: not a ground station
+        self.expire(wall_s)
+        result = self.peers.heartbeat(addr, src[0], src[1], int(msg.type), wall_s)
+        if result == peers_mod.NEW:
+            # (texts of at most 50 characters: one STATUSTEXT, shown whole by every client)
+            self.announce(f"{self.name} link: new peer {src[0]}/{src[1]} {addr[0]}:{addr[1]}", _SEVERITY_INFO, None)
+        elif result == peers_mod.FULL and self.signing.report(addr, wall_s) is not None:
+            self.announce(f"{self.name} link full: refused {addr[0]}:{addr[1]}", _SEVERITY_WARNING, None)
+
+    def _rejected(self, msg, addr, verdict: str, wall_s: float) -> None:
+        n = self.signing.report(addr, wall_s)
+        if n is not None:
+            self.announce(
+                f"signing: rejected {addr[0]}:{addr[1]} ({verdict}, {n} so far): {msg.get_type()} "
+                f"from {msg.get_srcSystem()}/{msg.get_srcComponent()} on the {self.name} link",
+                _SEVERITY_WARNING,
+                None,
+            )
+
+    def _setup_signing(self, msg, addr, signed: bool, was_active: bool) -> None:
+        if msg.target_system not in (0, self.system_id):
+            return  # not for us (and never forwarded)
+        accepted, text = self.signing.setup(msg, signed, self.armed())
+        if accepted:
+            self.announce(text, mavlink2.MAV_SEVERITY_NOTICE, None)
+        elif signed or not was_active:
+            # a sender that may ask hears why (SETUP_SIGNING has no ACK); with a key, an
+            # unsigned one was already reported as a rejection, to the operator only
+            self.announce(text, _SEVERITY_WARNING, self._view(addr))
+
+
+def ground_links(links, signing: GroundSigning, system_id: int, announce, armed, streams, floor_s: float) -> list:
+    """The node's ground links: each of ``links`` (sockets) as a :class:`GroundLink` with signing
+    link id = its position, its own ``streams(floor_s)`` telemetry schedule."""
+    return [
+        lk if isinstance(lk, GroundLink) else GroundLink(lk, i, signing, system_id, announce, armed, streams(floor_s))
+        for i, lk in enumerate(links)
+    ]
+
+
+def security_stats(signing: GroundSigning, links, router) -> dict:
+    """Counters of the ground links' trust: the signing verdicts and SETUP_SIGNING outcomes
+    (:class:`GroundSigning`), peers joined / expired / refused (full), the current number of
+    peers, and the routing table's evictions."""
+    out = dict(signing.stats)
+    for name in ("peers_joined", "peers_expired", "peers_refused"):
+        out[name] = sum(link.peers.stats[name] for link in links)
+    out["peers"] = sum(len(link.peers) for link in links)
+    out["router_evicted"] = router.evicted
+    return out
