@@ -159,19 +159,19 @@ class GroundSigning:
         initial_ts = int(msg.initial_timestamp)
         remove = not any(key) and initial_ts == 0
         if self.key_file is None:
-            return self._refused("SETUP_SIGNING refused: signing is off (start sitl-autopilot with --signing-key FILE)")
+            return self._refused("SETUP_SIGNING refused: no --signing-key FILE")
         if len(key) != sg.KEY_BYTES:
             return self._refused("SETUP_SIGNING refused: the key is not 32 bytes")
         if self.key is None:
             if remove:
                 return self._refused("SETUP_SIGNING: no key to remove")
-            how = "set by the first SETUP_SIGNING (trust on first use)"
+            how = "set (trust on first use)"
         else:
             if not signed:
-                return self._refused("SETUP_SIGNING refused: not signed with the current key")
+                return self._refused("SETUP_SIGNING refused: not signed with the key")
             if armed:
                 return self._refused("SETUP_SIGNING refused while armed")
-            how = "removed by SETUP_SIGNING: the next one sets a key" if remove else "changed by SETUP_SIGNING"
+            how = "removed (next SETUP_SIGNING sets one)" if remove else "changed by SETUP_SIGNING"
         try:
             sg.save_key(self.key_file, None if remove else key)
         except OSError as exc:
@@ -180,8 +180,8 @@ class GroundSigning:
         if not remove:
             self.clock.advance_to(initial_ts)
         self.stats["setup_signing_accepted"] += 1
-        name = self.key_file.name
-        return True, f"signing: key {how}" if remove else f"signing: key {sg.fingerprint(key)} {how}, saved in {name}"
+        # (texts of at most 50 characters: one STATUSTEXT, shown whole by every client)
+        return True, f"signing: key {how}" if remove else f"signing: key {sg.fingerprint(key)} {how}"
 
     def _refused(self, text: str) -> tuple[bool, str]:
         self.stats["setup_signing_refused"] += 1
