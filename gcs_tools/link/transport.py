@@ -37,6 +37,8 @@ SIMULATOR = (DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID)
 MAV_CMD_USER_1 = MAV_CMD_SCHEDULE_SIM_CHANGE  # the simulator's "schedule a SIM_* change at simulated time T"
 FORCE_ARM = FORCE_ARM_MAGIC
 HEARTBEAT_PERIOD_S = 1.0
+MAX_CLIENTS = 8  # udpin: addresses we send to (those that sent us valid frames)
+MAX_LATEST = 4096  # (type, system, component) entries of Transport.latest; new ones beyond are not kept
 ACK_TIMEOUT_S = 0.5
 RETRIES = 4
 RESULT_NAMES = {
@@ -264,10 +266,9 @@ class Transport:
             return False
         except OSError:  # ICMP port unreachable from an earlier send: not ours to fix
             return False
-        if conn.udp_server:
-            conn.clients.add(addr)
-            conn.clients_last_alive[addr] = time.time()
         n, i = len(data), 0
+        valid = False  # a valid frame (with a key: correctly signed) makes the sender a destination
+        now_ts = None if self._verifier is None else sg.timestamp_of_unix_us(time.time_ns() // 1000)
         while i + 8 <= n:
             magic = data[i]
             if magic == 0xFD and i + 10 <= n:
@@ -282,6 +283,12 @@ class Transport:
             i += length
             if len(frame) < length:
                 break
+            if now_ts is not None:  # with a key: nothing unverified is logged, decoded or answered
+                verdict = self._verifier.verify(frame, now_ts)
+                if verdict != sg.OK:
+                    self.signing_rejected[verdict] += 1
+                    continue
+                valid = True
             if self.tlog is not None:
                 self.tlog.write(frame)
             self.received += 1
@@ -294,18 +301,27 @@ class Transport:
                     continue
                 self._next_decode[mid] = now + every
             try:
-                if self._verifier is not None:
-                    verdict = self._verifier.verify(frame, sg.timestamp_of_unix_us(time.time_ns() // 1000))
-                    if verdict != sg.OK:
-                        self.signing_rejected[verdict] += 1
-                        continue
-                    msg = self._decoder.decode(bytearray(frame))
-                else:
-                    msg = self.mav.decode(bytearray(frame))
+                msg = (self.mav if self._decoder is None else self._decoder).decode(bytearray(frame))
             except Exception:
                 continue
+            valid = True
             self._pending.append(msg)
+        if valid and conn.udp_server:
+            self._adopt(addr)
         return True
+
+    def _adopt(self, addr) -> None:
+        """``udpin``: pymavlink sends to every address that ever wrote to the port; here only
+        to senders of a valid frame (with a key: a signed one), at most :data:`MAX_CLIENTS`,
+        the one silent longest replaced first."""
+        conn = self.conn
+        now = time.time()
+        if addr not in conn.clients and len(conn.clients) >= MAX_CLIENTS:
+            oldest = min(conn.clients, key=lambda a: conn.clients_last_alive.get(a, 0.0))
+            conn.clients.discard(oldest)
+            conn.clients_last_alive.pop(oldest, None)
+        conn.clients.add(addr)
+        conn.clients_last_alive[addr] = now
 
     def recv(self, timeout_s: float = 0.0):
         """One message (or None after ``timeout_s``); keeps :attr:`latest` and the tlog."""
@@ -347,7 +363,9 @@ class Transport:
 
     def _note(self, msg) -> None:
         t = msg.get_type()
-        self.latest[(t, msg.get_srcSystem(), msg.get_srcComponent())] = msg
+        key = (t, msg.get_srcSystem(), msg.get_srcComponent())
+        if key in self.latest or len(self.latest) < MAX_LATEST:  # a stranger's id spray cannot grow it
+            self.latest[key] = msg
         if t == "STATUSTEXT":
             text = str(msg.text).rstrip("\x00")
             sid = int(getattr(msg, "id", 0) or 0)

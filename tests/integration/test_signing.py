@@ -201,3 +201,18 @@ def test_without_a_key_a_strangers_heartbeats_and_commands_do_not_redirect_telem
     assert rate(before) == pytest.approx(50.0, rel=0.05)
     assert rate(during) == pytest.approx(rate(before), rel=0.05)
     assert gcs.wait_for("HEARTBEAT", None, 5.0, AUTOPILOT_COMP) is not None
+
+
+def test_a_tool_that_heartbeats_to_the_listening_port_is_a_peer_beside_the_ground_station(rig):
+    """The way for several tools to share a link: send HEARTBEATs to the autopilot's local port
+    from any port (``udpout:``); the station on the default destination keeps its telemetry."""
+    from gcs_tools.link import open_autopilot
+
+    gcs = rig.gcs
+    with open_autopilot(f"udpout:{HOST}:{rig.ports.gcs_local}", timeout_s=10.0) as tool:
+        assert tool.param_get("PAP_KV") == pytest.approx(gcs.get_param("PAP_KV").param_value)
+        tool.pump(0.5)
+        assert tool.get("LOCAL_POSITION_NED") is not None  # telemetry, not only answers
+        assert len(gcs.collect_positions(1.0)) >= 49
+        port = tool.conn.port.getsockname()[1]
+    assert any("new peer" in t and t.endswith(f":{port}") for _, _, t in gcs.texts), gcs.texts

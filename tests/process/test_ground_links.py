@@ -13,6 +13,7 @@ import socket
 import stat
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -34,7 +35,7 @@ from sitl_common.vehicle_config import load_vehicle  # noqa: E402
 
 VEHICLE = load_vehicle()
 PERIOD_US = 4000  # 250 Hz
-NOW_US = 1_800_000_000_000_000  # the injected wall clock's epoch [us since 1970]
+NOW_US = time.time_ns() // 1000  # the injected wall clock starts at the real one (signing stamps agree)
 KEY = bytes(range(100, 132))
 GCS, ONBOARD = mavlink2.MAV_TYPE_GCS, mavlink2.MAV_TYPE_ONBOARD_CONTROLLER
 LPN = "LOCAL_POSITION_NED"
@@ -104,7 +105,7 @@ class Station:
 class Rig:
     """Autopilot + node; the GCS and API links' default destinations are ``gcs`` and ``api``."""
 
-    def __init__(self, signing_key_file=None, key=None):
+    def __init__(self, signing_key_file=None, key=None, gcs_dest=None):
         self.wall_s = 0.0
         self.stations: list[Station] = []
         self.ap = Autopilot(VEHICLE, make_param_store(), rate_hz=250.0, warm_up=False)
@@ -112,7 +113,7 @@ class Rig:
         self.sim_peer = _udp()
         self.gcs_sock, self.api_sock = _udp(), _udp()
         sim = Link("sim", ("127.0.0.1", 0), self.sim_peer.getsockname(), gcs_side=False)
-        gcs = Link("gcs", ("127.0.0.1", 0), self.gcs_sock.getsockname(), gcs_side=True)
+        gcs = Link("gcs", ("127.0.0.1", 0), gcs_dest or self.gcs_sock.getsockname(), gcs_side=True)
         api = Link("api", ("127.0.0.1", 0), self.api_sock.getsockname(), gcs_side=True)
         signing = None
         if signing_key_file is not None or key is not None:
@@ -447,3 +448,71 @@ def test_gcs_host_without_a_key_warns_and_a_bad_key_file_is_a_clear_error(tmp_pa
     (tmp_path / "bad").write_text("not a key\n")
     run = _autopilot("--signing-key", str(tmp_path / "bad"))
     assert run.returncode == 2 and "--signing-key" in run.stderr and "Traceback" not in run.stderr
+
+
+# ---------------------------------------------------------------------- the ground tools' side
+def test_sitl_gcs_link_with_a_key_hears_logs_and_answers_only_signed_senders(tmp_path):
+    from gcs_tools.link import GcsLink, TlogSink
+
+    link = GcsLink.open("udpin:127.0.0.1:0", signing_key=KEY)
+    rig = Rig(key=KEY, gcs_dest=link.conn.port.getsockname())
+    stranger = _udp()
+    try:
+        link.tlog = TlogSink(tmp_path / "gcs.tlog")
+        fake = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)  # claims to be the vehicle, unsigned
+        for _ in range(100):  # (fewer than a socket buffer holds)
+            stranger.sendto(bytes(fake.heartbeat_encode(2, 12, 0, 0, 4).pack(fake)), link.conn.port.getsockname())
+        link.pump(0.2)
+        assert link.get("HEARTBEAT") is None and not link.conn.clients
+        assert link.signing_rejected[sg.UNSIGNED] == 100 and link.received == 0
+        rig.run(0.5)  # the vehicle's signed telemetry
+        assert link.wait_heartbeat(2.0).get_srcComponent() == 1
+        assert link.conn.clients == {rig.link("gcs").address}  # only the vehicle is sent to
+        link._send(link.mav.param_set_encode(1, 1, b"PAP_KV", 1.25, mavlink2.MAV_PARAM_TYPE_REAL32))
+        rig.run(0.05)
+        assert rig.ap.params["PAP_KV"] == pytest.approx(1.25)  # signed by the link, accepted
+        with pytest.raises(BlockingIOError):
+            stranger.recv(65536)  # the stranger got nothing
+        link.close()
+        raw = (tmp_path / "gcs.tlog").read_bytes()
+        parser = mavlink2.MAVLink(None)
+        frames = []
+        i = 0
+        while i < len(raw):  # 8-byte timestamp + frame, every frame signed by the vehicle
+            frame_len = 12 + raw[i + 9] + (13 if raw[i + 10] & 1 else 0)
+            frames.append(raw[i + 8 : i + 8 + frame_len])
+            i += 8 + frame_len
+        # every frame signed: the vehicle's, and ours (system 255); none of the stranger's
+        systems = {parser.decode(bytearray(f)).get_srcSystem() for f in frames if f[2] & 1}
+        assert frames and all(f[2] & 1 for f in frames) and systems == {1, 255}
+        assert sum(parser.decode(bytearray(f)).get_srcSystem() == 1 for f in frames) == link.received
+    finally:
+        link.close()
+        stranger.close()
+        rig.close()
+
+
+def test_sitl_gcs_link_tables_are_bounded_against_an_identity_spray():
+    from gcs_tools.link import GcsLink
+    from gcs_tools.link.transport import MAX_CLIENTS, MAX_LATEST
+
+    link = GcsLink.open("udpin:127.0.0.1:0")
+    senders = [_udp() for _ in range(MAX_CLIENTS + 4)]
+    try:
+        target = link.conn.port.getsockname()
+        for k in range(MAX_LATEST + 1000):
+            mav = mavlink2.MAVLink(None, srcSystem=1 + k % 255, srcComponent=1 + k // 255)
+            senders[k % len(senders)].sendto(bytes(mav.heartbeat_encode(2, 12, 0, 0, 4).pack(mav)), target)
+            if k % 200 == 199:
+                link.pump(0.0)
+        link.pump(0.2)
+        assert len(link.latest) == MAX_LATEST and len(link.conn.clients) == MAX_CLIENTS
+        garbage = _udp()
+        garbage.sendto(b"\xfd" + bytes(40), target)
+        link.pump(0.1)
+        assert garbage.getsockname() not in link.conn.clients  # no valid frame: not a destination
+        garbage.close()
+    finally:
+        link.close()
+        for s_ in senders:
+            s_.close()
