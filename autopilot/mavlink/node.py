@@ -387,9 +387,9 @@ class AutopilotNode:
         link); a message due on several links is built once. The messages of one call go out
         together, several frames per datagram (up to :data:`TELEMETRY_DATAGRAM_BYTES`, as PX4
         batches its streams): one send per link instead of one per message. The tlog gets one
-        record per message. A due HEARTBEAT goes out once, on every link."""
-        built: dict[int, tuple] = {}
-        snap = None
+        record per message. A due HEARTBEAT goes out first, once, on every link."""
+        hb = mavlink2.MAVLINK_MSG_ID_HEARTBEAT
+        dues = []
         heartbeat = False
         for link in self.gcs_links:
             streams = link.streams
@@ -398,11 +398,19 @@ class AutopilotNode:
                 if now_s >= streams.next_due_s:
                     streams.refresh()
                 continue
+            if hb in due:
+                streams.sent(hb, now_s)
+                heartbeat = True
+            dues.append((link, due))
+        if heartbeat:  # first, in its own datagram, as before the streams were per link
+            self.send_heartbeat()
+        built: dict[int, tuple] = {}
+        snap = None
+        for link, due in dues:
+            streams = link.streams
             batch: list[bytes] = []
             for mid in due:
-                if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
-                    streams.sent(mid, now_s)
-                    heartbeat = True
+                if mid == hb:
                     continue
                 frames = built.get(mid)
                 if frames is None:
@@ -420,8 +428,6 @@ class AutopilotNode:
             if batch:
                 self._send_batch(batch, (link,))
             streams.refresh()
-        if heartbeat:
-            self.send_heartbeat()
 
     def send_loop_timing(self, report: dict, jitter: bool = True) -> None:
         """The control loop's timing of the last second as NAMED_VALUE_FLOAT to the ground links

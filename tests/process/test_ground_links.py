@@ -35,7 +35,6 @@ from sitl_common.vehicle_config import load_vehicle  # noqa: E402
 
 VEHICLE = load_vehicle()
 PERIOD_US = 4000  # 250 Hz
-NOW_US = time.time_ns() // 1000  # the injected wall clock starts at the real one (signing stamps agree)
 KEY = bytes(range(100, 132))
 GCS, ONBOARD = mavlink2.MAV_TYPE_GCS, mavlink2.MAV_TYPE_ONBOARD_CONTROLLER
 LPN = "LOCAL_POSITION_NED"
@@ -107,6 +106,7 @@ class Rig:
 
     def __init__(self, signing_key_file=None, key=None, gcs_dest=None):
         self.wall_s = 0.0
+        self.epoch_us = time.time_ns() // 1000  # the injected wall clock starts at the real one
         self.stations: list[Station] = []
         self.ap = Autopilot(VEHICLE, make_param_store(), rate_hz=250.0, warm_up=False)
         self.ap.commander.set_sim_link(True)
@@ -122,7 +122,7 @@ class Rig:
         self.t_us = 0
 
     def unix_us(self) -> int:
-        return NOW_US + int(self.wall_s * 1e6)
+        return self.epoch_us + int(self.wall_s * 1e6)
 
     def link(self, name):
         return {lk.name: lk for lk in self.node.gcs_links}[name]
