@@ -1,6 +1,7 @@
 """The ground station's MAVLink connection: opening a pymavlink URL, the receive loop (UDP fast
 path, latest message per (type, system, component), STATUSTEXTs, the .tlog), the 1 Hz HEARTBEAT,
-waits with timeouts. :class:`gcs_tools.link.GcsLink` adds the vehicle operations."""
+waits with timeouts, MAVLink 2 signing (:meth:`Transport.enable_signing`). :class:`gcs_tools.link.GcsLink`
+adds the vehicle operations."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 from gcs_tools.link.tables import LatestTable, StatusTexts  # noqa: E402
+from sitl_common import signing as sg  # noqa: E402
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID, DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID  # noqa: E402
 from sitl_common.px4 import (  # noqa: E402
     FORCE_ARM_MAGIC,
@@ -36,6 +38,7 @@ SIMULATOR = (DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID)
 MAV_CMD_USER_1 = MAV_CMD_SCHEDULE_SIM_CHANGE  # the simulator's "schedule a SIM_* change at simulated time T"
 FORCE_ARM = FORCE_ARM_MAGIC
 HEARTBEAT_PERIOD_S = 1.0
+MAX_CLIENTS = 8  # udpin: addresses we send to (those that sent us valid frames)
 ACK_TIMEOUT_S = 0.5
 RETRIES = 4
 RESULT_NAMES = {
@@ -140,6 +143,10 @@ class Transport:
         self.rx_wall_s = math.nan  # wall time [s since the epoch] the latest datagram arrived
         self._next_heartbeat = -math.inf
         self._ping_seq = 0
+        self.signing_key: bytes | None = None
+        self._verifier: sg.StreamVerifier | None = None
+        self._decoder = None
+        self.signing_rejected = collections.Counter()  # verdict -> frames dropped (signing on)
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -152,8 +159,10 @@ class Transport:
         source_system: int = GCS_SYSTEM,
         source_component: int = GCS_COMPONENT,
         kernel_timestamps: bool = False,
+        signing_key: bytes | None = None,
     ) -> Transport:
         """Open ``url`` (LinkError naming it when that fails). Does not wait for anyone.
+        ``signing_key``: MAVLink 2 signing (:meth:`enable_signing`).
 
         ``kernel_timestamps`` (UDP): :attr:`rx_wall_s` is the kernel's receive time of each
         datagram (SO_TIMESTAMPNS) rather than the time it was read, for timing measurements."""
@@ -175,7 +184,29 @@ class Transport:
             conn.port.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
             conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
             link.kernel_timestamps = True
+        if signing_key is not None:
+            link.enable_signing(signing_key)
         return link
+
+    def enable_signing(self, key: bytes, link_id: int | None = None) -> None:
+        """Sign everything sent with ``key`` (pymavlink's signer, its timestamps kept at least at
+        the wall clock) and accept only frames correctly signed with it: on the UDP path the
+        signature is checked before the stream's timestamp is committed
+        (:class:`sitl_common.signing.StreamVerifier`), so a forged frame cannot block the
+        vehicle's stream; the rest are dropped and counted in :attr:`signing_rejected`."""
+        self.conn.setup_signing(bytes(key), sign_outgoing=True, allow_unsigned_callback=None, link_id=link_id)
+        self.signing_key = bytes(key)
+        self._verifier = sg.StreamVerifier(self.signing_key)
+        self._decoder = mavlink2.MAVLink(None)  # keyless: the verifier has checked the frame
+        self._sign_clock()
+
+    def _sign_clock(self) -> None:
+        """pymavlink's outgoing timestamp counts up from the wall clock at setup by one per
+        message; a long-lived quiet link would fall behind, and a restarted vehicle rejects a new
+        stream more than 60 s in the past: keep it at least at the wall clock."""
+        if self.signing_key is not None:
+            signing = self.conn.mav.signing
+            signing.timestamp = max(signing.timestamp, sg.timestamp_of_unix_us(time.time_ns() // 1000))
 
     def close(self) -> None:
         if self.tlog is not None:
@@ -194,6 +225,7 @@ class Transport:
 
     # ------------------------------------------------------------------ sending
     def _send(self, msg) -> None:
+        self._sign_clock()
         self.conn.mav.send(msg)
         if self.tlog is not None:
             self.tlog.write(msg.get_msgbuf())
@@ -234,10 +266,9 @@ class Transport:
             return False
         except OSError:  # ICMP port unreachable from an earlier send: not ours to fix
             return False
-        if conn.udp_server:
-            conn.clients.add(addr)
-            conn.clients_last_alive[addr] = time.time()
         n, i = len(data), 0
+        valid = False  # a valid frame (with a key: correctly signed) makes the sender a destination
+        now_ts = None if self._verifier is None else sg.timestamp_of_unix_us(time.time_ns() // 1000)
         while i + 8 <= n:
             magic = data[i]
             if magic == 0xFD and i + 10 <= n:
@@ -252,6 +283,12 @@ class Transport:
             i += length
             if len(frame) < length:
                 break
+            if now_ts is not None:  # with a key: nothing unverified is logged, decoded or answered
+                verdict = self._verifier.verify(frame, now_ts)
+                if verdict != sg.OK:
+                    self.signing_rejected[verdict] += 1
+                    continue
+                valid = True
             if self.tlog is not None:
                 self.tlog.write(frame)
             self.received += 1
@@ -264,11 +301,27 @@ class Transport:
                     continue
                 self._next_decode[mid] = now + every
             try:
-                msg = self.mav.decode(bytearray(frame))
+                msg = (self.mav if self._decoder is None else self._decoder).decode(bytearray(frame))
             except Exception:
                 continue
+            valid = True
             self._pending.append(msg)
+        if valid and conn.udp_server:
+            self._adopt(addr)
         return True
+
+    def _adopt(self, addr) -> None:
+        """``udpin``: pymavlink sends to every address that ever wrote to the port; here only
+        to senders of a valid frame (with a key: a signed one), at most :data:`MAX_CLIENTS`,
+        the one silent longest replaced first."""
+        conn = self.conn
+        now = time.time()
+        if addr not in conn.clients and len(conn.clients) >= MAX_CLIENTS:
+            oldest = min(conn.clients, key=lambda a: conn.clients_last_alive.get(a, 0.0))
+            conn.clients.discard(oldest)
+            conn.clients_last_alive.pop(oldest, None)
+        conn.clients.add(addr)
+        conn.clients_last_alive[addr] = now
 
     def recv(self, timeout_s: float = 0.0):
         """One message (or None after ``timeout_s``); keeps :attr:`latest` and the tlog."""
@@ -310,7 +363,8 @@ class Transport:
 
     def _note(self, msg) -> None:
         t = msg.get_type()
-        self.latest[(t, msg.get_srcSystem(), msg.get_srcComponent())] = msg
+        key = (t, msg.get_srcSystem(), msg.get_srcComponent())
+        self.latest[key] = msg  # bounded by sender (LatestTable)
         if t == "STATUSTEXT":
             text = str(msg.text).rstrip("\x00")
             sid = int(getattr(msg, "id", 0) or 0)
@@ -357,6 +411,15 @@ class Transport:
                 f"{component[1]} (is the autopilot running and sending to this address?)",
             )
         except LinkError as exc:
+            rejected = sum(self.signing_rejected.values())
+            if rejected:
+                why = ", ".join(f"{n} {verdict}" for verdict, n in self.signing_rejected.items())
+                hint = (
+                    "is the autopilot started with --signing-key and the same key?"
+                    if self.signing_rejected.get(sg.UNSIGNED, 0) < rejected
+                    else "the autopilot does not sign: is it started with --signing-key?"
+                )
+                raise LinkError(f"{exc}; {rejected} frames rejected by signing ({why}): {hint}") from None
             raise LinkError(str(exc)) from None
 
     def recent_statustext(self, since: int = 0) -> str:
