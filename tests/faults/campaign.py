@@ -25,6 +25,7 @@ import json
 import math
 import os
 import socket
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,6 +34,9 @@ from pymavlink import mavutil
 HOST = "127.0.0.1"
 HOVER_ALT_M = 3.0
 FULL = os.environ.get("FAULTS_FULL") == "1"
+# A flood slows lockstep (the attacker takes a CPU of two, and each frame costs the target
+# something) but must not stop it: simulated time keeps at least this share of its rate before.
+MIN_RATE_SHARE = 0.05
 
 
 def scaled(reduced: int, full: int) -> int:
@@ -69,8 +73,16 @@ def rss_mb(pid: int) -> float:
 
 def tlog_check(path: Path) -> tuple[int, int]:
     """(records framed in the file, records pymavlink reads) of a .tlog (8-byte stamp + one
-    frame per record). A torn last record (a kill mid-write) is counted as framed."""
+    frame per record), both of one snapshot of the file (a live log keeps growing). A torn last
+    record (a kill mid-write) is counted as framed."""
     data = path.read_bytes()
+    with tempfile.NamedTemporaryFile(suffix=".tlog") as snap:
+        snap.write(data)
+        snap.flush()
+        return _framed(data), _parsed(snap.name)
+
+
+def _framed(data: bytes) -> int:
     framed, i = 0, 0
     while i + 8 < len(data):
         magic = data[i + 8]
@@ -82,14 +94,18 @@ def tlog_check(path: Path) -> tuple[int, int]:
             break
         framed += 1
         i += 8 + n
-    conn = mavutil.mavlink_connection(str(path), dialect="common")  # as mavlogdump.py reads it
+    return framed
+
+
+def _parsed(path: str) -> int:
+    conn = mavutil.mavlink_connection(path, dialect="common")  # as mavlogdump.py reads it
     parsed = 0
     try:
         while conn.recv_match(blocking=False) is not None:
             parsed += 1
     finally:
         conn.close()
-    return framed, parsed
+    return parsed
 
 
 # ----------------------------------------------------------------------------- the attacker

@@ -1,14 +1,15 @@
 """64 KB multi-frame floods on every port while the vehicle hovers at 3 m in HOLD.
 
-Each datagram is ~64 KB of back-to-back valid MAVLink 2 frames (~3000 frames): heartbeats
+Each datagram is ~64 KB of back-to-back valid MAVLink 2 frames (900-1500 frames): heartbeats
 that claim to be the autopilot (1, 1), parameter reads that each ask for an answer, HIL_SENSOR
 frames that claim to be the simulator, and COMMAND_LONG REQUEST_MESSAGE; sent from a stranger as
 fast as one Python thread can for 3 s (``make test``) or 15 s (``make faults``).
 
 What must hold: both processes keep running; the autopilot's heartbeat keeps coming to the
 genuine ground station (gap < 2 s of wall time); lockstep keeps going (simulated time advances
-during the flood); the vehicle stays within 0.1 m of its hover point, armed, in HOLD; the
-stranger's requests are not answered beyond a bounded rate (the answers it got are reported).
+during the flood at >= 5 % of its rate before: the attacker takes one of the two CPUs); the
+vehicle stays within 0.1 m of its hover point, armed, in HOLD. Reported: the answers the
+stranger got (its requests are answered to it alone, within the per-poll frame budget).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from sitl_common.hil_codec import split_frames
 
-from .campaign import scaled
+from .campaign import MIN_RATE_SHARE, scaled
 from .mutate import MAX_DATAGRAM
 
 DURATION_S = scaled(3, 15)
@@ -83,7 +84,7 @@ def test_flood(port_name, hover, figures):
     )
     h.rig.assert_alive()
     assert fig["hb_gap_max_s"] < 2.0, fig
-    assert fig["sim_rate"] > 0.0, fig
+    assert fig["sim_rate"] >= MIN_RATE_SHARE * rate0, fig
     assert fig["hold_err_max_m"] < 0.1, fig
     hb = h.gcs.wait_heartbeat()
     assert hb.custom_mode == HOLD_MODE and hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED

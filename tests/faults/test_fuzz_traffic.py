@@ -8,7 +8,7 @@ coming (gap < 2 s of wall time); the autopilot answers afterwards.
 Where nothing the stranger sends may be obeyed — the simulator port (only the pinned autopilot
 drives the physics), the autopilot's simulator-side socket (only the pinned simulator feeds it),
 and the ground links when a signing key is set — in addition: simulated time keeps advancing
-during the attack, the vehicle stays within 0.1 m of its hover point, armed, in HOLD, its
+during the attack (>= 5 % of its rate before), the vehicle stays within 0.1 m of its hover point, armed, in HOLD, its
 parameters unchanged, and (simulator-side socket, signed ground links) the stranger gets
 nothing back.
 Without a key the ground links must obey valid commands from anyone (MAVLink has no other
@@ -24,7 +24,7 @@ import pytest
 from integration.harness import HOLD_MODE, SIM_COMP
 from pymavlink.dialects.v20 import common as mavlink2
 
-from .campaign import scaled
+from .campaign import MIN_RATE_SHARE, scaled
 from .mutate import Mutator, frames
 
 N = scaled(5_000, 100_000)
@@ -78,7 +78,7 @@ def test_mutated_traffic(case, hover_factory, corpus, figures):
     assert fig["hb_gap_max_s"] < HB_GAP_MAX_S, fig
     assert gcs.get_param("PAP_KV").param_id == "PAP_KV"
     if strict:
-        assert fig["sim_rate"] > 0.0, fig
+        assert fig["sim_rate"] >= MIN_RATE_SHARE * rate0, fig
         assert gcs.wait_sim_time(gcs.sim_time_s() + 1.0, timeout=30.0)
         assert fig["hold_err_max_m"] < HOLD_M, fig
         hb = gcs.wait_heartbeat()
