@@ -48,8 +48,12 @@ class Hover:
         return s
 
     def tick(self) -> None:
-        """Keep the genuine ground station alive (its heartbeat, its reads) during an attack."""
-        self.gcs.recv(0.0)
+        """Keep the genuine ground station alive (its heartbeat, its reads) during an attack:
+        read all that has arrived, or the monitor's receive buffer overflows in a long attack
+        and its losses would look like heartbeat gaps."""
+        for _ in range(100_000):  # bounded: telemetry arrives slower than this drains it
+            if self.gcs.recv(0.0) is None:
+                return
 
     def autopilot_hil_port(self) -> int:
         """The autopilot's simulator-side UDP port (ephemeral: read from /proc)."""

@@ -59,7 +59,44 @@ def render(cases: dict) -> str:
         other = ", ".join(f"{k} {fmt(v)}" for k, v in sorted(c.items()) if k not in known | SKIP)
         cells = [name, c.get("must_hold", ""), c.get("result", "?")] + [fmt(c.get(k)) for k, _ in COLUMNS] + [other]
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + reading(cases)) + "\n"
+
+
+def reading(cases: dict) -> list[str]:
+    """What the table says, computed from it (so that it cannot go stale)."""
+    shares = {
+        n: c["sim_rate"] / c["sim_rate_before"]
+        for n, c in cases.items()
+        if c.get("sim_rate") is not None and c.get("sim_rate_before")
+    }
+    out = ["", "## Reading it", ""]
+    if shares:
+        worst = min(shares, key=shares.get)
+        out.append(
+            f"- Floods and fuzz slow lockstep down but never stop it: the worst case, {worst}, kept "
+            f"{100 * shares[worst]:.0f} % of the rate measured just before it (the campaign requires >= 5 %); "
+            "the heartbeat has a wall-clock floor of one per second besides."
+        )
+    restarts = [c["hb_gap_max_s"] for n, c in cases.items() if n.startswith("SIGKILL") and "hb_gap_max_s" in c]
+    if restarts:
+        out.append(
+            f"- SIGKILL and restart: heartbeat gaps of {min(restarts):.2g}-{max(restarts):.2g} s; where the autopilot "
+            "was killed the gap is the time it was down (killed, restarted, started up), where only the simulator "
+            "was, the autopilot's wall-clock floor of one heartbeat per second. The vehicle ends disarmed on the "
+            "ground, as a restart must leave it (a restarted simulator starts landed, a restarted autopilot disarmed)."
+        )
+    if "fuzz gcs-open" in cases:
+        out.append(
+            "- `fuzz gcs-open` (no signing key): mutated genuine commands are valid commands, so the vehicle "
+            f"moved up to {fmt(cases['fuzz gcs-open'].get('hold_err_max_m'))} m from its hover point; what must hold "
+            "there is only that both processes stay up and answering. Only signing keeps strangers from commanding "
+            "(`fuzz gcs-signed`: nothing changed)."
+        )
+    out.append(
+        "- `other`: case-specific figures under their code names (e.g. `recovery_s`: wall time from the "
+        "restart to the next lockstep exchange)."
+    )
+    return out
 
 
 def main(argv: list[str]) -> int:
