@@ -12,20 +12,30 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import common as mavlink2
 
 
+def new_parser(system_id: int, component_id: int) -> mavlink2.MAVLink:
+    """pymavlink's parser in robust mode: bad frames become BAD_DATA messages, not exceptions."""
+    mav = mavlink2.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+    mav.robust_parsing = True
+    return mav
+
+
+def reset_parser(p: mavlink2.MAVLink) -> None:
+    """Forget whatever ``p`` holds of a datagram: a truncated frame never joins the next one."""
+    p.buf = bytearray()
+    p.buf_index = 0
+    p.expected_length = mavlink2.HEADER_LEN_V1 + 2
+    p.have_prefix_error = False
+
+
 class DatagramParser:
     """``parse(data)`` -> the valid messages of one datagram; :attr:`dropped` counts the rest."""
 
     def __init__(self, system_id: int, component_id: int):
-        self.mav = mavlink2.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
-        self.mav.robust_parsing = True  # bad frames become BAD_DATA messages, not exceptions
+        self.mav = new_parser(system_id, component_id)
         self.dropped = 0
 
     def _reset(self) -> None:
-        p = self.mav
-        p.buf = bytearray()
-        p.buf_index = 0
-        p.expected_length = mavlink2.HEADER_LEN_V1 + 2
-        p.have_prefix_error = False
+        reset_parser(self.mav)
 
     def parse(self, data: bytes) -> list:
         p = self.mav

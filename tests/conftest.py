@@ -27,3 +27,12 @@ def pytest_collection_modifyitems(config, items):
         if level not in LEVELS:
             raise pytest.UsageError(f"{rel}: every test lives in one of tests/{{{','.join(LEVELS)}}}/")
         item.add_marker(getattr(pytest.mark, level))
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """``item.rep_call``: the test's own report, so that fixtures can print the processes'
+    output after a failure."""
+    rep = (yield).get_result()
+    if rep.when == "call":
+        item.rep_call = rep

@@ -29,6 +29,7 @@ from autopilot.mavlink.signing import UNSIGNED_ACCEPTED, GroundSigning
 from autopilot.mavlink.telemetry import Streams
 from autopilot.mavlink.transport import Link
 from sitl_common import signing as sg
+from sitl_common.datagram import new_parser, reset_parser
 
 MAX_REPLY_VIEWS = 32  # addresses with a ReplyTo kept (the parameter queue holds them)
 _SEVERITY_INFO = mavlink2.MAV_SEVERITY_INFO
@@ -41,8 +42,7 @@ class FrameReader:
     datagram, never joining the next one)."""
 
     def __init__(self, system_id: int):
-        self.mav = mavlink2.MAVLink(None, srcSystem=system_id, srcComponent=1)
-        self.mav.robust_parsing = True
+        self.mav = new_parser(system_id, 1)
         self.addr = None
         self.dropped = 0
 
@@ -51,11 +51,7 @@ class FrameReader:
         return self.mav.buf_len() > 0
 
     def _reset(self) -> None:
-        p = self.mav
-        p.buf = bytearray()
-        p.buf_index = 0
-        p.expected_length = mavlink2.HEADER_LEN_V1 + 2
-        p.have_prefix_error = False
+        reset_parser(self.mav)
 
     def feed(self, data: bytes, addr) -> None:
         self._reset()

@@ -147,13 +147,11 @@ def hover(hover_factory) -> Hover:
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
-    outcome = yield
-    rep = outcome.get_result()
-    if rep.when == "call":
-        item.rep_call = rep
-        figs = item.funcargs.get("figures")
-        if figs is not None:
-            figs.outcome(rep.outcome)
+    """The test's outcome goes with the figures it recorded."""
+    rep = (yield).get_result()
+    figs = item.funcargs.get("figures")
+    if rep.when == "call" and figs is not None:
+        figs.outcome(rep.outcome)
 
 
 @pytest.fixture(scope="session")

@@ -11,6 +11,8 @@ import sys
 import time
 from pathlib import Path
 
+from gcs_tools import report
+
 COLUMNS = [  # (key, header)
     ("hb_gap_max_s", "heartbeat gap max [s]"),
     ("hold_err_max_m", "hold error max [m]"),
@@ -26,13 +28,7 @@ SKIP = {"must_hold", "full", "result"}
 
 
 def fmt(v) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.3g}"
-    return str(v)
+    return report.fmt(v, digits=3)
 
 
 def render(cases: dict) -> str:

@@ -40,11 +40,3 @@ def rig_factory(tmp_path, request):
 @pytest.fixture
 def rig(rig_factory) -> Rig:
     return rig_factory()
-
-
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_makereport(item, call):
-    outcome = yield
-    rep = outcome.get_result()
-    if rep.when == "call":
-        item.rep_call = rep
