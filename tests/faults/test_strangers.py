@@ -97,7 +97,14 @@ def test_signed_links_ignore_strangers(hover_factory, figures):
 def test_open_links_are_not_redirected_by_a_stranger(hover, figures):
     h = hover
     gcs = h.gcs
-    rate_of = lambda a, b: sum(1 for p in h.monitor.positions if a <= p[0] <= b) / (b - a)  # noqa: E731
+
+    def rate_of(a: float, b: float) -> float:
+        """LOCAL_POSITION_NED received per *simulated* second between wall times a and b: the
+        share of the stream that reaches the station, whatever the machine's load does to the
+        lockstep rate."""
+        win = [p for p in h.monitor.positions if a <= p[0] <= b]
+        return (len(win) - 1) / (win[-1][1] - win[0][1]) if len(win) > 1 and win[-1][1] > win[0][1] else 0.0
+
     t_before = time.time()
     gcs.drain(1.5)
     before = rate_of(t_before, time.time())
@@ -119,9 +126,9 @@ def test_open_links_are_not_redirected_by_a_stranger(hover, figures):
     fig = h.figures(t0, t1, after_s=0.5)
     figures.record(
         "stranger heartbeating at 10 Hz to both ground links, no key",
-        "the genuine station keeps >= 80 % of its LOCAL_POSITION_NED rate",
-        position_rate_before_hz=before,
-        position_rate_during_hz=during,
+        "the genuine station keeps >= 80 % of its LOCAL_POSITION_NED per simulated second",
+        positions_per_sim_s_before=before,
+        positions_per_sim_s_during=during,
         **fig,
     )
     assert during >= 0.8 * before, (before, during)

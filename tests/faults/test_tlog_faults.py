@@ -59,11 +59,11 @@ def test_tlog_write_failure_keeps_the_vehicle_flying(case, hover_factory, tmp_pa
     gcs.wait_sim_time(sim_fail + 3.0, timeout=60.0)
     gcs.drain(1.0)
     texts = [t for _c, _s, t in gcs.texts[texts0:] if "log" in t.lower()]
+    fig = h.figures(t_fail, time.time(), after_s=0.0)  # before the slow log check, while reading
     # the log as the autopilot sees it (its own mount namespace for the tmpfs case)
     root = Path(f"/proc/{h.rig.autopilot.pid}/root")
     logs = sorted((root / log_dir.relative_to("/")).glob("*.tlog"))
     framed, parsed = tlog_check(logs[0]) if logs else (0, 0)
-    fig = h.figures(t_fail, time.time(), after_s=0.0)
     figures.record(
         f"tlog write failure: {case}",
         "hover within 0.1 m in HOLD after the failure, one STATUSTEXT, heartbeat, the log readable",
