@@ -1,31 +1,13 @@
 """Scenarios: initial state, desired trajectory, environment, actuator and timed events of a run.
 
 Files live in ``config/scenarios/<name>.yaml``; :func:`load_scenario` validates one and returns a
-frozen :class:`Scenario`. Format (all lengths in m, angles in rad, frames NED / body FRD)::
-
-    name: example                      # optional, default: the file name without .yaml
-    duration_s: 15
-    initial:
-      position_ned: [2, 0, 0]
-      velocity_ned: [0, 0, 0]          # optional, default 0
-      attitude: identity               # identity | 3x3 rows of R (body -> NED) | [w, x, y, z]
-      omega_frd: [0, 0, 0]             # optional, default 0 [rad/s]
-    trajectory:                        # x_d(t) = center + r [cos wt, sin wt, 0]
-      {type: circle, radius_m: 2.0, omega_rad_s: 5.25, center_ned: [0, 0, 0], yaw_rad: 0}
-      # or {type: hold, position_ned: [0, 0, 0]}; yaw_rad optional (0: b_1d = [1, 0, 0])
-    environment:                       # optional, every key optional
-      drag: {mu1: 0.172, mu2: 0.0025}  # eq. (4) [N s/m], [N s^2/m^2]; omitted or off = no drag
-      tether: {length_m: 2.0, model: constraint}   # constraint | paper; omitted or off = none
-      wind_ned: [0, 0, 0]              # [m/s]
-      ground: false
-    actuator: motors                   # motors | ideal-wrench; optional, default motors
-    events:                            # optional; each sets one or more of these at t_s
-      - {t_s: 5.0, mass_kg: 6.0}
-      - {t_s: 7.0, drag: {mu1: 0.2, mu2: 0.01}, wind_ned: [1, 0, 0], tether: off}
+frozen :class:`Scenario` (lengths in m, angles in rad, frames NED / body FRD). The format, every
+key with its type, unit, default and limits, is the table :data:`simulator.scenario_schema.FIELDS`,
+which this loader takes its keys and limits from and ``docs/scenarios.md`` shows.
 
 A 3x3 attitude must be orthonormal within 2e-3 (eq. (32) is printed to 4 digits): it is
 re-orthonormalised (nearest rotation) and stored as a unit quaternion, scalar first, w >= 0.
-Every rejection is a :class:`~sitl_common.vehicle_config.ConfigError` naming the file and key.
+Every rejection is a :class:`ScenarioError` (a ``ValueError``) reading ``FILE: key: reason``.
 """
 
 from __future__ import annotations
@@ -37,6 +19,7 @@ from typing import Literal
 
 import numpy as np
 
+from simulator import scenario_schema as schema
 from sitl_common.vehicle_config import (
     CONFIG_DIR,
     ConfigError,
@@ -49,11 +32,48 @@ from sitl_common.vehicle_config import (
 SCENARIO_DIR = CONFIG_DIR / "scenarios"
 PAPER_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3")
 
-TRAJECTORY_TYPES = ("circle", "hold")
-TETHER_MODELS = ("constraint", "paper")
-ACTUATORS = ("motors", "ideal-wrench")
+TRAJECTORY_TYPES = tuple(s.split(":", 1)[1] for s in schema.SECTIONS if s.startswith("trajectory:"))
+TETHER_MODELS = schema.field("tether", "model").choices
+ACTUATORS = schema.field("", "actuator").choices
+TETHER_START_REL_TOL = 1e-6  # as simulator.physics.plant, which rescales a start this close onto the rope
 ORTHONORMAL_TOL = 2e-3  # eq. (32)'s matrix is printed to 4 digits: |R^T R - I| ~ 1.4e-5
 UNIT_QUATERNION_TOL = 2e-3
+
+
+class ScenarioError(ConfigError):
+    """A scenario was rejected; the message reads ``FILE: key: reason`` (a ConfigError, so a ValueError)."""
+
+
+_NO_DEFAULT = object()
+
+
+def _check_keys(sec: ConfigSection, section: str) -> None:
+    required, optional = schema.keys(section)
+    sec.check_keys(required=required, optional=optional)
+
+
+def _number(sec: ConfigSection, section: str, key: str, default=_NO_DEFAULT) -> float:
+    """A number with the table's limits."""
+    f = schema.field(section, key)
+    defaults = () if default is _NO_DEFAULT else (default,)
+    return sec.number(key, *defaults, gt=f.gt, ge=f.ge, le=f.le)
+
+
+def _vector(sec: ConfigSection, section: str, key: str, default=_NO_DEFAULT) -> np.ndarray:
+    """3 numbers, each within the table's limits."""
+    f = schema.field(section, key)
+    if default is not _NO_DEFAULT and not sec.has(key):
+        return default
+    v = sec.numbers(key, 3)
+    unit = f" {f.unit}" if f.unit else ""
+    for i, x in enumerate(v):
+        for bad, rule in (
+            (f.ge is not None and x < f.ge, f">= {f.ge:g}"),
+            (f.le is not None and x > f.le, f"<= {f.le:g}"),
+        ):
+            if bad:
+                raise ConfigError(f"{sec.file}: {sec.key_path(key)}[{i}]: must be {rule}{unit}, got {x:g}{unit}")
+    return v
 
 
 @dataclass(frozen=True)
@@ -198,7 +218,7 @@ def _attitude(sec: ConfigSection, key: str) -> np.ndarray:
 
 
 def _initial(sec: ConfigSection) -> InitialState:
-    sec.check_keys(required=("position_ned",), optional=("velocity_ned", "attitude", "omega_frd"))
+    _check_keys(sec, "initial")
     zero = np.zeros(3)
     return InitialState(
         position_ned_m=readonly(sec.numbers("position_ned", 3)),
@@ -210,20 +230,19 @@ def _initial(sec: ConfigSection) -> InitialState:
 
 def _trajectory(sec: ConfigSection) -> TrajectorySpec:
     kind = sec.string("type", TRAJECTORY_TYPES)
+    _check_keys(sec, f"trajectory:{kind}")
     if kind == "circle":
-        sec.check_keys(required=("type", "radius_m", "omega_rad_s"), optional=("center_ned", "yaw_rad"))
-        omega = sec.number("omega_rad_s")
+        omega = _number(sec, "trajectory:circle", "omega_rad_s")
         if omega == 0.0:
             sec.fail("omega_rad_s", "must be non-zero (use type: hold for a fixed point)")
         return TrajectorySpec(
             type="circle",
-            radius_m=sec.number("radius_m", gt=0.0),
+            radius_m=_number(sec, "trajectory:circle", "radius_m"),
             omega_rad_s=omega,
             center_ned_m=readonly(sec.numbers("center_ned", 3, default=np.zeros(3))),
             position_ned_m=None,
             yaw_rad=sec.number("yaw_rad", 0.0),
         )
-    sec.check_keys(required=("type", "position_ned"), optional=("yaw_rad",))
     return TrajectorySpec(
         type="hold",
         radius_m=None,
@@ -246,8 +265,8 @@ def _drag(sec: ConfigSection, key: str) -> tuple[float, float] | Literal["off"]:
     if not isinstance(sec.raw(key), dict):
         sec.fail(key, f"must be off or a mapping {{mu1, mu2}}, got {sec.raw(key)!r}")
     drag = sec.section(key)
-    drag.check_keys(required=("mu1", "mu2"))
-    return (drag.number("mu1", ge=0.0), drag.number("mu2", ge=0.0))
+    _check_keys(drag, "drag")
+    return (_number(drag, "drag", "mu1"), _number(drag, "drag", "mu2"))
 
 
 def _tether(sec: ConfigSection, key: str) -> TetherSpec | Literal["off"]:
@@ -257,9 +276,9 @@ def _tether(sec: ConfigSection, key: str) -> TetherSpec | Literal["off"]:
     if not isinstance(sec.raw(key), dict):
         sec.fail(key, f"must be off or a mapping {{length_m, model}}, got {sec.raw(key)!r}")
     tether = sec.section(key)
-    tether.check_keys(required=("length_m",), optional=("model",))
+    _check_keys(tether, "tether")
     return TetherSpec(
-        length_m=tether.number("length_m", gt=0.0),
+        length_m=_number(tether, "tether", "length_m"),
         model=tether.string("model", TETHER_MODELS, default="constraint"),
     )
 
@@ -268,30 +287,30 @@ def _environment(sec: ConfigSection | None) -> Environment:
     """Omitted keys (or `off`) mean: no drag, no tether, no wind, no ground."""
     if sec is None:
         return Environment(drag=None, tether=None, wind_ned_m_s=readonly(np.zeros(3)), ground=False)
-    sec.check_keys(required=(), optional=("drag", "tether", "wind_ned", "ground"))
+    _check_keys(sec, "environment")
     drag = _drag(sec, "drag") if sec.has("drag") else "off"
     tether = _tether(sec, "tether") if sec.has("tether") else "off"
     return Environment(
         drag=None if drag == "off" else drag,
         tether=None if tether == "off" else tether,
-        wind_ned_m_s=readonly(sec.numbers("wind_ned", 3, default=np.zeros(3))),
+        wind_ned_m_s=readonly(_vector(sec, "environment", "wind_ned", default=np.zeros(3))),
         ground=sec.boolean("ground", default=False),
     )
 
 
 def _event(sec: ConfigSection, duration_s: float) -> Event:
-    changes = ("mass_kg", "drag", "wind_ned", "tether")
-    sec.check_keys(required=("t_s",), optional=changes)
+    _check_keys(sec, "events[]")
+    changes = schema.keys("events[]")[1]
     if not any(sec.has(k) for k in changes):
         sec.fail(None, f"an event must change at least one of {', '.join(changes)}")
     t_s = sec.number("t_s")
     if not 0.0 <= t_s <= duration_s:
         sec.fail("t_s", f"must be within [0, duration_s] = [0, {duration_s:g}], got {t_s:g}")
-    wind = sec.numbers("wind_ned", 3) if sec.has("wind_ned") else None
+    wind = _vector(sec, "events[]", "wind_ned") if sec.has("wind_ned") else None
     drag = _drag(sec, "drag") if sec.has("drag") else None
     return Event(
         t_s=t_s,
-        mass_kg=sec.number("mass_kg", gt=0.0) if sec.has("mass_kg") else None,
+        mass_kg=_number(sec, "events[]", "mass_kg") if sec.has("mass_kg") else None,
         drag=(0.0, 0.0) if drag == "off" else drag,
         wind_ned_m_s=None if wind is None else readonly(wind),
         tether=_tether(sec, "tether") if sec.has("tether") else None,
@@ -316,34 +335,53 @@ def scenario_path(name_or_path: str | Path) -> Path:
         return Path(name_or_path)
     path = SCENARIO_DIR / f"{text}.yaml"
     if not path.is_file():
-        raise ConfigError(
+        raise ScenarioError(
             f"{display_name(path)}: no scenario named {text!r} (known: {', '.join(list_scenarios()) or 'none'})"
         )
     return path
+
+
+def _check_tether_start(top: ConfigSection, scenario: Scenario) -> None:
+    """A constraint tether (anchored at the NED origin) must reach the start: the physics refuses
+    it otherwise, later and without naming the file."""
+    tether = scenario.environment.tether
+    if tether is None or tether.model != "constraint":
+        return
+    r = float(np.linalg.norm(scenario.initial.position_ned_m))
+    if r > tether.length_m * (1.0 + TETHER_START_REL_TOL):
+        raise ScenarioError(
+            f"{top.file}: environment.tether.length_m: {tether.length_m:g} m is shorter than the start's "
+            f"distance from the anchor (the NED origin), |initial.position_ned| = {r:.6g} m"
+        )
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load and validate a scenario by name (``'paper-2a'``) or by path.
 
     Raises:
-        ConfigError: unknown name, unreadable file, bad YAML, unknown/missing keys, wrong types,
-            non-finite numbers or out-of-range values; the message names the file and the key.
+        ScenarioError: unknown name, unreadable file, bad YAML, unknown/missing keys, wrong types,
+            non-finite numbers, out-of-range values, a tether that does not reach the start; the
+            message reads ``FILE: key: reason``.
     """
-    path = scenario_path(name_or_path)
-    top = read_config_file(path)
-    top.check_keys(
-        required=("duration_s", "initial", "trajectory"),
-        optional=("name", "environment", "actuator", "events"),
-    )
-    duration_s = top.number("duration_s", gt=0.0)
-    events = [_event(e, duration_s) for e in top.sections("events", default=[])]
-    return Scenario(
-        name=top.string("name", default=path.stem),
-        duration_s=duration_s,
-        initial=_initial(top.section("initial")),
-        trajectory=_trajectory(top.section("trajectory")),
-        environment=_environment(top.section("environment") if top.has("environment") else None),
-        actuator=top.string("actuator", ACTUATORS, default="motors"),
-        events=tuple(sorted(events, key=lambda e: e.t_s)),
-        source=str(path.resolve()),
-    )
+    try:
+        path = scenario_path(name_or_path)
+        top = read_config_file(path)
+        _check_keys(top, "")
+        duration_s = _number(top, "", "duration_s")
+        events = [_event(e, duration_s) for e in top.sections("events", default=[])]
+        scenario = Scenario(
+            name=top.string("name", default=path.stem),
+            duration_s=duration_s,
+            initial=_initial(top.section("initial")),
+            trajectory=_trajectory(top.section("trajectory")),
+            environment=_environment(top.section("environment") if top.has("environment") else None),
+            actuator=top.string("actuator", ACTUATORS, default="motors"),
+            events=tuple(sorted(events, key=lambda e: e.t_s)),
+            source=str(path.resolve()),
+        )
+        _check_tether_start(top, scenario)
+    except ScenarioError:
+        raise
+    except ConfigError as exc:  # the shared reader's errors, already "FILE: key: reason"
+        raise ScenarioError(str(exc)) from None
+    return scenario
