@@ -112,7 +112,7 @@ def tlog_to_runlog(
     control_rate_hz: float | None = None,
     metadata: dict | None = None,
     t_end_s: float | None = None,
-    t_offset_s: float = 0.0,
+    t_offset_s: float | None = None,
 ) -> RunLog:
     """Build the RunLog of the run recorded in ``path`` (see the module docstring).
 
@@ -122,7 +122,10 @@ def tlog_to_runlog(
             inferred from their spacing (metadata ``sample_rate_hz``; the control rate is unknown).
         metadata: merged into the log's metadata.
         t_end_s: drop rows after this autopilot time [s] (e.g. the scenario's duration).
-        t_offset_s: autopilot time of the run's t = 0 (rows before it are dropped).
+        t_offset_s: autopilot time of the run's t = 0 (rows before it are dropped). None: 0 with a
+            scenario (its x_d(t) runs on the autopilot's clock), else the first logged step, so a
+            hand-recorded log starts at t = 0 and its settle times are from its start
+            (metadata ``autopilot_t0_s`` keeps the offset).
     """
     rows: dict[int, dict] = {}
     truth: dict[str, dict[int, float]] = {"TETHER_N": {}, "TRUE_MASS": {}, "THRUST_N": {}}
@@ -207,11 +210,14 @@ def tlog_to_runlog(
         raise RunLogError(f"{path}: no control step with position, attitude and target in this log")
     if t_end_s is not None:
         keys = [k for k in keys if k * period_ms * 1e-3 <= t_end_s + 1e-9]
+    if t_offset_s is None:
+        t_offset_s = 0.0 if scenario is not None or not keys else keys[0] * period_ms * 1e-3
     keys = [k for k in keys if k * period_ms * 1e-3 >= t_offset_s - 1e-9]
     if not keys:
         raise RunLogError(f"{path}: no control step in the requested time window")
 
     meta = {"source": "mavlink-tlog", "tlog": str(path), rate_key: float(control_rate_hz)}
+    meta["autopilot_t0_s"] = float(t_offset_s)
     if ctrl_type is not None:
         from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
 

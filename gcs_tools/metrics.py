@@ -9,7 +9,9 @@ reference of eq. (9)) while the baselines track the *schedule* x_d(t):
 
 "Final" values are averages over the last :data:`FINAL_FRACTION` of the logged run. A settle time
 is the first time after which a signal stays below its tolerance until the end of the run; None
-when it is above the tolerance at the end. Times are simulated times [s].
+when it is above the tolerance at the end (reports print "never"). Times are simulated times [s]
+from the run's start: t = 0 is x_d(0) of a scenario, the first logged step of a hand-recorded log
+(``gcs_tools.log_to_runlog``).
 """
 
 from __future__ import annotations

@@ -1,9 +1,16 @@
 """Figures in the style of the paper's Figures 4-11 (PNG, matplotlib's Agg canvas, no pyplot).
 
 - position: x, y, z (solid) against x_d(t) (dotted)          (Figs. 5, 7a, 8a, 9a, 10a, 11a)
+- top-down path: x (north) against y (east), x_d(t) and the reference circle
 - velocity: |v| and d|v|/dt                                  (Figs. 6, 7b, 8b, 9b)
 - attitude error: angle of R^T R_d                            (Figs. 4, 7c, 8c, 9c, 10c, 11c)
 - position error |x - x_d(t)| and its components (hold case)  (Figs. 10b, 11b)
+
+Every time plot marks the run's events (a dashed vertical line and a label: the scenario's
+events, or, for a log without a scenario, the changes of the true mass it recorded). Axes show
+plain numbers (no offset such as ``1e-6+3.46923``) over at least a minimum span, so a hover
+does not magnify micrometre noise. The ``figure_*`` functions build a :class:`Figure`;
+``plot_*`` save it.
 
 Only the object API is used (``Figure`` + ``FigureCanvasAgg``), so no global backend or state is
 touched and figures can be drawn from any thread.
@@ -17,11 +24,17 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import ScalarFormatter
 
 from gcs_tools.run_log import RunLog, run_title
 
 AXES = ("x (north)", "y (east)", "z (down)")
 DPI = 110
+EVENT_GID = "event"  # gid of the event lines and labels (tests find them by it)
+EVENT_COLOR = "tab:purple"
+# Smallest span shown on a value axis, by unit: a hover's millimetre wobble stays a flat line.
+MIN_SPAN = {"m": 0.1, "m/s": 0.1, "m/s^2": 0.2, "rad": 0.02}
+MASS_CHANGE_KG = 1e-6  # smaller steps of the logged true mass are float noise, not events
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
@@ -39,6 +52,80 @@ def _title(run_log: RunLog, what: str) -> str:
     return f"{run_title(meta)}: {what}{suffix}"
 
 
+def readable_axes(ax, min_span: float | None = None, axis: str = "y") -> None:
+    """Plain tick labels (no offset, no scientific multiplier) and, with ``min_span``, a value
+    axis at least that wide around the data's middle."""
+    for a in (ax.xaxis, ax.yaxis):
+        formatter = ScalarFormatter(useOffset=False)
+        formatter.set_scientific(False)
+        a.set_major_formatter(formatter)
+    if min_span is None:
+        return
+    get, set_ = (ax.get_ylim, ax.set_ylim) if axis == "y" else (ax.get_xlim, ax.set_xlim)
+    lo, hi = get()
+    if np.isfinite(lo) and np.isfinite(hi) and hi - lo < min_span:
+        mid = 0.5 * (lo + hi)
+        set_(mid - 0.5 * min_span, mid + 0.5 * min_span)
+
+
+# --- events -------------------------------------------------------------------------------------
+
+
+def _event_label(event) -> str:
+    parts = []
+    if event.mass_kg is not None:
+        parts.append(f"mass {event.mass_kg:g} kg")
+    if event.drag is not None:
+        mu1, mu2 = event.drag
+        parts.append("drag off" if mu1 == 0.0 and mu2 == 0.0 else f"drag mu1 {mu1:g}, mu2 {mu2:g}")
+    if event.wind_ned_m_s is not None:
+        parts.append("wind [" + ", ".join(f"{w:g}" for w in event.wind_ned_m_s) + "] m/s")
+    if event.tether is not None:
+        parts.append("tether off" if event.tether == "off" else f"tether {event.tether.length_m:g} m")
+    return ", ".join(parts)
+
+
+def run_events(run_log: RunLog, scenario=None) -> list[tuple[float, str]]:
+    """(t [s], label) of the events inside the logged time span: the scenario's, else the steps
+    of the logged true mass (a hand-recorded log knows no scenario)."""
+    t = run_log.t_s
+    if len(t) == 0:
+        return []
+    t0, t1 = float(t[0]), float(t[-1])
+    events = tuple(getattr(scenario, "events", ()) or ())
+    if scenario is not None:
+        return [(float(e.t_s), _event_label(e)) for e in events if t0 <= e.t_s <= t1]
+    out = []
+    mass = run_log.mass_true_kg
+    ok = np.flatnonzero(np.isfinite(mass))
+    for prev, cur in zip(ok[:-1], ok[1:]):
+        if abs(mass[cur] - mass[prev]) > MASS_CHANGE_KG:
+            out.append((float(t[cur]), f"mass {mass[cur]:g} kg"))
+    return out
+
+
+def mark_events(ax, events: Sequence[tuple[float, str]], labels: bool = True) -> None:
+    """A dashed vertical line at each event; with ``labels`` its text at the top of the axes."""
+    for t, label in events:
+        ax.axvline(t, ls="--", lw=0.9, color=EVENT_COLOR, gid=EVENT_GID)
+        if labels:
+            ax.annotate(
+                label,
+                xy=(t, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(2, -2),
+                textcoords="offset points",
+                va="top",
+                ha="left",
+                fontsize=7,
+                color=EVENT_COLOR,
+                gid=EVENT_GID,
+            )
+
+
+# --- one run ------------------------------------------------------------------------------------
+
+
 def speed_and_derivative(run_log: RunLog) -> tuple[np.ndarray, np.ndarray]:
     """|v| [m/s] and d|v|/dt [m/s^2] (central differences over the logged times)."""
     speed = np.linalg.norm(run_log.velocity_ned_m_s, axis=1)
@@ -47,7 +134,7 @@ def speed_and_derivative(run_log: RunLog) -> tuple[np.ndarray, np.ndarray]:
     return speed, np.gradient(speed, run_log.t_s)
 
 
-def plot_position(run_log: RunLog, path: str | Path) -> Path:
+def figure_position(run_log: RunLog, events=()) -> Figure:
     """x, y, z [m] (solid) and x_d(t) (dotted) against t [s]."""
     fig = Figure(figsize=(7, 6))
     axs = fig.subplots(3, 1, sharex=True)
@@ -57,14 +144,60 @@ def plot_position(run_log: RunLog, path: str | Path) -> Path:
         ax.plot(t, run_log.x_desired_ned_m[:, i], ":", lw=1.5, color="k", label="x_d(t)")
         ax.set_ylabel(f"{AXES[i]} [m]")
         ax.grid(True, alpha=0.3)
+        readable_axes(ax, MIN_SPAN["m"])
+        mark_events(ax, events, labels=i == 0)
     axs[0].legend(loc="upper right", fontsize=8)
     axs[-1].set_xlabel("t [s]")
     axs[0].set_title(_title(run_log, "position (x solid, x_d dotted)"), fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return fig
 
 
-def plot_velocity(run_log: RunLog, path: str | Path, speed_target_mps: float | None = None) -> Path:
+def figure_xy(run_log: RunLog, scenario=None, events=()) -> Figure:
+    """Top-down path: x (north, up) against y (east, right) [m], x_d(t) dotted, the scenario's
+    reference circle dashed, the start, the end and the vehicle's position at each event."""
+    fig = Figure(figsize=(6, 6))
+    ax = fig.subplots()
+    x, xd = run_log.position_ned_m, run_log.x_desired_ned_m
+    traj = getattr(scenario, "trajectory", None)
+    if traj is not None and traj.type == "circle":
+        phi = np.linspace(0.0, 2.0 * np.pi, 361)
+        c, r = np.asarray(traj.center_ned_m, dtype=float), float(traj.radius_m)
+        ax.plot(c[1] + r * np.sin(phi), c[0] + r * np.cos(phi), "--", lw=1.0, color="0.6", label=f"circle r = {r:g} m")
+    elif traj is not None:
+        p = np.asarray(traj.position_ned_m, dtype=float)
+        ax.plot([p[1]], [p[0]], "+", ms=12, color="0.4", label="hold point")
+    ax.plot(xd[:, 1], xd[:, 0], ":", lw=1.5, color="k", label="x_d(t)")
+    ax.plot(x[:, 1], x[:, 0], "-", lw=1.2, label="x")
+    if len(x):
+        ax.plot([x[0, 1]], [x[0, 0]], "o", ms=5, color="tab:green", label="start")
+        ax.plot([x[-1, 1]], [x[-1, 0]], "s", ms=5, color="tab:red", label="end")
+    t = run_log.t_s
+    for te, label in events:
+        i = int(np.clip(np.searchsorted(t, te), 0, len(t) - 1))
+        ax.plot([x[i, 1]], [x[i, 0]], "D", ms=6, color=EVENT_COLOR, gid=EVENT_GID)
+        ax.annotate(
+            f"t = {te:g} s: {label}",
+            xy=(x[i, 1], x[i, 0]),
+            xytext=(5, 5),
+            textcoords="offset points",
+            fontsize=7,
+            color=EVENT_COLOR,
+            gid=EVENT_GID,
+        )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("y (east) [m]")
+    ax.set_ylabel("x (north) [m]")
+    ax.grid(True, alpha=0.3)
+    readable_axes(ax, MIN_SPAN["m"], axis="y")
+    readable_axes(ax, MIN_SPAN["m"], axis="x")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(_title(run_log, "path from above (north up, east right)"), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def figure_velocity(run_log: RunLog, speed_target_mps: float | None = None, events=()) -> Figure:
     """|v| [m/s] (with r*w dashed, if given) and d|v|/dt [m/s^2] against t [s]."""
     fig = Figure(figsize=(7, 5))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
@@ -78,14 +211,16 @@ def plot_velocity(run_log: RunLog, path: str | Path, speed_target_mps: float | N
     ax2.plot(t, accel, "-", lw=1.0, color="tab:red")
     ax2.set_ylabel("d|v|/dt [m/s^2]")
     ax2.set_xlabel("t [s]")
-    for ax in (ax1, ax2):
+    for ax, unit in ((ax1, "m/s"), (ax2, "m/s^2")):
         ax.grid(True, alpha=0.3)
+        readable_axes(ax, MIN_SPAN[unit])
+        mark_events(ax, events, labels=ax is ax1)
     ax1.set_title(_title(run_log, "speed and its derivative"), fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return fig
 
 
-def plot_attitude_error(run_log: RunLog, path: str | Path) -> Path:
+def figure_attitude_error(run_log: RunLog, events=()) -> Figure:
     """Attitude error angle of R^T R_d [rad] against t [s]."""
     fig = Figure(figsize=(7, 3.2))
     ax = fig.subplots()
@@ -93,12 +228,14 @@ def plot_attitude_error(run_log: RunLog, path: str | Path) -> Path:
     ax.set_ylabel("attitude error [rad]")
     ax.set_xlabel("t [s]")
     ax.grid(True, alpha=0.3)
+    readable_axes(ax, MIN_SPAN["rad"])
+    mark_events(ax, events)
     ax.set_title(_title(run_log, "attitude error"), fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return fig
 
 
-def plot_position_error(run_log: RunLog, path: str | Path) -> Path:
+def figure_position_error(run_log: RunLog, events=()) -> Figure:
     """x - x_d(t) per axis and |x - x_d(t)| [m] against t [s]."""
     fig = Figure(figsize=(7, 3.6))
     ax = fig.subplots()
@@ -109,27 +246,36 @@ def plot_position_error(run_log: RunLog, path: str | Path) -> Path:
     ax.set_ylabel("position error [m]")
     ax.set_xlabel("t [s]")
     ax.grid(True, alpha=0.3)
+    readable_axes(ax, MIN_SPAN["m"])
+    mark_events(ax, events)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(_title(run_log, "position error"), fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
+    return fig
+
+
+def run_figures(run_log: RunLog, scenario=None) -> dict[str, Figure]:
+    """The figures of one run, by name (the file is ``<name>.png``)."""
+    traj = getattr(scenario, "trajectory", None)
+    target = None
+    if traj is not None and traj.type == "circle":
+        target = abs(traj.radius_m * traj.omega_rad_s)
+    events = run_events(run_log, scenario)
+    figures = {
+        "position": figure_position(run_log, events),
+        "xy": figure_xy(run_log, scenario, events),
+        "velocity": figure_velocity(run_log, target, events),
+        "attitude_error": figure_attitude_error(run_log, events),
+    }
+    if traj is None or traj.type == "hold":
+        figures["position_error"] = figure_position_error(run_log, events)
+    return figures
 
 
 def plot_run(run_log: RunLog, scenario, out_dir: str | Path) -> dict[str, Path]:
     """The figures of one run into ``out_dir``; returns {figure name: path}."""
     out_dir = Path(out_dir)
-    traj = getattr(scenario, "trajectory", None)
-    target = None
-    if traj is not None and traj.type == "circle":
-        target = abs(traj.radius_m * traj.omega_rad_s)
-    paths = {
-        "position": plot_position(run_log, out_dir / "position.png"),
-        "velocity": plot_velocity(run_log, out_dir / "velocity.png", target),
-        "attitude_error": plot_attitude_error(run_log, out_dir / "attitude_error.png"),
-    }
-    if traj is None or traj.type == "hold":
-        paths["position_error"] = plot_position_error(run_log, out_dir / "position_error.png")
-    return paths
+    return {name: _save(fig, out_dir / f"{name}.png") for name, fig in run_figures(run_log, scenario).items()}
 
 
 def plot_comparison(
@@ -149,21 +295,22 @@ def plot_comparison(
             ax = axs[i, j]
             if sig == "att_err":
                 ax.plot(t, log.att_err_rad, lw=1.0)
-                ylabel = "att. error [rad]"
+                ylabel, unit = "att. error [rad]", "rad"
             elif sig in ("x", "y", "z"):
                 k = "xyz".index(sig)
                 ax.plot(t, log.position_ned_m[:, k], "-", lw=1.0)
                 ax.plot(t, log.x_desired_ned_m[:, k], ":", color="k", lw=1.3)
-                ylabel = f"{sig} [m]"
+                ylabel, unit = f"{sig} [m]", "m"
             elif sig == "speed":
                 ax.plot(t, np.linalg.norm(log.velocity_ned_m_s, axis=1), lw=1.0)
-                ylabel = "|v| [m/s]"
+                ylabel, unit = "|v| [m/s]", "m/s"
             elif sig == "pos_err":
                 ax.plot(t, np.linalg.norm(log.position_ned_m - log.x_desired_ned_m, axis=1), lw=1.0)
-                ylabel = "|x - x_d| [m]"
+                ylabel, unit = "|x - x_d| [m]", "m"
             else:
                 raise ValueError(f"unknown signal {sig!r}")
             ax.grid(True, alpha=0.3)
+            readable_axes(ax, MIN_SPAN[unit])
             if j == 0:
                 ax.set_ylabel(ylabel)
             if i == 0:

@@ -33,6 +33,46 @@ def fmt(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
+ERROR_LEGEND = (
+    "path error: distance to the nearest point of the path; track error: distance to the scheduled "
+    "point x_d(t), |x - x_d(t)| (the paper's law follows the path and may trail the schedule)"
+)
+SETTLE_LEGEND = (
+    "a settle time is the time from the run's start after which the signal stays in its band to the "
+    "end; never = still outside its band at the end of the run"
+)
+NEVER = "never"
+
+
+# A settle time applies when the signal it watches exists: None then means it never settled.
+_SETTLE_NEEDS = {"speed_settle_s": "speed_target_mps", "path_settle_s": "path_err_final_m"}
+
+
+def never_settled(name: str, metrics: Mapping[str, Any]) -> bool:
+    """``name`` is a settle time that applies to the run and never came."""
+    if "_settle" not in name or metrics.get(name) is not None:
+        return False
+    return metrics.get(_SETTLE_NEEDS.get(name, "track_err_final_m")) not in (None, 0, 0.0)
+
+
+def metric_text(name: str, metrics: Mapping[str, Any], digits: int = 4, with_unit: bool = True) -> str:
+    """A metric's value for people: its unit after it (from METRIC_DOCS), 'never' for a settle
+    time that never came, '-' for a metric that does not apply."""
+    value = metrics.get(name)
+    if value is None:
+        return NEVER if never_settled(name, metrics) else "-"
+    unit = METRIC_DOCS.get(name, ("", ""))[0]
+    text = fmt(value, digits)
+    return f"{text} {unit}" if with_unit and unit and not isinstance(value, bool) else text
+
+
+def measured_text(value: float | None, unit: str) -> str:
+    """A claim's measured value with its unit ('n/a' when there is none, e.g. never settled)."""
+    if value is None:
+        return "n/a"
+    return f"{fmt(value, 3)} {unit}".rstrip()
+
+
 def holds_cell(holds: bool | None, trivial: bool = False) -> str:
     if holds and trivial:
         return "holds trivially"
@@ -59,7 +99,7 @@ def claims_table(claims: Iterable[Claim | Mapping[str, Any]], with_run: bool = F
     rows.append("|" + "---|" * (head.count("|") - 1))
     for c in claims:
         c = c.to_dict() if isinstance(c, Claim) else dict(c)
-        measured = "-" if c["measured"] is None else f"{fmt(c['measured'], 3)} {c['unit']}".rstrip()
+        measured = measured_text(c["measured"], c["unit"])
         why = "; ".join(x for x in (c.get("reason"), c.get("note")) if x)
         run = f"{c['scenario']} / {c['controller']} | " if with_run else ""
         rows.append(
@@ -84,14 +124,17 @@ BRIEF_METRICS = (
 
 def brief_lines(run_log: RunLog, scenario, extra: Mapping[str, Any] | None = None) -> list[str]:
     """What ``sitl-gcs scenario`` prints for one run: :data:`BRIEF_METRICS` (then ``extra``) as
-    ``name=value`` on one line, then one line per paper claim with its verdict."""
+    ``name=value unit`` on one line, the legend of path and track error and of settle times, then
+    one line per paper claim with its verdict and measured value with its unit."""
     m = compute_metrics(run_log, scenario)
-    cells = [f"{k}={fmt(m[k])}" for k in BRIEF_METRICS] + [f"{k}={fmt(v)}" for k, v in (extra or {}).items()]
-    lines = ["  ".join(cells)]
+    cells = [f"{k}={metric_text(k, m)}" for k in BRIEF_METRICS]
+    for k, v in (extra or {}).items():
+        cells.append(f"{k}={fmt(v, 3)}x" if k == "realtime_factor" and v is not None else f"{k}={fmt(v)}")
+    lines = ["  ".join(cells), f"  legend: {ERROR_LEGEND}; final = mean over the last 20 %; {SETTLE_LEGEND}"]
     for c in evaluate_claims(scenario, str(run_log.metadata.get("controller")), m, run_log.metadata):
         verdict = {True: "holds", False: "FAILS", None: "n/a"}[c.holds]
         reason = f" ({c.reason})" if c.reason else ""
-        lines.append(f"  [{verdict}] {c.figure} {c.text}: measured {fmt(c.measured, 3)} {c.unit}{reason}")
+        lines.append(f"  [{verdict}] {c.figure} {c.text}: measured {measured_text(c.measured, c.unit)}{reason}")
     return lines
 
 
@@ -114,7 +157,7 @@ def summary_markdown(
         "params",
     ):
         if key in meta:
-            lines.append(f"- {key}: {fmt(meta[key])}")
+            lines.append(f"- {key}: {fmt(meta[key])}{'x' if key == 'realtime_factor' and meta[key] else ''}")
     if metrics.get("diverged"):
         lines.append(f"- **diverged** at t = {fmt(metrics.get('diverge_t_s'))} s: {meta.get('diverge_reason', '')}")
     if meta.get("actuator") == "ideal-wrench":
@@ -131,10 +174,15 @@ def summary_markdown(
         lines.extend(claims_table(claims))
     else:
         lines.append("The paper makes no claim about this scenario and controller.")
-    lines += ["", "## Metrics", "", "| metric | value | unit | meaning |", "|---|---|---|---|"]
+    lines += ["", "## Metrics", "", f"{ERROR_LEGEND[0].upper()}{ERROR_LEGEND[1:]}; {SETTLE_LEGEND}.", ""]
+    lines += ["| metric | value | unit | meaning |", "|---|---|---|---|"]
     for name, (unit, doc) in METRIC_DOCS.items():
-        if name in metrics and metrics[name] is not None:
-            lines.append(f"| {name} | {fmt(metrics[name])} | {unit} | {_md_escape(doc)} |")
+        if name not in metrics:
+            continue
+        value = metrics[name]
+        if value is None and not never_settled(name, metrics):
+            continue  # does not apply to this run
+        lines.append(f"| {name} | {metric_text(name, metrics, with_unit=False)} | {unit} | {_md_escape(doc)} |")
     lines += ["", "## Figures", ""]
     for name, path in figures.items():
         lines.append(f"![{name}]({Path(path).name})")
@@ -275,10 +323,8 @@ def write_comparison(
         )
     if wall_time_s is not None:
         lines.append(f"- {len(runs)} runs in {wall_time_s:.1f} s wall (reports and figures included)")
-    lines.append(
-        "- 'path err': distance to the geometric path; 'track err': |x - x_d(t)|; both are means over "
-        "the last 20 % of the run. Settle times are null when the signal is outside its band at the end."
-    )
+    lines.append(f"- {ERROR_LEGEND}; 'path err' and 'track err' are means over the last 20 % of the run.")
+    lines.append(f"- {SETTLE_LEGEND[0].upper()}{SETTLE_LEGEND[1:]}.")
     lines += ["", "## Runs", ""]
     head = (
         ["scenario", "controller", "diverged"] + [h for _, h in RUN_TABLE_KEYS] + ["claims held", "sim/wall", "report"]
@@ -291,7 +337,7 @@ def write_comparison(
         claims_cell = f"{held}/{len(e['claims'])}" if e["claims"] else "-"
         rtf = e["metadata"].get("realtime_factor")
         cells = [e["scenario"], e["controller"], "**yes**" if m["diverged"] else "no"]
-        cells += [fmt(m[k], 3) for k, _ in RUN_TABLE_KEYS]
+        cells += [metric_text(k, m, 3, with_unit=False) for k, _ in RUN_TABLE_KEYS]
         cells += [claims_cell, "-" if rtf is None else f"{rtf:.0f}x", f"[report]({e['dir']}/{SUMMARY_NAME})"]
         lines.append("| " + " | ".join(cells) + " |")
     for scen, ctrl, msg in failed:

@@ -235,9 +235,10 @@ class RunLogBuilder:
 
 
 def run_title(metadata: Mapping[str, Any]) -> str:
-    """'scenario / controller' of a run; a recorded log without them is named by its file."""
+    """'scenario / controller' of a run; a recorded log without a scenario is named by its file,
+    one without CTRL_TYPE (``gcs_tools.log_to_runlog`` reads it from the log) says so."""
     scenario = metadata.get("scenario")
     if scenario is None:
         tlog = metadata.get("tlog")
         scenario = f"recorded {Path(tlog).name}" if tlog else "unnamed run"
-    return f"{scenario} / {metadata.get('controller', 'controller unknown')}"
+    return f"{scenario} / {metadata.get('controller', 'controller unknown (no CTRL_TYPE in the log)')}"

@@ -148,15 +148,15 @@ def _case2c(b: _Builder, scenario) -> None:
         z_reason,
     )
     sb, sa = m["speed_before_event_mps"], m["speed_after_event_mps"]
-    rel = None if sb in (None, 0.0) or sa is None else abs(sa - sb) / sb
+    rel_pct = None if sb in (None, 0.0) or sa is None else 100.0 * abs(sa - sb) / sb
     b.add(
         "case2c.speed_unaffected",
         "Fig. 9",
         "the mass change has almost no effect on speed (< 5 % change)",
-        "~0",
-        rel,
-        "",
-        _lt(0.05),
+        "~0 %",
+        rel_pct,
+        "%",
+        _lt(5.0),
         lambda: f"mean speed {_fmt(sb, 'm/s')} in the second before the change, {_fmt(sa, 'm/s')} at the end",
     )
     ab, aa = m["att_err_before_event_max_rad"], m["att_err_after_event_max_rad"]

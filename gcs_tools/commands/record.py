@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TextIO
 
 from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, positive_float, signing_key_of
-from gcs_tools.link import TlogSink, open_autopilot
+from gcs_tools.link import LinkError, TlogSink, open_autopilot
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -54,6 +54,10 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             path = path.with_suffix(path.suffix + ".tlog") if path.suffix else path.with_suffix(".tlog")
         with open_autopilot(args.connect, args.timeout, signing_key_of(args)) as link:
             link.tlog = TlogSink(path)
+            try:  # its PARAM_VALUE in the log names the controller in the figures' titles
+                link.param_get("CTRL_TYPE", retries=0)
+            except LinkError:
+                pass
             if args.rate:
                 request_high_rate(link, args.rate)
             end = math.inf if args.duration is None else time.monotonic() + args.duration

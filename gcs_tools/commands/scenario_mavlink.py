@@ -190,7 +190,8 @@ def fly(
     t, pos, vel, acc, yaw = trajectory_samples(scenario, scenario.duration_s + 1.0)
     say(f"uploading {len(t)} trajectory samples")
     n, first = upload_trajectory(link, t, pos, vel, acc, yaw, t0_s=t0, now_s=now)
-    say(f"uploaded {n} samples from t = {first:.3f} s; entering OFFBOARD")
+    held = f" ({len(t) - n} not after the autopilot's clock: held, not uploaded)" if n < len(t) else ""
+    say(f"uploaded {n} of {len(t)} samples from t = {first:.3f} s{held}; entering OFFBOARD")
     enter_offboard(link)
     link.skip_ids = set(_FLOOD_IDS)
     link.throttle_s = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.05}

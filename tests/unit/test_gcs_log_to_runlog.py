@@ -25,12 +25,15 @@ def _write(path, msgs):
             f.write(buf)
 
 
-def _run(path, n=50, diverge_at=None, truncate_ms=True):
+def _run(path, n=50, diverge_at=None, truncate_ms=True, boot_ms=0, ctrl_type=None):
     ap = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
     sim = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
     msgs = []
+    if ctrl_type is not None:  # as the autopilot answers PARAM_REQUEST_READ (INT32, bytes in a float)
+        value = struct.unpack("<f", struct.pack("<i", ctrl_type))[0]
+        msgs.append((ap, ap.param_value_encode(b"CTRL_TYPE", value, mavlink2.MAV_PARAM_TYPE_INT32, 58, 3)))
     for k in range(n):
-        t_ms = k * PERIOD_MS
+        t_ms = boot_ms + k * PERIOD_MS
         # the autopilot's time_boot_ms is int(now * 1000): sometimes one ms short
         ap_ms = t_ms - 1 if (truncate_ms and k % 3 == 1) else t_ms
         x = 1000.0 if diverge_at is not None and k >= diverge_at else 0.01 * k
@@ -49,7 +52,7 @@ def _run(path, n=50, diverge_at=None, truncate_ms=True):
 def test_rows_per_control_step_with_truth_aligned(tmp_path):
     p = tmp_path / "a.tlog"
     _run(p)
-    log = tlog_to_runlog(p, control_rate_hz=250.0)
+    log = tlog_to_runlog(p, control_rate_hz=250.0, t_offset_s=0.0)
     k = np.arange(2, 50)
     np.testing.assert_allclose(log.t_s, k * PERIOD_MS * 1e-3)
     np.testing.assert_allclose(log.position_ned_m[:, 0], 0.01 * k, rtol=1e-6)
@@ -76,7 +79,7 @@ def test_rate_inferred_and_time_window(tmp_path):
 def test_cut_at_divergence(tmp_path):
     p = tmp_path / "a.tlog"
     _run(p, diverge_at=30)
-    log = tlog_to_runlog(p, control_rate_hz=250.0)
+    log = tlog_to_runlog(p, control_rate_hz=250.0, t_offset_s=0.0)
     assert log.diverged and log.metadata["diverge_t_s"] == pytest.approx(30 * PERIOD_MS * 1e-3)
     assert np.all(np.abs(log.position_ned_m) < 100)
 
@@ -88,3 +91,22 @@ def test_not_a_tlog(tmp_path):
         tlog_to_runlog(p)
     with pytest.raises(RunLogError, match="cannot read"):
         list(read_tlog(tmp_path / "missing.tlog"))
+
+
+def test_hand_recorded_log_starts_at_zero_and_names_its_controller(tmp_path):
+    """A recording started 87 s after boot: times (so settle times) from the log's start, the
+    controller from the CTRL_TYPE the log holds, not 'controller unknown'."""
+    from gcs_tools.metrics import compute_metrics
+    from gcs_tools.run_log import run_title
+
+    p = tmp_path / "hand.tlog"
+    _run(p, boot_ms=87_000, ctrl_type=2)
+    log = tlog_to_runlog(p)
+    assert log.t_s[0] == 0.0 and log.t_s[-1] == pytest.approx(47 * PERIOD_MS * 1e-3)
+    assert log.metadata["autopilot_t0_s"] == pytest.approx(87.008)
+    assert log.metadata["controller"] == "lee"
+    assert run_title(log.metadata) == "recorded hand.tlog / lee"
+    m = compute_metrics(log)
+    assert 0.0 <= m["att_err_settle_s"] <= log.duration_s
+    _run(p, boot_ms=87_000)
+    assert "no CTRL_TYPE in the log" in run_title(tlog_to_runlog(p).metadata)
