@@ -120,6 +120,7 @@ def mark_events(ax, events: Sequence[tuple[float, str]], labels: bool = True) ->
                 fontsize=7,
                 color=EVENT_COLOR,
                 gid=EVENT_GID,
+                bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1.0},  # readable over a curve
             )
 
 
@@ -191,7 +192,7 @@ def figure_xy(run_log: RunLog, scenario=None, events=()) -> Figure:
     ax.grid(True, alpha=0.3)
     readable_axes(ax, MIN_SPAN["m"], axis="y")
     readable_axes(ax, MIN_SPAN["m"], axis="x")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="best", fontsize=8)  # inside a circle, where nothing is drawn
     ax.set_title(_title(run_log, "path from above (north up, east right)"), fontsize=10)
     fig.tight_layout()
     return fig

@@ -165,7 +165,7 @@ def _case2c(b: _Builder, scenario) -> None:
         "case2c.att_unaffected",
         "Fig. 9",
         "the mass change has almost no effect on attitude (peak error rises < 0.05 rad)",
-        "~0",
+        "~0 rad",
         rise,
         "rad",
         _lt(0.05),

@@ -190,7 +190,7 @@ def fly(
     t, pos, vel, acc, yaw = trajectory_samples(scenario, scenario.duration_s + 1.0)
     say(f"uploading {len(t)} trajectory samples")
     n, first = upload_trajectory(link, t, pos, vel, acc, yaw, t0_s=t0, now_s=now)
-    held = f" ({len(t) - n} not after the autopilot's clock: held, not uploaded)" if n < len(t) else ""
+    held = f" ({len(t) - n} at or before the autopilot's clock cannot be uploaded)" if n < len(t) else ""
     say(f"uploaded {n} of {len(t)} samples from t = {first:.3f} s{held}; entering OFFBOARD")
     enter_offboard(link)
     link.skip_ids = set(_FLOOD_IDS)
