@@ -38,3 +38,11 @@ class LocalTangentPlane:
             self.lon0_deg + math.degrees(east_m / self._m_per_rad_lon),
             self.alt0_m - down_m,
         )
+
+    def to_ned(self, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> tuple[float, float, float]:
+        """(north [m], east [m], down [m]) of a geodetic point: the inverse of :meth:`to_geodetic`."""
+        return (
+            math.radians(lat_deg - self.lat0_deg) * EARTH_RADIUS_M,
+            math.radians(lon_deg - self.lon0_deg) * self._m_per_rad_lon,
+            self.alt0_m - alt_amsl_m,
+        )

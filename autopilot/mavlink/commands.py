@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.mavlink import modes
+from autopilot.mavlink import modes, nav_commands
 from autopilot.vehicle.decisions import Decision, Outcome
 from autopilot.vehicle.offboard import SetpointFields
 from sitl_common.command_params import command_params, param_problem
@@ -31,6 +31,7 @@ class Commands:
         self.host = host
         self.node = node
         self._link = None  # the link (a ground link's reply view) of the command being handled
+        self.msg = None  # the command being handled (its frame, for the navigation commands)
         self.table = {
             mavlink2.MAV_CMD_COMPONENT_ARM_DISARM: self._arm,
             mavlink2.MAV_CMD_NAV_TAKEOFF: self._takeoff,
@@ -40,6 +41,7 @@ class Commands:
             mavlink2.MAV_CMD_REQUEST_MESSAGE: self._request_message,
             mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._capabilities,
             mavlink2.MAV_CMD_PREFLIGHT_STORAGE: self._storage,
+            **nav_commands.table(self),
         }
 
     def _now_wall_state(self):
@@ -77,6 +79,7 @@ class Commands:
         problem = param_problem(params)
         if problem is not None:
             return Decision(Outcome.DENIED, f"command {msg.command} denied: {problem}"), None
+        self.msg = msg
         return handler(params)
 
     def on_heartbeat(self, msg, link) -> None:

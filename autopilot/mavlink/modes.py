@@ -51,6 +51,8 @@ _REQUESTS = {
     (px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_LOITER): Mode.HOLD,
     (px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_LAND): Mode.LAND,
     (px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_TAKEOFF): Mode.TAKEOFF,
+    (px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_RTL): Mode.RTL,
+    (px4.PX4_MAIN_POSCTL, None): Mode.POSCTL,
 }
 
 
@@ -63,6 +65,10 @@ def custom_mode(commander) -> int:
         return px4.TAKEOFF_MODE
     if s is FlightState.LAND:
         return px4.LAND_MODE
+    if s is FlightState.RTL:
+        return px4.RTL_MODE
+    if s is FlightState.POSCTL:
+        return px4.POSCTL_MODE
     return px4.HOLD_MODE
 
 
@@ -78,7 +84,11 @@ def requested_mode(main: int, sub: int = 0) -> Mode | Decision:
     if mode is not None:
         return mode
     if main in _MANUAL_MAINS:
-        return Decision(Outcome.DENIED, f"mode {main}.{sub} denied: manual modes need RC, none here")
+        return Decision(
+            Outcome.DENIED, f"mode {main}.{sub} denied: of the manual modes only Position (3) is here (MANUAL_CONTROL)"
+        )
     return Decision(
-        Outcome.DENIED, f"mode {main}.{sub} unsupported: use OFFBOARD (6), Hold (4.3), Takeoff (4.2) or Land (4.6)"
+        Outcome.DENIED,
+        f"mode {main}.{sub} unsupported: use OFFBOARD (6), Position (3), Hold (4.3), Takeoff (4.2), Land (4.6) "
+        "or Return (4.5)",
     )

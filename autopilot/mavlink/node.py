@@ -45,6 +45,7 @@ from autopilot.mavlink import modes, telemetry
 from autopilot.mavlink.commands import Commands
 from autopilot.mavlink.ground_link import GroundLink, ground_links, security_stats
 from autopilot.mavlink.hil import HilDecoder
+from autopilot.mavlink.manual_control import ManualControl
 from autopilot.mavlink.microservices import Microservices
 from autopilot.mavlink.params_protocol import ParamProtocol
 from autopilot.mavlink.router import TARGETED_IDS, Router
@@ -144,6 +145,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self.params_protocol.on_read,
             mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,
             **services.handlers(),
+            **ManualControl(host, self).handlers(),
         }
         self.errors = ErrorLog("sitl-autopilot")
         self._text_sent: dict[str, float] = {}

@@ -11,9 +11,11 @@ state      what the flight stack follows
 DISARMED   nothing: motors off (OFFBOARD may be selected for arming)
 ARMED      nothing: armed on the ground, motors idle
 TAKEOFF    a climb at NAV_TKO_SPEED to MIS_TAKEOFF_ALT (or the given altitude)
-HOLD       a hold at the position where HOLD began
+HOLD       a hold at the position where HOLD began, or a go-to's leg, then its end
 OFFBOARD   the live setpoint path or the upload (autopilot.vehicle.offboard)
 LAND       a descent at NAV_LAND_SPEED to 1 m below home
+RTL        return to launch: climb, home, descend, land (autopilot.vehicle.auto_modes)
+POSCTL     sticks as velocities, released sticks hold (autopilot.vehicle.manual)
 =========  =================================================================
 
 Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD at the
@@ -45,10 +47,12 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle import failsafes
+from autopilot.vehicle import failsafes, navigation
+from autopilot.vehicle.auto_modes import AutoModes
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
 from autopilot.vehicle.land_detector import LandDetector
+from autopilot.vehicle.manual import ManualMode, StickInput
 from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
 from autopilot.vehicle.paths import ramp_path
 from sitl_common.params import ParamSpec, read_param
@@ -101,6 +105,14 @@ PARAMS: tuple[ParamSpec, ...] = (
     ),
 )
 _SPECS = {s.name: s for s in PARAMS + failsafes.PARAMS}
+_FLYING = (
+    FlightState.TAKEOFF,
+    FlightState.HOLD,
+    FlightState.OFFBOARD,
+    FlightState.LAND,
+    FlightState.RTL,
+    FlightState.POSCTL,
+)
 
 MAX_TAKEOFF_REL_M = 100.0
 TAKEOFF_GRACE_S = 5.0  # after the climb's end, hold even if NAV_ACC_RAD was not reached
@@ -109,7 +121,7 @@ LAND_FROM_AIR_M = 100.0  # descent depth when home was set in the air (ground un
 LAND_SETTLE_S = 0.5  # a landing younger than this is never judged landed
 
 
-class Commander:
+class Commander(AutoModes, ManualMode):
     """See the module docstring.
 
     Args:
@@ -140,6 +152,8 @@ class Commander:
         self.failsafes = LinkFailsafes(params)
         self._vehicle: VehicleState | None = None
         self.land_detector = LandDetector(params)
+        self.navigator = navigation.Navigator(params, _SPECS["NAV_ACC_RAD"])
+        self.sticks = StickInput()
 
     # ------------------------------------------------------------------ helpers
     def _p(self, name: str):
@@ -187,7 +201,7 @@ class Commander:
 
     @property
     def flying(self) -> bool:
-        return self.state in (FlightState.TAKEOFF, FlightState.HOLD, FlightState.OFFBOARD, FlightState.LAND)
+        return self.state in _FLYING
 
     @property
     def offboard_shown(self) -> bool:
@@ -209,7 +223,7 @@ class Commander:
             FlightState.ARMED: LandedState.ON_GROUND,
             FlightState.TAKEOFF: LandedState.TAKEOFF,
             FlightState.LAND: LandedState.LANDING,
-        }.get(self.state, LandedState.IN_AIR)
+        }.get(self.state, LandedState.LANDING if self.rtl_landing else LandedState.IN_AIR)
 
     def _offboard_source_ok(self, now_s: float, wall_s: float) -> bool:
         ob = self.offboard
@@ -322,12 +336,17 @@ class Commander:
         return ACCEPTED
 
     def _start_land(self, now_s: float, v: VehicleState, why: str) -> None:
+        self._enter(FlightState.LAND, now_s, self._land_path(now_s, v))
+        self._event(Level.INFO, why)
+
+    def _land_path(self, now_s: float, v: VehicleState, xy_ned_m=None) -> Trajectory:
+        """Down at NAV_LAND_SPEED from the vehicle (above ``xy_ned_m`` when given) into the ground."""
         p0 = np.array(v.position_ned_m, dtype=float)
+        if xy_ned_m is not None:
+            p0[:2] = xy_ned_m
         z_end = (self.home_ned_m[2] + LAND_BELOW_HOME_M) if self._home_on_ground else p0[2] + LAND_FROM_AIR_M
         z_end = max(z_end, p0[2] + LAND_BELOW_HOME_M)
-        path = ramp_path(p0, np.array([p0[0], p0[1], z_end]), float(self._p("NAV_LAND_SPEED")), now_s, yaw_of(v.q_wxyz))
-        self._enter(FlightState.LAND, now_s, path)
-        self._event(Level.INFO, why)
+        return ramp_path(p0, np.array([p0[0], p0[1], z_end]), float(self._p("NAV_LAND_SPEED")), now_s, yaw_of(v.q_wxyz))
 
     def hold(self, now_s: float, vehicle: VehicleState | None) -> Decision:
         if self.state is FlightState.DISARMED:
@@ -364,6 +383,10 @@ class Commander:
             return self.hold(now_s, vehicle)
         if mode is Mode.LAND:
             return self.land(now_s, vehicle)
+        if mode is Mode.RTL:
+            return self.rtl(now_s, vehicle)
+        if mode is Mode.POSCTL:
+            return self.position_mode(now_s, vehicle)
         return self.takeoff(now_s, vehicle, None)
 
     def on_setpoint(
@@ -457,6 +480,19 @@ class Commander:
                 self._failsafe(now_s, fs.action == LAND)
                 return
 
+    def _check_landed(self, now_s: float, v: VehicleState) -> None:
+        """Landing (LAND, RTL's last phase): still and held by the ground for COM_DISARM_LAND: disarm."""
+        speed = float(np.linalg.norm(v.velocity_ned_m_s))
+        ref_z = self.trajectory.sample(now_s).position_ned_m[2]
+        held = self.land_detector.held_by_ground(ref_z, v.position_ned_m[2])
+        if self.land_detector.still(speed) and held and now_s - self._since_s > LAND_SETTLE_S:
+            if self._still_since_s is None:
+                self._still_since_s = now_s
+            elif now_s - self._still_since_s >= float(self._p("COM_DISARM_LAND")):
+                self._disarm(now_s, "landed: disarmed")
+        else:
+            self._still_since_s = None
+
     def _failsafe(self, now_s: float, land: bool) -> None:
         v = self._vehicle
         if land and v is not None:
@@ -495,16 +531,11 @@ class Commander:
                 self._hold_here(now_s, v, self._takeoff_target)
                 self._event(Level.INFO, "takeoff complete: holding")
         elif s is FlightState.LAND and v is not None:
-            speed = float(np.linalg.norm(v.velocity_ned_m_s))
-            ref_z = self.trajectory.sample(now_s).position_ned_m[2]
-            held = self.land_detector.held_by_ground(ref_z, v.position_ned_m[2])
-            if self.land_detector.still(speed) and held and now_s - self._since_s > LAND_SETTLE_S:
-                if self._still_since_s is None:
-                    self._still_since_s = now_s
-                elif now_s - self._still_since_s >= float(self._p("COM_DISARM_LAND")):
-                    self._disarm(now_s, "landed: disarmed")
-            else:
-                self._still_since_s = None
+            self._check_landed(now_s, v)
+        elif s in (FlightState.HOLD, FlightState.RTL) and v is not None:
+            self._update_auto(now_s, v)
+        elif s is FlightState.POSCTL and v is not None:
+            self._update_manual(now_s, wall_s, v)
         elif s is FlightState.OFFBOARD:
             if ob.source == "upload" and not ob.upload_ready(now_s):
                 end = ob.upload.t_end_s if ob.upload is not None else now_s

@@ -54,6 +54,8 @@ class FlightState(str, Enum):
     HOLD = "hold"
     OFFBOARD = "offboard"
     LAND = "land"
+    RTL = "rtl"
+    POSCTL = "position"
 
 
 class Mode(Enum):
@@ -63,6 +65,8 @@ class Mode(Enum):
     TAKEOFF = "takeoff"
     LAND = "land"
     OFFBOARD = "offboard"
+    RTL = "rtl"
+    POSCTL = "position"
 
 
 class LandedState(Enum):

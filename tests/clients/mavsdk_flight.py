@@ -3,7 +3,9 @@
     python mavsdk_flight.py --api-port PORT --grpc-port PORT
 
 Connects (udpin on the autopilot's API port), arms, takes off, starts offboard with
-set_position_ned, flies to a point, stops offboard (-> Hold), lands and waits for the disarm.
+set_position_ned, flies to a point, stops offboard (-> Hold), goes to a global point with
+action.goto_location (DO_REPOSITION), returns to launch (action.return_to_launch) and waits for
+the disarm after the landing.
 Prints one ``STEP name {json}`` line per milestone and exits 0; on any failure or timeout prints
 ``FAIL reason`` and exits 1. Every await has a timeout. The mavsdk_server child is killed at exit
 (and the test kills the whole process group anyway).
@@ -22,6 +24,9 @@ from mavsdk_grpc.offboard import OffboardError, PositionNedYaw
 from mavsdk_grpc.telemetry import FlightMode, LandedState
 
 TARGET_NED = (1.5, -1.0, -2.5)
+GOTO_NED = (4.0, 3.0, -3.0)
+RTL_ALT_M = 4.0
+EARTH_RADIUS_M = 6378137.0
 
 
 def step(name: str, **info) -> None:
@@ -87,12 +92,33 @@ async def fly(api_port: int, grpc_port: int) -> None:
         await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 10, "HOLD after offboard")
         step("offboard_stopped")
 
-        await asyncio.wait_for(drone.action.land(), 10)
-        await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.LAND, 10, "LAND")
-        step("landing")
-        await first(drone.telemetry.armed(), lambda a: not a, 60, "disarm after landing")
+        # go to a point (DO_REPOSITION, global), hold there; then return to launch and land there
+        await asyncio.wait_for(drone.param.set_param_float("RTL_RETURN_ALT", RTL_ALT_M), 10)
+        home = await first(drone.telemetry.home(), lambda h: True, 10, "home")
+        north, east, down = GOTO_NED
+        lat = home.latitude_deg + math.degrees(north / EARTH_RADIUS_M)
+        lon = home.longitude_deg + math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(home.latitude_deg))))
+        await asyncio.wait_for(drone.action.goto_location(lat, lon, home.absolute_altitude_m - down, 0.0), 10)
+        step("goto", latitude_deg=lat, longitude_deg=lon)
+        pv = await first(
+            drone.telemetry.position_velocity_ned(),
+            lambda p: math.dist((p.position.north_m, p.position.east_m, p.position.down_m), GOTO_NED) < 0.3,
+            60,
+            "go-to point",
+        )
+        mode = await first(drone.telemetry.flight_mode(), lambda m: True, 10, "flight mode")
+        step("at_goto", north_m=pv.position.north_m, east_m=pv.position.east_m, mode=str(mode))
+        await asyncio.wait_for(drone.action.return_to_launch(), 10)
+        await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.RETURN_TO_LAUNCH, 10, "RETURN_TO_LAUNCH")
+        step("rtl")
+        pv = await first(
+            drone.telemetry.position_velocity_ned(), lambda p: p.position.down_m < -RTL_ALT_M + 0.3, 30, "RTL climb"
+        )
+        step("rtl_climbed", down_m=pv.position.down_m)
+        await first(drone.telemetry.armed(), lambda a: not a, 90, "disarm after RTL")
         ls = await first(drone.telemetry.landed_state(), lambda s: s == LandedState.ON_GROUND, 10, "ON_GROUND")
-        step("landed", landed_state=str(ls))
+        pv = await first(drone.telemetry.position_velocity_ned(), lambda p: True, 10, "position")
+        step("landed", landed_state=str(ls), north_m=pv.position.north_m, east_m=pv.position.east_m)
     finally:
         drone._stop_mavsdk_server()
 

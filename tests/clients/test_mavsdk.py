@@ -5,13 +5,16 @@ The flight runs in its own process (``mavsdk_flight.py``, which starts the bundl
 so that a hang or a crash of the client cannot take the test runner with it. Criteria: every
 milestone is reached (connected, takeoff altitude parameter set and read back, armed, airborne,
 HOLD after takeoff, OFFBOARD entered with set_position_ned, target reached within 0.2 m, offboard
-stopped -> HOLD, LAND, disarmed ON_GROUND), and our own pymavlink GCS on the GCS link sees the
-same: OFFBOARD in the heartbeat, MIS_TAKEOFF_ALT = 2, and the vehicle back on the ground disarmed.
+stopped -> HOLD, action.goto_location reached within 0.3 m in HOLD, action.return_to_launch:
+RETURN_TO_LAUNCH, climbed to RTL_RETURN_ALT, disarmed ON_GROUND within 0.3 m of home), and our own
+pymavlink GCS on the GCS link sees the same: OFFBOARD and Return in the heartbeat,
+MIS_TAKEOFF_ALT = 2, and the vehicle back on the ground disarmed.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import socket
 import subprocess
 import sys
@@ -19,6 +22,8 @@ from pathlib import Path
 
 import pytest
 from integration.harness import HOST, OFFBOARD_MODE, Proc
+
+from sitl_common import px4
 
 pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test extra: pip install mavsdk-grpc)")
 
@@ -34,7 +39,10 @@ STEPS = [
     "offboard",
     "at_target",
     "offboard_stopped",
-    "landing",
+    "goto",
+    "at_goto",
+    "rtl",
+    "rtl_climbed",
     "landed",
 ]
 
@@ -54,12 +62,13 @@ def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
         tmp_path / "mavsdk",
     )
     rig.procs.append(proc)  # stopped (process group killed, mavsdk_server with it) pass or fail
-    saw_offboard = False
+    saw_offboard = saw_rtl = False
     try:
         while proc.alive:
             m = gcs.recv(0.5)
             if m is not None and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1:
                 saw_offboard |= m.custom_mode == OFFBOARD_MODE
+                saw_rtl |= m.custom_mode == px4.RTL_MODE
         proc.popen.wait(timeout=300)
     except subprocess.TimeoutExpired:
         pytest.fail(f"MAVSDK flight hung\n{proc.tail(4000)}")
@@ -72,6 +81,9 @@ def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
     assert steps["takeoff_altitude"]["value"] == pytest.approx(2.0)
     assert steps["odometry"]["down_m"] < -1.7  # MAVSDK's odometry: position in the local NED frame
     assert saw_offboard, "the GCS never saw OFFBOARD in the autopilot's heartbeat"
+    assert saw_rtl, "the GCS never saw Return (AUTO.RTL) in the autopilot's heartbeat"
+    assert "HOLD" in steps["at_goto"]["mode"]
+    assert math.hypot(steps["landed"]["north_m"], steps["landed"]["east_m"]) < 0.3
     assert gcs.get_param("MIS_TAKEOFF_ALT").param_value == pytest.approx(2.0)
     hb = gcs.wait_heartbeat()
     assert not hb.base_mode & 128

@@ -189,9 +189,11 @@ def test_px4_modes_map_onto_the_commanders_modes():
     assert modes.requested_mode(px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_LOITER) is Mode.HOLD
     assert modes.requested_mode(px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_TAKEOFF) is Mode.TAKEOFF
     assert modes.requested_mode(px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_LAND) is Mode.LAND
-    d = modes.requested_mode(px4.PX4_MAIN_POSCTL)
-    assert d.outcome is Outcome.DENIED and "RC" in d.reason
-    d = modes.requested_mode(px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_RTL)
+    assert modes.requested_mode(px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_RTL) is Mode.RTL
+    assert modes.requested_mode(px4.PX4_MAIN_POSCTL) is Mode.POSCTL
+    d = modes.requested_mode(px4.PX4_MAIN_ALTCTL)
+    assert d.outcome is Outcome.DENIED and "Position (3)" in d.reason
+    d = modes.requested_mode(px4.PX4_MAIN_AUTO, 8)  # AUTO.FOLLOW_TARGET
     assert d.outcome is Outcome.DENIED and "unsupported" in d.reason
 
 

@@ -1,0 +1,81 @@
+"""The navigation commands (PX4's semantics), as entries of the command table of
+:mod:`autopilot.mavlink.commands`: MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_DO_REPOSITION,
+MAV_CMD_DO_CHANGE_SPEED. Each handler takes the checked parameters (None = unset) and returns
+(decision, None); the commander decides.
+
+DO_REPOSITION (MAVSDK's ``action.goto_location``, QGroundControl's "Go to location"):
+param1 ground speed [m/s] (-1 / unset: the cruise speed), param2 flags (ignored: the vehicle
+always switches to Hold, as PX4 does with bit 0 set), param4 yaw [rad] (unset: keep), then the
+point. COMMAND_LONG: param5/6 latitude/longitude [deg], param7 altitude AMSL [m].
+COMMAND_INT by its frame: GLOBAL / GLOBAL_INT x/y latitude/longitude [deg * 1e7] and z AMSL [m];
+GLOBAL_RELATIVE_ALT(_INT) the same with z above home [m]; LOCAL_NED x/y north/east [m * 1e4]
+and z down [m]. An unset latitude or longitude (NaN, INT32_MAX in COMMAND_INT) keeps the
+vehicle's horizontal position, an unset altitude its altitude. The geodetic point is converted
+with the local tangent plane at the NED origin (:mod:`sitl_common.geodesy`, the frame of
+HOME_POSITION).
+"""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.vehicle.decisions import Decision, Outcome
+
+INT32_UNSET = 2**31 - 1  # COMMAND_INT x / y: "not given"
+_AMSL_FRAMES = (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT)
+_RELATIVE_FRAMES = (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+
+
+def table(commands) -> dict:
+    """The handlers, bound to ``commands`` (:class:`autopilot.mavlink.commands.Commands`: ``host``,
+    ``node.ltp``, ``msg``, the command being handled)."""
+    return {
+        mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda p: _rtl(commands),
+        mavlink2.MAV_CMD_DO_REPOSITION: lambda p: _reposition(commands, p),
+        mavlink2.MAV_CMD_DO_CHANGE_SPEED: lambda p: _change_speed(commands, p),
+    }
+
+
+def _rtl(commands):
+    h = commands.host
+    return h.commander.rtl(h.now_s, h.state), None
+
+
+def _change_speed(commands, p):
+    h = commands.host
+    return h.commander.change_speed(h.now_s, h.state, p[0], p[1]), None
+
+
+def reposition_target(msg, params, ltp, home_down_m: float):
+    """(north, east, down) [m, NED, NaN = keep the vehicle's] of a DO_REPOSITION, or the reason
+    it cannot be read (module docstring)."""
+    is_int = msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_COMMAND_INT
+    frame = int(msg.frame) if is_int else mavlink2.MAV_FRAME_GLOBAL
+    x, y, z = params[4], params[5], params[6]
+    if is_int and (x == INT32_UNSET or y == INT32_UNSET):
+        x = y = None
+    if frame == mavlink2.MAV_FRAME_LOCAL_NED and is_int:
+        nan = math.nan
+        return (nan if x is None else x * 1e-4, nan if y is None else y * 1e-4, nan if z is None else z)
+    if frame not in _AMSL_FRAMES + _RELATIVE_FRAMES:
+        return f"go to denied: frame {frame} unsupported (GLOBAL, GLOBAL_RELATIVE_ALT, their _INT, LOCAL_NED)"
+    north = east = down = math.nan
+    if x is not None and y is not None:
+        lat, lon = (x * 1e-7, y * 1e-7) if is_int else (x, y)
+        if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+            return f"go to denied: latitude {lat:g} / longitude {lon:g} out of range"
+        north, east, _ = ltp.to_ned(lat, lon, ltp.alt0_m)
+    if z is not None:
+        down = home_down_m - z if frame in _RELATIVE_FRAMES else ltp.alt0_m - z
+    return north, east, down
+
+
+def _reposition(commands, p):
+    h = commands.host
+    cmd = h.commander
+    target = reposition_target(commands.msg, p, commands.node.ltp, float(cmd.home_ned_m[2]))
+    if isinstance(target, str):
+        return Decision(Outcome.DENIED, target), None
+    return cmd.reposition(h.now_s, h.state, target, p[0], p[3]), None
