@@ -56,6 +56,7 @@ LAND_MODE = custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_LAND)  # 100925440
 OFFBOARD_MODE = custom_mode(PX4_MAIN_OFFBOARD)  # 393216
 RTL_MODE = custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_RTL)  # 84148224
 POSCTL_MODE = custom_mode(PX4_MAIN_POSCTL)  # 196608
+MISSION_MODE = custom_mode(PX4_MAIN_AUTO, PX4_SUB_AUTO_MISSION)  # 67371008
 
 # MAV_PARAM_TYPE_* integer types and their struct codes (bytewise encoding)
 _INT_PARAM_FORMATS = {1: "<B", 2: "<b", 3: "<H", 4: "<h", 5: "<I", 6: "<i"}

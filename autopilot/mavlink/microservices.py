@@ -1,7 +1,7 @@
-"""The small MAVLink services ground stations expect: PING, TIMESYNC (the autopilot clock: simulated
-time in lockstep, which ``sitl-gcs`` reads to stamp uploads), the mission protocol's empty
-answers, and FTP's NAK (so MAVProxy and QGroundControl fall back to the parameter protocol at
-once instead of after a timeout)."""
+"""The small MAVLink services ground stations expect: PING, TIMESYNC (the autopilot clock:
+simulated time in lockstep, which ``sitl-gcs`` reads to stamp uploads), and FTP's NAK (so
+MAVProxy and QGroundControl fall back to the parameter protocol at once instead of after a
+timeout)."""
 
 from __future__ import annotations
 
@@ -24,9 +24,6 @@ class Microservices:
         return {
             mavlink2.MAVLINK_MSG_ID_PING: self.on_ping,
             mavlink2.MAVLINK_MSG_ID_TIMESYNC: self.on_timesync,
-            mavlink2.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self.on_mission_request_list,
-            mavlink2.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self.on_mission_clear,
-            mavlink2.MAVLINK_MSG_ID_MISSION_COUNT: self.on_mission_count,
             mavlink2.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self.on_ftp,
             mavlink2.MAVLINK_MSG_ID_REQUEST_DATA_STREAM: lambda msg, link: None,  # accepted, ignored (as PX4)
         }
@@ -41,28 +38,6 @@ class Microservices:
     def on_timesync(self, msg, link) -> None:
         if msg.tc1 == 0:
             self.node.send_msg(self.node.mav.timesync_encode(int(self.host.now_s * 1e9), msg.ts1), link)
-
-    def on_mission_request_list(self, msg, link) -> None:
-        mav = self.node.mav
-        self.node.send_msg(
-            mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type), link
-        )
-
-    def on_mission_clear(self, msg, link) -> None:
-        mav = self.node.mav
-        ack = mav.mission_ack_encode(
-            msg.get_srcSystem(), msg.get_srcComponent(), mavlink2.MAV_MISSION_ACCEPTED, msg.mission_type
-        )
-        self.node.send_msg(ack, link)
-
-    def on_mission_count(self, msg, link) -> None:
-        result = mavlink2.MAV_MISSION_ACCEPTED if msg.count == 0 else mavlink2.MAV_MISSION_UNSUPPORTED
-        mav = self.node.mav
-        self.node.send_msg(
-            mav.mission_ack_encode(msg.get_srcSystem(), msg.get_srcComponent(), result, msg.mission_type), link
-        )
-        if msg.count:
-            self.node.statustext("missions unsupported: use offboard setpoints", link=link)
 
     def on_ftp(self, msg, link) -> None:
         """Always NAK (error 'unknown command')."""

@@ -53,6 +53,7 @@ _REQUESTS = {
     (px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_TAKEOFF): Mode.TAKEOFF,
     (px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_RTL): Mode.RTL,
     (px4.PX4_MAIN_POSCTL, None): Mode.POSCTL,
+    (px4.PX4_MAIN_AUTO, px4.PX4_SUB_AUTO_MISSION): Mode.MISSION,
 }
 
 
@@ -69,6 +70,8 @@ def custom_mode(commander) -> int:
         return px4.RTL_MODE
     if s is FlightState.POSCTL:
         return px4.POSCTL_MODE
+    if s is FlightState.MISSION:
+        return px4.MISSION_MODE
     return px4.HOLD_MODE
 
 
@@ -89,6 +92,6 @@ def requested_mode(main: int, sub: int = 0) -> Mode | Decision:
         )
     return Decision(
         Outcome.DENIED,
-        f"mode {main}.{sub} unsupported: use OFFBOARD (6), Position (3), Hold (4.3), Takeoff (4.2), Land (4.6) "
-        "or Return (4.5)",
+        f"mode {main}.{sub} unsupported: use OFFBOARD (6), Position (3), Hold (4.3), Takeoff (4.2), Land (4.6), "
+        "Return (4.5) or Mission (4.4)",
     )

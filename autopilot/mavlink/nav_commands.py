@@ -1,7 +1,8 @@
 """The navigation commands (PX4's semantics), as entries of the command table of
 :mod:`autopilot.mavlink.commands`: MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_DO_REPOSITION,
-MAV_CMD_DO_CHANGE_SPEED. Each handler takes the checked parameters (None = unset) and returns
-(decision, None); the commander decides.
+MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_MISSION_START, MAV_CMD_DO_SET_MISSION_CURRENT. Each handler
+takes the checked parameters (None = unset) and returns (decision, None); the commander
+decides.
 
 DO_REPOSITION (MAVSDK's ``action.goto_location``, QGroundControl's "Go to location"):
 param1 ground speed [m/s] (-1 / unset: the cruise speed), param2 flags (ignored: the vehicle
@@ -35,12 +36,31 @@ def table(commands) -> dict:
         mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda p: _rtl(commands),
         mavlink2.MAV_CMD_DO_REPOSITION: lambda p: _reposition(commands, p),
         mavlink2.MAV_CMD_DO_CHANGE_SPEED: lambda p: _change_speed(commands, p),
+        mavlink2.MAV_CMD_MISSION_START: lambda p: _mission_start(commands, p),
+        mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT: lambda p: _mission_current(commands, p),
     }
 
 
 def _rtl(commands):
     h = commands.host
     return h.commander.rtl(h.now_s, h.state), None
+
+
+def _mission_start(commands, p):
+    """MAV_CMD_MISSION_START: param1 the first item (unset: the current one), then mode Mission."""
+    h = commands.host
+    if p[0] is not None:
+        d = h.commander.set_mission_current(h.now_s, h.state, int(p[0]))
+        if not d.accepted:
+            return d, None
+    return h.commander.start_mission(h.now_s, h.state), None
+
+
+def _mission_current(commands, p):
+    h = commands.host
+    if p[0] is None:
+        return Decision(Outcome.DENIED, "set mission current denied: param1 (item) missing"), None
+    return h.commander.set_mission_current(h.now_s, h.state, int(p[0])), None
 
 
 def _change_speed(commands, p):
@@ -56,16 +76,24 @@ def reposition_target(msg, params, ltp, home_down_m: float):
     x, y, z = params[4], params[5], params[6]
     if is_int and (x == INT32_UNSET or y == INT32_UNSET):
         x = y = None
-    if frame == mavlink2.MAV_FRAME_LOCAL_NED and is_int:
-        nan = math.nan
+    point = point_ned(frame, is_int, x, y, z, ltp, home_down_m)
+    return f"go to denied: {point}" if isinstance(point, str) else point
+
+
+def point_ned(frame: int, scaled: bool, x, y, z, ltp, home_down_m: float):
+    """(north, east, down) [m, NED; NaN where x/y or z is None] of a point given in ``frame``
+    (x/y scaled integers when ``scaled``: latitude/longitude x 1e7, local metres x 1e4), or the
+    reason it cannot be read. Also the mission items' points."""
+    nan = math.nan
+    if frame == mavlink2.MAV_FRAME_LOCAL_NED and scaled:
         return (nan if x is None else x * 1e-4, nan if y is None else y * 1e-4, nan if z is None else z)
     if frame not in _AMSL_FRAMES + _RELATIVE_FRAMES:
-        return f"go to denied: frame {frame} unsupported (GLOBAL, GLOBAL_RELATIVE_ALT, their _INT, LOCAL_NED)"
-    north = east = down = math.nan
+        return f"frame {frame} unsupported (GLOBAL, GLOBAL_RELATIVE_ALT, their _INT, LOCAL_NED)"
+    north = east = down = nan
     if x is not None and y is not None:
-        lat, lon = (x * 1e-7, y * 1e-7) if is_int else (x, y)
+        lat, lon = (x * 1e-7, y * 1e-7) if scaled else (x, y)
         if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
-            return f"go to denied: latitude {lat:g} / longitude {lon:g} out of range"
+            return f"latitude {lat:g} / longitude {lon:g} out of range"
         north, east, _ = ltp.to_ned(lat, lon, ltp.alt0_m)
     if z is not None:
         down = home_down_m - z if frame in _RELATIVE_FRAMES else ltp.alt0_m - z

@@ -19,8 +19,9 @@ link), replies to the sender that asked, MAVLink 2 signing when a key is set
 
 Services: the HIL adapter (:mod:`~autopilot.mavlink.hil`), routing (:mod:`~autopilot.mavlink.router`),
 telemetry (:mod:`~autopilot.mavlink.telemetry`), parameters (:mod:`~autopilot.mavlink.params_protocol`),
-commands (:mod:`~autopilot.mavlink.commands`), PING/TIMESYNC/mission/FTP
-(:mod:`~autopilot.mavlink.microservices`), the ``.tlog`` (:mod:`~autopilot.mavlink.tlog`).
+commands (:mod:`~autopilot.mavlink.commands`), PING/TIMESYNC/FTP
+(:mod:`~autopilot.mavlink.microservices`), missions (:mod:`~autopilot.mavlink.mission_protocol`),
+the ``.tlog`` (:mod:`~autopilot.mavlink.tlog`).
 
 HIL hot path: ODOMETRY / HIL_SENSOR are decoded and HIL_ACTUATOR_CONTROLS packed by
 :mod:`sitl_common.hil_codec` (struct; frames byte-identical to pymavlink's); one simulator
@@ -47,6 +48,7 @@ from autopilot.mavlink.ground_link import GroundLink, ground_links, security_sta
 from autopilot.mavlink.hil import HilDecoder
 from autopilot.mavlink.manual_control import ManualControl
 from autopilot.mavlink.microservices import Microservices
+from autopilot.mavlink.mission_protocol import MissionProtocol
 from autopilot.mavlink.params_protocol import ParamProtocol
 from autopilot.mavlink.router import TARGETED_IDS, Router
 from autopilot.mavlink.signing import GroundSigning
@@ -135,6 +137,7 @@ class AutopilotNode:
         self.params_protocol = ParamProtocol(host, self)
         self.commands = Commands(host, self)
         services = Microservices(host, self)
+        self.mission = MissionProtocol(host, self)
         self._handlers = {
             mavlink2.MAVLINK_MSG_ID_HEARTBEAT: self.commands.on_heartbeat,
             mavlink2.MAVLINK_MSG_ID_COMMAND_LONG: self.commands.on_command,
@@ -146,6 +149,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,
             **services.handlers(),
             **ManualControl(host, self).handlers(),
+            **self.mission.handlers(),
         }
         self.errors = ErrorLog("sitl-autopilot")
         self._text_sent: dict[str, float] = {}
@@ -382,6 +386,7 @@ class AutopilotNode:
         cmd = self.host.commander
         for level, text in cmd.pop_events():
             self.statustext(text, modes.MAV_SEVERITY[level], throttle=False)
+        self.mission.flush()
         if cmd.version != self._heartbeat_version:
             self.send_heartbeat()
             for buf in self.build(mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE):

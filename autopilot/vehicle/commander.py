@@ -16,6 +16,7 @@ OFFBOARD   the live setpoint path or the upload (autopilot.vehicle.offboard)
 LAND       a descent at NAV_LAND_SPEED to 1 m below home
 RTL        return to launch: climb, home, descend, land (autopilot.vehicle.auto_modes)
 POSCTL     sticks as velocities, released sticks hold (autopilot.vehicle.manual)
+MISSION    the uploaded items, leg by leg (autopilot.vehicle.mission)
 =========  =================================================================
 
 Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD at the
@@ -53,6 +54,7 @@ from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health,
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import ManualMode, StickInput
+from autopilot.vehicle.mission import MissionMode
 from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
 from autopilot.vehicle.paths import ramp_path
 from sitl_common.params import ParamSpec, read_param
@@ -112,6 +114,7 @@ _FLYING = (
     FlightState.LAND,
     FlightState.RTL,
     FlightState.POSCTL,
+    FlightState.MISSION,
 )
 
 MAX_TAKEOFF_REL_M = 100.0
@@ -121,7 +124,7 @@ LAND_FROM_AIR_M = 100.0  # descent depth when home was set in the air (ground un
 LAND_SETTLE_S = 0.5  # a landing younger than this is never judged landed
 
 
-class Commander(AutoModes, ManualMode):
+class Commander(AutoModes, ManualMode, MissionMode):
     """See the module docstring.
 
     Args:
@@ -154,6 +157,7 @@ class Commander(AutoModes, ManualMode):
         self.land_detector = LandDetector(params)
         self.navigator = navigation.Navigator(params, _SPECS["NAV_ACC_RAD"])
         self.sticks = StickInput()
+        self._mission_init()
 
     # ------------------------------------------------------------------ helpers
     def _p(self, name: str):
@@ -223,7 +227,7 @@ class Commander(AutoModes, ManualMode):
             FlightState.ARMED: LandedState.ON_GROUND,
             FlightState.TAKEOFF: LandedState.TAKEOFF,
             FlightState.LAND: LandedState.LANDING,
-        }.get(self.state, LandedState.LANDING if self.rtl_landing else LandedState.IN_AIR)
+        }.get(self.state, LandedState.LANDING if self.rtl_landing or self.mission_landing else LandedState.IN_AIR)
 
     def _offboard_source_ok(self, now_s: float, wall_s: float) -> bool:
         ob = self.offboard
@@ -387,6 +391,8 @@ class Commander(AutoModes, ManualMode):
             return self.rtl(now_s, vehicle)
         if mode is Mode.POSCTL:
             return self.position_mode(now_s, vehicle)
+        if mode is Mode.MISSION:
+            return self.start_mission(now_s, vehicle)
         return self.takeoff(now_s, vehicle, None)
 
     def on_setpoint(
@@ -536,6 +542,8 @@ class Commander(AutoModes, ManualMode):
             self._update_auto(now_s, v)
         elif s is FlightState.POSCTL and v is not None:
             self._update_manual(now_s, wall_s, v)
+        elif s is FlightState.MISSION and v is not None:
+            self._update_mission(now_s, v)
         elif s is FlightState.OFFBOARD:
             if ob.source == "upload" and not ob.upload_ready(now_s):
                 end = ob.upload.t_end_s if ob.upload is not None else now_s

@@ -56,6 +56,7 @@ class FlightState(str, Enum):
     LAND = "land"
     RTL = "rtl"
     POSCTL = "position"
+    MISSION = "mission"
 
 
 class Mode(Enum):
@@ -67,6 +68,7 @@ class Mode(Enum):
     OFFBOARD = "offboard"
     RTL = "rtl"
     POSCTL = "position"
+    MISSION = "mission"
 
 
 class LandedState(Enum):

@@ -1,0 +1,264 @@
+"""The mission protocol (MAVLink's mission microservice) for the mission the commander flies
+(:mod:`autopilot.vehicle.mission`).
+
+Upload: MISSION_COUNT, then the vehicle asks for each item with MISSION_REQUEST_INT and the
+ground station answers MISSION_ITEM_INT (or the older MISSION_ITEM); a whole valid mission is
+handed to the commander and answered MISSION_ACK ACCEPTED; anything wrong ends the transfer
+with the MISSION_ACK error that says what (UNSUPPORTED for a command we do not fly,
+UNSUPPORTED_FRAME, INVALID_PARAM5_X for a point that is not one, DENIED when the commander
+refuses: flying the mission, an item too far or too low, NO_SPACE beyond
+:data:`~autopilot.vehicle.mission.MAX_ITEMS`) and a STATUSTEXT with the reason. One transfer at a
+time; a new MISSION_COUNT restarts it, and one silent for :data:`UPLOAD_TIMEOUT_S` (wall) is
+forgotten. Download: MISSION_REQUEST_LIST -> MISSION_COUNT, MISSION_REQUEST_INT /
+MISSION_REQUEST -> MISSION_ITEM_INT (the items as they were uploaded). MISSION_CLEAR_ALL,
+MISSION_SET_CURRENT; MISSION_CURRENT on every change and once per wall second,
+MISSION_ITEM_REACHED as items are reached. Fences and rally points (mission_type 1, 2) are not
+kept: their lists are empty and only an empty upload is accepted.
+
+Items: NAV_WAYPOINT (param1 hold [s], param2 acceptance radius [m], param4 yaw [deg]),
+NAV_LOITER_TIME (param1 time [s]), NAV_TAKEOFF (z: the altitude), NAV_LAND (x/y 0 or unset:
+where it is), NAV_RETURN_TO_LAUNCH, DO_CHANGE_SPEED (param1 type, param2 m/s); points in the
+frames of :func:`autopilot.mavlink.nav_commands.point_ned` (MISSION_ITEM_INT: lat/lon x 1e7).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.mavlink.nav_commands import INT32_UNSET, point_ned
+from autopilot.vehicle.mission import MAX_ITEMS, ItemKind, MissionItem
+
+UPLOAD_TIMEOUT_S = 5.0
+CURRENT_PERIOD_S = 1.0  # MISSION_CURRENT at least this often (wall), as PX4 streams it
+_MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+_KINDS = {
+    mavlink2.MAV_CMD_NAV_WAYPOINT: ItemKind.WAYPOINT,
+    mavlink2.MAV_CMD_NAV_LOITER_TIME: ItemKind.LOITER_TIME,
+    mavlink2.MAV_CMD_NAV_TAKEOFF: ItemKind.TAKEOFF,
+    mavlink2.MAV_CMD_NAV_LAND: ItemKind.LAND,
+    mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH: ItemKind.RTL,
+    mavlink2.MAV_CMD_DO_CHANGE_SPEED: ItemKind.SPEED,
+}
+
+
+@dataclass
+class _Upload:
+    partner: tuple
+    link: object
+    count: int
+    wall_s: float
+    items: list = field(default_factory=list)
+    raw: list = field(default_factory=list)
+
+
+def _opt(v: float) -> float | None:
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+class MissionProtocol:
+    """Args: ``host`` (``commander``, ``now_s``, ``state``), ``node`` (``mav``, ``send_msg``,
+    ``statustext``, ``wall_s``, ``ltp``)."""
+
+    def __init__(self, host, node):
+        self.host = host
+        self.node = node
+        self.raw: list[tuple] = []  # the stored mission as uploaded, for the download
+        self._up: _Upload | None = None
+        self._current_wall = -math.inf
+
+    def handlers(self) -> dict:
+        return {
+            mavlink2.MAVLINK_MSG_ID_MISSION_COUNT: self.on_count,
+            mavlink2.MAVLINK_MSG_ID_MISSION_ITEM_INT: lambda m, lk: self._on_item(m, lk, True),
+            mavlink2.MAVLINK_MSG_ID_MISSION_ITEM: lambda m, lk: self._on_item(m, lk, False),
+            mavlink2.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self.on_request_list,
+            mavlink2.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self.on_request,
+            mavlink2.MAVLINK_MSG_ID_MISSION_REQUEST: self.on_request,
+            mavlink2.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self.on_clear,
+            mavlink2.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self.on_set_current,
+            mavlink2.MAVLINK_MSG_ID_MISSION_ACK: lambda m, lk: None,  # the end of a download: nothing to do
+        }
+
+    # ------------------------------------------------------------------ helpers
+    def _for_us(self, msg) -> bool:
+        return msg.target_system == self.node.system_id
+
+    def _ack(self, msg, result: int, link, mission_type: int = _MISSION, reason: str = "") -> None:
+        mav = self.node.mav
+        self.node.send_msg(
+            mav.mission_ack_encode(msg.get_srcSystem(), msg.get_srcComponent(), result, mission_type), link
+        )
+        if reason:
+            self.node.statustext(reason, link=link)
+
+    def _request(self, up: _Upload, seq: int) -> None:
+        self.node.send_msg(self.node.mav.mission_request_int_encode(*up.partner, seq, _MISSION), up.link)
+
+    # ------------------------------------------------------------------ upload
+    def on_count(self, msg, link) -> None:
+        if not self._for_us(msg):
+            return
+        n = int(msg.count)
+        if msg.mission_type != _MISSION:
+            ok = n == 0
+            result = mavlink2.MAV_MISSION_ACCEPTED if ok else mavlink2.MAV_MISSION_UNSUPPORTED
+            self._ack(msg, result, link, msg.mission_type, "" if ok else "fences and rally points unsupported")
+            return
+        if n > MAX_ITEMS:
+            self._ack(msg, mavlink2.MAV_MISSION_NO_SPACE, link, reason=f"mission of {n} items: at most {MAX_ITEMS}")
+            return
+        if n == 0:
+            self._finish(msg, link, [], [])
+            return
+        self._up = _Upload((msg.get_srcSystem(), msg.get_srcComponent()), link, n, self.node.wall_s())
+        self._request(self._up, 0)
+
+    def _on_item(self, msg, link, scaled: bool) -> None:
+        up = self._up
+        if up is None or not self._for_us(msg) or (msg.get_srcSystem(), msg.get_srcComponent()) != up.partner:
+            return
+        if msg.mission_type != _MISSION:
+            return
+        wall = self.node.wall_s()
+        if wall - up.wall_s > UPLOAD_TIMEOUT_S:
+            self._up = None
+            return
+        up.wall_s = wall
+        if msg.seq != len(up.items):
+            self._request(up, len(up.items))  # a repeat or a gap: ask again for the one we need
+            return
+        item = self._decode(msg, scaled)
+        if isinstance(item, tuple):
+            self._up = None
+            self._ack(msg, item[0], link, reason=item[1])
+            return
+        up.items.append(item)
+        up.raw.append(self._raw(msg, scaled))
+        if len(up.items) < up.count:
+            self._request(up, len(up.items))
+            return
+        self._up = None
+        self._finish(msg, link, up.items, up.raw)
+
+    def _finish(self, msg, link, items: list, raw: list) -> None:
+        d = self.host.commander.set_mission(items)
+        if d.accepted:
+            self.raw = raw
+            self._ack(msg, mavlink2.MAV_MISSION_ACCEPTED, link)
+            if items:
+                self.node.statustext(f"mission: {len(items)} items", mavlink2.MAV_SEVERITY_INFO, link)
+        else:
+            self._ack(msg, mavlink2.MAV_MISSION_DENIED, link, reason=d.reason)
+
+    @staticmethod
+    def _raw(msg, scaled: bool) -> tuple:
+        x, y = msg.x, msg.y
+        if not scaled:  # MISSION_ITEM: degrees or metres as floats; stored as MISSION_ITEM_INT has them
+            k = 1e4 if msg.frame == mavlink2.MAV_FRAME_LOCAL_NED else 1e7
+            x = int(round(x * k)) if math.isfinite(x) and abs(x * k) < 2**31 else INT32_UNSET
+            y = int(round(y * k)) if math.isfinite(y) and abs(y * k) < 2**31 else INT32_UNSET
+        return (msg.frame, msg.command, msg.autocontinue, msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z)
+
+    def _decode(self, msg, scaled: bool):
+        """The :class:`MissionItem` of one MISSION_ITEM(_INT), or (MAV_MISSION_RESULT, reason)."""
+        seq = msg.seq
+        kind = _KINDS.get(msg.command)
+        if kind is None:
+            return mavlink2.MAV_MISSION_UNSUPPORTED, f"mission item {seq}: command {msg.command} unsupported"
+        p = [msg.param1, msg.param2, msg.param3, msg.param4]
+        if any(math.isinf(v) for v in p) or math.isinf(msg.z):
+            return mavlink2.MAV_MISSION_INVALID, f"mission item {seq}: a parameter is infinite"
+        if kind is ItemKind.RTL:
+            return MissionItem(kind)
+        if kind is ItemKind.SPEED:
+            return MissionItem(kind, speed_type=_opt(p[0]), speed_m_s=_opt(p[1]))
+        x, y = msg.x, msg.y
+        if scaled:
+            unset = (
+                x == INT32_UNSET
+                or y == INT32_UNSET
+                or (x == 0 and y == 0 and kind in (ItemKind.TAKEOFF, ItemKind.LAND))
+            )
+        else:
+            unset = not (math.isfinite(x) and math.isfinite(y)) or (
+                x == 0 and y == 0 and kind in (ItemKind.TAKEOFF, ItemKind.LAND)
+            )
+        home_down = float(self.host.commander.home_ned_m[2])
+        point = point_ned(
+            msg.frame, scaled, None if unset else x, None if unset else y, _opt(msg.z), self.node.ltp, home_down
+        )
+        if isinstance(point, str):
+            code = (
+                mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+                if point.startswith("frame")
+                else mavlink2.MAV_MISSION_INVALID_PARAM5_X
+            )
+            return code, f"mission item {seq}: {point}"
+        hold = (_opt(p[0]) or 0.0) if kind in (ItemKind.WAYPOINT, ItemKind.LOITER_TIME) else 0.0
+        radius = (_opt(p[1]) or 0.0) if kind is ItemKind.WAYPOINT else 0.0
+        yaw_deg = _opt(p[3]) if kind is not ItemKind.LOITER_TIME else None
+        return MissionItem(kind, tuple(point), hold, None if yaw_deg is None else math.radians(yaw_deg), radius)
+
+    # ------------------------------------------------------------------ download, clear, current
+    def on_request_list(self, msg, link) -> None:
+        if not self._for_us(msg):
+            return
+        n = len(self.raw) if msg.mission_type == _MISSION else 0
+        mav = self.node.mav
+        self.node.send_msg(
+            mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), n, msg.mission_type), link
+        )
+
+    def on_request(self, msg, link) -> None:
+        if not self._for_us(msg):
+            return
+        if msg.mission_type != _MISSION or not 0 <= msg.seq < len(self.raw):
+            self._ack(msg, mavlink2.MAV_MISSION_INVALID_SEQUENCE, link, msg.mission_type)
+            return
+        frame, command, auto, p1, p2, p3, p4, x, y, z = self.raw[msg.seq]
+        current = int(msg.seq == self.host.commander.mission_current)
+        mav = self.node.mav
+        self.node.send_msg(
+            mav.mission_item_int_encode(
+                msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, frame, command, current, auto,
+                p1, p2, p3, p4, x, y, z, _MISSION,
+            ),
+            link,
+        )  # fmt: skip
+
+    def on_clear(self, msg, link) -> None:
+        if not self._for_us(msg):
+            return
+        if msg.mission_type in (_MISSION, mavlink2.MAV_MISSION_TYPE_ALL):
+            self.host.commander.clear_mission(self.host.now_s)
+            self.raw = []
+        self._ack(msg, mavlink2.MAV_MISSION_ACCEPTED, link, msg.mission_type)
+
+    def on_set_current(self, msg, link) -> None:
+        if not self._for_us(msg):
+            return
+        h = self.host
+        d = h.commander.set_mission_current(h.now_s, h.state, int(msg.seq))
+        if d.reason:
+            self.node.statustext(d.reason, link=link)
+
+    def flush(self) -> None:
+        """MISSION_CURRENT / MISSION_ITEM_REACHED for what the commander did, to every ground
+        link; MISSION_CURRENT also once per wall second."""
+        cmd = self.host.commander
+        events, cmd.mission_events = cmd.mission_events, []
+        mav = self.node.mav
+        total = len(cmd.mission_items)
+        send_current = False
+        for kind, seq in events:
+            if kind == "reached":
+                self.node.send_msg(mav.mission_item_reached_encode(seq))
+            else:
+                send_current = True
+        wall = self.node.wall_s()
+        if send_current or wall - self._current_wall >= CURRENT_PERIOD_S:
+            self._current_wall = wall
+            self.node.send_msg(mav.mission_current_encode(min(cmd.mission_current, 0xFFFF), total))
