@@ -4,8 +4,8 @@
 
 Connects (udpin on the autopilot's API port), arms, takes off, starts offboard with
 set_position_ned, flies to a point, stops offboard (-> Hold), goes to a global point with
-action.goto_location (DO_REPOSITION), returns to launch (action.return_to_launch) and waits for
-the disarm after the landing.
+action.goto_location (DO_REPOSITION), flies a three-waypoint mission (the mission plugin), returns
+to launch (action.return_to_launch) and waits for the disarm after the landing.
 Prints one ``STEP name {json}`` line per milestone and exits 0; on any failure or timeout prints
 ``FAIL reason`` and exits 1. Every await has a timeout. The mavsdk_server child is killed at exit
 (and the test kills the whole process group anyway).
@@ -20,13 +20,30 @@ import math
 import sys
 
 from mavsdk_grpc import System
+from mavsdk_grpc.mission import MissionItem, MissionPlan
 from mavsdk_grpc.offboard import OffboardError, PositionNedYaw
 from mavsdk_grpc.telemetry import FlightMode, LandedState
 
 TARGET_NED = (1.5, -1.0, -2.5)
 GOTO_NED = (4.0, 3.0, -3.0)
+MISSION_NED = [(8.0, 3.0, -3.0), (8.0, -3.0, -3.0), (2.0, -3.0, -3.0)]
 RTL_ALT_M = 4.0
 EARTH_RADIUS_M = 6378137.0
+
+
+def mission_item(home, north_m: float, east_m: float, up_m: float) -> MissionItem:
+    lat = home.latitude_deg + math.degrees(north_m / EARTH_RADIUS_M)
+    lon = home.longitude_deg + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(home.latitude_deg))))
+    nan = float("nan")
+    return MissionItem(
+        lat, lon, up_m, 3.0, False, nan, nan, MissionItem.CameraAction.NONE, nan, nan, nan, nan, nan,
+        MissionItem.VehicleAction.NONE,
+    )  # fmt: skip
+
+
+async def near(drone, ned, radius_m: float) -> bool:
+    pv = await first(drone.telemetry.position_velocity_ned(), lambda p: True, 10, "position")
+    return math.dist((pv.position.north_m, pv.position.east_m, pv.position.down_m), ned) < radius_m
 
 
 def step(name: str, **info) -> None:
@@ -108,6 +125,27 @@ async def fly(api_port: int, grpc_port: int) -> None:
         )
         mode = await first(drone.telemetry.flight_mode(), lambda m: True, 10, "flight mode")
         step("at_goto", north_m=pv.position.north_m, east_m=pv.position.east_m, mode=str(mode))
+        # a three-waypoint mission (MISSION_COUNT / MISSION_ITEM_INT, DO_CHANGE_SPEED items), then Hold
+        plan = MissionPlan([mission_item(home, n, e, -d) for n, e, d in MISSION_NED])
+        await asyncio.wait_for(drone.mission.set_return_to_launch_after_mission(False), 10)
+        await asyncio.wait_for(drone.mission.upload_mission(plan), 20)
+        await asyncio.wait_for(drone.mission.start_mission(), 10)
+        await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.MISSION, 10, "MISSION")
+        step("mission")
+        seen = set()
+        for _ in range(240):
+            for k, wp in enumerate(MISSION_NED):
+                if k not in seen and await near(drone, wp, 0.5):
+                    seen.add(k)
+            if await asyncio.wait_for(drone.mission.is_mission_finished(), 10):
+                break
+            await asyncio.sleep(0.25)
+        else:
+            raise AssertionError(f"mission not finished; waypoints passed {sorted(seen)}")
+        if await near(drone, MISSION_NED[-1], 0.5):  # finished: it holds at the last one
+            seen.add(len(MISSION_NED) - 1)
+        progress = await first(drone.mission.mission_progress(), lambda p: True, 10, "mission progress")
+        step("mission_finished", passed=sorted(seen), current=progress.current, total=progress.total)
         await asyncio.wait_for(drone.action.return_to_launch(), 10)
         await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.RETURN_TO_LAUNCH, 10, "RETURN_TO_LAUNCH")
         step("rtl")

@@ -5,7 +5,8 @@ The flight runs in its own process (``mavsdk_flight.py``, which starts the bundl
 so that a hang or a crash of the client cannot take the test runner with it. Criteria: every
 milestone is reached (connected, takeoff altitude parameter set and read back, armed, airborne,
 HOLD after takeoff, OFFBOARD entered with set_position_ned, target reached within 0.2 m, offboard
-stopped -> HOLD, action.goto_location reached within 0.3 m in HOLD, action.return_to_launch:
+stopped -> HOLD, action.goto_location reached within 0.3 m in HOLD, a three-waypoint mission
+uploaded and flown (each waypoint passed within 0.5 m, is_mission_finished), action.return_to_launch:
 RETURN_TO_LAUNCH, climbed to RTL_RETURN_ALT, disarmed ON_GROUND within 0.3 m of home), and our own
 pymavlink GCS on the GCS link sees the same: OFFBOARD and Return in the heartbeat,
 MIS_TAKEOFF_ALT = 2, and the vehicle back on the ground disarmed.
@@ -41,6 +42,8 @@ STEPS = [
     "offboard_stopped",
     "goto",
     "at_goto",
+    "mission",
+    "mission_finished",
     "rtl",
     "rtl_climbed",
     "landed",
@@ -83,6 +86,7 @@ def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
     assert saw_offboard, "the GCS never saw OFFBOARD in the autopilot's heartbeat"
     assert saw_rtl, "the GCS never saw Return (AUTO.RTL) in the autopilot's heartbeat"
     assert "HOLD" in steps["at_goto"]["mode"]
+    assert steps["mission_finished"]["passed"] == [0, 1, 2]  # each waypoint within 0.5 m, in the mission
     assert math.hypot(steps["landed"]["north_m"], steps["landed"]["east_m"]) < 0.3
     assert gcs.get_param("MIS_TAKEOFF_ALT").param_value == pytest.approx(2.0)
     hb = gcs.wait_heartbeat()
