@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Level, Outcome
+from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, LandedState, Level, Outcome
 
 MAX_REPOSITION_M = 10_000.0  # horizontal distance from home a go-to may ask for
 MIN_REPOSITION_ALT_M = 0.5  # above home: lower would fly into the ground
@@ -120,3 +120,10 @@ class AutoModes:
     def rtl_landing(self) -> bool:
         """RTL's last phase: the landing path (not a leg)."""
         return self.state is FlightState.RTL and not self.navigator.active(self.trajectory)
+
+    def _auto_landed_state(self) -> LandedState:
+        """The landed state in the states that are not simply in the air (RTL's and a mission's
+        landing, a mission's climb from the ground)."""
+        if self.rtl_landing or self.mission_landing:
+            return LandedState.LANDING
+        return LandedState.TAKEOFF if self.mission_climbing else LandedState.IN_AIR

@@ -227,7 +227,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
             FlightState.ARMED: LandedState.ON_GROUND,
             FlightState.TAKEOFF: LandedState.TAKEOFF,
             FlightState.LAND: LandedState.LANDING,
-        }.get(self.state, LandedState.LANDING if self.rtl_landing or self.mission_landing else LandedState.IN_AIR)
+        }.get(self.state, self._auto_landed_state())
 
     def _offboard_source_ok(self, now_s: float, wall_s: float) -> bool:
         ob = self.offboard

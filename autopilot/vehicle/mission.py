@@ -248,5 +248,10 @@ class MissionMode:
         self._mis_start_item(now_s, v, self._mis_target)
 
     @property
+    def mission_climbing(self) -> bool:
+        """The climb from the ground a mission without a TAKEOFF item starts with."""
+        return self.state is FlightState.MISSION and self._mis_phase == "climb"
+
+    @property
     def mission_landing(self) -> bool:
         return self.state is FlightState.MISSION and self._mis_phase == "land"

@@ -131,3 +131,51 @@ def test_upload_download_current_clear_and_refusals(rig):
     ack = ask(rig, st, st.mav.mission_clear_all_encode(1, 1, 0), "MISSION_ACK")
     assert ack.type == mavlink2.MAV_MISSION_ACCEPTED and rig.ap.commander.mission_items == []
     assert ask(rig, st, st.mav.mission_request_list_encode(1, 1, 0), "MISSION_COUNT").count == 0
+
+
+def test_random_mission_traffic_never_raises_and_leaves_a_valid_state(rig):
+    """Every mission message with random fields (a fixed seed): no handler error, no exception;
+    whatever the commander holds passes its own validation."""
+    import random
+
+    from autopilot.vehicle.mission import item_problem
+
+    rnd = random.Random(14)
+    st = Station(rig, sock=rig.gcs_sock)
+    st.heartbeat()
+
+    def f():
+        return rnd.choice([0.0, -1.0, 1.0, 5.0, 1e9, -1e9, math.nan, math.inf, rnd.uniform(-100, 100)])
+
+    def i32():
+        return rnd.choice([0, 1, -1, 2**31 - 1, -(2**31), rnd.randint(-(2**31), 2**31 - 1), *latlon(5, 5)])
+
+    cmds = [16, 19, 20, 21, 22, 178, 82, 0, 65535]
+    for k in range(300):
+        kind = rnd.randrange(7)
+        seq = rnd.choice([0, 1, 2, 3, 65535])
+        mtype = rnd.choice([0, 0, 0, 1, 2, 255])
+        if kind == 0:
+            msg = st.mav.mission_count_encode(1, 1, rnd.choice([0, 1, 3, 1000, 1001, 65535]), mtype)
+        elif kind == 1:
+            msg = st.mav.mission_item_int_encode(
+                1, 1, seq, rnd.randrange(12), rnd.choice(cmds), 0, 1, f(), f(), f(), f(), i32(), i32(), f(), mtype
+            )
+        elif kind == 2:
+            msg = st.mav.mission_item_encode(
+                1, 1, seq, rnd.randrange(12), rnd.choice(cmds), 0, 1, f(), f(), f(), f(), f(), f(), f(), mtype
+            )
+        elif kind == 3:
+            msg = st.mav.mission_request_int_encode(1, 1, seq, mtype)
+        elif kind == 4:
+            msg = st.mav.mission_set_current_encode(1, 1, seq)
+        elif kind == 5:
+            msg = st.mav.mission_clear_all_encode(1, 1, mtype)
+        else:
+            msg = st.mav.mission_request_list_encode(1, 1, mtype)
+        st.send(msg)
+        rig.run(0.004)
+    assert rig.node.stats["handler_errors"] == 0
+    cmd = rig.ap.commander
+    assert all(item_problem(i, cmd.home_ned_m) is None for i in cmd.mission_items)
+    assert len(rig.node.mission.raw) == len(cmd.mission_items)

@@ -57,6 +57,7 @@ def test_a_mission_from_the_ground_climbs_flies_its_items_in_order_and_lands(c):
     assert c.set_mode(0.2, 0.2, vs(), Mode.MISSION).accepted
     assert c.state is FlightState.MISSION and modes.custom_mode(c) == px4.MISSION_MODE
     np.testing.assert_allclose(end_of(c), [0, 0, -2.0])  # MIS_TAKEOFF_ALT first: no TAKEOFF item
+    assert c.landed_state is LandedState.TAKEOFF
     now, _ = arrive(c, 0.2)
     np.testing.assert_allclose(end_of(c), [5, 0, -3])
     c.mission_events.clear()
