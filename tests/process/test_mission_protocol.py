@@ -151,7 +151,7 @@ def test_random_mission_traffic_never_raises_and_leaves_a_valid_state(rig):
         return rnd.choice([0, 1, -1, 2**31 - 1, -(2**31), rnd.randint(-(2**31), 2**31 - 1), *latlon(5, 5)])
 
     cmds = [16, 19, 20, 21, 22, 178, 82, 0, 65535]
-    for k in range(300):
+    for _ in range(300):
         kind = rnd.randrange(7)
         seq = rnd.choice([0, 1, 2, 3, 65535])
         mtype = rnd.choice([0, 0, 0, 1, 2, 255])
