@@ -358,8 +358,9 @@ class Commander(AutoModes, ManualMode, MissionMode):
                 self.selected_offboard = False
                 self.version += 1
             return ACCEPTED
-        if self.state in (FlightState.ARMED, FlightState.HOLD):
-            return ACCEPTED
+        going = self.navigator.active(self.trajectory) and now_s < self.trajectory.t_end_s
+        if self.state is FlightState.ARMED or (self.state is FlightState.HOLD and not going):
+            return ACCEPTED  # (Hold during a go-to: stop where it is)
         self._hold_here(now_s, vehicle)
         self._event(Level.INFO, "hold")
         return ACCEPTED

@@ -185,6 +185,12 @@ def test_goto_holds_at_the_target_keeps_nan_axes_and_refuses_bad_targets(c):
     assert max(np.linalg.norm(traj.velocity_ned_m_s[:, :2], axis=1)) == pytest.approx(2.0)  # param1 speed
     fly_leg(c, 31.0, (4.0, 0.0, -2.5))
     assert c.state is FlightState.HOLD and c.trajectory is traj  # holds the leg's end
+    assert c.hold(40.0, here).accepted and c.trajectory is traj  # Hold again: nothing changes
+    assert c.reposition(41.0, here, (8.0, 0.0, -2.5)).accepted
+    assert c.hold(41.5, vs((0.5, 0, -2.5))).accepted  # Hold during a go-to: stops where it is
+    assert len(c.trajectory) == 1
+    np.testing.assert_allclose(c.trajectory.sample(50.0).position_ned_m, [0.5, 0, -2.5])
+    traj = c.trajectory
     for target, speed, why in [
         ((1.0, 1.0, 0.2), None, "above home"),  # into the ground
         ((20000.0, 0.0, -3.0), None, "from home"),
