@@ -54,6 +54,9 @@ class FlightState(str, Enum):
     HOLD = "hold"
     OFFBOARD = "offboard"
     LAND = "land"
+    RTL = "rtl"
+    POSCTL = "position"
+    MISSION = "mission"
 
 
 class Mode(Enum):
@@ -63,6 +66,9 @@ class Mode(Enum):
     TAKEOFF = "takeoff"
     LAND = "land"
     OFFBOARD = "offboard"
+    RTL = "rtl"
+    POSCTL = "position"
+    MISSION = "mission"
 
 
 class LandedState(Enum):
