@@ -66,3 +66,28 @@ def state_quaternion_values(meas) -> tuple:
         clip_int(a[0] * _MILLI_G, -32768, 32767), clip_int(a[1] * _MILLI_G, -32768, 32767),
         clip_int(a[2] * _MILLI_G, -32768, 32767),
     )  # fmt: skip
+
+
+_UINT16_UNKNOWN, _INT16_MAX = 65535, 32767
+BATTERY_FUNCTION_ALL, BATTERY_TYPE_LIPO = 1, 1  # MAV_BATTERY_FUNCTION_ALL, MAV_BATTERY_TYPE_LIPO
+CHARGE_STATE_OK, CHARGE_STATE_EMPTY = 1, 4  # MAV_BATTERY_CHARGE_STATE_OK, _EMERGENCY
+
+
+def battery_status_values(reading) -> tuple:
+    """BATTERY_STATUS (battery 0) of a :class:`simulator.physics.battery.BatteryReading`, in
+    pymavlink's ``battery_status_encode`` order: each cell's voltage [mV] (cells 1-10, then
+    voltages_ext for 11-14), current [cA], charge drawn [mAh], energy drawn [hJ], remaining [%],
+    time left at this current [s] (0 = unknown), charge state (OK; EMERGENCY when empty)."""
+    n = reading.cells
+    cell_mv = clip_int(reading.voltage_v / n * 1000.0, 0, _UINT16_UNKNOWN - 1)
+    voltages = [cell_mv] * min(n, 10) + [_UINT16_UNKNOWN] * (10 - min(n, 10))
+    ext = [cell_mv] * max(n - 10, 0) + [0] * (4 - max(n - 10, 0))
+    i = reading.current_a
+    left_s = reading.remaining * reading.capacity_ah * 3600.0 / i if i > 0.1 else 0.0
+    state = CHARGE_STATE_EMPTY if reading.remaining <= 0.0 else CHARGE_STATE_OK
+    return (
+        0, BATTERY_FUNCTION_ALL, BATTERY_TYPE_LIPO, _INT16_MAX, voltages,
+        clip_int(i * 100.0, -1, _INT16_MAX), clip_int(reading.consumed_ah * 1000.0, 0, 2**31 - 1),
+        clip_int(reading.energy_j / 100.0, 0, 2**31 - 1), clip_int(reading.remaining * 100.0, 0, 100),
+        clip_int(left_s, 0, 2**31 - 1), state, ext,
+    )  # fmt: skip

@@ -82,6 +82,8 @@ class _Publisher:
         self.link.send_state(self.meas, to_clients=on_grid)
         if on_grid:
             self.link.send_truth(self.meas.time_usec // 1000, s.truth())
+        if first and s.battery_due():  # a few per simulated second, not per exchange
+            self.link.send_battery(s.battery_reading())
 
 
 def _drain(link, session) -> None:

@@ -31,6 +31,9 @@ datagram), ``time_boot_ms`` = simulated ms, names
 in ``simulator.session.TRUTH_NAMES``: TRUE_MASS [kg], TETHER_N [N], TETHER_ON (0/1),
 TETH_TAUT (0/1), ON_GROUND (0/1), THRUST_N [N].
 
+Battery: ``BATTERY_STATUS`` (battery 0, from component 25) at ``BATTERY_REPORT_HZ`` of simulated
+time while SIM_BAT_ENABLE is on (the autopilot reports it as its own).
+
 Parameters: ``PARAM_REQUEST_LIST``, ``PARAM_REQUEST_READ`` (by name, or by index when
 param_index >= 0), ``PARAM_SET``; every answer is a ``PARAM_VALUE`` (REAL32, param_count and
 param_index from the SIM_* table). A rejected set echoes the unchanged value and sends a
@@ -45,7 +48,8 @@ commands only when known here, so the vehicle's own commands never get a second,
 - ``MAV_CMD_USER_1`` (31010, ``sitl_common.sim_commands.MAV_CMD_SCHEDULE_SIM_CHANGE``): project
   command "schedule a SIM_* change at simulated time T": param1 = index of the SIM_* parameter
   in table order (``simulator.sim_params``: 0 SIM_MASS, 1 SIM_DRAG_MU1, 2 SIM_DRAG_MU2, 3
-  SIM_TETHER, 4 SIM_TETHER_LEN, 5-7 SIM_WIND_N/E/D, 8 SIM_SPEED, 9 SIM_GROUND), param2 = value,
+  SIM_TETHER, 4 SIM_TETHER_LEN, 5-7 SIM_WIND_N/E/D, 8 SIM_SPEED, 9 SIM_GROUND, 10-13
+  SIM_BAT_ENABLE/CAP_AH/CELLS/START), param2 = value,
   param3 = T [s] of simulated time (NaN = now). The change lands at the first physics step
   boundary with t >= T. ACCEPTED, or DENIED with a STATUSTEXT (bad index, value rejected by the
   parameter's range, T non-finite or in the past, ``simulator.session.MAX_PENDING_CHANGES``
@@ -218,6 +222,13 @@ class SimLink:
             bufs.append(codec.pack(seq, t, value, name.encode()[:10]))
         if bufs:
             self._broadcast(b"".join(bufs))  # all names in one datagram (well below any MTU)
+
+    def send_battery(self, reading) -> None:
+        """BATTERY_STATUS (:func:`simulator.hil_values.battery_status_values`) to the HIL peer and
+        every client; at BATTERY_REPORT_HZ of simulated time, never per exchange."""
+        if self.hil_peer is None and not self.clients:
+            return
+        self._broadcast(self._pack(self.mav.battery_status_encode(*hv.battery_status_values(reading))))
 
     def send_heartbeat(self, now_s: float) -> None:
         """HEARTBEAT to everyone known; forgets clients silent for CLIENT_TIMEOUT_S."""

@@ -14,6 +14,12 @@ Sensor models (simple on purpose; ``imu_noise`` adds zero-mean Gaussian noise, f
 - magnetometer: a constant field ``MAG_NED_GAUSS`` rotated into FRD [gauss], sigma 0.002 gauss;
 - barometer: ISA troposphere at altitude ``home_alt_m - z_ned`` [hPa], sigma 0.01 hPa;
   temperature [degC] from the same model, no noise.
+
+Battery (SIM_BAT_*, :mod:`simulator.physics.battery`): the rotors' shaft energy is summed after
+each run of physics steps (the power at its end, held over it: a few multiplications per
+exchange); the battery is drained by its mean over each report interval when a report is due
+(:meth:`Session.battery_due`, ``BATTERY_REPORT_HZ`` of simulated time) or read
+(:meth:`Session.battery_reading`). It never acts on the plant.
 """
 
 from __future__ import annotations
@@ -27,7 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from simulator.physics import layout as L
+from simulator.physics.battery import Battery, electrical_power_w, rotor_shaft_power_w, wrench_shaft_power_w
 from simulator.sim_params import (
+    BATTERY_NAMES,
+    BATTERY_REPORT_HZ,
     SIM_PARAM_NAMES,
     ParamError,
     apply_to_plant,
@@ -134,6 +143,14 @@ class Session:
         self._seq = itertools.count()
         self._layout_warned = False
         self.messages: list[str] = []  # for the operator (STATUSTEXT); the loop drains it
+        airframe = plant.vehicle.airframe
+        self._c_t, self._c_m = float(airframe.thrust_coefficient), float(airframe.moment_coefficient)
+        self.battery = Battery(float(params["SIM_BAT_CAP_AH"]), int(params["SIM_BAT_CELLS"]), params["SIM_BAT_START"])
+        self.battery_on = bool(params["SIM_BAT_ENABLE"])
+        self._battery_steps = max(1, int(round(self.physics_rate_hz / BATTERY_REPORT_HZ)))
+        self._next_battery_step = 0
+        self._shaft_j = 0.0  # rotor shaft energy since the battery was last drained [J]
+        self._battery_step = 0  # the physics step it was last drained at
         apply_to_plant(plant, params)
         self._refresh_wind()
         for t_s, name, value in changes:
@@ -174,6 +191,8 @@ class Session:
                     self.messages.append(f"physics diverged, simulation paused: {exc}"[:200])
                     return False
                 self.step_index += n
+                if self.battery_on:
+                    self._shaft_j += self._shaft_power_w() * (n / self.physics_rate_hz)
             self._apply_due()
         return True
 
@@ -227,6 +246,14 @@ class Session:
     def _on_changed(self, name: str) -> None:
         if name == "SIM_SPEED":
             self.speed = speed_factor(self.params)
+        elif name in BATTERY_NAMES:
+            self._settle_battery()  # what was drawn so far, from the battery as it was
+            p = self.params
+            if name == "SIM_BAT_START":
+                self.battery.set_charge(float(p[name]))
+            elif name != "SIM_BAT_ENABLE":
+                self.battery.configure(float(p["SIM_BAT_CAP_AH"]), int(p["SIM_BAT_CELLS"]))
+            self.battery_on = bool(p["SIM_BAT_ENABLE"])
         else:
             apply_to_plant(self.plant, self.params, (name,))
             if name.startswith("SIM_WIND_"):
@@ -239,6 +266,35 @@ class Session:
             float(self.params["SIM_WIND_E"]),
             float(self.params["SIM_WIND_D"]),
         )
+
+    # --- battery -------------------------------------------------------------------------
+    def _shaft_power_w(self) -> float:
+        plant = self.plant
+        if self.actuator == "motors":
+            return rotor_shaft_power_w(plant.rotor_speeds(), self._c_m)
+        return wrench_shaft_power_w(plant.commanded_thrust_n(), self.n_motors, self._c_t, self._c_m)
+
+    def _settle_battery(self) -> None:
+        """Drain the battery by the mean electrical power since it was last drained."""
+        dt_s = (self.step_index - self._battery_step) / self.physics_rate_hz
+        self._battery_step = self.step_index
+        if dt_s > 0.0 and self.battery_on:
+            self.battery.drain(electrical_power_w(self._shaft_j / dt_s), dt_s)
+        self._shaft_j = 0.0
+
+    def battery_reading(self):
+        """The battery now (:class:`simulator.physics.battery.BatteryReading`)."""
+        self._settle_battery()
+        return self.battery.reading()
+
+    def battery_due(self) -> bool:
+        """A battery report is due now (on the BATTERY_REPORT_HZ grid of simulated time, the
+        battery on); the grid moves on."""
+        if not self.battery_on or self.step_index < self._next_battery_step:
+            return False
+        steps = self._battery_steps
+        self._next_battery_step = (self.step_index // steps + 1) * steps
+        return True
 
     @property
     def pending_changes(self) -> int:

@@ -19,7 +19,15 @@ index  name              unit      Plant call
 5-7    SIM_WIND_N/E/D    m/s       ``set_wind([n, e, d])`` (NED)
 8      SIM_SPEED         x         none: the loop's real-time factor cap, 0 = as fast as possible
 9      SIM_GROUND        -         ``set_ground(bool, 0.0)`` (ground plane at z_ned = 0)
+10     SIM_BAT_ENABLE    -         none: the simulated battery (``physics.battery``) on / off
+11     SIM_BAT_CAP_AH    Ah        none: its capacity (the state of charge, a fraction, stays)
+12     SIM_BAT_CELLS     -         none: its cells in series (4.2 V full, 3.5 V empty each)
+13     SIM_BAT_START     -         none: its state of charge at the start (0..1); set later: a
+                                   battery at that charge from then on
 =====  ================  ========  =========================================================
+
+The battery never changes the physics (thrust does not depend on its voltage); the simulator
+reports it to the autopilot as BATTERY_STATUS at ``BATTERY_REPORT_HZ`` of simulated time.
 """
 
 from __future__ import annotations
@@ -44,7 +52,31 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_WIND_D", 0.0, -100.0, 100.0, "m/s", "Wind velocity, down component."),
     ParamSpec("SIM_SPEED", 0.0, 0.0, 10000.0, "", "Cap on simulated/real time; 0 = as fast as possible."),
     ParamSpec("SIM_GROUND", 1, 0, 1, "", "Ground plane at z_ned = 0.", type="int", values={0: "off", 1: "on"}),
+    ParamSpec(
+        "SIM_BAT_ENABLE",
+        1,
+        0,
+        1,
+        "",
+        "Simulated battery, drained by the rotors' power and reported as BATTERY_STATUS; it never changes the physics.",
+        type="int",
+        values={0: "off", 1: "on"},
+    ),
+    ParamSpec("SIM_BAT_CAP_AH", 10.0, 0.001, 1000.0, "Ah", "Simulated battery capacity."),
+    ParamSpec(
+        "SIM_BAT_CELLS", 6, 1, 14, "", "Simulated battery cells in series (4.2 V full, 3.5 V empty).", type="int"
+    ),
+    ParamSpec(
+        "SIM_BAT_START",
+        1.0,
+        0.0,
+        1.0,
+        "",
+        "Simulated battery state of charge at the start (fraction); a change later is a battery at that charge.",
+    ),
 )
+BATTERY_NAMES = ("SIM_BAT_ENABLE", "SIM_BAT_CAP_AH", "SIM_BAT_CELLS", "SIM_BAT_START")
+BATTERY_REPORT_HZ = 2.0  # BATTERY_STATUS to the autopilot per simulated second
 SIM_PARAM_NAMES: tuple[str, ...] = tuple(s.name for s in SIM_PARAMS)
 
 
@@ -64,6 +96,10 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
         "SIM_WIND_D": 0.0,
         "SIM_SPEED": speed,
         "SIM_GROUND": 1,
+        "SIM_BAT_ENABLE": 1,
+        "SIM_BAT_CAP_AH": 10.0,
+        "SIM_BAT_CELLS": 6,
+        "SIM_BAT_START": 1.0,
     }
     if scenario is not None:
         env = scenario.environment
@@ -137,4 +173,6 @@ __all__ = [
     "event_changes",
     "apply_to_plant",
     "speed_factor",
+    "BATTERY_NAMES",
+    "BATTERY_REPORT_HZ",
 ]

@@ -170,6 +170,14 @@ class Plant:
             evaluate_outputs(self._state, self._params, self._effectiveness, self._out)
         return self._state.tolist(), self._out.tolist()
 
+    def rotor_speeds(self) -> list:
+        """The rotor speeds now [rad/s], paper numbering, plain floats (the battery's drain)."""
+        return self._state[L.S_MOTOR :].tolist()
+
+    def commanded_thrust_n(self) -> float:
+        """The ideal actuator's thrust command [N] (held over the step)."""
+        return float(self._params[L.P_WRENCH_CMD])
+
     def _make_snapshot(self) -> PlantState:
         evaluate_outputs(self._state, self._params, self._effectiveness, self._out)
         # two read-only copies; the fields are views of them (views of read-only arrays stay read-only)

@@ -56,6 +56,10 @@ def test_table_is_complete_and_ordered():
         "SIM_WIND_D",
         "SIM_SPEED",
         "SIM_GROUND",
+        "SIM_BAT_ENABLE",
+        "SIM_BAT_CAP_AH",
+        "SIM_BAT_CELLS",
+        "SIM_BAT_START",
     )
     assert all(s.min < s.max and s.unit is not None for s in SIM_PARAMS)
 
@@ -153,6 +157,7 @@ class FakeLink:
     def __init__(self, clock, ignore_first=0):
         self.clock, self.ignore = clock, ignore_first
         self.sent: list[int] = []
+        self.batteries: list[tuple[int, float]] = []  # (time_usec of the state, remaining)
         self.unanswered = None
 
     def send_heartbeat(self, now):
@@ -167,6 +172,9 @@ class FakeLink:
 
     def send_truth(self, t_ms, pairs):
         pass
+
+    def send_battery(self, reading):
+        self.batteries.append((self.sent[-1], reading.remaining))
 
     def send_statustext(self, text, severity=None, to=None):
         pass
@@ -188,6 +196,7 @@ def test_lockstep_speed_cap_and_resend(speed):
     stats = run_lockstep(link, s, clock, lambda: s.t_s >= 0.5)
     assert isinstance(stats, LoopStats) and stats.exchanges == 125 and stats.resends == 3
     assert link.sent[:4] == [0, 0, 0, 0] and link.sent[4] == 4000
+    assert [t for t, _ in link.batteries] == [0]  # 2 Hz of simulated time: not per exchange nor per re-send
     if speed == 0.0:
         assert stats.wall_s < 0.2  # only the fake reply latency and the ignored sends
     else:
