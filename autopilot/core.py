@@ -35,6 +35,12 @@ the HIL adapter) flies on the last good state (its ``t_s`` moved to now) and tel
 the state is bad (health DEGRADED) until :data:`STATE_RECOVER_N` good states in a row have
 come ('bad_states' counts them).
 
+Battery: the simulator's reports (:meth:`Autopilot.on_battery`, a
+:class:`~autopilot.vehicle.failsafes.BatteryReport`) are kept in :attr:`Autopilot.battery` for
+telemetry and checked by the battery failsafe (``autopilot.vehicle.failsafes``): its texts go
+to the commander's events, its action (land, or return where the commander has an RTL mode)
+to the commander as a mode request.
+
 The reply follows the HIL contract (``sitl_common.hil``): rotor speeds [rad/s] with the
 ``FLAG_ROTOR_SPEEDS`` layout, or the ideal wrench; all zero while no control step flies.
 """
@@ -52,7 +58,8 @@ from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
 from autopilot.vehicle.commander import Commander
-from autopilot.vehicle.decisions import Decision, Level, Outcome
+from autopilot.vehicle.decisions import Decision, FlightState, Level, Mode, Outcome
+from autopilot.vehicle.failsafes import LAND, RTL, BatteryFailsafe, BatteryReport
 from sitl_common.hil import FLAG_IDEAL_WRENCH, FLAG_LOCKSTEP, FLAG_ROTOR_SPEEDS, N_CONTROLS
 from sitl_common.params import ParamError, ParamStore
 
@@ -117,6 +124,8 @@ class Autopilot:
         self._good_states = STATE_RECOVER_N  # good states in a row
         self._last_step_usec: int | None = None
         self._step_mode = None  # the commander's (state, OFFBOARD shown) when the last step ran
+        self.battery: BatteryReport | None = None  # the simulator's latest battery report
+        self.battery_failsafe = BatteryFailsafe(params)
         if warm_up:
             self.warm_up()
 
@@ -274,6 +283,24 @@ class Autopilot:
         else:
             tau = cmd.torque_frd_nm
             self.controls = (float(cmd.thrust_n), float(tau[0]), float(tau[1]), float(tau[2])) + _ZERO_CONTROLS[4:]
+
+    # ------------------------------------------------------------------ battery
+    def on_battery(self, report: BatteryReport, wall_s: float) -> None:
+        """A battery report of the simulator: kept for telemetry, checked by the failsafe."""
+        self.battery = report
+        cmd = self.commander
+        for fs in self.battery_failsafe.check(report.remaining, cmd.flying):
+            cmd.events.append((fs.level, fs.text))
+            if fs.action is not None and cmd.state is not FlightState.LAND:
+                self._battery_action(fs.action, wall_s)
+
+    def _battery_action(self, action: str, wall_s: float) -> None:
+        cmd = self.commander
+        rtl = getattr(Mode, "RTL", None)  # the return mode, where the commander has one
+        if action == RTL and rtl is not None and cmd.set_mode(self.now_s, wall_s, self.state, rtl).accepted:
+            return
+        if action in (RTL, LAND):
+            cmd.land(self.now_s, self.state)
 
     # ------------------------------------------------------------------ parameters
     def set_param(self, name: str, value) -> str | None:

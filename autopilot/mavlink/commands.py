@@ -16,6 +16,7 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import modes
+from autopilot.mavlink.standard_modes import StandardModes
 from autopilot.vehicle.decisions import Decision, Outcome
 from autopilot.vehicle.offboard import SetpointFields
 from sitl_common.command_params import command_params, param_problem
@@ -41,6 +42,8 @@ class Commands:
             mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._capabilities,
             mavlink2.MAV_CMD_PREFLIGHT_STORAGE: self._storage,
         }
+        self.standard_modes = StandardModes(self)  # PROTOCOL_VERSION, DO_SET_STANDARD_MODE, AVAILABLE_MODES
+        self.table.update(self.standard_modes.handlers())
 
     def _now_wall_state(self):
         h = self.host
@@ -156,6 +159,9 @@ class Commands:
         if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
             self.node.request_heartbeat()
             return Decision(Outcome.ACCEPTED), ()
+        with_params = self.standard_modes.request(mid, p)
+        if with_params is not None:
+            return with_params
         msgs = self.node.build(mid)
         if msgs is None:
             return Decision(Outcome.UNSUPPORTED), None

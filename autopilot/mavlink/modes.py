@@ -82,3 +82,9 @@ def requested_mode(main: int, sub: int = 0) -> Mode | Decision:
     return Decision(
         Outcome.DENIED, f"mode {main}.{sub} unsupported: use OFFBOARD (6), Hold (4.3), Takeoff (4.2) or Land (4.6)"
     )
+
+
+def available_modes() -> tuple[tuple[int, int], ...]:
+    """The PX4 (main, sub) modes a ground station may ask for, from the request table above (the
+    one list: the standard modes protocol lists these, ``autopilot.mavlink.standard_modes``)."""
+    return tuple((main, 0 if sub is None else sub) for main, sub in _REQUESTS)

@@ -41,7 +41,8 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.mavlink import modes, telemetry
+from autopilot.mavlink import modes, standard_modes, telemetry
+from autopilot.mavlink.battery import MSGID_BATTERY_STATUS, report_of
 from autopilot.mavlink.commands import Commands
 from autopilot.mavlink.ground_link import GroundLink, ground_links, security_stats
 from autopilot.mavlink.hil import HilDecoder
@@ -143,6 +144,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self.params_protocol.on_list,
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self.params_protocol.on_read,
             mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,
+            MSGID_BATTERY_STATUS: self.on_battery,
             **services.handlers(),
         }
         self.errors = ErrorLog("sitl-autopilot")
@@ -290,6 +292,9 @@ class AutopilotNode:
                     out.append(hil.sensor(values))
             elif mid in HIL_MESSAGE_IDS:
                 continue
+            elif mid == MSGID_BATTERY_STATUS:  # a few per simulated second: reported as ours, not forwarded
+                for msg in self._sim_parser.parse(data if single else data[start:end]):
+                    self.on_battery(msg, self.sim)
             elif mid not in TARGETED_IDS:  # broadcast to the ground links, undecoded
                 if forward is None:
                     forward = []
@@ -323,6 +328,11 @@ class AutopilotNode:
             elif mid not in HIL_MESSAGE_IDS:
                 self._dispatch(msg, self.sim)
         return used
+
+    def on_battery(self, msg, link) -> None:
+        """The simulator's BATTERY_STATUS (battery 0; from anyone else: ignored) to the core."""
+        if link is self.sim and msg.id == 0:
+            self.host.on_battery(report_of(msg), self.wall_s())
 
     def send_actuators(self, time_usec: int, controls, flags: int) -> None:
         """The one HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of ``time_usec``."""
@@ -382,8 +392,9 @@ class AutopilotNode:
             self.statustext(text, modes.MAV_SEVERITY[level], throttle=False)
         if cmd.version != self._heartbeat_version:
             self.send_heartbeat()
-            for buf in self.build(mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE):
-                self.send_frame(buf)
+            for mid in (mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, standard_modes.MSGID_CURRENT_MODE):
+                for buf in self.build(mid):
+                    self.send_frame(buf)
 
     def request_heartbeat(self) -> None:
         """A HEARTBEAT at the next :meth:`flush_events` (REQUEST_MESSAGE 0)."""
@@ -425,6 +436,9 @@ class AutopilotNode:
             self.dropped,
             self.instance,
             h.vehicle.max_speed_rad_s,
+            modes.custom_mode(cmd),
+            getattr(h, "battery", None),
+            h.battery_failsafe.level if hasattr(h, "battery_failsafe") else 0,
         )
 
     def build(self, mid: int) -> tuple | None:
@@ -476,6 +490,8 @@ class AutopilotNode:
                 if not frames:
                     # nothing yet (no state, no command): the stream stays due, so the first message
                     # goes out at once (e.g. the command of a step run again at the same time on arming)
+                    if mid in telemetry.NOT_DUE_WHEN_EMPTY:  # maybe never (no battery): not every exchange
+                        streams.sent(mid, now_s)
                     continue
                 streams.sent(mid, now_s)
                 batch.extend(frames)

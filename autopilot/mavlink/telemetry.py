@@ -27,6 +27,7 @@ from typing import Any, NamedTuple
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.laws.types import ActuatorCommand, VehicleState
+from autopilot.mavlink import battery, standard_modes
 from sitl_common.geodesy import LocalTangentPlane
 from sitl_common.hil_codec import HilCodec
 from sitl_common.rotation import euler_zyx, yaw_of
@@ -64,7 +65,11 @@ DEFAULT_RATES_HZ: dict[int, float | None] = {
     mavlink2.MAVLINK_MSG_ID_ALTITUDE: 1.0,
     mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
     mavlink2.MAVLINK_MSG_ID_ODOMETRY: None,  # None: off unless asked for (MAVSDK set_rate_odometry)
+    mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,  # the simulator's battery, once it reports one
+    standard_modes.MSGID_CURRENT_MODE: 1.0,  # and at every change of mode
 }
+# streams whose builder may have nothing for good (no battery): not due again at every exchange
+NOT_DUE_WHEN_EMPTY = frozenset({mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS})
 MIN_INTERVAL_S = 1e-3
 # SET_MESSAGE_INTERVAL floor, in control periods: a hair under one, so that a stream asked for
 # at the control rate (sitl-gcs asks 0.975 periods) goes out at every step without skipping one
@@ -86,6 +91,7 @@ _CONTROL = (
     | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
 )
 _PREARM = mavlink2.MAV_SYS_STATUS_PREARM_CHECK
+_BATTERY = mavlink2.MAV_SYS_STATUS_SENSOR_BATTERY  # present, enabled and healthy above critical
 # No geofence (not present, not enabled), hence never breached: its health bit stays set, else
 # ground stations (MAVProxy's fence module) announce a "fence breach" on connecting.
 _NO_FENCE_BREACH = mavlink2.MAV_SYS_STATUS_GEOFENCE
@@ -110,6 +116,9 @@ class Snapshot(NamedTuple):
     dropped: int
     instance: int
     max_speed_rad_s: float
+    custom_mode: int = 0  # PX4's, as the HEARTBEAT reports it
+    battery: Any = None  # autopilot.vehicle.failsafes.BatteryReport | None (no battery yet)
+    battery_level: int = 0  # the battery failsafe's: 0 ok, 1 low, 2 critical, 3 emergency
 
     @property
     def time_boot_ms(self) -> int:
@@ -182,10 +191,14 @@ def _lat_lon_alt(s: Snapshot, ned) -> tuple[int, int, int]:
 def sys_status(e: Encoder, s: Snapshot) -> tuple:
     health = ((_SENSORS | _CONTROL | _PREARM) if s.sim_ok else _CONTROL) | _NO_FENCE_BREACH
     enabled = _SENSORS | _PREARM | (_CONTROL if s.armed else 0)
+    present = _SENSORS | _CONTROL | _PREARM
+    if s.battery is not None:
+        present, enabled = present | _BATTERY, enabled | _BATTERY
+        health |= _BATTERY if s.battery_level < 2 else 0
     load = min(max(int(s.stats.get("load_permille", 0)), 0), 1000)  # d%: busy share of the wall time
     return (
         e.message(e.mav.sys_status_encode(
-            _SENSORS | _CONTROL | _PREARM, enabled, health, load, 0xFFFF, -1, -1, 0,
+            present, enabled, health, load, *battery.sys_status_fields(s.battery), 0,
             min(s.dropped, 0xFFFF),
             min(int(s.stats.get("overruns", 0)), 0xFFFF),
             min(int(s.stats.get("control_errors", 0)), 0xFFFF),
@@ -405,6 +418,10 @@ BUILDERS = {
     mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
     mavlink2.MAVLINK_MSG_ID_ODOMETRY: odometry,
     mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+    mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS: battery.battery_status,
+    standard_modes.MSGID_PROTOCOL_VERSION: standard_modes.protocol_version,
+    standard_modes.MSGID_CURRENT_MODE: standard_modes.current_mode,
+    standard_modes.MSGID_AVAILABLE_MODES_MONITOR: standard_modes.available_modes_monitor,
 }
 
 

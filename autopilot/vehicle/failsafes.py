@@ -1,10 +1,15 @@
 """The link failsafes of OFFBOARD: what the loss of the ground station or of the setpoint stream
-asks the commander to do. Pure: wall times are arguments.
+asks the commander to do; and the battery's. Pure: wall times are arguments.
 
 - GCS heartbeats silent for ``COM_DL_LOSS_T`` (wall clock), once a GCS heartbeat has been seen:
   ``COM_DLL_ACT`` (none / hold / land), announced once until the link comes back;
 - the live setpoint stream silent for ``COM_OF_LOSS_T``: ``COM_OBL_ACT`` (hold / land);
-- no setpoint source at all: hold.
+- no setpoint source at all: hold;
+- the battery (:class:`BatteryFailsafe`, PX4's parameters): remaining charge at or below
+  ``BAT_LOW_THR`` a warning, ``BAT_CRIT_THR`` critical, ``BAT_EMERGEN_THR`` emergency, each said
+  once; ``COM_LOW_BAT_ACT`` says what critical and emergency do while flying (0 warn only, 1 return
+  at critical, 2 land at critical, 3 return at critical and land at emergency; "return" is RTL
+  where the autopilot has it, else land).
 """
 
 from __future__ import annotations
@@ -45,8 +50,41 @@ PARAMS: tuple[ParamSpec, ...] = (
         values={0: "none", 1: "hold", 2: "land"},
     ),
 )
+BATTERY_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("BAT_LOW_THR", 0.15, 0.12, 0.5, "", "Battery remaining at or below this fraction: low (a warning)."),
+    ParamSpec(
+        "BAT_CRIT_THR", 0.07, 0.05, 0.5, "", "Battery remaining at or below this fraction: critical (COM_LOW_BAT_ACT)."
+    ),
+    ParamSpec("BAT_EMERGEN_THR", 0.05, 0.03, 0.5, "", "Battery remaining at or below this fraction: emergency."),
+    ParamSpec(
+        "COM_LOW_BAT_ACT",
+        2,
+        0,
+        3,
+        "",
+        "Battery failsafe while flying: 0 = warn only, 1 = return (RTL, else land) at critical, 2 = land at "
+        "critical, 3 = return at critical and land at emergency.",
+        type="int",
+        values={0: "warning", 1: "return", 2: "land", 3: "return, then land"},
+    ),
+)
+PARAMS = PARAMS + BATTERY_PARAMS
 _SPECS = {s.name: s for s in PARAMS}
-HOLD, LAND = "hold", "land"
+HOLD, LAND, RTL = "hold", "land", "rtl"
+
+
+class BatteryReport(NamedTuple):
+    """A battery's state as its monitor reports it: terminal voltage [V], current [A] (NaN:
+    unknown), remaining charge (fraction 0..1, NaN: unknown), charge drawn [Ah], energy drawn
+    [J], its cell voltages [V] (empty: unknown), time left at this current [s] (0: unknown)."""
+
+    voltage_v: float
+    current_a: float
+    remaining: float
+    consumed_ah: float
+    energy_j: float
+    cell_voltages_v: tuple
+    time_left_s: float = 0.0
 
 
 class Failsafe(NamedTuple):
@@ -102,3 +140,65 @@ class LinkFailsafes:
         elif offboard.source is None:
             out.append(Failsafe(Level.WARNING, "offboard: no setpoint source: holding", HOLD))
         return out
+
+
+_BATTERY_LEVELS = ("ok", "low", "critical", "emergency")
+BATTERY_HYSTERESIS = 0.03  # a level is left only this far above its threshold (noise, rounding)
+
+
+class BatteryFailsafe:
+    """The battery's levels and the action each asks for (module docstring).
+
+    :meth:`check` takes the remaining charge (fraction) of each battery report; every level is
+    announced once on the way down and forgotten only when the charge comes back above its
+    threshold + :data:`BATTERY_HYSTERESIS` (a fresh battery); each action is asked for once,
+    while flying (a critical battery found on the ground acts once airborne)."""
+
+    def __init__(self, params: Mapping[str, float]):
+        self.params = params
+        self.level = 0  # index in _BATTERY_LEVELS
+        self._last_action: str | None = None
+
+    def _p(self, name: str):
+        return read_param(_SPECS[name], self.params)
+
+    def _thresholds(self) -> tuple[float, float, float]:
+        return float(self._p("BAT_LOW_THR")), float(self._p("BAT_CRIT_THR")), float(self._p("BAT_EMERGEN_THR"))
+
+    @property
+    def level_name(self) -> str:
+        return _BATTERY_LEVELS[self.level]
+
+    def check(self, remaining: float, flying: bool) -> list[Failsafe]:
+        """The events and the action due for ``remaining`` (0..1; NaN: unknown, nothing)."""
+        if not remaining == remaining:
+            return []
+        thr = self._thresholds()
+        level = sum(1 for t in thr if remaining <= t)
+        while self.level > level and remaining > thr[self.level - 1] + BATTERY_HYSTERESIS:
+            self.level -= 1  # recharged or replaced: the level may be announced again
+        if self.level < 2:
+            self._last_action = None
+        out = []
+        if level > self.level:
+            self.level = level
+            pct = f"{100.0 * remaining:.0f} % remaining"
+            text = {1: f"battery low: {pct}", 2: f"battery critical: {pct}", 3: f"battery emergency: {pct}"}[level]
+            out.append(Failsafe(Level.WARNING if level == 1 else Level.CRITICAL, text, None))
+        action = self._action(self.level)
+        if flying and action is not None and action != self._last_action:
+            self._last_action = action
+            out.append(
+                Failsafe(Level.CRITICAL, f"battery failsafe: {'returning' if action == RTL else 'landing'}", action)
+            )
+        return out
+
+    def _action(self, level: int) -> str | None:
+        act = int(self._p("COM_LOW_BAT_ACT"))
+        if level < 2 or act == 0:
+            return None
+        if act == 1:
+            return RTL
+        if act == 2:
+            return LAND
+        return LAND if level >= 3 else RTL

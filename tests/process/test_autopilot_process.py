@@ -243,6 +243,16 @@ def test_arm_takeoff_hold_land_disarm(stack):
     assert ext.landed_state == mavlink2.MAV_LANDED_STATE_IN_AIR
     d = g.command(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0)
     assert d.result == mavlink2.MAV_RESULT_DENIED  # in flight
+    # MAVProxy's `param set CTRL_TYPE 2` in flight: INT32, the int's bytes as the float; the reason
+    # given is the real one, not that of the float the bytes make (2.8e-45 "is not an integer")
+    n, nv = g.mark("STATUSTEXT"), g.mark("PARAM_VALUE")
+    raw = struct.unpack("<f", struct.pack("<i", 2))[0]
+    g.send(g.mav.param_set_encode(1, 1, b"CTRL_TYPE", raw, mavlink2.MAV_PARAM_TYPE_INT32))
+    g.text_after(n, "flying")  # the reason's second 50-character chunk
+    why = "".join(m.text for m in g.log["STATUSTEXT"][n:])
+    assert "CTRL_TYPE changes only when not flying" in why and "integer" not in why, why
+    echo = g.wait("PARAM_VALUE", lambda x: x.param_id == "CTRL_TYPE", start=nv)
+    assert struct.unpack("<i", struct.pack("<f", echo.param_value))[0] == 0  # unchanged
     time.sleep(1.0)
     assert abs(_z(g) + 3.0) < 0.3  # holding
     assert g.command(mavlink2.MAV_CMD_NAV_LAND).result == 0
@@ -366,7 +376,9 @@ def test_commands_and_requests(stack):
         mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT,
     ):
         assert v.capabilities & cap
-    assert g.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, 435).result == mavlink2.MAV_RESULT_UNSUPPORTED
+    assert (
+        g.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, 397).result == mavlink2.MAV_RESULT_UNSUPPORTED
+    )  # COMPONENT_INFORMATION
     assert g.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 32, 1e6).result == 0
     assert g.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 32, 0).result == 0  # back to default
     assert g.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 1e6).result == mavlink2.MAV_RESULT_DENIED

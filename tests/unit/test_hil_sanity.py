@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
+from pymavlink.dialects.v20 import development
 
 import simulator.hil_values as hv
 from autopilot.core import CLOCK_RESET_WINDOW_US, MAX_TIME_JUMP_US, MAX_TIME_USEC, STATE_RECOVER_N, Autopilot
@@ -24,9 +25,11 @@ from autopilot.mavlink import modes, telemetry
 from autopilot.mavlink.hil import HilDecoder
 from autopilot.param_table import make_param_store
 from autopilot.vehicle.decisions import FlightState, Health, Outcome
+from autopilot.vehicle.failsafes import BatteryReport
 from gcs_tools.inprocess import InMemoryHil
 from simulator.session import MAX_PENDING_CHANGES, create_session
 from simulator.sim_params import ParamError
+from sitl_common import px4
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import roundtrip
 from sitl_common.vehicle_config import load_vehicle
@@ -121,12 +124,16 @@ def test_huge_times_never_raise_in_telemetry_or_the_commanders_paths(ap):
     for now_s in (ap.now_s, UINT64_MAX * 1e-6):  # and beyond it, should a clock ever get there
         snap = telemetry.Snapshot(
             now_s, 0, ap.state, ap.command, cmd.trajectory, cmd.home_ned_m, LocalTangentPlane.at(DEFAULT_HOME),
-            cmd.armed, True, 0, ap.stats, 0, 0, VEHICLE.motor.max_speed_rad_s,
+            cmd.armed, True, 0, ap.stats, 0, 0, VEHICLE.motor.max_speed_rad_s, px4.LAND_MODE,
+            BatteryReport(25.0, 30.0, 0.5, 1.0, 1e5, (4.2,) * 6, 600.0), 1,
         )  # fmt: skip
         enc = telemetry.Encoder(mavlink2.MAVLink(None, srcSystem=1, srcComponent=1))
         for mid, build in telemetry.BUILDERS.items():
             for frame in build(enc, snap):
-                assert mavlink2.MAVLink(None).parse_buffer(frame)[0].get_msgId() == mid
+                # the standard-modes messages are in pymavlink's development dialect only, and
+                # PROTOCOL_VERSION in none of 2.4.50's dialects: that one by the id in its header
+                msg = development.MAVLink(None).parse_buffer(frame)[0]
+                assert (msg.get_msgId() if msg.get_msgId() >= 0 else int.from_bytes(frame[7:10], "little")) == mid
 
 
 def test_sensor_without_pose_has_no_state_and_never_reuses_an_old_pose():
