@@ -37,9 +37,10 @@ come ('bad_states' counts them).
 
 Battery: the simulator's reports (:meth:`Autopilot.on_battery`, a
 :class:`~autopilot.vehicle.failsafes.BatteryReport`) are kept in :attr:`Autopilot.battery` for
-telemetry and checked by the battery failsafe (``autopilot.vehicle.failsafes``): its texts go
-to the commander's events, its action (land, or return where the commander has an RTL mode)
-to the commander as a mode request.
+telemetry (:meth:`Autopilot.fresh_battery`: none once the reports stop for
+:data:`BATTERY_STALE_S` of autopilot time, e.g. SIM_BAT_ENABLE off) and checked by the battery
+failsafe (``autopilot.vehicle.failsafes``): its texts go to the commander's events, its action
+(land, or return where the commander has an RTL mode) to the commander as a mode request.
 
 The reply follows the HIL contract (``sitl_common.hil``): rotor speeds [rad/s] with the
 ``FLAG_ROTOR_SPEEDS`` layout, or the ideal wrench; all zero while no control step flies.
@@ -69,6 +70,7 @@ MAX_TIME_JUMP_US = 1_000_000  # lockstep: a time further ahead of the last accep
 MAX_TIME_USEC = 1 << 53  # no simulated time reaches this (285 years); uint64 values above are dropped
 TIME_RESYNC_S = 2.0  # wall time of nothing but out-of-range times before they are taken as the truth
 STATE_RECOVER_N = 50  # good states in a row that end a DEGRADED state (0.2 s at 250 Hz)
+BATTERY_STALE_S = 5.0  # autopilot time after the last battery report that it is still reported
 
 
 class Autopilot:
@@ -125,6 +127,7 @@ class Autopilot:
         self._last_step_usec: int | None = None
         self._step_mode = None  # the commander's (state, OFFBOARD shown) when the last step ran
         self.battery: BatteryReport | None = None  # the simulator's latest battery report
+        self.battery_at_s = 0.0  # the autopilot time it came at
         self.battery_failsafe = BatteryFailsafe(params)
         if warm_up:
             self.warm_up()
@@ -287,12 +290,17 @@ class Autopilot:
     # ------------------------------------------------------------------ battery
     def on_battery(self, report: BatteryReport, wall_s: float) -> None:
         """A battery report of the simulator: kept for telemetry, checked by the failsafe."""
-        self.battery = report
+        self.battery, self.battery_at_s = report, self.now_s
         cmd = self.commander
         for fs in self.battery_failsafe.check(report.remaining, cmd.flying):
             cmd.events.append((fs.level, fs.text))
             if fs.action is not None and cmd.state is not FlightState.LAND:
                 self._battery_action(fs.action, wall_s)
+
+    def fresh_battery(self) -> BatteryReport | None:
+        """The latest battery report, unless older than BATTERY_STALE_S (or from before a clock reset)."""
+        b = self.battery
+        return b if b is not None and 0.0 <= self.now_s - self.battery_at_s <= BATTERY_STALE_S else None
 
     def _battery_action(self, action: str, wall_s: float) -> None:
         cmd = self.commander

@@ -5,9 +5,10 @@
 The simulator (component 25) reports its battery at a few Hz of simulated time; the autopilot
 does not forward that frame but reports the battery as its own, on its telemetry schedule (1 Hz
 by default, SET_MESSAGE_INTERVAL 147 changes it), with the charge state of its own thresholds
-(BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR). No report yet (a simulator without a battery, or
-SIM_BAT_ENABLE off): no BATTERY_STATUS, and SYS_STATUS says "no battery" as before (voltage
-UINT16_MAX, current and remaining -1).
+(BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR). No report (yet, or for 5 s of autopilot time: a
+simulator without a battery, SIM_BAT_ENABLE off, ``autopilot.core.BATTERY_STALE_S``): no
+BATTERY_STATUS, and SYS_STATUS says "no battery" as before (voltage UINT16_MAX, current and
+remaining -1).
 """
 
 from __future__ import annotations

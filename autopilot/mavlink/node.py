@@ -437,7 +437,7 @@ class AutopilotNode:
             self.instance,
             h.vehicle.max_speed_rad_s,
             modes.custom_mode(cmd),
-            getattr(h, "battery", None),
+            h.fresh_battery() if hasattr(h, "fresh_battery") else None,
             h.battery_failsafe.level if hasattr(h, "battery_failsafe") else 0,
         )
 

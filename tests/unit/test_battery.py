@@ -190,3 +190,6 @@ def test_the_core_lands_on_a_critical_battery():
     texts = [t for _, t in cmd.pop_events()]
     assert cmd.state is FlightState.LAND
     assert texts[0].startswith("battery critical") and "battery failsafe: landing" in texts
+    assert ap.fresh_battery() is ap.battery
+    ap.now_s += 5.5  # no report for longer than BATTERY_STALE_S: no battery to report any more
+    assert ap.fresh_battery() is None and ap.battery is not None
