@@ -21,29 +21,22 @@ MAV_CMD_DO_SET_STANDARD_MODE).
 - MAV_CMD_DO_SET_STANDARD_MODE (262): param1 = a standard mode of the list: that mode, as
   DO_SET_MODE would set it (QGroundControl selects standard modes this way).
 
-pymavlink 2.4.50's common dialect has none of these four messages (the MAVLink standard moved
-them to common later): AVAILABLE_MODES, CURRENT_MODE and AVAILABLE_MODES_MONITOR are packed with
-the classes of its development dialect (the same definitions), PROTOCOL_VERSION with
-:class:`ProtocolVersionMessage` (common.xml's definition, CRC extra 217). A client whose
-pymavlink lacks them decodes them as UNKNOWN_<id> and goes on.
+pymavlink 2.4.50's common dialect has none of these four messages: their classes, and their
+registration into it, are :mod:`sitl_common.mavlink_messages`.
 """
 
 from __future__ import annotations
 
-import struct
 import zlib
-
-from pymavlink.dialects.v20 import common as mavlink2
-from pymavlink.dialects.v20 import development
 
 from autopilot.mavlink import modes
 from autopilot.vehicle.decisions import Decision, Outcome
+from sitl_common import mavlink_messages as mm
 from sitl_common import px4
 
-MSGID_PROTOCOL_VERSION = 300
-MSGID_AVAILABLE_MODES = 435
-MSGID_CURRENT_MODE = 436
-MSGID_AVAILABLE_MODES_MONITOR = 437
+MSGID_PROTOCOL_VERSION, MSGID_AVAILABLE_MODES = mm.MSGID_PROTOCOL_VERSION, mm.MSGID_AVAILABLE_MODES
+MSGID_CURRENT_MODE, MSGID_AVAILABLE_MODES_MONITOR = mm.MSGID_CURRENT_MODE, mm.MSGID_AVAILABLE_MODES_MONITOR
+
 MAV_CMD_DO_SET_STANDARD_MODE = 262
 MAV_CMD_REQUEST_PROTOCOL_VERSION = 519
 PROTOCOL_VERSION, PROTOCOL_MIN, PROTOCOL_MAX = 200, 100, 200
@@ -85,52 +78,18 @@ def modes_seq() -> int:
     return zlib.crc32(repr(mode_list()).encode()) & 0xFF
 
 
-class ProtocolVersionMessage(mavlink2.MAVLink_message):
-    """PROTOCOL_VERSION (300) of common.xml, in pymavlink's generated form (its common has none)."""
-
-    id = MSGID_PROTOCOL_VERSION
-    msgname = "PROTOCOL_VERSION"
-    fieldnames = ["version", "min_version", "max_version", "spec_version_hash", "library_version_hash"]
-    ordered_fieldnames = fieldnames
-    fieldtypes = ["uint16_t", "uint16_t", "uint16_t", "uint8_t", "uint8_t"]
-    fielddisplays_by_name: dict = {}
-    fieldenums_by_name: dict = {}
-    fieldunits_by_name: dict = {}
-    native_format = bytearray(b"<HHHBB")
-    orders = [0, 1, 2, 3, 4]
-    lengths = [1, 1, 1, 8, 8]
-    array_lengths = [0, 0, 0, 8, 8]
-    crc_extra = 217
-    unpacker = struct.Struct("<HHH8B8B")
-    instance_field = None
-    instance_offset = -1
-
-    def __init__(self, version: int, min_version: int, max_version: int, spec_version_hash, library_version_hash):
-        mavlink2.MAVLink_message.__init__(self, MSGID_PROTOCOL_VERSION, "PROTOCOL_VERSION")
-        self._fieldnames = ProtocolVersionMessage.fieldnames
-        self._instance_field, self._instance_offset = None, -1
-        self.version, self.min_version, self.max_version = version, min_version, max_version
-        self.spec_version_hash, self.library_version_hash = list(spec_version_hash), list(library_version_hash)
-
-    def pack(self, mav, force_mavlink1: bool = False) -> bytes:
-        payload = self.unpacker.pack(
-            self.version, self.min_version, self.max_version, *self.spec_version_hash, *self.library_version_hash
-        )
-        return self._pack(mav, self.crc_extra, payload, force_mavlink1=force_mavlink1)
-
-
 def protocol_version(e, s=None) -> tuple:
-    return (e.message(ProtocolVersionMessage(PROTOCOL_VERSION, PROTOCOL_MIN, PROTOCOL_MAX, _ZERO_HASH, _ZERO_HASH)),)
+    return (e.message(mm.ProtocolVersionMessage(PROTOCOL_VERSION, PROTOCOL_MIN, PROTOCOL_MAX, _ZERO_HASH, _ZERO_HASH)),)
 
 
 def current_mode(e, s) -> tuple:
     """CURRENT_MODE of the snapshot's custom_mode."""
     c = int(s.custom_mode)
-    return (e.message(development.MAVLink_current_mode_message(standard_mode(c), c, c)),)
+    return (e.message(mm.CurrentModeMessage(standard_mode(c), c, c)),)
 
 
 def available_modes_monitor(e, s=None) -> tuple:
-    return (e.message(development.MAVLink_available_modes_monitor_message(modes_seq())),)
+    return (e.message(mm.AvailableModesMonitorMessage(modes_seq())),)
 
 
 def available_modes(e, index) -> tuple[Decision, tuple]:
@@ -144,7 +103,7 @@ def available_modes(e, index) -> tuple[Decision, tuple]:
     frames = []
     for k in picks:
         custom, std, name = listed[k - 1]
-        msg = development.MAVLink_available_modes_message(n, k, std, custom, 0, name.encode("ascii"))
+        msg = mm.AvailableModesMessage(n, k, std, custom, 0, name.encode("ascii"))
         frames.append(e.message(msg))
     return Decision(Outcome.ACCEPTED), tuple(frames)
 

@@ -20,6 +20,7 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink's import: MAVLink 2 
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
+import sitl_common.mavlink_messages  # noqa: E402, F401  (PROTOCOL_VERSION, AVAILABLE_MODES, CURRENT_MODE decoded)
 from gcs_tools.link.tables import LatestTable, StatusTexts  # noqa: E402
 from sitl_common import signing as sg  # noqa: E402
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID, DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID  # noqa: E402

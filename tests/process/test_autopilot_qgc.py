@@ -3,9 +3,8 @@ test_autopilot_process covers: PROTOCOL_VERSION (both ways), the standard modes 
 (AVAILABLE_MODES all and one, CURRENT_MODE after a mode change, DO_SET_STANDARD_MODE), and the
 battery (BATTERY_STATUS, SYS_STATUS battery fields) once the simulator reports one. In-process
 node on 127.0.0.1 ephemeral ports; the simulator's battery report is the simulator's own
-encoding, sent from the pinned simulator address. pymavlink 2.4.50 has AVAILABLE_MODES,
-CURRENT_MODE and AVAILABLE_MODES_MONITOR only in its development dialect (we parse with that) and
-PROTOCOL_VERSION in none (decoded here by its definition)."""
+encoding, sent from the pinned simulator address. pymavlink 2.4.50's common dialect lacks the
+four new messages: sitl_common.mavlink_messages registers them (imported with the autopilot)."""
 
 import os
 import socket
@@ -15,18 +14,17 @@ import pytest
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
-from pymavlink.dialects.v20 import development  # noqa: E402
 
 from autopilot.core import Autopilot  # noqa: E402
 from autopilot.laws.types import VehicleState  # noqa: E402
 from autopilot.mavlink import modes  # noqa: E402
 from autopilot.mavlink.node import AutopilotNode  # noqa: E402
-from autopilot.mavlink.standard_modes import ProtocolVersionMessage  # noqa: E402
 from autopilot.mavlink.transport import Link  # noqa: E402
 from autopilot.param_table import make_param_store  # noqa: E402
 from simulator.hil_values import battery_status_values  # noqa: E402
 from simulator.physics.battery import Battery  # noqa: E402
 from sitl_common import px4  # noqa: E402
+from sitl_common.mavlink_messages import MAV_MODE_PROPERTY_NOT_USER_SELECTABLE  # noqa: E402
 from sitl_common.vehicle_config import load_vehicle  # noqa: E402
 
 PERIOD_US = 4000
@@ -47,7 +45,7 @@ class Rig:
         self.sim = Link("sim", ("127.0.0.1", 0), self.sim_peer.getsockname(), gcs_side=False)
         self.gcs = Link("gcs", ("127.0.0.1", 0), self.rx.getsockname(), gcs_side=True)
         self.node = AutopilotNode(self.ap, self.sim, [self.gcs], unix_us=lambda: 0, wall_s=lambda: 0.0)
-        self.parser = development.MAVLink(None)
+        self.parser = mavlink2.MAVLink(None)
         self.mav = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
         self.sim_mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
         self.t_us = 0
@@ -123,14 +121,6 @@ def _of(msgs, kind):
     return [m for m in msgs if m.get_type() == kind]
 
 
-def _protocol_version(m):
-    """(version, min, max) of an UNKNOWN_300 (MAVLink 2 frame: 10-byte header, payload zero-trimmed)."""
-    buf = bytes(m.get_msgbuf())
-    assert buf[0] == 0xFD  # MAVLink 2 framing: what the client settles on
-    payload = buf[10 : 10 + buf[1]].ljust(ProtocolVersionMessage.unpacker.size, b"\0")
-    return ProtocolVersionMessage.unpacker.unpack(payload)[:3]
-
-
 def test_protocol_version_both_ways_in_mavlink2(rig):
     for command, params in ((519, ()), (mavlink2.MAV_CMD_REQUEST_MESSAGE, (300,))):
         rig.send(rig.mav.command_long_encode(1, 1, command, 0, *params, *[NAN] * (7 - len(params))))
@@ -138,8 +128,9 @@ def test_protocol_version_both_ways_in_mavlink2(rig):
         got, rig.inbox = rig.inbox, []
         acks = [m for m, _ in got if m.get_type() == "COMMAND_ACK"]
         assert [a.result for a in acks] == [mavlink2.MAV_RESULT_ACCEPTED]
-        pv = [m for m, _ in got if m.get_type() == "UNKNOWN_300"]
-        assert len(pv) == 1 and _protocol_version(pv[0]) == (200, 100, 200)
+        pv = [m for m, _ in got if m.get_type() == "PROTOCOL_VERSION"]
+        assert len(pv) == 1 and (pv[0].version, pv[0].min_version, pv[0].max_version) == (200, 100, 200)
+        assert pv[0].get_msgbuf()[0] == 0xFD  # MAVLink 2 framing: what the client settles on
 
 
 def test_available_modes_all_and_one_from_the_mode_table(rig):
@@ -157,7 +148,7 @@ def test_available_modes_all_and_one_from_the_mode_table(rig):
     hold, offboard = by_custom[px4.HOLD_MODE], by_custom[px4.OFFBOARD_MODE]
     assert (hold.standard_mode, hold.mode_name) == (mavlink2.MAV_STANDARD_MODE_NON_STANDARD, "Hold")
     assert (offboard.standard_mode, offboard.mode_name) == (mavlink2.MAV_STANDARD_MODE_NON_STANDARD, "Offboard")
-    assert all(m.properties & development.MAV_MODE_PROPERTY_NOT_USER_SELECTABLE == 0 for m in am)
+    assert all(m.properties & MAV_MODE_PROPERTY_NOT_USER_SELECTABLE == 0 for m in am)
     ack, msgs = rig.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, 435, 2)
     one = _of(msgs, "AVAILABLE_MODES")
     assert ack.result == 0 and len(one) == 1 and (one[0].mode_index, one[0].custom_mode) == (2, table[1])

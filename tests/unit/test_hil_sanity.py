@@ -16,7 +16,6 @@ import math
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
-from pymavlink.dialects.v20 import development
 
 import simulator.hil_values as hv
 from autopilot.core import CLOCK_RESET_WINDOW_US, MAX_TIME_JUMP_US, MAX_TIME_USEC, STATE_RECOVER_N, Autopilot
@@ -130,10 +129,7 @@ def test_huge_times_never_raise_in_telemetry_or_the_commanders_paths(ap):
         enc = telemetry.Encoder(mavlink2.MAVLink(None, srcSystem=1, srcComponent=1))
         for mid, build in telemetry.BUILDERS.items():
             for frame in build(enc, snap):
-                # the standard-modes messages are in pymavlink's development dialect only, and
-                # PROTOCOL_VERSION in none of 2.4.50's dialects: that one by the id in its header
-                msg = development.MAVLink(None).parse_buffer(frame)[0]
-                assert (msg.get_msgId() if msg.get_msgId() >= 0 else int.from_bytes(frame[7:10], "little")) == mid
+                assert mavlink2.MAVLink(None).parse_buffer(frame)[0].get_msgId() == mid
 
 
 def test_sensor_without_pose_has_no_state_and_never_reuses_an_old_pose():
