@@ -332,7 +332,10 @@ class AutopilotNode:
     def on_battery(self, msg, link) -> None:
         """The simulator's BATTERY_STATUS (battery 0; from anyone else: ignored) to the core."""
         if link is self.sim and msg.id == 0:
-            self.host.on_battery(report_of(msg), self.wall_s())
+            try:
+                self.host.on_battery(report_of(msg), self.wall_s())
+            except Exception as exc:  # as any handler's (the fast path calls it outside _dispatch)
+                self.handler_error(msg.get_type(), exc)
 
     def send_actuators(self, time_usec: int, controls, flags: int) -> None:
         """The one HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of ``time_usec``."""
