@@ -95,3 +95,9 @@ def requested_mode(main: int, sub: int = 0) -> Mode | Decision:
         f"mode {main}.{sub} unsupported: use OFFBOARD (6), Position (3), Hold (4.3), Takeoff (4.2), Land (4.6), "
         "Return (4.5) or Mission (4.4)",
     )
+
+
+def available_modes() -> tuple[tuple[int, int], ...]:
+    """The PX4 (main, sub) modes a ground station may ask for, from the request table above (the
+    one list: the standard modes protocol lists these, ``autopilot.mavlink.standard_modes``)."""
+    return tuple((main, 0 if sub is None else sub) for main, sub in _REQUESTS)

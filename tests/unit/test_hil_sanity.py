@@ -24,9 +24,11 @@ from autopilot.mavlink import modes, telemetry
 from autopilot.mavlink.hil import HilDecoder
 from autopilot.param_table import make_param_store
 from autopilot.vehicle.decisions import FlightState, Health, Outcome
+from autopilot.vehicle.failsafes import BatteryReport
 from gcs_tools.inprocess import InMemoryHil
 from simulator.session import MAX_PENDING_CHANGES, create_session
 from simulator.sim_params import ParamError
+from sitl_common import px4
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import roundtrip
 from sitl_common.vehicle_config import load_vehicle
@@ -121,7 +123,8 @@ def test_huge_times_never_raise_in_telemetry_or_the_commanders_paths(ap):
     for now_s in (ap.now_s, UINT64_MAX * 1e-6):  # and beyond it, should a clock ever get there
         snap = telemetry.Snapshot(
             now_s, 0, ap.state, ap.command, cmd.trajectory, cmd.home_ned_m, LocalTangentPlane.at(DEFAULT_HOME),
-            cmd.armed, True, 0, ap.stats, 0, 0, VEHICLE.motor.max_speed_rad_s,
+            cmd.armed, True, 0, ap.stats, 0, 0, VEHICLE.motor.max_speed_rad_s, px4.LAND_MODE,
+            BatteryReport(25.0, 30.0, 0.5, 1.0, 1e5, (4.2,) * 6, 600.0), 1,
         )  # fmt: skip
         enc = telemetry.Encoder(mavlink2.MAVLink(None, srcSystem=1, srcComponent=1))
         for mid, build in telemetry.BUILDERS.items():
