@@ -11,11 +11,14 @@ Commands (one sub-parser each):
 - ``scenario NAME|FILE|--all [--speed X|max] [--attach]`` without ``--in-process``: the same
   through the real ``sitl-sim`` and ``sitl-autopilot`` processes over MAVLink
   (:mod:`gcs_tools.commands.scenario_mavlink`).
-- ``circle``, ``inject``, ``telemetry``, ``record``, ``plot``: MAVLink tools against a running
-  autopilot (:mod:`gcs_tools.commands`).
+- ``circle``, ``inject``, ``telemetry``, ``record``, ``plot``, ``arm``, ``disarm``, ``takeoff``,
+  ``land``, ``rtl``, ``mode``, ``goto``, ``param``, ``resume``: MAVLink tools against a running
+  autopilot (:mod:`gcs_tools.commands`); by default they join its GCS link as peers (UDP
+  18570 + ``-i N``), so several run at once beside QGroundControl and MAVProxy.
 
-Progress goes to stderr, one line per run. Errors print one line ``sitl-gcs: error: ...`` and
-exit non-zero (2: bad arguments or configuration, 1: a run failed), never a traceback.
+Progress goes to stderr, one line per run. Errors print one line
+``sitl-gcs COMMAND: error: ...`` (``sitl-gcs: error: ...`` before a command is known) and exit
+non-zero (2: bad arguments or configuration, 1: a run failed), never a traceback.
 """
 
 from __future__ import annotations
@@ -46,8 +49,10 @@ class _Parser(argparse.ArgumentParser):
     """argparse that raises instead of exiting, so ``main`` returns a status (testable)."""
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
-        sub = self.prog[len(PROG) :].strip()  # 'inject' for the subcommand's parser; the caller names PROG
-        raise UsageError(f"{sub}: {message}" if sub else message)
+        sub = self.prog[len(PROG) :].strip()  # 'inject' for the subcommand's parser
+        exc = UsageError(message)
+        exc.command = sub  # main prints 'sitl-gcs inject: error: ...', as the commands do
+        raise exc
 
 
 # --- scenario ----------------------------------------------------------------------------------
@@ -117,13 +122,13 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
 
         return run(args, out, err)
     if args.all and args.name:
-        raise UsageError("scenario: give NAME|FILE or --all, not both")
+        raise UsageError("give NAME|FILE or --all, not both")
     if not args.all and not args.name:
-        raise UsageError("scenario: give NAME|FILE or --all")
+        raise UsageError("give NAME|FILE or --all")
     params = parse_params(args.param)
     if args.all:
         if args.report is None:
-            raise UsageError("scenario --all needs --report DIR")
+            raise UsageError("--all needs --report DIR")
         return _run_all(args, params, out, err)
 
     from gcs_tools.commands.scenario_mavlink import load
@@ -187,6 +192,7 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     parser = build_parser()
+    args = None
     try:
         try:
             args = parser.parse_args(argv)
@@ -201,5 +207,6 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
         return EXIT_INTERRUPTED
     except Exception as exc:  # never a traceback: one line naming what was wrong
         text, code = failure(exc)
-        err.write(f"{PROG}: error: {text}\n")
+        command = getattr(exc, "command", "") or getattr(args, "command", "") or ""
+        err.write(f"{PROG} {command}: error: {text}\n" if command else f"{PROG}: error: {text}\n")
         return code

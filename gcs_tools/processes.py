@@ -421,6 +421,9 @@ def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None, s
     if progress:
         progress("starting sitl-sim (paused)")
     with GcsLink.open(procs.ports.sim_url) as sim_link:
+        # No heartbeat from this short-lived link: a pause by a client that never heartbeats has
+        # no lease (simulator.pause_lease), so it holds while the autopilot starts, however long.
+        sim_link.send_heartbeats = False
         while True:
             procs.check_alive()
             if time.monotonic() > deadline:

@@ -185,7 +185,10 @@ def main(argv=None) -> int:
         try:
             link = SimLink.bind("127.0.0.1", port, system_id=args.sysid)
         except OSError as exc:
-            print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {exc}", file=sys.stderr)
+            busy = (
+                " (another sitl-sim runs there? give this one -i 1, and its autopilot -i 1)" if exc.errno == 98 else ""
+            )
+            print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {exc.strerror}{busy}", file=sys.stderr)
             return 2
         session.measure()  # compile / warm the kernels before the first exchange
         session.set_paused(args.paused)

@@ -15,7 +15,9 @@ Lockstep (PX4's contract, with the field failures designed out):
 - SIM_SPEED (``session.speed``) caps the real-time factor; inf = as fast as possible. The pace
   is anchored to wall time and re-anchored after a pause, a speed change or a stall, so the
   factor does not decay or burst;
-- paused: time frozen, the current state is re-sent every ``IDLE_RESEND_S``.
+- paused: time frozen, the current state is re-sent every ``IDLE_RESEND_S``; a pause whose
+  owner stopped heartbeating ends at the next heartbeat tick (``link.release_stale_pause``,
+  :mod:`simulator.pause_lease`).
 
 Real time: the simulator steps at the exchange rate times SIM_SPEED from the wall clock, sends
 the state every exchange, and applies the newest reply not older than the last one applied (the
@@ -112,7 +114,8 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
     while not stop():
         now = clock.monotonic()
         if now >= next_heartbeat:
-            link.send_heartbeat(now)
+            link.release_stale_pause(now, session)  # once per wall second, not per exchange
+            link.send_heartbeat(now, session.paused)
             next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
         if fresh:
             repeats = 0
@@ -192,7 +195,8 @@ def run_realtime(link, session, clock, stop: Callable[[], bool], *, truth_every:
     while not stop():
         now = clock.monotonic()
         if now >= next_heartbeat:
-            link.send_heartbeat(now)
+            link.release_stale_pause(now, session)  # once per wall second, not per exchange
+            link.send_heartbeat(now, session.paused)
             next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
         if now >= next_tick:
             if session.paused:

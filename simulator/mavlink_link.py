@@ -42,6 +42,9 @@ Commands (``COMMAND_LONG`` and ``COMMAND_INT``; ``COMMAND_ACK`` to the sender, t
 to it). Every command addressed to component 25 is acknowledged; broadcast (component 0)
 commands only when known here, so the vehicle's own commands never get a second, UNSUPPORTED ack.
 - ``MAV_CMD_DO_PAUSE_CONTINUE`` (193): param1 0 = pause simulated time, 1 = continue; else DENIED.
+  The pause belongs to its sender (:mod:`simulator.pause_lease`): once that client's heartbeats
+  have stopped for 3 s the loop resumes (:meth:`SimLink.release_stale_pause`, a STATUSTEXT says
+  so). Our HEARTBEAT says MAV_STATE_STANDBY while paused, MAV_STATE_ACTIVE otherwise.
 - ``MAV_CMD_USER_1`` (31010, ``sitl_common.sim_commands.MAV_CMD_SCHEDULE_SIM_CHANGE``): project
   command "schedule a SIM_* change at simulated time T": param1 = index of the SIM_* parameter
   in table order (``simulator.sim_params``: 0 SIM_MASS, 1 SIM_DRAG_MU1, 2 SIM_DRAG_MU2, 3
@@ -76,6 +79,7 @@ import socket
 from pymavlink.dialects.v20 import common as mavlink2
 
 import simulator.hil_values as hv
+from simulator.pause_lease import PauseLease
 from simulator.sim_params import ParamError
 from sitl_common.command_params import command_params, param_problem
 from sitl_common.datagram import DatagramParser
@@ -132,6 +136,7 @@ class SimLink:
         }  # fmt: skip
         self.errors = ErrorLog("sitl-sim")
         self._statustext_id = 0
+        self.pause = PauseLease()
         self._prebuild()
 
     @classmethod
@@ -159,8 +164,9 @@ class SimLink:
         self._odom_head, rest = self._c_odom.split("pose_covariance")
         self._odom_rest = rest.pack(*hv.ODOMETRY_REST)
         self._c_named = HilCodec(mavlink2.MAVLink_named_value_float_message, self.system_id, self.component_id)
-        self._heartbeat = m.heartbeat_encode(
-            mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, mavlink2.MAV_STATE_ACTIVE
+        self._heartbeat, self._heartbeat_paused = (
+            m.heartbeat_encode(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, state)
+            for state in (mavlink2.MAV_STATE_ACTIVE, mavlink2.MAV_STATE_STANDBY)
         )
 
     def _pack(self, msg) -> bytes:
@@ -219,11 +225,29 @@ class SimLink:
         if bufs:
             self._broadcast(b"".join(bufs))  # all names in one datagram (well below any MTU)
 
-    def send_heartbeat(self, now_s: float) -> None:
-        """HEARTBEAT to everyone known; forgets clients silent for CLIENT_TIMEOUT_S."""
+    def send_heartbeat(self, now_s: float, paused: bool = False) -> None:
+        """HEARTBEAT to everyone known (MAV_STATE_STANDBY when ``paused``); forgets clients
+        silent for CLIENT_TIMEOUT_S."""
         for addr in [a for a, seen in self.clients.items() if now_s - seen > CLIENT_TIMEOUT_S]:
             del self.clients[addr]
-        self._broadcast(self._pack(self._heartbeat))
+        self._broadcast(self._pack(self._heartbeat_paused if paused else self._heartbeat))
+
+    def release_stale_pause(self, now_s: float, session) -> None:
+        """Resume a pause whose owner stopped heartbeating (:mod:`simulator.pause_lease`); the
+        loop calls it at its heartbeat, once per wall second, never per exchange."""
+        lease = self.pause
+        if lease.owner is None:
+            return
+        if not session.paused:
+            lease.release()
+        elif lease.expired(now_s):
+            owner = lease.owner
+            lease.release()
+            session.set_paused(False)
+            self.send_statustext(
+                f"sim resumed: {owner[0]}/{owner[1]} paused it, silent {lease.lease_s:g} s",
+                mavlink2.MAV_SEVERITY_NOTICE,
+            )
 
     def send_statustext(self, text: str, severity: int = _SEVERITY_WARNING, to=None) -> None:
         """STATUSTEXT to ``to`` (an address) or to everyone; long texts go out in 50-char chunks."""
@@ -339,7 +363,10 @@ class SimLink:
                 return
         elif addr in self.clients or len(self.clients) < MAX_CLIENTS:
             self.clients[addr] = now_s
-        if mid == _MSG_PARAM_REQUEST_LIST:
+        if mid == _MSG_HEARTBEAT:
+            if src_comp != AUTOPILOT_COMPONENT_ID:  # a ground station, directly or through the autopilot
+                self.pause.heartbeat((src_sys, src_comp), now_s)
+        elif mid == _MSG_PARAM_REQUEST_LIST:
             if self._targets_us(msg.target_system, msg.target_component):
                 for i in range(len(session.params)):
                     self._send_param(session, i, addr)
@@ -411,7 +438,9 @@ class SimLink:
         cmd = msg.command
         if cmd in (MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE):
             try:
-                result = self._known_command(cmd, command_params(msg, is_int), session, addr)
+                result = self._known_command(
+                    cmd, command_params(msg, is_int), session, addr, (src_sys, src_comp), now_s
+                )
             except Exception as exc:  # one ACK all the same; the exception to stderr only
                 self._handler_error(f"command {cmd}", exc, now_s)
                 self.send_statustext(f"command {cmd} failed: internal error", to=addr)
@@ -423,8 +452,9 @@ class SimLink:
         ack = self.mav.command_ack_encode(cmd, result, 0, 0, src_sys, src_comp)
         self._sendto(self._pack(ack), addr)
 
-    def _known_command(self, cmd: int, params: list, session, addr) -> int:
-        """DO_PAUSE_CONTINUE or the schedule command, ``params`` = param1..7 (None = NaN = unset)."""
+    def _known_command(self, cmd: int, params: list, session, addr, src=None, now_s: float = 0.0) -> int:
+        """DO_PAUSE_CONTINUE or the schedule command, ``params`` = param1..7 (None = NaN = unset);
+        ``src``: the sender's (system, component), who owns a pause."""
         problem = param_problem(params)
         if problem is not None:
             self.send_statustext(f"command {cmd} denied: {problem}", to=addr)
@@ -434,6 +464,10 @@ class SimLink:
         p1 = params[0]
         if p1 == 0.0 or p1 == 1.0:
             session.set_paused(p1 == 0.0)
+            if p1 == 0.0 and src is not None:
+                self.pause.paused_by(src, now_s)
+            else:
+                self.pause.release()
             return mavlink2.MAV_RESULT_ACCEPTED
         self.send_statustext(f"DO_PAUSE_CONTINUE param1 must be 0 or 1, got {math.nan if p1 is None else p1}", to=addr)
         return mavlink2.MAV_RESULT_DENIED

@@ -18,6 +18,15 @@ COMMANDS = {
     "record": ("record", "record the autopilot's link to .tlog and CSV"),
     "plot": ("plot", "the paper's figures and report from a recorded log"),
     "keygen": ("keygen", "write a new MAVLink 2 signing key file (64 hex characters, mode 0600)"),
+    "arm": ("arm", "arm the vehicle (MAV_CMD_COMPONENT_ARM_DISARM)"),
+    "disarm": ("disarm", "disarm the vehicle (refused in flight unless --force)"),
+    "takeoff": ("takeoff", "arm if needed and take off to ALT m (MAV_CMD_NAV_TAKEOFF), then hold"),
+    "land": ("land", "land where the vehicle is (MAV_CMD_NAV_LAND)"),
+    "rtl": ("rtl", "return to launch (MAV_CMD_NAV_RETURN_TO_LAUNCH)"),
+    "mode": ("mode", "switch to a PX4 mode by name (MAV_CMD_DO_SET_MODE)"),
+    "goto": ("goto", "fly to a local N E D point and hold there (MAV_CMD_DO_REPOSITION, global frame)"),
+    "param": ("param", "get, set or list parameters (SIM_* are the simulator's)"),
+    "resume": ("resume", "let simulated time run again if anyone paused the simulator"),
 }
 
 
@@ -32,6 +41,8 @@ def register(subparsers, names=tuple(COMMANDS), **parser_kwargs) -> dict:
         mod = module(name)
         p = subparsers.add_parser(name, help=COMMANDS[name][1], description=COMMANDS[name][1], **parser_kwargs)
         mod.add_arguments(p)
+        if p.description:  # module docstrings are reST; --help shows plain text
+            p.description = p.description.replace("``", "")
         p.set_defaults(func=lambda args, out=None, err=None, _run=mod.run: _run(args, out, err))
         parsers[name] = p
     return parsers

@@ -17,7 +17,7 @@ import sys
 from collections.abc import Callable
 from typing import TextIO
 
-from gcs_tools.link import DEFAULT_URL
+from gcs_tools.link import DEFAULT_URL, autopilot_url
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -29,9 +29,19 @@ class UsageError(ValueError):
 def add_connect(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--connect",
-        default=DEFAULT_URL,
+        default=None,
         metavar="URL",
-        help=f"pymavlink URL of the autopilot's GCS link (default {DEFAULT_URL})",
+        help=f"pymavlink URL of the autopilot (default {DEFAULT_URL}, its GCS link's own port: this tool "
+        "joins it as a peer, beside QGroundControl, MAVProxy and other sitl-gcs tools; udpin:127.0.0.1:14550 "
+        "listens where the autopilot sends by default, as QGroundControl does, and excludes them)",
+    )
+    p.add_argument(
+        "-i",
+        "--instance",
+        type=int,
+        default=0,
+        metavar="N",
+        help="the autopilot started with -i N (default 0): its GCS link's port 18570 + N",
     )
     p.add_argument(
         "--timeout",
@@ -53,6 +63,29 @@ def add_signing_key(p: argparse.ArgumentParser, default=None) -> None:
         help="sign everything sent and accept only frames signed with the key in FILE (64 hex "
         "characters, `sitl-gcs keygen FILE`); the autopilot needs --signing-key with the same key",
     )
+
+
+def connect_url(args) -> str:
+    """``--connect``, else the GCS link of the autopilot instance ``-i N``."""
+    url = getattr(args, "connect", None)
+    if url:
+        return url
+    instance = int(getattr(args, "instance", 0) or 0)
+    if not 0 <= instance <= 1000:
+        raise UsageError(f"-i {instance}: instance must be in 0..1000")
+    return autopilot_url(instance)
+
+
+def open_link(args, name: str, err: TextIO):
+    """The link of a command to the autopilot (``--connect`` / ``-i``, ``--timeout``,
+    ``--signing-key``); after a second without it, one line says what it waits for."""
+    from gcs_tools.link import open_autopilot
+
+    def waiting(text: str) -> None:
+        err.write(f"sitl-gcs {name}: {text}\n")
+        err.flush()
+
+    return open_autopilot(connect_url(args), args.timeout, signing_key_of(args), waiting=waiting)
 
 
 def signing_key_of(args) -> bytes | None:

@@ -9,6 +9,8 @@ sample until then).
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import time
 from collections.abc import Callable
 
@@ -40,6 +42,66 @@ def autopilot_time_s(link: GcsLink, timeout_s: float = 2.0) -> float:
         except LinkError:
             continue
     raise LinkError("the autopilot does not answer TIMESYNC: cannot read its clock")
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """SIGINT and SIGTERM wait until the block is done (a clean-up that must not be cut short)."""
+    sigs = {signal.SIGINT, signal.SIGTERM}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    except (AttributeError, OSError, ValueError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+class SimulatorPause:
+    """Simulated time stands still inside the ``with`` block, and runs again on every way out
+    (return, exception, Ctrl-C, SIGTERM: ``sigterm_as_interrupt`` makes it one), the resume
+    itself shielded from a second Ctrl-C. :attr:`paused`: the simulator acknowledged the pause
+    (False: none answers, e.g. a vehicle without our simulator). :meth:`resume` ends it early.
+    If this process dies without a word (SIGKILL), the simulator resumes by itself 3 s after our
+    last heartbeat (``simulator.pause_lease``); ``sitl-gcs resume`` resumes it by hand."""
+
+    def __init__(self, link: GcsLink, say: Callable[[str], None] | None = None):
+        self.link = link
+        self.say = say or (lambda text: None)
+        self.paused = False
+        self._unsure = False  # the pause may have landed though its ACK did not come
+
+    def __enter__(self) -> SimulatorPause:
+        try:
+            self.link.pause_simulator(True, retries=1)
+            self.paused = True
+        except LinkError:
+            self._unsure = True
+        return self
+
+    def resume(self) -> None:
+        """Let simulated time run again (LinkError when the simulator does not acknowledge)."""
+        if not (self.paused or self._unsure):
+            return
+        with signals_deferred():
+            if self.paused:
+                self.link.pause_simulator(False)
+            else:
+                with contextlib.suppress(LinkError):  # fire and forget: nobody may be there
+                    self.link.pause_simulator(False, timeout_s=0.2, retries=0)
+            self.paused = self._unsure = False
+
+    def __exit__(self, *exc) -> None:
+        try:
+            self.resume()
+        except LinkError as e:
+            self.paused = self._unsure = False
+            self.say(
+                f"could not resume the simulator ({e}); it resumes by itself 3 s after this tool's last "
+                "heartbeat, or run: sitl-gcs resume"
+            )
 
 
 def request_high_rate(link: GcsLink, rate_hz: float, names=tuple(TELEMETRY_IDS)) -> None:
@@ -138,6 +200,8 @@ __all__ = [
     "request_high_rate",
     "heartbeat_state",
     "wait_mode",
+    "SimulatorPause",
+    "signals_deferred",
     "upload_trajectory",
     "enter_offboard",
     "TELEMETRY_IDS",

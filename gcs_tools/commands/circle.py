@@ -1,15 +1,20 @@
 """``sitl-gcs circle``: fly a horizontal circle x_d(t) = c + r [cos wt, sin wt, 0] in OFFBOARD.
 
-Arms and takes off (NAV_TAKEOFF to ``-center D`` above home) when the vehicle is on the ground,
-then either
-- ``--upload`` (default): pauses the simulator (when it answers), uploads the whole circle ahead,
+The centre (``--center``, else the vehicle's position: at its altitude when in the air, 2.5 m
+above it on the ground, decided from the landed state once it is known) is printed. Arms and
+takes off (NAV_TAKEOFF to ``-center D`` above the vehicle) when it is on the ground, then either
+- ``--upload`` (default): pauses the simulator (when it answers), uploads the whole path ahead,
   stamped with future ``time_boot_ms`` on the autopilot's clock, with position, velocity and
   acceleration feed-forward and yaw, enters OFFBOARD (DO_SET_MODE, PX4 main mode 6) and lets
-  time run; the autopilot holds at the circle's end by itself;
+  time run again. The pause is released on every way out (error, Ctrl-C, SIGTERM;
+  ``_flight.SimulatorPause``);
 - ``--stream --rate HZ``: streams live setpoints at HZ (wall clock) computed at the autopilot's
   clock, enters OFFBOARD once the stream runs, and asks for Hold at the end.
-Progress once per second; at the end the tracking result over the second half: mean distance to
-the circle [m] and mean speed [m/s] against r*|w|.
+The path does not end at the circle's scheduled end point, which a lagging vehicle has not
+reached: it slows down along the circle to a stop and dwells there
+(:mod:`gcs_tools.circle_path`), where the autopilot then holds; ``--then land`` lands there
+instead. Progress once per second; at the end the tracking result over the circle's second
+half: mean distance to the circle [m] and mean speed [m/s] against r*|w|, and what follows.
 """
 
 from __future__ import annotations
@@ -28,10 +33,10 @@ from gcs_tools.commands._common import (
     add_connect,
     finite_float,
     guarded,
+    open_link,
     positive_float,
-    signing_key_of,
 )
-from gcs_tools.link import AUTOPILOT, PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2, open_autopilot
+from gcs_tools.link import AUTOPILOT, PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2
 from gcs_tools.link.tables import Track
 
 DEFAULT_ALTITUDE_M = 2.5
@@ -53,7 +58,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         nargs=3,
         default=None,
         metavar=("N", "E", "D"),
-        help=f"centre NED [m] (default: above the vehicle, D = -{DEFAULT_ALTITUDE_M:g} m when landed)",
+        help="centre NED [m] (default: the vehicle's position; its altitude in the air, "
+        f"{DEFAULT_ALTITUDE_M:g} m above it on the ground; printed)",
     )
     p.add_argument(
         "--duration",
@@ -63,6 +69,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="flight time on the circle [s of the autopilot's clock] (default: 2 revolutions)",
     )
     p.add_argument("--yaw", type=finite_float, default=0.0, metavar="RAD", help="heading psi_d [rad] (default 0)")
+    p.add_argument(
+        "--then",
+        choices=("hold", "land"),
+        default="hold",
+        help="after the circle's run-out: hold at its end point (default) or land there",
+    )
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--upload", action="store_true", help="upload the whole circle ahead (default)")
     mode.add_argument("--stream", action="store_true", help="stream live setpoints instead")
@@ -82,39 +94,76 @@ def path_distance(x, center, radius) -> float:
     return math.hypot(rho - radius, x[2] - center[2])
 
 
-def _ensure_airborne(link, altitude_m: float, say, timeout_s: float = 120.0) -> None:
+def landed_state(link, timeout_s: float = 3.0):
+    """The autopilot's EXTENDED_SYS_STATE (asked for with REQUEST_MESSAGE when none came yet);
+    LinkError when it never comes: the default centre must not guess the landed state."""
+    ext = link.get("EXTENDED_SYS_STATE", AUTOPILOT)
+    if ext is not None:
+        return ext
+
+    def is_ext(m):
+        return m.get_type() == "EXTENDED_SYS_STATE" and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
+
+    try:
+        return link.wait_for(is_ext, 1.5, "EXTENDED_SYS_STATE")
+    except LinkError:
+        pass
+    try:
+        link.command_long(
+            mavlink2.MAV_CMD_REQUEST_MESSAGE, (mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,), retries=1, check=False
+        )
+        return link.get("EXTENDED_SYS_STATE", AUTOPILOT) or link.wait_for(is_ext, timeout_s, "EXTENDED_SYS_STATE")
+    except LinkError:
+        raise LinkError(
+            "the autopilot sends no EXTENDED_SYS_STATE, so whether it flies is unknown: give --center N E D"
+        ) from None
+
+
+def default_center(lp, in_air: bool) -> tuple[tuple[float, float, float], str]:
+    """The centre when none is given: the current position; in the air at the current altitude,
+    on the ground DEFAULT_ALTITUDE_M above it (the take-off altitude). Returns (NED [m], why)."""
+    if in_air:
+        return (lp.x, lp.y, lp.z), "the current position and altitude (in the air)"
+    return (
+        lp.x,
+        lp.y,
+        lp.z - DEFAULT_ALTITUDE_M,
+    ), f"above the vehicle at the take-off altitude {DEFAULT_ALTITUDE_M:g} m"
+
+
+def _ensure_airborne(link, ext, altitude_m: float, say, timeout_s: float = 120.0) -> None:
     from gcs_tools.commands._flight import heartbeat_state, wait_mode
 
-    ext = link.get("EXTENDED_SYS_STATE", AUTOPILOT)
-    if ext is None:
-        try:
-            ext = link.wait_for(lambda m: m.get_type() == "EXTENDED_SYS_STATE", 3.0, "EXTENDED_SYS_STATE")
-        except LinkError:
-            ext = None
-    landed = ext is None or ext.landed_state in (
-        mavlink2.MAV_LANDED_STATE_ON_GROUND,
-        mavlink2.MAV_LANDED_STATE_UNDEFINED,
-    )
+    landed = ext.landed_state in (mavlink2.MAV_LANDED_STATE_ON_GROUND, mavlink2.MAV_LANDED_STATE_UNDEFINED)
     armed, mode = heartbeat_state(link)
     if not landed and armed:
         return
     if not armed:
         say("arming")
         link.arm()
-    if landed or not armed:
-        armed, mode = heartbeat_state(link)
-        if mode == "HOLD" and ext is not None and ext.landed_state == mavlink2.MAV_LANDED_STATE_IN_AIR:
-            return  # armed in flight: the autopilot holds
-        say(f"taking off to {altitude_m:g} m")
-        link.takeoff(altitude_m)
-        wait_mode(link, True, "TAKEOFF", 3.0)
-        wait_mode(link, True, "HOLD", timeout_s)
+    armed, mode = heartbeat_state(link)
+    if mode == "HOLD" and ext.landed_state == mavlink2.MAV_LANDED_STATE_IN_AIR:
+        return  # armed in flight: the autopilot holds
+    say(f"taking off to {altitude_m:g} m")
+    link.takeoff(altitude_m)
+    wait_mode(link, True, "TAKEOFF", 3.0)
+    wait_mode(link, True, "HOLD", timeout_s)
+
+
+def _fmt(v) -> str:
+    return " ".join(f"{float(x):+.2f}" for x in v)
 
 
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
-        from autopilot.laws.trajectory import Trajectory
-        from gcs_tools.commands._flight import autopilot_time_s, enter_offboard, upload_trajectory, wait_mode
+        from gcs_tools.circle_path import circle_path
+        from gcs_tools.commands._flight import (
+            SimulatorPause,
+            autopilot_time_s,
+            enter_offboard,
+            upload_trajectory,
+            wait_mode,
+        )
 
         def say(text):
             err.write(f"circle: {text}\n")
@@ -122,26 +171,28 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
 
         if args.omega == 0:
             raise UsageError("--omega must be non-zero")
-        with open_autopilot(args.connect, args.timeout, signing_key_of(args)) as link:
+        with open_link(args, "circle", err) as link:
             lp = link.get("LOCAL_POSITION_NED", AUTOPILOT) or link.wait_for(
                 lambda m: m.get_type() == "LOCAL_POSITION_NED", 3.0, "LOCAL_POSITION_NED"
             )
+            ext = landed_state(link)
+            in_air = ext.landed_state == mavlink2.MAV_LANDED_STATE_IN_AIR
+            lp = link.get("LOCAL_POSITION_NED", AUTOPILOT) or lp
             if args.center is not None:
-                center = tuple(args.center)
+                center, why = tuple(args.center), "given"
             else:
-                ext = link.get("EXTENDED_SYS_STATE", AUTOPILOT)
-                in_air = ext is not None and ext.landed_state == mavlink2.MAV_LANDED_STATE_IN_AIR
-                center = (lp.x, lp.y, lp.z if in_air else lp.z - DEFAULT_ALTITUDE_M)
-            _ensure_airborne(link, max(0.5, lp.z - center[2]), say)
+                center, why = default_center(lp, in_air)
+            say(f"centre N E D [{_fmt(center)}] m ({why})")
+            _ensure_airborne(link, ext, max(0.5, lp.z - center[2]), say)
             duration = args.duration or 2 * 2 * math.pi / abs(args.omega)
-            traj = Trajectory.circle(
-                args.radius,
-                args.omega,
-                center,
-                duration_s=duration,
-                sample_dt_s=max(args.sample_dt, 1e-3),
-                yaw_rad=args.yaw,
+            path = circle_path(
+                args.radius, args.omega, center, duration, sample_dt_s=max(args.sample_dt, 1e-3), yaw_rad=args.yaw
             )
+            say(
+                f"after {duration:g} s on the circle: slowing to a stop on it over {path.stop_s - duration:.2f} s, "
+                f"at rest at N E D [{_fmt(path.end_point_ned_m)}] m, then {args.then}"
+            )
+            traj = path.trajectory()
             positions = Track()  # the autopilot's only, and bounded: anyone may send LOCAL_POSITION_NED
             link.handlers.append(
                 lambda m: (
@@ -153,31 +204,29 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             if args.stream:
                 t0, t_end = _stream(link, traj, args, say)
             else:
-                paused = True
-                try:
-                    link.pause_simulator(True, retries=1)
-                except LinkError:
-                    paused = False  # no simulator answering (or not ours): upload further ahead
-                now = autopilot_time_s(link)
-                t0 = now + (0.05 if paused else 2.0)
-                n, _ = upload_trajectory(
-                    link,
-                    traj.t_s,
-                    traj.position_ned_m,
-                    traj.velocity_ned_m_s,
-                    traj.acceleration_ned_m_s2,
-                    traj.yaw_rad,
-                    t0_s=t0,
-                    now_s=now,
-                )
-                say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
-                enter_offboard(link)
-                if paused:
-                    link.pause_simulator(False)
-                t_end = t0 + duration
+                with SimulatorPause(link, say) as pause:
+                    if pause.paused:
+                        say("simulator paused for the upload")
+                    now = autopilot_time_s(link)
+                    t0 = now + (0.05 if pause.paused else 2.0)  # not paused: upload further ahead
+                    n, _ = upload_trajectory(
+                        link,
+                        traj.t_s,
+                        traj.position_ned_m,
+                        traj.velocity_ned_m_s,
+                        traj.acceleration_ned_m_s2,
+                        traj.yaw_rad,
+                        t0_s=t0,
+                        now_s=now,
+                    )
+                    say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
+                    enter_offboard(link)
+                    pause.resume()
+                t_end = t0 + path.end_s
                 _follow(link, t0, t_end, center, args.radius, say)
                 wait_mode(link, True, "HOLD", 10.0)
-            fl = [(t, x, v) for t, x, v in positions if t0 + 0.5 * duration <= t <= t_end]
+            t_circle_end = t0 + duration
+            fl = [(t, x, v) for t, x, v in positions if t0 + 0.5 * duration <= t <= t_circle_end]
             if not fl:
                 say("no telemetry from the second half of the flight")
                 return EXIT_FAILED
@@ -187,9 +236,22 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 f"tracking (second half): path error {err_m:.3f} m, speed {speed:.2f} m/s "
                 f"(r*|w| = {args.radius * abs(args.omega):.2f} m/s)\n"
             )
+            _then(link, args.then, path.end_point_ned_m, out)
         return EXIT_OK
 
     return guarded("circle", body, out, err)
+
+
+def _then(link, then: str, end_point, out: TextIO) -> None:
+    """What follows the circle (``--then``): the autopilot already holds at the end point."""
+    from gcs_tools.commands._flight import wait_mode
+
+    if then == "land":
+        link.command_long(mavlink2.MAV_CMD_NAV_LAND, (0, 0, 0, math.nan, math.nan, math.nan, math.nan))
+        wait_mode(link, True, "LAND", 3.0)
+        out.write(f"then: landing below N E [{_fmt(end_point[:2])}] m (it disarms on the ground)\n")
+    else:
+        out.write(f"then: holding at N E D [{_fmt(end_point)}] m, armed (sitl-gcs land, rtl or goto next)\n")
 
 
 def _follow(link, t0, t_end, center, radius, say) -> None:

@@ -20,10 +20,10 @@ from gcs_tools.commands._common import (
     finite_float,
     guarded,
     nonneg_float,
+    open_link,
     positive_float,
-    signing_key_of,
 )
-from gcs_tools.link import SIMULATOR, open_autopilot
+from gcs_tools.link import SIMULATOR
 
 TETHER_MODELS = ("off", "constraint", "paper")
 
@@ -88,7 +88,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         from simulator.sim_params import SIM_PARAM_NAMES
 
         pairs = changes(args)
-        with open_autopilot(args.connect, args.timeout, signing_key_of(args)) as link:
+        with open_link(args, "inject", err) as link:
             if args.at is None:
                 # Several parameters: a refusal restores the ones already set (nothing changes).
                 old = {name: link.param_get(name, target=SIMULATOR) for name, _ in pairs}

@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, positive_float, signing_key_of
-from gcs_tools.link import TlogSink, open_autopilot
+from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, open_link, positive_float
+from gcs_tools.link import TlogSink
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,7 +52,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         path: Path = args.file
         if path.suffix != ".tlog":
             path = path.with_suffix(path.suffix + ".tlog") if path.suffix else path.with_suffix(".tlog")
-        with open_autopilot(args.connect, args.timeout, signing_key_of(args)) as link:
+        with open_link(args, "record", err) as link:
             link.tlog = TlogSink(path)
             if args.rate:
                 request_high_rate(link, args.rate)

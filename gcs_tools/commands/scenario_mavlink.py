@@ -35,6 +35,7 @@ from gcs_tools.commands._common import (
     EXIT_OK,
     UsageError,
     add_connect,
+    connect_url,
     guarded,
     load_signing_key,
     parse_params,
@@ -309,6 +310,14 @@ def run_one(
                 attach=bool(attach_url),
                 progress=progress,
             )
+        except BaseException:
+            if attach_url:  # fly() paused the simulator it attached to: never leave it so
+                from gcs_tools.commands._flight import SimulatorPause
+
+                pause = SimulatorPause(link, progress)
+                pause.paused = True
+                pause.__exit__()
+            raise
         finally:
             link.close()
         if procs is not None:
@@ -381,7 +390,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         if args.all and args.attach:
             raise UsageError("--all starts its own processes; it cannot --attach")
         params = parse_params(args.param)
-        attach = args.connect if args.attach else None
+        attach = connect_url(args) if args.attach else None
 
         def progress(label):
             def say(text):

@@ -2,7 +2,10 @@
 
 Shows the autopilot's mode and armed state, position [m] and speed [m/s] (LOCAL_POSITION_NED),
 attitude error [rad] (NAMED_VALUE_FLOAT ATT_ERR), tether tension [N] (the simulator's TETHER_N)
-and the autopilot's clock (simulated time in lockstep). Not a terminal: one line per refresh.
+and the autopilot's clock (simulated time in lockstep). ``PAUSED`` when the simulator's
+heartbeat (forwarded by the autopilot) says MAV_STATE_STANDBY, i.e. simulated time stands still
+(``sitl-gcs resume``); ``NO SIM`` when no simulator heartbeat came for 3 s. Not a terminal: one
+line per refresh.
 """
 
 from __future__ import annotations
@@ -12,14 +15,31 @@ import math
 import time
 from typing import TextIO
 
-from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, positive_float, signing_key_of
-from gcs_tools.link import AUTOPILOT, SIMULATOR, mavlink2, mode_name, open_autopilot
+from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, open_link, positive_float
+from gcs_tools.link import AUTOPILOT, SIMULATOR, mavlink2, mode_name
+
+SIM_SILENT_S = 3.0  # no simulator heartbeat for this long [s wall]: NO SIM
 
 
-def status_line(link) -> str:
+def sim_state(link, now_s: float | None = None) -> str:
+    """'PAUSED', 'NO SIM' or '' (running, or nothing known yet) from the simulator's heartbeat."""
+    seen = getattr(link, "_sim_hb_wall", None)
+    if seen is None:
+        return ""
+    now_s = time.monotonic() if now_s is None else now_s
+    if now_s - seen > SIM_SILENT_S:
+        return "NO SIM"
+    hb = link.get("HEARTBEAT", SIMULATOR)
+    return "PAUSED" if hb is not None and hb.system_status == mavlink2.MAV_STATE_STANDBY else ""
+
+
+def status_line(link, now_s: float | None = None) -> str:
     hb = link.get("HEARTBEAT", AUTOPILOT)
     lp = link.get("LOCAL_POSITION_NED", AUTOPILOT)
     parts = []
+    sim = sim_state(link, now_s)
+    if sim:
+        parts.append(sim)
     if hb is not None:
         armed = bool(hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
         parts.append(f"{mode_name(hb.custom_mode):8s} {'ARMED' if armed else 'disarmed':8s}")
@@ -37,7 +57,9 @@ def status_line(link) -> str:
 
 def _track_named(link):
     def handler(msg):
-        if msg.get_type() == "NAMED_VALUE_FLOAT":
+        if msg.get_type() == "HEARTBEAT" and (msg.get_srcSystem(), msg.get_srcComponent()) == SIMULATOR:
+            link._sim_hb_wall = time.monotonic()
+        elif msg.get_type() == "NAMED_VALUE_FLOAT":
             name = str(msg.name).rstrip("\x00")
             src = (msg.get_srcSystem(), msg.get_srcComponent())
             if src == AUTOPILOT and name == "ATT_ERR":
@@ -63,7 +85,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
-        with open_autopilot(args.connect, args.timeout, signing_key_of(args)) as link:
+        with open_link(args, "telemetry", err) as link:
             _track_named(link)
             tty = hasattr(out, "isatty") and out.isatty()
             end = math.inf if args.duration is None else time.monotonic() + args.duration

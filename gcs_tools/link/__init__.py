@@ -1,8 +1,10 @@
 """The ground station's MAVLink 2 link: the ONE module of ``gcs_tools`` that speaks MAVLink.
 
 A :class:`GcsLink` wraps a pymavlink ``mavutil`` connection (any URL it knows: ``udpin:``,
-``udpout:``, ``tcp:``, serial), identifies itself as system 255, component 190 (a GCS), sends a
-HEARTBEAT every second while it is used, and gives the operations the ``sitl-gcs`` commands need:
+``udpout:``, ``tcp:``, serial; by default ``udpout:`` to the autopilot's GCS link, local port
+18570 + instance, where our HEARTBEAT makes us one of its peers, :func:`autopilot_url`),
+identifies itself as system 255, component 190 (a GCS), sends a HEARTBEAT every second while it
+is used, and gives the operations the ``sitl-gcs`` commands need:
 
 - :meth:`GcsLink.wait_heartbeat`: the autopilot's (system 1, component 1) HEARTBEAT, with a timeout;
 - :meth:`GcsLink.command_long`: COMMAND_LONG with COMMAND_ACK handling and retries (``confirmation``
@@ -26,16 +28,20 @@ Wall-clock waits use the injected ``clock`` (``time.monotonic`` by default).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from gcs_tools.link.operations import VehicleOperations
 from gcs_tools.link.transport import (
     AUTOPILOT,
     DEFAULT_URL,
+    GCS_LOCAL_PORT,
     MAV_CMD_USER_1,
     SIMULATOR,
     CommandFailed,
     LinkError,
     TlogSink,
     Transport,
+    autopilot_url,
     decode_param,
     encode_int_param,
     mavlink2,
@@ -48,15 +54,44 @@ class GcsLink(VehicleOperations, Transport):
     """The ground station's link (module docstring): transport plus vehicle operations."""
 
 
-def open_autopilot(url: str = DEFAULT_URL, timeout_s: float = 10.0, signing_key: bytes | None = None) -> GcsLink:
+WAIT_NOTICE_S = 1.0  # say what we wait for after this long without the autopilot's heartbeat
+
+
+def open_autopilot(
+    url: str = DEFAULT_URL,
+    timeout_s: float = 10.0,
+    signing_key: bytes | None = None,
+    waiting: Callable[[str], None] | None = None,
+) -> GcsLink:
     """Open ``url`` (MAVLink 2 signing with ``signing_key``) and wait for the autopilot's
-    heartbeat; LinkError (link closed) otherwise."""
+    heartbeat; LinkError (link closed) otherwise. ``waiting``: told once, after
+    :data:`WAIT_NOTICE_S` without a heartbeat, what is being waited for (no silent wait)."""
     link = GcsLink.open(url, signing_key=signing_key)
     try:
-        link.wait_heartbeat(timeout_s)
-    except LinkError:
+        link.heartbeat(force=True)  # a peer from now on (udpout:); nobody to send to yet on udpin:
+        try:  # and a heartbeat back at once rather than at the autopilot's next 1 Hz one
+            link._send(
+                link.mav.command_long_encode(*AUTOPILOT, mavlink2.MAV_CMD_REQUEST_MESSAGE, 0, 0, 0, 0, 0, 0, 0, 0)
+            )
+        except OSError:
+            pass
+        first = min(timeout_s, WAIT_NOTICE_S) if waiting is not None else timeout_s
+        try:
+            link.wait_heartbeat(first)
+        except LinkError:
+            if first >= timeout_s:
+                raise
+            waiting(f"waiting for the autopilot on {url} (up to {timeout_s:g} s) ...")
+            link.wait_heartbeat(timeout_s - first)
+    except LinkError as exc:
         link.close()
-        raise
+        hint = ""
+        if url.startswith("udpout:"):
+            hint = (
+                "; sitl-gcs heartbeats to the autopilot's GCS link there (sitl-autopilot's local GCS port, "
+                "18570 + its -i N) and gets its telemetry as a peer: is sitl-autopilot running with that port?"
+            )
+        raise LinkError(f"{exc}{hint}".replace(f"within {timeout_s - first:g} s", f"within {timeout_s:g} s")) from None
     link.heartbeat(force=True)
     return link
 
@@ -68,6 +103,8 @@ __all__ = [
     "TlogSink",
     "open_autopilot",
     "DEFAULT_URL",
+    "GCS_LOCAL_PORT",
+    "autopilot_url",
     "AUTOPILOT",
     "SIMULATOR",
     "MAV_CMD_USER_1",

@@ -43,10 +43,44 @@ class VehicleOperations:
         STATUSTEXT reason) when ``check`` and the result is not ACCEPTED.
         """
         p = [float(x) for x in params] + [0.0] * (7 - len(params))
+
+        def send(attempt: int) -> None:
+            self._send(self.mav.command_long_encode(target[0], target[1], command, attempt, *p[:7]))
+
+        return self._command(send, command, target, timeout_s, retries, check)
+
+    def command_int(
+        self,
+        command: int,
+        frame: int,
+        params: Sequence[float] = (),
+        x: int = 0,
+        y: int = 0,
+        z: float = 0.0,
+        *,
+        target: tuple[int, int] = AUTOPILOT,
+        timeout_s: float = ACK_TIMEOUT_S,
+        retries: int = RETRIES,
+        check: bool = True,
+    ) -> int:
+        """COMMAND_INT (``params`` = param1..4, ``x``/``y`` int32 such as lat/lon [degE7], ``z``),
+        with the COMMAND_ACK handling of :meth:`command_long`; returns the MAV_RESULT."""
+        p = [float(v) for v in params] + [0.0] * (4 - len(params))
+
+        def send(attempt: int) -> None:
+            self._send(
+                self.mav.command_int_encode(
+                    target[0], target[1], frame, command, 0, 0, *p[:4], int(x), int(y), float(z)
+                )
+            )
+
+        return self._command(send, command, target, timeout_s, retries, check)
+
+    def _command(self, send, command: int, target, timeout_s: float, retries: int, check: bool) -> int:
         name = mavlink2.enums["MAV_CMD"][command].name if command in mavlink2.enums["MAV_CMD"] else str(command)
         texts0 = len(self.statustexts)
         for attempt in range(retries + 1):
-            self._send(self.mav.command_long_encode(target[0], target[1], command, attempt, *p[:7]))
+            send(attempt)
             deadline = self.clock() + timeout_s
             while True:
                 remaining = deadline - self.clock()

@@ -31,7 +31,17 @@ from sitl_common.px4 import (  # noqa: E402
 )
 from sitl_common.sim_commands import MAV_CMD_SCHEDULE_SIM_CHANGE  # noqa: E402
 
-DEFAULT_URL = "udpin:127.0.0.1:14550"
+GCS_LOCAL_PORT = 18570  # the autopilot's GCS link listens here (+ its -i N)
+
+
+def autopilot_url(instance: int = 0) -> str:
+    """The default link: to the GCS link of the autopilot of instance ``instance``. Our HEARTBEAT
+    there makes us one of its peers (up to 8: QGroundControl and MAVProxy on 14550 and several
+    ``sitl-gcs`` tools at once each get all its telemetry), and replies come back to the asker."""
+    return f"udpout:127.0.0.1:{GCS_LOCAL_PORT + int(instance)}"
+
+
+DEFAULT_URL = autopilot_url(0)
 GCS_SYSTEM, GCS_COMPONENT = 255, 190  # MAV_COMP_ID_MISSIONPLANNER
 AUTOPILOT = (DEFAULT_SYSTEM_ID, AUTOPILOT_COMPONENT_ID)
 SIMULATOR = (DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID)

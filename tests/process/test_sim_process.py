@@ -446,3 +446,28 @@ def test_realtime_steps_without_replies_and_imu_noise(sim, peers):
     assert 0.01 < float(np.std(zacc)) < 0.2 and abs(float(np.mean(zacc)) + G) < 0.1
     odom = ap.wait_for(lambda m: m.get_msgId() == STATE_IDS[0])
     assert (odom.z, odom.vz) == (0.0, 0.0)
+
+
+def test_a_pause_ends_by_itself_when_its_heartbeating_owner_falls_silent(sim, peers):
+    """A ground station that paused and then vanished (SIGKILL) must not freeze the simulation
+    forever: 3 s of wall time after its last heartbeat the simulator resumes and says so; its
+    heartbeat shows the pause (STANDBY) meanwhile."""
+    port, _ = sim()
+    tool = peers(Peer, port, 190)
+    watcher = peers(Peer, port, 200)  # another station, heartbeating: not the owner
+    tool.wait_up()
+    tool.heartbeat()
+    watcher.heartbeat()
+    assert _command(tool, mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 0).result == mavlink2.MAV_RESULT_ACCEPTED
+    paused_at = time.monotonic()
+
+    def sim_heartbeat(m):
+        return m.get_msgId() == mavlink2.MAVLINK_MSG_ID_HEARTBEAT and m.get_srcComponent() == 25
+
+    assert watcher.wait_for(sim_heartbeat, 3.0, keepalive=True).system_status == mavlink2.MAV_STATE_STANDBY
+    text = watcher.wait_for(
+        lambda m: m.get_msgId() == mavlink2.MAVLINK_MSG_ID_STATUSTEXT and "sim resumed" in m.text, 8.0, keepalive=True
+    )
+    assert time.monotonic() - paused_at >= 2.5, "resumed before the owner was silent for the lease"
+    assert "255/190" in text.text
+    assert watcher.wait_for(sim_heartbeat, 3.0, keepalive=True).system_status == mavlink2.MAV_STATE_ACTIVE

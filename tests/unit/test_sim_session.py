@@ -155,7 +155,10 @@ class FakeLink:
         self.sent: list[int] = []
         self.unanswered = None
 
-    def send_heartbeat(self, now):
+    def send_heartbeat(self, now, paused=False):
+        pass
+
+    def release_stale_pause(self, now, session):
         pass
 
     def send_state(self, meas, to_clients=False):

@@ -1,0 +1,26 @@
+"""``sitl-gcs disarm [--force]``: MAV_CMD_COMPONENT_ARM_DISARM param1 = 0 (refused in flight
+unless ``--force``: param2 = 21196, which stops the motors wherever the vehicle is)."""
+
+from __future__ import annotations
+
+import argparse
+
+from gcs_tools.commands._actions import one_shot
+from gcs_tools.commands._common import add_connect
+from gcs_tools.link import mavlink2
+from gcs_tools.link.transport import FORCE_ARM
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--force", action="store_true", help="force (PX4's 21196): disarm even in flight (it falls)")
+    add_connect(p)
+
+
+def send(link, args, say):
+    params = (0, FORCE_ARM if args.force else 0)
+    return "disarm", link.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, params, check=False)
+
+
+run = one_shot("disarm", send)
+
+__all__ = ["add_arguments", "run", "send"]

@@ -1,0 +1,120 @@
+"""The hand-run workflow of ``sitl-gcs`` against the real processes (issue 14): tools join the
+autopilot's GCS link as peers, so two at once both get live telemetry and their own answers; a
+Ctrl-C during ``circle --upload`` leaves the simulator running; ``circle`` started in the air
+centres the circle at the current altitude and ends at rest on it, holding."""
+
+from __future__ import annotations
+
+import io
+import math
+import signal
+import subprocess
+import sys
+import time
+from types import SimpleNamespace
+
+import pytest
+
+from gcs_tools.commands._flight import autopilot_time_s
+from gcs_tools.link import AUTOPILOT, SIMULATOR, open_autopilot
+
+from .harness import AUTOPILOT_COMP, HOLD_MODE, REPO
+from .test_flight import take_off
+
+pytestmark = pytest.mark.timeout(180)
+
+
+def peer_url(rig) -> str:
+    """What a sitl-gcs tool uses by default: the autopilot's GCS link's own port."""
+    return f"udpout:127.0.0.1:{rig.ports.gcs_local}"
+
+
+def _sim_time_advances(gcs, within_s: float) -> bool:
+    """Simulated time moves within ``within_s`` of wall time (LOCAL_POSITION_NED times)."""
+    gcs.drain(0.1)
+    t0 = gcs.latest[("LOCAL_POSITION_NED", AUTOPILOT_COMP)].time_boot_ms
+    deadline = time.monotonic() + within_s
+    while time.monotonic() < deadline:
+        gcs.drain(0.1)
+        if gcs.latest[("LOCAL_POSITION_NED", AUTOPILOT_COMP)].time_boot_ms > t0:
+            return True
+    return False
+
+
+def test_two_tools_at_once_both_get_live_telemetry_and_their_answers(rig):
+    rig.gcs.wait_heartbeat()
+    a = open_autopilot(peer_url(rig), 10.0)
+    b = open_autopilot(peer_url(rig), 10.0)
+    try:
+        for link in (a, b):
+            link.pump(0.3)
+        firsts = [link.get("LOCAL_POSITION_NED", AUTOPILOT).time_boot_ms for link in (a, b)]
+        for _ in range(10):  # interleaved, as two terminals would run them
+            a.pump(0.1)
+            b.pump(0.1)
+        lasts = [link.get("LOCAL_POSITION_NED", AUTOPILOT).time_boot_ms for link in (a, b)]
+        assert all(last > first for first, last in zip(firsts, lasts)), (firsts, lasts)
+        # each one's requests are answered to it: TIMESYNC, a parameter, a simulator parameter
+        assert autopilot_time_s(a) > 0 and autopilot_time_s(b) > 0
+        assert a.param_get("COM_OF_UPL_H") == b.param_get("COM_OF_UPL_H") == 300.0
+        assert a.param_get("SIM_SPEED", target=SIMULATOR) == b.param_get("SIM_SPEED", target=SIMULATOR)
+    finally:
+        a.close()
+        b.close()
+
+
+def test_ctrl_c_during_circle_upload_leaves_the_simulator_running(rig):
+    gcs = rig.gcs
+    take_off(gcs, 2.0, settle_s=0.5)
+    # a long upload (60 s at 1 ms: ~64000 samples), so the Ctrl-C lands while the simulator is paused
+    argv = [sys.executable, "-m", "gcs_tools", "circle", "--radius", "1", "--omega", "1", "--duration", "60"]
+    argv += ["--sample-dt", "0.001", "--connect", peer_url(rig)]
+    p = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines = []
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:
+            line = p.stderr.readline()
+            if not line:
+                break
+            lines.append(line)
+            if "paused for the upload" in line:
+                break
+        assert any("paused for the upload" in x for x in lines), "".join(lines)
+        time.sleep(0.2)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30.0)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode == 130, "".join(lines) + err
+    assert "Traceback" not in err
+    # released by the tool itself: well before the simulator's own 3 s lease would do it
+    assert _sim_time_advances(gcs, 2.0), "simulated time stands still after the interrupted upload"
+    assert not [t for t in gcs.texts if "sim resumed" in t[2]], "the simulator had to resume by itself"
+
+
+def test_circle_in_the_air_centres_at_the_current_altitude_and_ends_at_rest(rig):
+    from gcs_tools.commands import circle
+
+    gcs = rig.gcs
+    here = take_off(gcs, 3.0, settle_s=1.0)
+    args = SimpleNamespace(
+        radius=0.5, omega=1.0, center=None, duration=3.0, yaw=0.0, upload=True, stream=False, rate=50.0,
+        sample_dt=0.005, then="hold", connect=peer_url(rig), instance=0, timeout=10.0, signing_key=None,
+    )  # fmt: skip
+    out, err = io.StringIO(), io.StringIO()
+    code = circle.run(args, out, err)
+    assert code == 0, err.getvalue()
+    centre = next(line for line in err.getvalue().splitlines() if "centre N E D" in line)
+    d = float(centre.split("[", 1)[1].split("]", 1)[0].split()[2])
+    assert abs(d - here.z) < 0.3, (centre, here.z)  # not 2.5 m higher, as when taken for landed
+    assert "in the air" in centre
+    assert "then: holding at" in out.getvalue()
+    gcs.drain(1.0)  # what queued up while the tool flew
+    gcs.wait_mode(HOLD_MODE, armed=True)
+    end = [float(v) for v in out.getvalue().split("holding at N E D [", 1)[1].split("]", 1)[0].split()]
+    lp = gcs.latest[("LOCAL_POSITION_NED", AUTOPILOT_COMP)]
+    assert math.dist((lp.x, lp.y, lp.z), end) < 0.3, ((lp.x, lp.y, lp.z), end)
+    assert math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2) < 0.3
