@@ -76,16 +76,19 @@ def connect_url(args) -> str:
     return autopilot_url(instance)
 
 
-def open_link(args, name: str, err: TextIO):
+def open_link(args, name: str, err: TextIO, component: int | None = None):
     """The link of a command to the autopilot (``--connect`` / ``-i``, ``--timeout``,
-    ``--signing-key``); after a second without it, one line says what it waits for."""
-    from gcs_tools.link import open_autopilot
+    ``--signing-key``); after a second without it, one line says what it waits for.
+    ``component``: our component id (default 190, a GCS)."""
+    from gcs_tools.link import GCS_COMPONENT, open_autopilot
 
     def waiting(text: str) -> None:
         err.write(f"sitl-gcs {name}: {text}\n")
         err.flush()
 
-    return open_autopilot(connect_url(args), args.timeout, signing_key_of(args), waiting=waiting)
+    return open_autopilot(
+        connect_url(args), args.timeout, signing_key_of(args), waiting=waiting, component=component or GCS_COMPONENT
+    )
 
 
 def signing_key_of(args) -> bytes | None:

@@ -123,12 +123,9 @@ def default_center(lp, in_air: bool) -> tuple[tuple[float, float, float], str]:
     """The centre when none is given: the current position; in the air at the current altitude,
     on the ground DEFAULT_ALTITUDE_M above it (the take-off altitude). Returns (NED [m], why)."""
     if in_air:
-        return (lp.x, lp.y, lp.z), "the current position and altitude (in the air)"
-    return (
-        lp.x,
-        lp.y,
-        lp.z - DEFAULT_ALTITUDE_M,
-    ), f"above the vehicle at the take-off altitude {DEFAULT_ALTITUDE_M:g} m"
+        return (lp.x, lp.y, lp.z), "in the air: the current position and altitude"
+    take_off = lp.z - DEFAULT_ALTITUDE_M
+    return (lp.x, lp.y, take_off), f"on the ground: the take-off altitude, {DEFAULT_ALTITUDE_M:g} m above it"
 
 
 def _ensure_airborne(link, ext, altitude_m: float, say, timeout_s: float = 120.0) -> None:
@@ -171,7 +168,9 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
 
         if args.omega == 0:
             raise UsageError("--omega must be non-zero")
-        with open_link(args, "circle", err) as link:
+        from gcs_tools.link import PAUSER_COMPONENT
+
+        with open_link(args, "circle", err, None if args.stream else PAUSER_COMPONENT) as link:
             lp = link.get("LOCAL_POSITION_NED", AUTOPILOT) or link.wait_for(
                 lambda m: m.get_type() == "LOCAL_POSITION_NED", 3.0, "LOCAL_POSITION_NED"
             )

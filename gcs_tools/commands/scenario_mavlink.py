@@ -41,7 +41,7 @@ from gcs_tools.commands._common import (
     parse_params,
     positive_float,
 )
-from gcs_tools.link import AUTOPILOT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
+from gcs_tools.link import AUTOPILOT, PAUSER_COMPONENT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
 from gcs_tools.scenario_flight import trajectory_samples
 
 ALL_SCENARIOS = (
@@ -282,7 +282,7 @@ def run_one(
     try:
         key = load_signing_key(signing_key_file)
         if attach_url:
-            link = open_autopilot(attach_url, signing_key=key)
+            link = open_autopilot(attach_url, signing_key=key, component=PAUSER_COMPONENT)  # it pauses
         else:
             rate_ratio = 1000.0 / rate_hz
             if abs(rate_ratio - round(rate_ratio)) > 1e-9 or round(rate_ratio) < 1:

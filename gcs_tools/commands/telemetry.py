@@ -4,8 +4,9 @@ Shows the autopilot's mode and armed state, position [m] and speed [m/s] (LOCAL_
 attitude error [rad] (NAMED_VALUE_FLOAT ATT_ERR), tether tension [N] (the simulator's TETHER_N)
 and the autopilot's clock (simulated time in lockstep). ``PAUSED`` when the simulator's
 heartbeat (forwarded by the autopilot) says MAV_STATE_STANDBY, i.e. simulated time stands still
-(``sitl-gcs resume``); ``NO SIM`` when no simulator heartbeat came for 3 s. Not a terminal: one
-line per refresh.
+(``sitl-gcs resume``); ``NO SIM`` when no simulator heartbeat came for 3 s. The vehicle's
+STATUSTEXTs go on lines of their own (``[1] text``: 1 the autopilot, 25 the simulator). Not a
+terminal: one line per refresh.
 """
 
 from __future__ import annotations
@@ -90,8 +91,13 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             tty = hasattr(out, "isatty") and out.isatty()
             end = math.inf if args.duration is None else time.monotonic() + args.duration
             try:
+                seen = len(link.statustexts)
                 while time.monotonic() < end:
                     link.pump(min(1.0 / args.refresh, max(0.0, end - time.monotonic())))
+                    for comp, _sev, text, _id in link.statustexts.since(seen):  # the vehicle's messages
+                        if comp in (AUTOPILOT[1], SIMULATOR[1]):
+                            out.write(("\r\x1b[2K" if tty else "") + f"[{comp}] {text}\n")
+                    seen = len(link.statustexts)
                     line = status_line(link)
                     out.write(("\r\x1b[2K" + line) if tty else line + "\n")
                     out.flush()

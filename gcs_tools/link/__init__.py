@@ -34,8 +34,10 @@ from gcs_tools.link.operations import VehicleOperations
 from gcs_tools.link.transport import (
     AUTOPILOT,
     DEFAULT_URL,
+    GCS_COMPONENT,
     GCS_LOCAL_PORT,
     MAV_CMD_USER_1,
+    PAUSER_COMPONENT,
     SIMULATOR,
     CommandFailed,
     LinkError,
@@ -62,11 +64,13 @@ def open_autopilot(
     timeout_s: float = 10.0,
     signing_key: bytes | None = None,
     waiting: Callable[[str], None] | None = None,
+    component: int = GCS_COMPONENT,
 ) -> GcsLink:
     """Open ``url`` (MAVLink 2 signing with ``signing_key``) and wait for the autopilot's
     heartbeat; LinkError (link closed) otherwise. ``waiting``: told once, after
-    :data:`WAIT_NOTICE_S` without a heartbeat, what is being waited for (no silent wait)."""
-    link = GcsLink.open(url, signing_key=signing_key)
+    :data:`WAIT_NOTICE_S` without a heartbeat, what is being waited for (no silent wait).
+    ``component``: our MAVLink component id (:data:`PAUSER_COMPONENT` for a tool that pauses)."""
+    link = GcsLink.open(url, signing_key=signing_key, source_component=component)
     try:
         link.heartbeat(force=True)  # a peer from now on (udpout:); nobody to send to yet on udpin:
         try:  # and a heartbeat back at once rather than at the autopilot's next 1 Hz one
@@ -104,6 +108,8 @@ __all__ = [
     "open_autopilot",
     "DEFAULT_URL",
     "GCS_LOCAL_PORT",
+    "GCS_COMPONENT",
+    "PAUSER_COMPONENT",
     "autopilot_url",
     "AUTOPILOT",
     "SIMULATOR",

@@ -43,6 +43,10 @@ def autopilot_url(instance: int = 0) -> str:
 
 DEFAULT_URL = autopilot_url(0)
 GCS_SYSTEM, GCS_COMPONENT = 255, 190  # MAV_COMP_ID_MISSIONPLANNER
+# A tool that pauses the simulator identifies as its own component (MAV_COMP_ID_USER2, private
+# use): the simulator keeps a pause while its owner (system, component) heartbeats, and other
+# tools, QGroundControl among them, heartbeat as 255/190 (simulator.pause_lease).
+PAUSER_COMPONENT = 26
 AUTOPILOT = (DEFAULT_SYSTEM_ID, AUTOPILOT_COMPONENT_ID)
 SIMULATOR = (DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID)
 MAV_CMD_USER_1 = MAV_CMD_SCHEDULE_SIM_CHANGE  # the simulator's "schedule a SIM_* change at simulated time T"

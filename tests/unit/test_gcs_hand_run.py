@@ -228,3 +228,14 @@ def test_help_has_no_rst_markup(capsys):
 
 def test_plot_default_directory_is_beside_the_log():
     assert plot.default_out(Path("logs/run.tlog")) == Path("logs/run_report")
+
+
+def test_telemetry_shows_a_paused_simulator_from_its_heartbeat():
+    from gcs_tools.commands.telemetry import status_line
+
+    hb = SimpleNamespace(system_status=mavlink2.MAV_STATE_STANDBY)
+    link = SimpleNamespace(get=lambda t, c: hb if (t, c) == ("HEARTBEAT", (1, 25)) else None, _sim_hb_wall=100.0)
+    assert status_line(link, now_s=101.0).startswith("PAUSED")
+    hb.system_status = mavlink2.MAV_STATE_ACTIVE
+    assert "PAUSED" not in status_line(link, now_s=101.0)
+    assert status_line(link, now_s=110.0).startswith("NO SIM")
