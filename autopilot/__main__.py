@@ -198,7 +198,7 @@ def main(argv=None) -> int:
                 lk.close()
             print(
                 f"sitl-autopilot: cannot open the {name} link's UDP port {bind[0]}:{bind[1]}: {exc.strerror}"
-                + (" (another autopilot runs there? give this one -i 1)" if exc.errno == 98 else ""),
+                + (f" (another autopilot runs there? give this one -i {n + 1})" if exc.errno == 98 else ""),
                 file=sys.stderr,
             )
             return 2

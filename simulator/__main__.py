@@ -185,10 +185,10 @@ def main(argv=None) -> int:
         try:
             link = SimLink.bind("127.0.0.1", port, system_id=args.sysid)
         except OSError as exc:
-            busy = (
-                " (another sitl-sim runs there? give this one -i 1, and its autopilot -i 1)" if exc.errno == 98 else ""
-            )
-            print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {exc.strerror}{busy}", file=sys.stderr)
+            k = args.instance + 1
+            busy = f" (another sitl-sim runs there? give this one -i {k}, and its autopilot -i {k})"
+            why = f"{exc.strerror}{busy}" if exc.errno == 98 else str(exc)
+            print(f"sitl-sim: error: cannot bind UDP 127.0.0.1:{port}: {why}", file=sys.stderr)
             return 2
         session.measure()  # compile / warm the kernels before the first exchange
         session.set_paused(args.paused)

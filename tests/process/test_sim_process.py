@@ -471,3 +471,18 @@ def test_a_pause_ends_by_itself_when_its_heartbeating_owner_falls_silent(sim, pe
     assert time.monotonic() - paused_at >= 2.5, "resumed before the owner was silent for the lease"
     assert "255/190" in text.text
     assert watcher.wait_for(sim_heartbeat, 3.0, keepalive=True).system_status == mavlink2.MAV_STATE_ACTIVE
+
+
+def test_a_busy_port_is_named_with_the_instance_to_use_instead():
+    busy = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    busy.bind(("127.0.0.1", 0))
+    try:
+        port = busy.getsockname()[1]
+        p = subprocess.run(
+            [sys.executable, "-m", "simulator", "--port", str(port - 2), "-i", "2"],
+            cwd=REPO, capture_output=True, text=True, timeout=STARTUP_S,
+        )  # fmt: skip
+    finally:
+        busy.close()
+    assert p.returncode == 2
+    assert f"127.0.0.1:{port}" in p.stderr and "-i 3" in p.stderr, p.stderr
