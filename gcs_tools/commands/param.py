@@ -94,8 +94,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 return EXIT_OK
             try:
                 got = link.param_set(name, args.value, target=target, is_int=False if target == SIMULATOR else None)
-            except LinkError as exc:
-                out.write(f"{name}: not set: {exc}\n")
+            except LinkError as exc:  # refused (the vehicle's reason) or no answer
+                out.write(f"{exc}\n")
                 return EXIT_FAILED
             out.write(f"{name} = {_fmt(got)}\n")
             return EXIT_OK if math.isclose(got, args.value, rel_tol=1e-6, abs_tol=1e-9) else EXIT_FAILED

@@ -239,3 +239,65 @@ def test_telemetry_shows_a_paused_simulator_from_its_heartbeat():
     hb.system_status = mavlink2.MAV_STATE_ACTIVE
     assert "PAUSED" not in status_line(link, now_s=101.0)
     assert status_line(link, now_s=110.0).startswith("NO SIM")
+
+
+class FakeParamLink(FakeLink):
+    """Parameters 'A' = 1 (int), 'B' = 0.5 (float); 'A' refuses changes with a reason."""
+
+    def __init__(self):
+        super().__init__()
+        self.handlers, self.t = [], 0.0
+        self.mav = SimpleNamespace(
+            param_request_list_encode=lambda s, c: ("list", s, c),
+            param_request_read_encode=lambda s, c, n, i: ("read", i),
+        )
+        self.queue = []
+
+    def clock(self):
+        return self.t
+
+    def _send(self, msg):
+        if msg[0] == "list":
+            for i, (name, v, ptype) in enumerate((("A", 1.0, 9), ("B", 0.5, 9))):
+                self.queue.append(
+                    SimpleNamespace(
+                        get_type=lambda: "PARAM_VALUE", get_srcSystem=lambda: 1, get_srcComponent=lambda: 1,
+                        param_count=2, param_index=i, param_id=name, param_value=v, param_type=ptype,
+                    )
+                )  # fmt: skip
+
+    def pump(self, duration_s=0.0):
+        self.t += duration_s
+        while self.queue:
+            m = self.queue.pop(0)
+            for h in list(self.handlers):
+                h(m)
+        return 0
+
+    def param_get(self, name, target=(1, 1), **kw):
+        return {"A": 1.0, "B": 0.5, "SIM_MASS": 4.0}[name]
+
+    def param_set(self, name, value, target=(1, 1), **kw):
+        if name == "A":
+            raise LinkError(f"parameter A = {value:g} rejected (still 1): A changes only when not flying")
+        return float(value)
+
+
+@pytest.mark.parametrize(
+    "argv, code, out",
+    [
+        (["param", "get", "b"], 0, "B = 0.5\n"),
+        (["param", "get", "SIM_MASS"], 0, "SIM_MASS = 4\n"),
+        (["param", "set", "B", "0.25"], 0, "B = 0.25\n"),
+        (["param", "set", "A", "2"], 1, "parameter A = 2 rejected (still 1): A changes only when not flying\n"),
+        (["param", "list"], 0, "A = 1\nB = 0.5\n"),
+    ],
+)
+def test_param_get_set_list(monkeypatch, argv, code, out):
+    from gcs_tools.commands import param
+
+    link = FakeParamLink()
+    monkeypatch.setattr(param, "open_link", lambda args, name, err: link)
+    o, e = io.StringIO(), io.StringIO()
+    assert main(argv, out=o, err=e) == code, e.getvalue()
+    assert o.getvalue() == out
