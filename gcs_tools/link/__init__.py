@@ -91,10 +91,7 @@ def open_autopilot(
         link.close()
         hint = ""
         if url.startswith("udpout:"):
-            hint = (
-                "; sitl-gcs heartbeats to the autopilot's GCS link there (sitl-autopilot's local GCS port, "
-                "18570 + its -i N) and gets its telemetry as a peer: is sitl-autopilot running with that port?"
-            )
+            hint = "; the autopilot's GCS link listens on 18570 + its -i N: give the same -i, or --connect URL"
         raise LinkError(f"{exc}{hint}".replace(f"within {timeout_s - first:g} s", f"within {timeout_s:g} s")) from None
     link.heartbeat(force=True)
     return link
