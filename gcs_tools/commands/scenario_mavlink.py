@@ -35,12 +35,13 @@ from gcs_tools.commands._common import (
     EXIT_OK,
     UsageError,
     add_connect,
+    connect_url,
     guarded,
     load_signing_key,
     parse_params,
     positive_float,
 )
-from gcs_tools.link import AUTOPILOT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
+from gcs_tools.link import AUTOPILOT, PAUSER_COMPONENT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
 from gcs_tools.scenario_flight import trajectory_samples
 
 ALL_SCENARIOS = (
@@ -282,7 +283,7 @@ def run_one(
     try:
         key = load_signing_key(signing_key_file)
         if attach_url:
-            link = open_autopilot(attach_url, signing_key=key)
+            link = open_autopilot(attach_url, signing_key=key, component=PAUSER_COMPONENT)  # it pauses
         else:
             rate_ratio = 1000.0 / rate_hz
             if abs(rate_ratio - round(rate_ratio)) > 1e-9 or round(rate_ratio) < 1:
@@ -310,6 +311,14 @@ def run_one(
                 attach=bool(attach_url),
                 progress=progress,
             )
+        except BaseException:
+            if attach_url:  # fly() paused the simulator it attached to: never leave it so
+                from gcs_tools.commands._flight import SimulatorPause
+
+                pause = SimulatorPause(link, progress)
+                pause.paused = True
+                pause.__exit__()
+            raise
         finally:
             link.close()
         if procs is not None:
@@ -382,7 +391,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         if args.all and args.attach:
             raise UsageError("--all starts its own processes; it cannot --attach")
         params = parse_params(args.param)
-        attach = args.connect if args.attach else None
+        attach = connect_url(args) if args.attach else None
 
         def progress(label):
             def say(text):

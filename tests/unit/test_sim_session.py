@@ -160,7 +160,10 @@ class FakeLink:
         self.batteries: list[tuple[int, float]] = []  # (time_usec of the state, remaining)
         self.unanswered = None
 
-    def send_heartbeat(self, now):
+    def send_heartbeat(self, now, paused=False):
+        pass
+
+    def release_stale_pause(self, now, session):
         pass
 
     def send_state(self, meas, to_clients=False):
