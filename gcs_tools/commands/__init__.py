@@ -26,6 +26,7 @@ COMMANDS = {
     "mode": ("mode", "switch to a PX4 mode by name (MAV_CMD_DO_SET_MODE)"),
     "goto": ("goto", "fly to a local N E D point and hold there (MAV_CMD_DO_REPOSITION, global frame)"),
     "param": ("param", "get, set or list parameters (SIM_* are the simulator's)"),
+    "mission": ("mission", "upload a mission file (YAML in local NED, or QGC WPL 110), start or clear it"),
     "resume": ("resume", "let simulated time run again if anyone paused the simulator"),
 }
 

@@ -118,3 +118,36 @@ def test_circle_in_the_air_centres_at_the_current_altitude_and_ends_at_rest(rig)
     lp = gcs.latest[("LOCAL_POSITION_NED", AUTOPILOT_COMP)]
     assert math.dist((lp.x, lp.y, lp.z), end) < 0.3, ((lp.x, lp.y, lp.z), end)
     assert math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2) < 0.3
+
+
+def test_mission_file_uploaded_and_flown_through_sitl_gcs(rig, tmp_path):
+    """``sitl-gcs mission upload FILE`` then ``mission start``: the vehicle reaches each item in
+    order (MISSION_ITEM_REACHED) and lands where the mission ends; a bad file changes nothing."""
+    from gcs_tools.commands import mission
+
+    gcs = rig.gcs
+    take_off(gcs, 3.0, settle_s=1.0)
+    f = tmp_path / "square.yaml"
+    f.write_text("- waypoint: [3, 0, -3]\n- loiter: 1\n- waypoint: [3, 3, -4]\n- land\n")
+
+    def sitl_gcs_mission(action: str, file=None):
+        args = SimpleNamespace(
+            action=action, file=file, connect=peer_url(rig), instance=0, timeout=10.0, signing_key=None
+        )
+        out, err = io.StringIO(), io.StringIO()
+        return mission.run(args, out, err), out.getvalue() + err.getvalue()
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("- waypoint: [3, 0]\n")
+    code, text = sitl_gcs_mission("upload", bad)
+    assert code == 2 and f"{bad}: item 0:" in text, text
+    code, text = sitl_gcs_mission("upload", f)
+    assert code == 0 and "4 items: ACCEPTED" in text, text
+    code, text = sitl_gcs_mission("start")
+    assert code == 0 and "mission start: ACCEPTED" in text, text
+    reached = []
+    gcs.observers.append(lambda m: m.get_type() == "MISSION_ITEM_REACHED" and reached.append(m.seq))
+    gcs.wait_armed(False, timeout=90.0)  # landed and disarmed at the end
+    assert sorted(set(reached)) == reached[: len(set(reached))] and {0, 1, 2} <= set(reached), reached
+    lp = gcs.position()
+    assert math.dist((lp.x, lp.y), (3.0, 3.0)) < 0.5 and abs(lp.z) < 0.3, lp

@@ -1,0 +1,99 @@
+"""``sitl-gcs mission upload FILE | start | clear``: the mission protocol.
+
+``upload`` sends MISSION_COUNT and answers each MISSION_REQUEST_INT with the file's
+MISSION_ITEM_INT (:mod:`gcs_tools.mission_file`: YAML in local NED, or QGC WPL 110), then prints
+the MISSION_ACK (the vehicle's reason when it refuses one). ``start`` sends MAV_CMD_MISSION_START
+(the autopilot enters Mission mode; armed on the ground it first climbs to MIS_TAKEOFF_ALT when
+the first item is not a take-off; disarmed it refuses: ``sitl-gcs arm`` first). ``clear`` sends MISSION_CLEAR_ALL.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TextIO
+
+from gcs_tools.commands._actions import reasons, result_line
+from gcs_tools.commands._common import EXIT_FAILED, EXIT_OK, UsageError, add_connect, guarded, open_link
+from gcs_tools.link import AUTOPILOT, LinkError, mavlink2
+
+ITEM_TIMEOUT_S = 3.0  # the vehicle asks for the next item within a loop iteration; this is slack
+_MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
+    sub = p.add_subparsers(dest="action", metavar="ACTION", parser_class=type(p))
+    sub.required = True
+    q = sub.add_parser("upload", help="upload a mission file (YAML in local NED, or QGC WPL 110)")
+    q.add_argument("file", type=Path, metavar="FILE")
+    add_connect(q)
+    add_connect(sub.add_parser("start", help="fly the uploaded mission (MAV_CMD_MISSION_START)"))
+    add_connect(sub.add_parser("clear", help="delete the uploaded mission (MISSION_CLEAR_ALL)"))
+
+
+def ack_name(result: int) -> str:
+    """ACCEPTED, INVALID_PARAM5_X, ... (MAV_MISSION_RESULT without its prefix, as COMMAND_ACK
+    results are printed)."""
+    e = mavlink2.enums["MAV_MISSION_RESULT"]
+    return e[result].name.removeprefix("MAV_MISSION_") if result in e else str(result)
+
+
+def upload(link, items) -> int:
+    """The MAV_MISSION_RESULT of uploading ``items`` (:class:`gcs_tools.mission_file.Item`)."""
+    sysid, comp = AUTOPILOT
+    link._send(link.mav.mission_count_encode(sysid, comp, len(items), _MISSION))
+    while True:
+        m = link.wait_for(
+            lambda m: (
+                m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
+                and m.get_srcComponent() == comp
+            ),
+            ITEM_TIMEOUT_S,
+            "MISSION_REQUEST_INT or MISSION_ACK",
+        )
+        if m.get_type() == "MISSION_ACK":
+            return m.type
+        if not 0 <= m.seq < len(items):
+            raise LinkError(f"the vehicle asked for item {m.seq} of {len(items)}")
+        it = items[m.seq]
+        link._send(
+            link.mav.mission_item_int_encode(
+                sysid, comp, m.seq, it.frame, it.command, 0, 1, *it.params, it.x, it.y, it.z, _MISSION
+            )
+        )
+
+
+def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    def body(out: TextIO, err: TextIO) -> int:
+        from gcs_tools import mission_file
+
+        items = None
+        if args.action == "upload":
+            try:
+                items = mission_file.load(args.file)
+            except mission_file.MissionFileError as exc:
+                raise UsageError(str(exc)) from None
+        with open_link(args, "mission", err) as link:
+            since = len(link.statustexts)
+            if args.action == "upload":
+                result = upload(link, items)
+                link.pump(0.15)
+                why = reasons(link, since)
+                out.write(f"mission upload: {len(items)} items: {ack_name(result)}" + (f" ({why})" if why else ""))
+                out.write("\n")
+                return EXIT_OK if result == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
+            if args.action == "clear":
+                link._send(link.mav.mission_clear_all_encode(*AUTOPILOT, _MISSION))
+                ack = link.wait_for(lambda m: m.get_type() == "MISSION_ACK", ITEM_TIMEOUT_S, "MISSION_ACK")
+                out.write(f"mission clear: {ack_name(ack.type)}\n")
+                return EXIT_OK if ack.type == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
+            result = link.command_long(mavlink2.MAV_CMD_MISSION_START, (0, 0), check=False)
+            link.pump(0.15)
+            out.write(result_line("mission start", result, reasons(link, since)) + "\n")
+            return EXIT_OK if result == mavlink2.MAV_RESULT_ACCEPTED else EXIT_FAILED
+
+    return guarded("mission", body, out, err)
+
+
+__all__ = ["add_arguments", "run", "upload"]
