@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
 import signal
 import sys
 from collections.abc import Callable
@@ -203,6 +204,10 @@ def guarded(name: str, body: Callable[[TextIO, TextIO], int], out: TextIO | None
     except KeyboardInterrupt:
         err.write(f"\nsitl-gcs {name}: interrupted\n")
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader went away (`sitl-gcs param list | head`): not an error
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), out.fileno())  # so the exit's flush is quiet
+        return EXIT_OK
     except Exception as exc:  # never a traceback
         text, code = failure(exc)
         err.write(f"sitl-gcs {name}: error: {text}\n")
