@@ -104,7 +104,12 @@ SECTIONS: dict[str, tuple[str, str]] = {
     ),
 }
 
-_WIND = _SPEC["SIM_WIND_N"]
+
+def _sim_range(name: str) -> dict:
+    """The limits of a scenario value that becomes the SIM_* parameter ``name``: its range."""
+    return {"ge": _SPEC[name].min, "le": _SPEC[name].max}
+
+
 FIELDS: tuple[Field, ...] = (
     # -- top level
     Field("", "name", "string", "", "the file name without .yaml", "the scenario's name in reports"),
@@ -162,8 +167,7 @@ FIELDS: tuple[Field, ...] = (
         "m/s",
         "[0, 0, 0]",
         "wind velocity, NED (the air moves this way)",
-        ge=_WIND.min,
-        le=_WIND.max,
+        **_sim_range("SIM_WIND_N"),
     ),
     Field("environment", "ground", "true or false", "", "false", "a ground plane at z_ned = 0"),
     # -- drag
@@ -174,8 +178,7 @@ FIELDS: tuple[Field, ...] = (
         "N s/m",
         REQUIRED,
         "linear coefficient",
-        ge=_SPEC["SIM_DRAG_MU1"].min,
-        le=_SPEC["SIM_DRAG_MU1"].max,
+        **_sim_range("SIM_DRAG_MU1"),
     ),
     Field(
         "drag",
@@ -184,8 +187,7 @@ FIELDS: tuple[Field, ...] = (
         "N s^2/m^2",
         REQUIRED,
         "quadratic coefficient",
-        ge=_SPEC["SIM_DRAG_MU2"].min,
-        le=_SPEC["SIM_DRAG_MU2"].max,
+        **_sim_range("SIM_DRAG_MU2"),
     ),
     # -- tether
     Field(
@@ -195,8 +197,7 @@ FIELDS: tuple[Field, ...] = (
         "m",
         REQUIRED,
         "length l_t",
-        ge=_SPEC["SIM_TETHER_LEN"].min,
-        le=_SPEC["SIM_TETHER_LEN"].max,
+        **_sim_range("SIM_TETHER_LEN"),
     ),
     Field(
         "tether",
@@ -216,8 +217,7 @@ FIELDS: tuple[Field, ...] = (
         "kg",
         "unchanged",
         "the true mass (the controllers are not told)",
-        ge=_SPEC["SIM_MASS"].min,
-        le=_SPEC["SIM_MASS"].max,
+        **_sim_range("SIM_MASS"),
     ),
     Field("events[]", "drag", "mapping or `off`", "", "unchanged", "new drag (as above); `off`: mu1 = mu2 = 0"),
     Field(
@@ -227,8 +227,7 @@ FIELDS: tuple[Field, ...] = (
         "m/s",
         "unchanged",
         "new wind velocity, NED",
-        ge=_WIND.min,
-        le=_WIND.max,
+        **_sim_range("SIM_WIND_N"),
     ),
     Field("events[]", "tether", "mapping or `off`", "", "unchanged", "new tether (as above); `off`: cut it"),
 )
