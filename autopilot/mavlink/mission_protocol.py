@@ -249,7 +249,9 @@ class MissionProtocol:
         """MISSION_CURRENT / MISSION_ITEM_REACHED for what the commander did, to every ground
         link; MISSION_CURRENT also once per wall second."""
         cmd = self.host.commander
-        events, cmd.mission_events = cmd.mission_events, []
+        events = cmd.mission_events
+        if events:  # called every loop iteration: no new list unless something happened
+            cmd.mission_events = []
         mav = self.node.mav
         total = len(cmd.mission_items)
         send_current = False
