@@ -180,7 +180,7 @@ def main(argv=None) -> int:
             return 2
 
         from simulator.loop import MonotonicClock, run_lockstep, run_realtime
-        from simulator.mavlink_link import SimLink
+        from simulator.mavlink_link import CLIENT_FRAMES_PER_S, SimLink
 
         try:
             link = SimLink.bind("127.0.0.1", port, system_id=args.sysid)
@@ -233,7 +233,9 @@ def main(argv=None) -> int:
             f"sitl-sim: stopped at t = {session.t_s:.3f} s: {stats.exchanges} exchanges, "
             f"real-time factor {stats.real_time_factor:.2f}, {stats.resends} re-sends, "
             f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames, "
-            f"{link.stats['strangers']} strangers' frames, {link.stats['peer_switches']} HIL peer switches",
+            f"{link.stats['strangers']} strangers' frames, {link.stats['shed']} clients' datagrams shed "
+            f"(over {CLIENT_FRAMES_PER_S:g} frames/s), {link.stats['lists_refused']} parameter lists refused, "
+            f"{link.stats['peer_switches']} HIL peer switches",
             file=sys.stderr,
             flush=True,
         )

@@ -71,7 +71,11 @@ text, never with the exception's. Work per poll is bounded by messages, not data
 ``MAX_MESSAGES_PER_POLL`` frames (a datagram counts at least one; the frames of a datagram
 beyond the budget are dropped unparsed, counted in ``stats['over_budget']``) and
 ``MAX_DATAGRAMS_PER_POLL`` datagrams, so that a flood (e.g. 64 KB datagrams of thousands of tiny
-frames) cannot stall lockstep or the heartbeat.
+frames) cannot stall lockstep or the heartbeat. Beyond that, work for anyone but the pinned HIL
+peer is bounded in wall time: at most ``CLIENT_FRAMES_PER_S`` of their frames are parsed per
+second (the rest are read and dropped unparsed, ``stats['shed']``: under a flood a tool may have
+to ask again), and at most ``PARAM_LISTS_PER_S`` parameter lists are sent per second
+(``stats['lists_refused']``), so that the exchange rate does not fall with the attacker's rate.
 """
 
 from __future__ import annotations
@@ -99,12 +103,18 @@ from sitl_common.hil import (
     codecs,
 )
 from sitl_common.sim_commands import MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE
+from sitl_common.token_bucket import TokenBucket
 
 MAX_DATAGRAMS_PER_POLL = 256
 MAX_MESSAGES_PER_POLL = 64  # frames handled per receive(): an exchange needs one
 PEER_SILENCE_S = 1.0  # wall time without a message from the HIL peer before another may take over
 CLIENT_TIMEOUT_S = 5.0
 MAX_CLIENTS = 16
+# Work done for anyone but the pinned HIL peer is bounded in wall time, whatever arrives: frames
+# parsed per second (a tool needs tens; a parsed frame costs ~50 us, a shed datagram one recvfrom)
+# and parameter lists sent per second (one request answers len(params) datagrams).
+CLIENT_FRAMES_PER_S, CLIENT_FRAMES_BURST = 1000.0, 100.0
+PARAM_LISTS_PER_S, PARAM_LISTS_BURST = 2.0, 4.0
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
 _MSG_PARAM_REQUEST_LIST = mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST
 _MSG_PARAM_REQUEST_READ = mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ
@@ -136,8 +146,11 @@ class SimLink:
         self.clients: dict[tuple, float] = {}
         self.stats = {
             "datagrams": 0, "messages": 0, "dropped": 0, "replies": 0, "sent": 0, "send_errors": 0,
-            "strangers": 0, "over_budget": 0, "peer_switches": 0, "handler_errors": 0,
+            "strangers": 0, "over_budget": 0, "peer_switches": 0, "handler_errors": 0, "shed": 0,
+            "lists_refused": 0,
         }  # fmt: skip
+        self._client_frames = TokenBucket(CLIENT_FRAMES_PER_S, CLIENT_FRAMES_BURST)
+        self._param_lists = TokenBucket(PARAM_LISTS_PER_S, PARAM_LISTS_BURST)
         self.errors = ErrorLog("sitl-sim")
         self._statustext_id = 0
         self.pause = PauseLease()
@@ -298,7 +311,14 @@ class SimLink:
             except OSError:  # e.g. ICMP port unreachable reported by the kernel: not ours to fix
                 continue
             self.stats["datagrams"] += 1
-            budget -= self._datagram(data, addr, now_s, session, replies, budget)
+            if addr == self.hil_peer:
+                budget -= self._datagram(data, addr, now_s, session, replies, budget)
+            elif self._client_frames.allows(now_s):
+                used = self._datagram(data, addr, now_s, session, replies, budget)
+                self._client_frames.spend(used)
+                budget -= used
+            else:  # over the clients' allowance: read and dropped unparsed, the exchange goes on
+                self.stats["shed"] += 1
             if replies or budget <= 0:
                 # the exchange's answer: stop here rather than probe an empty socket (a
                 # syscall per exchange); anything queued behind it is read at the next call
@@ -378,9 +398,7 @@ class SimLink:
             if src_comp != AUTOPILOT_COMPONENT_ID:  # a ground station, directly or through the autopilot
                 self.pause.heartbeat((src_sys, src_comp), now_s)
         elif mid == _MSG_PARAM_REQUEST_LIST:
-            if self._targets_us(msg.target_system, msg.target_component):
-                for i in range(len(session.params)):
-                    self._send_param(session, i, addr)
+            self._param_list(msg, session, addr, now_s)
         elif mid == _MSG_PARAM_REQUEST_READ:
             self._param_read(msg, session, addr)
         elif mid == _MSG_PARAM_SET:
@@ -399,6 +417,16 @@ class SimLink:
             name.encode(), float(params[name]), mavlink2.MAV_PARAM_TYPE_REAL32, len(params), index
         )
         self._sendto(self._pack(msg), addr)
+
+    def _param_list(self, msg, session, addr, now_s: float) -> None:
+        if not self._targets_us(msg.target_system, msg.target_component):
+            return
+        if not self._param_lists.allows(now_s):
+            self.stats["lists_refused"] += 1  # the requester asks again (QGC, MAVProxy do)
+            return
+        self._param_lists.spend()
+        for i in range(len(session.params)):
+            self._send_param(session, i, addr)
 
     @staticmethod
     def _param_name(raw) -> str:
