@@ -48,7 +48,8 @@ def test_offboard_live_stream_goes_to_the_point_and_falls_back_to_hold(rig):
     stopped = time.monotonic()
     hb = gcs.wait_mode(HOLD_MODE, armed=True, timeout=10.0)
     assert time.monotonic() - stopped >= 0.9  # not before COM_OF_LOSS_T (1 s wall) has passed
-    assert any("offboard setpoints lost" in t for _, _, t in gcs.texts), gcs.texts
+    if not any("offboard setpoints lost" in t for _, _, t in gcs.texts):  # the text may trail the heartbeat
+        gcs.wait_for("STATUSTEXT", lambda m: "offboard setpoints lost" in m.text, 5.0)
     assert hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
     t_hold = gcs.sim_time_s()
     for m in gcs.collect_positions(3.0):
