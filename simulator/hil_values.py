@@ -1,5 +1,6 @@
 """The simulator's side of the HIL contract (``sitl_common.hil``): one :class:`Measurement` as
-the value tuples of ODOMETRY, HIL_SENSOR and HIL_STATE_QUATERNION, in the codecs' wire order.
+the value tuples of ODOMETRY, HIL_SENSOR, HIL_GPS and HIL_STATE_QUATERNION, in the codecs' wire
+order.
 
 Pure: the link packs these into frames, the in-process transport passes them (rounded as the
 wire rounds them) straight to the autopilot's HIL adapter, so both paths share every conversion.
@@ -7,7 +8,9 @@ wire rounds them) straight to the autopilot's HIL adapter, so both paths share e
 
 from __future__ import annotations
 
-from sitl_common.hil import FRAME_LOCAL_NED, SENSOR_FIELDS_ALL
+import math
+
+from sitl_common.hil import FRAME_LOCAL_NED
 
 _NAN = float("nan")
 _G0 = 9.80665
@@ -42,11 +45,35 @@ def odometry_values(meas) -> tuple:
 
 def sensor_values(meas) -> tuple:
     """HIL_SENSOR: specific force FRD [m/s^2], gyro FRD [rad/s], mag FRD [gauss], pressure [hPa],
-    pressure altitude [m], temperature [degC], all fields updated."""
+    pressure altitude [m], temperature [degC]; fields_updated: the fresh ones
+    (``simulator.sensors.suite``: IMU every exchange, compass and barometer at their rates)."""
     a, g, mg = meas.accel_frd_m_s2, meas.gyro_frd_rad_s, meas.mag_frd_gauss
     return (
         meas.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], mg[0], mg[1], mg[2],
-        meas.abs_pressure_hpa, 0.0, meas.pressure_alt_m, meas.temperature_c, SENSOR_FIELDS_ALL, 0,
+        meas.abs_pressure_hpa, 0.0, meas.pressure_alt_m, meas.temperature_c, meas.fields_updated, 0,
+    )  # fmt: skip
+
+
+_DEGE7 = 1e7
+
+
+def gps_values(time_usec: int, fix) -> tuple:
+    """HIL_GPS of a :class:`simulator.sensors.gps.GpsReading`, as PX4's simulator_mavlink reads it:
+    lat/lon [degE7], alt AMSL [mm], eph/epv [cm] (1-sigma accuracy, PX4 takes them as metres x
+    100), ground speed [cm/s], vn/ve/vd NED [cm/s], course over ground [cdeg, 0..35999], fix type
+    (3 = 3D), satellites, id 0, yaw 0 (not available)."""
+    vn, ve, vd = fix.vn_m_s, fix.ve_m_s, fix.vd_m_s
+    cog = math.degrees(math.atan2(ve, vn)) % 360.0 if (vn == vn and ve == ve) else 0.0
+    return (
+        time_usec,
+        clip_int(fix.lat_deg * _DEGE7, -900000000, 900000000),
+        clip_int(fix.lon_deg * _DEGE7, -1800000000, 1800000000),
+        clip_int(fix.alt_m * 1000.0, -2147483648, 2147483647),
+        clip_int(fix.eph_m * 100.0, 0, 65534), clip_int(fix.epv_m * 100.0, 0, 65534),
+        clip_int(math.hypot(vn, ve) * 100.0, 0, 65534),
+        clip_int(vn * 100.0, -32768, 32767), clip_int(ve * 100.0, -32768, 32767), clip_int(vd * 100.0, -32768, 32767),
+        clip_int(cog * 100.0, 0, 35999),
+        fix.fix_type, min(max(int(fix.satellites), 0), 254), 0, 0,
     )  # fmt: skip
 
 

@@ -20,8 +20,8 @@ Peers (UDP, one bound socket, no configured destination):
   until 5 s of silence; at most ``MAX_CLIENTS``.
 
 HIL link (the contract: :mod:`sitl_common.hil`; the values: :mod:`simulator.hil_values`): per
-exchange ``ODOMETRY`` and ``HIL_SENSOR`` with one ``time_usec``, back to back in one datagram;
-the reply is one ``HIL_ACTUATOR_CONTROLS`` echoing it. Tools get ``ODOMETRY`` and
+exchange ``ODOMETRY`` and ``HIL_SENSOR`` with one ``time_usec``, back to back in one datagram
+(``HIL_GPS`` between them when a GPS fix is due: SIM_GPS_RATE, additional traffic); the reply is one ``HIL_ACTUATOR_CONTROLS`` echoing it. Tools get ``ODOMETRY`` and
 ``HIL_STATE_QUATERNION`` at the truth rate instead. These messages are packed / unpacked by
 :mod:`sitl_common.hil_codec` (struct, byte-identical to pymavlink's frames); a reply that is not
 one whole unsigned frame per datagram goes through pymavlink as everything else does.
@@ -163,6 +163,7 @@ class SimLink:
         self._c_odom = codec["ODOMETRY"]
         self._c_hsq = codec["HIL_STATE_QUATERNION"]
         self._c_sensor = codec["HIL_SENSOR"]
+        self._c_gps = codec["HIL_GPS"]
         self._c_actuators = codec["HIL_ACTUATOR_CONTROLS"]  # decode only (the sender is checked by address and id)
         # ODOMETRY: time, pose, twist per exchange; the rest never changes, so it is packed once.
         self._odom_head, rest = self._c_odom.split("pose_covariance")
@@ -196,17 +197,22 @@ class SimLink:
 
     # --- sending ---------------------------------------------------------------------------
     def send_state(self, meas, to_clients: bool = False) -> None:
-        """One Measurement: ODOMETRY + HIL_SENSOR (same time_usec, in contract order, one
-        datagram) to the HIL peer; with ``to_clients`` ODOMETRY + HIL_STATE_QUATERNION to every
-        client (tools), which the autopilot never gets."""
+        """One Measurement: ODOMETRY (+ HIL_GPS when a fix is due) + HIL_SENSOR (same time_usec,
+        in contract order, one datagram) to the HIL peer; with ``to_clients`` ODOMETRY +
+        HIL_STATE_QUATERNION to every client (tools), which the autopilot never gets."""
         if self.hil_peer is None and not (to_clients and self.clients):
             return
         mav = self.mav
         seq = mav.seq
-        mav.seq = (seq + 3) & 0xFF
+        gps = meas.gps
+        mav.seq = (seq + (3 if gps is None else 4)) & 0xFF
         b_odom = self._c_odom.frame_payload(seq, self._odom_head.pack(*hv.odometry_head(meas)) + self._odom_rest)
+        b_hil = b_odom
+        if gps is not None:  # in sequence order: ODOMETRY, HIL_GPS, HIL_SENSOR (which closes the exchange)
+            b_hil += self._c_gps.pack(seq + 1, *hv.gps_values(meas.time_usec, gps))
+            seq += 1
         if self.hil_peer is not None:
-            self._sendto(b_odom + self._c_sensor.pack(seq + 1, *hv.sensor_values(meas)), self.hil_peer)
+            self._sendto(b_hil + self._c_sensor.pack(seq + 1, *hv.sensor_values(meas)), self.hil_peer)
         if to_clients:
             pose = None
             for addr in self.clients:

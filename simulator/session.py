@@ -8,12 +8,11 @@ grid, e.g. the paper's mass change at 5 s with a 1 kHz plant), whatever the exch
 changes between steps; :meth:`Session.measure` returns what the simulator publishes for the
 current state: truth, IMU, magnetometer, barometer and geodetic position.
 
-Sensor models (simple on purpose; ``imu_noise`` adds zero-mean Gaussian noise, fixed seed):
-- accelerometer: the Plant's specific force, body FRD [m/s^2], sigma 0.05 m/s^2;
-- gyroscope: the true body rate, FRD [rad/s], sigma 0.005 rad/s;
-- magnetometer: a constant field ``MAG_NED_GAUSS`` rotated into FRD [gauss], sigma 0.002 gauss;
-- barometer: ISA troposphere at altitude ``home_alt_m - z_ned`` [hPa], sigma 0.01 hPa;
-  temperature [degC] from the same model, no noise.
+Sensors (:mod:`simulator.sensors`, the SIM_GYR_* .. SIM_SENS_SEED parameters, ideal by
+default): ``Session.sensors`` is the :class:`~simulator.sensors.suite.SensorSuite`; IMU every
+exchange, compass and barometer at their rates (``Measurement.fields_updated`` says which are
+fresh), a GPS fix (``Measurement.gps``) at SIM_GPS_RATE. Failures are injected with
+``session.sensors.inject(unit, type, instance)`` (PX4's MAV_CMD_INJECT_FAILURE codes).
 
 Battery (SIM_BAT_*, :mod:`simulator.physics.battery`): the rotors' shaft energy is summed after
 each run of physics steps (the power at its end, held over it: a few multiplications per
@@ -30,10 +29,10 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from simulator.physics import layout as L
 from simulator.physics.battery import Battery, electrical_power_w, rotor_shaft_power_w, wrench_shaft_power_w
+from simulator.sensors import SENSOR_PARAM_NAMES, GpsReading, SensorSuite
+from simulator.sensors.baro import isa_pressure_hpa
 from simulator.sim_params import (
     BATTERY_NAMES,
     BATTERY_REPORT_HZ,
@@ -47,10 +46,7 @@ from simulator.sim_params import (
 )
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import LAYOUT_IDEAL_WRENCH, LAYOUT_ROTOR_SPEEDS
-from sitl_common.rotation import ned_to_frd
 
-MAG_NED_GAUSS = (0.21, 0.0, 0.42)  # roughly central Europe; a compass only needs a fixed field
-NOISE_SIGMA = {"accel_m_s2": 0.05, "gyro_rad_s": 0.005, "mag_gauss": 0.002, "baro_hpa": 0.01}
 ACTUATOR_KINDS = ("motors", "ideal-wrench")
 # Pending scheduled changes (scenario events + MAV_CMD_USER_1) at most: the schedule is fed from
 # the network, so it is bounded; beyond it a change is refused (ParamError) and nothing is queued.
@@ -86,11 +82,8 @@ class Measurement:
     airspeed_m_s: float
     tether_tension_n: float  # truth for plots (published as TETHER_N)
     mass_kg: float  # truth for plots (TRUE_MASS)
-
-
-def isa_pressure_hpa(alt_m: float) -> float:
-    """ISA troposphere static pressure [hPa] at altitude alt_m [m] AMSL."""
-    return 1013.25 * max(1.0 - 2.25577e-5 * alt_m, 1e-6) ** 5.25588
+    fields_updated: int = 0  # HIL_SENSOR bits of the fresh readings (simulator.sensors.suite)
+    gps: GpsReading | None = None  # a GPS fix due at this exchange (geodetic), else None
 
 
 class Session:
@@ -105,6 +98,9 @@ class Session:
         n_motors, max_speed_rad_s: motors layout scaling (controls[i] * max speed).
         changes: initial schedule of (t_s, SIM_* name, value), e.g. the scenario's events.
         home: (lat deg, lon deg, alt m AMSL) of the NED origin.
+
+    The sensors read the SIM_GYR_* .. SIM_SENS_SEED parameters of ``params``
+    (:mod:`simulator.sensors`); ``session.sensors`` takes failures.
     """
 
     def __init__(
@@ -119,8 +115,6 @@ class Session:
         max_speed_rad_s: float = 1.0,
         changes: Iterable[tuple[float, str, float]] = (),
         home=DEFAULT_HOME,
-        imu_noise: bool = False,
-        seed: int = 0,
     ):
         if actuator not in ACTUATOR_KINDS:
             raise ValueError(f"actuator must be one of {ACTUATOR_KINDS}, got {actuator!r}")
@@ -135,7 +129,7 @@ class Session:
         self.max_speed_rad_s = float(max_speed_rad_s)
         self.home = tuple(float(h) for h in home)
         self._ltp = LocalTangentPlane.at(self.home)
-        self._rng = np.random.default_rng(seed) if imu_noise else None
+        self.sensors = SensorSuite(params, self.physics_rate_hz, self.steps_per_exchange, self.home)
         self.step_index = 0
         self.paused = False
         self.speed = speed_factor(params)
@@ -254,6 +248,8 @@ class Session:
             elif name != "SIM_BAT_ENABLE":
                 self.battery.configure(float(p["SIM_BAT_CAP_AH"]), int(p["SIM_BAT_CELLS"]))
             self.battery_on = bool(p["SIM_BAT_ENABLE"])
+        elif name in SENSOR_PARAM_NAMES:
+            self.sensors.configure(self.params)
         else:
             apply_to_plant(self.plant, self.params, (name,))
             if name.startswith("SIM_WIND_"):
@@ -353,23 +349,16 @@ class Session:
         q = s[_S_QUAT : _S_QUAT + 4]
         w = s[_S_OMEGA : _S_OMEGA + 3]
         f = o[_O_SF : _O_SF + 3]
-        mag = ned_to_frd(q[0], q[1], q[2], q[3], *MAG_NED_GAUSS)
         alt = self.home[2] - p[2]
-        pressure = isa_pressure_hpa(alt)
-        accel, gyro = tuple(f), tuple(w)
-        if self._rng is not None:
-            n = self._rng.standard_normal(10).tolist()
-            sa, sg, sm = NOISE_SIGMA["accel_m_s2"], NOISE_SIGMA["gyro_rad_s"], NOISE_SIGMA["mag_gauss"]
-            accel = (f[0] + sa * n[0], f[1] + sa * n[1], f[2] + sa * n[2])
-            gyro = (w[0] + sg * n[3], w[1] + sg * n[4], w[2] + sg * n[5])
-            mag = (mag[0] + sm * n[6], mag[1] + sm * n[7], mag[2] + sm * n[8])
-            pressure += NOISE_SIGMA["baro_hpa"] * n[9]
+        sens = self.sensors
+        sens.sample(self.step_index, self.t_s, f, w, q, alt, p, v)
+        pressure, pressure_alt, temperature = sens.baro
         wn, we, wd = self._wind
         airspeed = math.sqrt((v[0] - wn) ** 2 + (v[1] - we) ** 2 + (v[2] - wd) ** 2)
         lat, lon, _ = self._ltp.to_geodetic(p[0], p[1], p[2])
         return Measurement(
-            self.time_usec, p, v, q, w, accel, gyro, mag, pressure, alt, 15.0 - 0.0065 * alt, lat, lon, alt, airspeed,
-            o[L.O_TENSION], self.plant.mass_kg,
+            self.time_usec, p, v, q, w, sens.accel, sens.gyro, sens.mag, pressure, pressure_alt, temperature, lat,
+            lon, alt, airspeed, o[L.O_TENSION], self.plant.mass_kg, sens.fields_updated, sens.gps,
         )  # fmt: skip
 
     def truth(self) -> tuple[tuple[str, float], ...]:
@@ -394,12 +383,12 @@ def create_session(
     physics_rate_hz: float = 1000.0,
     speed: float = 0.0,
     home=DEFAULT_HOME,
-    imu_noise: bool = False,
-    seed: int = 0,
+    sensors: dict[str, float] | None = None,
 ) -> Session:
     """Build the Plant and the Session for a vehicle and an optional scenario.
 
     Without a scenario: landed at the NED origin, ground on, motors stopped, no drag/tether/wind.
+    ``sensors``: SIM_* sensor values over the scenario's (e.g. ``sitl-sim --sensors realistic``).
     Raises ValueError when physics_rate_hz / rate_hz is not a positive integer.
     """
     from simulator.physics.plant import Plant
@@ -426,7 +415,9 @@ def create_session(
         actuator = scenario.actuator
         changes = [(ev.t_s, name, value) for ev in scenario.events for name, value in event_changes(ev)]
     plant.set_actuator(actuator)
-    store = make_store(initial_values(vehicle, scenario, speed))
+    values = initial_values(vehicle, scenario, speed)
+    values.update(sensors or {})
+    store = make_store(values)
     return Session(
         plant,
         store,
@@ -437,9 +428,15 @@ def create_session(
         max_speed_rad_s=vehicle.motor.max_speed_rad_s,
         changes=changes,
         home=home,
-        imu_noise=imu_noise,
-        seed=seed,
     )
 
 
-__all__ = ["Session", "Measurement", "create_session", "TRUTH_NAMES", "SIM_PARAM_NAMES", "MAX_PENDING_CHANGES"]
+__all__ = [
+    "Session",
+    "Measurement",
+    "create_session",
+    "isa_pressure_hpa",
+    "TRUTH_NAMES",
+    "SIM_PARAM_NAMES",
+    "MAX_PENDING_CHANGES",
+]

@@ -24,6 +24,9 @@ index  name              unit      Plant call
 12     SIM_BAT_CELLS     -         none: its cells in series (4.2 V full, 3.5 V empty each)
 13     SIM_BAT_START     -         none: its state of charge at the start (0..1); set later: a
                                    battery at that charge from then on
+14-32  SIM_GYR_* .. SIM_SENS_SEED  the sensors (``simulator.sensors.params``: IMU, compass,
+                                   barometer, GPS; ideal by default): none, they never act on
+                                   the plant
 =====  ================  ========  =========================================================
 
 The battery never changes the physics (thrust does not depend on its voltage); the simulator
@@ -36,6 +39,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import replace
 
+from simulator.sensors.params import SENSOR_PARAM_NAMES, SENSOR_PARAMS
 from sitl_common.params import ParamError, ParamSpec, ParamStore
 
 TETHER_MODELS = {0: "off", 1: "constraint", 2: "paper"}
@@ -74,6 +78,7 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
         "",
         "Simulated battery state of charge at the start (fraction); a change later is a battery at that charge.",
     ),
+    *SENSOR_PARAMS,
 )
 BATTERY_NAMES = ("SIM_BAT_ENABLE", "SIM_BAT_CAP_AH", "SIM_BAT_CELLS", "SIM_BAT_START")
 BATTERY_REPORT_HZ = 2.0  # BATTERY_STATUS to the autopilot per simulated second
@@ -100,6 +105,7 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
         "SIM_BAT_CAP_AH": 10.0,
         "SIM_BAT_CELLS": 6,
         "SIM_BAT_START": 1.0,
+        **{spec.name: spec.default for spec in SENSOR_PARAMS},
     }
     if scenario is not None:
         env = scenario.environment
@@ -110,6 +116,7 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
             values["SIM_TETHER_LEN"] = env.tether.length_m
         values["SIM_WIND_N"], values["SIM_WIND_E"], values["SIM_WIND_D"] = (float(w) for w in env.wind_ned_m_s)
         values["SIM_GROUND"] = 1 if env.ground else 0
+        values.update(getattr(scenario, "sensors", ()))  # (SIM_* name, value) pairs
     return values
 
 
@@ -175,4 +182,5 @@ __all__ = [
     "speed_factor",
     "BATTERY_NAMES",
     "BATTERY_REPORT_HZ",
+    "SENSOR_PARAM_NAMES",
 ]

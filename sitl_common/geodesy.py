@@ -46,3 +46,29 @@ class LocalTangentPlane:
             math.radians(lon_deg - self.lon0_deg) * self._m_per_rad_lon,
             self.alt0_m - alt_amsl_m,
         )
+
+
+# Earth's field as a centred tilted dipole (IGRF-13, epoch 2020): the geomagnetic north pole and
+# the mean equatorial field at the surface. Intensity and inclination within a few percent of the
+# World Magnetic Model at mid latitudes; the declination is the dipole's, which differs from the
+# WMM's by up to ~20 deg (Zurich: -14 deg against +3 deg), so an autopilot that looks up the real
+# declination (PX4's EKF2_DECL_TYPE) must be given this one instead (EKF2_MAG_DECL).
+GEOMAGNETIC_POLE_DEG = (80.65, -72.68)  # lat, lon
+DIPOLE_EQUATOR_GAUSS = 0.298
+
+
+def earth_field_ned_gauss(lat_deg: float, lon_deg: float) -> tuple[float, float, float]:
+    """The dipole's magnetic field at (lat, lon) on the surface, NED [gauss]."""
+    phi, lam = math.radians(lat_deg), math.radians(lon_deg)
+    phi_p, lam_p = (math.radians(a) for a in GEOMAGNETIC_POLE_DEG)
+    sin_m = math.sin(phi) * math.sin(phi_p) + math.cos(phi) * math.cos(phi_p) * math.cos(lam - lam_p)
+    sin_m = max(-1.0, min(1.0, sin_m))
+    horizontal = DIPOLE_EQUATOR_GAUSS * math.sqrt(1.0 - sin_m * sin_m)
+    down = 2.0 * DIPOLE_EQUATOR_GAUSS * sin_m
+    # the horizontal field points along the great circle towards the geomagnetic north pole
+    d_lam = lam_p - lam
+    declination = math.atan2(
+        math.sin(d_lam) * math.cos(phi_p),
+        math.cos(phi) * math.sin(phi_p) - math.sin(phi) * math.cos(phi_p) * math.cos(d_lam),
+    )
+    return (horizontal * math.cos(declination), horizontal * math.sin(declination), down)

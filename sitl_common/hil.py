@@ -15,7 +15,16 @@ time [us]):
    covariances unknown (NaN first).
 2. ``HIL_SENSOR`` (107), closes the exchange: xacc..zacc specific force FRD [m/s^2], x..zgyro
    FRD [rad/s], x..zmag FRD [gauss], abs_pressure [hPa], pressure_alt [m], temperature [degC],
-   fields_updated. The autopilot runs (or holds) its control step on it.
+   fields_updated (the fresh readings: :data:`SENSOR_FIELDS_ACCEL` and :data:`SENSOR_FIELDS_GYRO`
+   every exchange, :data:`SENSOR_FIELDS_MAG` and :data:`SENSOR_FIELDS_BARO` at the compass's and
+   the barometer's rates; stale fields hold the last reading). The autopilot runs (or holds) its
+   control step on it.
+
+Every SIM_GPS_RATE (10 Hz) of simulated time while the GPS is on, ``HIL_GPS`` (113) in PX4's
+format sits between the two in that exchange's datagram (same ``time_usec``; a re-sent state
+carries it again): lat/lon [degE7], alt AMSL [mm], eph/epv [cm], ground speed and vn/ve/vd
+[cm/s], cog [cdeg], fix_type 3, satellites_visible, id 0, yaw 0. The fix is SIM_GPS_LAG_MS
+old.
 
 ``HIL_STATE_QUATERNION`` (115, lat/lon, cm/s: too coarse for the truth link) goes only to tools
 that talk to the simulator, never to the autopilot.
@@ -60,9 +69,14 @@ FRAME_LOCAL_NED = _dialect.MAV_FRAME_LOCAL_NED
 FRAME_BODY_FRD = _dialect.MAV_FRAME_BODY_FRD
 SENSOR_FIELDS_IMU = 0x3F  # HIL_SENSOR.fields_updated bits 0-5: accelerometer and gyroscope
 SENSOR_FIELDS_ALL = 0x1FFF  # accel, gyro, mag, baro (abs, diff, pressure alt), temperature
+SENSOR_FIELDS_ACCEL = 0x007  # bits 0-2
+SENSOR_FIELDS_GYRO = 0x038  # bits 3-5
+SENSOR_FIELDS_MAG = 0x1C0  # bits 6-8
+SENSOR_FIELDS_BARO = 0x200 | 0x800 | 0x1000  # abs pressure, pressure altitude, temperature (no diff pressure)
 
 MSGID_ODOMETRY = _dialect.MAVLINK_MSG_ID_ODOMETRY
 MSGID_HIL_SENSOR = _dialect.MAVLINK_MSG_ID_HIL_SENSOR
+MSGID_HIL_GPS = _dialect.MAVLINK_MSG_ID_HIL_GPS
 MSGID_HIL_STATE_QUATERNION = _dialect.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
 MSGID_HIL_ACTUATOR_CONTROLS = _dialect.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 # The HIL messages of MAVLink: never forwarded to ground stations (at the exchange rate times
@@ -71,7 +85,7 @@ HIL_MESSAGE_IDS = frozenset(
     (
         MSGID_HIL_SENSOR,
         MSGID_HIL_STATE_QUATERNION,
-        _dialect.MAVLINK_MSG_ID_HIL_GPS,
+        MSGID_HIL_GPS,
         MSGID_ODOMETRY,
         MSGID_HIL_ACTUATOR_CONTROLS,
         _dialect.MAVLINK_MSG_ID_HIL_STATE,

@@ -1,7 +1,7 @@
 """A struct-based MAVLink 2 codec for the messages of the hot paths: the HIL exchange and the
 control-rate telemetry.
 
-The four HIL messages (ODOMETRY 331, HIL_STATE_QUATERNION 115, HIL_SENSOR 107,
+The HIL messages (ODOMETRY 331, HIL_STATE_QUATERNION 115, HIL_SENSOR 107, HIL_GPS 113,
 HIL_ACTUATOR_CONTROLS 93) are packed and unpacked every exchange, the telemetry of the control
 step's outputs at up to the control rate. pymavlink builds a message object, a header object
 and several intermediate buffers per frame; this codec packs the payload with one
@@ -114,6 +114,23 @@ FIELDS = {
         "id",
     ),
     "HIL_ACTUATOR_CONTROLS": ("time_usec", "flags", "controls", "mode"),
+    "HIL_GPS": (
+        "time_usec",
+        "lat",
+        "lon",
+        "alt",
+        "eph",
+        "epv",
+        "vel",
+        "vn",
+        "ve",
+        "vd",
+        "cog",
+        "fix_type",
+        "satellites_visible",
+        "id",
+        "yaw",
+    ),
 }
 
 
@@ -277,12 +294,13 @@ def split_frames(data, max_frames: int = 1 << 30) -> list[tuple[int, int, int]] 
 
 
 def codecs(system_id: int, component_id: int) -> dict[str, HilCodec]:
-    """The four HIL codecs of one sender, by message name."""
+    """The HIL codecs of one sender, by message name."""
     return {
         "ODOMETRY": HilCodec(_dialect.MAVLink_odometry_message, system_id, component_id),
         "HIL_STATE_QUATERNION": HilCodec(_dialect.MAVLink_hil_state_quaternion_message, system_id, component_id),
         "HIL_SENSOR": HilCodec(_dialect.MAVLink_hil_sensor_message, system_id, component_id),
         "HIL_ACTUATOR_CONTROLS": HilCodec(_dialect.MAVLink_hil_actuator_controls_message, system_id, component_id),
+        "HIL_GPS": HilCodec(_dialect.MAVLink_hil_gps_message, system_id, component_id),
     }
 
 

@@ -124,13 +124,25 @@ def _pymavlink_frames(link: SimLink, meas, to_autopilot: bool) -> bytes:
             0.0,
             meas.pressure_alt_m,
             meas.temperature_c,
-            0x1FFF,
+            meas.fields_updated,
             0,
         ),
     ]
     msgs = [msgs[0], msgs[2]] if to_autopilot else [msgs[0], msgs[1]]
-    out = b""
     seqs = (0, 1) if to_autopilot else (0, 2)  # one exchange takes three sequence numbers
+    fix = meas.gps
+    if fix is not None:  # HIL_GPS before HIL_SENSOR, in PX4's units; one more sequence number
+        gps = mav.hil_gps_encode(
+            meas.time_usec, fix.fix_type, _int(fix.lat_deg * 1e7, -900000000, 900000000),
+            _int(fix.lon_deg * 1e7, -1800000000, 1800000000), _int(fix.alt_m * 1000.0, -(2**31), 2**31 - 1),
+            _int(fix.eph_m * 100.0, 0, 65534), _int(fix.epv_m * 100.0, 0, 65534),
+            _int(math.hypot(fix.vn_m_s, fix.ve_m_s) * 100.0, 0, 65534),
+            *(_int(c * 100.0, -32768, 32767) for c in (fix.vn_m_s, fix.ve_m_s, fix.vd_m_s)),
+            _int((math.degrees(math.atan2(fix.ve_m_s, fix.vn_m_s)) % 360.0) * 100.0, 0, 35999),
+            fix.satellites, 0, 0,
+        )  # fmt: skip
+        msgs, seqs = ([msgs[0], gps, msgs[1]], (0, 1, 2)) if to_autopilot else (msgs, (0, 3))
+    out = b""
     start = mav.seq
     for m, k in zip(msgs, seqs):
         mav.seq = (start + k) & 0xFF
@@ -155,8 +167,10 @@ def test_state_datagrams_are_pymavlinks_frames():
         data = peer.recv(65536)
         assert data == to_autopilot
         msgs = mavlink2.MAVLink(None).parse_buffer(data)
-        assert [x.get_type() for x in msgs] == ["ODOMETRY", "HIL_SENSOR"]  # no HIL_STATE_QUATERNION
-        assert {x.time_usec for x in msgs} == {m.time_usec} and link.mav.seq == 1
+        # t = 0.2 s: on the 10 Hz GPS grid, so HIL_GPS is in it; no HIL_STATE_QUATERNION
+        assert [x.get_type() for x in msgs] == ["ODOMETRY", "HIL_GPS", "HIL_SENSOR"]
+        assert {x.time_usec for x in msgs} == {m.time_usec} and link.mav.seq == 2
+        assert [x.get_seq() for x in msgs] == [254, 255, 0]
         assert msgs[0].child_frame_id == mavlink2.MAV_FRAME_LOCAL_NED and msgs[0].vx == pytest.approx(
             m.velocity_ned_m_s[0]
         )

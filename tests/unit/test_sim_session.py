@@ -10,6 +10,7 @@ import pytest
 from simulator.loop import LoopStats, run_lockstep, run_realtime
 from simulator.physics.plant import Plant
 from simulator.scenario import load_scenario
+from simulator.sensors import SENSOR_PARAM_NAMES
 from simulator.session import Session, create_session, isa_pressure_hpa
 from simulator.sim_params import (
     SIM_PARAM_NAMES,
@@ -60,6 +61,7 @@ def test_table_is_complete_and_ordered():
         "SIM_BAT_CAP_AH",
         "SIM_BAT_CELLS",
         "SIM_BAT_START",
+        *SENSOR_PARAM_NAMES,  # simulator.sensors.params, after the plant's (indices unchanged)
     )
     assert all(s.min < s.max and s.unit is not None for s in SIM_PARAMS)
 
