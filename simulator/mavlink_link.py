@@ -21,8 +21,9 @@ Peers (UDP, one bound socket, no configured destination):
 
 HIL link (the contract: :mod:`sitl_common.hil`; the values: :mod:`simulator.hil_values`): per
 exchange ``ODOMETRY`` and ``HIL_SENSOR`` with one ``time_usec``, back to back in one datagram
-(``HIL_GPS`` between them when a GPS fix is due: SIM_GPS_RATE, additional traffic); the reply is one ``HIL_ACTUATOR_CONTROLS`` echoing it. Tools get ``ODOMETRY`` and
-``HIL_STATE_QUATERNION`` at the truth rate instead. These messages are packed / unpacked by
+(``HIL_GPS`` between them when a GPS fix is due: SIM_GPS_RATE, additional traffic); the reply
+is one ``HIL_ACTUATOR_CONTROLS`` echoing it. Tools get ``ODOMETRY`` and ``HIL_STATE_QUATERNION``
+at the truth rate instead. These messages are packed / unpacked by
 :mod:`sitl_common.hil_codec` (struct, byte-identical to pymavlink's frames); a reply that is not
 one whole unsigned frame per datagram goes through pymavlink as everything else does.
 
