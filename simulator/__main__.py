@@ -87,8 +87,24 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("LAT", "LON", "ALT"),
         help="NED origin: latitude, longitude [deg], altitude AMSL [m]",
     )
-    p.add_argument("--imu-noise", action="store_true", help="add Gaussian noise to IMU, mag and baro")
-    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument(
+        "--sensors",
+        choices=("ideal", "realistic"),
+        default=None,
+        help="sensor set (SIM_GYR_* .. SIM_GPS_*, docs/scenarios.md 'Sensors'), over the scenario's "
+        "`sensors:` (default: the scenario's, else ideal: the truth, GPS on at 10 Hz)",
+    )
+    p.add_argument(
+        "--imu-noise",
+        action="store_true",
+        help="the former noise switch: an alias of --sensors realistic",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the sensors' noise and failures, SIM_SENS_SEED (default: the scenario's, else 0)",
+    )
     p.add_argument(
         "--truth-rate",
         type=_positive,
@@ -145,6 +161,8 @@ def main(argv=None) -> int:
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and math.isfinite(alt)):
         parser.error(f"--home {lat} {lon} {alt}: latitude must be in [-90, 90], longitude in [-180, 180]")
     speed = args.speed
+    if args.imu_noise and args.sensors == "ideal":
+        parser.error("--imu-noise is --sensors realistic: it contradicts --sensors ideal")
 
     stopping = {"flag": False, "in_loop": False}
 
@@ -158,6 +176,7 @@ def main(argv=None) -> int:
 
     try:
         from simulator.scenario import load_scenario
+        from simulator.sensors import PRESETS
         from simulator.session import create_session
         from simulator.sim_params import ParamError
         from sitl_common.vehicle_config import DEFAULT_VEHICLE, ConfigError, load_vehicle
@@ -165,6 +184,10 @@ def main(argv=None) -> int:
         try:
             vehicle = load_vehicle(args.vehicle or DEFAULT_VEHICLE)
             scenario = load_scenario(args.scenario) if args.scenario else None
+            preset = "realistic" if args.imu_noise else args.sensors
+            sensors = dict(PRESETS[preset]) if preset else {}
+            if args.seed is not None:
+                sensors["SIM_SENS_SEED"] = args.seed
             session = create_session(
                 vehicle,
                 scenario,
@@ -172,8 +195,7 @@ def main(argv=None) -> int:
                 physics_rate_hz=args.physics_rate,
                 speed=speed,
                 home=(lat, lon, alt),
-                imu_noise=args.imu_noise,
-                seed=args.seed,
+                sensors=sensors,
             )
         except (ConfigError, ParamError, ValueError) as exc:
             print(f"sitl-sim: error: {exc}", file=sys.stderr)

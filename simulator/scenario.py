@@ -20,6 +20,7 @@ from typing import Literal
 import numpy as np
 
 from simulator import scenario_schema as schema
+from simulator.sensors.params import PRESETS, SCENARIO_KEYS, SENSOR_PARAMS
 from sitl_common.vehicle_config import (
     CONFIG_DIR,
     ConfigError,
@@ -146,6 +147,7 @@ class Scenario:
     actuator: Literal["motors", "ideal-wrench"]
     events: tuple[Event, ...]
     source: str
+    sensors: tuple[tuple[str, float], ...] = ()  # (SIM_* sensor name, value) of `sensors:`; () = ideal
 
 
 # ---------------------------------------------------------------------------------------------
@@ -317,6 +319,34 @@ def _event(sec: ConfigSection, duration_s: float) -> Event:
     )
 
 
+_SENSOR_SPECS = {s.name: s for s in SENSOR_PARAMS}
+
+
+def _sensors(top: ConfigSection) -> tuple[tuple[str, float], ...]:
+    """`sensors:` as (SIM_* name, value) pairs of every sensor parameter; () when omitted."""
+    if not top.has("sensors"):
+        return ()
+    raw = top.raw("sensors")
+    if isinstance(raw, str) and raw in PRESETS:
+        return tuple(PRESETS[raw].items())
+    if not isinstance(raw, dict):
+        top.fail("sensors", f"must be {', '.join(PRESETS)} or a mapping of sensor keys, got {raw!r}")
+    sec = top.section("sensors")
+    _check_keys(sec, "sensors")
+    values = dict(PRESETS[sec.string("base", tuple(PRESETS), default="ideal")])
+    for key, name in SCENARIO_KEYS.items():
+        if not sec.has(key):
+            continue
+        if key == "gps":
+            values[name] = 1 if sec.boolean(key) else 0
+            continue
+        v = _number(sec, "sensors", key)
+        if _SENSOR_SPECS[name].type == "int" and v != int(v):
+            sec.fail(key, f"must be an integer, got {v:g}")
+        values[name] = int(v) if _SENSOR_SPECS[name].type == "int" else v
+    return tuple(values.items())
+
+
 # ---------------------------------------------------------------------------------------------
 # Public API
 # ---------------------------------------------------------------------------------------------
@@ -378,6 +408,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             actuator=top.string("actuator", ACTUATORS, default="motors"),
             events=tuple(sorted(events, key=lambda e: e.t_s)),
             source=str(path.resolve()),
+            sensors=_sensors(top),
         )
         _check_tether_start(top, scenario)
     except ScenarioError:

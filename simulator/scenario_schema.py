@@ -22,6 +22,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from simulator.sensors.params import PRESETS, SCENARIO_KEYS
 from simulator.sim_params import SIM_PARAMS
 from sitl_common.vehicle_config import REPO_ROOT
 
@@ -231,6 +232,41 @@ FIELDS: tuple[Field, ...] = (
     ),
     Field("events[]", "tether", "mapping or `off`", "", "unchanged", "new tether (as above); `off`: cut it"),
 )
+
+
+SECTIONS["sensors"] = (
+    "`sensors` (a mapping)",
+    "The sensors as SIM_* parameters (`simulator/sensors/params.py`): every key is optional and takes the value of "
+    "`base` when omitted. `sensors: ideal` (the default) publishes the truth; `sensors: realistic` is the set "
+    'below ("Sensors"). A noise density per sqrt(Hz) gives std = density x sqrt(rate) at the sample rate.',
+)
+
+
+def _sensor_fields() -> tuple[Field, ...]:
+    top = Field(
+        "",
+        "sensors",
+        "`ideal`, `realistic` or a mapping",
+        "",
+        "ideal",
+        "the IMU, compass, barometer and GPS models (below); `ideal`: the truth, GPS on at 10 Hz",
+    )
+    base = Field("sensors", "base", "", "", "ideal", "the set the omitted keys come from", choices=tuple(PRESETS))
+    rows = []
+    for key, name in SCENARIO_KEYS.items():
+        spec = _SPEC[name]
+        if key == "gps":
+            rows.append(Field("sensors", key, "true or false", "", "base's (true)", f"`{name}`: GPS on (HIL_GPS)"))
+            continue
+        kind = "integer" if spec.type == "int" else "number"
+        default = f"base's ({spec.default:g})"
+        rows.append(
+            Field("sensors", key, kind, spec.unit, default, f"`{name}`: {spec.description}", **_sim_range(name))
+        )
+    return (top, base, *rows)
+
+
+FIELDS += _sensor_fields()
 
 
 def field(section: str, key: str) -> Field:

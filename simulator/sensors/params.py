@@ -21,7 +21,7 @@ import math
 from sitl_common.params import ParamSpec
 
 _ONOFF = {0: "off", 1: "on"}
-SEED_MAX = 2**24  # REAL32 on the wire holds every integer up to 2^24 exactly
+SEED_MAX = 10**7  # below 2^24: REAL32 on the wire holds each such integer exactly
 
 SENSOR_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("SIM_GYR_NOISE", 0.0, 0.0, 1.0, "rad/s/sqrt(Hz)", "Gyroscope white noise density (per axis)."),

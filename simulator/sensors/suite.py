@@ -138,7 +138,8 @@ class SensorSuite:
             return
         self._step = step
         if self._imu_plain:
-            self.accel, self.gyro = tuple(specific_force_frd), tuple(omega_frd)
+            self.accel = self.accel_ch.value = tuple(specific_force_frd)  # held for a later failure
+            self.gyro = self.gyro_ch.value = tuple(omega_frd)
             bits = FIELDS_ACCEL | FIELDS_GYRO
         else:
             bits = 0

@@ -30,6 +30,16 @@ CIRCLE = {
     "events": [{"t_s": 5.0, "mass_kg": 6.0, "drag": {"mu1": 0.2, "mu2": 0.01}, "wind_ned": [1, 0, 0], "tether": "off"}],
 }
 HOLD = {**CIRCLE, "trajectory": {"type": "hold", "position_ned": [0, 0, -1], "yaw_rad": 0.0}}
+# every key of `sensors:` (simulator.sensors.params.SCENARIO_KEYS), each at a valid value
+SENSORS = {
+    **CIRCLE,
+    "sensors": {
+        "base": "realistic", "gyro_noise": 2e-4, "gyro_bias_rw": 1e-5, "gyro_scale": 0.01, "accel_noise": 2e-3,
+        "accel_bias_rw": 1e-3, "accel_scale": -0.01, "mag_noise": 0.003, "mag_rate_hz": 75.0, "baro_noise_m": 0.2,
+        "baro_drift_m_s": 0.01, "baro_rate_hz": 25.0, "gps": True, "gps_rate_hz": 5.0, "gps_lag_ms": 150.0,
+        "gps_noise_m": 0.7, "gps_noise_v_m": 1.2, "gps_vel_noise_m_s": 0.1, "gps_sats": 12, "seed": 7,
+    },
+}  # fmt: skip
 # table section -> (document, dotted path of the section in it, how messages name it)
 WHERE = {
     "": (CIRCLE, "", ""),
@@ -40,6 +50,7 @@ WHERE = {
     "drag": (CIRCLE, "environment.drag", "environment.drag."),
     "tether": (CIRCLE, "environment.tether", "environment.tether."),
     "events[]": (CIRCLE, "events.0", "events[0]."),
+    "sensors": (SENSORS, "sensors", "sensors."),
 }
 
 
