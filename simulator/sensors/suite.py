@@ -27,13 +27,14 @@ from simulator.sensors.gps import GpsReading, GpsReceiver, geodetic
 from simulator.sensors.imu import accelerometer, gyroscope
 from simulator.sensors.mag import Magnetometer
 from sitl_common.geodesy import LocalTangentPlane
-from sitl_common.hil import SENSOR_FIELDS_ACCEL as FIELDS_ACCEL
-from sitl_common.hil import SENSOR_FIELDS_BARO as FIELDS_BARO
-from sitl_common.hil import SENSOR_FIELDS_GYRO as FIELDS_GYRO
-from sitl_common.hil import SENSOR_FIELDS_MAG as FIELDS_MAG
 
-# HIL_SENSOR.fields_updated (MAVLink HIL_SENSOR_UPDATED_FLAGS); no airspeed sensor, so the
-# differential pressure bit (10) is never set.
+# HIL_SENSOR.fields_updated (MAVLink HIL_SENSOR_UPDATED_FLAGS), as sitl_common.hil's
+# SENSOR_FIELDS_* (that module imports pymavlink, which this pure package may not); no airspeed
+# sensor, so the differential pressure bit (10) is never set.
+FIELDS_ACCEL = 0x007
+FIELDS_GYRO = 0x038
+FIELDS_MAG = 0x1C0
+FIELDS_BARO = 0x200 | 0x800 | 0x1000  # abs pressure, pressure altitude, temperature
 FIELDS_FRESH_ALL = FIELDS_ACCEL | FIELDS_GYRO | FIELDS_MAG | FIELDS_BARO
 
 

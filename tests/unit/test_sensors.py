@@ -5,6 +5,7 @@ HIL_GPS, every failure type doing what it says, determinism with a seed."""
 from __future__ import annotations
 
 import math
+import signal
 
 import numpy as np
 import pytest
@@ -83,6 +84,16 @@ def test_ideal_sensors_publish_the_truth_at_their_rates():
     for prev, row in zip(rows, rows[1:]):
         if not row[1] & FIELDS_MAG:
             assert row[4] == prev[4]
+
+
+def test_the_field_bits_are_the_contracts():
+    from sitl_common import hil
+
+    assert (FIELDS_ACCEL, FIELDS_GYRO, FIELDS_MAG, FIELDS_BARO) == (
+        hil.SENSOR_FIELDS_ACCEL, hil.SENSOR_FIELDS_GYRO, hil.SENSOR_FIELDS_MAG, hil.SENSOR_FIELDS_BARO,
+    )  # fmt: skip
+    assert FIELDS_FRESH_ALL == hil.SENSOR_FIELDS_ALL & ~0x400  # all but the differential pressure
+    assert mavlink2.HIL_SENSOR_UPDATED_ABS_PRESSURE == 0x200 and mavlink2.HIL_SENSOR_UPDATED_TEMPERATURE == 0x1000
 
 
 def test_the_compass_reads_the_home_field_in_body_axes():
@@ -350,3 +361,83 @@ def test_session_measure_is_deterministic_and_repeatable_within_a_step():
     assert s.sensors.inject(F.UNIT_GPS, F.OFF, 1) is None and s.params["SIM_GPS_LAG_MS"] == 100.0
     s.set_param("SIM_GPS_ENABLE", 0)  # a parameter change reaches the suite
     assert not s.sensors.gps_enabled
+
+
+# --- the scenario key and the command line -------------------------------------------------------
+SCENARIO = """
+duration_s: 2
+initial: {position_ned: [0, 0, -1]}
+trajectory: {type: hold, position_ned: [0, 0, -1]}
+"""
+
+
+def _load(tmp_path, text):
+    from simulator.scenario import load_scenario
+
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO + text)
+    return load_scenario(path)
+
+
+def test_scenario_sensors_become_the_sim_parameters(tmp_path):
+    from simulator.sim_params import initial_values
+
+    vehicle = load_vehicle()
+    assert _load(tmp_path, "").sensors == ()  # today's files: ideal
+    assert dict(_load(tmp_path, "sensors: realistic").sensors) == REALISTIC
+    assert dict(_load(tmp_path, "sensors: ideal").sensors) == IDEAL
+    mixed = _load(tmp_path, "sensors: {base: realistic, gps_lag_ms: 200, gps: false, seed: 7, gyro_noise: 1.0e-3}")
+    values = initial_values(vehicle, mixed)
+    assert (values["SIM_GPS_LAG_MS"], values["SIM_GPS_ENABLE"], values["SIM_SENS_SEED"]) == (200.0, 0, 7)
+    assert values["SIM_GYR_NOISE"] == 1e-3 and values["SIM_ACC_NOISE"] == REALISTIC["SIM_ACC_NOISE"]
+    issue = _load(
+        tmp_path, "sensors: {gyro_noise: 2.0e-4, accel_noise: 2.0e-3, gps_noise_m: 0.5, gps_lag_ms: 100, seed: 1}"
+    )
+    s = create_session(vehicle, issue)
+    assert (s.params["SIM_GPS_NOISE_H"], s.params["SIM_GYR_BIAS_RW"], s.sensors.seed) == (0.5, 0.0, 1)
+    over = create_session(vehicle, issue, sensors={"SIM_SENS_SEED": 9})  # sitl-sim --seed over the file
+    assert over.sensors.seed == 9 and over.params["SIM_GPS_LAG_MS"] == 100.0
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("sensors: noisy", "s.yaml: sensors: must be ideal, realistic or a mapping of sensor keys, got 'noisy'"),
+        ("sensors: 3", "s.yaml: sensors: must be ideal, realistic"),
+        ("sensors: {gyro_nois: 1.0}", "s.yaml: sensors.gyro_nois: unknown key (allowed: base, gyro_noise,"),
+        ("sensors: {base: noisy}", "s.yaml: sensors.base:"),
+        ("sensors: {seed: 1.5}", "s.yaml: sensors.seed: must be an integer, got 1.5"),
+        ("sensors: {gps: 1}", "s.yaml: sensors.gps: must be true or false"),
+        ("sensors: {gps_lag_ms: -5}", "s.yaml: sensors.gps_lag_ms: must be >= 0, got -5"),
+        ("sensors: {gps_lag_ms: 5000}", "s.yaml: sensors.gps_lag_ms: must be <= 1000, got 5000"),
+        ("sensors: {accel_noise: .nan}", "s.yaml: sensors.accel_noise:"),
+        ("sensors: {gps_rate_hz: 0}", "s.yaml: sensors.gps_rate_hz: must be >= 0.1"),
+    ],
+)
+def test_each_bad_sensors_value_is_named(tmp_path, text, words):
+    from simulator.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError) as err:
+        _load(tmp_path, text)
+    assert words in str(err.value)
+
+
+def test_sitl_sim_sensor_options():
+    from simulator.__main__ import build_parser, main
+
+    p = build_parser()
+    assert (p.parse_args([]).sensors, p.parse_args([]).seed, p.parse_args(["--imu-noise"]).imu_noise) == (
+        None,
+        None,
+        True,
+    )
+    assert "alias of --sensors realistic" in " ".join(p.format_help().split())
+    with pytest.raises(SystemExit) as exit_:
+        main(["--imu-noise", "--sensors", "ideal"])
+    assert exit_.value.code == 2
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        assert main(["--seed", "-1", "--port", "1"]) == 2  # SIM_SENS_SEED's range, said before binding
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
