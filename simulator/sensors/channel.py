@@ -37,6 +37,7 @@ class Channel:
         self.last_step: int | None = None
         self._line: deque = deque()  # (step, truth), oldest first, while a latency is in force
         self._delay_steps = 0
+        self.delayed = False  # a latency is in force: the truth must be given at every exchange
 
     def set_rate(self, rate_hz: float, min_steps: int = 1) -> None:
         """Sample at ``rate_hz`` [Hz] (at least every ``min_steps``: the exchange)."""
@@ -54,16 +55,13 @@ class Channel:
     def _refresh(self) -> None:
         extra = F.DELAYED_S[self.unit] if self.failure == F.DELAYED else 0.0
         self._delay_steps = self.lag_steps + int(round(extra * self.physics_rate_hz))
-        if not self._delay_steps:
+        self.delayed = self._delay_steps > 0
+        if not self.delayed:
             self._line.clear()
 
-    @property
-    def delayed(self) -> bool:
-        """A latency is in force: the truth must be given at every exchange."""
-        return self._delay_steps > 0
-
     def due(self, step: int) -> bool:
-        return step >= self.next_step or self._delay_steps > 0
+        """``sample`` has something to do at ``step`` (a sample is due, or the delay line records)."""
+        return step >= self.next_step or self.delayed
 
     def sample(self, step: int, truth) -> bool:
         """Take the truth at ``step``; True when a fresh reading (``self.value``) came of it."""

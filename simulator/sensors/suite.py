@@ -150,12 +150,14 @@ class SensorSuite:
                 bits |= FIELDS_GYRO
             self.accel, self.gyro = self.accel_ch.value, self.gyro_ch.value
         mag, baro, gps = self.mag_ch, self.baro_ch, self.gps_ch
-        if mag.due(step) and mag.sample(step, q_wxyz):
+        # due checks inline (attributes, not calls): most exchanges sample neither compass nor baro
+        if (step >= mag.next_step or mag.delayed) and mag.sample(step, q_wxyz):
             bits |= FIELDS_MAG
-        if baro.due(step) and baro.sample(step, (alt_amsl_m, t_s)):
+        if (step >= baro.next_step or baro.delayed) and baro.sample(step, (alt_amsl_m, t_s)):
             bits |= FIELDS_BARO
         self.mag, self.baro = mag.value, baro.value
-        self.gps: GpsReading | None = None
-        if self.gps_enabled and gps.due(step) and gps.sample(step, (*pos_ned, *vel_ned)):
-            self.gps = geodetic(gps.value, self._ltp)
+        fix = None
+        if self.gps_enabled and (step >= gps.next_step or gps.delayed) and gps.sample(step, (*pos_ned, *vel_ned)):
+            fix = geodetic(gps.value, self._ltp)
+        self.gps: GpsReading | None = fix
         self.fields_updated = bits
