@@ -60,6 +60,7 @@ class InMemoryHil:
         self._odom_head, rest = sim["ODOMETRY"].split("pose_covariance")
         self._odom_rest = rest.unpack(rest.pack(*hv.ODOMETRY_REST))
         self._sensor = sim["HIL_SENSOR"]
+        self._gps = sim["HIL_GPS"]
         self._act = ap["HIL_ACTUATOR_CONTROLS"]
         self.decoder = HilDecoder()
 
@@ -68,6 +69,11 @@ class InMemoryHil:
         head = self._odom_head
         self.decoder.odometry(head.unpack(head.pack(*hv.odometry_head(meas))) + self._odom_rest)
         return self.decoder.sensor(roundtrip(self._sensor, hv.sensor_values(meas)))
+
+    def gps(self, meas) -> tuple | None:
+        """The exchange's HIL_GPS values as they arrive (None when no fix is due), for a consumer
+        of HIL_GPS on the autopilot side; nothing reads them yet."""
+        return None if meas.gps is None else roundtrip(self._gps, hv.gps_values(meas.time_usec, meas.gps))
 
     def reply(self, time_usec: int, controls, flags: int, armed: bool):
         """Autopilot -> simulator: the HIL_ACTUATOR_CONTROLS record."""

@@ -110,6 +110,7 @@ def _set_environment(link: GcsLink, scenario) -> None:
     mu = env.drag if env.drag is not None else (0.0, 0.0)
     values = {"SIM_DRAG_MU1": mu[0], "SIM_DRAG_MU2": mu[1], "SIM_GROUND": 1 if env.ground else 0}
     values.update({f"SIM_WIND_{c}": float(w) for c, w in zip("NED", env.wind_ned_m_s)})
+    values.update(scenario.sensors)  # its `sensors:` (none: the simulator's own stay)
     if env.tether is not None:
         values["SIM_TETHER_LEN"] = env.tether.length_m
         values["SIM_TETHER"] = TETHER_CODES[env.tether.model]
