@@ -16,6 +16,7 @@ CLASSES = {
     "HIL_STATE_QUATERNION": mavlink2.MAVLink_hil_state_quaternion_message,
     "HIL_SENSOR": mavlink2.MAVLink_hil_sensor_message,
     "HIL_ACTUATOR_CONTROLS": mavlink2.MAVLink_hil_actuator_controls_message,
+    "HIL_GPS": mavlink2.MAVLink_hil_gps_message,
 }
 _INT_RANGES = {
     "B": (0, 255),
