@@ -21,6 +21,7 @@ examples:
   sitl-sim --speed max --cpu auto            # fastest lockstep: pinned to the CPU that
                                              #   sitl-autopilot --cpu auto picks for this port
   sitl-sim --realtime -i 1                   # wall-clock stepping on UDP 4561
+  sitl-sim --sensors realistic --seed 3      # noisy IMU, compass, baro; GPS 100 ms late (HIL_GPS 10 Hz)
 """
 
 

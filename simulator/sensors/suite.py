@@ -70,6 +70,7 @@ class SensorSuite:
             F.UNIT_GPS: GpsReceiver(),
         }
         self.seed = None
+        self._step = None  # the step sampled last: sample() at the same step again changes nothing
         self.channels: dict[int, Channel] = {}
         self.configure(params)
 
@@ -114,7 +115,6 @@ class SensorSuite:
         # The IMU without noise, bias, scale, latency or failure is the truth itself: no model call.
         g, a = self.gyro_ch, self.accel_ch
         self._imu_plain = all(c.failure == F.OK and c.model.ideal and not c.delayed for c in (g, a))
-        self._step = None  # the next sample() at any step runs
 
     # --- failures ------------------------------------------------------------------------------
     def inject(self, unit: int, failure_type: int, instance: int) -> str | None:

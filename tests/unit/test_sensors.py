@@ -441,3 +441,16 @@ def test_sitl_sim_sensor_options():
     finally:
         for sig, handler in handlers.items():
             signal.signal(sig, handler)
+
+
+def test_a_new_seed_reseeds_and_keeps_the_failures():
+    store = dict(REALISTIC, SIM_SENS_SEED=1)
+    s = SensorSuite(store, PHYSICS_HZ, 4, DEFAULT_HOME)
+    assert s.inject(F.UNIT_BARO, F.STUCK, 1) is None
+    run(s, 0.5)
+    store["SIM_SENS_SEED"] = 2
+    s.configure(store)
+    fresh_seed = SensorSuite(dict(REALISTIC, SIM_SENS_SEED=2), PHYSICS_HZ, 4, DEFAULT_HOME)
+    a, b = run(s, 1.0, 0.5, fixed=STILL), run(fresh_seed, 1.0, 0.5, fixed=STILL)
+    assert s.active_failures() == [(F.UNIT_BARO, F.STUCK, 1)]
+    assert [r[4] for r in a if r[1] & FIELDS_MAG] == [r[4] for r in b if r[1] & FIELDS_MAG]  # the compass: seed 2's
