@@ -20,6 +20,10 @@ from typing import Literal
 import numpy as np
 
 from simulator import scenario_schema as schema
+from simulator.physics.turbulence import Gust
+from simulator.sim_params import SIM_PARAMS
+from sitl_common.failures import TYPE_NAMES, UNIT_NAMES
+from sitl_common.params import ParamError
 from sitl_common.vehicle_config import (
     CONFIG_DIR,
     ConfigError,
@@ -113,13 +117,24 @@ class TetherSpec:
 
 
 @dataclass(frozen=True)
+class TurbulenceSpec:
+    """Dryden turbulence: intensity sigma [m/s], length scale L [m], seed."""
+
+    intensity_m_s: float
+    length_scale_m: float
+    seed: int
+
+
+@dataclass(frozen=True)
 class Environment:
-    """drag: (mu1 [N s/m], mu2 [N s^2/m^2]) of eq. (4), or None; tether or None; wind [m/s]."""
+    """drag: (mu1 [N s/m], mu2 [N s^2/m^2]) of eq. (4), or None; tether or None; wind [m/s];
+    turbulence or None."""
 
     drag: tuple[float, float] | None
     tether: TetherSpec | None
     wind_ned_m_s: np.ndarray
     ground: bool
+    turbulence: TurbulenceSpec | None = None
 
 
 @dataclass(frozen=True)
@@ -132,6 +147,9 @@ class Event:
     drag: tuple[float, float] | None = None
     wind_ned_m_s: np.ndarray | None = None
     tether: TetherSpec | None | Literal["off"] = None
+    set: tuple[tuple[str, float], ...] | None = None  # SIM_* (name, value) pairs, validated
+    failure: tuple[int, int, int] | None = None  # (unit, type, instance) as MAV_CMD_INJECT_FAILURE
+    gust: Gust | None = None  # its t0_s is the event's t_s
 
 
 @dataclass(frozen=True)
@@ -283,8 +301,62 @@ def _tether(sec: ConfigSection, key: str) -> TetherSpec | Literal["off"]:
     )
 
 
+_SIM_SPECS = {spec.name: spec for spec in SIM_PARAMS}
+
+
+def _turbulence(sec: ConfigSection, key: str) -> TurbulenceSpec | None:
+    if _is_off(sec.raw(key)):
+        return None
+    turb = sec.section(key)
+    _check_keys(turb, "turbulence")
+    seed = _number(turb, "turbulence", "seed", 0)
+    if seed != int(seed):
+        turb.fail("seed", f"must be an integer, got {seed:g}")
+    return TurbulenceSpec(
+        intensity_m_s=_number(turb, "turbulence", "intensity_m_s"),
+        length_scale_m=_number(turb, "turbulence", "length_scale_m", 10.0),
+        seed=int(seed),
+    )
+
+
+def _set(sec: ConfigSection) -> tuple[tuple[str, float], ...]:
+    """{SIM_NAME: value}: every name a simulator parameter, every value within its range."""
+    values = sec.section("set")
+    if not values.data:
+        sec.fail("set", "must name at least one SIM_* parameter")
+    out = []
+    for name in values.data:
+        spec = _SIM_SPECS.get(name)
+        if spec is None:
+            values.fail(name, f"not a simulator parameter (known: {', '.join(_SIM_SPECS)})")
+        raw = values.number(name)
+        try:
+            out.append((name, float(spec.validate(raw))))
+        except ParamError as exc:
+            values.fail(name, str(exc))
+    return tuple(out)
+
+
+def _failure(sec: ConfigSection) -> tuple[int, int, int]:
+    f = sec.section("failure")
+    _check_keys(f, "failure")
+    instance = _number(f, "failure", "instance", 0)
+    if instance != int(instance):
+        f.fail("instance", f"must be an integer, got {instance:g}")
+    unit = f.string("unit", tuple(UNIT_NAMES))
+    ftype = f.string("type", tuple(TYPE_NAMES))
+    return UNIT_NAMES[unit], TYPE_NAMES[ftype], int(instance)
+
+
+def _gust(sec: ConfigSection, t_s: float) -> Gust:
+    g = sec.section("gust")
+    _check_keys(g, "gust")
+    amp = _vector(g, "gust", "amplitude_ned")
+    return Gust(t_s, _number(g, "gust", "duration_s"), tuple(float(a) for a in amp))
+
+
 def _environment(sec: ConfigSection | None) -> Environment:
-    """Omitted keys (or `off`) mean: no drag, no tether, no wind, no ground."""
+    """Omitted keys (or `off`) mean: no drag, no tether, no wind, no ground, no turbulence."""
     if sec is None:
         return Environment(drag=None, tether=None, wind_ned_m_s=readonly(np.zeros(3)), ground=False)
     _check_keys(sec, "environment")
@@ -295,6 +367,7 @@ def _environment(sec: ConfigSection | None) -> Environment:
         tether=None if tether == "off" else tether,
         wind_ned_m_s=readonly(_vector(sec, "environment", "wind_ned", default=np.zeros(3))),
         ground=sec.boolean("ground", default=False),
+        turbulence=_turbulence(sec, "turbulence") if sec.has("turbulence") else None,
     )
 
 
@@ -314,6 +387,9 @@ def _event(sec: ConfigSection, duration_s: float) -> Event:
         drag=(0.0, 0.0) if drag == "off" else drag,
         wind_ned_m_s=None if wind is None else readonly(wind),
         tether=_tether(sec, "tether") if sec.has("tether") else None,
+        set=_set(sec) if sec.has("set") else None,
+        failure=_failure(sec) if sec.has("failure") else None,
+        gust=_gust(sec, t_s) if sec.has("gust") else None,
     )
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from simulator.sim_params import SIM_PARAMS
+from sitl_common.failures import TYPE_NAMES, UNIT_NAMES
 from sitl_common.vehicle_config import REPO_ROOT
 
 DOC_PATH = REPO_ROOT / "docs" / "scenarios.md"
@@ -98,9 +99,24 @@ SECTIONS: dict[str, tuple[str, str]] = {
         "Eq. (4) on the airspeed va = v - wind: f_a = -(mu1 |va| + mu2 |va|^2) va / |va|.",
     ),
     "tether": ("`tether` (in `environment` and in events)", "A tether anchored at the NED origin."),
+    "turbulence": (
+        "`turbulence` (in `environment`)",
+        "Dryden turbulence (simulator/physics/turbulence.py) added to the wind: the SIM_WIND_TURB, "
+        "SIM_WIND_TURB_L and SIM_WIND_SEED parameters.",
+    ),
     "events[]": (
         "each entry of `events`",
-        "Changes applied at t_s; each event changes at least one of mass_kg, drag, wind_ned, tether.",
+        "Changes applied at t_s; each event changes at least one of mass_kg, drag, wind_ned, tether, set, "
+        "failure, gust.",
+    ),
+    "failure": (
+        "`failure` (in events)",
+        "A failure injected as MAV_CMD_INJECT_FAILURE would inject it (units and types by name). A combination "
+        "the simulator does not implement makes the run fail to start the event (a message says why).",
+    ),
+    "gust": (
+        "`gust` (in events)",
+        "A 1-cosine gust added to the wind from t_s: v(t) = A/2 (1 - cos(2 pi (t - t_s) / D)) for D seconds.",
     ),
 }
 
@@ -170,6 +186,7 @@ FIELDS: tuple[Field, ...] = (
         **_sim_range("SIM_WIND_N"),
     ),
     Field("environment", "ground", "true or false", "", "false", "a ground plane at z_ned = 0"),
+    Field("environment", "turbulence", "mapping or `off`", "", "off", "Dryden turbulence (below); `off`: none"),
     # -- drag
     Field(
         "drag",
@@ -208,6 +225,26 @@ FIELDS: tuple[Field, ...] = (
         "`constraint`: a physical rope (slack allowed); `paper`: the formula of eq. (6)",
         choices=("constraint", "paper"),
     ),
+    # -- turbulence
+    Field(
+        "turbulence",
+        "intensity_m_s",
+        "number",
+        "m/s",
+        REQUIRED,
+        "standard deviation sigma of each component",
+        **_sim_range("SIM_WIND_TURB"),
+    ),
+    Field(
+        "turbulence",
+        "length_scale_m",
+        "number",
+        "m",
+        "10",
+        "length scale L (time scale L / airspeed, airspeed floored at 1 m/s)",
+        **_sim_range("SIM_WIND_TURB_L"),
+    ),
+    Field("turbulence", "seed", "integer", "", "0", "seed of the noise", **_sim_range("SIM_WIND_SEED")),
     # -- events
     Field("events[]", "t_s", "number", "s", REQUIRED, "when, in simulated time; within [0, duration_s]"),
     Field(
@@ -230,6 +267,23 @@ FIELDS: tuple[Field, ...] = (
         **_sim_range("SIM_WIND_N"),
     ),
     Field("events[]", "tether", "mapping or `off`", "", "unchanged", "new tether (as above); `off`: cut it"),
+    Field(
+        "events[]",
+        "set",
+        "mapping of SIM_* names to numbers",
+        "",
+        "unchanged",
+        "any simulator parameter (e.g. SIM_ENGINE_FAIL: 1, SIM_ENGINE_MUL: 0.7), each within its range",
+    ),
+    Field("events[]", "failure", "mapping", "", "none", "a failure to inject (below)"),
+    Field("events[]", "gust", "mapping", "", "none", "a 1-cosine gust (below)"),
+    # -- failure
+    Field("failure", "unit", "", "", REQUIRED, "the part (PX4's FAILURE_UNIT)", choices=tuple(UNIT_NAMES)),
+    Field("failure", "type", "", "", REQUIRED, "what happens to it (PX4's FAILURE_TYPE)", choices=tuple(TYPE_NAMES)),
+    Field("failure", "instance", "integer", "", "0", "which one, 1-based (motor number); 0 = all", ge=0, le=255),
+    # -- gust
+    Field("gust", "amplitude_ned", "3 numbers", "m/s", REQUIRED, "peak gust velocity A, NED", ge=-100.0, le=100.0),
+    Field("gust", "duration_s", "number", "s", REQUIRED, "duration D", gt=0.0, le=3600.0),
 )
 
 

@@ -20,6 +20,12 @@ each run of physics steps (the power at its end, held over it: a few multiplicat
 exchange); the battery is drained by its mean over each report interval when a report is due
 (:meth:`Session.battery_due`, ``BATTERY_REPORT_HZ`` of simulated time) or read
 (:meth:`Session.battery_reading`). It never acts on the plant.
+
+Disturbances and failures (:mod:`simulator.disturbances`): turbulence (SIM_WIND_TURB*) and gusts
+move the wind once per exchange; SIM_ENGINE_FAIL / SIM_ENGINE_MUL and
+:meth:`Session.inject_failure` (MAV_CMD_INJECT_FAILURE, scenario ``failure`` events) scale rotor
+thrust. A scenario's ``failure`` and ``gust`` events are scheduled beside its parameter changes
+and land on the same step grid, so the processes and the in-process runner fly them identically.
 """
 
 from __future__ import annotations
@@ -32,11 +38,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simulator.disturbances import DISTURBANCE_NAMES, Disturbances, FailureResult
 from simulator.physics import layout as L
 from simulator.physics.battery import Battery, electrical_power_w, rotor_shaft_power_w, wrench_shaft_power_w
+from simulator.physics.turbulence import Gust
 from simulator.sim_params import (
     BATTERY_NAMES,
     BATTERY_REPORT_HZ,
+    FAILURE_EVENT,
+    GUST_EVENT,
     SIM_PARAM_NAMES,
     ParamError,
     apply_to_plant,
@@ -45,6 +55,7 @@ from simulator.sim_params import (
     make_store,
     speed_factor,
 )
+from sitl_common import failures
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import LAYOUT_IDEAL_WRENCH, LAYOUT_ROTOR_SPEEDS
 from sitl_common.rotation import ned_to_frd
@@ -152,6 +163,7 @@ class Session:
         self._shaft_j = 0.0  # rotor shaft energy since the battery was last drained [J]
         self._battery_step = 0  # the physics step it was last drained at
         apply_to_plant(plant, params)
+        self.disturbances = Disturbances(plant, params, actuator)
         self._refresh_wind()
         for t_s, name, value in changes:
             self.schedule(name, value, t_s)
@@ -179,6 +191,10 @@ class Session:
         if self.paused:
             return False
         target = self.step_index + self.steps_per_exchange
+        dist = self.disturbances
+        if dist.active:
+            dist.exchange(self.t_s, self.exchange_period_s, self.plant.velocity_ned_m_s())
+            self._wind = dist.wind
         while self.step_index < target:
             next_change = self._schedule[0][0] if self._schedule else target
             n = min(target, next_change) - self.step_index
@@ -213,12 +229,20 @@ class Session:
 
         Validated now (ParamError names what is wrong, nothing is scheduled). NaN t_s = now.
         At most MAX_PENDING_CHANGES changes wait at a time (ParamError beyond).
+        ``name`` may also be FAILURE_EVENT (value (unit, type, instance), by number) or
+        GUST_EVENT (value a Gust; its t0_s becomes the step's time).
         Returns the physics step index at which it applies.
         """
-        self.params.spec(name).validate(value)
+        if name == FAILURE_EVENT:
+            failures.parse_request(*value)
+        elif name == GUST_EVENT:
+            if not isinstance(value, Gust):
+                raise ParamError(f"a gust must be a Gust, got {value!r}")
+        else:
+            self.params.spec(name).validate(value)
         t_s = float(t_s)
         if math.isnan(t_s):
-            self.set_param(name, value)
+            self._apply_change(name, value)
             return self.step_index
         if not math.isfinite(t_s) or t_s < 0.0:
             raise ParamError(f"{name}: time {t_s} s is not a finite time >= 0")
@@ -239,9 +263,34 @@ class Session:
         while self._schedule and self._schedule[0][0] <= self.step_index:
             _, _, name, value = heapq.heappop(self._schedule)
             try:
-                self.set_param(name, value)
+                self._apply_change(name, value)
             except ParamError as exc:  # valid when scheduled, refused by the physics now
                 self.messages.append(f"scheduled change at t = {self.t_s:g} s failed: {exc}")
+
+    def _apply_change(self, name: str, value) -> None:
+        if name == FAILURE_EVENT:
+            res = self.inject_failure(*failures.parse_request(*value))
+            if not res.accepted:
+                raise ParamError(res.text)
+        elif name == GUST_EVENT:
+            g = Gust(self.t_s, value.duration_s, value.amplitude_ned_m_s)
+            try:
+                self.disturbances.add_gust(g, self.t_s)
+            except ValueError as exc:
+                raise ParamError(f"gust refused: {exc}") from None
+            self._wind = self.disturbances.wind
+            self.messages.append(f"gust at t = {self.t_s:g} s for {g.duration_s:g} s")
+        else:
+            self.set_param(name, value)
+
+    def inject_failure(self, unit: int, ftype: int, instance: int) -> FailureResult:
+        """Apply one MAV_CMD_INJECT_FAILURE (integers, ``sitl_common.failures.parse_request``)
+        now: motors here, sensor units in ``self.sensors`` when the session has a sensor suite.
+        An applied one is recorded in ``disturbances.injections`` and told to the operator."""
+        res = self.disturbances.inject(unit, ftype, instance, self.t_s, getattr(self, "sensors", None))
+        if res.accepted:
+            self.messages.append(res.text)
+        return res
 
     def _on_changed(self, name: str) -> None:
         if name == "SIM_SPEED":
@@ -254,6 +303,9 @@ class Session:
             elif name != "SIM_BAT_ENABLE":
                 self.battery.configure(float(p["SIM_BAT_CAP_AH"]), int(p["SIM_BAT_CELLS"]))
             self.battery_on = bool(p["SIM_BAT_ENABLE"])
+        elif name in DISTURBANCE_NAMES:
+            self.disturbances.on_param(name, self.t_s)
+            self._wind = self.disturbances.wind
         else:
             apply_to_plant(self.plant, self.params, (name,))
             if name.startswith("SIM_WIND_"):
@@ -261,11 +313,7 @@ class Session:
 
     def _refresh_wind(self) -> None:
         # measure() runs every exchange: the airspeed's wind is cached, not read from the store
-        self._wind = (
-            float(self.params["SIM_WIND_N"]),
-            float(self.params["SIM_WIND_E"]),
-            float(self.params["SIM_WIND_D"]),
-        )
+        self._wind = self.disturbances.push_wind(self.t_s)
 
     # --- battery -------------------------------------------------------------------------
     def _shaft_power_w(self) -> float:

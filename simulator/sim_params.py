@@ -24,6 +24,11 @@ index  name              unit      Plant call
 12     SIM_BAT_CELLS     -         none: its cells in series (4.2 V full, 3.5 V empty each)
 13     SIM_BAT_START     -         none: its state of charge at the start (0..1); set later: a
                                    battery at that charge from then on
+14     SIM_WIND_TURB     m/s       none here: ``simulator.disturbances`` (Dryden intensity)
+15     SIM_WIND_TURB_L   m         Dryden length scale
+16     SIM_WIND_SEED     -         turbulence seed
+17     SIM_ENGINE_FAIL   -         ``set_thrust_multipliers``: failed motors, bitmask (bit 0 = 1)
+18     SIM_ENGINE_MUL    -         their thrust multiplier 0..1 (0 = off)
 =====  ================  ========  =========================================================
 
 The battery never changes the physics (thrust does not depend on its voltage); the simulator
@@ -36,6 +41,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import replace
 
+from simulator.disturbances import DISTURBANCE_PARAMS
 from sitl_common.params import ParamError, ParamSpec, ParamStore
 
 TETHER_MODELS = {0: "off", 1: "constraint", 2: "paper"}
@@ -74,10 +80,15 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
         "",
         "Simulated battery state of charge at the start (fraction); a change later is a battery at that charge.",
     ),
-)
+) + DISTURBANCE_PARAMS  # turbulence and failed motors (simulator.disturbances)
 BATTERY_NAMES = ("SIM_BAT_ENABLE", "SIM_BAT_CAP_AH", "SIM_BAT_CELLS", "SIM_BAT_START")
 BATTERY_REPORT_HZ = 2.0  # BATTERY_STATUS to the autopilot per simulated second
 SIM_PARAM_NAMES: tuple[str, ...] = tuple(s.name for s in SIM_PARAMS)
+# Scenario events that are not parameter changes, scheduled beside them (``Session.schedule``):
+# a failure as MAV_CMD_INJECT_FAILURE (value (unit, type, instance)) and a gust (value a
+# ``simulator.physics.turbulence.Gust`` whose t0_s is replaced by the event's time).
+FAILURE_EVENT = "@failure"
+GUST_EVENT = "@gust"
 
 
 def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, float]:
@@ -110,6 +121,10 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
             values["SIM_TETHER_LEN"] = env.tether.length_m
         values["SIM_WIND_N"], values["SIM_WIND_E"], values["SIM_WIND_D"] = (float(w) for w in env.wind_ned_m_s)
         values["SIM_GROUND"] = 1 if env.ground else 0
+        turb = getattr(env, "turbulence", None)
+        if turb is not None:
+            values["SIM_WIND_TURB"], values["SIM_WIND_TURB_L"] = turb.intensity_m_s, turb.length_scale_m
+            values["SIM_WIND_SEED"] = turb.seed
     return values
 
 
@@ -138,6 +153,11 @@ def event_changes(event) -> list[tuple[str, float]]:
             changes += [("SIM_TETHER", TETHER_CODES[event.tether.model]), ("SIM_TETHER_LEN", event.tether.length_m)]
     if event.wind_ned_m_s is not None:
         changes += [(f"SIM_WIND_{c}", float(w)) for c, w in zip("NED", event.wind_ned_m_s)]
+    changes += list(getattr(event, "set", None) or ())
+    if getattr(event, "gust", None) is not None:
+        changes.append((GUST_EVENT, event.gust))
+    if getattr(event, "failure", None) is not None:
+        changes.append((FAILURE_EVENT, event.failure))
     return changes
 
 
@@ -175,4 +195,6 @@ __all__ = [
     "speed_factor",
     "BATTERY_NAMES",
     "BATTERY_REPORT_HZ",
+    "FAILURE_EVENT",
+    "GUST_EVENT",
 ]

@@ -8,7 +8,8 @@ compiled call, not one Python call per force.
 Per step (commands held constant over it, zero-order hold):
 
 1. actuator wrench (f, tau) at the RK4 stage times t, t + dt/2, t + dt: eq. (7) with the exact
-   rotor lag (``motors``), or the commanded ideal wrench;
+   rotor lag and each rotor's thrust multiplier (failures; ``motors``), or the commanded ideal
+   wrench;
 2. contact modes, decided at the start of the step and held over its stages: tether engaged
    (on the sphere, ``tether``); resting on the ground (the free acceleration does
    not lift the vehicle: hold it, ``ground``); else classic RK4 on [x, v, q, omega] with the

@@ -59,7 +59,9 @@ P_GROUND_Z = 30  # z of the ground plane, NED [m] (above ground is z < P_GROUND_
 P_ACTUATOR = 31  # one of ACTUATOR_MOTORS, ACTUATOR_IDEAL_WRENCH
 P_WRENCH_CMD = 32  # ideal actuator: [f (N, along -z body), tau_x, tau_y, tau_z (N m, FRD)]
 P_MOTOR_TAU = 36  # rotor lag time constant [s]; 0 = ideal
-P_MOTOR_CMD = 37  # n clipped rotor speed commands [rad/s] follow
+MAX_ROTORS = 16  # rotors a vehicle may have (the multiplier block below is fixed)
+P_MOTOR_MUL = 37  # MAX_ROTORS rotor thrust multipliers, 0..1, 1 = healthy (failed rotors: SIM_ENGINE_*, injection)
+P_MOTOR_CMD = P_MOTOR_MUL + MAX_ROTORS  # n clipped rotor speed commands [rad/s] follow
 
 
 def param_size(n_motors: int) -> int:

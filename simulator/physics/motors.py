@@ -7,8 +7,12 @@ command c. The command is held over a step (zero-order hold), so the lag is solv
 tau (no stiffness limit when tau < dt) and gives exactly 63.2 % of a step after tau.
 tau = 0 means ideal rotors: the speed equals the clipped command.
 
-The wrench is eq. (7), ``[f, tau_x, tau_y, tau_z] = B [w_1^2 ... w_n^2]``, with B from
-``sitl_common.airframe.Airframe.effectiveness()`` (the one place the geometry is declared).
+The wrench is eq. (7), ``[f, tau_x, tau_y, tau_z] = B [k_1 w_1^2 ... k_n w_n^2]``, with B from
+``sitl_common.airframe.Airframe.effectiveness()`` (the one place the geometry is declared) and
+k_i the rotor's thrust multiplier (1 healthy; a failed rotor, ``SIM_ENGINE_FAIL`` /
+``SIM_ENGINE_MUL`` or MAV_CMD_INJECT_FAILURE, makes k_i times its thrust and drag torque: a
+damaged or stopped propeller at the commanded speed). k_i = 1 multiplies exactly, so healthy
+rotors give the same numbers as before the multipliers existed.
 f >= 0 always: real rotors cannot push (see the ideal-wrench actuator in ``plant`` for the
 idealised alternative).
 """
@@ -19,7 +23,7 @@ import math
 
 import numpy as np
 
-from simulator.physics.layout import P_MOTOR_CMD, S_MOTOR
+from simulator.physics.layout import P_MOTOR_CMD, P_MOTOR_MUL, S_MOTOR
 from sitl_common.jit import njit
 
 
@@ -41,7 +45,8 @@ def lagged_speed(speed0_rad_s, command_rad_s, decay):
 def rotor_wrench(effectiveness, state, params, decay):
     """Eq. (7) at the rotor speeds reached ``decay`` into the current hold interval.
 
-    Speeds start at ``state[S_MOTOR:]`` and move towards ``params[P_MOTOR_CMD:]``.
+    Speeds start at ``state[S_MOTOR:]`` and move towards ``params[P_MOTOR_CMD:]``; each
+    rotor's w^2 is scaled by its thrust multiplier (``layout.P_MOTOR_MUL``).
     Returns (f [N], tau_x, tau_y, tau_z [N m], body FRD).
     """
     f = 0.0
@@ -50,7 +55,7 @@ def rotor_wrench(effectiveness, state, params, decay):
     tz = 0.0
     for i in range(effectiveness.shape[1]):
         w = lagged_speed(state[S_MOTOR + i], params[P_MOTOR_CMD + i], decay)
-        w2 = w * w
+        w2 = w * w * params[P_MOTOR_MUL + i]
         f += effectiveness[0, i] * w2
         tx += effectiveness[1, i] * w2
         ty += effectiveness[2, i] * w2

@@ -132,6 +132,8 @@ class Plant:
         self.dt_s = 1.0 / rate
         self._effectiveness = np.ascontiguousarray(vehicle.airframe.effectiveness(), dtype=np.float64)
         self.n_motors = int(self._effectiveness.shape[1])
+        if self.n_motors > L.MAX_ROTORS:
+            raise ValueError(f"at most {L.MAX_ROTORS} rotors, the airframe has {self.n_motors}")
         self._min_speed = _scalar(vehicle.motor.min_speed_rad_s, "motor.min_speed_rad_s", 0.0)
         self._max_speed = _scalar(vehicle.motor.max_speed_rad_s, "motor.max_speed_rad_s", self._min_speed)
         self._state = np.zeros(L.state_size(self.n_motors))
@@ -148,6 +150,8 @@ class Plant:
         p[L.P_TETHER_MODEL] = L.TETHER_OFF
         p[L.P_TETHER_LENGTH] = _scalar(vehicle.tether_length_m, "tether_length_m", 0.0, strict=True)
         p[L.P_ACTUATOR] = L.ACTUATOR_MOTORS
+        self._mul = L.P_MOTOR_MUL
+        p[self._mul : self._mul + L.MAX_ROTORS] = 1.0
         self.set_mass(vehicle.mass_kg, vehicle.inertia_kg_m2)
         self.reset((0.0, 0.0, 0.0))
 
@@ -169,6 +173,10 @@ class Plant:
         if self._snapshot is None:  # else the outputs of the snapshot are still in self._out
             evaluate_outputs(self._state, self._params, self._effectiveness, self._out)
         return self._state.tolist(), self._out.tolist()
+
+    def velocity_ned_m_s(self) -> list:
+        """v now, NED [m/s], plain floats (the turbulence's convection speed)."""
+        return self._state[L.S_VEL : L.S_VEL + 3].tolist()
 
     def rotor_speeds(self) -> list:
         """The rotor speeds now [rad/s], paper numbering, plain floats (the battery's drain)."""
@@ -302,6 +310,30 @@ class Plant:
         p[L.P_WRENCH_CMD + 1 : L.P_WRENCH_CMD + 4] = tau
         if p[L.P_ACTUATOR] != L.ACTUATOR_MOTORS:
             self._snapshot = None
+
+    @property
+    def thrust_multipliers(self) -> np.ndarray:
+        """Each rotor's thrust (and drag torque) multiplier, paper numbering; 1 = healthy."""
+        return self._params[self._mul : self._mul + self.n_motors].copy()
+
+    def set_thrust_multipliers(self, multipliers: Sequence[float]) -> None:
+        """Rotor thrust multipliers in [0, 1] (0: no thrust, a stopped or lost propeller; the
+        rotor speed still follows its command, so only the wrench changes). Motors actuator only:
+        the ideal wrench has no rotors to fail."""
+        k = _vector(multipliers, self.n_motors, "thrust multipliers")
+        if np.any(k < 0.0) or np.any(k > 1.0):
+            raise ValueError(f"thrust multipliers must lie in [0, 1], got {k.tolist()}")
+        self._params[self._mul : self._mul + self.n_motors] = k
+        self._snapshot = None
+
+    def rotor_thrusts_n(self) -> list:
+        """Each rotor's thrust now [N] (c_T k_i w_i^2 at the stored speeds), plain floats: the
+        truth a failure test reads."""
+        c_t = float(self.vehicle.airframe.thrust_coefficient)
+        s, p, n = self._state, self._params, self.n_motors
+        if p[L.P_ACTUATOR] != L.ACTUATOR_MOTORS:
+            return [math.nan] * n
+        return [c_t * float(s[L.S_MOTOR + i]) ** 2 * float(p[self._mul + i]) for i in range(n)]
 
     # --- vehicle and environment -------------------------------------------------------------
     @property

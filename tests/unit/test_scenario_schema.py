@@ -25,9 +25,21 @@ CIRCLE = {
         "tether": {"length_m": 2.0, "model": "constraint"},
         "wind_ned": [0, 0, 0],
         "ground": False,
+        "turbulence": {"intensity_m_s": 0.5, "length_scale_m": 10.0, "seed": 1},
     },
     "actuator": "motors",
-    "events": [{"t_s": 5.0, "mass_kg": 6.0, "drag": {"mu1": 0.2, "mu2": 0.01}, "wind_ned": [1, 0, 0], "tether": "off"}],
+    "events": [
+        {
+            "t_s": 5.0,
+            "mass_kg": 6.0,
+            "drag": {"mu1": 0.2, "mu2": 0.01},
+            "wind_ned": [1, 0, 0],
+            "tether": "off",
+            "set": {"SIM_ENGINE_FAIL": 1, "SIM_ENGINE_MUL": 0.7},
+            "failure": {"unit": "motor", "type": "off", "instance": 1},
+            "gust": {"amplitude_ned": [1.0, 0.0, 0.0], "duration_s": 1.0},
+        }  # fmt: skip
+    ],
 }
 HOLD = {**CIRCLE, "trajectory": {"type": "hold", "position_ned": [0, 0, -1], "yaw_rad": 0.0}}
 # table section -> (document, dotted path of the section in it, how messages name it)
@@ -40,6 +52,9 @@ WHERE = {
     "drag": (CIRCLE, "environment.drag", "environment.drag."),
     "tether": (CIRCLE, "environment.tether", "environment.tether."),
     "events[]": (CIRCLE, "events.0", "events[0]."),
+    "turbulence": (CIRCLE, "environment.turbulence", "environment.turbulence."),
+    "failure": (CIRCLE, "events.0.failure", "events[0].failure."),
+    "gust": (CIRCLE, "events.0.gust", "events[0].gust."),
 }
 
 

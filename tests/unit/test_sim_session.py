@@ -60,6 +60,11 @@ def test_table_is_complete_and_ordered():
         "SIM_BAT_CAP_AH",
         "SIM_BAT_CELLS",
         "SIM_BAT_START",
+        "SIM_WIND_TURB",
+        "SIM_WIND_TURB_L",
+        "SIM_WIND_SEED",
+        "SIM_ENGINE_FAIL",
+        "SIM_ENGINE_MUL",
     )
     assert all(s.min < s.max and s.unit is not None for s in SIM_PARAMS)
 
