@@ -57,6 +57,8 @@ commands only when known here, so the vehicle's own commands never get a second,
   boundary with t >= T. ACCEPTED, or DENIED with a STATUSTEXT (bad index, value rejected by the
   parameter's range, T non-finite or in the past, ``simulator.session.MAX_PENDING_CHANGES``
   changes already pending).
+- ``MAV_CMD_INJECT_FAILURE`` (420), addressed to component 25 only: :mod:`simulator.failure_command`
+  (the ACK's result_param2 says why; a refusal's reason as a STATUSTEXT).
 - anything else: ``MAV_RESULT_UNSUPPORTED``.
 Parameters are checked before either handler: +-inf or beyond +-2^31 is DENIED with the reason
 (:mod:`sitl_common.command_params`); NaN is "unset". A handler that raises is answered
@@ -83,11 +85,13 @@ import socket
 from pymavlink.dialects.v20 import common as mavlink2
 
 import simulator.hil_values as hv
+from simulator.failure_command import inject_failure
 from simulator.pause_lease import PauseLease
 from simulator.sim_params import ParamError
 from sitl_common.command_params import command_params, param_problem
 from sitl_common.datagram import DatagramParser
 from sitl_common.error_log import ErrorLog
+from sitl_common.failures import MAV_CMD_INJECT_FAILURE
 from sitl_common.hil import (
     AUTOPILOT_COMPONENT_ID,
     DEFAULT_SYSTEM_ID,
@@ -447,11 +451,21 @@ class SimLink:
             return
         direct = msg.target_component == self.component_id
         cmd = msg.command
-        if cmd in (MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE):
+        detail = 0  # COMMAND_ACK result_param2
+        if cmd in (MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE) or (
+            cmd == MAV_CMD_INJECT_FAILURE and direct
+        ):
             try:
-                result = self._known_command(
-                    cmd, command_params(msg, is_int), session, addr, (src_sys, src_comp), now_s
-                )
+                if cmd == MAV_CMD_INJECT_FAILURE:
+                    result, detail, reason = inject_failure(command_params(msg, is_int), session)
+                    if reason:
+                        self.send_statustext(reason, to=addr)
+                    while session.messages:  # "failure injected: ..." to everyone now, also while paused
+                        self.send_statustext(session.messages.pop(0))
+                else:
+                    result = self._known_command(
+                        cmd, command_params(msg, is_int), session, addr, (src_sys, src_comp), now_s
+                    )
             except Exception as exc:  # one ACK all the same; the exception to stderr only
                 self._handler_error(f"command {cmd}", exc, now_s)
                 self.send_statustext(f"command {cmd} failed: internal error", to=addr)
@@ -460,7 +474,7 @@ class SimLink:
             result = mavlink2.MAV_RESULT_UNSUPPORTED
         else:
             return  # a broadcast command for someone else
-        ack = self.mav.command_ack_encode(cmd, result, 0, 0, src_sys, src_comp)
+        ack = self.mav.command_ack_encode(cmd, result, 0, detail, src_sys, src_comp)
         self._sendto(self._pack(ack), addr)
 
     def _known_command(self, cmd: int, params: list, session, addr, src=None, now_s: float = 0.0) -> int:

@@ -44,6 +44,8 @@ class Commands:
             mavlink2.MAV_CMD_PREFLIGHT_STORAGE: self._storage,
             **nav_commands.table(self),
         }
+        # commands answered by a service of their own (its ACKs too): command -> handler(msg, link)
+        self.relays: dict = {}
         self.standard_modes = StandardModes(self)  # PROTOCOL_VERSION, DO_SET_STANDARD_MODE, AVAILABLE_MODES
         self.table.update(self.standard_modes.handlers())
 
@@ -57,6 +59,13 @@ class Commands:
             return  # a broadcast the simulator component answers (it was forwarded)
         self._link = link  # the link (or reply view) the command came on: per-link requests use it
         node = self.node
+        relay = self.relays.get(msg.command)
+        if relay is not None:
+            try:
+                relay(msg, link)
+            except Exception as exc:  # as any handler's: the exception to stderr only
+                node.handler_error(f"command {msg.command}", exc)
+            return
         try:
             decision, after = self._decide(msg)
         except Exception as exc:  # a handler bug: one ACK all the same, the exception to stderr only

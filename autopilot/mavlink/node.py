@@ -45,6 +45,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from autopilot.mavlink import modes, standard_modes, telemetry
 from autopilot.mavlink.battery import MSGID_BATTERY_STATUS, report_of
 from autopilot.mavlink.commands import Commands
+from autopilot.mavlink.failure_relay import FailureRelay
 from autopilot.mavlink.ground_link import GroundLink, ground_links, security_stats
 from autopilot.mavlink.hil import HilDecoder
 from autopilot.mavlink.manual_control import ManualControl
@@ -55,6 +56,7 @@ from autopilot.mavlink.router import TARGETED_IDS, Router
 from autopilot.mavlink.signing import GroundSigning
 from autopilot.mavlink.tlog import TlogWriter
 from autopilot.mavlink.transport import Link
+from sitl_common import failures as F
 from sitl_common.datagram import DatagramParser
 from sitl_common.error_log import ErrorLog
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
@@ -137,6 +139,8 @@ class AutopilotNode:
         self._c_odom, self._c_sensor = hil["ODOMETRY"], hil["HIL_SENSOR"]  # decode only
         self.params_protocol = ParamProtocol(host, self)
         self.commands = Commands(host, self)
+        self.failure_relay = FailureRelay(host, self)  # MAV_CMD_INJECT_FAILURE -> the simulator
+        self.commands.relays[F.MAV_CMD_INJECT_FAILURE] = self.failure_relay.on_command
         services = Microservices(host, self)
         self.mission = MissionProtocol(host, self)
         self._handlers = {
@@ -149,6 +153,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self.params_protocol.on_read,
             mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,
             MSGID_BATTERY_STATUS: self.on_battery,
+            mavlink2.MAVLINK_MSG_ID_COMMAND_ACK: self.failure_relay.on_ack,
             **services.handlers(),
             **ManualControl(host, self).handlers(),
             **self.mission.handlers(),
@@ -549,6 +554,7 @@ class AutopilotNode:
         wall = self.wall_s()
         for link in self.gcs_links:
             link.expire(wall)
+        self.failure_relay.expire()
         if wall - self._last_hb_wall >= HEARTBEAT_FLOOR_S:
             self.send_heartbeat()
             for buf in self.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS):
