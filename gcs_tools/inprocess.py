@@ -229,6 +229,7 @@ def run_scenario(
         log.set_column("x_desired_ned_m", schedule_positions(build_trajectory(scenario), log.column("t_s")))
     sim_t = log.column("t_s")[-1] if len(log) else 0.0
     extra = {"diverged": diverged, "diverge_reason": why, "diverge_t_s": t_div}
+    extra["injections"] = [[t_s, what] for t_s, what in session.disturbances.injections]  # failures, on record
     if wall is not None:
         extra["wall_time_s"] = wall
         extra["realtime_factor"] = (sim_t / wall) if wall > 0 else None

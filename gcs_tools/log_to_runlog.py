@@ -51,7 +51,9 @@ _IDS = {
     mavlink2.MAVLINK_MSG_ID_HEARTBEAT,
     mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
     mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
+    mavlink2.MAVLINK_MSG_ID_STATUSTEXT,
 }
+INJECTED = "failure injected: "  # the simulator's STATUSTEXT of an applied failure (metadata ``injections``)
 # NAMED_VALUE_FLOAT of the autopilot (component 1) -> RunLog column
 _NAMED_COLUMNS = {"ATT_ERR": "att_err_rad", "T1": "t1_s", "THRUST": "thrust_n"}
 
@@ -133,6 +135,8 @@ def tlog_to_runlog(
     ctrl_type = None
     flown_ms: list[int] = []
     raw_ms: list[tuple[int, int, object]] = []  # (msg id, time_boot_ms, msg) of component 1
+    injections: list[list] = []  # [simulated time of the simulator's latest truth [s], what]
+    sim_ms = 0
     for _, msg in read_tlog(path):
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         mid = msg.get_msgId()
@@ -142,8 +146,15 @@ def tlog_to_runlog(
             continue
         if src[0] != 1:
             continue
+        if mid == mavlink2.MAVLINK_MSG_ID_STATUSTEXT:
+            text = str(msg.text).rstrip("\x00")  # the first 50 characters: enough for an injection's words
+            if src[1] == 25 and text.startswith(INJECTED):
+                injections.append([sim_ms * 1e-3, text[len(INJECTED) :]])
+            continue
         if mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             name = _name(msg)
+            if src[1] == 25:
+                sim_ms = int(msg.time_boot_ms)
             if src[1] == 25 and name in truth:
                 truth[name][int(msg.time_boot_ms)] = float(msg.value)
             elif src[1] == 1 and name in _NAMED_COLUMNS:
@@ -218,6 +229,7 @@ def tlog_to_runlog(
 
     meta = {"source": "mavlink-tlog", "tlog": str(path), rate_key: float(control_rate_hz)}
     meta["autopilot_t0_s"] = float(t_offset_s)
+    meta["injections"] = [[t - t_offset_s, what] for t, what in injections]
     if ctrl_type is not None:
         from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
 

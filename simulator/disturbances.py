@@ -33,6 +33,7 @@ from sitl_common.params import ParamSpec
 
 WRONG_MUL = 0.7  # MOTOR WRONG: a damaged propeller, 70 % of the thrust at the commanded speed
 SLOW_MUL = 0.5  # MOTOR SLOW: a motor that cannot reach its speed, half the thrust
+INJECTED = "failure injected: "  # the operator's text of an applied failure (one STATUSTEXT chunk)
 MAX_GUSTS = 64  # gusts waiting or blowing at a time (they come from scenario files only)
 
 DISTURBANCE_PARAMS: tuple[ParamSpec, ...] = (
@@ -175,8 +176,8 @@ class Disturbances:
             res = FailureResult(
                 F.RESULT_UNSUPPORTED, F.DETAIL_UNIT_UNSUPPORTED, f"failure unit {unit}: {known}not simulated"
             )
-        if res.accepted:
-            self.injections.append((float(t_s), what))
+        if res.accepted:  # what the operator was told, without the prefix
+            self.injections.append((float(t_s), res.text.removeprefix(INJECTED)))
         return res
 
     def _inject_motor(self, ftype: int, instance: int, what: str) -> FailureResult:
@@ -197,7 +198,7 @@ class Disturbances:
             self._injected[i] = k
         self.apply_engines()
         extra = "" if ftype in (F.TYPE_OK, F.TYPE_OFF) else f" (thrust x{k:g})"
-        return FailureResult(F.RESULT_ACCEPTED, F.DETAIL_NONE, f"failure injected: {what}{extra}")
+        return FailureResult(F.RESULT_ACCEPTED, F.DETAIL_NONE, f"{INJECTED}{what}{extra}")
 
     def _inject_sensor(self, unit, ftype, instance, what, sensors) -> FailureResult:
         inject = getattr(sensors, "inject", None)
@@ -208,4 +209,4 @@ class Disturbances:
         reason = inject(unit, ftype, instance)
         if reason is not None:
             return FailureResult(F.RESULT_UNSUPPORTED, F.DETAIL_TYPE_UNSUPPORTED, f"{what}: {reason}"[:200])
-        return FailureResult(F.RESULT_ACCEPTED, F.DETAIL_NONE, f"failure injected: {what}")
+        return FailureResult(F.RESULT_ACCEPTED, F.DETAIL_NONE, f"{INJECTED}{what}")

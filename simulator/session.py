@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from simulator.disturbances import DISTURBANCE_NAMES, Disturbances, FailureResult
+from simulator.disturbances import DISTURBANCE_NAMES, ENGINE_NAMES, Disturbances, FailureResult
 from simulator.physics import layout as L
 from simulator.physics.battery import Battery, electrical_power_w, rotor_shaft_power_w, wrench_shaft_power_w
 from simulator.physics.turbulence import Gust
@@ -306,6 +306,11 @@ class Session:
         elif name in DISTURBANCE_NAMES:
             self.disturbances.on_param(name, self.t_s)
             self._wind = self.disturbances.wind
+            if name in ENGINE_NAMES:  # a failure by parameter: on record as the injected ones
+                p = self.params
+                what = f"SIM_ENGINE_FAIL {int(p['SIM_ENGINE_FAIL'])} x{float(p['SIM_ENGINE_MUL']):g}"  # < 50 chars
+                self.disturbances.injections.append((self.t_s, what))
+                self.messages.append(f"failure injected: {what}")
         else:
             apply_to_plant(self.plant, self.params, (name,))
             if name.startswith("SIM_WIND_"):

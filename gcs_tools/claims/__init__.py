@@ -21,6 +21,8 @@ from gcs_tools.claims.beyond import CIRCLE_WIND_MASS, _circle_wind_mass, _circle
 from gcs_tools.claims.case1 import _case1, _case1_comparisons
 from gcs_tools.claims.case2 import _case2a, _case2b, _case2c
 from gcs_tools.claims.case3 import _case3, _case3_comparisons
+from gcs_tools.claims.disturbed import CASES as DISTURBED_CASES
+from gcs_tools.claims.disturbed import comparisons as _disturbed_comparisons
 
 __all__ = ["Claim", "evaluate_claims", "evaluate_comparisons", "CIRCLE_WIND_MASS"]
 
@@ -34,6 +36,7 @@ _CASES: dict[str, Callable[[_Builder, Any], None]] = {
     "paper-3": _case3,
     "paper-3-ideal": _case3,
     CIRCLE_WIND_MASS: _circle_wind_mass,
+    **DISTURBED_CASES,  # hover-turbulence, circle-motor-degraded (issue 11)
 }
 
 
@@ -68,4 +71,5 @@ def evaluate_comparisons(metrics_by_run: Mapping[tuple[str, str], Mapping[str, A
         out.extend(_case1_comparisons(get, scen, key))
     out.extend(_case3_comparisons(get))
     out.extend(_circle_wind_mass_comparisons(get))
+    out.extend(_disturbed_comparisons(get))
     return out

@@ -53,6 +53,8 @@ ALL_SCENARIOS = (
     "paper-3",
     "paper-3-ideal",
     "circle-wind-mass",
+    "hover-turbulence",  # issue 11: Dryden turbulence and a gust
+    "circle-motor-degraded",  # issue 11: motor 1 at 70 % from 5 s
 )
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
 TLOG_NAME = "run.tlog"

@@ -190,7 +190,12 @@ def test_set_failure_and_gust_events_land_at_their_time(tmp_path):
     w = np.array(wind)
     assert np.all(w[t < 0.3] == 0.0) and np.all(w[t > 0.71] == 0.0)
     assert w.max() == pytest.approx(2.0, abs=0.01) and abs(t[np.argmax(w)] - 0.5) < 0.01
-    assert s.disturbances.injections == [(0.2, "motor 2 off")]
+    assert s.disturbances.injections == [
+        (0.1, "SIM_ENGINE_FAIL 1 x0"),
+        (0.1, "SIM_ENGINE_FAIL 1 x0.7"),
+        (0.2, "motor 2 off"),
+    ]
+    assert "failure injected: motor 2 off" in s.messages  # for the operator, as a STATUSTEXT
 
 
 @pytest.mark.parametrize(

@@ -33,7 +33,7 @@ def _autocorr(x: np.ndarray, lag: int) -> float:
 
 @pytest.fixture(scope="module")
 def series() -> np.ndarray:
-    return _series(7, 60000)  # 1200 correlation times
+    return _series(7, 40000)  # 800 correlation times
 
 
 def test_standard_deviation_is_the_intensity(series):
@@ -49,10 +49,10 @@ def test_correlation_length_is_the_length_scale(series):
     for c in (v, w):
         assert abs(_autocorr(c, k) - 0.5 * math.exp(-1.0)) < 0.05  # R_v(L) = (1 - 1/2) exp(-1)
         assert abs(_autocorr(c, 2 * k)) < 0.05  # R_v(2 L) = 0
-    # the integral length scale of u (sum of R_u over the lags, times V) is L
-    lags = np.arange(1, 6 * k)
-    integral = H * V * (0.5 + sum(_autocorr(u, int(j)) for j in lags))
-    assert abs(integral / L - 1.0) < 0.15, integral
+    # the integral length scale of u (R_u integrated over lags up to 3 L, times V) is L (1 - e^-3)
+    lags = np.arange(1, 3 * k)
+    integral = H * V * (0.5 + sum(_autocorr(u, int(j)) for j in lags) + 0.5 * _autocorr(u, 3 * k))
+    assert abs(integral / (L * (1.0 - math.exp(-3.0))) - 1.0) < 0.15, integral
 
 
 def test_same_seed_same_numbers_other_seed_others():
@@ -102,14 +102,14 @@ def test_zero_turbulence_keeps_the_constant_wind_exactly():
 
 
 def test_turbulent_wind_in_a_session_has_the_intensity():
-    s = _hover_session(SIM_WIND_TURB=1.5, SIM_WIND_TURB_L=0.5, SIM_WIND_N=1.0, SIM_WIND_SEED=9)
+    s = _hover_session(SIM_WIND_TURB=1.5, SIM_WIND_TURB_L=0.5, SIM_WIND_N=4.0, SIM_WIND_SEED=9)
     winds = []
-    for _ in range(20000):  # 80 s, landed: convection at the 1 m/s mean wind, L / V = 0.5 s
+    for _ in range(10000):  # 40 s, landed: convection at the 4 m/s mean wind, L / V = 0.125 s
         s.advance()
         winds.append(s.plant.wind_ned_m_s.copy())
     w = np.array(winds)
-    assert abs(w[:, 0].mean() - 1.0) < 0.4  # the mean wind stays (the mean of 160 correlation times: +-0.12)
+    assert abs(w[:, 0].mean() - 4.0) < 0.3  # the mean wind stays (the mean of 320 correlation times: +-0.08)
     assert np.all(np.abs(w.std(axis=0) / 1.5 - 1.0) < 0.15), w.std(axis=0)
     s.set_param("SIM_WIND_TURB", 0.0)
     s.advance()
-    assert s.plant.wind_ned_m_s.tolist() == [1.0, 0.0, 0.0]  # off again: the constant wind exactly
+    assert s.plant.wind_ned_m_s.tolist() == [4.0, 0.0, 0.0]  # off again: the constant wind exactly
