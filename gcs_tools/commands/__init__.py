@@ -28,6 +28,10 @@ COMMANDS = {
     "param": ("param", "get, set or list parameters (SIM_* are the simulator's)"),
     "mission": ("mission", "upload a mission file (YAML in local NED, or QGC WPL 110), start or clear it"),
     "resume": ("resume", "let simulated time run again if anyone paused the simulator"),
+    "failure": (
+        "failure",
+        "inject a failure: UNIT TYPE [-n INSTANCE] (MAV_CMD_INJECT_FAILURE, relayed to the simulator)",
+    ),
 }
 
 
