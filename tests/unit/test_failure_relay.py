@@ -1,0 +1,108 @@
+"""The autopilot's relay of MAV_CMD_INJECT_FAILURE (autopilot/mavlink/failure_relay.py), with a
+recording node: what the requester and the simulator get, in order. A valid request: IN_PROGRESS
+to the requester, one COMMAND_LONG 420 to (1, 25) on the simulator link, then the simulator's
+result and detail relayed; an ACK from anyone but the simulator link completes nothing; silence
+is FAILED after the timeout; too many waiting is TEMPORARILY_REJECTED; SYS_FAILURE_EN = 0 and
+garbage are DENIED without a word to the simulator."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from autopilot.mavlink.failure_relay import FailureRelay
+from autopilot.vehicle.failure_injection import MAX_PENDING, RELAY_TIMEOUT_S
+from sitl_common import failures as F
+
+pytestmark = pytest.mark.unit
+
+
+class Node:
+    def __init__(self):
+        self.mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+        self.sim, self.gcs = object(), object()
+        self.system_id = 1
+        self.now = 0.0
+        self.sent: list = []  # (link, msg)
+        self.texts: list = []
+
+    def wall_s(self):
+        return self.now
+
+    def send_msg(self, msg, link=None):
+        self.sent.append((link, msg))
+
+    def statustext(self, text, severity=4, link=None, throttle=True):
+        self.texts.append(text)
+
+
+class Host:
+    def __init__(self, enabled=1):
+        self.params = {"SYS_FAILURE_EN": enabled}
+
+
+def _cmd(p1, p2, p3):
+    msg = mavlink2.MAVLink_command_long_message(1, 1, F.MAV_CMD_INJECT_FAILURE, 0, p1, p2, p3, 0, 0, 0, 0)
+    msg._header = mavlink2.MAVLink_header(msg.id, srcSystem=255, srcComponent=190)
+    return msg
+
+
+def _ack(result, detail=0):
+    return mavlink2.MAVLink_command_ack_message(F.MAV_CMD_INJECT_FAILURE, result, 0, detail, 1, 1)
+
+
+def acks(node, link):
+    return [(m.result, m.result_param2) for lk, m in node.sent if lk is link and m.get_type() == "COMMAND_ACK"]
+
+
+def test_relay_in_progress_then_the_simulators_answer():
+    node = Node()
+    relay = FailureRelay(Host(), node)
+    relay.on_command(_cmd(101, 1, 1), node.gcs)
+    assert acks(node, node.gcs) == [(F.RESULT_IN_PROGRESS, 0)]
+    ((link, cmd),) = [(lk, m) for lk, m in node.sent if m.get_type() == "COMMAND_LONG"]
+    assert link is node.sim and (cmd.target_system, cmd.target_component) == (1, 25)
+    assert (cmd.command, cmd.param1, cmd.param2, cmd.param3) == (420, 101, 1, 1)
+    relay.on_ack(_ack(F.RESULT_ACCEPTED), node.gcs)  # a ground station's ACK: not the simulator's
+    assert len(acks(node, node.gcs)) == 1
+    relay.on_ack(_ack(F.RESULT_UNSUPPORTED, F.DETAIL_TYPE_UNSUPPORTED), node.sim)
+    assert acks(node, node.gcs)[-1] == (F.RESULT_UNSUPPORTED, F.DETAIL_TYPE_UNSUPPORTED)
+    relay.on_ack(_ack(F.RESULT_ACCEPTED), node.sim)  # nobody waits: ignored
+    assert len(acks(node, node.gcs)) == 2
+
+
+def test_silence_is_failed_and_a_queue_has_a_bound():
+    node = Node()
+    relay = FailureRelay(Host(), node)
+    for _ in range(MAX_PENDING + 1):
+        relay.on_command(_cmd(101, 1, 0), node.gcs)
+    got = acks(node, node.gcs)
+    assert got[:MAX_PENDING] == [(F.RESULT_IN_PROGRESS, 0)] * MAX_PENDING
+    assert got[-1] == (mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, F.DETAIL_BUSY)
+    node.now = RELAY_TIMEOUT_S - 0.01
+    relay.expire()
+    assert len(acks(node, node.gcs)) == MAX_PENDING + 1
+    node.now = RELAY_TIMEOUT_S
+    relay.expire()
+    assert acks(node, node.gcs)[-MAX_PENDING:] == [(F.RESULT_FAILED, F.DETAIL_TIMEOUT)] * MAX_PENDING
+    assert "did not answer" in node.texts[-1]
+
+
+@pytest.mark.parametrize(
+    "params, enabled, detail",
+    [
+        ((101, 1, 1), 0, F.DETAIL_DISABLED),
+        ((math.nan, 1, 1), 1, F.DETAIL_BAD_PARAMS),
+        ((101, math.inf, 1), 1, F.DETAIL_BAD_PARAMS),
+        ((101, 1, -1), 1, F.DETAIL_BAD_PARAMS),
+        ((101.5, 1, 1), 1, F.DETAIL_BAD_PARAMS),
+        ((3e9, 1, 1), 1, F.DETAIL_BAD_PARAMS),
+    ],
+)
+def test_refused_here_never_reaches_the_simulator(params, enabled, detail):
+    node = Node()
+    FailureRelay(Host(enabled), node).on_command(_cmd(*params), node.gcs)
+    assert acks(node, node.gcs) == [(F.RESULT_DENIED, detail)]
+    assert not [m for lk, m in node.sent if lk is node.sim] and node.texts
