@@ -106,3 +106,14 @@ def test_refused_here_never_reaches_the_simulator(params, enabled, detail):
     FailureRelay(Host(enabled), node).on_command(_cmd(*params), node.gcs)
     assert acks(node, node.gcs) == [(F.RESULT_DENIED, detail)]
     assert not [m for lk, m in node.sent if lk is node.sim] and node.texts
+
+
+def test_sitl_gcs_failure_arguments(capsys):
+    from gcs_tools.cli import build_parser
+
+    args = build_parser().parse_args(["failure", "motor", "wrong", "-n", "2"])
+    assert (args.unit, args.type, args.part, args.sim) == ("motor", "wrong", 2, False)
+    for bad in (["failure", "motor", "off", "-n", "256"], ["failure", "wing", "off"], ["failure", "gps", "broken"]):
+        with pytest.raises(SystemExit):
+            build_parser().parse_args(bad)
+    capsys.readouterr()
