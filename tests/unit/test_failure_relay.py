@@ -110,10 +110,11 @@ def test_refused_here_never_reaches_the_simulator(params, enabled, detail):
 
 def test_sitl_gcs_failure_arguments(capsys):
     from gcs_tools.cli import build_parser
+    from gcs_tools.commands._common import UsageError
 
     args = build_parser().parse_args(["failure", "motor", "wrong", "-n", "2"])
     assert (args.unit, args.type, args.part, args.sim) == ("motor", "wrong", 2, False)
     for bad in (["failure", "motor", "off", "-n", "256"], ["failure", "wing", "off"], ["failure", "gps", "broken"]):
-        with pytest.raises(SystemExit):
+        with pytest.raises((SystemExit, UsageError)):
             build_parser().parse_args(bad)
     capsys.readouterr()
