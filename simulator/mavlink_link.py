@@ -52,7 +52,7 @@ commands only when known here, so the vehicle's own commands never get a second,
   command "schedule a SIM_* change at simulated time T": param1 = index of the SIM_* parameter
   in table order (``simulator.sim_params``: 0 SIM_MASS, 1 SIM_DRAG_MU1, 2 SIM_DRAG_MU2, 3
   SIM_TETHER, 4 SIM_TETHER_LEN, 5-7 SIM_WIND_N/E/D, 8 SIM_SPEED, 9 SIM_GROUND, 10-13
-  SIM_BAT_ENABLE/CAP_AH/CELLS/START), param2 = value,
+  SIM_BAT_ENABLE/CAP_AH/CELLS/START, 14-18 SIM_WIND_TURB/TURB_L/SEED, SIM_ENGINE_FAIL/MUL), param2 = value,
   param3 = T [s] of simulated time (NaN = now). The change lands at the first physics step
   boundary with t >= T. ACCEPTED, or DENIED with a STATUSTEXT (bad index, value rejected by the
   parameter's range, T non-finite or in the past, ``simulator.session.MAX_PENDING_CHANGES``
