@@ -27,6 +27,11 @@ index  name              unit      Plant call
 14-32  SIM_GYR_* .. SIM_SENS_SEED  the sensors (``simulator.sensors.params``: IMU, compass,
                                    barometer, GPS; ideal by default): none, they never act on
                                    the plant
+33     SIM_WIND_TURB     m/s       none here: ``simulator.disturbances`` (Dryden intensity)
+34     SIM_WIND_TURB_L   m         Dryden length scale
+35     SIM_WIND_SEED     -         turbulence seed
+36     SIM_ENGINE_FAIL   -         ``set_thrust_multipliers``: failed motors, bitmask (bit 0 = 1)
+37     SIM_ENGINE_MUL    -         their thrust multiplier 0..1 (0 = off)
 =====  ================  ========  =========================================================
 
 The battery never changes the physics (thrust does not depend on its voltage); the simulator
@@ -39,6 +44,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import replace
 
+from simulator.disturbances import DISTURBANCE_PARAMS
 from simulator.sensors.params import SENSOR_PARAM_NAMES, SENSOR_PARAMS
 from sitl_common.params import ParamError, ParamSpec, ParamStore
 
@@ -79,10 +85,15 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
         "Simulated battery state of charge at the start (fraction); a change later is a battery at that charge.",
     ),
     *SENSOR_PARAMS,
-)
+) + DISTURBANCE_PARAMS  # turbulence and failed motors (simulator.disturbances)
 BATTERY_NAMES = ("SIM_BAT_ENABLE", "SIM_BAT_CAP_AH", "SIM_BAT_CELLS", "SIM_BAT_START")
 BATTERY_REPORT_HZ = 2.0  # BATTERY_STATUS to the autopilot per simulated second
 SIM_PARAM_NAMES: tuple[str, ...] = tuple(s.name for s in SIM_PARAMS)
+# Scenario events that are not parameter changes, scheduled beside them (``Session.schedule``):
+# a failure as MAV_CMD_INJECT_FAILURE (value (unit, type, instance)) and a gust (value a
+# ``simulator.physics.turbulence.Gust`` whose t0_s is replaced by the event's time).
+FAILURE_EVENT = "@failure"
+GUST_EVENT = "@gust"
 
 
 def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, float]:
@@ -117,6 +128,10 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
         values["SIM_WIND_N"], values["SIM_WIND_E"], values["SIM_WIND_D"] = (float(w) for w in env.wind_ned_m_s)
         values["SIM_GROUND"] = 1 if env.ground else 0
         values.update(getattr(scenario, "sensors", ()))  # (SIM_* name, value) pairs
+        turb = getattr(env, "turbulence", None)
+        if turb is not None:
+            values["SIM_WIND_TURB"], values["SIM_WIND_TURB_L"] = turb.intensity_m_s, turb.length_scale_m
+            values["SIM_WIND_SEED"] = turb.seed
     return values
 
 
@@ -145,6 +160,11 @@ def event_changes(event) -> list[tuple[str, float]]:
             changes += [("SIM_TETHER", TETHER_CODES[event.tether.model]), ("SIM_TETHER_LEN", event.tether.length_m)]
     if event.wind_ned_m_s is not None:
         changes += [(f"SIM_WIND_{c}", float(w)) for c, w in zip("NED", event.wind_ned_m_s)]
+    changes += list(getattr(event, "set", None) or ())
+    if getattr(event, "gust", None) is not None:
+        changes.append((GUST_EVENT, event.gust))
+    if getattr(event, "failure", None) is not None:
+        changes.append((FAILURE_EVENT, event.failure))
     return changes
 
 
@@ -183,4 +203,6 @@ __all__ = [
     "BATTERY_NAMES",
     "BATTERY_REPORT_HZ",
     "SENSOR_PARAM_NAMES",
+    "FAILURE_EVENT",
+    "GUST_EVENT",
 ]
