@@ -28,6 +28,7 @@ COMMANDS = {
     "param": ("param", "get, set or list parameters (SIM_* are the simulator's)"),
     "mission": ("mission", "upload a mission file (YAML in local NED, or QGC WPL 110), start or clear it"),
     "resume": ("resume", "let simulated time run again if anyone paused the simulator"),
+    "sweep": ("sweep", "a Monte-Carlo sweep of scenarios x controllers x swept values on Dask"),
 }
 
 

@@ -1,0 +1,79 @@
+"""Monte-Carlo sweeps of scenarios x controllers x swept values, on Dask (``sitl-gcs sweep``).
+
+The modules, in the order a sweep goes through them: :mod:`~gcs_tools.sweep.spec` (the sweep
+file), :mod:`~gcs_tools.sweep.keys` (where a swept value goes), :mod:`~gcs_tools.sweep.expand`
+(the runs, their seeds and ids, checked before anything runs), :mod:`~gcs_tools.sweep.run_task`
+(one run as a Dask task), :mod:`~gcs_tools.sweep.runner` (Dask or serial, progress),
+:mod:`~gcs_tools.sweep.results` (results.jsonl, .parquet, .csv), :mod:`~gcs_tools.sweep.summary`
+(summary.md and figures). :func:`run_sweep` strings them together.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import TextIO
+
+from gcs_tools.sweep.expand import check_runs, expand
+from gcs_tools.sweep.results import ResultsLog, build_rows, write_tables
+from gcs_tools.sweep.runner import Progress, execute
+from gcs_tools.sweep.spec import SweepSpec, SweepSpecError, load_spec
+from gcs_tools.sweep.summary import write_summary
+
+
+def run_sweep(
+    spec: SweepSpec | str | Path,
+    report_dir: str | Path,
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    through_processes: bool = False,
+    resume: bool = False,
+    err: TextIO | None = None,
+    task_fn=None,
+) -> dict:
+    """Run every run of ``spec`` not yet in ``report_dir`` (with ``resume``) and write the tables
+    and the summary. Returns {'rows': [...], 'summary', 'parquet', 'csv', 'ran', 'skipped'}.
+
+    Raises SweepSpecError (nothing has run) for an invalid file, key or value."""
+    import sys
+
+    err = sys.stderr if err is None else err
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    tasks = expand(spec, "processes" if through_processes else "in-process")
+    check_runs(spec, tasks)
+    out = Path(report_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    log = ResultsLog(out)
+    done = log.read() if resume else {}
+    todo = [t for t in tasks if t["run_id"] not in done]
+    where = scheduler or ("this process, serially" if workers == 0 else f"LocalCluster, {workers} worker(s)")
+    err.write(f"sweep {spec.name}: {len(tasks)} runs ({len(tasks) - len(todo)} already in {out}) on {where}\n")
+    progress = Progress(f"sweep {spec.name}", len(tasks), len(tasks) - len(todo), err)
+    t0 = time.perf_counter()
+    log.start(resume)
+    try:
+        kwargs = {} if task_fn is None else {"task_fn": task_fn}
+        execute(todo, log, progress, workers=workers, scheduler=scheduler, **kwargs)
+    finally:
+        log.close()
+        progress.finish()
+    wall = time.perf_counter() - t0
+    rows = build_rows(tasks, log.read(), spec.success)
+    paths = write_tables(rows, spec.swept_keys, out)
+    info = {
+        "runner": "through the sitl-sim + sitl-autopilot processes" if through_processes else "in process",
+        "ran on": where,
+        "this invocation": f"{len(todo)} runs in {wall:.1f} s wall"
+        + (f" ({len(todo) / wall:.2f} runs/s)" if wall > 0 and todo else ""),
+    }
+    summary = write_summary(spec, rows, out, n_tasks=len(tasks), info=info)
+    (out / "sweep.json").write_text(
+        json.dumps({"spec": spec.source, "runs": len(tasks), "ran": len(todo), "wall_s": wall}, indent=1) + "\n"
+    )
+    return {"rows": rows, "summary": summary, **paths, "ran": len(todo), "skipped": len(tasks) - len(todo)}
+
+
+__all__ = ["run_sweep", "load_spec", "expand", "check_runs", "SweepSpec", "SweepSpecError"]
