@@ -141,11 +141,14 @@ def scenario_from_data(data: dict, name: str, work_dir: str | Path):
 
 
 def _keys_of(message: str, keys: list[str]) -> list[str]:
-    """The swept keys a loader message is about (its key path is the key or under it)."""
+    """The swept keys a loader message is about: the key, or its parent field, is in the message
+    (``environment.drag.mu1`` for "environment.drag.mu2: missing required key")."""
     hit = []
     for key in keys:
-        head = key.split("[")[0]
-        if key in message or head in message:
+        heads = [key, key.split("[")[0]]
+        if "." in key:
+            heads.append(key.rsplit(".", 1)[0])
+        if any(h in message for h in heads):
             hit.append(key)
     return hit
 
