@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-fast check demo results bench faults clean
+.PHONY: test test-fast check demo results sweeps bench faults clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -40,6 +40,16 @@ results: $(STAMP)
 	tar -C reports/all --exclude='*.npz' --exclude='*.tlog' --exclude='*.csv' -cf - . | tar -C docs/results -xf -
 	find docs/results -name summary.md -exec sed -i -E '/run_log\.npz|run\.tlog/d' {} +
 	sed -E 's#\]\(([^)#:]+)\)#](results/\1)#g' docs/results/summary.md > docs/results.md
+	$(PY) -m gcs_tools.sweep.publish --insert-only
+
+# The sweeps of config/sweeps/ (sitl-gcs sweep, 2 Dask workers) into reports/sweeps/<name>, then
+# their summaries, figures and CSV tables into docs/sweeps/<name>/ and their section of docs/results.md.
+SWEEP_WORKERS ?= 2
+sweeps: $(STAMP)
+	for f in config/sweeps/*.yaml; do \
+	  $(VENV)/bin/sitl-gcs sweep $$f --report reports/sweeps/$$(basename $$f .yaml) --workers $(SWEEP_WORKERS) || exit $$?; \
+	done
+	$(PY) -m gcs_tools.sweep.publish $(patsubst config/sweeps/%.yaml,reports/sweeps/%,$(wildcard config/sweeps/*.yaml))
 
 # Benchmarks (speed is measured here, never asserted in tests): prints a table and writes
 # bench/results.json. RotorPy (the Python simulator we compare against) is an optional extra.

@@ -12,6 +12,9 @@ Sections, all in one run so that ratios are measured side by side on the same (n
 - ``jitter``: the autopilot's control loop at 500 Hz in real-time mode for 60 s, then the
   machine's timer floor (:mod:`timer_floor`: bare Python and C loops at 500 Hz, 60 s).
 - ``memory``: RSS growth of both processes over a 10-minute simulated flight with logging on.
+- ``sweep``: ``sitl-gcs sweep``'s Dask engine: runs/s on 1 and 2 LocalCluster workers and their
+  ratio, the per-task overhead against bare in-process runs, runs/s through the processes
+  (:mod:`bench_sweep`).
 
 Writes ``bench/results.json`` (machine, date, every number, the targets and whether they are
 met) and prints a table on stdout; progress lines go to stderr. ``--quick`` runs every section
@@ -40,7 +43,7 @@ for p in (str(REPO), str(BENCH)):
 from sitl_procs import progress  # noqa: E402
 
 RESULTS = BENCH / "results.json"
-SECTIONS = ("micro", "inprocess", "floor", "lockstep", "jitter", "memory")
+SECTIONS = ("micro", "inprocess", "floor", "lockstep", "jitter", "memory", "sweep")
 LOCKSTEP_RATES_HZ = (250.0, 500.0, 1000.0)
 
 # key -> (comparison, bound, unit); a target is met when `value <op> bound`
@@ -51,6 +54,8 @@ TARGETS = {
     "realtime_jitter_p99_ms": ("<=", 0.5, "ms"),
     "realtime_max_interval_periods": ("<=", 2.0, "periods"),
     "rss_growth_mb": ("<", 5.0, "MB"),
+    "sweep_speedup_2_workers": (">=", 1.7, "x"),
+    "sweep_task_overhead": ("<", 0.10, ""),
 }
 
 FULL = {
@@ -65,6 +70,11 @@ FULL = {
     "jitter_floor_s": 60.0,
     "memory_sim_s": 600.0,
     "memory_warmup_sim_s": 60.0,
+    "sweep_rounds": 3,
+    "sweep_tasks": 24,
+    "sweep_task_sim_s": 15.0,
+    "sweep_process_runs": 4,
+    "sweep_process_run_s": 3.0,
 }
 QUICK = {
     "inprocess_rounds": 1,
@@ -78,6 +88,11 @@ QUICK = {
     "jitter_floor_s": 1.0,
     "memory_sim_s": 8.0,
     "memory_warmup_sim_s": 3.0,
+    "sweep_rounds": 1,
+    "sweep_tasks": 4,
+    "sweep_task_sim_s": 0.5,
+    "sweep_process_runs": 2,
+    "sweep_process_run_s": 0.5,
 }
 
 
@@ -337,6 +352,24 @@ def run_memory(res: dict, cfg: dict) -> None:
     )
 
 
+def run_sweep(res: dict, cfg: dict) -> None:
+    from bench_sweep import measure_sweep
+
+    progress("sweep: Dask LocalCluster of 1 and 2 workers, bare in-process runs, through the processes")
+    r = measure_sweep(
+        cfg["sweep_rounds"],
+        cfg["sweep_tasks"],
+        cfg["sweep_task_sim_s"],
+        cfg["sweep_process_runs"],
+        cfg["sweep_process_run_s"],
+    )
+    for key in ("sweep_runs_per_s_1_worker", "sweep_runs_per_s_2_workers", "sweep_speedup_2_workers"):
+        res[key] = r[key]["median"]
+    res["sweep_task_overhead"] = r["sweep_task_overhead"]["median"]
+    res["sweep_processes_runs_per_s"] = r["sweep_processes_runs_per_s_2_workers"]
+    res["sweep_details"] = r
+
+
 RUNNERS = {
     "micro": run_micro,
     "inprocess": run_inprocess,
@@ -344,6 +377,7 @@ RUNNERS = {
     "lockstep": run_lockstep,
     "jitter": run_jitter,
     "memory": run_memory,
+    "sweep": run_sweep,
 }
 
 
@@ -411,6 +445,11 @@ ROWS = [
     ("rss_growth_mb_sim", "MB", "sim RSS growth, 10 min simulated"),
     ("rss_growth_mb_autopilot", "MB", "autopilot RSS growth (logging on)"),
     ("rss_growth_mb", "MB", "max (target < 5)"),
+    ("sweep_runs_per_s_1_worker", "runs/s", "sweep, paper-2a 15 s in process, 1 Dask worker"),
+    ("sweep_runs_per_s_2_workers", "runs/s", "same, 2 workers"),
+    ("sweep_speedup_2_workers", "x", "2 workers / 1 worker (target >= 1.7)"),
+    ("sweep_task_overhead", "", "1 worker's time per task / a bare run - 1 (target < 0.10)"),
+    ("sweep_processes_runs_per_s", "runs/s", "sweep through the processes (paper-2a 3 s), 2 workers"),
 ]
 
 

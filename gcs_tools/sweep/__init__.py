@@ -54,9 +54,12 @@ def run_sweep(
     progress = Progress(f"sweep {spec.name}", len(tasks), len(tasks) - len(todo), err)
     t0 = time.perf_counter()
     log.start(resume)
+    interrupted = None
     try:
         kwargs = {} if task_fn is None else {"task_fn": task_fn}
         execute(todo, log, progress, workers=workers, scheduler=scheduler, **kwargs)
+    except KeyboardInterrupt as exc:  # the tables of what finished, then stop (--resume goes on)
+        interrupted = exc
     finally:
         log.close()
         progress.finish()
@@ -73,6 +76,9 @@ def run_sweep(
     (out / "sweep.json").write_text(
         json.dumps({"spec": spec.source, "runs": len(tasks), "ran": len(todo), "wall_s": wall}, indent=1) + "\n"
     )
+    if interrupted is not None:
+        err.write(f"sweep {spec.name}: interrupted; {len(rows)} of {len(tasks)} runs in {out} (--resume continues)\n")
+        raise interrupted
     return {"rows": rows, "summary": summary, **paths, "ran": len(todo), "skipped": len(tasks) - len(todo)}
 
 

@@ -248,3 +248,17 @@ def test_a_run_that_cannot_fly_is_a_row_with_its_reason_and_resume_skips_done_ru
     assert calls == []
     summary = (out / "summary.md").read_text()
     assert "## Success rate per controller" in summary and "refused the flight" in summary
+
+
+def test_the_sweeps_section_of_results_md_is_replaced_not_repeated(tmp_path):
+    from gcs_tools.sweep.publish import BEGIN, END, insert
+
+    results, section = tmp_path / "results.md", tmp_path / "section.md"
+    results.write_text("# Paper scenarios\n\ntable\n")
+    section.write_text("## Sweeps\n\nfirst\n")
+    insert(results, section)
+    section.write_text("## Sweeps\n\nsecond\n")
+    insert(results, section)
+    text = results.read_text()
+    assert text.startswith("# Paper scenarios\n\ntable\n") and text.count(BEGIN) == text.count(END) == 1
+    assert "second" in text and "first" not in text
