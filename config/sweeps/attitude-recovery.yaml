@@ -19,5 +19,5 @@ success:
   att_err_final_rad: {lt: 0.05}
 summary:
   heatmap: success
-  cdf: pos_err_peak_m
+  cdf: [path_err_final_m, pos_err_peak_m]
   metrics: [pos_err_peak_m, z_below_max_m, att_err_settle_s, pos_settle_s, track_err_final_m]

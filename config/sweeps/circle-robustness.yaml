@@ -22,5 +22,5 @@ seed: 7
 success: {diverged: false, path_err_final_m: {lt: 0.2}}
 summary:
   heatmap: success
-  cdf: path_err_final_m
+  cdf: [path_err_final_m]
   metrics: [path_err_final_m, speed_final_mps, z_err_after_event_peak_m, tilt_max_deg, track_err_final_m]

@@ -66,16 +66,29 @@ def run_sweep(
     wall = time.perf_counter() - t0
     rows = build_rows(tasks, log.read(), spec.success)
     paths = write_tables(rows, spec.swept_keys, out)
-    info = {
-        "runner": "through the sitl-sim + sitl-autopilot processes" if through_processes else "in process",
-        "ran on": where,
-        "this invocation": f"{len(todo)} runs in {wall:.1f} s wall"
-        + (f" ({len(todo) / wall:.2f} runs/s)" if wall > 0 and todo else ""),
-    }
+    history_path = out / "sweep.json"
+    history = []
+    if resume and history_path.is_file():
+        try:
+            history = list(json.loads(history_path.read_text()).get("invocations", []))
+        except (ValueError, AttributeError):
+            history = []
+    if todo:
+        history.append({"ran": len(todo), "wall_s": round(wall, 2), "on": where})
+    history_path.write_text(json.dumps({"spec": spec.source, "runs": len(tasks), "invocations": history}, indent=1))
+    info = {"runner": "through the sitl-sim + sitl-autopilot processes" if through_processes else "in process"}
+    for h in history:
+        rate = f" ({h['ran'] / h['wall_s']:.2f} runs/s)" if h["wall_s"] > 0 else ""
+        info.setdefault("ran", [])
+        info["ran"].append(f"{h['ran']} runs in {h['wall_s']:.1f} s wall{rate} on {h['on']}")
+    if "ran" in info:
+        info["ran"] = "; ".join(info["ran"])
+    walls = sorted(r["wall_time_s"] for r in rows if r["wall_time_s"] is not None)
+    if walls:
+        info["the runs themselves"] = (
+            f"{sum(walls):.1f} s of wall time in all, {walls[len(walls) // 2]:.2f} s median per run"
+        )
     summary = write_summary(spec, rows, out, n_tasks=len(tasks), info=info)
-    (out / "sweep.json").write_text(
-        json.dumps({"spec": spec.source, "runs": len(tasks), "ran": len(todo), "wall_s": wall}, indent=1) + "\n"
-    )
     if interrupted is not None:
         err.write(f"sweep {spec.name}: interrupted; {len(rows)} of {len(tasks)} runs in {out} (--resume continues)\n")
         raise interrupted

@@ -17,7 +17,7 @@
     success: {diverged: false, path_err_final_m: {lt: 0.2}}
     control_rate_hz: 250               # optional (250); physics_rate_hz (1000)
     seed_key: KEY                      # optional: a scenario key that receives each run's seed
-    summary: {heatmap: success, metrics: [path_err_final_m, ...]}   # optional
+    summary: {heatmap: success, cdf: [path_err_final_m], metrics: [path_err_final_m, ...]}   # optional
 
 Keys: :mod:`gcs_tools.sweep.keys`. Distributions: ``uniform: [lo, hi]``, ``normal: [mean, std]``,
 ``loguniform: [lo, hi]`` (0 < lo), ``choice: [a, b, ...]``. Success: every criterion must hold, each
@@ -85,7 +85,7 @@ class SweepSpec:
     seed_key: str | None = None
     heatmap: str = "success"
     metrics: tuple[str, ...] = DEFAULT_METRICS
-    cdf: str = "path_err_final_m"
+    cdf: tuple[str, ...] = ("path_err_final_m",)
 
     @property
     def swept_keys(self) -> list[str]:
@@ -242,11 +242,13 @@ def _parse(top: ConfigSection, path: Path) -> SweepSpec:
         _check_key(top, seed_key)
         if is_param(seed_key):
             _fail(top, "seed_key", "must be a scenario key, not a parameter")
-    heatmap, metrics, cdf = "success", DEFAULT_METRICS, "path_err_final_m"
+    heatmap, metrics, cdf = "success", DEFAULT_METRICS, ("path_err_final_m",)
     if (sec := _mapping(top, "summary")) is not None:
         sec.check_keys(required=(), optional=SUMMARY_KEYS)
         heatmap = _metric_name(sec, "heatmap", sec.raw("heatmap", "success"), allow_success=True)
-        cdf = _metric_name(sec, "cdf", sec.raw("cdf", cdf))
+        raw_cdf = sec.raw("cdf", list(cdf))
+        raw_cdf = raw_cdf if isinstance(raw_cdf, list) else [raw_cdf]
+        cdf = tuple(_metric_name(sec, "cdf", m) for m in raw_cdf)
         raw_metrics = sec.raw("metrics", list(DEFAULT_METRICS))
         if not isinstance(raw_metrics, list):
             _fail(sec, "metrics", "must be a list of metric names")

@@ -6,8 +6,8 @@
 - a heatmap per scenario over the first two grid axes, one panel per controller, of the success
   rate or of the sweep file's ``summary.heatmap`` metric (the mean over the samples and any further
   grid axes of the cell);
-- the CDF of ``summary.cdf`` (the final path error by default) per controller, one figure per
-  scenario; runs without a value (failed) keep the curve below 1.
+- the CDF of each metric of ``summary.cdf`` (the final path error by default) per controller, one
+  figure per scenario; runs without a value (failed) keep the curve below 1.
 """
 
 from __future__ import annotations
@@ -107,34 +107,34 @@ def heatmap(spec: SweepSpec, rows: list[dict], scenario: str, out_dir: Path) -> 
 
 
 def cdf(spec: SweepSpec, rows: list[dict], scenario: str, out_dir: Path) -> Path | None:
-    """The CDF of ``spec.cdf`` per controller for ``scenario``."""
+    """The CDF of each metric of ``spec.cdf`` per controller for ``scenario`` (a panel each)."""
     from matplotlib.figure import Figure
 
-    metric = spec.cdf
-    fig = Figure(figsize=(6.0, 3.6), layout="constrained")
-    ax = fig.subplots()
-    positive = True
+    fig = Figure(figsize=(6.0 * len(spec.cdf), 3.6), layout="constrained")
     drawn = False
-    for ctrl in spec.controllers:
-        mine = [r for r in rows if r["scenario"] == scenario and r["controller"] == ctrl]
-        values = np.sort([v for v in (_value(r, metric) for r in mine) if math.isfinite(v)])
-        if not len(values):
-            continue
-        drawn = True
-        positive &= bool(values[0] > 0)
-        frac = np.arange(1, len(values) + 1) / len(mine)
-        ax.step(values, frac, where="post", label=f"{ctrl} ({len(values)}/{len(mine)} with a value)")
+    for ax, metric in zip(fig.subplots(1, len(spec.cdf), squeeze=False)[0], spec.cdf):
+        positive = True
+        for ctrl in spec.controllers:
+            mine = [r for r in rows if r["scenario"] == scenario and r["controller"] == ctrl]
+            values = np.sort([v for v in (_value(r, metric) for r in mine) if math.isfinite(v)])
+            if not len(values):
+                continue
+            drawn = True
+            positive &= bool(values[0] > 0)
+            frac = np.arange(1, len(values) + 1) / len(mine)
+            ax.step(values, frac, where="post", label=f"{ctrl} ({len(values)}/{len(mine)} with a value)")
+        if positive and ax.lines:
+            ax.set_xscale("log")
+        unit = METRIC_DOCS.get(metric, ("", ""))[0]
+        ax.set_xlabel(f"{metric}" + (f" [{unit}]" if unit else ""))
+        ax.set_ylabel("fraction of runs")
+        ax.set_ylim(0, 1.02)
+        ax.grid(True, alpha=0.3)
+        if ax.lines:
+            ax.legend(fontsize=8)
     if not drawn:
         return None
-    if positive:
-        ax.set_xscale("log")
-    unit = METRIC_DOCS.get(metric, ("", ""))[0]
-    ax.set_xlabel(f"{metric}" + (f" [{unit}]" if unit else ""))
-    ax.set_ylabel("fraction of runs")
-    ax.set_ylim(0, 1.02)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"{spec.name}: {scenario}", fontsize=10)
+    fig.suptitle(f"{spec.name}: {scenario}, CDF per controller", fontsize=10)
     return _save(fig, out_dir / f"cdf_{_slug(scenario)}.png")
 
 
