@@ -64,7 +64,8 @@ def section(dirs: list[Path]) -> str:
         "",
         "Monte-Carlo sweeps with `sitl-gcs sweep` (files in `config/sweeps/`, format and discussion in "
         "[sweeps.md](sweeps.md)); each row of a sweep's table is one in-process run. Whole summaries, "
-        "per grid point and with quantiles, and the tables as CSV: linked below.",
+        "per grid point and with quantiles, and the tables as CSV: linked below; what they show: "
+        "[sweeps.md](sweeps.md#what-the-two-sweeps-show).",
         "",
     ]
     for d in dirs:
@@ -72,7 +73,7 @@ def section(dirs: list[Path]) -> str:
         title = text.splitlines()[0].lstrip("# ").strip()
         rel = d.relative_to(DOCS).as_posix()
         facts = [line for line in text.splitlines()[1:] if line.startswith("- ")]
-        lines += [f"### {title}", "", *facts, ""]
+        lines += [f"### {title}", "", *facts]
         lines += _part(text, "Success rate per controller")
         for fig in _part(text, "Figures"):
             m = re.match(r"!\[(.*)\]\((.*)\)", fig)
