@@ -104,20 +104,27 @@ def execute(
         for future, result in as_completed(futures, with_results=True, raise_errors=False):
             task = by_key[future.key]
             if not isinstance(result, dict):  # Dask lost the task (a worker died): its exception
-                result = {
-                    "run_id": task["run_id"],
-                    "index": task["index"],
-                    "metrics": {},
-                    "diverge_reason": None,
-                    "error": f"{type(result).__name__}: {result}",
-                    "wall_time_s": None,
-                }
+                result = lost_task_record(task, result)
             log.append(task, result)
             progress.update(result)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def lost_task_record(task: Task, error) -> dict:
+    """The record of a task Dask could not run; ``error`` as ``as_completed(raise_errors=False)``
+    gives it: (type, exception, traceback), or an exception (a cancelled task)."""
+    exc = error[1] if isinstance(error, tuple) and len(error) == 3 else error
+    return {
+        "run_id": task["run_id"],
+        "index": task["index"],
+        "metrics": {},
+        "diverge_reason": None,
+        "error": f"{type(exc).__name__}: {exc}",
+        "wall_time_s": None,
+    }
 
 
 def default_workers() -> int:

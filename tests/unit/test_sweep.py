@@ -262,3 +262,16 @@ def test_the_sweeps_section_of_results_md_is_replaced_not_repeated(tmp_path):
     text = results.read_text()
     assert text.startswith("# Paper scenarios\n\ntable\n") and text.count(BEGIN) == text.count(END) == 1
     assert "second" in text and "first" not in text
+
+
+def test_a_task_dask_lost_is_an_error_record():
+    from gcs_tools.sweep.runner import lost_task_record
+
+    task = {"run_id": "abc", "index": 3}
+    try:
+        raise RuntimeError("worker died")
+    except RuntimeError as exc:
+        as_dask_gives_it = (type(exc), exc, exc.__traceback__)
+    rec = lost_task_record(task, as_dask_gives_it)
+    assert rec["error"] == "RuntimeError: worker died" and rec["run_id"] == "abc" and rec["metrics"] == {}
+    assert lost_task_record(task, KeyError("gone"))["error"] == "KeyError: 'gone'"
