@@ -5,12 +5,14 @@ scenario, and runs per second through the processes.
     .venv/bin/python bench/bench_sweep.py [--quick] [--rounds 3]
 
 The tasks are those of a real sweep file (:func:`sweep_tasks`: paper-2a with the swept initial
-cross velocity, so no two are equal). Each cluster is started and warmed (one task per worker: the
-imports and the numba cache load) before it is timed; a round times ``client.map(run_task, ...)``
-to the last result. The overhead compares one worker's wall time per task with the same tasks'
-:func:`gcs_tools.inprocess.run_scenario` called here one after the other (what a task adds: its
-scheduling and transfer, the scenario written and loaded, the metrics). Each figure is the median
-over ``rounds`` rounds, alternated (1 worker, 2 workers, bare), with the range.
+cross velocity, so no two are equal). One LocalCluster of 2 workers is started and warmed (a task
+on each worker: the imports and the numba cache load) before it is timed; "1 worker" pins the
+tasks to one of them (the other idles, as in a 1-worker cluster). A round times
+``client.map(run_task, ...)`` to the last result. The overhead compares one worker's wall time per
+task with the same tasks' :func:`gcs_tools.inprocess.run_scenario` called here one after the
+other (what a task adds: its scheduling and transfer, the scenario written and loaded, the
+metrics). Each figure is the median over ``rounds`` rounds, alternated (1 worker, 2 workers,
+bare), with the range.
 """
 
 from __future__ import annotations
@@ -56,13 +58,14 @@ def sweep_tasks(n: int, duration_s: float, runner: str = "in-process") -> list[d
     return tasks
 
 
-def _timed_map(client, tasks) -> float:
+def _timed_map(client, tasks, workers=None) -> float:
+    """Wall time of mapping ``tasks`` to the last result (``workers``: only on these addresses)."""
     from dask.distributed import wait
 
     from gcs_tools.sweep.run_task import run_task
 
     t0 = time.perf_counter()
-    futures = client.map(run_task, tasks, pure=False)
+    futures = client.map(run_task, tasks, pure=False, workers=workers, allow_other_workers=False)
     wait(futures)
     wall = time.perf_counter() - t0
     errors = [f.result()["error"] for f in futures if f.result()["error"]]
@@ -100,19 +103,19 @@ def measure_sweep(
 
     tasks = sweep_tasks(n_tasks, duration_s)
     progress(f"{n_tasks} in-process runs of paper-2a, {duration_s:g} s each, {rounds} rounds")
-    clients = {}
+    progress("starting a LocalCluster of 2 workers (1 worker: the tasks pinned to one of them)")
+    client, cluster = open_client(2, None)
     try:
-        for workers in (1, 2):
-            progress(f"starting a LocalCluster of {workers} worker(s)")
-            clients[workers] = open_client(workers, None)
-            client = clients[workers][0]
-            client.wait_for_workers(workers, timeout=120)
-            client.gather(client.map(run_task, tasks[:workers], pure=False))  # warm: imports, numba cache
+        client.wait_for_workers(2, timeout=120)
+        addresses = sorted(client.scheduler_info()["workers"])
+        one = addresses[:1]
+        warm = [client.submit(run_task, t, pure=False, workers=[a]) for t, a in zip(tasks, addresses)]
+        client.gather(warm)  # each worker once: the imports, the numba cache load
         _bare(tasks[:1])  # warm this process too
         walls = {1: [], 2: [], "bare": []}
         for r in range(rounds):
-            for workers in (1, 2):
-                walls[workers].append(_timed_map(clients[workers][0], tasks))
+            walls[1].append(_timed_map(client, tasks, workers=one))
+            walls[2].append(_timed_map(client, tasks))
             walls["bare"].append(_bare(tasks))
             progress(
                 f"round {r + 1}/{rounds}: 1 worker {n_tasks / walls[1][-1]:.2f} runs/s, 2 workers "
@@ -120,11 +123,10 @@ def measure_sweep(
             )
         proc_tasks = sweep_tasks(n_processes, process_run_s, runner="processes")
         progress(f"{n_processes} runs through the processes (paper-2a, {process_run_s:g} s each) on 2 workers")
-        proc_wall = _timed_map(clients[2][0], proc_tasks)
+        proc_wall = _timed_map(client, proc_tasks)
     finally:
-        for client, cluster in clients.values():
-            client.close()
-            cluster.close()
+        client.close()
+        cluster.close()
     rate1 = [n_tasks / w for w in walls[1]]
     rate2 = [n_tasks / w for w in walls[2]]
     overhead = [w1 / wb - 1.0 for w1, wb in zip(walls[1], walls["bare"])]
