@@ -121,9 +121,11 @@ def measure_sweep(
                 f"round {r + 1}/{rounds}: 1 worker {n_tasks / walls[1][-1]:.2f} runs/s, 2 workers "
                 f"{n_tasks / walls[2][-1]:.2f} runs/s, bare {n_tasks / walls['bare'][-1]:.2f} runs/s"
             )
-        proc_tasks = sweep_tasks(n_processes, process_run_s, runner="processes")
-        progress(f"{n_processes} runs through the processes (paper-2a, {process_run_s:g} s each) on 2 workers")
-        proc_wall = _timed_map(client, proc_tasks)
+        proc_wall = None
+        if n_processes:  # 0: skipped (make test's quick run; tests/integration/test_sweep_processes.py flies one)
+            proc_tasks = sweep_tasks(n_processes, process_run_s, runner="processes")
+            progress(f"{n_processes} runs through the processes (paper-2a, {process_run_s:g} s each) on 2 workers")
+            proc_wall = _timed_map(client, proc_tasks)
     finally:
         client.close()
         cluster.close()
@@ -137,7 +139,7 @@ def measure_sweep(
         "sweep_speedup_2_workers": _stats(ratio),
         "sweep_task_overhead": _stats(overhead),
         "sweep_bare_runs_per_s": _stats([n_tasks / w for w in walls["bare"]]),
-        "sweep_processes_runs_per_s_2_workers": n_processes / proc_wall,
+        "sweep_processes_runs_per_s_2_workers": n_processes / proc_wall if proc_wall else None,
         "sweep_processes_run_s": process_run_s,
         "sweep_task": f"paper-2a, {duration_s:g} s simulated, 250/1000 Hz, {n_tasks} tasks per round",
     }
@@ -148,7 +150,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="a smoke run (its numbers mean little)")
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args(argv)
-    res = measure_sweep(1, 4, 0.5, 2, 0.5) if args.quick else measure_sweep(args.rounds)
+    res = measure_sweep(1, 4, 0.5, 0) if args.quick else measure_sweep(args.rounds)
     print(json.dumps(res, indent=1))
     return 0
 

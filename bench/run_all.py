@@ -91,7 +91,7 @@ QUICK = {
     "sweep_rounds": 1,
     "sweep_tasks": 4,
     "sweep_task_sim_s": 0.5,
-    "sweep_process_runs": 2,
+    "sweep_process_runs": 0,  # the through-processes run is tests/integration/test_sweep_processes.py's
     "sweep_process_run_s": 0.5,
 }
 
