@@ -5,6 +5,7 @@ same on a Dask LocalCluster."""
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import textwrap
@@ -202,7 +203,7 @@ def test_success_criteria():
 def test_a_run_that_cannot_fly_is_a_row_with_its_reason_and_resume_skips_done_runs(tmp_path):
     path = _spec(tmp_path, SWEPT.replace("[0.0, 1.0, 2.0]", "[0.0]"))
     out = tmp_path / "out"
-    first = run_sweep(path, out, workers=0, err=open("/dev/null", "w"))
+    first = run_sweep(path, out, workers=0, err=io.StringIO())
     rows = first["rows"]
     assert first["ran"] == len(rows) == 8
     failed = [r for r in rows if r["error"]]
@@ -233,7 +234,7 @@ def test_a_run_that_cannot_fly_is_a_row_with_its_reason_and_resume_skips_done_ru
         calls.append(task["index"])
         return run_task(task)
 
-    again = run_sweep(path, out, workers=0, resume=True, err=open("/dev/null", "w"), task_fn=counting)
+    again = run_sweep(path, out, workers=0, resume=True, err=io.StringIO(), task_fn=counting)
     done_before = {json.loads(line)["record"]["index"] for line in lines[:3]}
     assert sorted(calls) == sorted(set(range(8)) - done_before)
     assert again["ran"] == 5 and again["skipped"] == 3
@@ -244,7 +245,7 @@ def test_a_run_that_cannot_fly_is_a_row_with_its_reason_and_resume_skips_done_ru
     assert strip(again["rows"]) == strip(rows)
     # nothing left: a second resume runs nothing
     calls.clear()
-    assert run_sweep(path, out, workers=0, resume=True, err=open("/dev/null", "w"), task_fn=counting)["ran"] == 0
+    assert run_sweep(path, out, workers=0, resume=True, err=io.StringIO(), task_fn=counting)["ran"] == 0
     assert calls == []
     summary = (out / "summary.md").read_text()
     assert "## Success rate per controller" in summary and "refused the flight" in summary
