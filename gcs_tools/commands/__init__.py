@@ -32,6 +32,7 @@ COMMANDS = {
         "failure",
         "inject a failure: UNIT TYPE [-n INSTANCE] (MAV_CMD_INJECT_FAILURE, relayed to the simulator)",
     ),
+    "sweep": ("sweep", "a Monte-Carlo sweep of scenarios x controllers x swept values on Dask"),
 }
 
 
