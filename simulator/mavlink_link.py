@@ -119,7 +119,7 @@ MAX_CLIENTS = 16
 # Work done for anyone but the pinned HIL peer is bounded in wall time, whatever arrives: frames
 # parsed per second (a tool needs tens; a parsed frame costs ~50 us, a shed datagram one recvfrom)
 # and parameter lists sent per second (one request answers len(params) datagrams).
-CLIENT_FRAMES_PER_S, CLIENT_FRAMES_BURST = 1000.0, 100.0
+CLIENT_FRAMES_PER_S, CLIENT_FRAMES_BURST = 2000.0, 500.0
 PARAM_LISTS_PER_S, PARAM_LISTS_BURST = 2.0, 4.0
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
 _MSG_PARAM_REQUEST_LIST = mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST

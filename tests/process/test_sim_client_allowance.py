@@ -10,6 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from simulator.mavlink_link import CLIENT_FRAMES_BURST, CLIENT_FRAMES_PER_S, PARAM_LISTS_BURST, SimLink
 from simulator.session import create_session
+from sitl_common.token_bucket import TokenBucket
 from sitl_common.vehicle_config import load_vehicle
 
 
@@ -37,12 +38,14 @@ class _Sender:
 def test_a_flood_is_shed_beyond_the_allowance_and_the_peer_never_is():
     session = create_session(load_vehicle())
     link = SimLink.bind("127.0.0.1", 0)
+    burst = 20  # the mechanism at a burst that fits in the kernel's receive buffer many times
+    link._client_frames = TokenBucket(CLIENT_FRAMES_PER_S, burst)
     autopilot, stranger = _Sender(1, 1), _Sender(42, 190)
     try:
         autopilot.send(mavlink2.MAVLink_heartbeat_message(2, 12, 0, 0, 0, 3), link.address)
         link.receive(1.0, 0.0, session)
         assert link.hil_peer == autopilot.sock.getsockname()
-        n = int(CLIENT_FRAMES_BURST) + 50  # within the kernel's receive buffer
+        n = burst + 50
         for _ in range(n):
             stranger.send(mavlink2.MAVLink_param_request_read_message(1, 25, b"SIM_MASS", -1), link.address)
         for _ in range(10):
@@ -53,7 +56,7 @@ def test_a_flood_is_shed_beyond_the_allowance_and_the_peer_never_is():
                 break
             link.receive(0.2, 0.0, session)  # one instant: no refill
         assert link.stats["datagrams"] == seen
-        allowance = CLIENT_FRAMES_BURST - 1  # the first heartbeat came before its sender was pinned
+        allowance = burst - 1  # the first heartbeat came before its sender was pinned
         assert stranger.received() == allowance  # every parsed read is answered, nothing more
         assert link.stats["shed"] == n - allowance
         assert link.stats["messages"] == 1 + allowance + 10  # the peer's all handled
