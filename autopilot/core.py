@@ -53,6 +53,8 @@ import math
 
 import numpy as np
 
+from autopilot.estimation.estimator import Estimator
+from autopilot.estimation.samples import imu_sample
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from autopilot.laws.flight_stack import build_flight_stack
 from autopilot.laws.model import VehicleModel
@@ -129,6 +131,11 @@ class Autopilot:
         self.battery: BatteryReport | None = None  # the simulator's latest battery report
         self.battery_at_s = 0.0  # the autopilot time it came at
         self.battery_failsafe = BatteryFailsafe(params)
+        # EST_TYPE 1: the controllers fly on the estimate, the truth is kept beside it (plots)
+        self.estimator = Estimator(params, self.vehicle.gravity_m_s2, home_alt_amsl_m)
+        self.truth: VehicleState | None = None
+        self.estimating = False
+        self._apply_est_type()
         if warm_up:
             self.warm_up()
 
@@ -157,13 +164,16 @@ class Autopilot:
         c = self.commander
         return (c.state, c.offboard_shown)
 
-    def hil_sensor(self, time_usec: int, state: VehicleState | None, wall_s: float, specific_force=None) -> str:
+    def hil_sensor(
+        self, time_usec: int, state: VehicleState | None, wall_s: float, specific_force=None, sensors=None
+    ) -> str:
         """One HIL_SENSOR; returns 'step', 'held', 'reset' or 'dropped' (its time is not
         accepted, module docstring: nothing changed, send no reply). The reply is :attr:`controls`.
 
         ``state``: None when the exchange had no good state (fly on the last good one).
         ``specific_force``: the IMU's (xacc, yacc, zacc) [m/s^2, FRD], or None; the commander's
-        land detector uses it."""
+        land detector uses it. ``sensors``: the HIL adapter (``HilDecoder``: the exchange's raw
+        HIL_SENSOR values and the HIL_GPS samples received), read only with EST_TYPE 1."""
         result = "held"
         last = self._last_time_usec
         if time_usec >= MAX_TIME_USEC or (last is not None and not last <= time_usec <= last + self._max_jump_us):
@@ -173,6 +183,8 @@ class Autopilot:
         elif self._out_of_range_since is not None:
             self._out_of_range_since = None
         self._last_time_usec = time_usec
+        if self.estimating:
+            state = self._estimate(time_usec, state, sensors)
         if specific_force is not None:
             fx, fy, fz = specific_force
             self.commander.on_imu(time_usec * 1e-6 if self.lockstep else self.now_s, fx, fy, fz)
@@ -206,6 +218,32 @@ class Autopilot:
             return "step" if result == "held" else result
         self.stats["held"] += 1
         return result
+
+    def _estimate(self, time_usec: int, truth: VehicleState | None, sensors) -> VehicleState | None:
+        """EST_TYPE 1: the truth is kept in :attr:`truth`; the estimator takes the checked IMU
+        and GPS samples (bad ones were dropped by the HIL adapter / :func:`imu_sample`) and its
+        estimate is the state (None before alignment: no state, as a HIL_SENSOR without pose)."""
+        self.truth = truth
+        t_s = time_usec * 1e-6
+        est = self.estimator
+        if sensors is not None:
+            values = getattr(sensors, "sensor_values", None)
+            sample = None if values is None else imu_sample(values)
+            if sample is not None:
+                est.on_imu(t_s, sample, at_rest=not self.commander.armed)
+            for gps in sensors.pop_gps():
+                est.on_gps(t_s, gps)
+        return est.state(t_s)
+
+    def estimator_blocker(self, now_s: float) -> str | None:
+        """Arming: why the estimate may not be flown on yet (None: converged)."""
+        return self.estimator.not_converged(now_s) if self.estimating else None
+
+    def _apply_est_type(self) -> None:
+        self.estimating = int(self.params.get("EST_TYPE", 0)) == 1
+        self.estimator.reset()
+        self.truth = None
+        self.commander.arm_blocker = self.estimator_blocker if self.estimating else None
 
     def _check_time(self, time_usec: int, last: int | None, wall_s: float) -> str:
         """A time outside the normal window: 'reset', 'held' (accepted) or 'dropped'."""
@@ -251,6 +289,7 @@ class Autopilot:
         self.now_s = now_s
         self._last_step_usec = None
         self.state = None
+        self.estimator.reset()
         self.commander.on_clock_reset(now_s)
         self.stack.reset()
         self._flying = False
@@ -320,6 +359,8 @@ class Autopilot:
         old = self.params[name]
         if name == "CTRL_TYPE" and v != old and self.commander.flying:
             return "CTRL_TYPE changes only when not flying"
+        if name == "EST_TYPE" and v != old and self.commander.armed:
+            return "EST_TYPE changes only when disarmed"
         self.params.set(name, v)
         try:
             self._apply(name)
@@ -332,6 +373,10 @@ class Autopilot:
     def _apply(self, name: str | None) -> None:
         """Push parameters into the controller: rebuild for CTRL_TYPE (or all), else configure()."""
         ctrl = self.stack.controller
+        if name is None or name == "EST_TYPE":
+            self._apply_est_type()
+            if name is not None:
+                return
         if name is None or name == "CTRL_TYPE":
             self.stack = build_flight_stack(self.vehicle, self.params, None, self.output_kind, dt_s=self.period_s)
             self._flying = False

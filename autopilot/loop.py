@@ -162,7 +162,7 @@ class Runner:
             return
         timing = self.timing
         for time_usec, state, specific_force in exchanges:
-            result = ap.hil_sensor(time_usec, state, wall, specific_force)
+            result = ap.hil_sensor(time_usec, state, wall, specific_force, node.hil)
             if result == "dropped":  # a time out of range (autopilot.core): no reply, nothing changed
                 node.statustext("simulator time out of range: state dropped")
                 continue

@@ -1,12 +1,13 @@
 """The autopilot's parameter table: every ``PARAMS`` declared beside the code that reads it,
 gathered in a stable order (the MAVLink param_index order): the flight stack's ``CTRL_*``, each
 controller's in CTRL_TYPE order, the commander's, the failsafes', the land detector's, the
-upload limits', the navigator's, Position mode's."""
+upload limits', the navigator's, Position mode's, the estimator's."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
+from autopilot.estimation import estimator
 from autopilot.laws import flight_stack
 from autopilot.laws.controllers.registry import CONTROLLERS
 from autopilot.vehicle import commander, failsafes, land_detector, manual, navigation, upload_limits
@@ -20,7 +21,7 @@ def all_param_specs() -> tuple[ParamSpec, ...]:
         if not any(cls.PARAMS is g for g in groups):  # subclasses may share their parent's
             groups.append(cls.PARAMS)
     groups += [commander.PARAMS, failsafes.PARAMS, land_detector.PARAMS, upload_limits.PARAMS]
-    groups += [navigation.PARAMS, manual.PARAMS]
+    groups += [navigation.PARAMS, manual.PARAMS, estimator.PARAMS]
     specs = tuple(s for g in groups for s in g)
     ParamStore(specs)  # raises on a name declared twice
     return specs

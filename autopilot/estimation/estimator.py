@@ -6,10 +6,10 @@ alignment, its convergence test for arming, its health for ESTIMATOR_STATUS and 
 Alignment: the first IMU sample with a magnetometer reading, taken at rest (the vehicle is
 disarmed), sets roll and pitch from the accelerometer and yaw from the magnetometer
 (EST_MAG_DECL); the Earth's field in NED is its strength (measured) along EST_MAG_DECL and
-EST_MAG_INCL (a field learnt from one tilted sample would carry its tilt error for ever); it starts the filter with EST_INIT_*
-uncertainties; position and velocity start at the first GPS fix (before it, at zero with
-EST_INIT_POS uncertainty). While disarmed the accelerometer's tilt is fused (the vehicle does not
-accelerate); in flight only GPS velocity keeps the tilt.
+EST_MAG_INCL (a field learnt from one tilted sample would carry its tilt error for ever); it
+starts the filter with EST_INIT_* uncertainties; position and velocity start at the first GPS fix
+(before it, at zero with EST_INIT_POS uncertainty). While disarmed the accelerometer's tilt is
+fused (the vehicle does not accelerate); in flight only GPS velocity keeps the tilt.
 
 Inputs per exchange (:meth:`Estimator.on_imu`): the IMU propagates, baro and mag update at
 their own rates (a value that did not change since the last sample is not new: the simulator
@@ -39,8 +39,14 @@ MIN_GPS_STD_M = 0.1  # eph / epv below this are not believed
 
 PARAMS = (
     ParamSpec(
-        "EST_TYPE", 0, 0, 1, "", "State source: 0 = ground truth (ODOMETRY), 1 = the EKF on HIL_SENSOR + HIL_GPS.",
-        type="int", values={0: "truth", 1: "ekf"},
+        "EST_TYPE",
+        0,
+        0,
+        1,
+        "",
+        "State source: 0 = ground truth (ODOMETRY), 1 = the EKF on HIL_SENSOR + HIL_GPS.",
+        type="int",
+        values={0: "truth", 1: "ekf"},
     ),  # fmt: skip
     ParamSpec("EST_GYR_NOISE", 0.003, 1e-5, 1.0, "rad/s/sqrt(Hz)", "EKF: gyro white noise density."),
     ParamSpec("EST_ACC_NOISE", 0.03, 1e-4, 10.0, "m/s^2/sqrt(Hz)", "EKF: accelerometer white noise density."),
@@ -53,10 +59,16 @@ PARAMS = (
     ParamSpec("EST_MAG_NOISE", 0.005, 1e-4, 1.0, "gauss", "EKF: magnetometer std per axis."),
     ParamSpec("EST_MAG_DECL", 0.0, -math.pi, math.pi, "rad", "EKF: magnetic declination (true = magnetic + this)."),
     ParamSpec(
-        "EST_MAG_INCL", 1.107, -math.pi / 2, math.pi / 2, "rad",
+        "EST_MAG_INCL",
+        1.107,
+        -math.pi / 2,
+        math.pi / 2,
+        "rad",
         "EKF: magnetic inclination, down positive (1.107 = the simulator's field, 0.21 N + 0.42 D gauss).",
     ),  # fmt: skip
-    ParamSpec("EST_TILT_NOISE", 0.1, 0.001, 10.0, "m/s^2", "EKF: tilt update at rest: std added to one sample's noise."),
+    ParamSpec(
+        "EST_TILT_NOISE", 0.1, 0.001, 10.0, "m/s^2", "EKF: tilt update at rest: std added to one sample's noise."
+    ),
     ParamSpec("EST_INIT_POS", 10.0, 0.1, 1000.0, "m", "EKF: initial position std before the first GPS fix."),
     ParamSpec("EST_INIT_ATT", 0.2, 0.001, 3.0, "rad", "EKF: initial attitude std after alignment."),
     ParamSpec("EST_INIT_GBIAS", 0.02, 0.0, 1.0, "rad/s", "EKF: initial gyro bias std."),
@@ -139,7 +151,9 @@ class Estimator:
         )  # fmt: skip
         strength = float(np.linalg.norm(s.mag_frd_gauss))  # rotation-invariant: the only part learnt
         decl, incl = p("EST_MAG_DECL"), p("EST_MAG_INCL")
-        ekf.m_ned = strength * np.array([math.cos(incl) * math.cos(decl), math.cos(incl) * math.sin(decl), math.sin(incl)])
+        ekf.m_ned = strength * np.array(
+            [math.cos(incl) * math.cos(decl), math.cos(incl) * math.sin(decl), math.sin(incl)]
+        )
         self._last_mag = s.mag_frd_gauss
         self._last_alt = None
         self.aligned = True
@@ -158,12 +172,12 @@ class Estimator:
         sv = max(MIN_GPS_STD_M, default if g.epv_m is None else g.epv_m)
         ekf = self.ekf
         if not self.gps_init:  # start position and velocity at the fix, without history
-            ekf.p = np.array(g.position_ned_m, dtype=float)
+            ekf.p = g.position_ned_m
             ekf.P[P_, :] = 0.0
             ekf.P[:, P_] = 0.0
             ekf.P[P_, P_] = np.diag([sh * sh, sh * sh, sv * sv])
             if g.velocity_ned_m_s is not None:
-                ekf.v = np.array(g.velocity_ned_m_s, dtype=float)
+                ekf.v = g.velocity_ned_m_s
             ekf.history.clear()
             self.gps_init = True
         else:
@@ -199,3 +213,28 @@ class Estimator:
             if not sd[key] < limit:
                 return f"estimator not converged: {key} std {sd[key]:.3g} >= {name} {limit:g}"
         return None
+
+    def status(self, t_s: float) -> tuple:
+        """ESTIMATOR_STATUS's values: (flags, vel_ratio, pos_horiz_ratio, pos_vert_ratio,
+        mag_ratio, pos_horiz_accuracy [m], pos_vert_accuracy [m]); test ratios as the gate's
+        (above 1: rejected). Flags: MAVLink's ESTIMATOR_STATUS_FLAGS bits."""
+        flags = 0
+        P = self.ekf.P
+        if self.aligned:
+            flags |= FLAG_ATTITUDE
+            if self.gps_ok(t_s):
+                flags |= FLAG_VEL_HORIZ | FLAG_VEL_VERT | FLAG_POS_HORIZ_REL | FLAG_POS_HORIZ_ABS | FLAG_POS_VERT_ABS
+            else:
+                flags |= FLAG_POS_VERT_ABS  # the barometer
+        r = self.ekf.test_ratios
+        if r.get("gps_pos", 0.0) > 1.0:
+            flags |= FLAG_GPS_GLITCH
+        return (
+            flags, r.get("gps_vel", 0.0), r.get("gps_pos", 0.0), r.get("baro", 0.0), r.get("mag", 0.0),
+            math.sqrt(max(0.0, P[0, 0] + P[1, 1])), math.sqrt(max(0.0, P[2, 2])),
+        )  # fmt: skip
+
+
+# ESTIMATOR_STATUS_FLAGS (MAVLink common)
+FLAG_ATTITUDE, FLAG_VEL_HORIZ, FLAG_VEL_VERT, FLAG_POS_HORIZ_REL, FLAG_POS_HORIZ_ABS = 1, 2, 4, 8, 16
+FLAG_POS_VERT_ABS, FLAG_GPS_GLITCH = 32, 1024

@@ -45,6 +45,8 @@ from collections import deque
 
 import numpy as np
 
+from autopilot.estimation import kernels
+
 N_ERR = 15
 P_, V_, TH_, BG_, BA_ = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
 GATE_SIGMA = 5.0  # innovation gate [sigma] of every update
@@ -133,6 +135,7 @@ def tilt_yaw_alignment(accel_frd_m_s2, mag_frd, declination_rad: float = 0.0) ->
 class InsEkf:
     """The filter (module docstring). Noise densities and initial standard deviations are
     arguments (the :class:`~autopilot.estimation.estimator.Estimator` takes them from EST_*).
+    The arithmetic is :mod:`autopilot.estimation.kernels` (compiled).
 
     Args:
         gyro_noise: N_g [rad/s/sqrt(Hz)]; accel_noise: N_a [m/s^2/sqrt(Hz)];
@@ -145,31 +148,35 @@ class InsEkf:
         self.q_diag = np.array(
             [0.0] * 3 + [accel_noise**2] * 3 + [gyro_noise**2] * 3 + [gyro_bias_rw**2] * 3 + [accel_bias_rw**2] * 3
         )
-        self.p = np.zeros(3)
-        self.v = np.zeros(3)
-        self.q = np.array([1.0, 0.0, 0.0, 0.0])
-        self.bg = np.zeros(3)
-        self.ba = np.zeros(3)
+        self.x = np.zeros(16)
+        self.x[6] = 1.0
         self.P = np.eye(N_ERR)
         self.R = np.eye(3)
         self.t_s = 0.0
-        self.m_ned = None  # the Earth's field in NED [gauss], learnt at alignment
+        self.m_ned = None  # the Earth's field in NED [gauss]
         self.initialised = False
-        self.history: deque = deque()  # (t_s, snapshot, event) in time order
+        self.history: deque = deque()  # (t_s, (x, P), event) in time order
         self.test_ratios: dict[str, float] = {}
         self.rejected: dict[str, int] = {}
         self.fused: dict[str, int] = {}
+
+    # views of the nominal state (arrays into x: writing through them changes the filter)
+    p = property(lambda self: self.x[0:3], lambda self, v: self.x.__setitem__(slice(0, 3), v))
+    v = property(lambda self: self.x[3:6], lambda self, v: self.x.__setitem__(slice(3, 6), v))
+    q = property(lambda self: self.x[6:10])
+    bg = property(lambda self: self.x[10:13])
+    ba = property(lambda self: self.x[13:16])
 
     # ------------------------------------------------------------------ set-up
     def initialise(self, t_s, q_wxyz, p_ned_m, v_ned_m_s, std_p_m, std_v_m_s, std_att_rad, std_bg, std_ba, m_ned=None):
         """Start from a state and its (diagonal) uncertainty; forgets the history."""
         self.t_s = float(t_s)
-        self.q = np.array(q_wxyz, dtype=float) / np.linalg.norm(q_wxyz)
-        self.R = quat_to_R(self.q)
-        self.p = np.array(p_ned_m, dtype=float)
-        self.v = np.array(v_ned_m_s, dtype=float)
-        self.bg = np.zeros(3)
-        self.ba = np.zeros(3)
+        x = np.zeros(16)
+        x[0:3] = p_ned_m
+        x[3:6] = v_ned_m_s
+        x[6:10] = np.asarray(q_wxyz, dtype=float) / np.linalg.norm(q_wxyz)
+        self.x = x
+        self.R = quat_to_R(x[6:10])
         d = [std_p_m**2] * 3 + [std_v_m_s**2] * 3 + [std_att_rad**2] * 3 + [std_bg**2] * 3 + [std_ba**2] * 3
         self.P = np.diag(np.array(d, dtype=float))
         self.m_ned = None if m_ned is None else np.array(m_ned, dtype=float)
@@ -179,39 +186,21 @@ class InsEkf:
     # ------------------------------------------------------------------ events
     def _record(self, t_s: float, event: tuple) -> None:
         h = self.history
-        h.append((t_s, (self.p.copy(), self.v.copy(), self.q.copy(), self.bg.copy(), self.ba.copy(), self.P.copy()), event))
-        while h and h[0][0] < t_s - HISTORY_S:
+        h.append((t_s, (self.x.copy(), self.P.copy()), event))
+        while h[0][0] < t_s - HISTORY_S:
             h.popleft()
 
     def propagate(self, t_s: float, gyro_frd_rad_s, accel_frd_m_s2) -> None:
         """The IMU sample at ``t_s`` (held since the last one) moves the filter to ``t_s``."""
-        dt = t_s - self.t_s
-        if not dt > 0.0:
+        if not t_s > self.t_s:
             return
-        self._record(self.t_s, ("imu", t_s, gyro_frd_rad_s, accel_frd_m_s2))
-        self._propagate(t_s, gyro_frd_rad_s, accel_frd_m_s2)
+        gyro = np.array(gyro_frd_rad_s, dtype=float)
+        acc = np.array(accel_frd_m_s2, dtype=float)
+        self._record(self.t_s, ("imu", t_s, gyro, acc))
+        self._propagate(t_s, gyro, acc)
 
-    def _propagate(self, t_s, gyro, accel) -> None:
-        dt = t_s - self.t_s
-        w = np.asarray(gyro, dtype=float) - self.bg
-        f = np.asarray(accel, dtype=float) - self.ba
-        R = self.R
-        a = R @ f
-        a[2] += self.g
-        self.p += self.v * dt + 0.5 * dt * dt * a
-        self.v += a * dt
-        self.q = quat_mul(self.q, quat_exp(w * dt))
-        self.q /= math.sqrt(self.q @ self.q)
-        Phi = np.eye(N_ERR)
-        Phi[P_, V_] = _I3 * dt
-        Phi[V_, TH_] = -(R @ skew(f)) * dt
-        Phi[V_, BA_] = -R * dt
-        Phi[TH_, TH_] = quat_to_R(quat_exp(-w * dt))  # exact for the error's own rotation
-        Phi[TH_, BG_] = -_I3 * dt
-        P = Phi @ self.P @ Phi.T
-        P[np.diag_indices(N_ERR)] += self.q_diag * dt
-        self.P = 0.5 * (P + P.T)
-        self.R = quat_to_R(self.q)
+    def _propagate(self, t_s, gyro, acc) -> None:
+        kernels.propagate(self.x, self.P, self.R, gyro, acc, t_s - self.t_s, self.g, self.q_diag)
         self.t_s = t_s
 
     def update_baro(self, t_s: float, z_ned_m: float, std_m: float) -> bool:
@@ -222,36 +211,40 @@ class InsEkf:
     def _baro(self, z, std) -> bool:
         H = np.zeros((1, N_ERR))
         H[0, 2] = 1.0
-        return self._update("baro", np.array([z - self.p[2]]), H, np.array([std * std]))
+        return self._update("baro", np.array([z - self.x[2]]), H, np.array([std * std]))
 
     def update_mag(self, t_s: float, mag_frd, std: float) -> bool:
-        """The magnetometer [gauss, FRD] at (about) now (needs ``m_ned``: alignment)."""
+        """The magnetometer [gauss, FRD] at (about) now (needs ``m_ned``)."""
         if self.m_ned is None:
             return False
-        self._record(self.t_s, ("mag", mag_frd, std))
-        return self._mag(mag_frd, std)
+        mag = np.array(mag_frd, dtype=float)
+        self._record(self.t_s, ("mag", mag, std))
+        return self._mag(mag, std)
 
     def _mag(self, mag, std) -> bool:
         h = self.R.T @ self.m_ned
         H = np.zeros((3, N_ERR))
         H[:, TH_] = skew(h)
-        return self._update("mag", np.asarray(mag, dtype=float) - h, H, np.full(3, std * std))
+        return self._update("mag", mag - h, H, np.full(3, std * std))
 
     def update_tilt(self, t_s: float, accel_frd_m_s2, std_m_s2: float) -> bool:
         """The specific force of a vehicle at rest (no acceleration): a tilt measurement."""
-        self._record(self.t_s, ("tilt", accel_frd_m_s2, std_m_s2))
-        return self._tilt(accel_frd_m_s2, std_m_s2)
+        acc = np.array(accel_frd_m_s2, dtype=float)
+        self._record(self.t_s, ("tilt", acc, std_m_s2))
+        return self._tilt(acc, std_m_s2)
 
-    def _tilt(self, accel, std) -> bool:
-        u = -self.R.T[:, 2] * self.g  # -R^T [0, 0, g]
+    def _tilt(self, acc, std) -> bool:
+        u = self.R[2, :] * -self.g  # -R^T [0, 0, g]
         H = np.zeros((3, N_ERR))
         H[:, TH_] = skew(u)
         H[:, BA_] = _I3
-        return self._update("tilt", np.asarray(accel, dtype=float) - (u + self.ba), H, np.full(3, std * std))
+        return self._update("tilt", acc - (u + self.x[13:16]), H, np.full(3, std * std))
 
     def update_gps(self, t_meas_s: float, p_ned_m, v_ned_m_s, std_p_m, std_v_m_s) -> bool:
         """A GPS fix valid at ``t_meas_s`` (now minus its latency): position NED [m] and
         velocity NED [m/s] (None: position only), std_p_m = (horizontal, vertical)."""
+        ev = ("gps", np.array(p_ned_m, dtype=float), None if v_ned_m_s is None else np.array(v_ned_m_s, dtype=float),
+              tuple(std_p_m), float(std_v_m_s))  # fmt: skip
         hist = self.history
         k = None
         if t_meas_s < self.t_s and hist:
@@ -262,20 +255,20 @@ class InsEkf:
                     k = i
                     break
         if k is None:
-            self._record(self.t_s, ("gps", p_ned_m, v_ned_m_s, std_p_m, std_v_m_s))
-            return self._gps(p_ned_m, v_ned_m_s, std_p_m, std_v_m_s)
+            self._record(self.t_s, ev)
+            return self._gps(*ev[1:])
         replay = [hist[i] for i in range(k, len(hist))]
         for _ in range(len(hist) - k):
             hist.pop()
-        t0, snap, _ = replay[0]
-        self.p, self.v, self.q, self.bg, self.ba, self.P = (a.copy() for a in snap)
-        self.R = quat_to_R(self.q)
+        t0, (x, P), _ = replay[0]
+        self.x, self.P = x.copy(), P.copy()
+        self.R = quat_to_R(self.x[6:10])
         self.t_s = t0
-        self._record(self.t_s, ("gps", p_ned_m, v_ned_m_s, std_p_m, std_v_m_s))
-        ok = self._gps(p_ned_m, v_ned_m_s, std_p_m, std_v_m_s)
-        for t_ev, _, ev in replay:
-            self._record(self.t_s, ev)
-            self._apply(ev)
+        self._record(self.t_s, ev)
+        ok = self._gps(*ev[1:])
+        for _, _, e in replay:
+            self._record(self.t_s, e)
+            self._apply(e)
         return ok
 
     def _apply(self, ev) -> None:
@@ -295,49 +288,30 @@ class InsEkf:
         sh, sv = std_p
         H = np.zeros((3, N_ERR))
         H[:, P_] = _I3
-        ok = self._update("gps_pos", np.asarray(p, dtype=float) - self.p, H, np.array([sh * sh, sh * sh, sv * sv]))
+        ok = self._update("gps_pos", p - self.x[0:3], H, np.array([sh * sh, sh * sh, sv * sv]))
         if v is not None:
             H = np.zeros((3, N_ERR))
             H[:, V_] = _I3
-            ok = self._update("gps_vel", np.asarray(v, dtype=float) - self.v, H, np.full(3, std_v * std_v)) and ok
+            ok = self._update("gps_vel", v - self.x[3:6], H, np.full(3, std_v * std_v)) and ok
         return ok
 
     # ------------------------------------------------------------------ the update
     def _update(self, name: str, r: np.ndarray, H: np.ndarray, var: np.ndarray) -> bool:
-        P = self.P
-        PHt = P @ H.T
-        S = H @ PHt
-        S[np.diag_indices(len(var))] += var
         try:
-            Sinv = np.linalg.inv(S)
-        except np.linalg.LinAlgError:
-            self.rejected[name] = self.rejected.get(name, 0) + 1
-            return False
-        nis = float(r @ Sinv @ r)
-        ratio = nis / (len(r) * GATE_SIGMA**2)
+            ratio = float(kernels.update(self.x, self.P, self.R, H, r, var, GATE_SIGMA))
+        except (np.linalg.LinAlgError, ZeroDivisionError):
+            ratio = math.nan
         self.test_ratios[name] = ratio
-        if not (ratio <= 1.0):  # NaN too
+        if not ratio <= 1.0:  # NaN too
             self.rejected[name] = self.rejected.get(name, 0) + 1
             return False
-        K = PHt @ Sinv
-        dx = K @ r
-        IKH = np.eye(N_ERR) - K @ H
-        P = IKH @ P @ IKH.T + (K * var) @ K.T
-        self.P = 0.5 * (P + P.T)
-        self.p += dx[P_]
-        self.v += dx[V_]
-        self.q = quat_mul(self.q, quat_exp(dx[TH_]))
-        self.q /= math.sqrt(self.q @ self.q)
-        self.R = quat_to_R(self.q)
-        self.bg += dx[BG_]
-        self.ba += dx[BA_]
         self.fused[name] = self.fused.get(name, 0) + 1
         return True
 
     # ------------------------------------------------------------------ consistency
     def nees(self, p_true, v_true, R_true) -> tuple[float, float]:
         """(NEES of position and velocity (6 dof), NEES of attitude (3 dof)) against the truth."""
-        e = np.concatenate([np.asarray(p_true) - self.p, np.asarray(v_true) - self.v])
+        e = np.concatenate([np.asarray(p_true) - self.x[0:3], np.asarray(v_true) - self.x[3:6]])
         e_th = attitude_error_rad(self.R, np.asarray(R_true))
         return float(e @ np.linalg.solve(self.P[:6, :6], e)), float(e_th @ np.linalg.solve(self.P[TH_, TH_], e_th))
 

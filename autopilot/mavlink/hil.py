@@ -10,6 +10,12 @@ sensor without pose, or a pose left over from an earlier exchange) has no state 
 :attr:`HilDecoder.no_pose`). Either way the core flies on the last good state and reports the
 state as bad (``autopilot.core``); the laws below trust what they get. Who may send these
 (the pinned simulator) and which times are accepted is decided by the node and the core.
+
+For the estimator (EST_TYPE 1) the latest HIL_SENSOR's raw values are kept
+(:attr:`HilDecoder.sensor_values`, checked by ``autopilot.estimation.samples.imu_sample`` when
+used) and each HIL_GPS is checked here (:meth:`HilDecoder.gps`: out of range, not finite, too
+far from home: dropped and counted in :attr:`HilDecoder.gps_dropped`) and queued, at most
+:data:`MAX_GPS_PENDING`, for the core (:meth:`HilDecoder.pop_gps`).
 """
 
 from __future__ import annotations
@@ -18,11 +24,14 @@ import math
 
 import numpy as np
 
+from autopilot.estimation.samples import GpsSample, gps_sample
 from autopilot.laws.types import VehicleState
+from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import FRAME_BODY_FRD, ODOM_CHILD_FRAME, SENSOR_FIELDS_UPDATED
 from sitl_common.jit import njit
 
 _STATE_SIZE = 22  # x (3), v (3), q (4), omega (3), R row major (9)
+MAX_GPS_PENDING = 8  # HIL_GPS samples kept between two HIL_SENSORs (10 Hz GPS: one)
 
 
 @njit
@@ -83,7 +92,11 @@ class HilDecoder:
     """ODOMETRY values are kept until the HIL_SENSOR that closes the exchange (and used by it
     only: one pose per exchange)."""
 
-    def __init__(self):
+    def __init__(self, home=DEFAULT_HOME):
+        self.ltp = LocalTangentPlane.at(home)
+        self.sensor_values: tuple | None = None  # the latest HIL_SENSOR's codec values (unchecked)
+        self._gps: list[GpsSample] = []
+        self.gps_dropped = 0  # HIL_GPS rejected (out of range) or beyond MAX_GPS_PENDING
         self._odom: tuple | None = None
         self.dropped = 0  # states rejected (not finite, q not normalisable)
         self.no_pose = 0  # HIL_SENSORs without an ODOMETRY of the same time_usec
@@ -98,9 +111,27 @@ class HilDecoder:
         time_usec (None without one, or when it was rejected); the specific force is None unless
         fields_updated bits 0-2 are set."""
         self.sensors += 1
+        self.sensor_values = values
         time_usec = values[0]
         acc = (values[1], values[2], values[3]) if values[SENSOR_FIELDS_UPDATED] & 7 == 7 else None
         return time_usec, self._state(time_usec), acc
+
+    def gps(self, msg) -> bool:
+        """One HIL_GPS (a pymavlink message, or an object with its fields): checked and queued
+        for the core; False when it was dropped."""
+        sample = gps_sample(msg, self.ltp)
+        if sample is None or len(self._gps) >= MAX_GPS_PENDING:
+            self.gps_dropped += 1
+            return False
+        self._gps.append(sample)
+        return True
+
+    def pop_gps(self) -> list[GpsSample]:
+        """The HIL_GPS samples received since the last call."""
+        if not self._gps:
+            return ()
+        out, self._gps = self._gps, []
+        return out
 
     def _state(self, time_usec: int) -> VehicleState | None:
         o = self._odom

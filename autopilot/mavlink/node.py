@@ -69,6 +69,7 @@ from sitl_common.hil import (
 )
 from sitl_common.hil_codec import split_frames
 
+MSGID_HIL_GPS = mavlink2.MAVLINK_MSG_ID_HIL_GPS
 MAX_DATAGRAMS = 32
 MAX_SIM_MESSAGES_PER_POLL = 64  # frames of the simulator per read_sim(): an exchange has two, truth six
 MAX_SIM_STRANGERS_PER_POLL = 64  # strangers' datagrams skipped per read_sim() looking for the simulator's
@@ -131,7 +132,7 @@ class AutopilotNode:
         self._sim_parser = DatagramParser(self.system_id, AUTOPILOT_COMPONENT_ID)
         self.router = Router(self.system_id, self.links, sim, self._log)
         self.encoder = telemetry.Encoder(self.mav)
-        self.hil = HilDecoder()
+        self.hil = HilDecoder(home)
         hil = codecs(self.system_id, AUTOPILOT_COMPONENT_ID)
         self._c_actuators = hil["HIL_ACTUATOR_CONTROLS"]
         self._c_odom, self._c_sensor = hil["ODOMETRY"], hil["HIL_SENSOR"]  # decode only
@@ -166,7 +167,8 @@ class AutopilotNode:
         st, hs = self.stats, self.host.stats
         return (
             st["dropped"] + st["sim_strangers"] + st["sim_over_budget"] + self._sim_parser.dropped
-            + self.hil.dropped + self.hil.no_pose + hs.get("time_past", 0) + hs.get("time_future", 0)
+            + self.hil.dropped + self.hil.no_pose + self.hil.gps_dropped
+            + hs.get("time_past", 0) + hs.get("time_future", 0)
             + sum(lk.dropped for lk in self.links)
         )  # fmt: skip
 
@@ -296,6 +298,9 @@ class AutopilotNode:
                 else:
                     stats["hil_sensor"] += 1
                     out.append(hil.sensor(values))
+            elif mid == MSGID_HIL_GPS:  # for the estimator: checked by the HIL adapter
+                for msg in self._sim_parser.parse(data if single else data[start:end]):
+                    hil.gps(msg)
             elif mid in HIL_MESSAGE_IDS:
                 continue
             elif mid == MSGID_BATTERY_STATUS:  # a few per simulated second: reported as ours, not forwarded
@@ -331,6 +336,8 @@ class AutopilotNode:
             elif mid == MSGID_HIL_SENSOR:
                 self.stats["hil_sensor"] += 1
                 out.append(self.hil.sensor(self._c_sensor.values_of(msg)))
+            elif mid == MSGID_HIL_GPS:
+                self.hil.gps(msg)
             elif mid not in HIL_MESSAGE_IDS:
                 self._dispatch(msg, self.sim)
         return used
@@ -449,6 +456,7 @@ class AutopilotNode:
             modes.custom_mode(cmd),
             h.fresh_battery() if hasattr(h, "fresh_battery") else None,
             h.battery_failsafe.level if hasattr(h, "battery_failsafe") else 0,
+            h.estimator.status(h.now_s) if getattr(h, "estimating", False) else None,
         )
 
     def build(self, mid: int) -> tuple | None:

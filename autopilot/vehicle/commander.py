@@ -147,6 +147,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self._home_on_ground = True
         self.sim_ok = False
         self.state_ok = True  # the simulator's latest states were good (set_state_ok)
+        self.arm_blocker = None  # (now_s) -> reason arming is denied, or None (the estimator's, EST_TYPE 1)
         self.events: list[tuple[Level, str]] = []
         self.version = 0
         self._since_s = 0.0  # autopilot time the current state began
@@ -247,6 +248,9 @@ class Commander(AutoModes, ManualMode, MissionMode):
                 return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: no vehicle state yet")
             if not self.state_ok:
                 return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: simulator state invalid")
+            why = None if self.arm_blocker is None else self.arm_blocker(now_s)
+            if why:
+                return Decision(Outcome.TEMPORARILY_REJECTED, f"arming denied: {why}")
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
         moving = v is not None and self.land_detector.moving(float(np.linalg.norm(v.velocity_ned_m_s)))

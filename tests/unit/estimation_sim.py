@@ -30,7 +30,9 @@ def _ramp(t, rest_s):
 def position(t, rest_s):
     r = _ramp(t, rest_s)
     w = 0.6
-    return np.array([3.0 * math.sin(w * t) * r, 3.0 * (1.0 - math.cos(w * t)) * r, -2.0 * r - 0.5 * math.sin(0.4 * t) * r])
+    return np.array(
+        [3.0 * math.sin(w * t) * r, 3.0 * (1.0 - math.cos(w * t)) * r, -2.0 * r - 0.5 * math.sin(0.4 * t) * r]
+    )
 
 
 def euler(t, rest_s):
@@ -44,7 +46,12 @@ def quat(t, rest_s):
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     return np.array(
-        [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy]
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
     )
 
 
