@@ -111,7 +111,7 @@ def take_off_into_scenario(session: Session, ap: Autopilot, hil: InMemoryHil, sc
     (the autopilot learns the state), the upload of x_d(t), OFFBOARD, arm."""
     ap.commander.set_sim_link(True)
     t_us, state, acc = hil.state(session.measure())
-    ap.hil_sensor(t_us, state, 0.0, acc)
+    ap.hil_sensor(t_us, state, 0.0, acc, hil.decoder)
     now = ap.now_s
     samples = upload_samples(*trajectory_samples(scenario, scenario.duration_s + 1.0), t0_s=0.0, now_s=now)
     for decision in (
@@ -195,7 +195,7 @@ def run_scenario(
         if float(x @ x) > limit2:
             diverged, why, t_div = True, f"|x| > {DIVERGENCE_RADIUS_M:g} m", t
             break
-        ap.hil_sensor(t_us, state, t, acc)
+        ap.hil_sensor(t_us, state, t, acc, hil.decoder)
         cmd = ap.command
         if cmd is None:
             diverged, why, t_div = (

@@ -12,8 +12,7 @@ starts the filter with EST_INIT_* uncertainties; position and velocity start at 
 fused (the vehicle does not accelerate); in flight only GPS velocity keeps the tilt.
 
 Inputs per exchange (:meth:`Estimator.on_imu`): the IMU propagates, baro and mag update at
-their own rates (a value that did not change since the last sample is not new: the simulator
-repeats them between their updates; HIL_SENSOR.fields_updated says which are fresh); GPS
+their own rates (HIL_SENSOR.fields_updated says which are fresh: only those are fused); GPS
 samples (:meth:`Estimator.on_gps`) are fused at their time of validity: receipt time minus
 EST_GPS_DELAY (the simulator's latency SIM_GPS_LAG_MS, if it is known).
 
@@ -111,8 +110,6 @@ class Estimator:
         self.last_gps_s = -math.inf
         self.last_imu: ImuSample | None = None
         self.omega_frd_rad_s = np.zeros(3)
-        self._last_mag = None
-        self._last_alt = None
         self.counts = {"imu": 0, "gps": 0, "gps_no_fix": 0}
 
     # ------------------------------------------------------------------ inputs
@@ -129,11 +126,9 @@ class Estimator:
         dt = t_s - ekf.t_s
         ekf.propagate(t_s, s.gyro_frd_rad_s, s.accel_frd_m_s2)
         p = self._p
-        if s.pressure_alt_m is not None and s.pressure_alt_m != self._last_alt:
-            self._last_alt = s.pressure_alt_m
+        if s.pressure_alt_m is not None:
             ekf.update_baro(t_s, self.home_alt_amsl_m - s.pressure_alt_m, p("EST_BARO_NOISE"))
-        if s.mag_frd_gauss is not None and s.mag_frd_gauss != self._last_mag:
-            self._last_mag = s.mag_frd_gauss
+        if s.mag_frd_gauss is not None:
             ekf.update_mag(t_s, s.mag_frd_gauss, p("EST_MAG_NOISE"))
         if at_rest and dt > 0.0:
             # one sample's white noise (density^2 / dt) plus what the rest does not hold still
@@ -154,8 +149,6 @@ class Estimator:
         ekf.m_ned = strength * np.array(
             [math.cos(incl) * math.cos(decl), math.cos(incl) * math.sin(decl), math.sin(incl)]
         )
-        self._last_mag = s.mag_frd_gauss
-        self._last_alt = None
         self.aligned = True
 
     def on_gps(self, t_s: float, g: GpsSample) -> None:
