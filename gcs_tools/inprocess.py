@@ -38,7 +38,7 @@ from autopilot.vehicle.decisions import Mode
 from gcs_tools.metrics import DIVERGENCE_RADIUS_M
 from gcs_tools.run_log import RunLog, RunLogBuilder
 from gcs_tools.scenario_flight import build_trajectory, schedule_positions, trajectory_samples, upload_samples
-from simulator.scenario import Scenario, load_scenario
+from simulator.scenario import EST_TYPES, Scenario, load_scenario
 from simulator.session import Session, create_session
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID, SIM_COMPONENT_ID, actuator_reply, codecs, roundtrip
 from sitl_common.params import ParamError
@@ -92,7 +92,8 @@ def prepare(scenario: Scenario, controller: str, control_rate_hz: float, physics
     """The simulator session at the scenario's start and the autopilot, disarmed, with its
     parameters (CTRL_TYPE = ``controller``, then ``params``) set as a ground station sets them."""
     try:
-        store = make_param_store({"CTRL_TYPE": ctrl_type_of(controller), **dict(params or {})})
+        est_type = EST_TYPES[scenario.estimator]  # the scenario's, unless params override it
+        store = make_param_store({"CTRL_TYPE": ctrl_type_of(controller), "EST_TYPE": est_type, **dict(params or {})})
     except (ValueError, ParamError) as exc:
         raise RunError(str(exc)) from None
     try:
@@ -112,6 +113,7 @@ def take_off_into_scenario(session: Session, ap: Autopilot, hil: InMemoryHil, sc
     ap.commander.set_sim_link(True)
     t_us, state, acc = hil.state(session.measure())
     ap.hil_sensor(t_us, state, 0.0, acc, hil.decoder)
+    state = ap.state  # the truth, or the estimate with EST_TYPE 1 (what the autopilot believes)
     now = ap.now_s
     samples = upload_samples(*trajectory_samples(scenario, scenario.duration_s + 1.0), t0_s=0.0, now_s=now)
     for decision in (
@@ -122,6 +124,18 @@ def take_off_into_scenario(session: Session, ap: Autopilot, hil: InMemoryHil, sc
         if not decision.accepted:
             raise RunError(f"the autopilot refused the flight: {decision.reason}")
     ap.commander.pop_events()
+
+
+def _log_estimate(log: RunLogBuilder, ap: Autopilot, truth) -> None:
+    """The row just appended gets the estimate the autopilot flew on and its NEES."""
+    est = ap.state
+    i = len(log) - 1
+    if est is None:
+        return
+    nees_pv, nees_att = ap.estimator.ekf.nees(truth.position_ned_m, truth.velocity_ned_m_s, truth.R)
+    for name, value in (("est_position_ned_m", est.position_ned_m), ("est_velocity_ned_m_s", est.velocity_ned_m_s),
+                        ("est_q_wxyz", est.q_wxyz), ("est_nees_pv", nees_pv), ("est_nees_att", nees_att)):  # fmt: skip
+        log.column(name)[i] = value
 
 
 def run_scenario(
@@ -176,7 +190,9 @@ def run_scenario(
         "source": "in-process",
     }
     n_motors = vehicle.airframe.n_motors
-    log = RunLogBuilder(capacity=n_periods + 1, n_motors=n_motors, metadata=meta)
+    if ap.estimating:
+        meta["estimator"] = scenario.estimator
+    log = RunLogBuilder(capacity=n_periods + 1, n_motors=n_motors, metadata=meta, estimator=ap.estimating)
     nan_motors = np.full(n_motors, np.nan)
     limit2 = DIVERGENCE_RADIUS_M**2
     flags = ap.actuator_flags
@@ -212,6 +228,8 @@ def run_scenario(
             motor_speeds_rad_s=cmd.motor_speeds_rad_s if cmd.motor_speeds_rad_s is not None else nan_motors,
             tether_tension_n=meas.tether_tension_n, mass_true_kg=meas.mass_kg,
         )  # fmt: skip
+        if ap.estimating:  # the state above is the truth; the estimate beside it, with its consistency
+            _log_estimate(log, ap, state)
         if i == n_periods:
             break  # the last row logs the state at t = duration; its command is never applied
         reply = hil.reply(t_us, ap.controls, flags, ap.commander.armed)

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from gcs_tools.estimator_metrics import EST_METRIC_DOCS, estimator_metrics
 from gcs_tools.run_log import RunLog
 
 FINAL_FRACTION = 0.2  # "final" = the last 20 % of the run
@@ -78,6 +79,7 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
     "att_err_before_event_max_rad": ("rad", "max attitude error in the 1 s before the first event"),
     "att_err_after_event_max_rad": ("rad", "max attitude error in the 1 s after the first event"),
 }
+METRIC_DOCS.update(EST_METRIC_DOCS)  # None unless the run flew on the estimator
 
 
 # --- signal helpers (pure, vectorised) -----------------------------------------------------------
@@ -268,4 +270,6 @@ def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
         m["speed_after_event_mps"] = _mean(speed[fin & after])
         m["att_err_before_event_max_rad"] = _max(att[before])
         m["att_err_after_event_max_rad"] = _max(att[just_after])
+    if "est_position_ned_m" in run_log.columns:
+        m.update(estimator_metrics(run_log.columns, t))
     return m

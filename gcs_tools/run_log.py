@@ -38,6 +38,17 @@ COLUMNS: dict[str, tuple[int, ...]] = {
     "mass_true_kg": (),  # the simulated (true) mass [kg]
 }
 
+# Present only when the autopilot flew on its estimator (EST_TYPE 1); the columns above are then
+# the truth. NEES: e^T P^-1 e of the estimate's error against the truth (position + velocity: 6
+# dof; attitude: 3 dof), NaN when unknown (through the processes: no covariance in the tlog).
+OPTIONAL_COLUMNS: dict[str, tuple[int, ...]] = {
+    "est_position_ned_m": (3,),  # the estimate of x [m]
+    "est_velocity_ned_m_s": (3,),  # the estimate of v [m/s]
+    "est_q_wxyz": (4,),  # the estimate of the attitude
+    "est_nees_pv": (),  # NEES of position and velocity
+    "est_nees_att": (),  # NEES of the attitude
+}
+
 METADATA_KEY = "__metadata__"
 
 
@@ -46,7 +57,7 @@ class RunLogError(ValueError):
 
 
 def _column_shape(name: str, n_motors: int) -> tuple[int, ...]:
-    return (n_motors,) if name == "motor_speeds_rad_s" else COLUMNS[name]
+    return (n_motors,) if name == "motor_speeds_rad_s" else COLUMNS.get(name, OPTIONAL_COLUMNS.get(name))
 
 
 def jsonable(value: Any) -> Any:
@@ -85,10 +96,11 @@ class RunLog:
         missing = [n for n in COLUMNS if n not in columns]
         if missing:
             raise RunLogError(f"run log lacks columns: {', '.join(missing)}")
-        unknown = [n for n in columns if n not in COLUMNS]
+        unknown = [n for n in columns if n not in COLUMNS and n not in OPTIONAL_COLUMNS]
         if unknown:
             raise RunLogError(f"run log has unknown columns: {', '.join(unknown)}")
-        cols = {n: np.asarray(columns[n], dtype=float) for n in COLUMNS}
+        names = list(COLUMNS) + [n for n in OPTIONAL_COLUMNS if n in columns]
+        cols = {n: np.asarray(columns[n], dtype=float) for n in names}
         n_rows = cols["t_s"].shape[0] if cols["t_s"].ndim == 1 else -1
         if n_rows < 0:
             raise RunLogError("t_s must be one-dimensional")
@@ -182,17 +194,21 @@ class RunLogBuilder:
     """Append-friendly builder: preallocated arrays, grown by doubling, one row per call.
 
     ``append`` takes every column by keyword (missing vector columns are NaN); call ``build``
-    once at the end.
+    once at the end. ``estimator``: the log has the :data:`OPTIONAL_COLUMNS` too.
     """
 
-    def __init__(self, capacity: int = 1024, n_motors: int = 4, metadata: Mapping[str, Any] | None = None):
+    def __init__(
+        self, capacity: int = 1024, n_motors: int = 4, metadata: Mapping[str, Any] | None = None,
+        estimator: bool = False,
+    ):  # fmt: skip
         if n_motors < 1:
             raise RunLogError(f"n_motors must be >= 1, got {n_motors}")
         self.n_motors = int(n_motors)
         self.metadata: dict[str, Any] = dict(metadata or {})
         self._n = 0
         self._cap = max(int(capacity), 1)
-        self._cols = {n: np.full((self._cap,) + _column_shape(n, self.n_motors), np.nan) for n in COLUMNS}
+        names = list(COLUMNS) + (list(OPTIONAL_COLUMNS) if estimator else [])
+        self._cols = {n: np.full((self._cap,) + _column_shape(n, self.n_motors), np.nan) for n in names}
 
     def __len__(self) -> int:
         return self._n

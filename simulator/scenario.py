@@ -35,6 +35,8 @@ PAPER_SCENARIOS = ("paper-1", "paper-2a", "paper-2b", "paper-2c", "paper-3")
 TRAJECTORY_TYPES = tuple(s.split(":", 1)[1] for s in schema.SECTIONS if s.startswith("trajectory:"))
 TETHER_MODELS = schema.field("tether", "model").choices
 ACTUATORS = schema.field("", "actuator").choices
+ESTIMATORS = schema.field("", "estimator").choices
+EST_TYPES = {"truth": 0, "ekf": 1}  # the autopilot's EST_TYPE of each
 TETHER_START_REL_TOL = 1e-6  # as simulator.physics.plant, which rescales a start this close onto the rope
 ORTHONORMAL_TOL = 2e-3  # eq. (32)'s matrix is printed to 4 digits: |R^T R - I| ~ 1.4e-5
 UNIT_QUATERNION_TOL = 2e-3
@@ -146,6 +148,7 @@ class Scenario:
     actuator: Literal["motors", "ideal-wrench"]
     events: tuple[Event, ...]
     source: str
+    estimator: Literal["truth", "ekf"] = "truth"  # the autopilot's EST_TYPE: EST_TYPES[estimator]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -378,6 +381,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             actuator=top.string("actuator", ACTUATORS, default="motors"),
             events=tuple(sorted(events, key=lambda e: e.t_s)),
             source=str(path.resolve()),
+            estimator=top.string("estimator", ESTIMATORS, default="truth"),
         )
         _check_tether_start(top, scenario)
     except ScenarioError:

@@ -126,6 +126,15 @@ FIELDS: tuple[Field, ...] = (
         "rotors (thrust >= 0, speed limits, lag), or the commanded thrust and torque applied directly",
         choices=("motors", "ideal-wrench"),
     ),
+    Field(
+        "",
+        "estimator",
+        "",
+        "",
+        "truth",
+        "what the autopilot flies on: the simulator's ground truth (EST_TYPE 0) or its EKF on the sensors (EST_TYPE 1)",
+        choices=("truth", "ekf"),
+    ),
     Field("", "events", "list of mappings", "", "none", "timed changes (below); applied in t_s order"),
     # -- initial
     Field("initial", "position_ned", "3 numbers", "m", REQUIRED, "position x, NED"),

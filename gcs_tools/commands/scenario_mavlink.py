@@ -164,6 +164,7 @@ def fly(
         upload_trajectory,
     )
     from gcs_tools.link import TlogSink
+    from simulator.scenario import EST_TYPES
 
     say = progress or (lambda s: None)
     period = 1.0 / rate_hz
@@ -179,6 +180,8 @@ def fly(
         link.tlog = TlogSink(work_dir / TLOG_NAME)
     ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
     link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
+    if attach or scenario.estimator != "truth":  # a fresh autopilot has EST_TYPE 0: no extra traffic
+        link.param_set("EST_TYPE", EST_TYPES[scenario.estimator], is_int=True)
     for name, value in params.items():
         link.param_set(name, value)
     request_high_rate(link, rate_hz)

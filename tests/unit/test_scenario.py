@@ -284,6 +284,8 @@ BAD = [
     ("environment.ground", "no", "environment.ground", "true or false"),
     ("environment.gravity", 9.81, "environment.gravity", "unknown key"),
     ("actuator", "servo", "actuator", "one of motors, ideal-wrench"),
+    ("estimator", "kalman", "estimator", "one of truth, ekf"),
+    ("estimator", 1, "estimator", "must be a non-empty string"),
     ("events", {"t_s": 5.0, "mass_kg": 6.0}, "events", "list"),
     ("events", [5.0], "events[0]", "mapping"),
     ("events.0.t_s", 16.0, "events[0].t_s", "within [0, duration_s] = [0, 15]"),
