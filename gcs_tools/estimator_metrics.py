@@ -33,6 +33,15 @@ EST_METRIC_DOCS: dict[str, tuple[str, str]] = {
 }
 
 
+def attitude_errors_rad(q_est_wxyz: np.ndarray, q_wxyz: np.ndarray) -> np.ndarray:
+    """Per row, the angle [rad] of R_est^T R (NaN where a quaternion is not finite)."""
+    out = np.full(len(q_wxyz), np.nan)
+    for i, (a, b) in enumerate(zip(q_est_wxyz, q_wxyz)):
+        if np.isfinite(a).all() and np.isfinite(b).all():
+            out[i] = float(np.linalg.norm(attitude_error_rad(quat_to_rotation(a), quat_to_rotation(b))))
+    return out
+
+
 def estimator_metrics(columns, t_s: np.ndarray) -> dict[str, Any]:
     """The :data:`EST_METRIC_DOCS` metrics of a run log's columns (a mapping), all None without
     the ``est_*`` columns."""
@@ -45,11 +54,8 @@ def estimator_metrics(columns, t_s: np.ndarray) -> dict[str, Any]:
     if not ok.any():
         return m
     m["est_pos_err_rms_m"] = float(np.sqrt(np.mean(np.sum((xe[ok] - x[ok]) ** 2, axis=1))))
-    ang = [
-        float(np.linalg.norm(attitude_error_rad(quat_to_rotation(a), quat_to_rotation(b))))
-        for a, b in zip(qe[ok], q[ok])
-    ]
-    m["est_att_err_rms_rad"] = math.sqrt(float(np.mean(np.square(ang))))
+    ang = attitude_errors_rad(qe[ok], q[ok])
+    m["est_att_err_rms_rad"] = math.sqrt(float(np.nanmean(np.square(ang))))
     span = float(t_s[ok][-1] - t_s[ok][0])
     n = max(1, int(span / INDEPENDENT_S))
     for key, dof in (("pv", 6), ("att", 3)):

@@ -21,6 +21,11 @@ x_desired_ned_m               the scenario's schedule x_d(t) when a scenario is 
                               uploaded setpoints (SET_POSITION_TARGET_LOCAL_NED, linear in time)
 ============================  =====================================================================
 
+With EST_TYPE 1 (the autopilot flew on its estimator) the autopilot also logs the simulator's
+ODOMETRY (component 25) of every exchange: it becomes position, velocity, q and omega (the
+truth), and LOCAL_POSITION_NED / ATTITUDE_QUATERNION go to the ``est_*`` columns (NEES NaN: no
+covariance is logged).
+
 Rows need position and attitude; a row missing the rest keeps NaN there. The log is cut at the
 first non-finite or far (|x| > 100 m) state, which is then marked ``diverged`` as the in-process
 runner does.
@@ -51,6 +56,7 @@ _IDS = {
     mavlink2.MAVLINK_MSG_ID_HEARTBEAT,
     mavlink2.MAVLINK_MSG_ID_DEBUG_VECT,
     mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
+    mavlink2.MAVLINK_MSG_ID_ODOMETRY,  # the simulator's truth, logged by the autopilot with EST_TYPE 1
 }
 # NAMED_VALUE_FLOAT of the autopilot (component 1) -> RunLog column
 _NAMED_COLUMNS = {"ATT_ERR": "att_err_rad", "T1": "t1_s", "THRUST": "thrust_n"}
@@ -105,6 +111,27 @@ def _name(msg) -> str:
     return str(raw).rstrip("\x00")
 
 
+def _estimate_and_truth(rows: dict, odom: dict) -> None:
+    """EST_TYPE 1: each row's state (LOCAL_POSITION_NED, ATTITUDE_QUATERNION: the estimate) moves
+    to the est_* columns and the simulator's ODOMETRY of the same step becomes the state; rows
+    without an ODOMETRY lose their state (they are not flown rows of the log). No covariance is
+    logged: the NEES columns stay NaN."""
+    for k, r in rows.items():
+        m = odom.get(k)
+        if "position_ned_m" in r:
+            r["est_position_ned_m"] = r.pop("position_ned_m")
+            r["est_velocity_ned_m_s"] = r.pop("velocity_ned_m_s")
+        if "q_wxyz" in r:
+            r["est_q_wxyz"] = r.pop("q_wxyz")
+            r.pop("omega_frd_rad_s", None)
+        if m is None:
+            continue
+        r["position_ned_m"] = (m.x, m.y, m.z)
+        r["velocity_ned_m_s"] = (m.vx, m.vy, m.vz)  # LOCAL_NED child frame: the simulator's
+        r["q_wxyz"] = tuple(m.q)
+        r["omega_frd_rad_s"] = (m.rollspeed, m.pitchspeed, m.yawspeed)
+
+
 def tlog_to_runlog(
     path: str | Path,
     scenario=None,
@@ -133,6 +160,7 @@ def tlog_to_runlog(
     ctrl_type = None
     flown_ms: list[int] = []
     raw_ms: list[tuple[int, int, object]] = []  # (msg id, time_boot_ms, msg) of component 1
+    odom_ms: list[tuple[int, object]] = []  # the simulator's ODOMETRY (truth) the autopilot logged
     for _, msg in read_tlog(path):
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         mid = msg.get_msgId()
@@ -148,6 +176,9 @@ def tlog_to_runlog(
                 truth[name][int(msg.time_boot_ms)] = float(msg.value)
             elif src[1] == 1 and name in _NAMED_COLUMNS:
                 raw_ms.append((mid, int(msg.time_boot_ms), (name, float(msg.value))))
+            continue
+        if mid == mavlink2.MAVLINK_MSG_ID_ODOMETRY and src[1] == 25:  # the truth, logged with EST_TYPE 1
+            odom_ms.append((int(msg.time_usec) // 1000, msg))
             continue
         if src[1] != 1:
             continue
@@ -200,6 +231,8 @@ def tlog_to_runlog(
             r["torque_frd_nm"] = (msg.x, msg.y, msg.z)
         elif mid == mavlink2.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
             r["motor_speeds_rad_s"] = tuple(msg.actuator[:4]) if msg.active else (math.nan,) * 4
+    if odom_ms:  # the autopilot flew on its estimator: its telemetry is the estimate, the truth is ODOMETRY
+        _estimate_and_truth(rows, {key(ms): m for ms, m in odom_ms})
     tension = {key(ms): v for ms, v in truth["TETHER_N"].items()}
     mass = {key(ms): v for ms, v in truth["TRUE_MASS"].items()}
     thrust = {key(ms): v for ms, v in truth["THRUST_N"].items()}
@@ -230,7 +263,9 @@ def tlog_to_runlog(
             duration_s=float(scenario.duration_s),
         )
     meta.update(metadata or {})
-    log = RunLogBuilder(capacity=len(keys) + 1, n_motors=4, metadata=meta)
+    if odom_ms:
+        meta["estimator"] = "ekf"
+    log = RunLogBuilder(capacity=len(keys) + 1, n_motors=4, metadata=meta, estimator=bool(odom_ms))
     limit2 = DIVERGENCE_RADIUS_M**2
     diverged, why, t_div = False, None, None
     for k in keys:

@@ -255,6 +255,30 @@ def figure_position_error(run_log: RunLog, events=()) -> Figure:
     return fig
 
 
+def figure_estimate(run_log: RunLog, events=()) -> Figure:
+    """Estimator runs: the estimate's position error x_est - x per axis [m] and its attitude
+    error angle [rad] against t [s] (the truth is the log's state)."""
+    from gcs_tools.estimator_metrics import attitude_errors_rad
+
+    fig = Figure(figsize=(7, 5))
+    axs = fig.subplots(2, 1, sharex=True)
+    t = run_log.t_s
+    err = run_log.est_position_ned_m - run_log.position_ned_m
+    for i in range(3):
+        axs[0].plot(t, err[:, i], "-", lw=1.0, label=AXES[i])
+    axs[0].set_ylabel("x_est - x [m]")
+    axs[0].legend(loc="upper right", fontsize=8)
+    axs[1].plot(t, attitude_errors_rad(run_log.est_q_wxyz, run_log.q_wxyz), "-", lw=1.0)
+    axs[1].set_ylabel("attitude error [rad]")
+    for i, ax in enumerate(axs):
+        ax.grid(True, alpha=0.3)
+        mark_events(ax, events, labels=i == 0)
+    axs[-1].set_xlabel("t [s]")
+    axs[0].set_title(_title(run_log, "estimate - truth"), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def run_figures(run_log: RunLog, scenario=None) -> dict[str, Figure]:
     """The figures of one run, by name (the file is ``<name>.png``)."""
     traj = getattr(scenario, "trajectory", None)
@@ -270,6 +294,8 @@ def run_figures(run_log: RunLog, scenario=None) -> dict[str, Figure]:
     }
     if traj is None or traj.type == "hold":
         figures["position_error"] = figure_position_error(run_log, events)
+    if "est_position_ned_m" in run_log.columns:
+        figures["estimate"] = figure_estimate(run_log, events)
     return figures
 
 

@@ -295,6 +295,8 @@ class AutopilotNode:
                     continue
                 if mid == MSGID_ODOMETRY:
                     hil.odometry(values)
+                    if self.host.estimating:  # EST_TYPE 1: the truth, for the run log (log_to_runlog)
+                        self._log(frame)
                 else:
                     stats["hil_sensor"] += 1
                     out.append(hil.sensor(values))

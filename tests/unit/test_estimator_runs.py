@@ -77,3 +77,13 @@ def test_truth_runs_have_no_estimator_columns_nor_metrics(tmp_path):
     assert "est_nees_att" in back.csv_header()
     with pytest.raises(RunLogError, match="unknown columns"):
         RunLog({**est.columns, "est_bogus": est.t_s})
+
+
+def test_estimate_figure_only_for_estimator_runs():
+    from gcs_tools.plots import run_figures
+
+    est = run_figures(_log(n=50))
+    assert "estimate" in est
+    ax_err = est["estimate"].axes[0]
+    assert max(abs(v) for line in ax_err.lines[:1] for v in line.get_ydata()) == pytest.approx(0.1)
+    assert "estimate" not in run_figures(_log(n=50, estimator=False))

@@ -25,7 +25,7 @@ def _write(path, msgs):
             f.write(buf)
 
 
-def _run(path, n=50, diverge_at=None, truncate_ms=True, boot_ms=0, ctrl_type=None):
+def _run(path, n=50, diverge_at=None, truncate_ms=True, boot_ms=0, ctrl_type=None, truth_odometry=False):
     ap = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
     sim = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
     msgs = []
@@ -41,6 +41,11 @@ def _run(path, n=50, diverge_at=None, truncate_ms=True, boot_ms=0, ctrl_type=Non
         msgs.append((sim, sim.named_value_float_encode(t_ms, b"TETHER_N", 2.0 * k)))
         msgs.append((sim, sim.named_value_float_encode(t_ms, b"TRUE_MASS", 4.0 if k < 25 else 6.0)))
         msgs.append((ap, ap.local_position_ned_encode(ap_ms, x, 0.0, -1.0, 0.5, 0.0, 0.0)))
+        if truth_odometry:  # EST_TYPE 1: the autopilot logs the simulator's truth; its telemetry is the estimate
+            nan21 = [float("nan")] + [0.0] * 20
+            odom = sim.odometry_encode(t_ms * 1000, 1, 1, x + 0.25, 0.0, -1.0, [1.0, 0.0, 0.0, 0.0], 0.5, 0.0, 0.0,
+                                       0.0, 0.0, 0.1, nan21, nan21, 0, 0, 100)  # fmt: skip
+            msgs.append((sim, odom))
         msgs.append((ap, ap.attitude_quaternion_encode(ap_ms, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1)))
         if k >= 2:  # the controller flies from step 2 on
             msgs.append((ap, ap.position_target_local_ned_encode(ap_ms, 1, 0, 0.02 * k, 0, -1, 1, 0, 0, 0, 0, 0, 0, 0)))
@@ -110,3 +115,19 @@ def test_hand_recorded_log_starts_at_zero_and_names_its_controller(tmp_path):
     assert 0.0 <= m["att_err_settle_s"] <= log.duration_s
     _run(p, boot_ms=87_000)
     assert "no CTRL_TYPE in the log" in run_title(tlog_to_runlog(p).metadata)
+
+
+def test_estimator_run_truth_from_odometry_estimate_from_telemetry(tmp_path):
+    p = tmp_path / "a.tlog"
+    _run(p, truth_odometry=True)
+    log = tlog_to_runlog(p, control_rate_hz=250.0, t_offset_s=0.0)
+    k = np.arange(2, 50)
+    np.testing.assert_allclose(log.position_ned_m[:, 0], 0.01 * k + 0.25, rtol=1e-6)  # the truth
+    np.testing.assert_allclose(log.est_position_ned_m[:, 0], 0.01 * k, rtol=1e-6)  # what it flew on
+    assert log.metadata["estimator"] == "ekf" and np.all(np.isnan(log.est_nees_pv))
+    from gcs_tools.metrics import compute_metrics
+
+    assert compute_metrics(log)["est_pos_err_rms_m"] == pytest.approx(0.25, rel=1e-5)
+    plain = tmp_path / "b.tlog"
+    _run(plain)
+    assert "est_position_ned_m" not in tlog_to_runlog(plain, control_rate_hz=250.0).columns
