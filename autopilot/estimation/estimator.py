@@ -12,7 +12,8 @@ starts the filter with EST_INIT_* uncertainties; position and velocity start at 
 fused (the vehicle does not accelerate); in flight only GPS velocity keeps the tilt.
 
 Inputs per exchange (:meth:`Estimator.on_imu`): the IMU propagates, baro and mag update at
-their own rates (HIL_SENSOR.fields_updated says which are fresh: only those are fused); GPS
+their own rates (HIL_SENSOR.fields_updated says which are fresh: only those are fused), at
+most every :data:`FUSE_PERIOD_S` (the latest sample then); GPS
 samples (:meth:`Estimator.on_gps`) are fused at their time of validity: receipt time minus
 EST_GPS_DELAY (the simulator's latency SIM_GPS_LAG_MS, if it is known).
 
@@ -34,6 +35,7 @@ from autopilot.laws.types import VehicleState
 from sitl_common.params import ParamSpec
 
 GPS_TIMEOUT_S = 0.5  # a fix older than this (autopilot time) is lost
+FUSE_PERIOD_S = 0.02  # baro, mag and the tilt at rest are fused at most at 50 Hz (the cost of an update)
 MIN_GPS_STD_M = 0.1  # eph / epv below this are not believed
 
 PARAMS = (
@@ -111,6 +113,7 @@ class Estimator:
         self.last_imu: ImuSample | None = None
         self.omega_frd_rad_s = np.zeros(3)
         self.counts = {"imu": 0, "gps": 0, "gps_no_fix": 0}
+        self._next_fuse_s = -math.inf
 
     # ------------------------------------------------------------------ inputs
     def on_imu(self, t_s: float, s: ImuSample, at_rest: bool) -> None:
@@ -124,7 +127,16 @@ class Estimator:
             self._align(t_s, s)
             return
         dt = t_s - ekf.t_s
+        ekf.keep_history = self._p("EST_GPS_DELAY") > 0.0
         ekf.propagate(t_s, s.gyro_frd_rad_s, s.accel_frd_m_s2)
+        if t_s >= self._next_fuse_s:
+            self._next_fuse_s = t_s + FUSE_PERIOD_S - 1e-6
+            self._fuse(t_s, s, at_rest, dt)
+        self.omega_frd_rad_s = np.asarray(s.gyro_frd_rad_s, dtype=float) - ekf.bg
+
+    def _fuse(self, t_s: float, s: ImuSample, at_rest: bool, dt: float) -> None:
+        """The aiding sensors of this sample: baro, mag, and the tilt when at rest."""
+        ekf = self.ekf
         p = self._p
         if s.pressure_alt_m is not None:
             ekf.update_baro(t_s, self.home_alt_amsl_m - s.pressure_alt_m, p("EST_BARO_NOISE"))
@@ -134,7 +146,6 @@ class Estimator:
             # one sample's white noise (density^2 / dt) plus what the rest does not hold still
             std = math.sqrt(p("EST_TILT_NOISE") ** 2 + p("EST_ACC_NOISE") ** 2 / dt)
             ekf.update_tilt(t_s, s.accel_frd_m_s2, std)
-        self.omega_frd_rad_s = np.asarray(s.gyro_frd_rad_s, dtype=float) - ekf.bg
 
     def _align(self, t_s: float, s: ImuSample) -> None:
         p = self._p
@@ -184,7 +195,8 @@ class Estimator:
         if not self.aligned:
             return None
         e = self.ekf
-        return VehicleState.of_arrays(t_s, e.p.copy(), e.v.copy(), e.q.copy(), self.omega_frd_rad_s.copy(), e.R.copy())
+        x = e.x.copy()  # one copy, three views: the filter's own arrays change at the next sample
+        return VehicleState.of_arrays(t_s, x[0:3], x[3:6], x[6:10], self.omega_frd_rad_s, e.R.copy())
 
     def gps_ok(self, t_s: float) -> bool:
         return self.gps_init and 0.0 <= t_s - self.last_gps_s <= GPS_TIMEOUT_S

@@ -156,6 +156,7 @@ class InsEkf:
         self.m_ned = None  # the Earth's field in NED [gauss]
         self.initialised = False
         self.history: deque = deque()  # (t_s, (x, P), event) in time order
+        self.keep_history = True  # False: no delayed measurement will come (saves a copy per event)
         self.test_ratios: dict[str, float] = {}
         self.rejected: dict[str, int] = {}
         self.fused: dict[str, int] = {}
@@ -185,6 +186,8 @@ class InsEkf:
 
     # ------------------------------------------------------------------ events
     def _record(self, t_s: float, event: tuple) -> None:
+        if not self.keep_history:  # no latency to compensate: nothing will ever be replayed
+            return
         h = self.history
         h.append((t_s, (self.x.copy(), self.P.copy()), event))
         while h[0][0] < t_s - HISTORY_S:
