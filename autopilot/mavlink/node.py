@@ -295,14 +295,15 @@ class AutopilotNode:
                     continue
                 if mid == MSGID_ODOMETRY:
                     hil.odometry(values)
-                    if self.host.estimating:  # EST_TYPE 1: the truth, for the run log (log_to_runlog)
+                    if getattr(self.host, "estimating", False):  # EST_TYPE 1: the truth, for log_to_runlog
                         self._log(frame)
                 else:
                     stats["hil_sensor"] += 1
                     out.append(hil.sensor(values))
-            elif mid == MSGID_HIL_GPS:  # for the estimator: checked by the HIL adapter
-                for msg in self._sim_parser.parse(data if single else data[start:end]):
-                    hil.gps(msg)
+            elif mid == MSGID_HIL_GPS:  # for the estimator (EST_TYPE 1 only): checked by the HIL adapter
+                if getattr(self.host, "estimating", False):
+                    for msg in self._sim_parser.parse(data if single else data[start:end]):
+                        hil.gps(msg)
             elif mid in HIL_MESSAGE_IDS:
                 continue
             elif mid == MSGID_BATTERY_STATUS:  # a few per simulated second: reported as ours, not forwarded
@@ -339,7 +340,8 @@ class AutopilotNode:
                 self.stats["hil_sensor"] += 1
                 out.append(self.hil.sensor(self._c_sensor.values_of(msg)))
             elif mid == MSGID_HIL_GPS:
-                self.hil.gps(msg)
+                if getattr(self.host, "estimating", False):
+                    self.hil.gps(msg)
             elif mid not in HIL_MESSAGE_IDS:
                 self._dispatch(msg, self.sim)
         return used

@@ -126,6 +126,9 @@ def test_truth_by_default_no_estimator_status():
         _exchange(r, 0)
         assert r.ap.state.position_ned_m.tolist() == list(TRUE_POS) and r.ap.estimator.counts["imu"] == 0
         assert r.node.build(mavlink2.MAVLINK_MSG_ID_ESTIMATOR_STATUS) == ()
+        for k in range(10, 110, 10):  # HIL_GPS is not even decoded: nothing queued, nothing counted as dropped
+            _exchange(r, k)
+        assert r.node.hil.pop_gps() == () and r.node.hil.gps_dropped == 0
         assert r.ap.commander.arm(0.0, 0.0, r.ap.state).accepted
     finally:
         r.close()
