@@ -135,7 +135,7 @@ class Autopilot:
         self.estimator = Estimator(params, self.vehicle.gravity_m_s2, home_alt_amsl_m)
         self.truth: VehicleState | None = None
         self.estimating = False
-        self._apply_est_type()
+        self._apply_est_type(force=True)
         if warm_up:
             self.warm_up()
 
@@ -239,8 +239,15 @@ class Autopilot:
         """Arming: why the estimate may not be flown on yet (None: converged)."""
         return self.estimator.not_converged(now_s) if self.estimating else None
 
-    def _apply_est_type(self) -> None:
-        self.estimating = int(self.params.get("EST_TYPE", 0)) == 1
+    def _apply_est_type(self, force: bool = False) -> None:
+        """EST_TYPE into effect when it changed (a parameter reload with the same value keeps the
+        running estimate); never while armed (a reload that would is refused and rolled back)."""
+        on = int(self.params.get("EST_TYPE", 0)) == 1
+        if on == self.estimating and not force:
+            return
+        if self.commander.armed:
+            raise ValueError("EST_TYPE changes only when disarmed")
+        self.estimating = on
         self.estimator.reset()
         self.truth = None
         self.commander.arm_blocker = self.estimator_blocker if self.estimating else None

@@ -89,8 +89,8 @@ class Estimator:
     """EST_* parameters + the filter + its bookkeeping (module docstring).
 
     Args:
-        params: the autopilot's parameters (read at :meth:`reset` and on every sample for the
-            noise values, so a PARAM_SET takes effect at once).
+        params: the autopilot's parameters: the process noise densities are read at
+            :meth:`reset` (EST_TYPE set, a clock reset), everything else at every sample.
         gravity_m_s2: g; home_alt_amsl_m: the altitude of the local NED origin (baro -> z).
     """
 
@@ -103,6 +103,12 @@ class Estimator:
     def _p(self, name: str) -> float:
         v = self.params.get(name) if hasattr(self.params, "get") else None
         return float(_SPECS[name].default if v is None else v)
+
+    def reset_filter(self) -> None:
+        """Forget the estimate (counters kept)."""
+        counts = self.counts
+        self.reset()
+        self.counts = counts
 
     def reset(self) -> None:
         p = self._p
@@ -196,6 +202,10 @@ class Estimator:
             return None
         e = self.ekf
         x = e.x.copy()  # one copy, three views: the filter's own arrays change at the next sample
+        if not (np.isfinite(x).all() and np.isfinite(self.omega_frd_rad_s).all()):
+            self.counts["resets"] = self.counts.get("resets", 0) + 1
+            self.reset_filter()  # a numerical failure: start again (aligns at the next sample at rest)
+            return None
         return VehicleState.of_arrays(t_s, x[0:3], x[3:6], x[6:10], self.omega_frd_rad_s, e.R.copy())
 
     def gps_ok(self, t_s: float) -> bool:
