@@ -21,6 +21,9 @@ Convergence (:meth:`Estimator.not_converged`, arming denied while it gives a rea
 3D GPS fix within the last :data:`GPS_TIMEOUT_S`; the position, velocity and attitude standard
 deviations (sqrt of each block's covariance trace / 3) below EST_ARM_POS, EST_ARM_VEL,
 EST_ARM_ATT.
+
+A GPS that the innovation gate rejects for :data:`GPS_RESET_S` while fixes keep coming resets
+position and velocity to it (as PX4's EKF2 does): the filter, not the receiver, is then wrong.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from sitl_common.params import ParamSpec
 GPS_TIMEOUT_S = 0.5  # a fix older than this (autopilot time) is lost
 FUSE_PERIOD_S = 0.02  # baro, mag and the tilt at rest are fused at most at 50 Hz (the cost of an update)
 MIN_GPS_STD_M = 0.1  # eph / epv below this are not believed
+GPS_RESET_S = 5.0  # GPS rejected by the gate this long (while fixes come): reset position and velocity to it
 
 PARAMS = (
     ParamSpec(
@@ -120,6 +124,7 @@ class Estimator:
         self.omega_frd_rad_s = np.zeros(3)
         self.counts = {"imu": 0, "gps": 0, "gps_no_fix": 0}
         self._next_fuse_s = -math.inf
+        self._gps_fused_s = -math.inf
 
     # ------------------------------------------------------------------ inputs
     def on_imu(self, t_s: float, s: ImuSample, at_rest: bool) -> None:
@@ -180,20 +185,34 @@ class Estimator:
         default = p("EST_GPS_P_NOISE")
         sh = max(MIN_GPS_STD_M, default if g.eph_m is None else g.eph_m)
         sv = max(MIN_GPS_STD_M, default if g.epv_m is None else g.epv_m)
-        ekf = self.ekf
-        if not self.gps_init:  # start position and velocity at the fix, without history
-            ekf.p = g.position_ned_m
-            ekf.P[P_, :] = 0.0
-            ekf.P[:, P_] = 0.0
-            ekf.P[P_, P_] = np.diag([sh * sh, sh * sh, sv * sv])
-            if g.velocity_ned_m_s is not None:
-                ekf.v = g.velocity_ned_m_s
-            ekf.history.clear()
+        sv_v = p("EST_GPS_V_NOISE")
+        if not self.gps_init:
+            self._reset_to_gps(g, sh, sv, sv_v)
             self.gps_init = True
+            self._gps_fused_s = t_s
         else:
             t_meas = t_s - p("EST_GPS_DELAY") * 1e-3
-            ekf.update_gps(t_meas, g.position_ned_m, g.velocity_ned_m_s, (sh, sv), p("EST_GPS_V_NOISE"))
+            if self.ekf.update_gps(t_meas, g.position_ned_m, g.velocity_ned_m_s, (sh, sv), sv_v):
+                self._gps_fused_s = t_s
+            elif t_s - self._gps_fused_s > GPS_RESET_S:  # the filter and GPS disagree for good: GPS wins
+                self._reset_to_gps(g, sh, sv, sv_v)
+                self.counts["gps_resets"] = self.counts.get("gps_resets", 0) + 1
+                self._gps_fused_s = t_s
         self.last_gps_s = t_s
+
+    def _reset_to_gps(self, g: GpsSample, sh: float, sv: float, sv_v: float) -> None:
+        """Position (and velocity) at the fix, their covariance the fix's, no history."""
+        ekf = self.ekf
+        ekf.p = g.position_ned_m
+        blocks = [(P_, [sh * sh, sh * sh, sv * sv])]
+        if g.velocity_ned_m_s is not None:
+            ekf.v = g.velocity_ned_m_s
+            blocks.append((V_, [sv_v * sv_v] * 3))
+        for block, var in blocks:
+            ekf.P[block, :] = 0.0
+            ekf.P[:, block] = 0.0
+            ekf.P[block, block] = np.diag(var)
+        ekf.history.clear()
 
     # ------------------------------------------------------------------ outputs
     def state(self, t_s: float) -> VehicleState | None:

@@ -92,10 +92,10 @@ class SensorSpec:
     gps_lag_s: float = 0.0
 
 
-def run(estimator, duration_s, spec: SensorSpec, seed: int, rest_s=2.0, home_alt=0.0, every=10):
+def run(estimator, duration_s, spec: SensorSpec, seed: int, rest_s=2.0, home_alt=0.0, every=10, gps_jump=None):
     """Feed ``estimator`` (an :class:`autopilot.estimation.estimator.Estimator`) for
     ``duration_s``; returns [(truth, estimator.ekf snapshot (p, v, R, P))] every ``every`` samples
-    after the first GPS fix."""
+    after the first GPS fix. ``gps_jump`` = (t_s, offset NED [m]): every fix from t_s on is off by it."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / spec.rate_hz
     sg, sa = spec.gyro_noise * math.sqrt(spec.rate_hz), spec.accel_noise * math.sqrt(spec.rate_hz)
@@ -116,6 +116,8 @@ def run(estimator, duration_s, spec: SensorSpec, seed: int, rest_s=2.0, home_alt
         if k % gps_every == 0:
             noise = np.array([spec.gps_noise_h, spec.gps_noise_h, spec.gps_noise_v]) * rng.standard_normal(3)
             pos = tr.p + noise
+            if gps_jump is not None and t >= gps_jump[0]:
+                pos = pos + np.asarray(gps_jump[1])
             vel = tr.v + spec.gps_vel_noise * rng.standard_normal(3)
             g = GpsSample(s.time_usec, tuple(pos), tuple(vel), spec.gps_noise_h, spec.gps_noise_v, True)
             pending.append((k + lag_n, g))

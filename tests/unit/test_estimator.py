@@ -108,6 +108,16 @@ def test_converges_from_a_wrong_initial_attitude():
     assert max(late) < 0.03
 
 
+def test_a_gps_rejected_for_good_resets_the_position():
+    est = Estimator(DEFAULTS)
+    jump = np.array([20.0, -10.0, 0.0])
+    out = run(est, 9.0, SensorSpec(), seed=5, rest_s=30.0, every=20, gps_jump=(2.0, jump))
+    before = [p for tr, (p, _, _, _) in out if 2.5 <= tr.t_s <= 6.5]
+    assert max(np.linalg.norm(p) for p in before) < 0.5  # the jump is gated out (truth: at rest at 0)
+    assert est.counts["gps_resets"] == 1 and est.ekf.rejected["gps_pos"] >= 40
+    assert np.linalg.norm(est.ekf.p - jump) < 0.5  # GPS won after GPS_RESET_S
+
+
 def test_arming_test_reports_what_is_missing():
     est = Estimator(DEFAULTS)
     assert "not aligned" in est.not_converged(0.0)
