@@ -1,7 +1,8 @@
 """``sitl-autopilot`` / ``python -m autopilot``: the autopilot process (MAVLink 2 over UDP).
 
-Ports (each plus ``-i N``, like PX4 instances): simulator 127.0.0.1:4560 (we send, it answers),
-GCS link local 18570 -> 14550, API link local 14580 -> 14540. See :mod:`autopilot.mavlink_link`
+Ports (each plus ``-i N``, like PX4 instances, except the ground station's 14550, which every
+instance shares): simulator 127.0.0.1:4560 (we send, it answers), GCS link local 18570 -> 14550,
+API link local 14580 -> 14540. System id N + 1 unless ``--sysid``. See :mod:`autopilot.mavlink_link`
 for routing and telemetry, :mod:`autopilot.vehicle.commander` for modes and failsafes.
 """
 
@@ -26,14 +27,20 @@ def build_parser() -> argparse.ArgumentParser:
         description="Quadrotor autopilot (the paper's controller and its baselines) speaking MAVLink 2 over UDP.",
     )
     p.add_argument("--rate", type=float, default=250.0, help="control rate [Hz] (default 250, PX4's lockstep rate)")
-    p.add_argument("-i", "--instance", type=int, default=0, help="instance N: adds N to every port")
+    p.add_argument(
+        "-i",
+        "--instance",
+        type=int,
+        default=0,
+        help="instance N: adds N to every port but the ground station's (14550, shared, as PX4 instances do) "
+        "and makes the system id N + 1",
+    )
     p.add_argument(
         "--sysid",
         type=int,
-        default=1,
+        default=None,
         metavar="N",
-        help="MAVLink system id 1..255 (default 1); give each vehicle its own when several share a "
-        "ground station, and the simulator the same one",
+        help="MAVLink system id 1..255 (default: instance + 1); the simulator must use the same one",
     )
     p.add_argument("--sim-port", type=int, default=4560, help="simulator UDP port on 127.0.0.1 (default 4560)")
     p.add_argument("--gcs-port", type=int, default=14550, help="GCS UDP port to send to (default 14550)")
@@ -136,6 +143,8 @@ def main(argv=None) -> int:
     if n < 0 or n > 1000:
         print(f"sitl-autopilot: -i {n}: instance must be in 0..1000", file=sys.stderr)
         return 2
+    if args.sysid is None:
+        args.sysid = n + 1  # PX4: MAV_SYS_ID = instance + 1
     if not 1 <= args.sysid <= 255:
         print(f"sitl-autopilot: --sysid {args.sysid}: must be in 1..255", file=sys.stderr)
         return 2
@@ -188,7 +197,8 @@ def main(argv=None) -> int:
     links = []
     for name, bind, peer in (
         ("sim", (host, 0), (host, args.sim_port + n)),
-        ("gcs", (gcs_bind, args.gcs_local_port + n), (gcs_host, args.gcs_port + n)),
+        # every instance sends to the same ground-station port: that is how one QGroundControl sees a fleet
+        ("gcs", (gcs_bind, args.gcs_local_port + n), (gcs_host, args.gcs_port)),
         ("api", (host, args.api_local_port + n), (host, args.api_port + n)),
     ):
         try:
@@ -252,7 +262,7 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     print(
         f"sitl-autopilot: system {args.sysid}, sim 127.0.0.1:{args.sim_port + n} from {sim.address[1]}, "
-        f"gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port + n}, api {api.address[1]}->{args.api_port + n}, "
+        f"gcs {gcs.address[1]}->{gcs_host}:{args.gcs_port}, api {api.address[1]}->{args.api_port + n}, "
         f"{args.rate:g} Hz "
         f"{'lockstep' if autopilot.lockstep else 'wall clock'}, log {tlog.path if tlog else 'off'}"
         + (f", CPU {cpu}" if cpu is not None else "")

@@ -252,6 +252,7 @@ class SitlProcesses:
         share_cpu: both children with ``--cpu auto`` (one shared CPU: a lockstep hand-over then
             wakes no idle CPU, faster on VMs: docs/tuning.md; the ground station keeps the other).
         extra_sim_args / extra_autopilot_args: appended to the command lines.
+        system_id: ``--sysid`` of both children (None: theirs, 1 with these explicit ports).
     """
 
     log_dir: Path
@@ -272,6 +273,7 @@ class SitlProcesses:
     wrap_sim: Sequence[str] = ()
     wrap_autopilot: Sequence[str] = ()
     ports: Ports = field(default_factory=Ports.allocate)
+    system_id: int | None = None
     python: str = sys.executable
     sim: ChildProcess | None = None
     autopilot: ChildProcess | None = None
@@ -308,6 +310,8 @@ class SitlProcesses:
             cmd += ["--vehicle", str(self.vehicle)]
         if self.share_cpu:
             cmd += ["--cpu", "auto"]
+        if self.system_id is not None:
+            cmd += ["--sysid", str(int(self.system_id))]
         return cmd + list(self.extra_sim_args)
 
     def autopilot_command(self) -> list[str]:
@@ -342,6 +346,8 @@ class SitlProcesses:
             cmd += ["--vehicle", str(self.vehicle)]
         if self.share_cpu:
             cmd += ["--cpu", "auto"]
+        if self.system_id is not None:
+            cmd += ["--sysid", str(int(self.system_id))]
         return cmd + list(self.extra_autopilot_args)
 
     # ------------------------------------------------------------------ lifecycle
@@ -421,6 +427,8 @@ def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None, s
     if progress:
         progress("starting sitl-sim (paused)")
     with GcsLink.open(procs.ports.sim_url) as sim_link:
+        if procs.system_id is not None:
+            sim_link.select_system(int(procs.system_id))
         # No heartbeat from this short-lived link: a pause by a client that never heartbeats has
         # no lease (simulator.pause_lease), so it holds while the autopilot starts, however long.
         sim_link.send_heartbeats = False
@@ -437,6 +445,8 @@ def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None, s
         progress("starting sitl-autopilot")
     procs.start_autopilot()
     link = GcsLink.open(procs.ports.gcs_url, signing_key=signing_key)
+    if procs.system_id is not None:
+        link.select_system(int(procs.system_id))
     try:
         while True:
             procs.check_alive()

@@ -62,7 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="scenario name in config/scenarios or a YAML path (default: landed at the origin)",
     )
     p.add_argument("--port", type=int, default=4560, help="UDP base port (default 4560)")
-    p.add_argument("-i", "--instance", type=int, default=0, metavar="N", help="instance: binds port + N")
+    p.add_argument(
+        "-i", "--instance", type=int, default=0, metavar="N", help="instance: binds port + N, system id N + 1"
+    )
     p.add_argument("--rate", type=_positive, default=250.0, help="exchange rate [Hz] (default 250)")
     p.add_argument(
         "--physics-rate",
@@ -98,9 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--sysid",
         type=int,
-        default=1,
+        default=None,
         metavar="N",
-        help="MAVLink system id 1..255 (default 1): the autopilot's --sysid",
+        help="MAVLink system id 1..255 (default: instance + 1): the autopilot's",
     )
     p.add_argument(
         "--paused",
@@ -139,6 +141,8 @@ def main(argv=None) -> int:
     port = args.port + args.instance
     if not 0 < port < 65536:
         parser.error(f"port {args.port} + instance {args.instance} = {port} is not a UDP port")
+    if args.sysid is None:
+        args.sysid = args.instance + 1  # the autopilot's default for the same instance (PX4's)
     if not 1 <= args.sysid <= 255:
         parser.error(f"--sysid {args.sysid}: must be in 1..255")
     lat, lon, alt = args.home
@@ -212,7 +216,7 @@ def main(argv=None) -> int:
 
         mode = "real time" if args.realtime else "lockstep"
         print(
-            f"sitl-sim: UDP 127.0.0.1:{port}, vehicle {vehicle.name}, scenario "
+            f"sitl-sim: UDP 127.0.0.1:{port}, system {args.sysid}, vehicle {vehicle.name}, scenario "
             f"{scenario.name if scenario else '(none: landed at origin)'}, {mode}, "
             f"exchange {args.rate:g} Hz, physics {args.physics_rate:g} Hz, "
             f"speed {'max' if speed == 0 else f'{speed:g}'}{', paused' if args.paused else ''}"

@@ -1,5 +1,5 @@
-"""What every MAVLink command shares: the ``--connect`` and ``--signing-key`` options, error
-reporting, signals.
+"""What every MAVLink command shares: the ``--connect``, ``-i``, ``--sysid`` and ``--signing-key``
+options, error reporting, signals.
 
 A command module exposes ``add_arguments(parser)`` and ``run(args, out=None, err=None) -> int``
 (``gcs_tools.cli`` hooks them in). ``run`` never lets a traceback out: operator errors
@@ -45,6 +45,13 @@ def add_connect(p: argparse.ArgumentParser) -> None:
         help="the autopilot started with -i N (default 0): its GCS link's port 18570 + N",
     )
     p.add_argument(
+        "--sysid",
+        type=sysid_arg,
+        default=None,
+        metavar="N",
+        help="the vehicle's MAVLink system id (default: the only vehicle heard; -i N starts system N + 1)",
+    )
+    p.add_argument(
         "--timeout",
         type=positive_float,
         default=10.0,
@@ -88,7 +95,12 @@ def open_link(args, name: str, err: TextIO, component: int | None = None):
         err.flush()
 
     return open_autopilot(
-        connect_url(args), args.timeout, signing_key_of(args), waiting=waiting, component=component or GCS_COMPONENT
+        connect_url(args),
+        args.timeout,
+        signing_key_of(args),
+        waiting=waiting,
+        component=component or GCS_COMPONENT,
+        sysid=getattr(args, "sysid", None),
     )
 
 
@@ -111,6 +123,16 @@ def load_signing_key(path) -> bytes | None:
     if key is None:
         raise UsageError(f"--signing-key {path}: no key in it (sitl-gcs keygen {path} writes one)")
     return key
+
+
+def sysid_arg(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 1 <= v <= 255:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a system id in 1..255")
+    return v
 
 
 def positive_float(text: str) -> float:

@@ -14,7 +14,7 @@ import signal
 import time
 from collections.abc import Callable
 
-from gcs_tools.link import AUTOPILOT, PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode
+from gcs_tools.link import PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode
 from gcs_tools.scenario_flight import upload_samples
 
 TELEMETRY_IDS = {
@@ -111,7 +111,7 @@ def request_high_rate(link: GcsLink, rate_hz: float, names=tuple(TELEMETRY_IDS))
 
 
 def heartbeat_state(link: GcsLink) -> tuple[bool, str]:
-    hb = link.get("HEARTBEAT", AUTOPILOT)
+    hb = link.get("HEARTBEAT", link.autopilot)
     if hb is None:
         return False, "?"
     return bool(hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED), mode_name(hb.custom_mode)
@@ -123,12 +123,12 @@ def wait_mode(link: GcsLink, armed: bool, mode: str, timeout_s: float = 3.0) -> 
     def ok(m):
         return (
             m.get_type() == "HEARTBEAT"
-            and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
+            and (m.get_srcSystem(), m.get_srcComponent()) == link.autopilot
             and bool(m.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED) == armed
             and mode_name(m.custom_mode) == mode
         )
 
-    hb = link.get("HEARTBEAT", AUTOPILOT)
+    hb = link.get("HEARTBEAT", link.autopilot)
     if hb is not None and ok(hb):
         return
     try:

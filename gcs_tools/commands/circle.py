@@ -36,7 +36,7 @@ from gcs_tools.commands._common import (
     open_link,
     positive_float,
 )
-from gcs_tools.link import AUTOPILOT, PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2
+from gcs_tools.link import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2
 from gcs_tools.link.tables import Track
 
 DEFAULT_ALTITUDE_M = 2.5
@@ -97,12 +97,12 @@ def path_distance(x, center, radius) -> float:
 def landed_state(link, timeout_s: float = 3.0):
     """The autopilot's EXTENDED_SYS_STATE (asked for with REQUEST_MESSAGE when none came yet);
     LinkError when it never comes: the default centre must not guess the landed state."""
-    ext = link.get("EXTENDED_SYS_STATE", AUTOPILOT)
+    ext = link.get("EXTENDED_SYS_STATE", link.autopilot)
     if ext is not None:
         return ext
 
     def is_ext(m):
-        return m.get_type() == "EXTENDED_SYS_STATE" and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
+        return m.get_type() == "EXTENDED_SYS_STATE" and (m.get_srcSystem(), m.get_srcComponent()) == link.autopilot
 
     try:
         return link.wait_for(is_ext, 1.5, "EXTENDED_SYS_STATE")
@@ -112,7 +112,7 @@ def landed_state(link, timeout_s: float = 3.0):
         link.command_long(
             mavlink2.MAV_CMD_REQUEST_MESSAGE, (mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,), retries=1, check=False
         )
-        return link.get("EXTENDED_SYS_STATE", AUTOPILOT) or link.wait_for(is_ext, timeout_s, "EXTENDED_SYS_STATE")
+        return link.get("EXTENDED_SYS_STATE", link.autopilot) or link.wait_for(is_ext, timeout_s, "EXTENDED_SYS_STATE")
     except LinkError:
         raise LinkError(
             "the autopilot sends no EXTENDED_SYS_STATE, so whether it flies is unknown: give --center N E D"
@@ -171,12 +171,12 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         from gcs_tools.link import PAUSER_COMPONENT
 
         with open_link(args, "circle", err, None if args.stream else PAUSER_COMPONENT) as link:
-            lp = link.get("LOCAL_POSITION_NED", AUTOPILOT) or link.wait_for(
+            lp = link.get("LOCAL_POSITION_NED", link.autopilot) or link.wait_for(
                 lambda m: m.get_type() == "LOCAL_POSITION_NED", 3.0, "LOCAL_POSITION_NED"
             )
             ext = landed_state(link)
             in_air = ext.landed_state == mavlink2.MAV_LANDED_STATE_IN_AIR
-            lp = link.get("LOCAL_POSITION_NED", AUTOPILOT) or lp
+            lp = link.get("LOCAL_POSITION_NED", link.autopilot) or lp
             if args.center is not None:
                 center, why = tuple(args.center), "given"
             else:
@@ -196,7 +196,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             link.handlers.append(
                 lambda m: (
                     positions.append((m.time_boot_ms * 1e-3, (m.x, m.y, m.z), (m.vx, m.vy, m.vz)))
-                    if m.get_type() == "LOCAL_POSITION_NED" and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
+                    if m.get_type() == "LOCAL_POSITION_NED"
+                    and (m.get_srcSystem(), m.get_srcComponent()) == link.autopilot
                     else None
                 )
             )
@@ -257,7 +258,7 @@ def _follow(link, t0, t_end, center, radius, say) -> None:
     next_report = time.monotonic() + 1.0
     while True:
         link.pump(0.05)
-        lp = link.get("LOCAL_POSITION_NED", AUTOPILOT)
+        lp = link.get("LOCAL_POSITION_NED", link.autopilot)
         t = lp.time_boot_ms * 1e-3 if lp is not None else t0
         if t >= t_end:
             return
@@ -280,7 +281,7 @@ def _stream(link, traj, args, say):
     next_report = time.monotonic() + 1.0
     center = traj.position_ned_m[0] - args.radius * np.array([1.0, 0.0, 0.0])
     while True:
-        lp = link.get("LOCAL_POSITION_NED", AUTOPILOT)
+        lp = link.get("LOCAL_POSITION_NED", link.autopilot)
         t = max(now, lp.time_boot_ms * 1e-3) if lp is not None else now
         if t >= t_end:
             break

@@ -11,7 +11,7 @@ import math
 
 from gcs_tools.commands._actions import one_shot
 from gcs_tools.commands._common import add_connect, finite_float
-from gcs_tools.link import AUTOPILOT, LinkError, mavlink2
+from gcs_tools.link import LinkError, mavlink2
 from sitl_common.geodesy import EARTH_RADIUS_M, LocalTangentPlane
 
 
@@ -25,14 +25,14 @@ def origin_of(home) -> LocalTangentPlane:
 
 def home_position(link, timeout_s: float = 3.0):
     def is_home(m):
-        return m.get_type() == "HOME_POSITION" and (m.get_srcSystem(), m.get_srcComponent()) == AUTOPILOT
+        return m.get_type() == "HOME_POSITION" and (m.get_srcSystem(), m.get_srcComponent()) == link.autopilot
 
-    home = link.get("HOME_POSITION", AUTOPILOT)
+    home = link.get("HOME_POSITION", link.autopilot)
     if home is not None:
         return home
     try:
         link.command_long(mavlink2.MAV_CMD_REQUEST_MESSAGE, (mavlink2.MAVLINK_MSG_ID_HOME_POSITION,), check=False)
-        return link.get("HOME_POSITION", AUTOPILOT) or link.wait_for(is_home, timeout_s, "HOME_POSITION")
+        return link.get("HOME_POSITION", link.autopilot) or link.wait_for(is_home, timeout_s, "HOME_POSITION")
     except LinkError:
         raise LinkError("no HOME_POSITION from the autopilot: cannot convert N E D to latitude / longitude") from None
 

@@ -23,7 +23,6 @@ from gcs_tools.commands._common import (
     open_link,
     positive_float,
 )
-from gcs_tools.link import SIMULATOR
 
 TETHER_MODELS = ("off", "constraint", "paper")
 
@@ -91,14 +90,14 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         with open_link(args, "inject", err) as link:
             if args.at is None:
                 # Several parameters: a refusal restores the ones already set (nothing changes).
-                old = {name: link.param_get(name, target=SIMULATOR) for name, _ in pairs}
+                old = {name: link.param_get(name, target=link.simulator) for name, _ in pairs}
                 done = []
                 try:
                     for name, value in pairs:
-                        done.append((name, link.param_set(name, value, target=SIMULATOR, is_int=False)))
+                        done.append((name, link.param_set(name, value, target=link.simulator, is_int=False)))
                 except Exception:
                     for name, _ in reversed(done):
-                        link.param_set(name, old[name], target=SIMULATOR, is_int=False)
+                        link.param_set(name, old[name], target=link.simulator, is_int=False)
                     raise
                 for name, got in done:
                     out.write(f"{name} = {got:g}\n")

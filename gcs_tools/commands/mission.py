@@ -15,7 +15,7 @@ from typing import TextIO
 
 from gcs_tools.commands._actions import reasons, result_line
 from gcs_tools.commands._common import EXIT_FAILED, EXIT_OK, UsageError, add_connect, guarded, open_link
-from gcs_tools.link import AUTOPILOT, LinkError, mavlink2
+from gcs_tools.link import LinkError, mavlink2
 
 ITEM_TIMEOUT_S = 3.0  # the vehicle asks for the next item within a loop iteration; this is slack
 _MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
@@ -41,7 +41,7 @@ def ack_name(result: int) -> str:
 
 def upload(link, items) -> int:
     """The MAV_MISSION_RESULT of uploading ``items`` (:class:`gcs_tools.mission_file.Item`)."""
-    sysid, comp = AUTOPILOT
+    sysid, comp = link.autopilot
     link._send(link.mav.mission_count_encode(sysid, comp, len(items), _MISSION))
     while True:
         m = link.wait_for(
@@ -84,7 +84,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 out.write("\n")
                 return EXIT_OK if result == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
             if args.action == "clear":
-                link._send(link.mav.mission_clear_all_encode(*AUTOPILOT, _MISSION))
+                link._send(link.mav.mission_clear_all_encode(*link.autopilot, _MISSION))
                 ack = link.wait_for(lambda m: m.get_type() == "MISSION_ACK", ITEM_TIMEOUT_S, "MISSION_ACK")
                 out.write(f"mission clear: {ack_name(ack.type)}\n")
                 return EXIT_OK if ack.type == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED

@@ -13,13 +13,14 @@ import math
 from typing import TextIO
 
 from gcs_tools.commands._common import EXIT_FAILED, EXIT_OK, add_connect, finite_float, guarded, open_link
-from gcs_tools.link import AUTOPILOT, SIMULATOR, LinkError, decode_param
+from gcs_tools.link import LinkError, decode_param
 
 LIST_QUIET_S = 1.0  # a list is complete once all came, or nothing new came for this long
 
 
-def target_of(name: str) -> tuple[int, int]:
-    return SIMULATOR if name.upper().startswith("SIM_") else AUTOPILOT
+def target_of(name: str, link) -> tuple[int, int]:
+    """The component that owns ``name`` on ``link``'s vehicle (SIM_*: the simulator)."""
+    return link.simulator if name.upper().startswith("SIM_") else link.autopilot
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -84,16 +85,18 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
         with open_link(args, "param", err) as link:
             if args.action == "list":
-                values = param_list(link, SIMULATOR if args.sim else AUTOPILOT)
+                values = param_list(link, link.simulator if args.sim else link.autopilot)
                 out.writelines(f"{name} = {_fmt(v)}\n" for name, v in values.items())
                 return EXIT_OK
             name = args.name.upper()
-            target = target_of(name)
+            target = target_of(name, link)
             if args.action == "get":
                 out.write(f"{name} = {_fmt(link.param_get(name, target=target))}\n")
                 return EXIT_OK
             try:
-                got = link.param_set(name, args.value, target=target, is_int=False if target == SIMULATOR else None)
+                got = link.param_set(
+                    name, args.value, target=target, is_int=False if target == link.simulator else None
+                )
             except LinkError as exc:  # refused (the vehicle's reason) or no answer
                 out.write(f"{exc}\n")
                 return EXIT_FAILED

@@ -7,7 +7,7 @@ import argparse
 
 from gcs_tools.commands._actions import one_shot
 from gcs_tools.commands._common import add_connect
-from gcs_tools.link import SIMULATOR, mavlink2
+from gcs_tools.link import mavlink2
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -15,7 +15,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def send(link, args, say):
-    result = link.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, (1,), target=SIMULATOR, check=False)
+    result = link.pause_simulator(False, check=False)  # to this vehicle's simulator
     return "resume (simulated time runs)" if result == mavlink2.MAV_RESULT_ACCEPTED else "resume", result
 
 

@@ -41,7 +41,7 @@ from gcs_tools.commands._common import (
     parse_params,
     positive_float,
 )
-from gcs_tools.link import AUTOPILOT, PAUSER_COMPONENT, SIMULATOR, GcsLink, LinkError, mavlink2, open_autopilot
+from gcs_tools.link import PAUSER_COMPONENT, GcsLink, LinkError, mavlink2, open_autopilot
 from gcs_tools.scenario_flight import trajectory_samples
 
 ALL_SCENARIOS = (
@@ -117,7 +117,7 @@ def _set_environment(link: GcsLink, scenario) -> None:
         values["SIM_TETHER"] = 0
     for name, value in values.items():
         assert name in SIM_PARAM_NAMES
-        link.param_set(name, value, target=SIMULATOR, is_int=False)
+        link.param_set(name, value, target=link.simulator, is_int=False)
 
 
 def _schedule_events(link: GcsLink, scenario, t0_s: float) -> None:
@@ -205,7 +205,7 @@ def fly(
         wall_timeout_s = 120.0 + 20.0 * scenario.duration_s
     while True:
         link.pump(0.02)
-        lp = link.get("LOCAL_POSITION_NED", AUTOPILOT)
+        lp = link.get("LOCAL_POSITION_NED", link.autopilot)
         if lp is not None:
             last_t = max(last_t, lp.time_boot_ms * 1e-3)
             far = math.sqrt(lp.x**2 + lp.y**2 + lp.z**2)
@@ -258,10 +258,12 @@ def run_one(
     plots: bool = True,
     progress: Callable[[str], None] | None = None,
     signing_key_file: str | None = None,
+    attach_sysid: int | None = None,
 ):
     """Fly one scenario through the processes; returns (RunLog, {what: path}) (paths empty
     without ``report_dir``). Children are always stopped before this returns or raises.
-    ``signing_key_file``: MAVLink 2 signing with its key (the started autopilot gets it too)."""
+    ``signing_key_file``: MAVLink 2 signing with its key (the started autopilot gets it too).
+    ``attach_sysid``: with ``attach_url``, the vehicle's system id (None: the only one heard)."""
     import tempfile
 
     from gcs_tools.log_to_runlog import tlog_to_runlog
@@ -283,7 +285,7 @@ def run_one(
     try:
         key = load_signing_key(signing_key_file)
         if attach_url:
-            link = open_autopilot(attach_url, signing_key=key, component=PAUSER_COMPONENT)  # it pauses
+            link = open_autopilot(attach_url, signing_key=key, component=PAUSER_COMPONENT, sysid=attach_sysid)  # pauses
         else:
             rate_ratio = 1000.0 / rate_hz
             if abs(rate_ratio - round(rate_ratio)) > 1e-9 or round(rate_ratio) < 1:
@@ -416,6 +418,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 plots=not args.no_plots,
                 progress=progress(f"{scenario.name} / {controller}"),
                 signing_key_file=getattr(args, "signing_key", None),
+                attach_sysid=getattr(args, "sysid", None),
             )
             rtf = {"realtime_factor": log.metadata.get("realtime_factor")}
             out.writelines(line + "\n" for line in brief_lines(log, scenario, extra=rtf))

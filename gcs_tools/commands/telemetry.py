@@ -17,7 +17,7 @@ import time
 from typing import TextIO
 
 from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, open_link, positive_float
-from gcs_tools.link import AUTOPILOT, SIMULATOR, mavlink2, mode_name
+from gcs_tools.link import mavlink2, mode_name
 
 SIM_SILENT_S = 3.0  # no simulator heartbeat for this long [s wall]: NO SIM
 
@@ -30,13 +30,13 @@ def sim_state(link, now_s: float | None = None) -> str:
     now_s = time.monotonic() if now_s is None else now_s
     if now_s - seen > SIM_SILENT_S:
         return "NO SIM"
-    hb = link.get("HEARTBEAT", SIMULATOR)
+    hb = link.get("HEARTBEAT", link.simulator)
     return "PAUSED" if hb is not None and hb.system_status == mavlink2.MAV_STATE_STANDBY else ""
 
 
 def status_line(link, now_s: float | None = None) -> str:
-    hb = link.get("HEARTBEAT", AUTOPILOT)
-    lp = link.get("LOCAL_POSITION_NED", AUTOPILOT)
+    hb = link.get("HEARTBEAT", link.autopilot)
+    lp = link.get("LOCAL_POSITION_NED", link.autopilot)
     parts = []
     sim = sim_state(link, now_s)
     if sim:
@@ -58,14 +58,14 @@ def status_line(link, now_s: float | None = None) -> str:
 
 def _track_named(link):
     def handler(msg):
-        if msg.get_type() == "HEARTBEAT" and (msg.get_srcSystem(), msg.get_srcComponent()) == SIMULATOR:
+        if msg.get_type() == "HEARTBEAT" and (msg.get_srcSystem(), msg.get_srcComponent()) == link.simulator:
             link._sim_hb_wall = time.monotonic()
         elif msg.get_type() == "NAMED_VALUE_FLOAT":
             name = str(msg.name).rstrip("\x00")
             src = (msg.get_srcSystem(), msg.get_srcComponent())
-            if src == AUTOPILOT and name == "ATT_ERR":
+            if src == link.autopilot and name == "ATT_ERR":
                 link._att_err = float(msg.value)
-            elif src == SIMULATOR and name == "TETHER_N":
+            elif src == link.simulator and name == "TETHER_N":
                 link._tension = float(msg.value)
 
     link.handlers.append(handler)
@@ -95,7 +95,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 while time.monotonic() < end:
                     link.pump(min(1.0 / args.refresh, max(0.0, end - time.monotonic())))
                     for comp, _sev, text, _id in link.statustexts.since(seen):  # the vehicle's messages
-                        if comp in (AUTOPILOT[1], SIMULATOR[1]):
+                        if comp in (link.autopilot[1], link.simulator[1]):
                             out.write(("\r\x1b[2K" if tty else "") + f"[{comp}] {text}\n")
                     seen = len(link.statustexts)
                     line = status_line(link)

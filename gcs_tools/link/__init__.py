@@ -6,7 +6,9 @@ A :class:`GcsLink` wraps a pymavlink ``mavutil`` connection (any URL it knows: `
 identifies itself as system 255, component 190 (a GCS), sends a HEARTBEAT every second while it
 is used, and gives the operations the ``sitl-gcs`` commands need:
 
-- :meth:`GcsLink.wait_heartbeat`: the autopilot's (system 1, component 1) HEARTBEAT, with a timeout;
+- :func:`open_autopilot`: finds the vehicle by its heartbeat (the only one heard, or ``sysid``)
+  and talks to it from then on (``link.autopilot`` = (its system, 1), ``link.simulator`` = (its
+  system, 25)); :meth:`GcsLink.wait_heartbeat`: its HEARTBEAT, with a timeout;
 - :meth:`GcsLink.command_long`: COMMAND_LONG with COMMAND_ACK handling and retries (``confirmation``
   counts the retries, MAVLink's rule); ``MAV_RESULT_IN_PROGRESS`` keeps waiting;
 - :meth:`GcsLink.param_get` / :meth:`GcsLink.param_set`: the parameter protocol on the autopilot
@@ -57,6 +59,28 @@ class GcsLink(VehicleOperations, Transport):
 
 
 WAIT_NOTICE_S = 1.0  # say what we wait for after this long without the autopilot's heartbeat
+# A listening link (udpin: 14550, where every instance sends) may hear several vehicles: after the
+# first heartbeat, listen this long for the others (each heartbeats at least once per wall second).
+DISCOVERY_WINDOW_S = 1.2
+
+
+def listens(url: str) -> bool:
+    """Whether a link on ``url`` may hear several vehicles (it listens rather than sending to one
+    autopilot's port, as ``udpout:`` and ``tcp:`` do)."""
+    return url.split(":", 1)[0] in ("udpin", "udp", "udpbcast", "tcpin")
+
+
+def choose_vehicle(link: GcsLink, sysid: int | None, window_s: float) -> int:
+    """The system ``link`` talks to (selected on it): ``sysid`` when given, else the only vehicle
+    heard (after listening ``window_s`` more); LinkError listing them when there are several."""
+    if sysid is None:
+        if window_s > 0:
+            link.pump(window_s)
+        if len(link.vehicles) > 1:
+            raise LinkError(f"{len(link.vehicles)} vehicles on {link.url}: {link.vehicles.describe()}; give --sysid N")
+        sysid = next(iter(link.vehicles))
+    link.select_system(sysid)
+    return sysid
 
 
 def open_autopilot(
@@ -65,32 +89,42 @@ def open_autopilot(
     signing_key: bytes | None = None,
     waiting: Callable[[str], None] | None = None,
     component: int = GCS_COMPONENT,
+    sysid: int | None = None,
 ) -> GcsLink:
     """Open ``url`` (MAVLink 2 signing with ``signing_key``) and wait for the autopilot's
-    heartbeat; LinkError (link closed) otherwise. ``waiting``: told once, after
-    :data:`WAIT_NOTICE_S` without a heartbeat, what is being waited for (no silent wait).
-    ``component``: our MAVLink component id (:data:`PAUSER_COMPONENT` for a tool that pauses)."""
+    heartbeat; LinkError (link closed) otherwise. ``sysid``: the vehicle's system id; None: the
+    one vehicle heard (:func:`choose_vehicle`; an error listing them when several answer, as on
+    ``udpin:`` 14550 with a fleet). ``waiting``: told once, after :data:`WAIT_NOTICE_S` without
+    a heartbeat, what is being waited for (no silent wait). ``component``: our MAVLink component
+    id (:data:`PAUSER_COMPONENT` for a tool that pauses)."""
     link = GcsLink.open(url, signing_key=signing_key, source_component=component)
+    if sysid is not None:
+        try:
+            link.select_system(sysid)
+        except LinkError:
+            link.close()
+            raise
     try:
         link.heartbeat(force=True)  # a peer from now on (udpout:); nobody to send to yet on udpin:
-        try:  # and a heartbeat back at once rather than at the autopilot's next 1 Hz one
+        try:  # and a heartbeat back at once rather than at the autopilot's next 1 Hz one (system 0: any)
             link._send(
-                link.mav.command_long_encode(*AUTOPILOT, mavlink2.MAV_CMD_REQUEST_MESSAGE, 0, 0, 0, 0, 0, 0, 0, 0)
+                link.mav.command_long_encode(sysid or 0, AUTOPILOT[1], mavlink2.MAV_CMD_REQUEST_MESSAGE, 0, *[0] * 7)
             )
         except OSError:
             pass
         first = min(timeout_s, WAIT_NOTICE_S) if waiting is not None else timeout_s
         try:
-            link.wait_heartbeat(first)
+            link.wait_heartbeat(first, any_vehicle=sysid is None)
         except LinkError:
             if first >= timeout_s:
                 raise
             waiting(f"waiting for the autopilot on {url} (up to {timeout_s:g} s) ...")
-            link.wait_heartbeat(timeout_s - first)
+            link.wait_heartbeat(timeout_s - first, any_vehicle=sysid is None)
+        choose_vehicle(link, sysid, DISCOVERY_WINDOW_S if listens(url) else 0.0)
     except LinkError as exc:
         link.close()
         hint = ""
-        if url.startswith("udpout:"):
+        if url.startswith("udpout:") and "heard" not in str(exc):
             hint = "; the autopilot's GCS link listens on 18570 + its -i N: give the same -i, or --connect URL"
         raise LinkError(f"{exc}{hint}".replace(f"within {timeout_s - first:g} s", f"within {timeout_s:g} s")) from None
     link.heartbeat(force=True)
@@ -103,6 +137,7 @@ __all__ = [
     "CommandFailed",
     "TlogSink",
     "open_autopilot",
+    "choose_vehicle",
     "DEFAULT_URL",
     "GCS_LOCAL_PORT",
     "GCS_COMPONENT",

@@ -8,12 +8,10 @@ from collections.abc import Callable, Iterable, Sequence
 
 from gcs_tools.link.transport import (
     ACK_TIMEOUT_S,
-    AUTOPILOT,
     FORCE_ARM,
     MAV_CMD_USER_1,
     RESULT_NAMES,
     RETRIES,
-    SIMULATOR,
     CommandFailed,
     LinkError,
     decode_param,
@@ -32,7 +30,7 @@ class VehicleOperations:
         command: int,
         params: Sequence[float] = (),
         *,
-        target: tuple[int, int] = AUTOPILOT,
+        target: tuple[int, int] | None = None,
         timeout_s: float = ACK_TIMEOUT_S,
         retries: int = RETRIES,
         check: bool = True,
@@ -43,6 +41,7 @@ class VehicleOperations:
         STATUSTEXT reason) when ``check`` and the result is not ACCEPTED.
         """
         p = [float(x) for x in params] + [0.0] * (7 - len(params))
+        target = target or self.autopilot
 
         def send(attempt: int) -> None:
             self._send(self.mav.command_long_encode(target[0], target[1], command, attempt, *p[:7]))
@@ -58,7 +57,7 @@ class VehicleOperations:
         y: int = 0,
         z: float = 0.0,
         *,
-        target: tuple[int, int] = AUTOPILOT,
+        target: tuple[int, int] | None = None,
         timeout_s: float = ACK_TIMEOUT_S,
         retries: int = RETRIES,
         check: bool = True,
@@ -66,6 +65,7 @@ class VehicleOperations:
         """COMMAND_INT (``params`` = param1..4, ``x``/``y`` int32 such as lat/lon [degE7], ``z``),
         with the COMMAND_ACK handling of :meth:`command_long`; returns the MAV_RESULT."""
         p = [float(v) for v in params] + [0.0] * (4 - len(params))
+        target = target or self.autopilot
 
         def send(attempt: int) -> None:
             self._send(
@@ -129,11 +129,11 @@ class VehicleOperations:
 
     def pause_simulator(self, paused: bool, **kw) -> int:
         """MAV_CMD_DO_PAUSE_CONTINUE to the simulator (component 25), routed by the autopilot."""
-        return self.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, (0 if paused else 1,), target=SIMULATOR, **kw)
+        return self.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, (0 if paused else 1,), target=self.simulator, **kw)
 
     def schedule_sim_change(self, index: int, value: float, t_s: float) -> None:
         """The simulator's MAV_CMD_USER_1: SIM_* parameter ``index`` = value at simulated time t_s."""
-        self.command_long(MAV_CMD_USER_1, (index, value, t_s), target=SIMULATOR)
+        self.command_long(MAV_CMD_USER_1, (index, value, t_s), target=self.simulator)
 
     # ------------------------------------------------------------------ parameters
     def _wait_param(self, name: str, target: tuple[int, int], timeout_s: float):
@@ -153,12 +153,13 @@ class VehicleOperations:
         self,
         name: str,
         *,
-        target: tuple[int, int] = AUTOPILOT,
+        target: tuple[int, int] | None = None,
         timeout_s: float = ACK_TIMEOUT_S,
         retries: int = RETRIES,
     ) -> float:
         """The value of parameter ``name`` on ``target``; LinkError when it never answers."""
         name = name.upper()
+        target = target or self.autopilot
         texts0 = len(self.statustexts)
         for _ in range(retries + 1):
             self._send(self.mav.param_request_read_encode(target[0], target[1], name.encode(), -1))
@@ -173,7 +174,7 @@ class VehicleOperations:
         name: str,
         value: float,
         *,
-        target: tuple[int, int] = AUTOPILOT,
+        target: tuple[int, int] | None = None,
         is_int: bool | None = None,
         timeout_s: float = ACK_TIMEOUT_S,
         retries: int = RETRIES,
@@ -184,9 +185,10 @@ class VehicleOperations:
         the component never answers, or rejected the value (the reason from its STATUSTEXT).
         """
         name = name.upper()
+        target = target or self.autopilot
         if is_int is None:
             is_int = False
-            if target == AUTOPILOT:
+            if target == self.autopilot:
                 self._send(self.mav.param_request_read_encode(target[0], target[1], name.encode(), -1))
                 msg = self._wait_param(name, target, timeout_s * 2)
                 if msg is None:
@@ -224,9 +226,10 @@ class VehicleOperations:
         velocity_ned_m_s=None,
         acceleration_ned_m_s2=None,
         yaw_rad: float = 0.0,
-        target: tuple[int, int] = AUTOPILOT,
+        target: tuple[int, int] | None = None,
     ):
         """One SET_POSITION_TARGET_LOCAL_NED (LOCAL_NED); missing vectors are ignored in type_mask."""
+        target = target or self.autopilot
         mask = mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
         v = velocity_ned_m_s if velocity_ned_m_s is not None else (0.0, 0.0, 0.0)
         a = acceleration_ned_m_s2 if acceleration_ned_m_s2 is not None else (0.0, 0.0, 0.0)

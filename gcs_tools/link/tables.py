@@ -12,6 +12,8 @@ UDP datagram to ``sitl-gcs`` decides what arrives, so no table may grow with it.
   ``len()`` counts every text ever added, so that "the texts since position n"
   (:meth:`StatusTexts.since`) stays right after old ones were dropped.
 - the tracks ``sitl-gcs circle`` records: :class:`Track`, at most :data:`MAX_TRACK_SAMPLES`.
+- :class:`VehicleTable`: the vehicles heard (system id -> the address their heartbeats came
+  from), at most :data:`MAX_VEHICLES`, the one heard least recently forgotten first.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ MAX_SOURCES = 32  # (system, component) senders kept in LatestTable besides the 
 MAX_STATUSTEXTS = 200  # texts kept
 MAX_TEXT_CHARS = 2000  # characters of one (chunked) text: 40 chunks of 50
 MAX_TRACK_SAMPLES = 200_000  # ~67 min of a 50 Hz stream
+MAX_VEHICLES = 32  # systems kept in VehicleTable
 
 
 class LatestTable(dict):
@@ -111,3 +114,24 @@ class Track(collections.deque):
 
     def __init__(self, maxlen: int = MAX_TRACK_SAMPLES):
         super().__init__(maxlen=maxlen)
+
+
+class VehicleTable(collections.OrderedDict):
+    """``{system id: address}`` of the vehicles heard (a component-1 HEARTBEAT that is not a
+    ground station's), least recently heard first; at most :data:`MAX_VEHICLES` (anyone can
+    claim any system id: the table must not grow with them)."""
+
+    def __init__(self, max_vehicles: int = MAX_VEHICLES):
+        super().__init__()
+        self.max_vehicles = int(max_vehicles)
+
+    def heard(self, system: int, address: str) -> None:
+        if system in self:
+            self.move_to_end(system)
+        elif len(self) >= self.max_vehicles:
+            self.popitem(last=False)
+        self[system] = address
+
+    def describe(self) -> str:
+        """'system 1 at 127.0.0.1:18570, system 2 at 127.0.0.1:18571' (by system id)."""
+        return ", ".join(f"system {s} at {a}" for s, a in sorted(self.items()))

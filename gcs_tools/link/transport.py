@@ -21,7 +21,7 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 import sitl_common.mavlink_messages  # noqa: E402, F401  (PROTOCOL_VERSION, AVAILABLE_MODES, CURRENT_MODE decoded)
-from gcs_tools.link.tables import LatestTable, StatusTexts  # noqa: E402
+from gcs_tools.link.tables import LatestTable, StatusTexts, VehicleTable  # noqa: E402
 from sitl_common import signing as sg  # noqa: E402
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID, DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID  # noqa: E402
 from sitl_common.px4 import (  # noqa: E402
@@ -48,6 +48,7 @@ GCS_SYSTEM, GCS_COMPONENT = 255, 190  # MAV_COMP_ID_MISSIONPLANNER
 # use): the simulator keeps a pause while its owner (system, component) heartbeats, and other
 # tools, QGroundControl among them, heartbeat as 255/190 (simulator.pause_lease).
 PAUSER_COMPONENT = 26
+# system 1's; a link talks to the system it found or was given: ``link.autopilot``, ``link.simulator``
 AUTOPILOT = (DEFAULT_SYSTEM_ID, AUTOPILOT_COMPONENT_ID)
 SIMULATOR = (DEFAULT_SYSTEM_ID, SIM_COMPONENT_ID)
 MAV_CMD_USER_1 = MAV_CMD_SCHEDULE_SIM_CHANGE  # the simulator's "schedule a SIM_* change at simulated time T"
@@ -122,8 +123,23 @@ class TlogSink:
             self._f = None
 
 
+def is_vehicle_heartbeat(msg) -> bool:
+    """A vehicle's HEARTBEAT: from component 1, not a ground station's, with a real autopilot
+    (pymavlink's rule for locking onto a vehicle)."""
+    return (
+        msg.get_type() == "HEARTBEAT"
+        and msg.get_srcComponent() == AUTOPILOT_COMPONENT_ID
+        and msg.type != mavlink2.MAV_TYPE_GCS
+        and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
+    )
+
+
 class Transport:
     """See the module docstring. Use :meth:`open` (or the constructor with a mavutil connection).
+
+    The link talks to one vehicle, system :attr:`system_id` (1 until :meth:`select_system`):
+    :attr:`autopilot` and :attr:`simulator` are its (system, component) pairs, the default
+    target of every operation. :attr:`vehicles` holds every vehicle heard (by heartbeat).
 
     Args:
         conn: a pymavlink ``mavutil`` connection.
@@ -143,7 +159,9 @@ class Transport:
         self.clock = clock
         self.sleep = sleep
         self.mav = conn.mav
+        self.system_id = DEFAULT_SYSTEM_ID
         self.latest: dict[tuple[str, int, int], object] = LatestTable(pinned=(AUTOPILOT, SIMULATOR))  # bounded
+        self.vehicles = VehicleTable()  # system id -> address of its heartbeats (bounded)
         self.statustexts = StatusTexts()  # bounded; len() = texts ever received (gcs_tools.link.tables)
         self.handlers: list[Callable[[object], None]] = []
         self.tlog: TlogSink | None = None
@@ -162,6 +180,22 @@ class Transport:
         self._verifier: sg.StreamVerifier | None = None
         self._decoder = None
         self.signing_rejected = collections.Counter()  # verdict -> frames dropped (signing on)
+
+    # ------------------------------------------------------------------ the vehicle
+    @property
+    def autopilot(self) -> tuple[int, int]:
+        return (self.system_id, AUTOPILOT_COMPONENT_ID)
+
+    @property
+    def simulator(self) -> tuple[int, int]:
+        return (self.system_id, SIM_COMPONENT_ID)
+
+    def select_system(self, system_id: int) -> None:
+        """Talk to system ``system_id`` (1..255) from now on; its messages are never evicted."""
+        if not (isinstance(system_id, int) and 1 <= system_id <= 255):
+            raise LinkError(f"system id must be in 1..255, got {system_id!r}")
+        self.system_id = system_id
+        self.latest.pinned = frozenset((self.autopilot, self.simulator))
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -320,6 +354,8 @@ class Transport:
             except Exception:
                 continue
             valid = True
+            if mid == 0:  # HEARTBEAT: the vehicle table keeps where it came from
+                msg.rx_address = f"{addr[0]}:{addr[1]}"
             self._pending.append(msg)
         if valid and conn.udp_server:
             self._adopt(addr)
@@ -380,7 +416,9 @@ class Transport:
         t = msg.get_type()
         key = (t, msg.get_srcSystem(), msg.get_srcComponent())
         self.latest[key] = msg  # bounded by sender (LatestTable)
-        if t == "STATUSTEXT":
+        if t == "HEARTBEAT" and is_vehicle_heartbeat(msg):
+            self.vehicles.heard(key[1], getattr(msg, "rx_address", None) or self.url)
+        elif t == "STATUSTEXT":
             text = str(msg.text).rstrip("\x00")
             sid = int(getattr(msg, "id", 0) or 0)
             self.statustexts.add(msg.get_srcComponent(), int(msg.severity), text, sid)  # joins chunks
@@ -413,19 +451,34 @@ class Transport:
             if msg is not None and predicate(msg):
                 return msg
 
-    def get(self, msg_type: str, component: tuple[int, int] = AUTOPILOT):
+    def get(self, msg_type: str, component: tuple[int, int] | None = None):
+        """The newest ``msg_type`` of ``component`` (default :attr:`autopilot`), or None."""
+        component = component or self.autopilot
         return self.latest.get((msg_type, component[0], component[1]))
 
-    def wait_heartbeat(self, timeout_s: float = 10.0, component: tuple[int, int] = AUTOPILOT):
-        """The HEARTBEAT of ``component`` (default the autopilot, 1/1)."""
+    def wait_heartbeat(
+        self, timeout_s: float = 10.0, component: tuple[int, int] | None = None, *, any_vehicle: bool = False
+    ):
+        """The HEARTBEAT of ``component`` (default :attr:`autopilot`), or with ``any_vehicle``
+        the first of any vehicle (:func:`is_vehicle_heartbeat`)."""
+        component = component or self.autopilot
+        if any_vehicle:
+            predicate, what = is_vehicle_heartbeat, "HEARTBEAT from a vehicle (component 1)"
+        else:
+
+            def predicate(m):
+                return m.get_type() == "HEARTBEAT" and (m.get_srcSystem(), m.get_srcComponent()) == component
+
+            what = f"HEARTBEAT from system {component[0]} component {component[1]}"
         try:
             return self.wait_for(
-                lambda m: m.get_type() == "HEARTBEAT" and (m.get_srcSystem(), m.get_srcComponent()) == component,
-                timeout_s,
-                f"HEARTBEAT from system {component[0]} component "
-                f"{component[1]} (is the autopilot running and sending to this address?)",
+                predicate, timeout_s, f"{what} (is the autopilot running and sending to this address?)"
             )
         except LinkError as exc:
+            others = {s: a for s, a in self.vehicles.items() if s != component[0]}
+            if others and not any_vehicle:
+                heard = ", ".join(f"system {s} at {a}" for s, a in sorted(others.items()))
+                raise LinkError(f"{exc}; heard {heard} instead (--sysid N picks one)") from None
             rejected = sum(self.signing_rejected.values())
             if rejected:
                 why = ", ".join(f"{n} {verdict}" for verdict, n in self.signing_rejected.items())

@@ -92,6 +92,8 @@ def test_pause_lease_table_is_bounded():
 class FakeLink:
     """What the one-shot commands and the pause guard use of a GcsLink."""
 
+    autopilot, simulator = (1, 1), (1, 25)  # system 1's components
+
     def __init__(self, result=mavlink2.MAV_RESULT_ACCEPTED, texts=(), pause_fails=False):
         self.sent = []
         self.result = result
@@ -234,7 +236,12 @@ def test_telemetry_shows_a_paused_simulator_from_its_heartbeat():
     from gcs_tools.commands.telemetry import status_line
 
     hb = SimpleNamespace(system_status=mavlink2.MAV_STATE_STANDBY)
-    link = SimpleNamespace(get=lambda t, c: hb if (t, c) == ("HEARTBEAT", (1, 25)) else None, _sim_hb_wall=100.0)
+    link = SimpleNamespace(
+        get=lambda t, c: hb if (t, c) == ("HEARTBEAT", (1, 25)) else None,
+        _sim_hb_wall=100.0,
+        autopilot=(1, 1),
+        simulator=(1, 25),
+    )
     assert status_line(link, now_s=101.0).startswith("PAUSED")
     hb.system_status = mavlink2.MAV_STATE_ACTIVE
     assert "PAUSED" not in status_line(link, now_s=101.0)
