@@ -28,6 +28,10 @@ COMMANDS = {
     "param": ("param", "get, set or list parameters (SIM_* are the simulator's)"),
     "mission": ("mission", "upload a mission file (YAML in local NED, or QGC WPL 110), start or clear it"),
     "resume": ("resume", "let simulated time run again if anyone paused the simulator"),
+    "fleet": (
+        "fleet",
+        "start N simulator + autopilot pairs (systems 1..N, GCS port 14550 shared), one status line each",
+    ),
 }
 
 
