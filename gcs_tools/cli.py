@@ -14,7 +14,10 @@ Commands (one sub-parser each):
 - ``circle``, ``inject``, ``telemetry``, ``record``, ``plot``, ``arm``, ``disarm``, ``takeoff``,
   ``land``, ``rtl``, ``mode``, ``goto``, ``param``, ``resume``: MAVLink tools against a running
   autopilot (:mod:`gcs_tools.commands`); by default they join its GCS link as peers (UDP
-  18570 + ``-i N``), so several run at once beside QGroundControl and MAVProxy.
+  18570 + ``-i N``), so several run at once beside QGroundControl and MAVProxy; each talks to the
+  vehicle whose heartbeat it hears (``--sysid N`` to pick one where several are heard).
+- ``fleet N``: N simulator + autopilot pairs (systems 1..N, the ground-station port 14550 shared),
+  one status line per vehicle, all stopped on Ctrl-C (:mod:`gcs_tools.commands.fleet`).
 
 Progress goes to stderr, one line per run. Errors print one line
 ``sitl-gcs COMMAND: error: ...`` (``sitl-gcs: error: ...`` before a command is known) and exit
