@@ -47,7 +47,7 @@ def upload(link, items) -> int:
         m = link.wait_for(
             lambda m: (
                 m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
-                and m.get_srcComponent() == comp
+                and (m.get_srcSystem(), m.get_srcComponent()) == (sysid, comp)
             ),
             ITEM_TIMEOUT_S,
             "MISSION_REQUEST_INT or MISSION_ACK",
@@ -85,7 +85,11 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 return EXIT_OK if result == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
             if args.action == "clear":
                 link._send(link.mav.mission_clear_all_encode(*link.autopilot, _MISSION))
-                ack = link.wait_for(lambda m: m.get_type() == "MISSION_ACK", ITEM_TIMEOUT_S, "MISSION_ACK")
+                ack = link.wait_for(
+                    lambda m: m.get_type() == "MISSION_ACK" and m.get_srcSystem() == link.system_id,
+                    ITEM_TIMEOUT_S,
+                    "MISSION_ACK",
+                )
                 out.write(f"mission clear: {ack_name(ack.type)}\n")
                 return EXIT_OK if ack.type == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
             result = link.command_long(mavlink2.MAV_CMD_MISSION_START, (0, 0), check=False)

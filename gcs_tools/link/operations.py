@@ -275,7 +275,12 @@ class VehicleOperations:
         self._send(self.mav.ping_encode(int(self.clock() * 1e6), seq, 0, 0))
         try:
             self.wait_for(
-                lambda m: m.get_type() == "PING" and m.seq == seq and m.target_system == self.mav.srcSystem,
+                lambda m: (
+                    m.get_type() == "PING"
+                    and m.seq == seq
+                    and m.target_system == self.mav.srcSystem
+                    and m.get_srcSystem() == self.system_id  # a link may hear several vehicles answer
+                ),
                 timeout_s,
                 "PING answer",
             )

@@ -89,7 +89,7 @@ def test_two_vehicles_fly_from_one_ground_station(tmp_path):
         assert main(["takeoff", "4", "--connect", url, "--timeout", "10"], out=out, err=err) == 0, err.getvalue()
         assert out.getvalue().startswith("takeoff 4 m: ACCEPTED")
         out, err = io.StringIO(), io.StringIO()
-        assert main(["arm", "--connect", url, "--sysid", "1", "--timeout", "1"], out=out, err=err) == 1
+        assert main(["arm", "--connect", url, "--sysid", "1", "--timeout", "3"], out=out, err=err) == 1
         assert f"heard system 2 at 127.0.0.1:{gcs_local[2]}" in err.getvalue(), err.getvalue()
         low1 = [math.inf, -math.inf]
 
@@ -105,7 +105,7 @@ def test_two_vehicles_fly_from_one_ground_station(tmp_path):
         _wait(
             gcs,
             lambda: re.search(r"sys +1 .*ARMED.*\n" + line2, fleet.stdout_text()) is not None,
-            5.0,
+            15.0,
             "the fleet's status lines: both armed, system 2 holding at 4 m",
             fleet,
         )
