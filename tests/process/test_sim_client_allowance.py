@@ -77,8 +77,10 @@ def test_parameter_lists_are_rate_limited():
         k = int(PARAM_LISTS_BURST) + 3
         for _ in range(k):
             tool.send(mavlink2.MAVLink_param_request_list_message(1, 25), link.address)
-        for _ in range(k):
-            link.receive(1.0, 0.0, session)
+        for _ in range(4 * k):  # bounded; one instant: no refill
+            if link.stats["datagrams"] >= k:
+                break
+            link.receive(0.5, 0.0, session)
         assert tool.received() == PARAM_LISTS_BURST * len(session.params)
         assert link.stats["lists_refused"] == 3
     finally:
