@@ -1,5 +1,5 @@
 """EST_TYPE over MAVLink on the real processes: with EST_TYPE 1 and a simulator that sends no
-HIL_GPS (ideal sensors, today's default) arming is denied with the estimator's reason and
+HIL_GPS (SIM_GPS_ENABLE 0) arming is denied with the estimator's reason and
 ESTIMATOR_STATUS says it is aligned but has no position; back on the truth (EST_TYPE 0) it arms,
 and EST_TYPE is then refused until disarmed."""
 
@@ -7,13 +7,14 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from .harness import AUTOPILOT_COMP, float_as_int32
+from .harness import AUTOPILOT_COMP, SIM_COMP, float_as_int32
 
 INT32 = mavlink2.MAV_PARAM_TYPE_INT32
 
 
 def test_est_type_gates_arming_and_is_refused_while_armed(rig):
     gcs = rig.gcs
+    assert float_as_int32(gcs.set_param("SIM_GPS_ENABLE", 0, SIM_COMP, param_type=INT32).param_value) == 0
     assert float_as_int32(gcs.set_param("EST_TYPE", 1, param_type=INT32).param_value) == 1
     st = gcs.wait_for("ESTIMATOR_STATUS", None, 10.0, AUTOPILOT_COMP)
     assert st.flags & mavlink2.ESTIMATOR_ATTITUDE and not st.flags & mavlink2.ESTIMATOR_POS_HORIZ_ABS

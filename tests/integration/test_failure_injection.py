@@ -45,10 +45,13 @@ def test_inject_failure_is_relayed_and_changes_the_physics(rig):
         seen, ack = _inject(gcs, p1, p2, p3)
         assert seen == [mavlink2.MAV_RESULT_DENIED] and ack.result_param2 == F.DETAIL_BAD_PARAMS, (p1, p2, p3)
         gcs.wait_for("STATUSTEXT", lambda m, w=words: w in m.text, 3.0, AUTOPILOT_COMP)
-    # a sensor without a sensor suite: the simulator says UNSUPPORTED, the autopilot relays it
-    seen, ack = _inject(gcs, 0, 2, 1)  # gyro stuck
+    # a sensor: applied by the simulator's sensor suite, relayed; a second gyro does not exist here
+    for p2, result in ((2, mavlink2.MAV_RESULT_ACCEPTED), (0, mavlink2.MAV_RESULT_ACCEPTED)):  # stuck, then ok
+        seen, ack = _inject(gcs, 0, p2, 1)
+        assert seen == [mavlink2.MAV_RESULT_IN_PROGRESS, result], p2
+    seen, ack = _inject(gcs, 0, 2, 2)
     assert seen == [mavlink2.MAV_RESULT_IN_PROGRESS, mavlink2.MAV_RESULT_UNSUPPORTED]
-    assert ack.result_param2 == F.DETAIL_UNIT_UNSUPPORTED
+    assert ack.result_param2 == F.DETAIL_TYPE_UNSUPPORTED
     # the same directly to the simulator (component 25, routed by the autopilot): one final ACK
     seen, ack = _inject(gcs, 101, 2, 1, target=SIM_COMP)  # motor stuck: not implemented
     assert seen == [mavlink2.MAV_RESULT_UNSUPPORTED] and ack.result_param2 == F.DETAIL_TYPE_UNSUPPORTED
