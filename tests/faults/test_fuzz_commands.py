@@ -4,7 +4,8 @@ Commands: every command the autopilot and the simulator implement, plus unknown 
 COMMAND_LONG and COMMAND_INT with parameters drawn from NaN, +-inf, +-1e30, 2^31, 2^63, -1, 0,
 1, 21196 (the force magic), small integers and random values; one at a time from the genuine
 ground station, 300 in ``make test``, 3000 under ``make faults``. What must hold: every command
-gets exactly one COMMAND_ACK from the component it was addressed to; no STATUSTEXT carries an
+gets exactly one final COMMAND_ACK from the component it was addressed to (MAV_CMD_INJECT_FAILURE
+through the autopilot: IN_PROGRESS first, as it is relayed to the simulator); no STATUSTEXT carries an
 exception's text; both processes keep running and answer afterwards. (The commands may fly,
 land or disarm the vehicle: they come from the genuine station.)
 
@@ -25,6 +26,7 @@ import time
 from integration.harness import AUTOPILOT_COMP, MASK_POS_YAW, OFFBOARD_MODE, SIM_COMP, WaitTimeout
 from pymavlink.dialects.v20 import common as mavlink2
 
+from sitl_common.failures import MAV_CMD_INJECT_FAILURE
 from sitl_common.sim_commands import SIM_COMMANDS
 
 from .campaign import scaled
@@ -58,10 +60,18 @@ def test_command_parameter_fuzz(hover, figures):
     gcs = h.gcs
     rng = random.Random(420)
     commands = [(c, AUTOPILOT_COMP) for c in autopilot_commands()]
-    commands += [(c, SIM_COMP) for c in sorted(SIM_COMMANDS)]
+    commands += [(c, SIM_COMP) for c in sorted(SIM_COMMANDS | {MAV_CMD_INJECT_FAILURE})]  # also direct
     commands += [(c, AUTOPILOT_COMP) for c in (0, 1, 400 + 7, 31999, 65535)]  # unknown here
     texts0 = len(gcs.texts)
     acks0 = gcs.counts.get("COMMAND_ACK", 0)
+    in_progress = []  # INJECT_FAILURE relayed to the simulator: IN_PROGRESS, then the final ACK
+    gcs.observers.append(
+        lambda m: (
+            in_progress.append(m)
+            if m.get_type() == "COMMAND_ACK" and m.result == mavlink2.MAV_RESULT_IN_PROGRESS
+            else None
+        )
+    )
     missing = []
     t0 = time.time()
     for i in range(N_COMMANDS):
@@ -73,18 +83,24 @@ def test_command_parameter_fuzz(hover, figures):
         else:
             gcs.mav.command_long_send(1, comp, cmd, 0, *p)
         try:
-            gcs.wait_for("COMMAND_ACK", lambda m, c=cmd: m.command == c, 2.0, comp)
+            gcs.wait_for(
+                "COMMAND_ACK",
+                lambda m, c=cmd: m.command == c and m.result != mavlink2.MAV_RESULT_IN_PROGRESS,
+                3.0,
+                comp,
+            )
         except WaitTimeout:
             missing.append((cmd, comp, p))
     gcs.drain(1.0)  # a second ACK for any of them would arrive now
-    acks = gcs.counts.get("COMMAND_ACK", 0) - acks0
+    acks = gcs.counts.get("COMMAND_ACK", 0) - acks0 - len(in_progress)
+    assert all(m.command == MAV_CMD_INJECT_FAILURE for m in in_progress), in_progress[:3]
     bad_texts = [t for _c, _s, t in gcs.texts[texts0:] if any(w in t for w in EXCEPTION_WORDS)]
     gcs.command_long(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 1.0, target_component=SIM_COMP)  # resume, if paused
     ack = gcs.command_long(mavlink2.MAV_CMD_REQUEST_MESSAGE, float(mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
     fig = h.figures(t0, time.time(), after_s=0.0)
     figures.record(
         "command-parameter fuzz over every command",
-        "exactly one COMMAND_ACK each, no exception text, processes up and answering",
+        "exactly one final COMMAND_ACK each, no exception text, processes up and answering",
         commands=N_COMMANDS,
         without_ack=len(missing),
         acks=acks,
