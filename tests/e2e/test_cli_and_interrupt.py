@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from integration.harness import sigint_as_at_a_terminal
 
 from gcs_tools.processes import free_udp_ports
 
@@ -93,6 +94,7 @@ def test_ctrl_c_mid_run_leaves_no_child(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         cwd=ROOT,
+        preexec_fn=sigint_as_at_a_terminal,
     )
     kids, deadline = set(), time.monotonic() + 90
     try:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import signal
 import struct
 import sys
 import time
@@ -41,6 +42,13 @@ ARMED_FLAG = mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
 # SET_POSITION_TARGET_LOCAL_NED type_mask: position + yaw used (MAVSDK's mask), and pos+vel+yaw
 MASK_POS_YAW = 2552
 MASK_POS_VEL_YAW = 64 | 128 | 256 | 2048
+
+
+def sigint_as_at_a_terminal() -> None:
+    """``preexec_fn`` of a child that a test interrupts as a user's Ctrl-C would: SIGINT at its
+    default. A shell without job control starts background jobs with SIGINT ignored (``make test
+    &``, some CI runners) and children inherit that, so Python would never raise KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def float_as_int32(value: float) -> int:

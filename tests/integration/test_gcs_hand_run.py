@@ -18,7 +18,7 @@ import pytest
 from gcs_tools.commands._flight import autopilot_time_s
 from gcs_tools.link import AUTOPILOT, SIMULATOR, open_autopilot
 
-from .harness import AUTOPILOT_COMP, HOLD_MODE, REPO
+from .harness import AUTOPILOT_COMP, HOLD_MODE, REPO, sigint_as_at_a_terminal
 from .test_flight import take_off
 
 pytestmark = pytest.mark.timeout(180)
@@ -69,7 +69,9 @@ def test_ctrl_c_during_circle_upload_leaves_the_simulator_running(rig):
     # a long upload (60 s at 1 ms: ~64000 samples), so the Ctrl-C lands while the simulator is paused
     argv = [sys.executable, "-m", "gcs_tools", "circle", "--radius", "1", "--omega", "1", "--duration", "60"]
     argv += ["--sample-dt", "0.001", "--connect", peer_url(rig)]
-    p = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=sigint_as_at_a_terminal
+    )
     try:
         lines = []
         deadline = time.monotonic() + 60.0
