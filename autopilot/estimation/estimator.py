@@ -123,7 +123,9 @@ class Estimator:
         self.last_imu: ImuSample | None = None
         self.omega_frd_rad_s = np.zeros(3)
         self.counts = {"imu": 0, "gps": 0, "gps_no_fix": 0}
-        self._next_fuse_s = -math.inf
+        # per aiding sensor: a sensor at its own rate (the simulator's compass 100 Hz, baro 50 Hz)
+        # must not phase-lock against one common 50 Hz tick and never be fused
+        self._next_fuse_s = {"baro": -math.inf, "mag": -math.inf, "tilt": -math.inf}
         self._gps_fused_s = -math.inf
 
     # ------------------------------------------------------------------ inputs
@@ -140,20 +142,22 @@ class Estimator:
         dt = t_s - ekf.t_s
         ekf.keep_history = self._p("EST_GPS_DELAY") > 0.0
         ekf.propagate(t_s, s.gyro_frd_rad_s, s.accel_frd_m_s2)
-        if t_s >= self._next_fuse_s:
-            self._next_fuse_s = t_s + FUSE_PERIOD_S - 1e-6
-            self._fuse(t_s, s, at_rest, dt)
+        self._fuse(t_s, s, at_rest, dt)
         self.omega_frd_rad_s = np.asarray(s.gyro_frd_rad_s, dtype=float) - ekf.bg
 
     def _fuse(self, t_s: float, s: ImuSample, at_rest: bool, dt: float) -> None:
         """The aiding sensors of this sample: baro, mag, and the tilt when at rest."""
         ekf = self.ekf
         p = self._p
-        if s.pressure_alt_m is not None:
+        due = self._next_fuse_s
+        if s.pressure_alt_m is not None and t_s >= due["baro"]:
+            due["baro"] = t_s + FUSE_PERIOD_S - 1e-6
             ekf.update_baro(t_s, self.home_alt_amsl_m - s.pressure_alt_m, p("EST_BARO_NOISE"))
-        if s.mag_frd_gauss is not None:
+        if s.mag_frd_gauss is not None and t_s >= due["mag"]:
+            due["mag"] = t_s + FUSE_PERIOD_S - 1e-6
             ekf.update_mag(t_s, s.mag_frd_gauss, p("EST_MAG_NOISE"))
-        if at_rest and dt > 0.0:
+        if at_rest and dt > 0.0 and t_s >= due["tilt"]:
+            due["tilt"] = t_s + FUSE_PERIOD_S - 1e-6
             # one sample's white noise (density^2 / dt) plus what the rest does not hold still
             std = math.sqrt(p("EST_TILT_NOISE") ** 2 + p("EST_ACC_NOISE") ** 2 / dt)
             ekf.update_tilt(t_s, s.accel_frd_m_s2, std)
