@@ -97,6 +97,7 @@ class HilDecoder:
         self.sensor_values: tuple | None = None  # the latest HIL_SENSOR's codec values (unchecked)
         self._gps: list[GpsSample] = []
         self.gps_dropped = 0  # HIL_GPS rejected (out of range) or beyond MAX_GPS_PENDING
+        self._gps_time_usec: int | None = None  # the last fix taken: a re-sent exchange repeats it
         self._odom: tuple | None = None
         self.dropped = 0  # states rejected (not finite, q not normalisable)
         self.no_pose = 0  # HIL_SENSORs without an ODOMETRY of the same time_usec
@@ -118,11 +119,16 @@ class HilDecoder:
 
     def gps(self, msg) -> bool:
         """One HIL_GPS (a pymavlink message, or an object with its fields): checked and queued
-        for the core; False when it was dropped."""
+        for the core; False when it was dropped. One fix per time_usec: the simulator repeats an
+        exchange's HIL_GPS when it re-sends the exchange (lockstep resend, pause); the copy is
+        ignored (True, not counted as dropped)."""
         sample = gps_sample(msg, self.ltp)
         if sample is None or len(self._gps) >= MAX_GPS_PENDING:
             self.gps_dropped += 1
             return False
+        if sample.time_usec == self._gps_time_usec:
+            return True
+        self._gps_time_usec = sample.time_usec
         self._gps.append(sample)
         return True
 
