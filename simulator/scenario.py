@@ -59,6 +59,15 @@ def _check_keys(sec: ConfigSection, section: str) -> None:
     sec.check_keys(required=required, optional=optional)
 
 
+DEFAULT_PREROLL_S = 5.0  # with `estimator: ekf`: the EKF converges in ~2-3 s at rest (docs/estimation.md)
+
+
+def _preroll(top: ConfigSection) -> float:
+    """`preroll_s`: DEFAULT_PREROLL_S for an estimator run, 0 for a truth run, unless given."""
+    default = DEFAULT_PREROLL_S if top.string("estimator", ESTIMATORS, default="truth") == "ekf" else 0.0
+    return _number(top, "", "preroll_s", default)
+
+
 def _number(sec: ConfigSection, section: str, key: str, default=_NO_DEFAULT) -> float:
     """A number with the table's limits."""
     f = schema.field(section, key)
@@ -169,6 +178,7 @@ class Scenario:
     source: str
     sensors: tuple[tuple[str, float], ...] = ()  # (SIM_* sensor name, value) of `sensors:`; () = ideal
     estimator: Literal["truth", "ekf"] = "truth"  # the autopilot's EST_TYPE: EST_TYPES[estimator]
+    preroll_s: float = 0.0  # held at `initial` this long before t = 0 (simulator.session.Session.hold)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -349,7 +359,8 @@ def _failure(sec: ConfigSection) -> tuple[int, int, int]:
     if instance != int(instance):
         f.fail("instance", f"must be an integer, got {instance:g}")
     unit = f.string("unit", tuple(UNIT_NAMES))
-    ftype = f.string("type", tuple(TYPE_NAMES))
+    # YAML 1.1 reads a bare `off` as false (the issue's own `type: off`): it means the type off
+    ftype = "off" if f.raw("type", None) is False else f.string("type", tuple(TYPE_NAMES))
     return UNIT_NAMES[unit], TYPE_NAMES[ftype], int(instance)
 
 
@@ -489,8 +500,12 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             source=str(path.resolve()),
             sensors=_sensors(top),
             estimator=top.string("estimator", ESTIMATORS, default="truth"),
+            preroll_s=_preroll(top),
         )
         _check_tether_start(top, scenario)
+        init = scenario.initial
+        if scenario.preroll_s > 0.0 and (np.any(init.velocity_ned_m_s) or np.any(init.omega_frd_rad_s)):
+            top.fail("preroll_s", "a pre-roll holds the vehicle at rest: the initial velocity and omega must be 0")
     except ScenarioError:
         raise
     except ConfigError as exc:  # the shared reader's errors, already "FILE: key: reason"

@@ -152,6 +152,16 @@ FIELDS: tuple[Field, ...] = (
         "what the autopilot flies on: the simulator's ground truth (EST_TYPE 0) or its EKF on the sensors (EST_TYPE 1)",
         choices=("truth", "ekf"),
     ),
+    Field(
+        "",
+        "preroll_s",
+        "number",
+        "s",
+        "5 with estimator: ekf, else 0",
+        "held at the initial state, sensors running, before t = 0 (the estimator converges; arming at its end)",
+        ge=0.0,
+        le=60.0,
+    ),
     Field("", "events", "list of mappings", "", "none", "timed changes (below); applied in t_s order"),
     # -- initial
     Field("initial", "position_ned", "3 numbers", "m", REQUIRED, "position x, NED"),

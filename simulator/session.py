@@ -109,6 +109,10 @@ class Session:
         n_motors, max_speed_rad_s: motors layout scaling (controls[i] * max speed).
         changes: initial schedule of (t_s, SIM_* name, value), e.g. the scenario's events.
         home: (lat deg, lon deg, alt m AMSL) of the NED origin.
+        hold_s: the pre-roll [s]: the plant is held at rest at its state (no physics step, no
+            wind, no battery drain) while time and the sensors run, up to the first exchange at or
+            after ``hold_s``; there the session pauses itself (the ground station arms and
+            continues). The scenario's t = 0 is then simulated time :attr:`hold_end_s`.
 
     The sensors read the SIM_GYR_* .. SIM_SENS_SEED parameters of ``params``
     (:mod:`simulator.sensors`); ``session.sensors`` takes failures.
@@ -126,6 +130,7 @@ class Session:
         max_speed_rad_s: float = 1.0,
         changes: Iterable[tuple[float, str, float]] = (),
         home=DEFAULT_HOME,
+        hold_s: float = 0.0,
     ):
         if actuator not in ACTUATOR_KINDS:
             raise ValueError(f"actuator must be one of {ACTUATOR_KINDS}, got {actuator!r}")
@@ -143,6 +148,8 @@ class Session:
         self.sensors = SensorSuite(params, self.physics_rate_hz, self.steps_per_exchange, self.home)
         self.step_index = 0
         self.paused = False
+        # the pre-roll ends on the exchange grid: a whole number of exchanges
+        self._hold_end = hold_end_step(hold_s, physics_rate_hz, steps_per_exchange)
         self.speed = speed_factor(params)
         self._schedule: list = []  # heap of (step, seq, name, value)
         self._seq = itertools.count()
@@ -150,6 +157,7 @@ class Session:
         self.messages: list[str] = []  # for the operator (STATUSTEXT); the loop drains it
         airframe = plant.vehicle.airframe
         self._c_t, self._c_m = float(airframe.thrust_coefficient), float(airframe.moment_coefficient)
+        self._g = float(plant.vehicle.gravity_m_s2)
         self.battery = Battery(float(params["SIM_BAT_CAP_AH"]), int(params["SIM_BAT_CELLS"]), params["SIM_BAT_START"])
         self.battery_on = bool(params["SIM_BAT_ENABLE"])
         self._battery_steps = max(1, int(round(self.physics_rate_hz / BATTERY_REPORT_HZ)))
@@ -177,6 +185,15 @@ class Session:
     def exchange_period_s(self) -> float:
         return self.steps_per_exchange / self.physics_rate_hz
 
+    @property
+    def hold_end_s(self) -> float:
+        """Simulated time at which the pre-roll ends (0: none): the scenario's t = 0."""
+        return self._hold_end / self.physics_rate_hz
+
+    @property
+    def holding(self) -> bool:
+        return self.step_index < self._hold_end
+
     def set_paused(self, paused: bool) -> None:
         self.paused = bool(paused)
 
@@ -184,6 +201,13 @@ class Session:
         """Run one exchange of physics unless paused; due changes land between steps."""
         if self.paused:
             return False
+        if self.step_index < self._hold_end:  # pre-roll: time runs, the vehicle is held
+            self.step_index += self.steps_per_exchange
+            self._apply_due()
+            if self.step_index >= self._hold_end:
+                self.paused = True
+                self.messages.append(f"pre-roll done at t = {self.t_s:g} s: paused, waiting to continue")
+            return True
         target = self.step_index + self.steps_per_exchange
         dist = self.disturbances
         if dist.active:
@@ -402,6 +426,8 @@ class Session:
         q = s[_S_QUAT : _S_QUAT + 4]
         w = s[_S_OMEGA : _S_OMEGA + 3]
         f = o[_O_SF : _O_SF + 3]
+        if self.step_index < self._hold_end:
+            f = _at_rest_specific_force(q, self._g)  # held (by a hand, a stand): what the IMU feels
         alt = self.home[2] - p[2]
         sens = self.sensors
         sens.sample(self.step_index, self.t_s, f, w, q, alt, p, v)
@@ -428,6 +454,18 @@ class Session:
         )
 
 
+def hold_end_step(hold_s: float, physics_rate_hz: float, steps_per_exchange: int) -> int:
+    """The physics step at which a pre-roll of ``hold_s`` ends: the first exchange at or after it."""
+    return steps_per_exchange * math.ceil(round(hold_s * physics_rate_hz, 6) / steps_per_exchange)
+
+
+def _at_rest_specific_force(q, g: float) -> tuple[float, float, float]:
+    """R^T (0, 0, -g): the specific force [m/s^2, FRD] of a body at rest with attitude q [w,x,y,z]."""
+    w, x, y, z = q
+    # the third row of R (body -> NED), times -g
+    return (-g * 2.0 * (x * z - w * y), -g * 2.0 * (y * z + w * x), -g * (1.0 - 2.0 * (x * x + y * y)))
+
+
 def create_session(
     vehicle,
     scenario=None,
@@ -442,6 +480,8 @@ def create_session(
 
     Without a scenario: landed at the NED origin, ground on, motors stopped, no drag/tether/wind.
     ``sensors``: SIM_* sensor values over the scenario's (e.g. ``sitl-sim --sensors realistic``).
+    A scenario's ``preroll_s`` becomes the session's hold; its events move by it (scenario time
+    t is simulated time ``session.hold_end_s + t``).
     Raises ValueError when physics_rate_hz / rate_hz is not a positive integer.
     """
     from simulator.physics.plant import Plant
@@ -454,6 +494,7 @@ def create_session(
         )
     plant = Plant(vehicle, rate_hz=physics_rate_hz)
     actuator = "motors"
+    hold_s = 0.0
     if scenario is None:
         plant.reset(position_ned_m=(0.0, 0.0, 0.0))
         changes = []
@@ -466,7 +507,9 @@ def create_session(
             omega_frd_rad_s=init.omega_frd_rad_s,
         )
         actuator = scenario.actuator
-        changes = [(ev.t_s, name, value) for ev in scenario.events for name, value in event_changes(ev)]
+        # the scenario's clock starts after the pre-roll: its events move with it
+        hold_s = hold_end_step(scenario.preroll_s, physics_rate_hz, steps) / physics_rate_hz
+        changes = [(hold_s + ev.t_s, name, value) for ev in scenario.events for name, value in event_changes(ev)]
     plant.set_actuator(actuator)
     values = initial_values(vehicle, scenario, speed)
     values.update(sensors or {})
@@ -481,6 +524,7 @@ def create_session(
         max_speed_rad_s=vehicle.motor.max_speed_rad_s,
         changes=changes,
         home=home,
+        hold_s=hold_s,
     )
 
 
