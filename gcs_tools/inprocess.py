@@ -24,6 +24,7 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -35,12 +36,15 @@ from autopilot.mavlink.hil import HilDecoder
 from autopilot.mavlink.modes import base_mode
 from autopilot.param_table import make_param_store
 from autopilot.vehicle.decisions import Mode
+from gcs_tools.estimator_match import estimator_params
 from gcs_tools.metrics import DIVERGENCE_RADIUS_M
 from gcs_tools.run_log import RunLog, RunLogBuilder
 from gcs_tools.scenario_flight import build_trajectory, schedule_positions, trajectory_samples, upload_samples
 from simulator.scenario import EST_TYPES, Scenario, load_scenario
 from simulator.session import Session, create_session
+from sitl_common.geodesy import DEFAULT_HOME
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID, SIM_COMPONENT_ID, actuator_reply, codecs, roundtrip
+from sitl_common.hil_codec import FIELDS as HIL_FIELDS
 from sitl_common.params import ParamError
 from sitl_common.vehicle_config import DEFAULT_VEHICLE, VehicleConfig, load_vehicle
 
@@ -54,8 +58,9 @@ class RunError(ValueError):
 class InMemoryHil:
     """The HIL link without sockets: the same value tuples, rounded as on the wire."""
 
-    def __init__(self):
+    def __init__(self, estimating: bool = False):
         sim, ap = codecs(1, SIM_COMPONENT_ID), codecs(1, AUTOPILOT_COMPONENT_ID)
+        self.estimating = estimating  # HIL_GPS decoded (EST_TYPE 1), as the node does
         # ODOMETRY's fields after the twist never change: rounded once
         self._odom_head, rest = sim["ODOMETRY"].split("pose_covariance")
         self._odom_rest = rest.unpack(rest.pack(*hv.ODOMETRY_REST))
@@ -65,14 +70,17 @@ class InMemoryHil:
         self.decoder = HilDecoder()
 
     def state(self, meas) -> tuple:
-        """Simulator -> autopilot: (time_usec, VehicleState | None, specific force | None)."""
+        """Simulator -> autopilot: (time_usec, VehicleState | None, specific force | None).
+        In the exchange's order on the wire: ODOMETRY, HIL_GPS (when a fix is due; decoded only
+        when estimating, checked and queued by the decoder as the node's), HIL_SENSOR."""
         head = self._odom_head
         self.decoder.odometry(head.unpack(head.pack(*hv.odometry_head(meas))) + self._odom_rest)
+        if self.estimating and meas.gps is not None:
+            self.decoder.gps(SimpleNamespace(**dict(zip(HIL_FIELDS["HIL_GPS"], self.gps(meas)))))
         return self.decoder.sensor(roundtrip(self._sensor, hv.sensor_values(meas)))
 
     def gps(self, meas) -> tuple | None:
-        """The exchange's HIL_GPS values as they arrive (None when no fix is due), for a consumer
-        of HIL_GPS on the autopilot side; nothing reads them yet."""
+        """The exchange's HIL_GPS values as they arrive (None when no fix is due)."""
         return None if meas.gps is None else roundtrip(self._gps, hv.gps_values(meas.time_usec, meas.gps))
 
     def reply(self, time_usec: int, controls, flags: int, armed: bool):
@@ -99,13 +107,16 @@ def prepare(scenario: Scenario, controller: str, control_rate_hz: float, physics
     parameters (CTRL_TYPE = ``controller``, then ``params``) set as a ground station sets them."""
     try:
         est_type = EST_TYPES[scenario.estimator]  # the scenario's, unless params override it
-        store = make_param_store({"CTRL_TYPE": ctrl_type_of(controller), "EST_TYPE": est_type, **dict(params or {})})
+        est = estimator_params(scenario)  # the EKF told what the sensors are (gcs_tools.estimator_match)
+        store = make_param_store(
+            {"CTRL_TYPE": ctrl_type_of(controller), **est, "EST_TYPE": est_type, **dict(params or {})}
+        )
     except (ValueError, ParamError) as exc:
         raise RunError(str(exc)) from None
     try:
         ap = Autopilot(
             VehicleModel.from_config(vehicle), store, rate_hz=control_rate_hz, output_kind=scenario.actuator,
-            warm_up=False,
+            warm_up=False, home_alt_amsl_m=DEFAULT_HOME[2],  # as sitl-autopilot's default --home
         )  # fmt: skip
     except ValueError as exc:
         raise RunError(f"cannot build the flight stack: {exc}") from None
@@ -113,23 +124,41 @@ def prepare(scenario: Scenario, controller: str, control_rate_hz: float, physics
     return session, ap
 
 
+def preroll(session: Session, ap: Autopilot, hil: InMemoryHil) -> None:
+    """The held exchanges before the scenario's t = 0 (``preroll_s``; none without one), as
+    through the processes: the vehicle held at rest, the sensors running, the autopilot disarmed
+    and answering; the session pauses itself at the end."""
+    flags = ap.actuator_flags
+    while session.holding and not session.paused:
+        t_us, state, acc = hil.state(session.measure())
+        ap.hil_sensor(t_us, state, t_us * 1e-6, acc, hil.decoder)
+        reply = hil.reply(t_us, ap.controls, flags, ap.commander.armed)
+        session.apply_actuators(reply.controls, reply.layout)
+        session.advance()
+
+
 def take_off_into_scenario(session: Session, ap: Autopilot, hil: InMemoryHil, scenario: Scenario) -> None:
-    """What the ground station does with time frozen at the scenario's start: the first exchange
-    (the autopilot learns the state), the upload of x_d(t), OFFBOARD, arm."""
+    """What the ground station does with time frozen at the scenario's start (after the
+    pre-roll, if any): the first exchange (the autopilot learns the state), the upload of x_d(t)
+    for t = 0 at that time, OFFBOARD, arm; then time runs."""
     ap.commander.set_sim_link(True)
+    preroll(session, ap, hil)
+    t0 = session.hold_end_s
     t_us, state, acc = hil.state(session.measure())
-    ap.hil_sensor(t_us, state, 0.0, acc, hil.decoder)
+    ap.hil_sensor(t_us, state, t0, acc, hil.decoder)
     state = ap.state  # the truth, or the estimate with EST_TYPE 1 (what the autopilot believes)
     now = ap.now_s
-    samples = upload_samples(*trajectory_samples(scenario, scenario.duration_s + 1.0), t0_s=0.0, now_s=now)
+    samples = upload_samples(*trajectory_samples(scenario, scenario.duration_s + 1.0), t0_s=t0, now_s=now)
     for decision in (
         ap.commander.upload(samples, now, state),
         ap.commander.set_mode(now, now, state, Mode.OFFBOARD),
         ap.commander.arm(now, now, state),
     ):
         if not decision.accepted:
-            raise RunError(f"the autopilot refused the flight: {decision.reason}")
+            after = f" after a pre-roll of {t0:g} s" if t0 > 0 else ""
+            raise RunError(f"the autopilot refused the flight{after}: {decision.reason}")
     ap.commander.pop_events()
+    session.set_paused(False)  # the pre-roll's end paused it
 
 
 def _log_estimate(log: RunLogBuilder, ap: Autopilot, truth) -> None:
@@ -179,8 +208,9 @@ def run_scenario(
     if vehicle is None or isinstance(vehicle, (str, Path)):
         vehicle = load_vehicle(DEFAULT_VEHICLE if vehicle is None else vehicle)
     session, ap = prepare(scenario, controller, control_rate_hz, physics_rate_hz, params, vehicle)
-    hil = InMemoryHil()
+    hil = InMemoryHil(estimating=ap.estimating)
     take_off_into_scenario(session, ap, hil, scenario)
+    t0_s = session.hold_end_s  # the scenario's t = 0 in simulated time (after the pre-roll)
 
     n_periods = int(round(scenario.duration_s * control_rate_hz))
     meta = {
@@ -195,6 +225,8 @@ def run_scenario(
         "params": {k: float(v) for k, v in (params or {}).items()},
         "source": "in-process",
     }
+    if t0_s > 0:
+        meta["preroll_s"] = t0_s
     n_motors = vehicle.airframe.n_motors
     if ap.estimating:
         meta["estimator"] = scenario.estimator
@@ -209,7 +241,7 @@ def run_scenario(
     for i in range(n_periods + 1):
         meas = session.measure()
         t_us, state, acc = hil.state(meas)
-        t = t_us * 1e-6
+        t = t_us * 1e-6 - t0_s
         if state is None:
             diverged, why, t_div = True, "non-finite state", t
             break
@@ -217,7 +249,7 @@ def run_scenario(
         if float(x @ x) > limit2:
             diverged, why, t_div = True, f"|x| > {DIVERGENCE_RADIUS_M:g} m", t
             break
-        ap.hil_sensor(t_us, state, t, acc, hil.decoder)
+        ap.hil_sensor(t_us, state, t_us * 1e-6, acc, hil.decoder)
         cmd = ap.command
         if cmd is None:
             diverged, why, t_div = (
@@ -242,7 +274,7 @@ def run_scenario(
         session.apply_actuators(reply.controls, reply.layout)
         session.advance()
         if session.paused:  # the physics diverged (the session froze itself)
-            diverged, why, t_div = True, "non-finite state", session.t_s
+            diverged, why, t_div = True, "non-finite state", session.t_s - t0_s
             break
         if progress is not None and t >= next_progress:
             progress(t, scenario.duration_s)
@@ -253,7 +285,7 @@ def run_scenario(
         log.set_column("x_desired_ned_m", schedule_positions(build_trajectory(scenario), log.column("t_s")))
     sim_t = log.column("t_s")[-1] if len(log) else 0.0
     extra = {"diverged": diverged, "diverge_reason": why, "diverge_t_s": t_div}
-    extra["injections"] = [[t_s, what] for t_s, what in session.disturbances.injections]  # failures, on record
+    extra["injections"] = [[t_s - t0_s, what] for t_s, what in session.disturbances.injections]  # failures, on record
     if wall is not None:
         extra["wall_time_s"] = wall
         extra["realtime_factor"] = (sim_t / wall) if wall > 0 else None

@@ -55,7 +55,10 @@ ALL_SCENARIOS = (
     "circle-wind-mass",
     "hover-turbulence",  # issue 11: Dryden turbulence and a gust
     "circle-motor-degraded",  # issue 11: motor 1 at 70 % from 5 s
+    "paper-2a-realistic",  # issue 11: paper-2a on the EKF with realistic sensors
+    "circle-gps-loss",  # issue 11: the circle on the EKF, GPS off for 3 s
 )
+PHYSICS_RATE_HZ = 1000.0  # sitl-sim's default, which run_one starts it with
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
 TLOG_NAME = "run.tlog"
 # Skipped (not decoded) on the live link while flying: the run log comes from the .tlog.
@@ -144,6 +147,32 @@ class FlightResult:
         return self.sim_s / self.wall_s if self.wall_s > 0 else None
 
 
+def preroll_end_s(scenario, rate_hz: float) -> float:
+    """Simulated time of the scenario's t = 0 when sitl-sim runs it (after its pre-roll)."""
+    from simulator.session import hold_end_step
+
+    steps = int(round(PHYSICS_RATE_HZ / rate_hz))
+    return hold_end_step(scenario.preroll_s, PHYSICS_RATE_HZ, steps) / PHYSICS_RATE_HZ
+
+
+def _preroll(link: GcsLink, scenario, rate_hz: float, procs, say) -> float:
+    """Let the simulator run its pre-roll (the vehicle held, the sensors running, the autopilot
+    disarmed) up to where it pauses itself; returns that time (the scenario's t = 0)."""
+    from gcs_tools.commands._flight import autopilot_time_s
+
+    end = preroll_end_s(scenario, rate_hz)
+    say(f"pre-roll: {end:g} s held at the initial state, sensors running, for the estimator to converge")
+    link.pause_simulator(False)
+    deadline = time.monotonic() + 60.0 + 20.0 * end
+    while autopilot_time_s(link) < end - 0.5e-3:
+        if procs is not None:
+            procs.check_alive()
+        if time.monotonic() > deadline:
+            raise RunFailed(f"the pre-roll did not reach t = {end:g} s within {60.0 + 20.0 * end:g} s wall")
+        link.pump(0.05)
+    return end
+
+
 def fly(
     link: GcsLink,
     scenario,
@@ -166,6 +195,7 @@ def fly(
         request_high_rate,
         upload_trajectory,
     )
+    from gcs_tools.estimator_match import estimator_params
     from gcs_tools.link import TlogSink
     from simulator.scenario import EST_TYPES
 
@@ -183,13 +213,17 @@ def fly(
         link.tlog = TlogSink(work_dir / TLOG_NAME)
     ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
     link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
+    for name, value in estimator_params(scenario).items():  # before EST_TYPE: its reset reads them
+        link.param_set(name, value)
     if attach or scenario.estimator != "truth":  # a fresh autopilot has EST_TYPE 0: no extra traffic
         link.param_set("EST_TYPE", EST_TYPES[scenario.estimator], is_int=True)
     for name, value in params.items():
         link.param_set(name, value)
     request_high_rate(link, rate_hz)
-    now = autopilot_time_s(link)
     t0 = 0.0
+    if not attach and scenario.preroll_s > 0.0:
+        t0 = _preroll(link, scenario, rate_hz, procs, say)
+    now = autopilot_time_s(link)
     if attach:
         t0 = math.floor((now + 3 * period) * 1000.0) / 1000.0 + 0.001
         _set_environment(link, scenario)
@@ -199,7 +233,12 @@ def fly(
     n, first = upload_trajectory(link, t, pos, vel, acc, yaw, t0_s=t0, now_s=now)
     held = f" ({len(t) - n} at or before the autopilot's clock cannot be uploaded)" if n < len(t) else ""
     say(f"uploaded {n} of {len(t)} samples from t = {first:.3f} s{held}; entering OFFBOARD")
-    enter_offboard(link)
+    try:
+        enter_offboard(link)
+    except LinkError as exc:
+        if t0 > 0.0 and not attach:
+            raise RunFailed(f"the autopilot refused the flight after a pre-roll of {t0:g} s: {exc}") from None
+        raise
     link.skip_ids = set(_FLOOD_IDS)
     link.throttle_s = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.05}
     link.pause_simulator(False)
@@ -303,7 +342,7 @@ def run_one(
                 speed=speed,
                 output=scenario.actuator,
                 truth_rate_hz=rate_hz,
-                sim_duration_s=scenario.duration_s + 2.5 / rate_hz,
+                sim_duration_s=preroll_end_s(scenario, rate_hz) + scenario.duration_s + 2.5 / rate_hz,
                 extra_autopilot_args=() if signing_key_file is None else ("--signing-key", str(signing_key_file)),
             )
             link = start_paused(procs, progress=progress, signing_key=key)
