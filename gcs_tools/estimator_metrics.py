@@ -19,11 +19,14 @@ import numpy as np
 from autopilot.estimation.ins_ekf import attitude_error_rad, chi2_bounds
 from sitl_common.rotation import quat_to_rotation
 
+FINAL_FRACTION = 0.2  # as gcs_tools.metrics: "final" = the last 20 % of the run
 INDEPENDENT_S = 1.0  # rows closer than this count as one sample for the NEES bounds
 
 EST_METRIC_DOCS: dict[str, tuple[str, str]] = {
     "est_pos_err_rms_m": ("m", "RMS of |x_est - x| (estimator runs)"),
     "est_att_err_rms_rad": ("rad", "RMS of the angle of R_est^T R (estimator runs)"),
+    "est_pos_err_max_m": ("m", "max |x_est - x| (estimator runs)"),
+    "est_pos_err_final_m": ("m", "mean |x_est - x|, last 20 % (estimator runs)"),
     "est_nees_pv_mean": ("", "mean NEES of position + velocity (6 dof; consistent: about 6)"),
     "est_nees_pv_lo": ("", "lower 95 % chi-square bound of est_nees_pv_mean"),
     "est_nees_pv_hi": ("", "upper 95 % chi-square bound of est_nees_pv_mean"),
@@ -53,7 +56,11 @@ def estimator_metrics(columns, t_s: np.ndarray) -> dict[str, Any]:
     ok = np.isfinite(xe).all(axis=1) & np.isfinite(x).all(axis=1)
     if not ok.any():
         return m
-    m["est_pos_err_rms_m"] = float(np.sqrt(np.mean(np.sum((xe[ok] - x[ok]) ** 2, axis=1))))
+    err = np.linalg.norm(xe[ok] - x[ok], axis=1)
+    m["est_pos_err_rms_m"] = float(np.sqrt(np.mean(err**2)))
+    m["est_pos_err_max_m"] = float(np.max(err))
+    t_ok = t_s[ok]
+    m["est_pos_err_final_m"] = float(np.mean(err[t_ok >= t_ok[0] + (1.0 - FINAL_FRACTION) * (t_ok[-1] - t_ok[0])]))
     ang = attitude_errors_rad(qe[ok], q[ok])
     m["est_att_err_rms_rad"] = math.sqrt(float(np.nanmean(np.square(ang))))
     span = float(t_s[ok][-1] - t_s[ok][0])

@@ -74,6 +74,7 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
     "mass_before_event_kg": ("kg", "true mass just before the first event"),
     "mass_after_event_kg": ("kg", "true mass at the end"),
     "z_err_after_event_peak_m": ("m", "max |z - z_d| after the first event"),
+    "path_err_after_event_peak_m": ("m", "max distance to the path after the first event"),
     "speed_before_event_mps": ("m/s", "mean |v| in the 1 s before the first event"),
     "speed_after_event_mps": ("m/s", "mean |v|, last 20 %"),
     "att_err_before_event_max_rad": ("rad", "max attitude error in the 1 s before the first event"),
@@ -266,6 +267,8 @@ def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
         m["mass_before_event_kg"] = _last(mass[before]) if before.any() else m["mass_initial_kg"]
         m["mass_after_event_kg"] = _last(mass)
         m["z_err_after_event_peak_m"] = _max(z_err[after])
+        if traj is not None:
+            m["path_err_after_event_peak_m"] = _max(path[after])
         m["speed_before_event_mps"] = _mean(speed[before])
         m["speed_after_event_mps"] = _mean(speed[fin & after])
         m["att_err_before_event_max_rad"] = _max(att[before])

@@ -23,6 +23,7 @@ from gcs_tools.claims.case2 import _case2a, _case2b, _case2c
 from gcs_tools.claims.case3 import _case3, _case3_comparisons
 from gcs_tools.claims.disturbed import CASES as DISTURBED_CASES
 from gcs_tools.claims.disturbed import comparisons as _disturbed_comparisons
+from gcs_tools.claims.estimated import CASES as ESTIMATED_CASES
 
 __all__ = ["Claim", "evaluate_claims", "evaluate_comparisons", "CIRCLE_WIND_MASS"]
 
@@ -37,6 +38,7 @@ _CASES: dict[str, Callable[[_Builder, Any], None]] = {
     "paper-3-ideal": _case3,
     CIRCLE_WIND_MASS: _circle_wind_mass,
     **DISTURBED_CASES,  # hover-turbulence, circle-motor-degraded (issue 11)
+    **ESTIMATED_CASES,  # paper-2a-realistic, circle-gps-loss (issue 11: on the EKF)
 }
 
 
