@@ -426,8 +426,9 @@ class Session:
         q = s[_S_QUAT : _S_QUAT + 4]
         w = s[_S_OMEGA : _S_OMEGA + 3]
         f = o[_O_SF : _O_SF + 3]
-        if self.step_index < self._hold_end:
-            f = _at_rest_specific_force(q, self._g)  # held (by a hand, a stand): what the IMU feels
+        if self._hold_end and self.step_index <= self._hold_end:
+            # held (by a hand, a stand) up to its release at the scenario's t = 0: what the IMU feels
+            f = _at_rest_specific_force(q, self._g)
         alt = self.home[2] - p[2]
         sens = self.sensors
         sens.sample(self.step_index, self.t_s, f, w, q, alt, p, v)
