@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from autopilot.estimation.estimator import PARAMS as EST_PARAMS
 from simulator.sensors.params import IDEAL
 from sitl_common.geodesy import DEFAULT_HOME, earth_field_ned_gauss
@@ -58,7 +60,8 @@ def estimator_params(scenario, home=DEFAULT_HOME) -> dict[str, float]:
     out = {name: max(NOISE_FLOOR[name], float(sim[source])) for name, source in NOISE_MATCH.items()}
     out["EST_GPS_DELAY"] = float(sim["SIM_GPS_LAG_MS"])
     out.update(magnetic_field_params(home))
-    return out
+    # as PARAM_SET carries them (REAL32), so that both paths give the autopilot the same numbers
+    return {name: float(np.float32(value)) for name, value in out.items()}
 
 
 __all__ = ["estimator_params", "magnetic_field_params", "NOISE_MATCH", "NOISE_FLOOR"]

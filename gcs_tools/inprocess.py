@@ -241,7 +241,8 @@ def run_scenario(
     for i in range(n_periods + 1):
         meas = session.measure()
         t_us, state, acc = hil.state(meas)
-        t = t_us * 1e-6 - t0_s
+        # after a pre-roll: the scenario's time as log_to_runlog computes it from the tlog (ms grid)
+        t = t_us * 1e-6 if not t0_s else (t_us // 1000) * 1e-3 - t0_s
         if state is None:
             diverged, why, t_div = True, "non-finite state", t
             break

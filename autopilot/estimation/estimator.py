@@ -140,6 +140,8 @@ class Estimator:
             self._align(t_s, s)
             return
         dt = t_s - ekf.t_s
+        if not dt > 0.0:  # a re-sent exchange (lockstep resend, pause): its sample is already in
+            return
         ekf.keep_history = self._p("EST_GPS_DELAY") > 0.0
         ekf.propagate(t_s, s.gyro_frd_rad_s, s.accel_frd_m_s2)
         self._fuse(t_s, s, at_rest, dt)

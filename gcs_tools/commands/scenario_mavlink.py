@@ -164,13 +164,17 @@ def _preroll(link: GcsLink, scenario, rate_hz: float, procs, say) -> float:
     say(f"pre-roll: {end:g} s held at the initial state, sensors running, for the estimator to converge")
     link.pause_simulator(False)
     deadline = time.monotonic() + 60.0 + 20.0 * end
-    while autopilot_time_s(link) < end - 0.5e-3:
+    while True:
+        try:
+            if autopilot_time_s(link) >= end - 0.5e-3:
+                return end
+        except LinkError:  # busy (a JIT compile on a loaded machine): ask again until the deadline
+            pass
         if procs is not None:
             procs.check_alive()
         if time.monotonic() > deadline:
             raise RunFailed(f"the pre-roll did not reach t = {end:g} s within {60.0 + 20.0 * end:g} s wall")
         link.pump(0.05)
-    return end
 
 
 def fly(

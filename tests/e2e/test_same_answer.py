@@ -35,3 +35,26 @@ def test_paper_1_same_flight_both_ways(flown, controller):
     # the same flight, step by step: the positions both logs hold are the same float32 numbers
     t = np.round(via_processes.t_s * 250.0).astype(int)
     assert len(t) == len(in_process) and np.array_equal(in_process.position_ned_m[t], via_processes.position_ned_m)
+
+
+def test_estimator_run_same_flight_both_ways(tmp_path):
+    """On the EKF with realistic sensors (HIL_GPS in the exchange) after the 5 s pre-roll: the
+    same flight both ways, on the scenario's clock; the estimator's metrics in both reports."""
+    from gcs_tools.commands.scenario_mavlink import load, run_one
+
+    scenario = load("circle-gps-loss", 1.5)
+    via_processes, _ = run_one(scenario, "lee", report_dir=tmp_path / "run", speed="max", plots=False)
+    in_process = run_scenario(scenario, "lee", control_rate_hz=250.0, physics_rate_hz=1000.0)
+    a, b = compute_metrics(in_process, scenario), compute_metrics(via_processes, scenario)
+    assert a["diverged"] is False and b["diverged"] is False
+    assert via_processes.metadata["autopilot_t0_s"] == in_process.metadata["preroll_s"] == 5.0
+    for name in ("est_pos_err_rms_m", "est_att_err_rms_rad", "path_err_final_m", "track_err_final_m"):
+        unit = METRIC_DOCS[name][0]
+        assert isinstance(a[name], float) and abs(a[name] - b[name]) <= TOL[unit], (name, a[name], b[name])
+    assert 0.0 < a["est_pos_err_rms_m"] < 1.0  # the realistic GPS's noise: an estimate, not the truth
+    assert isinstance(a["est_nees_pv_mean"], float) and b["est_nees_pv_mean"] is None  # no covariance in a tlog
+    t = np.round(via_processes.t_s * 250.0).astype(int)
+    assert len(t) == len(in_process) and np.array_equal(in_process.position_ned_m[t], via_processes.position_ned_m)
+    assert np.allclose(
+        in_process.columns["est_position_ned_m"][t], via_processes.columns["est_position_ned_m"], atol=1e-6
+    )  # fmt: skip (float32 telemetry)

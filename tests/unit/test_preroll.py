@@ -103,12 +103,14 @@ def test_estimator_params_match_the_sensors():
     est = estimator_params(p2a)
     assert est["EST_GPS_DELAY"] == REALISTIC["SIM_GPS_LAG_MS"] == 100.0
     n, e, d = earth_field_ned_gauss(*DEFAULT_HOME[:2])
-    assert est["EST_MAG_DECL"] == pytest.approx(math.atan2(e, n)) and est["EST_MAG_DECL"] < -0.2  # a dipole: -14 deg
-    assert est["EST_MAG_INCL"] == pytest.approx(math.atan2(d, math.hypot(n, e)))
-    assert est["EST_ACC_BIAS_RW"] == REALISTIC["SIM_ACC_BIAS_RW"]  # above the floor: the simulator's
-    assert est["EST_GYR_NOISE"] == NOISE_FLOOR["EST_GYR_NOISE"]  # below it: the floor
+    assert (
+        est["EST_MAG_DECL"] == pytest.approx(math.atan2(e, n), rel=1e-7) and est["EST_MAG_DECL"] < -0.2
+    )  # a dipole: -14 deg
+    assert est["EST_MAG_INCL"] == pytest.approx(math.atan2(d, math.hypot(n, e)), rel=1e-7)
+    assert est["EST_ACC_BIAS_RW"] == pytest.approx(REALISTIC["SIM_ACC_BIAS_RW"], rel=1e-7)  # above the floor
+    assert est["EST_GYR_NOISE"] == pytest.approx(NOISE_FLOOR["EST_GYR_NOISE"], rel=1e-7)  # below it: the floor
     assert estimator_params(load_scenario("paper-2a")) == {}
-    assert magnetic_field_params() == {k: est[k] for k in ("EST_MAG_DECL", "EST_MAG_INCL")}
+    assert magnetic_field_params() == pytest.approx({k: est[k] for k in ("EST_MAG_DECL", "EST_MAG_INCL")}, rel=1e-7)
 
 
 def _ekf(tmp_path, preroll_s=1.0, **extra):
