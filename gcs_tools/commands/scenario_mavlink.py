@@ -258,7 +258,8 @@ def fly(
         if lp is not None:
             last_t = max(last_t, lp.time_boot_ms * 1e-3)
             far = math.sqrt(lp.x**2 + lp.y**2 + lp.z**2)
-            if not math.isfinite(far) or far > 100.0:
+            # on the EKF this is the estimate, not the vehicle: the run log judges the truth (as in process)
+            if scenario.estimator == "truth" and (not math.isfinite(far) or far > 100.0):
                 say(f"t = {last_t:.2f} s: diverged (|x| = {far:.3g} m), stopping")
                 break
         wall = time.monotonic()
