@@ -18,6 +18,11 @@ def test_est_type_gates_arming_and_is_refused_while_armed(rig):
     assert float_as_int32(gcs.set_param("EST_TYPE", 1, param_type=INT32).param_value) == 1
     st = gcs.wait_for("ESTIMATOR_STATUS", None, 10.0, AUTOPILOT_COMP)
     assert st.flags & mavlink2.ESTIMATOR_ATTITUDE and not st.flags & mavlink2.ESTIMATOR_POS_HORIZ_ABS
+    # the estimate is the state only from its alignment on: 50 good states (0.2 s simulated) end the
+    # "state invalid" of the switch; three more 5 Hz reports are 0.6 s of simulated time later
+    for _ in range(3):
+        t_ms = st.time_usec // 1000
+        st = gcs.wait_for("ESTIMATOR_STATUS", lambda m, t_ms=t_ms: m.time_usec // 1000 > t_ms, 10.0, AUTOPILOT_COMP)
     n = len(gcs.texts)
     ack = gcs.arm()
     assert ack.result == mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
