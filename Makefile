@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 # The whole suite, after the code checks: ruff (lint and format) and the import contracts
 # (pyproject.toml [tool.importlinter]: no package cycle, the autopilot's layers, pure laws).
 test: check
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
 # The unit tests only (pure code in this process, no sockets): under a minute.
 test-fast: $(STAMP)

@@ -125,14 +125,22 @@ def load_signing_key(path) -> bytes | None:
     return key
 
 
-def sysid_arg(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 1 <= v <= 255:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a system id in 1..255")
-    return v
+def int_in(lo: int, hi: int, what: str) -> Callable[[str], int]:
+    """An argparse type: an integer in ``lo..hi``, else an error naming ``what``."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{text!r}: {what} must be in {lo}..{hi}")
+        return v
+
+    return parse
+
+
+sysid_arg = int_in(1, 255, "a system id")
 
 
 def positive_float(text: str) -> float:

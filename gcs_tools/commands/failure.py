@@ -12,19 +12,10 @@ from __future__ import annotations
 import argparse
 
 from gcs_tools.commands._actions import one_shot
-from gcs_tools.commands._common import add_connect
-from gcs_tools.link import AUTOPILOT, SIMULATOR
+from gcs_tools.commands._common import add_connect, int_in
 from sitl_common.failures import MAV_CMD_INJECT_FAILURE, TYPE_NAMES, UNIT_NAMES, describe
 
-
-def _instance(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer 0..255, got {text!r}") from None
-    if not 0 <= n <= 255:
-        raise argparse.ArgumentTypeError(f"must be in 0..255, got {n}")
-    return n
+_instance = int_in(0, 255, "the instance")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -39,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def send(link, args, say):
     unit, ftype = UNIT_NAMES[args.unit], TYPE_NAMES[args.type]
-    target = SIMULATOR if args.sim else AUTOPILOT
+    target = link.simulator if args.sim else link.autopilot  # of the vehicle found (--sysid)
     result = link.command_long(MAV_CMD_INJECT_FAILURE, (unit, ftype, args.part), target=target, check=False)
     return f"failure {describe(unit, ftype, args.part)}", result
 

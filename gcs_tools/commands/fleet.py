@@ -24,31 +24,15 @@ from gcs_tools.commands._common import (
     UsageError,
     add_signing_key,
     guarded,
+    int_in,
     nonneg_float,
     positive_float,
     signing_key_of,
 )
 from gcs_tools.fleet import GCS_PORT, MAX_VEHICLES, Fleet, FleetMonitor, describe_ports
 
-
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 1 <= n <= MAX_VEHICLES:
-        raise argparse.ArgumentTypeError(f"{text!r}: the fleet size must be in 1..{MAX_VEHICLES}")
-    return n
-
-
-def _port(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 1 <= n <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a UDP port")
-    return n
+_count = int_in(1, MAX_VEHICLES, "the fleet size")
+_port = int_in(1, 65535, "a UDP port")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

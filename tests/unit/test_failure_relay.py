@@ -118,3 +118,24 @@ def test_sitl_gcs_failure_arguments(capsys):
         with pytest.raises((SystemExit, UsageError)):
             build_parser().parse_args(bad)
     capsys.readouterr()
+
+
+def test_sitl_gcs_failure_goes_to_the_vehicle_found():
+    from gcs_tools.cli import build_parser
+    from gcs_tools.commands import failure
+
+    class Link:  # a link that found system 3 by its heartbeat
+        autopilot, simulator = (3, 1), (3, 25)
+
+        def command_long(self, command, params, target, check):
+            self.sent = (command, tuple(params), target)
+            return 0
+
+    for argv, target in (
+        (["failure", "motor", "off", "-n", "1"], (3, 1)),
+        (["failure", "gps", "off", "--sim"], (3, 25)),
+    ):
+        link = Link()
+        label, _ = failure.send(link, build_parser().parse_args(argv), print)
+        assert link.sent[0] == F.MAV_CMD_INJECT_FAILURE and link.sent[2] == target, link.sent
+        assert label.startswith("failure ")
