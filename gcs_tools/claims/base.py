@@ -175,3 +175,34 @@ def _cmp(
         None if holds else values,
         values if holds else None,
     )
+
+
+def adaptive_vs_others(get: Callable, scenario: str, figure: str, metrics) -> list[Claim]:
+    """paper-adaptive against paper, Lee and PID on ``scenario``: for each (metric key, what it
+    is, unit) of ``metrics``, the claim that it is smaller with paper-adaptive. ``get((scenario,
+    controller))``: that run's metrics, or None if it was not flown."""
+    out: list[Claim] = []
+    ada = get((scenario, "paper-adaptive"))
+    for other in ("paper", "lee", "pid"):
+        o = get((scenario, other))
+        if ada is None or o is None:
+            continue
+        dv = (bool(ada["diverged"]), bool(o["diverged"]))
+        for key, what, unit in metrics:
+            out.append(
+                _cmp(
+                    f"{scenario}.cmp.{key}_{other}",
+                    figure,
+                    scenario,
+                    f"paper-adaptive vs {other}",
+                    f"{what} is smaller with paper-adaptive than with {other}",
+                    ada[key],
+                    o[key],
+                    unit,
+                    "paper-adaptive",
+                    other,
+                    none_is_inf=False,
+                    diverged=dv,
+                )  # fmt: skip
+            )
+    return out

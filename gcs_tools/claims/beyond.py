@@ -9,9 +9,9 @@ from collections.abc import Callable
 from gcs_tools.claims.base import (
     Claim,
     _Builder,
-    _cmp,
     _fmt,
     _lt,
+    adaptive_vs_others,
 )
 
 CIRCLE_WIND_MASS = "circle-wind-mass"  # beyond the paper (issue 15), config/scenarios/circle-wind-mass.yaml
@@ -86,31 +86,12 @@ def _circle_wind_mass(b: _Builder, scenario) -> None:
 
 def _circle_wind_mass_comparisons(get) -> list[Claim]:
     """Beyond the paper: paper-adaptive against paper, Lee and PID on circle-wind-mass."""
-    out: list[Claim] = []
-    ada = get((CIRCLE_WIND_MASS, "paper-adaptive"))
-    for other in ("paper", "lee", "pid"):
-        o = get((CIRCLE_WIND_MASS, other))
-        if ada is None or o is None:
-            continue
-        dv = (bool(ada["diverged"]), bool(o["diverged"]))
-        for key, what, unit in (
+    return adaptive_vs_others(
+        get,
+        CIRCLE_WIND_MASS,
+        "beyond the paper",
+        (
             ("path_err_final_m", "mean path error (last 20 %)", "m"),
             ("z_err_after_event_peak_m", "z error peak after the mass change", "m"),
-        ):
-            out.append(
-                _cmp(
-                    f"{CIRCLE_WIND_MASS}.cmp.{key}_{other}",
-                    "beyond the paper",
-                    CIRCLE_WIND_MASS,
-                    f"paper-adaptive vs {other}",
-                    f"{what} is smaller with paper-adaptive than with {other}",
-                    ada[key],
-                    o[key],
-                    unit,
-                    "paper-adaptive",
-                    other,
-                    none_is_inf=False,
-                    diverged=dv,
-                )
-            )
-    return out
+        ),
+    )

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from gcs_tools.claims.base import Claim, _Builder, _cmp, _fmt, _lt
+from gcs_tools.claims.base import Claim, _Builder, _fmt, _lt, adaptive_vs_others
 
 HOVER_TURBULENCE = "hover-turbulence"  # config/scenarios/hover-turbulence.yaml
 CIRCLE_MOTOR_DEGRADED = "circle-motor-degraded"  # config/scenarios/circle-motor-degraded.yaml
@@ -47,35 +47,15 @@ def _circle_motor_degraded(b: _Builder, scenario) -> None:
 
 def _comparisons(get: Callable) -> list[Claim]:
     """paper-adaptive against paper, Lee and PID on the degraded motor."""
-    out: list[Claim] = []
-    s = CIRCLE_MOTOR_DEGRADED
-    ada = get((s, "paper-adaptive"))
-    for other in ("paper", "lee", "pid"):
-        o = get((s, other))
-        if ada is None or o is None:
-            continue
-        dv = (bool(ada["diverged"]), bool(o["diverged"]))
-        for key, what, unit in (
+    return adaptive_vs_others(
+        get,
+        CIRCLE_MOTOR_DEGRADED,
+        FIG,
+        (
             ("path_err_final_m", "mean path error (last 20 %)", "m"),
             ("z_err_after_event_peak_m", "height error peak after the degradation", "m"),
-        ):
-            out.append(
-                _cmp(
-                    f"{s}.cmp.{key}_{other}",
-                    FIG,
-                    s,
-                    f"paper-adaptive vs {other}",
-                    f"{what} is smaller with paper-adaptive than with {other}",
-                    ada[key],
-                    o[key],
-                    unit,
-                    "paper-adaptive",
-                    other,
-                    none_is_inf=False,
-                    diverged=dv,
-                )  # fmt: skip
-            )
-    return out
+        ),
+    )
 
 
 CASES = {HOVER_TURBULENCE: _hover_turbulence, CIRCLE_MOTOR_DEGRADED: _circle_motor_degraded}
