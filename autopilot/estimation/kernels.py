@@ -10,21 +10,8 @@ import math
 
 import numpy as np
 
+from autopilot.laws.so3 import fill_rotation
 from sitl_common.jit import njit
-
-
-@njit
-def _quat_to_R(x, R):
-    w, a, b, c = x[6], x[7], x[8], x[9]
-    R[0, 0] = 1.0 - 2.0 * (b * b + c * c)
-    R[0, 1] = 2.0 * (a * b - w * c)
-    R[0, 2] = 2.0 * (a * c + w * b)
-    R[1, 0] = 2.0 * (a * b + w * c)
-    R[1, 1] = 1.0 - 2.0 * (a * a + c * c)
-    R[1, 2] = 2.0 * (b * c - w * a)
-    R[2, 0] = 2.0 * (a * c - w * b)
-    R[2, 1] = 2.0 * (b * c + w * a)
-    R[2, 2] = 1.0 - 2.0 * (a * a + b * b)
 
 
 @njit
@@ -64,7 +51,7 @@ def propagate(x, P, R, gyro, acc, dt, g, qd):
         Pn[i, i] += qd[i] * dt
     P[:, :] = 0.5 * (Pn + Pn.T)
     _rotate_q_only(x, wx * dt, wy * dt, wz * dt)
-    _quat_to_R(x, R)
+    fill_rotation(x[6], x[7], x[8], x[9], R)  # the state's attitude quaternion, kept unit
 
 
 @njit
@@ -114,5 +101,5 @@ def update(x, P, R, H, r, var, gate):
     for i in range(6):
         x[10 + i] += dx[9 + i]
     _rotate_q_only(x, dx[6], dx[7], dx[8])
-    _quat_to_R(x, R)
+    fill_rotation(x[6], x[7], x[8], x[9], R)  # the state's attitude quaternion, kept unit
     return ratio

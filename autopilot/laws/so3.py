@@ -170,11 +170,15 @@ def quat_to_rotation(q_wxyz):
     nrm = math.sqrt(q_wxyz[0] ** 2 + q_wxyz[1] ** 2 + q_wxyz[2] ** 2 + q_wxyz[3] ** 2)
     if not (nrm > 0.0 and nrm < math.inf):
         raise ValueError("quaternion has zero or non-finite norm")
-    w = q_wxyz[0] / nrm
-    x = q_wxyz[1] / nrm
-    y = q_wxyz[2] / nrm
-    z = q_wxyz[3] / nrm
     R = np.empty((3, 3))
+    fill_rotation(q_wxyz[0] / nrm, q_wxyz[1] / nrm, q_wxyz[2] / nrm, q_wxyz[3] / nrm, R)
+    return R
+
+
+@njit
+def fill_rotation(w, x, y, z, R):
+    """``R`` (3, 3) in place: the rotation body -> NED of the unit quaternion [w, x, y, z]
+    (not normalised here: for callers that keep it unit, without an allocation)."""
     R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
     R[0, 1] = 2.0 * (x * y - w * z)
     R[0, 2] = 2.0 * (x * z + w * y)
@@ -184,7 +188,6 @@ def quat_to_rotation(q_wxyz):
     R[2, 0] = 2.0 * (x * z - w * y)
     R[2, 1] = 2.0 * (y * z + w * x)
     R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
-    return R
 
 
 @njit
