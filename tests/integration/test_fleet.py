@@ -78,12 +78,21 @@ def test_two_vehicles_fly_from_one_ground_station(tmp_path):
         gcs.select_system(1)
         gcs.arm()
         gcs.takeoff(2.0)
-        _wait(gcs, lambda: track[1]["z"] < -1.9, 30.0, "system 1 at 2 m", fleet)
+        # settled: within 5 cm of 2 m for 1 s of simulated time, not a sample of the climb's
+        # overshoot (which a loaded machine's late reads would otherwise take as its height)
+        band_since = [math.inf]
+
+        def system1_settled():
+            inside = abs(track[1]["z"] + 2.0) < 0.05
+            band_since[0] = min(band_since[0], track[1]["t"]) if inside else math.inf
+            return track[1]["t"] - band_since[0] >= 1.0
+
+        _wait(gcs, system1_settled, 30.0, "system 1 settled at 2 m", fleet)
         gcs.pump(1.0)  # system 2 had every chance to react
         assert not track[2]["armed"] and track[2]["max_alt"] < 0.05, track
 
         # system 2 through sitl-gcs on its own GCS link, found by heartbeat
-        z1 = track[1]["z"]
+        z1 = -2.0  # the height it holds
         out, err = io.StringIO(), io.StringIO()
         url = f"udpout:127.0.0.1:{gcs_local[2]}"
         assert main(["takeoff", "4", "--connect", url, "--timeout", "10"], out=out, err=err) == 0, err.getvalue()

@@ -227,7 +227,16 @@ BASE = {
     "actuator": "motors",
     "events": [{"t_s": 5.0, "mass_kg": 6.0}],
 }
-_DELETE = object()
+
+
+class _Deleted:
+    """The key is removed; a fixed repr keeps the test ids the same in every process (xdist)."""
+
+    def __repr__(self) -> str:
+        return "<deleted>"
+
+
+_DELETE = _Deleted()
 
 
 def _set(d, dotted, value):

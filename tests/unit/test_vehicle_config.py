@@ -97,7 +97,14 @@ def _set(d: dict, dotted: str, value):
         d[keys[-1]] = value
 
 
-_DELETE = object()
+class _Deleted:
+    """The key is removed; a fixed repr keeps the test ids the same in every process (xdist)."""
+
+    def __repr__(self) -> str:
+        return "<deleted>"
+
+
+_DELETE = _Deleted()
 
 BAD = [
     # (key, value, key named in the message, words expected in the message)
