@@ -25,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -42,21 +43,49 @@ class ProcessError(RuntimeError):
     """A child could not be started or died; the message names it and points to its log."""
 
 
+# "LO-HI": pick free ports in that range instead of the kernel's ephemeral one. A port picked
+# here is free only until its process binds it; outside the ephemeral range no client socket
+# (bound to port 0) can take it meanwhile, and disjoint ranges keep parallel test workers apart.
+PORT_RANGE_ENV = "SITL_FREE_PORTS"
+
+
+def _port_range() -> range | None:
+    text = os.environ.get(PORT_RANGE_ENV, "").strip()
+    if not text:
+        return None
+    try:
+        lo, hi = (int(v) for v in text.split("-"))
+    except ValueError:
+        raise ValueError(f"{PORT_RANGE_ENV}={text!r}: expected LO-HI, e.g. 20000-23999") from None
+    if not 1024 <= lo <= hi <= 65535:
+        raise ValueError(f"{PORT_RANGE_ENV}={text!r}: need 1024 <= LO <= HI <= 65535")
+    return range(lo, hi + 1)
+
+
 def free_udp_ports(n: int, host: str = "127.0.0.1") -> list[int]:
-    """``n`` distinct UDP ports free right now on ``host`` (the kernel's ephemeral choice)."""
+    """``n`` distinct UDP ports free right now on ``host``: the kernel's ephemeral choice, or
+    random free ones in ``$SITL_FREE_PORTS`` (``LO-HI``) when that is set."""
+    span = _port_range()
+    if span is not None and len(span) < 2 * n:
+        raise ValueError(f"{PORT_RANGE_ENV}: {len(span)} ports cannot give {n} free ones")
     socks, ports = [], []
     try:
-        while len(ports) < n:
+        for _ in range(100 * n + 100):  # bounded: a range full of bound ports is an error
+            if len(ports) == n:
+                return ports
             s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind((host, 0))
             socks.append(s)
+            try:
+                s.bind((host, 0 if span is None else random.choice(span)))
+            except OSError:
+                continue  # taken: try another
             port = s.getsockname()[1]
             if port not in ports:
                 ports.append(port)
     finally:
         for s in socks:
             s.close()
-    return ports
+    raise OSError(f"no {n} free UDP ports on {host} in {PORT_RANGE_ENV}={os.environ.get(PORT_RANGE_ENV)}")
 
 
 @dataclass(frozen=True)

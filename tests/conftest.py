@@ -12,12 +12,26 @@ Network tests send only to 127.0.0.1, on ports the kernel picks.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 LEVELS = ("unit", "process", "integration", "e2e", "clients", "faults")
 _HERE = Path(__file__).resolve().parent
+
+
+def _own_port_range() -> str:
+    """Ports picked for children (``free_udp_ports``) come from a range of this worker's own,
+    below the kernel's ephemeral range: two xdist workers, or a client's port-0 socket, never
+    take a port another test picked and has not bound yet. Children inherit it."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    k = int(worker[2:]) if worker.startswith("gw") and worker[2:].isdigit() else 6
+    lo = 20000 + 1500 * (k % 7)  # 20000-30499: seven ranges, clear of 18570+N and of 32768 up
+    return f"{lo}-{lo + 1499}"
+
+
+os.environ["SITL_FREE_PORTS"] = _own_port_range()
 
 
 def pytest_collection_modifyitems(config, items):
