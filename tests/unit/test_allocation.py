@@ -167,3 +167,27 @@ def test_compiled_kernel_equals_python_source():
         allocmod.allocate_kernel.py_func(alloc._A, alloc._u_min, alloc._u_max, *wrench, s2, i2)
         np.testing.assert_array_equal(s1, s2)
         np.testing.assert_array_equal(i1, i2)
+
+
+def test_weak_motor_compensation_keeps_thrust_and_roll_pitch_and_gives_up_yaw():
+    """Motor 1 (front, +x) at 25 % of its thrust, hovering level: the actual rotor thrusts must be
+    equal, so the healthy-assuming allocator is asked for the wrench of u_1 = u_hover / 0.25 (near
+    its limit) and the others at hover (a pitch torque and the yaw torque the fast rotor 1 makes in
+    the model), plus 0.3 N m of yaw the heading loop wants on top. A weak motor must cost heading,
+    not the vehicle: thrust and roll/pitch are realised exactly, the yaw is scaled down, same sign,
+    and rotor 1 sits at its maximum."""
+    alloc = make()
+    B = AIRFRAME.effectiveness()
+    u_hover = MASS * G / (4 * AIRFRAME.thrust_coefficient)
+    u_req = np.array([u_hover / 0.25, u_hover, u_hover, u_hover])
+    assert u_req[0] < W_MAX**2  # the compensation alone fits
+    wrench = B @ u_req
+    tau = wrench[1:] + np.array([0.0, 0.0, 0.3])
+    speeds = alloc.allocate(wrench[0], tau)
+    assert limits_ok(alloc, speeds)
+    f_out, tau_out = alloc.realised_wrench(speeds)
+    assert f_out == pytest.approx(wrench[0], rel=1e-10)
+    np.testing.assert_allclose(tau_out[:2], tau[:2], rtol=1e-9, atol=1e-9)
+    assert 0.0 < tau_out[2] < tau[2] and alloc.last_yaw_scale < 1.0
+    assert alloc.last_roll_pitch_scale == 1.0
+    assert speeds[0] == pytest.approx(W_MAX, rel=1e-9)

@@ -131,6 +131,7 @@ def test_kernel_matches_python_source():
         mem[5] = 1.0  # ready
         mem[4] = 45.0
         mem[10] = 0.9
+        mem[11:31] = rng.normal(0, 1, 20)  # the observers' states
         args = (
             rng.normal(0, 3, 3),
             rng.normal(0, 3, 3),
@@ -154,6 +155,13 @@ def test_kernel_matches_python_source():
             1.0,
             5.0,
             rng.normal(0, 2, 3),  # acceleration feed-forward [m/s^2]
+            900.0,  # torque observer gamma_t, L_t, bound
+            60.0,
+            5.0,
+            25.0,  # horizontal force observer gamma_xy, L_xy, bound, gate
+            10.0,
+            2.0,
+            0.7,
         )
         m1, m2 = mem.copy(), mem.copy()
         for a, b in zip(paper_adaptive_law(m1, *args), paper_adaptive_law.py_func(m2, *args)):

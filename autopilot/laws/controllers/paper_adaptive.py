@@ -1,6 +1,17 @@
 """``paper-adaptive``: the paper's law plus online thrust-effectiveness (mass) estimation, an
-acceleration feed-forward and an optional bounded integral on the velocity error. A separate
-controller; ``paper`` is unchanged.
+acceleration feed-forward, body-torque and horizontal-force disturbance observers and an optional
+bounded integral on the velocity error. A separate controller; ``paper`` is unchanged.
+
+Disturbance observers (issue 19; derivation, Lyapunov and discrete stability argument in
+docs/torque-rejection.md). A constant body torque (weak motor, centre-of-mass offset) leaves eq.
+(17) a standing attitude error ``|J^-1 tau_d| / (k_R k_w)`` and through eq. (9)-(20) a standing
+position error. ``(J w)' = tau - w x J w + tau_d`` is observed with ``y = J w``:
+``yhat' = tau - w x J w + tauhat + L (y - yhat)``, ``tauhat' = gamma (y - yhat)``, ``L = 2 w_t``,
+``gamma = w_t^2`` (``ADA_TQ_W``; 0 = off, eq. (17) untouched), ``tau`` the realised torque; the law
+subtracts ``tauhat`` (bounded by ``ADA_TQ_MAX``). The same observer on the horizontal velocity
+(``v_xy' = -theta_hat f/m_c (R e3)_xy + d_xy``, ``ADA_FXY_W``, ``ADA_FXY_MAX``) removes a constant
+horizontal force (wind drag); its estimate is cancelled only on paths the rotors can fly (the
+``ADA_FF_AMAX`` gate: a tether's pull is a constraint, not a disturbance).
 
 Why. The paper's position law ``a_d = k_v e_v`` has no integral term (paper-notes erratum 4:
 the text mentions "proportional-integral" and "adaptive", no equation has either). When the
@@ -67,6 +78,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from autopilot.laws.controllers.paper import PaperController, paper_law
+from autopilot.laws.disturbance_observer import observer_correct, observer_predict
 from autopilot.laws.trajectory import Trajectory, interpolate_into
 from autopilot.laws.types import ControlOutput, VehicleState
 from sitl_common.jit import njit
@@ -121,6 +133,28 @@ PARAMS: tuple[ParamSpec, ...] = (
         "Path acceleration |x_d''(t1)| up to which the feed-forward is applied in full; it fades to 0 at "
         "twice this value (a path the rotors cannot fly); 0 = no limit.",
     ),
+    ParamSpec(
+        "ADA_TQ_W",
+        30.0,
+        0.0,
+        60.0,
+        "rad/s",
+        "Bandwidth of the body-torque disturbance observer (docs/torque-rejection.md); 0 = off (eq. (17) as printed).",
+    ),
+    ParamSpec(
+        "ADA_TQ_MAX", 5.0, 0.0, 100.0, "N m", "Bound of each component of the estimated body torque disturbance."
+    ),
+    ParamSpec(
+        "ADA_FXY_W",
+        5.0,
+        0.0,
+        30.0,
+        "rad/s",
+        "Bandwidth of the horizontal force (acceleration) disturbance observer; 0 = off.",
+    ),
+    ParamSpec(
+        "ADA_FXY_MAX", 2.0, 0.0, 20.0, "m/s^2", "Bound of each component of the estimated horizontal disturbance."
+    ),
 )
 
 # Layout of the adaptive memory array (one float64 array, updated in place by the kernel).
@@ -133,7 +167,17 @@ M_READY = 5  # 1.0 once the observer has a previous period
 M_I = 6  # integral acceleration term a_I, NED [m/s^2], 3 entries
 M_FROZEN = 9  # 1.0: adaptation frozen
 M_R22 = 10  # R[2, 2] of the previous period: the thrust axis the last command acted along
-M_SIZE = 11
+# torque observer (docs/torque-rejection.md): y = J w, body FRD
+M_HHAT = 11  # observer's angular momentum J w_hat [N m s], 3 entries
+M_TQHAT = 14  # estimated body torque disturbance tau_hat [N m], 3 entries
+M_TQE = 17  # the last innovation J w - hhat [N m s], 3 entries
+M_TQCMD = 20  # the torque commanded in the previous period [N m], 3 entries
+# horizontal force observer (docs/torque-rejection.md section 5): y = v_xy, NED
+M_VXYHAT = 23  # observer's horizontal velocity [m/s], 2 entries
+M_DXY = 25  # estimated horizontal disturbance acceleration [m/s^2], 2 entries
+M_EXY = 27  # the last innovation v_xy - vhat_xy [m/s], 2 entries
+M_UXY = 29  # horizontal specific thrust of the previous period, f / m_c (R e3)_xy [m/s^2], 2 entries
+M_SIZE = 31
 
 _LEVEL_R22 = 0.5  # learn only within 60 deg of level
 FF_OFF, FF_PATH, FF_FULL = 0, 1, 2
@@ -187,6 +231,82 @@ def adaptive_predict(mem, v_ned_m_s, thrust_n, R22, dt_s, gravity_m_s2, mass_mod
     mem[M_F_REAL] = thrust_n
     mem[M_R22] = R22
     mem[M_READY] = 1.0
+
+
+@njit
+def torque_update(mem, inertia_kg_m2, omega_frd_rad_s, dt_s, gamma_t, tq_max_nm):
+    """Measurement step of the torque observer (docs/torque-rejection.md, eq. (TR-2)): returns
+    nothing; ``mem[M_TQHAT:+3]`` is the body torque disturbance estimate [N m] to subtract.
+
+    The observed rate is the body angular momentum ``y = J w`` [N m s], body FRD. Before the first
+    period, while frozen and while off (``gamma_t = 0``) the observer only follows the measurement.
+    """
+    J = inertia_kg_m2
+    w = omega_frd_rad_s
+    y = np.empty(3)
+    for i in range(3):
+        y[i] = J[i, 0] * w[0] + J[i, 1] * w[1] + J[i, 2] * w[2]
+    if mem[M_READY] > 0.0 and mem[M_FROZEN] == 0.0 and gamma_t > 0.0:
+        observer_correct(mem[M_HHAT : M_HHAT + 3], mem[M_TQHAT : M_TQHAT + 3], y, gamma_t, dt_s, tq_max_nm,
+                         mem[M_TQE : M_TQE + 3])  # fmt: skip
+    else:
+        for i in range(3):
+            mem[M_HHAT + i] = y[i]
+            mem[M_TQE + i] = 0.0
+
+
+@njit
+def torque_predict(mem, inertia_kg_m2, omega_frd_rad_s, torque_frd_nm, dt_s, gain_L_t):
+    """Time step of the torque observer with this period's command (eq. (1)'s rotational part:
+    ``(J w)' = tau - w x J w + tau_d``); the realised torque replaces it when reported."""
+    J = inertia_kg_m2
+    w = omega_frd_rad_s
+    Jw = np.empty(3)
+    for i in range(3):
+        Jw[i] = J[i, 0] * w[0] + J[i, 1] * w[1] + J[i, 2] * w[2]
+    m = np.empty(3)
+    m[0] = torque_frd_nm[0] - (w[1] * Jw[2] - w[2] * Jw[1])
+    m[1] = torque_frd_nm[1] - (w[2] * Jw[0] - w[0] * Jw[2])
+    m[2] = torque_frd_nm[2] - (w[0] * Jw[1] - w[1] * Jw[0])
+    observer_predict(mem[M_HHAT : M_HHAT + 3], mem[M_TQHAT : M_TQHAT + 3], mem[M_TQE : M_TQE + 3], m, dt_s, gain_L_t)
+    for i in range(3):
+        mem[M_TQCMD + i] = torque_frd_nm[i]
+
+
+@njit
+def lateral_update(mem, v_ned_m_s, dt_s, gamma_xy, a_max):
+    """Measurement step of the horizontal force observer: ``mem[M_DXY:+2]`` [m/s^2], NED, is the
+    horizontal acceleration the law does not command (drag, wind, a pull), to subtract from a_d.
+    Same gating as :func:`torque_update`."""
+    if mem[M_READY] > 0.0 and mem[M_FROZEN] == 0.0 and gamma_xy > 0.0:
+        observer_correct(mem[M_VXYHAT : M_VXYHAT + 2], mem[M_DXY : M_DXY + 2], v_ned_m_s[0:2], gamma_xy, dt_s, a_max,
+                         mem[M_EXY : M_EXY + 2])  # fmt: skip
+    else:
+        for i in range(2):
+            mem[M_VXYHAT + i] = v_ned_m_s[i]
+            mem[M_EXY + i] = 0.0
+
+
+@njit
+def lateral_predict(mem, thrust_n, R, theta, mass_model_kg, dt_s, gain_L_xy):
+    """Time step of the horizontal force observer: ``v_xy' = -theta f / m_c (R e3)_xy + d_xy``."""
+    m = np.empty(2)
+    for i in range(2):
+        u = thrust_n / mass_model_kg * R[i, 2]
+        mem[M_UXY + i] = u
+        m[i] = -theta * u
+    observer_predict(mem[M_VXYHAT : M_VXYHAT + 2], mem[M_DXY : M_DXY + 2], mem[M_EXY : M_EXY + 2], m, dt_s, gain_L_xy)
+
+
+@njit
+def path_gate(t, pos, vel, acc, jerk, yaw, n, t1_s, a_max, buf):
+    """``clip(2 - |x_d''(t1)| / a_max, 0, 1)``: 1 on a path the rotors can fly, 0 on one whose
+    acceleration something else must carry (the tether of cases 2a-2c); 1 when ``a_max = 0``."""
+    if a_max <= 0.0:
+        return 1.0
+    interpolate_into(t, pos, vel, acc, jerk, yaw, n, t1_s, buf)
+    a_path = math.sqrt(buf[6] * buf[6] + buf[7] * buf[7] + buf[8] * buf[8])
+    return min(1.0, max(0.0, 2.0 - a_path / a_max))
 
 
 @njit
@@ -279,11 +399,23 @@ def paper_adaptive_law(
     ki_z,
     i_max,
     accel_ff_ned_m_s2,
+    gamma_t,
+    gain_L_t,
+    tq_max_nm,
+    gamma_xy,
+    gain_L_xy,
+    dxy_max,
+    gate_xy,
 ):
-    """Estimator + integral update, then the paper's law with ``m_hat`` and ``a_I + a_ff``; one call.
+    """Estimator + integral update, then the paper's law with ``m_hat`` and ``a_I + a_ff``, minus
+    the estimated body torque disturbance; one call.
 
     ``accel_ff_ned_m_s2`` [m/s^2], NED: the acceleration feed-forward (:func:`v1_rate`), added to
-    eq. (20)'s ``a_d = k_v (v1 - v)`` as the integral is.
+    eq. (20)'s ``a_d = k_v (v1 - v)`` as the integral is. ``gamma_t`` [1/s^2], ``gain_L_t`` [1/s]
+    and ``tq_max_nm`` [N m]: the torque observer (:func:`torque_update`); ``gamma_t = 0`` turns it
+    off and leaves eq. (17)'s torque untouched. ``gamma_xy``, ``gain_L_xy``, ``dxy_max`` [m/s^2]:
+    the horizontal force observer (:func:`lateral_update`), likewise off with ``gamma_xy = 0``;
+    ``gate_xy`` in [0, 1] scales what of its estimate is cancelled (:func:`path_gate`).
 
     Returns ``(thrust_n, torque_frd_nm, R_d, attitude error angle, m_hat_kg)``.
     """
@@ -291,7 +423,12 @@ def paper_adaptive_law(
         mem, velocity_ned_m_s, v1_ned_m_s, dt_s, gamma, theta_min, theta_max, f_min_n, ki_xy, ki_z, i_max
     )
     m_hat = mass_model_kg / theta
+    torque_update(mem, inertia_kg_m2, omega_frd_rad_s, dt_s, gamma_t, tq_max_nm)
+    lateral_update(mem, velocity_ned_m_s, dt_s, gamma_xy, dxy_max)
     bias = mem[M_I : M_I + 3] + accel_ff_ned_m_s2
+    if gamma_xy > 0.0:
+        bias[0] -= gate_xy * mem[M_DXY]  # a_d is what the thrust must add to the disturbance
+        bias[1] -= gate_xy * mem[M_DXY + 1]
     f, tau, R_d, angle, _ = paper_law(
         v1_ned_m_s,
         velocity_ned_m_s,
@@ -307,17 +444,24 @@ def paper_adaptive_law(
         bias,
         project_thrust,
     )
+    if gamma_t > 0.0:
+        # certainty equivalence (TR-3): cancel the estimated disturbance torque
+        for i in range(3):
+            tau[i] -= mem[M_TQHAT + i]
+        torque_predict(mem, inertia_kg_m2, omega_frd_rad_s, tau, dt_s, gain_L_t)
+    if gamma_xy > 0.0:
+        lateral_predict(mem, f, R, theta, mass_model_kg, dt_s, gain_L_xy)
     adaptive_predict(mem, velocity_ned_m_s, f, R[2, 2], dt_s, gravity_m_s2, mass_model_kg, gain_L)
     return f, tau, R_d, angle, m_hat
 
 
 class PaperAdaptiveController(PaperController):
-    """The paper's law with mass estimation and a bounded vertical integral (module docstring).
+    """The paper's law with mass estimation, disturbance observers and a bounded integral (module docstring).
 
-    Reads the :class:`PaperController` parameters plus ADA_EST_W, ADA_EST_FMIN, ADA_MRAT_MIN,
-    ADA_MRAT_MAX, ADA_KI_Z, ADA_KI_XY, ADA_I_MAX.
+    Reads the :class:`PaperController` parameters plus every ``ADA_*`` of :data:`PARAMS`.
 
-    Diagnostics: :attr:`mass_estimate_kg`, :attr:`integral_accel_ned_m_s2`.
+    Diagnostics: :attr:`mass_estimate_kg`, :attr:`integral_accel_ned_m_s2`,
+    :attr:`torque_estimate_frd_nm`, :attr:`lateral_disturbance_ned_m_s2`.
     """
 
     name = "paper-adaptive"
@@ -341,7 +485,21 @@ class PaperAdaptiveController(PaperController):
         self._ff_amax = float(p["ADA_FF_AMAX"])
         self._ff = np.zeros(3)
         self._ff_buf = np.empty(14)
+        w_t = float(p["ADA_TQ_W"])
+        self._gamma_t = w_t * w_t
+        self._gain_L_t = 2.0 * w_t
+        self._tq_max = float(p["ADA_TQ_MAX"])
+        w_xy = float(p["ADA_FXY_W"])
+        self._gamma_xy = w_xy * w_xy
+        self._gain_L_xy = 2.0 * w_xy
+        self._dxy_max = float(p["ADA_FXY_MAX"])
         if getattr(self, "_mem", None) is not None:
+            if w_t == 0.0:
+                self._mem[M_TQHAT : M_TQHAT + 3] = 0.0  # off: nothing left to apply when turned on again
+            np.clip(self._mem[M_TQHAT : M_TQHAT + 3], -self._tq_max, self._tq_max, out=self._mem[M_TQHAT : M_TQHAT + 3])
+            if w_xy == 0.0:
+                self._mem[M_DXY : M_DXY + 2] = 0.0
+            np.clip(self._mem[M_DXY : M_DXY + 2], -self._dxy_max, self._dxy_max, out=self._mem[M_DXY : M_DXY + 2])
             # keep the estimate, inside the (possibly new) bounds
             self._mem[M_THETA] = min(self._theta_max, max(self._theta_min, self._mem[M_THETA]))
             np.clip(self._mem[M_I : M_I + 3], -self._i_max, self._i_max, out=self._mem[M_I : M_I + 3])
@@ -355,6 +513,16 @@ class PaperAdaptiveController(PaperController):
     def mass_estimate_kg(self) -> float:
         """m_hat [kg], the mass the law currently uses."""
         return self._mass_kg / float(self._mem[M_THETA])
+
+    @property
+    def torque_estimate_frd_nm(self) -> np.ndarray:
+        """tau_hat [N m], body FRD: the disturbance torque the law currently cancels."""
+        return self._mem[M_TQHAT : M_TQHAT + 3].copy()
+
+    @property
+    def lateral_disturbance_ned_m_s2(self) -> np.ndarray:
+        """d_xy [m/s^2], NED north/east: the horizontal disturbance acceleration the law cancels."""
+        return self._mem[M_DXY : M_DXY + 2].copy()
 
     @property
     def integral_accel_ned_m_s2(self) -> np.ndarray:
@@ -377,8 +545,20 @@ class PaperAdaptiveController(PaperController):
             # re-propagate the observer with the realised instead of the commanded thrust
             u_real = f / self._mass_kg * mem[M_R22]
             mem[M_VHAT] -= self.dt_s * mem[M_THETA] * (u_real - mem[M_U])
+            if self._gamma_xy > 0.0 and mem[M_F_CMD] > 0.0:
+                # horizontal observer: the same thrust correction along (R e3)_xy
+                ratio = f / mem[M_F_CMD]
+                for i in range(2):
+                    u_xy = mem[M_UXY + i] * ratio
+                    mem[M_VXYHAT + i] -= self.dt_s * mem[M_THETA] * (u_xy - mem[M_UXY + i])
+                    mem[M_UXY + i] = u_xy
             mem[M_U] = u_real
             mem[M_F_REAL] = f
+            if torque_frd_nm is not None and self._gamma_t > 0.0:
+                # the torque observer, likewise: the realised torque (saturation: no windup)
+                tau = np.asarray(torque_frd_nm, dtype=float)
+                mem[M_HHAT : M_HHAT + 3] += self.dt_s * (tau - mem[M_TQCMD : M_TQCMD + 3])
+                mem[M_TQCMD : M_TQCMD + 3] = tau
 
     @property
     def feedforward_accel_ned_m_s2(self) -> np.ndarray:
@@ -407,6 +587,9 @@ class PaperAdaptiveController(PaperController):
             self._ff_buf,
             self._ff,
         )
+        gate = 1.0
+        if self._gamma_xy > 0.0:
+            gate = path_gate(t, pos, vel, acc, jerk, yaw, n, ref.t1_s, self._ff_amax, self._ff_buf)
         f, tau, R_d, angle, _ = paper_adaptive_law(
             self._mem,
             ref.v1_ned_m_s,
@@ -431,5 +614,12 @@ class PaperAdaptiveController(PaperController):
             self._ki_z,
             self._i_max,
             self._ff,
+            self._gamma_t,
+            self._gain_L_t,
+            self._tq_max,
+            self._gamma_xy,
+            self._gain_L_xy,
+            self._dxy_max,
+            gate,
         )
         return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)
