@@ -147,6 +147,7 @@ class Environment:
     wind_ned_m_s: np.ndarray
     ground: bool
     turbulence: TurbulenceSpec | None = None
+    com_offset_frd_m: np.ndarray | None = None  # centre of mass from the rotors' centre, body FRD [m]
 
 
 @dataclass(frozen=True)
@@ -384,6 +385,7 @@ def _environment(sec: ConfigSection | None) -> Environment:
         wind_ned_m_s=readonly(_vector(sec, "environment", "wind_ned", default=np.zeros(3))),
         ground=sec.boolean("ground", default=False),
         turbulence=_turbulence(sec, "turbulence") if sec.has("turbulence") else None,
+        com_offset_frd_m=readonly(_vector(sec, "environment", "com_offset_frd")) if sec.has("com_offset_frd") else None,
     )
 
 

@@ -207,6 +207,15 @@ FIELDS: tuple[Field, ...] = (
     ),
     Field("environment", "ground", "true or false", "", "false", "a ground plane at z_ned = 0"),
     Field("environment", "turbulence", "mapping or `off`", "", "off", "Dryden turbulence (below); `off`: none"),
+    Field(
+        "environment",
+        "com_offset_frd",
+        "3 numbers",
+        "m",
+        "[0, 0, 0]",
+        "centre of mass from the rotors' geometric centre, body FRD (SIM_COM_OFS_X/Y/Z; the controllers are not told)",
+        **_sim_range("SIM_COM_OFS_X"),
+    ),
     # -- drag
     Field(
         "drag",

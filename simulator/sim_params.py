@@ -32,6 +32,8 @@ index  name              unit      Plant call
 35     SIM_WIND_SEED     -         turbulence seed
 36     SIM_ENGINE_FAIL   -         ``set_thrust_multipliers``: failed motors, bitmask (bit 0 = 1)
 37     SIM_ENGINE_MUL    -         their thrust multiplier 0..1 (0 = off)
+38-40  SIM_COM_OFS_X/Y/Z m         ``set_com_offset([x, y, z])``: centre of mass from the rotors'
+                                   geometric centre, body FRD (the controllers are not told)
 =====  ================  ========  =========================================================
 
 The battery never changes the physics (thrust does not depend on its voltage); the simulator
@@ -86,6 +88,12 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
     ),
     *SENSOR_PARAMS,
 ) + DISTURBANCE_PARAMS  # turbulence and failed motors (simulator.disturbances)
+# after everything else, so that the MAVLink indices above stay as they were
+COM_NAMES = ("SIM_COM_OFS_X", "SIM_COM_OFS_Y", "SIM_COM_OFS_Z")
+SIM_PARAMS += tuple(
+    ParamSpec(name, 0.0, -0.3, 0.3, "m", f"Centre-of-mass offset from the rotors' geometric centre, body {axis} (FRD).")
+    for name, axis in zip(COM_NAMES, "xyz")
+)
 BATTERY_NAMES = ("SIM_BAT_ENABLE", "SIM_BAT_CAP_AH", "SIM_BAT_CELLS", "SIM_BAT_START")
 BATTERY_REPORT_HZ = 2.0  # BATTERY_STATUS to the autopilot per simulated second
 SIM_PARAM_NAMES: tuple[str, ...] = tuple(s.name for s in SIM_PARAMS)
@@ -117,6 +125,7 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
         "SIM_BAT_CELLS": 6,
         "SIM_BAT_START": 1.0,
         **{spec.name: spec.default for spec in SENSOR_PARAMS},
+        **dict.fromkeys(COM_NAMES, 0.0),
     }
     if scenario is not None:
         env = scenario.environment
@@ -128,6 +137,9 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
         values["SIM_WIND_N"], values["SIM_WIND_E"], values["SIM_WIND_D"] = (float(w) for w in env.wind_ned_m_s)
         values["SIM_GROUND"] = 1 if env.ground else 0
         values.update(getattr(scenario, "sensors", ()))  # (SIM_* name, value) pairs
+        com = getattr(env, "com_offset_frd_m", None)
+        if com is not None:
+            values.update(zip(COM_NAMES, (float(c) for c in com)))
         turb = getattr(env, "turbulence", None)
         if turb is not None:
             values["SIM_WIND_TURB"], values["SIM_WIND_TURB_L"] = turb.intensity_m_s, turb.length_scale_m
@@ -181,6 +193,8 @@ def apply_to_plant(plant, store: ParamStore, names: Iterable[str] = SIM_PARAM_NA
         plant.set_wind([float(store["SIM_WIND_N"]), float(store["SIM_WIND_E"]), float(store["SIM_WIND_D"])])
     if "SIM_GROUND" in names:
         plant.set_ground(bool(store["SIM_GROUND"]), 0.0)
+    if names & set(COM_NAMES):
+        plant.set_com_offset([float(store[n]) for n in COM_NAMES])
 
 
 def speed_factor(store: ParamStore) -> float:
@@ -205,4 +219,5 @@ __all__ = [
     "SENSOR_PARAM_NAMES",
     "FAILURE_EVENT",
     "GUST_EVENT",
+    "COM_NAMES",
 ]

@@ -61,7 +61,9 @@ P_WRENCH_CMD = 32  # ideal actuator: [f (N, along -z body), tau_x, tau_y, tau_z 
 P_MOTOR_TAU = 36  # rotor lag time constant [s]; 0 = ideal
 MAX_ROTORS = 16  # rotors a vehicle may have (the multiplier block below is fixed)
 P_MOTOR_MUL = 37  # MAX_ROTORS rotor thrust multipliers, 0..1, 1 = healthy (failed rotors: SIM_ENGINE_*, injection)
-P_MOTOR_CMD = P_MOTOR_MUL + MAX_ROTORS  # n clipped rotor speed commands [rad/s] follow
+# centre of mass relative to the rotors' geometric centre, body FRD [m], 3 entries (SIM_COM_OFS_*)
+P_COM_OFS = P_MOTOR_MUL + MAX_ROTORS
+P_MOTOR_CMD = P_COM_OFS + 3  # n clipped rotor speed commands [rad/s] follow
 
 
 def param_size(n_motors: int) -> int:

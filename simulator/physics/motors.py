@@ -13,6 +13,13 @@ k_i the rotor's thrust multiplier (1 healthy; a failed rotor, ``SIM_ENGINE_FAIL`
 ``SIM_ENGINE_MUL`` or MAV_CMD_INJECT_FAILURE, makes k_i times its thrust and drag torque: a
 damaged or stopped propeller at the commanded speed). k_i = 1 multiplies exactly, so healthy
 rotors give the same numbers as before the multipliers existed.
+Centre-of-mass offset ``r_c`` (``layout.P_COM_OFS``, body FRD, from the rotors' geometric
+centre, the point eq. (7)'s arms are measured from): the rotor forces ``-T_i e3`` act at ``p_i``,
+so about the centre of mass the torque is ``sum (p_i - r_c) x (-T_i e3) = tau_(7) + f (r_c x e3)
+= tau_(7) + f [r_y, -r_x, 0]`` (a forward CoM, ``r_x > 0``, pitches the nose down). ``r_z``
+makes no torque (the thrusts are parallel to e3). The rotors' drag torques are free moments,
+unchanged; the inertia stays the vehicle file's, about the centre of mass. A zero offset adds
+exactly zero.
 f >= 0 always: real rotors cannot push (see the ideal-wrench actuator in ``plant`` for the
 idealised alternative).
 """
@@ -23,7 +30,7 @@ import math
 
 import numpy as np
 
-from simulator.physics.layout import P_MOTOR_CMD, P_MOTOR_MUL, S_MOTOR
+from simulator.physics.layout import P_COM_OFS, P_MOTOR_CMD, P_MOTOR_MUL, S_MOTOR
 from sitl_common.jit import njit
 
 
@@ -46,7 +53,8 @@ def rotor_wrench(effectiveness, state, params, decay):
     """Eq. (7) at the rotor speeds reached ``decay`` into the current hold interval.
 
     Speeds start at ``state[S_MOTOR:]`` and move towards ``params[P_MOTOR_CMD:]``; each
-    rotor's w^2 is scaled by its thrust multiplier (``layout.P_MOTOR_MUL``).
+    rotor's w^2 is scaled by its thrust multiplier (``layout.P_MOTOR_MUL``); the torque is taken
+    about the centre of mass (``layout.P_COM_OFS``).
     Returns (f [N], tau_x, tau_y, tau_z [N m], body FRD).
     """
     f = 0.0
@@ -60,6 +68,9 @@ def rotor_wrench(effectiveness, state, params, decay):
         tx += effectiveness[1, i] * w2
         ty += effectiveness[2, i] * w2
         tz += effectiveness[3, i] * w2
+    # about the centre of mass, r_c from the geometric centre (module docstring)
+    tx += f * params[P_COM_OFS + 1]
+    ty -= f * params[P_COM_OFS]
     return f, tx, ty, tz
 
 

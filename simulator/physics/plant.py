@@ -326,6 +326,19 @@ class Plant:
         self._params[self._mul : self._mul + self.n_motors] = k
         self._snapshot = None
 
+    @property
+    def com_offset_frd_m(self) -> np.ndarray:
+        """Centre of mass relative to the rotors' geometric centre, body FRD [m]."""
+        return self._params[L.P_COM_OFS : L.P_COM_OFS + 3].copy()
+
+    def set_com_offset(self, offset_frd_m: Sequence[float]) -> None:
+        """Place the centre of mass ``offset_frd_m`` [m] (body FRD) from the rotors' geometric
+        centre: the rotor thrust then makes the extra torque ``f [r_y, -r_x, 0]`` about it
+        (``simulator.physics.motors``). Motors actuator only: an ideal wrench is applied about the
+        centre of mass as commanded. The state stays the centre of mass's; the inertia is unchanged."""
+        self._params[L.P_COM_OFS : L.P_COM_OFS + 3] = _vector(offset_frd_m, 3, "offset_frd_m")
+        self._snapshot = None
+
     def rotor_thrusts_n(self) -> list:
         """Each rotor's thrust now [N] (c_T k_i w_i^2 at the stored speeds), plain floats: the
         truth a failure test reads."""

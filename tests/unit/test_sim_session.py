@@ -67,6 +67,9 @@ def test_table_is_complete_and_ordered():
         "SIM_WIND_SEED",
         "SIM_ENGINE_FAIL",
         "SIM_ENGINE_MUL",
+        "SIM_COM_OFS_X",
+        "SIM_COM_OFS_Y",
+        "SIM_COM_OFS_Z",
     )
     assert all(s.min < s.max and s.unit is not None for s in SIM_PARAMS)
 
