@@ -10,6 +10,8 @@ from gcs_tools.claims.base import Claim, _Builder, _fmt, _lt, adaptive_vs_others
 
 HOVER_TURBULENCE = "hover-turbulence"  # config/scenarios/hover-turbulence.yaml
 CIRCLE_MOTOR_DEGRADED = "circle-motor-degraded"  # config/scenarios/circle-motor-degraded.yaml
+HOVER_MOTOR_DEGRADED = "hover-motor-degraded"  # config/scenarios/hover-motor-degraded.yaml (issue 19)
+HOVER_COM_OFFSET = "hover-com-offset"  # config/scenarios/hover-com-offset.yaml (issue 19)
 FIG = "beyond the paper"
 
 
@@ -45,9 +47,26 @@ def _circle_motor_degraded(b: _Builder, scenario) -> None:
     )  # fmt: skip
 
 
+def _hover_motor_degraded(b: _Builder, scenario) -> None:
+    """Hold at 3 m, motor 1 at 60 % from 2 s (issue 19's targets for that row)."""
+    s = HOVER_MOTOR_DEGRADED
+    _target(b, f"{s}.path_final", "mean position error below 0.05 m in the last 20 %", "path_err_final_m", 0.05, "m")
+    _target(b, f"{s}.no_tumble", "no tumble: position error peaks below 1 m", "pos_err_peak_m", 1.0, "m")
+
+
+def _hover_com_offset(b: _Builder, scenario) -> None:
+    """Hold at 3 m with the centre of mass 3 cm forward: a constant 1.18 N m nose-down torque."""
+    s = HOVER_COM_OFFSET
+    _target(b, f"{s}.path_final", "mean position error below 0.05 m in the last 20 %", "path_err_final_m", 0.05, "m")
+
+
 def _comparisons(get: Callable) -> list[Claim]:
-    """paper-adaptive against paper, Lee and PID on the degraded motor."""
-    return adaptive_vs_others(
+    """paper-adaptive against paper, Lee and PID on the degraded motor and the CoM offset."""
+    final = (("path_err_final_m", "mean path error (last 20 %)", "m"),)
+    return [
+        *adaptive_vs_others(get, HOVER_MOTOR_DEGRADED, FIG, final),
+        *adaptive_vs_others(get, HOVER_COM_OFFSET, FIG, final),
+    ] + adaptive_vs_others(
         get,
         CIRCLE_MOTOR_DEGRADED,
         FIG,
@@ -58,5 +77,10 @@ def _comparisons(get: Callable) -> list[Claim]:
     )
 
 
-CASES = {HOVER_TURBULENCE: _hover_turbulence, CIRCLE_MOTOR_DEGRADED: _circle_motor_degraded}
+CASES = {
+    HOVER_TURBULENCE: _hover_turbulence,
+    CIRCLE_MOTOR_DEGRADED: _circle_motor_degraded,
+    HOVER_MOTOR_DEGRADED: _hover_motor_degraded,
+    HOVER_COM_OFFSET: _hover_com_offset,
+}
 comparisons = _comparisons

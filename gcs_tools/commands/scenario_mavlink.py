@@ -57,6 +57,8 @@ ALL_SCENARIOS = (
     "circle-motor-degraded",  # issue 11: motor 1 at 70 % from 5 s
     "paper-2a-realistic",  # issue 11: paper-2a on the EKF with realistic sensors
     "circle-gps-loss",  # issue 11: the circle on the EKF, GPS off for 3 s
+    "hover-motor-degraded",  # issue 19: hover, motor 1 at 60 % from 2 s
+    "hover-com-offset",  # issue 19: hover, centre of mass 3 cm forward
 )
 PHYSICS_RATE_HZ = 1000.0  # sitl-sim's default, which run_one starts it with
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
