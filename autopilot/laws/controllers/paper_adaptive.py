@@ -135,11 +135,12 @@ PARAMS: tuple[ParamSpec, ...] = (
     ),
     ParamSpec(
         "ADA_TQ_W",
-        30.0,
-        0.0,
         60.0,
+        0.0,
+        200.0,
         "rad/s",
-        "Bandwidth of the body-torque disturbance observer (docs/torque-rejection.md); 0 = off (eq. (17) as printed).",
+        "Bandwidth of the body-torque disturbance observer (docs/torque-rejection.md); 0 = off (eq. (17) as printed). "
+        "Used up to 0.5 / control period (the discrete observer's stability margin).",
     ),
     ParamSpec(
         "ADA_TQ_MAX", 5.0, 0.0, 100.0, "N m", "Bound of each component of the estimated body torque disturbance."
@@ -188,6 +189,7 @@ FF_OFF, FF_PATH, FF_FULL = 0, 1, 2
 _TDOT_DEN_MIN = 0.5
 _TINY_SPEED2 = 1e-12  # |x_d'|^2 [m^2/s^2] below which the reference point is at rest
 _SAT_TOL_N = 1e-6
+_OBS_WDT_MAX = 0.5  # largest observer bandwidth x control period used (Jury's limit: 0.83)
 
 
 @njit
@@ -485,11 +487,12 @@ class PaperAdaptiveController(PaperController):
         self._ff_amax = float(p["ADA_FF_AMAX"])
         self._ff = np.zeros(3)
         self._ff_buf = np.empty(14)
-        w_t = float(p["ADA_TQ_W"])
+        # the discrete observer is stable for w dt < 0.83 (docs/torque-rejection.md section 2): keep a margin
+        w_t = min(float(p["ADA_TQ_W"]), _OBS_WDT_MAX / self.dt_s)
         self._gamma_t = w_t * w_t
         self._gain_L_t = 2.0 * w_t
         self._tq_max = float(p["ADA_TQ_MAX"])
-        w_xy = float(p["ADA_FXY_W"])
+        w_xy = min(float(p["ADA_FXY_W"]), _OBS_WDT_MAX / self.dt_s)
         self._gamma_xy = w_xy * w_xy
         self._gain_L_xy = 2.0 * w_xy
         self._dxy_max = float(p["ADA_FXY_MAX"])
