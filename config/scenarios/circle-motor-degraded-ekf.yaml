@@ -1,4 +1,4 @@
-# circle-motor-degraded (see that file) flown on the EKF with realistic sensors (issue 19, target (6)).
+# Beyond the paper (issue 19): circle-motor-degraded (see that file) flown on the EKF with realistic sensors (seed 3).
 name: circle-motor-degraded-ekf
 duration_s: 15.0
 initial:

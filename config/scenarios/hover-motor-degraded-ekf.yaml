@@ -1,4 +1,4 @@
-# hover-motor-degraded (see that file) flown on the EKF with realistic sensors (issue 19, target (6)).
+# Beyond the paper (issue 19): hover-motor-degraded (see that file) flown on the EKF with realistic sensors (seed 3).
 name: hover-motor-degraded-ekf
 duration_s: 10.0
 initial:

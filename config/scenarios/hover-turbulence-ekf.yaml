@@ -1,4 +1,4 @@
-# hover-turbulence (see that file) flown on the EKF with realistic sensors (issue 19, target (6)).
+# Beyond the paper (issue 19): hover-turbulence (see that file) flown on the EKF with realistic sensors (seed 3).
 name: hover-turbulence-ekf
 duration_s: 20.0
 initial:
