@@ -54,12 +54,19 @@ def thresholds(rows: Sequence[dict], weak_key: str = WEAK_KEY, grow_key: str = G
             "weak": boundary[grow_values[0]],
             "grow": _ramp(at_healthy, grow_key, grow_values),
             "boundary": boundary,
+            "weak_end": weak_values[-1],  # the ramps' last values: held there = the limit is beyond the grid
+            "grow_end": grow_values[-1],
         }
     return out
 
 
-def _cell(v, scale: float = 1.0, unit: str = "") -> str:
-    return "none" if v is None else f"{v * scale:g}{unit}"
+def _cell(v, end, beyond: str, scale: float = 1.0, unit: str = "") -> str:
+    """The threshold; ``none`` if even the first value failed; ``<= / >= end (grid end)`` if the
+    whole ramp held."""
+    if v is None:
+        return "none"
+    text = f"{v * scale:g}{unit}"
+    return f"{beyond} {text} (end of the grid)" if end is not None and v == end else text
 
 
 def markdown(th: dict) -> str:
@@ -74,7 +81,10 @@ def markdown(th: dict) -> str:
         cells = [c]
         for sc in scenarios:
             t = th.get((sc, c), {})
-            cells += [_cell(t.get("weak")), _cell(t.get("grow"), 100.0, " cm")]
+            cells += [
+                _cell(t.get("weak"), t.get("weak_end"), "<="),
+                _cell(t.get("grow"), t.get("grow_end"), ">=", 100.0, " cm"),
+            ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -29,5 +29,5 @@ def test_first_failure_ends_the_ramp(tmp_path):
     assert abs(th[("s", "b")]["weak"] - 0.8) < 1e-9 and th[("s", "b")]["grow"] == 0.01
     assert th[("s", "b")]["boundary"][0.02] is None
     text = markdown(th)
-    assert "| a | 1 | 2 cm |" in text and "| b | 0.8 | 1 cm |" in text
+    assert "| a | 1 | >= 2 cm (end of the grid) |" in text and "| b | 0.8 | 1 cm |" in text
     assert figure(th, tmp_path / "w.png").stat().st_size > 1000

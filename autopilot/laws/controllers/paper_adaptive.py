@@ -143,7 +143,13 @@ PARAMS: tuple[ParamSpec, ...] = (
         "Used up to 0.5 / control period (the discrete observer's stability margin).",
     ),
     ParamSpec(
-        "ADA_TQ_MAX", 5.0, 0.0, 100.0, "N m", "Bound of each component of the estimated body torque disturbance."
+        "ADA_TQ_MAX",
+        12.0,
+        0.0,
+        100.0,
+        "N m",
+        "Bound of each component of the estimated body torque disturbance (the paper vehicle's rotors make at most "
+        "12.8 N m of roll/pitch torque).",
     ),
     ParamSpec(
         "ADA_FXY_W",
