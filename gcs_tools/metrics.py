@@ -49,7 +49,10 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
     "path_settle_s": ("s", "distance to the path stays < 0.05 m after this"),
     "radius_final_m": ("m", "mean horizontal distance from the circle's centre, last 20 %"),
     "track_err_final_m": ("m", "mean |x - x_d(t)|, last 20 %"),
-    "lag_final_s": ("s", "mean time by which x trails x_d(t) along the circle, last 20 %"),
+    "lag_final_s": (
+        "s",
+        "mean time by which x trails x_d(t) along the circle (unwrapped: may exceed a period), last 20 %",
+    ),
     "pos_err_peak_m": ("m", "max |x - x_d(t)| (the overshoot for hold)"),
     "pos_settle_s": ("s", "|x - x_d(t)| stays < 0.05 m after this"),
     "z_err_peak_m": ("m", "max |z - z_d|"),
@@ -139,7 +142,13 @@ def path_distance_m(position_ned_m: np.ndarray, trajectory) -> np.ndarray:
 
 
 def circle_lag_s(position_ned_m: np.ndarray, x_desired_ned_m: np.ndarray, trajectory) -> np.ndarray:
-    """Time [s] by which the vehicle's phase on the circle trails that of x_d(t) (NaN for hold)."""
+    """Time [s] by which the vehicle's phase on the circle trails that of x_d(t) (NaN for hold).
+
+    The phase difference is unwrapped along the log (rows in time order), so a lag that grows past
+    half a period stays a lag: 0.633 s behind on a 1.2 s period is +0.633 s, not -0.56 s. The
+    first row's difference is taken in (-pi, pi] (the run starts on or near x_d(0)); rows where
+    either phase is undefined (not finite) are NaN and do not break the unwrapping of the others.
+    """
     x = np.asarray(position_ned_m, dtype=float)
     if trajectory.type != "circle":
         return np.full(len(x), np.nan)
@@ -148,7 +157,10 @@ def circle_lag_s(position_ned_m: np.ndarray, x_desired_ned_m: np.ndarray, trajec
     phase = np.arctan2(x[:, 1] - c[1], x[:, 0] - c[0])
     phase_d = np.arctan2(xd[:, 1] - c[1], xd[:, 0] - c[0])
     dphi = np.angle(np.exp(1j * (phase_d - phase)))  # wrapped to (-pi, pi]
-    return dphi / float(trajectory.omega_rad_s)
+    ok = np.isfinite(dphi)
+    out = np.full(len(x), np.nan)
+    out[ok] = np.unwrap(dphi[ok]) / float(trajectory.omega_rad_s)
+    return out
 
 
 def _finite_stat(reduce, a) -> float | None:

@@ -105,6 +105,27 @@ def test_lag_behind_the_schedule(case1):
     assert circle_lag_s(x, xd, case1.trajectory)[-1] == pytest.approx(0.7)
 
 
+def test_lag_past_half_a_period_is_not_wrapped():
+    """Issue 26: on paper-2c's 1.2 s period the demo's vehicle trailed x_d(t) by 0.633 s and the
+    metric said -0.56 s (the phase difference wrapped into (-pi, pi]). Here the vehicle starts on
+    x_d(0) and falls behind at 0.1 s per second to 0.8 of a period, then keeps that lag."""
+    sc = load_scenario("paper-2c")
+    r, w = sc.trajectory.radius_m, sc.trajectory.omega_rad_s
+    period = 2 * math.pi / abs(w)
+    t = np.linspace(0.0, sc.duration_s, 5001)
+    lag_true = np.minimum(0.1 * t, 0.8 * period)
+    assert 0.1 * t[-1] * 0.8 > 0.8 * period  # the plateau fills the last 20 %
+    xd = np.column_stack([r * np.cos(w * t), r * np.sin(w * t), np.full(len(t), -3.0)])
+    x = np.column_stack([r * np.cos(w * (t - lag_true)), r * np.sin(w * (t - lag_true)), np.full(len(t), -3.0)])
+    lag = circle_lag_s(x, xd, sc.trajectory)
+    np.testing.assert_allclose(lag, lag_true, atol=1e-9)
+    m = compute_metrics(make_log(t, x, xd), sc)
+    assert m["lag_final_s"] == pytest.approx(0.8 * period, rel=1e-9)  # not 0.8 T - T = -0.24 s
+    x[100, 0] = np.nan  # one undefined row is NaN and does not break the rest
+    lag = circle_lag_s(x, xd, sc.trajectory)
+    assert np.isnan(lag[100]) and np.nanmax(np.abs(lag - lag_true)) < 1e-9
+
+
 def test_hold_point_distance_and_tilt():
     flip = load_scenario("paper-3")
     x = np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 0.0]])
