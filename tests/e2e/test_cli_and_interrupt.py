@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from integration.harness import sigint_as_at_a_terminal
+from integration.harness import EXIT_BOUND_S, sigint_as_at_a_terminal
 
 from gcs_tools.processes import free_udp_ports
 
@@ -106,12 +106,12 @@ def test_ctrl_c_mid_run_leaves_no_child(tmp_path):
         kids.update(_children(p.pid))
         assert len(kids) == 2, "sim and autopilot should both be running"
         p.send_signal(signal.SIGINT)
-        code = p.wait(30)
+        code = p.wait(EXIT_BOUND_S)
     finally:
         if p.poll() is None:
             p.kill()
     assert code == 130
-    gone = time.monotonic() + 10
+    gone = time.monotonic() + EXIT_BOUND_S
     while any(_alive(k) for k in kids) and time.monotonic() < gone:
         time.sleep(0.1)
     assert not any(_alive(k) for k in kids)
@@ -130,8 +130,8 @@ def test_killed_ground_station_leaves_no_child(tmp_path):
         assert len(pids) == 2 and all(_alive(k) for k in pids)
     finally:
         p.kill()
-        p.wait(10)
-    gone = time.monotonic() + 15
+        p.wait(EXIT_BOUND_S)
+    gone = time.monotonic() + EXIT_BOUND_S
     while any(_alive(k) for k in pids) and time.monotonic() < gone:
         time.sleep(0.1)
     assert not any(_alive(k) for k in pids)

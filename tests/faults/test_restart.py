@@ -15,6 +15,7 @@ import signal
 import time
 
 import pytest
+from integration.harness import EXIT_BOUND_S
 from pymavlink.dialects.v20 import common as mavlink2
 
 from .campaign import tlog_check
@@ -36,7 +37,7 @@ def test_sigkill_and_restart(case, hover, figures):
     for name in order:
         getattr(rig, name).send_signal(signal.SIGKILL)
     for name in order:
-        getattr(rig, name).wait(10.0)
+        getattr(rig, name).wait(EXIT_BOUND_S)
     gcs.drain(1.5)  # the survivors notice (the autopilot's heartbeat floor keeps going)
     for k, name in enumerate(order):
         if name == "sim":

@@ -107,6 +107,12 @@ class _Task:
     active: bool = True
 
 
+# An upper bound on waiting for a process to exit after a signal: there only to end a test
+# whose process hangs, never a deadline the test judges (the judgement is the exit code and what
+# the process wrote). On a loaded machine a clean exit took over 20 s (issue 26).
+EXIT_BOUND_S = 180.0
+
+
 class WaitTimeout(AssertionError):
     pass
 

@@ -27,7 +27,7 @@ import pytest
 from gcs_tools.cli import main
 from gcs_tools.link import GcsLink, LinkError, choose_vehicle
 
-from .harness import ARMED_FLAG, Proc
+from .harness import ARMED_FLAG, EXIT_BOUND_S, Proc
 
 START_S = 90.0  # four processes starting at once on a loaded 2-core machine took 12 s
 
@@ -113,9 +113,9 @@ def test_two_vehicles_fly_from_one_ground_station(tmp_path):
         gcs.close()
         fleet.send_signal(signal.SIGTERM)
         try:
-            code = fleet.wait(20.0)
+            code = fleet.wait(EXIT_BOUND_S)
         except subprocess.TimeoutExpired:
-            code = "still running 20 s after SIGTERM"
+            code = f"still running {EXIT_BOUND_S:g} s after SIGTERM"
         fleet.stop()
     assert code == 0, fleet.tail()
     assert "fleet: stopped system 1: autopilot 0 sim 0, system 2: autopilot 0 sim 0" in fleet.stderr_text()

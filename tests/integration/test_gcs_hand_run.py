@@ -18,7 +18,7 @@ import pytest
 from gcs_tools.commands._flight import autopilot_time_s
 from gcs_tools.link import AUTOPILOT, SIMULATOR, open_autopilot
 
-from .harness import AUTOPILOT_COMP, HOLD_MODE, REPO, sigint_as_at_a_terminal
+from .harness import AUTOPILOT_COMP, EXIT_BOUND_S, HOLD_MODE, REPO, sigint_as_at_a_terminal
 from .test_flight import take_off
 
 pytestmark = pytest.mark.timeout(180)
@@ -85,7 +85,7 @@ def test_ctrl_c_during_circle_upload_leaves_the_simulator_running(rig):
         assert any("paused for the upload" in x for x in lines), "".join(lines)
         time.sleep(0.2)
         p.send_signal(signal.SIGINT)
-        out, err = p.communicate(timeout=30.0)
+        out, err = p.communicate(timeout=EXIT_BOUND_S)
     finally:
         if p.poll() is None:
             p.kill()

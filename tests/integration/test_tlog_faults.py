@@ -26,7 +26,7 @@ import time
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
-from .harness import AUTOPILOT_COMP, HOLD_MODE
+from .harness import AUTOPILOT_COMP, EXIT_BOUND_S, HOLD_MODE
 from .test_flight import take_off
 
 NAME = re.compile(r"^\d{4}-\d\d-\d\d_\d\d-\d\d-\d\d_i0(_\d+)?\.tlog$")
@@ -102,7 +102,7 @@ def _signal_flushes(rig_factory, sig):
     gcs.mav.param_set_send(1, AUTOPILOT_COMP, b"PAP_KV", marker, mavlink2.MAV_PARAM_TYPE_REAL32)
     gcs.wait_for("PARAM_VALUE", lambda m: m.param_id == "PAP_KV", 5.0, AUTOPILOT_COMP)
     rig.autopilot.send_signal(sig)  # within a flush period of the PARAM_SET
-    assert rig.autopilot.wait(20.0) == 0, rig.autopilot.tail()
+    assert rig.autopilot.wait(EXIT_BOUND_S) == 0, rig.autopilot.tail()
     (path,) = rig.tlogs()
     msgs, bad = read_log(path)
     assert bad == []
@@ -138,7 +138,7 @@ def test_after_sigkill_every_record_but_the_last_parses_and_little_is_lost(rig_f
     )
     gcs.wait_sim_time(t0 + 3.0, timeout=60.0)
     rig.autopilot.kill()  # SIGKILL to the process group
-    rig.autopilot.wait(10.0)
+    rig.autopilot.wait(EXIT_BOUND_S)
     (path,) = rig.tlogs()
     msgs, bad = read_log(path)
     assert all(i == len(msgs) for i in bad) and len(bad) <= 1, bad  # at most the torn last one

@@ -19,6 +19,7 @@ import math
 import socket
 import time
 
+from integration.harness import EXIT_BOUND_S
 from pymavlink.dialects.v20 import common as mavlink2
 from test_sim_process import STATE_IDS, FakeAutopilot, Peer, peers, sim  # noqa: F401 (fixtures)
 
@@ -152,7 +153,7 @@ def test_64kb_multi_frame_floods_do_not_stall_lockstep(sim, peers):  # noqa: F81
     assert len(heartbeats) >= 3 and max(b - a for a, b in zip(heartbeats, heartbeats[1:])) < 1.5
     # The tool's frames beyond the budget were dropped unparsed; the simulator says so at exit.
     proc.send_signal(2)
-    proc.wait(10)
+    proc.wait(EXIT_BOUND_S)
     err = proc.stderr.read().decode()
     strangers = int(err.split(" strangers' frames")[0].rsplit(" ", 1)[-1])
     assert strangers > 0, err  # the component-1 frames that were looked at

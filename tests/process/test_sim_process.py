@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from integration.harness import EXIT_BOUND_S
 from pymavlink.dialects.v20 import common as mavlink2
 
 from gcs_tools.processes import free_udp_ports
@@ -423,13 +424,13 @@ def test_signal_exits_cleanly(sim, peers, sig):
     ap = peers(FakeAutopilot, port)
     ap.connect()
     proc.send_signal(sig)
-    assert proc.wait(timeout=10) == 0
+    assert proc.wait(timeout=EXIT_BOUND_S) == 0
     assert b"stopped at" in proc.stderr.read()
 
 
 def test_bad_configuration_names_the_problem(sim):
     _, proc = sim("--rate", "300")  # 1000 / 300 is not an integer
-    assert proc.wait(timeout=30) == 2
+    assert proc.wait(timeout=EXIT_BOUND_S) == 2
     assert b"integer multiple" in proc.stderr.read()
 
 
