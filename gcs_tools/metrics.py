@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from gcs_tools.estimator_metrics import EST_METRIC_DOCS, estimator_metrics
+from gcs_tools.path_geometry import polyline_distance_m, schedule_lag_s
 from gcs_tools.run_log import RunLog
 
 FINAL_FRACTION = 0.2  # "final" = the last 20 % of the run
@@ -40,7 +41,7 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
     "diverged": ("", "the run was stopped because the state blew up"),
     "diverge_t_s": ("s", "time of the divergence"),
     "run_duration_s": ("s", "logged time span"),
-    "speed_target_mps": ("m/s", "r*|w| of the circle (0 for hold)"),
+    "speed_target_mps": ("m/s", "r*|w| of the circle (0 for hold; none for the curves of varying speed)"),
     "speed_final_mps": ("m/s", "mean |v|, last 20 %"),
     "speed_std_final_mps": ("m/s", "std of |v|, last 20 % (oscillation)"),
     "speed_settle_s": ("s", "|v| stays within 10 % of r*|w| after this"),
@@ -51,7 +52,8 @@ METRIC_DOCS: dict[str, tuple[str, str]] = {
     "track_err_final_m": ("m", "mean |x - x_d(t)|, last 20 %"),
     "lag_final_s": (
         "s",
-        "mean time by which x trails x_d(t) along the circle (unwrapped: may exceed a period), last 20 %",
+        "mean time by which x trails x_d(t) along the path, last 20 % (circle: unwrapped phase, may exceed a "
+        "period; other curves: the nearest point's time, followed continuously)",
     ),
     "pos_err_peak_m": ("m", "max |x - x_d(t)| (the overshoot for hold)"),
     "pos_settle_s": ("s", "|x - x_d(t)| stays < 0.05 m after this"),
@@ -126,13 +128,18 @@ def tilt_rad(q_wxyz: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(r22, -1.0, 1.0))
 
 
-def path_distance_m(position_ned_m: np.ndarray, trajectory) -> np.ndarray:
+def path_distance_m(position_ned_m: np.ndarray, trajectory, samples_ned_m: np.ndarray | None = None) -> np.ndarray:
     """Distance [m] from each position to the nearest point of the scenario's path.
 
     ``trajectory`` is a :class:`simulator.scenario.TrajectorySpec`: a horizontal circle
-    (centre, radius) or a hold point.
+    (centre, radius) or a hold point in closed form; any other type needs ``samples_ned_m``, the
+    built trajectory's positions (the distance to their polyline, :mod:`gcs_tools.path_geometry`).
     """
     x = np.asarray(position_ned_m, dtype=float)
+    if trajectory.type not in ("circle", "hold"):
+        if samples_ned_m is None:
+            raise ValueError(f"path_distance_m: a {trajectory.type} path needs its samples")
+        return polyline_distance_m(x, samples_ned_m)
     if trajectory.type == "circle":
         c = np.asarray(trajectory.center_ned_m, dtype=float)
         rho = np.hypot(x[:, 0] - c[0], x[:, 1] - c[1])
@@ -230,13 +237,20 @@ def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
         m["lag_final_s"] = _mean(circle_lag_s(x, xd, traj)[fin])
         c = np.asarray(traj.center_ned_m, dtype=float)
         m["radius_final_m"] = _mean(np.hypot(x[fin, 0] - c[0], x[fin, 1] - c[1]))
-    elif traj is not None:
+    elif traj is not None and traj.type == "hold":
         m["speed_target_mps"] = 0.0
+    samples = None
+    if traj is not None and traj.type not in ("circle", "hold"):
+        from gcs_tools.scenario_flight import build_trajectory
+
+        built = build_trajectory(scenario)
+        samples = built.position_ned_m
+        m["lag_final_s"] = _mean(schedule_lag_s(t, x, built.t_s, samples)[fin])
     m["speed_final_mps"] = _mean(speed[fin])
     m["speed_std_final_mps"] = _std(speed[fin])
 
     if traj is not None:
-        path = path_distance_m(x, traj)
+        path = path_distance_m(x, traj, samples)
         m["path_err_final_m"] = _mean(path[fin])
         m["path_err_peak_m"] = _max(path)
         m["path_settle_s"] = settle_time(t, path, PATH_SETTLE_TOL_M)

@@ -1,8 +1,9 @@
 """What flying a scenario means, shared by the in-process runner and the runner through the
 processes, so that both fly exactly the same thing:
 
-- :func:`build_trajectory`: the scenario's x_d(t), a circle over [0, duration] (eq. (29)/(30))
-  or a hold point (eq. (32));
+- :func:`build_trajectory`: the scenario's x_d(t), a circle over [0, duration] (eq. (29)/(30)),
+  a hold point (eq. (32)), or a figure-eight, Lissajous curve or minimum-snap polynomial
+  (:mod:`autopilot.laws.trajectory_shapes`);
 - :func:`upload_samples`: the samples uploaded to the autopilot as SET_POSITION_TARGET_LOCAL_NED,
   quantised as the message carries them (integer milliseconds on the autopilot clock, float32
   position, velocity, acceleration and yaw), and only those the autopilot takes as an upload
@@ -17,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from autopilot.laws import trajectory_shapes as shapes
 from autopilot.laws.trajectory import Trajectory
 
 
@@ -34,11 +36,21 @@ class UploadSamples(NamedTuple):
 
 def build_trajectory(scenario) -> Trajectory:
     """The scenario's x_d(t)."""
-    spec = scenario.trajectory
+    spec, duration = scenario.trajectory, scenario.duration_s
     if spec.type == "circle":
         return Trajectory.circle(
-            spec.radius_m, spec.omega_rad_s, spec.center_ned_m, duration_s=scenario.duration_s, yaw_rad=spec.yaw_rad
+            spec.radius_m, spec.omega_rad_s, spec.center_ned_m, duration_s=duration, yaw_rad=spec.yaw_rad
         )
+    if spec.type == "figure8":
+        return shapes.figure_eight(
+            spec.amplitude_m, spec.omega_rad_s, spec.center_ned_m, duration_s=duration, yaw_rad=spec.yaw_rad
+        )
+    if spec.type == "lissajous":
+        return shapes.lissajous(spec.amplitude_ned_m, spec.omega_ned_rad_s, spec.phase_ned_rad, spec.center_ned_m,
+                                duration_s=duration, yaw_rad=spec.yaw_rad)  # fmt: skip
+    if spec.type == "min_snap":
+        end = max(duration, float(spec.waypoint_t_s[-1]))
+        return shapes.min_snap(spec.waypoints_ned_m, spec.waypoint_t_s, duration_s=end, yaw_rad=spec.yaw_rad)
     return Trajectory.hold(spec.position_ned_m, yaw_rad=spec.yaw_rad)
 
 

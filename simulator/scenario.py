@@ -84,9 +84,9 @@ def _vector(sec: ConfigSection, section: str, key: str, default=_NO_DEFAULT) -> 
     unit = f" {f.unit}" if f.unit else ""
     for i, x in enumerate(v):
         for bad, rule in (
-            (f.ge is not None and x < f.ge, f">= {f.ge:g}"),
-            (f.le is not None and x > f.le, f"<= {f.le:g}"),
-        ):
+            (f.ge is not None and x < f.ge, f">= {f.ge if f.ge is None else format(f.ge, 'g')}"),
+            (f.le is not None and x > f.le, f"<= {f.le if f.le is None else format(f.le, 'g')}"),
+        ):  # a limit may be None (only one side given)
             if bad:
                 raise ConfigError(f"{sec.file}: {sec.key_path(key)}[{i}]: must be {rule}{unit}, got {x:g}{unit}")
     return v
@@ -108,16 +108,23 @@ class TrajectorySpec:
 
     ``circle``: x_d(t) = center_ned_m + radius_m [cos(w t), sin(w t), 0], w = omega_rad_s
     (eq. (29)/(30)); ``position_ned_m`` is None. ``hold``: x_d = position_ned_m (eq. (32));
-    radius_m, omega_rad_s, center_ned_m are None. yaw_rad: heading of b_1d from north
-    (0: b_1d = [1, 0, 0]).
+    radius_m, omega_rad_s, center_ned_m are None. ``figure8``, ``lissajous``, ``min_snap``: the
+    curves of :mod:`autopilot.laws.trajectory_shapes` from the fields named for them (the others
+    None). yaw_rad: heading of b_1d from north (0: b_1d = [1, 0, 0]).
     """
 
-    type: Literal["circle", "hold"]
+    type: Literal["circle", "hold", "figure8", "lissajous", "min_snap"]
     radius_m: float | None
     omega_rad_s: float | None
     center_ned_m: np.ndarray | None
     position_ned_m: np.ndarray | None
     yaw_rad: float = 0.0
+    amplitude_m: float | None = None  # figure8 (omega_rad_s, center_ned_m too)
+    amplitude_ned_m: np.ndarray | None = None  # lissajous (center_ned_m too)
+    omega_ned_rad_s: np.ndarray | None = None
+    phase_ned_rad: np.ndarray | None = None
+    waypoints_ned_m: np.ndarray | None = None  # min_snap: (m, 3) [m] at waypoint_t_s (m,) [s]
+    waypoint_t_s: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -276,6 +283,35 @@ def _trajectory(sec: ConfigSection) -> TrajectorySpec:
             position_ned_m=None,
             yaw_rad=sec.number("yaw_rad", 0.0),
         )
+    if kind == "figure8":
+        omega = _number(sec, "trajectory:figure8", "omega_rad_s")
+        if omega == 0.0:
+            sec.fail("omega_rad_s", "must be non-zero")
+        return TrajectorySpec(
+            type="figure8", radius_m=None, omega_rad_s=omega, position_ned_m=None, yaw_rad=sec.number("yaw_rad", 0.0),
+            center_ned_m=readonly(sec.numbers("center_ned", 3, default=np.zeros(3))),
+            amplitude_m=_number(sec, "trajectory:figure8", "amplitude_m"),
+        )  # fmt: skip
+    if kind == "lissajous":
+        return TrajectorySpec(
+            type="lissajous", radius_m=None, omega_rad_s=None, position_ned_m=None, yaw_rad=sec.number("yaw_rad", 0.0),
+            center_ned_m=readonly(sec.numbers("center_ned", 3, default=np.zeros(3))),
+            amplitude_ned_m=readonly(_vector(sec, "trajectory:lissajous", "amplitude_ned")),
+            omega_ned_rad_s=readonly(sec.numbers("omega_ned", 3)),
+            phase_ned_rad=readonly(sec.numbers("phase_ned", 3, default=np.zeros(3))),
+        )  # fmt: skip
+    if kind == "min_snap":
+        raw = sec.raw("waypoints_ned")
+        if not isinstance(raw, list) or len(raw) < 2:
+            sec.fail("waypoints_ned", f"must be a list of at least 2 points [n, e, d], got {raw!r}")
+        points = sec.matrix("waypoints_ned", (len(raw), 3))
+        times = sec.numbers("waypoint_t_s", len(raw))
+        if not np.all(np.diff(times) > 0.0):
+            sec.fail("waypoint_t_s", f"must be strictly increasing, got {times.tolist()}")
+        return TrajectorySpec(
+            type="min_snap", radius_m=None, omega_rad_s=None, center_ned_m=None, position_ned_m=None,
+            yaw_rad=sec.number("yaw_rad", 0.0), waypoints_ned_m=readonly(points), waypoint_t_s=readonly(times),
+        )  # fmt: skip
     return TrajectorySpec(
         type="hold",
         radius_m=None,

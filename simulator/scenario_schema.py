@@ -94,6 +94,21 @@ SECTIONS: dict[str, tuple[str, str]] = {
         "(eq. (29)/(30)).",
     ),
     "trajectory:hold": ("`trajectory` with `type: hold`", "The desired trajectory x_d(t) = position_ned (eq. (32))."),
+    "trajectory:figure8": (
+        "`trajectory` with `type: figure8`",
+        "A figure-eight (lemniscate of Gerono), x_d(t) = center_ned + a [sin(w t), sin(w t) cos(w t), 0], "
+        "a = amplitude_m, w = omega_rad_s: it starts at the crossing point at its top speed sqrt(2) a |w|.",
+    ),
+    "trajectory:lissajous": (
+        "`trajectory` with `type: lissajous`",
+        "A Lissajous curve, per NED axis k: x_d,k(t) = center_ned[k] + amplitude_ned[k] sin(omega_ned[k] t + "
+        "phase_ned[k]).",
+    ),
+    "trajectory:min_snap": (
+        "`trajectory` with `type: min_snap`",
+        "The minimum-snap polynomial (degree 7 per segment, derivatives to the 6th continuous) through "
+        "waypoints_ned at waypoint_t_s, at rest at the first and the last; it rests at the last after its time.",
+    ),
     "environment": ("`environment`", "The world at t = 0; every key is optional."),
     "drag": (
         "`drag` (in `environment` and in events)",
@@ -186,6 +201,22 @@ FIELDS: tuple[Field, ...] = (
     Field("trajectory:hold", "type", "", "", REQUIRED, "a fixed point", choices=("hold",)),
     Field("trajectory:hold", "position_ned", "3 numbers", "m", REQUIRED, "the point, NED"),
     Field("trajectory:hold", "yaw_rad", "number", "rad", "0", "heading of b_1d from north (0: b_1d = [1, 0, 0])"),
+    # -- trajectory: figure8, lissajous, min_snap (autopilot/laws/trajectory_shapes.py)
+    Field("trajectory:figure8", "type", "", "", REQUIRED, "a horizontal figure-eight", choices=("figure8",)),
+    Field("trajectory:figure8", "amplitude_m", "number", "m", REQUIRED, "half-length a along north", gt=0.0),
+    Field("trajectory:figure8", "omega_rad_s", "number", "rad/s", REQUIRED, "w: one loop in 2 pi / |w|; non-zero"),
+    Field("trajectory:figure8", "center_ned", "3 numbers", "m", "[0, 0, 0]", "the crossing point, NED"),
+    Field("trajectory:figure8", "yaw_rad", "number", "rad", "0", "heading of b_1d from north (0: b_1d = [1, 0, 0])"),
+    Field("trajectory:lissajous", "type", "", "", REQUIRED, "a Lissajous curve", choices=("lissajous",)),
+    Field("trajectory:lissajous", "amplitude_ned", "3 numbers", "m", REQUIRED, "amplitude per axis, NED", ge=0.0),
+    Field("trajectory:lissajous", "omega_ned", "3 numbers", "rad/s", REQUIRED, "angular rate per axis"),
+    Field("trajectory:lissajous", "phase_ned", "3 numbers", "rad", "[0, 0, 0]", "phase per axis"),
+    Field("trajectory:lissajous", "center_ned", "3 numbers", "m", "[0, 0, 0]", "centre, NED"),
+    Field("trajectory:lissajous", "yaw_rad", "number", "rad", "0", "heading of b_1d from north (0: b_1d = [1, 0, 0])"),
+    Field("trajectory:min_snap", "type", "", "", REQUIRED, "a minimum-snap polynomial", choices=("min_snap",)),
+    Field("trajectory:min_snap", "waypoints_ned", "list of 3 numbers", "m", REQUIRED, "at least 2 points, NED"),
+    Field("trajectory:min_snap", "waypoint_t_s", "list of numbers", "s", REQUIRED, "one time per point, increasing"),
+    Field("trajectory:min_snap", "yaw_rad", "number", "rad", "0", "heading of b_1d from north (0: b_1d = [1, 0, 0])"),
     # -- environment
     Field("environment", "drag", "mapping or `off`", "", "off", "aerodynamic drag (below); `off`: none"),
     Field(

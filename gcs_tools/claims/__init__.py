@@ -21,6 +21,7 @@ from gcs_tools.claims.beyond import CIRCLE_WIND_MASS, _circle_wind_mass, _circle
 from gcs_tools.claims.case1 import _case1, _case1_comparisons
 from gcs_tools.claims.case2 import _case2a, _case2b, _case2c
 from gcs_tools.claims.case3 import _case3, _case3_comparisons
+from gcs_tools.claims.curves import CASES as CURVE_CASES
 from gcs_tools.claims.disturbed import CASES as DISTURBED_CASES
 from gcs_tools.claims.disturbed import comparisons as _disturbed_comparisons
 from gcs_tools.claims.estimated import CASES as ESTIMATED_CASES
@@ -39,6 +40,7 @@ _CASES: dict[str, Callable[[_Builder, Any], None]] = {
     CIRCLE_WIND_MASS: _circle_wind_mass,
     **DISTURBED_CASES,  # hover-turbulence, circle-motor-degraded (issue 11)
     **ESTIMATED_CASES,  # paper-2a-realistic, circle-gps-loss (issue 11: on the EKF)
+    **CURVE_CASES,  # figure8, lissajous, min-snap (issue 26)
 }
 
 

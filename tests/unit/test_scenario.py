@@ -265,7 +265,7 @@ BAD = [
     ("initial.attitude", [1, 0, 0, 0.1], "initial.attitude", "unit norm"),
     ("initial.attitude", [1, 0, "0", 0], "initial.attitude[2]", "number"),
     ("initial.attitude", [1, 0], "initial.attitude", "identity"),
-    ("trajectory.type", "figure8", "trajectory.type", "one of circle, hold"),
+    ("trajectory.type", "spiral", "trajectory.type", "one of circle, hold, figure8, lissajous, min_snap"),
     ("trajectory.radius_m", -2.0, "trajectory.radius_m", "> 0"),
     ("trajectory.radius_m", _DELETE, "trajectory.radius_m", "missing"),
     ("trajectory.omega_rad_s", 0.0, "trajectory.omega_rad_s", "non-zero"),

@@ -42,6 +42,12 @@ CIRCLE = {
     ],
 }
 HOLD = {**CIRCLE, "trajectory": {"type": "hold", "position_ned": [0, 0, -1], "yaw_rad": 0.0}}
+FIGURE8 = {**CIRCLE, "trajectory": {"type": "figure8", "amplitude_m": 2.0, "omega_rad_s": 0.5, "center_ned": [0, 0, 0],
+                                     "yaw_rad": 0.0}}  # fmt: skip
+LISSAJOUS = {**CIRCLE, "trajectory": {"type": "lissajous", "amplitude_ned": [2, 2, 0.5], "omega_ned": [0.6, 0.9, 0.3],
+                                       "phase_ned": [0, 0, 0], "center_ned": [0, 0, 0], "yaw_rad": 0.0}}  # fmt: skip
+MIN_SNAP = {**CIRCLE, "trajectory": {"type": "min_snap", "waypoints_ned": [[0, 0, 0], [4, 0, -1], [4, 4, 0]],
+                                      "waypoint_t_s": [0, 4, 8], "yaw_rad": 0.0}}  # fmt: skip
 # every key of `sensors:` (simulator.sensors.params.SCENARIO_KEYS), each at a valid value
 SENSORS = {
     **CIRCLE,
@@ -58,6 +64,9 @@ WHERE = {
     "initial": (CIRCLE, "initial", "initial."),
     "trajectory:circle": (CIRCLE, "trajectory", "trajectory."),
     "trajectory:hold": (HOLD, "trajectory", "trajectory."),
+    "trajectory:figure8": (FIGURE8, "trajectory", "trajectory."),
+    "trajectory:lissajous": (LISSAJOUS, "trajectory", "trajectory."),
+    "trajectory:min_snap": (MIN_SNAP, "trajectory", "trajectory."),
     "environment": (CIRCLE, "environment", "environment."),
     "drag": (CIRCLE, "environment.drag", "environment.drag."),
     "tether": (CIRCLE, "environment.tether", "environment.tether."),
@@ -113,9 +122,31 @@ def test_the_docs_example_loads(tmp_path):
     assert s.name == "paper-2c" and s.environment.tether.length_m == 2.0 and s.events[0].mass_kg == 6.0
 
 
-def test_both_base_documents_load(tmp_path):
-    assert load_scenario(write(tmp_path, CIRCLE)).trajectory.type == "circle"
-    assert load_scenario(write(tmp_path, HOLD)).trajectory.type == "hold"
+def test_every_base_document_loads(tmp_path):
+    for doc in (CIRCLE, HOLD, FIGURE8, LISSAJOUS, MIN_SNAP):
+        assert load_scenario(write(tmp_path, doc)).trajectory.type == doc["trajectory"]["type"]
+
+
+@pytest.mark.parametrize(
+    "change,named,words",
+    [
+        ({"waypoints_ned": [[0, 0, 0]], "waypoint_t_s": [0]}, "trajectory.waypoints_ned", "at least 2"),
+        ({"waypoint_t_s": [0, 4]}, "trajectory.waypoint_t_s", "3"),
+        ({"waypoint_t_s": [0, 4, 4]}, "trajectory.waypoint_t_s", "strictly increasing"),
+        ({"waypoints_ned": [[0, 0, 0], [4, 0], [4, 4, 0]]}, "trajectory.waypoints_ned[1]", "3"),
+    ],
+)
+def test_bad_min_snap_waypoints_are_refused_naming_the_key(tmp_path, change, named, words):
+    data = copy.deepcopy(MIN_SNAP)
+    data["trajectory"].update(change)
+    msg = rejected(tmp_path, data)
+    assert f"bad.yaml: {named}" in msg and words in msg, msg
+
+
+def test_a_zero_figure8_rate_is_refused(tmp_path):
+    data = copy.deepcopy(FIGURE8)
+    data["trajectory"]["omega_rad_s"] = 0.0
+    assert "trajectory.omega_rad_s: must be non-zero" in rejected(tmp_path, data)
 
 
 @pytest.mark.parametrize("f", schema.FIELDS, ids=[f"{f.section or 'top'}.{f.key}" for f in schema.FIELDS])
