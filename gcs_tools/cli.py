@@ -8,6 +8,9 @@ Commands (one sub-parser each):
 - ``scenario --all --in-process --report DIR``: every paper scenario (and paper-1-free, paper-3-ideal) with
   every controller; one report per run in ``DIR/<scenario>/<controller>/`` and the comparison
   ``DIR/summary.md`` + ``DIR/comparison.json`` (the paper's own comparisons included).
+- ``scenario NAME|FILE --controller paper,lee,pid|all --report DIR`` (or ``NAME|FILE --all``): one
+  scenario with each controller, one comparison table and the signals overlaid
+  (:mod:`gcs_tools.commands.scenario_compare`).
 - ``scenario NAME|FILE|--all [--speed X|max] [--attach]`` without ``--in-process``: the same
   through the real ``sitl-sim`` and ``sitl-autopilot`` processes over MAVLink
   (:mod:`gcs_tools.commands.scenario_mavlink`).
@@ -44,6 +47,8 @@ from gcs_tools.commands._common import (
     parse_params,
     positive_float,
 )
+from gcs_tools.commands.scenario_compare import controller_list, fly_controllers
+from gcs_tools.commands.scenario_mavlink import scenario_controllers
 
 PROG = "sitl-gcs"
 
@@ -72,9 +77,12 @@ def _add_scenario(sub) -> None:
     p.add_argument("--in-process", action="store_true", help="plant and flight stack in this process (no UDP)")
     p.add_argument(
         "--controller",
-        choices=CONTROLLER_NAMES,
+        type=controller_list,
         default=None,
-        help="controller (default: paper; with --all: every controller)",
+        metavar="C[,C...]|all",
+        help=f"controller(s): one or more of {', '.join(CONTROLLER_NAMES)} separated by commas, or all "
+        "(default: paper; with --all: every controller); several fly one after the other into one comparison "
+        "(needs --report DIR)",
     )
     p.add_argument("--rate", type=positive_float, default=250.0, metavar="HZ", help="control rate [Hz] (250)")
     p.add_argument(
@@ -124,12 +132,10 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
         from gcs_tools.commands.scenario_mavlink import run
 
         return run(args, out, err)
-    if args.all and args.name:
-        raise UsageError("give NAME|FILE or --all, not both")
     if not args.all and not args.name:
         raise UsageError("give NAME|FILE or --all")
     params = parse_params(args.param)
-    if args.all:
+    if args.all and not args.name:
         if args.report is None:
             raise UsageError("--all needs --report DIR")
         return _run_all(args, params, out, err)
@@ -138,7 +144,18 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
     from gcs_tools.report import brief_lines, write_report
 
     scenario = load(args.name, args.duration)
-    controller = args.controller or "paper"
+    controllers = scenario_controllers(args)
+    if len(controllers) > 1 and args.report is None:
+        raise UsageError("several controllers (--all or --controller a,b,...) need --report DIR")
+    if len(controllers) > 1:
+
+        def fly(scenario, controller, sub, label):
+            log, _ = _run_one(scenario, controller, args, params, err, label)
+            write_report(log, scenario, sub, plots=not args.no_plots, csv=args.csv)
+            return log
+
+        return fly_controllers(scenario, controllers, args.report, fly, out, err, plots=not args.no_plots)
+    controller = controllers[0]
     log, _ = _run_one(scenario, controller, args, params, err, f"{scenario.name} / {controller}")
     if args.report is not None:
         paths = write_report(log, scenario, args.report, plots=not args.no_plots, csv=args.csv)
@@ -152,7 +169,7 @@ def _run_all(args, params, out: TextIO, err: TextIO) -> int:
     from gcs_tools.report import write_comparison, write_report
 
     root: Path = args.report
-    controllers = (args.controller,) if args.controller else CONTROLLER_NAMES
+    controllers = args.controller or CONTROLLER_NAMES
     scenarios = [load(name, args.duration) for name in ALL_SCENARIOS]
     runs, failed = [], []
     total = len(scenarios) * len(controllers)

@@ -5,6 +5,8 @@
 - velocity: |v| and d|v|/dt                                  (Figs. 6, 7b, 8b, 9b)
 - attitude error: angle of R^T R_d                            (Figs. 4, 7c, 8c, 9c, 10c, 11c)
 - position error |x - x_d(t)| and its components (hold case)  (Figs. 10b, 11b)
+- actuation: thrust, tilt, rotor speeds, tether tension       (:mod:`gcs_tools.plots_actuation`)
+- several controllers on one scenario overlaid: :func:`plot_overlay`
 
 Every time plot marks the run's events (a dashed vertical line and a label: the scenario's
 events, or, for a log without a scenario, the changes of the true mass it recorded). Axes show
@@ -26,6 +28,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter
 
+from gcs_tools.plots_actuation import figure_actuation
 from gcs_tools.run_log import RunLog, run_title
 
 AXES = ("x (north)", "y (east)", "z (down)")
@@ -71,7 +74,9 @@ def readable_axes(ax, min_span: float | None = None, axis: str = "y") -> None:
 # --- events -------------------------------------------------------------------------------------
 
 
-def _event_label(event) -> str:
+def event_label(event) -> str:
+    """What an event changes, in words with units (every kind: mass, drag, wind, tether, SIM_* sets,
+    failures, gusts)."""
     parts = []
     if event.mass_kg is not None:
         parts.append(f"mass {event.mass_kg:g} kg")
@@ -82,7 +87,16 @@ def _event_label(event) -> str:
         parts.append("wind [" + ", ".join(f"{w:g}" for w in event.wind_ned_m_s) + "] m/s")
     if event.tether is not None:
         parts.append("tether off" if event.tether == "off" else f"tether {event.tether.length_m:g} m")
-    return ", ".join(parts)
+    for name, value in event.set or ():
+        parts.append(f"{name} = {value:g}")
+    if event.failure is not None:
+        from sitl_common.failures import describe
+
+        parts.append(f"failure: {describe(*event.failure)}")
+    if event.gust is not None:
+        amp = ", ".join(f"{a:g}" for a in event.gust.amplitude_ned_m_s)
+        parts.append(f"gust [{amp}] m/s over {event.gust.duration_s:g} s")
+    return ", ".join(parts) or "event"
 
 
 def run_events(run_log: RunLog, scenario=None) -> list[tuple[float, str]]:
@@ -94,7 +108,7 @@ def run_events(run_log: RunLog, scenario=None) -> list[tuple[float, str]]:
     t0, t1 = float(t[0]), float(t[-1])
     events = tuple(getattr(scenario, "events", ()) or ())
     if scenario is not None:
-        return [(float(e.t_s), _event_label(e)) for e in events if t0 <= e.t_s <= t1]
+        return [(float(e.t_s), event_label(e)) for e in events if t0 <= e.t_s <= t1]
     out = []
     mass = run_log.mass_true_kg
     ok = np.flatnonzero(np.isfinite(mass))
@@ -165,9 +179,14 @@ def figure_xy(run_log: RunLog, scenario=None, events=()) -> Figure:
         phi = np.linspace(0.0, 2.0 * np.pi, 361)
         c, r = np.asarray(traj.center_ned_m, dtype=float), float(traj.radius_m)
         ax.plot(c[1] + r * np.sin(phi), c[0] + r * np.cos(phi), "--", lw=1.0, color="0.6", label=f"circle r = {r:g} m")
-    elif traj is not None:
+    elif traj is not None and traj.type == "hold":
         p = np.asarray(traj.position_ned_m, dtype=float)
         ax.plot([p[1]], [p[0]], "+", ms=12, color="0.4", label="hold point")
+    elif traj is not None:
+        from gcs_tools.scenario_flight import build_trajectory
+
+        p = build_trajectory(scenario).position_ned_m
+        ax.plot(p[:, 1], p[:, 0], "--", lw=1.0, color="0.6", label=f"path ({traj.type})")
     ax.plot(xd[:, 1], xd[:, 0], ":", lw=1.5, color="k", label="x_d(t)")
     ax.plot(x[:, 1], x[:, 0], "-", lw=1.2, label="x")
     if len(x):
@@ -291,6 +310,7 @@ def run_figures(run_log: RunLog, scenario=None) -> dict[str, Figure]:
         "xy": figure_xy(run_log, scenario, events),
         "velocity": figure_velocity(run_log, target, events),
         "attitude_error": figure_attitude_error(run_log, events),
+        "actuation": figure_actuation(run_log, events, mark_events, _title(run_log, "thrust, tilt, rotors, tether")),
     }
     if traj is None or traj.type == "hold":
         figures["position_error"] = figure_position_error(run_log, events)
@@ -344,6 +364,73 @@ def plot_comparison(
                 ax.set_title(name, fontsize=10)
             if i == len(signals) - 1:
                 ax.set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+OVERLAY_SIGNALS = ("pos_err", "path_err", "att_err", "speed", "thrust", "tilt")
+_OVERLAY_LABELS = {
+    "pos_err": ("|x - x_d(t)| [m]", "m"),
+    "path_err": ("path error [m]", "m"),
+    "att_err": ("att. error [rad]", "rad"),
+    "speed": ("|v| [m/s]", "m/s"),
+    "thrust": ("thrust [N]", None),
+    "tilt": ("tilt [deg]", None),
+}
+
+
+def _overlay_signal(sig: str, log: RunLog, traj, samples) -> np.ndarray:
+    from gcs_tools.metrics import path_distance_m, tilt_rad
+
+    x, xd = log.position_ned_m, log.x_desired_ned_m
+    if sig == "pos_err":
+        return np.linalg.norm(x - xd, axis=1)
+    if sig == "path_err":
+        return path_distance_m(x, traj, samples)
+    if sig == "att_err":
+        return log.att_err_rad
+    if sig == "speed":
+        return np.linalg.norm(log.velocity_ned_m_s, axis=1)
+    if sig == "thrust":
+        return log.thrust_n
+    if sig == "tilt":
+        return np.degrees(tilt_rad(log.q_wxyz))
+    raise ValueError(f"unknown signal {sig!r}")
+
+
+def plot_overlay(
+    logs: Mapping[str, RunLog], path: str | Path, scenario=None, signals: Sequence[str] = OVERLAY_SIGNALS,
+    title: str = "",
+) -> Path:  # fmt: skip
+    """One scenario flown by several controllers, overlaid: one panel per signal, one colour per
+    controller (the key of ``logs``), the scenario's events marked and labelled. ``signals``: any
+    of 'pos_err' (|x - x_d(t)| [m]), 'path_err' (distance to the path [m], needs ``scenario``),
+    'att_err' [rad], 'speed' [m/s], 'thrust' [N], 'tilt' [deg]."""
+    samples = None
+    traj = getattr(scenario, "trajectory", None)
+    if traj is not None and traj.type not in ("circle", "hold"):
+        from gcs_tools.scenario_flight import build_trajectory
+
+        samples = build_trajectory(scenario).position_ned_m
+    signals = [s for s in signals if s != "path_err" or traj is not None]
+    fig = Figure(figsize=(7.5, 2.0 * len(signals) + 0.6))
+    axs = fig.subplots(len(signals), 1, sharex=True, squeeze=False)[:, 0]
+    events = ()
+    for name, log in logs.items():
+        events = events or run_events(log, scenario)
+        for ax, sig in zip(axs, signals):
+            ax.plot(log.t_s, _overlay_signal(sig, log, traj, samples), lw=1.0, label=name)
+    for i, (ax, sig) in enumerate(zip(axs, signals)):
+        ylabel, unit = _OVERLAY_LABELS[sig]
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        if unit:
+            readable_axes(ax, MIN_SPAN[unit])
+        mark_events(ax, events, labels=i == 0)
+    axs[0].legend(loc="upper right", fontsize=8, ncol=len(logs))
+    axs[-1].set_xlabel("t [s]")
     if title:
         fig.suptitle(title, fontsize=11)
     fig.tight_layout()

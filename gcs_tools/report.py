@@ -15,6 +15,7 @@ from typing import Any
 from gcs_tools.claims import Claim, evaluate_claims
 from gcs_tools.metrics import METRIC_DOCS, compute_metrics
 from gcs_tools.plots import plot_run
+from gcs_tools.report_scenario import scenario_markdown, scenario_text
 from gcs_tools.run_log import RunLog, jsonable, run_title
 
 RUN_LOG_NAME = "run_log.npz"
@@ -139,7 +140,7 @@ def brief_lines(run_log: RunLog, scenario, extra: Mapping[str, Any] | None = Non
 
 
 def summary_markdown(
-    run_log: RunLog, metrics: Mapping[str, Any], claims: list[Claim], figures: Mapping[str, Path]
+    run_log: RunLog, metrics: Mapping[str, Any], claims: list[Claim], figures: Mapping[str, Path], scenario=None
 ) -> str:
     meta = run_log.metadata
     lines = [f"# Run {run_title(meta)}", ""]
@@ -168,6 +169,8 @@ def summary_markdown(
             "thrust allowed); no rotor can do this"
         )
     lines.append("")
+    if scenario is not None:
+        lines += scenario_markdown(scenario)
     lines.append("## The paper's claims")
     lines.append("")
     if claims:
@@ -219,12 +222,13 @@ def write_report(
         "metrics": metrics,
         "claims": [c.to_dict() for c in claims],
         "files": {k: p.name for k, p in paths.items()},
+        "scenario_file": scenario_text(scenario) if scenario is not None else None,
     }
     metrics_path = out_dir / METRICS_NAME
     metrics_path.write_text(json.dumps(jsonable(doc), indent=2, sort_keys=False) + "\n")
     paths["metrics"] = metrics_path
     summary_path = out_dir / SUMMARY_NAME
-    summary_path.write_text(summary_markdown(run_log, metrics, claims, figures))
+    summary_path.write_text(summary_markdown(run_log, metrics, claims, figures, scenario))
     paths["summary"] = summary_path
     return paths
 
@@ -268,7 +272,9 @@ RUN_TABLE_KEYS = (
     ("att_err_settle_s", "att<0.1 [s]"),
     ("pos_settle_s", "pos settle [s]"),
     ("pos_err_peak_m", "pos peak [m]"),
+    ("lag_final_s", "lag [s]"),
     ("tilt_max_deg", "tilt max [deg]"),
+    ("thrust_max_n", "thrust max [N]"),
 )
 
 
@@ -283,7 +289,7 @@ def write_comparison(
         plots: also draw the side-by-side figures of the paper's comparisons.
     """
     from gcs_tools.claims import evaluate_comparisons
-    from gcs_tools.plots import plot_comparison
+    from gcs_tools.plots import plot_comparison, plot_overlay
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -308,15 +314,26 @@ def write_comparison(
     comparisons = evaluate_comparisons(by_run)
 
     figures: dict[str, Path] = {}
+    titles = {name: spec[3] for name, spec in COMPARISON_FIGURES.items()}
     if plots:
         for name, (scen, ctrls, signals, title) in COMPARISON_FIGURES.items():
             sel = {c: logs[(scen, c)] for c in ctrls if (scen, c) in logs}
             if len(sel) >= 2:
                 figures[name] = plot_comparison(sel, out_dir / f"{name}.png", signals, title)
+        for scen in dict.fromkeys(r[0].name for r in runs):  # every scenario flown by several controllers
+            flown = [(r[1], r[2], r[0]) for r in runs if r[0].name == scen]
+            if len(flown) >= 2:
+                path = out_dir / f"overlay_{scen}.png"
+                title = f"{scen}: {', '.join(c for c, _, _ in flown)} overlaid"
+                figures[f"overlay_{scen}"] = plot_overlay({c: log for c, log, _ in flown}, path, flown[0][2],
+                                                          title=title)  # fmt: skip
+                titles[f"overlay_{scen}"] = title
 
     sources = {r[2].metadata.get("source", "in-process") for r in runs}
     where = "in process" if sources <= {"in-process"} else "through the sitl-sim and sitl-autopilot processes"
-    lines = [f"# Paper scenarios, every controller ({where})", ""]
+    names = list(dict.fromkeys(r[0].name for r in runs))
+    heading = f"{names[0]}, {len(runs)} controllers" if len(names) == 1 else "Paper scenarios, every controller"
+    lines = [f"# {heading} ({where})", ""]
     if runs:
         meta0 = runs[0][2].metadata
         lines.append(
@@ -344,6 +361,8 @@ def write_comparison(
         lines.append("| " + " | ".join(cells) + " |")
     for scen, ctrl, msg in failed:
         lines.append(f"| {scen} | {ctrl} | run failed: {_md_escape(msg)} |")
+    if len(names) == 1:
+        lines += ["", *scenario_markdown(runs[0][0])]
     lines += ["", "## The paper's comparisons between controllers", ""]
     if comparisons:
         lines.extend(claims_table(comparisons, with_run=True))
@@ -358,7 +377,7 @@ def write_comparison(
     if figures:
         lines += ["", "## Figures", ""]
         for name, path in figures.items():
-            lines.append(f"### {COMPARISON_FIGURES[name][3]}")
+            lines.append(f"### {titles[name]}")
             lines.append("")
             lines.append(f"![{name}]({path.name})")
             lines.append("")

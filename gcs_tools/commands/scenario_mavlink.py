@@ -15,7 +15,8 @@ autopilot's .tlog into a RunLog and write the same report as the in-process runn
 With ``--attach``: use the running processes at ``--connect URL``: pause the simulator, set its
 SIM_* environment to the scenario's, schedule the scenario's events relative to the start, and
 fly from the vehicle's current state (the initial state cannot be set over MAVLink); the log's
-time axis starts at the upload's start. ``--all``: every scenario with every controller.
+time axis starts at the upload's start. ``--all``: every scenario with every controller; with a
+NAME|FILE, or ``--controller a,b,c`` / ``all``: that scenario with each (:mod:`gcs_tools.commands.scenario_compare`).
 """
 
 from __future__ import annotations
@@ -432,16 +433,23 @@ def add_mavlink_arguments(p: argparse.ArgumentParser) -> None:
     add_connect(p)
 
 
+def scenario_controllers(args) -> tuple[str, ...]:
+    """The controllers a scenario run flies: ``--controller`` (a tuple), every one for ``--all``
+    with a NAME|FILE (the one scenario with every controller), else paper."""
+    if args.controller:
+        return args.controller
+    return CONTROLLER_NAMES if args.all and args.name else ("paper",)
+
+
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
-        if args.all and args.name:
-            raise UsageError("give NAME|FILE or --all, not both")
         if not args.all and not args.name:
             raise UsageError("give NAME|FILE or --all")
-        if args.all and args.report is None:
-            raise UsageError("--all needs --report DIR")
-        if args.all and args.attach:
-            raise UsageError("--all starts its own processes; it cannot --attach")
+        controllers = scenario_controllers(args)
+        if (args.all or len(controllers) > 1) and args.report is None:
+            raise UsageError("--all and several controllers need --report DIR")
+        if (args.all or len(controllers) > 1) and args.attach:
+            raise UsageError("--all and several controllers start their own processes; they cannot --attach")
         params = parse_params(args.param)
         attach = connect_url(args) if args.attach else None
 
@@ -452,11 +460,24 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
 
             return say
 
+        if args.name and len(controllers) > 1:
+            from gcs_tools.commands.scenario_compare import fly_controllers
+
+            def fly(scenario, controller, sub, label):
+                log, _ = run_one(
+                    scenario, controller, report_dir=sub, rate_hz=args.rate, speed=args.speed, params=params,
+                    plots=not args.no_plots, progress=progress(label),
+                    signing_key_file=getattr(args, "signing_key", None),
+                )  # fmt: skip
+                return log
+
+            scenario = load(args.name, args.duration)
+            return fly_controllers(scenario, controllers, args.report, fly, out, err, plots=not args.no_plots)
         if not args.all:
             from gcs_tools.report import brief_lines
 
             scenario = load(args.name, args.duration)
-            controller = args.controller or "paper"
+            controller = controllers[0]
             log, paths = run_one(
                 scenario,
                 controller,
@@ -487,7 +508,7 @@ def _run_all(args, params, out, err, progress) -> int:
     from gcs_tools.report import write_comparison
 
     root: Path = args.report
-    controllers = (args.controller,) if args.controller else CONTROLLER_NAMES
+    controllers = args.controller or CONTROLLER_NAMES
     runs, failed = [], []
     t_all = time.perf_counter()
     total = len(ALL_SCENARIOS) * len(controllers)

@@ -20,10 +20,12 @@ def run(*argv):
         ((), "COMMAND is required"),
         (("frobnicate",), "invalid choice"),
         (("scenario", "--in-process"), "give NAME|FILE or --all"),
-        (("scenario", "paper-1", "--all", "--in-process"), "not both"),
+        (("scenario", "paper-1", "--all", "--in-process"), "need --report DIR"),
+        (("scenario", "paper-1", "--in-process", "--controller", "paper,lee"), "need --report DIR"),
+        (("scenario", "paper-1", "--in-process", "--controller", "paper,nope"), "'paper,nope': give one or more"),
         (("scenario", "--all", "--in-process"), "needs --report"),
         (("scenario", "no-such-scenario", "--in-process"), "no scenario named 'no-such-scenario'"),
-        (("scenario", "paper-1", "--in-process", "--controller", "nope"), "invalid choice: 'nope'"),
+        (("scenario", "paper-1", "--in-process", "--controller", "nope"), "'nope': give one or more of paper"),
         (("scenario", "paper-1", "--in-process", "--rate", "abc"), "'abc' is not a number"),
         (("scenario", "paper-1", "--in-process", "--rate", "300"), "integer multiple"),
         (("scenario", "paper-1", "--in-process", "--param", "PAP_KP"), "expected NAME=VALUE"),
@@ -70,3 +72,25 @@ def test_short_in_process_run_writes_a_report(tmp_path):
 def test_help_exits_zero(capsys):
     assert main(["--help"]) == 0
     assert "scenario" in capsys.readouterr().out
+
+
+def test_one_scenario_with_several_controllers_writes_one_comparison(tmp_path):
+    """Issue 26: ``scenario FILE --controller lee,pid`` flies each and writes one comparison table
+    and the overlaid figure, next to each run's own report (a copy of a shipped file: any file)."""
+    src = tmp_path / "my-eight.yaml"
+    src.write_text(
+        open("config/scenarios/figure8.yaml", encoding="utf-8").read().replace("name: figure8", "name: my-eight")
+    )
+    code, out, err = run("scenario", str(src), "--in-process", "--controller", "lee,pid", "--duration", "2",
+                         "--report", str(tmp_path / "r"))  # fmt: skip
+    assert code == 0, err
+    summary = tmp_path / "r" / "summary.md"
+    assert f"comparison: {summary}" in out
+    md = summary.read_text()
+    for c in ("lee", "pid"):
+        assert f"| my-eight | {c} | no |" in md
+        assert (tmp_path / "r" / "my-eight" / c / "summary.md").is_file()
+    assert "overlay_my-eight.png" in md and (tmp_path / "r" / "overlay_my-eight.png").is_file()
+    assert "type: figure8" in md  # the scenario file, embedded
+    doc = json.loads((tmp_path / "r" / "comparison.json").read_text())
+    assert [r["controller"] for r in doc["runs"]] == ["lee", "pid"]

@@ -97,3 +97,43 @@ def test_comparison_files(short_runs, tmp_path):
     assert doc["failed"][0]["error"] == "boom"
     md = paths["summary"].read_text()
     assert "paper-2c/paper/summary.md" in md and "run failed: boom" in md
+
+
+def test_report_embeds_the_scenario_file_lists_environment_and_events_and_draws_actuation(tmp_path):
+    """Issue 26: a report stores the scenario's contents (not only its path), lists its environment
+    and events in words, labels every event (a gust, SIM_* sets, failures too) and has the thrust,
+    tilt, rotor speed and tether tension figure."""
+    from gcs_tools.plots import EVENT_GID, run_figures
+
+    sc = dataclasses.replace(load_scenario("hover-turbulence"), duration_s=8.5)  # its gust is at 8 s
+    log = run_scenario(sc, "lee")
+    paths = write_report(log, sc, tmp_path / "r")
+    text = open(sc.source, encoding="utf-8").read()
+    doc = json.loads(paths["metrics"].read_text())
+    assert doc["scenario_file"] == text
+    md = paths["summary"].read_text()
+    assert text.strip() in md and "## Scenario" in md
+    assert "- turbulence: Dryden sigma" in md and "- wind NED: [" in md
+    (gust,) = [e for e in sc.events if e.gust is not None]
+    amp = ", ".join(f"{a:g}" for a in gust.gust.amplitude_ned_m_s)
+    label = f"gust [{amp}] m/s over {gust.gust.duration_s:g} s"
+    assert f"- t = {gust.t_s:g} s: {label}" in md
+    figs = run_figures(log, sc)
+    texts = [t.get_text() for t in figs["position"].axes[0].texts if t.get_gid() == EVENT_GID]
+    assert label in texts
+    assert paths["plot_actuation"].is_file()
+    ylabels = [ax.get_ylabel() for ax in figs["actuation"].axes]
+    assert ylabels == ["thrust f [N]", "tilt [deg]", "rotor speed [rad/s]", "tether tension [N]"]
+    rotor_lines = [line for line in figs["actuation"].axes[2].get_lines() if line.get_gid() != EVENT_GID]
+    assert len(rotor_lines) == 4
+    np.testing.assert_array_equal(rotor_lines[0].get_ydata(), log.motor_speeds_rad_s[:, 0])
+
+
+def test_event_labels_name_sets_and_failures():
+    from gcs_tools.plots import event_label
+
+    sc = load_scenario("circle-motor-degraded")
+    assert event_label(sc.events[0]) == "SIM_ENGINE_FAIL = 1, SIM_ENGINE_MUL = 0.7"
+    from simulator.scenario import Event
+
+    assert event_label(Event(t_s=1.0, failure=(101, 1, 2))) == "failure: motor 2 off"
