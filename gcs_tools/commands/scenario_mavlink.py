@@ -58,6 +58,9 @@ ALL_SCENARIOS = (
     "circle-motor-degraded",  # issue 11: motor 1 at 70 % from 5 s
     "paper-2a-realistic",  # issue 11: paper-2a on the EKF with realistic sensors
     "circle-gps-loss",  # issue 11: the circle on the EKF, GPS off for 3 s
+    "figure8",  # issue 26: the lemniscate of Gerono
+    "lissajous",  # issue 26: a 2 : 3 : 1 Lissajous curve in three dimensions
+    "min-snap",  # issue 26: a minimum-snap polynomial through waypoints
 )
 PHYSICS_RATE_HZ = 1000.0  # sitl-sim's default, which run_one starts it with
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines

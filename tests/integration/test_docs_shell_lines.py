@@ -1,0 +1,200 @@
+"""Every shell line of README.md and docs/*.md (the ```sh and ```bash blocks) is checked by a test
+(issue 26: the docs' `param set ... --sim` did not exist). Each line gets one scheme, and a line
+no scheme takes fails :func:`test_every_documented_shell_line_has_a_scheme`:
+
+- ``sitl-gcs ...``, ``sitl-sim ...``, ``sitl-autopilot ...``: parsed by the program's own argument
+  parser (the same ``build_parser()`` the command runs), so a wrong option or value fails;
+- ``sitl-gcs scenario ... --in-process``: run for real, with ``--duration 0.5`` (a file named
+  ``my-run.yaml`` in the docs becomes a copy of a shipped scenario);
+- the README's "Running it by hand" ``sitl-gcs`` lines (takeoff, circle, goto, mission, land,
+  telemetry): run for real, in order, against real sitl-sim and sitl-autopilot processes (free
+  ports, ``--speed max``; ``--connect`` to the rig's GCS link added; ``telemetry`` ended by SIGINT
+  after a second), in :func:`test_the_hand_run_session_runs` (slow tier: ``-m "not slow"`` leaves it);
+- ``python docs/examples/fly_circle.py``: run for real by tests/integration/test_example_client.py
+  (here: the file exists);
+- ``make X``: X is a target of the Makefile (``make -n X``, which runs nothing);
+- ``. .venv/bin/activate``: what ``make`` creates (the Makefile's venv path);
+- ``mavproxy.py ...``, ``dask scheduler|worker ...``: every option the line uses is in the tool's
+  own ``--help`` (their behaviour is tested elsewhere: tests/clients for MAVProxy, tests/process
+  for the Dask cluster);
+- ``(...; echo "...") | mavproxy.py ...``: the mavproxy part as above (the piped text is MAVProxy's
+  own command language, flown by tests/clients/test_mavproxy.py).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import io
+import re
+import shlex
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+VENV_BIN = Path(sys.executable).parent
+HAND_RUN_TOOLS = ("telemetry", "takeoff", "circle", "goto", "mission", "land")
+
+
+def shell_lines() -> list[tuple[str, str]]:
+    """(where, line) of every command in the docs' sh/bash blocks: continuation lines joined,
+    comments and blank lines dropped; ``&&`` and ``;`` chains split into their commands."""
+    out = []
+    for path in DOCS:
+        text = path.read_text(encoding="utf-8")
+        for block in re.finditer(r"```(?:sh|bash)\n(.*?)```", text, re.S):
+            joined = block.group(1).replace("\\\n", " ")
+            for k, raw in enumerate(joined.splitlines()):
+                words = shlex.split(raw, comments=True)
+                if words:
+                    out.append((f"{path.name} block at {block.start()} line {k + 1}", shlex.join(words)))
+    return out
+
+
+def _commands(line: str) -> list[list[str]]:
+    words = shlex.split(line)
+    cmds, cur = [], []
+    for w in words:
+        if w in ("&&", ";", "|", "&"):
+            cmds.append(cur)
+            cur = []
+        else:
+            cur.append(w)
+    return [c for c in [*cmds, cur] if c]
+
+
+def _parser(prog: str):
+    if prog == "sitl-gcs":
+        from gcs_tools.cli import build_parser
+    elif prog == "sitl-sim":
+        from simulator.__main__ import build_parser
+    else:
+        from autopilot.__main__ import build_parser
+    return build_parser()
+
+
+def _parses(prog: str, argv: list[str]) -> None:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            _parser(prog).parse_args(argv)
+        except SystemExit:  # sitl-sim's and sitl-autopilot's parsers: usage on stderr
+            raise AssertionError(f"{prog} {shlex.join(argv)}: {err.getvalue().strip()}") from None
+        except ValueError as exc:  # sitl-gcs's parser raises its UsageError
+            raise AssertionError(f"{prog} {shlex.join(argv)}: {exc}") from None
+
+
+@functools.cache
+def _help(tool: tuple[str, ...]) -> str:
+    exe = shutil.which(tool[0], path=str(VENV_BIN)) or shutil.which(tool[0])
+    assert exe, f"{tool[0]} is not installed"
+    run = subprocess.run([exe, *tool[1:], "--help"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    return run.stdout + run.stderr
+
+
+def _help_has_options(tool: list[str], options: list[str]) -> None:
+    text = _help(tuple(tool))
+    for opt in options:
+        assert re.search(rf"(?<![\w-]){re.escape(opt)}(?![\w-])", text), f"{shlex.join(tool)} --help lacks {opt}"
+
+
+def check(cmd: list[str]) -> str:
+    """Check one command by its scheme (module docstring); returns the scheme's name."""
+    prog, args = cmd[0], cmd[1:]
+    if prog in ("sitl-gcs", "sitl-sim", "sitl-autopilot"):
+        _parses(prog, args)
+        return "parsed"
+    if prog == "make":
+        run = subprocess.run(["make", "-n", *args], cwd=ROOT, capture_output=True, text=True, timeout=60)
+        assert run.returncode == 0, f"make -n {shlex.join(args)}: {run.stderr}"
+        return "make target"
+    if prog == "." and args == [".venv/bin/activate"]:
+        assert "VENV := .venv" in (ROOT / "Makefile").read_text()
+        return "venv"
+    if prog == "python" and args and args[0] == "docs/examples/fly_circle.py":
+        assert (ROOT / args[0]).is_file()
+        return "run by tests/integration/test_example_client.py"
+    if prog == "mavproxy.py":
+        _help_has_options(["mavproxy.py"], [a.split("=")[0] for a in args if a.startswith("--")])
+        return "--help"
+    if prog == "dask" and args and args[0] in ("scheduler", "worker"):
+        _help_has_options(["dask", args[0]], [a for a in args if a.startswith("--")])
+        return "--help"
+    if prog in ("sleep", "echo") or prog.startswith("("):
+        return "piped text"
+    raise AssertionError(f"no scheme for {shlex.join(cmd)}")
+
+
+LINES = shell_lines()
+
+
+def test_every_documented_shell_line_has_a_scheme():
+    assert len(LINES) > 40  # the extraction finds the blocks
+    for where, line in LINES:
+        for cmd in _commands(line):
+            try:
+                check(cmd)
+            except AssertionError as exc:
+                raise AssertionError(f"{where}: {line}\n{exc}") from None
+
+
+def test_the_docs_param_set_line_is_one_the_tool_takes():
+    """The line that used to say `param set SIM_GPS_LAG_MS 200 --sim` (no such option)."""
+    text = (ROOT / "docs" / "scenarios.md").read_text()
+    assert "200 --sim" not in text
+    _parses("sitl-gcs", ["param", "set", "SIM_GPS_LAG_MS", "200"])
+    with pytest.raises(AssertionError, match="unrecognized arguments: --sim"):
+        _parses("sitl-gcs", ["param", "set", "SIM_GPS_LAG_MS", "200", "--sim"])
+
+
+IN_PROCESS = [line for _, line in LINES if line.startswith("sitl-gcs scenario") and "--in-process" in line]
+
+
+@pytest.mark.parametrize("line", IN_PROCESS)
+def test_documented_in_process_scenarios_run(line, tmp_path):
+    from gcs_tools.cli import main
+
+    argv = shlex.split(line)[1:]
+    if "my-run.yaml" in argv:
+        mine = tmp_path / "my-run.yaml"
+        shutil.copy(ROOT / "config" / "scenarios" / "paper-1.yaml", mine)
+        argv[argv.index("my-run.yaml")] = str(mine)
+    out, err = io.StringIO(), io.StringIO()
+    assert main([*argv, "--duration", "0.5"], out=out, err=err) == 0, err.getvalue()
+    assert "diverged=no" in out.getvalue(), out.getvalue()
+
+
+def _hand_run_block() -> list[str]:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = text.split("## Running it by hand", 1)[1].split("```sh\n", 1)[1].split("```", 1)[0]
+    lines = [shlex.join(shlex.split(raw, comments=True)) for raw in block.splitlines()]
+    return [line for line in lines if line.startswith("sitl-gcs ")]
+
+
+@pytest.mark.slow
+def test_the_hand_run_session_runs(rig_factory):
+    """The README's hand session, its sitl-gcs lines in order against real processes."""
+    rig = rig_factory()  # sitl-sim --speed max + sitl-autopilot on free ports
+    url = f"udpout:127.0.0.1:{rig.ports.gcs_local}"
+    lines = _hand_run_block()
+    assert [shlex.split(x)[1] for x in lines] == ["telemetry", "takeoff", "circle", "goto", "mission", "land"]
+    bounds = 600.0  # an upper bound only, for a hung tool: the judgement is each exit code
+    for line in lines:
+        for cmd in _commands(line):
+            argv = [str(VENV_BIN / "sitl-gcs"), *cmd[1:], "--connect", url]
+            if cmd[1] == "telemetry":
+                p = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                first = p.stdout.readline()  # one live status line
+                p.send_signal(signal.SIGINT)
+                out, err = p.communicate(timeout=bounds)
+                assert first.strip(), err
+                continue
+            run = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=bounds)
+            assert run.returncode == 0, f"{shlex.join(cmd)}: exit {run.returncode}\n{run.stdout}\n{run.stderr}"
