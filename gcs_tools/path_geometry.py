@@ -6,14 +6,17 @@
   apart this is the distance to the curve within a few micrometres on the paths flown here);
 - :func:`schedule_lag_s`: t - tau(t) [s], where tau is the time of the path point nearest the
   vehicle, followed continuously (each row searches within ``window_s`` of the previous tau), so
-  a figure-eight's crossing does not make the nearest point jump to the other lobe; among equally
-  near samples (a schedule at rest) the one nearest in time to t.
+  a figure-eight's crossing does not make the nearest point jump to the other lobe; among samples
+  within :data:`TIE_M` of the nearest (a schedule at rest) the one nearest in time to t.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+
+TIE_M = 1e-3  # [m] nearest-point candidates closer than this to the nearest count as equally near
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -60,9 +63,11 @@ def schedule_lag_s(t_s: np.ndarray, position_ned_m: np.ndarray, path_t_s: np.nda
         lo = np.searchsorted(pt, tau - window_s)
         hi = np.searchsorted(pt, tau + window_s + max(t[k] - prev_t, 0.0), side="right")
         d2 = np.sum((path[lo:hi] - x[k]) ** 2, axis=1)
-        # Where the schedule rests (equal samples), every one of them is as near: take the one
-        # nearest in time to now, so resting on the end point is no lag.
-        ties = np.flatnonzero(d2 <= d2.min() * (1.0 + 1e-12) + 1e-18)
+        # Points within TIE_M of the nearest are indistinguishable: take the one nearest in time
+        # to now. Where the schedule rests (or creeps up to a rest, x_d - x_end ~ (t_end - t)^4
+        # for minimum snap) resting on the end point is then no lag; elsewhere the bias is at
+        # most TIE_M / speed (1 ms at 1 m/s).
+        ties = np.flatnonzero(np.sqrt(d2) <= np.sqrt(d2.min()) + TIE_M)
         tau = pt[lo + ties[np.argmin(np.abs(pt[lo + ties] - t[k]))]]
         prev_t = t[k]
         out[k] = t[k] - tau

@@ -10,9 +10,13 @@ for every controller:
 - tilt within the vehicle's limit (full rotor thrust still holds the weight, as circle-wind-mass);
 - min-snap only: at rest on the last waypoint within 0.05 m (the settle band of the metrics) in
   the last 20 %, where x_d rests there.
+
+A path claim that holds because the vehicle never left its start (on the path) is marked trivial.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 from gcs_tools.claims.base import _Builder, _fmt, _lt
 from gcs_tools.claims.beyond import _hold_tilt_limit_deg
@@ -31,9 +35,15 @@ def _target(b: _Builder, id: str, text: str, key: str, limit: float | None, unit
     b.add(id, FIG, f"target: {text}", f"< {_fmt(limit, unit)}", m[key], unit, ok, missed)
 
 
+STAYED_NOTE = "the vehicle never tilted past 1 deg: it stayed where it started, which is on the path"
+
+
 def _curve(b: _Builder, scenario) -> None:
     s = scenario.name
     _target(b, f"{s}.path_final", "mean path error below 0.1 m in the last 20 %", "path_err_final_m", 0.1, "m")
+    tilt = b.m.get("tilt_max_deg")
+    if b.claims[-1].holds and tilt is not None and tilt < 1.0:  # moving horizontally means tilting
+        b.claims[-1] = replace(b.claims[-1], trivial=True, note=STAYED_NOTE)
     _target(b, f"{s}.lag", "trails x_d(t) by less than 1 s in the last 20 % (case 1's claim, carried over)",
             "lag_final_s", 1.0, "s")  # fmt: skip
     limit = _hold_tilt_limit_deg(b.m.get("mass_initial_kg"))
