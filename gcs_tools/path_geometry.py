@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-
 TIE_M = 1e-3  # [m] nearest-point candidates closer than this to the nearest count as equally near
 
 
