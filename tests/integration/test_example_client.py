@@ -15,7 +15,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+from pymavlink.dialects.v20 import common as mavlink2
+
 from gcs_tools.processes import free_udp_ports
+from sitl_common import failures as F
+
+from .harness import AUTOPILOT_COMP, EXIT_BOUND_S, OFFBOARD_MODE
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "docs" / "examples" / "fly_circle.py"
 
@@ -48,3 +53,27 @@ def test_example_without_an_autopilot_says_where_it_waited_in_one_line():
     lines = run.stdout.strip().splitlines()
     assert lines == [f"fly_circle: no autopilot heartbeat on udpout:127.0.0.1:{port} in 2 s "
                      "(are sitl-sim and sitl-autopilot running?)"], run.stdout  # fmt: skip
+
+
+def test_example_exits_non_zero_with_the_reason_when_the_vehicle_falls(rig_factory):
+    """Issue 26 row 2: a vehicle that loses a motor during the circle falls and tilts over (a '+'
+    quad cannot hold on three rotors); the example says so in one line and exits 1, not 0."""
+    rig = rig_factory(sim_args=("--speed", "1"))
+    url = f"udpout:127.0.0.1:{rig.ports.gcs_local}"
+    p = subprocess.Popen([sys.executable, str(EXAMPLE), url], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        rig.gcs.wait_mode(OFFBOARD_MODE, armed=True, timeout=120.0)  # the example's circle
+        rig.gcs.wait_sim_time(rig.gcs.sim_time_s() + 1.0, timeout=60.0)
+        rig.gcs.mav.command_long_send(1, AUTOPILOT_COMP, F.MAV_CMD_INJECT_FAILURE, 0, F.UNIT_MOTOR, F.TYPE_OFF, 1,
+                                      0, 0, 0, 0)  # fmt: skip
+        ack = rig.gcs.wait_for("COMMAND_ACK", lambda m: m.command == F.MAV_CMD_INJECT_FAILURE and
+                               m.result != mavlink2.MAV_RESULT_IN_PROGRESS, 10.0, AUTOPILOT_COMP)  # fmt: skip
+        assert ack.result == mavlink2.MAV_RESULT_ACCEPTED
+        out, err = p.communicate(timeout=EXIT_BOUND_S)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 1, out + err
+    last = out.strip().splitlines()[-1]
+    assert re.fullmatch(r"fly_circle: the vehicle (tilted \d+ deg \(flipped\)|was disarmed in flight .*)", last), out
+    assert "Traceback" not in err, err
