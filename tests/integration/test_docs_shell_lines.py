@@ -166,9 +166,12 @@ def test_documented_in_process_scenarios_run(line, tmp_path):
         mine = tmp_path / "my-run.yaml"
         shutil.copy(ROOT / "config" / "scenarios" / "paper-1.yaml", mine)
         argv[argv.index("my-run.yaml")] = str(mine)
+    if "--report" in argv:  # into the test's directory, not the working tree
+        argv[argv.index("--report") + 1] = str(tmp_path / "report")
     out, err = io.StringIO(), io.StringIO()
     assert main([*argv, "--duration", "0.5"], out=out, err=err) == 0, err.getvalue()
-    assert "diverged=no" in out.getvalue(), out.getvalue()
+    several = "--controller" in argv and "," in argv[argv.index("--controller") + 1]
+    assert ("comparison: " if several else "diverged=no") in out.getvalue(), out.getvalue()
 
 
 def _hand_run_block() -> list[str]:
