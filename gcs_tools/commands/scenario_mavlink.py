@@ -449,8 +449,10 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         if not args.all and not args.name:
             raise UsageError("give NAME|FILE or --all")
         controllers = scenario_controllers(args)
-        if (args.all or len(controllers) > 1) and args.report is None:
-            raise UsageError("--all and several controllers need --report DIR")
+        if args.all and not args.name and args.report is None:
+            raise UsageError("--all needs --report DIR")
+        if len(controllers) > 1 and args.report is None:
+            raise UsageError("several controllers (--all or --controller a,b,...) need --report DIR")
         if (args.all or len(controllers) > 1) and args.attach:
             raise UsageError("--all and several controllers start their own processes; they cannot --attach")
         params = parse_params(args.param)
