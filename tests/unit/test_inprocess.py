@@ -179,3 +179,24 @@ def test_param_override_reaches_the_controller():
     stiff = compute_metrics(run_scenario(short, "paper", params={"PAP_KP": 4.0}), short)
     # a stiffer eq. (9) gain pulls the vehicle closer to the path
     assert stiff["path_err_final_m"] < base["path_err_final_m"]
+
+
+def test_the_demo_lag_past_half_a_period_is_reported_as_a_lag():
+    """Issue 26 row 8: on paper-2c (period 2 pi / 5.25 = 1.197 s) the paper's law trails x_d(t) by
+    more than half a period; lag_final_s used to wrap it to -0.56 s. The independent oracle: the
+    time shift tau that best lays the vehicle's last 20 % onto the schedule, x(t) ~ x_d(t - tau),
+    searched over a whole period (distance in the horizontal plane, up to the radius offset)."""
+    sc = load_scenario("paper-2c")
+    log = run_scenario(sc, "paper")
+    m = compute_metrics(log, sc)
+    tr = sc.trajectory
+    period = 2 * math.pi / abs(tr.omega_rad_s)
+    fin = final_mask(log.t_s)
+    t, x = log.t_s[fin], log.position_ned_m[fin]
+    c = tr.center_ned_m
+    phase = np.arctan2(x[:, 1] - c[1], x[:, 0] - c[0])  # x_d(t) has phase w t about c
+    taus = np.arange(0.0, period, 1e-3)
+    cost = [np.mean(1.0 - np.cos(phase - tr.omega_rad_s * (t - tau))) for tau in taus]
+    best = float(taus[int(np.argmin(cost))])
+    assert best > period / 2  # the situation of the issue: more than half a period behind
+    assert m["lag_final_s"] == pytest.approx(best, abs=0.01)
