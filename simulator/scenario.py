@@ -268,6 +268,10 @@ def _initial(sec: ConfigSection) -> InitialState:
     )
 
 
+# min_snap: the polynomial is one dense (8 (m - 1))^2 linear system; 100 points solve in milliseconds
+MAX_WAYPOINTS = 100
+
+
 def _trajectory(sec: ConfigSection) -> TrajectorySpec:
     kind = sec.string("type", TRAJECTORY_TYPES)
     _check_keys(sec, f"trajectory:{kind}")
@@ -302,8 +306,8 @@ def _trajectory(sec: ConfigSection) -> TrajectorySpec:
         )  # fmt: skip
     if kind == "min_snap":
         raw = sec.raw("waypoints_ned")
-        if not isinstance(raw, list) or len(raw) < 2:
-            sec.fail("waypoints_ned", f"must be a list of at least 2 points [n, e, d], got {raw!r}")
+        if not isinstance(raw, list) or not 2 <= len(raw) <= MAX_WAYPOINTS:
+            sec.fail("waypoints_ned", f"must be a list of 2 to {MAX_WAYPOINTS} points [n, e, d], got {raw!r}"[:200])
         points = sec.matrix("waypoints_ned", (len(raw), 3))
         times = sec.numbers("waypoint_t_s", len(raw))
         if not np.all(np.diff(times) > 0.0):

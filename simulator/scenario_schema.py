@@ -214,7 +214,7 @@ FIELDS: tuple[Field, ...] = (
     Field("trajectory:lissajous", "center_ned", "3 numbers", "m", "[0, 0, 0]", "centre, NED"),
     Field("trajectory:lissajous", "yaw_rad", "number", "rad", "0", "heading of b_1d from north (0: b_1d = [1, 0, 0])"),
     Field("trajectory:min_snap", "type", "", "", REQUIRED, "a minimum-snap polynomial", choices=("min_snap",)),
-    Field("trajectory:min_snap", "waypoints_ned", "list of 3 numbers", "m", REQUIRED, "at least 2 points, NED"),
+    Field("trajectory:min_snap", "waypoints_ned", "list of 3 numbers", "m", REQUIRED, "2 to 100 points, NED"),
     Field("trajectory:min_snap", "waypoint_t_s", "list of numbers", "s", REQUIRED, "one time per point, increasing"),
     Field("trajectory:min_snap", "yaw_rad", "number", "rad", "0", "heading of b_1d from north (0: b_1d = [1, 0, 0])"),
     # -- environment

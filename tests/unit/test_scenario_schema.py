@@ -130,7 +130,8 @@ def test_every_base_document_loads(tmp_path):
 @pytest.mark.parametrize(
     "change,named,words",
     [
-        ({"waypoints_ned": [[0, 0, 0]], "waypoint_t_s": [0]}, "trajectory.waypoints_ned", "at least 2"),
+        ({"waypoints_ned": [[0, 0, 0]], "waypoint_t_s": [0]}, "trajectory.waypoints_ned", "2 to 100 points"),
+        ({"waypoints_ned": [[0, 0, k] for k in range(101)]}, "trajectory.waypoints_ned", "2 to 100 points"),
         ({"waypoint_t_s": [0, 4]}, "trajectory.waypoint_t_s", "3"),
         ({"waypoint_t_s": [0, 4, 4]}, "trajectory.waypoint_t_s", "strictly increasing"),
         ({"waypoints_ned": [[0, 0, 0], [4, 0], [4, 4, 0]]}, "trajectory.waypoints_ned[1]", "3"),
