@@ -94,3 +94,19 @@ def test_one_scenario_with_several_controllers_writes_one_comparison(tmp_path):
     assert "type: figure8" in md  # the scenario file, embedded
     doc = json.loads((tmp_path / "r" / "comparison.json").read_text())
     assert [r["controller"] for r in doc["runs"]] == ["lee", "pid"]
+
+
+def test_all_with_a_file_flies_it_with_every_controller(tmp_path):
+    """Issue 26: ``--all`` used to refuse a file; with one it is that file with every controller."""
+    from autopilot.laws.controllers.registry import CONTROLLER_NAMES
+
+    src = tmp_path / "mine.yaml"
+    src.write_text(
+        open("config/scenarios/min-snap.yaml", encoding="utf-8").read().replace("name: min-snap", "name: mine")
+    )
+    code, out, err = run("scenario", str(src), "--all", "--in-process", "--duration", "0.5", "--no-plots",
+                         "--report", str(tmp_path / "r"))  # fmt: skip
+    assert code == 0, err
+    doc = json.loads((tmp_path / "r" / "comparison.json").read_text())
+    assert [r["controller"] for r in doc["runs"]] == list(CONTROLLER_NAMES)
+    assert {r["scenario"] for r in doc["runs"]} == {"mine"}
