@@ -126,6 +126,7 @@ class ChildProcess:
         self.name = name
         self.argv = list(argv)
         self.term_timeout_s = term_timeout_s
+        self._terminated = False  # SIGTERM sent (by stop() or send_signal)
         self.stdout_path = Path(stdout_path)
         self.stderr_path = Path(stderr_path) if stderr_path is not None else self.stdout_path
         self.stdout_path.parent.mkdir(parents=True, exist_ok=True)
@@ -170,6 +171,8 @@ class ChildProcess:
         return self.popen.wait(timeout)
 
     def send_signal(self, sig: int) -> None:
+        if sig == signal.SIGTERM:
+            self._terminated = True
         with contextlib.suppress(ProcessLookupError):
             self.popen.send_signal(sig)
 
@@ -220,7 +223,11 @@ class ChildProcess:
         timeout_s = self.term_timeout_s if timeout_s is None else timeout_s
         p = self.popen
         if p.poll() is None:
-            self.send_signal(signal.SIGTERM)
+            # One SIGTERM only: a process already exiting cleanly may have its default handler back
+            # (Python restores SIG_DFL as it finalizes), and a second one would kill it mid-exit,
+            # with exit code -15 instead of its own 0 (a fleet's stop sent three; issue 26).
+            if not self._terminated:
+                self.send_signal(signal.SIGTERM)
             try:
                 p.wait(timeout=timeout_s)
             except subprocess.TimeoutExpired:
