@@ -15,7 +15,8 @@ autopilot's .tlog into a RunLog and write the same report as the in-process runn
 With ``--attach``: use the running processes at ``--connect URL``: pause the simulator, set its
 SIM_* environment to the scenario's, schedule the scenario's events relative to the start, and
 fly from the vehicle's current state (the initial state cannot be set over MAVLink); the log's
-time axis starts at the upload's start. ``--all``: every scenario with every controller.
+time axis starts at the upload's start. ``--all``: every scenario with every controller; with a
+NAME|FILE, or ``--controller a,b,c`` / ``all``: that scenario with each (:mod:`gcs_tools.commands.scenario_compare`).
 """
 
 from __future__ import annotations
@@ -59,6 +60,9 @@ ALL_SCENARIOS = (
     "circle-gps-loss",  # issue 11: the circle on the EKF, GPS off for 3 s
     "hover-motor-degraded",  # issue 19: hover, motor 1 at 60 % from 2 s
     "hover-com-offset",  # issue 19: hover, centre of mass 3 cm forward
+    "figure8",  # issue 26: the lemniscate of Gerono
+    "lissajous",  # issue 26: a 2 : 3 : 1 Lissajous curve in three dimensions
+    "min-snap",  # issue 26: a minimum-snap polynomial through waypoints
 )
 PHYSICS_RATE_HZ = 1000.0  # sitl-sim's default, which run_one starts it with
 PROGRESS_EVERY_S = 1.0  # wall seconds between progress lines
@@ -434,16 +438,25 @@ def add_mavlink_arguments(p: argparse.ArgumentParser) -> None:
     add_connect(p)
 
 
+def scenario_controllers(args) -> tuple[str, ...]:
+    """The controllers a scenario run flies: ``--controller`` (a tuple), every one for ``--all``
+    with a NAME|FILE (the one scenario with every controller), else paper."""
+    if args.controller:
+        return args.controller
+    return CONTROLLER_NAMES if args.all and args.name else ("paper",)
+
+
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
-        if args.all and args.name:
-            raise UsageError("give NAME|FILE or --all, not both")
         if not args.all and not args.name:
             raise UsageError("give NAME|FILE or --all")
-        if args.all and args.report is None:
+        controllers = scenario_controllers(args)
+        if args.all and not args.name and args.report is None:
             raise UsageError("--all needs --report DIR")
-        if args.all and args.attach:
-            raise UsageError("--all starts its own processes; it cannot --attach")
+        if len(controllers) > 1 and args.report is None:
+            raise UsageError("several controllers (--all or --controller a,b,...) need --report DIR")
+        if (args.all or len(controllers) > 1) and args.attach:
+            raise UsageError("--all and several controllers start their own processes; they cannot --attach")
         params = parse_params(args.param)
         attach = connect_url(args) if args.attach else None
 
@@ -454,11 +467,24 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
 
             return say
 
+        if args.name and len(controllers) > 1:
+            from gcs_tools.commands.scenario_compare import fly_controllers
+
+            def fly(scenario, controller, sub, label):
+                log, _ = run_one(
+                    scenario, controller, report_dir=sub, rate_hz=args.rate, speed=args.speed, params=params,
+                    plots=not args.no_plots, progress=progress(label),
+                    signing_key_file=getattr(args, "signing_key", None),
+                )  # fmt: skip
+                return log
+
+            scenario = load(args.name, args.duration)
+            return fly_controllers(scenario, controllers, args.report, fly, out, err, plots=not args.no_plots)
         if not args.all:
             from gcs_tools.report import brief_lines
 
             scenario = load(args.name, args.duration)
-            controller = args.controller or "paper"
+            controller = controllers[0]
             log, paths = run_one(
                 scenario,
                 controller,
@@ -489,7 +515,7 @@ def _run_all(args, params, out, err, progress) -> int:
     from gcs_tools.report import write_comparison
 
     root: Path = args.report
-    controllers = (args.controller,) if args.controller else CONTROLLER_NAMES
+    controllers = args.controller or CONTROLLER_NAMES
     runs, failed = [], []
     t_all = time.perf_counter()
     total = len(ALL_SCENARIOS) * len(controllers)
