@@ -61,6 +61,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="MAVLink 2 signing on the GCS and API links with the key in FILE (64 hex characters, "
         "`sitl-gcs keygen FILE`); a missing or empty FILE takes the first SETUP_SIGNING (trust on first use)",
     )
+    p.add_argument(
+        "--signing-tofu",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="with an empty --signing-key FILE: accept the first SETUP_SIGNING (trust on first use) only "
+        "within S wall seconds of the start, only while disarmed and only from a heartbeating peer "
+        "(default 60; 0 = never; inf = any time)",
+    )
+    p.add_argument(
+        "--hil-key",
+        metavar="FILE",
+        default=None,
+        help="the HIL pair's secret (64 hex characters; the simulator gets the same FILE): only the "
+        "simulator holding it is listened to. Default: $SITL_HIL_KEY, else unauthenticated (warned)",
+    )
     p.add_argument("--params", metavar="FILE", help="YAML of NAME: value to load at start")
     p.add_argument(
         "--save-params",
@@ -135,6 +151,7 @@ def main(argv=None) -> int:
     from autopilot.mavlink.tlog import TlogWriter, tlog_path
     from autopilot.mavlink.transport import Link
     from autopilot.param_table import make_param_store
+    from sitl_common.hil_auth import HilAuth, load_pair_key
     from sitl_common.params import ParamError
     from sitl_common.signing import KeyFileError, fingerprint, loose_permissions
     from sitl_common.vehicle_config import DEFAULT_VEHICLE, ConfigError
@@ -179,10 +196,27 @@ def main(argv=None) -> int:
         print(f"sitl-autopilot: --gcs-host {args.gcs_host!r} is not an IPv4 address", file=sys.stderr)
         return 2
     gcs_bind = host if gcs_host.startswith("127.") else "0.0.0.0"  # noqa: S104 (asked for a remote GCS)
+    if not args.signing_tofu >= 0.0:
+        print(f"sitl-autopilot: --signing-tofu {args.signing_tofu:g}: must be >= 0 (seconds)", file=sys.stderr)
+        return 2
+    try:
+        hil_key, hil_key_source = load_pair_key(args.hil_key)
+    except (KeyFileError, OSError) as exc:
+        print(f"sitl-autopilot: --hil-key: {exc}", file=sys.stderr)
+        return 2
+    hil_auth = None if hil_key is None else HilAuth(hil_key, SystemClock.unix_us)
+    if hil_auth is None:
+        print(
+            "sitl-autopilot: warning: no HIL key (--hil-key FILE or $SITL_HIL_KEY): whatever answers from the "
+            "simulator's port is believed (README, Security)",
+            file=sys.stderr,
+        )
     signing = None
     if args.signing_key:
         try:
-            signing = GroundSigning.from_file(args.signing_key, SystemClock.unix_us)
+            signing = GroundSigning.from_file(
+                args.signing_key, SystemClock.unix_us, SystemClock.monotonic() + args.signing_tofu
+            )
         except (KeyFileError, OSError) as exc:
             print(f"sitl-autopilot: --signing-key: {exc}", file=sys.stderr)
             return 2
@@ -202,7 +236,7 @@ def main(argv=None) -> int:
         ("api", (host, args.api_local_port + n), (host, args.api_port + n)),
     ):
         try:
-            links.append(Link(name, bind, peer, gcs_side=name != "sim", system_id=args.sysid))
+            links.append(Link(name, bind, peer, gcs_side=name != "sim", system_id=args.sysid, connect=name == "sim"))
         except OSError as exc:
             for lk in links:
                 lk.close()
@@ -237,6 +271,7 @@ def main(argv=None) -> int:
         instance=n,
         system_id=args.sysid,
         signing=signing,
+        hil_auth=hil_auth,
     )
     from sitl_common.process_tuning import gc_after_startup, pin_cpu, set_rt_priority, tighten_timer_slack
 
@@ -273,7 +308,8 @@ def main(argv=None) -> int:
             if signing.active
             else f", signing: no key in {args.signing_key} yet (the first SETUP_SIGNING sets it)"
         )
-        + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
+        + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else "")
+        + ("" if hil_auth is None else f", HIL key {hil_auth.fingerprint} from {hil_key_source}"),
         file=sys.stderr,
         flush=True,
     )

@@ -13,9 +13,13 @@ cleanly on it), waits, then SIGKILLs what is left. On Linux each child also gets
 ``PR_SET_PDEATHSIG`` = SIGTERM, so even a SIGKILLed ground station leaves no child behind.
 Use it as a context manager.
 
-Start order: the simulator first, paused before anyone steps it (the ground station sends
-MAV_CMD_DO_PAUSE_CONTINUE to the simulator's own port, see :meth:`SitlProcesses.pause_simulator`),
-then the autopilot, so simulated time is still 0 (the scenario's initial state) when the
+The pair is authenticated (:mod:`sitl_common.hil_auth`): each run generates a fresh HIL secret
+(:attr:`SitlProcesses.hil_key`) and gives it to both children in their environment
+(``SITL_HIL_KEY``), never on a command line; ``hil_key=None`` runs the pair unauthenticated.
+
+Start order: the simulator first, paused before anyone steps it (``sitl-sim --paused``: an
+authenticated simulator takes no pause from a ground station's direct datagram), then the
+autopilot, so simulated time is still 0 (the scenario's initial state) when the
 ground station arms. Children run as ``python -m simulator`` / ``python -m autopilot`` with this
 interpreter (the console scripts need not be installed).
 """
@@ -36,6 +40,20 @@ from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 STOP_TIMEOUT_S = 5.0
+
+
+def _new_hil_key() -> bytes:
+    from sitl_common.signing import generate_key
+
+    return generate_key()
+
+
+def hil_env(key: bytes | None) -> dict:
+    """The environment that gives a child the HIL pair secret ``key`` (sitl_common.hil_auth);
+    with None, an inherited one is removed (the pair runs unauthenticated)."""
+    from sitl_common.hil_auth import ENV_VAR
+
+    return {ENV_VAR: "" if key is None else key.hex()}
 
 
 class ProcessError(RuntimeError):
@@ -253,6 +271,9 @@ class SitlProcesses:
             wakes no idle CPU, faster on VMs: docs/tuning.md; the ground station keeps the other).
         extra_sim_args / extra_autopilot_args: appended to the command lines.
         system_id: ``--sysid`` of both children (None: theirs, 1 with these explicit ports).
+        hil_key: the pair's HIL secret, passed to both in ``SITL_HIL_KEY`` (default: a fresh one
+            per run; None: unauthenticated).
+        paused: the simulator starts with ``--paused``.
     """
 
     log_dir: Path
@@ -274,6 +295,8 @@ class SitlProcesses:
     wrap_autopilot: Sequence[str] = ()
     ports: Ports = field(default_factory=Ports.allocate)
     system_id: int | None = None
+    hil_key: bytes | None = field(default_factory=_new_hil_key, repr=False)
+    paused: bool = False
     python: str = sys.executable
     sim: ChildProcess | None = None
     autopilot: ChildProcess | None = None
@@ -312,6 +335,8 @@ class SitlProcesses:
             cmd += ["--cpu", "auto"]
         if self.system_id is not None:
             cmd += ["--sysid", str(int(self.system_id))]
+        if self.paused:
+            cmd += ["--paused"]
         return cmd + list(self.extra_sim_args)
 
     def autopilot_command(self) -> list[str]:
@@ -353,7 +378,11 @@ class SitlProcesses:
     # ------------------------------------------------------------------ lifecycle
     def spawn(self, name: str, cmd: Sequence[str]) -> ChildProcess:
         """A child named ``name`` with its output in ``<log_dir>/<name>.log``, run in log_dir."""
-        return ChildProcess(name, cmd, self.log_dir / f"{name}.log", cwd=self.log_dir)
+        return ChildProcess(name, cmd, self.log_dir / f"{name}.log", cwd=self.log_dir, env=self.child_env())
+
+    def child_env(self) -> dict:
+        """What the children get in their environment beyond ours: the HIL secret."""
+        return hil_env(self.hil_key)
 
     def start_sim(self) -> ChildProcess:
         self.sim = self.spawn("sim", self.sim_command())
@@ -423,24 +452,19 @@ def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None, s
     from gcs_tools.link import GcsLink, LinkError
 
     deadline = time.monotonic() + timeout_s
+    procs.paused = True  # simulated time frozen from the start: nobody steps it before we arm
     procs.start_sim()
     if progress:
         progress("starting sitl-sim (paused)")
-    with GcsLink.open(procs.ports.sim_url) as sim_link:
-        if procs.system_id is not None:
-            sim_link.select_system(int(procs.system_id))
-        # No heartbeat from this short-lived link: a pause by a client that never heartbeats has
-        # no lease (simulator.pause_lease), so it holds while the autopilot starts, however long.
-        sim_link.send_heartbeats = False
-        while True:
-            procs.check_alive()
-            if time.monotonic() > deadline:
-                raise ProcessError(f"sitl-sim did not answer within {timeout_s:g} s: {procs.log_tail('sim')}")
-            try:
-                sim_link.pause_simulator(True, timeout_s=0.25, retries=0)
-                break
-            except LinkError:
-                continue
+    while True:
+        procs.check_alive()
+        if time.monotonic() > deadline:
+            raise ProcessError(f"sitl-sim did not start within {timeout_s:g} s: {procs.log_tail('sim')}")
+        try:
+            procs.sim.wait_stderr("sitl-sim: UDP", 0.25)
+            break
+        except ProcessError:
+            continue
     if progress:
         progress("starting sitl-autopilot")
     procs.start_autopilot()

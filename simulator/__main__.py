@@ -143,6 +143,14 @@ def build_parser() -> argparse.ArgumentParser:
         "(fastest on virtual machines; default: no pinning)",
     )
     p.add_argument(
+        "--hil-key",
+        metavar="FILE",
+        default=None,
+        help="the HIL pair's secret (64 hex characters, `sitl-gcs keygen FILE`; the autopilot gets "
+        "the same FILE): the autopilot is authenticated, not only pinned by address, and state "
+        "changes are taken only through it. Default: $SITL_HIL_KEY, else unauthenticated (warned)",
+    )
+    p.add_argument(
         "--rt-priority",
         type=int,
         default=None,
@@ -208,9 +216,23 @@ def main(argv=None) -> int:
 
         from simulator.loop import MonotonicClock, run_lockstep, run_realtime
         from simulator.mavlink_link import CLIENT_FRAMES_PER_S, SimLink
+        from sitl_common.hil_auth import HilAuth, load_pair_key
+        from sitl_common.signing import KeyFileError
 
         try:
-            link = SimLink.bind("127.0.0.1", port, system_id=args.sysid)
+            hil_key, key_source = load_pair_key(args.hil_key)
+        except (KeyFileError, OSError) as exc:
+            print(f"sitl-sim: error: --hil-key: {exc}", file=sys.stderr)
+            return 2
+        auth = None if hil_key is None else HilAuth(hil_key, MonotonicClock.unix_us)
+        if auth is None:
+            print(
+                "sitl-sim: warning: no HIL key (--hil-key FILE or $SITL_HIL_KEY): the autopilot is pinned by "
+                "address only, anyone on this machine may take its place after 1 s of silence (README, Security)",
+                file=sys.stderr,
+            )
+        try:
+            link = SimLink.bind("127.0.0.1", port, system_id=args.sysid, auth=auth)
         except OSError as exc:
             k = args.instance + 1
             busy = f" (another sitl-sim runs there? give this one -i {k}, and its autopilot -i {k})"
@@ -244,7 +266,8 @@ def main(argv=None) -> int:
             f"exchange {args.rate:g} Hz, physics {args.physics_rate:g} Hz, "
             f"speed {'max' if speed == 0 else f'{speed:g}'}{', paused' if args.paused else ''}"
             + (f", CPU {cpu}" if cpu is not None else "")
-            + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else ""),
+            + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else "")
+            + ("" if auth is None else f", HIL key {auth.fingerprint} from {key_source}"),
             file=sys.stderr,
             flush=True,
         )
@@ -262,7 +285,8 @@ def main(argv=None) -> int:
             f"{stats.stale} stale replies, {link.stats['dropped']} dropped datagrams/frames, "
             f"{link.stats['strangers']} strangers' frames, {link.stats['shed']} clients' datagrams shed "
             f"(over {CLIENT_FRAMES_PER_S:g} frames/s), {link.stats['lists_refused']} parameter lists refused, "
-            f"{link.stats['peer_switches']} HIL peer switches",
+            f"{link.stats['peer_switches']} HIL peer switches, {link.stats['peer_refused']} peers refused "
+            f"(not authenticated), {link.stats['changes_refused']} changes refused (not from the autopilot)",
             file=sys.stderr,
             flush=True,
         )

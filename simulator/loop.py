@@ -53,6 +53,11 @@ class MonotonicClock:
     def monotonic() -> float:
         return time.monotonic()
 
+    @staticmethod
+    def unix_us() -> int:
+        """Wall clock [us since the epoch]: signing timestamps of the HIL link (never simulated time)."""
+        return time.time_ns() // 1000
+
 
 @dataclass
 class LoopStats:

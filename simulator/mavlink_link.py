@@ -12,6 +12,18 @@ Peers (UDP, one bound socket, no configured destination):
   fell silent. The peer receives every exchange's state, truth and heartbeats; the autopilot
   must therefore write first (its 1 Hz HEARTBEAT to the sim port). ``HIL_ACTUATOR_CONTROLS`` is
   taken only from the peer's address and from (system, component 1).
+- with a pair secret (``auth``, :mod:`sitl_common.hil_auth`) the adopting HEARTBEAT must be
+  signed with it and fresh, whatever the silence: a stranger without the secret never becomes
+  the peer; every frame we send is signed with it. Without one the pair is pinned by address
+  only (a stranger may take over after PEER_SILENCE_S; the simulator warns at start).
+- the autopilot a silence-switch displaced gets the role back at its first (authenticated)
+  HEARTBEAT, without waiting for the new peer to fall silent (a SIGSTOPped autopilot that
+  resumes is not locked out). Every switch is said in a STATUSTEXT to everyone (the autopilot
+  forwards it to its ground links) and on stderr, with both addresses.
+- with a pair secret, nothing state-changing is taken from anyone but the HIL peer: PARAM_SET,
+  DO_PAUSE_CONTINUE, the schedule command and INJECT_FAILURE from a client are refused (the
+  value echoed unchanged / COMMAND_ACK DENIED, a STATUSTEXT says to go through the autopilot,
+  which checks the ground links' signatures); reads stay open.
 - a stranger is any other sender of a component-1 message or of ``HIL_ACTUATOR_CONTROLS``: its
   frames are counted in ``stats['strangers']`` and dropped, it never becomes a client, and
   nothing is sent back to it.
@@ -87,6 +99,7 @@ from __future__ import annotations
 import math
 import select
 import socket
+import sys
 
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -108,6 +121,7 @@ from sitl_common.hil import (
     actuator_reply,
     codecs,
 )
+from sitl_common.hil_auth import HilAuth
 from sitl_common.sim_commands import MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE
 from sitl_common.token_bucket import TokenBucket
 
@@ -139,9 +153,15 @@ class SimLink:
     """
 
     def __init__(
-        self, sock: socket.socket, *, system_id: int = DEFAULT_SYSTEM_ID, component_id: int = SIM_COMPONENT_ID
+        self,
+        sock: socket.socket,
+        *,
+        system_id: int = DEFAULT_SYSTEM_ID,
+        component_id: int = SIM_COMPONENT_ID,
+        auth: HilAuth | None = None,
     ):
         sock.setblocking(False)
+        self.auth = auth
         self.sock = sock
         self.system_id = system_id
         self.component_id = component_id
@@ -149,11 +169,12 @@ class SimLink:
         self.mav = self._parser.mav  # our encoder too: one sequence counter per link
         self.hil_peer: tuple | None = None
         self._peer_seen_s = -math.inf  # wall time of the HIL peer's latest valid message
+        self._displaced: tuple | None = None  # the peer a silence-switch replaced: it may reclaim
         self.clients: dict[tuple, float] = {}
         self.stats = {
             "datagrams": 0, "messages": 0, "dropped": 0, "replies": 0, "sent": 0, "send_errors": 0,
             "strangers": 0, "over_budget": 0, "peer_switches": 0, "handler_errors": 0, "shed": 0,
-            "lists_refused": 0,
+            "lists_refused": 0, "peer_refused": 0, "changes_refused": 0,
         }  # fmt: skip
         self._client_frames = TokenBucket(CLIENT_FRAMES_PER_S, CLIENT_FRAMES_BURST)
         self._param_lists = TokenBucket(PARAM_LISTS_PER_S, PARAM_LISTS_BURST)
@@ -206,7 +227,15 @@ class SimLink:
         except OSError:  # a vanished peer, a full buffer: drop, never stall or crash
             self.stats["send_errors"] += 1
 
+    def _signed(self, buf: bytes) -> bytes:
+        return buf if self.auth is None else self.auth.sign(buf)
+
+    def _reply(self, buf: bytes, addr) -> None:
+        """``buf`` to one address, signed with the pair secret when there is one."""
+        self._sendto(self._signed(buf), addr)
+
     def _broadcast(self, buf: bytes, include_clients: bool = True) -> None:
+        buf = self._signed(buf)
         if self.hil_peer is not None:
             self._sendto(buf, self.hil_peer)
         if include_clients:
@@ -231,13 +260,13 @@ class SimLink:
             b_hil += self._c_gps.pack(seq + 1, *hv.gps_values(meas.time_usec, gps))
             seq += 1
         if self.hil_peer is not None:
-            self._sendto(b_hil + self._c_sensor.pack(seq + 1, *hv.sensor_values(meas)), self.hil_peer)
+            self._reply(b_hil + self._c_sensor.pack(seq + 1, *hv.sensor_values(meas)), self.hil_peer)
         if to_clients:
             pose = None
             for addr in self.clients:
                 if addr != self.hil_peer:
                     if pose is None:
-                        pose = b_odom + self._c_hsq.pack(seq + 2, *hv.state_quaternion_values(meas))
+                        pose = self._signed(b_odom + self._c_hsq.pack(seq + 2, *hv.state_quaternion_values(meas)))
                     self._sendto(pose, addr)
 
     def send_truth(self, time_boot_ms: int, pairs) -> None:
@@ -298,7 +327,7 @@ class SimLink:
             if to is None:
                 self._broadcast(buf)
             else:
-                self._sendto(buf, to)
+                self._reply(buf, to)
 
     # --- receiving -------------------------------------------------------------------------
     def receive(self, timeout_s: float, now_s: float, session) -> list[ActuatorReply]:
@@ -369,7 +398,7 @@ class SimLink:
             if addr == self.hil_peer:
                 self._peer_seen_s = now_s
             elif src_comp == AUTOPILOT_COMPONENT_ID or mid == MSGID_HIL_ACTUATOR_CONTROLS:
-                if not self._adopt(mid, src_sys, src_comp, addr, now_s):
+                if not self._adopt(mid, src_sys, src_comp, addr, now_s, msg):
                     self.stats["strangers"] += 1  # an autopilot that is not ours: drop, say nothing
                     continue
             self.stats["messages"] += 1
@@ -381,18 +410,39 @@ class SimLink:
                 self.send_statustext(f"internal error on {msg.get_type()}", to=addr)
         return used
 
-    def _adopt(self, mid: int, src_sys: int, src_comp: int, addr, now_s: float) -> bool:
+    def _adopt(self, mid: int, src_sys: int, src_comp: int, addr, now_s: float, msg=None) -> bool:
         """A component-1 message from another address: the new HIL peer if it is a HEARTBEAT of
-        our system and the current peer is absent or silent for PEER_SILENCE_S."""
+        our system (signed with the pair secret and fresh, when there is one) and the current
+        peer is absent, silent for PEER_SILENCE_S, or was itself the one that displaced ``addr``."""
         if mid != _MSG_HEARTBEAT or src_sys != self.system_id or src_comp != AUTOPILOT_COMPONENT_ID:
             return False
-        if self.hil_peer is not None and now_s - self._peer_seen_s < PEER_SILENCE_S:
+        reclaim = addr == self._displaced
+        if self.hil_peer is not None and now_s - self._peer_seen_s < PEER_SILENCE_S and not reclaim:
             return False
-        if self.hil_peer is not None:
-            self.stats["peer_switches"] += 1
+        if self.auth is not None and (msg is None or self.auth.check(msg.get_msgbuf()) != "ok"):
+            self.stats["peer_refused"] += 1
+            return False
+        old = self.hil_peer
+        self._displaced = None if reclaim or old is None else old
         self.hil_peer = addr
         self._peer_seen_s = now_s
         self.clients.pop(addr, None)
+        if old is not None:
+            self.stats["peer_switches"] += 1
+            why = "back" if reclaim else f"{old[0]}:{old[1]} silent"
+            text = f"sim: HIL peer now {addr[0]}:{addr[1]} ({why})"
+            print(f"sitl-sim: {text}", file=sys.stderr, flush=True)
+            self.send_statustext(text, mavlink2.MAV_SEVERITY_WARNING)
+        return True
+
+    def _refuse_change(self, what: str, addr) -> bool:
+        """With a pair secret, state changes come only from the HIL peer (the autopilot, which
+        checks the ground links' signatures): True (and the sender told why) when ``addr`` is
+        someone else."""
+        if self.auth is None or addr == self.hil_peer:
+            return False
+        self.stats["changes_refused"] += 1
+        self.send_statustext(f"sim: {what} refused: send it through the autopilot", to=addr)
         return True
 
     def _message(self, mid, msg, src_sys, src_comp, addr, now_s, session, replies) -> None:
@@ -428,7 +478,7 @@ class SimLink:
         msg = self.mav.param_value_encode(
             name.encode(), float(params[name]), mavlink2.MAV_PARAM_TYPE_REAL32, len(params), index
         )
-        self._sendto(self._pack(msg), addr)
+        self._reply(self._pack(msg), addr)
 
     def _param_list(self, msg, session, addr, now_s: float) -> None:
         if not self._targets_us(msg.target_system, msg.target_component):
@@ -471,6 +521,9 @@ class SimLink:
             if msg.target_component == self.component_id:
                 self.send_statustext(f"unknown parameter {name!r}", to=addr)
             return
+        if self._refuse_change(f"PARAM_SET {name}", addr):
+            self._send_param(session, params.index(name), addr)  # the value still in force
+            return
         try:
             session.set_param(name, msg.param_value)
         except ParamError as exc:
@@ -488,9 +541,12 @@ class SimLink:
         direct = msg.target_component == self.component_id
         cmd = msg.command
         detail = 0  # COMMAND_ACK result_param2
-        if cmd in (MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE) or (
+        known = cmd in (MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE) or (
             cmd == MAV_CMD_INJECT_FAILURE and direct
-        ):
+        )
+        if known and self._refuse_change(f"command {cmd}", addr):
+            result = mavlink2.MAV_RESULT_DENIED
+        elif known:
             try:
                 if cmd == MAV_CMD_INJECT_FAILURE:
                     result, detail, reason = inject_failure(command_params(msg, is_int), session)
@@ -511,7 +567,7 @@ class SimLink:
         else:
             return  # a broadcast command for someone else
         ack = self.mav.command_ack_encode(cmd, result, 0, detail, src_sys, src_comp)
-        self._sendto(self._pack(ack), addr)
+        self._reply(self._pack(ack), addr)
 
     def _known_command(self, cmd: int, params: list, session, addr, src=None, now_s: float = 0.0) -> int:
         """DO_PAUSE_CONTINUE or the schedule command, ``params`` = param1..7 (None = NaN = unset);

@@ -13,6 +13,17 @@ checks the signature BEFORE it commits a timestamp: a frame with a forged signat
 timestamp is rejected and leaves the genuine stream alone (pymavlink commits first, so one such
 frame blocks the genuine sender until its own clock passes the forged value).
 
+A stream seen for the first time is also refused when its timestamp is older than the
+verifier's ``not_before_ts`` (the process start): a frame captured before a restart and replayed
+to the restarted process is then an :data:`OLD_STREAM`, not a new stream (the spec's other way,
+timestamps persisted beside the key, is not used).
+
+:class:`SigningClock` is every signer's outgoing timestamp (wall clock, at least one more per
+frame); :func:`clamp_initial_timestamp` bounds what a SETUP_SIGNING may move it to, so that it
+never saturates at 2^48 - 1. :func:`strip_signature` turns a signed frame back into the
+unsigned one (for a receiver that has checked it and forwards it elsewhere);
+:func:`frame_crc_ok` checks any whole frame's checksum.
+
 Key files hold the 32-byte secret as 64 hexadecimal characters (one line; an empty or missing
 file means "no key yet"), written with mode 0600 (:func:`save_key`, :func:`write_new_key`).
 MAVProxy derives its key as ``sha256(passphrase)`` (:func:`passphrase_key`).
@@ -37,6 +48,7 @@ EPOCH_2015_UNIX_S = 1420070400  # 2015-01-01 00:00:00 UTC, the signing epoch
 TICKS_PER_S = 100_000  # timestamp unit: 10 us
 MAX_TIMESTAMP = (1 << 48) - 1
 NEW_STREAM_MAX_AGE_S = 60.0
+INITIAL_TIMESTAMP_AHEAD_S = 10.0  # a SETUP_SIGNING may move our clock at most this far ahead of the wall clock
 SIGNATURE_BLOCK = 13  # link_id + timestamp + signature
 MAX_STREAMS = 256  # streams remembered by a verifier (least recently seen forgotten first)
 _HEADER = 10
@@ -61,6 +73,36 @@ def timestamp_of_unix_us(unix_us: int) -> int:
     """The signing timestamp [10 us since 2015-01-01] of a Unix time [us], clipped to 48 bits."""
     ts = (int(unix_us) - EPOCH_2015_UNIX_S * 1_000_000) // 10
     return 0 if ts < 0 else MAX_TIMESTAMP if ts > MAX_TIMESTAMP else ts
+
+
+def clamp_initial_timestamp(initial_ts: int, now_ts: int) -> int:
+    """A SETUP_SIGNING's initial_timestamp bounded to at most :data:`INITIAL_TIMESTAMP_AHEAD_S`
+    ahead of ``now_ts`` (local time in signing units): a sender's clock a little ahead is
+    followed, a value such as 2^48 - 1 (which would stick every later frame at the maximum,
+    rejected as replays) is not."""
+    return max(0, min(int(initial_ts), int(now_ts) + int(INITIAL_TIMESTAMP_AHEAD_S * TICKS_PER_S)))
+
+
+class SigningClock:
+    """Outgoing signing timestamps: the wall clock ``unix_us`` [us since the epoch] in signing
+    units, at least one more than the previous one (the wall clock may step back)."""
+
+    def __init__(self, unix_us):
+        self.unix_us = unix_us
+        self.last = 0
+
+    def now(self) -> int:
+        """Local time in signing units (for the new-stream check)."""
+        return max(timestamp_of_unix_us(self.unix_us()), self.last)
+
+    def next(self) -> int:
+        ts = max(timestamp_of_unix_us(self.unix_us()), self.last + 1)
+        self.last = min(ts, MAX_TIMESTAMP)
+        return self.last
+
+    def advance_to(self, ts: int) -> None:
+        """Never below the wall clock, never more than :data:`INITIAL_TIMESTAMP_AHEAD_S` ahead."""
+        self.last = max(self.last, clamp_initial_timestamp(ts, timestamp_of_unix_us(self.unix_us())))
 
 
 def passphrase_key(passphrase: str) -> bytes:
@@ -209,6 +251,37 @@ def sign_datagram(data, key: bytes, link_id: int, next_timestamp) -> bytes:
     return out[0] if len(out) == 1 else b"".join(out)
 
 
+def frame_crc_ok(frame) -> bool:
+    """Whether one whole MAVLink 2 frame (signed or not) of a known message id has a correct
+    checksum (a receiver that forwards frames undecoded checks this first)."""
+    n = len(frame)
+    if n < _HEADER + 2 or frame[0] != 0xFD:
+        return False
+    end = _HEADER + frame[1]
+    if n != end + 2 + (SIGNATURE_BLOCK if frame[2] & _IFLAG_SIGNED else 0):
+        return False
+    extra = _CRC_EXTRA.get(frame[7] | frame[8] << 8 | frame[9] << 16)
+    if extra is None:
+        return False
+    return crc16(bytes(frame[1:end]) + extra) == (frame[end] | frame[end + 1] << 8)
+
+
+def strip_signature(frame) -> bytes:
+    """A signed frame as the unsigned one: flag cleared, trailer dropped, CRC recomputed
+    (ValueError for a frame that is not one signed frame of a known id)."""
+    n = len(frame)
+    if n < _HEADER + 2 + SIGNATURE_BLOCK or frame[0] != 0xFD or not frame[2] & _IFLAG_SIGNED:
+        raise ValueError("not one signed MAVLink 2 frame")
+    end = _HEADER + frame[1]
+    extra = _CRC_EXTRA.get(frame[7] | frame[8] << 8 | frame[9] << 16)
+    if extra is None or n != end + 2 + SIGNATURE_BLOCK:
+        raise ValueError("not one signed MAVLink 2 frame of a known message id")
+    body = bytearray(frame[:end])
+    body[2] &= ~_IFLAG_SIGNED & 0xFF
+    body += crc16(bytes(body[1:]) + extra).to_bytes(2, "little")
+    return bytes(body)
+
+
 def frame_timestamp(frame) -> int:
     """The signing timestamp of a signed frame."""
     return int.from_bytes(bytes(frame[-12:-6]), "little")
@@ -222,14 +295,16 @@ class StreamVerifier:
     ``frame`` is one whole frame as received (its CRC already checked by the parser); ``now_ts``
     local time in signing units (:func:`timestamp_of_unix_us` of the wall clock). At most
     ``max_streams`` streams are remembered, the least recently seen forgotten first (only
-    correctly signed frames create streams, so only key holders fill the table).
+    correctly signed frames create streams, so only key holders fill the table). A new stream
+    older than ``not_before_ts`` (signing units; e.g. the process start) is an OLD_STREAM.
     """
 
-    def __init__(self, key: bytes, max_streams: int = MAX_STREAMS):
+    def __init__(self, key: bytes, max_streams: int = MAX_STREAMS, not_before_ts: int = 0):
         if len(key) != KEY_BYTES:
             raise ValueError(f"a signing key is {KEY_BYTES} bytes, got {len(key)}")
         self.key = bytes(key)
         self.max_streams = int(max_streams)
+        self.not_before_ts = int(not_before_ts)
         self.streams: collections.OrderedDict[tuple[int, int, int], int] = collections.OrderedDict()
 
     def verify(self, frame, now_ts: int) -> str:
@@ -242,7 +317,7 @@ class StreamVerifier:
         ts = frame_timestamp(frame)
         last = self.streams.get(stream)
         if last is None:
-            if ts + int(NEW_STREAM_MAX_AGE_S * TICKS_PER_S) < now_ts:
+            if ts + int(NEW_STREAM_MAX_AGE_S * TICKS_PER_S) < now_ts or ts < self.not_before_ts:
                 return OLD_STREAM
         elif ts <= last:
             return REPLAY
@@ -255,7 +330,11 @@ class StreamVerifier:
 
 __all__ = [
     "KeyFileError",
+    "SigningClock",
     "StreamVerifier",
+    "clamp_initial_timestamp",
+    "frame_crc_ok",
+    "strip_signature",
     "fingerprint",
     "frame_timestamp",
     "generate_key",

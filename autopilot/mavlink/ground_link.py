@@ -20,6 +20,8 @@ next datagram only when the current one is used up, so the socket buffer is the 
 from __future__ import annotations
 
 import collections
+import math
+import sys
 from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -230,7 +232,7 @@ class GroundLink:
                     return None
             signed = verdict == sg.OK
         if mid == mavlink2.MAVLINK_MSG_ID_SETUP_SIGNING:
-            self._setup_signing(msg, addr, signed, signing.active)
+            self._setup_signing(msg, addr, signed, signing.active, wall_s)
             return None
         if mid == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
             self._heartbeat(msg, addr, wall_s)
@@ -270,12 +272,19 @@ class GroundLink:
                 None,
             )
 
-    def _setup_signing(self, msg, addr, signed: bool, was_active: bool) -> None:
+    def _setup_signing(self, msg, addr, signed: bool, was_active: bool, wall_s: float = -math.inf) -> None:
         if msg.target_system not in (0, self.system_id):
             return  # not for us (and never forwarded)
-        accepted, text = self.signing.setup(msg, signed, self.armed())
+        self.expire(wall_s)
+        accepted, text = self.signing.setup(
+            msg, signed, self.armed(), from_peer=addr in self.peers, wall_s=wall_s, sender=f"{addr[0]}:{addr[1]}"
+        )
         if accepted:
             self.announce(text, mavlink2.MAV_SEVERITY_NOTICE, None)
+            if not was_active:  # trust on first use: who it was, for the operator and the log
+                sender = f"signing: first key from {addr[0]}:{addr[1]}"
+                self.announce(sender, mavlink2.MAV_SEVERITY_NOTICE, None)
+                print(f"sitl-autopilot: {sender} on the {self.name} link", file=sys.stderr, flush=True)
         elif signed or not was_active:
             # a sender that may ask hears why (SETUP_SIGNING has no ACK); with a key, an
             # unsigned one was already reported as a rejection, to the operator only

@@ -4,12 +4,15 @@ Identity: system S (1 unless ``--sysid``), component 1, HEARTBEAT type QUADROTOR
 (so clients decode PX4's custom_mode: :mod:`autopilot.mavlink.modes`).
 
 Links (:mod:`autopilot.mavlink.transport`):
-- ``sim``: to the simulator's port from an ephemeral local port, pinned: it takes datagrams only
-  from the address it was started with (its default peer) and frames only from (our system,
-  component 25), and sends only there; other datagrams and frames are counted
-  (``stats['sim_strangers']``) and dropped unparsed, and nothing is ever sent back to them. The
-  simulator learns our address from our packets, so the 1 Hz HEARTBEAT goes here too (also
-  while it is absent).
+- ``sim``: to the simulator's port from an ephemeral local port, a connected UDP socket (the
+  kernel drops every other sender's datagrams), pinned: it takes datagrams only from the address
+  it was started with (its default peer) and frames only from (our system, component 25), and
+  sends only there; other datagrams and frames are counted (``stats['sim_strangers']``) and
+  dropped unparsed, and nothing is ever sent back to them. The simulator learns our address
+  from our packets, so the 1 Hz HEARTBEAT goes here too (also while it is absent). With the
+  pair secret (``hil_auth``, :mod:`sitl_common.hil_auth`) that HEARTBEAT is signed with it
+  (the simulator adopts no one else) and only correctly signed, fresh frames of the simulator
+  are taken (the rest counted in ``hil_auth.stats`` and dropped).
 - ``gcs``: local gcs_local_port, default destination gcs_port (QGC, MAVProxy).
 - ``api``: local api_local_port, default destination api_port (MAVSDK).
 The two ground links are :class:`~autopilot.mavlink.ground_link.GroundLink`: telemetry to
@@ -26,7 +29,8 @@ the ``.tlog`` (:mod:`~autopilot.mavlink.tlog`).
 HIL hot path: ODOMETRY / HIL_SENSOR are decoded and HIL_ACTUATOR_CONTROLS packed by
 :mod:`sitl_common.hil_codec` (struct; frames byte-identical to pymavlink's); one simulator
 datagram may hold several whole frames; broadcast frames from the simulator (its heartbeat,
-truth, texts) are forwarded undecoded, together, with one tlog record each. A datagram that is
+truth, texts) are forwarded undecoded (after a CRC check: a bad one is dropped and counted),
+together, with one tlog record each. A datagram that is
 not only whole unsigned MAVLink 2 frames goes to pymavlink. Everything on the ground links is
 pymavlink. Every datagram is parsed on its own; malformed input is counted and never raises; at
 most ``max_n`` datagrams per poll on the simulator link. On the sim link the work per poll is
@@ -69,7 +73,9 @@ from sitl_common.hil import (
     SIM_COMPONENT_ID,
     codecs,
 )
+from sitl_common.hil_auth import HilAuth
 from sitl_common.hil_codec import split_frames
+from sitl_common.signing import frame_crc_ok
 
 MSGID_HIL_GPS = mavlink2.MAVLINK_MSG_ID_HIL_GPS
 MAX_DATAGRAMS = 32
@@ -94,6 +100,8 @@ class AutopilotNode:
         tlog: a :class:`TlogWriter` or None.
         system_id: our MAVLink system (the simulator must use the same).
         signing: the ground links' :class:`GroundSigning` (``--signing-key``); None: no signing.
+        hil_auth: the HIL pair's :class:`~sitl_common.hil_auth.HilAuth` (``--hil-key``); None:
+            the simulator link is pinned by address only.
     """
 
     def __init__(
@@ -108,12 +116,14 @@ class AutopilotNode:
         instance: int = 0,
         system_id: int = DEFAULT_SYSTEM_ID,
         signing: GroundSigning | None = None,
+        hil_auth: HilAuth | None = None,
     ):
         if not 1 <= int(system_id) <= 255:
             raise ValueError(f"system id must be in 1..255, got {system_id}")
         self.system_id = int(system_id)
         self.host = host
         self.sim = sim
+        self.hil_auth = hil_auth
         self.signing = GroundSigning(None, unix_us) if signing is None else signing
         self.gcs_links = ground_links(
             gcs_links, self.signing, self.system_id, self._announce, lambda: self.host.commander.armed,
@@ -175,6 +185,7 @@ class AutopilotNode:
             + self.hil.dropped + self.hil.no_pose + self.hil.gps_dropped
             + hs.get("time_past", 0) + hs.get("time_future", 0)
             + sum(lk.dropped for lk in self.links)
+            + (0 if self.hil_auth is None else self.hil_auth.rejected)
         )  # fmt: skip
 
     # ------------------------------------------------------------------ packing / sending
@@ -266,6 +277,10 @@ class AutopilotNode:
                     break
                 continue
             n += 1
+            if self.hil_auth is not None:
+                data = self.hil_auth.open(data)  # only the simulator's signed, fresh frames, unsigned again
+                if not data:
+                    continue
             budget -= self._sim_datagram(data, out, budget)
         if strangers:
             self.stats["sim_strangers"] += strangers
@@ -315,9 +330,13 @@ class AutopilotNode:
                 for msg in self._sim_parser.parse(data if single else data[start:end]):
                     self.on_battery(msg, self.sim)
             elif mid not in TARGETED_IDS:  # broadcast to the ground links, undecoded
+                frame = data if single else data[start:end]
+                if not frame_crc_ok(frame):
+                    stats["dropped"] += 1
+                    continue
                 if forward is None:
                     forward = []
-                forward.append(data if single else data[start:end])
+                forward.append(frame)
             else:
                 for msg in self._sim_parser.parse(data if single else data[start:end]):
                     self._dispatch(msg, self.sim)
@@ -439,7 +458,7 @@ class AutopilotNode:
                 modes.MAV_STATE[cmd.health],
             )
         )
-        self.sim.send(buf)
+        self.sim.send(buf if self.hil_auth is None else self.hil_auth.sign(buf))
         for link in self.gcs_links:
             link.send(buf)
         self._log(buf)
@@ -555,7 +574,10 @@ class AutopilotNode:
 
     def security_stats(self) -> dict:
         """Counters of the ground links' trust (:func:`autopilot.mavlink.ground_link.security_stats`)."""
-        return security_stats(self.signing, self.gcs_links, self.router)
+        out = security_stats(self.signing, self.gcs_links, self.router)
+        if self.hil_auth is not None:
+            out.update(self.hil_auth.stats)
+        return out
 
     def housekeeping(self) -> None:
         """Wall-clock duties: pending PARAM_VALUEs, events, and HEARTBEAT + SYS_STATUS at least

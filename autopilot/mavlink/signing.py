@@ -17,9 +17,16 @@ rejection counters and reports. No sockets: the ground links call it.
 - Outgoing timestamps come from the wall clock (never simulated time: lockstep runs faster
   than real time, and a receiver rejects a new stream more than 60 s behind its own clock),
   guarded to increase by at least one per frame.
+- A stream seen for the first time must be newer than this process's start (and at most 60 s
+  behind the wall clock): a signed frame captured before a restart and replayed to the
+  restarted autopilot is rejected as an old stream.
 - SETUP_SIGNING (256, never forwarded, no ACK: the answer is a STATUSTEXT): with
   ``--signing-key FILE`` and no key in FILE yet, the first one is accepted (trust on first use)
-  and written to FILE (mode 0600); afterwards a change (a new key, or all-zero key and timestamp
+  and written to FILE (mode 0600) only while disarmed, only within ``tofu_window_s`` of wall
+  time after the start (``--signing-tofu S``, 60 s by default, 0 = never) and only from a
+  heartbeating peer of the link; the sender's address is in the notice. Its initial_timestamp
+  moves our outgoing clock at most :data:`sitl_common.signing.INITIAL_TIMESTAMP_AHEAD_S` ahead
+  of the wall clock (never to the 48-bit maximum); afterwards a change (a new key, or all-zero key and timestamp
   0 = remove it, which empties FILE) is accepted only signed with the current key and never
   while armed. Without ``--signing-key`` it is refused with the reason.
 """
@@ -27,6 +34,7 @@ rejection counters and reports. No sockets: the ground links call it.
 from __future__ import annotations
 
 import collections
+import math
 from collections.abc import Callable
 from pathlib import Path
 
@@ -38,6 +46,7 @@ UNSIGNED_ALLOWED = frozenset({mavlink2.MAVLINK_MSG_ID_HEARTBEAT, mavlink2.MAVLIN
 UNSIGNED_ACCEPTED = "unsigned, accepted"  # verdict: an allowed unsigned message
 REPORT_EVERY_S = 10.0
 REPORTS_PER_WINDOW = 8
+TOFU_WINDOW_S = 60.0  # default of --signing-tofu: trust on first use only this long after the start
 _MAX_REPORTED = 256
 _COUNTER = {
     sg.UNSIGNED: "rejected_unsigned",
@@ -47,25 +56,7 @@ _COUNTER = {
 }
 
 
-class SigningClock:
-    """Outgoing signing timestamps: the wall clock ``unix_us`` [us since the epoch] in signing
-    units, at least one more than the previous one (the wall clock may step back)."""
-
-    def __init__(self, unix_us: Callable[[], int]):
-        self.unix_us = unix_us
-        self.last = 0
-
-    def now(self) -> int:
-        """Local time in signing units (for the new-stream check)."""
-        return max(sg.timestamp_of_unix_us(self.unix_us()), self.last)
-
-    def next(self) -> int:
-        ts = max(sg.timestamp_of_unix_us(self.unix_us()), self.last + 1)
-        self.last = min(ts, sg.MAX_TIMESTAMP)
-        return self.last
-
-    def advance_to(self, ts: int) -> None:
-        self.last = max(self.last, min(int(ts), sg.MAX_TIMESTAMP))
+SigningClock = sg.SigningClock  # (where it lived before: the simulator signs the HIL link with it too)
 
 
 class GroundSigning:
@@ -75,11 +66,21 @@ class GroundSigning:
         key_file: ``--signing-key FILE`` or None (signing off; SETUP_SIGNING refused).
         unix_us: the wall clock [us since the epoch].
         key: the key already read from ``key_file`` (:meth:`from_file` reads it).
+        tofu_until_s: the monotonic wall time [s] after which an empty FILE takes no
+            SETUP_SIGNING any more (trust on first use closed); inf: no limit.
     """
 
-    def __init__(self, key_file: str | Path | None, unix_us: Callable[[], int], key: bytes | None = None):
+    def __init__(
+        self,
+        key_file: str | Path | None,
+        unix_us: Callable[[], int],
+        key: bytes | None = None,
+        tofu_until_s: float = math.inf,
+    ):
         self.key_file = None if key_file is None else Path(key_file)
         self.clock = SigningClock(unix_us)
+        self.start_ts = sg.timestamp_of_unix_us(unix_us())  # no new stream older than this
+        self.tofu_until_s = float(tofu_until_s)
         self.key: bytes | None = None
         self.verifier: sg.StreamVerifier | None = None
         self.stats = {name: 0 for name in _COUNTER.values()}
@@ -91,9 +92,11 @@ class GroundSigning:
             self._set_key(key)
 
     @classmethod
-    def from_file(cls, key_file: str | Path, unix_us: Callable[[], int]) -> GroundSigning:
+    def from_file(
+        cls, key_file: str | Path, unix_us: Callable[[], int], tofu_until_s: float = math.inf
+    ) -> GroundSigning:
         """The state for ``--signing-key key_file`` (KeyFileError, OSError when unreadable)."""
-        return cls(key_file, unix_us, sg.load_key(key_file))
+        return cls(key_file, unix_us, sg.load_key(key_file), tofu_until_s)
 
     @property
     def active(self) -> bool:
@@ -102,7 +105,7 @@ class GroundSigning:
 
     def _set_key(self, key: bytes | None) -> None:
         self.key = None if key is None else bytes(key)
-        self.verifier = None if key is None else sg.StreamVerifier(self.key)
+        self.verifier = None if key is None else sg.StreamVerifier(self.key, not_before_ts=self.start_ts)
 
     # ------------------------------------------------------------------ frames
     def check(self, frame, mid: int) -> str:
@@ -152,9 +155,12 @@ class GroundSigning:
         return n
 
     # ------------------------------------------------------------------ SETUP_SIGNING
-    def setup(self, msg, signed: bool, armed: bool) -> tuple[bool, str]:
+    def setup(
+        self, msg, signed: bool, armed: bool, from_peer: bool = True, wall_s: float = -math.inf, sender: str = "?"
+    ) -> tuple[bool, str]:
         """Handle one SETUP_SIGNING (module docstring): (accepted, text for the operator).
-        ``signed``: it passed :meth:`check` with the current key."""
+        ``signed``: it passed :meth:`check` with the current key; ``from_peer``: its sender
+        heartbeats on the link; ``wall_s``: monotonic wall time [s]; ``sender``: its address."""
         key = bytes(int(b) & 0xFF for b in msg.secret_key)
         initial_ts = int(msg.initial_timestamp)
         remove = not any(key) and initial_ts == 0
@@ -165,6 +171,12 @@ class GroundSigning:
         if self.key is None:
             if remove:
                 return self._refused("SETUP_SIGNING: no key to remove")
+            if armed:
+                return self._refused(f"SETUP_SIGNING from {sender} refused while armed")
+            if wall_s > self.tofu_until_s:
+                return self._refused(f"SETUP_SIGNING from {sender} refused: first use closed")
+            if not from_peer:
+                return self._refused(f"SETUP_SIGNING from {sender} refused: no heartbeat")
             how = "set (trust on first use)"
         else:
             if not signed:

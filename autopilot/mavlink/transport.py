@@ -10,14 +10,25 @@ from sitl_common.datagram import DatagramParser
 class Link:
     """One UDP socket: ``peer`` is whoever last sent a valid message (the caller confirms it
     with :meth:`adopt`), else ``default_peer``. ``gcs_side``: a ground link (logged, forwarded
-    to), not the simulator's."""
+    to), not the simulator's. ``connect``: a link with one peer (the simulator's): the socket is
+    connected to ``default_peer``, so the kernel drops every other sender's datagrams."""
 
-    def __init__(self, name: str, bind_addr: tuple, default_peer: tuple, gcs_side: bool, system_id: int = 1):
+    def __init__(
+        self,
+        name: str,
+        bind_addr: tuple,
+        default_peer: tuple,
+        gcs_side: bool,
+        system_id: int = 1,
+        connect: bool = False,
+    ):
         self.name = name
         self.gcs_side = gcs_side
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self.sock.bind(bind_addr)
+            if connect:
+                self.sock.connect(default_peer)
         except OSError:
             self.sock.close()
             raise

@@ -134,6 +134,13 @@ def is_vehicle_heartbeat(msg) -> bool:
     )
 
 
+def process_link_id() -> int:
+    """The signing link id of this process's links: 1..255 from the process id (0 is left to
+    clients that do not choose one, e.g. MAVProxy's default), so tools started one after the
+    other sign as distinct streams (two processes whose ids differ by a multiple of 255 share one)."""
+    return os.getpid() % 255 + 1
+
+
 class Transport:
     """See the module docstring. Use :meth:`open` (or the constructor with a mavutil connection).
 
@@ -242,7 +249,13 @@ class Transport:
         the wall clock) and accept only frames correctly signed with it: on the UDP path the
         signature is checked before the stream's timestamp is committed
         (:class:`sitl_common.signing.StreamVerifier`), so a forged frame cannot block the
-        vehicle's stream; the rest are dropped and counted in :attr:`signing_rejected`."""
+        vehicle's stream; the rest are dropped and counted in :attr:`signing_rejected`.
+
+        ``link_id`` (None: :func:`process_link_id`) makes this process its own signing stream
+        (255, 190, link_id): two tools at once with the same stream would drop each other's
+        frames as replays whenever their timestamps interleave."""
+        if link_id is None:
+            link_id = process_link_id()
         self.conn.setup_signing(bytes(key), sign_outgoing=True, allow_unsigned_callback=None, link_id=link_id)
         self.signing_key = bytes(key)
         self._verifier = sg.StreamVerifier(self.signing_key)

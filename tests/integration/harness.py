@@ -25,8 +25,9 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 from gcs_tools.link import GcsLink  # noqa: E402
-from gcs_tools.processes import REPO_ROOT, ChildProcess, Ports, ProcessError, SitlProcesses  # noqa: E402
+from gcs_tools.processes import REPO_ROOT, ChildProcess, Ports, ProcessError, SitlProcesses, hil_env  # noqa: E402
 from sitl_common import px4  # noqa: E402
+from sitl_common.signing import generate_key  # noqa: E402
 
 REPO = REPO_ROOT
 HOST = "127.0.0.1"
@@ -367,16 +368,22 @@ class Rig:
     sim: Proc | None = None
     autopilot: Proc | None = None
     procs: list = field(default_factory=list)
+    hil_key: bytes | None = None  # the pair's HIL secret (SITL_HIL_KEY of both); None: unauthenticated
 
     def start_sim(self, *extra: str, name: str = "sim") -> Proc:
-        p = Proc(name, sim_argv(self.ports.sim, *extra), self.log_dir)
+        p = Proc(name, sim_argv(self.ports.sim, *extra), self.log_dir, env=hil_env(self.hil_key))
         self.procs.append(p)
         self.sim = p
         return p
 
     def start_autopilot(self, *extra: str, name: str = "autopilot", wrapper: tuple = ()) -> Proc:
         """``wrapper``: a command to run the autopilot under (e.g. ``prlimit --fsize=N``)."""
-        p = Proc(name, [*wrapper, *autopilot_argv(self.ports, self.log_dir / "tlogs", *extra)], self.log_dir)
+        p = Proc(
+            name,
+            [*wrapper, *autopilot_argv(self.ports, self.log_dir / "tlogs", *extra)],
+            self.log_dir,
+            env=hil_env(self.hil_key),
+        )
         self.procs.append(p)
         self.autopilot = p
         return p
@@ -414,12 +421,14 @@ def start_rig(
     wait: bool = True,
     gcs_on: str = "gcs",
     autopilot_wrapper: tuple = (),
+    hil_key: bool = True,
 ) -> Rig:
     """Start the simulator and the autopilot (``order`` 'sim-first' or 'autopilot-first') with a GCS.
 
     ``gcs_on``: the pymavlink GCS listens on the autopilot's 'gcs' link (default) or its 'api'
     link (leaving the GCS port to a real client). The caller must call :meth:`Rig.stop` (the
-    ``rig`` fixture does it).
+    ``rig`` fixture does it). ``hil_key``: the pair authenticated by a fresh HIL secret (as
+    gcs_tools.processes starts pairs), else pinned by address only.
     """
     gcs = Gcs(0)
     ports = Ports.allocate()
@@ -430,7 +439,7 @@ def start_rig(
     else:
         gcs.close()
         raise ValueError(f"gcs_on must be 'gcs' or 'api', got {gcs_on!r}")
-    rig = Rig(ports, gcs, Path(log_dir))
+    rig = Rig(ports, gcs, Path(log_dir), hil_key=generate_key() if hil_key else None)
     try:
         if order == "sim-first":
             rig.start_sim(*sim_args).wait_stderr("sitl-sim: UDP", 60.0)

@@ -144,7 +144,9 @@ def test_a_strangers_future_hil_sensor_to_the_autopilot_changes_nothing(rig):
     assert times[0] >= t_before * 1000 - 100
     assert not any("clock reset" in t or "restarted" in t for t in texts(gcs)), texts(gcs)
     status = gcs.wait_for("SYS_STATUS", None, 10.0, AUTOPILOT_COMP)
-    assert status.errors_comm >= 3  # the stranger's datagrams were seen and counted
+    # the autopilot's simulator socket is connected to the simulator: the kernel drops the
+    # stranger's datagrams, not one reaches the autopilot's parser (nothing to count)
+    assert status.errors_comm == 0
     rig.assert_alive()
 
 

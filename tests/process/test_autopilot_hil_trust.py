@@ -256,6 +256,7 @@ def test_the_simulators_out_of_range_times_are_dropped_counted_and_change_nothin
     for t in bad:
         fake.inject(state_datagram(t, z=-50.0))
     # and a stranger sends the 10 s future state straight to the autopilot's simulator-side socket
+    # (connected to the simulator: the kernel drops them, the autopilot never sees them)
     local = int(re.search(r"sim 127\.0\.0\.1:\d+ from (\d+)", ap.err_path.read_text()).group(1))
     stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     stranger.bind((HOST, 0))
@@ -281,11 +282,11 @@ def test_the_simulators_out_of_range_times_are_dropped_counted_and_change_nothin
     assert pos.time_boot_ms < fake.t_us // 1000 + 100 and abs(pos.z) < 1e-6  # no jump, no reset, z untouched
     assert "clock reset" not in _texts(gcs) and "out of range" in _texts(gcs)
     assert gcs.latest("HEARTBEAT").system_status == mavlink2.MAV_STATE_STANDBY
-    gcs.wait_until(lambda: gcs.latest("SYS_STATUS").errors_comm >= 6, what="drops counted in SYS_STATUS")
+    gcs.wait_until(lambda: gcs.latest("SYS_STATUS").errors_comm >= 3, what="drops counted in SYS_STATUS")
     _stop(ap)
     summary = ap.err_path.read_text()
     assert re.search(r"\b3 HIL times out of range", summary), summary
-    assert re.search(r"\b3 strangers' datagrams", summary), summary
+    assert re.search(r"\b0 strangers' datagrams", summary), summary  # the kernel dropped them
 
 
 def test_bad_states_fly_on_the_last_good_one_degraded_until_good_again(scripted):
