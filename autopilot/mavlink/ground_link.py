@@ -276,9 +276,7 @@ class GroundLink:
         if msg.target_system not in (0, self.system_id):
             return  # not for us (and never forwarded)
         self.expire(wall_s)
-        accepted, text = self.signing.setup(
-            msg, signed, self.armed(), from_peer=addr in self.peers, wall_s=wall_s, sender=f"{addr[0]}:{addr[1]}"
-        )
+        accepted, text = self.signing.setup(msg, signed, self.armed(), from_peer=addr in self.peers, wall_s=wall_s)
         if accepted:
             self.announce(text, mavlink2.MAV_SEVERITY_NOTICE, None)
             if not was_active:  # trust on first use: who it was, for the operator and the log
@@ -289,6 +287,11 @@ class GroundLink:
             # a sender that may ask hears why (SETUP_SIGNING has no ACK); with a key, an
             # unsigned one was already reported as a rejection, to the operator only
             self.announce(text, _SEVERITY_WARNING, self._view(addr))
+            if not was_active and self.signing.report(addr, wall_s) is not None:  # rate-limited
+                self.announce(text, _SEVERITY_WARNING, None)  # a refused first key: the operator too
+                print(
+                    f"sitl-autopilot: {text} (from {addr[0]}:{addr[1]}, {self.name} link)", file=sys.stderr, flush=True
+                )
 
 
 def ground_links(links, signing: GroundSigning, system_id: int, announce, armed, streams, floor_s: float) -> list:

@@ -156,11 +156,11 @@ class GroundSigning:
 
     # ------------------------------------------------------------------ SETUP_SIGNING
     def setup(
-        self, msg, signed: bool, armed: bool, from_peer: bool = True, wall_s: float = -math.inf, sender: str = "?"
+        self, msg, signed: bool, armed: bool, from_peer: bool = True, wall_s: float = -math.inf
     ) -> tuple[bool, str]:
         """Handle one SETUP_SIGNING (module docstring): (accepted, text for the operator).
         ``signed``: it passed :meth:`check` with the current key; ``from_peer``: its sender
-        heartbeats on the link; ``wall_s``: monotonic wall time [s]; ``sender``: its address."""
+        heartbeats on the link; ``wall_s``: monotonic wall time [s]."""
         key = bytes(int(b) & 0xFF for b in msg.secret_key)
         initial_ts = int(msg.initial_timestamp)
         remove = not any(key) and initial_ts == 0
@@ -171,12 +171,13 @@ class GroundSigning:
         if self.key is None:
             if remove:
                 return self._refused("SETUP_SIGNING: no key to remove")
+            # (the sender's address goes to stderr: ground_link; texts stay one STATUSTEXT)
             if armed:
-                return self._refused(f"SETUP_SIGNING from {sender} refused while armed")
+                return self._refused("SETUP_SIGNING refused while armed")
             if wall_s > self.tofu_until_s:
-                return self._refused(f"SETUP_SIGNING from {sender} refused: first use closed")
+                return self._refused("SETUP_SIGNING refused: first use window closed")
             if not from_peer:
-                return self._refused(f"SETUP_SIGNING from {sender} refused: no heartbeat")
+                return self._refused("SETUP_SIGNING refused: sender sends no heartbeat")
             how = "set (trust on first use)"
         else:
             if not signed:

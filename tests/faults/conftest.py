@@ -104,9 +104,12 @@ def _kernel_timestamps(link) -> None:
 def hover_factory(tmp_path, request):
     made: list[Hover] = []
 
-    def make(sim_args=("--speed", "max"), autopilot_args=(), name=None, autopilot_wrapper=(), signed=False) -> Hover:
+    def make(
+        sim_args=("--speed", "max"), autopilot_args=(), name=None, autopilot_wrapper=(), signed=False, hil_key=True
+    ) -> Hover:
         """``signed``: the autopilot gets ``--signing-key`` (:data:`SIGNING_KEY`) and the
-        genuine ground station signs with it."""
+        genuine ground station signs with it. ``hil_key``: the pair authenticated by a HIL
+        secret (as gcs_tools.processes starts pairs; False: pinned by address only)."""
         d = tmp_path / (name or f"rig{len(made)}")
         if signed:
             d.mkdir(parents=True, exist_ok=True)
@@ -114,7 +117,7 @@ def hover_factory(tmp_path, request):
             key_file.write_text(SIGNING_KEY.hex() + "\n")
             key_file.chmod(0o600)
             autopilot_args = (*autopilot_args, "--signing-key", str(key_file))
-        rig = start_rig(d, sim_args, autopilot_args, autopilot_wrapper=autopilot_wrapper)
+        rig = start_rig(d, sim_args, autopilot_args, autopilot_wrapper=autopilot_wrapper, hil_key=hil_key)
         try:
             if signed:
                 rig.gcs.link.conn.setup_signing(SIGNING_KEY, sign_outgoing=True, link_id=0)
