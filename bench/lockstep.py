@@ -51,13 +51,21 @@ def measure_lockstep(
     wrap_sim: tuple = (),
     wrap_ap: tuple = (),
     cpu: str | None = "auto",
+    hil_key: bool = True,
 ) -> dict:
     """One lockstep run at ``rate_hz``; returns rtf (median of 1 s bins), exchange_us, summaries.
 
-    ``cpu``: the processes' ``--cpu`` ('auto': one shared CPU; None or 'none': unpinned)."""
+    ``cpu``: the processes' ``--cpu`` ('auto': one shared CPU; None or 'none': unpinned).
+    ``hil_key``: the HIL pair authenticated (signed HIL link, the default) or not."""
     pin = () if cpu in (None, "none") else ("--cpu", str(cpu))
     pair = start_pair(
-        rate_hz, physics_rate_hz=physics_rate_hz, wrap_sim=wrap_sim, wrap_ap=wrap_ap, extra_sim=pin, extra_ap=pin
+        rate_hz,
+        physics_rate_hz=physics_rate_hz,
+        wrap_sim=wrap_sim,
+        wrap_ap=wrap_ap,
+        extra_sim=pin,
+        extra_ap=pin,
+        hil_key=hil_key,
     )
     try:
         take_off(pair)

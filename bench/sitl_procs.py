@@ -203,8 +203,11 @@ def start_pair(
     workdir: Path | None = None,
     wrap_sim: tuple = (),
     wrap_ap: tuple = (),
+    hil_key: bool = True,
 ) -> SitlPair:
     """Start both processes (lockstep unless ``realtime``) and wait until telemetry flows.
+
+    ``hil_key``: the pair authenticated by a fresh HIL secret (the launcher's default), else not.
 
     ``wrap_sim`` / ``wrap_ap``: a command prefix (e.g. py-spy) for the process. The processes run
     with this interpreter; their output goes to ``sim.log`` / ``autopilot.log`` in ``workdir``.
@@ -226,6 +229,7 @@ def start_pair(
         wrap_sim=tuple(wrap_sim),
         wrap_autopilot=tuple(wrap_ap),
         ports=Ports.allocate(gcs=gcs.port),
+        **({} if hil_key else {"hil_key": None}),
     )
     pair = SitlPair(procs, gcs, workdir, owns_workdir=owns)
     end = time.monotonic() + START_TIMEOUT_S
