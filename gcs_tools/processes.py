@@ -442,10 +442,12 @@ class SitlProcesses:
 
 
 def start_paused(procs: SitlProcesses, timeout_s: float = 60.0, progress=None, signing_key: bytes | None = None):
-    """Start the simulator, pause it through its own port before any autopilot exists, then start
-    the autopilot. Returns an open :class:`gcs_tools.link.GcsLink` to the autopilot (heartbeat seen),
-    signing with ``signing_key`` (the autopilot must be started with the same key: give
-    ``--signing-key FILE`` in ``procs.extra_autopilot_args``; the simulator's link is never signed).
+    """Start the simulator paused (``--paused``: simulated time frozen before any autopilot
+    exists), then the autopilot. Returns an open :class:`gcs_tools.link.GcsLink` to the autopilot
+    (heartbeat seen), signing with ``signing_key`` (the autopilot must be started with the same
+    key: give ``--signing-key FILE`` in ``procs.extra_autopilot_args``; the HIL link has the
+    pair's own secret, :attr:`SitlProcesses.hil_key`). The caller lets time go
+    (``link.pause_simulator(False)``, through the autopilot).
 
     Raises ProcessError / LinkError with the reason (children are left to the caller to stop).
     """

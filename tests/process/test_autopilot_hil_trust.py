@@ -9,6 +9,10 @@ Criteria:
 - a 64 KB datagram of thousands of frames is looked at only up to the per-poll budget (the rest
   dropped, counted), and a queue of strangers' datagrams in front of the simulator's state is
   skipped within a bounded number of polls;
+- with the pair's HIL secret (issue 25): only frames signed with it and fresh are taken from the
+  simulator's address (unsigned, wrongly signed and replayed ones are dropped, counted), what
+  is forwarded to the ground link is the unsigned frame, and the heartbeat to the simulator is
+  signed; without it a broadcast frame with a bad CRC is not forwarded;
 - from the simulator itself: a time 10 s ahead, 2^64 - 1 and a time 0.5 s back (not near zero)
   get no reply, change nothing (no clock reset, the clock does not jump) and are counted;
 - NaN poses and HIL_SENSOR without ODOMETRY while flying: every exchange is still answered with
@@ -36,6 +40,8 @@ from test_autopilot_process import Gcs, _stop
 
 from autopilot.mavlink.node import MAX_SIM_MESSAGES_PER_POLL, MAX_SIM_STRANGERS_PER_POLL
 from gcs_tools.processes import free_udp_ports
+from sitl_common import signing as sg
+from sitl_common.hil_auth import HilAuth
 from sitl_common.hil_codec import codecs
 
 REPO = Path(__file__).resolve().parents[2]
@@ -122,6 +128,46 @@ def test_a_64kb_datagram_is_handled_only_up_to_the_budget(node_rig):
     rig.send(v1 + hb * 3000)
     assert _read(rig) == [] and rig.node.stats["sim_over_budget"] == 2
     assert rig.node.router.forwarded - before <= MAX_SIM_MESSAGES_PER_POLL
+
+
+def test_with_the_pair_secret_only_signed_fresh_frames_of_the_simulator_are_taken(node_rig):
+    rig = node_rig
+    key, clock = bytes(range(32)), [1_800_000_000_000_000]
+    rig.node.hil_auth = HilAuth(key, lambda: clock[0])
+    sim = HilAuth(key, lambda: clock[0])
+    clock[0] += 1000
+    signed = sim.sign(state_datagram(4000))
+    for data in (state_datagram(4000), HilAuth(bytes(32), lambda: clock[0]).sign(state_datagram(4000))):
+        rig.send(data)  # unsigned, then signed with another key
+    assert _read(rig, 2) == [] and rig.node.hil.sensors == 0
+    rig.send(signed)
+    ((t, st, _),) = _read(rig)
+    assert t == 4000 and st is not None
+    rig.send(signed)  # the same frames again: replays
+    assert _read(rig) == []
+    st_ = rig.node.hil_auth.stats
+    assert st_["hil_unsigned"] == 2 and st_["hil_bad_signature"] == 2 and st_["hil_replay"] == 2
+    assert rig.node.dropped >= 6
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
+    rig.records.clear()
+    rig.send(sim.sign(bytes(mav.named_value_float_encode(5, b"TRUE_MASS", 4.0).pack(mav))))
+    _read(rig)
+    (fwd,) = rig.records
+    assert not fwd[2] & 1 and sg.frame_crc_ok(fwd)  # forwarded unsigned (signed again with a ground key)
+    rig.node.send_heartbeat()
+    hb = rig.simsock.recv(65536)
+    assert hb[2] & 1 and HilAuth(key, lambda: clock[0]).open(hb) != b""  # signed with the pair secret
+
+
+def test_a_broadcast_frame_with_a_bad_crc_is_not_forwarded(node_rig):
+    rig = node_rig
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=25)
+    good = bytes(mav.named_value_float_encode(5, b"TRUE_MASS", 4.0).pack(mav))
+    bad = good[:-1] + bytes([good[-1] ^ 0xFF])
+    rig.records.clear()
+    rig.send(bad + good)
+    _read(rig)
+    assert rig.records == [good] and rig.node.stats["dropped"] == 1
 
 
 def test_a_queue_of_strangers_datagrams_is_skipped_in_bounded_polls(node_rig):
