@@ -128,6 +128,7 @@ from sitl_common.token_bucket import TokenBucket
 MAX_DATAGRAMS_PER_POLL = 256
 MAX_MESSAGES_PER_POLL = 64  # frames handled per receive(): an exchange needs one
 PEER_SILENCE_S = 1.0  # wall time without a message from the HIL peer before another may take over
+REFUSED_SAY_EVERY_S = 10.0  # a refused would-be HIL peer is said on stderr at most this often
 CLIENT_TIMEOUT_S = 5.0
 MAX_CLIENTS = 16
 # Work done for anyone but the pinned HIL peer is bounded in wall time, whatever arrives: frames
@@ -170,6 +171,7 @@ class SimLink:
         self.hil_peer: tuple | None = None
         self._peer_seen_s = -math.inf  # wall time of the HIL peer's latest valid message
         self._displaced: tuple | None = None  # the peer a silence-switch replaced: it may reclaim
+        self._refused_said_s = -math.inf
         self.clients: dict[tuple, float] = {}
         self.stats = {
             "datagrams": 0, "messages": 0, "dropped": 0, "replies": 0, "sent": 0, "send_errors": 0,
@@ -419,9 +421,19 @@ class SimLink:
         reclaim = addr == self._displaced
         if self.hil_peer is not None and now_s - self._peer_seen_s < PEER_SILENCE_S and not reclaim:
             return False
-        if self.auth is not None and (msg is None or self.auth.check(msg.get_msgbuf()) != "ok"):
-            self.stats["peer_refused"] += 1
-            return False
+        if self.auth is not None:
+            verdict = "unsigned" if msg is None else self.auth.check(msg.get_msgbuf())
+            if verdict != "ok":
+                self.stats["peer_refused"] += 1
+                if now_s - self._refused_said_s >= REFUSED_SAY_EVERY_S:  # a stranger or a key mismatch
+                    self._refused_said_s = now_s
+                    print(
+                        f"sitl-sim: HIL peer refused: heartbeat from {addr[0]}:{addr[1]} {verdict} "
+                        "(not signed with this simulator's HIL key: give the autopilot the same --hil-key)",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+                return False
         old = self.hil_peer
         self._displaced = None if reclaim or old is None else old
         self.hil_peer = addr

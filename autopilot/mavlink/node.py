@@ -279,7 +279,8 @@ class AutopilotNode:
             n += 1
             if self.hil_auth is not None:
                 data = self.hil_auth.open(data)  # only the simulator's signed, fresh frames, unsigned again
-                if not data:
+                if not data:  # (throttled: the same text at most once per STATUSTEXT_REPEAT_S)
+                    self.statustext("HIL: simulator frames not signed with our key")
                     continue
             budget -= self._sim_datagram(data, out, budget)
         if strangers:

@@ -153,13 +153,14 @@ def _poll(link, now_s: float) -> None:
         link.receive(0.05, now_s, types.SimpleNamespace(**vars(_Session)))
 
 
-def test_with_a_pair_secret_only_a_signed_heartbeat_adopts_and_replays_do_not(sim_pair):
+def test_with_a_pair_secret_only_a_signed_heartbeat_adopts_and_replays_do_not(sim_pair, capsys):
     clock = [NOW_US]
     link, (genuine, stranger) = sim_pair(HilAuth(KEY, lambda: clock[0]))
     ap = HilAuth(KEY, lambda: clock[0])
     stranger.sendto(_hb(None), link.address)
     _poll(link, 0.0)
     assert link.hil_peer is None and link.stats["peer_refused"] == 1
+    assert "HIL peer refused" in capsys.readouterr().err  # a key mismatch is said, not only counted
     signed = _hb(ap)
     genuine.sendto(signed, link.address)
     _poll(link, 0.1)
