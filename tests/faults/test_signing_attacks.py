@@ -81,8 +81,8 @@ def test_row2_stranger_straight_to_the_simulator_with_a_key(hover_factory, figur
     figures.record(
         "stranger straight to the simulator with a key: DO_PAUSE_CONTINUE 0, PARAM_SET SIM_ENGINE_FAIL 15 "
         "(issue 25 row 2)",
-        "time goes on (>= 20 % of its rate: not frozen), SIM_ENGINE_FAIL 0, hover within 0.1 m; the stranger told DENIED "
-        "(before: time frozen 3 s, every motor failed, fell from 3 m)",
+        "time goes on (>= 20 % of its rate: not frozen), SIM_ENGINE_FAIL 0, hover within 0.1 m; "
+        "the stranger told DENIED (before: time frozen 3 s, every motor failed, fell from 3 m)",
         sim_engine_fail_after=engine_fail,
         acks_to_stranger=",".join(sorted({mavlink2.enums["MAV_RESULT"][a].name for a in acks})),
         **fig,
