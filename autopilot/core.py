@@ -60,6 +60,7 @@ from autopilot.laws.flight_stack import build_flight_stack
 from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
+from autopilot.vehicle.attitude_offboard import inner_target
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import Decision, FlightState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, RTL, BatteryFailsafe, BatteryReport
@@ -122,6 +123,7 @@ class Autopilot:
             "time_past": 0, "time_future": 0, "time_resyncs": 0, "bad_states": 0,
         }  # fmt: skip
         self._flying = False
+        self._inner = False  # the last step flew an attitude/rate target (the inner loop alone)
         self._last_time_usec: int | None = None
         self._max_jump_us = MAX_TIME_JUMP_US if self.lockstep else MAX_TIME_USEC
         self._out_of_range_since: float | None = None  # wall time the current run of dropped times began
@@ -315,11 +317,18 @@ class Autopilot:
             self.command = None
             self.controls = _ZERO_CONTROLS
             return
-        if not self._flying:
-            self.stack.reset()  # a new flight: forget integrators and search points
+        attitude = self.commander.attitude_setpoint
+        if not self._flying or self._inner != (attitude is not None):
+            self.stack.reset()  # a new flight, or between path and inner loop: forget integrators, search points
             self._flying = True
+            self._inner = attitude is not None
         try:
-            cmd = self.stack.update(st, traj)
+            if attitude is not None:
+                m = self.stack.controller.model
+                target = inner_target(attitude, self.params["MPC_THR_HOVER"], m.mass_kg, m.gravity_m_s2)
+                cmd = self.stack.update_inner(st, target)
+            else:
+                cmd = self.stack.update(st, traj)
         except (ValueError, ArithmeticError) as exc:  # a law's bug must not stop the loop: keep the last command
             self.stats["control_errors"] += 1
             if self.stats["control_errors"] in (1, 10, 100, 1000):

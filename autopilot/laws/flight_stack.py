@@ -17,6 +17,7 @@ import numpy as np
 from autopilot.laws.allocation import Allocator
 from autopilot.laws.controllers.base import Controller
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES, CTRL_TYPE_NAMES, controller_name_for, make_controller
+from autopilot.laws.inner_loop import InnerLoop, InnerTarget
 from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
@@ -86,13 +87,22 @@ class FlightStack:
         # Laws that predict their own acceleration (Lee's Omega_c) must know whether negative
         # thrust can be realised before the first feedback arrives.
         controller.set_actuator_can_push(self.output_kind is OutputKind.IDEAL_WRENCH)
+        self.inner = InnerLoop(controller)  # the controller's attitude/rate part alone
 
     def reset(self) -> None:
         self.controller.reset()
+        self.inner.reset()
 
     def update(self, state: VehicleState, trajectory: Trajectory) -> ActuatorCommand:
         """One control period: ValueError (from the controller) on a non-finite state."""
-        out = self.controller.update(state, trajectory)
+        return self._realise(self.controller.update(state, trajectory), True)
+
+    def update_inner(self, state: VehicleState, target: InnerTarget) -> ActuatorCommand:
+        """One control period of the inner loop alone (attitude or rate target + thrust, e.g.
+        SET_ATTITUDE_TARGET offboard), through the same allocation."""
+        return self._realise(self.inner.update(state, target), False)
+
+    def _realise(self, out, feedback: bool) -> ActuatorCommand:
         if self.output_kind is OutputKind.MOTORS:
             # eq. (8), then eq. (7) on the allocated speeds: the wrench actually realised
             speeds, wrench = self.allocator.allocate_realised(out.thrust_n, out.torque_frd_nm)
@@ -100,7 +110,7 @@ class FlightStack:
         else:
             speeds = None
             thrust_n, torque = float(out.thrust_n), np.asarray(out.torque_frd_nm, dtype=float)
-        if self._feedback is not None:
+        if feedback and self._feedback is not None:
             self._feedback(thrust_n, torque)
         return ActuatorCommand(self.output_kind, thrust_n, torque, speeds, out)
 

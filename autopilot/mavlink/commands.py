@@ -17,6 +17,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import modes, nav_commands
 from autopilot.mavlink.standard_modes import StandardModes
+from autopilot.vehicle.attitude_offboard import AttitudeFields
 from autopilot.vehicle.decisions import Decision, Outcome
 from autopilot.vehicle.offboard import SetpointFields
 from sitl_common.command_params import command_params, param_problem
@@ -116,6 +117,19 @@ class Commands:
             msg.afx, msg.afy, msg.afz, msg.yaw, msg.yaw_rate,
         )  # fmt: skip
         d = self.host.commander.on_setpoint(f, now, wall, st, sender=(msg.get_srcSystem(), msg.get_srcComponent()))
+        if d.reason:
+            self.node.statustext(d.reason, link=link)
+
+    def on_attitude_target(self, msg, link) -> None:
+        """SET_ATTITUDE_TARGET (attitude or rate offboard); a refusal gets a STATUSTEXT."""
+        if msg.target_system not in (0, self.node.system_id):
+            return
+        now, wall, st = self._now_wall_state()
+        f = AttitudeFields(
+            msg.type_mask, tuple(msg.q), msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate, msg.thrust,
+            tuple(getattr(msg, "thrust_body", (0.0, 0.0, 0.0))),
+        )  # fmt: skip
+        d = self.host.commander.on_attitude_target(f, now, wall, st)
         if d.reason:
             self.node.statustext(d.reason, link=link)
 

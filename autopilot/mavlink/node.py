@@ -150,6 +150,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_COMMAND_INT: self.commands.on_command,
             mavlink2.MAVLINK_MSG_ID_SET_MODE: self.commands.on_set_mode,
             mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: self.commands.on_setpoint,
+            mavlink2.MAVLINK_MSG_ID_SET_ATTITUDE_TARGET: self.commands.on_attitude_target,
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self.params_protocol.on_list,
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self.params_protocol.on_read,
             mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,

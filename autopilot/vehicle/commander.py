@@ -49,6 +49,7 @@ import numpy as np
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
 from autopilot.vehicle import failsafes, navigation
+from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, AttitudeSetpoint, decode_attitude_target
 from autopilot.vehicle.auto_modes import AutoModes
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
@@ -234,7 +235,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         ob = self.offboard
         if ob.source == "upload":
             return ob.upload_ready(now_s)
-        return ob.source == "live" and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
+        return ob.source in ("live", "attitude") and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
 
     # ------------------------------------------------------------------ commands
     def arm(self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False) -> Decision:
@@ -261,7 +262,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self.failsafes.rearm()
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
-            self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
+            self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
             self._event(Level.INFO, "armed in OFFBOARD")
         elif airborne:
             self.selected_offboard = False
@@ -380,7 +381,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
             return ACCEPTED
         self._vehicle_or(vehicle)
         self.failsafes.rearm()
-        self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
+        self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
         self._event(Level.INFO, "offboard (" + str(self.offboard.source) + ")")
         return ACCEPTED
 
@@ -429,6 +430,40 @@ class Commander(AutoModes, ManualMode, MissionMode):
         if self.state is FlightState.OFFBOARD:
             if kind == "live" or self.trajectory is not self.offboard.upload:
                 self.trajectory = self.offboard.trajectory()
+        return ACCEPTED
+
+    def _offboard_path(self, now_s: float) -> Trajectory:
+        """The offboard source's path; for an attitude target (no path) a hold here, which the
+        core does not fly while :attr:`attitude_setpoint` is set but keeps every path-based
+        check (land detector, failsafes) defined."""
+        traj = self.offboard.trajectory()
+        if traj is not None:
+            return traj
+        v = self._vehicle
+        p = v.position_ned_m if v is not None else self.home_ned_m
+        return Trajectory.hold(np.asarray(p, dtype=float), yaw_of(v.q_wxyz) if v is not None else 0.0, now_s)
+
+    @property
+    def attitude_setpoint(self) -> AttitudeSetpoint | None:
+        """The attitude/rate target to fly now (OFFBOARD from SET_ATTITUDE_TARGET), else None."""
+        ob = self.offboard
+        return ob.attitude if self.state is FlightState.OFFBOARD and ob.source == "attitude" else None
+
+    def on_attitude_target(
+        self, fields: AttitudeFields, now_s: float, wall_s: float, vehicle: VehicleState | None
+    ) -> Decision:
+        """One SET_ATTITUDE_TARGET (:mod:`autopilot.vehicle.attitude_offboard`): the newest
+        offboard source; DENIED with the reason when refused (nothing changes)."""
+        v = self._vehicle_or(vehicle)
+        try:
+            sp = decode_attitude_target(fields)
+        except AttitudeError as exc:
+            self.offboard.rejected += 1
+            return Decision(Outcome.DENIED, str(exc))
+        was = self.offboard.source
+        self.offboard.note_attitude(sp, wall_s)
+        if self.state is FlightState.OFFBOARD and was != "attitude":
+            self.trajectory = self._offboard_path(now_s) if v is not None else self.trajectory
         return ACCEPTED
 
     def upload(self, samples, now_s: float, vehicle: VehicleState | None = None) -> Decision:

@@ -133,7 +133,7 @@ class LinkFailsafes:
             out.append(Failsafe(Level.CRITICAL, text, {0: None, 1: HOLD, 2: LAND}[act]))
             if act:
                 return out
-        if offboard.source == "live" and offboard.stream_lost(wall_s, stream_loss_s):
+        if offboard.source in ("live", "attitude") and offboard.stream_lost(wall_s, stream_loss_s):
             land = int(self._p("COM_OBL_ACT")) == 2
             text = "offboard setpoints lost: " + ("landing" if land else "holding")
             out.append(Failsafe(Level.WARNING, text, LAND if land else HOLD))

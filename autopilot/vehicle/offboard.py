@@ -279,7 +279,8 @@ class OffboardInput:
         self.params = params
         self.live: Trajectory | None = None
         self.upload: Trajectory | None = None
-        self.source: str | None = None  # 'live' | 'upload' | None: the newest accepted
+        self.source: str | None = None  # 'live' | 'upload' | 'attitude' | None: the newest accepted
+        self.attitude = None  # the newest SET_ATTITUDE_TARGET (autopilot.vehicle.attitude_offboard)
         self._live_wall: float | None = None  # arrival wall time of the newest live setpoint
         self._upload_yaw: float | None = None
         self._upload_sender = None  # who started the current upload
@@ -478,6 +479,16 @@ class OffboardInput:
             up.append(t, sp.position_ned_m, sp.velocity_ned_m_s, sp.acceleration_ned_m_s2, yaw)
         self._upload_yaw = yaw
 
+    def note_attitude(self, setpoint, wall_s: float) -> None:
+        """An accepted attitude/rate target (:mod:`autopilot.vehicle.attitude_offboard`) is the
+        newest source: it replaces the live path and the upload, and keeps the stream fresh as a
+        live setpoint does (same entry rule and loss failsafe)."""
+        self.attitude = setpoint
+        self.live = None
+        self.clear_upload()
+        self.source = "attitude"
+        self._live_wall = wall_s
+
     def stream_ok(self, wall_s: float, loss_t_s: float) -> bool:
         """A live stream of >= 2 Hz is running: the newest live setpoint came within
         min(0.5 s, ``loss_t_s``) of ``wall_s`` (see :data:`STREAM_MIN_RATE_HZ`)."""
@@ -493,7 +504,7 @@ class OffboardInput:
         return self.upload is not None and now_s <= self.upload.t_end_s
 
     def trajectory(self) -> Trajectory | None:
-        """The newest source's trajectory."""
+        """The newest source's trajectory (None for an attitude target: no path)."""
         if self.source == "upload":
             return self.upload
         if self.source == "live":

@@ -1,0 +1,99 @@
+"""What MAVSDK-Python's examples do, written here, run as its own process by test_mavsdk_examples.py.
+
+    python mavsdk_examples.py {attitude} --api-port PORT --grpc-port PORT
+
+* ``attitude`` (as examples/offboard_attitude.py): arm; set_actuator_control then offboard.start()
+  must be refused (PX4 >= 1.14 dropped actuator-control offboard: no stream, no OFFBOARD);
+  set_attitude(0, 0, 0, 0), start, climb at 70 % thrust, roll 30 deg at 60 %, then
+  set_attitude_rate (yaw 30 deg/s), stop (-> HOLD), land, wait for the disarm.
+
+Prints one ``STEP name {json}`` line per milestone and ``DONE``, exit 0; on any failure or timeout
+``FAIL reason``, exit 1. Every await has a timeout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import math
+import sys
+
+from mavsdk_flight import first, step
+from mavsdk_grpc import System
+from mavsdk_grpc.offboard import ActuatorControl, ActuatorControlGroup, Attitude, AttitudeRate, OffboardError
+from mavsdk_grpc.telemetry import FlightMode
+
+
+async def connect(api_port: int, grpc_port: int) -> System:
+    drone = System(port=grpc_port)
+    await asyncio.wait_for(drone.connect(system_address=f"udpin://127.0.0.1:{api_port}"), 30)
+    await first(drone.core.connection_state(), lambda s: s.is_connected, 30, "connection")
+    await first(drone.telemetry.health(), lambda h: h.is_global_position_ok and h.is_home_position_ok, 30, "health")
+    step("connected")
+    return drone
+
+
+async def attitude(drone: System) -> None:
+    await asyncio.wait_for(drone.action.arm(), 10)
+    await first(drone.telemetry.armed(), lambda a: a, 10, "armed")
+    step("armed")
+    group = ActuatorControlGroup([0.0] * 8)
+    await asyncio.wait_for(drone.offboard.set_actuator_control(ActuatorControl([group, group])), 10)
+    try:
+        await asyncio.wait_for(drone.offboard.start(), 15)
+        raise AssertionError("offboard.start with actuator control was accepted")
+    except OffboardError as exc:
+        step("actuator_control_refused", result=str(exc._result.result))
+    await asyncio.wait_for(drone.offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.0)), 10)
+    await asyncio.wait_for(drone.offboard.start(), 15)
+    await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.OFFBOARD, 10, "OFFBOARD")
+    step("offboard")
+    await asyncio.wait_for(drone.offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.7)), 10)
+    pv = await first(drone.telemetry.position_velocity_ned(), lambda p: p.position.down_m < -1.5, 20, "climb")
+    step("climbed", down_m=pv.position.down_m)
+    await asyncio.wait_for(drone.offboard.set_attitude(Attitude(30.0, 0.0, 0.0, 0.6)), 10)
+    att = await first(drone.telemetry.attitude_euler(), lambda a: abs(a.roll_deg - 30.0) < 3.0, 10, "roll 30 deg")
+    step("rolled", roll_deg=att.roll_deg)
+    await asyncio.wait_for(drone.offboard.set_attitude_rate(AttitudeRate(0.0, 0.0, 30.0, 0.6)), 10)
+    rate = await first(
+        drone.telemetry.attitude_angular_velocity_body(), lambda w: abs(math.degrees(w.yaw_rad_s) - 30.0) < 3.0,
+        10, "yaw rate 30 deg/s",
+    )  # fmt: skip
+    step("yaw_rate", yaw_deg_s=math.degrees(rate.yaw_rad_s))
+    await asyncio.wait_for(drone.offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.6)), 10)
+    await asyncio.wait_for(drone.offboard.stop(), 15)
+    await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 10, "HOLD after offboard")
+    step("offboard_stopped")
+    await asyncio.wait_for(drone.action.land(), 10)
+    await first(drone.telemetry.armed(), lambda a: not a, 120, "disarm after landing")
+    step("landed")
+
+
+FLIGHTS = {"attitude": attitude}
+
+
+async def run(name: str, api_port: int, grpc_port: int) -> None:
+    drone = await connect(api_port, grpc_port)
+    try:
+        await FLIGHTS[name](drone)
+    finally:
+        drone._stop_mavsdk_server()
+
+
+def main() -> int:
+    p = argparse.ArgumentParser()
+    p.add_argument("flight", choices=sorted(FLIGHTS))
+    p.add_argument("--api-port", type=int, required=True)
+    p.add_argument("--grpc-port", type=int, required=True)
+    args = p.parse_args()
+    try:
+        asyncio.run(asyncio.wait_for(run(args.flight, args.api_port, args.grpc_port), 240))
+    except Exception as exc:  # report, do not hide: the test prints this
+        print(f"FAIL {type(exc).__name__}: {exc}", flush=True)
+        return 1
+    print("DONE", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
