@@ -2,7 +2,7 @@
 gathered in a stable order (the MAVLink param_index order): the flight stack's ``CTRL_*``, each
 controller's in CTRL_TYPE order, the commander's, the failsafes', the land detector's, the
 upload limits', the navigator's, Position mode's, failure injection's, the estimator's,
-attitude offboard's."""
+attitude offboard's, the geofence's."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from autopilot.vehicle import (
     commander,
     failsafes,
     failure_injection,
+    geofence,
     land_detector,
     manual,
     navigation,
@@ -32,7 +33,7 @@ def all_param_specs() -> tuple[ParamSpec, ...]:
             groups.append(cls.PARAMS)
     groups += [commander.PARAMS, failsafes.PARAMS, land_detector.PARAMS, upload_limits.PARAMS]
     groups += [navigation.PARAMS, manual.PARAMS, failure_injection.PARAMS, estimator.PARAMS]
-    groups += [attitude_offboard.PARAMS]
+    groups += [attitude_offboard.PARAMS, geofence.PARAMS]
     specs = tuple(s for g in groups for s in g)
     ParamStore(specs)  # raises on a name declared twice
     return specs

@@ -12,8 +12,10 @@ time; a new MISSION_COUNT restarts it, and one silent for :data:`UPLOAD_TIMEOUT_
 forgotten. Download: MISSION_REQUEST_LIST -> MISSION_COUNT, MISSION_REQUEST_INT /
 MISSION_REQUEST -> MISSION_ITEM_INT (the items as they were uploaded). MISSION_CLEAR_ALL,
 MISSION_SET_CURRENT; MISSION_CURRENT on every change and once per wall second,
-MISSION_ITEM_REACHED as items are reached. Fences and rally points (mission_type 1, 2) are not
-kept: their lists are empty and only an empty upload is accepted.
+MISSION_ITEM_REACHED as items are reached. Fences and rally points (mission_type 1, 2) go through
+the same transfer, each kept as its own list (decoded by :mod:`autopilot.mavlink.fence_items`,
+given to the commander's geofence, :mod:`autopilot.vehicle.geofence`); MISSION_CLEAR_ALL clears
+the type it names (ALL: every list). Other mission types: only an empty upload is accepted.
 
 Items: NAV_WAYPOINT (param1 hold [s], param2 acceptance radius [m], param4 yaw [deg]),
 NAV_LOITER_TIME (param1 time [s]), NAV_TAKEOFF (z: the altitude), NAV_LAND (x/y 0 or unset:
@@ -28,12 +30,18 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from autopilot.mavlink import fence_items
 from autopilot.mavlink.nav_commands import INT32_UNSET, point_ned
+from autopilot.vehicle.geofence import MAX_FENCE_ITEMS, MAX_RALLY_POINTS
 from autopilot.vehicle.mission import MAX_ITEMS, ItemKind, MissionItem
 
 UPLOAD_TIMEOUT_S = 5.0
 CURRENT_PERIOD_S = 1.0  # MISSION_CURRENT at least this often (wall), as PX4 streams it
 _MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+_FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
+_RALLY = mavlink2.MAV_MISSION_TYPE_RALLY
+_MAX_ITEMS = {_MISSION: MAX_ITEMS, _FENCE: MAX_FENCE_ITEMS, _RALLY: MAX_RALLY_POINTS}
+_NAMES = {_MISSION: "mission", _FENCE: "fence", _RALLY: "rally points"}
 _KINDS = {
     mavlink2.MAV_CMD_NAV_WAYPOINT: ItemKind.WAYPOINT,
     mavlink2.MAV_CMD_NAV_LOITER_TIME: ItemKind.LOITER_TIME,
@@ -52,6 +60,7 @@ class _Upload:
     wall_s: float
     items: list = field(default_factory=list)
     raw: list = field(default_factory=list)
+    mission_type: int = _MISSION
 
 
 def _opt(v: float) -> float | None:
@@ -66,6 +75,7 @@ class MissionProtocol:
         self.host = host
         self.node = node
         self.raw: list[tuple] = []  # the stored mission as uploaded, for the download
+        self.raw_other: dict[int, list[tuple]] = {_FENCE: [], _RALLY: []}  # the fence, the rally points
         self._up: _Upload | None = None
         self._current_wall = -math.inf
 
@@ -95,32 +105,39 @@ class MissionProtocol:
             self.node.statustext(reason, link=link)
 
     def _request(self, up: _Upload, seq: int) -> None:
-        self.node.send_msg(self.node.mav.mission_request_int_encode(*up.partner, seq, _MISSION), up.link)
+        self.node.send_msg(self.node.mav.mission_request_int_encode(*up.partner, seq, up.mission_type), up.link)
+
+    def _stored(self, mission_type: int) -> list:
+        """The stored items of ``mission_type`` as uploaded (empty for the types not kept)."""
+        return self.raw if mission_type == _MISSION else self.raw_other.get(mission_type, [])
 
     # ------------------------------------------------------------------ upload
     def on_count(self, msg, link) -> None:
         if not self._for_us(msg):
             return
         n = int(msg.count)
-        if msg.mission_type != _MISSION:
+        mt = msg.mission_type
+        if mt not in _MAX_ITEMS:
             ok = n == 0
             result = mavlink2.MAV_MISSION_ACCEPTED if ok else mavlink2.MAV_MISSION_UNSUPPORTED
-            self._ack(msg, result, link, msg.mission_type, "" if ok else "fences and rally points unsupported")
+            self._ack(msg, result, link, mt, "" if ok else f"mission type {mt} unsupported")
             return
-        if n > MAX_ITEMS:
-            self._ack(msg, mavlink2.MAV_MISSION_NO_SPACE, link, reason=f"mission of {n} items: at most {MAX_ITEMS}")
+        if n > _MAX_ITEMS[mt]:
+            self._ack(
+                msg, mavlink2.MAV_MISSION_NO_SPACE, link, mt, f"{_NAMES[mt]} of {n} items: at most {_MAX_ITEMS[mt]}"
+            )
             return
         if n == 0:
-            self._finish(msg, link, [], [])
+            self._finish(msg, link, [], [], mt)
             return
-        self._up = _Upload((msg.get_srcSystem(), msg.get_srcComponent()), link, n, self.node.wall_s())
+        self._up = _Upload((msg.get_srcSystem(), msg.get_srcComponent()), link, n, self.node.wall_s(), mission_type=mt)
         self._request(self._up, 0)
 
     def _on_item(self, msg, link, scaled: bool) -> None:
         up = self._up
         if up is None or not self._for_us(msg) or (msg.get_srcSystem(), msg.get_srcComponent()) != up.partner:
             return
-        if msg.mission_type != _MISSION:
+        if msg.mission_type != up.mission_type:
             return
         wall = self.node.wall_s()
         if wall - up.wall_s > UPLOAD_TIMEOUT_S:
@@ -130,10 +147,10 @@ class MissionProtocol:
         if msg.seq != len(up.items):
             self._request(up, len(up.items))  # a repeat or a gap: ask again for the one we need
             return
-        item = self._decode(msg, scaled)
-        if isinstance(item, tuple):
+        item = self._decode_any(msg, scaled, up.mission_type)
+        if fence_items.is_refusal(item):
             self._up = None
-            self._ack(msg, item[0], link, reason=item[1])
+            self._ack(msg, item[0], link, up.mission_type, reason=item[1])
             return
         up.items.append(item)
         up.raw.append(self._raw(msg, scaled))
@@ -141,17 +158,29 @@ class MissionProtocol:
             self._request(up, len(up.items))
             return
         self._up = None
-        self._finish(msg, link, up.items, up.raw)
+        self._finish(msg, link, up.items, up.raw, up.mission_type)
 
-    def _finish(self, msg, link, items: list, raw: list) -> None:
-        d = self.host.commander.set_mission(items)
+    def _decode_any(self, msg, scaled: bool, mission_type: int):
+        if mission_type == _MISSION:
+            return self._decode(msg, scaled)
+        home_down = float(self.host.commander.home_ned_m[2])
+        decode = fence_items.decode_fence_item if mission_type == _FENCE else fence_items.decode_rally_point
+        return decode(msg, scaled, self.node.ltp, home_down)
+
+    def _finish(self, msg, link, items: list, raw: list, mission_type: int = _MISSION) -> None:
+        cmd = self.host.commander
+        setter = {_MISSION: cmd.set_mission, _FENCE: cmd.set_fence, _RALLY: cmd.set_rally}[mission_type]
+        d = setter(items)
         if d.accepted:
-            self.raw = raw
-            self._ack(msg, mavlink2.MAV_MISSION_ACCEPTED, link)
+            if mission_type == _MISSION:
+                self.raw = raw
+            else:
+                self.raw_other[mission_type] = raw
+            self._ack(msg, mavlink2.MAV_MISSION_ACCEPTED, link, mission_type)
             if items:
-                self.node.statustext(f"mission: {len(items)} items", mavlink2.MAV_SEVERITY_INFO, link)
+                self.node.statustext(f"{_NAMES[mission_type]}: {len(items)} items", mavlink2.MAV_SEVERITY_INFO, link)
         else:
-            self._ack(msg, mavlink2.MAV_MISSION_DENIED, link, reason=d.reason)
+            self._ack(msg, mavlink2.MAV_MISSION_DENIED, link, mission_type, reason=d.reason)
 
     @staticmethod
     def _raw(msg, scaled: bool) -> tuple:
@@ -206,7 +235,7 @@ class MissionProtocol:
     def on_request_list(self, msg, link) -> None:
         if not self._for_us(msg):
             return
-        n = len(self.raw) if msg.mission_type == _MISSION else 0
+        n = len(self._stored(msg.mission_type))
         mav = self.node.mav
         self.node.send_msg(
             mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), n, msg.mission_type), link
@@ -215,16 +244,17 @@ class MissionProtocol:
     def on_request(self, msg, link) -> None:
         if not self._for_us(msg):
             return
-        if msg.mission_type != _MISSION or not 0 <= msg.seq < len(self.raw):
+        stored = self._stored(msg.mission_type)
+        if not 0 <= msg.seq < len(stored):
             self._ack(msg, mavlink2.MAV_MISSION_INVALID_SEQUENCE, link, msg.mission_type)
             return
-        frame, command, auto, p1, p2, p3, p4, x, y, z = self.raw[msg.seq]
-        current = int(msg.seq == self.host.commander.mission_current)
+        frame, command, auto, p1, p2, p3, p4, x, y, z = stored[msg.seq]
+        current = int(msg.seq == self.host.commander.mission_current and msg.mission_type == _MISSION)
         mav = self.node.mav
         self.node.send_msg(
             mav.mission_item_int_encode(
                 msg.get_srcSystem(), msg.get_srcComponent(), msg.seq, frame, command, current, auto,
-                p1, p2, p3, p4, x, y, z, _MISSION,
+                p1, p2, p3, p4, x, y, z, msg.mission_type,
             ),
             link,
         )  # fmt: skip
@@ -232,9 +262,17 @@ class MissionProtocol:
     def on_clear(self, msg, link) -> None:
         if not self._for_us(msg):
             return
-        if msg.mission_type in (_MISSION, mavlink2.MAV_MISSION_TYPE_ALL):
-            self.host.commander.clear_mission(self.host.now_s)
+        mt = msg.mission_type
+        cmd = self.host.commander
+        if mt in (_MISSION, mavlink2.MAV_MISSION_TYPE_ALL):
+            cmd.clear_mission(self.host.now_s)
             self.raw = []
+        if mt in (_FENCE, mavlink2.MAV_MISSION_TYPE_ALL):
+            cmd.set_fence([])
+            self.raw_other[_FENCE] = []
+        if mt in (_RALLY, mavlink2.MAV_MISSION_TYPE_ALL):
+            cmd.set_rally([])
+            self.raw_other[_RALLY] = []
         self._ack(msg, mavlink2.MAV_MISSION_ACCEPTED, link, msg.mission_type)
 
     def on_set_current(self, msg, link) -> None:

@@ -72,6 +72,8 @@ def custom_mode(commander) -> int:
         return px4.POSCTL_MODE
     if s is FlightState.MISSION:
         return px4.MISSION_MODE
+    if s is FlightState.ORBIT:
+        return px4.ORBIT_MODE
     return px4.HOLD_MODE
 
 

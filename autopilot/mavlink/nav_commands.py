@@ -1,6 +1,10 @@
 """The navigation commands (PX4's semantics), as entries of the command table of
 :mod:`autopilot.mavlink.commands`: MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_DO_REPOSITION,
-MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_MISSION_START, MAV_CMD_DO_SET_MISSION_CURRENT. Each handler
+MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_MISSION_START, MAV_CMD_DO_SET_MISSION_CURRENT, MAV_CMD_DO_ORBIT
+(param1 radius, param2 velocity, param3 yaw behaviour, then the centre as DO_REPOSITION's point,
+except that its altitude is AMSL in every frame, as PX4's FlightTaskOrbit reads param7: MAVSDK's
+``do_orbit`` sends its ``absolute_altitude_m`` in COMMAND_INT's default GLOBAL_RELATIVE_ALT frame;
+:mod:`autopilot.vehicle.orbit`). Each handler
 takes the checked parameters (None = unset) and returns (decision, None); the commander
 decides.
 
@@ -38,6 +42,7 @@ def table(commands) -> dict:
         mavlink2.MAV_CMD_DO_CHANGE_SPEED: lambda p: _change_speed(commands, p),
         mavlink2.MAV_CMD_MISSION_START: lambda p: _mission_start(commands, p),
         mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT: lambda p: _mission_current(commands, p),
+        mavlink2.MAV_CMD_DO_ORBIT: lambda p: _orbit(commands, p),
     }
 
 
@@ -68,7 +73,7 @@ def _change_speed(commands, p):
     return h.commander.change_speed(h.now_s, h.state, p[0], p[1]), None
 
 
-def reposition_target(msg, params, ltp, home_down_m: float):
+def reposition_target(msg, params, ltp, home_down_m: float, what: str = "go to"):
     """(north, east, down) [m, NED, NaN = keep the vehicle's] of a DO_REPOSITION, or the reason
     it cannot be read (module docstring)."""
     is_int = msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_COMMAND_INT
@@ -77,7 +82,7 @@ def reposition_target(msg, params, ltp, home_down_m: float):
     if is_int and (x == INT32_UNSET or y == INT32_UNSET):
         x = y = None
     point = point_ned(frame, is_int, x, y, z, ltp, home_down_m)
-    return f"go to denied: {point}" if isinstance(point, str) else point
+    return f"{what} denied: {point}" if isinstance(point, str) else point
 
 
 def point_ned(frame: int, scaled: bool, x, y, z, ltp, home_down_m: float):
@@ -107,3 +112,14 @@ def _reposition(commands, p):
     if isinstance(target, str):
         return Decision(Outcome.DENIED, target), None
     return cmd.reposition(h.now_s, h.state, target, p[0], p[3]), None
+
+
+def _orbit(commands, p):
+    h = commands.host
+    cmd = h.commander
+    centre = reposition_target(commands.msg, p, commands.node.ltp, float(cmd.home_ned_m[2]), "orbit")
+    if isinstance(centre, str):
+        return Decision(Outcome.DENIED, centre), None
+    if p[6] is not None:  # AMSL whatever the frame (module docstring)
+        centre = (centre[0], centre[1], commands.node.ltp.alt0_m - p[6])
+    return cmd.orbit(h.now_s, h.state, centre, p[0], p[1], p[2]), None

@@ -467,6 +467,7 @@ class AutopilotNode:
             h.fresh_battery() if hasattr(h, "fresh_battery") else None,
             h.battery_failsafe.level if hasattr(h, "battery_failsafe") else 0,
             h.estimator.status(h.now_s) if getattr(h, "estimating", False) else None,
+            getattr(cmd, "orbit_status", None),
         )
 
     def build(self, mid: int) -> tuple | None:

@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.laws.types import ActuatorCommand, VehicleState
-from autopilot.mavlink import battery, estimator_status, standard_modes
+from autopilot.mavlink import battery, estimator_status, orbit_status, standard_modes
 from sitl_common.geodesy import LocalTangentPlane
 from sitl_common.hil_codec import HilCodec
 from sitl_common.rotation import euler_zyx, yaw_of
@@ -68,9 +68,16 @@ DEFAULT_RATES_HZ: dict[int, float | None] = {
     mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,  # the simulator's battery, once it reports one
     standard_modes.MSGID_CURRENT_MODE: 1.0,  # and at every change of mode
     estimator_status.MSGID_ESTIMATOR_STATUS: estimator_status.RATE_HZ,  # with EST_TYPE 1 only
+    orbit_status.MSGID_ORBIT_EXECUTION_STATUS: orbit_status.RATE_HZ,  # while orbiting only
 }
 # streams whose builder may have nothing for good (no battery): not due again at every exchange
-NOT_DUE_WHEN_EMPTY = frozenset({mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS, estimator_status.MSGID_ESTIMATOR_STATUS})
+NOT_DUE_WHEN_EMPTY = frozenset(
+    {
+        mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS,
+        estimator_status.MSGID_ESTIMATOR_STATUS,
+        orbit_status.MSGID_ORBIT_EXECUTION_STATUS,
+    }
+)
 MIN_INTERVAL_S = 1e-3
 # SET_MESSAGE_INTERVAL floor, in control periods: a hair under one, so that a stream asked for
 # at the control rate (sitl-gcs asks 0.975 periods) goes out at every step without skipping one
@@ -121,6 +128,7 @@ class Snapshot(NamedTuple):
     battery: Any = None  # autopilot.vehicle.failsafes.BatteryReport | None (no battery yet)
     battery_level: int = 0  # the battery failsafe's: 0 ok, 1 low, 2 critical, 3 emergency
     estimator: Any = None  # Estimator.status() with EST_TYPE 1, else None
+    orbit: Any = None  # autopilot.vehicle.orbit.OrbitSpec while orbiting, else None
 
     @property
     def time_boot_ms(self) -> int:
@@ -422,6 +430,7 @@ BUILDERS = {
     mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
     mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS: battery.battery_status,
     estimator_status.MSGID_ESTIMATOR_STATUS: estimator_status.estimator_status,
+    orbit_status.MSGID_ORBIT_EXECUTION_STATUS: orbit_status.orbit_execution_status,
     standard_modes.MSGID_PROTOCOL_VERSION: standard_modes.protocol_version,
     standard_modes.MSGID_CURRENT_MODE: standard_modes.current_mode,
     standard_modes.MSGID_AVAILABLE_MODES_MONITOR: standard_modes.available_modes_monitor,

@@ -4,7 +4,8 @@ and the speed a ground station sets for them (DO_CHANGE_SPEED). A mixin of
 :class:`autopilot.vehicle.commander.Commander` (it uses the commander's state, home and
 ``_enter``); the plans and legs are :mod:`autopilot.vehicle.navigation`'s. Pure.
 
-RTL: the navigator's legs (climb, home, descend), then the commander's landing path down from
+RTL: to home or the nearest rally point if nearer (``rtl_destination``), the navigator's legs
+(climb, over it, descend), then the commander's landing path down from
 home's horizontal position, and the landing's disarm (as NAV_LAND: landed for COM_DISARM_LAND).
 """
 
@@ -42,10 +43,13 @@ class AutoModes:
         v = self._vehicle_or(vehicle)
         if v is None or not self.home_set:
             return Decision(Outcome.TEMPORARILY_REJECTED, "return to launch denied: no vehicle state or home yet")
-        traj = self.navigator.rtl(now_s, v, self.home_ned_m)
+        dest = self.rtl_destination(v)  # home, or a nearer rally point (autopilot.vehicle.geofence)
+        self._rtl_dest_ned_m = dest
+        traj = self.navigator.rtl(now_s, v, dest)
         self._enter(FlightState.RTL, now_s, traj)
-        dist = math.hypot(*(v.position_ned_m[:2] - self.home_ned_m[:2]))
-        self._event(Level.INFO, f"return to launch: {dist:.1f} m to home")
+        dist = math.hypot(*(v.position_ned_m[:2] - dest[:2]))
+        to = "home" if np.allclose(dest[:2], self.home_ned_m[:2]) else "rally point"
+        self._event(Level.INFO, f"return to launch: {dist:.1f} m to {to}")
         return ACCEPTED
 
     def reposition(
@@ -110,7 +114,7 @@ class AutoModes:
             if leg is not None:
                 self.trajectory = leg
             elif nav.finished and self.state is FlightState.RTL:
-                self.trajectory = self._land_path(now_s, v, self.home_ned_m[:2])
+                self.trajectory = self._land_path(now_s, v, self._rtl_dest_ned_m[:2])
                 self._still_since_s = None
                 self._event(Level.INFO, "return to launch: landing")
         elif self.state is FlightState.RTL:

@@ -17,6 +17,7 @@ LAND       a descent at NAV_LAND_SPEED to 1 m below home
 RTL        return to launch: climb, home, descend, land (autopilot.vehicle.auto_modes)
 POSCTL     sticks as velocities, released sticks hold (autopilot.vehicle.manual)
 MISSION    the uploaded items, leg by leg (autopilot.vehicle.mission)
+ORBIT      a circle around a centre, DO_ORBIT (autopilot.vehicle.orbit)
 =========  =================================================================
 
 Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD at the
@@ -25,6 +26,8 @@ set mode Hold / OFFBOARD / Land / Takeoff; land (-> LAND -> DISARMED when landed
 the ground, unless forced). Automatic: ARMED for COM_DISARM_PRFLT without takeoff -> DISARMED;
 landed (:mod:`autopilot.vehicle.land_detector`) for COM_DISARM_LAND in LAND -> DISARMED; armed
 airborne -> HOLD here ('airborne: holding'), and ARMED on idle confirmed airborne -> the same.
+
+Geofence and rally points: :mod:`autopilot.vehicle.geofence` (checked at every step in flight).
 
 Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (hold/land); an
 upload that ends -> HOLD at its end; GCS heartbeats silent for COM_DL_LOSS_T (wall) while in
@@ -53,10 +56,12 @@ from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, A
 from autopilot.vehicle.auto_modes import AutoModes
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
+from autopilot.vehicle.geofence import FenceGuard
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import ManualMode, StickInput
 from autopilot.vehicle.mission import MissionMode
 from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
+from autopilot.vehicle.orbit import OrbitMode
 from autopilot.vehicle.paths import ramp_path
 from sitl_common.params import ParamSpec, read_param
 from sitl_common.rotation import yaw_of
@@ -116,6 +121,7 @@ _FLYING = (
     FlightState.RTL,
     FlightState.POSCTL,
     FlightState.MISSION,
+    FlightState.ORBIT,
 )
 
 MAX_TAKEOFF_REL_M = 100.0
@@ -125,7 +131,7 @@ LAND_FROM_AIR_M = 100.0  # descent depth when home was set in the air (ground un
 LAND_SETTLE_S = 0.5  # a landing younger than this is never judged landed
 
 
-class Commander(AutoModes, ManualMode, MissionMode):
+class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
     """See the module docstring.
 
     Args:
@@ -584,6 +590,8 @@ class Commander(AutoModes, ManualMode, MissionMode):
             self._update_manual(now_s, wall_s, v)
         elif s is FlightState.MISSION and v is not None:
             self._update_mission(now_s, v)
+        elif s is FlightState.ORBIT and v is not None:
+            self._update_orbit(now_s, v)
         elif s is FlightState.OFFBOARD:
             if ob.source == "upload" and not ob.upload_ready(now_s):
                 end = ob.upload.t_end_s if ob.upload is not None else now_s
@@ -596,4 +604,6 @@ class Commander(AutoModes, ManualMode, MissionMode):
                     self._hold_here(now_s, v)
             else:
                 self.check_links(now_s, wall_s)
+        if self.state in _FLYING and self.state is not FlightState.LAND and v is not None:
+            self._check_fence(now_s, v)  # geofence and its breach action (autopilot.vehicle.geofence)
         return self.trajectory

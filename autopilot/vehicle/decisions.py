@@ -57,6 +57,7 @@ class FlightState(str, Enum):
     RTL = "rtl"
     POSCTL = "position"
     MISSION = "mission"
+    ORBIT = "orbit"
 
 
 class Mode(Enum):

@@ -1,11 +1,15 @@
 """What MAVSDK-Python's examples do, written here, run as its own process by test_mavsdk_examples.py.
 
-    python mavsdk_examples.py {attitude} --api-port PORT --grpc-port PORT
+    python mavsdk_examples.py {attitude,orbit} --api-port PORT --grpc-port PORT
 
 * ``attitude`` (as examples/offboard_attitude.py): arm; set_actuator_control then offboard.start()
   must be refused (PX4 >= 1.14 dropped actuator-control offboard: no stream, no OFFBOARD);
   set_attitude(0, 0, 0, 0), start, climb at 70 % thrust, roll 30 deg at 60 %, then
   set_attitude_rate (yaw 30 deg/s), stop (-> HOLD), land, wait for the disarm.
+* ``orbit`` (as examples/do_orbit.py): arm, take off, action.do_orbit (5 m clockwise at 2 m/s,
+  front to the centre, around a point 8 m north of home, 5 m above it), judge 4 s of it from
+  the vehicle's positions, change it while orbiting (r = -3 m: counter-clockwise), judge again,
+  return_to_launch.
 
 Prints one ``STEP name {json}`` line per milestone and ``DONE``, exit 0; on any failure or timeout
 ``FAIL reason``, exit 1. Every await has a timeout.
@@ -18,8 +22,9 @@ import asyncio
 import math
 import sys
 
-from mavsdk_flight import first, step
+from mavsdk_flight import EARTH_RADIUS_M, first, step
 from mavsdk_grpc import System
+from mavsdk_grpc.action import OrbitYawBehavior
 from mavsdk_grpc.offboard import ActuatorControl, ActuatorControlGroup, Attitude, AttitudeRate, OffboardError
 from mavsdk_grpc.telemetry import FlightMode
 
@@ -69,7 +74,62 @@ async def attitude(drone: System) -> None:
     step("landed")
 
 
-FLIGHTS = {"attitude": attitude}
+ORBIT_CENTRE_NED = (8.0, 0.0, -5.0)
+
+
+def offset_latlon(home, north_m: float, east_m: float) -> tuple[float, float]:
+    lat = home.latitude_deg + math.degrees(north_m / EARTH_RADIUS_M)
+    lon = home.longitude_deg + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(home.latitude_deg))))
+    return lat, lon
+
+
+async def judge_orbit(drone: System, seconds: float) -> dict:
+    """Radius range [m], mean speed [m/s], turn sign (+ clockwise) and height range over ``seconds``."""
+    n, e, d = ORBIT_CENTRE_NED
+    radii, speeds, turns, downs = [], [], [], []
+
+    async def collect():
+        async for pv in drone.telemetry.position_velocity_ned():
+            p, v = pv.position, pv.velocity
+            dn, de = p.north_m - n, p.east_m - e
+            radii.append(math.hypot(dn, de))
+            speeds.append(math.hypot(v.north_m_s, v.east_m_s))
+            turns.append(math.copysign(1.0, dn * v.east_m_s - de * v.north_m_s))
+            downs.append(p.down_m)
+
+    try:
+        await asyncio.wait_for(collect(), seconds)
+    except TimeoutError:
+        pass
+    return dict(r_min=min(radii), r_max=max(radii), speed=sum(speeds) / len(speeds), turn=sum(turns) / len(turns),
+                down_min=min(downs), down_max=max(downs))  # fmt: skip
+
+
+async def orbit(drone: System) -> None:
+    home = await first(drone.telemetry.home(), lambda h: True, 10, "home")
+    await asyncio.wait_for(drone.action.arm(), 10)
+    await asyncio.wait_for(drone.action.takeoff(), 10)
+    await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 30, "HOLD after takeoff")
+    step("took_off")
+    lat, lon = offset_latlon(home, *ORBIT_CENTRE_NED[:2])
+    alt = home.absolute_altitude_m - ORBIT_CENTRE_NED[2]
+    await asyncio.wait_for(
+        drone.action.do_orbit(5.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon, alt), 10
+    )
+    step("orbit_accepted")
+    await asyncio.sleep(8.0)  # approach and settle (the rig runs at twice real time)
+    step("orbiting", **await judge_orbit(drone, 4.0))
+    await asyncio.wait_for(
+        drone.action.do_orbit(-3.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon, alt), 10
+    )
+    await asyncio.sleep(4.0)
+    step("changed", **await judge_orbit(drone, 3.0))
+    await asyncio.wait_for(drone.action.return_to_launch(), 10)
+    await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.RETURN_TO_LAUNCH, 10, "RETURN_TO_LAUNCH")
+    step("rtl")
+
+
+FLIGHTS = {"attitude": attitude, "orbit": orbit}
 
 
 async def run(name: str, api_port: int, grpc_port: int) -> None:

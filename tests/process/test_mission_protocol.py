@@ -55,7 +55,11 @@ def upload(rig, st, items, mission_type=0):
         for m in st.take():
             if m.get_type() == "MISSION_REQUEST_INT":
                 seq, frame, cmd, cur, auto, p1, p2, p3, p4, x, y, z = items[m.seq]
-                st.send(st.mav.mission_item_int_encode(1, 1, seq, frame, cmd, cur, auto, p1, p2, p3, p4, x, y, z))
+                st.send(
+                    st.mav.mission_item_int_encode(
+                        1, 1, seq, frame, cmd, cur, auto, p1, p2, p3, p4, x, y, z, mission_type
+                    )
+                )
             elif m.get_type() == "MISSION_ACK":
                 ack = m
             elif m.get_type() == "STATUSTEXT":
@@ -122,9 +126,9 @@ def test_upload_download_current_clear_and_refusals(rig):
     acks = [m for m in st.take("COMMAND_ACK") if m.command == mavlink2.MAV_CMD_MISSION_START]
     assert acks and acks[0].result == mavlink2.MAV_RESULT_DENIED
 
-    # fences and rally points: not kept
-    ack, _ = upload(rig, st, MISSION[:1], mission_type=mavlink2.MAV_MISSION_TYPE_FENCE)
-    assert ack.type == mavlink2.MAV_MISSION_UNSUPPORTED
+    # a waypoint is no fence item (fences and rally points: tests/process/test_fence_protocol.py)
+    ack, texts = upload(rig, st, MISSION[:1], mission_type=mavlink2.MAV_MISSION_TYPE_FENCE)
+    assert ack.type == mavlink2.MAV_MISSION_UNSUPPORTED and any("not a fence item" in t for t in texts)
     count = ask(rig, st, st.mav.mission_request_list_encode(1, 1, mavlink2.MAV_MISSION_TYPE_RALLY), "MISSION_COUNT")
     assert count.count == 0
 
