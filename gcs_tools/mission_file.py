@@ -19,12 +19,20 @@ Two formats:
   ``mavwp`` reads it; the home row (index 0, as MAVProxy writes it) is dropped, frames and
   commands pass through unchanged (the autopilot says which it does not fly).
 
+- QGroundControl plan (JSON, ``"fileType": "Plan"``, :func:`load_plan`): its mission's
+  SimpleItems (command, frame, the seven params, null = NaN; ComplexItems such as surveys are
+  refused), its geofence (``polygons``: inclusion flag and [lat, lon] vertices; ``circles``:
+  centre, radius, inclusion flag) and its rally points ([lat, lon, alt above home]); each part
+  becomes the MISSION_ITEM_INTs of its mission type (fence vertices carry their polygon's vertex
+  count in param1, rally points are NAV_RALLY_POINT in GLOBAL_RELATIVE_ALT_INT).
+
 :func:`load` returns a list of :class:`Item`; every error is :class:`MissionFileError`
 naming the file and the item (``FILE: item N: reason``).
 """
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -150,6 +158,129 @@ def _load_wpl(path: Path) -> list[Item]:
     return items
 
 
+@dataclass(frozen=True)
+class Plan:
+    """The three parts of a QGroundControl plan as MISSION_ITEM_INT fields."""
+
+    mission: list[Item]
+    fence: list[Item]
+    rally: list[Item]
+
+
+_INT_FRAMES = {  # QGC writes the float frames; MISSION_ITEM_INT has the _INT ones
+    mavlink2.MAV_FRAME_GLOBAL: mavlink2.MAV_FRAME_GLOBAL_INT,
+    mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT: mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT: mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+}
+
+
+def _latlon(v, what: str) -> tuple[int, int]:
+    if not isinstance(v, (list, tuple)) or len(v) < 2:
+        raise ValueError(f"{what} is [latitude, longitude], not {v!r}")
+    lat, lon = _finite(v[0], "latitude"), _finite(v[1], "longitude")
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        raise ValueError(f"latitude {lat:g} / longitude {lon:g} out of range")
+    return round(lat * GLOBAL_SCALE), round(lon * GLOBAL_SCALE)
+
+
+def _plan_item(it) -> Item:
+    if not isinstance(it, dict) or it.get("type") != "SimpleItem":
+        kind = it.get("type") if isinstance(it, dict) else type(it).__name__
+        raise ValueError(f"{kind} unsupported (only SimpleItem; QGroundControl can split surveys into waypoints)")
+    params = it.get("params")
+    if not isinstance(params, list) or len(params) != 7:
+        raise ValueError("params must be a list of 7 values")
+    p = [math.nan if v is None else _finite(v, "a param") for v in params]
+    frame = int(_finite(it.get("frame"), "frame"))
+    command = int(_finite(it.get("command"), "command"))
+    scaled = frame in _INT_FRAMES or frame in _INT_FRAMES.values()
+    if scaled and math.isfinite(p[4]) and math.isfinite(p[5]):
+        x, y = _latlon(p[4:6], "the point")
+    elif scaled:
+        x = y = UNSET
+    else:
+        x = y = 0
+    return Item(_INT_FRAMES.get(frame, frame), command, tuple(p[:4]), x, y, p[6])
+
+
+def _fence_items(doc) -> list[Item]:
+    if not isinstance(doc, dict):
+        raise ValueError("geoFence must be an object")
+    items = []
+    for k, poly in enumerate(doc.get("polygons") or []):
+        vertices = poly.get("polygon") if isinstance(poly, dict) else None
+        if not isinstance(vertices, list) or len(vertices) < 3:
+            raise ValueError(f"polygon {k}: needs at least 3 [lat, lon] vertices")
+        inclusion = bool(poly.get("inclusion", True))
+        cmd = (mavlink2.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if inclusion
+               else mavlink2.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)  # fmt: skip
+        for v in vertices:
+            x, y = _latlon(v, f"polygon {k} vertex")
+            items.append(Item(mavlink2.MAV_FRAME_GLOBAL_INT, cmd, (float(len(vertices)), 0.0, 0.0, 0.0), x, y, 0.0))
+    for k, c in enumerate(doc.get("circles") or []):
+        circle = c.get("circle") if isinstance(c, dict) else None
+        if not isinstance(circle, dict):
+            raise ValueError(f"circle {k}: needs {{'circle': {{'center': [lat, lon], 'radius': m}}}}")
+        x, y = _latlon(circle.get("center"), f"circle {k} center")
+        r = _finite(circle.get("radius"), f"circle {k} radius")
+        cmd = (mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION if c.get("inclusion", True)
+               else mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)  # fmt: skip
+        items.append(Item(mavlink2.MAV_FRAME_GLOBAL_INT, cmd, (r, 0.0, 0.0, 0.0), x, y, 0.0))
+    return items
+
+
+def _rally_items(doc) -> list[Item]:
+    if not isinstance(doc, dict):
+        raise ValueError("rallyPoints must be an object")
+    items = []
+    for k, pt in enumerate(doc.get("points") or []):
+        x, y = _latlon(pt, f"rally point {k}")
+        alt = _finite(pt[2], f"rally point {k} altitude") if len(pt) > 2 else 0.0
+        items.append(Item(_RELATIVE, mavlink2.MAV_CMD_NAV_RALLY_POINT, (0.0, 0.0, 0.0, 0.0), x, y, alt))
+    return items
+
+
+def load_plan(path: str | Path) -> Plan:
+    """The mission, geofence and rally points of a QGroundControl ``.plan`` (module docstring)."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except OSError as exc:
+        raise MissionFileError(f"{path}: {exc.strerror}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise MissionFileError(f"{path}: not a JSON plan: {exc}") from None
+    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
+        raise MissionFileError(f'{path}: not a QGroundControl plan (no "fileType": "Plan")')
+    parts = []
+    for key, read in (("mission", None), ("geoFence", _fence_items), ("rallyPoints", _rally_items)):
+        try:
+            if read is None:
+                mission = doc.get("mission") or {}
+                raw = mission.get("items") if isinstance(mission, dict) else None
+                if not isinstance(raw, list):
+                    raise ValueError("mission.items must be a list")
+                items = []
+                for i, it in enumerate(raw):
+                    try:
+                        items.append(_plan_item(it))
+                    except ValueError as exc:
+                        raise ValueError(f"item {i}: {exc}") from None
+                parts.append(items)
+            else:
+                parts.append(read(doc.get(key) or {}))
+        except (ValueError, TypeError, AttributeError) as exc:
+            raise MissionFileError(f"{path}: {key}: {exc}") from None
+    return Plan(*parts)
+
+
+def is_plan(path: str | Path) -> bool:
+    """The file is JSON (a QGroundControl plan, :func:`load_plan`) rather than YAML or WPL."""
+    try:
+        return Path(path).read_text().lstrip().startswith("{")
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 def load(path: str | Path) -> list[Item]:
     """The items of a mission file (format by content: ``QGC WPL`` first line, else YAML)."""
     path = Path(path)
@@ -162,4 +293,4 @@ def load(path: str | Path) -> list[Item]:
     return _load_wpl(path) if head.startswith("QGC WPL") else _load_yaml(path)
 
 
-__all__ = ["Item", "MissionFileError", "load", "LOCAL_SCALE", "UNSET"]
+__all__ = ["Item", "MissionFileError", "Plan", "is_plan", "load", "load_plan", "LOCAL_SCALE", "UNSET"]

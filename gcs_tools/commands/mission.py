@@ -1,8 +1,10 @@
 """``sitl-gcs mission upload FILE | start | clear``: the mission protocol.
 
 ``upload`` sends MISSION_COUNT and answers each MISSION_REQUEST_INT with the file's
-MISSION_ITEM_INT (:mod:`gcs_tools.mission_file`: YAML in local NED, or QGC WPL 110), then prints
-the MISSION_ACK (the vehicle's reason when it refuses one). ``start`` sends MAV_CMD_MISSION_START
+MISSION_ITEM_INT (:mod:`gcs_tools.mission_file`: YAML in local NED, QGC WPL 110, or a
+QGroundControl ``.plan``, whose mission, geofence and rally points are uploaded each with its
+mission type, an empty part clearing the vehicle's), then prints the MISSION_ACK of each (the
+vehicle's reason when it refuses one). ``start`` sends MAV_CMD_MISSION_START
 (the autopilot enters Mission mode; armed on the ground it first climbs to MIS_TAKEOFF_ALT when
 the first item is not a take-off; disarmed it refuses: ``sitl-gcs arm`` first). ``clear`` sends MISSION_CLEAR_ALL.
 """
@@ -19,13 +21,15 @@ from gcs_tools.link import LinkError, mavlink2
 
 ITEM_TIMEOUT_S = 3.0  # the vehicle asks for the next item within a loop iteration; this is slack
 _MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+_FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
+_RALLY = mavlink2.MAV_MISSION_TYPE_RALLY
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = __doc__.split("\n\n")[0].split(": ", 1)[-1]
     sub = p.add_subparsers(dest="action", metavar="ACTION", parser_class=type(p))
     sub.required = True
-    q = sub.add_parser("upload", help="upload a mission file (YAML in local NED, or QGC WPL 110)")
+    q = sub.add_parser("upload", help="upload a mission file (YAML in local NED, QGC WPL 110, or a QGC .plan)")
     q.add_argument("file", type=Path, metavar="FILE")
     add_connect(q)
     add_connect(sub.add_parser("start", help="fly the uploaded mission (MAV_CMD_MISSION_START)"))
@@ -39,15 +43,17 @@ def ack_name(result: int) -> str:
     return e[result].name.removeprefix("MAV_MISSION_") if result in e else str(result)
 
 
-def upload(link, items) -> int:
-    """The MAV_MISSION_RESULT of uploading ``items`` (:class:`gcs_tools.mission_file.Item`)."""
+def upload(link, items, mission_type: int = _MISSION) -> int:
+    """The MAV_MISSION_RESULT of uploading ``items`` (:class:`gcs_tools.mission_file.Item`) as
+    ``mission_type`` (MAV_MISSION_TYPE: mission, fence, rally)."""
     sysid, comp = link.autopilot
-    link._send(link.mav.mission_count_encode(sysid, comp, len(items), _MISSION))
+    link._send(link.mav.mission_count_encode(sysid, comp, len(items), mission_type))
     while True:
         m = link.wait_for(
             lambda m: (
                 m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
                 and (m.get_srcSystem(), m.get_srcComponent()) == (sysid, comp)
+                and m.mission_type == mission_type
             ),
             ITEM_TIMEOUT_S,
             "MISSION_REQUEST_INT or MISSION_ACK",
@@ -59,7 +65,7 @@ def upload(link, items) -> int:
         it = items[m.seq]
         link._send(
             link.mav.mission_item_int_encode(
-                sysid, comp, m.seq, it.frame, it.command, 0, 1, *it.params, it.x, it.y, it.z, _MISSION
+                sysid, comp, m.seq, it.frame, it.command, 0, 1, *it.params, it.x, it.y, it.z, mission_type
             )
         )
 
@@ -68,21 +74,30 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
         from gcs_tools import mission_file
 
-        items = None
+        parts = None
         if args.action == "upload":
             try:
-                items = mission_file.load(args.file)
+                if mission_file.is_plan(args.file):
+                    plan = mission_file.load_plan(args.file)
+                    parts = [("mission", plan.mission, _MISSION), ("fence", plan.fence, _FENCE),
+                             ("rally", plan.rally, _RALLY)]  # fmt: skip
+                else:
+                    parts = [("mission", mission_file.load(args.file), _MISSION)]
             except mission_file.MissionFileError as exc:
                 raise UsageError(str(exc)) from None
         with open_link(args, "mission", err) as link:
             since = len(link.statustexts)
             if args.action == "upload":
-                result = upload(link, items)
-                link.pump(0.15)
-                why = reasons(link, since)
-                out.write(f"mission upload: {len(items)} items: {ack_name(result)}" + (f" ({why})" if why else ""))
-                out.write("\n")
-                return EXIT_OK if result == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
+                ok = True
+                for name, items, mission_type in parts:
+                    result = upload(link, items, mission_type)
+                    link.pump(0.15)
+                    why = reasons(link, since)
+                    since = len(link.statustexts)
+                    label = "mission upload" if name == "mission" else f"{name} upload"
+                    out.write(f"{label}: {len(items)} items: {ack_name(result)}" + (f" ({why})" if why else "") + "\n")
+                    ok = ok and result == mavlink2.MAV_MISSION_ACCEPTED
+                return EXIT_OK if ok else EXIT_FAILED
             if args.action == "clear":
                 link._send(link.mav.mission_clear_all_encode(*link.autopilot, _MISSION))
                 ack = link.wait_for(

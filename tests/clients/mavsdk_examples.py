@@ -1,6 +1,6 @@
 """What MAVSDK-Python's examples do, written here, run as its own process by test_mavsdk_examples.py.
 
-    python mavsdk_examples.py {attitude,orbit} --api-port PORT --grpc-port PORT
+    python mavsdk_examples.py {attitude,orbit,geofence,mission_import} --api-port PORT --grpc-port PORT [--plan FILE]
 
 * ``attitude`` (as examples/offboard_attitude.py): arm; set_actuator_control then offboard.start()
   must be refused (PX4 >= 1.14 dropped actuator-control offboard: no stream, no OFFBOARD);
@@ -10,6 +10,14 @@
   front to the centre, around a point 8 m north of home, 5 m above it), judge 4 s of it from
   the vehicle's positions, change it while orbiting (r = -3 m: counter-clockwise), judge again,
   return_to_launch.
+* ``geofence`` (as examples/geofence.py): the example's data (a square of +-0.0001 deg around
+  home and a zero-radius circle at 0, 0) is refused by MAVSDK itself (mavsdk_server 4.0.5 checks
+  circle radii before sending anything); the square with an exclusion circle instead is
+  uploaded and downloaded back; then take off, go to a point 20 m north (outside): the fence is
+  breached, the vehicle holds inside.
+* ``mission_import`` (as examples/mission_import.py): import_qgroundcontrol_mission of ``--plan``
+  (mission, geofence, rally points), upload_mission, upload_geofence (mission_raw),
+  upload_rally_points, download_rallypoints.
 
 Prints one ``STEP name {json}`` line per milestone and ``DONE``, exit 0; on any failure or timeout
 ``FAIL reason``, exit 1. Every await has a timeout.
@@ -25,6 +33,7 @@ import sys
 from mavsdk_flight import EARTH_RADIUS_M, first, step
 from mavsdk_grpc import System
 from mavsdk_grpc.action import OrbitYawBehavior
+from mavsdk_grpc.geofence import Circle, FenceType, GeofenceData, GeofenceError, Point, Polygon
 from mavsdk_grpc.offboard import ActuatorControl, ActuatorControlGroup, Attitude, AttitudeRate, OffboardError
 from mavsdk_grpc.telemetry import FlightMode
 
@@ -129,13 +138,53 @@ async def orbit(drone: System) -> None:
     step("rtl")
 
 
-FLIGHTS = {"attitude": attitude, "orbit": orbit}
+async def geofence(drone: System, plan=None) -> None:
+    home = await first(drone.telemetry.home(), lambda h: True, 10, "home")
+    lat, lon = home.latitude_deg, home.longitude_deg
+    d = 0.0001
+    corners = [(-d, -d), (d, -d), (d, d), (-d, d)]
+    square = Polygon([Point(lat + a, lon + b) for a, b in corners], FenceType.INCLUSION)
+    try:
+        await asyncio.wait_for(
+            drone.geofence.upload_geofence(GeofenceData([square], [Circle(Point(0, 0), 0, FenceType.INCLUSION)])), 10
+        )
+        step("example_data", result="SUCCESS")
+    except GeofenceError as exc:
+        step("example_data", result=str(exc._result.result))
+    hole = Circle(Point(lat - d / 2, lon - d / 2), 2.0, FenceType.EXCLUSION)
+    await asyncio.wait_for(drone.geofence.upload_geofence(GeofenceData([square], [hole])), 10)
+    back = await asyncio.wait_for(drone.geofence.download_geofence(), 10)
+    step("uploaded", polygons=len(back.polygons), vertices=len(back.polygons[0].points), circles=len(back.circles),
+         radius=back.circles[0].radius)  # fmt: skip
+    await asyncio.wait_for(drone.action.arm(), 10)
+    await asyncio.wait_for(drone.action.takeoff(), 10)
+    await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 30, "HOLD after takeoff")
+    north_lat, north_lon = offset_latlon(home, 20.0, 0.0)
+    await asyncio.wait_for(drone.action.goto_location(north_lat, north_lon, home.absolute_altitude_m + 2.5, 0.0), 10)
+    await asyncio.sleep(8.0)
+    pv = await first(drone.telemetry.position_velocity_ned(), lambda p: True, 10, "position")
+    mode = await first(drone.telemetry.flight_mode(), lambda m: True, 10, "mode")
+    step("held", north_m=pv.position.north_m, speed=math.hypot(pv.velocity.north_m_s, pv.velocity.east_m_s),
+         mode=str(mode))  # fmt: skip
 
 
-async def run(name: str, api_port: int, grpc_port: int) -> None:
+async def mission_import(drone: System, plan=None) -> None:
+    out = await asyncio.wait_for(drone.mission_raw.import_qgroundcontrol_mission(plan), 10)
+    step("imported", mission=len(out.mission_items), fence=len(out.geofence_items), rally=len(out.rally_items))
+    await asyncio.wait_for(drone.mission_raw.upload_mission(out.mission_items), 20)
+    await asyncio.wait_for(drone.mission_raw.upload_geofence(out.geofence_items), 20)
+    await asyncio.wait_for(drone.mission_raw.upload_rally_points(out.rally_items), 20)
+    rally = await asyncio.wait_for(drone.mission_raw.download_rallypoints(), 20)
+    step("uploaded", rally=[(r.x, r.y) for r in rally])
+
+
+FLIGHTS = {"attitude": attitude, "orbit": orbit, "geofence": geofence, "mission_import": mission_import}
+
+
+async def run(name: str, api_port: int, grpc_port: int, plan) -> None:
     drone = await connect(api_port, grpc_port)
     try:
-        await FLIGHTS[name](drone)
+        await (FLIGHTS[name](drone, plan) if plan else FLIGHTS[name](drone))
     finally:
         drone._stop_mavsdk_server()
 
@@ -145,9 +194,10 @@ def main() -> int:
     p.add_argument("flight", choices=sorted(FLIGHTS))
     p.add_argument("--api-port", type=int, required=True)
     p.add_argument("--grpc-port", type=int, required=True)
+    p.add_argument("--plan", default=None, help="the QGroundControl plan of mission_import")
     args = p.parse_args()
     try:
-        asyncio.run(asyncio.wait_for(run(args.flight, args.api_port, args.grpc_port), 240))
+        asyncio.run(asyncio.wait_for(run(args.flight, args.api_port, args.grpc_port, args.plan), 240))
     except Exception as exc:  # report, do not hide: the test prints this
         print(f"FAIL {type(exc).__name__}: {exc}", flush=True)
         return 1

@@ -11,11 +11,22 @@ Criteria (what each example promises, as PX4 would answer):
   clockwise, the height 5 +- 0.3 m; changed while orbiting to r = -3 m: 3 +- 0.6 m,
   counter-clockwise; our GCS saw POSCTL.ORBIT in the heartbeat and ORBIT_EXECUTION_STATUS with
   the signed radius (5 then -3) and the centre's latitude.
+* geofence: the example's own data is refused by MAVSDK before any MAVLink (INVALID_ARGUMENT:
+  mavsdk_server 4.0.5 checks circle radii; the autopilot takes the zero-radius circle, see
+  tests/process/test_fence_protocol.py); a square and an exclusion circle are uploaded and
+  downloaded back (4 vertices, radius 2 m); the go-to 20 m north breaches the fence: our GCS sees
+  the CRITICAL "geofence breached" text, the vehicle holds (HOLD, still) inside, within 1 m of
+  the fence's north edge (11.13 m).
+* mission_import: a plan written here (tests/unit/test_plan_file.py) imported by MAVSDK (4
+  mission items, 5 fence items, 2 rally points), uploaded with mission_raw (mission, geofence,
+  rally points), the rally points downloaded back; our GCS reads the counts back per mission
+  type; then ``sitl-gcs mission upload`` of the same plan prints ACCEPTED for all three parts.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -31,13 +42,22 @@ pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test ex
 SCRIPT = Path(__file__).with_name("mavsdk_examples.py")
 
 
-def run_flight(rig, tmp_path, name: str, timeout_s: float = 240.0, seen=None):
+def run_flight(rig, tmp_path, name: str, timeout_s: float = 240.0, seen=None, extra=()):
     """Run one flight of mavsdk_examples.py; returns ({step: info}, custom modes the GCS saw, stdout).
     ``seen(message)``: called with every message our GCS receives meanwhile."""
     gcs = rig.gcs
     proc = Proc(
         f"mavsdk-{name}",
-        [sys.executable, str(SCRIPT), name, "--api-port", str(rig.ports.api), "--grpc-port", str(free_tcp_port())],
+        [
+            sys.executable,
+            str(SCRIPT),
+            name,
+            "--api-port",
+            str(rig.ports.api),
+            "--grpc-port",
+            str(free_tcp_port()),
+            *extra,
+        ],  # fmt: skip
         tmp_path / "mavsdk",
     )
     rig.procs.append(proc)
@@ -89,3 +109,39 @@ def test_do_orbit_and_change_while_orbiting(rig_factory, tmp_path):
     radii = [m.radius for m in status]
     assert 5.0 in radii and -3.0 in radii, radii
     assert status[-1].frame == 0 and abs(status[-1].x * 1e-7 - 47.397742 - 8.0 / 111_132.0) < 2e-6
+
+
+def test_geofence_upload_and_breach(rig_factory, tmp_path):
+    rig = rig_factory()
+    steps, modes, _ = run_flight(rig, tmp_path, "geofence")
+    assert list(steps) == ["connected", "example_data", "uploaded", "held"]
+    assert steps["example_data"]["result"] == "INVALID_ARGUMENT"  # MAVSDK's own check (module docstring)
+    up, held = steps["uploaded"], steps["held"]
+    assert (up["polygons"], up["vertices"], up["circles"], up["radius"]) == (1, 4, 1, 2.0)
+    edge_m = math.radians(0.0001) * 6378137.0  # the square's north edge, 11.13 m (the autopilot's sphere)
+    assert "HOLD" in held["mode"] and held["speed"] < 0.3 and edge_m - 1.0 < held["north_m"] < edge_m, held
+    assert any(sev == 2 and "geofence breached: outside the inclusion areas" in t for _, sev, t in rig.gcs.texts)
+
+
+def test_mission_import_plan_with_fence_and_rally(rig_factory, tmp_path):
+    from unit.test_plan_file import write_plan
+
+    from gcs_tools import cli
+
+    rig = rig_factory()
+    plan = write_plan(tmp_path / "example.plan")
+    steps, _, _ = run_flight(rig, tmp_path, "mission_import", extra=("--plan", str(plan)))
+    assert steps["imported"] == {"mission": 4, "fence": 5, "rally": 2}
+    assert len(steps["uploaded"]["rally"]) == 2
+    gcs = rig.gcs
+    for mission_type, n in ((0, 4), (1, 5), (2, 2)):
+        gcs.mav.mission_request_list_send(1, 1, mission_type)
+        count = gcs.wait_for("MISSION_COUNT", lambda m, t=mission_type: m.mission_type == t, timeout=5.0)
+        assert count.count == n
+    import io
+
+    out = io.StringIO()
+    code = cli.main(["mission", "upload", str(plan), "--connect", f"udpout:127.0.0.1:{rig.ports.gcs_local}"], out=out)
+    lines = out.getvalue().splitlines()
+    assert code == 0 and [ln.split(":")[0] for ln in lines] == ["mission upload", "fence upload", "rally upload"]
+    assert all(ln.endswith("ACCEPTED") for ln in lines), lines
