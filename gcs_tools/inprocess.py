@@ -287,6 +287,7 @@ def run_scenario(
     sim_t = log.column("t_s")[-1] if len(log) else 0.0
     extra = {"diverged": diverged, "diverge_reason": why, "diverge_t_s": t_div}
     extra["injections"] = [[t_s - t0_s, what] for t_s, what in session.disturbances.injections]  # failures, on record
+    extra["geofence_breaches"] = [[t_s - t0_s, why] for t_s, why in ap.commander.fence_breaches]
     if wall is not None:
         extra["wall_time_s"] = wall
         extra["realtime_factor"] = (sim_t / wall) if wall > 0 else None

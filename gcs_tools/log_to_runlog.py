@@ -60,6 +60,7 @@ _IDS = {
     mavlink2.MAVLINK_MSG_ID_ODOMETRY,  # the simulator's truth, logged by the autopilot with EST_TYPE 1
 }
 INJECTED = "failure injected: "  # the simulator's STATUSTEXT of an applied failure (metadata ``injections``)
+BREACHED = "geofence breached: "  # the autopilot's STATUSTEXT of a breach (metadata ``geofence_breaches``)
 # NAMED_VALUE_FLOAT of the autopilot (component 1) -> RunLog column
 _NAMED_COLUMNS = {"ATT_ERR": "att_err_rad", "T1": "t1_s", "THRUST": "thrust_n"}
 
@@ -163,6 +164,7 @@ def tlog_to_runlog(
     flown_ms: list[int] = []
     raw_ms: list[tuple[int, int, object]] = []  # (msg id, time_boot_ms, msg) of component 1
     injections: list[list] = []  # [simulated time of the simulator's latest truth [s], what]
+    breaches: list[list] = []  # [the same time [s], why]
     sim_ms = 0
     odom_ms: list[tuple[int, object]] = []  # the simulator's ODOMETRY (truth) the autopilot logged
     for _, msg in read_tlog(path):
@@ -178,6 +180,8 @@ def tlog_to_runlog(
             text = str(msg.text).rstrip("\x00")  # the first 50 characters: enough for an injection's words
             if src[1] == 25 and text.startswith(INJECTED):
                 injections.append([sim_ms * 1e-3, text[len(INJECTED) :]])
+            elif src[1] == 1 and text.startswith(BREACHED):
+                breaches.append([sim_ms * 1e-3, text[len(BREACHED) :]])
             continue
         if mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             name = _name(msg)
@@ -263,6 +267,7 @@ def tlog_to_runlog(
     meta = {"source": "mavlink-tlog", "tlog": str(path), rate_key: float(control_rate_hz)}
     meta["autopilot_t0_s"] = float(t_offset_s)
     meta["injections"] = [[t - t_offset_s, what] for t, what in injections]
+    meta["geofence_breaches"] = [[t - t_offset_s, why] for t, why in breaches]
     if ctrl_type is not None:
         from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
 

@@ -468,6 +468,7 @@ class AutopilotNode:
             h.battery_failsafe.level if hasattr(h, "battery_failsafe") else 0,
             h.estimator.status(h.now_s) if getattr(h, "estimating", False) else None,
             getattr(cmd, "orbit_status", None),
+            getattr(cmd, "fence_status", None),
         )
 
     def build(self, mid: int) -> tuple | None:

@@ -103,8 +103,9 @@ _CONTROL = (
 )
 _PREARM = mavlink2.MAV_SYS_STATUS_PREARM_CHECK
 _BATTERY = mavlink2.MAV_SYS_STATUS_SENSOR_BATTERY  # present, enabled and healthy above critical
-# No geofence (not present, not enabled), hence never breached: its health bit stays set, else
-# ground stations (MAVProxy's fence module) announce a "fence breach" on connecting.
+# Geofence: present and enabled once one is uploaded (or GF_MAX_*_DIST set), its health bit clear
+# while breached. Without one its health bit stays set, else ground stations (MAVProxy's fence
+# module) announce a "fence breach" on connecting.
 _NO_FENCE_BREACH = mavlink2.MAV_SYS_STATUS_GEOFENCE
 _NAN = float("nan")
 
@@ -132,6 +133,7 @@ class Snapshot(NamedTuple):
     battery_level: int = 0  # the battery failsafe's: 0 ok, 1 low, 2 critical, 3 emergency
     estimator: Any = None  # Estimator.status() with EST_TYPE 1, else None
     orbit: Any = None  # autopilot.vehicle.orbit.OrbitSpec while orbiting, else None
+    fence: Any = None  # (a geofence is set, it is breached now): autopilot.vehicle.geofence
 
     @property
     def time_boot_ms(self) -> int:
@@ -202,9 +204,10 @@ def _lat_lon_alt(s: Snapshot, ned) -> tuple[int, int, int]:
 
 
 def sys_status(e: Encoder, s: Snapshot) -> tuple:
-    health = ((_SENSORS | _CONTROL | _PREARM) if s.sim_ok else _CONTROL) | _NO_FENCE_BREACH
-    enabled = _SENSORS | _PREARM | (_CONTROL if s.armed else 0)
-    present = _SENSORS | _CONTROL | _PREARM
+    fence_on, fence_breached = s.fence or (False, False)
+    health = ((_SENSORS | _CONTROL | _PREARM) if s.sim_ok else _CONTROL) | (0 if fence_breached else _NO_FENCE_BREACH)
+    enabled = _SENSORS | _PREARM | (_CONTROL if s.armed else 0) | (_NO_FENCE_BREACH if fence_on else 0)
+    present = _SENSORS | _CONTROL | _PREARM | (_NO_FENCE_BREACH if fence_on else 0)
     if s.battery is not None:
         present, enabled = present | _BATTERY, enabled | _BATTERY
         health |= _BATTERY if s.battery_level < 2 else 0

@@ -170,6 +170,14 @@ class FenceGuard:
         self.rally_ned_m = tuple(np.array(p, dtype=float) for p in points_ned_m)
         return ACCEPTED
 
+    @property
+    def fence_status(self) -> tuple[bool, bool]:
+        """(a fence is set: areas or GF_MAX_*_DIST, breached now) for SYS_STATUS."""
+        on = bool(self.fence_areas) or any(
+            float(read_param(_SPECS[n], self.params)) > 0 for n in ("GF_MAX_HOR_DIST", "GF_MAX_VER_DIST")
+        )
+        return on, on and self._fence_out
+
     def rtl_destination(self, v) -> np.ndarray:
         """Where RTL goes: the nearest of home and the rally points, at home's height."""
         best = nearest_safe_point(v.position_ned_m, self.home_ned_m, self.rally_ned_m)

@@ -72,6 +72,7 @@ def test_breach_acts_once_with_a_text(action):
     else:
         assert c.state is FlightState.RTL
     assert np.max(path[:, 0]) < 12.0  # stopped near the edge, not at the go-to's 25 m
+    assert c.fence_status == (True, action != gf.ACTION_HOLD)  # SYS_STATUS: held back inside, re-armed
 
 
 def test_rtl_goes_to_a_nearer_rally_point():
