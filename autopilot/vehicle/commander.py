@@ -258,6 +258,9 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
             why = None if self.arm_blocker is None else self.arm_blocker(now_s)
             if why:
                 return Decision(Outcome.TEMPORARILY_REJECTED, f"arming denied: {why}")
+            why = self.fence_arm_problem(v)
+            if why:
+                return Decision(Outcome.DENIED, f"arming denied: {why}")
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
         moving = v is not None and self.land_detector.moving(float(np.linalg.norm(v.velocity_ned_m_s)))

@@ -14,6 +14,8 @@ Fence (MISSION_TYPE_FENCE items, decoded by the MAVLink side into :class:`FenceI
   back in), 3 Return, 4 flight termination (motors off), 5 Land. Inside again for
   :data:`REARM_S`, it is said, and a new breach acts again.
 
+Arming outside the fence's areas is denied (PX4's pre-arm check), unless GF_ACTION is 0.
+
 Rally points (MISSION_TYPE_RALLY, NAV_RALLY_POINT): RTL goes to the nearest of home and the rally
 points (horizontally, PX4's RTL_TYPE 0 "closest safe point") and lands there.
 
@@ -177,6 +179,14 @@ class FenceGuard:
             float(read_param(_SPECS[n], self.params)) > 0 for n in ("GF_MAX_HOR_DIST", "GF_MAX_VER_DIST")
         )
         return on, on and self._fence_out
+
+    def fence_arm_problem(self, v) -> str | None:
+        """PX4's pre-arm check: outside the fence (with GF_ACTION not 0) the vehicle may not arm.
+        Home is where it would arm, so only the areas count (not the distances from home)."""
+        if not self.fence_areas or int(read_param(_SPECS["GF_ACTION"], self.params)) == ACTION_NONE:
+            return None
+        why = breach(self.fence_areas, v.position_ned_m, v.position_ned_m, 0.0, 0.0)
+        return None if why is None else f"vehicle {why} of the geofence"
 
     def rtl_destination(self, v) -> np.ndarray:
         """Where RTL goes: the nearest of home and the rally points, at home's height."""

@@ -85,3 +85,13 @@ def test_rtl_goes_to_a_nearer_rally_point():
     f.run(40.0, until=lambda: not c.armed)
     assert c.state is FlightState.DISARMED
     assert math.hypot(ap.state.position_ned_m[0] - 12.0, ap.state.position_ned_m[1] - 3.0) < 0.3
+
+
+def test_arming_outside_the_fence_is_denied():
+    f = Flight("pid")
+    c, ap = f.ap.commander, f.ap
+    assert c.set_fence([gf.FenceItem("circle", False, 0.0, 0.0, radius_m=3.0)]).accepted  # home excluded
+    d = c.arm(ap.now_s, ap.now_s, ap.state)
+    assert not d.accepted and "inside an exclusion area of the geofence" in d.reason
+    ap.params.set("GF_ACTION", gf.ACTION_NONE)
+    assert c.arm(ap.now_s, ap.now_s, ap.state).accepted
