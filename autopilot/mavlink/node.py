@@ -160,6 +160,7 @@ class AutopilotNode:
             mavlink2.MAVLINK_MSG_ID_COMMAND_INT: self.commands.on_command,
             mavlink2.MAVLINK_MSG_ID_SET_MODE: self.commands.on_set_mode,
             mavlink2.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: self.commands.on_setpoint,
+            mavlink2.MAVLINK_MSG_ID_SET_ATTITUDE_TARGET: self.commands.on_attitude_target,
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self.params_protocol.on_list,
             mavlink2.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self.params_protocol.on_read,
             mavlink2.MAVLINK_MSG_ID_PARAM_SET: self.params_protocol.on_set,
@@ -486,6 +487,8 @@ class AutopilotNode:
             h.fresh_battery() if hasattr(h, "fresh_battery") else None,
             h.battery_failsafe.level if hasattr(h, "battery_failsafe") else 0,
             h.estimator.status(h.now_s) if getattr(h, "estimating", False) else None,
+            getattr(cmd, "orbit_status", None),
+            getattr(cmd, "fence_status", None),
         )
 
     def build(self, mid: int) -> tuple | None:

@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.laws.types import ActuatorCommand, VehicleState
-from autopilot.mavlink import battery, estimator_status, standard_modes
+from autopilot.mavlink import battery, estimator_status, orbit_status, standard_modes
 from sitl_common.geodesy import LocalTangentPlane
 from sitl_common.hil_codec import HilCodec
 from sitl_common.rotation import euler_zyx, yaw_of
@@ -45,6 +45,9 @@ CAPABILITIES = (
     | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
     | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE  # int params as PX4 sends them
     | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
 )
 
 DEFAULT_RATES_HZ: dict[int, float | None] = {
@@ -68,9 +71,16 @@ DEFAULT_RATES_HZ: dict[int, float | None] = {
     mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,  # the simulator's battery, once it reports one
     standard_modes.MSGID_CURRENT_MODE: 1.0,  # and at every change of mode
     estimator_status.MSGID_ESTIMATOR_STATUS: estimator_status.RATE_HZ,  # with EST_TYPE 1 only
+    orbit_status.MSGID_ORBIT_EXECUTION_STATUS: orbit_status.RATE_HZ,  # while orbiting only
 }
 # streams whose builder may have nothing for good (no battery): not due again at every exchange
-NOT_DUE_WHEN_EMPTY = frozenset({mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS, estimator_status.MSGID_ESTIMATOR_STATUS})
+NOT_DUE_WHEN_EMPTY = frozenset(
+    {
+        mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS,
+        estimator_status.MSGID_ESTIMATOR_STATUS,
+        orbit_status.MSGID_ORBIT_EXECUTION_STATUS,
+    }
+)
 MIN_INTERVAL_S = 1e-3
 # SET_MESSAGE_INTERVAL floor, in control periods: a hair under one, so that a stream asked for
 # at the control rate (sitl-gcs asks 0.975 periods) goes out at every step without skipping one
@@ -93,8 +103,9 @@ _CONTROL = (
 )
 _PREARM = mavlink2.MAV_SYS_STATUS_PREARM_CHECK
 _BATTERY = mavlink2.MAV_SYS_STATUS_SENSOR_BATTERY  # present, enabled and healthy above critical
-# No geofence (not present, not enabled), hence never breached: its health bit stays set, else
-# ground stations (MAVProxy's fence module) announce a "fence breach" on connecting.
+# Geofence: present and enabled once one is uploaded (or GF_MAX_*_DIST set), its health bit clear
+# while breached. Without one its health bit stays set, else ground stations (MAVProxy's fence
+# module) announce a "fence breach" on connecting.
 _NO_FENCE_BREACH = mavlink2.MAV_SYS_STATUS_GEOFENCE
 _NAN = float("nan")
 
@@ -121,6 +132,8 @@ class Snapshot(NamedTuple):
     battery: Any = None  # autopilot.vehicle.failsafes.BatteryReport | None (no battery yet)
     battery_level: int = 0  # the battery failsafe's: 0 ok, 1 low, 2 critical, 3 emergency
     estimator: Any = None  # Estimator.status() with EST_TYPE 1, else None
+    orbit: Any = None  # autopilot.vehicle.orbit.OrbitSpec while orbiting, else None
+    fence: Any = None  # (a geofence is set, it is breached now): autopilot.vehicle.geofence
 
     @property
     def time_boot_ms(self) -> int:
@@ -191,9 +204,10 @@ def _lat_lon_alt(s: Snapshot, ned) -> tuple[int, int, int]:
 
 
 def sys_status(e: Encoder, s: Snapshot) -> tuple:
-    health = ((_SENSORS | _CONTROL | _PREARM) if s.sim_ok else _CONTROL) | _NO_FENCE_BREACH
-    enabled = _SENSORS | _PREARM | (_CONTROL if s.armed else 0)
-    present = _SENSORS | _CONTROL | _PREARM
+    fence_on, fence_breached = s.fence or (False, False)
+    health = ((_SENSORS | _CONTROL | _PREARM) if s.sim_ok else _CONTROL) | (0 if fence_breached else _NO_FENCE_BREACH)
+    enabled = _SENSORS | _PREARM | (_CONTROL if s.armed else 0) | (_NO_FENCE_BREACH if fence_on else 0)
+    present = _SENSORS | _CONTROL | _PREARM | (_NO_FENCE_BREACH if fence_on else 0)
     if s.battery is not None:
         present, enabled = present | _BATTERY, enabled | _BATTERY
         health |= _BATTERY if s.battery_level < 2 else 0
@@ -422,6 +436,7 @@ BUILDERS = {
     mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
     mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS: battery.battery_status,
     estimator_status.MSGID_ESTIMATOR_STATUS: estimator_status.estimator_status,
+    orbit_status.MSGID_ORBIT_EXECUTION_STATUS: orbit_status.orbit_execution_status,
     standard_modes.MSGID_PROTOCOL_VERSION: standard_modes.protocol_version,
     standard_modes.MSGID_CURRENT_MODE: standard_modes.current_mode,
     standard_modes.MSGID_AVAILABLE_MODES_MONITOR: standard_modes.available_modes_monitor,

@@ -17,6 +17,7 @@ LAND       a descent at NAV_LAND_SPEED to 1 m below home
 RTL        return to launch: climb, home, descend, land (autopilot.vehicle.auto_modes)
 POSCTL     sticks as velocities, released sticks hold (autopilot.vehicle.manual)
 MISSION    the uploaded items, leg by leg (autopilot.vehicle.mission)
+ORBIT      a circle around a centre, DO_ORBIT (autopilot.vehicle.orbit)
 =========  =================================================================
 
 Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD at the
@@ -25,6 +26,8 @@ set mode Hold / OFFBOARD / Land / Takeoff; land (-> LAND -> DISARMED when landed
 the ground, unless forced). Automatic: ARMED for COM_DISARM_PRFLT without takeoff -> DISARMED;
 landed (:mod:`autopilot.vehicle.land_detector`) for COM_DISARM_LAND in LAND -> DISARMED; armed
 airborne -> HOLD here ('airborne: holding'), and ARMED on idle confirmed airborne -> the same.
+
+Geofence and rally points: :mod:`autopilot.vehicle.geofence` (checked at every step in flight).
 
 Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (hold/land); an
 upload that ends -> HOLD at its end; GCS heartbeats silent for COM_DL_LOSS_T (wall) while in
@@ -49,13 +52,16 @@ import numpy as np
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
 from autopilot.vehicle import failsafes, navigation
+from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, AttitudeSetpoint, decode_attitude_target
 from autopilot.vehicle.auto_modes import AutoModes
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
+from autopilot.vehicle.geofence import FenceGuard
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import ManualMode, StickInput
 from autopilot.vehicle.mission import MissionMode
 from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
+from autopilot.vehicle.orbit import OrbitMode
 from autopilot.vehicle.paths import ramp_path
 from sitl_common.params import ParamSpec, read_param
 from sitl_common.rotation import yaw_of
@@ -115,6 +121,7 @@ _FLYING = (
     FlightState.RTL,
     FlightState.POSCTL,
     FlightState.MISSION,
+    FlightState.ORBIT,
 )
 
 MAX_TAKEOFF_REL_M = 100.0
@@ -124,7 +131,7 @@ LAND_FROM_AIR_M = 100.0  # descent depth when home was set in the air (ground un
 LAND_SETTLE_S = 0.5  # a landing younger than this is never judged landed
 
 
-class Commander(AutoModes, ManualMode, MissionMode):
+class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
     """See the module docstring.
 
     Args:
@@ -234,7 +241,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         ob = self.offboard
         if ob.source == "upload":
             return ob.upload_ready(now_s)
-        return ob.source == "live" and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
+        return ob.source in ("live", "attitude") and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
 
     # ------------------------------------------------------------------ commands
     def arm(self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False) -> Decision:
@@ -251,6 +258,9 @@ class Commander(AutoModes, ManualMode, MissionMode):
             why = None if self.arm_blocker is None else self.arm_blocker(now_s)
             if why:
                 return Decision(Outcome.TEMPORARILY_REJECTED, f"arming denied: {why}")
+            why = self.fence_arm_problem(v)
+            if why:
+                return Decision(Outcome.DENIED, f"arming denied: {why}")
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
         moving = v is not None and self.land_detector.moving(float(np.linalg.norm(v.velocity_ned_m_s)))
@@ -261,7 +271,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self.failsafes.rearm()
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
-            self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
+            self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
             self._event(Level.INFO, "armed in OFFBOARD")
         elif airborne:
             self.selected_offboard = False
@@ -380,7 +390,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
             return ACCEPTED
         self._vehicle_or(vehicle)
         self.failsafes.rearm()
-        self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
+        self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
         self._event(Level.INFO, "offboard (" + str(self.offboard.source) + ")")
         return ACCEPTED
 
@@ -429,6 +439,40 @@ class Commander(AutoModes, ManualMode, MissionMode):
         if self.state is FlightState.OFFBOARD:
             if kind == "live" or self.trajectory is not self.offboard.upload:
                 self.trajectory = self.offboard.trajectory()
+        return ACCEPTED
+
+    def _offboard_path(self, now_s: float) -> Trajectory:
+        """The offboard source's path; for an attitude target (no path) a hold here, which the
+        core does not fly while :attr:`attitude_setpoint` is set but keeps every path-based
+        check (land detector, failsafes) defined."""
+        traj = self.offboard.trajectory()
+        if traj is not None:
+            return traj
+        v = self._vehicle
+        p = v.position_ned_m if v is not None else self.home_ned_m
+        return Trajectory.hold(np.asarray(p, dtype=float), yaw_of(v.q_wxyz) if v is not None else 0.0, now_s)
+
+    @property
+    def attitude_setpoint(self) -> AttitudeSetpoint | None:
+        """The attitude/rate target to fly now (OFFBOARD from SET_ATTITUDE_TARGET), else None."""
+        ob = self.offboard
+        return ob.attitude if self.state is FlightState.OFFBOARD and ob.source == "attitude" else None
+
+    def on_attitude_target(
+        self, fields: AttitudeFields, now_s: float, wall_s: float, vehicle: VehicleState | None
+    ) -> Decision:
+        """One SET_ATTITUDE_TARGET (:mod:`autopilot.vehicle.attitude_offboard`): the newest
+        offboard source; DENIED with the reason when refused (nothing changes)."""
+        v = self._vehicle_or(vehicle)
+        try:
+            sp = decode_attitude_target(fields)
+        except AttitudeError as exc:
+            self.offboard.rejected += 1
+            return Decision(Outcome.DENIED, str(exc))
+        was = self.offboard.source
+        self.offboard.note_attitude(sp, wall_s)
+        if self.state is FlightState.OFFBOARD and was != "attitude":
+            self.trajectory = self._offboard_path(now_s) if v is not None else self.trajectory
         return ACCEPTED
 
     def upload(self, samples, now_s: float, vehicle: VehicleState | None = None) -> Decision:
@@ -549,6 +593,8 @@ class Commander(AutoModes, ManualMode, MissionMode):
             self._update_manual(now_s, wall_s, v)
         elif s is FlightState.MISSION and v is not None:
             self._update_mission(now_s, v)
+        elif s is FlightState.ORBIT and v is not None:
+            self._update_orbit(now_s, v)
         elif s is FlightState.OFFBOARD:
             if ob.source == "upload" and not ob.upload_ready(now_s):
                 end = ob.upload.t_end_s if ob.upload is not None else now_s
@@ -561,4 +607,6 @@ class Commander(AutoModes, ManualMode, MissionMode):
                     self._hold_here(now_s, v)
             else:
                 self.check_links(now_s, wall_s)
+        if self.state in _FLYING and self.state is not FlightState.LAND and v is not None:
+            self._check_fence(now_s, v)  # geofence and its breach action (autopilot.vehicle.geofence)
         return self.trajectory
