@@ -1,7 +1,7 @@
 """The autopilot's parameter table: every ``PARAMS`` declared beside the code that reads it,
 gathered in a stable order (the MAVLink param_index order): the flight stack's ``CTRL_*``, each
 controller's in CTRL_TYPE order, the commander's, the failsafes', the land detector's, the
-upload limits', the navigator's, Position mode's, failure injection's, the estimator's."""
+upload limits', the navigator's, Position mode's, failure injection's, the estimator's, the failure detector's."""
 
 from __future__ import annotations
 
@@ -10,7 +10,16 @@ from collections.abc import Mapping
 from autopilot.estimation import estimator
 from autopilot.laws import flight_stack
 from autopilot.laws.controllers.registry import CONTROLLERS
-from autopilot.vehicle import commander, failsafes, failure_injection, land_detector, manual, navigation, upload_limits
+from autopilot.vehicle import (
+    commander,
+    crash_detector,
+    failsafes,
+    failure_injection,
+    land_detector,
+    manual,
+    navigation,
+    upload_limits,
+)
 from sitl_common.params import ParamSpec, ParamStore
 
 
@@ -22,6 +31,7 @@ def all_param_specs() -> tuple[ParamSpec, ...]:
             groups.append(cls.PARAMS)
     groups += [commander.PARAMS, failsafes.PARAMS, land_detector.PARAMS, upload_limits.PARAMS]
     groups += [navigation.PARAMS, manual.PARAMS, failure_injection.PARAMS, estimator.PARAMS]
+    groups += [crash_detector.PARAMS]
     specs = tuple(s for g in groups for s in g)
     ParamStore(specs)  # raises on a name declared twice
     return specs

@@ -71,16 +71,31 @@ def upload_samples(t_s, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2,
     """Samples ``x_d(t)`` executed at autopilot time ``t0_s + t`` [s], as they travel.
 
     Times become integer milliseconds; samples not strictly after ``now_s`` (the autopilot would
-    take them as live setpoints) or repeating a millisecond are dropped. ValueError when nothing
-    is left."""
+    take them as live setpoints) or repeating a millisecond are dropped. A sample whose time is
+    not on the millisecond grid (a fractional ``t0_s``, a spacing that is not a whole number of
+    ms) is moved to its stamp: position and velocity advanced by the rounding ``d`` [s] to
+    second order from the velocity and acceleration given (``p + v d + a d^2 / 2``, ``v + a d``),
+    so that the samples describe the same motion on the grid the autopilot judges them on (the
+    raw samples 0.5 ms off their stamps, 1 ms apart, imply ~1000 m/s^2 at 2 m/s). ValueError when
+    nothing is left."""
     t_s = np.asarray(t_s, dtype=float)
-    ms = np.round((t0_s + t_s) * 1000.0).astype(np.int64)
+    exact = t0_s + t_s
+    ms = np.round(exact * 1000.0).astype(np.int64)
+    shift_s = ms * 1e-3 - exact
+    off_grid = np.abs(shift_s) > 1e-9  # beyond the float error of an exact grid: leave those alone
     first_ok = math.floor(now_s * 1000.0 + 1e-6) + 1
     keep = ms >= first_ok
     keep[1:] &= np.diff(ms) > 0
     idx = np.flatnonzero(keep)
     if idx.size == 0:
         raise ValueError("upload: every sample lies in the autopilot's past or present")
+
+    if velocity_ned_m_s is not None and off_grid.any():
+        d = np.where(off_grid, shift_s, 0.0)[:, None]
+        vel = np.asarray(velocity_ned_m_s, dtype=float)
+        acc = np.zeros_like(vel) if acceleration_ned_m_s2 is None else np.asarray(acceleration_ned_m_s2, dtype=float)
+        position_ned_m = np.asarray(position_ned_m, dtype=float) + vel * d + 0.5 * acc * d * d
+        velocity_ned_m_s = vel + acc * d
 
     def f32(a):
         return None if a is None else np.asarray(a, dtype=float)[idx].astype(np.float32).astype(np.float64)

@@ -50,6 +50,7 @@ from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
 from autopilot.vehicle import failsafes, navigation
 from autopilot.vehicle.auto_modes import AutoModes
+from autopilot.vehicle.crash_detector import CrashDetector
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
 from autopilot.vehicle.land_detector import LandDetector
@@ -156,6 +157,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self.failsafes = LinkFailsafes(params)
         self._vehicle: VehicleState | None = None
         self.land_detector = LandDetector(params)
+        self.crash_detector = CrashDetector(params)
         self.navigator = navigation.Navigator(params, _SPECS["NAV_ACC_RAD"])
         self.sticks = StickInput()
         self._mission_init()
@@ -253,12 +255,16 @@ class Commander(AutoModes, ManualMode, MissionMode):
                 return Decision(Outcome.TEMPORARILY_REJECTED, f"arming denied: {why}")
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
+            tilted = None if self.airborne else self.crash_detector.tilt_problem(v.R)
+            if tilted:
+                return Decision(Outcome.DENIED, f"arming denied: {tilted}")
         moving = v is not None and self.land_detector.moving(float(np.linalg.norm(v.velocity_ned_m_s)))
         airborne = self.airborne
         self.home_ned_m = np.array(v.position_ned_m, dtype=float) if v is not None else np.zeros(3)
         self.home_set = v is not None
         self._home_on_ground = not (moving or airborne)
         self.failsafes.rearm()
+        self.crash_detector.reset()
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
             self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
@@ -294,11 +300,11 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self._disarm(now_s, "disarmed" + (" (forced)" if force and not on_ground else ""))
         return ACCEPTED
 
-    def _disarm(self, now_s: float, why: str) -> None:
+    def _disarm(self, now_s: float, why: str, level: Level = Level.INFO) -> None:
         self.offboard.clear_upload()
         self.selected_offboard = False
         self._enter(FlightState.DISARMED, now_s, None)
-        self._event(Level.INFO, why)
+        self._event(level, why)
 
     def takeoff(self, now_s: float, vehicle: VehicleState | None, altitude_m: float | None = None) -> Decision:
         """``altitude_m``: above home [m]; None/NaN = MIS_TAKEOFF_ALT. A value above 100 m that is
@@ -312,6 +318,9 @@ class Commander(AutoModes, ManualMode, MissionMode):
         v = self._vehicle_or(vehicle)
         if v is None or not self.sim_ok:
             return Decision(Outcome.TEMPORARILY_REJECTED, "takeoff denied: no vehicle state")
+        tilted = self.crash_detector.tilt_problem(v.R)
+        if tilted:
+            return Decision(Outcome.DENIED, f"takeoff denied: {tilted}")
         alt = float(self._p("MIS_TAKEOFF_ALT")) if altitude_m is None or math.isnan(altitude_m) else float(altitude_m)
         if alt > MAX_TAKEOFF_REL_M and self.home_alt_amsl_m < alt <= self.home_alt_amsl_m + MAX_TAKEOFF_REL_M:
             alt -= self.home_alt_amsl_m - self.home_ned_m[2]
@@ -511,6 +520,20 @@ class Commander(AutoModes, ManualMode, MissionMode):
         else:
             self._hold_here(now_s, v)
 
+    def _check_failures(self, now_s: float, v: VehicleState) -> bool:
+        """The failure detector (:mod:`autopilot.vehicle.crash_detector`) while flying; True when
+        it disarmed the vehicle."""
+        speed = float(np.linalg.norm(v.velocity_ned_m_s))
+        found = self.crash_detector.check(
+            now_s, v.R, speed, self.airborne, self.land_detector.still_speed_m_s, self._home_on_ground
+        )
+        if found is None:
+            return False
+        self._event(Level.CRITICAL, found.text)
+        if found.disarm:
+            self._disarm(now_s, f"failsafe: disarmed ({found.kind})", Level.CRITICAL)
+        return found.disarm
+
     def update(self, now_s: float, wall_s: float, vehicle: VehicleState | None) -> Trajectory | None:
         """One control step: automatic transitions; returns the trajectory to follow (None =
         motors off or idle)."""
@@ -518,6 +541,8 @@ class Commander(AutoModes, ManualMode, MissionMode):
         if v is not None and not self.home_set:
             self.home_ned_m = np.array(v.position_ned_m, dtype=float)
             self.home_set = True
+        if v is not None and self.flying and self._check_failures(now_s, v):
+            return None
         ob = self.offboard
         if (
             ob.upload is not None

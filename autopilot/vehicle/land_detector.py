@@ -93,6 +93,11 @@ class LandDetector:
         """Faster than LNDMC_AIR_VEL: in the air."""
         return speed_m_s > self._p("LNDMC_AIR_VEL")
 
+    @property
+    def still_speed_m_s(self) -> float:
+        """LNDMC_VEL_MAX [m/s]: slower counts as still."""
+        return self._p("LNDMC_VEL_MAX")
+
     def still(self, speed_m_s: float) -> bool:
         """Slower than LNDMC_VEL_MAX."""
         return speed_m_s < self._p("LNDMC_VEL_MAX")

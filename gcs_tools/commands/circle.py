@@ -208,7 +208,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                     if pause.paused:
                         say("simulator paused for the upload")
                     now = autopilot_time_s(link)
-                    t0 = now + (0.05 if pause.paused else 2.0)  # not paused: upload further ahead
+                    # not paused: upload further ahead; on a whole millisecond, the stamps' grid
+                    t0 = math.ceil((now + (0.05 if pause.paused else 2.0)) * 1000.0) / 1000.0
                     n, _ = upload_trajectory(
                         link,
                         traj.t_s,
