@@ -6,6 +6,15 @@ MAVLink side is :mod:`autopilot.mavlink.failure_relay`). Pure: wall times are pa
 simulator exists to break things, and the ground links' peers and signing already decide who may
 command this vehicle, so in this SITL it is on by default. 0: every injection is DENIED with the
 reason "SYS_FAILURE_EN is 0", nothing reaches the simulator.
+
+A sensor failure (gyro, accel, mag, baro, gps) while ``EST_TYPE`` is 0 (the default: the
+controllers fly on the simulator's true state) is still relayed and applied: the sensors' outputs
+(HIL_SENSOR, HIL_GPS, the log) do break, which is what a test of the logging or of a ground
+station wants. But it cannot act on the flight, so the final ACCEPTED comes with a WARNING
+STATUSTEXT saying so (:func:`no_effect_reason`); never ACCEPTED and silence. (A drone engineer
+expects the failure to be on the sensor and to be told that this vehicle does not read it, as
+PX4's SITL would say of a sensor its estimator does not fuse; DENIED would hide the broken
+sensor data a test may want.)
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ PARAMS: tuple[ParamSpec, ...] = (
         values={0: "off", 1: "on"},
     ),
 )
+SENSOR_UNITS = (0, 1, 2, 3, 4)  # FAILURE_UNIT_SENSOR_GYRO .. _GPS (sitl_common.failures.UNITS)
 RELAY_TIMEOUT_S = 1.0  # wall time the simulator has to answer a relayed injection
 MAX_PENDING = 4  # relayed injections waiting for the simulator at a time
 
@@ -38,6 +48,18 @@ class Pending:
     requester: object
     what: str
     deadline_s: float
+    unit: int = -1  # FAILURE_UNIT (-1: unknown, or a clearing 'ok')
+
+
+def no_effect_reason(unit: int, est_type: int, what: str) -> str | None:
+    """The text that goes with an accepted failure that cannot act on the flight (module
+    docstring), or None: a sensor failure while EST_TYPE is 0 (``unit`` -1 for a clearing 'ok')."""
+    if unit in SENSOR_UNITS and int(est_type) == 0:
+        return (
+            f"failure {what}: no effect on the flight, EST_TYPE 0 flies on the simulator's truth "
+            "(EST_TYPE 1, set disarmed, flies on the sensors)"
+        )
+    return None
 
 
 class RelayBook:
@@ -54,8 +76,8 @@ class RelayBook:
     def full(self) -> bool:
         return len(self._pending) >= MAX_PENDING
 
-    def add(self, requester, what: str, wall_s: float) -> None:
-        self._pending.append(Pending(requester, what, wall_s + RELAY_TIMEOUT_S))
+    def add(self, requester, what: str, wall_s: float, unit: int = -1) -> None:
+        self._pending.append(Pending(requester, what, wall_s + RELAY_TIMEOUT_S, unit))
 
     def answered(self) -> Pending | None:
         """The request the simulator's ACK answers (None: an ACK nobody waits for)."""

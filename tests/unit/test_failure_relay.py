@@ -139,3 +139,23 @@ def test_sitl_gcs_failure_goes_to_the_vehicle_found():
         label, _ = failure.send(link, build_parser().parse_args(argv), print)
         assert link.sent[0] == F.MAV_CMD_INJECT_FAILURE and link.sent[2] == target, link.sent
         assert label.startswith("failure ")
+
+
+@pytest.mark.parametrize(("est_type", "unit", "ftype", "said"), [
+    (0, 0, 3, True),  # gyro garbage on the truth: said to have no effect (issue 26 row 6)
+    (0, 4, 1, True),  # gps off
+    (1, 0, 3, False),  # on the EKF it acts
+    (0, 101, 1, False),  # a motor acts on the physics whatever the estimator
+    (0, 0, 0, False),  # clearing a sensor failure
+])  # fmt: skip
+def test_a_sensor_failure_on_the_truth_is_accepted_with_the_reason_it_cannot_act(est_type, unit, ftype, said):
+    node, host = Node(), Host()
+    host.params["EST_TYPE"] = est_type
+    relay = FailureRelay(host, node)
+    relay.on_command(_cmd(unit, ftype, 0), node.gcs)
+    relay.on_ack(_ack(mavlink2.MAV_RESULT_ACCEPTED), node.sim)
+    assert acks(node, node.gcs)[-1] == (mavlink2.MAV_RESULT_ACCEPTED, 0)
+    no_effect = [t for t in node.texts if "no effect on the flight" in t]
+    assert bool(no_effect) is said
+    if said:
+        assert "EST_TYPE 0 flies on the simulator's truth" in no_effect[0]
