@@ -95,6 +95,7 @@ class Commands:
         return handler(params)
 
     def on_heartbeat(self, msg, link) -> None:
+        self.host.commander.on_peer_heartbeat((msg.get_srcSystem(), msg.get_srcComponent()), self.node.wall_s())
         # the GCS-loss failsafe counts only ground stations: MAV_TYPE_GCS heartbeats from a peer
         # of a ground link (with a signing key the link adopts only signed heartbeats); a
         # companion's or a stranger's heartbeats must not hide the loss of the operator
@@ -105,7 +106,7 @@ class Commands:
         if msg.target_system != self.node.system_id:
             return
         cm = int(msg.custom_mode)
-        d = self._mode(cm >> 16 & 0xFF, cm >> 24 & 0xFF)
+        d = self._mode(cm >> 16 & 0xFF, cm >> 24 & 0xFF, (msg.get_srcSystem(), msg.get_srcComponent()))
         if d.reason:
             self.node.statustext(d.reason, link=link)
 
@@ -120,18 +121,22 @@ class Commands:
             self.node.statustext(d.reason, link=link)
 
     # ------------------------------------------------------------------ commands
-    def _mode(self, main: int, sub: int) -> Decision:
+    def _sender(self):
+        """(sysid, compid) of the command being handled."""
+        return None if self.msg is None else (self.msg.get_srcSystem(), self.msg.get_srcComponent())
+
+    def _mode(self, main: int, sub: int, sender=None) -> Decision:
         mode = modes.requested_mode(main, sub)
         if isinstance(mode, Decision):
             return mode
         now, wall, st = self._now_wall_state()
-        return self.host.commander.set_mode(now, wall, st, mode)
+        return self.host.commander.set_mode(now, wall, st, mode, sender)
 
     def _arm(self, p):
         now, wall, st = self._now_wall_state()
         force = p[1] is not None and int(p[1]) == FORCE_ARM_MAGIC
         if p[0] is not None and p[0] >= 0.5:
-            return self.host.commander.arm(now, wall, st, force), None
+            return self.host.commander.arm(now, wall, st, force, self._sender()), None
         d = self.host.commander.disarm(now, st, force)
         if not d.accepted and not force:
             d = Decision(d.outcome, f"{d.reason} (param2={FORCE_ARM_MAGIC})")
@@ -149,7 +154,7 @@ class Commands:
         base = int(p[0] or 0)
         if not base & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return Decision(Outcome.DENIED, "set mode denied: only custom (PX4) modes, set base mode bit 1"), None
-        return self._mode(int(p[1] or 0), int(p[2] or 0)), None
+        return self._mode(int(p[1] or 0), int(p[2] or 0), self._sender()), None
 
     def _message_interval(self, p):
         if p[0] is None:

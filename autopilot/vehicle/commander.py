@@ -239,7 +239,10 @@ class Commander(AutoModes, ManualMode, MissionMode):
         return ob.source == "live" and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
 
     # ------------------------------------------------------------------ commands
-    def arm(self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False) -> Decision:
+    def arm(
+        self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False, sender=None
+    ) -> Decision:
+        """``sender``: who asks ((sysid, compid); None: the vehicle itself), for an open upload."""
         if self.armed:
             return ACCEPTED
         v = self._vehicle_or(vehicle)
@@ -255,6 +258,9 @@ class Commander(AutoModes, ManualMode, MissionMode):
                 return Decision(Outcome.TEMPORARILY_REJECTED, f"arming denied: {why}")
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
+            refusal = self.offboard.start_refusal(sender) if self.selected_offboard else None
+            if refusal:
+                return Decision(Outcome.DENIED, refusal.replace("offboard denied", "arming denied"))
             tilted = None if self.airborne else self.crash_detector.tilt_problem(v.R)
             if tilted:
                 return Decision(Outcome.DENIED, f"arming denied: {tilted}")
@@ -267,7 +273,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self.crash_detector.reset()
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
-            self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
+            self._enter_offboard(now_s)
             self._event(Level.INFO, "armed in OFFBOARD")
         elif airborne:
             self.selected_offboard = False
@@ -378,25 +384,33 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self._event(Level.INFO, "hold")
         return ACCEPTED
 
-    def start_offboard(self, now_s: float, wall_s: float, vehicle: VehicleState | None) -> Decision:
+    def _enter_offboard(self, now_s: float) -> None:
+        if self.offboard.source == "upload":
+            self.offboard.commit_upload()  # started: complete, whatever its uploader does next
+        self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
+
+    def start_offboard(self, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None) -> Decision:
         if self.state is FlightState.OFFBOARD:
             return ACCEPTED
         if not self._offboard_source_ok(now_s, wall_s):
             return Decision(Outcome.DENIED, "offboard denied: no setpoint stream (>= 2 Hz) and no upload")
+        refusal = self.offboard.start_refusal(sender)
+        if refusal:
+            return Decision(Outcome.DENIED, refusal)
         if self.state is FlightState.DISARMED:
             self.selected_offboard = True
             self.version += 1
             return ACCEPTED
         self._vehicle_or(vehicle)
         self.failsafes.rearm()
-        self._enter(FlightState.OFFBOARD, now_s, self.offboard.trajectory())
+        self._enter_offboard(now_s)
         self._event(Level.INFO, "offboard (" + str(self.offboard.source) + ")")
         return ACCEPTED
 
-    def set_mode(self, now_s: float, wall_s: float, vehicle: VehicleState | None, mode: Mode) -> Decision:
-        """A mode a ground station asked for."""
+    def set_mode(self, now_s: float, wall_s: float, vehicle: VehicleState | None, mode: Mode, sender=None) -> Decision:
+        """A mode a ground station (``sender``: (sysid, compid), None: the vehicle) asked for."""
         if mode is Mode.OFFBOARD:
-            return self.start_offboard(now_s, wall_s, vehicle)
+            return self.start_offboard(now_s, wall_s, vehicle, sender)
         if mode is Mode.HOLD:
             return self.hold(now_s, vehicle)
         if mode is Mode.LAND:
@@ -452,6 +466,10 @@ class Commander(AutoModes, ManualMode, MissionMode):
             self.trajectory = self.offboard.trajectory()
         return ACCEPTED
 
+    def on_peer_heartbeat(self, sender, wall_s: float) -> None:
+        """A HEARTBEAT from any client ``sender`` ((sysid, compid)): an open upload's uploader is alive."""
+        self.offboard.heartbeat(sender, wall_s)
+
     def on_gcs_heartbeat(self, wall_s: float) -> None:
         text = self.failsafes.gcs_heartbeat(wall_s)
         if text:
@@ -493,6 +511,12 @@ class Commander(AutoModes, ManualMode, MissionMode):
     def check_links(self, now_s: float, wall_s: float) -> None:
         """Wall-clock failsafes (call often, also when no control step runs)."""
         if self.state is not FlightState.OFFBOARD:
+            text = self.offboard.orphaned(wall_s)
+            if text:
+                self._event(Level.WARNING, text)
+                if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
+                    self.selected_offboard = False
+                    self.version += 1
             return
         for fs in self.failsafes.check(self.offboard, wall_s, float(self._p("COM_OF_LOSS_T"))):
             self._event(fs.level, fs.text)

@@ -36,6 +36,17 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   stream stamped with wall time while simulated time runs at a real-time factor far from 1 is
   not recognised (for factors > 1 its stamps fall into the past, i.e. live, after a while).
 
+* **incomplete uploads**: an upload sent sample by sample is *open* until its uploader (the
+  sender of its first sample) starts it (enters OFFBOARD with it, or arms into OFFBOARD):
+  nothing in SET_POSITION_TARGET_LOCAL_NED says how many samples are still to come, so only the
+  uploader knows it has finished. Until then another client's OFFBOARD request is refused
+  (:meth:`OffboardInput.start_refusal`), and once the uploader has been heard (HEARTBEAT) an
+  open upload is discarded when its heartbeats stop for :data:`UPLOAD_ORPHAN_S` of wall time
+  (:meth:`OffboardInput.orphaned`: a tool interrupted in the middle of its upload; the text is
+  said as a STATUSTEXT). An uploader that never heartbeats (a bare script) keeps its upload, as
+  it keeps its simulator pause. A whole upload at once (:meth:`OffboardInput.upload_batch`) is
+  complete by construction.
+
 MAVLink semantics (type_mask bit set = field ignored; frames LOCAL_NED 1, LOCAL_OFFSET_NED 7,
 BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4; bit 512
 (force) is accepted when the acceleration fields are ignored, as ArduPilot does, so that the
@@ -90,6 +101,7 @@ LIVE_SAMPLES = 11  # samples of an extrapolated live path over the horizon
 # live setpoint at most 1 / 2 Hz old: one fresh setpoint suffices (MAVSDK's offboard.start()
 # follows its first set_position_ned() at once; its 20 Hz resend may not have begun).
 STREAM_MIN_RATE_HZ = 2.0
+UPLOAD_ORPHAN_S = 3.0  # wall time without its uploader's heartbeat that discards an open upload
 STREAM_TEST_PERIODS = 5  # offset-clock test: the clock must advance this many periods (quantisation)
 MAX_SENDERS = 32  # senders tracked for the offset-clock test (the least recent is forgotten)
 
@@ -283,6 +295,9 @@ class OffboardInput:
         self._live_wall: float | None = None  # arrival wall time of the newest live setpoint
         self._upload_yaw: float | None = None
         self._upload_sender = None  # who started the current upload
+        self._upload_open = False  # sent sample by sample, not yet started by its uploader
+        self._upload_wall: float | None = None  # wall time of the open upload's latest sample [s]
+        self._heartbeats: dict = {}  # sender -> wall time of its latest HEARTBEAT [s] (bounded)
         self._senders: dict = {}  # sender -> _Sender
         self._far: dict = {}  # sender -> wall time of its newest setpoint beyond the upload horizon
         self.events: list[str] = []
@@ -295,6 +310,46 @@ class OffboardInput:
         self.upload = None
         self._upload_yaw = None
         self._upload_sender = None
+        self._upload_open = False
+        self._upload_wall = None
+
+    def heartbeat(self, sender, wall_s: float) -> None:
+        """A HEARTBEAT from ``sender`` at ``wall_s``: keeps its open upload (module docstring)."""
+        self._heartbeats.pop(sender, None)
+        self._heartbeats[sender] = wall_s  # most recent last
+        while len(self._heartbeats) > MAX_SENDERS:
+            self._heartbeats.pop(next(iter(self._heartbeats)))
+
+    def start_refusal(self, sender) -> str | None:
+        """Why ``sender`` may not start OFFBOARD on the upload (None: it may): the upload is open
+        and ``sender`` is not its uploader (None = the caller is the vehicle itself: may)."""
+        if not (self.source == "upload" and self._upload_open and sender is not None):
+            return None
+        if self._upload_sender is None or sender == self._upload_sender:
+            return None
+        return (
+            f"offboard denied: the upload from {_who(self._upload_sender)} is incomplete "
+            f"({len(self.upload)} samples so far): only its uploader can start it"
+        )
+
+    def commit_upload(self) -> None:
+        """OFFBOARD entered with the upload: it is complete (its uploader may go)."""
+        self._upload_open = False
+
+    def orphaned(self, wall_s: float) -> str | None:
+        """Discard an open upload whose uploader's heartbeats stopped :data:`UPLOAD_ORPHAN_S`
+        ago; the text to say, or None."""
+        heard = self._heartbeats.get(self._upload_sender)
+        if not (self._upload_open and self.upload is not None and heard is not None):
+            return None  # none open, or an uploader that does not heartbeat
+        if wall_s - max(heard, self._upload_wall or heard) <= UPLOAD_ORPHAN_S:
+            return None
+        n, who = len(self.upload), _who(self._upload_sender)
+        self.clear_upload()
+        return (
+            f"offboard: upload of {n} samples from {who} discarded: its uploader went silent "
+            f"{UPLOAD_ORPHAN_S:g} s before starting it (incomplete)"
+        )
         if self.source == "upload":
             self.source = "live" if self.live is not None else None
 
@@ -354,6 +409,8 @@ class OffboardInput:
                 self._track(sender, tracked)
                 if self._upload_sender is None:
                     self._upload_sender = sender
+                    self._upload_open = sender is not None
+                self._upload_wall = wall_s
                 self.source = "upload"
                 return "upload"
             traj = live_trajectory(sp, now_s, horizon_s, position_ned_m, velocity_ned_m_s, yaw_rad)
@@ -373,9 +430,7 @@ class OffboardInput:
                 )
             self._track(sender, tracked)
         self.live = traj
-        self.upload = None
-        self._upload_yaw = None
-        self._upload_sender = None
+        self.clear_upload()
         self.source = "live"
         self._live_wall = wall_s
         return "live"
@@ -443,6 +498,7 @@ class OffboardInput:
         )
         self._upload_yaw = float(yaw[-1])
         self._upload_sender = None
+        self._upload_open = False
         self.source = "upload"
         return n
 

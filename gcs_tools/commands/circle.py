@@ -10,11 +10,17 @@ takes off (NAV_TAKEOFF to ``-center D`` above the vehicle) when it is on the gro
   ``_flight.SimulatorPause``);
 - ``--stream --rate HZ``: streams live setpoints at HZ (wall clock) computed at the autopilot's
   clock, enters OFFBOARD once the stream runs, and asks for Hold at the end.
-The path does not end at the circle's scheduled end point, which a lagging vehicle has not
+The path starts where the vehicle is, at rest, and ramps onto the circle (a straight
+minimum-jerk approach to its nearest point, then the angular rate rising along a half cosine: the
+mirror of the run-out), so that a law that tracks x_d(t) by time sees no step. It does not end
+at the circle's scheduled end point, which a lagging vehicle has not
 reached: it slows down along the circle to a stop and dwells there
 (:mod:`gcs_tools.circle_path`), where the autopilot then holds; ``--then land`` lands there
 instead. Progress once per second; at the end the tracking result over the circle's second
 half: mean distance to the circle [m] and mean speed [m/s] against r*|w|, and what follows.
+Exit 1 with the reason when the vehicle crashed, flipped or was disarmed by a failsafe on the
+way (``gcs_tools.commands._watch``), or did not fly the circle (mean path error over its second
+half above :data:`TRACK_FAIL_FRACTION` x the radius).
 """
 
 from __future__ import annotations
@@ -36,8 +42,11 @@ from gcs_tools.commands._common import (
     open_link,
     positive_float,
 )
+from gcs_tools.commands._watch import VehicleWatch
 from gcs_tools.link import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2
 from gcs_tools.link.tables import Track
+
+TRACK_FAIL_FRACTION = 0.5  # mean path error over the circle's second half, in radii, that fails it
 
 DEFAULT_ALTITUDE_M = 2.5
 
@@ -183,14 +192,22 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 center, why = default_center(lp, in_air)
             say(f"centre N E D [{_fmt(center)}] m ({why})")
             _ensure_airborne(link, ext, max(0.5, lp.z - center[2]), say)
+            link.pump(0.1)
+            lp = link.get("LOCAL_POSITION_NED", link.autopilot) or lp  # where the vehicle is now
             duration = args.duration or 2 * 2 * math.pi / abs(args.omega)
             path = circle_path(
-                args.radius, args.omega, center, duration, sample_dt_s=max(args.sample_dt, 1e-3), yaw_rad=args.yaw
-            )
+                args.radius, args.omega, center, duration, sample_dt_s=max(args.sample_dt, 1e-3), yaw_rad=args.yaw,
+                start_ned_m=(lp.x, lp.y, lp.z),
+            )  # fmt: skip
+            if path.circle_start_s > 0:
+                here = _fmt((lp.x, lp.y, lp.z))
+                say(f"ramp-in from N E D [{here}] m onto the circle over {path.circle_start_s:.2f} s")
             say(
-                f"after {duration:g} s on the circle: slowing to a stop on it over {path.stop_s - duration:.2f} s, "
-                f"at rest at N E D [{_fmt(path.end_point_ned_m)}] m, then {args.then}"
+                f"after {duration:g} s on the circle: slowing to a stop on it over "
+                f"{path.stop_s - path.circle_end_s:.2f} s, at rest at N E D [{_fmt(path.end_point_ned_m)}] m, "
+                f"then {args.then}"
             )
+            watch = VehicleWatch(link, "circle")
             traj = path.trajectory()
             positions = Track()  # the autopilot's only, and bounded: anyone may send LOCAL_POSITION_NED
             link.handlers.append(
@@ -202,7 +219,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 )
             )
             if args.stream:
-                t0, t_end = _stream(link, traj, args, say)
+                t0, t_end = _stream(link, traj, args, say, center, watch)
             else:
                 with SimulatorPause(link, say) as pause:
                     if pause.paused:
@@ -219,15 +236,20 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                         traj.yaw_rad,
                         t0_s=t0,
                         now_s=now,
+                        progress=_progress(say),
                     )
                     say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
                     enter_offboard(link)
                     pause.resume()
                 t_end = t0 + path.end_s
-                _follow(link, t0, t_end, center, args.radius, say)
-                wait_mode(link, True, "HOLD", 10.0)
-            t_circle_end = t0 + duration
-            fl = [(t, x, v) for t, x, v in positions if t0 + 0.5 * duration <= t <= t_circle_end]
+                _follow(link, t0, t_end, center, args.radius, say, watch)
+                try:
+                    wait_mode(link, True, "HOLD", 10.0)
+                except LinkError as exc:
+                    watch.fail(str(exc))
+            t_circle_end = t0 + path.circle_end_s
+            t_half = t0 + path.circle_start_s + 0.5 * duration
+            fl = [(t, x, v) for t, x, v in positions if t_half <= t <= t_circle_end]
             if not fl:
                 say("no telemetry from the second half of the flight")
                 return EXIT_FAILED
@@ -237,10 +259,28 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 f"tracking (second half): path error {err_m:.3f} m, speed {speed:.2f} m/s "
                 f"(r*|w| = {args.radius * abs(args.omega):.2f} m/s)\n"
             )
+            if err_m > TRACK_FAIL_FRACTION * args.radius:
+                watch.fail(
+                    f"did not fly the circle: mean path error {err_m:.2f} m over its second half, more than "
+                    f"{TRACK_FAIL_FRACTION:g} x the radius"
+                )
+            watch.check()
             _then(link, args.then, path.end_point_ned_m, out)
         return EXIT_OK
 
     return guarded("circle", body, out, err)
+
+
+def _progress(say, every_s: float = 1.0):
+    """An upload progress callback that says ``uploading: n / total samples`` at most every ``every_s``."""
+    next_at = [time.monotonic() + every_s]
+
+    def progress(n: int, total: int) -> None:
+        if n < total and time.monotonic() >= next_at[0]:
+            next_at[0] = time.monotonic() + every_s
+            say(f"uploading: {n} / {total} samples")
+
+    return progress
 
 
 def _then(link, then: str, end_point, out: TextIO) -> None:
@@ -255,10 +295,11 @@ def _then(link, then: str, end_point, out: TextIO) -> None:
         out.write(f"then: holding at N E D [{_fmt(end_point)}] m, armed (sitl-gcs land, rtl or goto next)\n")
 
 
-def _follow(link, t0, t_end, center, radius, say) -> None:
+def _follow(link, t0, t_end, center, radius, say, watch) -> None:
     next_report = time.monotonic() + 1.0
     while True:
         link.pump(0.05)
+        watch.check()
         lp = link.get("LOCAL_POSITION_NED", link.autopilot)
         t = lp.time_boot_ms * 1e-3 if lp is not None else t0
         if t >= t_end:
@@ -271,7 +312,7 @@ def _follow(link, t0, t_end, center, radius, say) -> None:
             )
 
 
-def _stream(link, traj, args, say):
+def _stream(link, traj, args, say, center, watch):
     from gcs_tools.commands._flight import autopilot_time_s, wait_mode
 
     period = 1.0 / args.rate
@@ -280,8 +321,8 @@ def _stream(link, traj, args, say):
     entered = False
     sent = 0
     next_report = time.monotonic() + 1.0
-    center = traj.position_ned_m[0] - args.radius * np.array([1.0, 0.0, 0.0])
     while True:
+        watch.check()
         lp = link.get("LOCAL_POSITION_NED", link.autopilot)
         t = max(now, lp.time_boot_ms * 1e-3) if lp is not None else now
         if t >= t_end:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import math
+import select
 import signal
 import subprocess
 import sys
@@ -16,7 +17,7 @@ from types import SimpleNamespace
 import pytest
 
 from gcs_tools.commands._flight import autopilot_time_s
-from gcs_tools.link import AUTOPILOT, SIMULATOR, open_autopilot
+from gcs_tools.link import AUTOPILOT, SIMULATOR, mavlink2, open_autopilot
 
 from .harness import AUTOPILOT_COMP, HOLD_MODE, REPO, sigint_as_at_a_terminal
 from .test_flight import take_off
@@ -66,8 +67,8 @@ def test_two_tools_at_once_both_get_live_telemetry_and_their_answers(rig):
 def test_ctrl_c_during_circle_upload_leaves_the_simulator_running(rig):
     gcs = rig.gcs
     take_off(gcs, 2.0, settle_s=0.5)
-    # a long upload (60 s at 1 ms: ~64000 samples), so the Ctrl-C lands while the simulator is paused
-    argv = [sys.executable, "-m", "gcs_tools", "circle", "--radius", "1", "--omega", "1", "--duration", "60"]
+    # a long upload (150 s at 1 ms: ~155000 samples), so the Ctrl-C lands while the simulator is paused
+    argv = [sys.executable, "-m", "gcs_tools", "circle", "--radius", "1", "--omega", "1", "--duration", "150"]
     argv += ["--sample-dt", "0.001", "--connect", peer_url(rig)]
     p = subprocess.Popen(
         argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=sigint_as_at_a_terminal
@@ -76,16 +77,23 @@ def test_ctrl_c_during_circle_upload_leaves_the_simulator_running(rig):
         lines = []
         deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline:
+            if not select.select([p.stderr], [], [], 0.05)[0]:
+                gcs.drain(0.05)  # stay the autopilot's peer (heartbeats): its texts come to us
+                continue
             line = p.stderr.readline()
             if not line:
                 break
             lines.append(line)
-            if "paused for the upload" in line:
+            # samples have reached the autopilot: a partial upload, of more trajectory (20 s at 1 ms)
+            # than simulated time runs before the test asks for OFFBOARD (an upload whose end has
+            # passed is dropped as stale, whoever sent it)
+            if "uploading:" in line and int(line.split("uploading:")[1].split("/")[0]) >= 20000:
                 break
         assert any("paused for the upload" in x for x in lines), "".join(lines)
-        time.sleep(0.2)
+        assert any("uploading:" in x for x in lines), "".join(lines)
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=30.0)
+        gcs.drain(0.1)
     finally:
         if p.poll() is None:
             p.kill()
@@ -95,6 +103,25 @@ def test_ctrl_c_during_circle_upload_leaves_the_simulator_running(rig):
     # released by the tool itself: well before the simulator's own 3 s lease would do it
     assert _sim_time_advances(gcs, 2.0), "simulated time stands still after the interrupted upload"
     assert not [t for t in gcs.texts if "sim resumed" in t[2]], "the simulator had to resume by itself"
+
+    # issue 26 row 4: the partial upload is not flown by a later `mode offboard` from another client
+    # (this test's link, 255/190): refused while open, discarded once the tool's heartbeats stopped
+    def said() -> str:  # STATUSTEXTs come in chunks of 50 characters
+        return "".join(t[2] for t in gcs.texts)
+
+    ack = gcs.set_mode(6)
+    assert ack.result == mavlink2.MAV_RESULT_DENIED, gcs.texts[-3:]
+    gcs.drain(0.2)
+    # refused as incomplete; or already gone (discarded, or its samples' end has passed: the
+    # simulator runs at --speed max once resumed)
+    assert "only its uploader can start it" in said() or "and no upload" in said(), gcs.texts[-4:]
+    if "only its uploader can start it" in said():
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and "discarded: its uploader went silent" not in said():
+            gcs.drain(0.2)
+        assert "discarded: its uploader went silent" in said(), gcs.texts[-8:]
+    assert gcs.set_mode(6).result == mavlink2.MAV_RESULT_DENIED
+    gcs.wait_mode(HOLD_MODE, armed=True)
 
 
 def test_circle_in_the_air_centres_at_the_current_altitude_and_ends_at_rest(rig):

@@ -258,7 +258,7 @@ def test_ideal_wrench_stack_is_lee_2010_exactly():
     traj = Trajectory.hold((0.0, 0.0, 0.0))
     J = np.ascontiguousarray(MODEL.inertia_kg_m2)
     for through_stack in (True, False):
-        ctrl = LeeController(MODEL, {}, DT)
+        ctrl = LeeController(MODEL, {"LEE_LIMITS": 0}, DT)  # the set-point limits off: Lee 2010
         stack = FlightStack(ctrl, None, "ideal-wrench") if through_stack else None
         gains = np.array(list(ctrl.gains.values()))
         mem_lee, mem_rotor = np.zeros(10), np.zeros(10)
@@ -311,7 +311,7 @@ def test_flip_recovery_with_rotors():
     most (4.1 - 1) g of braking it needs a few more metres; the peak is bounded well below the
     100 m at which the unfixed law (A' predicted from the unrealisable negative thrust) was lost.
     After the righting, the position loop (omega_n = 4 rad/s, zeta = 0.7) brings it back."""
-    ctrl = LeeController(MODEL, {}, DT)
+    ctrl = LeeController(MODEL, {"LEE_LIMITS": 0}, DT)  # the published law (its set-point limits off)
     t, e, att = fly(ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 6.0, (0.0, 0.0, 0.0), Q_FLIP, actuator="motors")
     assert att[0] == pytest.approx(math.radians(178.0), abs=1e-6)
     assert att[20] < att[0] - 0.01  # the first commands turn it towards upright, not away
@@ -338,7 +338,7 @@ def test_tracks_low_speed_circle(actuator):
 # ------------------------------------------------------------------------ interface behaviour
 def test_output_fields_are_the_time_indexed_reference():
     traj = Trajectory.circle(2.0, math.pi / 4, duration_s=20.0)
-    ctrl = make_controller("lee", MODEL, {}, DT)
+    ctrl = make_controller("lee", MODEL, {"LEE_LIMITS": 0}, DT)  # the published law (2 m off: limits would act)
     assert isinstance(ctrl, LeeController)
     R = exp_so3(np.array([0.1, -0.2, 0.3]))
     state = VehicleState(
@@ -404,5 +404,40 @@ def test_configure_rereads_gains_and_rejects_bad_values():
     with pytest.raises(ParamError, match="LEE_KV"):
         ctrl.configure({"LEE_KX": 10.0, "LEE_KV": -1.0})
     assert ctrl.gains["k_x"] == pytest.approx(8.0 * MODEL.mass_kg)  # unchanged by the failed call
-    assert {p.name for p in PARAMS} == {"LEE_KX", "LEE_KV", "LEE_KR", "LEE_KOMEGA", "LEE_WDOT_TAU"}
+    assert {p.name for p in PARAMS} == {"LEE_KX", "LEE_KV", "LEE_KR", "LEE_KOMEGA", "LEE_WDOT_TAU", "LEE_LIMITS",
+                                        "LEE_TILT_MAX", "LEE_XY_VEL_MAX", "LEE_Z_VEL_MAX", "LEE_ACC_HOR_MAX",
+                                        "LEE_ACC_UP_MAX", "LEE_ACC_DN_MAX"}  # fmt: skip
     assert all(p.name.startswith("LEE_") and p.unit is not None and p.description for p in PARAMS)
+
+
+def test_flip_recovery_with_rotors_within_the_set_point_limits():
+    """The same flip with the limits on (the default): the law still rights the vehicle and brings
+    it back, more slowly: the climb back is held to LEE_Z_VEL_MAX and the acceleration limits, and
+    it switches between the limited command (no feed-forward) and Lee's (measured with the
+    defaults: upright (< 0.1 rad) from 2.7 s, a 1.1 rad excursion at 5 s when the climb's limit
+    lets go, peak position error 17.0 m against 14.4 m unlimited, settled by 8 s)."""
+    ctrl = LeeController(MODEL, {}, DT)
+    t, e, att = fly(ctrl, Trajectory.hold((0.0, 0.0, 0.0)), 10.0, (0.0, 0.0, 0.0), Q_FLIP, actuator="motors")
+    assert att[np.argmax(t >= 3.0)] < 0.2  # righted
+    assert np.max(e) < 20.0
+    assert att[t >= 8.5].max() < 0.05 and e[t >= 9.5].max() < 1.0
+
+
+def test_within_the_limits_the_law_is_lees_bit_for_bit_and_beyond_them_the_tilt_is_held():
+    """The limits act only where they are reached: near the reference the limited law returns
+    exactly Lee's command; 2 m off at full speed (issue 26 row 1) the commanded tilt is held to
+    LEE_TILT_MAX and the thrust vector points up."""
+    traj = Trajectory.circle(2.0, 1.0, duration_s=20.0)
+    near = VehicleState(1.0, traj.sample(1.0).position_ned_m + 0.05, traj.sample(1.0).velocity_ned_m_s,
+                        np.array([1.0, 0, 0, 0]), np.zeros(3))  # fmt: skip
+    a, b = LeeController(MODEL, {}, DT), LeeController(MODEL, {"LEE_LIMITS": 0}, DT)
+    oa, ob = a.update(near, traj), b.update(near, traj)
+    assert not a.limited and oa.thrust_n == ob.thrust_n
+    np.testing.assert_array_equal(oa.torque_frd_nm, ob.torque_frd_nm)
+    far = VehicleState(0.0, np.array([0.0, 0.0, -3.0]), np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3))
+    out = a.update(far, Trajectory.circle(2.0, 1.0, center_ned_m=(0.0, 0.0, -3.0), duration_s=20.0))
+    assert a.limited
+    tilt = math.acos(out.R_desired[2, 2])
+    assert tilt == pytest.approx(math.radians(45.0), abs=1e-9)
+    unlimited = b.update(far, Trajectory.circle(2.0, 1.0, center_ned_m=(0.0, 0.0, -3.0), duration_s=20.0))
+    assert math.acos(unlimited.R_desired[2, 2]) > math.radians(70.0)  # what flipped it

@@ -43,6 +43,20 @@ no external force. On the tethered high-speed circle (paper case 2) the tether t
 actuator as much as with rotors; predicting A' from the measured acceleration instead (an
 experiment, not Lee's law) kept it upright.
 
+Set-point limits (beyond Lee 2010, as PX4's multicopter position controller has them; issue 26:
+a 2 m step at full speed or a landing from 2 m/s flipped the vehicle). Lee's translational law
+is a velocity loop around a position loop: ``-k_x e_x - k_v e_v = k_v (v_sp - v)`` with
+``v_sp = v_d - (k_x / k_v) e_x``. :func:`limit_acceleration` clamps ``v_sp`` (``LEE_XY_VEL_MAX``
+horizontally, ``LEE_Z_VEL_MAX`` vertically), then the commanded acceleration
+``a_sp = k_v / m (v_sp - v) + x_d''`` (``LEE_ACC_HOR_MAX`` horizontally; ``LEE_ACC_UP_MAX`` up,
+``LEE_ACC_DN_MAX`` down, so that the thrust vector ``g e3 - a_sp`` keeps pointing up: beyond g
+down, Lee's ``b_3c = -A / |A|`` is an upside-down attitude), then the tilt of the thrust vector
+(``LEE_TILT_MAX``, PX4's MPC_TILTMAX_AIR) by shortening its horizontal part. When nothing is
+clamped Lee's law runs unchanged, bit for bit (:func:`lee_step` on the given reference); when
+something is, it runs on the reference ``x_d = x, v_d = v, x_d'' = a_sp`` (limited), jerk 0, and
+``k_x = k_v = 0``, so that ``A = m (a_sp - g e3)``, ``A' = 0`` (no feed-forward through a
+saturation, as PX4), and ``R_c``, ``f``, the moment law are Lee's for that acceleration.
+
 Default gains. Lee's numerical example (m = 4.34 kg, J = diag(0.0820, 0.0845, 0.1377)) uses
 k_x = 16 m, k_v = 5.6 m, k_R = 8.81, k_Omega = 2.54. The translational gains are declared per unit
 mass (``LEE_KX`` = 16 1/s^2, ``LEE_KV`` = 5.6 1/s) and multiplied by the *assumed* mass, which keeps
@@ -96,6 +110,52 @@ PARAMS = (
         "Time constant of the low-pass on the finite-difference Omega_c' feed-forward.",
     ),
 )
+
+LIMIT_PARAMS = (
+    ParamSpec(
+        "LEE_LIMITS",
+        1,
+        0,
+        1,
+        "",
+        "Lee: 1 = the set-point limits LEE_*_MAX act (PX4-like), 0 = Lee 2010 exactly, unlimited.",
+        type="int",
+        values={0: "off (Lee 2010)", 1: "on"},
+    ),
+    ParamSpec(
+        "LEE_TILT_MAX",
+        math.radians(45.0),
+        math.radians(5.0),
+        math.radians(89.0),
+        "rad",
+        "Lee: limit on the tilt of the commanded thrust vector (PX4 MPC_TILTMAX_AIR, 45 deg).",
+    ),
+    ParamSpec(
+        "LEE_XY_VEL_MAX", 12.0, 0.1, 50.0, "m/s", "Lee: limit on the horizontal velocity set-point v_d - k_x/k_v e_x."
+    ),
+    ParamSpec("LEE_Z_VEL_MAX", 5.0, 0.1, 50.0, "m/s", "Lee: limit on the vertical velocity set-point (up and down)."),
+    ParamSpec("LEE_ACC_HOR_MAX", 15.0, 0.1, 200.0, "m/s^2", "Lee: limit on the horizontal commanded acceleration."),
+    ParamSpec(
+        "LEE_ACC_UP_MAX",
+        30.0,
+        0.1,
+        200.0,
+        "m/s^2",
+        "Lee: limit on the upward commanded acceleration (the paper's quadrotor: ~30 beyond gravity).",
+    ),
+    ParamSpec(
+        "LEE_ACC_DN_MAX",
+        0.9 * 9.80665,
+        0.1,
+        9.5,
+        "m/s^2",
+        "Lee: limit on the downward commanded acceleration (below g: the thrust vector keeps pointing up).",
+    ),
+)
+_LIMIT_NAMES = tuple(sp.name for sp in LIMIT_PARAMS[1:])
+PARAMS = PARAMS + LIMIT_PARAMS
+_L_TILT, _L_XY_VEL, _L_Z_VEL, _L_ACC_HOR, _L_ACC_UP, _L_ACC_DN = range(len(_LIMIT_NAMES))
+_CLAMP_TOL = 1e-12  # a clamp that moves a value by less is no clamp (round-off)
 
 _DEGENERATE = 1e-9  # |A| [N] or |b3 x b1d| below which a direction is undefined
 _THRUST_TOL_N = 1e-6  # realised and commanded thrust differing by less [N] count as equal
@@ -267,6 +327,91 @@ def lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravi
     return f, M, Rc, att_err
 
 
+@njit
+def _clamp_norm2(a, b, limit):
+    """(a, b) scaled to norm at most ``limit``; and whether it was."""
+    n = math.sqrt(a * a + b * b)
+    if n > limit * (1.0 + _CLAMP_TOL) and n > 0.0:
+        return a * limit / n, b * limit / n, True
+    return a, b, False
+
+
+@njit
+def limit_acceleration(x, v, xd, vd, ad, k_x, k_v, mass_kg, gravity_m_s2, limits):
+    """The commanded acceleration of Lee's translational law [m/s^2, NED] within the set-point
+    limits (module docstring), and whether any limit acted.
+
+    ``limits`` = [tilt rad, xy velocity m/s, z velocity m/s, horizontal accel, up accel, down
+    accel m/s^2] (the order of ``LIMIT_PARAMS`` after LEE_LIMITS); ``k_x`` [N/m], ``k_v`` [N s/m] absolute."""
+    kx, kv = k_x / mass_kg, k_v / mass_kg
+    a = np.empty(3)
+    limited = False
+    if kv > 0.0:
+        v_sp = np.empty(3)
+        for i in range(3):
+            v_sp[i] = vd[i] - kx / kv * (x[i] - xd[i])
+        v_sp[0], v_sp[1], c = _clamp_norm2(v_sp[0], v_sp[1], limits[_L_XY_VEL])
+        limited = limited or c
+        vz = min(max(v_sp[2], -limits[_L_Z_VEL]), limits[_L_Z_VEL])
+        if abs(vz - v_sp[2]) > _CLAMP_TOL * (1.0 + abs(v_sp[2])):
+            limited = True
+        v_sp[2] = vz
+        for i in range(3):
+            a[i] = kv * (v_sp[i] - v[i]) + ad[i]
+    else:
+        for i in range(3):
+            a[i] = -kx * (x[i] - xd[i]) + ad[i]
+    a[0], a[1], c = _clamp_norm2(a[0], a[1], limits[_L_ACC_HOR])
+    limited = limited or c
+    az = min(max(a[2], -limits[_L_ACC_UP]), limits[_L_ACC_DN])  # NED: up is negative
+    if abs(az - a[2]) > _CLAMP_TOL * (1.0 + abs(a[2])):
+        limited = True
+    a[2] = az
+    # tilt of the thrust vector g e3 - a (its vertical part g - a_z > 0 after the clamp above)
+    a[0], a[1], c = _clamp_norm2(a[0], a[1], (gravity_m_s2 - a[2]) * math.tan(limits[_L_TILT]))
+    return a, limited or c
+
+
+@njit
+def lee_step_limited(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s, f_lo_n,
+                     f_hi_n, limits, mem):  # fmt: skip
+    """:func:`lee_step` within the set-point limits (module docstring); returns its
+    ``(f, M, R_c, att_err)`` and whether a limit acted."""
+    a_sp, limited = limit_acceleration(x, v, xd, vd, ad, gains[0], gains[1], mass_kg, gravity_m_s2, limits)
+    if not limited:
+        f, M, Rc, att_err = lee_step(
+            t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s, f_lo_n, f_hi_n, mem
+        )
+        return f, M, Rc, att_err, False
+    # Lee's own step keeps its memory (yaw rate, Omega_c and its filtered derivative) continuous
+    # for when the limits let go; the command is the law for the limited acceleration with no
+    # feed-forward through the saturation (Omega_c from the yaw rate only, Omega_c' = 0). Feeding
+    # Lee's A' through (measured): its model-predicted acceleration follows the vehicle's own
+    # attitude and a landing from 2 m/s oscillated 15-100 deg in tilt and flipped; keeping Lee's
+    # Omega_c beside the limited R_c tumbled the flip recovery (paper case 3) after the righting;
+    # a memory that saw Omega_c jump at each switch spiked Omega_c' and did the same.
+    lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s, f_lo_n, f_hi_n, mem)
+    zero = np.zeros(3)
+    f, Rc, Wc = lee_command(
+        x, v, R, x, v, a_sp, zero, yaw_rad, mem[_M_YAW_RATE], 0.0, 0.0, mass_kg, gravity_m_s2, f_lo_n, f_hi_n
+    )
+    M, att_err = lee_moment(R, omega, Rc, Wc, zero, gains[2], gains[3], J)
+    return f, M, Rc, att_err, True
+    # Lee's own step (its Omega_c and Omega_c' continue, and its memory), then R_c, f and the
+    # moment for the limited acceleration
+    lee_step(t_s, x, v, R, omega, xd, vd, ad, jd, yaw_rad, gains, mass_kg, gravity_m_s2, J, dt_s, f_lo_n, f_hi_n, mem)
+    A = mass_kg * a_sp
+    A[2] -= mass_kg * gravity_m_s2
+    Re3 = R[:, 2].copy()
+    f = -_dot(A, Re3)
+    b3 = -A / _norm(A)  # |A| >= m (g - LEE_ACC_DN_MAX) > 0
+    Rc, _ = desired_rotation(b3, np.zeros(3), yaw_rad, mem[_M_YAW_RATE], R)
+    Wc = mem[_M_WC_PREV : _M_WC_PREV + 3].copy()
+    Wc_dot = mem[_M_WC_DOT : _M_WC_DOT + 3].copy()
+    M, att_err = lee_moment(R, omega, Rc, Wc, Wc_dot, gains[2], gains[3], J)
+    return f, M, Rc, att_err, True
+
+
 class LeeController(Controller):
     """Lee, Leok & McClamroch 2010 geometric tracking on SE(3), time-indexed reference."""
 
@@ -281,6 +426,9 @@ class LeeController(Controller):
         self._J = np.ascontiguousarray(self.model.inertia_kg_m2, dtype=float)
         self._m = m
         self._g = float(self.model.gravity_m_s2)
+        self._limits = np.array([p[n] for n in _LIMIT_NAMES], dtype=float)
+        self._limits_on = bool(p["LEE_LIMITS"])
+        self.limited = False  # the last update clamped the set-point (module docstring)
 
     def reset(self) -> None:
         self._mem = np.zeros(_MEM_SIZE)
@@ -342,7 +490,7 @@ class LeeController(Controller):
         t = state.t_s
         ref = trajectory.sample(t)
         f_lo, f_hi = self.thrust_prediction_bounds()
-        f, M, Rc, att_err = lee_step(
+        args = (
             t,
             state.position_ned_m,
             state.velocity_ned_m_s,
@@ -360,8 +508,12 @@ class LeeController(Controller):
             self.dt_s,
             f_lo,
             f_hi,
-            self._mem,
         )
+        if self._limits_on:
+            f, M, Rc, att_err, self.limited = lee_step_limited(*args, self._limits, self._mem)
+        else:
+            f, M, Rc, att_err = lee_step(*args, self._mem)
+            self.limited = False
         self._f_cmd_last = f
         self._f_real_last = math.nan  # until the stack reports what this command realised
         return ControlOutput(
