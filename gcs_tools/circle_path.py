@@ -1,17 +1,19 @@
 """The path ``sitl-gcs circle`` flies: a ramp-in from the vehicle onto the circle, the circle,
 then a run-out that stops on it smoothly.
 
-When the vehicle's position ``x_0`` is given (``start_ned_m``), the path begins there, at rest,
-so that a law that tracks x_d(t) by time (Lee, PID) does not start with a step of r at full speed
-(issue 26: Lee flipped on the 2 m step of a circle centred on the vehicle):
-
-- approach ``[0, T_a]``: a straight line from ``x_0`` to the circle's point nearest to it,
-  ``c + r e(theta_0)``, along the minimum-jerk profile ``d (10 u^3 - 15 u^4 + 6 u^5)``,
-  ``u = t / T_a``, from rest to rest; its peak acceleration ``10 d / (sqrt(3) T_a^2)`` is held to
-  :data:`RUNOUT_DECEL_M_S2` (``T_a`` at least :data:`MIN_RUNOUT_S`; skipped when ``x_0`` is on
-  the circle, within :data:`ON_CIRCLE_M`);
-- spin-up ``[T_a, T_a + T_r]``: the angular rate rises from 0 to ``w`` along a half cosine,
-  the mirror of the run-out below (same ``T_r``, same peak tangential acceleration);
+When the vehicle's position ``x_0`` is given (``start_ned_m``), the path begins there, so that a
+law that tracks x_d(t) by time (Lee, PID) does not start with a step of r at full speed (issue
+26: Lee flipped on the 2 m step of a circle centred on the vehicle). The ramp-in ``[0, T_0]`` is a
+spiral in the circle's polar coordinates about its centre: the radius goes from the vehicle's
+``rho_0`` to r and the height to the circle's along quintics that arrive at rest
+(``g(0) = 0, g(1) = 1``, ``g'(1) = g''(1) = 0``), while the angular rate rises from ``w_min`` to ``w``
+along a half cosine (the mirror of the run-out). The path never stands still: it leaves the
+vehicle at ``v_0`` = :data:`START_SPEED_FRACTION` x ``r |w|`` (at most
+:data:`START_SPEED_MAX_M_S`; radially, and ``w_min = v_0 / r``), a small step, because a
+path at rest is a fixed point of the paper's law (eq. (9) follows the path by its nearest point,
+whose velocity would be 0: the vehicle would never leave). ``T_0`` is the run-out's ``T_r`` or,
+for a longer way in, what keeps the radial minimum-jerk peak acceleration
+``10 d / (sqrt(3) T_0^2)`` within :data:`RUNOUT_DECEL_M_S2`.
 
 then the circle proper over ``[T_0, T_0 + T]`` (``T_0 = T_a + T_r``; without ``x_0``, ``T_0 = 0``
 and theta starts at 0). ``x_d(t) = c + r [cos theta(t), sin theta(t), 0]`` (NED [m]),
@@ -40,7 +42,9 @@ import numpy as np
 RUNOUT_DECEL_M_S2 = 1.0  # peak tangential deceleration of the run-out (and of the ramp-in) [m/s^2]
 MIN_RUNOUT_S = 1.0
 DWELL_S = 2.0
-ON_CIRCLE_M = 0.01  # a start this close to the circle needs no approach
+ON_CIRCLE_M = 0.01  # a start this close to the circle needs no radial approach
+START_SPEED_FRACTION = 0.1  # the ramp-in leaves the vehicle at this fraction of r |w| ...
+START_SPEED_MAX_M_S = 0.2  # ... at most this [m/s]
 _MIN_JERK_PEAK = 10.0 / math.sqrt(3.0)  # peak of d^2/du^2 (10 u^3 - 15 u^4 + 6 u^5)
 
 
@@ -80,30 +84,69 @@ def _grid(t_end_s: float, sample_dt_s: float) -> np.ndarray:
     return np.linspace(0.0, t_end_s, max(2, int(math.ceil(t_end_s / sample_dt_s - 1e-9)) + 1))
 
 
+def _blend(alpha: float) -> np.ndarray:
+    """Coefficients (ascending powers of u) of the quintic g on [0, 1] with g(0) = 0, g'(0) =
+    ``alpha``, g''(0) = 0, g(1) = 1, g'(1) = g''(1) = 0."""
+    m = np.array(
+        [
+            [1, 0, 0, 0, 0, 0],
+            [0, 1, 0, 0, 0, 0],
+            [0, 0, 2, 0, 0, 0],
+            [1, 1, 1, 1, 1, 1],
+            [0, 1, 2, 3, 4, 5],
+            [0, 0, 2, 6, 12, 20],
+        ],
+        dtype=float,
+    )
+    return np.linalg.solve(m, np.array([0.0, alpha, 0.0, 1.0, 0.0, 0.0]))
+
+
+def _poly(coef, u, t_s: float):
+    """g(u), dg/dt, d2g/dt2 for u = t / t_s."""
+    k = np.arange(len(coef))
+    g = sum(coef[i] * u**i for i in k)
+    dg = sum(i * coef[i] * u ** max(i - 1, 0) for i in k[1:]) / t_s
+    ddg = sum(i * (i - 1) * coef[i] * u ** max(i - 2, 0) for i in k[2:]) / t_s**2
+    return g, dg, ddg
+
+
 def _ramp_in(start, c, r: float, w: float, t_r: float, sample_dt_s: float):
-    """(t, pos, vel, acc, theta at the circle's start, its time T_0 [s]) of the approach and the
-    spin-up (module docstring); the last sample (the circle's start) excluded."""
-    rel = np.asarray(start, dtype=float) - c
-    theta0 = math.atan2(rel[1], rel[0]) if math.hypot(rel[0], rel[1]) > 1e-9 else 0.0
-    p_on = c + r * np.array([math.cos(theta0), math.sin(theta0), 0.0])
-    seg = p_on - np.asarray(start, dtype=float)
-    d = float(np.linalg.norm(seg))
-    parts = []
-    t_a = 0.0
-    if d > ON_CIRCLE_M:
-        t_a = max(MIN_RUNOUT_S, math.sqrt(_MIN_JERK_PEAK * d / RUNOUT_DECEL_M_S2))
-        u = _grid(t_a, sample_dt_s)[:-1] / t_a
-        s_u = 10 * u**3 - 15 * u**4 + 6 * u**5
-        ds = (30 * u**2 - 60 * u**3 + 30 * u**4) / t_a
-        dds = (60 * u - 180 * u**2 + 120 * u**3) / t_a**2
-        parts.append((u * t_a, start + s_u[:, None] * seg, ds[:, None] * seg, dds[:, None] * seg))
-    s = _grid(t_r, sample_dt_s)[:-1]
-    theta = theta0 + 0.5 * w * (s - t_r / math.pi * np.sin(math.pi * s / t_r))
-    rate = 0.5 * w * (1.0 - np.cos(math.pi * s / t_r))
-    rate_dot = 0.5 * w * math.pi / t_r * np.sin(math.pi * s / t_r)
-    parts.append((t_a + s, *_on_circle(c, r, theta, rate, rate_dot)))
-    t, pos, vel, acc = (np.concatenate([p[k] for p in parts]) for k in range(4))
-    return t, pos, vel, acc, theta0 + 0.5 * w * t_r, t_a + t_r
+    """(t, pos, vel, acc, theta at the circle's start, its time T_0 [s]) of the ramp-in (module
+    docstring), the last sample (the circle's start) excluded."""
+    p0 = np.asarray(start, dtype=float)
+    rel = p0 - c
+    rho0 = math.hypot(rel[0], rel[1])
+    theta0 = math.atan2(rel[1], rel[0]) if rho0 > 1e-9 else 0.0
+    d = math.hypot(r - rho0, rel[2])
+    t_in = max(t_r, math.sqrt(_MIN_JERK_PEAK * d / RUNOUT_DECEL_M_S2) if d > ON_CIRCLE_M else 0.0)
+    v0 = min(START_SPEED_FRACTION * r * abs(w), START_SPEED_MAX_M_S)
+    u = _grid(t_in, sample_dt_s)[:-1] / t_in
+    # radius: from rho0 to r, leaving at v0 (outwards or inwards), arriving at rest radially
+    alpha = 0.0 if abs(r - rho0) <= ON_CIRCLE_M else min(1.0, v0 * t_in / abs(r - rho0))
+    g, dg, ddg = _poly(_blend(alpha), u, t_in)
+    rho, rho_d, rho_dd = rho0 + (r - rho0) * g, (r - rho0) * dg, (r - rho0) * ddg
+    # height: rest to rest (minimum jerk)
+    h, dh, ddh = _poly(_blend(0.0), u, t_in)
+    z, z_d, z_dd = p0[2] + (c[2] - p0[2]) * h, (c[2] - p0[2]) * dh, (c[2] - p0[2]) * ddh
+    # angle: its rate from w_min (v0 on the circle) up to w along a half cosine
+    w_min = math.copysign(min(abs(w), v0 / r), w)
+    tt = u * t_in
+    rate = w_min + (w - w_min) * 0.5 * (1.0 - np.cos(math.pi * u))
+    rate_d = (w - w_min) * 0.5 * math.pi / t_in * np.sin(math.pi * u)
+    theta = theta0 + w_min * tt + (w - w_min) * 0.5 * (tt - t_in / math.pi * np.sin(math.pi * u))
+    cs, sn = np.cos(theta), np.sin(theta)
+    radial = np.stack([cs, sn, np.zeros(len(u))], axis=1)
+    tangent = np.stack([-sn, cs, np.zeros(len(u))], axis=1)
+    e3 = np.array([0.0, 0.0, 1.0])
+    pos = c * np.array([1.0, 1.0, 0.0]) + rho[:, None] * radial + z[:, None] * e3
+    vel = rho_d[:, None] * radial + (rho * rate)[:, None] * tangent + z_d[:, None] * e3
+    acc = (
+        (rho_dd - rho * rate**2)[:, None] * radial
+        + (2.0 * rho_d * rate + rho * rate_d)[:, None] * tangent
+        + z_dd[:, None] * e3
+    )
+    theta_end = theta0 + w_min * t_in + (w - w_min) * 0.5 * t_in
+    return tt, pos, vel, acc, theta_end, t_in
 
 
 def _on_circle(c, r: float, theta, rate, rate_dot):

@@ -39,7 +39,13 @@ from autopilot.vehicle.decisions import Mode
 from gcs_tools.estimator_match import estimator_params
 from gcs_tools.metrics import DIVERGENCE_RADIUS_M
 from gcs_tools.run_log import RunLog, RunLogBuilder
-from gcs_tools.scenario_flight import build_trajectory, schedule_positions, trajectory_samples, upload_samples
+from gcs_tools.scenario_flight import (
+    SCENARIO_PARAMS,
+    build_trajectory,
+    schedule_positions,
+    trajectory_samples,
+    upload_samples,
+)
 from simulator.scenario import EST_TYPES, Scenario, load_scenario
 from simulator.session import Session, create_session
 from sitl_common.geodesy import DEFAULT_HOME
@@ -109,7 +115,13 @@ def prepare(scenario: Scenario, controller: str, control_rate_hz: float, physics
         est_type = EST_TYPES[scenario.estimator]  # the scenario's, unless params override it
         est = estimator_params(scenario)  # the EKF told what the sensors are (gcs_tools.estimator_match)
         store = make_param_store(
-            {"CTRL_TYPE": ctrl_type_of(controller), **est, "EST_TYPE": est_type, **dict(params or {})}
+            {
+                "CTRL_TYPE": ctrl_type_of(controller),
+                **SCENARIO_PARAMS,
+                **est,
+                "EST_TYPE": est_type,
+                **dict(params or {}),
+            }
         )
     except (ValueError, ParamError) as exc:
         raise RunError(str(exc)) from None

@@ -19,6 +19,14 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 
+# What a scenario run sets before the user's parameters (``--param``), both ways (in process and
+# through freshly started processes; not with ``--attach``, which keeps the vehicle's): the
+# baselines as published. The paper compares its law with Lee et al. 2010 and a PID, so Lee flies
+# without the set-point limits that protect a hand-flown vehicle (LEE_LIMITS, issue 26): with them
+# it cannot fly the 10.5 m/s tethered circle (paper-2a: 2.0 m/s, its 55 m/s^2 centripetal
+# feed-forward held to 15) and recovers from the flip in 9.2 s instead of 4.2 s (paper-3).
+SCENARIO_PARAMS: dict[str, int] = {"LEE_LIMITS": 0}
+
 
 class UploadSamples(NamedTuple):
     """Upload samples as SET_POSITION_TARGET_LOCAL_NED carries them: time_boot_ms [ms] (int64),

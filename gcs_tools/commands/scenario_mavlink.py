@@ -42,7 +42,7 @@ from gcs_tools.commands._common import (
     positive_float,
 )
 from gcs_tools.link import PAUSER_COMPONENT, GcsLink, LinkError, mavlink2, open_autopilot
-from gcs_tools.scenario_flight import trajectory_samples
+from gcs_tools.scenario_flight import SCENARIO_PARAMS, trajectory_samples
 
 ALL_SCENARIOS = (
     "paper-1",
@@ -217,6 +217,9 @@ def fly(
         link.tlog = TlogSink(work_dir / TLOG_NAME)
     ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
     link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
+    if not attach:  # the baselines as published (gcs_tools.scenario_flight.SCENARIO_PARAMS)
+        for name, value in SCENARIO_PARAMS.items():
+            link.param_set(name, value, is_int=True)
     for name, value in estimator_params(scenario).items():  # before EST_TYPE: its reset reads them
         link.param_set(name, value)
     if attach or scenario.estimator != "truth":  # a fresh autopilot has EST_TYPE 0: no extra traffic
