@@ -40,9 +40,13 @@ def result_line(label: str, result: int, why: str = "") -> str:
     return f"{label}: {result_name(result)}" + (f" ({why})" if why else "")
 
 
-def one_shot(name: str, send: Callable) -> Callable:
+def one_shot(name: str, send: Callable, follow: Callable | None = None) -> Callable:
     """The ``run(args, out, err)`` of a command whose ``send(link, args, say)`` returns
-    (label, MAV_RESULT): one line on stdout, exit 0 when ACCEPTED, 1 otherwise."""
+    (label, MAV_RESULT): one line on stdout, exit 0 when ACCEPTED, 1 otherwise. With ``follow``
+    (a flying command: ``takeoff``, ``goto``) an ACCEPTED command is then watched unless
+    ``--no-wait``: ``follow(link, args, say, out)`` prints what the vehicle did and raises
+    :class:`gcs_tools.commands._watch.FlightFailure` (exit 1, the reason) when it crashed,
+    flipped, was disarmed by a failsafe or did not reach the target."""
 
     def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         def body(out: TextIO, err: TextIO) -> int:
@@ -56,6 +60,8 @@ def one_shot(name: str, send: Callable) -> Callable:
                 link.pump(REASON_WAIT_S)
                 out.write(result_line(label, result, reasons(link, since)) + "\n")
                 out.flush()
+                if result == mavlink2.MAV_RESULT_ACCEPTED and follow is not None and not args.no_wait:
+                    follow(link, args, say, out)
             return EXIT_OK if result == mavlink2.MAV_RESULT_ACCEPTED else EXIT_FAILED
 
         return guarded(name, body, out, err)
@@ -63,4 +69,14 @@ def one_shot(name: str, send: Callable) -> Callable:
     return run
 
 
-__all__ = ["one_shot", "result_line", "result_name", "reasons", "REASON_WAIT_S"]
+def add_no_wait(p) -> None:
+    """``--no-wait``: return at the command's ACK instead of watching the flight."""
+    p.add_argument(
+        "--no-wait",
+        action="store_true",
+        help="return at the COMMAND_ACK (default: watch the vehicle until it is there; exit 1 with the "
+        "reason when it crashed, flipped, was disarmed or did not get there)",
+    )
+
+
+__all__ = ["add_no_wait", "one_shot", "result_line", "result_name", "reasons", "REASON_WAIT_S"]

@@ -2,14 +2,17 @@
 PX4's form, COMMAND_INT in MAV_FRAME_GLOBAL (x, y = latitude, longitude [degE7], z = altitude
 AMSL [m]; param1 = -1 default speed, param2 = 1 switch mode, param4 = NaN keep the heading). The
 point is converted to latitude / longitude through the vehicle's HOME_POSITION (its local
-position and geodetic coordinates give the local NED origin; :mod:`sitl_common.geodesy`)."""
+position and geodetic coordinates give the local NED origin; :mod:`sitl_common.geodesy`).
+Then (unless ``--no-wait``) it watches the flight until the vehicle is within 0.5 m of the point
+and slower than 0.5 m/s, and exits 1 with the reason when it crashed, flipped, was disarmed, or is
+not there within distance / 0.5 m/s + 20 s of simulated time."""
 
 from __future__ import annotations
 
 import argparse
 import math
 
-from gcs_tools.commands._actions import one_shot
+from gcs_tools.commands._actions import add_no_wait, one_shot
 from gcs_tools.commands._common import add_connect, finite_float
 from gcs_tools.link import LinkError, mavlink2
 from sitl_common.geodesy import EARTH_RADIUS_M, LocalTangentPlane
@@ -41,6 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("north", type=finite_float, metavar="N", help="north of the local origin [m]")
     p.add_argument("east", type=finite_float, metavar="E", help="east [m]")
     p.add_argument("down", type=finite_float, metavar="D", help="down [m] (negative: above the origin)")
+    add_no_wait(p)
     add_connect(p)
 
 
@@ -62,6 +66,26 @@ def send(link, args, say):
     return label, result
 
 
-run = one_shot("goto", send)
+ARRIVED_M = 0.5  # within this of the point ...
+STILL_M_S = 0.5  # ... and slower than this: there
 
-__all__ = ["add_arguments", "run", "send", "origin_of"]
+
+def follow(link, args, say, out):
+    """Watch the flight to the point (module docstring)."""
+    from gcs_tools.commands._watch import VehicleWatch, local_position, wait_until
+
+    watch = VehicleWatch(link, f"goto [{args.north:+.2f} {args.east:+.2f} {args.down:+.2f}]")
+    target = (args.north, args.east, args.down)
+    lp = local_position(link)
+    dist = 0.0 if lp is None else math.dist((lp.x, lp.y, lp.z), target)
+
+    def there(lp):
+        return math.dist((lp.x, lp.y, lp.z), target) < ARRIVED_M and math.hypot(lp.vx, lp.vy, lp.vz) < STILL_M_S
+
+    lp = wait_until(watch, there, dist / 0.5 + 20.0, "the flight to the point")
+    out.write(f"goto: there, at N E D [{lp.x:+.2f} {lp.y:+.2f} {lp.z:+.2f}] m\n")
+
+
+run = one_shot("goto", send, follow)
+
+__all__ = ["add_arguments", "run", "send", "origin_of", "follow"]

@@ -4,7 +4,11 @@
 MISSION_ITEM_INT (:mod:`gcs_tools.mission_file`: YAML in local NED, or QGC WPL 110), then prints
 the MISSION_ACK (the vehicle's reason when it refuses one). ``start`` sends MAV_CMD_MISSION_START
 (the autopilot enters Mission mode; armed on the ground it first climbs to MIS_TAKEOFF_ALT when
-the first item is not a take-off; disarmed it refuses: ``sitl-gcs arm`` first). ``clear`` sends MISSION_CLEAR_ALL.
+the first item is not a take-off; disarmed it refuses: ``sitl-gcs arm`` first), then (unless
+``--no-wait``) watches the flight to its end: exit 0 when the vehicle landed and disarmed, or holds
+after the last item; exit 1 with the reason when it crashed, flipped, was disarmed by a failsafe
+(``gcs_tools.commands._watch``) or did not finish within ``MISSION_BUDGET_S`` of simulated time.
+``clear`` sends MISSION_CLEAR_ALL.
 """
 
 from __future__ import annotations
@@ -13,10 +17,11 @@ import argparse
 from pathlib import Path
 from typing import TextIO
 
-from gcs_tools.commands._actions import reasons, result_line
+from gcs_tools.commands._actions import add_no_wait, reasons, result_line
 from gcs_tools.commands._common import EXIT_FAILED, EXIT_OK, UsageError, add_connect, guarded, open_link
 from gcs_tools.link import LinkError, mavlink2
 
+MISSION_BUDGET_S = 1800.0  # simulated time a watched mission may take
 ITEM_TIMEOUT_S = 3.0  # the vehicle asks for the next item within a loop iteration; this is slack
 _MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
 
@@ -28,7 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     q = sub.add_parser("upload", help="upload a mission file (YAML in local NED, or QGC WPL 110)")
     q.add_argument("file", type=Path, metavar="FILE")
     add_connect(q)
-    add_connect(sub.add_parser("start", help="fly the uploaded mission (MAV_CMD_MISSION_START)"))
+    q = sub.add_parser("start", help="fly the uploaded mission (MAV_CMD_MISSION_START)")
+    add_no_wait(q)
+    add_connect(q)
     add_connect(sub.add_parser("clear", help="delete the uploaded mission (MISSION_CLEAR_ALL)"))
 
 
@@ -92,12 +99,43 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 )
                 out.write(f"mission clear: {ack_name(ack.type)}\n")
                 return EXIT_OK if ack.type == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
+            from gcs_tools.commands._watch import VehicleWatch
+
+            watch = VehicleWatch(link, "mission")
             result = link.command_long(mavlink2.MAV_CMD_MISSION_START, (0, 0), check=False)
             link.pump(0.15)
             out.write(result_line("mission start", result, reasons(link, since)) + "\n")
-            return EXIT_OK if result == mavlink2.MAV_RESULT_ACCEPTED else EXIT_FAILED
+            if result != mavlink2.MAV_RESULT_ACCEPTED:
+                return EXIT_FAILED
+            if not getattr(args, "no_wait", False):
+                _follow(link, watch, out)
+            return EXIT_OK
 
     return guarded("mission", body, out, err)
+
+
+def _follow(link, watch, out: TextIO) -> None:
+    """Watch the mission to its end (module docstring)."""
+    from gcs_tools.commands._flight import heartbeat_state
+    from gcs_tools.commands._watch import wait_until
+
+    seen_mission = [False]
+
+    def done(lp) -> bool:
+        armed, mode = heartbeat_state(link)
+        seen_mission[0] = seen_mission[0] or mode in ("MISSION", "RTL", "TAKEOFF")
+        if not armed:
+            if "landed" in watch.texts(5):
+                return True
+            watch.fail(
+                "the vehicle disarmed before the mission's end" + (f" ({watch.texts()})" if watch.texts() else "")
+            )
+        return seen_mission[0] and mode == "HOLD"
+
+    lp = wait_until(watch, done, MISSION_BUDGET_S, "the mission", MISSION_BUDGET_S, expect_armed=False)
+    armed, _ = heartbeat_state(link)
+    where = f"N E D [{lp.x:+.2f} {lp.y:+.2f} {lp.z:+.2f}] m"
+    out.write(f"mission: done, {'holding at' if armed else 'landed and disarmed at'} {where}\n")
 
 
 __all__ = ["add_arguments", "run", "upload"]

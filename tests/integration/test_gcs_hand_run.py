@@ -159,9 +159,15 @@ def test_mission_file_uploaded_and_flown_through_sitl_gcs(rig, tmp_path):
     f = tmp_path / "square.yaml"
     f.write_text("- waypoint: [3, 0, -3]\n- loiter: 1\n- waypoint: [3, 3, -4]\n- land\n")
 
-    def sitl_gcs_mission(action: str, file=None):
+    def sitl_gcs_mission(action: str, file=None, watched=False):
         args = SimpleNamespace(
-            action=action, file=file, connect=peer_url(rig), instance=0, timeout=10.0, signing_key=None
+            action=action,
+            file=file,
+            connect=peer_url(rig),
+            instance=0,
+            timeout=10.0,
+            signing_key=None,
+            no_wait=action == "start" and not watched,
         )
         out, err = io.StringIO(), io.StringIO()
         return mission.run(args, out, err), out.getvalue() + err.getvalue()
