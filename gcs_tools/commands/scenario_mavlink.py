@@ -246,6 +246,9 @@ def fly(
         if t0 > 0.0 and not attach:
             raise RunFailed(f"the autopilot refused the flight after a pre-roll of {t0:g} s: {exc}") from None
         raise
+    from gcs_tools.commands._watch import VehicleWatch
+
+    watch = VehicleWatch(link, "the flight")  # a failsafe disarm ends the run (as in process)
     link.skip_ids = set(_FLOOD_IDS)
     link.throttle_s = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.05}
     link.pause_simulator(False)
@@ -265,6 +268,8 @@ def fly(
             if scenario.estimator == "truth" and (not math.isfinite(far) or far > 100.0):
                 say(f"t = {last_t:.2f} s: diverged (|x| = {far:.3g} m), stopping")
                 break
+        if watch.armed() is False and last_t < end_t:
+            raise RunFailed(f"t = {last_t - t0:.2f} s: the autopilot stopped flying: {watch.texts(4)}")
         wall = time.monotonic()
         if procs is not None:
             if procs.sim is not None and procs.sim.poll() is not None:
