@@ -35,7 +35,7 @@ from autopilot.laws.model import VehicleModel
 from autopilot.mavlink.hil import HilDecoder
 from autopilot.mavlink.modes import base_mode
 from autopilot.param_table import make_param_store
-from autopilot.vehicle.decisions import Mode
+from autopilot.vehicle.decisions import Level, Mode
 from gcs_tools.estimator_match import estimator_params
 from gcs_tools.metrics import DIVERGENCE_RADIUS_M
 from gcs_tools.run_log import RunLog, RunLogBuilder
@@ -248,6 +248,8 @@ def run_scenario(
     flags = ap.actuator_flags
 
     diverged, why, t_div = False, None, None
+    failsafes: list[list] = []  # [t [s], text] of the autopilot's CRITICAL events (failure detector, failsafes)
+    last_said: list = []
     next_progress = PROGRESS_EVERY_S
     wall0 = clock() if clock is not None else None
     for i in range(n_periods + 1):
@@ -263,13 +265,13 @@ def run_scenario(
             diverged, why, t_div = True, f"|x| > {DIVERGENCE_RADIUS_M:g} m", t
             break
         ap.hil_sensor(t_us, state, t_us * 1e-6, acc, hil.decoder)
+        if ap.commander.events:  # what the autopilot said; its failsafes go on record
+            said = ap.commander.pop_events()
+            failsafes += [[t, text] for level, text in said if level is Level.CRITICAL]
+            last_said = said
         cmd = ap.command
         if cmd is None:
-            diverged, why, t_div = (
-                True,
-                "the autopilot stopped flying: " + "; ".join(text for _, text in ap.commander.pop_events()),
-                t,
-            )
+            diverged, why, t_div = True, "the autopilot stopped flying: " + "; ".join(t for _, t in last_said), t
             break
         c = cmd.control
         log.append(
@@ -299,6 +301,7 @@ def run_scenario(
     sim_t = log.column("t_s")[-1] if len(log) else 0.0
     extra = {"diverged": diverged, "diverge_reason": why, "diverge_t_s": t_div}
     extra["injections"] = [[t_s - t0_s, what] for t_s, what in session.disturbances.injections]  # failures, on record
+    extra["failsafes"] = failsafes
     if wall is not None:
         extra["wall_time_s"] = wall
         extra["realtime_factor"] = (sim_t / wall) if wall > 0 else None

@@ -163,6 +163,7 @@ def tlog_to_runlog(
     flown_ms: list[int] = []
     raw_ms: list[tuple[int, int, object]] = []  # (msg id, time_boot_ms, msg) of component 1
     injections: list[list] = []  # [simulated time of the simulator's latest truth [s], what]
+    failsafes: list[list] = []  # [the same time [s], the autopilot's CRITICAL text]
     sim_ms = 0
     odom_ms: list[tuple[int, object]] = []  # the simulator's ODOMETRY (truth) the autopilot logged
     for _, msg in read_tlog(path):
@@ -178,6 +179,8 @@ def tlog_to_runlog(
             text = str(msg.text).rstrip("\x00")  # the first 50 characters: enough for an injection's words
             if src[1] == 25 and text.startswith(INJECTED):
                 injections.append([sim_ms * 1e-3, text[len(INJECTED) :]])
+            elif src[1] == 1 and int(msg.severity) <= mavlink2.MAV_SEVERITY_CRITICAL and int(msg.chunk_seq) == 0:
+                failsafes.append([sim_ms * 1e-3, text])  # the failure detector's, the failsafes' (first chunk)
             continue
         if mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             name = _name(msg)
@@ -263,6 +266,7 @@ def tlog_to_runlog(
     meta = {"source": "mavlink-tlog", "tlog": str(path), rate_key: float(control_rate_hz)}
     meta["autopilot_t0_s"] = float(t_offset_s)
     meta["injections"] = [[t - t_offset_s, what] for t, what in injections]
+    meta["failsafes"] = [[t - t_offset_s, what] for t, what in failsafes]
     if ctrl_type is not None:
         from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
 

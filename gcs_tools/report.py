@@ -160,6 +160,8 @@ def summary_markdown(
             lines.append(f"- {key}: {fmt(meta[key])}{'x' if key == 'realtime_factor' and meta[key] else ''}")
     for t_s, what in meta.get("injections") or ():
         lines.append(f"- failure injected at t = {fmt(t_s)} s: {what}")
+    for t_s, what in meta.get("failsafes") or ():
+        lines.append(f"- the autopilot at t = {fmt(t_s)} s: **{what}**")
     if metrics.get("diverged"):
         lines.append(f"- **diverged** at t = {fmt(metrics.get('diverge_t_s'))} s: {meta.get('diverge_reason', '')}")
     if meta.get("actuator") == "ideal-wrench":

@@ -161,7 +161,9 @@ class CrashDetector:
         if self._held("free fall", free_fall, now_s, self._p("FD_FFALL_TTRI")):
             found.append(
                 Detection(
-                    "free fall", f"free fall detected for {self._p('FD_FFALL_TTRI'):g} s: thrust lost{end}", disarm
+                    "free fall",
+                    f"free fall detected for {self._p('FD_FFALL_TTRI'):g} s: no thrust holds it up{end}",
+                    disarm,
                 )
             )
         for d in found:
