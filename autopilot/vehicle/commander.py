@@ -293,10 +293,14 @@ class Commander(AutoModes, ManualMode, MissionMode):
         if not self.armed:
             return ACCEPTED
         v = self._vehicle_or(vehicle)
-        on_ground = self.state is FlightState.ARMED or (
-            self.state is FlightState.LAND
-            and v is not None
-            and self.land_detector.still(float(np.linalg.norm(v.velocity_ned_m_s)))
+        on_ground = (
+            self.state is FlightState.ARMED
+            or self.crash_detector.crashed  # lying on the ground (FD_ACT 0 only tells)
+            or (
+                self.state is FlightState.LAND
+                and v is not None
+                and self.land_detector.still(float(np.linalg.norm(v.velocity_ned_m_s)))
+            )
         )
         if not (on_ground or force):
             return Decision(

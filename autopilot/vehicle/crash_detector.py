@@ -107,6 +107,11 @@ class CrashDetector:
         self._said: set[str] = set()
         self._peak_tilt = 0.0
 
+    @property
+    def crashed(self) -> bool:
+        """A crash was detected in this flight (the vehicle lies on the ground: it may be disarmed)."""
+        return "crash" in self._said
+
     def tilt_problem(self, R) -> str | None:
         """Pre-arm / take-off: the reason a vehicle on the ground at attitude ``R`` may not fly."""
         tilt = tilt_rad(R)

@@ -11,9 +11,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from autopilot.param_table import make_param_store
 from autopilot.vehicle.decisions import Mode
 from gcs_tools.inprocess import InMemoryHil, prepare
-from gcs_tools.scenario_flight import upload_samples
+from gcs_tools.scenario_flight import SCENARIO_PARAMS, upload_samples
 from simulator.scenario import load_scenario
 from sitl_common.vehicle_config import DEFAULT_VEHICLE, load_vehicle
 
@@ -36,7 +37,12 @@ class FlightRig:
             path = Path(tmp) / "ground-rig.yaml"
             path.write_text(yaml.safe_dump(GROUND_SCENARIO))
             self.scenario = load_scenario(path)
-        self.session, self.ap = prepare(self.scenario, controller, 250.0, 1000.0, params, load_vehicle(DEFAULT_VEHICLE))
+        # a hand-flown vehicle: the autopilot's defaults, not what a scenario run sets (SCENARIO_PARAMS)
+        defaults = make_param_store()
+        hand = {name: defaults[name] for name in SCENARIO_PARAMS}
+        self.session, self.ap = prepare(
+            self.scenario, controller, 250.0, 1000.0, {**hand, **dict(params or {})}, load_vehicle(DEFAULT_VEHICLE)
+        )
         self.hil = InMemoryHil()
         self.cmd = self.ap.commander
         self.cmd.set_sim_link(True)

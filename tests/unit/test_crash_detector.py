@@ -107,21 +107,32 @@ def test_free_fall_while_flying_disarms(c):
 def test_lying_upside_down_is_a_crash_then_no_arming_nor_takeoff(c):
     """Issue 26 row 3: after a motor failure the vehicle lay upside down in HOLD, armed; disarm was
     DENIED 'in flight' and a take-off was ACCEPTED."""
-    c.params.set("FD_ACT", 0)  # the flip only told: the crash must still be caught ... unless 0
+    c.params.set("FD_ACT", 0)  # told only: the vehicle stays armed, but a plain disarm is allowed
     hold_at(c)
     run(c, 30.0, 33.0, vs(UPSIDE_DOWN))
-    assert c.armed
-    c.params.set("FD_ACT", 1)
-    c.crash_detector.reset()
-    run(c, 33.0, 36.0, vs(UPSIDE_DOWN))
-    assert not c.armed
-    events = c.pop_events()
-    assert any(t.startswith("crash detected: still at 180 deg tilt") for _, t in events)
+    assert c.armed and c.crash_detector.crashed
+    assert any(t.startswith("crash detected: still at 180 deg tilt for 1 s") for _, t in c.pop_events())
+    d = c.disarm(33.0, vs(UPSIDE_DOWN))
+    assert d.accepted, d.reason
     d = c.arm(40.0, 40.0, vs(UPSIDE_DOWN))
     assert d.outcome is Outcome.DENIED and "arming denied: vehicle tilted 180 deg" in d.reason
     assert c.arm(40.0, 40.0, vs(UPSIDE_DOWN), force=True).accepted
     d = c.takeoff(40.1, vs(UPSIDE_DOWN), 3.0)
     assert d.outcome is Outcome.DENIED and "takeoff denied: vehicle tilted 180 deg" in d.reason
+
+
+def test_a_crash_disarms_a_flight_begun_in_the_air(c):
+    """FD_ACT 1: the flip of a flight armed in the air is only told; lying still upside down after
+    it (fallen onto the ground) is a crash, which disarms."""
+    c.on_imu(0.0, 0.0, 0.0, 0.0)
+    assert c.arm(0.1, 0.1, vs(UPSIDE_DOWN)).accepted
+    run(c, 0.1, 1.0, vs(UPSIDE_DOWN, v=(0, 0, 5.0)), imu=(0.0, 0.0, 9.81))
+    assert c.armed
+    run(c, 1.0, 3.0, vs(UPSIDE_DOWN), imu=(0.0, 0.0, 9.81))  # on the ground, still
+    assert not c.armed
+    texts = [t for _, t in c.pop_events()]
+    assert any(t.startswith("crash detected") and t.endswith("disarming") for t in texts), texts
+    assert "failsafe: disarmed (crash)" in texts
 
 
 def test_arming_upright_on_the_ground_is_unaffected(c):

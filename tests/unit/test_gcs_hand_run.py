@@ -186,7 +186,7 @@ def test_an_unsupported_command_prints_the_result_and_the_reason(monkeypatch):
 
 def test_takeoff_arms_first_when_disarmed(monkeypatch):
     link = FakeLink()
-    code, out, _ = _one_shot(monkeypatch, ["takeoff", "3"], link)
+    code, out, _ = _one_shot(monkeypatch, ["takeoff", "3", "--no-wait"], link)
     assert code == 0 and out == "takeoff 3 m: ACCEPTED\n"
     assert [c for c, _, _ in link.sent] == [mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_CMD_NAV_TAKEOFF]
     assert link.sent[1][1][6] == 3.0

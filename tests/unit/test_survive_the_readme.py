@@ -25,8 +25,8 @@ pytestmark = pytest.mark.unit
 FD_FAIL_TILT = math.radians(60.0)
 
 
-def circle_then_land(controller: str, ramp: bool = True) -> FlightRig:
-    r = FlightRig(controller)
+def circle_then_land(controller: str, ramp: bool = True, params=None) -> FlightRig:
+    r = FlightRig(controller, params)
     r.take_off(3.0)
     here = r.position()
     path = circle_path(2.0, 1.0, here, 4 * math.pi, 0.005, start_ned_m=here if ramp else None)
@@ -75,3 +75,12 @@ def test_a_motor_off_in_flight_is_detected_disarmed_and_the_vehicle_may_not_fly_
         assert d.outcome is Outcome.DENIED and "takeoff denied: vehicle tilted" in d.reason
     else:  # it came to rest on its feet: arming is allowed
         assert d.accepted
+
+
+def test_lee_as_published_flips_landing_from_speed():
+    """What the limits prevent (row 2 as reported): Lee 2010 unlimited tumbles on the landing from
+    2 m/s (its velocity error alone asks for ~50 deg of tilt, and the attitude loop overshoots); the
+    failure detector then disarms it (the flight began on the ground)."""
+    r = circle_then_land("lee", params={"LEE_LIMITS": 0})
+    assert any(t.startswith("flip detected") for t in r.texts()), r.texts()
+    assert "failsafe: disarmed (flip)" in r.texts()
