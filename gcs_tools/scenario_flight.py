@@ -20,12 +20,18 @@ import numpy as np
 from autopilot.laws.trajectory import Trajectory
 
 # What a scenario run sets before the user's parameters (``--param``), both ways (in process and
-# through freshly started processes; not with ``--attach``, which keeps the vehicle's): the
-# baselines as published. The paper compares its law with Lee et al. 2010 and a PID, so Lee flies
-# without the set-point limits that protect a hand-flown vehicle (LEE_LIMITS, issue 26): with them
-# it cannot fly the 10.5 m/s tethered circle (paper-2a: 2.0 m/s, its 55 m/s^2 centripetal
-# feed-forward held to 15) and recovers from the flip in 9.2 s instead of 4.2 s (paper-3).
-SCENARIO_PARAMS: dict[str, int] = {"LEE_LIMITS": 0}
+# through freshly started processes; not with ``--attach``, which keeps the vehicle's): a scenario
+# is an experiment on the control law, so the protections of a hand-flown vehicle (issue 26) stay
+# out of its results.
+# - LEE_LIMITS 0: the baselines as published. The paper compares its law with Lee et al. 2010 and
+#   a PID; with its set-point limits Lee cannot fly the 10.5 m/s tethered circle (paper-2a:
+#   2.0 m/s, its 55 m/s^2 centripetal feed-forward held to 15) and recovers from the flip in 9.2 s
+#   instead of 4.2 s (paper-3).
+# - FD_ACT 0: the failure detector tells (STATUSTEXT, the report's list) but does not disarm, nor
+#   refuse to arm tilted: a pre-roll holds the vehicle as the ground would, so a run with one
+#   counts as begun on the ground, and paper-2a-realistic's 80 deg tilt in its first second (the
+#   paper's law, every time) would end the run.
+SCENARIO_PARAMS: dict[str, int] = {"LEE_LIMITS": 0, "FD_ACT": 0}
 
 
 class UploadSamples(NamedTuple):

@@ -14,17 +14,19 @@ Three detectors, each with its parameters (``FD_*``, after PX4's failure detecto
   vehicle lying on its side or upside down. Thrust only pushes along the body axis, so nothing
   but the ground (or a tether) keeps a vehicle tilted that far still.
 
-What a detection does (``FD_ACT``): 0 = say it only; 1 (default) = disarm (motors off) when the
-flight began on the ground, say it only when it began in the air; 2 = always disarm. A crash always
-disarms unless ``FD_ACT`` is 0. Why 1 by default: a flight armed in the air is an experiment on the
-controller's recovery (the paper's case 3 starts upside down, the sweeps start from any attitude),
-which the detector must not end; a vehicle that took off from the ground and flips is lost, and its
-spinning rotors are what a person must be protected from (PX4 terminates the same way; it keeps
-``CBRK_FLIGHTTERM`` as the switch). Each detection is said once per flight, with the measured
-value, as a CRITICAL event (STATUSTEXT).
+What a detection does (``FD_ACT``): 0 = say it only (and no attitude check before arming);
+1 (default) = disarm (motors off) when the flight began on the ground, say it only when it began
+in the air; 2 = always disarm. A crash always disarms unless ``FD_ACT`` is 0. Why 1 by default: a
+flight armed in the air is an experiment on the controller's recovery (the paper's case 3 starts
+upside down, the sweeps start from any attitude), which the detector must not end; a vehicle that
+took off from the ground and flips is lost, and its spinning rotors are what a person must be
+protected from (PX4 terminates the same way; it keeps ``CBRK_FLIGHTTERM`` as the switch). Each
+detection is said once per flight, with the measured value, as a CRITICAL event (STATUSTEXT).
 
 Pre-arm and take-off: a vehicle on the ground tilted beyond ``FD_FAIL_TILT`` (upside down after a
-crash) may not arm nor take off (:func:`tilt_problem`).
+crash) may not arm nor take off (:meth:`CrashDetector.tilt_problem`), unless ``FD_ACT`` is 0.
+Scenario runs set ``FD_ACT`` 0 (``gcs_tools.scenario_flight.SCENARIO_PARAMS``: the detector's
+texts are in the report, its actions stay out of the results).
 """
 
 from __future__ import annotations
@@ -68,8 +70,8 @@ PARAMS: tuple[ParamSpec, ...] = (
         0,
         2,
         "",
-        "Failure detector action: 0 = tell only, 1 = disarm when the flight began on the ground, "
-        "2 = always disarm (a crash disarms unless 0).",
+        "Failure detector action: 0 = tell only (no attitude pre-arm check), 1 = disarm when the flight "
+        "began on the ground, 2 = always disarm (a crash disarms unless 0).",
         type="int",
         values={0: "tell only", 1: "disarm, flights from the ground", 2: "always disarm"},
     ),
@@ -113,7 +115,10 @@ class CrashDetector:
         return "crash" in self._said
 
     def tilt_problem(self, R) -> str | None:
-        """Pre-arm / take-off: the reason a vehicle on the ground at attitude ``R`` may not fly."""
+        """Pre-arm / take-off: the reason a vehicle on the ground at attitude ``R`` may not fly
+        (None with FD_ACT 0: the detector only tells)."""
+        if int(self._p("FD_ACT")) == 0:
+            return None
         tilt = tilt_rad(R)
         limit = self._p("FD_FAIL_TILT")
         if tilt > limit:

@@ -74,15 +74,20 @@ def test_the_readme_commands_then_a_motor_failure_through_the_tools(rig):
     assert ("vehicle tilted" in out and code == 1) or code == 0, out + err
 
 
-def test_lee_flies_the_readme_circle_from_the_ground(rig):
-    """Row 1 as written: Lee selected on the ground, take-off, the circle centred on the vehicle."""
+@pytest.mark.parametrize("ctrl_type", ["1", "2", "3"])  # paper-adaptive, lee, pid (paper: the test above)
+def test_every_baseline_flies_the_readme_circle_from_the_ground(rig, ctrl_type):
+    """Row 1 as written: the controller selected on the ground, take-off, the circle centred on the
+    vehicle, then land: every command exits 0, nothing detected, landed and disarmed."""
     rig.gcs.wait_heartbeat()
-    assert gcs(rig, "param", "set", "CTRL_TYPE", "2")[0] == 0
+    assert gcs(rig, "param", "set", "CTRL_TYPE", ctrl_type)[0] == 0
     assert gcs(rig, "takeoff", "3")[0] == 0
     code, out, err = gcs(rig, "circle", "--radius", "2", "--omega", "1")
     assert code == 0, out + err
     assert "ramp-in from" in err and "then: holding at" in out, err + out
     assert "detected" not in err
+    code, out, err = gcs(rig, "land")
+    assert code == 0, out + err
+    rig.gcs.wait_armed(False, timeout=60.0)  # landed and disarmed (a flip would have said so above)
 
 
 def test_mission_start_watches_the_flight_to_its_end(rig, tmp_path):

@@ -114,6 +114,9 @@ def test_lying_upside_down_is_a_crash_then_no_arming_nor_takeoff(c):
     assert any(t.startswith("crash detected: still at 180 deg tilt for 1 s") for _, t in c.pop_events())
     d = c.disarm(33.0, vs(UPSIDE_DOWN))
     assert d.accepted, d.reason
+    assert c.arm(40.0, 40.0, vs(UPSIDE_DOWN)).accepted  # FD_ACT 0: no attitude pre-arm check either
+    assert c.disarm(40.0, vs(UPSIDE_DOWN)).accepted
+    c.params.set("FD_ACT", 1)
     d = c.arm(40.0, 40.0, vs(UPSIDE_DOWN))
     assert d.outcome is Outcome.DENIED and "arming denied: vehicle tilted 180 deg" in d.reason
     assert c.arm(40.0, 40.0, vs(UPSIDE_DOWN), force=True).accepted
