@@ -11,7 +11,7 @@ import math
 
 from gcs_tools.commands._actions import add_no_wait, one_shot, result_name
 from gcs_tools.commands._common import add_connect, positive_float
-from gcs_tools.link import mavlink2
+from gcs_tools.link import LinkError, mavlink2
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -32,6 +32,11 @@ def send(link, args, say):
     from gcs_tools.commands._watch import VehicleWatch, local_position
 
     lp = local_position(link)
+    if lp is None:  # a fresh link: the position before the climb, for the target's height
+        try:
+            lp = link.wait_for(lambda m: m.get_type() == "LOCAL_POSITION_NED", 3.0, "LOCAL_POSITION_NED")
+        except LinkError:
+            lp = None
     args._target_z = None if lp is None else lp.z - args.altitude
     args._watch = VehicleWatch(link, f"takeoff {args.altitude:g} m")
     params = (0, 0, 0, math.nan, math.nan, math.nan, args.altitude)

@@ -80,7 +80,8 @@ def test_every_baseline_flies_the_readme_circle_from_the_ground(rig, ctrl_type):
     vehicle, then land: every command exits 0, nothing detected, landed and disarmed."""
     rig.gcs.wait_heartbeat()
     assert gcs(rig, "param", "set", "CTRL_TYPE", ctrl_type)[0] == 0
-    assert gcs(rig, "takeoff", "3")[0] == 0
+    code, out, err = gcs(rig, "takeoff", "3")
+    assert code == 0, out + err
     code, out, err = gcs(rig, "circle", "--radius", "2", "--omega", "1")
     assert code == 0, out + err
     assert "ramp-in from" in err and "then: holding at" in out, err + out

@@ -124,6 +124,9 @@ class FakeLink:
     def get(self, *a):
         return None
 
+    def wait_for(self, predicate, timeout_s, what):
+        raise LinkError(f"no {what}")  # this fake sends no telemetry
+
 
 @pytest.mark.parametrize("exc", [RuntimeError("upload failed"), KeyboardInterrupt()])
 def test_a_pause_is_released_when_the_block_fails_or_is_interrupted(exc):
