@@ -165,6 +165,7 @@ def tlog_to_runlog(
     raw_ms: list[tuple[int, int, object]] = []  # (msg id, time_boot_ms, msg) of component 1
     injections: list[list] = []  # [simulated time of the simulator's latest truth [s], what]
     breaches: list[list] = []  # [the same time [s], why]
+    failsafes: list[list] = []  # [the same time [s], the autopilot's CRITICAL text]
     sim_ms = 0
     odom_ms: list[tuple[int, object]] = []  # the simulator's ODOMETRY (truth) the autopilot logged
     for _, msg in read_tlog(path):
@@ -182,6 +183,8 @@ def tlog_to_runlog(
                 injections.append([sim_ms * 1e-3, text[len(INJECTED) :]])
             elif src[1] == 1 and text.startswith(BREACHED):
                 breaches.append([sim_ms * 1e-3, text[len(BREACHED) :]])
+            elif src[1] == 1 and int(msg.severity) <= mavlink2.MAV_SEVERITY_CRITICAL and int(msg.chunk_seq) == 0:
+                failsafes.append([sim_ms * 1e-3, text])  # the failure detector's, the failsafes' (first chunk)
             continue
         if mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             name = _name(msg)
@@ -268,6 +271,7 @@ def tlog_to_runlog(
     meta["autopilot_t0_s"] = float(t_offset_s)
     meta["injections"] = [[t - t_offset_s, what] for t, what in injections]
     meta["geofence_breaches"] = [[t - t_offset_s, why] for t, why in breaches]
+    meta["failsafes"] = [[t - t_offset_s, what] for t, what in failsafes]
     if ctrl_type is not None:
         from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
 

@@ -163,6 +163,8 @@ def summary_markdown(
         lines.append(f"- failure injected at t = {fmt(t_s)} s: {what}")
     for t_s, why in meta.get("geofence_breaches") or ():
         lines.append(f"- **geofence breached** at t = {fmt(t_s)} s: {why}")
+    for t_s, what in meta.get("failsafes") or ():
+        lines.append(f"- the autopilot at t = {fmt(t_s)} s: **{what}**")
     if metrics.get("diverged"):
         lines.append(f"- **diverged** at t = {fmt(metrics.get('diverge_t_s'))} s: {meta.get('diverge_reason', '')}")
     if meta.get("actuator") == "ideal-wrench":

@@ -21,6 +21,20 @@ import numpy as np
 from autopilot.laws import trajectory_shapes as shapes
 from autopilot.laws.trajectory import Trajectory
 
+# What a scenario run sets before the user's parameters (``--param``), both ways (in process and
+# through freshly started processes; not with ``--attach``, which keeps the vehicle's): a scenario
+# is an experiment on the control law, so the protections of a hand-flown vehicle (issue 26) stay
+# out of its results.
+# - LEE_LIMITS 0: the baselines as published. The paper compares its law with Lee et al. 2010 and
+#   a PID; with its set-point limits Lee cannot fly the 10.5 m/s tethered circle (paper-2a:
+#   2.0 m/s, its 55 m/s^2 centripetal feed-forward held to 15) and recovers from the flip in 9.2 s
+#   instead of 4.2 s (paper-3).
+# - FD_ACT 0: the failure detector tells (STATUSTEXT, the report's list) but does not disarm, nor
+#   refuse to arm tilted: a pre-roll holds the vehicle as the ground would, so a run with one
+#   counts as begun on the ground, and paper-2a-realistic's 80 deg tilt in its first second (the
+#   paper's law, every time) would end the run.
+SCENARIO_PARAMS: dict[str, int] = {"LEE_LIMITS": 0, "FD_ACT": 0}
+
 
 class UploadSamples(NamedTuple):
     """Upload samples as SET_POSITION_TARGET_LOCAL_NED carries them: time_boot_ms [ms] (int64),
@@ -83,16 +97,31 @@ def upload_samples(t_s, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2,
     """Samples ``x_d(t)`` executed at autopilot time ``t0_s + t`` [s], as they travel.
 
     Times become integer milliseconds; samples not strictly after ``now_s`` (the autopilot would
-    take them as live setpoints) or repeating a millisecond are dropped. ValueError when nothing
-    is left."""
+    take them as live setpoints) or repeating a millisecond are dropped. A sample whose time is
+    not on the millisecond grid (a fractional ``t0_s``, a spacing that is not a whole number of
+    ms) is moved to its stamp: position and velocity advanced by the rounding ``d`` [s] to
+    second order from the velocity and acceleration given (``p + v d + a d^2 / 2``, ``v + a d``),
+    so that the samples describe the same motion on the grid the autopilot judges them on (the
+    raw samples 0.5 ms off their stamps, 1 ms apart, imply ~1000 m/s^2 at 2 m/s). ValueError when
+    nothing is left."""
     t_s = np.asarray(t_s, dtype=float)
-    ms = np.round((t0_s + t_s) * 1000.0).astype(np.int64)
+    exact = t0_s + t_s
+    ms = np.round(exact * 1000.0).astype(np.int64)
+    shift_s = ms * 1e-3 - exact
+    off_grid = np.abs(shift_s) > 1e-9  # beyond the float error of an exact grid: leave those alone
     first_ok = math.floor(now_s * 1000.0 + 1e-6) + 1
     keep = ms >= first_ok
     keep[1:] &= np.diff(ms) > 0
     idx = np.flatnonzero(keep)
     if idx.size == 0:
         raise ValueError("upload: every sample lies in the autopilot's past or present")
+
+    if velocity_ned_m_s is not None and off_grid.any():
+        d = np.where(off_grid, shift_s, 0.0)[:, None]
+        vel = np.asarray(velocity_ned_m_s, dtype=float)
+        acc = np.zeros_like(vel) if acceleration_ned_m_s2 is None else np.asarray(acceleration_ned_m_s2, dtype=float)
+        position_ned_m = np.asarray(position_ned_m, dtype=float) + vel * d + 0.5 * acc * d * d
+        velocity_ned_m_s = vel + acc * d
 
     def f32(a):
         return None if a is None else np.asarray(a, dtype=float)[idx].astype(np.float32).astype(np.float64)

@@ -54,6 +54,7 @@ from autopilot.laws.types import VehicleState
 from autopilot.vehicle import failsafes, navigation
 from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, AttitudeSetpoint, decode_attitude_target
 from autopilot.vehicle.auto_modes import AutoModes
+from autopilot.vehicle.crash_detector import CrashDetector
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
 from autopilot.vehicle.geofence import FenceGuard
@@ -163,6 +164,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self.failsafes = LinkFailsafes(params)
         self._vehicle: VehicleState | None = None
         self.land_detector = LandDetector(params)
+        self.crash_detector = CrashDetector(params)
         self.navigator = navigation.Navigator(params, _SPECS["NAV_ACC_RAD"])
         self.sticks = StickInput()
         self._mission_init()
@@ -244,7 +246,10 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         return ob.source in ("live", "attitude") and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
 
     # ------------------------------------------------------------------ commands
-    def arm(self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False) -> Decision:
+    def arm(
+        self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False, sender=None
+    ) -> Decision:
+        """``sender``: who asks ((sysid, compid); None: the vehicle itself), for an open upload."""
         if self.armed:
             return ACCEPTED
         v = self._vehicle_or(vehicle)
@@ -263,15 +268,22 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
                 return Decision(Outcome.DENIED, f"arming denied: {why}")
             if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
+            refusal = self.offboard.start_refusal(sender) if self.selected_offboard else None
+            if refusal:
+                return Decision(Outcome.DENIED, refusal.replace("offboard denied", "arming denied"))
+            tilted = None if self.airborne else self.crash_detector.tilt_problem(v.R)
+            if tilted:
+                return Decision(Outcome.DENIED, f"arming denied: {tilted}")
         moving = v is not None and self.land_detector.moving(float(np.linalg.norm(v.velocity_ned_m_s)))
         airborne = self.airborne
         self.home_ned_m = np.array(v.position_ned_m, dtype=float) if v is not None else np.zeros(3)
         self.home_set = v is not None
         self._home_on_ground = not (moving or airborne)
         self.failsafes.rearm()
+        self.crash_detector.reset()
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
-            self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
+            self._enter_offboard(now_s)
             self._event(Level.INFO, "armed in OFFBOARD")
         elif airborne:
             self.selected_offboard = False
@@ -291,10 +303,14 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         if not self.armed:
             return ACCEPTED
         v = self._vehicle_or(vehicle)
-        on_ground = self.state is FlightState.ARMED or (
-            self.state is FlightState.LAND
-            and v is not None
-            and self.land_detector.still(float(np.linalg.norm(v.velocity_ned_m_s)))
+        on_ground = (
+            self.state is FlightState.ARMED
+            or self.crash_detector.crashed  # lying on the ground (FD_ACT 0 only tells)
+            or (
+                self.state is FlightState.LAND
+                and v is not None
+                and self.land_detector.still(float(np.linalg.norm(v.velocity_ned_m_s)))
+            )
         )
         if not (on_ground or force):
             return Decision(
@@ -304,11 +320,11 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self._disarm(now_s, "disarmed" + (" (forced)" if force and not on_ground else ""))
         return ACCEPTED
 
-    def _disarm(self, now_s: float, why: str) -> None:
+    def _disarm(self, now_s: float, why: str, level: Level = Level.INFO) -> None:
         self.offboard.clear_upload()
         self.selected_offboard = False
         self._enter(FlightState.DISARMED, now_s, None)
-        self._event(Level.INFO, why)
+        self._event(level, why)
 
     def takeoff(self, now_s: float, vehicle: VehicleState | None, altitude_m: float | None = None) -> Decision:
         """``altitude_m``: above home [m]; None/NaN = MIS_TAKEOFF_ALT. A value above 100 m that is
@@ -322,6 +338,9 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         v = self._vehicle_or(vehicle)
         if v is None or not self.sim_ok:
             return Decision(Outcome.TEMPORARILY_REJECTED, "takeoff denied: no vehicle state")
+        tilted = self.crash_detector.tilt_problem(v.R)
+        if tilted:
+            return Decision(Outcome.DENIED, f"takeoff denied: {tilted}")
         alt = float(self._p("MIS_TAKEOFF_ALT")) if altitude_m is None or math.isnan(altitude_m) else float(altitude_m)
         if alt > MAX_TAKEOFF_REL_M and self.home_alt_amsl_m < alt <= self.home_alt_amsl_m + MAX_TAKEOFF_REL_M:
             alt -= self.home_alt_amsl_m - self.home_ned_m[2]
@@ -379,25 +398,33 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self._event(Level.INFO, "hold")
         return ACCEPTED
 
-    def start_offboard(self, now_s: float, wall_s: float, vehicle: VehicleState | None) -> Decision:
+    def _enter_offboard(self, now_s: float) -> None:
+        if self.offboard.source == "upload":
+            self.offboard.commit_upload()  # started: complete, whatever its uploader does next
+        self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
+
+    def start_offboard(self, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None) -> Decision:
         if self.state is FlightState.OFFBOARD:
             return ACCEPTED
         if not self._offboard_source_ok(now_s, wall_s):
             return Decision(Outcome.DENIED, "offboard denied: no setpoint stream (>= 2 Hz) and no upload")
+        refusal = self.offboard.start_refusal(sender)
+        if refusal:
+            return Decision(Outcome.DENIED, refusal)
         if self.state is FlightState.DISARMED:
             self.selected_offboard = True
             self.version += 1
             return ACCEPTED
         self._vehicle_or(vehicle)
         self.failsafes.rearm()
-        self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
+        self._enter_offboard(now_s)
         self._event(Level.INFO, "offboard (" + str(self.offboard.source) + ")")
         return ACCEPTED
 
-    def set_mode(self, now_s: float, wall_s: float, vehicle: VehicleState | None, mode: Mode) -> Decision:
-        """A mode a ground station asked for."""
+    def set_mode(self, now_s: float, wall_s: float, vehicle: VehicleState | None, mode: Mode, sender=None) -> Decision:
+        """A mode a ground station (``sender``: (sysid, compid), None: the vehicle) asked for."""
         if mode is Mode.OFFBOARD:
-            return self.start_offboard(now_s, wall_s, vehicle)
+            return self.start_offboard(now_s, wall_s, vehicle, sender)
         if mode is Mode.HOLD:
             return self.hold(now_s, vehicle)
         if mode is Mode.LAND:
@@ -487,6 +514,10 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
             self.trajectory = self.offboard.trajectory()
         return ACCEPTED
 
+    def on_peer_heartbeat(self, sender, wall_s: float) -> None:
+        """A HEARTBEAT from any client ``sender`` ((sysid, compid)): an open upload's uploader is alive."""
+        self.offboard.heartbeat(sender, wall_s)
+
     def on_gcs_heartbeat(self, wall_s: float) -> None:
         text = self.failsafes.gcs_heartbeat(wall_s)
         if text:
@@ -528,6 +559,12 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
     def check_links(self, now_s: float, wall_s: float) -> None:
         """Wall-clock failsafes (call often, also when no control step runs)."""
         if self.state is not FlightState.OFFBOARD:
+            text = self.offboard.orphaned(wall_s)
+            if text:
+                self._event(Level.WARNING, text)
+                if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
+                    self.selected_offboard = False
+                    self.version += 1
             return
         for fs in self.failsafes.check(self.offboard, wall_s, float(self._p("COM_OF_LOSS_T"))):
             self._event(fs.level, fs.text)
@@ -555,6 +592,20 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         else:
             self._hold_here(now_s, v)
 
+    def _check_failures(self, now_s: float, v: VehicleState) -> bool:
+        """The failure detector (:mod:`autopilot.vehicle.crash_detector`) while flying; True when
+        it disarmed the vehicle."""
+        speed = float(np.linalg.norm(v.velocity_ned_m_s))
+        found = self.crash_detector.check(
+            now_s, v.R, speed, self.airborne, self.land_detector.still_speed_m_s, self._home_on_ground
+        )
+        if found is None:
+            return False
+        self._event(Level.CRITICAL, found.text)
+        if found.disarm:
+            self._disarm(now_s, f"failsafe: disarmed ({found.kind})", Level.CRITICAL)
+        return found.disarm
+
     def update(self, now_s: float, wall_s: float, vehicle: VehicleState | None) -> Trajectory | None:
         """One control step: automatic transitions; returns the trajectory to follow (None =
         motors off or idle)."""
@@ -562,6 +613,8 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         if v is not None and not self.home_set:
             self.home_ned_m = np.array(v.position_ned_m, dtype=float)
             self.home_set = True
+        if v is not None and self.flying and self._check_failures(now_s, v):
+            return None
         ob = self.offboard
         if (
             ob.upload is not None

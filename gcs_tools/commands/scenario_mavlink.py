@@ -43,7 +43,7 @@ from gcs_tools.commands._common import (
     positive_float,
 )
 from gcs_tools.link import PAUSER_COMPONENT, GcsLink, LinkError, mavlink2, open_autopilot
-from gcs_tools.scenario_flight import trajectory_samples
+from gcs_tools.scenario_flight import SCENARIO_PARAMS, trajectory_samples
 
 ALL_SCENARIOS = (
     "paper-1",
@@ -223,6 +223,9 @@ def fly(
         link.tlog = TlogSink(work_dir / TLOG_NAME)
     ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
     link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
+    if not attach:  # the baselines as published (gcs_tools.scenario_flight.SCENARIO_PARAMS)
+        for name, value in SCENARIO_PARAMS.items():
+            link.param_set(name, value, is_int=True)
     for name, value in estimator_params(scenario).items():  # before EST_TYPE: its reset reads them
         link.param_set(name, value)
     if attach or scenario.estimator != "truth":  # a fresh autopilot has EST_TYPE 0: no extra traffic
@@ -249,6 +252,9 @@ def fly(
         if t0 > 0.0 and not attach:
             raise RunFailed(f"the autopilot refused the flight after a pre-roll of {t0:g} s: {exc}") from None
         raise
+    from gcs_tools.commands._watch import VehicleWatch
+
+    watch = VehicleWatch(link, "the flight")  # a failsafe disarm ends the run (as in process)
     link.skip_ids = set(_FLOOD_IDS)
     link.throttle_s = {mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.05}
     link.pause_simulator(False)
@@ -268,6 +274,8 @@ def fly(
             if scenario.estimator == "truth" and (not math.isfinite(far) or far > 100.0):
                 say(f"t = {last_t:.2f} s: diverged (|x| = {far:.3g} m), stopping")
                 break
+        if watch.armed() is False and last_t < end_t:
+            raise RunFailed(f"t = {last_t - t0:.2f} s: the autopilot stopped flying: {watch.texts(4)}")
         wall = time.monotonic()
         if procs is not None:
             if procs.sim is not None and procs.sim.poll() is not None:

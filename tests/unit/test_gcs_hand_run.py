@@ -124,6 +124,9 @@ class FakeLink:
     def get(self, *a):
         return None
 
+    def wait_for(self, predicate, timeout_s, what):
+        raise LinkError(f"no {what}")  # this fake sends no telemetry
+
 
 @pytest.mark.parametrize("exc", [RuntimeError("upload failed"), KeyboardInterrupt()])
 def test_a_pause_is_released_when_the_block_fails_or_is_interrupted(exc):
@@ -186,7 +189,7 @@ def test_an_unsupported_command_prints_the_result_and_the_reason(monkeypatch):
 
 def test_takeoff_arms_first_when_disarmed(monkeypatch):
     link = FakeLink()
-    code, out, _ = _one_shot(monkeypatch, ["takeoff", "3"], link)
+    code, out, _ = _one_shot(monkeypatch, ["takeoff", "3", "--no-wait"], link)
     assert code == 0 and out == "takeoff 3 m: ACCEPTED\n"
     assert [c for c, _, _ in link.sent] == [mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_CMD_NAV_TAKEOFF]
     assert link.sent[1][1][6] == 3.0
