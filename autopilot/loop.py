@@ -4,17 +4,18 @@ through an injected clock (:class:`SystemClock` in production: ``monotonic() -> 
 
 :class:`Runner` is the select loop around the autopilot core (:class:`autopilot.core.Autopilot`)
 and its MAVLink node: simulator datagrams first, then at most ``gcs_batch`` MAVLink frames (not
-datagrams) per ground link per iteration, telemetry on the autopilot clock, wall-clock housekeeping (simulator-loss
-failsafe after COM_SIM_LOSS_T, datalink failsafes, heartbeat while time stands still, tlog flush
-every TLOG_FLUSH_S of wall time, which bounds what a SIGKILL loses; a tlog failure is reported
-once, by STATUSTEXT and on stderr, and the loop flies on). In lockstep the simulator's
-HIL_SENSOR drives each step; on the wall clock (``--no-lockstep``) the loop steps on its own
-deadlines and a due deadline is served before pending datagrams (a simulator state that arrived
-just before it is used from the next step on; it no longer delays this one). It measures its own
-timing (:class:`autopilot.timing.LoopTiming`: step period percentiles, missed deadlines, busy
-share), published once per second and in the exit summary, and collects garbage itself
-(``sitl_common.process_tuning.GcPacer``) where a pause costs nothing: right after a step's
-command went out.
+datagrams) per ground link per iteration (and within each link's frame allowance: a link out of
+it is left out of ``select``, :meth:`GroundLink.ready`), telemetry on the autopilot clock,
+wall-clock housekeeping (simulator-loss failsafe after COM_SIM_LOSS_T, datalink failsafes,
+heartbeat while time stands still, tlog flush every TLOG_FLUSH_S of wall time, which bounds what
+a SIGKILL loses; a tlog failure is reported once, by STATUSTEXT and on stderr, and the loop
+flies on). In lockstep the simulator's HIL_SENSOR drives each step; on the wall clock
+(``--no-lockstep``) the loop steps on its own deadlines and a due deadline is served before
+pending datagrams (a simulator state that arrived just before it is used from the next step on;
+it no longer delays this one). It measures its own timing (:class:`autopilot.timing.LoopTiming`:
+step period percentiles, missed deadlines, busy share), published once per second and in the
+exit summary, and collects garbage itself (``sitl_common.process_tuning.GcPacer``) where a pause
+costs nothing: right after a step's command went out.
 """
 
 from __future__ import annotations
@@ -101,12 +102,17 @@ class Runner:
             self._housekeeping(wall)
             timeout = SELECT_TIMEOUT_S
             pending = node.ground_pending()
+            watched = socks
+            for link in gcs_links:  # a link out of its frame allowance is not read: the kernel drops
+                if not link.ready(wall):
+                    watched = [s for s in watched if s is not link.sock]
+                    timeout = min(timeout, link.wait_s(wall))
             if pending:  # frames of a datagram read earlier wait: no sleeping
                 timeout = 0.0
             elif not ap.lockstep:
                 timeout = min(timeout, max(0.0, next_deadline - wall))
             try:
-                readable, _, _ = select.select(socks, [], [], timeout)
+                readable, _, _ = select.select(watched, [], [], timeout)
             except InterruptedError:
                 continue
             if not ap.lockstep:

@@ -30,5 +30,11 @@ class TokenBucket:
             self._t_s = now_s
         return self._tokens >= 1.0
 
+    def wait_s(self, now_s: float) -> float:
+        """Seconds from ``now_s`` until a token is left (0 when one is now)."""
+        if self.allows(now_s):
+            return 0.0
+        return (1.0 - self._tokens) / self.rate_per_s
+
     def spend(self, n: float = 1.0) -> None:
         self._tokens -= n

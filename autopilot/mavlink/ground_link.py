@@ -15,6 +15,12 @@ Work per poll is counted in MAVLink frames, not datagrams (one 64 KB datagram ca
 frames): :meth:`GroundLink.receive` parses at most ``budget`` frames (or bad-frame segments)
 and keeps the rest of a datagram for the next poll (:attr:`GroundLink.pending`), reading the
 next datagram only when the current one is used up, so the socket buffer is the only queue.
+A datagram's frames beyond :data:`FRAMES_PER_DATAGRAM` are dropped unparsed (counted in
+``stats['over_budget']``), and a link reads at most :data:`FRAMES_PER_S` frames per wall
+second (burst :data:`FRAMES_BURST`): out of allowance it reads nothing (:meth:`GroundLink.ready`
+is False and the loop leaves its socket out of ``select``), so the kernel, not Python, drops a
+flood when the socket's buffer is full. A ground station's genuine traffic is far below it
+(heartbeats, commands, a mission or parameter transfer one request per answer).
 """
 
 from __future__ import annotations
@@ -30,7 +36,11 @@ from autopilot.mavlink.telemetry import Streams
 from autopilot.mavlink.transport import Link
 from sitl_common import signing as sg
 from sitl_common.datagram import new_parser, reset_parser
+from sitl_common.token_bucket import TokenBucket
 
+FRAMES_PER_DATAGRAM = 64  # frames parsed of one datagram (our own telemetry packs <= ~50)
+FRAMES_PER_S = 2000.0  # frames read per ground link per wall second
+FRAMES_BURST = 64.0
 MAX_REPLY_VIEWS = 32  # addresses with a ReplyTo kept (the parameter queue holds them)
 _SEVERITY_INFO = mavlink2.MAV_SEVERITY_INFO
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
@@ -45,6 +55,8 @@ class FrameReader:
         self.mav = new_parser(system_id, 1)
         self.addr = None
         self.dropped = 0
+        self.left = 0  # frames still allowed of the current datagram
+        self.cut = 0  # datagrams whose frames beyond FRAMES_PER_DATAGRAM were dropped
 
     @property
     def pending(self) -> bool:
@@ -57,9 +69,24 @@ class FrameReader:
         self._reset()
         self.mav.buf = bytearray(data)
         self.addr = addr
+        self.left = FRAMES_PER_DATAGRAM
 
     def next(self):
-        """The next valid message of the datagram, or None (a bad segment, or the end)."""
+        """The next valid message of the datagram, or None (a bad segment, or the end); after
+        FRAMES_PER_DATAGRAM of them the rest of the datagram is dropped unparsed."""
+        if self.left <= 0:
+            if self.pending:
+                self.cut += 1
+                self._reset()
+            return None
+        self.left -= 1
+        m = self._next()
+        if self.left <= 0 and self.pending:
+            self.cut += 1
+            self._reset()
+        return m
+
+    def _next(self):
         p = self.mav
         try:
             m = p.parse_char(b"")
@@ -142,6 +169,7 @@ class GroundLink:
         self._views: collections.OrderedDict[tuple, ReplyTo] = collections.OrderedDict()
         self._destinations = (self.default_peer,)
         self._dest_version = 0
+        self._allowance = TokenBucket(FRAMES_PER_S, FRAMES_BURST)
 
     # ------------------------------------------------------------------ the socket
     @property
@@ -160,6 +188,19 @@ class GroundLink:
     def pending(self) -> bool:
         """Frames of a datagram read earlier wait for the next poll."""
         return self._reader.pending
+
+    @property
+    def over_budget(self) -> int:
+        """Datagrams whose frames beyond FRAMES_PER_DATAGRAM were dropped."""
+        return self._reader.cut
+
+    def ready(self, wall_s: float) -> bool:
+        """The link may read a frame now (its allowance of FRAMES_PER_S)."""
+        return self._allowance.allows(wall_s)
+
+    def wait_s(self, wall_s: float) -> float:
+        """Wall seconds until the link may read again (0: now)."""
+        return self._allowance.wait_s(wall_s)
 
     def fileno(self) -> int:
         return self.transport.fileno()
@@ -194,17 +235,23 @@ class GroundLink:
         self._sendto(self.signing.sign(buf, self.link_id), addr)
 
     # ------------------------------------------------------------------ receiving
-    def receive(self, budget: int) -> list:
-        """At most ``budget`` frames (bad segments count too) as [(message, sender address)]."""
+    def receive(self, budget: int, wall_s: float | None = None) -> list:
+        """At most ``budget`` frames (bad segments count too) as [(message, sender address)];
+        with ``wall_s`` also within the link's allowance (:meth:`ready`)."""
         out = []
         reader = self._reader
+        allowance = self._allowance
         for _ in range(max(0, int(budget))):
+            if wall_s is not None and not allowance.allows(wall_s):
+                break
             if not reader.pending:
                 got = self.transport.recv(1)
                 if not got:
                     break
                 reader.feed(*got[0])
             msg = reader.next()
+            if wall_s is not None:
+                allowance.spend()
             if msg is not None:
                 out.append((msg, reader.addr))
         return out

@@ -174,7 +174,7 @@ class AutopilotNode:
             st["dropped"] + st["sim_strangers"] + st["sim_over_budget"] + self._sim_parser.dropped
             + self.hil.dropped + self.hil.no_pose + self.hil.gps_dropped
             + hs.get("time_past", 0) + hs.get("time_future", 0)
-            + sum(lk.dropped for lk in self.links)
+            + sum(lk.dropped for lk in self.links) + sum(lk.over_budget for lk in self.gcs_links)
         )  # fmt: skip
 
     # ------------------------------------------------------------------ packing / sending
@@ -377,7 +377,7 @@ class AutopilotNode:
         count = 0
         wall = self.wall_s()
         for link in self.gcs_links if links is None else links:
-            for msg, addr in link.receive(max_n):
+            for msg, addr in link.receive(max_n, wall):
                 count += 1
                 reply = link.admit(msg, addr, wall)
                 if reply is None:
@@ -387,8 +387,10 @@ class AutopilotNode:
         return count
 
     def ground_pending(self) -> bool:
-        """A ground link holds frames of a datagram read earlier (poll it without waiting)."""
-        return any(link.pending for link in self.gcs_links)
+        """A ground link holds frames of a datagram read earlier and may read them now (poll it
+        without waiting)."""
+        wall = self.wall_s()
+        return any(link.pending and link.ready(wall) for link in self.gcs_links)
 
     def _dispatch(self, msg, link: Link) -> None:
         """Route one message by the MAVLink rules and handle it when it is for us."""

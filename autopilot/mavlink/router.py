@@ -1,8 +1,15 @@
 """MAVLink routing between the autopilot's links (the MAVLink routing rules; system S is ours):
 
-- a message with no target or target_system 0 is for us and is forwarded to every other link;
+- a message with no target, or target (0, 0), is for us and is forwarded to every other link;
 - target (S, 0) is for us and is forwarded to the links where a system-S component was seen;
+- target (0, C) with C a component (not 0) is for component C of every system: ours when C is
+  the autopilot's, and forwarded to the links where a component C was seen (so (0, 25) reaches
+  the simulator alone: one handler, one COMMAND_ACK);
 - a target seen on some link goes there only; (S, autopilot component) is ours only.
+
+Every (system, component) target thus has at most one handler in this system: the autopilot
+for (0 or S, 0 or 1), the simulator for (0 or S, 25) (its broadcast commands, component 0, are
+only the ones the autopilot leaves to it: ``autopilot.mavlink.commands``), nobody here else.
 
 The simulator (S, 25) is pre-seeded on the simulator link and pinned there (a ground station
 claiming to be it cannot draw its traffic), so ground stations reach its SIM_* parameters and
@@ -60,7 +67,7 @@ class Router:
         tcomp = getattr(msg, "target_component", 0) if mid in TARGETED_IDS else 0
         if not (tsys == sysid and tcomp == AUTOPILOT_COMPONENT_ID) and mid not in HIL_MESSAGE_IDS:
             self._forward(msg.get_msgbuf(), link, tsys, tcomp)
-        return tsys == 0 or (tsys == sysid and tcomp in (0, AUTOPILOT_COMPONENT_ID))
+        return (tsys == 0 or tsys == sysid) and (tcomp == 0 or tcomp == AUTOPILOT_COMPONENT_ID)
 
     def _note(self, src: tuple, link) -> None:
         pinned = self.pinned.get(src)
@@ -78,8 +85,12 @@ class Router:
                     break
 
     def _forward(self, buf: bytes, src_link, tsys: int, tcomp: int) -> None:
-        if tsys == 0:
+        if tsys == 0 and tcomp == 0:
             targets = [lk for lk in self.links if lk is not src_link]
+        elif tsys == 0:  # component tcomp of any system: where such a component was seen
+            targets = list(
+                {id(lk): lk for (_s, c), lk in self.seen.items() if c == tcomp and lk is not src_link}.values()
+            )
         elif tcomp == 0:
             targets = list(
                 {id(lk): lk for (s, _c), lk in self.seen.items() if s == tsys and lk is not src_link}.values()

@@ -21,6 +21,7 @@ from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 from autopilot.core import Autopilot  # noqa: E402
 from autopilot.laws.types import VehicleState  # noqa: E402
+from autopilot.mavlink.ground_link import FRAMES_BURST, FRAMES_PER_DATAGRAM, FRAMES_PER_S  # noqa: E402
 from autopilot.mavlink.node import AutopilotNode  # noqa: E402
 from autopilot.mavlink.signing import GroundSigning  # noqa: E402
 from autopilot.mavlink.transport import Link  # noqa: E402
@@ -231,27 +232,41 @@ def test_a_ninth_peer_is_refused_and_silent_peers_expire(rig):
     assert others[7].take(LPN)
 
 
-def test_the_frame_budget_spreads_a_datagram_of_4000_frames_over_polls(rig):
+def test_the_frame_budget_spreads_a_datagram_over_polls_and_drops_frames_beyond_the_cap(rig):
     gcs = Station(rig, sock=rig.gcs_sock)
     rig.run(0.1)
     ping = gcs.mav.ping_encode(123, 0, 0, 0)
     one = bytes(ping.pack(gcs.mav))
-    big = one * (65000 // len(one))  # ~2000 frames of one datagram
-    n_frames = len(big) // len(one)
+    big = one * (65000 // len(one))  # thousands of frames in one datagram
     gcs.send_raw(big)
     assert rig.node.poll_gcs() == 16 and rig.node.ground_pending()
     polls = 1
     while rig.node.ground_pending():
         assert rig.node.poll_gcs() <= 16
         polls += 1
-        if polls % 10 == 0:
-            gcs.drain()
-    assert polls == -(-n_frames // 16)
-    assert len(gcs.take("PING")) == n_frames  # every frame answered, none lost
+    assert polls == FRAMES_PER_DATAGRAM // 16
+    assert len(gcs.take("PING")) == FRAMES_PER_DATAGRAM  # the rest of the datagram: dropped unparsed
+    assert rig.link("gcs").over_budget == 1
     garbage = bytes([0xFD, 3]) * 20000  # 40 kB of false starts: bad segments count as frames
+    rig.wall_s += 1.0  # the allowance refills
+    dropped0 = rig.node.dropped
     gcs.send_raw(garbage)
     assert rig.node.poll_gcs() == 0 and rig.node.ground_pending()
-    assert rig.node.dropped == 16
+    assert rig.node.dropped - dropped0 == 16
+
+
+def test_a_link_reads_at_most_its_allowance_per_wall_second(rig):
+    gcs = Station(rig, sock=rig.gcs_sock)
+    rig.run(0.1)
+    rig.wall_s += 1.0
+    ping = gcs.mav.ping_encode(123, 0, 0, 0)
+    for _ in range(int(FRAMES_BURST) + 40):  # one frame per datagram, at one wall instant
+        gcs.send(ping)
+    read = sum(rig.node.poll_gcs() for _ in range(20))
+    assert read == int(FRAMES_BURST) and not rig.link("gcs").ready(rig.wall_s)
+    assert rig.link("gcs").wait_s(rig.wall_s) > 0.0
+    rig.wall_s += 40 / FRAMES_PER_S  # refilled by 40 frames' worth
+    assert sum(rig.node.poll_gcs() for _ in range(20)) == 40
 
 
 def test_set_message_interval_is_per_link_with_a_floor(rig):
