@@ -300,12 +300,19 @@ class GroundLink:
         if src[0] == self.system_id and src[1] == 1:
             return  # our own heartbeat looped back: not a ground station
         self.expire(wall_s)
-        result = self.peers.heartbeat(addr, src[0], src[1], int(msg.type), wall_s)
+        keyless = not self.signing.active
+        result = self.peers.heartbeat(addr, src[0], src[1], int(msg.type), wall_s, keyless, self.default_peer)
         if result == peers_mod.NEW:
             # (texts of at most 50 characters: one STATUSTEXT, shown whole by every client)
             self.announce(f"{self.name} link: new peer {src[0]}/{src[1]} {addr[0]}:{addr[1]}", _SEVERITY_INFO, None)
+            gone = self.peers.evicted
+            if gone is not None:
+                self.announce(f"{self.name} link: peer {gone.describe()} displaced", _SEVERITY_INFO, None)
         elif result == peers_mod.FULL and self.signing.report(addr, wall_s) is not None:
             self.announce(f"{self.name} link full: refused {addr[0]}:{addr[1]}", _SEVERITY_WARNING, None)
+            # the refused tool hears why, not only the operator (it gets no telemetry to say so)
+            n = len(self.peers)
+            self.announce(f"{self.name} link full ({n} peers): you are refused", _SEVERITY_WARNING, self._view(addr))
 
     def _rejected(self, msg, addr, verdict: str, wall_s: float) -> None:
         n = self.signing.report(addr, wall_s)
@@ -343,7 +350,7 @@ def security_stats(signing: GroundSigning, links, router) -> dict:
     (:class:`GroundSigning`), peers joined / expired / refused (full), the current number of
     peers, and the routing table's evictions."""
     out = dict(signing.stats)
-    for name in ("peers_joined", "peers_expired", "peers_refused"):
+    for name in ("peers_joined", "peers_expired", "peers_refused", "peers_evicted"):
         out[name] = sum(link.peers.stats[name] for link in links)
     out["peers"] = sum(len(link.peers) for link in links)
     out["router_evicted"] = router.evicted

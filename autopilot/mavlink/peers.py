@@ -3,8 +3,13 @@ HEARTBEATs to the link's local port. Pure: wall times are arguments.
 
 A peer is adopted only by a HEARTBEAT (the link decides which ones count: with a signing key,
 only signed ones) and forgotten after :data:`PEER_TIMEOUT_S` of wall time without one. At most
-:data:`MAX_PEERS` at once: a heartbeat from a new address while the set is full is refused
-(counted), so a stranger cannot push out a ground station that keeps heartbeating. Keyed by the
+:data:`MAX_PEERS` at once. A heartbeat from a new address while the set is full:
+- with a key (``evict=False``: every peer holds the key) is refused (counted), so nobody pushes
+  out a ground station that keeps heartbeating;
+- without a key (``evict=True``: anyone may heartbeat, so refusing would let a few strangers
+  lock every new tool out) takes the place of the peer heard least recently, never of the one
+  at the link's default destination (``keep``: the configured ground station keeps its slot).
+Keyed by the
 UDP address, not by the (system, component) a message claims: anyone can claim any id, while
 an address is where the telemetry goes.
 """
@@ -42,7 +47,8 @@ class PeerTable:
         self.timeout_s = float(timeout_s)
         self.peers: dict[tuple, Peer] = {}
         self.version = 0
-        self.stats = {"peers_joined": 0, "peers_expired": 0, "peers_refused": 0}
+        self.stats = {"peers_joined": 0, "peers_expired": 0, "peers_refused": 0, "peers_evicted": 0}
+        self.evicted: Peer | None = None
 
     def __contains__(self, addr) -> bool:
         return addr in self.peers
@@ -53,16 +59,26 @@ class PeerTable:
     def addresses(self) -> tuple:
         return tuple(self.peers)
 
-    def heartbeat(self, addr: tuple, system: int, component: int, mav_type: int, wall_s: float) -> str:
+    def heartbeat(
+        self, addr: tuple, system: int, component: int, mav_type: int, wall_s: float, evict: bool = False, keep=None
+    ) -> str:
         """A heartbeat that may adopt ``addr``: :data:`NEW` (adopted now), :data:`KNOWN`
-        (refreshed) or :data:`FULL` (refused: the set is full)."""
+        (refreshed) or :data:`FULL` (refused: the set is full). ``evict``, ``keep``: the module
+        docstring; the peer pushed out is in :attr:`evicted` until the next call."""
+        self.evicted = None
         peer = self.peers.get(addr)
         if peer is not None:
             peer.system, peer.component, peer.mav_type, peer.last_s = system, component, mav_type, wall_s
             return KNOWN
         if len(self.peers) >= self.max_peers:
-            self.stats["peers_refused"] += 1
-            return FULL
+            victims = [p for p in self.peers.values() if p.addr != keep]
+            if not evict or not victims:
+                self.stats["peers_refused"] += 1
+                return FULL
+            oldest = min(victims, key=lambda p: p.last_s)
+            del self.peers[oldest.addr]
+            self.evicted = oldest
+            self.stats["peers_evicted"] += 1
         self.peers[addr] = Peer(addr, system, component, mav_type, wall_s, wall_s)
         self.version += 1
         self.stats["peers_joined"] += 1

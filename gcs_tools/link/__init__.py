@@ -124,7 +124,10 @@ def open_autopilot(
     except LinkError as exc:
         link.close()
         hint = ""
-        if url.startswith("udpout:") and "heard" not in str(exc):
+        refused = [item[2] for item in link.statustexts.since(0) if "refused" in item[2]]
+        if refused:  # the autopilot heard us and said why it does not answer (a full peer table)
+            hint = f"; the autopilot said: {refused[-1]}"
+        elif url.startswith("udpout:") and "heard" not in str(exc):
             hint = "; the autopilot's GCS link listens on 18570 + its -i N: give the same -i, or --connect URL"
         raise LinkError(f"{exc}{hint}".replace(f"within {timeout_s - first:g} s", f"within {timeout_s:g} s")) from None
     link.heartbeat(force=True)

@@ -210,26 +210,46 @@ def test_a_requester_that_never_heartbeats_gets_its_answers_and_no_telemetry(rig
     assert not gcs.take("PARAM_VALUE") and not gcs.take("COMMAND_ACK") and gcs.take(LPN)
 
 
-def test_a_ninth_peer_is_refused_and_silent_peers_expire(rig):
-    first = Station(rig, sock=rig.gcs_sock)
-    others = [Station(rig) for _ in range(8)]  # 7 more fill the table, the 9th is refused
+def test_without_a_key_a_ninth_peer_displaces_the_least_recently_heard_and_silent_peers_expire(rig):
+    first = Station(rig, sock=rig.gcs_sock)  # at the link's default destination: keeps its slot
+    others = [Station(rig) for _ in range(7)]  # 7 more fill the table
     rig.run(0.5, heartbeats=[(first, GCS)] + [(st, GCS) for st in others])
-    for st in others[:7]:
+    for st in others:
         assert st.take(LPN), "a peer gets the telemetry"
-    assert not others[7].take(LPN) and len(rig.link("gcs").peers) == 8
+    assert len(rig.link("gcs").peers) == 8
+    rig.run(0.1, heartbeats=[(st, GCS) for st in others[1:]])  # others[0] is now heard least recently
+    newcomer = Station(rig)
+    rig.run(0.5, heartbeats=[(newcomer, GCS)])
+    assert newcomer.take(LPN) and len(rig.link("gcs").peers) == 8
+    for st in others:
+        st.take()
+    rig.run(0.2)
+    assert not others[0].take(LPN) and all(st.take(LPN) for st in others[1:]) and first.take(LPN)
     texts = first.texts()
-    assert sum("new peer" in t for t in texts) == 8 and any("link full" in t for t in texts), texts
+    assert sum("new peer" in t for t in texts) == 9 and any("displaced" in t for t in texts), texts
     # only `first` keeps heartbeating: after 10 s of silence the others are forgotten
     rig.run(11.0, heartbeats=[(first, GCS)])
     gone = first.texts()
     assert sum(" gone" in t for t in gone) == 7, gone
-    for st in others:
+    for st in others + [newcomer]:
         st.take()
     rig.run(0.5, heartbeats=[(first, GCS)])
-    assert all(not st.take(LPN) for st in others) and first.take(LPN)
-    # and a new one may join again
-    rig.run(0.5, heartbeats=[(first, GCS), (others[7], GCS)])
-    assert others[7].take(LPN)
+    assert all(not st.take(LPN) for st in others + [newcomer]) and first.take(LPN)
+
+
+def test_with_a_key_a_ninth_peer_is_refused_and_told_why(keyed):
+    first = Station(keyed, sock=keyed.gcs_sock, key=KEY)
+    others = [Station(keyed, key=KEY, system=200 + i) for i in range(8)]  # 7 fill the table, the 9th is refused
+    keyed.run(0.5, heartbeats=[(first, GCS)] + [(st, GCS) for st in others])
+    for st in others[:7]:
+        assert st.take(LPN), "a peer gets the telemetry"
+    assert not others[7].take(LPN) and len(keyed.link("gcs").peers) == 8
+    assert any("link full" in t and "refused" in t for t in others[7].texts())
+    texts = first.texts()
+    assert sum("new peer" in t for t in texts) == 8 and any("link full" in t for t in texts), texts
+    keyed.run(11.0, heartbeats=[(first, GCS)])  # the others fall silent and expire
+    keyed.run(0.5, heartbeats=[(first, GCS), (others[7], GCS)])
+    assert others[7].take(LPN)  # and a new one may join again
 
 
 def test_the_frame_budget_spreads_a_datagram_over_polls_and_drops_frames_beyond_the_cap(rig):

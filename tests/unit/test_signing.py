@@ -247,7 +247,7 @@ def test_peer_table_holds_eight_refuses_the_ninth_and_expires_the_silent():
     gone = t.expire(10.5)  # silent for more than 10 s: all but the one that heartbeat at 5 s
     assert {p.addr for p in gone} == set(addrs[1:8]) and t.addresses() == (addrs[0],)
     assert t.heartbeat(addrs[8], 255, 190, 6, 10.5) == peers_mod.NEW
-    assert t.stats == {"peers_joined": 9, "peers_expired": 7, "peers_refused": 1}
+    assert t.stats == {"peers_joined": 9, "peers_expired": 7, "peers_refused": 1, "peers_evicted": 0}
 
 
 def _msg(system, component):
