@@ -23,6 +23,7 @@ from simulator import scenario_schema as schema
 from simulator.physics.turbulence import Gust
 from simulator.sensors.params import PRESETS, SCENARIO_KEYS, SENSOR_PARAMS
 from simulator.sim_params import SIM_PARAMS
+from sitl_common import file_limits
 from sitl_common.failures import TYPE_NAMES, UNIT_NAMES
 from sitl_common.params import ParamError
 from sitl_common.vehicle_config import (
@@ -487,6 +488,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         path = scenario_path(name_or_path)
         top = read_config_file(path)
         _check_keys(top, "")
+        file_limits.check_scenario(top)  # sizes and magnitudes, before anything is built
         duration_s = _number(top, "", "duration_s")
         events = [_event(e, duration_s) for e in top.sections("events", default=[])]
         scenario = Scenario(

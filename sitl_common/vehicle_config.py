@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from sitl_common.airframe import SPIN_CCW, SPIN_CW, Airframe
+from sitl_common.file_limits import VEHICLE_LIMITS, FileTooLarge, check_size, check_table
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = REPO_ROOT / "config"
@@ -94,9 +95,14 @@ def display_name(path: Path) -> str:
 
 
 def read_config_file(path: str | Path) -> ConfigSection:
-    """Parse a YAML file whose top level is a mapping; ConfigError names the file otherwise."""
+    """Parse a YAML file whose top level is a mapping; ConfigError names the file otherwise
+    (also for a file above ``sitl_common.file_limits.MAX_FILE_BYTES``, refused unread)."""
     path = Path(path)
     shown = display_name(path)
+    try:
+        check_size(path, shown)
+    except FileTooLarge as exc:
+        raise ConfigError(str(exc)) from None
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -340,6 +346,7 @@ def load_vehicle(path: str | Path = DEFAULT_VEHICLE) -> VehicleConfig:
             "tether",
         )
     )
+    check_table(top, VEHICLE_LIMITS)
     name = top.string("name")
     mass_kg = top.number("mass_kg", gt=0.0)
     inertia = _inertia(top, "inertia_kg_m2")

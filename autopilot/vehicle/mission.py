@@ -115,6 +115,8 @@ class MissionMode:
             return Decision(Outcome.DENIED, f"mission upload denied: more than {MAX_ITEMS} items")
         for k, item in enumerate(items):
             problem = item_problem(item, self.home_ned_m)
+            if problem is None and item.kind is ItemKind.SPEED:  # checked now, not when reached in flight
+                problem = self.navigator.change_speed_problem(item.speed_type, item.speed_m_s)
             if problem is not None:
                 return Decision(Outcome.DENIED, f"mission item {k} ({item.kind.value}) denied: {problem}")
         self.mission_items = list(items)

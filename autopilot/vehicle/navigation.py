@@ -124,36 +124,40 @@ class Navigator:
             return f"speed {speed_m_s:g} m/s not in (0, {vmax:g}] (MPC_XY_VEL_MAX; -1 = default)"
         return None
 
+    def change_speed_problem(self, speed_type: float | None, speed_m_s: float | None) -> str | None:
+        """Why a DO_CHANGE_SPEED (command or mission item, checked at upload) is refused, or None."""
+        st = SPEED_GROUND if speed_type is None else speed_type
+        if st not in _SPEED_KIND:
+            return f"speed type {st:g} not 0-3 (air, ground, climb, descent)"
+        if speed_m_s is None:
+            return "param2 (speed) missing"
+        if speed_m_s == -1.0 or speed_m_s == 0.0:
+            return None
+        kind = _SPEED_KIND[int(st)]
+        if kind == "h":
+            return self.speed_problem(speed_m_s)
+        spec = _SPECS["MPC_Z_V_AUTO_UP" if kind == "up" else "MPC_Z_V_AUTO_DN"]
+        if not (spec.min <= speed_m_s <= spec.max):
+            return (
+                f"{'climb' if kind == 'up' else 'descent'} speed {speed_m_s:g} m/s not in [{spec.min:g}, {spec.max:g}]"
+            )
+        return None
+
     def change_speed(self, speed_type: float | None, speed_m_s: float | None) -> Decision:
         """MAV_CMD_DO_CHANGE_SPEED: ``speed_type`` (0/1 horizontal, 2 climb, 3 descent; None =
         horizontal), ``speed_m_s`` (-1 or 0: back to the parameter). The caller rebuilds the
         current leg (:meth:`replan`)."""
-        st = SPEED_GROUND if speed_type is None else speed_type
-        if st not in _SPEED_KIND:
-            return Decision(
-                Outcome.DENIED, f"change speed denied: speed type {st:g} not 0-3 (air, ground, climb, descent)"
-            )
-        if speed_m_s is None:
-            return Decision(Outcome.DENIED, "change speed denied: param2 (speed) missing")
-        kind = _SPEED_KIND[int(st)]
+        problem = self.change_speed_problem(speed_type, speed_m_s)
+        if problem is not None:
+            return Decision(Outcome.DENIED, f"change speed denied: {problem}")
+        kind = _SPEED_KIND[int(SPEED_GROUND if speed_type is None else speed_type)]
         if speed_m_s == -1.0 or speed_m_s == 0.0:
             self.speed_set.pop(kind, None)
             if kind == "h":
                 self.plan_speed_h = None
             return ACCEPTED
         if kind == "h":
-            problem = self.speed_problem(speed_m_s)
-            if problem is not None:
-                return Decision(Outcome.DENIED, f"change speed denied: {problem}")
             self.plan_speed_h = None  # the newest word counts
-        else:
-            spec = _SPECS["MPC_Z_V_AUTO_UP" if kind == "up" else "MPC_Z_V_AUTO_DN"]
-            if not (spec.min <= speed_m_s <= spec.max):
-                return Decision(
-                    Outcome.DENIED,
-                    f"change speed denied: {'climb' if kind == 'up' else 'descent'} speed {speed_m_s:g} m/s "
-                    f"not in [{spec.min:g}, {spec.max:g}]",
-                )
         self.speed_set[kind] = float(speed_m_s)
         return ACCEPTED
 

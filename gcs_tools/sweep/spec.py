@@ -37,6 +37,7 @@ from typing import Any
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from gcs_tools.metrics import METRIC_DOCS
 from gcs_tools.sweep.keys import SweepKeyError, is_param, param_name, parse_path
+from sitl_common import file_limits
 from sitl_common.vehicle_config import ConfigError, ConfigSection, read_config_file
 
 TOP_KEYS = (
@@ -253,10 +254,17 @@ def _parse(top: ConfigSection, path: Path) -> SweepSpec:
         if not isinstance(raw_metrics, list):
             _fail(sec, "metrics", "must be a list of metric names")
         metrics = tuple(_metric_name(sec, "metrics", m) for m in raw_metrics)
+    scenarios = _scenarios(top, path.resolve().parent)
+    runs = len(scenarios) * len(controllers) * math.prod(len(v) for v in grid.values()) * int(samples)
+    if runs > file_limits.MAX_RUNS:  # counted before a single run is expanded
+        _fail(
+            top, "samples" if samples > 1 else "grid",
+            f"{runs} runs (scenarios x controllers x grid points x samples), at most {file_limits.MAX_RUNS}",
+        )  # fmt: skip
     return SweepSpec(
         name=name,
         source=str(path.resolve()),
-        scenarios=_scenarios(top, path.resolve().parent),
+        scenarios=scenarios,
         controllers=tuple(controllers),
         fixed=fixed,
         grid=grid,
@@ -264,8 +272,8 @@ def _parse(top: ConfigSection, path: Path) -> SweepSpec:
         samples=int(samples),
         seed=int(seed),
         success=success,
-        control_rate_hz=top.number("control_rate_hz", 250.0, gt=0),
-        physics_rate_hz=top.number("physics_rate_hz", 1000.0, gt=0),
+        control_rate_hz=top.number("control_rate_hz", 250.0, gt=0, le=file_limits.MAX_CONTROL_RATE_HZ),
+        physics_rate_hz=top.number("physics_rate_hz", 1000.0, gt=0, le=file_limits.MAX_PHYSICS_RATE_HZ),
         seed_key=seed_key,
         heatmap=heatmap,
         metrics=metrics,
