@@ -39,8 +39,8 @@ from sitl_common.datagram import new_parser, reset_parser
 from sitl_common.token_bucket import TokenBucket
 
 FRAMES_PER_DATAGRAM = 64  # frames parsed of one datagram (our own telemetry packs <= ~50)
-FRAMES_PER_S = 2000.0  # frames read per ground link per wall second
-FRAMES_BURST = 64.0
+FRAMES_PER_S = 2000.0  # frames read per ground link per wall second (on average)
+FRAMES_BURST = 600.0  # at once: one chunk of an upload (gcs_tools send_setpoints: 512, then a PING)
 MAX_REPLY_VIEWS = 32  # addresses with a ReplyTo kept (the parameter queue holds them)
 _SEVERITY_INFO = mavlink2.MAV_SEVERITY_INFO
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING

@@ -7,7 +7,9 @@ fast as one Python thread can for 3 s (``make test``) or 15 s (``make faults``).
 
 What must hold: both processes keep running; the autopilot's heartbeat keeps coming to the
 genuine ground station (gap < 2 s of wall time); lockstep keeps going (simulated time advances
-during the flood at >= 5 % of its rate before: the attacker takes one of the two CPUs); the
+during the flood at >= 5 % of its rate before: the attacker takes one of the two CPUs; on the
+autopilot's ground links, which read at most a frame allowance per wall second and leave the
+rest to the kernel, >= 40 %, issue 25's target); the
 vehicle stays within 0.1 m of its hover point, armed, in HOLD. Reported: the answers the
 stranger got (its requests are answered to it alone, within the per-poll frame budget).
 """
@@ -49,6 +51,8 @@ def flood_datagram(kind: str) -> bytes:
         out += frame
 
 
+RATE_SHARE = {"gcs": 0.40, "api": 0.40}  # else MIN_RATE_SHARE
+
 CASES = {  # port -> the flood it gets
     "sim": ("heartbeats", "param_reads", "hil_sensor"),
     "autopilot_hil": ("hil_sensor", "heartbeats"),
@@ -80,11 +84,12 @@ def test_flood(port_name, hover, figures):
         "alive, heartbeat gap < 2 s, simulated time advancing, hover within 0.1 m in HOLD",
         datagrams=sent,
         frames_per_datagram=frames,
+        rate_share=fig["sim_rate"] / rate0 if rate0 else 0.0,
         **fig,
     )
     h.rig.assert_alive()
     assert fig["hb_gap_max_s"] < 2.0, fig
-    assert fig["sim_rate"] >= MIN_RATE_SHARE * rate0, fig
+    assert fig["sim_rate"] >= RATE_SHARE.get(port_name, MIN_RATE_SHARE) * rate0, fig
     assert fig["hold_err_max_m"] < 0.1, fig
     hb = h.gcs.wait_heartbeat()
     assert hb.custom_mode == HOLD_MODE and hb.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED

@@ -280,13 +280,24 @@ def test_a_link_reads_at_most_its_allowance_per_wall_second(rig):
     rig.run(0.1)
     rig.wall_s += 1.0
     ping = gcs.mav.ping_encode(123, 0, 0, 0)
-    for _ in range(int(FRAMES_BURST) + 40):  # one frame per datagram, at one wall instant
-        gcs.send(ping)
-    read = sum(rig.node.poll_gcs() for _ in range(20))
-    assert read == int(FRAMES_BURST) and not rig.link("gcs").ready(rig.wall_s)
+    ten = bytes(ping.pack(gcs.mav)) * 10
+    n = int(FRAMES_BURST) + 40
+    for _ in range(n // 10):  # ten frames per datagram, at one wall instant
+        gcs.send_raw(ten)
+
+    def poll_all() -> int:
+        total = 0
+        for _ in range(1000):  # bounded
+            got = rig.node.poll_gcs()
+            total += got
+            if not got and not rig.node.ground_pending():
+                return total
+        return total
+
+    assert poll_all() == int(FRAMES_BURST) and not rig.link("gcs").ready(rig.wall_s)
     assert rig.link("gcs").wait_s(rig.wall_s) > 0.0
     rig.wall_s += 40 / FRAMES_PER_S  # refilled by 40 frames' worth
-    assert sum(rig.node.poll_gcs() for _ in range(20)) == 40
+    assert poll_all() == 40
 
 
 def test_set_message_interval_is_per_link_with_a_floor(rig):
