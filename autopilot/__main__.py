@@ -99,6 +99,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="start a new .tlog (same naming scheme) before one would exceed N MB (10^6 bytes; "
         f"fractions allowed, at least {MIN_LOG_MB:g}); default: one file",
     )
+    p.add_argument(
+        "--log-max-total-mb",
+        type=float,
+        default=None,
+        metavar="N",
+        help="with --log-max-mb: at each new .tlog delete this run's oldest ones so that its files "
+        "total at most N MB (at least twice --log-max-mb); default: keep every file",
+    )
     p.add_argument("--no-lockstep", action="store_true", help="run on the wall clock, not simulated time")
     p.add_argument(
         "--duration",
@@ -150,6 +158,14 @@ def main(argv=None) -> int:
         return 2
     if args.log_max_mb is not None and not (MIN_LOG_MB <= args.log_max_mb < 1e9):
         print(f"sitl-autopilot: --log-max-mb {args.log_max_mb:g}: must be at least {MIN_LOG_MB:g}", file=sys.stderr)
+        return 2
+    if args.log_max_total_mb is not None and (
+        args.log_max_mb is None or not (2 * args.log_max_mb <= args.log_max_total_mb < 1e9)
+    ):
+        print(
+            f"sitl-autopilot: --log-max-total-mb {args.log_max_total_mb:g}: needs --log-max-mb and at least twice it",
+            file=sys.stderr,
+        )
         return 2
     try:
         vehicle = load_model(args.vehicle or DEFAULT_VEHICLE)
@@ -216,11 +232,13 @@ def main(argv=None) -> int:
     tlog = None
     if not args.no_log:
         max_bytes = None if args.log_max_mb is None else int(args.log_max_mb * 1e6)
+        max_total = None if args.log_max_total_mb is None else int(args.log_max_total_mb * 1e6)
         try:
             tlog = TlogWriter(
                 tlog_path(args.log_dir, n, SystemClock.local_time()),
                 max_bytes=max_bytes,
                 next_path=lambda: tlog_path(args.log_dir, n, SystemClock.local_time()),
+                max_total_bytes=max_total,
             )
         except OSError as exc:
             print(f"sitl-autopilot: cannot write a log in {args.log_dir}: {exc}", file=sys.stderr)
@@ -287,6 +305,7 @@ def main(argv=None) -> int:
                 print(f"sitl-autopilot: {problem} ({tlog.path})", file=sys.stderr)
             print(
                 f"sitl-autopilot: tlog {tlog.messages} records in {len(tlog.paths)} file(s), {tlog.lost} lost"
+                + (f", {tlog.deleted} oldest file(s) deleted (--log-max-total-mb)" if tlog.deleted else "")
                 + (f" ({tlog.error})" if tlog.error else ""),
                 file=sys.stderr,
             )

@@ -10,7 +10,10 @@ What it guarantees (docs/architecture.md, "The .tlog"):
   torn record is ever left in the middle of a file. After a SIGKILL the file holds whole records
   up to the last flush (at most a torn last one if the kernel stopped a write in the middle);
 - rotation: with ``max_bytes`` a file never grows beyond it; the record that would cross it
-  starts the next file (``next_path()``, the same naming scheme, :func:`tlog_path`);
+  starts the next file (``next_path()``, the same naming scheme, :func:`tlog_path`); with
+  ``max_total_bytes`` too, each rotation deletes this writer's oldest files (never anyone
+  else's) until the ones kept, with the new file at its largest, total at most that: the log
+  of a long run is bounded (the newest records are kept, as a flight recorder does);
 - a write error (EFBIG from RLIMIT_FSIZE, ENOSPC, EIO, any OSError; also when opening the next
   file) never raises: logging stops, the file is cut back to whole records and closed, and the
   reason is returned once by the next :meth:`flush` (the loop sends it as one STATUSTEXT) or
@@ -41,13 +44,15 @@ class TlogWriter:
     Args:
         path: the first file (opened here: OSError if it cannot be, nothing else ever raises).
         max_bytes: rotate before a file would exceed this many bytes (None: never).
+        max_total_bytes: with ``max_bytes``, delete the oldest files at a rotation so that all
+            files kept total at most this many bytes (None: keep every file).
         next_path: the next file's path at a rotation (default: ``<first stem>_r<k>.tlog``).
         opener: ``path -> file`` with ``write(bytes) -> int``, ``truncate(int)``, ``close()``
             (default: an unbuffered ``open``; tests pass a failing one).
 
-    Attributes: ``path`` (current file), ``paths`` (every file, in order), ``messages`` (records
-    accepted), ``lost`` (records dropped by a failure and after it), ``error`` (why logging
-    stopped, or None).
+    Attributes: ``path`` (current file), ``paths`` (every file kept, in order), ``deleted``
+    (files deleted for ``max_total_bytes``), ``messages`` (records accepted), ``lost`` (records
+    dropped by a failure and after it), ``error`` (why logging stopped, or None).
     """
 
     def __init__(
@@ -56,10 +61,14 @@ class TlogWriter:
         max_bytes: int | None = None,
         next_path: Callable[[], Path] | None = None,
         opener: Callable[[Path], object] = _open_raw,
+        max_total_bytes: int | None = None,
     ):
+        if max_total_bytes is not None and (max_bytes is None or max_total_bytes < 2 * max_bytes):
+            raise ValueError("max_total_bytes needs max_bytes and at least twice it")
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.paths = [self.path]
+        self._first = self.path
         self.max_bytes = None if max_bytes is None else int(max_bytes)
         self._next_path = next_path or self._numbered
         self._opener = opener
@@ -68,6 +77,9 @@ class TlogWriter:
         self._buf_records = 0
         self._file_bytes = 0  # bytes of whole records in the current file
         self._room = float("inf") if self.max_bytes is None else self.max_bytes  # for buffer + file
+        self.max_total_bytes = None if max_total_bytes is None else int(max_total_bytes)
+        self._sizes: dict[Path, int] = {}  # closed files kept: their sizes
+        self.deleted = 0
         self.messages = 0
         self.lost = 0
         self.error: str | None = None
@@ -152,10 +164,25 @@ class TlogWriter:
             old.close()
         except OSError:
             pass  # unbuffered: everything was written already
+        self._sizes[self.path] = self._file_bytes
         self.path = path
         self.paths.append(path)
         self._file_bytes = 0
         self._room = self.max_bytes
+        if self.max_total_bytes is not None:
+            self._trim()
+
+    def _trim(self) -> None:
+        """Delete the oldest closed files until the kept ones plus the current one at its largest
+        fit max_total_bytes (a file that cannot be deleted is kept and counted no further)."""
+        while len(self.paths) > 1 and sum(self._sizes.values()) + self.max_bytes > self.max_total_bytes:
+            oldest = self.paths.pop(0)
+            self._sizes.pop(oldest, None)
+            try:
+                oldest.unlink()
+                self.deleted += 1
+            except OSError:
+                pass
 
     def _fail(self, exc: OSError) -> None:
         """Stop logging: cut the file back to whole records, close it, keep the reason."""
@@ -178,8 +205,8 @@ class TlogWriter:
             pass
 
     def _numbered(self) -> Path:
-        first = self.paths[0]
-        k = len(self.paths)
+        first = self._first
+        k = len(self.paths) + self.deleted
         path = first.with_name(f"{first.stem}_r{k}.tlog")
         while path.exists():
             k += 1

@@ -186,3 +186,40 @@ def test_a_bad_log_max_mb_is_a_clear_error(value, capsys):
 
     assert main(["--log-max-mb", value, "--no-log", "--duration", "0"]) == 2
     assert "--log-max-mb" in capsys.readouterr().err
+
+
+def test_a_total_limit_deletes_the_oldest_files_and_keeps_the_newest_records(tmp_path):
+    limit, total = 3000, 10_000
+    names = iter(f"log_{i:02d}.tlog" for i in range(1, 1000))
+    other = tmp_path / "someone_else.tlog"
+    other.write_bytes(b"x" * 50_000)  # not this writer's: never deleted
+    w = TlogWriter(
+        tmp_path / "log_00.tlog", max_bytes=limit, next_path=lambda: tmp_path / next(names), max_total_bytes=total
+    )
+    for k in range(1500):
+        w.write(T0_US + k, frame(k))
+        if k % 40 == 0:
+            w.flush()
+    assert w.close() is None
+    mine = sorted(p for p in tmp_path.glob("log_*.tlog"))
+    assert mine == w.paths and w.deleted > 5 and other.exists()
+    assert sum(p.stat().st_size for p in mine) <= total
+    seen = []
+    for p in mine:
+        values, bad = records(p)
+        assert bad == 0
+        seen += values
+    assert seen == list(range(1500 - len(seen), 1500))  # the newest records, none twice, none missing between
+
+
+@pytest.mark.parametrize("args", [["--log-max-total-mb", "1"], ["--log-max-mb", "1", "--log-max-total-mb", "1.5"]])
+def test_a_bad_log_max_total_mb_is_a_clear_error(args, capsys):
+    from autopilot.__main__ import main
+
+    assert main([*args, "--no-log", "--duration", "0"]) == 2
+    assert "--log-max-total-mb" in capsys.readouterr().err
+
+
+def test_a_total_limit_needs_a_file_limit(tmp_path):
+    with pytest.raises(ValueError):
+        TlogWriter(tmp_path / "a.tlog", max_total_bytes=10_000)
