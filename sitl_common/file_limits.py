@@ -21,12 +21,13 @@ MAX_DURATION_S = 3600.0
 MAX_EVENTS = 100  # simulator.session keeps at most 256 pending SIM_* changes
 MAX_POSITION_M = 10_000.0  # as the autopilot's upload and mission limits
 MAX_SPEED_M_S = 100.0  # the setpoint velocity limit (autopilot.vehicle.offboard)
+MAX_INITIAL_SPEED_M_S = 1000.0  # a start state (divergence tests start falling at 200 m/s)
 MAX_RATE_RAD_S = 100.0  # body rates and circle rates
 SCENARIO_LIMITS: dict[tuple[str, str], tuple[float, str]] = {
     ("", "duration_s"): (MAX_DURATION_S, "s"),
     ("", "preroll_s"): (MAX_DURATION_S, "s"),
     ("initial", "position_ned"): (MAX_POSITION_M, "m"),
-    ("initial", "velocity_ned"): (MAX_SPEED_M_S, "m/s"),
+    ("initial", "velocity_ned"): (MAX_INITIAL_SPEED_M_S, "m/s"),
     ("initial", "omega_frd"): (MAX_RATE_RAD_S, "rad/s"),
     ("trajectory", "radius_m"): (MAX_POSITION_M, "m"),
     ("trajectory", "omega_rad_s"): (MAX_RATE_RAD_S, "rad/s"),

@@ -32,7 +32,7 @@ OFFBOARD -> COM_DLL_ACT (none/hold/land), only once a GCS heartbeat has been see
 link lost -> health CRITICAL (the loop detects it with COM_SIM_LOSS_T and calls
 :meth:`Commander.set_sim_link`); simulator state bad (no pose, or not finite: the core flies on
 the last good one and calls :meth:`Commander.set_state_ok`) -> health DEGRADED and no arming
-until good states resume.
+until good states resume; bad for COM_SIM_BAD_T while flying -> LAND from the last good state.
 
 Every decision is a :class:`~autopilot.vehicle.decisions.Decision` (outcome + reason); every
 event worth telling the operator is queued in :attr:`Commander.events` as (Level, text).
@@ -85,6 +85,16 @@ PARAMS: tuple[ParamSpec, ...] = (
         10.0,
         "s",
         "No HIL_SENSOR for this long (wall clock): simulator link lost, system status CRITICAL.",
+    ),
+    ParamSpec(
+        "COM_SIM_BAD_T",
+        1.0,
+        0.0,
+        60.0,
+        "s",
+        "Flying on an invalid simulator state (no pose, not finite) this long of autopilot time: "
+        "failsafe land from the last good state (as PX4 descends when its estimate is lost, "
+        "COM_POS_FS_DELAY); 0 = never.",
     ),
     ParamSpec(
         "COM_DISARM_PRFLT", 10.0, 0.0, 300.0, "s", "Armed on the ground without takeoff this long: disarm; 0 = never."
@@ -147,6 +157,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self._home_on_ground = True
         self.sim_ok = False
         self.state_ok = True  # the simulator's latest states were good (set_state_ok)
+        self._state_bad_since_s: float | None = None  # autopilot time the state went bad [s]
         self.arm_blocker = None  # (now_s) -> reason arming is denied, or None (the estimator's, EST_TYPE 1)
         self.events: list[tuple[Level, str]] = []
         self.version = 0
@@ -493,6 +504,9 @@ class Commander(AutoModes, ManualMode, MissionMode):
 
     def _check_landed(self, now_s: float, v: VehicleState) -> None:
         """Landing (LAND, RTL's last phase): still and held by the ground for COM_DISARM_LAND: disarm."""
+        if not self.state_ok:  # a frozen last good state looks still: never disarm on it
+            self._still_since_s = None
+            return
         speed = float(np.linalg.norm(v.velocity_ned_m_s))
         ref_z = self.trajectory.sample(now_s).position_ned_m[2]
         held = self.land_detector.held_by_ground(ref_z, v.position_ned_m[2])
@@ -503,6 +517,21 @@ class Commander(AutoModes, ManualMode, MissionMode):
                 self._disarm(now_s, "landed: disarmed")
         else:
             self._still_since_s = None
+
+    def _check_state_failsafe(self, now_s: float, v: VehicleState | None) -> None:
+        """COM_SIM_BAD_T of invalid simulator states while flying (not landing already): land from
+        the last good state (the descent is flown on that state until good ones come back)."""
+        if self.state_ok:
+            self._state_bad_since_s = None
+            return
+        since = self._state_bad_since_s
+        if since is None:
+            self._state_bad_since_s = since = now_s
+        limit = float(self._p("COM_SIM_BAD_T"))
+        if limit <= 0.0 or v is None or not self.flying or self.state is FlightState.LAND or now_s - since < limit:
+            return
+        self._enter(FlightState.LAND, now_s, self._land_path(now_s, v))
+        self._event(Level.CRITICAL, f"failsafe: simulator state invalid for {now_s - since:.1f} s: landing")
 
     def _failsafe(self, now_s: float, land: bool) -> None:
         v = self._vehicle
@@ -525,6 +554,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
             and not (self.state is FlightState.OFFBOARD and ob.source == "upload")
         ):
             ob.clear_upload()  # stale: never flown
+        self._check_state_failsafe(now_s, v)
         s = self.state
         if s is FlightState.ARMED:
             limit = float(self._p("COM_DISARM_PRFLT"))

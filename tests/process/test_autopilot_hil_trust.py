@@ -291,6 +291,9 @@ def test_the_simulators_out_of_range_times_are_dropped_counted_and_change_nothin
 def test_bad_states_fly_on_the_last_good_one_degraded_until_good_again(scripted):
     fake, gcs, ap = scripted
     fake.wait_time(400_000)
+    # the failsafe land after COM_SIM_BAD_T off: this case is about flying on the last good state
+    gcs.send(gcs.mav.param_set_encode(1, 1, b"COM_SIM_BAD_T", 0.0, mavlink2.MAV_PARAM_TYPE_REAL32))
+    gcs.wait("PARAM_VALUE", lambda m: m.param_id == "COM_SIM_BAD_T" and m.param_value == 0.0)
     assert gcs.command(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 0.0).result == mavlink2.MAV_RESULT_ACCEPTED
     assert gcs.command(mavlink2.MAV_CMD_NAV_TAKEOFF, *[math.nan] * 6, 3.0).result == mavlink2.MAV_RESULT_ACCEPTED
     fake.wait_time(fake.t_us + 200_000)

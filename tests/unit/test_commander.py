@@ -401,3 +401,40 @@ def test_offset_clock_streamer_is_reported(c):
     assert c.offboard.source == "live"
     texts = [t for sev, t in c.pop_events() if sev == Level.NOTICE]
     assert len(texts) == 1 and "1/190" in texts[0] and "live" in texts[0]
+
+
+def test_an_invalid_simulator_state_for_com_sim_bad_t_while_flying_lands(c):
+    fly_to_hold(c, alt=3.0)
+    limit = c.params["COM_SIM_BAD_T"]
+    c.set_state_ok(False)
+    t0 = 31.0
+    c.update(t0, t0, vs(z=-3.0))  # the last good state, moved to now (autopilot.core)
+    c.update(t0 + 0.5 * limit, t0, vs(z=-3.0))
+    assert c.state is FlightState.HOLD  # not yet
+    c.update(t0 + limit, t0, vs(z=-3.0))
+    assert c.state is FlightState.LAND
+    events = c.pop_events()
+    assert any(lv is Level.CRITICAL and "simulator state invalid" in t and "landing" in t for lv, t in events), events
+    # down from the last good state
+    traj = c.trajectory
+    assert traj.sample(traj.t_end_s).position_ned_m[2] > -3.0
+    # a frozen state on the ground still, is not a landing: no disarm until the state is good
+    for k in range(2000):
+        c.update(traj.t_end_s + k * PERIOD, t0, vs(z=0.0))
+    assert c.state is FlightState.LAND and c.armed
+
+
+def test_a_short_invalid_state_or_com_sim_bad_t_zero_does_not_land(c):
+    fly_to_hold(c, alt=3.0)
+    limit = c.params["COM_SIM_BAD_T"]
+    c.set_state_ok(False)
+    c.update(31.0, 31.0, vs(z=-3.0))
+    c.set_state_ok(True)  # good again before the limit: the count starts over
+    c.update(31.0 + 0.9 * limit, 31.0, vs(z=-3.0))
+    c.set_state_ok(False)
+    c.update(31.0 + 1.0 * limit, 31.0, vs(z=-3.0))
+    c.update(31.0 + 1.8 * limit, 31.0, vs(z=-3.0))
+    assert c.state is FlightState.HOLD
+    c.params.set("COM_SIM_BAD_T", 0.0)
+    c.update(31.0 + 10 * limit, 31.0, vs(z=-3.0))
+    assert c.state is FlightState.HOLD
