@@ -19,8 +19,12 @@ A datagram's frames beyond :data:`FRAMES_PER_DATAGRAM` are dropped unparsed (cou
 ``stats['over_budget']``), and a link reads at most :data:`FRAMES_PER_S` frames per wall
 second (burst :data:`FRAMES_BURST`): out of allowance it reads nothing (:meth:`GroundLink.ready`
 is False and the loop leaves its socket out of ``select``), so the kernel, not Python, drops a
-flood when the socket's buffer is full. A ground station's genuine traffic is far below it
-(heartbeats, commands, a mission or parameter transfer one request per answer).
+flood when the socket's buffer is full. Of that allowance, senders that are neither a peer nor
+the default destination share :data:`STRANGER_FRAMES_PER_S`: beyond it their datagrams are read
+and dropped unparsed (``stats['shed']``; the read still counts against the link's allowance),
+so a stranger's requests cost little and get few answers. A ground station's genuine traffic is
+far below either (heartbeats, commands, a mission or parameter transfer one request per
+answer; a tool heartbeats first, and is a peer from then on).
 """
 
 from __future__ import annotations
@@ -41,6 +45,8 @@ from sitl_common.token_bucket import TokenBucket
 FRAMES_PER_DATAGRAM = 64  # frames parsed of one datagram (our own telemetry packs <= ~50)
 FRAMES_PER_S = 2000.0  # frames read per ground link per wall second (on average)
 FRAMES_BURST = 600.0  # at once: one chunk of an upload (gcs_tools send_setpoints: 512, then a PING)
+STRANGER_FRAMES_PER_S = 200.0  # of those, from senders neither a peer nor the default destination
+STRANGER_FRAMES_BURST = 200.0
 MAX_REPLY_VIEWS = 32  # addresses with a ReplyTo kept (the parameter queue holds them)
 _SEVERITY_INFO = mavlink2.MAV_SEVERITY_INFO
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
@@ -170,6 +176,9 @@ class GroundLink:
         self._destinations = (self.default_peer,)
         self._dest_version = 0
         self._allowance = TokenBucket(FRAMES_PER_S, FRAMES_BURST)
+        self._strangers = TokenBucket(STRANGER_FRAMES_PER_S, STRANGER_FRAMES_BURST)
+        self._stranger_datagram = False  # the datagram being parsed is a stranger's
+        transport.stats.setdefault("shed", 0)
 
     # ------------------------------------------------------------------ the socket
     @property
@@ -191,8 +200,9 @@ class GroundLink:
 
     @property
     def over_budget(self) -> int:
-        """Datagrams whose frames beyond FRAMES_PER_DATAGRAM were dropped."""
-        return self._reader.cut
+        """Datagrams whose frames beyond FRAMES_PER_DATAGRAM were dropped, and strangers'
+        datagrams dropped unparsed beyond STRANGER_FRAMES_PER_S."""
+        return self._reader.cut + self.transport.stats["shed"]
 
     def ready(self, wall_s: float) -> bool:
         """The link may read a frame now (its allowance of FRAMES_PER_S)."""
@@ -241,6 +251,7 @@ class GroundLink:
         out = []
         reader = self._reader
         allowance = self._allowance
+        strangers = self._strangers
         for _ in range(max(0, int(budget))):
             if wall_s is not None and not allowance.allows(wall_s):
                 break
@@ -248,10 +259,18 @@ class GroundLink:
                 got = self.transport.recv(1)
                 if not got:
                     break
-                reader.feed(*got[0])
+                data, addr = got[0]
+                self._stranger_datagram = addr not in self.peers and addr != self.default_peer
+                if wall_s is not None and self._stranger_datagram and not strangers.allows(wall_s):
+                    self.transport.stats["shed"] += 1  # read, dropped unparsed
+                    allowance.spend()
+                    continue
+                reader.feed(data, addr)
             msg = reader.next()
             if wall_s is not None:
                 allowance.spend()
+                if self._stranger_datagram:
+                    strangers.spend()
             if msg is not None:
                 out.append((msg, reader.addr))
         return out

@@ -21,7 +21,12 @@ from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 from autopilot.core import Autopilot  # noqa: E402
 from autopilot.laws.types import VehicleState  # noqa: E402
-from autopilot.mavlink.ground_link import FRAMES_BURST, FRAMES_PER_DATAGRAM, FRAMES_PER_S  # noqa: E402
+from autopilot.mavlink.ground_link import (  # noqa: E402
+    FRAMES_BURST,
+    FRAMES_PER_DATAGRAM,
+    FRAMES_PER_S,
+    STRANGER_FRAMES_BURST,
+)
 from autopilot.mavlink.node import AutopilotNode  # noqa: E402
 from autopilot.mavlink.signing import GroundSigning  # noqa: E402
 from autopilot.mavlink.transport import Link  # noqa: E402
@@ -298,6 +303,27 @@ def test_a_link_reads_at_most_its_allowance_per_wall_second(rig):
     assert rig.link("gcs").wait_s(rig.wall_s) > 0.0
     rig.wall_s += 40 / FRAMES_PER_S  # refilled by 40 frames' worth
     assert poll_all() == 40
+
+
+def test_strangers_share_a_small_allowance_peers_do_not(rig):
+    stranger = Station(rig)  # neither a peer nor the default destination
+    rig.run(0.1)
+    rig.wall_s += 1.0
+    ping = stranger.mav.ping_encode(123, 0, 0, 0)
+    ten = bytes(ping.pack(stranger.mav)) * 10
+    n_datagrams = int(STRANGER_FRAMES_BURST) // 10 + 10
+    for _ in range(n_datagrams):
+        stranger.send_raw(ten)
+    read = sum(rig.node.poll_gcs() for _ in range(200))
+    assert read == int(STRANGER_FRAMES_BURST) and rig.link("gcs").stats["shed"] == 10
+    assert len(stranger.take("PING")) == read
+    # a heartbeat makes it a peer: the link's own allowance from then on
+    rig.wall_s += 1.0
+    stranger.heartbeat(GCS)
+    rig.poll()
+    for _ in range(n_datagrams):
+        stranger.send_raw(ten)
+    assert sum(rig.node.poll_gcs() for _ in range(200)) == 10 * n_datagrams
 
 
 def test_set_message_interval_is_per_link_with_a_floor(rig):
