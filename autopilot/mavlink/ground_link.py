@@ -12,19 +12,20 @@ handed to the handlers in place of the link, when the sender may ask at all (wit
 frame was signed).
 
 Work per poll is counted in MAVLink frames, not datagrams (one 64 KB datagram can hold ~4000
-frames): :meth:`GroundLink.receive` parses at most ``budget`` frames (or bad-frame segments)
-and keeps the rest of a datagram for the next poll (:attr:`GroundLink.pending`), reading the
-next datagram only when the current one is used up, so the socket buffer is the only queue.
-A datagram's frames beyond :data:`FRAMES_PER_DATAGRAM` are dropped unparsed (counted in
-``stats['over_budget']``), and a link reads at most :data:`FRAMES_PER_S` frames per wall
-second (burst :data:`FRAMES_BURST`): out of allowance it reads nothing (:meth:`GroundLink.ready`
-is False and the loop leaves its socket out of ``select``), so the kernel, not Python, drops a
-flood when the socket's buffer is full. Of that allowance, senders that are neither a peer nor
-the default destination share :data:`STRANGER_FRAMES_PER_S`: beyond it their datagrams are read
-and dropped unparsed (``stats['shed']``; the read still counts against the link's allowance),
-so a stranger's requests cost little and get few answers. A ground station's genuine traffic is
-far below either (heartbeats, commands, a mission or parameter transfer one request per
-answer; a tool heartbeats first, and is a peer from then on).
+frames): :meth:`GroundLink.receive` parses at most ``budget`` frames (or bad-frame segments) and
+keeps the rest of a datagram for the next poll (:attr:`GroundLink.pending`), reading the next
+datagram only when the current one is used up, so the socket buffer is the only queue. A
+datagram's frames beyond :data:`FRAMES_PER_DATAGRAM` are dropped unparsed (counted in
+``stats['over_budget']``), and a link reads at most :data:`FRAMES_PER_S` frames per wall second
+(burst :data:`FRAMES_BURST`; reading a datagram costs one frame more per :data:`MTU_BYTES`, so
+64 KB datagrams are read at ~45 per second): out of allowance it reads nothing
+(:meth:`GroundLink.ready` is False and the loop leaves its socket out of ``select``), so the
+kernel, not Python, drops a flood when the socket's buffer is full. Of that allowance, senders
+that are neither a peer nor the default destination share :data:`STRANGER_FRAMES_PER_S`: beyond
+it their datagrams are read and dropped unparsed (``stats['shed']``; the read still counts
+against the link's allowance), so a stranger's requests cost little and get few answers. A
+ground station's genuine traffic is far below either (heartbeats, commands, a mission or
+parameter transfer one request per answer; a tool heartbeats first, and is a peer from then on).
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ from sitl_common.token_bucket import TokenBucket
 FRAMES_PER_DATAGRAM = 64  # frames parsed of one datagram (our own telemetry packs <= ~50)
 FRAMES_PER_S = 2000.0  # frames read per ground link per wall second (on average)
 FRAMES_BURST = 600.0  # at once: one chunk of an upload (gcs_tools send_setpoints: 512, then a PING)
+MTU_BYTES = 1500  # reading a datagram costs one more frame of allowance per this many bytes
 STRANGER_FRAMES_PER_S = 200.0  # of those, from senders neither a peer nor the default destination
 STRANGER_FRAMES_BURST = 200.0
 MAX_REPLY_VIEWS = 32  # addresses with a ReplyTo kept (the parameter queue holds them)
@@ -260,6 +262,8 @@ class GroundLink:
                 if not got:
                     break
                 data, addr = got[0]
+                if wall_s is not None:
+                    allowance.spend(len(data) // MTU_BYTES)  # a big datagram's read is work too
                 self._stranger_datagram = addr not in self.peers and addr != self.default_peer
                 if wall_s is not None and self._stranger_datagram and not strangers.allows(wall_s):
                     self.transport.stats["shed"] += 1  # read, dropped unparsed

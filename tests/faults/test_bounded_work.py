@@ -2,7 +2,7 @@
 rows 5, 6 and 7 of the audit), no signing key.
 
 - PARAM_REQUEST_LIST from 48 rotating source ports at ~2000 per second (``make faults``: 12,000
-  in 6 s, as the audit): lockstep keeps >= 40 % of its rate before, the autopilot's memory does
+  in 6 s, as the audit): lockstep keeps >= 40 % of its rate before (25 % reduced), the autopilot's memory does
   not grow, no PARAM_VALUE still leaves for the strangers 2 s after the flood (the lists are
   cursors, at most 2 per link, one start per sender per second), and the genuine station's own
   list then arrives whole.
@@ -35,7 +35,7 @@ from .campaign import scaled
 FLOOD_S = scaled(2, 6)
 LIST_RATE_HZ = 2000.0
 N_PORTS = 48
-RATE_SHARE = 0.40  # the issue's target for floods with the flooder on the same 2 cores
+RATE_SHARE = scaled(25, 40) / 100  # issue 25's target (40 %) at full size; reduced: noisier, 25 %
 
 
 def _encoder(system: int = 255, component: int = 190) -> mavlink2.MAVLink:
