@@ -44,8 +44,10 @@ from sitl_common.datagram import new_parser, reset_parser
 from sitl_common.token_bucket import TokenBucket
 
 FRAMES_PER_DATAGRAM = 64  # frames parsed of one datagram (our own telemetry packs <= ~50)
-FRAMES_PER_S = 2000.0  # frames read per ground link per wall second (on average)
-FRAMES_BURST = 600.0  # at once: one chunk of an upload (gcs_tools send_setpoints: 512, then a PING)
+FRAMES_PER_S = 10_000.0  # frames read per ground link per wall second (on average)
+# at once: a genuine station's burst (2000 setpoints back to back) must be read as it comes, or
+# the socket buffer (~200 KB by default) overflows; the strangers' share below bounds a flood
+FRAMES_BURST = 5000.0
 MTU_BYTES = 1500  # reading a datagram costs one more frame of allowance per this many bytes
 STRANGER_FRAMES_PER_S = 200.0  # of those, from senders neither a peer nor the default destination
 STRANGER_FRAMES_BURST = 200.0

@@ -34,6 +34,7 @@ from autopilot.param_table import make_param_store  # noqa: E402
 from autopilot.vehicle.commander import FlightState  # noqa: E402
 from autopilot.vehicle.offboard import FRAME_LOCAL_NED, SetpointFields  # noqa: E402
 from sitl_common import signing as sg  # noqa: E402
+from sitl_common.token_bucket import TokenBucket  # noqa: E402
 from sitl_common.vehicle_config import load_vehicle  # noqa: E402
 
 VEHICLE = load_vehicle()
@@ -283,10 +284,12 @@ def test_the_frame_budget_spreads_a_datagram_over_polls_and_drops_frames_beyond_
 def test_a_link_reads_at_most_its_allowance_per_wall_second(rig):
     gcs = Station(rig, sock=rig.gcs_sock)
     rig.run(0.1)
+    rate, burst = FRAMES_PER_S / 20, FRAMES_BURST / 20  # smaller: the socket buffer holds the test's burst
+    rig.link("gcs")._allowance = TokenBucket(rate, burst)
     rig.wall_s += 1.0
     ping = gcs.mav.ping_encode(123, 0, 0, 0)
     ten = bytes(ping.pack(gcs.mav)) * 10
-    n = int(FRAMES_BURST) + 40
+    n = int(burst) + 40
     for _ in range(n // 10):  # ten frames per datagram, at one wall instant
         gcs.send_raw(ten)
 
@@ -299,9 +302,9 @@ def test_a_link_reads_at_most_its_allowance_per_wall_second(rig):
                 return total
         return total
 
-    assert poll_all() == int(FRAMES_BURST) and not rig.link("gcs").ready(rig.wall_s)
+    assert poll_all() == int(burst) and not rig.link("gcs").ready(rig.wall_s)
     assert rig.link("gcs").wait_s(rig.wall_s) > 0.0
-    rig.wall_s += 40 / FRAMES_PER_S  # refilled by 40 frames' worth
+    rig.wall_s += 40 / rate  # refilled by 40 frames' worth
     assert poll_all() == 40
 
 
