@@ -12,9 +12,20 @@ handed to the handlers in place of the link, when the sender may ask at all (wit
 frame was signed).
 
 Work per poll is counted in MAVLink frames, not datagrams (one 64 KB datagram can hold ~4000
-frames): :meth:`GroundLink.receive` parses at most ``budget`` frames (or bad-frame segments)
-and keeps the rest of a datagram for the next poll (:attr:`GroundLink.pending`), reading the
-next datagram only when the current one is used up, so the socket buffer is the only queue.
+frames): :meth:`GroundLink.receive` parses at most ``budget`` frames (or bad-frame segments) and
+keeps the rest of a datagram for the next poll (:attr:`GroundLink.pending`), reading the next
+datagram only when the current one is used up, so the socket buffer is the only queue. A
+datagram's frames beyond :data:`FRAMES_PER_DATAGRAM` are dropped unparsed (counted in
+``stats['over_budget']``), and a link reads at most :data:`FRAMES_PER_S` frames per wall second
+(burst :data:`FRAMES_BURST`; reading a datagram costs one frame more per :data:`MTU_BYTES`, so
+64 KB datagrams are read at ~45 per second): out of allowance it reads nothing
+(:meth:`GroundLink.ready` is False and the loop leaves its socket out of ``select``), so the
+kernel, not Python, drops a flood when the socket's buffer is full. Of that allowance, senders
+that are neither a peer nor the default destination share :data:`STRANGER_FRAMES_PER_S`: beyond
+it their datagrams are read and dropped unparsed (``stats['shed']``; the read still counts
+against the link's allowance), so a stranger's requests cost little and get few answers. A
+ground station's genuine traffic is far below either (heartbeats, commands, a mission or
+parameter transfer one request per answer; a tool heartbeats first, and is a peer from then on).
 """
 
 from __future__ import annotations
@@ -32,7 +43,16 @@ from autopilot.mavlink.telemetry import Streams
 from autopilot.mavlink.transport import Link
 from sitl_common import signing as sg
 from sitl_common.datagram import new_parser, reset_parser
+from sitl_common.token_bucket import TokenBucket
 
+FRAMES_PER_DATAGRAM = 64  # frames parsed of one datagram (our own telemetry packs <= ~50)
+FRAMES_PER_S = 10_000.0  # frames read per ground link per wall second (on average)
+# at once: a genuine station's burst (2000 setpoints back to back) must be read as it comes, or
+# the socket buffer (~200 KB by default) overflows; the strangers' share below bounds a flood
+FRAMES_BURST = 5000.0
+MTU_BYTES = 1500  # reading a datagram costs one more frame of allowance per this many bytes
+STRANGER_FRAMES_PER_S = 200.0  # of those, from senders neither a peer nor the default destination
+STRANGER_FRAMES_BURST = 200.0
 MAX_REPLY_VIEWS = 32  # addresses with a ReplyTo kept (the parameter queue holds them)
 _SEVERITY_INFO = mavlink2.MAV_SEVERITY_INFO
 _SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
@@ -47,6 +67,8 @@ class FrameReader:
         self.mav = new_parser(system_id, 1)
         self.addr = None
         self.dropped = 0
+        self.left = 0  # frames still allowed of the current datagram
+        self.cut = 0  # datagrams whose frames beyond FRAMES_PER_DATAGRAM were dropped
 
     @property
     def pending(self) -> bool:
@@ -59,9 +81,24 @@ class FrameReader:
         self._reset()
         self.mav.buf = bytearray(data)
         self.addr = addr
+        self.left = FRAMES_PER_DATAGRAM
 
     def next(self):
-        """The next valid message of the datagram, or None (a bad segment, or the end)."""
+        """The next valid message of the datagram, or None (a bad segment, or the end); after
+        FRAMES_PER_DATAGRAM of them the rest of the datagram is dropped unparsed."""
+        if self.left <= 0:
+            if self.pending:
+                self.cut += 1
+                self._reset()
+            return None
+        self.left -= 1
+        m = self._next()
+        if self.left <= 0 and self.pending:
+            self.cut += 1
+            self._reset()
+        return m
+
+    def _next(self):
         p = self.mav
         try:
             m = p.parse_char(b"")
@@ -144,6 +181,10 @@ class GroundLink:
         self._views: collections.OrderedDict[tuple, ReplyTo] = collections.OrderedDict()
         self._destinations = (self.default_peer,)
         self._dest_version = 0
+        self._allowance = TokenBucket(FRAMES_PER_S, FRAMES_BURST)
+        self._strangers = TokenBucket(STRANGER_FRAMES_PER_S, STRANGER_FRAMES_BURST)
+        self._stranger_datagram = False  # the datagram being parsed is a stranger's
+        transport.stats.setdefault("shed", 0)
 
     # ------------------------------------------------------------------ the socket
     @property
@@ -162,6 +203,20 @@ class GroundLink:
     def pending(self) -> bool:
         """Frames of a datagram read earlier wait for the next poll."""
         return self._reader.pending
+
+    @property
+    def over_budget(self) -> int:
+        """Datagrams whose frames beyond FRAMES_PER_DATAGRAM were dropped, and strangers'
+        datagrams dropped unparsed beyond STRANGER_FRAMES_PER_S."""
+        return self._reader.cut + self.transport.stats["shed"]
+
+    def ready(self, wall_s: float) -> bool:
+        """The link may read a frame now (its allowance of FRAMES_PER_S)."""
+        return self._allowance.allows(wall_s)
+
+    def wait_s(self, wall_s: float) -> float:
+        """Wall seconds until the link may read again (0: now)."""
+        return self._allowance.wait_s(wall_s)
 
     def fileno(self) -> int:
         return self.transport.fileno()
@@ -196,17 +251,34 @@ class GroundLink:
         self._sendto(self.signing.sign(buf, self.link_id), addr)
 
     # ------------------------------------------------------------------ receiving
-    def receive(self, budget: int) -> list:
-        """At most ``budget`` frames (bad segments count too) as [(message, sender address)]."""
+    def receive(self, budget: int, wall_s: float | None = None) -> list:
+        """At most ``budget`` frames (bad segments count too) as [(message, sender address)];
+        with ``wall_s`` also within the link's allowance (:meth:`ready`)."""
         out = []
         reader = self._reader
+        allowance = self._allowance
+        strangers = self._strangers
         for _ in range(max(0, int(budget))):
+            if wall_s is not None and not allowance.allows(wall_s):
+                break
             if not reader.pending:
                 got = self.transport.recv(1)
                 if not got:
                     break
-                reader.feed(*got[0])
+                data, addr = got[0]
+                if wall_s is not None:
+                    allowance.spend(len(data) // MTU_BYTES)  # a big datagram's read is work too
+                self._stranger_datagram = addr not in self.peers and addr != self.default_peer
+                if wall_s is not None and self._stranger_datagram and not strangers.allows(wall_s):
+                    self.transport.stats["shed"] += 1  # read, dropped unparsed
+                    allowance.spend()
+                    continue
+                reader.feed(data, addr)
             msg = reader.next()
+            if wall_s is not None:
+                allowance.spend()
+                if self._stranger_datagram:
+                    strangers.spend()
             if msg is not None:
                 out.append((msg, reader.addr))
         return out
@@ -255,12 +327,19 @@ class GroundLink:
         if src[0] == self.system_id and src[1] == 1:
             return  # our own heartbeat looped back: not a ground station
         self.expire(wall_s)
-        result = self.peers.heartbeat(addr, src[0], src[1], int(msg.type), wall_s)
+        keyless = not self.signing.active
+        result = self.peers.heartbeat(addr, src[0], src[1], int(msg.type), wall_s, keyless, self.default_peer)
         if result == peers_mod.NEW:
             # (texts of at most 50 characters: one STATUSTEXT, shown whole by every client)
             self.announce(f"{self.name} link: new peer {src[0]}/{src[1]} {addr[0]}:{addr[1]}", _SEVERITY_INFO, None)
+            gone = self.peers.evicted
+            if gone is not None:
+                self.announce(f"{self.name} link: peer {gone.describe()} displaced", _SEVERITY_INFO, None)
         elif result == peers_mod.FULL and self.signing.report(addr, wall_s) is not None:
             self.announce(f"{self.name} link full: refused {addr[0]}:{addr[1]}", _SEVERITY_WARNING, None)
+            # the refused tool hears why, not only the operator (it gets no telemetry to say so)
+            n = len(self.peers)
+            self.announce(f"{self.name} link full ({n} peers): you are refused", _SEVERITY_WARNING, self._view(addr))
 
     def _rejected(self, msg, addr, verdict: str, wall_s: float) -> None:
         n = self.signing.report(addr, wall_s)
@@ -308,7 +387,7 @@ def security_stats(signing: GroundSigning, links, router) -> dict:
     (:class:`GroundSigning`), peers joined / expired / refused (full), the current number of
     peers, and the routing table's evictions."""
     out = dict(signing.stats)
-    for name in ("peers_joined", "peers_expired", "peers_refused"):
+    for name in ("peers_joined", "peers_expired", "peers_refused", "peers_evicted"):
         out[name] = sum(link.peers.stats[name] for link in links)
     out["peers"] = sum(len(link.peers) for link in links)
     out["router_evicted"] = router.evicted

@@ -21,6 +21,12 @@ from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
 from autopilot.core import Autopilot  # noqa: E402
 from autopilot.laws.types import VehicleState  # noqa: E402
+from autopilot.mavlink.ground_link import (  # noqa: E402
+    FRAMES_BURST,
+    FRAMES_PER_DATAGRAM,
+    FRAMES_PER_S,
+    STRANGER_FRAMES_BURST,
+)
 from autopilot.mavlink.node import AutopilotNode  # noqa: E402
 from autopilot.mavlink.signing import GroundSigning  # noqa: E402
 from autopilot.mavlink.transport import Link  # noqa: E402
@@ -28,6 +34,7 @@ from autopilot.param_table import make_param_store  # noqa: E402
 from autopilot.vehicle.commander import FlightState  # noqa: E402
 from autopilot.vehicle.offboard import FRAME_LOCAL_NED, SetpointFields  # noqa: E402
 from sitl_common import signing as sg  # noqa: E402
+from sitl_common.token_bucket import TokenBucket  # noqa: E402
 from sitl_common.vehicle_config import load_vehicle  # noqa: E402
 
 VEHICLE = load_vehicle()
@@ -209,49 +216,117 @@ def test_a_requester_that_never_heartbeats_gets_its_answers_and_no_telemetry(rig
     assert not gcs.take("PARAM_VALUE") and not gcs.take("COMMAND_ACK") and gcs.take(LPN)
 
 
-def test_a_ninth_peer_is_refused_and_silent_peers_expire(rig):
-    first = Station(rig, sock=rig.gcs_sock)
-    others = [Station(rig) for _ in range(8)]  # 7 more fill the table, the 9th is refused
+def test_without_a_key_a_ninth_peer_displaces_the_least_recently_heard_and_silent_peers_expire(rig):
+    first = Station(rig, sock=rig.gcs_sock)  # at the link's default destination: keeps its slot
+    others = [Station(rig) for _ in range(7)]  # 7 more fill the table
     rig.run(0.5, heartbeats=[(first, GCS)] + [(st, GCS) for st in others])
-    for st in others[:7]:
+    for st in others:
         assert st.take(LPN), "a peer gets the telemetry"
-    assert not others[7].take(LPN) and len(rig.link("gcs").peers) == 8
+    assert len(rig.link("gcs").peers) == 8
+    rig.run(0.1, heartbeats=[(st, GCS) for st in others[1:]])  # others[0] is now heard least recently
+    newcomer = Station(rig)
+    rig.run(0.5, heartbeats=[(newcomer, GCS)])
+    assert newcomer.take(LPN) and len(rig.link("gcs").peers) == 8
+    for st in others:
+        st.take()
+    rig.run(0.2)
+    assert not others[0].take(LPN) and all(st.take(LPN) for st in others[1:]) and first.take(LPN)
     texts = first.texts()
-    assert sum("new peer" in t for t in texts) == 8 and any("link full" in t for t in texts), texts
+    assert sum("new peer" in t for t in texts) == 9 and any("displaced" in t for t in texts), texts
     # only `first` keeps heartbeating: after 10 s of silence the others are forgotten
     rig.run(11.0, heartbeats=[(first, GCS)])
     gone = first.texts()
     assert sum(" gone" in t for t in gone) == 7, gone
-    for st in others:
+    for st in others + [newcomer]:
         st.take()
     rig.run(0.5, heartbeats=[(first, GCS)])
-    assert all(not st.take(LPN) for st in others) and first.take(LPN)
-    # and a new one may join again
-    rig.run(0.5, heartbeats=[(first, GCS), (others[7], GCS)])
-    assert others[7].take(LPN)
+    assert all(not st.take(LPN) for st in others + [newcomer]) and first.take(LPN)
 
 
-def test_the_frame_budget_spreads_a_datagram_of_4000_frames_over_polls(rig):
+def test_with_a_key_a_ninth_peer_is_refused_and_told_why(keyed):
+    first = Station(keyed, sock=keyed.gcs_sock, key=KEY)
+    others = [Station(keyed, key=KEY, system=200 + i) for i in range(8)]  # 7 fill the table, the 9th is refused
+    keyed.run(0.5, heartbeats=[(first, GCS)] + [(st, GCS) for st in others])
+    for st in others[:7]:
+        assert st.take(LPN), "a peer gets the telemetry"
+    assert not others[7].take(LPN) and len(keyed.link("gcs").peers) == 8
+    assert any("link full" in t and "refused" in t for t in others[7].texts())
+    texts = first.texts()
+    assert sum("new peer" in t for t in texts) == 8 and any("link full" in t for t in texts), texts
+    keyed.run(11.0, heartbeats=[(first, GCS)])  # the others fall silent and expire
+    keyed.run(0.5, heartbeats=[(first, GCS), (others[7], GCS)])
+    assert others[7].take(LPN)  # and a new one may join again
+
+
+def test_the_frame_budget_spreads_a_datagram_over_polls_and_drops_frames_beyond_the_cap(rig):
     gcs = Station(rig, sock=rig.gcs_sock)
     rig.run(0.1)
     ping = gcs.mav.ping_encode(123, 0, 0, 0)
     one = bytes(ping.pack(gcs.mav))
-    big = one * (65000 // len(one))  # ~2000 frames of one datagram
-    n_frames = len(big) // len(one)
+    big = one * (65000 // len(one))  # thousands of frames in one datagram
     gcs.send_raw(big)
     assert rig.node.poll_gcs() == 16 and rig.node.ground_pending()
     polls = 1
     while rig.node.ground_pending():
         assert rig.node.poll_gcs() <= 16
         polls += 1
-        if polls % 10 == 0:
-            gcs.drain()
-    assert polls == -(-n_frames // 16)
-    assert len(gcs.take("PING")) == n_frames  # every frame answered, none lost
+    assert polls == FRAMES_PER_DATAGRAM // 16
+    assert len(gcs.take("PING")) == FRAMES_PER_DATAGRAM  # the rest of the datagram: dropped unparsed
+    assert rig.link("gcs").over_budget == 1
     garbage = bytes([0xFD, 3]) * 20000  # 40 kB of false starts: bad segments count as frames
+    rig.wall_s += 1.0  # the allowance refills
+    dropped0 = rig.node.dropped
     gcs.send_raw(garbage)
     assert rig.node.poll_gcs() == 0 and rig.node.ground_pending()
-    assert rig.node.dropped == 16
+    assert rig.node.dropped - dropped0 == 16
+
+
+def test_a_link_reads_at_most_its_allowance_per_wall_second(rig):
+    gcs = Station(rig, sock=rig.gcs_sock)
+    rig.run(0.1)
+    rate, burst = FRAMES_PER_S / 20, FRAMES_BURST / 20  # smaller: the socket buffer holds the test's burst
+    rig.link("gcs")._allowance = TokenBucket(rate, burst)
+    rig.wall_s += 1.0
+    ping = gcs.mav.ping_encode(123, 0, 0, 0)
+    ten = bytes(ping.pack(gcs.mav)) * 10
+    n = int(burst) + 40
+    for _ in range(n // 10):  # ten frames per datagram, at one wall instant
+        gcs.send_raw(ten)
+
+    def poll_all() -> int:
+        total = 0
+        for _ in range(1000):  # bounded
+            got = rig.node.poll_gcs()
+            total += got
+            if not got and not rig.node.ground_pending():
+                return total
+        return total
+
+    assert poll_all() == int(burst) and not rig.link("gcs").ready(rig.wall_s)
+    assert rig.link("gcs").wait_s(rig.wall_s) > 0.0
+    rig.wall_s += 40 / rate  # refilled by 40 frames' worth
+    assert poll_all() == 40
+
+
+def test_strangers_share_a_small_allowance_peers_do_not(rig):
+    stranger = Station(rig)  # neither a peer nor the default destination
+    rig.run(0.1)
+    rig.wall_s += 1.0
+    ping = stranger.mav.ping_encode(123, 0, 0, 0)
+    ten = bytes(ping.pack(stranger.mav)) * 10
+    n_datagrams = int(STRANGER_FRAMES_BURST) // 10 + 10
+    for _ in range(n_datagrams):
+        stranger.send_raw(ten)
+    read = sum(rig.node.poll_gcs() for _ in range(200))
+    assert read == int(STRANGER_FRAMES_BURST) and rig.link("gcs").stats["shed"] == 10
+    assert len(stranger.take("PING")) == read
+    # a heartbeat makes it a peer: the link's own allowance from then on
+    rig.wall_s += 1.0
+    stranger.heartbeat(GCS)
+    rig.poll()
+    for _ in range(n_datagrams):
+        stranger.send_raw(ten)
+    assert sum(rig.node.poll_gcs() for _ in range(200)) == 10 * n_datagrams
 
 
 def test_set_message_interval_is_per_link_with_a_floor(rig):
