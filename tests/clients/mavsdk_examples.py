@@ -63,11 +63,16 @@ async def attitude(drone: System) -> None:
     await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.OFFBOARD, 10, "OFFBOARD")
     step("offboard")
     await asyncio.wait_for(drone.offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.7)), 10)
-    pv = await first(drone.telemetry.position_velocity_ned(), lambda p: p.position.down_m < -1.5, 20, "climb")
+    # High enough that the rolled phase (descending at g (1 - cos 30 deg)) cannot reach the ground
+    # however late, in simulated time, a loaded machine lets this script send its next step.
+    pv = await first(drone.telemetry.position_velocity_ned(), lambda p: p.position.down_m < -4.0, 20, "climb")
     step("climbed", down_m=pv.position.down_m)
     await asyncio.wait_for(drone.offboard.set_attitude(Attitude(30.0, 0.0, 0.0, 0.6)), 10)
     att = await first(drone.telemetry.attitude_euler(), lambda a: abs(a.roll_deg - 30.0) < 3.0, 10, "roll 30 deg")
     step("rolled", roll_deg=att.roll_deg)
+    # level again (hover thrust holds the vertical speed), then spin about the vertical by rates
+    await asyncio.wait_for(drone.offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.6)), 10)
+    await first(drone.telemetry.attitude_euler(), lambda a: abs(a.roll_deg) < 3.0, 10, "level")
     await asyncio.wait_for(drone.offboard.set_attitude_rate(AttitudeRate(0.0, 0.0, 30.0, 0.6)), 10)
     rate = await first(
         drone.telemetry.attitude_angular_velocity_body(), lambda w: abs(math.degrees(w.yaw_rad_s) - 30.0) < 3.0,

@@ -3,7 +3,7 @@ written here as mavsdk_examples.py and run in its own process against a fresh ri
 
 Criteria (what each example promises, as PX4 would answer):
 * attitude: actuator-control offboard refused (COMMAND_DENIED: PX4 >= 1.14 has none), attitude
-  offboard entered, climbed above 1.5 m at 70 % thrust, rolled to 30 +- 3 deg, yawed at
+  offboard entered, climbed above 4 m at 70 % thrust, rolled to 30 +- 3 deg, yawed at
   30 +- 3 deg/s on a rate target, HOLD after offboard.stop(), landed and disarmed; our pymavlink
   GCS saw OFFBOARD in the heartbeat.
 * orbit: do_orbit accepted; over 4 s (8 s simulated) the radius stays within 5 +- 0.5 m (the default law, the
@@ -86,7 +86,7 @@ def test_offboard_attitude_rate_and_refused_actuator_control(rig_factory, tmp_pa
         "offboard_stopped", "landed",
     ]  # fmt: skip
     assert steps["actuator_control_refused"]["result"] == "COMMAND_DENIED"
-    assert steps["climbed"]["down_m"] < -1.5
+    assert steps["climbed"]["down_m"] < -4.0
     assert abs(steps["rolled"]["roll_deg"] - 30.0) < 3.0
     assert abs(steps["yaw_rate"]["yaw_deg_s"] - 30.0) < 3.0
     assert OFFBOARD_MODE in modes
