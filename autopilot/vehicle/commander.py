@@ -22,9 +22,10 @@ MISSION    the uploaded items, leg by leg (autopilot.vehicle.mission)
 Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD at the
 current position when armed in the air); takeoff (ARMED -> TAKEOFF -> HOLD at the target);
 set mode Hold / OFFBOARD / Land / Takeoff; land (-> LAND -> DISARMED when landed); disarm (only on
-the ground, unless forced). Automatic: ARMED for COM_DISARM_PRFLT without takeoff -> DISARMED;
-landed (:mod:`autopilot.vehicle.land_detector`) for COM_DISARM_LAND in LAND -> DISARMED; armed
-airborne -> HOLD here ('airborne: holding'), and ARMED on idle confirmed airborne -> the same.
+the ground, unless forced). Automatic: ARMED for COM_DISARM_PRFLT (simulated and wall time)
+without takeoff -> DISARMED; landed (:mod:`autopilot.vehicle.land_detector`) for COM_DISARM_LAND
+in LAND -> DISARMED; armed airborne -> HOLD here ('airborne: holding'), and ARMED on idle
+confirmed airborne -> the same.
 
 Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (hold/land); an
 upload that ends -> HOLD at its end; GCS heartbeats silent for COM_DL_LOSS_T (wall) while in
@@ -87,7 +88,12 @@ PARAMS: tuple[ParamSpec, ...] = (
         "No HIL_SENSOR for this long (wall clock): simulator link lost, system status CRITICAL.",
     ),
     ParamSpec(
-        "COM_DISARM_PRFLT", 10.0, 0.0, 300.0, "s", "Armed on the ground without takeoff this long: disarm; 0 = never."
+        "COM_DISARM_PRFLT",
+        10.0,
+        0.0,
+        300.0,
+        "s",
+        "Armed on the ground without takeoff this long (simulated and wall time): disarm; 0 = never.",
     ),
     ParamSpec(
         "COM_DISARM_LAND", 1.0, 0.1, 20.0, "s", "Landing: still on the ground this long counts as landed, then disarm."
@@ -151,6 +157,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
         self.events: list[tuple[Level, str]] = []
         self.version = 0
         self._since_s = 0.0  # autopilot time the current state began
+        self._armed_wall_s = 0.0  # wall time of the arming into ARMED (COM_DISARM_PRFLT, docs/clocks.md)
         self._still_since_s: float | None = None
         self._takeoff_target: np.ndarray | None = None
         self.failsafes = LinkFailsafes(params)
@@ -273,6 +280,7 @@ class Commander(AutoModes, ManualMode, MissionMode):
             self._event(Level.WARNING, "armed in flight: holding position")
         else:
             self.selected_offboard = False
+            self._armed_wall_s = wall_s
             self._enter(FlightState.ARMED, now_s, None)
             self._event(Level.INFO, "armed")
         return ACCEPTED
@@ -533,7 +541,9 @@ class Commander(AutoModes, ManualMode, MissionMode):
                 self._home_on_ground = False
                 self._hold_here(now_s, v)
                 self._event(Level.WARNING, "airborne: holding")
-            elif limit > 0 and now_s - self._since_s > limit:
+            elif limit > 0 and now_s - self._since_s > limit and wall_s - self._armed_wall_s > limit:
+                # waits for an operator's takeoff: on both clocks, so that it fires neither early
+                # at a high speed factor nor while simulated time stands still (docs/clocks.md)
                 self._disarm(now_s, f"auto-disarm: no takeoff within {limit:g} s")
         elif s is FlightState.TAKEOFF and v is not None:
             end = self.trajectory.t_end_s

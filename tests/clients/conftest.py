@@ -3,7 +3,7 @@
 The clients are a test extra (``mavsdk-grpc``, ``MAVProxy``); a test whose client is not
 importable is skipped with the reason. The rigs run the simulator at a modest speed (``--speed
 2``): the clients keep wall-clock timeouts (MAVSDK's offboard wants an OFFBOARD heartbeat within
-~3 s of wall time, and COM_DISARM_PRFLT counts simulated time between arming and takeoff).
+~3 s of wall time).
 """
 
 from __future__ import annotations

@@ -167,14 +167,35 @@ def test_land_and_disarm_edge_cases(c):
 
 def test_auto_disarm_without_takeoff(c, params):
     c.arm(0.0, 0.0, vs())
-    c.update(9.9, 0.0, vs())
+    c.update(9.9, 9.9, vs())
     assert c.armed
-    c.update(10.1, 0.0, vs())
+    c.update(10.1, 10.1, vs())
     assert not c.armed
     params.set("COM_DISARM_PRFLT", 0)
-    c.arm(20.0, 0.0, vs())
-    c.update(1000.0, 0.0, vs())
+    c.arm(20.0, 20.0, vs())
+    c.update(1000.0, 1000.0, vs())
     assert c.armed  # 0 = never
+
+
+@pytest.mark.parametrize("speed", [50.0, 0.0])  # 50x real time (PX4 SIH's factor); 0: paused
+def test_auto_disarm_waits_for_both_clocks(c, speed):
+    """COM_DISARM_PRFLT waits for the operator's takeoff: at 50x real time 10 s of simulated time
+    are 0.2 s of wall time, too short for a person (PX4 and ArduPilot count simulated time there);
+    while the simulator is paused, simulated time stands still and the vehicle has not waited."""
+
+    def step(wall_s):  # the autopilot clock at a speed factor, 0 = paused at t = 5 s
+        c.update(5.0 + speed * wall_s, 100.0 + wall_s, vs())
+
+    c.arm(5.0, 100.0, vs())
+    step(1.0)  # 50x: 55 s of simulated time; paused: 1 s of wall time
+    assert c.armed
+    step(9.9)
+    assert c.armed
+    step(10.1)
+    assert c.armed is (speed == 0.0)  # paused: 0 s of simulated time yet
+    if speed == 0.0:
+        c.update(15.2, 111.0, vs())  # running again: 10.2 s of simulated time since the arming
+        assert not c.armed
 
 
 def test_arming_while_moving_holds_in_the_air(c):
