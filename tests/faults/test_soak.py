@@ -74,6 +74,7 @@ def _ints(pattern: str, text: str) -> int:
 
 
 @pytest.mark.skipif(SOAK_SIM_S <= 0, reason="soak: make faults (FAULTS_FULL=1) or SOAK_SIM_S=<simulated seconds>")
+@pytest.mark.timeout(300 + WALL_PER_SIM * SOAK_SIM_S)  # the loop's own bound comes first
 def test_soak_speed_max_mavsdk_and_gcs(tmp_path, figures):
     pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test extra)")
     rig = start_rig(tmp_path / "rig", ("--speed", "max"))
