@@ -22,7 +22,8 @@ callgrind dumps (``--dump-before=getppid``: every ``os.getppid()`` call closes a
 - ``exchange``: replica 1 runs whole exchanges and records the datagrams both ways;
 - ``simulator``: replica 2's simulator side alone, answered by the recorded replies;
 - ``autopilot``: replica 3's autopilot side alone, fed the recorded state datagrams;
-  (both replayed sides are checked to produce the recorded bytes: the same flight)
+  (both replayed sides are checked to produce what was recorded: the simulator the same
+  bytes, the autopilot the same reply payloads; the same flight)
 - ``pymavlink_sim_encode`` / ``pymavlink_autopilot`` / ``pymavlink_sim_decode``: the bare
   exchange of ``bench/udp_floor.py`` (ODOMETRY + HIL_STATE_QUATERNION + HIL_SENSOR encoded by
   pymavlink, parsed by ``parse_buffer``, HIL_ACTUATOR_CONTROLS back and parsed) split the same
@@ -259,7 +260,9 @@ def child(n: int) -> int:
     checks = {
         "n": n,
         "simulator_replay_same_bytes": b.to_ap == a.to_ap,
-        "autopilot_replay_same_bytes": c.to_sim == a.to_sim,
+        # payloads (not the sequence byte and CRC): frames sent on wall-clock timing (throttled
+        # texts) shift the node's one MAVLink sequence counter, and under callgrind wall time runs slowly
+        "autopilot_replay_same_replies": [d[10:-2] for d in c.to_sim] == [d[10:-2] for d in a.to_sim],
         "state_datagrams": len(a.to_ap),
         "replies": len(a.to_sim),
         "bare_reply_ok": ok_decode,

@@ -44,6 +44,6 @@ def test_guard_flags_growth_over_ten_percent_only():
 def test_instructions_per_exchange_within_ten_percent_of_the_baseline():
     baseline = json.loads(instructions.BASELINE.read_text())
     result = instructions.measure(baseline["n_exchanges"])
-    assert result["checks"]["simulator_replay_same_bytes"] and result["checks"]["autopilot_replay_same_bytes"]
+    assert result["checks"]["simulator_replay_same_bytes"] and result["checks"]["autopilot_replay_same_replies"]
     bad = instructions.check(result, baseline)
     assert bad == [], "; ".join(bad) + f"\nmeasured: {json.dumps(result['instructions_per_exchange'])}"
