@@ -194,7 +194,9 @@ class Runner:
                 self._gc.maybe_collect(wall)
         self._next_link_check = wall + LINK_CHECK_S
         if cmd.sim_ok and wall - self._last_hil_wall > float(ap.params["COM_SIM_LOSS_T"]):
-            cmd.set_sim_link(False)
+            self._service_sim()  # our own stall (a loaded machine) is not the simulator's silence: read first
+            if wall - self._last_hil_wall > float(ap.params["COM_SIM_LOSS_T"]):
+                cmd.set_sim_link(False)
         cmd.check_links(ap.now_s, wall)
         node.housekeeping()
         if wall >= self._next_flush:

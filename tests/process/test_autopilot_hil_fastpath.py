@@ -217,3 +217,31 @@ def test_loop_timing_goes_out_as_named_value_floats_and_sys_status_load(rig):
     rig.ap.stats["load_permille"] = 250
     (status,) = mavlink2.MAVLink(None).parse_buffer(rig.node.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS)[0])
     assert status.load == 250
+
+
+def test_an_autopilot_stall_is_not_a_simulator_link_loss(rig):
+    """COM_SIM_LOSS_T judges the simulator's silence on wall time; when the autopilot itself was
+    not scheduled for longer (a loaded machine: the soak of tests/faults saw it), the state that
+    waits in its socket is read before the verdict. With nothing waiting, the loss is declared."""
+    from autopilot.loop import Runner
+
+    clock = type("C", (), {"now": 0.0, "monotonic": lambda self: self.now})()
+    runner = Runner(rig.ap, rig.node, clock)
+    rig.ap.commander.set_sim_link(True)
+    rig.send(
+        b"".join(rig.state_frames(4_000, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0, 0, 0), (0, 0, 0), (0, 0, -9.8)))
+    )
+    runner._service_sim()  # the first state: the link is up at wall 0
+    assert runner._last_hil_wall == 0.0 and rig.ap.commander.sim_ok
+    rig.send(
+        b"".join(rig.state_frames(8_000, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0, 0, 0), (0, 0, 0), (0, 0, -9.8)))
+    )
+    import select
+
+    select.select([rig.link.sock], [], [], 2.0)  # it has arrived, unread: the autopilot "stalled"
+    clock.now = 2.0  # wall time since the last state: far beyond COM_SIM_LOSS_T (0.5 s)
+    runner._housekeeping(clock.now)
+    assert rig.ap.commander.sim_ok and rig.ap.now_s == pytest.approx(0.008)  # read, stepped, still up
+    clock.now = 4.0  # now the simulator is silent: nothing waits
+    runner._housekeeping(clock.now)
+    assert not rig.ap.commander.sim_ok
