@@ -17,10 +17,11 @@ Criteria, all judged on simulated time or on counts:
   time-stamped stream on the GCS link is its default rate x the simulated duration (0.5 % + 2).
 
 Size: ``SOAK_SIM_S`` simulated seconds (``make faults``, FAULTS_FULL=1: 3600 s, one hour);
-skipped otherwise unless ``SOAK_SIM_S`` is set (e.g. 180 for a reduced run, ~1 min of wall time):
-too long for ``make test``. The battery is given 1000 Ah (its maximum) (an hour of hover on the default 10 Ah
-pack would end in the battery failsafe, which is right, and not what this test looks for). The
-figures are printed (pytest -s) and written to ``FAULTS_FIGURES`` when set.
+skipped otherwise unless ``SOAK_SIM_S`` is set (e.g. 120 for a reduced run, ~40 s of wall time):
+too long for ``make test`` (the hour: 12-25 min of wall time). The battery is given 1000 Ah,
+its maximum (an hour of hover on the default 10 Ah pack would end in the battery failsafe, which
+is right, and not what this test looks for). The figures are printed (pytest -s) and written to
+``FAULTS_FIGURES`` when set.
 """
 
 from __future__ import annotations
@@ -82,16 +83,7 @@ def test_soak_speed_max_mavsdk_and_gcs(tmp_path, figures):
     stop_file = tmp_path / "stop"
     wall0 = time.monotonic()
     try:
-        assert abs(gcs.set_param("SIM_BAT_CAP_AH", 1000.0, SIM_COMP).param_value - 1000.0) < 1e-3
-        for name in OFF:
-            gcs.command_long(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, getattr(mavlink2, f"MAVLINK_MSG_ID_{name}"), -1)
-        proc = Proc(
-            "mavsdk",
-            [sys.executable, str(SCRIPT), "--api-port", str(rig.ports.api), "--grpc-port", str(_free_tcp_port()),
-             "--stop-file", str(stop_file)],
-            tmp_path,
-        )  # fmt: skip
-        rig.procs.append(proc)
+        # watched from the start: a link-lost text during the set-up counts too
         stamped = {n: [] for n in STAMPED}
         unstamped = {n: [] for n in UNSTAMPED}  # the autopilot clock of the newest stamped message
         clock = {"t": 0.0}
@@ -112,6 +104,16 @@ def test_soak_speed_max_mavsdk_and_gcs(tmp_path, figures):
                 texts.append((clock["t"], m.severity, m.text))
 
         gcs.observers.append(observe)
+        assert abs(gcs.set_param("SIM_BAT_CAP_AH", 1000.0, SIM_COMP).param_value - 1000.0) < 1e-3
+        for name in OFF:
+            gcs.command_long(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, getattr(mavlink2, f"MAVLINK_MSG_ID_{name}"), -1)
+        proc = Proc(
+            "mavsdk",
+            [sys.executable, str(SCRIPT), "--api-port", str(rig.ports.api), "--grpc-port", str(_free_tcp_port()),
+             "--stop-file", str(stop_file)],
+            tmp_path,
+        )  # fmt: skip
+        rig.procs.append(proc)
         t_start = None
         deadline = time.monotonic() + 120.0 + WALL_PER_SIM * SOAK_SIM_S
         while proc.alive and time.monotonic() < deadline:
