@@ -79,6 +79,7 @@ import numpy as np
 
 from autopilot.laws.controllers.paper import PaperController, paper_law
 from autopilot.laws.disturbance_observer import observer_correct, observer_predict
+from autopilot.laws.rate_feedforward import desired_rate_update, rate_feedforward_torque
 from autopilot.laws.trajectory import Trajectory, interpolate_into
 from autopilot.laws.types import ControlOutput, VehicleState
 from sitl_common.jit import njit
@@ -162,6 +163,16 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "ADA_FXY_MAX", 2.0, 0.0, 20.0, "m/s^2", "Bound of each component of the estimated horizontal disturbance."
     ),
+    ParamSpec(
+        "ADA_WFF_W",
+        20.0,
+        0.0,
+        200.0,
+        "rad/s",
+        "Angular-rate feed-forward of eq. (15) (docs/torque-rejection.md section 6): bandwidth of the low-pass on "
+        "R_d's rate Omega_d (finite difference of R_d); 0 = off (eq. (15) as printed); up to 0.5 / control period.",
+    ),
+    ParamSpec("ADA_WFF_MAX", 2.0, 0.0, 20.0, "rad/s", "Bound of the norm of the fed-forward desired rate Omega_d."),
 )
 
 # Layout of the adaptive memory array (one float64 array, updated in place by the kernel).
@@ -184,7 +195,11 @@ M_VXYHAT = 23  # observer's horizontal velocity [m/s], 2 entries
 M_DXY = 25  # estimated horizontal disturbance acceleration [m/s^2], 2 entries
 M_EXY = 27  # the last innovation v_xy - vhat_xy [m/s], 2 entries
 M_UXY = 29  # horizontal specific thrust of the previous period, f / m_c (R e3)_xy [m/s^2], 2 entries
-M_SIZE = 31
+# angular-rate feed-forward (docs/torque-rejection.md section 6)
+M_RD = 31  # R_d of the previous period, row-major, 9 entries
+M_WD = 40  # low-passed Omega_d [rad/s], desired body frame, 3 entries
+M_RD_READY = 43  # 1.0 once M_RD holds a previous R_d
+M_SIZE = 44
 
 _LEVEL_R22 = 0.5  # learn only within 60 deg of level
 FF_OFF, FF_PATH, FF_FULL = 0, 1, 2
@@ -414,6 +429,8 @@ def paper_adaptive_law(
     gain_L_xy,
     dxy_max,
     gate_xy,
+    alpha_wff,
+    wff_max,
 ):
     """Estimator + integral update, then the paper's law with ``m_hat`` and ``a_I + a_ff``, minus
     the estimated body torque disturbance; one call.
@@ -423,7 +440,9 @@ def paper_adaptive_law(
     and ``tq_max_nm`` [N m]: the torque observer (:func:`torque_update`); ``gamma_t = 0`` turns it
     off and leaves eq. (17)'s torque untouched. ``gamma_xy``, ``gain_L_xy``, ``dxy_max`` [m/s^2]:
     the horizontal force observer (:func:`lateral_update`), likewise off with ``gamma_xy = 0``;
-    ``gate_xy`` in [0, 1] scales what of its estimate is cancelled (:func:`path_gate`).
+    ``gate_xy`` in [0, 1] scales what of its estimate is cancelled (:func:`path_gate`), and, likewise,
+    the angular-rate feed-forward (:mod:`autopilot.laws.rate_feedforward`; ``alpha_wff`` its
+    low-pass factor ``1 - exp(-w_f dt)``, 0 = off, eq. (15) untouched; ``wff_max`` [rad/s] its bound).
 
     Returns ``(thrust_n, torque_frd_nm, R_d, attitude error angle, m_hat_kg)``.
     """
@@ -452,6 +471,12 @@ def paper_adaptive_law(
         bias,
         project_thrust,
     )
+    if alpha_wff > 0.0:
+        # (RF-1): track R_d's own rate; added before the torque observer sees the command
+        mem[M_RD_READY] = desired_rate_update(
+            mem[M_RD : M_RD + 9], mem[M_WD : M_WD + 3], mem[M_RD_READY], R_d, dt_s, alpha_wff, wff_max
+        )
+        rate_feedforward_torque(R, R_d, mem[M_WD : M_WD + 3], inertia_kg_m2, k_w, gate_xy, tau)
     if gamma_t > 0.0:
         # certainty equivalence (TR-3): cancel the estimated disturbance torque
         for i in range(3):
@@ -502,12 +527,18 @@ class PaperAdaptiveController(PaperController):
         self._gamma_xy = w_xy * w_xy
         self._gain_L_xy = 2.0 * w_xy
         self._dxy_max = float(p["ADA_FXY_MAX"])
+        w_f = min(float(p["ADA_WFF_W"]), _OBS_WDT_MAX / self.dt_s)
+        self._alpha_wff = 1.0 - math.exp(-w_f * self.dt_s)
+        self._wff_max = float(p["ADA_WFF_MAX"])
         if getattr(self, "_mem", None) is not None:
             if w_t == 0.0:
                 self._mem[M_TQHAT : M_TQHAT + 3] = 0.0  # off: nothing left to apply when turned on again
             np.clip(self._mem[M_TQHAT : M_TQHAT + 3], -self._tq_max, self._tq_max, out=self._mem[M_TQHAT : M_TQHAT + 3])
             if w_xy == 0.0:
                 self._mem[M_DXY : M_DXY + 2] = 0.0
+            if w_f == 0.0:
+                self._mem[M_WD : M_WD + 3] = 0.0
+                self._mem[M_RD_READY] = 0.0
             np.clip(self._mem[M_DXY : M_DXY + 2], -self._dxy_max, self._dxy_max, out=self._mem[M_DXY : M_DXY + 2])
             # keep the estimate, inside the (possibly new) bounds
             self._mem[M_THETA] = min(self._theta_max, max(self._theta_min, self._mem[M_THETA]))
@@ -570,6 +601,11 @@ class PaperAdaptiveController(PaperController):
                 mem[M_TQCMD : M_TQCMD + 3] = tau
 
     @property
+    def desired_rate_rad_s(self) -> np.ndarray:
+        """Omega_d [rad/s], desired body frame: the low-passed rate of R_d fed forward (zeros when off)."""
+        return self._mem[M_WD : M_WD + 3].copy()
+
+    @property
     def feedforward_accel_ned_m_s2(self) -> np.ndarray:
         """a_ff [m/s^2], NED, the acceleration feed-forward of the last update (zeros when off)."""
         return self._ff.copy()
@@ -597,7 +633,7 @@ class PaperAdaptiveController(PaperController):
             self._ff,
         )
         gate = 1.0
-        if self._gamma_xy > 0.0:
+        if self._gamma_xy > 0.0 or self._alpha_wff > 0.0:
             gate = path_gate(t, pos, vel, acc, jerk, yaw, n, ref.t1_s, self._ff_amax, self._ff_buf)
         f, tau, R_d, angle, _ = paper_adaptive_law(
             self._mem,
@@ -630,5 +666,7 @@ class PaperAdaptiveController(PaperController):
             self._gain_L_xy,
             self._dxy_max,
             gate,
+            self._alpha_wff,
+            self._wff_max,
         )
         return ControlOutput(f, tau, R_d, angle, ref.v1_ned_m_s, ref.x_ref_ned_m, ref.t1_s)
