@@ -69,7 +69,8 @@ def test_paper_law_flies_the_offset_circle_of_the_formula(tmp_path, k_p):
 def test_feedforward_removes_the_offset_and_off_brings_it_back(tmp_path):
     """Today's paper-1 (eq. (29), untethered; issue 13 names it paper-1-free): with the
     feed-forward the path error is below 2 cm, a twentieth of the formula's offset; with
-    ADA_FF = 0 the offset of the formula is back, the same as the paper law's."""
+    ADA_FF = 0 (and the angular-rate feed-forward off, ADA_WFF_W = 0) the offset of the formula is
+    back, the same as the paper law's."""
     sc = circle_scenario(tmp_path, "paper-1-free-copy", math.pi / 4)
     e_pred = predicted_offset_m(R * math.pi / 4)  # 0.35 m
     on = run_scenario(sc, "paper-adaptive")
@@ -77,7 +78,7 @@ def test_feedforward_removes_the_offset_and_off_brings_it_back(tmp_path):
     assert not m_on["diverged"]
     assert m_on["path_err_final_m"] < 0.02
     assert abs(radial(on)[0]) < e_pred / 20.0
-    off = run_scenario(sc, "paper-adaptive", params={"ADA_FF": 0})
+    off = run_scenario(sc, "paper-adaptive", params={"ADA_FF": 0, "ADA_WFF_W": 0})
     e_off, speed_off = radial(off)
     assert e_off == pytest.approx(predicted_offset_m(speed_off), rel=0.03)
     assert e_off == pytest.approx(radial(run_scenario(sc, "paper"))[0], abs=1e-3)

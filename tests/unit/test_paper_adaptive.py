@@ -132,6 +132,9 @@ def test_kernel_matches_python_source():
         mem[4] = 45.0
         mem[10] = 0.9
         mem[11:31] = rng.normal(0, 1, 20)  # the observers' states
+        mem[31:40] = np.eye(3).ravel()  # the previous R_d of the rate feed-forward, ...
+        mem[40:43] = rng.normal(0, 0.1, 3)  # ... its filtered Omega_d, and ready
+        mem[43] = 1.0
         args = (
             rng.normal(0, 3, 3),
             rng.normal(0, 3, 3),
@@ -162,6 +165,8 @@ def test_kernel_matches_python_source():
             10.0,
             2.0,
             0.7,
+            0.077,  # angular-rate feed-forward: low-pass factor, bound [rad/s]
+            2.0,
         )
         m1, m2 = mem.copy(), mem.copy()
         for a, b in zip(paper_adaptive_law(m1, *args), paper_adaptive_law.py_func(m2, *args)):
