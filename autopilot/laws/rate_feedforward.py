@@ -8,12 +8,14 @@ desired attitude's own rate ``Omega_d`` (``R_d' = R_d hat(Omega_d)``); here it i
     w_d = k_R e_R + R_e Omega_d,      R_e = R^T R_d                                     (RF-1)
 
 (``R_e Omega_d`` is ``Omega_d`` expressed in the body frame). ``Omega_d`` is the finite difference of
-the desired attitude over one control period, low-passed at ``w_f``:
+a reference attitude ``R_ref`` over one control period, low-passed at ``w_f``:
 
-    Omega_raw = log(R_d,prev^T R_d)^vee / dt,   Omega_d += (1 - exp(-w_f dt)) (Omega_raw - Omega_d)   (RF-2)
+    Omega_raw = log(R_ref,prev^T R_ref)^vee / dt,   Omega_d += (1 - exp(-w_f dt)) (Omega_raw - Omega_d)  (RF-2)
 
-with its norm bounded by ``w_max`` [rad/s]. Pure functions on arrays (no state besides the caller's
-memory slices); frames: ``R``, ``R_d`` body FRD -> NED, ``Omega_d`` in the desired body frame.
+with its norm bounded by ``w_max`` [rad/s]. The caller chooses ``R_ref`` (paper-adaptive: the attitude
+of a_d's feed-forward part, docs/torque-rejection.md section 6) and passes it as ``R_d`` here.
+Pure functions on arrays (no state besides the caller's memory slices); frames: ``R``, ``R_d`` body
+FRD -> NED, ``Omega_d`` in the frame of ``R_d``.
 """
 
 from __future__ import annotations

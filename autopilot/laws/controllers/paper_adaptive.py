@@ -79,6 +79,7 @@ import numpy as np
 
 from autopilot.laws.controllers.paper import PaperController, paper_law
 from autopilot.laws.disturbance_observer import observer_correct, observer_predict
+from autopilot.laws.position_control import position_control
 from autopilot.laws.rate_feedforward import desired_rate_update, rate_feedforward_torque
 from autopilot.laws.trajectory import Trajectory, interpolate_into
 from autopilot.laws.types import ControlOutput, VehicleState
@@ -169,8 +170,8 @@ PARAMS: tuple[ParamSpec, ...] = (
         0.0,
         200.0,
         "rad/s",
-        "Angular-rate feed-forward of eq. (15) (docs/torque-rejection.md section 6): bandwidth of the low-pass on "
-        "R_d's rate Omega_d (finite difference of R_d); 0 = off (eq. (15) as printed); up to 0.5 / control period.",
+        "Angular-rate feed-forward of eq. (15) (docs/torque-rejection.md section 6): bandwidth of the low-pass "
+        "on the reference attitude's rate Omega_d; 0 = off (eq. (15) as printed); up to 0.5 / control period.",
     ),
     ParamSpec("ADA_WFF_MAX", 2.0, 0.0, 20.0, "rad/s", "Bound of the norm of the fed-forward desired rate Omega_d."),
 )
@@ -472,11 +473,16 @@ def paper_adaptive_law(
         project_thrust,
     )
     if alpha_wff > 0.0:
-        # (RF-1): track R_d's own rate; added before the torque observer sees the command
-        mem[M_RD_READY] = desired_rate_update(
-            mem[M_RD : M_RD + 9], mem[M_WD : M_WD + 3], mem[M_RD_READY], R_d, dt_s, alpha_wff, wff_max
+        # (RF-1), added before the torque observer sees the command. Omega_d is the rate of R_ref, the
+        # attitude eq. (10)-(11) give to a_d's feed-forward part alone (a_d without eq. (20)'s feedback
+        # k_v (v1 - v)): the path's turning, not the loop's own transients or its sensor noise
+        _, R_ref, _ = position_control(
+            velocity_ned_m_s, velocity_ned_m_s, R, yaw_rad, m_hat, gravity_m_s2, k_v, bias, project_thrust
         )
-        rate_feedforward_torque(R, R_d, mem[M_WD : M_WD + 3], inertia_kg_m2, k_w, gate_xy, tau)
+        mem[M_RD_READY] = desired_rate_update(
+            mem[M_RD : M_RD + 9], mem[M_WD : M_WD + 3], mem[M_RD_READY], R_ref, dt_s, alpha_wff, wff_max
+        )
+        rate_feedforward_torque(R, R_ref, mem[M_WD : M_WD + 3], inertia_kg_m2, k_w, gate_xy, tau)
     if gamma_t > 0.0:
         # certainty equivalence (TR-3): cancel the estimated disturbance torque
         for i in range(3):
@@ -602,7 +608,7 @@ class PaperAdaptiveController(PaperController):
 
     @property
     def desired_rate_rad_s(self) -> np.ndarray:
-        """Omega_d [rad/s], desired body frame: the low-passed rate of R_d fed forward (zeros when off)."""
+        """Omega_d [rad/s]: the low-passed rate of the reference attitude fed forward (zeros when off)."""
         return self._mem[M_WD : M_WD + 3].copy()
 
     @property
