@@ -28,12 +28,13 @@ from autopilot.laws.trajectory import Trajectory
 # - LEE_LIMITS 0: the baselines as published. The paper compares its law with Lee et al. 2010 and
 #   a PID; with its set-point limits Lee cannot fly the 10.5 m/s tethered circle (paper-2a:
 #   2.0 m/s, its 55 m/s^2 centripetal feed-forward held to 15) and recovers from the flip in 9.2 s
-#   instead of 4.2 s (paper-3).
+#   instead of 4.2 s (paper-3). PID_ACC_LIMITS 0 likewise: PID's acceleration limits (issue 26)
+#   are newer than its published results (its tilt and velocity limits are part of them).
 # - FD_ACT 0: the failure detector tells (STATUSTEXT, the report's list) but does not disarm, nor
 #   refuse to arm tilted: a pre-roll holds the vehicle as the ground would, so a run with one
 #   counts as begun on the ground, and paper-2a-realistic's 80 deg tilt in its first second (the
 #   paper's law, every time) would end the run.
-SCENARIO_PARAMS: dict[str, int] = {"LEE_LIMITS": 0, "FD_ACT": 0}
+SCENARIO_PARAMS: dict[str, int] = {"LEE_LIMITS": 0, "PID_ACC_LIMITS": 0, "FD_ACT": 0}
 
 
 class UploadSamples(NamedTuple):

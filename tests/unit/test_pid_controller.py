@@ -102,8 +102,11 @@ def test_flip_recovery_rights_itself_first_with_thrust_near_idle(actuator):
     long (g t_r^2 / 2 = 3.4 m, g t_r = 8.1 m/s) stopped at a net >= 1 g (the vertical loop asks
     for T_z > 2 g at that speed error, the rotors give 4.1 g) adds (g t_r)^2 / (2 g): the position
     error stays below g t_r^2 = 6.7 m (the unfixed cascade diverged with the ideal actuator and
-    fell 18 m with rotors). The velocity integrators learn nothing while the thrust is cut."""
-    ctrl = PidController(MODEL, {}, DT)
+    fell 18 m with rotors). The velocity integrators learn nothing while the thrust is cut.
+    The baseline as published (paper-3 flies it so): PID_ACC_LIMITS 0. With them on the flip is
+    recovered the same way, the last centimetres more slowly (measured: 0.11 m left at 6 s with
+    rotors, against < 0.1 m)."""
+    ctrl = PidController(MODEL, {"PID_ACC_LIMITS": 0}, DT)
     tilt, thrust, vel_i = [], [], []
 
     def record(state, out):
@@ -130,15 +133,22 @@ def test_flip_recovery_rights_itself_first_with_thrust_near_idle(actuator):
 
 
 # ------------------------------------------------------------------------ integrators, limits
-def test_tilt_limit_and_conditional_integration():
-    """Far from the setpoint horizontally the tilt limit clips the acceleration; the horizontal
-    integrator must not wind up while its error pushes into the limit."""
-    ctrl = PidController(MODEL, {}, DT)
+@pytest.mark.parametrize("acc_limits", [0, 1])
+def test_tilt_limit_and_conditional_integration(acc_limits):
+    """Far from the setpoint horizontally the tilt limit clips the acceleration (with the
+    acceleration limits on, PID_ACC_HOR_MAX = 15 m/s^2 does first: a 57 deg tilt at 1 g); the
+    horizontal integrator must not wind up while its error pushes into either limit."""
+    ctrl = PidController(MODEL, {"PID_ACC_LIMITS": acc_limits}, DT)
     traj = Trajectory.hold((50.0, 0.0, -1.0))
     for k in range(200):
         out = ctrl.update(still(k * DT), traj)
     tilt = math.acos(out.R_desired[2, 2])
-    assert tilt == pytest.approx(DEFAULTS["PID_TILT_MAX"], abs=1e-9)
+    if acc_limits:
+        a = acceleration_setpoint(out)
+        assert math.hypot(a[0], a[1]) == pytest.approx(DEFAULTS["PID_ACC_HOR_MAX"], rel=1e-9)
+        assert tilt < DEFAULTS["PID_TILT_MAX"]
+    else:
+        assert tilt == pytest.approx(DEFAULTS["PID_TILT_MAX"], abs=1e-9)
     np.testing.assert_array_equal(ctrl.velocity_integrator_m_s2[:2], 0.0)
 
 
@@ -231,3 +241,37 @@ def test_configure_rereads_gains_and_rejects_bad_values():
         ctrl.configure({"PID_POS_XY_P": 2.0, "PID_TILT_MAX": 2.0})
     assert ctrl.update(still(2 * DT), traj).v_desired_ned_m_s[0] == pytest.approx(0.5)  # unchanged
     assert all(p.name.startswith("PID_") and len(p.name) <= 16 and p.description for p in PARAMS)
+
+
+def test_within_the_acceleration_limits_the_cascade_is_unchanged_bit_for_bit_and_beyond_them_held():
+    """PID_ACC_LIMITS acts only where a limit is reached: near the reference the limited cascade
+    returns exactly the unlimited command (and the same memory); 2 m off at full speed the
+    horizontal acceleration set-point is held to PID_ACC_HOR_MAX (issue 26)."""
+    traj = Trajectory.circle(2.0, 1.0, duration_s=20.0)
+    a, b = PidController(MODEL, {}, DT), PidController(MODEL, {"PID_ACC_LIMITS": 0}, DT)
+    for k in range(50):
+        t = 1.0 + k * DT
+        ref = traj.sample(t)
+        s = VehicleState(t, ref.position_ned_m + 0.05, ref.velocity_ned_m_s, np.array([1.0, 0, 0, 0]), np.zeros(3))
+        oa, ob = a.update(s, traj), b.update(s, traj)
+        assert oa.thrust_n == ob.thrust_n
+        np.testing.assert_array_equal(oa.torque_frd_nm, ob.torque_frd_nm)
+        np.testing.assert_array_equal(oa.R_desired, ob.R_desired)
+    np.testing.assert_array_equal(a._mem, b._mem)
+    lim = PidController(MODEL, {"PID_ACC_HOR_MAX": 3.0}, DT)
+    off = PidController(MODEL, {"PID_ACC_HOR_MAX": 3.0, "PID_ACC_LIMITS": 0}, DT)
+    far = still(x=(0.0, 0.0, -3.0))
+    circle = Trajectory.circle(2.0, 1.0, center_ned_m=(0.0, 0.0, -3.0), duration_s=20.0)
+    a_lim = acceleration_setpoint(lim.update(far, circle))
+    a_off = acceleration_setpoint(off.update(far, circle))
+    assert math.hypot(a_lim[0], a_lim[1]) == pytest.approx(3.0, rel=1e-9)
+    assert math.hypot(a_off[0], a_off[1]) > 5.0  # what the limit held
+    up = PidController(MODEL, {"PID_ACC_UP_MAX": 2.0}, DT)
+    a_up = acceleration_setpoint(up.update(still(x=(0.0, 0.0, 0.0)), Trajectory.hold((0.0, 0.0, -5.0))))
+    assert a_up[2] == pytest.approx(-2.0, rel=1e-9)
+
+
+def test_scenario_runs_fly_pid_as_published():
+    from gcs_tools.scenario_flight import SCENARIO_PARAMS
+
+    assert SCENARIO_PARAMS["PID_ACC_LIMITS"] == 0 and DEFAULTS["PID_ACC_LIMITS"] == 1

@@ -5,7 +5,8 @@ mc_att_control + mc_rate_control), in SI units.
 
     position P      v_sp = v_d(t) + K_p,pos (x_d(t) - x)               clamped to the speed limits
     velocity PID    a_sp = a_d(t) (x PID_ACC_FF) + K_p e_v + I - K_d dv/dt   (D on measurement)
-    thrust vector   T = g e3 - a_sp (specific force along body z), tilt limit and T_z >= 0.1 g;
+    acceleration    a_lim = a_sp clamped to PID_ACC_HOR_MAX, PID_ACC_UP_MAX, PID_ACC_DN_MAX (PID_ACC_LIMITS 1)
+    thrust vector   T = g e3 - a_lim (specific force along body z), tilt limit and T_z >= 0.1 g;
                     b_3d = T / |T|; R_d from b_3d and b_1d = [cos yaw, sin yaw, 0]
                     (the same construction as Lee's law)
     thrust          f = m |T| clamp(cos(tilt) / cos(PID_TILT_MAX), 0, 1),  cos(tilt) = (R e3) . e3
@@ -21,6 +22,17 @@ beyond: the vehicle rights itself first with the thrust near idle (rotors: what 
 torque needs), then climbs. With the default 60 deg limit the factor is ArduPilot's "inverted
 factor" clamp(2 cos(tilt), 0, 1) (AC_AttitudeControl_Multi, angle boost). Within the tilt limit
 nothing changes, so normal flight is unaffected. (PX4 applies |T| whatever the attitude.)
+
+Set-point limits (issue 26, PX4's MPC_*): tilt (``PID_TILT_MAX``, MPC_TILTMAX_AIR), velocity
+(``PID_XY_VEL_MAX``, ``PID_Z_VEL_MAX``) and minimum vertical thrust have always been part of this
+baseline, and the results in docs/ were flown with them; the acceleration limits
+(``PID_ACC_HOR_MAX``, ``PID_ACC_UP_MAX``, ``PID_ACC_DN_MAX``, PX4's MPC_ACC_HOR_MAX /
+MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX) are new and switched by ``PID_ACC_LIMITS`` (scenario runs set
+it 0, as they set LEE_LIMITS 0, so published results do not move). Within them the cascade is
+unchanged bit for bit. Why PID_* and LEE_* rather than one shared MPC_* set: the two baselines
+were published with different limits (PID 60 deg, Lee 45 deg; PID's limits always on, Lee's
+switched), so one shared set would change one baseline's defaults and results; each law declares
+its own once, with the same defaults where they mean the same thing (the acceleration limits).
 
 Anti-windup: each velocity integrator component stops integrating while the tilt/thrust limit
 clips the acceleration in the direction its error pushes, all of them while the thrust is cut
@@ -85,6 +97,28 @@ PARAMS = (
     ParamSpec("PID_YAWRATE_I", 5.0, 0.0, 500.0, "1/s^2", "Yaw rate I gain (rad/s^2 per rad)."),
     ParamSpec("PID_RATE_I_MAX", 10.0, 0.0, 500.0, "rad/s^2", "Bound on each rate-integrator component."),
     ParamSpec("PID_D_LPF_HZ", 30.0, 0.1, 1000.0, "Hz", "Cut-off of the low-pass on both measured derivatives."),
+    # Acceleration set-point limits (issue 26; PX4 MPC_ACC_HOR_MAX / MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX,
+    # with Lee's LEE_ACC_* defaults): appended, so the gain indices above keep their places.
+    ParamSpec(
+        "PID_ACC_LIMITS",
+        1,
+        0,
+        1,
+        "",
+        "PID: 1 = the acceleration set-point limits PID_ACC_*_MAX act (PX4-like), 0 = off (the baseline as published).",
+        type="int",
+        values={0: "off", 1: "on"},
+    ),
+    ParamSpec("PID_ACC_HOR_MAX", 15.0, 0.1, 200.0, "m/s^2", "PID: limit on the horizontal acceleration set-point."),
+    ParamSpec("PID_ACC_UP_MAX", 30.0, 0.1, 200.0, "m/s^2", "PID: limit on the upward acceleration set-point."),
+    ParamSpec(
+        "PID_ACC_DN_MAX",
+        0.9 * 9.80665,
+        0.1,
+        9.5,
+        "m/s^2",
+        "PID: limit on the downward acceleration set-point (below g: the thrust vector keeps pointing up).",
+    ),
 )
 
 # Order of the gains array the kernel reads (one array: one kernel call per update).
@@ -113,6 +147,10 @@ _GAIN_NAMES = tuple(s.name for s in PARAMS)
     _G_Y_I,
     _G_RI_MAX,
     _G_LPF_HZ,
+    _G_ACC_ON,
+    _G_ACC_HOR,
+    _G_ACC_UP,
+    _G_ACC_DN,
 ) = range(len(PARAMS))
 
 _MIN_TZ_G = 0.1  # the thrust vector keeps at least this fraction of g pointing up (PX4: MPC_THR_MIN)
@@ -183,9 +221,24 @@ def pid_step(t_s, x, v, R, omega, xd, vd, ad, yaw_rad, gains, mass_kg, gravity_m
     for i in range(3):
         a_sp[i] = gains[_G_ACC_FF] * ad[i] + kp[i] * e_v[i] + vel_i[i] - kd[i] * acc_f[i]
 
+    # Acceleration set-point limits (PX4's MPC_ACC_*): a value is assigned only where a limit is
+    # exceeded, so within them the cascade is the unlimited one bit for bit. The thrust vector is
+    # built from the limited a_lim; the anti-windup below compares a_sp with what is applied, so a
+    # component these limits clip stops integrating as one the tilt limit clips does.
+    a_lim = a_sp.copy()
+    if gains[_G_ACC_ON] != 0.0:
+        axy = math.hypot(a_lim[0], a_lim[1])
+        if axy > gains[_G_ACC_HOR]:
+            a_lim[0] *= gains[_G_ACC_HOR] / axy
+            a_lim[1] *= gains[_G_ACC_HOR] / axy
+        if a_lim[2] < -gains[_G_ACC_UP]:  # NED: up is negative
+            a_lim[2] = -gains[_G_ACC_UP]
+        elif a_lim[2] > gains[_G_ACC_DN]:
+            a_lim[2] = gains[_G_ACC_DN]
+
     # Thrust vector T = g e3 - a_sp (specific force along +z body), with PX4's priorities:
     # keep a minimum vertical component, then limit the tilt by shortening the horizontal part.
-    T = -a_sp
+    T = -a_lim
     T[2] += g
     T[2] = max(T[2], _MIN_TZ_G * g)
     txy = math.hypot(T[0], T[1])
