@@ -33,10 +33,11 @@ from autopilot.core import Autopilot
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES, ctrl_type_of
 from autopilot.laws.model import VehicleModel
 from autopilot.mavlink.hil import HilDecoder
-from autopilot.mavlink.modes import base_mode
+from autopilot.mavlink.modes import MAV_SEVERITY, base_mode
 from autopilot.param_table import make_param_store
-from autopilot.vehicle.decisions import Level, Mode
+from autopilot.vehicle.decisions import Mode
 from gcs_tools.estimator_match import estimator_params
+from gcs_tools.log_to_runlog import is_failsafe_text
 from gcs_tools.metrics import DIVERGENCE_RADIUS_M
 from gcs_tools.run_log import RunLog, RunLogBuilder
 from gcs_tools.scenario_flight import (
@@ -248,7 +249,7 @@ def run_scenario(
     flags = ap.actuator_flags
 
     diverged, why, t_div = False, None, None
-    failsafes: list[list] = []  # [t [s], text] of the autopilot's CRITICAL events (failure detector, failsafes)
+    failsafes: list[list] = []  # [t [s], text]: failsafe events and CRITICAL ones (log_to_runlog.is_failsafe_text)
     last_said: list = []
     next_progress = PROGRESS_EVERY_S
     wall0 = clock() if clock is not None else None
@@ -267,7 +268,7 @@ def run_scenario(
         ap.hil_sensor(t_us, state, t_us * 1e-6, acc, hil.decoder)
         if ap.commander.events:  # what the autopilot said; its failsafes go on record
             said = ap.commander.pop_events()
-            failsafes += [[t, text] for level, text in said if level is Level.CRITICAL]
+            failsafes += [[t, text] for level, text in said if is_failsafe_text(MAV_SEVERITY[level], text)]
             last_said = said
         cmd = ap.command
         if cmd is None:

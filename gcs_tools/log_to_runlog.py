@@ -43,6 +43,7 @@ import numpy as np
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink2  # noqa: E402
 
+from autopilot.vehicle.failsafes import FAILSAFE_PREFIX  # noqa: E402
 from gcs_tools.metrics import DIVERGENCE_RADIUS_M  # noqa: E402
 from gcs_tools.run_log import RunLog, RunLogBuilder, RunLogError  # noqa: E402
 
@@ -61,6 +62,17 @@ _IDS = {
 }
 INJECTED = "failure injected: "  # the simulator's STATUSTEXT of an applied failure (metadata ``injections``)
 BREACHED = "geofence breached: "  # the autopilot's STATUSTEXT of a breach (metadata ``geofence_breaches``)
+
+
+def is_failsafe_text(severity: int, text: str) -> bool:
+    """An autopilot STATUSTEXT that goes on the run's record of failsafe events (metadata
+    ``failsafes``): every failsafe event, whatever its severity (its text begins with
+    ``autopilot.vehicle.failsafes.FAILSAFE_PREFIX``: offboard stream loss, GCS link loss, the
+    battery's, the disarms), and whatever else is CRITICAL or worse (the failure detector's,
+    the simulator link's); ``severity`` is MAV_SEVERITY."""
+    return severity <= mavlink2.MAV_SEVERITY_CRITICAL or text.startswith(FAILSAFE_PREFIX)
+
+
 # NAMED_VALUE_FLOAT of the autopilot (component 1) -> RunLog column
 _NAMED_COLUMNS = {"ATT_ERR": "att_err_rad", "T1": "t1_s", "THRUST": "thrust_n"}
 
@@ -165,7 +177,7 @@ def tlog_to_runlog(
     raw_ms: list[tuple[int, int, object]] = []  # (msg id, time_boot_ms, msg) of component 1
     injections: list[list] = []  # [simulated time of the simulator's latest truth [s], what]
     breaches: list[list] = []  # [the same time [s], why]
-    failsafes: list[list] = []  # [the same time [s], the autopilot's CRITICAL text]
+    failsafes: list[list] = []  # [the same time [s], the autopilot's failsafe or CRITICAL text]
     sim_ms = 0
     odom_ms: list[tuple[int, object]] = []  # the simulator's ODOMETRY (truth) the autopilot logged
     for _, msg in read_tlog(path):
@@ -183,7 +195,7 @@ def tlog_to_runlog(
                 injections.append([sim_ms * 1e-3, text[len(INJECTED) :]])
             elif src[1] == 1 and text.startswith(BREACHED):
                 breaches.append([sim_ms * 1e-3, text[len(BREACHED) :]])
-            elif src[1] == 1 and int(msg.severity) <= mavlink2.MAV_SEVERITY_CRITICAL and int(msg.chunk_seq) == 0:
+            elif src[1] == 1 and int(msg.chunk_seq) == 0 and is_failsafe_text(int(msg.severity), text):
                 failsafes.append([sim_ms * 1e-3, text])  # the failure detector's, the failsafes' (first chunk)
             continue
         if mid == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:

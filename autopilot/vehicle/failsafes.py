@@ -10,6 +10,10 @@ asks the commander to do; and the battery's. Pure: wall times are arguments.
   once; ``COM_LOW_BAT_ACT`` says what critical and emergency do while flying (0 warn only, 1 return
   at critical, 2 land at critical, 3 return at critical and land at emergency; "return" is RTL
   where the autopilot has it, else land).
+
+Every failsafe event's text begins with :data:`FAILSAFE_PREFIX` (as the commander's own
+"failsafe: landing" and "failsafe: disarmed (...)" do), whatever its severity: a ground station
+recognises a failsafe STATUSTEXT by it (``gcs_tools.log_to_runlog``, the report's list).
 """
 
 from __future__ import annotations
@@ -87,12 +91,20 @@ class BatteryReport(NamedTuple):
     time_left_s: float = 0.0
 
 
+FAILSAFE_PREFIX = "failsafe: "  # the opening of every failsafe event's text (module docstring)
+
+
 class Failsafe(NamedTuple):
     """An event to tell the operator and the action it asks for (None, HOLD or LAND)."""
 
     level: Level
     text: str
     action: str | None
+
+
+def _failsafe(level: Level, what: str, action: str | None) -> Failsafe:
+    """A :class:`Failsafe` whose text is ``what`` after :data:`FAILSAFE_PREFIX`."""
+    return Failsafe(level, FAILSAFE_PREFIX + what, action)
 
 
 class LinkFailsafes:
@@ -130,15 +142,15 @@ class LinkFailsafes:
             self._gcs_lost = True
             act = int(self._p("COM_DLL_ACT"))
             text = "GCS link lost" + {0: "", 1: ": holding", 2: ": landing"}[act]
-            out.append(Failsafe(Level.CRITICAL, text, {0: None, 1: HOLD, 2: LAND}[act]))
+            out.append(_failsafe(Level.CRITICAL, text, {0: None, 1: HOLD, 2: LAND}[act]))
             if act:
                 return out
         if offboard.source in ("live", "attitude") and offboard.stream_lost(wall_s, stream_loss_s):
             land = int(self._p("COM_OBL_ACT")) == 2
             text = "offboard setpoints lost: " + ("landing" if land else "holding")
-            out.append(Failsafe(Level.WARNING, text, LAND if land else HOLD))
+            out.append(_failsafe(Level.WARNING, text, LAND if land else HOLD))
         elif offboard.source is None:
-            out.append(Failsafe(Level.WARNING, "offboard: no setpoint source: holding", HOLD))
+            out.append(_failsafe(Level.WARNING, "offboard: no setpoint source: holding", HOLD))
         return out
 
 
@@ -184,13 +196,11 @@ class BatteryFailsafe:
             self.level = level
             pct = f"{100.0 * remaining:.0f} % remaining"
             text = {1: f"battery low: {pct}", 2: f"battery critical: {pct}", 3: f"battery emergency: {pct}"}[level]
-            out.append(Failsafe(Level.WARNING if level == 1 else Level.CRITICAL, text, None))
+            out.append(_failsafe(Level.WARNING if level == 1 else Level.CRITICAL, text, None))
         action = self._action(self.level)
         if flying and action is not None and action != self._last_action:
             self._last_action = action
-            out.append(
-                Failsafe(Level.CRITICAL, f"battery failsafe: {'returning' if action == RTL else 'landing'}", action)
-            )
+            out.append(_failsafe(Level.CRITICAL, f"battery: {'returning' if action == RTL else 'landing'}", action))
         return out
 
     def _action(self, level: int) -> str | None:

@@ -5,8 +5,8 @@ hovering at 2.5 m) makes it a few seconds of simulated time. The simulator is ca
 time so that this client keeps up with the telemetry (every STATUSTEXT is looked at).
 
 Criteria: a full battery reads 4.2 V per cell at rest; hovering draws more than 10 A (a 4 kg
-quadrotor) and the remaining charge falls; "battery low" is said, then "battery critical" (or
-"emergency", when one report crosses both) and "battery failsafe: landing"; the autopilot
+quadrotor) and the remaining charge falls; "failsafe: battery low" is said, then "... battery critical" (or
+"emergency", when one report crosses both) and "failsafe: battery: landing"; the autopilot
 switches to LAND by itself, lands on the ground plane (z = 0) and disarms.
 """
 
@@ -41,9 +41,11 @@ def test_a_low_battery_lands_the_vehicle(rig_factory):
     gcs.wait_armed(False, timeout=30.0)
     assert gcs.position().z > -0.1  # on the ground
     texts = [t for comp, _, t in gcs.texts if comp == AUTOPILOT_COMP]
-    low = next(i for i, t in enumerate(texts) if t.startswith("battery low"))
-    crit = next(i for i, t in enumerate(texts) if t.startswith(("battery critical", "battery emergency")))
-    assert low < crit < texts.index("battery failsafe: landing"), texts
+    low = next(i for i, t in enumerate(texts) if t.startswith("failsafe: battery low"))
+    crit = next(
+        i for i, t in enumerate(texts) if t.startswith(("failsafe: battery critical", "failsafe: battery emergency"))
+    )
+    assert low < crit < texts.index("failsafe: battery: landing"), texts
     flying = [m for m in seen if m.get_srcComponent() == AUTOPILOT_COMP and 0 < m.battery_remaining <= 10]
     assert len(flying) >= 2 and flying[-1].battery_remaining < flying[0].battery_remaining
     assert all(m.current_battery > 1000 for m in flying)  # > 10 A, hovering or landing

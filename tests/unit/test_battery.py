@@ -155,12 +155,16 @@ def test_levels_are_said_once_and_critical_lands():
     fs = BatteryFailsafe({"COM_LOW_BAT_ACT": 2})
     assert _run(fs, [0.9, 0.5, float("nan")]) == []
     low = _run(fs, [0.14, 0.13, 0.12, 0.14])
-    assert [x[1] for x in low] == ["battery low: 14 % remaining"] and low[0][0] is Level.WARNING and low[0][2] is None
+    assert (
+        [x[1] for x in low] == ["failsafe: battery low: 14 % remaining"]
+        and low[0][0] is Level.WARNING
+        and low[0][2] is None
+    )
     crit = _run(fs, [0.07, 0.06])
-    assert [x[2] for x in crit] == [None, LAND] and crit[0][1].startswith("battery critical")
+    assert [x[2] for x in crit] == [None, LAND] and crit[0][1].startswith("failsafe: battery critical")
     emerg = _run(fs, [0.05, 0.0])
     assert [x[2] for x in emerg] == [None]  # said, but land was already asked for
-    assert _run(fs, [0.9, 0.14]) == [(Level.WARNING, "battery low: 14 % remaining", None)]  # a fresh battery
+    assert _run(fs, [0.9, 0.14]) == [(Level.WARNING, "failsafe: battery low: 14 % remaining", None)]  # a fresh battery
 
 
 def test_actions_by_com_low_bat_act_and_only_in_flight():
@@ -173,7 +177,7 @@ def test_actions_by_com_low_bat_act_and_only_in_flight():
     assert [x[2] for x in _run(ground, [0.06], flying=True)] == [LAND]  # critical found on the ground, then airborne
     jump = BatteryFailsafe({"COM_LOW_BAT_ACT": 2})
     assert [x[2] for x in _run(jump, [0.02])] == [None, LAND]  # straight to emergency
-    assert BatteryFailsafe({"BAT_LOW_THR": 0.3}).check(0.25, False)[0].text.startswith("battery low")
+    assert BatteryFailsafe({"BAT_LOW_THR": 0.3}).check(0.25, False)[0].text.startswith("failsafe: battery low")
 
 
 def test_the_core_lands_on_a_critical_battery():
@@ -189,7 +193,7 @@ def test_the_core_lands_on_a_critical_battery():
     ap.on_battery(_report(0.06), 0.0)
     texts = [t for _, t in cmd.pop_events()]
     assert cmd.state is FlightState.LAND
-    assert texts[0].startswith("battery critical") and "battery failsafe: landing" in texts
+    assert texts[0].startswith("failsafe: battery critical") and "failsafe: battery: landing" in texts
     assert ap.fresh_battery() is ap.battery
     ap.now_s += 5.5  # no report for longer than BATTERY_STALE_S: no battery to report any more
     assert ap.fresh_battery() is None and ap.battery is not None
