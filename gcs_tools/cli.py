@@ -117,6 +117,7 @@ def _progress_line(err: TextIO, label: str, log, wall_s: float) -> None:
 
 def _run_one(scenario, controller: str, args, params, err: TextIO, label: str):
     from gcs_tools.inprocess import run_scenario
+    from gcs_tools.metrics import check_complete
 
     t0 = time.perf_counter()
     log = run_scenario(
@@ -124,6 +125,7 @@ def _run_one(scenario, controller: str, args, params, err: TextIO, label: str):
     )
     wall = time.perf_counter() - t0
     _progress_line(err, label, log, wall)
+    check_complete(log, scenario)  # a truncated log is a failed run, never metrics
     return log, wall
 
 

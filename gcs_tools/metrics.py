@@ -202,6 +202,45 @@ def detect_divergence(run_log: RunLog) -> tuple[bool, float | None, str | None]:
     return False, None, None
 
 
+# --- a run, or no run -------------------------------------------------------------------------
+
+MIN_RUN_SAMPLES = 10  # fewer logged steps than this are no run
+COMPLETE_TOL_S = 0.1  # a log may end this much before the scenario's duration [s] ...
+COMPLETE_TOL_FRACTION = 0.02  # ... or this fraction of it, whichever is larger
+
+
+class IncompleteRun(Exception):
+    """The run log does not cover the scenario: a failed run, never metrics (issue 26: a one-sample
+    log through the processes was reported as "not diverged", every error exactly 1 m)."""
+
+
+def incomplete_reason(run_log: RunLog, scenario) -> str | None:
+    """Why ``run_log`` is no complete run of ``scenario`` (None: it is). A run stopped early as
+    diverged (its metadata says so, with the reason) is complete: it ended for its reason. Any
+    other log must hold :data:`MIN_RUN_SAMPLES` steps and span the scenario's duration within
+    max(:data:`COMPLETE_TOL_S`, :data:`COMPLETE_TOL_FRACTION` of it)."""
+    if run_log.diverged:
+        return None
+    n = len(run_log)
+    if n < MIN_RUN_SAMPLES:
+        return f"the run log holds {n} sample(s), fewer than {MIN_RUN_SAMPLES}: no run to measure"
+    want = float(scenario.duration_s)
+    tol = max(COMPLETE_TOL_S, COMPLETE_TOL_FRACTION * want)
+    if run_log.duration_s < want - tol:
+        return (
+            f"the run log spans {run_log.duration_s:.3f} s of the scenario's {want:g} s "
+            f"(more than {tol:g} s short): an incomplete run, not measured"
+        )
+    return None
+
+
+def check_complete(run_log: RunLog, scenario) -> None:
+    """Raise :class:`IncompleteRun` with the reason when ``run_log`` is no complete run."""
+    why = incomplete_reason(run_log, scenario)
+    if why is not None:
+        raise IncompleteRun(why)
+
+
 # --- the metrics -------------------------------------------------------------------------------
 
 

@@ -331,6 +331,7 @@ def run_one(
     import tempfile
 
     from gcs_tools.log_to_runlog import tlog_to_runlog
+    from gcs_tools.metrics import check_complete
     from gcs_tools.processes import SitlProcesses, start_paused
     from gcs_tools.report import write_report
 
@@ -414,6 +415,7 @@ def run_one(
             t_end_s=result.t0_s + scenario.duration_s,
             t_offset_s=result.t0_s,
         )
+        check_complete(log, scenario)  # a truncated log is a failed run, never metrics
         paths: dict = {}
         if report_dir is not None:
             paths = write_report(log, scenario, work, plots=plots)

@@ -2,8 +2,9 @@
 in, a record out, never an exception.
 
 The record holds the run's id and index, every metric of :func:`gcs_tools.metrics.compute_metrics`,
-the divergence reason, the wall time and, when the run could not be flown, the error text
-(``Type: message``) with the metrics left null. Success is not decided here: the table decides it
+the divergence reason, the wall time and, when the run could not be flown or its log does not
+cover the scenario (:func:`gcs_tools.metrics.check_complete`), the error text (``Type: message``)
+with the metrics left null. Success is not decided here: the table decides it
 from the metrics and the sweep file's criteria, so changing the criteria needs no re-run.
 
 Runners: ``in-process`` (:func:`gcs_tools.inprocess.run_scenario`: the real autopilot and
@@ -50,13 +51,14 @@ def fly(task: Task, work_dir: str):
 
 def run_task(task: Task) -> dict[str, Any]:
     """Fly ``task`` and return its record (see the module docstring); catches every Exception."""
-    from gcs_tools.metrics import compute_metrics, detect_divergence
+    from gcs_tools.metrics import check_complete, compute_metrics, detect_divergence
 
     t0 = time.perf_counter()
     record: dict[str, Any] = {"run_id": task["run_id"], "index": task["index"], "error": None}
     try:
         with tempfile.TemporaryDirectory(prefix="sitl-sweep-") as tmp:
             log, scenario = fly(task, tmp)
+        check_complete(log, scenario)  # a truncated log is a row with its reason, never metrics
         record["metrics"] = compute_metrics(log, scenario)
         record["diverge_reason"] = detect_divergence(log)[2]
     except Exception as exc:  # one bad run is a row with its reason, never the end of the sweep
