@@ -1,5 +1,5 @@
 # A mission for `sitl-gcs mission upload docs/examples/square_mission.yaml`, then
-# `sitl-gcs mission start` (armed: `sitl-gcs arm`, or in the air). Points: local NED [m]
+# `sitl-gcs mission start` (it arms a vehicle on the ground; or in the air). Points: local NED [m]
 # (north, east, down: -3 is 3 m up); the format: gcs_tools/mission_file.py.
 - takeoff: 3                          # climb where it is to 3 m above home
 - speed: 3                            # cruise at 3 m/s from here on

@@ -6,7 +6,8 @@ QGroundControl ``.plan``, whose mission, geofence and rally points are uploaded 
 mission type, an empty part clearing the vehicle's), then prints the MISSION_ACK of each (the
 vehicle's reason when it refuses one). ``start`` sends MAV_CMD_MISSION_START
 (the autopilot enters Mission mode; armed on the ground it first climbs to MIS_TAKEOFF_ALT when
-the first item is not a take-off; disarmed it refuses: ``sitl-gcs arm`` first), then (unless
+the first item is not a take-off), arming the vehicle first when it is disarmed (the autopilot
+refuses a disarmed start; as ``takeoff``, the tool arms, then starts at once), then (unless
 ``--no-wait``) watches the flight to its end: exit 0 when the vehicle landed and disarmed, or holds
 after the last item; exit 1 with the reason when it crashed, flipped, was disarmed by a failsafe
 (``gcs_tools.commands._watch``) or did not finish within ``MISSION_BUDGET_S`` of simulated time.
@@ -114,8 +115,17 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 )
                 out.write(f"mission clear: {ack_name(ack.type)}\n")
                 return EXIT_OK if ack.type == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
+            from gcs_tools.commands._flight import heartbeat_state
             from gcs_tools.commands._watch import VehicleWatch
 
+            armed, _ = heartbeat_state(link)
+            if not armed:  # as takeoff: arm, then start at once (COM_DISARM_PRFLT would disarm a wait)
+                err.write("mission: arming\n")
+                result = link.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1, 0), check=False)
+                if result != mavlink2.MAV_RESULT_ACCEPTED:
+                    link.pump(0.15)
+                    out.write(result_line("mission start: arm", result, reasons(link, since)) + "\n")
+                    return EXIT_FAILED
             watch = VehicleWatch(link, "mission")
             result = link.command_long(mavlink2.MAV_CMD_MISSION_START, (0, 0), check=False)
             link.pump(0.15)

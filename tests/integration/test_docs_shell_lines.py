@@ -6,10 +6,11 @@ no scheme takes fails :func:`test_every_documented_shell_line_has_a_scheme`:
   parser (the same ``build_parser()`` the command runs), so a wrong option or value fails;
 - ``sitl-gcs scenario ... --in-process``: run for real, with ``--duration 0.5`` (a file named
   ``my-run.yaml`` in the docs becomes a copy of a shipped scenario);
-- the README's "Running it by hand" ``sitl-gcs`` lines (takeoff, circle, goto, mission, land,
-  telemetry): run for real, in order, against real sitl-sim and sitl-autopilot processes (free
-  ports, ``--speed max``; ``--connect`` to the rig's GCS link added; ``telemetry`` ended by SIGINT
-  after a second), in :func:`test_the_hand_run_session_runs` (slow tier: ``-m "not slow"`` leaves it);
+- the README's "Running it by hand" ``sitl-gcs`` lines (keygen, telemetry, takeoff, circle, goto,
+  land, mission): run for real, in order, each to exit 0 with what its comment says, against
+  real sitl-sim and sitl-autopilot processes (free ports, ``--speed max``; ``--connect`` to the
+  rig's GCS link added; ``telemetry`` ended by SIGINT after a second; ``keygen`` writes in tmp),
+  in :func:`test_the_hand_run_session_runs` (slow tier: ``-m "not slow"`` leaves it);
 - ``python docs/examples/fly_circle.py``: run for real by tests/integration/test_example_client.py
   (here: the file exists);
 - ``make X``: X is a target of the Makefile (``make -n X``, which runs nothing);
@@ -39,7 +40,19 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 VENV_BIN = Path(sys.executable).parent
-HAND_RUN_TOOLS = ("telemetry", "takeoff", "circle", "goto", "mission", "land")
+# The hand session's sitl-gcs commands in order, and what each must print when run in that order
+# (every one exits 0: each does what its comment says; issue 26: `land` after a mission that ends
+# landed and disarmed answered DENIED).
+HAND_RUN_EXPECT = (
+    ("keygen", "wrote a new signing key"),
+    ("telemetry", ""),
+    ("takeoff", "holding at"),
+    ("circle", "then: holding at"),
+    ("goto", "goto: there, at"),
+    ("land", "land: landed and disarmed at"),
+    ("mission", "mission upload: 7 items: ACCEPTED"),
+    ("mission", "mission: done, landed and disarmed at"),
+)
 
 
 def shell_lines() -> list[tuple[str, str]]:
@@ -182,22 +195,28 @@ def _hand_run_block() -> list[str]:
 
 
 @pytest.mark.slow
-def test_the_hand_run_session_runs(rig_factory):
+def test_the_hand_run_session_runs(rig_factory, tmp_path):
     """The README's hand session, its sitl-gcs lines in order against real processes."""
     rig = rig_factory()  # sitl-sim --speed max + sitl-autopilot on free ports
     url = f"udpout:127.0.0.1:{rig.ports.gcs_local}"
-    lines = _hand_run_block()
-    assert [shlex.split(x)[1] for x in lines] == ["telemetry", "takeoff", "circle", "goto", "mission", "land"]
+    cmds = [cmd for line in _hand_run_block() for cmd in _commands(line)]
+    assert [c[1] for c in cmds] == [tool for tool, _ in HAND_RUN_EXPECT]
     bounds = 600.0  # an upper bound only, for a hung tool: the judgement is each exit code
-    for line in lines:
-        for cmd in _commands(line):
-            argv = [str(VENV_BIN / "sitl-gcs"), *cmd[1:], "--connect", url]
-            if cmd[1] == "telemetry":
-                p = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-                first = p.stdout.readline()  # one live status line
-                p.send_signal(signal.SIGINT)
-                out, err = p.communicate(timeout=bounds)
-                assert first.strip(), err
-                continue
-            run = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=bounds)
-            assert run.returncode == 0, f"{shlex.join(cmd)}: exit {run.returncode}\n{run.stdout}\n{run.stderr}"
+    for cmd, (_, expect) in zip(cmds, HAND_RUN_EXPECT, strict=True):
+        if cmd[1] == "keygen":  # the rig has its pair's key; the user's line writes one (here: in tmp)
+            argv = [str(VENV_BIN / "sitl-gcs"), "keygen", str(tmp_path / cmd[2])]
+            run = subprocess.run(argv, capture_output=True, text=True, timeout=bounds)
+            assert run.returncode == 0 and (tmp_path / cmd[2]).stat().st_size > 0, run.stdout + run.stderr
+            assert expect in run.stdout + run.stderr, run.stdout + run.stderr
+            continue
+        argv = [str(VENV_BIN / "sitl-gcs"), *cmd[1:], "--connect", url]
+        if cmd[1] == "telemetry":
+            p = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            first = p.stdout.readline()  # one live status line
+            p.send_signal(signal.SIGINT)
+            out, err = p.communicate(timeout=bounds)
+            assert first.strip(), err
+            continue
+        run = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=bounds)
+        assert run.returncode == 0, f"{shlex.join(cmd)}: exit {run.returncode}\n{run.stdout}\n{run.stderr}"
+        assert expect in run.stdout, f"{shlex.join(cmd)}: {expect!r} not said\n{run.stdout}\n{run.stderr}"
