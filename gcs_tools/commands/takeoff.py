@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from gcs_tools.commands._actions import add_no_wait, one_shot, result_name
+from gcs_tools.commands._actions import add_no_wait, one_shot
 from gcs_tools.commands._common import add_connect, positive_float
 from gcs_tools.link import LinkError, mavlink2
 
@@ -28,7 +28,7 @@ def send(link, args, say):
         say("arming")
         result = link.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1, 0), check=False)
         if result != mavlink2.MAV_RESULT_ACCEPTED:
-            return f"takeoff {args.altitude:g} m: arm {result_name(result)}", result
+            return f"takeoff {args.altitude:g} m: arm", result
     from gcs_tools.commands._watch import VehicleWatch, local_position
 
     lp = local_position(link)
