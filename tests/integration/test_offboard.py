@@ -55,6 +55,22 @@ def test_offboard_live_stream_goes_to_the_point_and_falls_back_to_hold(rig):
     for m in gcs.collect_positions(3.0):
         assert math.dist((m.x, m.y, m.z), target) < 0.2, (m, t_hold)
 
+    # the stream-loss failsafe (a WARNING) is said so that the run's record of failsafe events
+    # takes it (gcs_tools.log_to_runlog.is_failsafe_text, the report's list): in the autopilot's
+    # own .tlog of this flight (issue 26)
+    from gcs_tools.log_to_runlog import is_failsafe_text, read_tlog
+
+    rig.autopilot.stop()  # closes the log
+    (path,) = rig.tlogs()
+    said = [
+        (int(m.severity), str(m.text).rstrip("\x00"))
+        for _, m in read_tlog(path)
+        if m.get_type() == "STATUSTEXT" and (m.get_srcSystem(), m.get_srcComponent()) == (1, AUTOPILOT_COMP)
+    ]
+    lost = [(sev, text) for sev, text in said if "offboard setpoints lost" in text]
+    assert lost == [(mavlink2.MAV_SEVERITY_WARNING, "failsafe: offboard setpoints lost: holding")], said
+    assert is_failsafe_text(*lost[0]) and not is_failsafe_text(mavlink2.MAV_SEVERITY_INFO, "armed")
+
 
 def circle_samples(center, radius_m, omega_rad_s, t0_s, duration_s, dt_s):
     """(t [s], position [m], velocity [m/s]) of a horizontal circle starting at angle 0."""
