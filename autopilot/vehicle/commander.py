@@ -658,7 +658,9 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
             and now_s > ob.upload.t_end_s
             and not (self.state is FlightState.OFFBOARD and ob.source == "upload")
         ):
-            ob.clear_upload()  # stale: never flown
+            text = ob.drop_stale()  # never flown
+            if text:
+                self._event(Level.WARNING, text)
         self._check_state_failsafe(now_s, v)
         s = self.state
         if s is FlightState.ARMED:

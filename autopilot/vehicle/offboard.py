@@ -337,6 +337,18 @@ class OffboardInput:
         """OFFBOARD entered with the upload: it is complete (its uploader may go)."""
         self._upload_open = False
 
+    def drop_stale(self) -> str | None:
+        """Drop the upload, whose end has passed unflown; the text to say when it was still open
+        (incomplete: its uploader never started it), else None."""
+        text = None
+        if self._upload_open and self.upload is not None:
+            text = (
+                f"offboard: upload of {len(self.upload)} samples from {_who(self._upload_sender)} discarded: "
+                "its end passed before its uploader started it (incomplete)"
+            )
+        self.clear_upload()
+        return text
+
     def orphaned(self, wall_s: float) -> str | None:
         """Discard an open upload whose uploader's heartbeats stopped :data:`UPLOAD_ORPHAN_S`
         ago; the text to say, or None."""

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import math
 import sys
@@ -142,7 +143,16 @@ async def fly(api_port: int, grpc_port: int) -> None:
             await asyncio.sleep(0.25)
         else:
             raise AssertionError(f"mission not finished; waypoints passed {sorted(seen)}")
-        if await near(drone, MISSION_NED[-1], 0.5):  # finished: it holds at the last one
+        # finished: it holds at the last one (after any overshoot of its leg's end, which a poll
+        # on a loaded machine may catch: wait for the hold rather than sample one instant)
+        last = MISSION_NED[-1]
+        with contextlib.suppress(AssertionError):
+            await first(
+                drone.telemetry.position_velocity_ned(),
+                lambda p: math.dist((p.position.north_m, p.position.east_m, p.position.down_m), last) < 0.5,
+                30,
+                "the hold at the last waypoint",
+            )
             seen.add(len(MISSION_NED) - 1)
         progress = await first(drone.mission.mission_progress(), lambda p: True, 10, "mission progress")
         step("mission_finished", passed=sorted(seen), current=progress.current, total=progress.total)

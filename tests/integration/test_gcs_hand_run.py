@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import select
 import signal
 import subprocess
@@ -112,14 +113,16 @@ def test_ctrl_c_during_circle_upload_leaves_the_simulator_running(rig):
     ack = gcs.set_mode(6)
     assert ack.result == mavlink2.MAV_RESULT_DENIED, gcs.texts[-3:]
     gcs.drain(0.2)
-    # refused as incomplete; or already gone (discarded, or its samples' end has passed: the
-    # simulator runs at --speed max once resumed)
+    # refused as incomplete; or already gone. Either way it is said: discarded once the tool's
+    # heartbeats stopped, or once its samples' end passed unstarted (the simulator runs at
+    # --speed max once resumed: 20 s of samples may pass before the 3 s silence does)
     assert "only its uploader can start it" in said() or "and no upload" in said(), gcs.texts[-4:]
-    if "only its uploader can start it" in said():
-        deadline = time.monotonic() + 10.0
-        while time.monotonic() < deadline and "discarded: its uploader went silent" not in said():
-            gcs.drain(0.2)
-        assert "discarded: its uploader went silent" in said(), gcs.texts[-8:]
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and "samples from 255/26 discarded: " not in said():
+        gcs.drain(0.2)
+    assert re.search(r"samples from 255/26 discarded: (its uploader went silent|its end passed)", said()), gcs.texts[
+        -8:
+    ]
     assert gcs.set_mode(6).result == mavlink2.MAV_RESULT_DENIED
     gcs.wait_mode(HOLD_MODE, armed=True)
 

@@ -76,3 +76,24 @@ def test_an_uploader_that_never_heartbeats_keeps_its_upload(c):
         assert c.on_setpoint(f, 1.0, 100.0, vs(), sender=TOOL).accepted
     c.check_links(1.0, 200.0)
     assert c.offboard.upload is not None
+
+
+def test_an_open_upload_whose_end_passes_unstarted_is_discarded_and_said(c):
+    send_part(c)  # samples at 1.1 s ... 1.59 s
+    end_s = c.offboard.upload.t_end_s
+    c.update(end_s + 0.01, 100.1, vs())  # its uploader still heartbeating: only its end has passed
+    assert c.offboard.upload is None
+    texts = [t for level, t in c.pop_events() if level is Level.WARNING]
+    assert texts == [
+        "offboard: upload of 50 samples from 255/26 discarded: "
+        "its end passed before its uploader started it (incomplete)"
+    ]
+
+
+def test_a_complete_upload_whose_end_passes_goes_quietly(c):
+    n = c.offboard.upload_batch(
+        np.array([1100, 1200]), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2), 1.0, 300.0
+    )
+    assert n == 2
+    c.update(1.3, 100.1, vs())
+    assert c.offboard.upload is None and not [t for level, t in c.pop_events() if "discarded" in t]
