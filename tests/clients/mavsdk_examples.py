@@ -30,7 +30,7 @@ import asyncio
 import math
 import sys
 
-from mavsdk_flight import EARTH_RADIUS_M, first, step
+from mavsdk_flight import EARTH_RADIUS_M, first, run_reported, step
 from mavsdk_grpc import System
 from mavsdk_grpc.action import OrbitYawBehavior
 from mavsdk_grpc.geofence import Circle, FenceType, GeofenceData, GeofenceError, Point, Polygon
@@ -201,13 +201,7 @@ def main() -> int:
     p.add_argument("--grpc-port", type=int, required=True)
     p.add_argument("--plan", default=None, help="the QGroundControl plan of mission_import")
     args = p.parse_args()
-    try:
-        asyncio.run(asyncio.wait_for(run(args.flight, args.api_port, args.grpc_port, args.plan), 240))
-    except Exception as exc:  # report, do not hide: the test prints this
-        print(f"FAIL {type(exc).__name__}: {exc}", flush=True)
-        return 1
-    print("DONE", flush=True)
-    return 0
+    return run_reported(asyncio.wait_for(run(args.flight, args.api_port, args.grpc_port, args.plan), 240))
 
 
 if __name__ == "__main__":

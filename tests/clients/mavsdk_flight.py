@@ -171,18 +171,24 @@ async def fly(api_port: int, grpc_port: int) -> None:
         drone._stop_mavsdk_server()
 
 
-def main() -> int:
-    p = argparse.ArgumentParser()
-    p.add_argument("--api-port", type=int, required=True)
-    p.add_argument("--grpc-port", type=int, required=True)
-    args = p.parse_args()
+def run_reported(flight) -> int:
+    """Run the coroutine ``flight``; its outcome as the last line (``DONE``, or ``FAIL`` with the
+    exception, which the test prints) and the exit status. Shared by the MAVSDK scripts."""
     try:
-        asyncio.run(asyncio.wait_for(fly(args.api_port, args.grpc_port), 240))
+        asyncio.run(flight)
     except Exception as exc:  # report, do not hide: the test prints this
         print(f"FAIL {type(exc).__name__}: {exc}", flush=True)
         return 1
     print("DONE", flush=True)
     return 0
+
+
+def main() -> int:
+    p = argparse.ArgumentParser()
+    p.add_argument("--api-port", type=int, required=True)
+    p.add_argument("--grpc-port", type=int, required=True)
+    args = p.parse_args()
+    return run_reported(asyncio.wait_for(fly(args.api_port, args.grpc_port), 240))
 
 
 if __name__ == "__main__":

@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import json
 import math
 import os
 import sys
 
 from mavsdk_grpc import System
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "clients"))
+from mavsdk_flight import EARTH_RADIUS_M, first, run_reported, step  # noqa: E402  (the clients' script helpers)
 from mavsdk_grpc.mission import MissionItem, MissionPlan
 from mavsdk_grpc.offboard import OffboardError, PositionNedYaw, VelocityNedYaw
 from mavsdk_grpc.telemetry import FlightMode
@@ -31,23 +33,6 @@ CIRCLE_CENTRE_NE = (0.0, 0.0)
 CIRCLE_RADIUS_M = 3.0
 CIRCLE_SPEED_M_S = 1.5
 CIRCLE_LEAD_RAD = 0.3
-EARTH_RADIUS_M = 6378137.0
-
-
-def step(name: str, **info) -> None:
-    print(f"STEP {name} {json.dumps(info)}", flush=True)
-
-
-async def first(stream, predicate, timeout: float, what: str):
-    async def go():
-        async for item in stream:
-            if predicate(item):
-                return item
-
-    try:
-        return await asyncio.wait_for(go(), timeout)
-    except TimeoutError:
-        raise AssertionError(f"timeout ({timeout} s) waiting for {what}") from None
 
 
 def mission_item(home, north_m: float, east_m: float) -> MissionItem:
@@ -160,13 +145,7 @@ def main() -> int:
     p.add_argument("--grpc-port", type=int, required=True)
     p.add_argument("--stop-file", required=True)
     args = p.parse_args()
-    try:
-        asyncio.run(fly(args.api_port, args.grpc_port, args.stop_file))
-    except Exception as exc:  # report, do not hide: the test prints this
-        print(f"FAIL {type(exc).__name__}: {exc}", flush=True)
-        return 1
-    print("DONE", flush=True)
-    return 0
+    return run_reported(fly(args.api_port, args.grpc_port, args.stop_file))
 
 
 if __name__ == "__main__":
