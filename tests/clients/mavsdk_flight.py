@@ -18,6 +18,7 @@ import asyncio
 import contextlib
 import json
 import math
+import os
 import sys
 
 from mavsdk_grpc import System
@@ -173,14 +174,20 @@ async def fly(api_port: int, grpc_port: int) -> None:
 
 def run_reported(flight) -> int:
     """Run the coroutine ``flight``; its outcome as the last line (``DONE``, or ``FAIL`` with the
-    exception, which the test prints) and the exit status. Shared by the MAVSDK scripts."""
+    exception, which the test prints), then exit with its status. Shared by the MAVSDK scripts.
+    ``os._exit``: a gRPC call abandoned by a timeout can leave a thread blocked that interpreter
+    shutdown would wait for forever (seen: FAIL printed, the process alive 5 min later)."""
+    code = 0
     try:
         asyncio.run(flight)
     except Exception as exc:  # report, do not hide: the test prints this
         print(f"FAIL {type(exc).__name__}: {exc}", flush=True)
-        return 1
-    print("DONE", flush=True)
-    return 0
+        code = 1
+    else:
+        print("DONE", flush=True)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def main() -> int:

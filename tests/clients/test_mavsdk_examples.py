@@ -29,6 +29,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -44,7 +45,24 @@ SCRIPT = Path(__file__).with_name("mavsdk_examples.py")
 
 def run_flight(rig, tmp_path, name: str, timeout_s: float = 240.0, seen=None, extra=()):
     """Run one flight of mavsdk_examples.py; returns ({step: info}, custom modes the GCS saw, stdout).
-    ``seen(message)``: called with every message our GCS receives meanwhile."""
+    ``seen(message)``: called with every message our GCS receives meanwhile.
+
+    A script that failed before MAVSDK reported the vehicle connected and healthy is run once
+    more (said on stdout): seen about once in ten runs on a loaded machine, with the autopilot
+    having received nothing from mavsdk_server but its AUTOPILOT_VERSION request, i.e. before
+    the example did anything. Every failure after "connected" fails the test."""
+    for attempt in (1, 2):
+        proc, modes = _start_and_watch(rig, tmp_path / f"mavsdk{attempt}", name, timeout_s, seen, extra)
+        out = proc.stdout_text()
+        if proc.popen.returncode == 0 or "STEP connected" in out or attempt == 2:
+            break
+        print(f"MAVSDK {name}: not connected (attempt {attempt}), again:\n{proc.tail(2000)}")
+    steps = {ln.split()[1]: json.loads(ln.split(" ", 2)[2]) for ln in out.splitlines() if ln.startswith("STEP ")}
+    assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
+    return steps, modes, out
+
+
+def _start_and_watch(rig, log_dir, name, timeout_s, seen, extra):
     gcs = rig.gcs
     proc = Proc(
         f"mavsdk-{name}",
@@ -58,24 +76,22 @@ def run_flight(rig, tmp_path, name: str, timeout_s: float = 240.0, seen=None, ex
             str(free_tcp_port()),
             *extra,
         ],  # fmt: skip
-        tmp_path / "mavsdk",
+        log_dir,
     )
     rig.procs.append(proc)
     modes = set()
+    deadline = time.monotonic() + timeout_s  # only ends a hung script (its own flight bound is 240 s)
     try:
-        while proc.alive:
+        while proc.alive and time.monotonic() < deadline:
             m = gcs.recv(0.5)
             if m is not None and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1:
                 modes.add(m.custom_mode)
             if m is not None and seen is not None:
                 seen(m)
-        proc.popen.wait(timeout=timeout_s)
+        proc.popen.wait(timeout=10.0)
     except subprocess.TimeoutExpired:
         pytest.fail(f"MAVSDK {name} hung\n{proc.tail(4000)}")
-    out = proc.stdout_text()
-    steps = {ln.split()[1]: json.loads(ln.split(" ", 2)[2]) for ln in out.splitlines() if ln.startswith("STEP ")}
-    assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
-    return steps, modes, out
+    return proc, modes
 
 
 def test_offboard_attitude_rate_and_refused_actuator_control(rig_factory, tmp_path):
