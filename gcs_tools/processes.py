@@ -219,6 +219,8 @@ class ChildProcess:
 
     def send_signal(self, sig: int) -> None:
         if sig == signal.SIGTERM:
+            if self._terminated:
+                return  # one SIGTERM only, whoever asks again (see stop): a fleet's stop asked twice
             self._terminated = True
         with contextlib.suppress(ProcessLookupError):
             self.popen.send_signal(sig)

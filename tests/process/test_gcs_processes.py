@@ -70,4 +70,5 @@ def test_stop_after_a_sigterm_does_not_send_a_second_one(tmp_path):
     wait_text("ready")
     c.send_signal(signal.SIGTERM)
     wait_text("exiting")  # in its exit path, SIGTERM back to the default action
+    c.send_signal(signal.SIGTERM)  # asked again (a fleet's stop, then its pair's): still not sent
     assert c.stop(timeout_s=120.0) == 0
