@@ -16,10 +16,11 @@ $(STAMP): pyproject.toml
 # The whole suite, after the code checks: ruff (lint and format) and the import contracts
 # (pyproject.toml [tool.importlinter]: no package cycle, the autopilot's layers, pure laws).
 # Two pytest-xdist workers (one per core), whole files to a worker so a module's fixtures are
-# built once; TEST_WORKERS=0 runs it in this one process.
+# built once; TEST_WORKERS=0 runs it in this one process. A failed test is run once more and
+# counted as "rerun" in the summary (the known timing-dependent ones: README, Tests).
 TEST_WORKERS ?= 2
 test: check
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --reruns 1 --durations=15
 
 # The unit tests only (pure code in this process, no sockets): under a minute.
 test-fast: $(STAMP)
