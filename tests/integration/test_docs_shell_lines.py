@@ -1,4 +1,4 @@
-"""Every shell line of README.md and docs/*.md (the ```sh and ```bash blocks) is checked by a test
+"""Every shell line of README.md and docs/**/*.md (the ```sh and ```bash blocks) is checked by a test
 (issue 26: the docs' `param set ... --sim` did not exist). Each line gets one scheme, and a line
 no scheme takes fails :func:`test_every_documented_shell_line_has_a_scheme`:
 
@@ -6,11 +6,12 @@ no scheme takes fails :func:`test_every_documented_shell_line_has_a_scheme`:
   parser (the same ``build_parser()`` the command runs), so a wrong option or value fails;
 - ``sitl-gcs scenario ... --in-process``: run for real, with ``--duration 0.5`` (a file named
   ``my-run.yaml`` in the docs becomes a copy of a shipped scenario);
-- the README's "Running it by hand" ``sitl-gcs`` lines (keygen, telemetry, takeoff, circle, goto,
-  land, mission): run for real, in order, each to exit 0 with what its comment says, against
-  real sitl-sim and sitl-autopilot processes (free ports, ``--speed max``; ``--connect`` to the
-  rig's GCS link added; ``telemetry`` ended by SIGINT after a second; ``keygen`` writes in tmp),
-  in :func:`test_the_hand_run_session_runs` (slow tier: ``-m "not slow"`` leaves it);
+- the "Running it by hand" session's ``sitl-gcs`` lines (docs/hand-run.md, "The session": keygen,
+  telemetry, takeoff, circle, goto, land, mission): run for real, in order, each to exit 0 with
+  what its comment says, against real sitl-sim and sitl-autopilot processes (free ports,
+  ``--speed max``; ``--connect`` to the rig's GCS link added; ``telemetry`` ended by SIGINT after
+  a second; ``keygen`` writes in tmp), in :func:`test_the_hand_run_session_runs` (slow tier:
+  ``-m "not slow"`` leaves it);
 - ``python docs/examples/fly_circle.py``: run for real by tests/integration/test_example_client.py
   (here: the file exists);
 - ``make X``: X is a target of the Makefile (``make -n X``, which runs nothing);
@@ -38,7 +39,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+HAND_RUN = ROOT / "docs" / "hand-run.md"  # the manual's hand-run page (issue 24: moved from the README)
 VENV_BIN = Path(sys.executable).parent
 # The hand session's sitl-gcs commands in order, and what each must print when run in that order
 # (every one exits 0: each does what its comment says; issue 26: `land` after a mission that ends
@@ -158,6 +160,20 @@ def test_every_documented_shell_line_has_a_scheme():
                 raise AssertionError(f"{where}: {line}\n{exc}") from None
 
 
+def test_every_page_with_shell_lines_is_checked():
+    """The discovery covers every page the manual moved to (issue 24), and each one's lines are found."""
+    with_blocks = {
+        p for p in [ROOT / "README.md", *(ROOT / "docs").rglob("*.md")] if re.search(r"```(?:sh|bash)\n", p.read_text())
+    }
+    assert with_blocks <= set(DOCS)
+    found = {where.split(" block at ")[0] for where, _ in LINES}
+    assert {p.name for p in with_blocks} <= found
+    for page in ("hand-run.md", "security.md", "sensors.md", "fleet.md", "sweeps.md"):
+        assert page in found, page
+    hand = _hand_run_block()
+    assert hand and all(line.startswith("sitl-gcs ") for line in hand)
+
+
 def test_the_docs_param_set_line_is_one_the_tool_takes():
     """The line that used to say `param set SIM_GPS_LAG_MS 200 --sim` (no such option)."""
     text = (ROOT / "docs" / "scenarios.md").read_text()
@@ -188,15 +204,15 @@ def test_documented_in_process_scenarios_run(line, tmp_path):
 
 
 def _hand_run_block() -> list[str]:
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    block = text.split("## Running it by hand", 1)[1].split("```sh\n", 1)[1].split("```", 1)[0]
+    text = HAND_RUN.read_text(encoding="utf-8")
+    block = text.split("## The session", 1)[1].split("```sh\n", 1)[1].split("```", 1)[0]
     lines = [shlex.join(shlex.split(raw, comments=True)) for raw in block.splitlines()]
     return [line for line in lines if line.startswith("sitl-gcs ")]
 
 
 @pytest.mark.slow
 def test_the_hand_run_session_runs(rig_factory, tmp_path):
-    """The README's hand session, its sitl-gcs lines in order against real processes."""
+    """The hand-run page's session, its sitl-gcs lines in order against real processes."""
     rig = rig_factory()  # sitl-sim --speed max + sitl-autopilot on free ports
     url = f"udpout:127.0.0.1:{rig.ports.gcs_local}"
     cmds = [cmd for line in _hand_run_block() for cmd in _commands(line)]
