@@ -1,6 +1,6 @@
-"""The README's pymavlink client (docs/examples/fly_circle.py) against real processes at real time,
-run as the README says, after another ground station came and went (which arms the datalink-loss
-failsafe: a client that sent no heartbeat was sent to HOLD by it).
+"""The hand-run page's pymavlink client (docs/examples/fly_circle.py) against real processes at
+real time, run as docs/hand-run.md says, after another ground station came and went (which arms
+the datalink-loss failsafe: a client that sent no heartbeat was sent to HOLD by it).
 
 Criteria: it joins the autopilot's GCS link (``udpout`` to its local port, as ``sitl-gcs``), takes
 the system id it hears (here 6, as instance 5 has), exits 0, reports OFFBOARD, lands upright and

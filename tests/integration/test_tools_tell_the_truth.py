@@ -41,7 +41,7 @@ def test_the_readme_commands_then_a_motor_failure_through_the_tools(rig):
     assert "ACCEPTED" in out and "no effect on the flight" in out, out
     assert gcs(rig, "failure", "gyro", "ok")[0] == 0
 
-    assert gcs(rig, "param", "set", "CTRL_TYPE", "2")[0] != 0  # not while flying: the README sets it first
+    assert gcs(rig, "param", "set", "CTRL_TYPE", "2")[0] != 0  # not while flying: docs/hand-run.md sets it first
     code, out, err = gcs(rig, "circle", "--radius", "2", "--omega", "1", "--duration", "4")
     assert code == 0, out + err
     assert "then: holding at" in out, out

@@ -4,7 +4,7 @@ simulator session joined by the in-memory HIL, as test_navigation_flight.py), an
 Criteria: after the approach, over the last 10 s of a 5 m / 2 m/s clockwise orbit around a
 centre 8 m north-east, the radius stays within 0.3 m of 5 m (the paper's law, which has no
 acceleration feed-forward, within 0.6 m: its radial offset e(r + e) = u^2 / (k_v k_p), see
-README case 1 without tether), the speed within 0.3 m/s of 2 m/s, the turn is clockwise, the
+docs/reproduction.md, case 1 without the tether), the speed within 0.3 m/s of 2 m/s, the turn is clockwise, the
 height within 0.3 m and the nose within 0.2 rad of the centre; changed while orbiting to r = -3 m
 (counter-clockwise) it turns the other way on the new radius. A renewed circle chunk keeps the
 path continuous (phase and speed)."""

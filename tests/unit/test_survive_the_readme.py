@@ -1,5 +1,5 @@
 """Issue 26 rows 1-3 in process (the real autopilot core and simulator session, a ground plane,
-simulated time only; tests/unit/flight_rig.py): the README's hand-flown commands with every
+simulated time only; tests/unit/flight_rig.py): the hand-flown commands (docs/hand-run.md, once the README's) with every
 controller, and a motor failure in flight.
 
 - ``takeoff 3``, ``circle --radius 2 --omega 1`` (the tool's path: a ramp-in from the vehicle,
