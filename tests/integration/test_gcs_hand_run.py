@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from types import SimpleNamespace
 
 import pytest
@@ -173,7 +174,15 @@ def test_mission_file_uploaded_and_flown_through_sitl_gcs(rig, tmp_path):
             no_wait=action == "start" and not watched,
         )
         out, err = io.StringIO(), io.StringIO()
-        return mission.run(args, out, err), out.getvalue() + err.getvalue()
+        # The tool runs beside this test's ground station, which keeps reading as a real one
+        # does: at --speed max a station that stops reading for the tool's second overflows its
+        # socket buffer (~200 datagrams), and the kernel drops what the vehicle says meanwhile
+        # (MISSION_ITEM_REACHED 0 and 1 among it).
+        with ThreadPoolExecutor(1) as pool:
+            done = pool.submit(mission.run, args, out, err)
+            while not done.done():
+                gcs.drain(0.02)
+            return done.result(), out.getvalue() + err.getvalue()
 
     bad = tmp_path / "bad.yaml"
     bad.write_text("- waypoint: [3, 0]\n")
@@ -181,10 +190,10 @@ def test_mission_file_uploaded_and_flown_through_sitl_gcs(rig, tmp_path):
     assert code == 2 and f"{bad}: item 0:" in text, text
     code, text = sitl_gcs_mission("upload", f)
     assert code == 0 and "4 items: ACCEPTED" in text, text
-    code, text = sitl_gcs_mission("start")
-    assert code == 0 and "mission start: ACCEPTED" in text, text
     reached = []
     gcs.observers.append(lambda m: m.get_type() == "MISSION_ITEM_REACHED" and reached.append(m.seq))
+    code, text = sitl_gcs_mission("start")
+    assert code == 0 and "mission start: ACCEPTED" in text, text
     gcs.wait_armed(False, timeout=90.0)  # landed and disarmed at the end
     assert sorted(set(reached)) == reached[: len(set(reached))] and {0, 1, 2} <= set(reached), reached
     lp = gcs.position()
