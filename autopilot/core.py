@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -60,10 +61,12 @@ from autopilot.laws.flight_stack import build_flight_stack
 from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
-from autopilot.vehicle.attitude_offboard import inner_target
+from autopilot.ports import Sender, VehicleReport
+from autopilot.vehicle.attitude_offboard import AttitudeFields, inner_target
 from autopilot.vehicle.commander import Commander
-from autopilot.vehicle.decisions import Decision, FlightState, Level, Mode, Outcome
+from autopilot.vehicle.decisions import Decision, FlightState, Health, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, RTL, BatteryFailsafe, BatteryReport
+from autopilot.vehicle.offboard import Setpoint
 from sitl_common.hil import FLAG_IDEAL_WRENCH, FLAG_LOCKSTEP, FLAG_ROTOR_SPEEDS, N_CONTROLS
 from sitl_common.params import ParamError, ParamStore
 
@@ -341,6 +344,125 @@ class Autopilot:
         else:
             tau = cmd.torque_frd_nm
             self.controls = (float(cmd.thrust_n), float(tau[0]), float(tau[1]), float(tau[2])) + _ZERO_CONTROLS[4:]
+
+    # ------------------------------------------------------------------ ports (autopilot.ports)
+    # What the MAVLink services may ask: the commander's methods on this clock and latest state.
+    def arm(self, wall_s: float, force: bool = False, sender: Sender | None = None) -> Decision:
+        return self.commander.arm(self.now_s, wall_s, self.state, force, sender)
+
+    def disarm(self, force: bool = False) -> Decision:
+        return self.commander.disarm(self.now_s, self.state, force)
+
+    def takeoff(self, altitude_m: float | None = None) -> Decision:
+        return self.commander.takeoff(self.now_s, self.state, altitude_m)
+
+    def land(self) -> Decision:
+        return self.commander.land(self.now_s, self.state)
+
+    def set_mode(self, wall_s: float, mode: Mode, sender: Sender | None = None) -> Decision:
+        return self.commander.set_mode(self.now_s, wall_s, self.state, mode, sender)
+
+    def rtl(self) -> Decision:
+        return self.commander.rtl(self.now_s, self.state)
+
+    def reposition(self, target_ned_m: Sequence[float], speed_m_s: float | None, yaw_rad: float | None) -> Decision:
+        return self.commander.reposition(self.now_s, self.state, target_ned_m, speed_m_s, yaw_rad)
+
+    def orbit(
+        self,
+        centre_ned_m: Sequence[float],
+        radius_m: float | None,
+        speed_m_s: float | None,
+        yaw_behaviour: float | None,
+    ) -> Decision:
+        return self.commander.orbit(self.now_s, self.state, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
+
+    def change_speed(self, speed_type: float | None, speed_m_s: float | None) -> Decision:
+        return self.commander.change_speed(self.now_s, self.state, speed_type, speed_m_s)
+
+    def on_setpoint(self, setpoint: Setpoint, wall_s: float, sender: Sender | None = None) -> Decision:
+        return self.commander.on_setpoint(setpoint, self.now_s, wall_s, self.state, sender=sender)
+
+    def on_attitude_target(self, fields: AttitudeFields, wall_s: float) -> Decision:
+        return self.commander.on_attitude_target(fields, self.now_s, wall_s, self.state)
+
+    def on_manual_control(self, x: int, y: int, z: int, r: int, wall_s: float) -> Decision:
+        return self.commander.on_manual_control(x, y, z, r, wall_s)
+
+    def on_peer_heartbeat(self, sender: Sender, wall_s: float) -> None:
+        self.commander.on_peer_heartbeat(sender, wall_s)
+
+    def on_gcs_heartbeat(self, wall_s: float) -> None:
+        self.commander.on_gcs_heartbeat(wall_s)
+
+    @property
+    def home_ned_m(self) -> np.ndarray:
+        return self.commander.home_ned_m
+
+    @property
+    def mission_current(self) -> int:
+        return self.commander.mission_current
+
+    @property
+    def mission_size(self) -> int:
+        return len(self.commander.mission_items)
+
+    def set_mission(self, items: list) -> Decision:
+        return self.commander.set_mission(items)
+
+    def set_fence(self, items: list) -> Decision:
+        return self.commander.set_fence(items)
+
+    def set_rally(self, points_ned_m: list) -> Decision:
+        return self.commander.set_rally(points_ned_m)
+
+    def clear_mission(self) -> Decision:
+        return self.commander.clear_mission(self.now_s)
+
+    def start_mission(self) -> Decision:
+        return self.commander.start_mission(self.now_s, self.state)
+
+    def set_mission_current(self, seq: int) -> Decision:
+        return self.commander.set_mission_current(self.now_s, self.state, seq)
+
+    def pop_mission_events(self) -> list[tuple[str, int]]:
+        c = self.commander
+        events = c.mission_events
+        if events:  # asked every loop iteration: no new list unless something happened
+            c.mission_events = []
+        return events
+
+    @property
+    def armed(self) -> bool:
+        return self.commander.armed
+
+    @property
+    def flight_state(self) -> FlightState:
+        return self.commander.state
+
+    @property
+    def offboard_shown(self) -> bool:
+        return self.commander.offboard_shown
+
+    @property
+    def health(self) -> Health:
+        return self.commander.health
+
+    @property
+    def mode_version(self) -> int:
+        return self.commander.version
+
+    def pop_events(self) -> list[tuple[Level, str]]:
+        return self.commander.pop_events()
+
+    def report(self) -> VehicleReport:
+        c = self.commander
+        return VehicleReport(
+            self.state, self.command, c.trajectory, c.home_ned_m, c.armed, c.state, c.offboard_shown,
+            c.landed_state, c.health, c.sim_ok and c.state_ok, self.vehicle.max_speed_rad_s,
+            self.fresh_battery(), self.battery_failsafe.level,
+            self.estimator.status(self.now_s) if self.estimating else None, c.orbit_status, c.fence_status,
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ battery
     def on_battery(self, report: BatteryReport, wall_s: float) -> None:

@@ -13,26 +13,37 @@ node's ``handler_errors`` count (``node.handler_error``), never to the network.
 
 from __future__ import annotations
 
+from typing import Any, Protocol
+
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import modes, nav_commands
+from autopilot.mavlink.position_target import SetpointFields, decode_setpoint
+from autopilot.mavlink.service_port import NodePort
 from autopilot.mavlink.standard_modes import StandardModes
+from autopilot.ports import CommandPort, MissionPort, ParameterPort, Sender
 from autopilot.vehicle.attitude_offboard import AttitudeFields
 from autopilot.vehicle.decisions import Decision, Outcome
-from autopilot.vehicle.offboard import SetpointFields
+from autopilot.vehicle.offboard import SetpointError
 from sitl_common.command_params import command_params, param_problem
 from sitl_common.px4 import FORCE_ARM_MAGIC
+from sitl_common.rotation import yaw_of
 from sitl_common.sim_commands import SIM_COMMANDS
 
 
-class Commands:
-    """Args: ``host`` (the autopilot core), ``node`` (``mav``, ``send_msg``, ``statustext``,
-    ``wall_s``, the telemetry ``streams`` and ``build``, ``request_heartbeat``)."""
+class CommandHost(CommandPort, MissionPort, ParameterPort, Protocol):
+    """What the command service asks of the autopilot: commands (the navigation commands' mission
+    ones too), and PREFLIGHT_STORAGE."""
 
-    def __init__(self, host, node):
+
+class Commands:
+    """Args: ``host`` (the autopilot: :class:`CommandHost`), ``node`` (:class:`NodePort`)."""
+
+    def __init__(self, host: CommandHost, node: NodePort):
         self.host = host
         self.node = node
-        self._link = None  # the link (a ground link's reply view) of the command being handled
+        self.rejected_setpoints = 0  # SET_POSITION_TARGET_LOCAL_NED that did not decode
+        self._link: Any = None  # the link (a ground link's reply view) of the command being handled
         self.msg = None  # the command being handled (its frame, for the navigation commands)
         self.table = {
             mavlink2.MAV_CMD_COMPONENT_ARM_DISARM: self._arm,
@@ -49,10 +60,6 @@ class Commands:
         self.relays: dict = {}
         self.standard_modes = StandardModes(self)  # PROTOCOL_VERSION, DO_SET_STANDARD_MODE, AVAILABLE_MODES
         self.table.update(self.standard_modes.handlers())
-
-    def _now_wall_state(self):
-        h = self.host
-        return h.now_s, self.node.wall_s(), h.state
 
     # ------------------------------------------------------------------ messages
     def on_command(self, msg, link) -> None:
@@ -96,12 +103,12 @@ class Commands:
         return handler(params)
 
     def on_heartbeat(self, msg, link) -> None:
-        self.host.commander.on_peer_heartbeat((msg.get_srcSystem(), msg.get_srcComponent()), self.node.wall_s())
+        self.host.on_peer_heartbeat((msg.get_srcSystem(), msg.get_srcComponent()), self.node.wall_s())
         # the GCS-loss failsafe counts only ground stations: MAV_TYPE_GCS heartbeats from a peer
         # of a ground link (with a signing key the link adopts only signed heartbeats); a
         # companion's or a stranger's heartbeats must not hide the loss of the operator
         if link.gcs_side and msg.type == mavlink2.MAV_TYPE_GCS and getattr(link, "is_peer", False):
-            self.host.commander.on_gcs_heartbeat(self.node.wall_s())
+            self.host.on_gcs_heartbeat(self.node.wall_s())
 
     def on_set_mode(self, msg, link) -> None:
         if msg.target_system != self.node.system_id:
@@ -112,12 +119,21 @@ class Commands:
             self.node.statustext(d.reason, link=link)
 
     def on_setpoint(self, msg, link) -> None:
-        now, wall, st = self._now_wall_state()
-        f = SetpointFields(
-            msg.time_boot_ms, msg.coordinate_frame, msg.type_mask, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz,
-            msg.afx, msg.afy, msg.afz, msg.yaw, msg.yaw_rate,
-        )  # fmt: skip
-        d = self.host.commander.on_setpoint(f, now, wall, st, sender=(msg.get_srcSystem(), msg.get_srcComponent()))
+        """SET_POSITION_TARGET_LOCAL_NED, decoded here into the vehicle's LOCAL NED setpoint
+        (:mod:`autopilot.mavlink.position_target`, the body and offset frames from the pose
+        flown on); a setpoint that does not decode, or that the vehicle refuses, gets a STATUSTEXT."""
+        st = self.host.state
+        try:
+            sp = decode_setpoint(
+                SetpointFields.of(msg),
+                None if st is None else st.position_ned_m,
+                None if st is None else yaw_of(st.q_wxyz),
+            )
+        except SetpointError as exc:
+            self.rejected_setpoints += 1
+            self.node.statustext(str(exc), link=link)
+            return
+        d = self.host.on_setpoint(sp, self.node.wall_s(), sender=(msg.get_srcSystem(), msg.get_srcComponent()))
         if d.reason:
             self.node.statustext(d.reason, link=link)
 
@@ -125,44 +141,39 @@ class Commands:
         """SET_ATTITUDE_TARGET (attitude or rate offboard); a refusal gets a STATUSTEXT."""
         if msg.target_system not in (0, self.node.system_id):
             return
-        now, wall, st = self._now_wall_state()
         f = AttitudeFields(
             msg.type_mask, tuple(msg.q), msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate, msg.thrust,
             tuple(getattr(msg, "thrust_body", (0.0, 0.0, 0.0))),
         )  # fmt: skip
-        d = self.host.commander.on_attitude_target(f, now, wall, st)
+        d = self.host.on_attitude_target(f, self.node.wall_s())
         if d.reason:
             self.node.statustext(d.reason, link=link)
 
     # ------------------------------------------------------------------ commands
-    def _sender(self):
+    def _sender(self) -> Sender | None:
         """(sysid, compid) of the command being handled."""
         return None if self.msg is None else (self.msg.get_srcSystem(), self.msg.get_srcComponent())
 
-    def _mode(self, main: int, sub: int, sender=None) -> Decision:
+    def _mode(self, main: int, sub: int, sender: Sender | None = None) -> Decision:
         mode = modes.requested_mode(main, sub)
         if isinstance(mode, Decision):
             return mode
-        now, wall, st = self._now_wall_state()
-        return self.host.commander.set_mode(now, wall, st, mode, sender)
+        return self.host.set_mode(self.node.wall_s(), mode, sender)
 
     def _arm(self, p):
-        now, wall, st = self._now_wall_state()
         force = p[1] is not None and int(p[1]) == FORCE_ARM_MAGIC
         if p[0] is not None and p[0] >= 0.5:
-            return self.host.commander.arm(now, wall, st, force, self._sender()), None
-        d = self.host.commander.disarm(now, st, force)
+            return self.host.arm(self.node.wall_s(), force, self._sender()), None
+        d = self.host.disarm(force)
         if not d.accepted and not force:
             d = Decision(d.outcome, f"{d.reason} (param2={FORCE_ARM_MAGIC})")
         return d, None
 
     def _takeoff(self, p):
-        now, wall, st = self._now_wall_state()
-        return self.host.commander.takeoff(now, st, p[6]), None
+        return self.host.takeoff(p[6]), None
 
     def _land(self, p):
-        now, wall, st = self._now_wall_state()
-        return self.host.commander.land(now, st), None
+        return self.host.land(), None
 
     def _set_mode(self, p):
         base = int(p[0] or 0)

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from autopilot.mavlink.service_port import NodePort
+from autopilot.ports import ParameterPort
 from autopilot.vehicle.failure_injection import RelayBook, no_effect_reason
 from sitl_common import failures as F
 from sitl_common.command_params import command_params, param_problem
@@ -28,7 +30,7 @@ class FailureRelay:
     """Args: ``host`` (``params``), ``node`` (``mav``, ``sim``, ``send_msg``, ``statustext``,
     ``wall_s``, ``system_id``)."""
 
-    def __init__(self, host, node):
+    def __init__(self, host: ParameterPort, node: NodePort):
         self.host = host
         self.node = node
         self.book = RelayBook()

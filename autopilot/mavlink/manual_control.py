@@ -8,11 +8,14 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from autopilot.mavlink.service_port import NodePort
+from autopilot.ports import CommandPort
+
 
 class ManualControl:
-    """Args: ``host`` (``commander``), ``node`` (``system_id``, ``statustext``, ``wall_s``)."""
+    """Args: ``host`` (:class:`~autopilot.ports.CommandPort`), ``node`` (:class:`NodePort`)."""
 
-    def __init__(self, host, node):
+    def __init__(self, host: CommandPort, node: NodePort):
         self.host = host
         self.node = node
 
@@ -22,6 +25,6 @@ class ManualControl:
     def on_manual_control(self, msg, link) -> None:
         if msg.target != self.node.system_id or not getattr(link, "gcs_side", False):
             return
-        d = self.host.commander.on_manual_control(int(msg.x), int(msg.y), int(msg.z), int(msg.r), self.node.wall_s())
+        d = self.host.on_manual_control(int(msg.x), int(msg.y), int(msg.z), int(msg.r), self.node.wall_s())
         if d.reason:
             self.node.statustext(d.reason, link=link)

@@ -9,6 +9,9 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from autopilot.mavlink.service_port import NodePort
+from autopilot.ports import ClockPort
+
 FTP_NAK = 129
 FTP_ERR_UNKNOWN_COMMAND = 9
 
@@ -16,7 +19,7 @@ FTP_ERR_UNKNOWN_COMMAND = 9
 class Microservices:
     """Args: ``host`` (``now_s``), ``node`` (``mav``, ``send_msg``, ``statustext``)."""
 
-    def __init__(self, host, node):
+    def __init__(self, host: ClockPort, node: NodePort):
         self.host = host
         self.node = node
 

@@ -32,6 +32,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import fence_items
 from autopilot.mavlink.nav_commands import INT32_UNSET, point_ned
+from autopilot.mavlink.service_port import NodePort
+from autopilot.ports import MissionPort
 from autopilot.vehicle.geofence import MAX_FENCE_ITEMS, MAX_RALLY_POINTS
 from autopilot.vehicle.mission import MAX_ITEMS, ItemKind, MissionItem
 
@@ -68,10 +70,10 @@ def _opt(v: float) -> float | None:
 
 
 class MissionProtocol:
-    """Args: ``host`` (``commander``, ``now_s``, ``state``), ``node`` (``mav``, ``send_msg``,
+    """Args: ``host`` (:class:`~autopilot.ports.MissionPort`), ``node`` (``mav``, ``send_msg``,
     ``statustext``, ``wall_s``, ``ltp``)."""
 
-    def __init__(self, host, node):
+    def __init__(self, host: MissionPort, node: NodePort):
         self.host = host
         self.node = node
         self.raw: list[tuple] = []  # the stored mission as uploaded, for the download
@@ -163,13 +165,13 @@ class MissionProtocol:
     def _decode_any(self, msg, scaled: bool, mission_type: int):
         if mission_type == _MISSION:
             return self._decode(msg, scaled)
-        home_down = float(self.host.commander.home_ned_m[2])
+        home_down = float(self.host.home_ned_m[2])
         decode = fence_items.decode_fence_item if mission_type == _FENCE else fence_items.decode_rally_point
         return decode(msg, scaled, self.node.ltp, home_down)
 
     def _finish(self, msg, link, items: list, raw: list, mission_type: int = _MISSION) -> None:
-        cmd = self.host.commander
-        setter = {_MISSION: cmd.set_mission, _FENCE: cmd.set_fence, _RALLY: cmd.set_rally}[mission_type]
+        h = self.host
+        setter = {_MISSION: h.set_mission, _FENCE: h.set_fence, _RALLY: h.set_rally}[mission_type]
         d = setter(items)
         if d.accepted:
             if mission_type == _MISSION:
@@ -215,7 +217,7 @@ class MissionProtocol:
             unset = not (math.isfinite(x) and math.isfinite(y)) or (
                 x == 0 and y == 0 and kind in (ItemKind.TAKEOFF, ItemKind.LAND)
             )
-        home_down = float(self.host.commander.home_ned_m[2])
+        home_down = float(self.host.home_ned_m[2])
         point = point_ned(
             msg.frame, scaled, None if unset else x, None if unset else y, _opt(msg.z), self.node.ltp, home_down
         )
@@ -249,7 +251,7 @@ class MissionProtocol:
             self._ack(msg, mavlink2.MAV_MISSION_INVALID_SEQUENCE, link, msg.mission_type)
             return
         frame, command, auto, p1, p2, p3, p4, x, y, z = stored[msg.seq]
-        current = int(msg.seq == self.host.commander.mission_current and msg.mission_type == _MISSION)
+        current = int(msg.seq == self.host.mission_current and msg.mission_type == _MISSION)
         mav = self.node.mav
         self.node.send_msg(
             mav.mission_item_int_encode(
@@ -263,9 +265,9 @@ class MissionProtocol:
         if not self._for_us(msg):
             return
         mt = msg.mission_type
-        cmd = self.host.commander
+        cmd = self.host
         if mt in (_MISSION, mavlink2.MAV_MISSION_TYPE_ALL):
-            cmd.clear_mission(self.host.now_s)
+            cmd.clear_mission()
             self.raw = []
         if mt in (_FENCE, mavlink2.MAV_MISSION_TYPE_ALL):
             cmd.set_fence([])
@@ -278,20 +280,17 @@ class MissionProtocol:
     def on_set_current(self, msg, link) -> None:
         if not self._for_us(msg):
             return
-        h = self.host
-        d = h.commander.set_mission_current(h.now_s, h.state, int(msg.seq))
+        d = self.host.set_mission_current(int(msg.seq))
         if d.reason:
             self.node.statustext(d.reason, link=link)
 
     def flush(self) -> None:
         """MISSION_CURRENT / MISSION_ITEM_REACHED for what the commander did, to every ground
         link; MISSION_CURRENT also once per wall second."""
-        cmd = self.host.commander
-        events = cmd.mission_events
-        if events:  # called every loop iteration: no new list unless something happened
-            cmd.mission_events = []
+        h = self.host
+        events = h.pop_mission_events()
         mav = self.node.mav
-        total = len(cmd.mission_items)
+        total = h.mission_size
         send_current = False
         for kind, seq in events:
             if kind == "reached":
@@ -301,4 +300,4 @@ class MissionProtocol:
         wall = self.node.wall_s()
         if send_current or wall - self._current_wall >= CURRENT_PERIOD_S:
             self._current_wall = wall
-            self.node.send_msg(mav.mission_current_encode(min(cmd.mission_current, 0xFFFF), total))
+            self.node.send_msg(mav.mission_current_encode(min(h.mission_current, 0xFFFF), total))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.vehicle.decisions import Decision, FlightState, Health, LandedState, Level, Mode, Outcome
@@ -57,10 +59,10 @@ _REQUESTS = {
 }
 
 
-def custom_mode(commander) -> int:
-    """The PX4 custom_mode the commander's state reports."""
-    s = commander.state
-    if commander.offboard_shown:
+def px4_mode(state: FlightState, offboard_shown: bool) -> int:
+    """The PX4 custom_mode a flight state reports (OFFBOARD shown: the offboard mode)."""
+    s = state
+    if offboard_shown:
         return px4.OFFBOARD_MODE
     if s is FlightState.TAKEOFF:
         return px4.TAKEOFF_MODE
@@ -75,6 +77,11 @@ def custom_mode(commander) -> int:
     if s is FlightState.ORBIT:
         return px4.ORBIT_MODE
     return px4.HOLD_MODE
+
+
+def custom_mode(commander: Any) -> int:
+    """:func:`px4_mode` of a commander (anything with ``state`` and ``offboard_shown``)."""
+    return px4_mode(commander.state, commander.offboard_shown)
 
 
 def base_mode(armed: bool) -> int:

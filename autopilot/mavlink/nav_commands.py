@@ -34,7 +34,8 @@ _RELATIVE_FRAMES = (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink2.MAV_FRAME_G
 
 
 def table(commands) -> dict:
-    """The handlers, bound to ``commands`` (:class:`autopilot.mavlink.commands.Commands`: ``host``,
+    """The handlers, bound to ``commands`` (:class:`autopilot.mavlink.commands.Commands`: ``host``
+    (its :class:`~autopilot.ports.CommandPort` and :class:`~autopilot.ports.MissionPort`),
     ``node.ltp``, ``msg``, the command being handled)."""
     return {
         mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda p: _rtl(commands),
@@ -47,30 +48,27 @@ def table(commands) -> dict:
 
 
 def _rtl(commands):
-    h = commands.host
-    return h.commander.rtl(h.now_s, h.state), None
+    return commands.host.rtl(), None
 
 
 def _mission_start(commands, p):
     """MAV_CMD_MISSION_START: param1 the first item (unset: the current one), then mode Mission."""
     h = commands.host
     if p[0] is not None:
-        d = h.commander.set_mission_current(h.now_s, h.state, int(p[0]))
+        d = h.set_mission_current(int(p[0]))
         if not d.accepted:
             return d, None
-    return h.commander.start_mission(h.now_s, h.state), None
+    return h.start_mission(), None
 
 
 def _mission_current(commands, p):
-    h = commands.host
     if p[0] is None:
         return Decision(Outcome.DENIED, "set mission current denied: param1 (item) missing"), None
-    return h.commander.set_mission_current(h.now_s, h.state, int(p[0])), None
+    return commands.host.set_mission_current(int(p[0])), None
 
 
 def _change_speed(commands, p):
-    h = commands.host
-    return h.commander.change_speed(h.now_s, h.state, p[0], p[1]), None
+    return commands.host.change_speed(p[0], p[1]), None
 
 
 def reposition_target(msg, params, ltp, home_down_m: float, what: str = "go to"):
@@ -107,19 +105,17 @@ def point_ned(frame: int, scaled: bool, x, y, z, ltp, home_down_m: float):
 
 def _reposition(commands, p):
     h = commands.host
-    cmd = h.commander
-    target = reposition_target(commands.msg, p, commands.node.ltp, float(cmd.home_ned_m[2]))
+    target = reposition_target(commands.msg, p, commands.node.ltp, float(h.home_ned_m[2]))
     if isinstance(target, str):
         return Decision(Outcome.DENIED, target), None
-    return cmd.reposition(h.now_s, h.state, target, p[0], p[3]), None
+    return h.reposition(target, p[0], p[3]), None
 
 
 def _orbit(commands, p):
     h = commands.host
-    cmd = h.commander
-    centre = reposition_target(commands.msg, p, commands.node.ltp, float(cmd.home_ned_m[2]), "orbit")
+    centre = reposition_target(commands.msg, p, commands.node.ltp, float(h.home_ned_m[2]), "orbit")
     if isinstance(centre, str):
         return Decision(Outcome.DENIED, centre), None
     if p[6] is not None:  # AMSL whatever the frame (module docstring)
         centre = (centre[0], centre[1], commands.node.ltp.alt0_m - p[6])
-    return cmd.orbit(h.now_s, h.state, centre, p[0], p[1], p[2]), None
+    return h.orbit(centre, p[0], p[1], p[2]), None

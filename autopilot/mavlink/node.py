@@ -60,6 +60,7 @@ from autopilot.mavlink.router import TARGETED_IDS, Router
 from autopilot.mavlink.signing import GroundSigning
 from autopilot.mavlink.tlog import TlogWriter
 from autopilot.mavlink.transport import Link
+from autopilot.ports import AutopilotPort
 from sitl_common import failures as F
 from sitl_common.datagram import DatagramParser
 from sitl_common.error_log import ErrorLog
@@ -91,8 +92,8 @@ class AutopilotNode:
     """Everything MAVLink of the autopilot (module docstring).
 
     Args:
-        host: the autopilot core (:class:`autopilot.core.Autopilot`): ``commander``, ``params``,
-            ``state``, ``command``, ``now_s``, ``stats``, ``vehicle``, ``set_param``, ``storage``.
+        host: the autopilot (:class:`autopilot.core.Autopilot`) through its ports
+            (:class:`autopilot.ports.AutopilotPort`); the services get the ports they need.
         sim: the simulator link; gcs_links: the ground-side links (gcs, api).
         unix_us: wall clock for tlog stamps [us since the epoch]; wall_s: monotonic wall clock [s]
             (both injected by the loop, the only clock reader).
@@ -106,7 +107,7 @@ class AutopilotNode:
 
     def __init__(
         self,
-        host,
+        host: AutopilotPort,
         sim: Link,
         gcs_links: list,
         unix_us: Callable[[], int],
@@ -126,8 +127,8 @@ class AutopilotNode:
         self.hil_auth = hil_auth
         self.signing = GroundSigning(None, unix_us) if signing is None else signing
         self.gcs_links = ground_links(
-            gcs_links, self.signing, self.system_id, self._announce, lambda: self.host.commander.armed,
-            telemetry.Streams, telemetry.FLOOR_PERIODS * float(getattr(host, "period_s", 0.0)),
+            gcs_links, self.signing, self.system_id, self._announce, lambda: self.host.armed,
+            telemetry.Streams, telemetry.FLOOR_PERIODS * float(host.period_s),
         )  # fmt: skip
         self.links = [sim] + self.gcs_links
         self.unix_us = unix_us
@@ -317,13 +318,13 @@ class AutopilotNode:
                     continue
                 if mid == MSGID_ODOMETRY:
                     hil.odometry(values)
-                    if getattr(self.host, "estimating", False):  # EST_TYPE 1: the truth, for log_to_runlog
+                    if self.host.estimating:  # EST_TYPE 1: the truth, for log_to_runlog
                         self._log(frame)
                 else:
                     stats["hil_sensor"] += 1
                     out.append(hil.sensor(values))
             elif mid == MSGID_HIL_GPS:  # for the estimator (EST_TYPE 1 only): checked by the HIL adapter
-                if getattr(self.host, "estimating", False):
+                if self.host.estimating:
                     for msg in self._sim_parser.parse(data if single else data[start:end]):
                         hil.gps(msg)
             elif mid in HIL_MESSAGE_IDS:
@@ -366,7 +367,7 @@ class AutopilotNode:
                 self.stats["hil_sensor"] += 1
                 out.append(self.hil.sensor(self._c_sensor.values_of(msg)))
             elif mid == MSGID_HIL_GPS:
-                if getattr(self.host, "estimating", False):
+                if self.host.estimating:
                     self.hil.gps(msg)
             elif mid not in HIL_MESSAGE_IDS:
                 self._dispatch(msg, self.sim)
@@ -385,7 +386,7 @@ class AutopilotNode:
         mav = self.mav
         seq = mav.seq
         mav.seq = (seq + 1) & 0xFF
-        mode = modes.base_mode(self.host.commander.armed)
+        mode = modes.base_mode(self.host.armed)
         self.sim.send(self._c_actuators.pack(seq, time_usec, flags, *controls, mode))
 
     # ------------------------------------------------------------------ ground side
@@ -435,11 +436,11 @@ class AutopilotNode:
     def flush_events(self) -> None:
         """Commander events -> STATUSTEXT; HEARTBEAT and EXTENDED_SYS_STATE right after every
         visible change (clients wait for the mode and the landed state)."""
-        cmd = self.host.commander
-        for level, text in cmd.pop_events():
+        h = self.host
+        for level, text in h.pop_events():
             self.statustext(text, modes.MAV_SEVERITY[level], throttle=False)
         self.mission.flush()
-        if cmd.version != self._heartbeat_version:
+        if h.mode_version != self._heartbeat_version:
             self.send_heartbeat()
             for mid in (mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, standard_modes.MSGID_CURRENT_MODE):
                 for buf in self.build(mid):
@@ -450,16 +451,16 @@ class AutopilotNode:
         self._heartbeat_version = -1
 
     def send_heartbeat(self) -> None:
-        cmd = self.host.commander
-        self._heartbeat_version = cmd.version
+        h = self.host
+        self._heartbeat_version = h.mode_version
         self._last_hb_wall = self.wall_s()
         buf = self._pack(
             self.mav.heartbeat_encode(
                 mavlink2.MAV_TYPE_QUADROTOR,
                 mavlink2.MAV_AUTOPILOT_PX4,
-                modes.base_mode(cmd.armed),
-                modes.custom_mode(cmd),
-                modes.MAV_STATE[cmd.health],
+                modes.base_mode(h.armed),
+                modes.px4_mode(h.flight_state, h.offboard_shown),
+                modes.MAV_STATE[h.health],
             )
         )
         self.sim.send(buf if self.hil_auth is None else self.hil_auth.sign(buf))
@@ -469,28 +470,28 @@ class AutopilotNode:
 
     def snapshot(self) -> telemetry.Snapshot:
         h = self.host
-        cmd = h.commander
+        r = h.report()
         return telemetry.Snapshot(
             h.now_s,
             self.unix_us(),
-            h.state,
-            h.command,
-            cmd.trajectory,
-            cmd.home_ned_m,
+            r.state,
+            r.command,
+            r.trajectory,
+            r.home_ned_m,
             self.ltp,
-            cmd.armed,
-            cmd.sim_ok and cmd.state_ok,  # SYS_STATUS: sensors unhealthy while the state is bad
-            modes.MAV_LANDED_STATE[cmd.landed_state],
+            r.armed,
+            r.sensors_ok,  # SYS_STATUS: sensors unhealthy while the state is bad
+            modes.MAV_LANDED_STATE[r.landed_state],
             h.stats,
             self.dropped,
             self.instance,
-            h.vehicle.max_speed_rad_s,
-            modes.custom_mode(cmd),
-            h.fresh_battery() if hasattr(h, "fresh_battery") else None,
-            h.battery_failsafe.level if hasattr(h, "battery_failsafe") else 0,
-            h.estimator.status(h.now_s) if getattr(h, "estimating", False) else None,
-            getattr(cmd, "orbit_status", None),
-            getattr(cmd, "fence_status", None),
+            r.max_speed_rad_s,
+            modes.px4_mode(r.flight_state, r.offboard_shown),
+            r.battery,
+            r.battery_level,
+            r.estimator,
+            r.orbit,
+            r.fence,
         )
 
     def build(self, mid: int) -> tuple | None:

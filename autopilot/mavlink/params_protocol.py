@@ -19,6 +19,8 @@ from collections import OrderedDict
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from autopilot.mavlink.service_port import NodePort
+from autopilot.ports import ParameterPort
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID
 from sitl_common.params import ParamError
 from sitl_common.px4 import encode_param_value, param_set_candidates
@@ -43,7 +45,7 @@ class _Cursor:
 class ParamProtocol:
     """Args: ``host`` (``params``, ``set_param``), ``node`` (``mav``, ``send_msg``, ``statustext``)."""
 
-    def __init__(self, host, node):
+    def __init__(self, host: ParameterPort, node: NodePort):
         self.host = host
         self.node = node
         self._cursors: list[_Cursor] = []

@@ -62,7 +62,7 @@ from autopilot.vehicle.geofence import FenceGuard
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import ManualMode, StickInput
 from autopilot.vehicle.mission import MissionMode
-from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
+from autopilot.vehicle.offboard import OffboardInput, Setpoint, SetpointError
 from autopilot.vehicle.orbit import OrbitMode
 from autopilot.vehicle.paths import ramp_path
 from sitl_common.params import ParamSpec, read_param
@@ -457,7 +457,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         return self.takeoff(now_s, vehicle, None)
 
     def on_setpoint(
-        self, fields: SetpointFields, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None
+        self, fields: Setpoint, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None
     ) -> Decision:
         """One SET_POSITION_TARGET_LOCAL_NED from ``sender`` ((sysid, compid); keys the
         offset-clock streamer test of :mod:`autopilot.vehicle.offboard`); DENIED with the reason when

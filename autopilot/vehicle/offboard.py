@@ -1,5 +1,5 @@
-"""Offboard setpoints: SET_POSITION_TARGET_LOCAL_NED fields -> validated NED setpoints ->
-the trajectory the flight stack follows. Pure: no sockets, no clocks (times are arguments).
+"""Offboard setpoints: decoded NED setpoints (:class:`Setpoint`) -> the trajectory the flight
+stack follows. Pure: no sockets, no clocks (times are arguments).
 
 Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's clock ``now``
 (simulated time in lockstep):
@@ -47,14 +47,10 @@ Two uses, told apart by the setpoint's ``time_boot_ms`` against the autopilot's 
   it keeps its simulator pause. A whole upload at once (:meth:`OffboardInput.upload_batch`) is
   complete by construction.
 
-MAVLink semantics (type_mask bit set = field ignored; frames LOCAL_NED 1, LOCAL_OFFSET_NED 7,
-BODY_NED 8, BODY_OFFSET_NED 9; combinations pos, vel, acc, pos+vel, pos+vel+acc as PX4; bit 512
-(force) is accepted when the acceleration fields are ignored, as ArduPilot does, so that the
-position-only mask 0b0000111111111000 = 4088 of dronekit and ArduPilot tutorials works). Body
-frames are PX4's heading frame: vectors rotated by the vehicle's current yaw only (not roll and
-pitch); BODY_NED positions are absolute like LOCAL_NED, BODY_OFFSET_NED positions are offsets
-from the vehicle. ``yaw`` is always absolute [rad]; ``yaw_rate`` [rad/s] turns the yaw along the
-live path (ignored in uploads, whose yaw is per sample).
+Setpoints arrive decoded, in LOCAL NED (:class:`Setpoint`): the MAVLink side
+(:mod:`autopilot.mavlink.position_target`) reads SET_POSITION_TARGET_LOCAL_NED's type_mask and
+frame. Uploads, from that stream or all at once, follow one rule
+(:meth:`OffboardInput.extend_upload`).
 
 Any rejection raises :class:`SetpointError` with the reason and changes nothing.
 """
@@ -63,33 +59,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.vehicle import upload_limits
-
-# type_mask bits (MAVLink POSITION_TARGET_TYPEMASK): set = ignore the field.
-IGNORE_X, IGNORE_Y, IGNORE_Z = 1, 2, 4
-IGNORE_VX, IGNORE_VY, IGNORE_VZ = 8, 16, 32
-IGNORE_AX, IGNORE_AY, IGNORE_AZ = 64, 128, 256
-FORCE_SET = 512
-IGNORE_YAW, IGNORE_YAW_RATE = 1024, 2048
-_POS_BITS = IGNORE_X | IGNORE_Y | IGNORE_Z
-_VEL_BITS = IGNORE_VX | IGNORE_VY | IGNORE_VZ
-_ACC_BITS = IGNORE_AX | IGNORE_AY | IGNORE_AZ
-_KNOWN_BITS = 0x0FFF
-
-FRAME_LOCAL_NED = 1
-FRAME_LOCAL_OFFSET_NED = 7
-FRAME_BODY_NED = 8
-FRAME_BODY_OFFSET_NED = 9
-FRAME_NAMES = {
-    FRAME_LOCAL_NED: "LOCAL_NED",
-    FRAME_LOCAL_OFFSET_NED: "LOCAL_OFFSET_NED",
-    FRAME_BODY_NED: "BODY_NED",
-    FRAME_BODY_OFFSET_NED: "BODY_OFFSET_NED",
-}
 
 MAX_POSITION_M = 10_000.0
 MAX_VELOCITY_M_S = upload_limits.MAX_UPLOAD_SPEED_M_S  # 100 m/s
@@ -111,26 +86,6 @@ class SetpointError(ValueError):
 
 
 @dataclass(frozen=True)
-class SetpointFields:
-    """The fields of one SET_POSITION_TARGET_LOCAL_NED as received (units of the message)."""
-
-    time_boot_ms: int
-    coordinate_frame: int
-    type_mask: int
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    vx: float = 0.0
-    vy: float = 0.0
-    vz: float = 0.0
-    afx: float = 0.0
-    afy: float = 0.0
-    afz: float = 0.0
-    yaw: float = 0.0
-    yaw_rate: float = 0.0
-
-
-@dataclass(frozen=True)
 class Setpoint:
     """A decoded setpoint in LOCAL NED; None = not given.
 
@@ -146,89 +101,70 @@ class Setpoint:
     yaw_rad: float | None
     yaw_rate_rad_s: float | None
     time_boot_ms: int
+    vehicle_relative: bool = False  # given relative to the vehicle's pose (a body or offset frame): live only
 
 
-def _group(mask: int, bits: int, name: str) -> bool:
-    """True when the field group is used; partial groups are rejected."""
-    ignored = mask & bits
-    if ignored == bits:
-        return False
-    if ignored:
-        raise SetpointError(f"setpoint: type_mask {mask} ignores only part of the {name} fields")
-    return True
+@dataclass(frozen=True)
+class SetpointSeries:
+    """Upload samples in LOCAL NED, n of them (:meth:`OffboardInput.extend_upload`).
 
-
-def _vector(fields: SetpointFields, names: tuple[str, str, str], label: str, limit: float) -> np.ndarray:
-    v = np.array([float(getattr(fields, n)) for n in names])
-    if not np.all(np.isfinite(v)):
-        raise SetpointError(f"setpoint: {label} is not finite")
-    if float(np.max(np.abs(v))) > limit:
-        raise SetpointError(f"setpoint: {label} {np.round(v, 3).tolist()} exceeds {limit:g}")
-    return v
-
-
-def _rotate_yaw(v: np.ndarray, yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
-
-
-def decode_setpoint(fields: SetpointFields, position_ned_m=None, yaw_rad: float | None = None) -> Setpoint:
-    """Validate ``fields`` and express them in LOCAL NED.
-
-    ``position_ned_m`` [m] and ``yaw_rad`` [rad] are the vehicle's, needed by the offset and body
-    frames (None when unknown: those frames are then rejected). Raises :class:`SetpointError`.
+    Attributes:
+        time_boot_ms: (n,) stamps [ms, autopilot clock]; position_ned_m: (n, 3) [m];
+        velocity_ned_m_s (n, 3) [m/s], acceleration_ned_m_s2 (n, 3) [m/s^2]: None = estimated
+        from the positions; yaw_rad (n,) [rad]: None = the upload's last yaw.
     """
-    mask = int(fields.type_mask)
-    frame = int(fields.coordinate_frame)
-    if frame not in FRAME_NAMES:
-        raise SetpointError(f"setpoint: coordinate_frame {frame} unsupported (use 1, 7, 8 or 9)")
-    if mask & ~_KNOWN_BITS:
-        raise SetpointError(f"setpoint: type_mask {mask} has unknown bits")
-    use_p = _group(mask, _POS_BITS, "position")
-    use_v = _group(mask, _VEL_BITS, "velocity")
-    use_a = _group(mask, _ACC_BITS, "acceleration")
-    if mask & FORCE_SET and use_a:
-        raise SetpointError("setpoint: force setpoints (type_mask bit 512 with accelerations used) unsupported")
-    if (use_p, use_v, use_a) not in (
-        (True, False, False),
-        (False, True, False),
-        (False, False, True),
-        (True, True, False),
-        (True, True, True),
-    ):
-        raise SetpointError(
-            f"setpoint: type_mask {mask} combination unsupported (use pos, vel, acc, pos+vel or pos+vel+acc)"
-        )
-    p = _vector(fields, ("x", "y", "z"), "position", MAX_POSITION_M) if use_p else None
-    v = _vector(fields, ("vx", "vy", "vz"), "velocity", MAX_VELOCITY_M_S) if use_v else None
-    a = _vector(fields, ("afx", "afy", "afz"), "acceleration", MAX_ACCEL_M_S2) if use_a else None
-    yaw = None
-    if not mask & IGNORE_YAW:
-        yaw = float(fields.yaw)
-        if not math.isfinite(yaw):
-            raise SetpointError("setpoint: yaw is not finite")
-    yaw_rate = None
-    if not mask & IGNORE_YAW_RATE:
-        yaw_rate = float(fields.yaw_rate)
-        if not math.isfinite(yaw_rate) or abs(yaw_rate) > MAX_YAW_RATE_RAD_S:
-            raise SetpointError(
-                f"setpoint: yaw_rate {fields.yaw_rate} not finite or above {MAX_YAW_RATE_RAD_S:g} rad/s"
-            )
-    if frame != FRAME_LOCAL_NED:
-        if position_ned_m is None or yaw_rad is None:
-            raise SetpointError(f"setpoint: frame {FRAME_NAMES[frame]} needs the vehicle state, none yet")
-        here = np.asarray(position_ned_m, dtype=float)
-        if frame in (FRAME_BODY_NED, FRAME_BODY_OFFSET_NED):
-            v = None if v is None else _rotate_yaw(v, yaw_rad)
-            a = None if a is None else _rotate_yaw(a, yaw_rad)
-        if p is not None:
-            if frame == FRAME_LOCAL_OFFSET_NED:
-                p = here + p
-            elif frame == FRAME_BODY_OFFSET_NED:
-                p = here + _rotate_yaw(p, yaw_rad)
-            if float(np.max(np.abs(p))) > MAX_POSITION_M:
-                raise SetpointError(f"setpoint: position {np.round(p, 3).tolist()} exceeds {MAX_POSITION_M:g}")
-    return Setpoint(p, v, a, yaw, yaw_rate, int(fields.time_boot_ms))
+
+    time_boot_ms: Any
+    position_ned_m: Any
+    velocity_ned_m_s: Any = None
+    acceleration_ned_m_s2: Any = None
+    yaw_rad: Any = None
+
+    @classmethod
+    def of(cls, sp: Setpoint) -> SetpointSeries:
+        """One live-decoded setpoint as an upload sample: LOCAL_NED with a position."""
+        if sp.vehicle_relative:
+            raise SetpointError("upload: a setpoint relative to the vehicle (offset or body frame): use LOCAL_NED (1)")
+        if sp.position_ned_m is None:
+            raise SetpointError("upload: every sample needs a position")
+
+        def one(a):
+            return None if a is None else np.asarray(a, dtype=float)[None, :]
+
+        yaw = None if sp.yaw_rad is None else np.array([sp.yaw_rad])
+        return cls(np.array([sp.time_boot_ms]), one(sp.position_ned_m), one(sp.velocity_ned_m_s),
+                   one(sp.acceleration_ned_m_s2), yaw)  # fmt: skip
+
+    def fields(self) -> tuple:
+        """(velocity, acceleration): the optional vector fields."""
+        return self.velocity_ned_m_s, self.acceleration_ned_m_s2
+
+    def checked(self) -> SetpointSeries:
+        """The series as float arrays of the right shapes, every value finite and within the
+        setpoint limits; SetpointError otherwise."""
+        t_ms = np.asarray(self.time_boot_ms, dtype=np.int64).reshape(-1)
+        n = len(t_ms)
+        out = []
+        for label, a, limit, required in (
+            ("position", self.position_ned_m, MAX_POSITION_M, True),
+            ("velocity", self.velocity_ned_m_s, MAX_VELOCITY_M_S, False),
+            ("acceleration", self.acceleration_ned_m_s2, MAX_ACCEL_M_S2, False),
+        ):
+            if a is None and not required:
+                out.append(None)
+                continue
+            a = np.asarray(a, dtype=float)
+            if a.shape != (n, 3) or not np.all(np.isfinite(a)):
+                raise SetpointError(f"upload: {label} must be {n} finite NED vectors")
+            if n and float(np.max(np.abs(a))) > limit:
+                raise SetpointError(f"upload: a {label} exceeds {limit:g}")
+            out.append(a)
+        yaw = None
+        if self.yaw_rad is not None:
+            yaw = np.asarray(self.yaw_rad, dtype=float)
+            if yaw.shape != (n,) or not np.all(np.isfinite(yaw)):
+                raise SetpointError(f"upload: yaw must be {n} finite angles")
+        return SetpointSeries(t_ms, out[0], out[1], out[2], yaw)
 
 
 def live_trajectory(
@@ -392,7 +328,7 @@ class OffboardInput:
 
     def submit(
         self,
-        fields: SetpointFields,
+        sp: Setpoint,
         now_s: float,
         wall_s: float,
         period_s: float,
@@ -403,13 +339,14 @@ class OffboardInput:
         yaw_rad: float | None = None,
         sender=None,
     ) -> str:
-        """Accept one setpoint; returns 'live' or 'upload'. Raises :class:`SetpointError`.
+        """Accept one setpoint (decoded to LOCAL NED by the MAVLink side,
+        :mod:`autopilot.mavlink.position_target`); returns 'live' or 'upload'. Raises
+        :class:`SetpointError`.
 
         ``horizon_s`` [s] is the stream-loss timeout (live path length, streamer silence);
         ``sender`` (e.g. (sysid, compid)) keys the offset-clock test (module docstring)."""
         tracked = None
         try:
-            sp = decode_setpoint(fields, position_ned_m, yaw_rad)
             ahead_s = sp.time_boot_ms * 1e-3 - now_s
             if upload_horizon_s > 0 and ahead_s > upload_horizon_s:
                 self._beyond_horizon(sender, ahead_s, wall_s, horizon_s, upload_horizon_s)
@@ -418,7 +355,7 @@ class OffboardInput:
                 streams, tracked = self._offset_test(sender, sp.time_boot_ms, now_s, wall_s, period_s, horizon_s)
                 future = not streams
             if future:
-                self._append_upload(sp, fields.coordinate_frame, yaw_rad)
+                self.extend_upload(SetpointSeries.of(sp), now_s, upload_horizon_s, yaw_rad)
                 self._track(sender, tracked)
                 if self._upload_sender is None:
                     self._upload_sender = sender
@@ -470,82 +407,80 @@ class OffboardInput:
 
     def upload_batch(self, time_boot_ms, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad,
                      now_s: float, upload_horizon_s: float) -> int:  # fmt: skip
-        """A whole upload at once, as if its samples had arrived one by one as LOCAL_NED
-        SET_POSITION_TARGET_LOCAL_NED (position, velocity, acceleration and yaw set): the same
-        rules (every value finite and within the setpoint limits, times strictly increasing,
-        stamped at least 1 ms after ``now_s`` and at most ``upload_horizon_s`` ahead) and the same
-        trajectory. For callers that hold the samples in memory (the in-process runner), where
-        one call per sample would cost more than the flight. Starts a new upload (an existing one
-        must be cleared first). Returns the sample count; SetpointError (nothing changed)."""
+        """A whole upload at once (the in-process runner, which holds the samples in memory: one
+        call per sample would cost more than the flight): :meth:`extend_upload` of these arrays,
+        the very rule the samples would meet arriving one by one. Starts a new upload (an
+        existing one must be cleared first). Returns the sample count; SetpointError (nothing
+        changed)."""
         if self.upload is not None:
             raise SetpointError("upload: an upload exists; clear the upload first")
-        t_ms = np.asarray(time_boot_ms, dtype=np.int64)
-        n = len(t_ms)
-        arrays = {
-            "position": (position_ned_m, MAX_POSITION_M),
-            "velocity": (velocity_ned_m_s, MAX_VELOCITY_M_S),
-            "acceleration": (acceleration_ned_m_s2, MAX_ACCEL_M_S2),
-        }
-        checked = {}
-        for label, (a, limit) in arrays.items():
-            a = np.asarray(a, dtype=float)
-            if a.shape != (n, 3) or not np.all(np.isfinite(a)):
-                raise SetpointError(f"upload: {label} must be {n} finite NED vectors")
-            if n and float(np.max(np.abs(a))) > limit:
-                raise SetpointError(f"upload: a {label} exceeds {limit:g}")
-            checked[label] = a
-        yaw = np.asarray(yaw_rad, dtype=float)
-        if yaw.shape != (n,) or not np.all(np.isfinite(yaw)):
-            raise SetpointError(f"upload: yaw must be {n} finite angles")
-        if n == 0 or n > MAX_UPLOAD_SAMPLES:
-            raise SetpointError(f"upload: {n} samples, need 1 to {MAX_UPLOAD_SAMPLES}")
-        if not (upload_horizon_s > 0 and self.is_upload(int(t_ms[0]), now_s, 0.0, upload_horizon_s)
-                and self.is_upload(int(t_ms[-1]), now_s, 0.0, upload_horizon_s)):  # fmt: skip
-            raise SetpointError("upload: samples must be stamped 1 ms to the upload horizon after the clock")
-        if n > 1 and not np.all(np.diff(t_ms) > 0):
-            raise SetpointError("upload: sample times must increase strictly")
-        if problem := upload_limits.batch_problem(t_ms * 1e-3, *checked.values(), self.params):
-            raise SetpointError(problem)
-        self.upload = Trajectory.from_arrays(
-            t_ms * 1e-3, checked["position"], checked["velocity"], checked["acceleration"], None, yaw
-        )
-        self._upload_yaw = float(yaw[-1])
+        series = SetpointSeries(time_boot_ms, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad)
+        n = self.extend_upload(series, now_s, upload_horizon_s)
         self._upload_sender = None
         self._upload_open = False
         self.source = "upload"
         return n
 
-    def _append_upload(self, sp: Setpoint, frame: int, vehicle_yaw: float | None) -> None:
-        if frame != FRAME_LOCAL_NED:
-            raise SetpointError(f"upload: frame {FRAME_NAMES[frame]} unsupported, use LOCAL_NED (1)")
-        if sp.position_ned_m is None:
-            raise SetpointError("upload: every sample needs a position")
-        t = sp.time_boot_ms * 1e-3
+    def extend_upload(
+        self, series: SetpointSeries, now_s: float, upload_horizon_s: float, vehicle_yaw_rad: float | None = None
+    ) -> int:
+        """The upload rule, for both paths (a SET_POSITION_TARGET_LOCAL_NED sample, a batch):
+        ``series`` appended to the upload (or starting it). Every value finite and within the
+        setpoint limits; times strictly increasing, after the upload's last sample, stamped at
+        least 1 ms after ``now_s`` [s] and at most ``upload_horizon_s`` [s] ahead; the implied
+        speed and acceleration within COM_OF_UPL_V / COM_OF_UPL_A (:mod:`upload_limits`); at
+        most :data:`MAX_UPLOAD_SAMPLES`. A missing yaw repeats the upload's last (the vehicle's,
+        ``vehicle_yaw_rad``, for the first sample). Returns the samples added; SetpointError
+        (nothing changed)."""
+        s = series.checked()
+        t_ms = s.time_boot_ms
+        n = len(t_ms)
         up = self.upload
-        if up is not None and not t > up.t_end_s:
+        have = 0 if up is None else len(up)
+        if n == 0 or have + n > MAX_UPLOAD_SAMPLES:
+            raise SetpointError(f"upload: {have} + {n} samples, at most {MAX_UPLOAD_SAMPLES} (and at least 1)")
+        if not (upload_horizon_s > 0 and self.is_upload(int(t_ms[0]), now_s, 0.0, upload_horizon_s)
+                and self.is_upload(int(t_ms[-1]), now_s, 0.0, upload_horizon_s)):  # fmt: skip
+            raise SetpointError("upload: samples must be stamped 1 ms to the upload horizon after the clock")
+        t_s = t_ms * 1e-3
+        if n > 1 and not np.all(np.diff(t_ms) > 0):
+            raise SetpointError("upload: sample times must increase strictly")
+        if up is not None and not t_s[0] > up.t_end_s:
             raise SetpointError(
-                f"upload: time {sp.time_boot_ms} ms is not after the last sample "
+                f"upload: time {int(t_ms[0])} ms is not after the last sample "
                 f"({round(up.t_end_s * 1e3)} ms); clear the upload first"
             )
-        if up is not None and len(up) >= MAX_UPLOAD_SAMPLES:
-            raise SetpointError(f"upload: more than {MAX_UPLOAD_SAMPLES} samples")
-        if problem := upload_limits.sample_problem(up, t, sp, self.params):
+        if problem := self._motion_problem(up, s, t_s):
             raise SetpointError(problem)
-        yaw = sp.yaw_rad
+        yaw = s.yaw_rad
         if yaw is None:
-            yaw = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw or 0.0)
+            last = self._upload_yaw if self._upload_yaw is not None else (vehicle_yaw_rad or 0.0)
+            yaw = np.full(n, last)
         if up is None:
-            self.upload = Trajectory.from_arrays(
-                [t],
-                sp.position_ned_m[None, :],
-                None if sp.velocity_ned_m_s is None else sp.velocity_ned_m_s[None, :],
-                None if sp.acceleration_ned_m_s2 is None else sp.acceleration_ned_m_s2[None, :],
-                None,
-                [yaw],
-            )
+            self.upload = Trajectory.from_arrays(t_s, s.position_ned_m, s.velocity_ned_m_s, s.acceleration_ned_m_s2,
+                                                 None, yaw)  # fmt: skip
         else:
-            up.append(t, sp.position_ned_m, sp.velocity_ned_m_s, sp.acceleration_ned_m_s2, yaw)
-        self._upload_yaw = yaw
+            for k in range(n):
+                vel, acc = s.velocity_ned_m_s, s.acceleration_ned_m_s2
+                up.append(t_s[k], s.position_ned_m[k], None if vel is None else vel[k],
+                          None if acc is None else acc[k], float(yaw[k]))  # fmt: skip
+        self._upload_yaw = float(yaw[-1])
+        return n
+
+    def _motion_problem(self, up: Trajectory | None, s: SetpointSeries, t_s: np.ndarray) -> str | None:
+        """Why the series cannot follow ``up`` (None: no upload yet) under the upload limits."""
+        if up is None:
+            return upload_limits.batch_problem(
+                t_s, s.position_ned_m, s.velocity_ned_m_s, s.acceleration_ned_m_s2, self.params
+            )
+        first = Setpoint(s.position_ned_m[0], *(None if a is None else a[0] for a in s.fields()), None, None, 0)
+        problem = upload_limits.sample_problem(up, float(t_s[0]), first, self.params)
+        if problem or len(t_s) == 1:
+            return problem
+        return upload_limits.batch_problem(
+            np.concatenate([[up.t_end_s], t_s]), np.vstack([up.position_ned_m[-1:], s.position_ned_m]),
+            s.velocity_ned_m_s, s.acceleration_ned_m_s2, self.params,
+        )  # fmt: skip
 
     def note_attitude(self, setpoint, wall_s: float) -> None:
         """An accepted attitude/rate target (:mod:`autopilot.vehicle.attitude_offboard`) is the

@@ -28,11 +28,11 @@ from autopilot.mavlink.ground_link import (  # noqa: E402
     STRANGER_FRAMES_BURST,
 )
 from autopilot.mavlink.node import AutopilotNode  # noqa: E402
+from autopilot.mavlink.position_target import FRAME_LOCAL_NED, SetpointFields, decode_setpoint  # noqa: E402
 from autopilot.mavlink.signing import GroundSigning  # noqa: E402
 from autopilot.mavlink.transport import Link  # noqa: E402
 from autopilot.param_table import make_param_store  # noqa: E402
 from autopilot.vehicle.commander import FlightState  # noqa: E402
-from autopilot.vehicle.offboard import FRAME_LOCAL_NED, SetpointFields  # noqa: E402
 from sitl_common import signing as sg  # noqa: E402
 from sitl_common.token_bucket import TokenBucket  # noqa: E402
 from sitl_common.vehicle_config import load_vehicle  # noqa: E402
@@ -473,9 +473,8 @@ def test_gcs_loss_failsafe_counts_only_signed_gcs_heartbeats_of_peers(keyed):
     assert c.state is FlightState.HOLD
 
     def setpoint():
-        c.on_setpoint(
-            SetpointFields(0, FRAME_LOCAL_NED, 2552, 0.0, 0.0, -2.5), rig.ap.now_s, rig.wall_s, rig.state(-2.5)
-        )
+        sp = decode_setpoint(SetpointFields(0, FRAME_LOCAL_NED, 2552, 0.0, 0.0, -2.5))  # LOCAL_NED: no pose needed
+        c.on_setpoint(sp, rig.ap.now_s, rig.wall_s, rig.state(-2.5))
 
     setpoint()
     rig.run(0.1, z=-2.5)

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from setpoints import send_setpoint
 from test_navigation_flight import Flight
 
 from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, decode_attitude_target
@@ -110,7 +111,7 @@ def test_inner_loop_flies_attitude_rate_and_thrust(controller):
 
 
 def test_position_setpoint_takes_over_from_attitude():
-    from autopilot.vehicle.offboard import SetpointFields
+    from autopilot.mavlink.position_target import SetpointFields
 
     f = Flight("paper")
     c, ap = f.ap.commander, f.ap
@@ -123,5 +124,5 @@ def test_position_setpoint_takes_over_from_attitude():
     fly_targets(f, level, 0.5)
     assert c.attitude_setpoint is not None
     hold = SetpointFields(0, 1, 4088, 0.0, 0.0, -3.0)
-    assert c.on_setpoint(hold, ap.now_s, ap.now_s, ap.state).accepted
+    assert send_setpoint(c, hold, ap.now_s, ap.now_s, ap.state).accepted
     assert c.attitude_setpoint is None and c.offboard.source == "live" and c.trajectory is c.offboard.live

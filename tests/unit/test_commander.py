@@ -4,22 +4,23 @@ import math
 
 import numpy as np
 import pytest
+from setpoints import send_setpoint
 
 from autopilot.laws.types import VehicleState
 from autopilot.mavlink import modes
+from autopilot.mavlink import position_target as pt
+from autopilot.mavlink.position_target import SetpointFields
 from autopilot.vehicle import commander as cm
 from autopilot.vehicle import failsafes, land_detector
-from autopilot.vehicle import offboard as ob
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Health, LandedState, Level, Mode, Outcome
-from autopilot.vehicle.offboard import SetpointFields
 from sitl_common import px4
 from sitl_common.params import ParamStore
 
 AIRBORNE_CONFIRM_S = next(s.default for s in land_detector.PARAMS if s.name == "LNDMC_FFALL_TTRI")
 
 PERIOD = 0.004
-POS_ONLY = ob._VEL_BITS | ob._ACC_BITS | ob.IGNORE_YAW_RATE
+POS_ONLY = pt._VEL_BITS | pt._ACC_BITS | pt.IGNORE_YAW_RATE
 HOME_AMSL = 488.0
 
 
@@ -51,8 +52,8 @@ def fly_to_hold(c, alt=2.5):
 
 def stream(c, now, wall, n=2, z=-3.0, dt=0.1):
     for k in range(n):
-        d = c.on_setpoint(
-            SetpointFields(0, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, z), now + k * dt, wall + k * dt, vs(z=-2.5)
+        d = send_setpoint(
+            c, SetpointFields(0, pt.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, z), now + k * dt, wall + k * dt, vs(z=-2.5)
         )
         assert d.accepted, d.reason
 
@@ -290,9 +291,10 @@ def test_upload_enters_offboard_runs_in_autopilot_time_and_ends_in_hold(c):
     fly_to_hold(c)
     now = 40.0
     for k in range(11):  # 1 m north over 1 s, starting 0.5 s from now
-        d = c.on_setpoint(
+        d = send_setpoint(
+            c,
             SetpointFields(
-                int((now + 0.5 + 0.1 * k) * 1000), ob.FRAME_LOCAL_NED, POS_ONLY, 0.1 * k, 0.0, -2.5, yaw=0.0
+                int((now + 0.5 + 0.1 * k) * 1000), pt.FRAME_LOCAL_NED, POS_ONLY, 0.1 * k, 0.0, -2.5, yaw=0.0
             ),
             now,
             100.0,
@@ -314,18 +316,18 @@ def test_rejected_setpoints_change_nothing_and_say_why(c):
     stream(c, 40.0, 100.0)
     c.start_offboard(40.2, 100.2, vs(z=-2.5))
     traj = c.trajectory
-    d = c.on_setpoint(SetpointFields(0, ob.FRAME_LOCAL_NED, POS_ONLY, math.nan, 0.0, -3.0), 40.3, 100.3, vs(z=-2.5))
+    d = send_setpoint(c, SetpointFields(0, pt.FRAME_LOCAL_NED, POS_ONLY, math.nan, 0.0, -3.0), 40.3, 100.3, vs(z=-2.5))
     assert d.outcome is Outcome.DENIED and "not finite" in d.reason
     assert c.trajectory is traj
 
 
 def test_stale_upload_is_forgotten_and_disarm_clears_it(c):
-    c.on_setpoint(SetpointFields(5000, ob.FRAME_LOCAL_NED, POS_ONLY, 0, 0, -2), 1.0, 1.0, vs())
+    send_setpoint(c, SetpointFields(5000, pt.FRAME_LOCAL_NED, POS_ONLY, 0, 0, -2), 1.0, 1.0, vs())
     assert c.offboard.upload is not None
     c.update(5.1, 2.0, vs())
     assert c.offboard.upload is None
     fly_to_hold(c)
-    c.on_setpoint(SetpointFields(60_000, ob.FRAME_LOCAL_NED, POS_ONLY, 0, 0, -2), 31.0, 31.0, vs(z=-2.5))
+    send_setpoint(c, SetpointFields(60_000, pt.FRAME_LOCAL_NED, POS_ONLY, 0, 0, -2), 31.0, 31.0, vs(z=-2.5))
     c.disarm(32.0, vs(z=-2.5), force=True)
     assert c.offboard.upload is None
 
@@ -340,7 +342,7 @@ def test_simulator_loss_is_critical_and_recovers(c):
 
 def test_clock_reset_disarms_and_forgets(c):
     fly_to_hold(c)
-    c.on_setpoint(SetpointFields(60_000, ob.FRAME_LOCAL_NED, POS_ONLY, 0, 0, -2), 31.0, 31.0, vs(z=-2.5))
+    send_setpoint(c, SetpointFields(60_000, pt.FRAME_LOCAL_NED, POS_ONLY, 0, 0, -2), 31.0, 31.0, vs(z=-2.5))
     c.on_clock_reset(0.0)
     assert not c.armed and c.offboard.upload is None and c.trajectory is None
 
@@ -411,8 +413,9 @@ def test_offset_clock_streamer_is_reported(c):
     sender = (1, 190)
     for k in range(3):  # 20 Hz, stamped 5 s ahead of the clock
         now = 40.0 + 0.048 * k
-        d = c.on_setpoint(
-            SetpointFields(45_000 + 50 * k, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, -3.0),
+        d = send_setpoint(
+            c,
+            SetpointFields(45_000 + 50 * k, pt.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, -3.0),
             now,
             100.0 + 0.05 * k,
             vs(z=-2.5),

@@ -5,25 +5,26 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.vehicle import offboard as ob
-from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields, decode_setpoint, live_trajectory
+from autopilot.mavlink import position_target as pt
+from autopilot.mavlink.position_target import SetpointFields, decode_setpoint
+from autopilot.vehicle.offboard import OffboardInput, SetpointError, live_trajectory
 
-POS_ONLY = ob._VEL_BITS | ob._ACC_BITS | ob.IGNORE_YAW_RATE
-VEL_ONLY = ob._POS_BITS | ob._ACC_BITS | ob.IGNORE_YAW_RATE
-ACC_ONLY = ob._POS_BITS | ob._VEL_BITS | ob.IGNORE_YAW_RATE
-POS_VEL = ob._ACC_BITS | ob.IGNORE_YAW_RATE
-POS_VEL_ACC = ob.IGNORE_YAW_RATE
+POS_ONLY = pt._VEL_BITS | pt._ACC_BITS | pt.IGNORE_YAW_RATE
+VEL_ONLY = pt._POS_BITS | pt._ACC_BITS | pt.IGNORE_YAW_RATE
+ACC_ONLY = pt._POS_BITS | pt._VEL_BITS | pt.IGNORE_YAW_RATE
+POS_VEL = pt._ACC_BITS | pt.IGNORE_YAW_RATE
+POS_VEL_ACC = pt.IGNORE_YAW_RATE
 NAN = float("nan")
 
 
-def fields(mask, frame=ob.FRAME_LOCAL_NED, t_ms=0, **kw):
+def fields(mask, frame=pt.FRAME_LOCAL_NED, t_ms=0, **kw):
     return SetpointFields(t_ms, frame, mask, **kw)
 
 
 def test_mavsdk_masks_match_the_mavlink_bits():
     # MAVSDK's documented masks: position+yaw 2552 (= PX4 position setpoint with yaw)
     assert POS_ONLY == 2552
-    assert VEL_ONLY | ob.IGNORE_YAW == 3527 and VEL_ONLY == 2503
+    assert VEL_ONLY | pt.IGNORE_YAW == 3527 and VEL_ONLY == 2503
     assert POS_VEL_ACC == 2048
 
 
@@ -42,12 +43,12 @@ def test_supported_combinations_decode(mask, has):
 @pytest.mark.parametrize(
     "mask, why",
     [
-        (ob._POS_BITS | ob.IGNORE_YAW_RATE, "combination"),  # vel + acc
-        (ob._VEL_BITS | ob.IGNORE_YAW_RATE, "combination"),  # pos + acc
-        (ob._POS_BITS | ob._VEL_BITS | ob._ACC_BITS, "combination"),  # nothing but yaw
-        (POS_ONLY | ob.IGNORE_X, "part of the position"),
-        (ob._POS_BITS | ob._ACC_BITS | ob.IGNORE_VY, "part of the velocity"),
-        (POS_VEL_ACC | ob.FORCE_SET, "force"),
+        (pt._POS_BITS | pt.IGNORE_YAW_RATE, "combination"),  # vel + acc
+        (pt._VEL_BITS | pt.IGNORE_YAW_RATE, "combination"),  # pos + acc
+        (pt._POS_BITS | pt._VEL_BITS | pt._ACC_BITS, "combination"),  # nothing but yaw
+        (POS_ONLY | pt.IGNORE_X, "part of the position"),
+        (pt._POS_BITS | pt._ACC_BITS | pt.IGNORE_VY, "part of the velocity"),
+        (POS_VEL_ACC | pt.FORCE_SET, "force"),
         (POS_ONLY | 0x4000, "unknown bits"),
     ],
 )
@@ -70,11 +71,11 @@ def test_unsupported_frames_are_rejected(frame):
         ("vy", NAN, VEL_ONLY),
         ("afz", -math.inf, ACC_ONLY),
         ("yaw", NAN, POS_ONLY),
-        ("yaw_rate", NAN, POS_ONLY & ~ob.IGNORE_YAW_RATE),
+        ("yaw_rate", NAN, POS_ONLY & ~pt.IGNORE_YAW_RATE),
         ("x", 10_000.5, POS_ONLY),
         ("vx", 100.5, VEL_ONLY),
         ("afy", -201.0, ACC_ONLY),
-        ("yaw_rate", 60.0, POS_ONLY & ~ob.IGNORE_YAW_RATE),
+        ("yaw_rate", 60.0, POS_ONLY & ~pt.IGNORE_YAW_RATE),
     ],
 )
 def test_bad_used_fields_are_rejected(name, value, mask):
@@ -86,7 +87,7 @@ def test_nan_in_ignored_fields_is_fine():
     # MAVSDK and others fill ignored fields with NaN
     sp = decode_setpoint(
         fields(
-            POS_ONLY | ob.IGNORE_YAW,
+            POS_ONLY | pt.IGNORE_YAW,
             x=1,
             y=2,
             z=-3,
@@ -107,23 +108,23 @@ def test_nan_in_ignored_fields_is_fine():
 def test_offset_and_body_frames():
     here = np.array([10.0, 20.0, -5.0])
     yaw = math.pi / 2  # facing east: body forward = NED east
-    sp = decode_setpoint(fields(POS_VEL, frame=ob.FRAME_LOCAL_OFFSET_NED, x=1, y=0, z=0, vx=1, vy=0, vz=0), here, yaw)
+    sp = decode_setpoint(fields(POS_VEL, frame=pt.FRAME_LOCAL_OFFSET_NED, x=1, y=0, z=0, vx=1, vy=0, vz=0), here, yaw)
     np.testing.assert_allclose(sp.position_ned_m, [11, 20, -5])
     np.testing.assert_allclose(sp.velocity_ned_m_s, [1, 0, 0])  # offset frame: vectors stay NED
-    sp = decode_setpoint(fields(POS_VEL, frame=ob.FRAME_BODY_NED, x=1, y=2, z=-3, vx=1, vy=0, vz=0.5), here, yaw)
+    sp = decode_setpoint(fields(POS_VEL, frame=pt.FRAME_BODY_NED, x=1, y=2, z=-3, vx=1, vy=0, vz=0.5), here, yaw)
     np.testing.assert_allclose(sp.position_ned_m, [1, 2, -3])  # BODY_NED positions are absolute
     np.testing.assert_allclose(sp.velocity_ned_m_s, [0, 1, 0.5], atol=1e-12)  # forward -> east
-    sp = decode_setpoint(fields(POS_ONLY, frame=ob.FRAME_BODY_OFFSET_NED, x=2, y=1, z=0), here, yaw)
+    sp = decode_setpoint(fields(POS_ONLY, frame=pt.FRAME_BODY_OFFSET_NED, x=2, y=1, z=0), here, yaw)
     np.testing.assert_allclose(sp.position_ned_m, [10 - 1, 22, -5], atol=1e-12)  # right -> south
-    sp = decode_setpoint(fields(ACC_ONLY, frame=ob.FRAME_BODY_OFFSET_NED, afx=0, afy=1, afz=0), here, yaw)
+    sp = decode_setpoint(fields(ACC_ONLY, frame=pt.FRAME_BODY_OFFSET_NED, afx=0, afy=1, afz=0), here, yaw)
     np.testing.assert_allclose(sp.acceleration_ned_m_s2, [-1, 0, 0], atol=1e-12)
 
 
 def test_relative_frames_need_the_vehicle_and_an_offset_may_not_leave_range():
     with pytest.raises(SetpointError, match="vehicle state"):
-        decode_setpoint(fields(POS_ONLY, frame=ob.FRAME_LOCAL_OFFSET_NED, x=1))
+        decode_setpoint(fields(POS_ONLY, frame=pt.FRAME_LOCAL_OFFSET_NED, x=1))
     with pytest.raises(SetpointError, match="exceeds"):
-        decode_setpoint(fields(POS_ONLY, frame=ob.FRAME_LOCAL_OFFSET_NED, x=9000), np.array([2000.0, 0, 0]), 0.0)
+        decode_setpoint(fields(POS_ONLY, frame=pt.FRAME_LOCAL_OFFSET_NED, x=9000), np.array([2000.0, 0, 0]), 0.0)
 
 
 def test_live_path_extrapolates_with_velocity_and_acceleration():
@@ -143,7 +144,7 @@ def test_live_path_extrapolates_with_velocity_and_acceleration():
 
 def test_live_velocity_only_starts_at_the_vehicle_and_position_only_is_a_hold():
     here = np.array([5.0, 0, -2])
-    sp = decode_setpoint(fields(VEL_ONLY | ob.IGNORE_YAW, vx=1, vy=0, vz=0))
+    sp = decode_setpoint(fields(VEL_ONLY | pt.IGNORE_YAW, vx=1, vy=0, vz=0))
     traj = live_trajectory(sp, 0.0, 2.0, here, np.zeros(3), 0.7)
     np.testing.assert_allclose(traj.sample(0.0).position_ned_m, here)
     np.testing.assert_allclose(traj.sample(2.0).position_ned_m, here + [2, 0, 0], atol=1e-9)
@@ -155,7 +156,7 @@ def test_live_velocity_only_starts_at_the_vehicle_and_position_only_is_a_hold():
 
 
 def test_yaw_rate_turns_the_live_path():
-    sp = decode_setpoint(fields(POS_ONLY & ~ob.IGNORE_YAW_RATE | ob.IGNORE_YAW, x=0, y=0, z=-1, yaw_rate=0.5))
+    sp = decode_setpoint(fields(POS_ONLY & ~pt.IGNORE_YAW_RATE | pt.IGNORE_YAW, x=0, y=0, z=-1, yaw_rate=0.5))
     traj = live_trajectory(sp, 0.0, 1.0, np.zeros(3), np.zeros(3), 0.2)
     assert traj.sample(1.0).yaw_rad == pytest.approx(0.7)
 
@@ -164,7 +165,8 @@ PERIOD = 0.004
 
 
 def submit(inp, f, now=10.0, wall=100.0, horizon=1.0, upload_h=300.0, here=(0.0, 0.0, -2.0)):
-    return inp.submit(f, now, wall, PERIOD, horizon, upload_h, np.array(here), np.zeros(3), 0.0)
+    sp = decode_setpoint(f, np.array(here), 0.0)  # the MAVLink side's part
+    return inp.submit(sp, now, wall, PERIOD, horizon, upload_h, np.array(here), np.zeros(3), 0.0)
 
 
 def test_upload_vs_live_is_decided_by_time_boot_ms():
@@ -196,7 +198,7 @@ def test_upload_appends_in_time_order_and_rejects_going_back():
             submit(inp, bad)
     assert inp.upload is up and up.version == version and len(up) == 5  # nothing changed
     with pytest.raises(SetpointError, match="LOCAL_NED"):
-        submit(inp, fields(POS_ONLY, frame=ob.FRAME_LOCAL_OFFSET_NED, t_ms=12_000, x=1))
+        submit(inp, fields(POS_ONLY, frame=pt.FRAME_LOCAL_OFFSET_NED, t_ms=12_000, x=1))
     with pytest.raises(SetpointError, match="position"):
         submit(inp, fields(VEL_ONLY, t_ms=12_000, vx=1))
     assert len(up) == 5
@@ -208,7 +210,9 @@ def test_a_live_setpoint_clears_the_upload_and_a_rejected_one_changes_nothing():
     submit(inp, fields(POS_ONLY, t_ms=12_000, z=-2))
     with pytest.raises(SetpointError):
         submit(inp, fields(POS_ONLY, t_ms=0, x=NAN))
-    assert inp.source == "upload" and inp.upload is not None and inp.rejected == 1
+    assert (
+        inp.source == "upload" and inp.upload is not None and inp.rejected == 0
+    )  # refused in decoding (the MAVLink side)
     submit(inp, fields(POS_ONLY, t_ms=0, z=-3))
     assert inp.source == "live" and inp.upload is None
     np.testing.assert_allclose(inp.trajectory().sample(0).position_ned_m, [0, 0, -3])
@@ -236,7 +240,7 @@ GCS = (255, 190)
 
 def send(inp, sender, t_ms, now, wall, x=0.0):
     return inp.submit(
-        fields(POS_ONLY, t_ms=t_ms, x=x, z=-2),
+        decode_setpoint(fields(POS_ONLY, t_ms=t_ms, x=x, z=-2)),
         now,
         wall,
         PERIOD,

@@ -17,20 +17,23 @@ import random
 
 import numpy as np
 import pytest
+from setpoints import send_setpoint
 
 from autopilot.laws.types import VehicleState
+from autopilot.mavlink import position_target as pt
+from autopilot.mavlink.position_target import SetpointFields, decode_setpoint
 from autopilot.param_table import make_param_store
 from autopilot.vehicle import offboard as ob
 from autopilot.vehicle import upload_limits
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Mode, Outcome
-from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
+from autopilot.vehicle.offboard import OffboardInput, SetpointError
 from gcs_tools.scenario_flight import trajectory_samples, upload_samples
 from simulator.scenario import list_scenarios, load_scenario
 
 PERIOD = 0.004
-POS_VEL_ACC_YAW = ob.IGNORE_YAW_RATE  # 2048
-POS_ONLY = ob._VEL_BITS | ob._ACC_BITS | ob.IGNORE_YAW_RATE  # 2552
+POS_VEL_ACC_YAW = pt.IGNORE_YAW_RATE  # 2048
+POS_ONLY = pt._VEL_BITS | pt._ACC_BITS | pt.IGNORE_YAW_RATE  # 2552
 ARDUPILOT_POS_ONLY = 0b0000111111111000  # 4088: bit 512 set, accelerations ignored
 NOW_S = 10.0
 
@@ -54,8 +57,9 @@ def circle(radius_m, omega_rad_s, n, dt_s=1e-3, t0_ms=10_001, center=(0.0, 0.0, 
 def submit_sample(inp, t_ms, p, v=None, a=None, sender=(255, 190), now=NOW_S, wall=100.0, upload_h=300.0):
     v = (0.0, 0.0, 0.0) if v is None else v
     a = (0.0, 0.0, 0.0) if a is None else a
-    f = SetpointFields(int(t_ms), ob.FRAME_LOCAL_NED, POS_VEL_ACC_YAW, *p, *v, *a, 0.0, 0.0)
-    return inp.submit(f, now, wall, PERIOD, 1.0, upload_h, np.array([0.0, 0.0, -3.0]), np.zeros(3), 0.0, sender)
+    f = SetpointFields(int(t_ms), pt.FRAME_LOCAL_NED, POS_VEL_ACC_YAW, *p, *v, *a, 0.0, 0.0)
+    sp = decode_setpoint(f, np.array([0.0, 0.0, -3.0]), 0.0)
+    return inp.submit(sp, now, wall, PERIOD, 1.0, upload_h, np.array([0.0, 0.0, -3.0]), np.zeros(3), 0.0, sender)
 
 
 def upload_one_by_one(inp, samples):
@@ -118,8 +122,9 @@ def test_every_scenario_upload_passes(name):
     inp = OffboardInput(params)
     for k in range(min(len(up.time_boot_ms), 1500)):  # one at a time, as over MAVLink
         p, v, a = up.position_ned_m[k], up.velocity_ned_m_s[k], up.acceleration_ned_m_s2[k]
-        f = SetpointFields(int(up.time_boot_ms[k]), ob.FRAME_LOCAL_NED, POS_VEL_ACC_YAW, *p, *v, *a, up.yaw_rad[k], 0.0)
-        assert inp.submit(f, 0.0, 100.0, PERIOD, 1.0, 300.0, np.zeros(3), np.zeros(3), 0.0, (255, 190)) == "upload"
+        f = SetpointFields(int(up.time_boot_ms[k]), pt.FRAME_LOCAL_NED, POS_VEL_ACC_YAW, *p, *v, *a, up.yaw_rad[k], 0.0)
+        sp = decode_setpoint(f, np.zeros(3), 0.0)
+        assert inp.submit(sp, 0.0, 100.0, PERIOD, 1.0, 300.0, np.zeros(3), np.zeros(3), 0.0, (255, 190)) == "upload"
 
 
 def test_float32_rounding_far_from_the_origin_is_not_taken_for_motion():
@@ -180,13 +185,13 @@ def test_a_client_stamping_with_its_own_clock_far_ahead_is_live_and_said_once():
 
 
 def test_the_ardupilot_position_only_mask_with_bit_512_is_accepted():
-    sp = ob.decode_setpoint(SetpointFields(0, ob.FRAME_LOCAL_NED, ARDUPILOT_POS_ONLY, 1.0, 2.0, -3.0, *[math.nan] * 8))
+    sp = pt.decode_setpoint(SetpointFields(0, pt.FRAME_LOCAL_NED, ARDUPILOT_POS_ONLY, 1.0, 2.0, -3.0, *[math.nan] * 8))
     np.testing.assert_allclose(sp.position_ned_m, [1, 2, -3])
     assert sp.velocity_ned_m_s is None and sp.acceleration_ned_m_s2 is None and sp.yaw_rad is None
     assert submit_sample(OffboardInput(), 0, (1.0, 2.0, -3.0)) == "live"
-    with_acc = ARDUPILOT_POS_ONLY & ~ob._ACC_BITS & ~ob._VEL_BITS  # pos + vel + acc used, bit 512
+    with_acc = ARDUPILOT_POS_ONLY & ~pt._ACC_BITS & ~pt._VEL_BITS  # pos + vel + acc used, bit 512
     with pytest.raises(SetpointError, match="force"):
-        ob.decode_setpoint(SetpointFields(0, ob.FRAME_LOCAL_NED, with_acc, 1.0, 2.0, -3.0))
+        pt.decode_setpoint(SetpointFields(0, pt.FRAME_LOCAL_NED, with_acc, 1.0, 2.0, -3.0))
 
 
 # --------------------------------------------------------------------------- fuzz
@@ -204,7 +209,7 @@ def _value(rng: random.Random) -> float:
 
 
 _NAMES = ("x", "y", "z", "vx", "vy", "vz", "afx", "afy", "afz", "yaw", "yaw_rate")
-_VALID_MASKS = [POS_ONLY, ARDUPILOT_POS_ONLY, POS_VEL_ACC_YAW, ob._ACC_BITS | ob.IGNORE_YAW_RATE]
+_VALID_MASKS = [POS_ONLY, ARDUPILOT_POS_ONLY, POS_VEL_ACC_YAW, pt._ACC_BITS | pt.IGNORE_YAW_RATE]
 
 
 def _fields(rng: random.Random, now_ms: int) -> SetpointFields:
@@ -253,8 +258,8 @@ def test_setpoint_and_upload_fuzz_changes_the_target_only_on_valid_input():
     state = VehicleState(0.0, np.array([0.0, 0.0, -3.0]), np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3))
     c.update(0.0, 0.0, state)
     assert c.arm(0.0, 0.0, state).accepted
-    live = SetpointFields(0, ob.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, -3.0)
-    assert c.on_setpoint(live, 0.01, 0.01, state).accepted
+    live = SetpointFields(0, pt.FRAME_LOCAL_NED, POS_ONLY, 0.0, 0.0, -3.0)
+    assert send_setpoint(c, live, 0.01, 0.01, state).accepted
     assert c.set_mode(0.01, 0.01, state, Mode.OFFBOARD).accepted
     assert c.state is FlightState.OFFBOARD
     accepted = refused = 0
@@ -274,7 +279,7 @@ def test_setpoint_and_upload_fuzz_changes_the_target_only_on_valid_input():
             before = _snapshot(c)
             d = c.upload((t_ms, *arrays, np.array([_value(rng) for _ in range(n)])), now, state)
         else:
-            d = c.on_setpoint(_fields(rng, int(now * 1000)), now, wall, state, sender=(rng.randint(1, 3), 190))
+            d = send_setpoint(c, _fields(rng, int(now * 1000)), now, wall, state, sender=(rng.randint(1, 3), 190))
         assert d.outcome in (Outcome.ACCEPTED, Outcome.DENIED), d
         if d.accepted:
             accepted += 1
@@ -289,6 +294,6 @@ def test_setpoint_and_upload_fuzz_changes_the_target_only_on_valid_input():
             assert _same(before, _snapshot(c)), (k, d.reason)
         c.update(now, wall, state)
         if c.state is not FlightState.OFFBOARD:  # an upload ended or the stream was lost: back in
-            assert c.on_setpoint(live, now, wall, state).accepted
+            assert send_setpoint(c, live, now, wall, state).accepted
             assert c.start_offboard(now, wall, state).accepted
     assert accepted > 5000 and refused > 3000, (accepted, refused)

@@ -5,13 +5,15 @@ heartbeats stop for UPLOAD_ORPHAN_S is discarded with a STATUSTEXT (autopilot.ve
 
 import numpy as np
 import pytest
+from setpoints import send_setpoint
 
 from autopilot.laws.types import VehicleState
+from autopilot.mavlink import position_target as pt
+from autopilot.mavlink.position_target import SetpointFields
 from autopilot.param_table import make_param_store
-from autopilot.vehicle import offboard as ob
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Level, Mode, Outcome
-from autopilot.vehicle.offboard import UPLOAD_ORPHAN_S, SetpointFields
+from autopilot.vehicle.offboard import UPLOAD_ORPHAN_S
 
 pytestmark = pytest.mark.unit
 PERIOD = 0.004
@@ -35,9 +37,9 @@ def c():
 
 def send_part(c, n=50, wall=100.0, sender=TOOL):
     for k in range(n):
-        f = SetpointFields(1100 + 10 * k, ob.FRAME_LOCAL_NED, ob.IGNORE_YAW_RATE, 0.01 * k, 0.0, -3.0, 1.0, 0, 0,
+        f = SetpointFields(1100 + 10 * k, pt.FRAME_LOCAL_NED, pt.IGNORE_YAW_RATE, 0.01 * k, 0.0, -3.0, 1.0, 0, 0,
                            0, 0, 0, 0.0, 0.0)  # fmt: skip
-        assert c.on_setpoint(f, 1.0, wall, vs(), sender=sender).accepted
+        assert send_setpoint(c, f, 1.0, wall, vs(), sender=sender).accepted
     c.on_peer_heartbeat(sender, wall)
 
 
@@ -71,9 +73,9 @@ def test_an_upload_started_by_its_uploader_is_complete_and_survives_it(c):
 
 def test_an_uploader_that_never_heartbeats_keeps_its_upload(c):
     for k in range(5):
-        f = SetpointFields(1100 + 10 * k, ob.FRAME_LOCAL_NED, ob.IGNORE_YAW_RATE, 0.0, 0.0, -3.0, 0, 0, 0, 0, 0, 0,
+        f = SetpointFields(1100 + 10 * k, pt.FRAME_LOCAL_NED, pt.IGNORE_YAW_RATE, 0.0, 0.0, -3.0, 0, 0, 0, 0, 0, 0,
                            0.0, 0.0)  # fmt: skip
-        assert c.on_setpoint(f, 1.0, 100.0, vs(), sender=TOOL).accepted
+        assert send_setpoint(c, f, 1.0, 100.0, vs(), sender=TOOL).accepted
     c.check_links(1.0, 200.0)
     assert c.offboard.upload is not None
 
