@@ -30,6 +30,7 @@ check: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/lint-imports
+	$(VENV)/bin/mypy
 
 # The main job: the paper's high-speed scenario with the mass change (case 2c) through the real
 # sitl-sim and sitl-autopilot processes over MAVLink; prints the claim table and the report path.

@@ -323,7 +323,7 @@ def main(argv=None) -> int:
             ""
             if signing is None
             else f", signing key {fingerprint(signing.key)}"
-            if signing.active
+            if signing.key is not None
             else f", signing: no key in {args.signing_key} yet (the first SETUP_SIGNING sets it)"
         )
         + (f", SCHED_FIFO {args.rt_priority}" if args.rt_priority is not None else "")

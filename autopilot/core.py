@@ -132,7 +132,7 @@ class Autopilot:
         self._out_of_range_since: float | None = None  # wall time the current run of dropped times began
         self._good_states = STATE_RECOVER_N  # good states in a row
         self._last_step_usec: int | None = None
-        self._step_mode = None  # the commander's (state, OFFBOARD shown) when the last step ran
+        self._step_mode: tuple | None = None  # the commander's (state, OFFBOARD shown) when the last step ran
         self.battery: BatteryReport | None = None  # the simulator's latest battery report
         self.battery_at_s = 0.0  # the autopilot time it came at
         self.battery_failsafe = BatteryFailsafe(params)
@@ -543,6 +543,7 @@ class Autopilot:
             snapshot = dict(self.params)
             try:
                 if op == 0:
+                    assert self.params_file  # checked above
                     self.params.load_yaml(self.params_file)
                 else:
                     self.params.update({n: self.params.spec(n).default for n in self.params})

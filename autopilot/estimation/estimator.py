@@ -98,6 +98,8 @@ class Estimator:
         gravity_m_s2: g; home_alt_amsl_m: the altitude of the local NED origin (baro -> z).
     """
 
+    counts: dict[str, int]  # samples taken, by kind (set by reset, kept by reset_filter)
+
     def __init__(self, params, gravity_m_s2: float = 9.81, home_alt_amsl_m: float = 0.0):
         self.params = params
         self.g = float(gravity_m_s2)
@@ -172,7 +174,8 @@ class Estimator:
             t_s, q, np.zeros(3), np.zeros(3), p("EST_INIT_POS"), 1.0, p("EST_INIT_ATT"),
             p("EST_INIT_GBIAS"), p("EST_INIT_ABIAS"),
         )  # fmt: skip
-        strength = float(np.linalg.norm(s.mag_frd_gauss))  # rotation-invariant: the only part learnt
+        mag = s.mag_frd_gauss
+        strength = 0.0 if mag is None else float(np.linalg.norm(mag))  # rotation-invariant: the only part learnt
         decl, incl = p("EST_MAG_DECL"), p("EST_MAG_INCL")
         ekf.m_ned = strength * np.array(
             [math.cos(incl) * math.cos(decl), math.cos(incl) * math.sin(decl), math.sin(incl)]

@@ -21,7 +21,8 @@ from typing import NamedTuple
 
 from sitl_common.geodesy import LocalTangentPlane
 
-LIMITS = {"accel": 16 * 9.81, "gyro": 35.0, "mag": 4.0, "alt": (-1000.0, 50000.0)}  # m/s^2, rad/s, gauss, m
+LIMITS = {"accel": 16 * 9.81, "gyro": 35.0, "mag": 4.0}  # largest |component|: m/s^2, rad/s, gauss
+ALT_RANGE_M = (-1000.0, 50000.0)  # the altitudes taken as real [m]
 MAX_GPS_RANGE_M = 100_000.0
 UNKNOWN_U16 = 65535
 FIX_3D = 3
@@ -53,7 +54,9 @@ class GpsSample(NamedTuple):
     fix: bool
 
 
-def _vec_ok(a, b, c, limit) -> bool:
+def _vec_ok(v: tuple, limit: float) -> bool:
+    """Three finite components, each within +-``limit``."""
+    a, b, c = v
     return math.isfinite(a + b + c) and abs(a) <= limit and abs(b) <= limit and abs(c) <= limit
 
 
@@ -64,13 +67,13 @@ def imu_sample(values: tuple) -> ImuSample | None:
         return None
     acc = values[_ACC : _ACC + 3]
     gyr = values[_GYR : _GYR + 3]
-    if not (_vec_ok(*acc, LIMITS["accel"]) and _vec_ok(*gyr, LIMITS["gyro"])):
+    if not (_vec_ok(acc, LIMITS["accel"]) and _vec_ok(gyr, LIMITS["gyro"])):
         return None
     mag = values[_MAG : _MAG + 3] if fu & 0x1C0 == 0x1C0 else None
-    if mag is not None and not (_vec_ok(*mag, LIMITS["mag"]) and mag[0] * mag[0] + mag[1] * mag[1] > 1e-8):
+    if mag is not None and not (_vec_ok(mag, LIMITS["mag"]) and mag[0] * mag[0] + mag[1] * mag[1] > 1e-8):
         mag = None
     alt = values[_PALT] if fu & 0x800 else None
-    lo, hi = LIMITS["alt"]
+    lo, hi = ALT_RANGE_M
     if alt is not None and not (lo <= alt <= hi):  # NaN fails
         alt = None
     return ImuSample(values[0], tuple(acc), tuple(gyr), mag, alt)
@@ -86,7 +89,7 @@ def gps_sample(msg, ltp: LocalTangentPlane) -> GpsSample | None:
         t = int(msg.time_usec)
     except (AttributeError, TypeError, ValueError, OverflowError):
         return None
-    lo, hi = LIMITS["alt"]
+    lo, hi = ALT_RANGE_M
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and lo <= alt <= hi) or t < 0:
         return None
     n, e, d = ltp.to_ned(lat, lon, alt)

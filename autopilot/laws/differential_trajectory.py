@@ -320,7 +320,7 @@ class DifferentialTrajectory:
 
     def reset(self) -> None:
         """Forget the previous t_1: the next update starts at its time hint, or searches globally."""
-        self._trajectory = None
+        self._trajectory: Trajectory | None = None
         self._t1_prev = 0.0
         self.samples_examined = 0
         self.used_global_search = False
@@ -354,7 +354,7 @@ class DifferentialTrajectory:
             x,
             self._t1_prev,
             have_prev,
-            float(t_hint_s) if have_hint else 0.0,
+            float(t_hint_s) if have_hint and t_hint_s is not None else 0.0,
             have_hint,
             self.search_window_s,
             self.far_m,

@@ -105,7 +105,9 @@ class FlightStack:
     def _realise(self, out, feedback: bool) -> ActuatorCommand:
         if self.output_kind is OutputKind.MOTORS:
             # eq. (8), then eq. (7) on the allocated speeds: the wrench actually realised
-            speeds, wrench = self.allocator.allocate_realised(out.thrust_n, out.torque_frd_nm)
+            allocator = self.allocator
+            assert allocator is not None  # MOTORS always has one (__init__)
+            speeds, wrench = allocator.allocate_realised(out.thrust_n, out.torque_frd_nm)
             thrust_n, torque = float(wrench[0]), wrench[1:4]
         else:
             speeds = None
@@ -136,5 +138,7 @@ def build_flight_stack(
     model = VehicleModel.of(vehicle).with_mass(_param(params, "CTRL_MASS"))
     _param(params, "CTRL_THR_PROJ")  # validated here so that a bad value fails before any build
     controller = make_controller(name, model, params, dt_s)
-    allocator = Allocator(model.airframe, model.max_speed_rad_s, model.min_speed_rad_s)
+    allocator = None
+    if model.airframe is not None:
+        allocator = Allocator(model.airframe, model.max_speed_rad_s, model.min_speed_rad_s)
     return FlightStack(controller, allocator, output_kind)

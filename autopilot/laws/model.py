@@ -53,7 +53,7 @@ class VehicleModel:
     @classmethod
     def of(cls, vehicle: VehicleModel | VehicleConfig) -> VehicleModel:
         """``vehicle`` itself, or the model of a vehicle file's contents."""
-        return vehicle if isinstance(vehicle, cls) else cls.from_config(vehicle)
+        return vehicle if isinstance(vehicle, VehicleModel) else cls.from_config(vehicle)
 
     def with_mass(self, mass_kg: float) -> VehicleModel:
         return dataclasses.replace(self, mass_kg=float(mass_kg))

@@ -93,7 +93,8 @@ def lissajous(
 
 def _derivative_row(s: float, order: int) -> np.ndarray:
     """d^order/ds^order of [1, s, s^2, ..., s^7] at s."""
-    return np.array([_derivative_row_vec(np.float64(s), order, i) for i in range(_DEGREE + 1)])
+    s_arr = np.array(float(s))  # 0-d: the vector form at one point
+    return np.array([_derivative_row_vec(s_arr, order, i) for i in range(_DEGREE + 1)])
 
 
 def min_snap_coefficients(waypoints_ned_m, waypoint_t_s) -> np.ndarray:

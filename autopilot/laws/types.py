@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 
@@ -35,7 +35,8 @@ class VehicleState:
     velocity_ned_m_s: np.ndarray
     q_wxyz: np.ndarray
     omega_frd_rad_s: np.ndarray
-    R: np.ndarray = field(default=None, repr=False)  # derived from q_wxyz when not given
+    # (3, 3) body -> NED; None (not given) is derived from q_wxyz in __post_init__, so a state always has one
+    R: np.ndarray = field(default=cast(np.ndarray, None), repr=False)
 
     @classmethod
     def of_arrays(cls, t_s: float, position_ned_m, velocity_ned_m_s, q_wxyz, omega_frd_rad_s, R) -> VehicleState:

@@ -16,14 +16,21 @@ injected: motor 1 off") reach the ground links as all its texts do. No answer wi
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink.service_port import NodePort
 from autopilot.ports import ParameterPort
-from autopilot.vehicle.failure_injection import RelayBook, no_effect_reason
+from autopilot.vehicle.failure_injection import Pending, RelayBook, no_effect_reason
 from sitl_common import failures as F
 from sitl_common.command_params import command_params, param_problem
 from sitl_common.hil import SIM_COMPONENT_ID
+
+
+def _sender_and_link(pending: Pending) -> tuple[Any, Any]:
+    """The (sender, link) this relay stored as the book's opaque ``requester``."""
+    return cast(tuple[Any, Any], pending.requester)
 
 
 class FailureRelay:
@@ -80,12 +87,12 @@ class FailureRelay:
         pending = self.book.answered()
         if pending is None:
             return
-        src, requester = pending.requester
+        src, requester = _sender_and_link(pending)
         result = int(msg.result)
         if result not in (F.RESULT_ACCEPTED, F.RESULT_DENIED, F.RESULT_UNSUPPORTED, F.RESULT_FAILED):
             result = F.RESULT_FAILED  # the simulator answers final results only
         if result == F.RESULT_ACCEPTED:
-            text = no_effect_reason(pending.unit, self.host.params.get("EST_TYPE", 0), pending.what)
+            text = no_effect_reason(pending.unit, int(self.host.params.get("EST_TYPE", 0)), pending.what)
             if text:
                 self.node.statustext(text, severity=mavlink2.MAV_SEVERITY_WARNING, link=requester)
         self._ack(src, result, int(msg.result_param2) & 0x7FFFFFFF, requester)
@@ -93,6 +100,6 @@ class FailureRelay:
     def expire(self) -> None:
         """Wall-clock duty: FAILED for requests the simulator left unanswered."""
         for p in self.book.expired(self.node.wall_s()):
-            src, requester = p.requester
+            src, requester = _sender_and_link(p)
             self._ack(src, F.RESULT_FAILED, F.DETAIL_TIMEOUT, requester)
             self.node.statustext(f"inject failure {p.what} failed: the simulator did not answer", link=requester)

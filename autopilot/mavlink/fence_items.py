@@ -66,7 +66,7 @@ def decode_fence_item(msg, scaled: bool, ltp, home_down_m: float):
     if kind[0] == "polygon":
         if p1 != int(p1) or not 3 <= p1 <= MAX_POLYGON_VERTICES:
             return mavlink2.MAV_MISSION_INVALID_PARAM1, f"{what}: vertex count {p1:g} not in 3..{MAX_POLYGON_VERTICES}"
-        return FenceItem("polygon", kind[1], float(n), float(e), count=int(p1))
+        return FenceItem("polygon", kind[1], float(n), float(e), vertex_count=int(p1))
     if p1 < 0:
         return mavlink2.MAV_MISSION_INVALID_PARAM1, f"{what}: circle radius {p1:g} m is negative"
     return FenceItem("circle", kind[1], float(n), float(e), radius_m=float(p1))

@@ -179,7 +179,7 @@ class GroundLink:
         self.peers = peers_mod.PeerTable(max_peers, peer_timeout_s)
         self._reader = FrameReader(system_id)
         self._views: collections.OrderedDict[tuple, ReplyTo] = collections.OrderedDict()
-        self._destinations = (self.default_peer,)
+        self._destinations: tuple = (self.default_peer,)
         self._dest_version = 0
         self._allowance = TokenBucket(FRAMES_PER_S, FRAMES_BURST)
         self._strangers = TokenBucket(STRANGER_FRAMES_PER_S, STRANGER_FRAMES_BURST)

@@ -21,6 +21,7 @@ far from home: dropped and counted in :attr:`HilDecoder.gps_dropped`) and queued
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -132,8 +133,9 @@ class HilDecoder:
         self._gps.append(sample)
         return True
 
-    def pop_gps(self) -> list[GpsSample]:
-        """The HIL_GPS samples received since the last call."""
+    def pop_gps(self) -> Sequence[GpsSample]:
+        """The HIL_GPS samples received since the last call (a shared empty tuple when none: once
+        per exchange, no allocation)."""
         if not self._gps:
             return ()
         out, self._gps = self._gps, []

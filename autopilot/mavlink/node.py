@@ -201,7 +201,8 @@ class AutopilotNode:
     def _send_batch(self, bufs: list, links=None) -> None:
         """Whole frames to every ground link (or ``links``), as few datagrams as fit
         TELEMETRY_DATAGRAM_BYTES (signing adds 13 bytes per frame: a 1500-byte MTU still holds)."""
-        chunk, size = [], 0
+        chunk: list[bytes] = []
+        size = 0
         for buf in bufs:
             if chunk and size + len(buf) > TELEMETRY_DATAGRAM_BYTES:
                 self._send_joined(chunk, links)
@@ -263,7 +264,7 @@ class AutopilotNode:
         """Handle pending simulator datagrams (at most ``max_n`` of them and
         MAX_SIM_MESSAGES_PER_POLL frames); returns [(time_usec, VehicleState | None, specific
         force | None)], one per HIL_SENSOR (:meth:`HilDecoder.sensor`)."""
-        out = []
+        out: list = []
         sim = self.sim
         pinned = self.sim_address
         budget = MAX_SIM_MESSAGES_PER_POLL
@@ -443,7 +444,7 @@ class AutopilotNode:
         if h.mode_version != self._heartbeat_version:
             self.send_heartbeat()
             for mid in (mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, standard_modes.MSGID_CURRENT_MODE):
-                for buf in self.build(mid):
+                for buf in self.build(mid) or ():
                     self.send_frame(buf)
 
     def request_heartbeat(self) -> None:
@@ -598,7 +599,7 @@ class AutopilotNode:
         self.failure_relay.expire()
         if wall - self._last_hb_wall >= HEARTBEAT_FLOOR_S:
             self.send_heartbeat()
-            for buf in self.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS):
+            for buf in self.build(mavlink2.MAVLINK_MSG_ID_SYS_STATUS) or ():
                 self.send_frame(buf)
         self.flush_events()
 

@@ -105,7 +105,7 @@ class GroundSigning:
 
     def _set_key(self, key: bytes | None) -> None:
         self.key = None if key is None else bytes(key)
-        self.verifier = None if key is None else sg.StreamVerifier(self.key, not_before_ts=self.start_ts)
+        self.verifier = None if self.key is None else sg.StreamVerifier(self.key, not_before_ts=self.start_ts)
 
     # ------------------------------------------------------------------ frames
     def check(self, frame, mid: int) -> str:

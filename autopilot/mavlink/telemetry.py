@@ -495,6 +495,8 @@ class Streams:
 
     def sent(self, mid: int, now_s: float) -> None:
         st = self.streams[mid]
+        if st.interval_s is None:  # switched off: nothing is due
+            return
         if now_s > st.next_s + 2 * st.interval_s or now_s < st.next_s - 2 * st.interval_s:
             st.next_s = now_s + st.interval_s  # late or clock reset: no burst
         else:

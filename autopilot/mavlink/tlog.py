@@ -28,12 +28,23 @@ import struct
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Protocol
 
 _STAMP = struct.Struct(">Q")
 BUFFER_BYTES = 1 << 16  # a buffer this full goes to the file at once (bounds memory between flushes)
 
 
-def _open_raw(path: Path):
+class RawFile(Protocol):
+    """What the writer needs of a file (an unbuffered binary file; tests hand it failing ones)."""
+
+    def write(self, data: bytes | bytearray, /) -> int | None: ...
+
+    def truncate(self, size: int, /) -> int: ...
+
+    def close(self) -> None: ...
+
+
+def _open_raw(path: Path) -> RawFile:
     """An unbuffered binary file: each :meth:`write` is one system call."""
     return open(path, "wb", buffering=0)  # noqa: SIM115 (closed by TlogWriter)
 
@@ -60,7 +71,7 @@ class TlogWriter:
         path: str | Path,
         max_bytes: int | None = None,
         next_path: Callable[[], Path] | None = None,
-        opener: Callable[[Path], object] = _open_raw,
+        opener: Callable[[Path], RawFile] = _open_raw,
         max_total_bytes: int | None = None,
     ):
         if max_total_bytes is not None and (max_bytes is None or max_total_bytes < 2 * max_bytes):
@@ -72,11 +83,11 @@ class TlogWriter:
         self.max_bytes = None if max_bytes is None else int(max_bytes)
         self._next_path = next_path or self._numbered
         self._opener = opener
-        self._f = opener(self.path)
+        self._f: RawFile | None = opener(self.path)
         self._buf = bytearray()
         self._buf_records = 0
         self._file_bytes = 0  # bytes of whole records in the current file
-        self._room = float("inf") if self.max_bytes is None else self.max_bytes  # for buffer + file
+        self._room: float = float("inf") if self.max_bytes is None else self.max_bytes  # for buffer + file
         self.max_total_bytes = None if max_total_bytes is None else int(max_total_bytes)
         self._sizes: dict[Path, int] = {}  # closed files kept: their sizes
         self.deleted = 0
@@ -130,13 +141,13 @@ class TlogWriter:
 
     # ------------------------------------------------------------------ internals
     def _write_out(self) -> None:
-        buf = self._buf
-        if not buf:
+        buf, f = self._buf, self._f
+        if not buf or f is None:  # nothing to write (after a failure the buffer is empty too)
             return
         done = 0
         try:
             while done < len(buf):  # one write, unless the kernel takes only part of it
-                n = self._f.write(buf if done == 0 else buf[done:])
+                n = f.write(buf if done == 0 else buf[done:])
                 if not n:  # a file that accepts nothing is as good as full
                     raise OSError(errno.EIO, "write accepted no bytes")
                 done += n
@@ -151,7 +162,7 @@ class TlogWriter:
 
     def _rotate(self) -> None:
         self._write_out()
-        if self._f is None:
+        if self._f is None or self.max_bytes is None:  # stopped; or no size limit, never rotated
             return
         try:
             path = Path(self._next_path())
@@ -175,7 +186,10 @@ class TlogWriter:
     def _trim(self) -> None:
         """Delete the oldest closed files until the kept ones plus the current one at its largest
         fit max_total_bytes (a file that cannot be deleted is kept and counted no further)."""
-        while len(self.paths) > 1 and sum(self._sizes.values()) + self.max_bytes > self.max_total_bytes:
+        limit, total = self.max_bytes, self.max_total_bytes
+        if limit is None or total is None:
+            return
+        while len(self.paths) > 1 and sum(self._sizes.values()) + limit > total:
             oldest = self.paths.pop(0)
             self._sizes.pop(oldest, None)
             try:

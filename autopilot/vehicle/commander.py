@@ -46,7 +46,7 @@ event worth telling the operator is queued in :attr:`Commander.events` as (Level
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -172,7 +172,8 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self.sim_ok = False
         self.state_ok = True  # the simulator's latest states were good (set_state_ok)
         self._state_bad_since_s: float | None = None  # autopilot time the state went bad [s]
-        self.arm_blocker = None  # (now_s) -> reason arming is denied, or None (the estimator's, EST_TYPE 1)
+        # (now_s) -> reason arming is denied, or None (the estimator's, EST_TYPE 1)
+        self.arm_blocker: Callable[[float], str | None] | None = None
         self.events: list[tuple[Level, str]] = []
         self.version = 0
         self._since_s = 0.0  # autopilot time the current state began

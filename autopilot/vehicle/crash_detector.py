@@ -130,9 +130,10 @@ class CrashDetector:
         if not on:
             self._since[key] = None
             return False
-        if self._since[key] is None:
-            self._since[key] = now_s
-        return now_s - self._since[key] >= ttri_s
+        since = self._since[key]
+        if since is None:
+            since = self._since[key] = now_s
+        return now_s - since >= ttri_s
 
     def check(
         self, now_s: float, R, speed_m_s: float, free_fall: bool, still_m_s: float, began_on_ground: bool

@@ -25,7 +25,8 @@ points (horizontally, PX4's RTL_TYPE 0 "closest safe point") and lands there.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -56,13 +57,13 @@ _SPECS = {s.name: s for s in PARAMS}
 
 class FenceItem(NamedTuple):
     """One fence item in local NED: kind 'polygon' or 'circle', inclusion or not, the point
-    (north, east) [m], ``count`` the polygon's vertex count (polygons) or ``radius_m`` (circles)."""
+    (north, east) [m], ``vertex_count`` the polygon's vertex count (polygons) or ``radius_m`` (circles)."""
 
     kind: str
     inclusion: bool
     north_m: float
     east_m: float
-    count: int = 0
+    vertex_count: int = 0  # not ``count``: that is tuple.count
     radius_m: float = 0.0
 
 
@@ -78,7 +79,8 @@ class Area(NamedTuple):
 
     def contains(self, north_m: float, east_m: float) -> bool:
         if self.vertices is None:
-            return math.hypot(north_m - self.centre[0], east_m - self.centre[1]) < self.radius_m
+            c = self.centre
+            return c is not None and math.hypot(north_m - c[0], east_m - c[1]) < self.radius_m
         v = self.vertices
         inside = False
         j = len(v) - 1
@@ -103,18 +105,18 @@ def build_fence(items: list[FenceItem]) -> list[Area]:
             areas.append(Area(it.inclusion, None, (it.north_m, it.east_m), it.radius_m))
             i += 1
             continue
-        n = it.count
+        n = it.vertex_count
         if n < 3:
             raise FenceError(f"fence item {i}: a polygon needs at least 3 vertices, param1 says {n}")
         run = items[i : i + n]
-        if len(run) < n or any(r.kind != "polygon" or r.count != n or r.inclusion != it.inclusion for r in run):
+        if len(run) < n or any(r.kind != "polygon" or r.vertex_count != n or r.inclusion != it.inclusion for r in run):
             raise FenceError(f"fence item {i}: polygon of {n} vertices: the next {n} items are not all its vertices")
         areas.append(Area(it.inclusion, np.array([(r.north_m, r.east_m) for r in run]), None))
         i += n
     return areas
 
 
-def breach(areas: list[Area], position_ned_m, home_ned_m, max_hor_m: float, max_ver_m: float) -> str | None:
+def breach(areas: Sequence[Area], position_ned_m, home_ned_m, max_hor_m: float, max_ver_m: float) -> str | None:
     """Why ``position_ned_m`` is outside the fence (module docstring), or None."""
     n, e, d = (float(c) for c in position_ned_m)
     if max_hor_m > 0 and math.hypot(n - home_ned_m[0], e - home_ned_m[1]) > max_hor_m:
@@ -154,6 +156,21 @@ class FenceGuard:
     _fence_out = False  # breached, not yet back inside for REARM_S
     _fence_inside_since: float | None = None  # inside again since [s]
     _fence_last_inside = None  # the last position found inside [m, NED]: where Hold stops
+
+    if TYPE_CHECKING:  # the Commander's members this mixin uses (autopilot.vehicle.commander)
+        params: Mapping[str, float]
+        home_ned_m: np.ndarray
+        state: FlightState
+
+        def _event(self, level: Level, text: str) -> None: ...
+
+        def _hold_here(self, now_s: float, vehicle, position=None) -> None: ...
+
+        def rtl(self, now_s: float, vehicle) -> Decision: ...
+
+        def _start_land(self, now_s: float, v, why: str) -> None: ...
+
+        def _disarm(self, now_s: float, why: str, level: Level = Level.INFO) -> None: ...
 
     def set_fence(self, items: list[FenceItem]):
         """A whole fence upload (empty: no fence); DENIED with the reason, nothing changed."""

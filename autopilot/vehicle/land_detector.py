@@ -87,7 +87,8 @@ class LandDetector:
 
     def airborne_confirmed(self, now_s: float) -> bool:
         """Airborne for at least LNDMC_FFALL_TTRI."""
-        return self.airborne and now_s - self._free_fall_since_s >= self._p("LNDMC_FFALL_TTRI")
+        since = self._free_fall_since_s
+        return since is not None and now_s - since >= self._p("LNDMC_FFALL_TTRI")
 
     def moving(self, speed_m_s: float) -> bool:
         """Faster than LNDMC_AIR_VEL: in the air."""

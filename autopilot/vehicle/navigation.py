@@ -148,7 +148,7 @@ class Navigator:
         horizontal), ``speed_m_s`` (-1 or 0: back to the parameter). The caller rebuilds the
         current leg (:meth:`replan`)."""
         problem = self.change_speed_problem(speed_type, speed_m_s)
-        if problem is not None:
+        if problem is not None or speed_m_s is None:  # a missing speed is a problem
             return Decision(Outcome.DENIED, f"change speed denied: {problem}")
         kind = _SPEED_KIND[int(SPEED_GROUND if speed_type is None else speed_type)]
         if speed_m_s == -1.0 or speed_m_s == 0.0:

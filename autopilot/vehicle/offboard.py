@@ -135,16 +135,12 @@ class SetpointSeries:
         return cls(np.array([sp.time_boot_ms]), one(sp.position_ned_m), one(sp.velocity_ned_m_s),
                    one(sp.acceleration_ned_m_s2), yaw)  # fmt: skip
 
-    def fields(self) -> tuple:
-        """(velocity, acceleration): the optional vector fields."""
-        return self.velocity_ned_m_s, self.acceleration_ned_m_s2
-
     def checked(self) -> SetpointSeries:
         """The series as float arrays of the right shapes, every value finite and within the
         setpoint limits; SetpointError otherwise."""
         t_ms = np.asarray(self.time_boot_ms, dtype=np.int64).reshape(-1)
         n = len(t_ms)
-        out = []
+        out: list[np.ndarray | None] = []
         for label, a, limit, required in (
             ("position", self.position_ned_m, MAX_POSITION_M, True),
             ("velocity", self.velocity_ned_m_s, MAX_VELOCITY_M_S, False),
@@ -241,7 +237,7 @@ class OffboardInput:
         self.rejected = 0
 
     def reset(self) -> None:
-        self.__init__(self.params)
+        OffboardInput.__init__(self, self.params)
 
     def clear_upload(self) -> None:
         self.upload = None
@@ -266,7 +262,7 @@ class OffboardInput:
             return None
         return (
             f"offboard denied: the upload from {_who(self._upload_sender)} is incomplete "
-            f"({len(self.upload)} samples so far): only its uploader can start it"
+            f"({0 if self.upload is None else len(self.upload)} samples so far): only its uploader can start it"
         )
 
     def commit_upload(self) -> None:
@@ -473,7 +469,10 @@ class OffboardInput:
             return upload_limits.batch_problem(
                 t_s, s.position_ned_m, s.velocity_ned_m_s, s.acceleration_ned_m_s2, self.params
             )
-        first = Setpoint(s.position_ned_m[0], *(None if a is None else a[0] for a in s.fields()), None, None, 0)
+        vel, acc = s.velocity_ned_m_s, s.acceleration_ned_m_s2
+        first = Setpoint(
+            s.position_ned_m[0], None if vel is None else vel[0], None if acc is None else acc[0], None, None, 0
+        )
         problem = upload_limits.sample_problem(up, float(t_s[0]), first, self.params)
         if problem or len(t_s) == 1:
             return problem

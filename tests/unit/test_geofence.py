@@ -22,7 +22,7 @@ pytestmark = pytest.mark.unit
 
 
 def square(half, inclusion=True):
-    return [gf.FenceItem("polygon", inclusion, n, e, count=4) for n, e in
+    return [gf.FenceItem("polygon", inclusion, n, e, vertex_count=4) for n, e in
             [(-half, -half), (half, -half), (half, half), (-half, half)]]  # fmt: skip
 
 
@@ -39,7 +39,7 @@ def test_membership_and_limits():
     with pytest.raises(gf.FenceError, match="fence item 0: polygon of 4"):
         gf.build_fence(square(10.0)[:3])
     with pytest.raises(gf.FenceError, match="fence item 4"):
-        gf.build_fence(square(10.0) + [gf.FenceItem("polygon", True, 0, 0, count=2)])
+        gf.build_fence(square(10.0) + [gf.FenceItem("polygon", True, 0, 0, vertex_count=2)])
     assert np.allclose(gf.nearest_safe_point((9, 0, -3), home, [np.array([10.0, 1.0, -2.0])]), (10, 1, -2))
 
 

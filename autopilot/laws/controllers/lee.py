@@ -80,7 +80,7 @@ from autopilot.laws.types import ControlOutput, VehicleState
 from sitl_common.jit import njit
 from sitl_common.params import ParamSpec, read_params
 
-PARAMS = (
+PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "LEE_KX",
         16.0,
