@@ -143,7 +143,14 @@ class InsEkf:
         gravity_m_s2: g.
     """
 
-    def __init__(self, gyro_noise, accel_noise, gyro_bias_rw, accel_bias_rw, gravity_m_s2=9.81):
+    def __init__(
+        self,
+        gyro_noise: float,
+        accel_noise: float,
+        gyro_bias_rw: float,
+        accel_bias_rw: float,
+        gravity_m_s2: float = 9.81,
+    ) -> None:
         self.g = float(gravity_m_s2)
         self.q_diag = np.array(
             [0.0] * 3 + [accel_noise**2] * 3 + [gyro_noise**2] * 3 + [gyro_bias_rw**2] * 3 + [accel_bias_rw**2] * 3
@@ -153,7 +160,7 @@ class InsEkf:
         self.P = np.eye(N_ERR)
         self.R = np.eye(3)
         self.t_s = 0.0
-        self.m_ned = None  # the Earth's field in NED [gauss]
+        self.m_ned: np.ndarray | None = None  # the Earth's field in NED [gauss]
         self.initialised = False
         self.history: deque = deque()  # (t_s, (x, P), event) in time order
         self.keep_history = True  # False: no delayed measurement will come (saves a copy per event)
@@ -225,7 +232,10 @@ class InsEkf:
         return self._mag(mag, std)
 
     def _mag(self, mag, std) -> bool:
-        h = self.R.T @ self.m_ned
+        m_ned = self.m_ned
+        if m_ned is None:  # not learnt yet (update_mag checks it; a replay comes after it)
+            return False
+        h = self.R.T @ m_ned
         H = np.zeros((3, N_ERR))
         H[:, TH_] = skew(h)
         return self._update("mag", mag - h, H, np.full(3, std * std))

@@ -93,7 +93,7 @@ class HilDecoder:
     """ODOMETRY values are kept until the HIL_SENSOR that closes the exchange (and used by it
     only: one pose per exchange)."""
 
-    def __init__(self, home=DEFAULT_HOME):
+    def __init__(self, home: tuple[float, float, float] = DEFAULT_HOME) -> None:
         self.ltp = LocalTangentPlane.at(home)
         self.sensor_values: tuple | None = None  # the latest HIL_SENSOR's codec values (unchecked)
         self._gps: list[GpsSample] = []

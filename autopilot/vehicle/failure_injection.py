@@ -66,7 +66,7 @@ class RelayBook:
     """Relayed requests in the order they were sent: the simulator answers in that order (one
     UDP path on loopback, one handler), so its ACKs match the oldest pending request."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._pending: deque[Pending] = deque()
 
     def __len__(self) -> int:

@@ -58,6 +58,7 @@ Any rejection raises :class:`SetpointError` with the reason and changes nothing.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -219,7 +220,7 @@ class OffboardInput:
     upload limits are read at each sample (None: their defaults).
     """
 
-    def __init__(self, params=None):
+    def __init__(self, params: Mapping[str, float] | None = None) -> None:
         self.params = params
         self.live: Trajectory | None = None
         self.upload: Trajectory | None = None
