@@ -13,13 +13,13 @@ node's ``handler_errors`` count (``node.handler_error``), never to the network.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Protocol
 
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import modes, nav_commands
 from autopilot.mavlink.position_target import SetpointFields, decode_setpoint
-from autopilot.mavlink.service_port import NodePort
+from autopilot.mavlink.service_port import HandlerLink, NodePort
 from autopilot.mavlink.standard_modes import StandardModes
 from autopilot.ports import CommandPort, MissionPort, ParameterPort, Sender
 from autopilot.vehicle.attitude_offboard import AttitudeFields
@@ -43,7 +43,7 @@ class Commands:
         self.host = host
         self.node = node
         self.rejected_setpoints = 0  # SET_POSITION_TARGET_LOCAL_NED that did not decode
-        self._link: Any = None  # the link (a ground link's reply view) of the command being handled
+        self._link: HandlerLink | None = None  # the link (a ground link's reply view) of the command being handled
         self.msg = None  # the command being handled (its frame, for the navigation commands)
         self.table = {
             mavlink2.MAV_CMD_COMPONENT_ARM_DISARM: self._arm,
@@ -62,7 +62,7 @@ class Commands:
         self.table.update(self.standard_modes.handlers())
 
     # ------------------------------------------------------------------ messages
-    def on_command(self, msg, link) -> None:
+    def on_command(self, msg, link: HandlerLink) -> None:
         if msg.target_component == 0 and msg.command not in self.table and msg.command in SIM_COMMANDS:
             return  # a broadcast the simulator component answers (it was forwarded)
         self._link = link  # the link (or reply view) the command came on: per-link requests use it
@@ -102,15 +102,15 @@ class Commands:
         self.msg = msg
         return handler(params)
 
-    def on_heartbeat(self, msg, link) -> None:
+    def on_heartbeat(self, msg, link: HandlerLink) -> None:
         self.host.on_peer_heartbeat((msg.get_srcSystem(), msg.get_srcComponent()), self.node.wall_s())
         # the GCS-loss failsafe counts only ground stations: MAV_TYPE_GCS heartbeats from a peer
         # of a ground link (with a signing key the link adopts only signed heartbeats); a
         # companion's or a stranger's heartbeats must not hide the loss of the operator
-        if link.gcs_side and msg.type == mavlink2.MAV_TYPE_GCS and getattr(link, "is_peer", False):
+        if link.gcs_side and msg.type == mavlink2.MAV_TYPE_GCS and link.is_peer:
             self.host.on_gcs_heartbeat(self.node.wall_s())
 
-    def on_set_mode(self, msg, link) -> None:
+    def on_set_mode(self, msg, link: HandlerLink) -> None:
         if msg.target_system != self.node.system_id:
             return
         cm = int(msg.custom_mode)
@@ -118,7 +118,7 @@ class Commands:
         if d.reason:
             self.node.statustext(d.reason, link=link)
 
-    def on_setpoint(self, msg, link) -> None:
+    def on_setpoint(self, msg, link: HandlerLink) -> None:
         """SET_POSITION_TARGET_LOCAL_NED, decoded here into the vehicle's LOCAL NED setpoint
         (:mod:`autopilot.mavlink.position_target`, the body and offset frames from the pose
         flown on); a setpoint that does not decode, or that the vehicle refuses, gets a STATUSTEXT."""
@@ -137,7 +137,7 @@ class Commands:
         if d.reason:
             self.node.statustext(d.reason, link=link)
 
-    def on_attitude_target(self, msg, link) -> None:
+    def on_attitude_target(self, msg, link: HandlerLink) -> None:
         """SET_ATTITUDE_TARGET (attitude or rate offboard); a refusal gets a STATUSTEXT."""
         if msg.target_system not in (0, self.node.system_id):
             return
@@ -185,7 +185,7 @@ class Commands:
         if p[0] is None:
             return Decision(Outcome.DENIED, "SET_MESSAGE_INTERVAL: param1 (message id) missing"), None
         mid = int(p[0])
-        streams = getattr(self._link, "streams", None) or self.node.streams  # per ground link
+        streams = (self._link and self._link.streams) or self.node.streams  # per ground link
         if not streams.set_interval(mid, p[1], self.host.now_s):
             return Decision(Outcome.DENIED, f"SET_MESSAGE_INTERVAL: message {mid} is not streamed here"), None
         if streams.clamps(p[1]):

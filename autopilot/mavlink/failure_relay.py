@@ -20,7 +20,7 @@ from typing import Any, cast
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.mavlink.service_port import NodePort
+from autopilot.mavlink.service_port import HandlerLink, NodePort
 from autopilot.ports import ParameterPort
 from autopilot.vehicle.failure_injection import Pending, RelayBook, no_effect_reason
 from sitl_common import failures as F
@@ -48,7 +48,7 @@ class FailureRelay:
         node = self.node
         node.send_msg(node.mav.command_ack_encode(F.MAV_CMD_INJECT_FAILURE, result, 0, detail, src_sys, src_comp), link)
 
-    def on_command(self, msg, link) -> None:
+    def on_command(self, msg, link: HandlerLink) -> None:
         """A COMMAND_LONG / COMMAND_INT 420 for us from a ground link."""
         node = self.node
         src = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -80,7 +80,7 @@ class FailureRelay:
         node.send_msg(cmd, node.sim)
         self.relayed += 1
 
-    def on_ack(self, msg, link) -> None:
+    def on_ack(self, msg, link: HandlerLink) -> None:
         """A COMMAND_ACK: the simulator's answer to a relayed injection (others are not ours)."""
         if link is not self.node.sim or msg.command != F.MAV_CMD_INJECT_FAILURE:
             return

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.mavlink.service_port import NodePort
+from autopilot.mavlink.service_port import HandlerLink, NodePort
 from autopilot.ports import CommandPort
 
 
@@ -22,8 +22,8 @@ class ManualControl:
     def handlers(self) -> dict:
         return {mavlink2.MAVLINK_MSG_ID_MANUAL_CONTROL: self.on_manual_control}
 
-    def on_manual_control(self, msg, link) -> None:
-        if msg.target != self.node.system_id or not getattr(link, "gcs_side", False):
+    def on_manual_control(self, msg, link: HandlerLink) -> None:
+        if msg.target != self.node.system_id or not link.gcs_side:
             return
         d = self.host.on_manual_control(int(msg.x), int(msg.y), int(msg.z), int(msg.r), self.node.wall_s())
         if d.reason:

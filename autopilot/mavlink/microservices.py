@@ -9,7 +9,7 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.mavlink.service_port import NodePort
+from autopilot.mavlink.service_port import HandlerLink, NodePort
 from autopilot.ports import ClockPort
 
 FTP_NAK = 129
@@ -31,18 +31,18 @@ class Microservices:
             mavlink2.MAVLINK_MSG_ID_REQUEST_DATA_STREAM: lambda msg, link: None,  # accepted, ignored (as PX4)
         }
 
-    def on_ping(self, msg, link) -> None:
+    def on_ping(self, msg, link: HandlerLink) -> None:
         if msg.target_system == 0 and msg.target_component == 0:  # a request, not an answer
             mav = self.node.mav
             self.node.send_msg(
                 mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent()), link
             )
 
-    def on_timesync(self, msg, link) -> None:
+    def on_timesync(self, msg, link: HandlerLink) -> None:
         if msg.tc1 == 0:
             self.node.send_msg(self.node.mav.timesync_encode(int(self.host.now_s * 1e9), msg.ts1), link)
 
-    def on_ftp(self, msg, link) -> None:
+    def on_ftp(self, msg, link: HandlerLink) -> None:
         """Always NAK (error 'unknown command')."""
         req = bytes(msg.payload)
         seq = struct.unpack_from("<H", req, 0)[0] if len(req) >= 2 else 0

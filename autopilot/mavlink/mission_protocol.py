@@ -32,7 +32,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import fence_items
 from autopilot.mavlink.nav_commands import INT32_UNSET, point_ned
-from autopilot.mavlink.service_port import NodePort
+from autopilot.mavlink.service_port import HandlerLink, NodePort
 from autopilot.ports import MissionPort
 from autopilot.vehicle.geofence import MAX_FENCE_ITEMS, MAX_RALLY_POINTS
 from autopilot.vehicle.mission import MAX_ITEMS, ItemKind, MissionItem
@@ -114,7 +114,7 @@ class MissionProtocol:
         return self.raw if mission_type == _MISSION else self.raw_other.get(mission_type, [])
 
     # ------------------------------------------------------------------ upload
-    def on_count(self, msg, link) -> None:
+    def on_count(self, msg, link: HandlerLink) -> None:
         if not self._for_us(msg):
             return
         n = int(msg.count)
@@ -234,7 +234,7 @@ class MissionProtocol:
         return MissionItem(kind, tuple(point), hold, None if yaw_deg is None else math.radians(yaw_deg), radius)
 
     # ------------------------------------------------------------------ download, clear, current
-    def on_request_list(self, msg, link) -> None:
+    def on_request_list(self, msg, link: HandlerLink) -> None:
         if not self._for_us(msg):
             return
         n = len(self._stored(msg.mission_type))
@@ -243,7 +243,7 @@ class MissionProtocol:
             mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), n, msg.mission_type), link
         )
 
-    def on_request(self, msg, link) -> None:
+    def on_request(self, msg, link: HandlerLink) -> None:
         if not self._for_us(msg):
             return
         stored = self._stored(msg.mission_type)
@@ -261,7 +261,7 @@ class MissionProtocol:
             link,
         )  # fmt: skip
 
-    def on_clear(self, msg, link) -> None:
+    def on_clear(self, msg, link: HandlerLink) -> None:
         if not self._for_us(msg):
             return
         mt = msg.mission_type
@@ -277,7 +277,7 @@ class MissionProtocol:
             self.raw_other[_RALLY] = []
         self._ack(msg, mavlink2.MAV_MISSION_ACCEPTED, link, msg.mission_type)
 
-    def on_set_current(self, msg, link) -> None:
+    def on_set_current(self, msg, link: HandlerLink) -> None:
         if not self._for_us(msg):
             return
         d = self.host.set_mission_current(int(msg.seq))

@@ -19,7 +19,7 @@ from collections import OrderedDict
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from autopilot.mavlink.service_port import NodePort
+from autopilot.mavlink.service_port import HandlerLink, NodePort
 from autopilot.ports import ParameterPort
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID
 from sitl_common.params import ParamError
@@ -65,11 +65,11 @@ class ParamProtocol:
         )
 
     @staticmethod
-    def _key(link) -> tuple:
+    def _key(link: HandlerLink) -> tuple:
         """(the link, the sender's address): a reply view names both, a plain link itself."""
-        return (id(getattr(link, "via", link)), getattr(link, "addr", None))
+        return (id(link.via), link.addr)
 
-    def on_list(self, msg, link) -> None:
+    def on_list(self, msg, link: HandlerLink) -> None:
         if msg.target_system not in (0, self.node.system_id):
             return
         key = self._key(link)
@@ -86,8 +86,8 @@ class ParamProtocol:
         else:
             if len(on_link) >= LISTS_PER_LINK:
                 victim = None
-                if getattr(link, "is_peer", False):
-                    victim = next((c for c in on_link if not getattr(c.link, "is_peer", False)), None)
+                if link.is_peer:
+                    victim = next((c for c in on_link if not c.link.is_peer), None)
                 if victim is None:
                     self.stats["lists_refused"] += 1
                     self.node.statustext("parameter lists busy on this link: ask again", link=link)
@@ -129,7 +129,7 @@ class ParamProtocol:
         except ParamError:
             return None
 
-    def on_read(self, msg, link) -> None:
+    def on_read(self, msg, link: HandlerLink) -> None:
         i = self._lookup(msg)
         if i is None:
             if msg.target_component == AUTOPILOT_COMPONENT_ID:
@@ -137,7 +137,7 @@ class ParamProtocol:
             return
         self.node.send_msg(self.value_msg(i), link)
 
-    def on_set(self, msg, link) -> None:
+    def on_set(self, msg, link: HandlerLink) -> None:
         params = self.host.params
         name = msg.param_id
         try:

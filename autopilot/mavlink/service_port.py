@@ -15,6 +15,42 @@ from autopilot.mavlink.transport import Link
 from sitl_common.geodesy import LocalTangentPlane
 
 
+class HandlerLink(Protocol):
+    """The link a message came on, as a handler sees it: the simulator's (or a plain)
+    :class:`~autopilot.mavlink.transport.Link`, or a ground link's reply view
+    (:class:`~autopilot.mavlink.ground_link.ReplyTo`); :meth:`send` answers the sender."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def gcs_side(self) -> bool:
+        """A ground link (not the simulator's)."""
+        ...
+
+    @property
+    def is_peer(self) -> bool:
+        """The sender is one of the ground link's ground-station peers."""
+        ...
+
+    @property
+    def addr(self) -> tuple | None:
+        """The sender's address (None: the link has one peer)."""
+        ...
+
+    @property
+    def via(self) -> Any:
+        """The link underneath (itself for a plain link): one per socket."""
+        ...
+
+    @property
+    def streams(self) -> telemetry.Streams | None:
+        """The ground link's telemetry schedule (None: the link has none)."""
+        ...
+
+    def send(self, buf: bytes) -> None: ...
+
+
 class NodePort(Protocol):
     """The node as the services see it (members documented on
     :class:`~autopilot.mavlink.node.AutopilotNode`)."""

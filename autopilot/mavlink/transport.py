@@ -11,7 +11,16 @@ class Link:
     """One UDP socket: ``peer`` is whoever last sent a valid message (the caller confirms it
     with :meth:`adopt`), else ``default_peer``. ``gcs_side``: a ground link (logged, forwarded
     to), not the simulator's. ``connect``: a link with one peer (the simulator's): the socket is
-    connected to ``default_peer``, so the kernel drops every other sender's datagrams."""
+    connected to ``default_peer``, so the kernel drops every other sender's datagrams.
+
+    A handler is given the link a message came on (:class:`autopilot.mavlink.service_port.HandlerLink`):
+    this link, or a ground link's reply view (:class:`~autopilot.mavlink.ground_link.ReplyTo`).
+    The view's words, as this link says them: no one sender (``addr`` None), not a ground-station
+    peer, itself underneath (``via``), no telemetry schedule of its own (``streams`` None)."""
+
+    is_peer = False
+    addr: tuple | None = None
+    streams = None
 
     def __init__(
         self,
@@ -37,6 +46,10 @@ class Link:
         self.peer = default_peer
         self._parser = DatagramParser(system_id, 1)
         self.stats = {"rx": 0, "tx": 0, "send_errors": 0}
+
+    @property
+    def via(self) -> Link:
+        return self
 
     @property
     def address(self) -> tuple:
