@@ -33,6 +33,7 @@ COMMANDS = {
         "inject a failure: UNIT TYPE [-n INSTANCE] (MAV_CMD_INJECT_FAILURE, relayed to the simulator)",
     ),
     "sweep": ("sweep", "a Monte-Carlo sweep of scenarios x controllers x swept values on Dask"),
+    "view": ("view", "a live web page of the vehicle(s) on 127.0.0.1, with command buttons behind a token"),
     "fleet": (
         "fleet",
         "start N simulator + autopilot pairs (systems 1..N, GCS port 14550 shared), one status line each",

@@ -1,0 +1,74 @@
+"""``sitl-gcs view`` over HTTP, no browser: a real simulator + autopilot pair and the view as a
+peer of the autopilot's GCS link.
+
+Criteria: the page and its scripts come from the tool (no other origin named in the page); a
+file outside the static folder and a foreign Host header are refused; the event stream's
+positions are the autopilot's LOCAL_POSITION_NED of the same time stamps (to 1e-6 m, the
+test's own peer hears them); a command without the token, with a wrong token, with a wrong
+content type, bad JSON or an unknown command is refused (403 / 415 / 400) and the vehicle stays
+disarmed; ``arm`` with the token is ACCEPTED and the vehicle arms; SIGTERM ends the view with 0.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+from .harness import ARMED_FLAG
+from .view_helpers import sse_events, start_view
+
+
+def test_view_serves_telemetry_and_guards_commands(rig_factory, tmp_path):
+    rig = rig_factory(sim_args=("--speed", "2"))
+    heard: dict[int, tuple] = {}
+
+    def note(m):
+        if m.get_type() == "LOCAL_POSITION_NED" and m.get_srcComponent() == 1:
+            heard[m.time_boot_ms] = (m.x, m.y, m.z)
+
+    rig.gcs.observers.append(note)
+    view = start_view(tmp_path, [f"udpout:127.0.0.1:{rig.ports.gcs_local}"])
+    try:
+        status, page, ctype = view.get("/")
+        assert status == 200 and ctype.startswith("text/html"), (status, page[:200])
+        assert b"/static/view.js" in page and b"http" not in page.replace(b'lang="en"', b"")  # no CDN, no other origin
+        for name in ("plot.js", "view.js", "view.css"):
+            assert view.get(f"/static/{name}")[0] == 200
+        assert view.get("/static/../server.py")[0] == 404
+        assert view.get("/api/meta", host="attacker.example:80")[0] == 403
+        meta = json.loads(view.get("/api/meta")[1])
+        assert meta["systems"] == [1] and meta["commands"] is True
+
+        # the stream's rows are the autopilot's positions of the same time stamps
+        fields = meta["fields"]
+        it, ix = fields.index("t_s"), fields.index("x_m")
+        compared = 0
+        deadline = time.monotonic() + 30.0
+        for doc in sse_events(view):
+            rig.gcs.drain(0.02)
+            for row in doc["vehicles"]["1"]["rows"]:
+                ms = round(row[it] * 1000)
+                if ms in heard:
+                    assert max(abs(a - b) for a, b in zip(row[ix : ix + 3], heard[ms])) < 1e-6, (row, heard[ms])
+                    compared += 1
+            if compared >= 20 or time.monotonic() > deadline:
+                break
+        assert compared >= 20, f"only {compared} rows matched the test's own LOCAL_POSITION_NED"
+
+        arm = json.dumps({"system": 1, "command": "arm"}).encode()
+        assert view.post(arm)[0] == 403
+        assert view.post(arm, token="not-the-token")[0] == 403
+        assert view.post(arm, token=view.token, content_type="text/plain")[0] == 415
+        status, doc = view.post(b"{oops", token=view.token)
+        assert status == 400 and "not JSON" in doc["error"]
+        status, doc = view.post(b'{"system": 1, "command": "selfdestruct"}', token=view.token)
+        assert status == 400 and "unknown command" in doc["error"]
+        rig.gcs.drain(0.5)
+        assert not rig.gcs.heartbeat().base_mode & ARMED_FLAG, "a refused command armed the vehicle"
+
+        status, doc = view.post(arm, token=view.token)
+        assert status == 200 and doc["ok"] and doc["line"].startswith("arm: ACCEPTED"), doc
+        rig.gcs.wait_armed(True, timeout=10.0)
+    finally:
+        code = view.stop()
+    assert code == 0, view.proc.tail()
