@@ -153,14 +153,17 @@ const Plot = (() => {
     legend(ctx, box, series);
   }
 
-  // opts: {title, xName, yName, flipY, series: [{label, color, x, y, dash, from, marker: {x, y, heading}}]}
-  // Equal scales on both axes; y grows upward (flipY: downward).
+  // opts: {title, xName, yName, flipY, minSpan, series: [{label, color, x, y, dash, from, marker: {x, y, heading}}]}
+  // Equal scales on both axes, at least minSpan wide; y grows upward (flipY: downward).
   function xyChart(canvas, opts) {
     const { ctx, w, h } = setup(canvas);
     const box = { left: 52, right: w - 8, top: 18, bottom: h - 30 };
     const series = opts.series || [];
     let [x0, x1] = extent(series, "x");
     let [y0, y1] = extent(series, "y");
+    const span = opts.minSpan || 0;
+    if (x1 - x0 < span) { const m = (x0 + x1) / 2; x0 = m - span / 2; x1 = m + span / 2; }
+    if (y1 - y0 < span) { const m = (y0 + y1) / 2; y0 = m - span / 2; y1 = m + span / 2; }
     const bw = box.right - box.left, bh = box.bottom - box.top;
     const scale = Math.min(bw / ((x1 - x0) * 1.1 || 1), bh / ((y1 - y0) * 1.1 || 1));
     const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;

@@ -12,6 +12,7 @@
   const R_EARTH_M = 6378137;
   const api = (window.sitlView = { shown: {}, lagSamples: {}, errors: [], draws: 0, updates: 0, answers: [] });
   window.addEventListener("error", (e) => api.errors.push(String(e.message)));
+  api.times = (sys) => (V[sys] ? V[sys].cols.t_s.slice() : []);  // the vehicle times of the rows held
 
   let F = {};
   let meta = null;
@@ -228,14 +229,14 @@
       side.push({ label: "system " + v.sys, color: v.color, x: east, y: up, marker: { x: m.x, y: du - c.z_m[i] } });
       side.push({ color: v.color, x: eastD, y: upD, dash: [5, 4] });
     }
-    Plot.xyChart($("top"), { title: "top view (dashed: asked x_d)", xName: "east [m]", yName: "north [m]", series: top });
-    Plot.xyChart($("side"), { title: "side view from the south", xName: "east [m]", yName: "up [m]", series: side });
+    Plot.xyChart($("top"), { title: "top view (dashed: asked x_d)", xName: "east [m]", yName: "north [m]", series: top, minSpan: 2 });
+    Plot.xyChart($("side"), { title: "side view from the south", xName: "east [m]", yName: "up [m]", series: side, minSpan: 2 });
   }
 
   function drawCharts() {
     const v = V[$("pick").value];
     if (!v || !v.cols.t_s.length) return;
-    const c = v.cols, t = c.t_s, t1 = t[t.length - 1], t0 = t1 - Number($("window").value);
+    const c = v.cols, t = c.t_s, t1 = t[t.length - 1], t0 = Math.max(t[0], t1 - Number($("window").value));
     const from = lowerBound(t, t0);
     const ts = t.slice(from);
     const col = (name, f) => (f ? c[name].slice(from).map((x) => (x === null ? null : f(x))) : c[name].slice(from));
