@@ -21,6 +21,7 @@ from gcs_tools.run_log import RunLog, jsonable, run_title
 RUN_LOG_NAME = "run_log.npz"
 METRICS_NAME = "metrics.json"
 SUMMARY_NAME = "summary.md"
+HTML_NAME = "report.html"  # the run's page (gcs_tools.view.compare), self-contained
 
 
 def fmt(value: Any, digits: int = 4) -> str:
@@ -207,7 +208,8 @@ def write_report(
     """Write the report of one run into ``out_dir`` (created); returns {what: path}.
 
     Files: ``metrics.json`` (``metadata``, ``metrics``, ``claims``, ``files``), ``summary.md``,
-    the figures (``plots=False`` skips them), ``run_log.npz`` and, with ``csv``, ``run_log.csv``.
+    ``report.html`` (the run's page, offline), the figures (``plots=False`` skips them),
+    ``run_log.npz`` and, with ``csv``, ``run_log.csv``.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -225,7 +227,7 @@ def write_report(
         "metadata": run_log.metadata,
         "metrics": metrics,
         "claims": [c.to_dict() for c in claims],
-        "files": {k: p.name for k, p in paths.items()},
+        "files": {**{k: p.name for k, p in paths.items()}, "html": HTML_NAME},
         "scenario_file": scenario_text(scenario) if scenario is not None else None,
     }
     metrics_path = out_dir / METRICS_NAME
@@ -234,6 +236,10 @@ def write_report(
     summary_path = out_dir / SUMMARY_NAME
     summary_path.write_text(summary_markdown(run_log, metrics, claims, figures, scenario))
     paths["summary"] = summary_path
+    from gcs_tools.view.compare import Run, write_html  # the same page as sitl-gcs compare, of one run
+
+    run = Run(run_title(run_log.metadata), run_log, metrics, doc["claims"], str(out_dir))
+    paths["html"] = write_html([run], out_dir / HTML_NAME)
     return paths
 
 

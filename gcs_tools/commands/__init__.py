@@ -34,6 +34,7 @@ COMMANDS = {
     ),
     "sweep": ("sweep", "a Monte-Carlo sweep of scenarios x controllers x swept values on Dask"),
     "view": ("view", "a live web page of the vehicle(s) on 127.0.0.1, with command buttons behind a token"),
+    "compare": ("compare", "runs side by side in one self-contained HTML file (reports, run logs, tlogs)"),
     "fleet": (
         "fleet",
         "start N simulator + autopilot pairs (systems 1..N, GCS port 14550 shared), one status line each",

@@ -6,20 +6,25 @@ file outside the static folder and a foreign Host header are refused; the event 
 positions are the autopilot's LOCAL_POSITION_NED of the same time stamps (to 1e-6 m, the
 test's own peer hears them); a command without the token, with a wrong token, with a wrong
 content type, bad JSON or an unknown command is refused (403 / 415 / 400) and the vehicle stays
-disarmed; ``arm`` with the token is ACCEPTED and the vehicle arms; SIGTERM ends the view with 0.
+disarmed; ``arm`` with the token is ACCEPTED and the vehicle arms, ``takeoff`` 1.5 m too and it
+climbs; SIGTERM ends the view with 0; ``sitl-gcs compare`` takes the autopilot's .tlog of the
+flight as a run.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import time
+
+from gcs_tools.cli import main
 
 from .harness import ARMED_FLAG
 from .view_helpers import sse_events, start_view
 
 
 def test_view_serves_telemetry_and_guards_commands(rig_factory, tmp_path):
-    rig = rig_factory(sim_args=("--speed", "2"))
+    rig = rig_factory(sim_args=("--speed", "4"))
     heard: dict[int, tuple] = {}
 
     def note(m):
@@ -69,6 +74,17 @@ def test_view_serves_telemetry_and_guards_commands(rig_factory, tmp_path):
         status, doc = view.post(arm, token=view.token)
         assert status == 200 and doc["ok"] and doc["line"].startswith("arm: ACCEPTED"), doc
         rig.gcs.wait_armed(True, timeout=10.0)
+        takeoff = json.dumps({"system": 1, "command": "takeoff", "altitude_m": 1.5}).encode()
+        status, doc = view.post(takeoff, token=view.token)
+        assert status == 200 and doc["ok"] and doc["line"].startswith("takeoff 1.5 m: ACCEPTED"), doc
+        rig.gcs.wait_for("LOCAL_POSITION_NED", lambda m: m.z < -1.2, timeout=60.0, src_component=1)
     finally:
         code = view.stop()
     assert code == 0, view.proc.tail()
+
+    # the autopilot's .tlog of this flight side by side with itself: a tlog is a run for compare
+    rig.stop()
+    tlog = rig.tlogs()[0]
+    out, err = io.StringIO(), io.StringIO()
+    assert main(["compare", str(tlog), str(tlog), "--out", str(tmp_path / "c.html")], out, err) == 0, err.getvalue()
+    assert "comparison of 2 runs" in out.getvalue() and "recorded" in (tmp_path / "c.html").read_text()
