@@ -58,7 +58,10 @@ WARNING = 4  # MAV_SEVERITY_WARNING: autopilot texts this severe or worse are ev
 AUTOPILOT_COMP, SIM_COMP = 1, 25
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 MAV_STATE_STANDBY = 3
-MASS_CHANGE_KG = 1e-3  # a TRUE_MASS step larger than this is an event
+MASS_CHANGE_KG = 1e-3
+CHUNK_CHARS = 50  # STATUSTEXT.text: a chunk this long may have more after it
+MAX_TEXT_CHARS = 500
+TEXT_WAIT_S = 0.2  # vehicle time to wait for a text's next chunk  # a TRUE_MASS step larger than this is an event
 
 
 def _finite(v) -> float | None:
@@ -111,6 +114,7 @@ class VehicleTelemetry:
         self._target = None  # (t_s, (x, y, z), (vx, vy, vz))
         self._att_err: float | None = None
         self._motors: list = [None] * N_MOTORS
+        self._pending_text: list | None = None  # [t_s, component, severity, id, text so far]
         self.messages = 0
 
     # ------------------------------------------------------------------ input
@@ -130,11 +134,14 @@ class VehicleTelemetry:
             elif kind == "NAMED_VALUE_FLOAT":
                 self._sim_value(str(msg.name).rstrip("\x00"), msg.value)
             elif kind == "STATUSTEXT":
-                text = self._text(msg, comp)
-                self._event("sim", text)
+                self._chunk(msg, comp)
 
     def _position(self, msg, wall_s: float) -> None:
         t = msg.time_boot_ms * 1e-3
+        if self._pending_text is not None and (
+            self._pending_text[0] is None or t - self._pending_text[0] > TEXT_WAIT_S
+        ):
+            self._flush_text()  # its last chunk was lost: show what came
         self.t_s = t
         pos = (_finite(msg.x), _finite(msg.y), _finite(msg.z))
         vel = (_finite(msg.vx), _finite(msg.vy), _finite(msg.vz))
@@ -185,9 +192,7 @@ class VehicleTelemetry:
         self.home_deg_m = [msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3]
 
     def _statustext(self, msg, wall_s: float) -> None:
-        text = self._text(msg, AUTOPILOT_COMP)
-        if int(msg.severity) <= WARNING and not text.startswith(("gcs link", "api link")):
-            self._event("autopilot", text)
+        self._chunk(msg, AUTOPILOT_COMP)
 
     _AUTOPILOT = {
         "LOCAL_POSITION_NED": _position,
@@ -210,14 +215,34 @@ class VehicleTelemetry:
         elif name == "TETHER_N":
             self.tether_n = v
 
-    def _text(self, msg, comp: int) -> str:
-        text = str(msg.text).rstrip("\x00")
-        self.texts.append([self.t_s, comp, int(msg.severity), text])
-        self.n_texts += 1
-        return text
+    def _chunk(self, msg, comp: int) -> None:
+        """A STATUSTEXT chunk: a text longer than one message comes as 50-character chunks of one
+        ``id`` (MAVLink 2); it is kept back until its last (shorter) chunk, so the page gets it whole."""
+        chunk = str(msg.text).rstrip("\x00")
+        sid = int(getattr(msg, "id", 0) or 0)
+        pending = self._pending_text
+        if pending is not None and (pending[1], pending[3]) == (comp, sid) and sid:
+            pending[4] += chunk
+        else:
+            self._flush_text()
+            pending = self._pending_text = [self.t_s, comp, int(msg.severity), sid, chunk]
+        if not sid or len(chunk) < CHUNK_CHARS or len(pending[4]) >= MAX_TEXT_CHARS:
+            self._flush_text()
 
-    def _event(self, kind: str, text: str) -> None:
-        self.events.append([self.t_s, kind, text])
+    def _flush_text(self) -> None:
+        pending, self._pending_text = self._pending_text, None
+        if pending is None:
+            return
+        t_s, comp, severity, _sid, text = pending
+        self.texts.append([t_s, comp, severity, text])
+        self.n_texts += 1
+        if comp == SIM_COMP:
+            self._event("sim", text, t_s)
+        elif severity <= WARNING and not text.startswith(("gcs link", "api link")):
+            self._event("autopilot", text, t_s)
+
+    def _event(self, kind: str, text: str, t_s: float | None = None) -> None:
+        self.events.append([self.t_s if t_s is None else t_s, kind, text])
         self.n_events += 1
 
     # ------------------------------------------------------------------ output

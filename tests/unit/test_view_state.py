@@ -1,7 +1,8 @@
 """The live view's state from hand-made MAVLink messages (no sockets), and the buttons' request
 checks: a row per LOCAL_POSITION_NED with the latest attitude, asked point, ATT_ERR and rotor
 speeds; the errors against x_d / v_1; a stale target is no asked point; events for a mode
-change, arming, a simulator text, a failsafe text and a mass change (not for a link notice);
+change, arming, a simulator text, a failsafe text and a mass change (not for a link notice); a
+text of several chunks whole;
 PAUSED from the simulator's heartbeat, LOST after 3 s without one of the autopilot; a client's
 cursor gets each row once, a late client the whole history; hostile request bodies are refused
 with the reason."""
@@ -49,8 +50,8 @@ def heartbeat(custom_mode, armed, component=1, status=mavlink2.MAV_STATE_ACTIVE)
     return _msg(lambda m: m.heartbeat_encode(kind, mavlink2.MAV_AUTOPILOT_PX4, base, custom_mode, status), 1, component)
 
 
-def text(s, severity=mavlink2.MAV_SEVERITY_INFO, component=1):
-    return _msg(lambda m: m.statustext_encode(severity, s.encode()), 1, component)
+def text(s, severity=mavlink2.MAV_SEVERITY_INFO, component=1, sid=0, seq=0):
+    return _msg(lambda m: m.statustext_encode(severity, s.encode(), sid, seq), 1, component)
 
 
 def named(name, value, component=1):
@@ -93,6 +94,10 @@ def test_events_and_status():
     st.note(text("failsafe: disarmed (flip)", mavlink2.MAV_SEVERITY_CRITICAL), 10.5)
     st.note(text("gcs link: peer 127.0.0.1:5 joined", mavlink2.MAV_SEVERITY_WARNING), 10.5)
     st.note(text("takeoff to 2 m"), 10.5)
+    long = "offboard: upload of 1536 samples discarded: its end passed before its uploader started"
+    st.note(text(long[:50], mavlink2.MAV_SEVERITY_WARNING, sid=7), 10.6)
+    assert len(st.vehicles[1].texts) == 4  # held back until its last chunk
+    st.note(text(long[50:], mavlink2.MAV_SEVERITY_WARNING, sid=7, seq=1), 10.6)
     v = st.vehicles[1]
     kinds = [(e[1], e[2]) for e in v.events]
     assert kinds == [
@@ -101,9 +106,10 @@ def test_events_and_status():
         ("mass", "mass 4 -> 6 kg"),
         ("sim", "failure injected: motor 1 off"),
         ("autopilot", "failsafe: disarmed (flip)"),
+        ("autopilot", long),
     ]
     assert all(e[0] == 2.0 for e in v.events)  # on the vehicle's clock
-    assert len(v.texts) == 4
+    assert len(v.texts) == 5 and v.texts[-1][3] == long
     s = v.status(11.0)
     assert (s["mode"], s["armed"], s["link"], s["sim"], s["mass_kg"]) == ("OFFBOARD", True, "OK", "?", 6.0)
     st.note(heartbeat(0, False, component=25), 11.0)

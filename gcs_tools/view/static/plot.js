@@ -132,9 +132,14 @@ const Plot = (() => {
     ctx.beginPath();
     ctx.rect(box.left, box.top, box.right - box.left, box.bottom - box.top);
     ctx.clip();
+    const taken = [];  // [x end of label] per label row: a label that would overlap goes a row down
     for (const ev of opts.events || []) {
       if (ev.t === null || ev.t < t0 || ev.t > t1) continue;
       const x = sx(ev.t);
+      const text = ev.text.slice(0, 28);
+      let row = 0;
+      while (row < taken.length && taken[row] > x) row++;
+      taken[row] = x + ctx.measureText(text).width + 6;
       ctx.strokeStyle = ev.color || "#e08000";
       ctx.setLineDash([4, 3]);
       ctx.beginPath(); ctx.moveTo(x, box.top); ctx.lineTo(x, box.bottom); ctx.stroke();
@@ -142,7 +147,7 @@ const Plot = (() => {
       ctx.fillStyle = ev.color || "#e08000";
       ctx.textAlign = "left";
       ctx.textBaseline = "top";
-      ctx.fillText(ev.text.slice(0, 28), x + 2, box.top + 2);
+      ctx.fillText(text, x + 2, box.top + 2 + 12 * row);
     }
     ctx.lineWidth = 1.5;
     for (const s of series) {
