@@ -56,10 +56,12 @@ def live_view(tmp: Path) -> None:
         procs.append(view)
         page_url = _wait_for(view, view_out, r"open (http://\S+)", 60).group(1)
         for k, url in enumerate(urls):
-            procs.append(subprocess.Popen(
-                [*GCS, "circle", "--connect", url, "--radius", "2", "--omega", str(0.8 + 0.1 * k), "--duration", "60", "--stream"],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT,
-            ))  # fmt: skip
+            circle = ["circle", "--connect", url, "--radius", "2", "--omega", str(0.8 + 0.1 * k), "--duration", "60"]
+            procs.append(
+                subprocess.Popen(
+                    [*GCS, *circle, "--stream"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT
+                )
+            )
         with browser(tmp / "profile") as ctx:
             page = ctx.new_page()
             page.set_viewport_size({"width": 1400, "height": 1000})
