@@ -107,6 +107,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         from gcs_tools.view.server import ViewServer
         from gcs_tools.view.state import ViewState
 
+        if args.bind in ("", "0.0.0.0", "::"):
+            raise UsageError(f"--bind {args.bind!r}: give the one address to serve on (requests must name it as Host)")
         links = open_links(args, err)
         state = ViewState()
         workers = {link.system_id: LinkWorker(link, state) for link in links}
@@ -117,7 +119,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             for w in workers.values():
                 w.stop()
             raise UsageError(f"cannot serve on {args.bind}:{args.port}: {exc}") from None
-        host = "127.0.0.1" if args.bind in ("127.0.0.1", "0.0.0.0", "") else args.bind
+        host = "127.0.0.1" if args.bind in ("127.0.0.1", "localhost") else args.bind
         url = f"http://{host}:{server.port}/" + (f"?token={token}" if token else "")
         for link in links:
             err.write(f"sitl-gcs view: system {link.system_id} on {link.url}\n")

@@ -21,7 +21,7 @@ from .browser import Watched, browser, screenshot
 from .harness import ARMED_FLAG
 from .view_helpers import start_view
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]  # ~20 s: a real-time pair and a browser
 
 SHOWN = "() => { const e = document.querySelector('#vehicle-1 .v-pos'); return e && e.dataset.t ? " \
     "{t: +e.dataset.t, x: +e.dataset.x, y: +e.dataset.y, z: +e.dataset.z} : null; }"  # fmt: skip

@@ -6,9 +6,9 @@ file outside the static folder and a foreign Host header are refused; the event 
 positions are the autopilot's LOCAL_POSITION_NED of the same time stamps (to 1e-6 m, the
 test's own peer hears them); a command without the token, with a wrong token, with a wrong
 content type, bad JSON or an unknown command is refused (403 / 415 / 400) and the vehicle stays
-disarmed; ``arm`` with the token is ACCEPTED and the vehicle arms, ``takeoff`` 1.5 m too and it
-climbs; SIGTERM ends the view with 0; ``sitl-gcs compare`` takes the autopilot's .tlog of the
-flight as a run.
+disarmed; ``pause`` makes the stream show PAUSED, ``resume`` running; ``arm`` with the token is
+ACCEPTED and the vehicle arms, ``takeoff`` 1.5 m too and it climbs; SIGTERM ends the view with 0;
+``sitl-gcs compare`` takes the autopilot's .tlog of the flight as a run.
 """
 
 from __future__ import annotations
@@ -17,10 +17,14 @@ import io
 import json
 import time
 
+import pytest
+
 from gcs_tools.cli import main
 
 from .harness import ARMED_FLAG
 from .view_helpers import sse_events, start_view
+
+pytestmark = pytest.mark.slow  # ~18 s: a real pair, pause and resume on the 1 Hz heartbeat, a take-off
 
 
 def test_view_serves_telemetry_and_guards_commands(rig_factory, tmp_path):
@@ -70,6 +74,16 @@ def test_view_serves_telemetry_and_guards_commands(rig_factory, tmp_path):
         assert status == 400 and "unknown command" in doc["error"]
         rig.gcs.drain(0.5)
         assert not rig.gcs.heartbeat().base_mode & ARMED_FLAG, "a refused command armed the vehicle"
+
+        # pause: the simulator's heartbeat says so and the stream shows PAUSED; resume: running again
+        for command, shown in (("pause", "PAUSED"), ("resume", "running")):
+            status, doc = view.post(json.dumps({"system": 1, "command": command}).encode(), token=view.token)
+            assert status == 200 and doc["ok"], doc
+            deadline = time.monotonic() + 30.0
+            for update in sse_events(view):
+                if update["vehicles"]["1"]["status"]["sim"] == shown:
+                    break
+                assert time.monotonic() < deadline, f"the stream never showed {shown} after {command}"
 
         status, doc = view.post(arm, token=view.token)
         assert status == 200 and doc["ok"] and doc["line"].startswith("arm: ACCEPTED"), doc
