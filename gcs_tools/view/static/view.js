@@ -103,8 +103,14 @@
   }
 
   function addRows(v, rows) {
-    const names = meta.fields;
-    for (const r of rows) for (let i = 0; i < names.length; i++) v.cols[names[i]].push(r[i]);
+    const names = meta.fields, t = v.cols.t_s;
+    for (const r of rows) {
+      if (t.length && r[0] < t[t.length - 1]) {  // the vehicle's clock went back (restarted): start over
+        for (const a of Object.values(v.cols)) a.length = 0;
+        v.events = [];
+      }
+      for (let i = 0; i < names.length; i++) v.cols[names[i]].push(r[i]);
+    }
     const n = v.cols.t_s.length;
     if (n > MAX_ROWS * 1.2) for (const a of Object.values(v.cols)) a.splice(0, n - MAX_ROWS);
   }
