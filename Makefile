@@ -41,7 +41,7 @@ demo: $(STAMP)
 results: $(STAMP)
 	$(VENV)/bin/sitl-gcs scenario --all --report reports/all
 	rm -rf docs/results && mkdir -p docs/results
-	tar -C reports/all --exclude='*.npz' --exclude='*.tlog' --exclude='*.csv' -cf - . | tar -C docs/results -xf -
+	tar -C reports/all --exclude='*.npz' --exclude='*.tlog' --exclude='*.csv' --exclude=report.html -cf - . | tar -C docs/results -xf -
 	find docs/results -name summary.md -exec sed -i -E '/run_log\.npz|run\.tlog/d' {} +
 	sed -E 's#\]\(([^)#:]+)\)#](results/\1)#g' docs/results/summary.md > docs/results.md
 	$(PY) -m gcs_tools.sweep.publish --insert-only

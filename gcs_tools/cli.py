@@ -19,6 +19,9 @@ Commands (one sub-parser each):
   autopilot (:mod:`gcs_tools.commands`); by default they join its GCS link as peers (UDP
   18570 + ``-i N``), so several run at once beside QGroundControl and MAVProxy; each talks to the
   vehicle whose heartbeat it hears (``--sysid N`` to pick one where several are heard).
+- ``view [-i N | --fleet N] [--port P]``: a live web page of the vehicle(s) on 127.0.0.1, buttons
+  behind the printed token; ``compare RUN... --out FILE.html``: runs side by side in one
+  self-contained HTML file (:mod:`gcs_tools.view`, docs/view.md).
 - ``fleet N``: N simulator + autopilot pairs (systems 1..N, the ground-station port 14550 shared),
   one status line per vehicle, all stopped on Ctrl-C (:mod:`gcs_tools.commands.fleet`).
 

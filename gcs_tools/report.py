@@ -291,7 +291,8 @@ RUN_TABLE_KEYS = (
 def write_comparison(
     runs, out_dir: str | Path, *, failed=(), plots: bool = True, wall_time_s: float | None = None
 ) -> dict[str, Path]:
-    """``DIR/summary.md`` and ``DIR/comparison.json`` over several runs.
+    """``DIR/summary.md`` and ``DIR/comparison.json`` over several runs, and ``DIR/report.html``
+    (the runs overlaid, :mod:`gcs_tools.view.compare`) when they are of one scenario.
 
     Args:
         runs: sequence of ``(scenario, controller, run_log, report_dir, wall_s)``.
@@ -402,4 +403,11 @@ def write_comparison(
     }
     comparison = out_dir / "comparison.json"
     comparison.write_text(json.dumps(jsonable(doc), indent=2) + "\n")
-    return {"summary": summary, "comparison": comparison, **{f"plot_{k}": p for k, p in figures.items()}}
+    paths = {"summary": summary, "comparison": comparison, **{f"plot_{k}": p for k, p in figures.items()}}
+    if entries and len({e["scenario"] for e in entries}) == 1:  # one scenario's runs: overlaid as sitl-gcs compare does
+        from gcs_tools.view.compare import Run, write_html
+
+        page = [Run(run_title(log.metadata), log, e["metrics"], e["claims"], str(sub))
+                for e, (_, _, log, sub, _) in zip(entries, runs)]  # fmt: skip
+        paths["html"] = write_html(page, out_dir / HTML_NAME)
+    return paths

@@ -6,7 +6,8 @@ The runs: the four controllers of ``circle-wind-mass`` (mass change at 5 s) flow
 exits 0 and names the four runs; the file opens from disk with no request beyond itself (the
 page would fail to draw without its inline scripts), no console error, four runs drawn, the
 metric table with a column per run, the claim table present, the mass change marked as an event
-of each run; a report's ``report.html`` draws its one run the same way.
+of each run; a report's ``report.html`` draws its one run the same way, the comparison's own ``report.html``
+the four.
 """
 
 from __future__ import annotations
@@ -66,6 +67,9 @@ def test_compare_four_runs_offline(reports, tmp_path):
 
         w = _open_offline(ctx, reports / "circle-wind-mass" / "lee" / "report.html")
         assert w.page.evaluate("() => window.sitlCompare.runs") == 1
+        assert not w.errors, w.errors
+        w = _open_offline(ctx, reports / "report.html")  # the comparison's own: the four overlaid
+        assert w.page.evaluate("() => window.sitlCompare.runs") == 4
         assert not w.errors, w.errors
 
 
