@@ -7,7 +7,8 @@ positions are the autopilot's LOCAL_POSITION_NED of the same time stamps (to 1e-
 test's own peer hears them); a command without the token, with a wrong token, with a wrong
 content type, bad JSON or an unknown command is refused (403 / 415 / 400) and the vehicle stays
 disarmed; ``pause`` makes the stream show PAUSED, ``resume`` running; ``arm`` with the token is
-ACCEPTED and the vehicle arms, ``takeoff`` 1.5 m too and it climbs; SIGTERM ends the view with 0;
+ACCEPTED and the vehicle arms, ``takeoff`` 1.5 m too and it climbs, ``rtl`` and ``land`` too
+(it is in LAND); SIGTERM ends the view with 0;
 ``sitl-gcs compare`` takes the autopilot's .tlog of the flight as a run.
 """
 
@@ -21,7 +22,7 @@ import pytest
 
 from gcs_tools.cli import main
 
-from .harness import ARMED_FLAG
+from .harness import ARMED_FLAG, LAND_MODE
 from .view_helpers import sse_events, start_view
 
 pytestmark = pytest.mark.slow  # ~18 s: a real pair, pause and resume on the 1 Hz heartbeat, a take-off
@@ -92,6 +93,10 @@ def test_view_serves_telemetry_and_guards_commands(rig_factory, tmp_path):
         status, doc = view.post(takeoff, token=view.token)
         assert status == 200 and doc["ok"] and doc["line"].startswith("takeoff 1.5 m: ACCEPTED"), doc
         rig.gcs.wait_for("LOCAL_POSITION_NED", lambda m: m.z < -1.2, timeout=60.0, src_component=1)
+        for command in ("rtl", "land"):  # the vehicle's answer, as sitl-gcs rtl / land print it
+            status, doc = view.post(json.dumps({"system": 1, "command": command}).encode(), token=view.token)
+            assert status == 200 and doc["line"].startswith(f"{command}: ACCEPTED"), doc
+        rig.gcs.wait_mode(LAND_MODE, timeout=10.0)
     finally:
         code = view.stop()
     assert code == 0, view.proc.tail()
