@@ -21,6 +21,7 @@ from gcs_tools.run_log import RunLog, jsonable, run_title
 RUN_LOG_NAME = "run_log.npz"
 METRICS_NAME = "metrics.json"
 SUMMARY_NAME = "summary.md"
+HTML_NAME = "report.html"  # the run's page (gcs_tools.view.compare), self-contained
 
 
 def fmt(value: Any, digits: int = 4) -> str:
@@ -207,7 +208,8 @@ def write_report(
     """Write the report of one run into ``out_dir`` (created); returns {what: path}.
 
     Files: ``metrics.json`` (``metadata``, ``metrics``, ``claims``, ``files``), ``summary.md``,
-    the figures (``plots=False`` skips them), ``run_log.npz`` and, with ``csv``, ``run_log.csv``.
+    ``report.html`` (the run's page, offline), the figures (``plots=False`` skips them),
+    ``run_log.npz`` and, with ``csv``, ``run_log.csv``.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -225,7 +227,7 @@ def write_report(
         "metadata": run_log.metadata,
         "metrics": metrics,
         "claims": [c.to_dict() for c in claims],
-        "files": {k: p.name for k, p in paths.items()},
+        "files": {**{k: p.name for k, p in paths.items()}, "html": HTML_NAME},
         "scenario_file": scenario_text(scenario) if scenario is not None else None,
     }
     metrics_path = out_dir / METRICS_NAME
@@ -234,6 +236,10 @@ def write_report(
     summary_path = out_dir / SUMMARY_NAME
     summary_path.write_text(summary_markdown(run_log, metrics, claims, figures, scenario))
     paths["summary"] = summary_path
+    from gcs_tools.view.compare import Run, write_html  # the same page as sitl-gcs compare, of one run
+
+    run = Run(run_title(run_log.metadata), run_log, metrics, doc["claims"], str(out_dir))
+    paths["html"] = write_html([run], out_dir / HTML_NAME)
     return paths
 
 
@@ -285,7 +291,8 @@ RUN_TABLE_KEYS = (
 def write_comparison(
     runs, out_dir: str | Path, *, failed=(), plots: bool = True, wall_time_s: float | None = None
 ) -> dict[str, Path]:
-    """``DIR/summary.md`` and ``DIR/comparison.json`` over several runs.
+    """``DIR/summary.md`` and ``DIR/comparison.json`` over several runs, and ``DIR/report.html``
+    (the runs overlaid, :mod:`gcs_tools.view.compare`) when they are of one scenario.
 
     Args:
         runs: sequence of ``(scenario, controller, run_log, report_dir, wall_s)``.
@@ -396,4 +403,11 @@ def write_comparison(
     }
     comparison = out_dir / "comparison.json"
     comparison.write_text(json.dumps(jsonable(doc), indent=2) + "\n")
-    return {"summary": summary, "comparison": comparison, **{f"plot_{k}": p for k, p in figures.items()}}
+    paths = {"summary": summary, "comparison": comparison, **{f"plot_{k}": p for k, p in figures.items()}}
+    if entries and len({e["scenario"] for e in entries}) == 1:  # one scenario's runs: overlaid as sitl-gcs compare does
+        from gcs_tools.view.compare import Run, write_html
+
+        page = [Run(run_title(log.metadata), log, e["metrics"], e["claims"], str(sub))
+                for e, (_, _, log, sub, _) in zip(entries, runs)]  # fmt: skip
+        paths["html"] = write_html(page, out_dir / HTML_NAME)
+    return paths
