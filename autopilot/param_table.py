@@ -1,6 +1,6 @@
 """The autopilot's parameter table: every ``PARAMS`` declared beside the code that reads it,
 gathered in a stable order (the MAVLink param_index order): the flight stack's ``CTRL_*``, each
-controller's in CTRL_TYPE order, the commander's, the failsafes', the land detector's, the
+controller's in CTRL_TYPE order, the commander's (with its automatic modes'), the failsafes', the land detector's, the
 upload limits', the navigator's, Position mode's, failure injection's, the estimator's,
 attitude offboard's, the geofence's, the failure detector's."""
 
@@ -19,10 +19,10 @@ from autopilot.vehicle import (
     failure_injection,
     geofence,
     land_detector,
-    manual,
     navigation,
     upload_limits,
 )
+from autopilot.vehicle.modes import position
 from sitl_common.params import ParamSpec, ParamStore
 
 
@@ -33,7 +33,7 @@ def all_param_specs() -> tuple[ParamSpec, ...]:
         if not any(cls.PARAMS is g for g in groups):  # subclasses may share their parent's
             groups.append(cls.PARAMS)
     groups += [commander.PARAMS, failsafes.PARAMS, land_detector.PARAMS, upload_limits.PARAMS]
-    groups += [navigation.PARAMS, manual.PARAMS, failure_injection.PARAMS, estimator.PARAMS]
+    groups += [navigation.PARAMS, position.PARAMS, failure_injection.PARAMS, estimator.PARAMS]
     groups += [attitude_offboard.PARAMS, geofence.PARAMS, crash_detector.PARAMS]
     specs = tuple(s for g in groups for s in g)
     ParamStore(specs)  # raises on a name declared twice

@@ -1,42 +1,32 @@
-"""The commander: the vehicle's state machine, command decisions and failsafes. Pure: no
-sockets, no clocks, no MAVLink; every call takes the autopilot's clock ``now_s`` (simulated time
-in lockstep) and, for link timeouts, a wall clock ``wall_s``.
+"""The commander: arming, the transition table between the flight modes, link checks and
+failsafe arbitration. Pure: no sockets, no clocks, no MAVLink; every call takes the autopilot's
+clock ``now_s`` (simulated time in lockstep) and, for link timeouts, a wall clock ``wall_s``.
 
-States (:class:`~autopilot.vehicle.decisions.FlightState`) and what the flight stack follows
-(the MAVLink side reports each as a PX4 mode, see ``autopilot.mavlink.modes``):
-
-=========  =================================================================
-state      what the flight stack follows
-=========  =================================================================
-DISARMED   nothing: motors off (OFFBOARD may be selected for arming)
-ARMED      nothing: armed on the ground, motors idle
-TAKEOFF    a climb at NAV_TKO_SPEED to MIS_TAKEOFF_ALT (or the given altitude)
-HOLD       a hold at the position where HOLD began, or a go-to's leg, then its end
-OFFBOARD   the live setpoint path or the upload (autopilot.vehicle.offboard)
-LAND       a descent at NAV_LAND_SPEED to 1 m below home
-RTL        return to launch: climb, home, descend, land (autopilot.vehicle.auto_modes)
-POSCTL     sticks as velocities, released sticks hold (autopilot.vehicle.manual)
-MISSION    the uploaded items, leg by leg (autopilot.vehicle.mission)
-ORBIT      a circle around a centre, DO_ORBIT (autopilot.vehicle.orbit)
-=========  =================================================================
+States (:class:`~autopilot.vehicle.decisions.FlightState`; the MAVLink side reports each as a PX4
+mode, see ``autopilot.mavlink.modes``): DISARMED (motors off; OFFBOARD may be selected for
+arming) and ARMED (on the ground, motors idle) are the commander's own; every other state is a
+flight mode of :mod:`autopilot.vehicle.modes` (one class each, built by
+:func:`~autopilot.vehicle.modes.build_modes`), the one active in :attr:`Commander.mode`, whose
+setpoint is :attr:`Commander.trajectory`: TAKEOFF, HOLD (``hold``, or ``goto``: DO_REPOSITION's
+leg, then its end), OFFBOARD, LAND, RTL, POSCTL (``position``), MISSION, ORBIT.
 
 Transitions: arm (DISARMED -> ARMED, or -> OFFBOARD when OFFBOARD was selected, or -> HOLD at the
-current position when armed in the air); takeoff (ARMED -> TAKEOFF -> HOLD at the target);
-set mode Hold / OFFBOARD / Land / Takeoff; land (-> LAND -> DISARMED when landed); disarm (only on
-the ground, unless forced). Automatic: ARMED for COM_DISARM_PRFLT (simulated and wall time)
-without takeoff -> DISARMED; landed (:mod:`autopilot.vehicle.land_detector`) for COM_DISARM_LAND
-in LAND -> DISARMED; armed airborne -> HOLD here ('airborne: holding'), and ARMED on idle
-confirmed airborne -> the same.
+current position when armed in the air); the requests below (each checks the state it may start
+from, then the mode's own ``plan`` checks the arguments); a mode that is done returns a
+:class:`~autopilot.vehicle.modes.base.Switch` (takeoff -> HOLD at the target, upload end -> HOLD,
+landed -> DISARMED, a mission's RTL item -> RTL). Automatic: ARMED for COM_DISARM_PRFLT (simulated
+and wall time) without takeoff -> DISARMED; ARMED on idle confirmed airborne -> HOLD ('airborne:
+holding'). Disarm only on the ground, unless forced.
 
 Geofence and rally points: :mod:`autopilot.vehicle.geofence` (checked at every step in flight).
 
-Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (hold/land); an
-upload that ends -> HOLD at its end; GCS heartbeats silent for COM_DL_LOSS_T (wall) while in
-OFFBOARD -> COM_DLL_ACT (none/hold/land), only once a GCS heartbeat has been seen; simulator
-link lost -> health CRITICAL (the loop detects it with COM_SIM_LOSS_T and calls
-:meth:`Commander.set_sim_link`); simulator state bad (no pose, or not finite: the core flies on
-the last good one and calls :meth:`Commander.set_state_ok`) -> health DEGRADED and no arming
-until good states resume; bad for COM_SIM_BAD_T while flying -> LAND from the last good state.
+Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (hold/land); GCS
+heartbeats silent for COM_DL_LOSS_T (wall) while in OFFBOARD -> COM_DLL_ACT (none/hold/land), only
+once a GCS heartbeat has been seen; simulator link lost -> health CRITICAL (the loop detects it
+with COM_SIM_LOSS_T and calls :meth:`Commander.set_sim_link`); simulator state bad (no pose, or
+not finite: the core flies on the last good one and calls :meth:`Commander.set_state_ok`) ->
+health DEGRADED and no arming until good states resume; bad for COM_SIM_BAD_T while flying ->
+LAND from the last good state; the failure detector (:mod:`autopilot.vehicle.crash_detector`).
 
 Every decision is a :class:`~autopilot.vehicle.decisions.Decision` (outcome + reason); every
 event worth telling the operator is queued in :attr:`Commander.events` as (Level, text).
@@ -45,30 +35,29 @@ event worth telling the operator is queued in :attr:`Commander.events` as (Level
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle import failsafes, navigation
+from autopilot.vehicle import failsafes, modes, navigation
 from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, AttitudeSetpoint, decode_attitude_target
-from autopilot.vehicle.auto_modes import AutoModes
 from autopilot.vehicle.crash_detector import CrashDetector
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
 from autopilot.vehicle.geofence import FenceGuard
 from autopilot.vehicle.land_detector import LandDetector
-from autopilot.vehicle.manual import ManualMode, StickInput
-from autopilot.vehicle.mission import MissionMode
+from autopilot.vehicle.manual import StickInput
+from autopilot.vehicle.mission import MissionItem
+from autopilot.vehicle.modes import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.takeoff import NAV_ACC_RAD
 from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
-from autopilot.vehicle.orbit import OrbitMode
-from autopilot.vehicle.paths import ramp_path
+from autopilot.vehicle.orbit import OrbitSpec
 from sitl_common.params import ParamSpec, read_param
 from sitl_common.rotation import yaw_of
 
-PARAMS: tuple[ParamSpec, ...] = (
+_OWN: tuple[ParamSpec, ...] = (
     ParamSpec(
         "COM_OF_LOSS_T",
         1.0,
@@ -112,43 +101,13 @@ PARAMS: tuple[ParamSpec, ...] = (
         "s",
         "Armed on the ground without takeoff this long (simulated and wall time): disarm; 0 = never.",
     ),
-    ParamSpec(
-        "COM_DISARM_LAND", 1.0, 0.1, 20.0, "s", "Landing: still on the ground this long counts as landed, then disarm."
-    ),
-    ParamSpec(
-        "MIS_TAKEOFF_ALT",
-        2.5,
-        0.5,
-        100.0,
-        "m",
-        "Takeoff altitude above home when NAV_TAKEOFF gives none (PX4's name, used by MAVSDK).",
-    ),
-    ParamSpec("NAV_TKO_SPEED", 1.5, 0.2, 5.0, "m/s", "Climb speed of the takeoff path."),
-    ParamSpec("NAV_LAND_SPEED", 0.7, 0.1, 3.0, "m/s", "Descent speed of the landing path."),
-    ParamSpec(
-        "NAV_ACC_RAD", 0.3, 0.05, 5.0, "m", "Takeoff: altitude within this of the target ends the takeoff (then hold)."
-    ),
 )
-_SPECS = {s.name: s for s in PARAMS + failsafes.PARAMS}
-_FLYING = (
-    FlightState.TAKEOFF,
-    FlightState.HOLD,
-    FlightState.OFFBOARD,
-    FlightState.LAND,
-    FlightState.RTL,
-    FlightState.POSCTL,
-    FlightState.MISSION,
-    FlightState.ORBIT,
-)
-
-MAX_TAKEOFF_REL_M = 100.0
-TAKEOFF_GRACE_S = 5.0  # after the climb's end, hold even if NAV_ACC_RAD was not reached
-LAND_BELOW_HOME_M = 1.0
-LAND_FROM_AIR_M = 100.0  # descent depth when home was set in the air (ground unknown)
-LAND_SETTLE_S = 0.5  # a landing younger than this is never judged landed
+PARAMS: tuple[ParamSpec, ...] = _OWN + modes.PARAMS  # the commander's and its automatic modes'
+_SPECS = {s.name: s for s in _OWN + failsafes.PARAMS}
+_ON_GROUND = (FlightState.DISARMED, FlightState.ARMED)
 
 
-class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
+class Commander(FenceGuard):
     """See the module docstring.
 
     Args:
@@ -163,9 +122,11 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self.period_s = float(period_s)
         self.home_alt_amsl_m = float(home_alt_amsl_m)
         self.offboard = OffboardInput(params)
+        self.sticks = StickInput()
+        self.modes: dict[str, FlightMode] = modes.build_modes(self.offboard, self.sticks)
+        self.mode: FlightMode | None = None  # the active flight mode (None: DISARMED, ARMED)
         self.state = FlightState.DISARMED
         self.selected_offboard = False  # OFFBOARD selected while disarmed
-        self.trajectory: Trajectory | None = None
         self.home_ned_m = np.zeros(3)
         self.home_set = False
         self._home_on_ground = True
@@ -177,15 +138,12 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self.version = 0
         self._since_s = 0.0  # autopilot time the current state began
         self._armed_wall_s = 0.0  # wall time of the arming into ARMED (COM_DISARM_PRFLT, docs/clocks.md)
-        self._still_since_s: float | None = None
-        self._takeoff_target: np.ndarray | None = None
+        self._wall_s = 0.0  # the latest wall time seen [s] (a mode's context)
         self.failsafes = LinkFailsafes(params)
         self._vehicle: VehicleState | None = None
         self.land_detector = LandDetector(params)
         self.crash_detector = CrashDetector(params)
-        self.navigator = navigation.Navigator(params, _SPECS["NAV_ACC_RAD"])
-        self.sticks = StickInput()
-        self._mission_init()
+        self.navigator = navigation.Navigator(params, NAV_ACC_RAD)
 
     # ------------------------------------------------------------------ helpers
     def _p(self, name: str):
@@ -198,24 +156,70 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         ev, self.events = self.events, []
         return ev
 
-    def _enter(self, state: FlightState, now_s: float, trajectory: Trajectory | None) -> None:
-        self.state = state
-        self.trajectory = trajectory
-        self._since_s = now_s
-        self._still_since_s = None
-        self.version += 1
-
     def _vehicle_or(self, vehicle: VehicleState | None) -> VehicleState | None:
         if vehicle is not None:
             self._vehicle = vehicle
         return self._vehicle
 
-    def _hold_here(self, now_s: float, vehicle: VehicleState | None, position=None) -> None:
+    def _ctx(self, now_s: float, vehicle: VehicleState | None = None) -> ModeContext:
+        """What a mode sees now (:class:`~autopilot.vehicle.modes.base.ModeContext`)."""
         v = self._vehicle_or(vehicle)
-        if position is None:
-            position = v.position_ned_m if v is not None else self.home_ned_m
-        yaw = yaw_of(v.q_wxyz) if v is not None else 0.0
-        self._enter(FlightState.HOLD, now_s, Trajectory.hold(np.asarray(position, dtype=float), yaw, now_s))
+        return ModeContext(
+            now_s, self._wall_s, v, self.params, self.home_ned_m, self._home_on_ground, self.state_ok,
+            self.navigator, self.land_detector, self._event,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------ the transition table
+    def _set_state(self, state: FlightState, now_s: float) -> None:
+        self.state = state
+        self._since_s = now_s
+        self.version += 1
+
+    def _ground(self, state: FlightState, now_s: float) -> None:
+        """DISARMED or ARMED: no mode flies."""
+        if self.mode is not None:
+            self.mode.deactivate(self._ctx(now_s))
+        self.mode = None
+        self._set_state(state, now_s)
+
+    def _switch(self, name: str, ctx: ModeContext) -> None:
+        """Leave the active mode, activate mode ``name`` (and what it asks for at once)."""
+        new = self.modes[name]
+        if self.mode is not None:
+            self.mode.deactivate(ctx)
+        self.mode = new
+        self._set_state(new.state, ctx.t_s)
+        self._apply(new.activate(ctx), ctx)
+
+    def _apply(self, switch: Switch | None, ctx: ModeContext) -> None:
+        """What a mode asked for: disarm, RTL (a hold if refused), or a hold."""
+        if switch is None:
+            return
+        if switch.to is FlightState.DISARMED:
+            self._disarm(ctx.t_s, switch.text, switch.level)
+            return
+        if switch.text:
+            self._event(switch.level, switch.text)
+        if switch.to is FlightState.RTL and self.rtl(ctx.t_s, ctx.vehicle).accepted:
+            return
+        self._hold_here(ctx.t_s, ctx.vehicle, switch.position_ned_m, switch.yaw_rad)
+
+    def _hold_here(self, now_s: float, vehicle: VehicleState | None, position=None, yaw_rad=None) -> None:
+        self.modes["hold"].plan(position, yaw_rad)
+        self._switch("hold", self._ctx(now_s, vehicle))
+
+    def _not_flying(self, what: str) -> Decision | None:
+        if self.state is FlightState.DISARMED:
+            return Decision(Outcome.DENIED, f"{what} denied: disarmed")
+        if self.state is FlightState.ARMED:
+            return Decision(Outcome.DENIED, f"{what} denied: on the ground, take off first")
+        return None
+
+    # ------------------------------------------------------------------ what it shows
+    @property
+    def trajectory(self) -> Trajectory | None:
+        """What the flight stack follows: the active mode's setpoint (None: motors off or idle)."""
+        return None if self.mode is None else self.mode.trajectory
 
     def on_imu(self, now_s: float, fx: float, fy: float, fz: float) -> None:
         """The IMU's specific force [m/s^2, FRD] (HIL_SENSOR xacc, yacc, zacc) at ``now_s``; a
@@ -233,7 +237,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
 
     @property
     def flying(self) -> bool:
-        return self.state in _FLYING
+        return self.mode is not None
 
     @property
     def offboard_shown(self) -> bool:
@@ -250,12 +254,39 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
 
     @property
     def landed_state(self) -> LandedState:
-        return {
-            FlightState.DISARMED: LandedState.ON_GROUND,
-            FlightState.ARMED: LandedState.ON_GROUND,
-            FlightState.TAKEOFF: LandedState.TAKEOFF,
-            FlightState.LAND: LandedState.LANDING,
-        }.get(self.state, self._auto_landed_state())
+        return LandedState.ON_GROUND if self.mode is None else self.mode.landed_state
+
+    @property
+    def rtl_landing(self) -> bool:
+        """RTL's last phase: the landing path (not a leg)."""
+        return self.state is FlightState.RTL and self.modes["rtl"].landing
+
+    @property
+    def orbit_status(self) -> OrbitSpec | None:
+        """The orbit being flown (ORBIT_EXECUTION_STATUS), else None."""
+        return self.modes["orbit"].spec if self.state is FlightState.ORBIT else None
+
+    @property
+    def attitude_setpoint(self) -> AttitudeSetpoint | None:
+        """The attitude/rate target to fly now (OFFBOARD from SET_ATTITUDE_TARGET), else None."""
+        return self.mode.attitude_setpoint if self.state is FlightState.OFFBOARD else None
+
+    @property
+    def mission_items(self) -> list[MissionItem]:
+        return self.modes["mission"].items
+
+    @property
+    def mission_current(self) -> int:
+        return self.modes["mission"].current
+
+    @property
+    def mission_events(self) -> list[tuple[str, int]]:
+        """('current', seq) / ('reached', seq) for MISSION_CURRENT / MISSION_ITEM_REACHED."""
+        return self.modes["mission"].events
+
+    @mission_events.setter
+    def mission_events(self, events: list[tuple[str, int]]) -> None:
+        self.modes["mission"].events = events
 
     def _offboard_source_ok(self, now_s: float, wall_s: float) -> bool:
         ob = self.offboard
@@ -263,7 +294,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
             return ob.upload_ready(now_s)
         return ob.source in ("live", "attitude") and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
 
-    # ------------------------------------------------------------------ commands
+    # ------------------------------------------------------------------ arming
     def arm(
         self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False, sender=None
     ) -> Decision:
@@ -301,7 +332,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self.crash_detector.reset()
         if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
             self.selected_offboard = False
-            self._enter_offboard(now_s)
+            self._switch("offboard", self._ctx(now_s))
             self._event(Level.INFO, "armed in OFFBOARD")
         elif airborne:
             self.selected_offboard = False
@@ -314,7 +345,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         else:
             self.selected_offboard = False
             self._armed_wall_s = wall_s
-            self._enter(FlightState.ARMED, now_s, None)
+            self._ground(FlightState.ARMED, now_s)
             self._event(Level.INFO, "armed")
         return ACCEPTED
 
@@ -342,12 +373,20 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
     def _disarm(self, now_s: float, why: str, level: Level = Level.INFO) -> None:
         self.offboard.clear_upload()
         self.selected_offboard = False
-        self._enter(FlightState.DISARMED, now_s, None)
+        self._ground(FlightState.DISARMED, now_s)
         self._event(level, why)
 
+    # ------------------------------------------------------------------ mode requests
+    def set_mode(self, now_s: float, wall_s: float, vehicle: VehicleState | None, mode: Mode, sender=None) -> Decision:
+        """A mode a ground station (``sender``: (sysid, compid), None: the vehicle) asked for."""
+        if mode is Mode.OFFBOARD:
+            return self.start_offboard(now_s, wall_s, vehicle, sender)
+        request = {Mode.HOLD: self.hold, Mode.LAND: self.land, Mode.RTL: self.rtl, Mode.POSCTL: self.position_mode,
+                   Mode.MISSION: self.start_mission}.get(mode)  # fmt: skip
+        return self.takeoff(now_s, vehicle, None) if request is None else request(now_s, vehicle)
+
     def takeoff(self, now_s: float, vehicle: VehicleState | None, altitude_m: float | None = None) -> Decision:
-        """``altitude_m``: above home [m]; None/NaN = MIS_TAKEOFF_ALT. A value above 100 m that is
-        within 100 m above the origin's AMSL altitude is read as AMSL (QGroundControl/PX4)."""
+        """From ARMED only; ``altitude_m`` above home [m] (:meth:`TakeoffMode.plan`)."""
         if self.state is FlightState.TAKEOFF:
             return ACCEPTED  # a retry of the command that started it
         if self.state is FlightState.DISARMED:
@@ -360,22 +399,11 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         tilted = self.crash_detector.tilt_problem(v.R)
         if tilted:
             return Decision(Outcome.DENIED, f"takeoff denied: {tilted}")
-        alt = float(self._p("MIS_TAKEOFF_ALT")) if altitude_m is None or math.isnan(altitude_m) else float(altitude_m)
-        if alt > MAX_TAKEOFF_REL_M and self.home_alt_amsl_m < alt <= self.home_alt_amsl_m + MAX_TAKEOFF_REL_M:
-            alt -= self.home_alt_amsl_m - self.home_ned_m[2]
-        if not (0.0 < alt <= MAX_TAKEOFF_REL_M) or not math.isfinite(alt):
-            return Decision(
-                Outcome.DENIED, f"takeoff denied: altitude {altitude_m} m not in (0, {MAX_TAKEOFF_REL_M:g}] above home"
-            )
-        p0 = np.array(v.position_ned_m, dtype=float)
-        target = np.array([p0[0], p0[1], self.home_ned_m[2] - alt])
-        if target[2] >= p0[2]:
-            return Decision(Outcome.DENIED, f"takeoff denied: already above {alt:g} m")
-        self._takeoff_target = target
-        path = ramp_path(p0, target, float(self._p("NAV_TKO_SPEED")), now_s, yaw_of(v.q_wxyz))
-        self._enter(FlightState.TAKEOFF, now_s, path)
-        self._event(Level.INFO, f"takeoff to {alt:.1f} m")
-        return ACCEPTED
+        ctx = self._ctx(now_s, v)
+        d = self.modes["takeoff"].plan(ctx, altitude_m, self.home_alt_amsl_m)
+        if d.accepted:
+            self._switch("takeoff", ctx)
+        return d
 
     def land(self, now_s: float, vehicle: VehicleState | None) -> Decision:
         if self.state is FlightState.LAND:
@@ -391,18 +419,9 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         self._start_land(now_s, v, "landing")
         return ACCEPTED
 
-    def _start_land(self, now_s: float, v: VehicleState, why: str) -> None:
-        self._enter(FlightState.LAND, now_s, self._land_path(now_s, v))
-        self._event(Level.INFO, why)
-
-    def _land_path(self, now_s: float, v: VehicleState, xy_ned_m=None) -> Trajectory:
-        """Down at NAV_LAND_SPEED from the vehicle (above ``xy_ned_m`` when given) into the ground."""
-        p0 = np.array(v.position_ned_m, dtype=float)
-        if xy_ned_m is not None:
-            p0[:2] = xy_ned_m
-        z_end = (self.home_ned_m[2] + LAND_BELOW_HOME_M) if self._home_on_ground else p0[2] + LAND_FROM_AIR_M
-        z_end = max(z_end, p0[2] + LAND_BELOW_HOME_M)
-        return ramp_path(p0, np.array([p0[0], p0[1], z_end]), float(self._p("NAV_LAND_SPEED")), now_s, yaw_of(v.q_wxyz))
+    def _start_land(self, now_s: float, v: VehicleState, why: str, level: Level = Level.INFO) -> None:
+        self._switch("land", self._ctx(now_s, v))
+        self._event(level, why)
 
     def hold(self, now_s: float, vehicle: VehicleState | None) -> Decision:
         if self.state is FlightState.DISARMED:
@@ -410,17 +429,13 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
                 self.selected_offboard = False
                 self.version += 1
             return ACCEPTED
-        going = self.navigator.active(self.trajectory) and now_s < self.trajectory.t_end_s
+        goto = self.modes["goto"]
+        going = self.mode is goto and goto.going(self._ctx(now_s, vehicle))
         if self.state is FlightState.ARMED or (self.state is FlightState.HOLD and not going):
             return ACCEPTED  # (Hold during a go-to: stop where it is)
         self._hold_here(now_s, vehicle)
         self._event(Level.INFO, "hold")
         return ACCEPTED
-
-    def _enter_offboard(self, now_s: float) -> None:
-        if self.offboard.source == "upload":
-            self.offboard.commit_upload()  # started: complete, whatever its uploader does next
-        self._enter(FlightState.OFFBOARD, now_s, self._offboard_path(now_s))
 
     def start_offboard(self, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None) -> Decision:
         if self.state is FlightState.OFFBOARD:
@@ -434,28 +449,123 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
             self.selected_offboard = True
             self.version += 1
             return ACCEPTED
-        self._vehicle_or(vehicle)
         self.failsafes.rearm()
-        self._enter_offboard(now_s)
+        self._switch("offboard", self._ctx(now_s, vehicle))
         self._event(Level.INFO, "offboard (" + str(self.offboard.source) + ")")
         return ACCEPTED
 
-    def set_mode(self, now_s: float, wall_s: float, vehicle: VehicleState | None, mode: Mode, sender=None) -> Decision:
-        """A mode a ground station (``sender``: (sysid, compid), None: the vehicle) asked for."""
-        if mode is Mode.OFFBOARD:
-            return self.start_offboard(now_s, wall_s, vehicle, sender)
-        if mode is Mode.HOLD:
-            return self.hold(now_s, vehicle)
-        if mode is Mode.LAND:
-            return self.land(now_s, vehicle)
-        if mode is Mode.RTL:
-            return self.rtl(now_s, vehicle)
-        if mode is Mode.POSCTL:
-            return self.position_mode(now_s, vehicle)
-        if mode is Mode.MISSION:
-            return self.start_mission(now_s, vehicle)
-        return self.takeoff(now_s, vehicle, None)
+    def rtl(self, now_s: float, vehicle: VehicleState | None) -> Decision:
+        """Return to launch (:mod:`autopilot.vehicle.modes.rtl`) to home or a nearer rally point."""
+        if self.state is FlightState.RTL:
+            return ACCEPTED
+        refused = self._not_flying("return to launch")
+        if refused is not None:
+            return refused
+        v = self._vehicle_or(vehicle)
+        if v is None or not self.home_set:
+            return Decision(Outcome.TEMPORARILY_REJECTED, "return to launch denied: no vehicle state or home yet")
+        self.modes["rtl"].plan(self.rtl_destination(v))  # home, or a nearer rally point (geofence)
+        self._switch("rtl", self._ctx(now_s, v))
+        return ACCEPTED
 
+    def reposition(
+        self, now_s: float, vehicle: VehicleState | None, target_ned_m, speed_m_s=None, yaw_rad=None
+    ) -> Decision:
+        """DO_REPOSITION: go to ``target_ned_m``, then hold (:meth:`GotoMode.plan`)."""
+        refused = self._not_flying("go to")
+        if refused is not None:
+            return refused
+        v = self._vehicle_or(vehicle)
+        if v is None:
+            return Decision(Outcome.TEMPORARILY_REJECTED, "go to denied: no vehicle state")
+        ctx = self._ctx(now_s, v)
+        d = self.modes["goto"].plan(ctx, target_ned_m, speed_m_s, yaw_rad)
+        if d.accepted:
+            self._switch("goto", ctx)
+        return d
+
+    def change_speed(
+        self, now_s: float, vehicle: VehicleState | None, speed_type: float | None, speed_m_s: float | None
+    ) -> Decision:
+        """DO_CHANGE_SPEED (:meth:`Navigator.change_speed`); the active mode rebuilds a leg it flies."""
+        d = self.navigator.change_speed(speed_type, speed_m_s)
+        v = self._vehicle_or(vehicle)
+        if d.accepted and v is not None and self.mode is not None:
+            self.mode.replan(self._ctx(now_s, v))
+        return d
+
+    def orbit(self, now_s: float, vehicle: VehicleState | None, centre_ned_m, radius_m=None, speed_m_s=None,
+              yaw_behaviour=None) -> Decision:  # fmt: skip
+        """DO_ORBIT: start or change the orbit (:meth:`OrbitMode.plan`)."""
+        refused = self._not_flying("orbit")
+        if refused is not None:
+            return refused
+        v = self._vehicle_or(vehicle)
+        if v is None:
+            return Decision(Outcome.TEMPORARILY_REJECTED, "orbit denied: no vehicle state")
+        ctx, orbit, active = self._ctx(now_s, v), self.modes["orbit"], self.state is FlightState.ORBIT
+        d = orbit.plan(ctx, active, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
+        if d.accepted and active:
+            orbit.fly(ctx, changed=True)
+            self.version += 1
+        elif d.accepted:
+            self._switch("orbit", ctx)
+        return d
+
+    def position_mode(self, now_s: float, vehicle: VehicleState | None) -> Decision:
+        if self.state is FlightState.POSCTL:
+            return ACCEPTED
+        if not self.flying:
+            return Decision(Outcome.DENIED, "position mode denied: only in the air, take off first")
+        v = self._vehicle_or(vehicle)
+        if v is None:
+            return Decision(Outcome.TEMPORARILY_REJECTED, "position mode denied: no vehicle state")
+        self._switch("position", self._ctx(now_s, v))
+        return ACCEPTED
+
+    def on_manual_control(self, x: int, y: int, z: int, r: int, wall_s: float) -> Decision:
+        """One MANUAL_CONTROL from a ground station (any mode: it is used in Position mode)."""
+        reason = self.sticks.submit(x, y, z, r, wall_s)
+        return ACCEPTED if reason is None else Decision(Outcome.DENIED, reason)
+
+    # ------------------------------------------------------------------ the mission
+    def set_mission(self, items: list[MissionItem]) -> Decision:
+        """A whole uploaded mission (an empty one clears it)."""
+        if self.state is FlightState.MISSION:
+            return Decision(Outcome.DENIED, "mission upload denied: flying the mission, switch to Hold first")
+        return self.modes["mission"].load(items, self.home_ned_m, self.navigator)
+
+    def clear_mission(self, now_s: float) -> Decision:
+        if self.state is FlightState.MISSION:
+            self._hold_here(now_s, None)
+            self._event(Level.INFO, "mission cleared: holding")
+        return self.modes["mission"].load([], self.home_ned_m, self.navigator)
+
+    def set_mission_current(self, now_s: float, vehicle: VehicleState | None, seq: int) -> Decision:
+        mission = self.modes["mission"]
+        d = mission.set_current(seq)
+        v = self._vehicle_or(vehicle)
+        if d.accepted and self.state is FlightState.MISSION and v is not None:
+            ctx = self._ctx(now_s, v)
+            self._apply(mission.jump(ctx), ctx)
+        return d
+
+    def start_mission(self, now_s: float, vehicle: VehicleState | None) -> Decision:
+        mission = self.modes["mission"]
+        if self.state is FlightState.MISSION:
+            return ACCEPTED
+        if not mission.items:
+            return Decision(Outcome.DENIED, "mission denied: no mission uploaded")
+        if self.state is FlightState.DISARMED:
+            return Decision(Outcome.DENIED, "mission denied: disarmed, arm first")
+        v = self._vehicle_or(vehicle)
+        if v is None:
+            return Decision(Outcome.TEMPORARILY_REJECTED, "mission denied: no vehicle state")
+        mission.plan(from_ground=self.state is FlightState.ARMED)
+        self._switch("mission", self._ctx(now_s, v))
+        return ACCEPTED
+
+    # ------------------------------------------------------------------ offboard input
     def on_setpoint(
         self, fields: SetpointFields, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None
     ) -> Decision:
@@ -483,33 +593,15 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
                 self._event(Level.NOTICE, text)
             self.offboard.events.clear()
         if self.state is FlightState.OFFBOARD:
-            if kind == "live" or self.trajectory is not self.offboard.upload:
-                self.trajectory = self.offboard.trajectory()
+            self.mode.on_input(self._ctx(now_s), kind, None)
         return ACCEPTED
-
-    def _offboard_path(self, now_s: float) -> Trajectory:
-        """The offboard source's path; for an attitude target (no path) a hold here, which the
-        core does not fly while :attr:`attitude_setpoint` is set but keeps every path-based
-        check (land detector, failsafes) defined."""
-        traj = self.offboard.trajectory()
-        if traj is not None:
-            return traj
-        v = self._vehicle
-        p = v.position_ned_m if v is not None else self.home_ned_m
-        return Trajectory.hold(np.asarray(p, dtype=float), yaw_of(v.q_wxyz) if v is not None else 0.0, now_s)
-
-    @property
-    def attitude_setpoint(self) -> AttitudeSetpoint | None:
-        """The attitude/rate target to fly now (OFFBOARD from SET_ATTITUDE_TARGET), else None."""
-        ob = self.offboard
-        return ob.attitude if self.state is FlightState.OFFBOARD and ob.source == "attitude" else None
 
     def on_attitude_target(
         self, fields: AttitudeFields, now_s: float, wall_s: float, vehicle: VehicleState | None
     ) -> Decision:
         """One SET_ATTITUDE_TARGET (:mod:`autopilot.vehicle.attitude_offboard`): the newest
         offboard source; DENIED with the reason when refused (nothing changes)."""
-        v = self._vehicle_or(vehicle)
+        self._vehicle_or(vehicle)
         try:
             sp = decode_attitude_target(fields)
         except AttitudeError as exc:
@@ -517,8 +609,8 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
             return Decision(Outcome.DENIED, str(exc))
         was = self.offboard.source
         self.offboard.note_attitude(sp, wall_s)
-        if self.state is FlightState.OFFBOARD and was != "attitude":
-            self.trajectory = self._offboard_path(now_s) if v is not None else self.trajectory
+        if self.state is FlightState.OFFBOARD:
+            self.mode.on_input(self._ctx(now_s), "attitude", was)
         return ACCEPTED
 
     def upload(self, samples, now_s: float, vehicle: VehicleState | None = None) -> Decision:
@@ -530,7 +622,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         except SetpointError as exc:
             return Decision(Outcome.DENIED, str(exc))
         if self.state is FlightState.OFFBOARD:
-            self.trajectory = self.offboard.trajectory()
+            self.mode.on_input(self._ctx(now_s), None, None)
         return ACCEPTED
 
     def on_peer_heartbeat(self, sender, wall_s: float) -> None:
@@ -577,6 +669,7 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
     # ------------------------------------------------------------------ periodic
     def check_links(self, now_s: float, wall_s: float) -> None:
         """Wall-clock failsafes (call often, also when no control step runs)."""
+        self._wall_s = wall_s
         if self.state is not FlightState.OFFBOARD:
             text = self.offboard.orphaned(wall_s)
             if text:
@@ -591,22 +684,6 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
                 self._failsafe(now_s, fs.action == LAND)
                 return
 
-    def _check_landed(self, now_s: float, v: VehicleState) -> None:
-        """Landing (LAND, RTL's last phase): still and held by the ground for COM_DISARM_LAND: disarm."""
-        if not self.state_ok:  # a frozen last good state looks still: never disarm on it
-            self._still_since_s = None
-            return
-        speed = float(np.linalg.norm(v.velocity_ned_m_s))
-        ref_z = self.trajectory.sample(now_s).position_ned_m[2]
-        held = self.land_detector.held_by_ground(ref_z, v.position_ned_m[2])
-        if self.land_detector.still(speed) and held and now_s - self._since_s > LAND_SETTLE_S:
-            if self._still_since_s is None:
-                self._still_since_s = now_s
-            elif now_s - self._still_since_s >= float(self._p("COM_DISARM_LAND")):
-                self._disarm(now_s, "landed: disarmed")
-        else:
-            self._still_since_s = None
-
     def _check_state_failsafe(self, now_s: float, v: VehicleState | None) -> None:
         """COM_SIM_BAD_T of invalid simulator states while flying (not landing already): land from
         the last good state (the descent is flown on that state until good ones come back)."""
@@ -619,8 +696,8 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         limit = float(self._p("COM_SIM_BAD_T"))
         if limit <= 0.0 or v is None or not self.flying or self.state is FlightState.LAND or now_s - since < limit:
             return
-        self._enter(FlightState.LAND, now_s, self._land_path(now_s, v))
-        self._event(Level.CRITICAL, f"failsafe: simulator state invalid for {now_s - since:.1f} s: landing")
+        text = f"failsafe: simulator state invalid for {now_s - since:.1f} s: landing"
+        self._start_land(now_s, v, text, Level.CRITICAL)
 
     def _failsafe(self, now_s: float, land: bool) -> None:
         v = self._vehicle
@@ -644,9 +721,10 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
         return found.disarm
 
     def update(self, now_s: float, wall_s: float, vehicle: VehicleState | None) -> Trajectory | None:
-        """One control step: automatic transitions; returns the trajectory to follow (None =
-        motors off or idle)."""
+        """One control step: automatic transitions, then the active mode's; returns the
+        trajectory to follow (None = motors off or idle)."""
         v = self._vehicle_or(vehicle)
+        self._wall_s = wall_s
         if v is not None and not self.home_set:
             self.home_ned_m = np.array(v.position_ned_m, dtype=float)
             self.home_set = True
@@ -662,8 +740,8 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
             if text:
                 self._event(Level.WARNING, text)
         self._check_state_failsafe(now_s, v)
-        s = self.state
-        if s is FlightState.ARMED:
+        mode = self.mode
+        if self.state is FlightState.ARMED:
             limit = float(self._p("COM_DISARM_PRFLT"))
             if self.land_detector.airborne_confirmed(now_s):
                 # idle motors in the air: falling. Hold here; the ground is unknown below.
@@ -674,34 +752,13 @@ class Commander(AutoModes, ManualMode, MissionMode, OrbitMode, FenceGuard):
                 # waits for an operator's takeoff: on both clocks, so that it fires neither early
                 # at a high speed factor nor while simulated time stands still (docs/clocks.md)
                 self._disarm(now_s, f"auto-disarm: no takeoff within {limit:g} s")
-        elif s is FlightState.TAKEOFF and v is not None:
-            end = self.trajectory.t_end_s
-            reached = abs(v.position_ned_m[2] - self._takeoff_target[2]) < float(self._p("NAV_ACC_RAD"))
-            if now_s >= end and (reached or now_s > end + TAKEOFF_GRACE_S):
-                self._hold_here(now_s, v, self._takeoff_target)
-                self._event(Level.INFO, "takeoff complete: holding")
-        elif s is FlightState.LAND and v is not None:
-            self._check_landed(now_s, v)
-        elif s in (FlightState.HOLD, FlightState.RTL) and v is not None:
-            self._update_auto(now_s, v)
-        elif s is FlightState.POSCTL and v is not None:
-            self._update_manual(now_s, wall_s, v)
-        elif s is FlightState.MISSION and v is not None:
-            self._update_mission(now_s, v)
-        elif s is FlightState.ORBIT and v is not None:
-            self._update_orbit(now_s, v)
-        elif s is FlightState.OFFBOARD:
-            if ob.source == "upload" and not ob.upload_ready(now_s):
-                end = ob.upload.t_end_s if ob.upload is not None else now_s
-                last = ob.upload.sample(end) if ob.upload is not None else None
-                ob.clear_upload()
-                self._event(Level.INFO, "offboard upload finished: holding")
-                if last is not None:
-                    self._enter(FlightState.HOLD, now_s, Trajectory.hold(last.position_ned_m, last.yaw_rad, now_s))
-                else:
-                    self._hold_here(now_s, v)
-            else:
+        elif mode is not None and (v is not None or not mode.needs_vehicle):
+            ctx = self._ctx(now_s, v)
+            switch = mode.update(ctx)
+            if switch is not None:
+                self._apply(switch, ctx)
+            elif self.state is FlightState.OFFBOARD:
                 self.check_links(now_s, wall_s)
-        if self.state in _FLYING and self.state is not FlightState.LAND and v is not None:
+        if self.flying and self.state is not FlightState.LAND and v is not None:
             self._check_fence(now_s, v)  # geofence and its breach action (autopilot.vehicle.geofence)
         return self.trajectory

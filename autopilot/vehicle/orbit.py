@@ -1,7 +1,8 @@
 """Orbit mode (MAV_CMD_DO_ORBIT, PX4's Orbit): a horizontal circle flown by the selected
 controller as a circle trajectory, so each law (``paper``, ``paper-adaptive``, ``lee``, ``pid``)
-flies the orbit with its own law. A mixin of :class:`autopilot.vehicle.commander.Commander`
-(state ORBIT, reported as PX4's POSCTL.ORBIT). Pure: no sockets, no clocks.
+flies the orbit with its own law: the orbit's geometry here, the mode in
+:mod:`autopilot.vehicle.modes.orbit` (state ORBIT, reported as PX4's POSCTL.ORBIT). Pure: no
+sockets, no clocks.
 
 The command (MAVLink common.xml; NaN = unset):
 
@@ -42,10 +43,7 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle import navigation
-from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Level, Outcome
 from autopilot.vehicle.legs import straight_leg
-from sitl_common.params import read_param
 from sitl_common.rotation import yaw_of
 
 MIN_RADIUS_M = 1.0
@@ -134,99 +132,3 @@ def orbit_path(spec: OrbitSpec, now_s: float, v: VehicleState, limits) -> Trajec
         cat(leg.t_s, t1 + t), cat(leg.position_ned_m, pos), cat(leg.velocity_ned_m_s, vel),
         cat(leg.acceleration_ned_m_s2, acc), cat(leg.jerk_ned_m_s3, jerk), cat(leg.yaw_rad, yaw),
     )  # fmt: skip
-
-
-class OrbitMode:
-    """DO_ORBIT for the commander (module docstring): :meth:`orbit`, :meth:`_update_orbit`,
-    :attr:`orbit_status`."""
-
-    orbit_spec: OrbitSpec | None = None
-
-    def orbit(
-        self,
-        now_s: float,
-        vehicle: VehicleState | None,
-        centre_ned_m,
-        radius_m: float | None = None,
-        speed_m_s: float | None = None,
-        yaw_behaviour: float | None = None,
-    ) -> Decision:
-        """Start (or change) the orbit; ``centre_ned_m`` [m, NED] with NaN = unset components."""
-        refused = self._not_flying("orbit")
-        if refused is not None:
-            return refused
-        v = self._vehicle_or(vehicle)
-        if v is None:
-            return Decision(Outcome.TEMPORARILY_REJECTED, "orbit denied: no vehicle state")
-        spec = self._orbit_spec(v, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
-        if isinstance(spec, str):
-            return Decision(Outcome.DENIED, f"orbit denied: {spec}")
-        changing = self.state is FlightState.ORBIT
-        self.orbit_spec = spec
-        path = orbit_path(spec, now_s, v, self.navigator.limits())
-        if changing:
-            self.trajectory = path
-            self.version += 1
-        else:
-            self._enter(FlightState.ORBIT, now_s, path)
-        c = spec.centre_ned_m
-        self._event(
-            Level.INFO,
-            f"orbit{' changed' if changing else ''}: r {spec.radius_m:+.1f} m, {spec.speed_m_s:.1f} m/s"
-            f" around N {c[0]:.1f} E {c[1]:.1f} D {c[2]:.1f}",
-        )
-        return ACCEPTED
-
-    def _orbit_spec(self, v: VehicleState, centre_ned_m, radius_m, speed_m_s, yaw_behaviour) -> OrbitSpec | str:
-        """The orbit asked for, or the reason it is refused."""
-        old = self.orbit_spec if self.state is FlightState.ORBIT else None
-        if radius_m is None:
-            radius_m = old.radius_m if old is not None else DEFAULT_RADIUS_M
-        if not (math.isfinite(radius_m) and MIN_RADIUS_M <= abs(radius_m) <= MAX_RADIUS_M):
-            return f"radius {radius_m:g} m: |r| must be in [{MIN_RADIUS_M:g}, {MAX_RADIUS_M:g}] m"
-        if speed_m_s is None:
-            speed_m_s = old.speed_m_s if old is not None else DEFAULT_SPEED_M_S
-        v_max = float(read_param(navigation._SPECS["MPC_XY_VEL_MAX"], self.params))
-        if not (math.isfinite(speed_m_s) and 0.0 < abs(speed_m_s) <= v_max):
-            return f"velocity {speed_m_s:g} m/s: |v| must be in (0, {v_max:g}] (MPC_XY_VEL_MAX)"
-        if speed_m_s < 0:
-            radius_m, speed_m_s = -radius_m, -speed_m_s
-        a_max = float(read_param(navigation._SPECS["MPC_ACC_HOR"], self.params))
-        v_cap = math.sqrt(a_max * abs(radius_m))
-        if speed_m_s > v_cap:
-            self._event(Level.NOTICE, f"orbit: {speed_m_s:g} m/s lowered to {v_cap:.2f} m/s (MPC_ACC_HOR on r)")
-            speed_m_s = v_cap
-        if yaw_behaviour is None:
-            yaw_behaviour = old.yaw_behaviour if old is not None else YAW_FRONT_TO_CENTRE
-        if yaw_behaviour not in (0, 1, 2, 3, 4):
-            return f"yaw behaviour {yaw_behaviour:g} unknown (ORBIT_YAW_BEHAVIOUR 0-4)"
-        yaw_behaviour = int(yaw_behaviour)
-        centre = np.array(centre_ned_m, dtype=float)
-        if centre.shape != (3,) or np.any(np.isinf(centre)):
-            return "the centre is not a point"
-        base = old.centre_ned_m if old is not None else np.asarray(v.position_ned_m, dtype=float)
-        keep = np.isnan(centre)
-        centre[keep] = base[keep]
-        home = self.home_ned_m
-        if math.hypot(*(centre[:2] - home[:2])) > MAX_FROM_HOME_M:
-            return f"centre more than {MAX_FROM_HOME_M:g} m from home"
-        if not MIN_ALT_M <= home[2] - centre[2] <= MAX_ALT_M:
-            return f"altitude {home[2] - centre[2]:.1f} m above home, not in [{MIN_ALT_M:g}, {MAX_ALT_M:g}] m"
-        hold = old.yaw_hold_rad if old is not None else yaw_of(v.q_wxyz)
-        return OrbitSpec(centre, float(radius_m), float(speed_m_s), yaw_behaviour, hold)
-
-    def _update_orbit(self, now_s: float, v: VehicleState) -> None:
-        """One control step in ORBIT: extend the circle before it ends (same phase and speed)."""
-        traj = self.trajectory
-        if traj is None or now_s < traj.t_end_s - RENEW_BEFORE_S:
-            return
-        spec = self.orbit_spec
-        ref = traj.sample(now_s)
-        theta = phase_of(spec, ref.position_ned_m)
-        speed = float(np.linalg.norm(ref.velocity_ned_m_s[:2]))
-        self.trajectory = Trajectory.from_arrays(*circle_samples(spec, now_s, theta, speed, CHUNK_S))
-
-    @property
-    def orbit_status(self) -> OrbitSpec | None:
-        """The orbit being flown (ORBIT_EXECUTION_STATUS), else None."""
-        return self.orbit_spec if self.state is FlightState.ORBIT else None

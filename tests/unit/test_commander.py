@@ -12,6 +12,7 @@ from autopilot.vehicle import failsafes, land_detector
 from autopilot.vehicle import offboard as ob
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Health, LandedState, Level, Mode, Outcome
+from autopilot.vehicle.modes import land as land_mode
 from autopilot.vehicle.offboard import SetpointFields
 from sitl_common import px4
 from sitl_common.params import ParamStore
@@ -114,7 +115,7 @@ def test_arm_takeoff_hold_land_disarm(c):
         c.state is FlightState.LAND and modes.custom_mode(c) == px4.LAND_MODE and c.landed_state is LandedState.LANDING
     )
     land = c.trajectory
-    assert land.sample(land.t_end_s).position_ned_m[2] == pytest.approx(cm.LAND_BELOW_HOME_M)  # into the ground
+    assert land.sample(land.t_end_s).position_ned_m[2] == pytest.approx(land_mode.LAND_BELOW_HOME_M)  # into the ground
     np.testing.assert_allclose(land.sample(20.0).velocity_ned_m_s, [0, 0, c.params["NAV_LAND_SPEED"]])
     # descending: not landed; on the ground (still, reference below it) for COM_DISARM_LAND: disarmed
     c.update(21.0, 21.0, vs(z=-1.8, v=(0, 0, 0.7)))
