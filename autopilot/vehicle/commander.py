@@ -205,15 +205,33 @@ class Commander(FenceGuard):
         self._hold_here(ctx.t_s, ctx.vehicle, switch.position_ned_m, switch.yaw_rad)
 
     def _hold_here(self, now_s: float, vehicle: VehicleState | None, position=None, yaw_rad=None) -> None:
-        self.modes["hold"].plan(position, yaw_rad)
+        self.modes["hold"].at(position, yaw_rad)
         self._switch("hold", self._ctx(now_s, vehicle))
 
-    def _not_flying(self, what: str) -> Decision | None:
-        if self.state is FlightState.DISARMED:
-            return Decision(Outcome.DENIED, f"{what} denied: disarmed")
-        if self.state is FlightState.ARMED:
-            return Decision(Outcome.DENIED, f"{what} denied: on the ground, take off first")
-        return None
+    def _request(self, name: str, now_s: float, vehicle: VehicleState | None, *args, ready=None) -> Decision:
+        """A request for mode ``name``: accepted again while active (unless the mode takes a new
+        request), refused from a state it cannot start from, without a vehicle state or when
+        ``ready(v)`` says why; then the mode's ``plan(ctx, *args)``, and the mode is entered (or
+        changed in place)."""
+        mode = self.modes[name]
+        if self.mode is mode and mode.retry_accepted:
+            return ACCEPTED  # a retry of the request that started it
+        refused = mode.refusal(self.state)
+        if refused is not None:
+            return refused
+        v = self._vehicle_or(vehicle)
+        if v is None:
+            return Decision(Outcome.TEMPORARILY_REJECTED, f"{mode.word} denied: {mode.unready}")
+        refused = None if ready is None else ready(v)
+        if refused is not None:
+            return refused
+        ctx = self._ctx(now_s, v)
+        d = mode.plan(ctx, *args)
+        if d.accepted and self.mode is mode and mode.change(ctx):
+            self.version += 1
+        elif d.accepted:
+            self._switch(name, ctx)
+        return d
 
     # ------------------------------------------------------------------ what it shows
     @property
@@ -387,23 +405,14 @@ class Commander(FenceGuard):
 
     def takeoff(self, now_s: float, vehicle: VehicleState | None, altitude_m: float | None = None) -> Decision:
         """From ARMED only; ``altitude_m`` above home [m] (:meth:`TakeoffMode.plan`)."""
-        if self.state is FlightState.TAKEOFF:
-            return ACCEPTED  # a retry of the command that started it
-        if self.state is FlightState.DISARMED:
-            return Decision(Outcome.DENIED, "takeoff denied: disarmed, arm first")
-        if self.state is not FlightState.ARMED:
-            return Decision(Outcome.DENIED, f"takeoff denied: already flying ({self.state.value})")
-        v = self._vehicle_or(vehicle)
-        if v is None or not self.sim_ok:
-            return Decision(Outcome.TEMPORARILY_REJECTED, "takeoff denied: no vehicle state")
-        tilted = self.crash_detector.tilt_problem(v.R)
-        if tilted:
-            return Decision(Outcome.DENIED, f"takeoff denied: {tilted}")
-        ctx = self._ctx(now_s, v)
-        d = self.modes["takeoff"].plan(ctx, altitude_m, self.home_alt_amsl_m)
-        if d.accepted:
-            self._switch("takeoff", ctx)
-        return d
+
+        def ready(v: VehicleState) -> Decision | None:
+            if not self.sim_ok:
+                return Decision(Outcome.TEMPORARILY_REJECTED, "takeoff denied: no vehicle state")
+            tilted = self.crash_detector.tilt_problem(v.R)
+            return Decision(Outcome.DENIED, f"takeoff denied: {tilted}") if tilted else None
+
+        return self._request("takeoff", now_s, vehicle, altitude_m, self.home_alt_amsl_m, ready=ready)
 
     def land(self, now_s: float, vehicle: VehicleState | None) -> Decision:
         if self.state is FlightState.LAND:
@@ -456,33 +465,23 @@ class Commander(FenceGuard):
 
     def rtl(self, now_s: float, vehicle: VehicleState | None) -> Decision:
         """Return to launch (:mod:`autopilot.vehicle.modes.rtl`) to home or a nearer rally point."""
-        if self.state is FlightState.RTL:
-            return ACCEPTED
-        refused = self._not_flying("return to launch")
-        if refused is not None:
-            return refused
-        v = self._vehicle_or(vehicle)
-        if v is None or not self.home_set:
-            return Decision(Outcome.TEMPORARILY_REJECTED, "return to launch denied: no vehicle state or home yet")
-        self.modes["rtl"].plan(self.rtl_destination(v))  # home, or a nearer rally point (geofence)
-        self._switch("rtl", self._ctx(now_s, v))
-        return ACCEPTED
 
-    def reposition(
-        self, now_s: float, vehicle: VehicleState | None, target_ned_m, speed_m_s=None, yaw_rad=None
-    ) -> Decision:
+        def ready(v: VehicleState) -> Decision | None:
+            why = "return to launch denied: " + self.modes["rtl"].unready
+            return None if self.home_set else Decision(Outcome.TEMPORARILY_REJECTED, why)
+
+        return self._request("rtl", now_s, vehicle, self.rally_ned_m, ready=ready)
+
+    def reposition(self, now_s: float, vehicle, target_ned_m, speed_m_s=None, yaw_rad=None) -> Decision:
         """DO_REPOSITION: go to ``target_ned_m``, then hold (:meth:`GotoMode.plan`)."""
-        refused = self._not_flying("go to")
-        if refused is not None:
-            return refused
-        v = self._vehicle_or(vehicle)
-        if v is None:
-            return Decision(Outcome.TEMPORARILY_REJECTED, "go to denied: no vehicle state")
-        ctx = self._ctx(now_s, v)
-        d = self.modes["goto"].plan(ctx, target_ned_m, speed_m_s, yaw_rad)
-        if d.accepted:
-            self._switch("goto", ctx)
-        return d
+        return self._request("goto", now_s, vehicle, target_ned_m, speed_m_s, yaw_rad)
+
+    def orbit(self, now_s: float, vehicle, centre_ned_m, radius_m=None, speed_m_s=None, yaw_behaviour=None) -> Decision:
+        """DO_ORBIT: start or change the orbit (:meth:`OrbitMode.plan`)."""
+        return self._request("orbit", now_s, vehicle, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
+
+    def position_mode(self, now_s: float, vehicle: VehicleState | None) -> Decision:
+        return self._request("position", now_s, vehicle)
 
     def change_speed(
         self, now_s: float, vehicle: VehicleState | None, speed_type: float | None, speed_m_s: float | None
@@ -493,35 +492,6 @@ class Commander(FenceGuard):
         if d.accepted and v is not None and self.mode is not None:
             self.mode.replan(self._ctx(now_s, v))
         return d
-
-    def orbit(self, now_s: float, vehicle: VehicleState | None, centre_ned_m, radius_m=None, speed_m_s=None,
-              yaw_behaviour=None) -> Decision:  # fmt: skip
-        """DO_ORBIT: start or change the orbit (:meth:`OrbitMode.plan`)."""
-        refused = self._not_flying("orbit")
-        if refused is not None:
-            return refused
-        v = self._vehicle_or(vehicle)
-        if v is None:
-            return Decision(Outcome.TEMPORARILY_REJECTED, "orbit denied: no vehicle state")
-        ctx, orbit, active = self._ctx(now_s, v), self.modes["orbit"], self.state is FlightState.ORBIT
-        d = orbit.plan(ctx, active, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
-        if d.accepted and active:
-            orbit.fly(ctx, changed=True)
-            self.version += 1
-        elif d.accepted:
-            self._switch("orbit", ctx)
-        return d
-
-    def position_mode(self, now_s: float, vehicle: VehicleState | None) -> Decision:
-        if self.state is FlightState.POSCTL:
-            return ACCEPTED
-        if not self.flying:
-            return Decision(Outcome.DENIED, "position mode denied: only in the air, take off first")
-        v = self._vehicle_or(vehicle)
-        if v is None:
-            return Decision(Outcome.TEMPORARILY_REJECTED, "position mode denied: no vehicle state")
-        self._switch("position", self._ctx(now_s, v))
-        return ACCEPTED
 
     def on_manual_control(self, x: int, y: int, z: int, r: int, wall_s: float) -> Decision:
         """One MANUAL_CONTROL from a ground station (any mode: it is used in Position mode)."""
@@ -551,19 +521,7 @@ class Commander(FenceGuard):
         return d
 
     def start_mission(self, now_s: float, vehicle: VehicleState | None) -> Decision:
-        mission = self.modes["mission"]
-        if self.state is FlightState.MISSION:
-            return ACCEPTED
-        if not mission.items:
-            return Decision(Outcome.DENIED, "mission denied: no mission uploaded")
-        if self.state is FlightState.DISARMED:
-            return Decision(Outcome.DENIED, "mission denied: disarmed, arm first")
-        v = self._vehicle_or(vehicle)
-        if v is None:
-            return Decision(Outcome.TEMPORARILY_REJECTED, "mission denied: no vehicle state")
-        mission.plan(from_ground=self.state is FlightState.ARMED)
-        self._switch("mission", self._ctx(now_s, v))
-        return ACCEPTED
+        return self._request("mission", now_s, vehicle, self.state is FlightState.ARMED)
 
     # ------------------------------------------------------------------ offboard input
     def on_setpoint(

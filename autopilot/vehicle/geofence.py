@@ -145,7 +145,8 @@ def nearest_safe_point(position_ned_m, home_ned_m, rally_ned_m) -> np.ndarray:
 
 class FenceGuard:
     """The commander's fence and rally points (module docstring): :meth:`set_fence`,
-    :meth:`set_rally`, :meth:`_check_fence` (each control step in flight), :meth:`rtl_destination`.
+    :meth:`set_rally`, :meth:`_check_fence` (each control step in flight); RTL's destination is
+    :func:`nearest_safe_point` of the rally points.
     ``fence_breaches``: (time [s], reason) of every breach, for the report."""
 
     fence_areas: tuple = ()
@@ -187,11 +188,6 @@ class FenceGuard:
             return None
         why = breach(self.fence_areas, v.position_ned_m, v.position_ned_m, 0.0, 0.0)
         return None if why is None else f"vehicle {why} of the geofence"
-
-    def rtl_destination(self, v) -> np.ndarray:
-        """Where RTL goes: the nearest of home and the rally points, at home's height."""
-        best = nearest_safe_point(v.position_ned_m, self.home_ned_m, self.rally_ned_m)
-        return np.array([best[0], best[1], self.home_ned_m[2]])
 
     def _check_fence(self, now_s: float, v) -> None:
         max_h = float(read_param(_SPECS["GF_MAX_HOR_DIST"], self.params))

@@ -66,6 +66,18 @@ def test_registry_has_one_instance_per_mode_and_unique_names():
     assert made["goto"].state is made["hold"].state is FlightState.HOLD
 
 
+def test_each_mode_says_from_which_states_it_may_start():
+    made = build_modes(OffboardInput(), StickInput())
+    air, ground, off = FlightState.HOLD, FlightState.ARMED, FlightState.DISARMED
+    assert made["takeoff"].refusal(ground) is None and made["takeoff"].refusal(air).reason == (
+        "takeoff denied: already flying (hold)"
+    )
+    for name in ("goto", "rtl", "orbit", "position"):
+        assert made[name].refusal(air) is None
+        assert made[name].refusal(ground).outcome is Outcome.DENIED and made[name].refusal(off) is not None
+    assert made["mission"].refusal(ground).reason == "mission denied: no mission uploaded"
+
+
 def test_takeoff_plan_checks_the_altitude_and_changes_nothing_when_refused(w):
     m = TakeoffMode()
     ctx = w.ctx(1.0, vs())
@@ -121,12 +133,12 @@ def test_land_from_a_home_in_the_air_goes_far_down(w):
 
 def test_hold_holds_where_it_is_told_or_where_the_vehicle_is(w):
     m = HoldMode()
-    m.plan((1.0, 2.0, -3.0), 0.5)
+    m.at((1.0, 2.0, -3.0), 0.5)
     m.activate(w.ctx(2.0, vs((5, 5, -5))))
     ref = m.trajectory.sample(10.0)
     np.testing.assert_allclose(ref.position_ned_m, [1, 2, -3])
     assert ref.yaw_rad == pytest.approx(0.5) and m.update(w.ctx(3.0, vs())) is None
-    m.plan()
+    m.at()
     m.activate(w.ctx(2.0, vs((5, 5, -5))))
     np.testing.assert_allclose(m.trajectory.sample(10.0).position_ned_m, [5, 5, -5])
 
@@ -189,8 +201,8 @@ def test_position_mode_never_goes_below_a_home_on_the_ground(w):
 
 def test_rtl_flies_its_legs_then_lands_and_disarms(w):
     m = RtlMode()
-    m.plan((0.0, 0.0, 0.0))
     v = vs((20.0, 0.0, -3.0))
+    assert m.plan(w.ctx(0.0, v), [np.array([-30.0, 0.0, -1.0])]).accepted  # the rally point is farther
     m.activate(w.ctx(0.0, v))
     assert w.texts() == ["return to launch: 20.0 m to home"] and m.landed_state is LandedState.IN_AIR
     t = 0.0
@@ -212,8 +224,10 @@ def test_rtl_flies_its_legs_then_lands_and_disarms(w):
 
 def test_rtl_to_a_rally_point_says_so(w):
     m = RtlMode()
-    m.plan((18.0, 0.0, 0.0))
-    m.activate(w.ctx(0.0, vs((20.0, 0.0, -3.0))))
+    v = vs((20.0, 0.0, -3.0))
+    assert m.plan(w.ctx(0.0, v, home=(0, 0, -0.5)), [np.array([18.0, 0.0, -9.0])]).accepted
+    np.testing.assert_allclose(m.destination_ned_m, [18, 0, -0.5])  # at home's height
+    m.activate(w.ctx(0.0, v, home=(0, 0, -0.5)))
     assert w.texts() == ["return to launch: 2.0 m to rally point"]
 
 
@@ -231,7 +245,7 @@ def test_mission_from_the_ground_climbs_first_then_flies_and_finishes_in_hold(w)
     m = MissionMode()
     items = [MissionItem(ItemKind.WAYPOINT, (5.0, 0.0, -3.0)), MissionItem(ItemKind.SPEED, speed_type=1, speed_m_s=2.0)]
     assert m.load(items, np.zeros(3), w.navigator).accepted
-    m.plan(from_ground=True)
+    m.plan(w.ctx(0.0, vs()), from_ground=True)
     assert m.activate(w.ctx(0.0, vs())) is None
     assert m.phase == "climb" and m.landed_state is LandedState.TAKEOFF
     np.testing.assert_allclose(m.target_ned_m, [0, 0, -2.5])  # MIS_TAKEOFF_ALT
@@ -246,7 +260,7 @@ def test_mission_from_the_ground_climbs_first_then_flies_and_finishes_in_hold(w)
 def test_mission_rtl_item_hands_over_to_return(w):
     m = MissionMode()
     assert m.load([MissionItem(ItemKind.RTL)], np.zeros(3), w.navigator).accepted
-    m.plan(from_ground=False)
+    m.plan(w.ctx(0.0, vs()), from_ground=False)
     sw = m.activate(w.ctx(0.0, vs((0, 0, -3.0))))
     assert sw.to is FlightState.RTL and m.events[-2:] == [("reached", 0), ("current", 1)]
 
@@ -255,10 +269,10 @@ def test_orbit_checks_the_request_flies_the_circle_and_renews_it(w):
     m = OrbitMode()
     v = vs((0, 0, -3.0))
     ctx = w.ctx(0.0, v)
-    assert m.plan(ctx, False, (0, 0, -3.0), radius_m=0.5).outcome is Outcome.DENIED
-    assert m.plan(ctx, False, (0, 0, -3.0), yaw_behaviour=7).outcome is Outcome.DENIED
+    assert m.plan(ctx, (0, 0, -3.0), radius_m=0.5).outcome is Outcome.DENIED
+    assert m.plan(ctx, (0, 0, -3.0), yaw_behaviour=7).outcome is Outcome.DENIED
     assert m.spec is None
-    assert m.plan(ctx, False, (5.0, 0.0, math.nan), radius_m=5.0, speed_m_s=-2.0).accepted
+    assert m.plan(ctx, (5.0, 0.0, math.nan), radius_m=5.0, speed_m_s=-2.0).accepted
     assert m.spec.radius_m == -5.0 and m.spec.speed_m_s == 2.0  # a negative speed reverses
     m.activate(ctx)  # the vehicle is on the circle (5 m from the centre)
     assert w.texts()[-1].startswith("orbit: r -5.0 m, 2.0 m/s")
@@ -267,4 +281,9 @@ def test_orbit_checks_the_request_flies_the_circle_and_renews_it(w):
     assert m.update(w.ctx(CHUNK_S - RENEW_BEFORE_S - 1.0, v)) is None and m.trajectory is first
     m.update(w.ctx(CHUNK_S - RENEW_BEFORE_S + 0.1, v))
     assert m.trajectory is not first and m.trajectory.t_end_s > first.t_end_s
-    assert m.plan(ctx, True, (math.nan,) * 3).accepted and m.spec.radius_m == -5.0  # unset: the current orbit's
+    assert (
+        m.plan(ctx, (math.nan,) * 3, speed_m_s=1.0).accepted and m.spec.radius_m == -5.0
+    )  # unset: the current orbit's
+    assert m.change(ctx) and w.texts()[-1].startswith("orbit changed: r -5.0 m, 1.0 m/s")
+    m.deactivate(ctx)
+    assert m.plan(ctx, (math.nan,) * 3).accepted and m.spec.radius_m == 5.0  # not orbiting: the defaults

@@ -21,7 +21,7 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle.decisions import FlightState, LandedState, Level
+from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, LandedState, Level, Outcome
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.navigation import Navigator
 from sitl_common.params import ParamSpec, read_param
@@ -78,11 +78,33 @@ class FlightMode:
     name: ClassVar[str] = ""
     state: ClassVar[FlightState]
     PARAMS: ClassVar[tuple[ParamSpec, ...]] = ()
+    word: ClassVar[str] = ""  # the request in the operator's words ("go to"), for refusals
+    unready: ClassVar[str] = "no vehicle state"  # the refusal before the first vehicle state
     needs_vehicle: ClassVar[bool] = True  # update only once a vehicle state exists
+    retry_accepted: ClassVar[bool] = True  # asked for again while active: accepted, nothing changes
 
     def __init__(self) -> None:
         self.trajectory: Trajectory | None = None
         self.since_s = 0.0  # autopilot time of the activation [s]
+
+    def refusal(self, state: FlightState) -> Decision | None:
+        """Why the mode cannot be entered from the commander's ``state``, or None (this default:
+        only in the air)."""
+        if state is FlightState.DISARMED:
+            return Decision(Outcome.DENIED, f"{self.word} denied: disarmed")
+        if state is FlightState.ARMED:
+            return Decision(Outcome.DENIED, f"{self.word} denied: on the ground, take off first")
+        return None
+
+    def plan(self, ctx: ModeContext) -> Decision:
+        """Check the request's arguments (subclasses take their own) and keep them for
+        :meth:`activate`; refused: nothing changes."""
+        return ACCEPTED
+
+    def change(self, ctx: ModeContext) -> bool:
+        """Asked for again while active (after :meth:`plan`): True when changed in place, False
+        to be entered afresh."""
+        return False
 
     def activate(self, ctx: ModeContext) -> Switch | None:
         """Entered at ``ctx.t_s``: build the setpoint; a Switch when there is nothing to fly."""

@@ -21,6 +21,8 @@ class GotoMode(FlightMode):
 
     name = "goto"
     state = FlightState.HOLD
+    word = "go to"
+    retry_accepted = False  # a new target: a new leg
 
     def __init__(self) -> None:
         super().__init__()

@@ -12,7 +12,7 @@ from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch, hold_p
 
 class HoldMode(FlightMode):
     """State HOLD at :attr:`position_ned_m` [m, NED] facing :attr:`yaw_rad` [rad], given by
-    :meth:`plan` (None: where the vehicle is, as it faces)."""
+    :meth:`at` (None: where the vehicle is, as it faces)."""
 
     name = "hold"
     state = FlightState.HOLD
@@ -22,7 +22,7 @@ class HoldMode(FlightMode):
         self.position_ned_m: np.ndarray | None = None
         self.yaw_rad: float | None = None
 
-    def plan(self, position_ned_m=None, yaw_rad: float | None = None) -> None:
+    def at(self, position_ned_m=None, yaw_rad: float | None = None) -> None:
         self.position_ned_m = None if position_ned_m is None else np.array(position_ned_m, dtype=float)
         self.yaw_rad = yaw_rad
 

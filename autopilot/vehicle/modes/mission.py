@@ -34,6 +34,7 @@ class MissionMode(FlightMode):
 
     name = "mission"
     state = FlightState.MISSION
+    word = "mission"
 
     def __init__(self) -> None:
         super().__init__()
@@ -79,11 +80,19 @@ class MissionMode(FlightMode):
         """While active: fly the current item from where the vehicle is (after :meth:`set_current`)."""
         return self._start_item(ctx, ctx.vehicle.position_ned_m)
 
-    def plan(self, from_ground: bool) -> None:
+    def refusal(self, state: FlightState) -> Decision | None:
+        if not self.items:
+            return Decision(Outcome.DENIED, "mission denied: no mission uploaded")
+        if state is FlightState.DISARMED:
+            return Decision(Outcome.DENIED, "mission denied: disarmed, arm first")
+        return None
+
+    def plan(self, ctx: ModeContext, from_ground: bool = False) -> Decision:
         """The next activation starts on the ground (armed) or in the air."""
         if self.current >= len(self.items):
             self.current = 0
         self._from_ground = from_ground
+        return ACCEPTED
 
     # ------------------------------------------------------------------ flying it
     def activate(self, ctx: ModeContext) -> Switch | None:

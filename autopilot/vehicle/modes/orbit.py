@@ -36,23 +36,32 @@ class OrbitMode(FlightMode):
 
     name = "orbit"
     state = FlightState.ORBIT
+    word = "orbit"
+    retry_accepted = False  # a new DO_ORBIT changes the orbit
 
     def __init__(self) -> None:
         super().__init__()
         self.spec: OrbitSpec | None = None
+        self.active = False  # between activate and deactivate
+
+    def change(self, ctx: ModeContext) -> bool:
+        self.fly(ctx, changed=True)
+        return True
+
+    def deactivate(self, ctx: ModeContext) -> None:
+        self.active = False
 
     def plan(
         self,
         ctx: ModeContext,
-        active: bool,
         centre_ned_m,
         radius_m: float | None = None,
         speed_m_s: float | None = None,
         yaw_behaviour: float | None = None,
     ) -> Decision:
         """The orbit asked for (``centre_ned_m`` [m, NED] with NaN = unset; None = unset: the
-        current orbit's when ``active``, else the defaults); refused: nothing changes."""
-        spec = self._spec(ctx, self.spec if active else None, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
+        current orbit's while orbiting, else the defaults); refused: nothing changes."""
+        spec = self._spec(ctx, self.spec if self.active else None, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
         if isinstance(spec, str):
             return Decision(Outcome.DENIED, f"orbit denied: {spec}")
         self.spec = spec
@@ -95,6 +104,7 @@ class OrbitMode(FlightMode):
 
     def activate(self, ctx: ModeContext) -> Switch | None:
         super().activate(ctx)
+        self.active = True
         self.fly(ctx, changed=False)
         return None
 

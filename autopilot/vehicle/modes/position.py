@@ -19,7 +19,7 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.vehicle import navigation
-from autopilot.vehicle.decisions import FlightState, Level
+from autopilot.vehicle.decisions import Decision, FlightState, Level, Outcome
 from autopilot.vehicle.manual import StickInput
 from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
 from sitl_common.params import ParamSpec
@@ -51,6 +51,12 @@ class PositionMode(FlightMode):
     name = "position"
     state = FlightState.POSCTL
     PARAMS = PARAMS
+    word = "position mode"
+
+    def refusal(self, state: FlightState) -> Decision | None:
+        if state in (FlightState.DISARMED, FlightState.ARMED):
+            return Decision(Outcome.DENIED, "position mode denied: only in the air, take off first")
+        return None
 
     def __init__(self, sticks: StickInput) -> None:
         super().__init__()

@@ -1,5 +1,5 @@
-"""Return to launch (PX4's AUTO.RTL): to a destination (home, or the nearest rally point: the
-commander's geofence chooses it) along the navigator's legs (climb, over it, descend:
+"""Return to launch (PX4's AUTO.RTL): to a destination (home, or the nearest rally point:
+:func:`autopilot.vehicle.geofence.nearest_safe_point`) along the navigator's legs (climb, over it, descend:
 :mod:`autopilot.vehicle.navigation`), then the landing path down from the destination's
 horizontal position and the landing's disarm (as Land: landed for COM_DISARM_LAND). Pure."""
 
@@ -9,16 +9,19 @@ import math
 
 import numpy as np
 
-from autopilot.vehicle.decisions import FlightState, LandedState, Level
+from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, LandedState, Level
+from autopilot.vehicle.geofence import nearest_safe_point
 from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
 from autopilot.vehicle.modes.land import LANDED_TEXT, LandingWatch, land_path
 
 
 class RtlMode(FlightMode):
-    """State RTL (module docstring); :meth:`plan` gives the destination [m, NED]."""
+    """State RTL (module docstring); :meth:`plan` chooses the destination [m, NED]."""
 
     name = "rtl"
     state = FlightState.RTL
+    word = "return to launch"
+    unready = "no vehicle state or home yet"
 
     def __init__(self) -> None:
         super().__init__()
@@ -26,8 +29,11 @@ class RtlMode(FlightMode):
         self.watch = LandingWatch()
         self.landing = False
 
-    def plan(self, destination_ned_m) -> None:
-        self.destination_ned_m = np.array(destination_ned_m, dtype=float)
+    def plan(self, ctx: ModeContext, rally_ned_m=()) -> Decision:
+        """Go to the nearest of home and ``rally_ned_m`` [m, NED], at home's height."""
+        best = nearest_safe_point(ctx.vehicle.position_ned_m, ctx.home_ned_m, rally_ned_m)
+        self.destination_ned_m = np.array([best[0], best[1], ctx.home_ned_m[2]])
+        return ACCEPTED
 
     def activate(self, ctx: ModeContext) -> Switch | None:
         super().activate(ctx)

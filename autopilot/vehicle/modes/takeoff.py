@@ -38,11 +38,19 @@ class TakeoffMode(FlightMode):
     name = "takeoff"
     state = FlightState.TAKEOFF
     PARAMS = (MIS_TAKEOFF_ALT, NAV_TKO_SPEED, NAV_ACC_RAD)
+    word = "takeoff"
 
     def __init__(self) -> None:
         super().__init__()
         self.target_ned_m: np.ndarray | None = None
         self._alt_m = 0.0
+
+    def refusal(self, state: FlightState) -> Decision | None:
+        if state is FlightState.DISARMED:
+            return Decision(Outcome.DENIED, "takeoff denied: disarmed, arm first")
+        if state is not FlightState.ARMED:
+            return Decision(Outcome.DENIED, f"takeoff denied: already flying ({state.value})")
+        return None
 
     def plan(self, ctx: ModeContext, altitude_m: float | None, home_alt_amsl_m: float) -> Decision:
         """``altitude_m``: above home [m]; None/NaN = MIS_TAKEOFF_ALT. A value above 100 m that is
