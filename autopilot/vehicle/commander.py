@@ -42,7 +42,7 @@ import numpy as np
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
 from autopilot.vehicle import failsafes, modes, navigation
-from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, AttitudeSetpoint, decode_attitude_target
+from autopilot.vehicle.attitude_offboard import AttitudeFields, AttitudeSetpoint
 from autopilot.vehicle.crash_detector import CrashDetector
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, LinkFailsafes
@@ -51,30 +51,13 @@ from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import StickInput
 from autopilot.vehicle.mission import MissionItem
 from autopilot.vehicle.modes import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.offboard import COM_OF_LOSS_T
 from autopilot.vehicle.modes.takeoff import NAV_ACC_RAD
-from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
+from autopilot.vehicle.offboard import OffboardInput, SetpointFields
 from autopilot.vehicle.orbit import OrbitSpec
 from sitl_common.params import ParamSpec, read_param
-from sitl_common.rotation import yaw_of
 
 _OWN: tuple[ParamSpec, ...] = (
-    ParamSpec(
-        "COM_OF_LOSS_T",
-        1.0,
-        0.1,
-        60.0,
-        "s",
-        "Offboard: live setpoint stream silent this long (wall clock) triggers COM_OBL_ACT.",
-    ),
-    ParamSpec(
-        "COM_OF_UPL_H",
-        300.0,
-        0.0,
-        3600.0,
-        "s",
-        "Offboard: setpoints stamped at least 1 ms and at most this far in the future are "
-        "uploaded trajectory samples; 0 = every setpoint is live.",
-    ),
     ParamSpec(
         "COM_SIM_LOSS_T",
         0.5,
@@ -161,9 +144,11 @@ class Commander(FenceGuard):
             self._vehicle = vehicle
         return self._vehicle
 
-    def _ctx(self, now_s: float, vehicle: VehicleState | None = None) -> ModeContext:
+    def _ctx(self, now_s: float, vehicle: VehicleState | None = None, wall_s: float | None = None) -> ModeContext:
         """What a mode sees now (:class:`~autopilot.vehicle.modes.base.ModeContext`)."""
         v = self._vehicle_or(vehicle)
+        if wall_s is not None:
+            self._wall_s = wall_s
         return ModeContext(
             now_s, self._wall_s, v, self.params, self.home_ned_m, self._home_on_ground, self.state_ok,
             self.navigator, self.land_detector, self._event,
@@ -306,12 +291,6 @@ class Commander(FenceGuard):
     def mission_events(self, events: list[tuple[str, int]]) -> None:
         self.modes["mission"].events = events
 
-    def _offboard_source_ok(self, now_s: float, wall_s: float) -> bool:
-        ob = self.offboard
-        if ob.source == "upload":
-            return ob.upload_ready(now_s)
-        return ob.source in ("live", "attitude") and ob.stream_ok(wall_s, float(self._p("COM_OF_LOSS_T")))
-
     # ------------------------------------------------------------------ arming
     def arm(
         self, now_s: float, wall_s: float, vehicle: VehicleState | None, force: bool = False, sender=None
@@ -333,7 +312,7 @@ class Commander(FenceGuard):
             why = self.fence_arm_problem(v)
             if why:
                 return Decision(Outcome.DENIED, f"arming denied: {why}")
-            if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
+            if self.selected_offboard and not self._offboard_ok(now_s, wall_s):
                 return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
             refusal = self.offboard.start_refusal(sender) if self.selected_offboard else None
             if refusal:
@@ -348,7 +327,7 @@ class Commander(FenceGuard):
         self._home_on_ground = not (moving or airborne)
         self.failsafes.rearm()
         self.crash_detector.reset()
-        if self.selected_offboard and self._offboard_source_ok(now_s, wall_s):
+        if self.selected_offboard and self._offboard_ok(now_s, wall_s):
             self.selected_offboard = False
             self._switch("offboard", self._ctx(now_s))
             self._event(Level.INFO, "armed in OFFBOARD")
@@ -449,7 +428,7 @@ class Commander(FenceGuard):
     def start_offboard(self, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None) -> Decision:
         if self.state is FlightState.OFFBOARD:
             return ACCEPTED
-        if not self._offboard_source_ok(now_s, wall_s):
+        if not self._offboard_ok(now_s, wall_s):
             return Decision(Outcome.DENIED, "offboard denied: no setpoint stream (>= 2 Hz) and no upload")
         refusal = self.offboard.start_refusal(sender)
         if refusal:
@@ -524,64 +503,26 @@ class Commander(FenceGuard):
         return self._request("mission", now_s, vehicle, self.state is FlightState.ARMED)
 
     # ------------------------------------------------------------------ offboard input
-    def on_setpoint(
-        self, fields: SetpointFields, now_s: float, wall_s: float, vehicle: VehicleState | None, sender=None
-    ) -> Decision:
-        """One SET_POSITION_TARGET_LOCAL_NED from ``sender`` ((sysid, compid); keys the
-        offset-clock streamer test of :mod:`autopilot.vehicle.offboard`); DENIED with the reason when
-        rejected."""
-        v = self._vehicle_or(vehicle)
-        try:
-            kind = self.offboard.submit(
-                fields,
-                now_s,
-                wall_s,
-                self.period_s,
-                float(self._p("COM_OF_LOSS_T")),
-                float(self._p("COM_OF_UPL_H")),
-                None if v is None else v.position_ned_m,
-                None if v is None else v.velocity_ned_m_s,
-                None if v is None else yaw_of(v.q_wxyz),
-                sender=sender,
-            )
-        except SetpointError as exc:
-            return Decision(Outcome.DENIED, str(exc))
-        finally:
-            for text in self.offboard.events:
-                self._event(Level.NOTICE, text)
-            self.offboard.events.clear()
-        if self.state is FlightState.OFFBOARD:
-            self.mode.on_input(self._ctx(now_s), kind, None)
-        return ACCEPTED
+    def _offboard_ok(self, now_s: float, wall_s: float) -> bool:
+        return self.modes["offboard"].source_ok(self._ctx(now_s, None, wall_s))
 
-    def on_attitude_target(
-        self, fields: AttitudeFields, now_s: float, wall_s: float, vehicle: VehicleState | None
-    ) -> Decision:
-        """One SET_ATTITUDE_TARGET (:mod:`autopilot.vehicle.attitude_offboard`): the newest
-        offboard source; DENIED with the reason when refused (nothing changes)."""
-        self._vehicle_or(vehicle)
-        try:
-            sp = decode_attitude_target(fields)
-        except AttitudeError as exc:
-            self.offboard.rejected += 1
-            return Decision(Outcome.DENIED, str(exc))
-        was = self.offboard.source
-        self.offboard.note_attitude(sp, wall_s)
-        if self.state is FlightState.OFFBOARD:
-            self.mode.on_input(self._ctx(now_s), "attitude", was)
-        return ACCEPTED
+    def on_setpoint(self, fields: SetpointFields, now_s: float, wall_s: float, vehicle, sender=None) -> Decision:
+        """One SET_POSITION_TARGET_LOCAL_NED from ``sender`` (:meth:`OffboardMode.take_setpoint`)."""
+        ctx = self._ctx(now_s, vehicle, wall_s)
+        return self.modes["offboard"].take_setpoint(
+            ctx, fields, self.period_s, sender, self.state is FlightState.OFFBOARD
+        )
+
+    def on_attitude_target(self, fields: AttitudeFields, now_s: float, wall_s: float, vehicle) -> Decision:
+        """One SET_ATTITUDE_TARGET (:meth:`OffboardMode.take_attitude`)."""
+        ctx = self._ctx(now_s, vehicle, wall_s)
+        return self.modes["offboard"].take_attitude(ctx, fields, self.state is FlightState.OFFBOARD)
 
     def upload(self, samples, now_s: float, vehicle: VehicleState | None = None) -> Decision:
-        """A whole upload at once (:meth:`OffboardInput.upload_batch`; ``samples`` = (time_boot_ms,
-        position, velocity, acceleration, yaw)); DENIED with the reason when rejected."""
-        self._vehicle_or(vehicle)
-        try:
-            self.offboard.upload_batch(*samples, now_s, float(self._p("COM_OF_UPL_H")))
-        except SetpointError as exc:
-            return Decision(Outcome.DENIED, str(exc))
-        if self.state is FlightState.OFFBOARD:
-            self.mode.on_input(self._ctx(now_s), None, None)
-        return ACCEPTED
+        """A whole upload at once (:meth:`OffboardMode.take_upload`)."""
+        return self.modes["offboard"].take_upload(
+            self._ctx(now_s, vehicle), samples, self.state is FlightState.OFFBOARD
+        )
 
     def on_peer_heartbeat(self, sender, wall_s: float) -> None:
         """A HEARTBEAT from any client ``sender`` ((sysid, compid)): an open upload's uploader is alive."""
@@ -632,11 +573,11 @@ class Commander(FenceGuard):
             text = self.offboard.orphaned(wall_s)
             if text:
                 self._event(Level.WARNING, text)
-                if self.selected_offboard and not self._offboard_source_ok(now_s, wall_s):
+                if self.selected_offboard and not self._offboard_ok(now_s, wall_s):
                     self.selected_offboard = False
                     self.version += 1
             return
-        for fs in self.failsafes.check(self.offboard, wall_s, float(self._p("COM_OF_LOSS_T"))):
+        for fs in self.failsafes.check(self.offboard, wall_s, float(read_param(COM_OF_LOSS_T, self.params))):
             self._event(fs.level, fs.text)
             if fs.action is not None:
                 self._failsafe(now_s, fs.action == LAND)

@@ -287,3 +287,17 @@ def test_orbit_checks_the_request_flies_the_circle_and_renews_it(w):
     assert m.change(ctx) and w.texts()[-1].startswith("orbit changed: r -5.0 m, 1.0 m/s")
     m.deactivate(ctx)
     assert m.plan(ctx, (math.nan,) * 3).accepted and m.spec.radius_m == 5.0  # not orbiting: the defaults
+
+
+def test_offboard_input_needs_a_source_and_an_upload_taken_while_active_is_flown(w):
+    m = OffboardMode(OffboardInput())
+    assert not m.source_ok(w.ctx(0.5, None))  # nothing to fly
+    m.activate(w.ctx(0.5, vs((0, 0, -2.0))))  # (the commander never enters it so: a hold here)
+    assert len(m.trajectory) == 1
+    t = np.array([1000, 2000])
+    pos = np.array([[0, 0, -2.0], [1, 0, -2.0]])
+    samples = (t, pos, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2))
+    assert m.take_upload(w.ctx(0.5, None), samples, active=True).accepted
+    assert m.trajectory is m.offboard.upload and m.source_ok(w.ctx(0.5, None))
+    again = m.take_upload(w.ctx(0.5, None), samples, active=True)
+    assert again.outcome is Outcome.DENIED and "an upload exists" in again.reason
