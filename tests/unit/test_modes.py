@@ -301,3 +301,12 @@ def test_offboard_input_needs_a_source_and_an_upload_taken_while_active_is_flown
     assert m.trajectory is m.offboard.upload and m.source_ok(w.ctx(0.5, None))
     again = m.take_upload(w.ctx(0.5, None), samples, active=True)
     assert again.outcome is Outcome.DENIED and "an upload exists" in again.reason
+
+
+def test_every_mode_parameter_is_in_the_autopilot_table_once():
+    from autopilot.param_table import all_param_specs
+    from autopilot.vehicle.modes import MODE_CLASSES
+
+    names = [s.name for s in all_param_specs()]
+    declared = [s.name for cls in MODE_CLASSES for s in cls.PARAMS]
+    assert declared and all(names.count(n) == 1 for n in declared)
