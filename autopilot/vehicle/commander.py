@@ -51,8 +51,9 @@ from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import StickInput
 from autopilot.vehicle.mission import MissionItem
 from autopilot.vehicle.modes import FlightMode, ModeContext, Switch
-from autopilot.vehicle.modes.offboard import COM_OF_LOSS_T
-from autopilot.vehicle.modes.takeoff import NAV_ACC_RAD
+from autopilot.vehicle.modes.land import COM_DISARM_LAND, NAV_LAND_SPEED
+from autopilot.vehicle.modes.offboard import COM_OF_LOSS_T, COM_OF_UPL_H
+from autopilot.vehicle.modes.takeoff import MIS_TAKEOFF_ALT, NAV_ACC_RAD, NAV_TKO_SPEED
 from autopilot.vehicle.offboard import OffboardInput, SetpointFields
 from autopilot.vehicle.orbit import OrbitSpec
 from sitl_common.params import ParamSpec, read_param
@@ -85,9 +86,10 @@ _OWN: tuple[ParamSpec, ...] = (
         "Armed on the ground without takeoff this long (simulated and wall time): disarm; 0 = never.",
     ),
 )
-PARAMS: tuple[ParamSpec, ...] = _OWN + modes.PARAMS  # the commander's and its automatic modes'
+# the commander's and its automatic modes', in the param_index order they always had (MAVLink sees it)
+PARAMS: tuple[ParamSpec, ...] = (COM_OF_LOSS_T, COM_OF_UPL_H, *_OWN, COM_DISARM_LAND, MIS_TAKEOFF_ALT, NAV_TKO_SPEED,
+                                 NAV_LAND_SPEED, NAV_ACC_RAD)  # fmt: skip
 _SPECS = {s.name: s for s in _OWN + failsafes.PARAMS}
-_ON_GROUND = (FlightState.DISARMED, FlightState.ARMED)
 
 
 class Commander(FenceGuard):
