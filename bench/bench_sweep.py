@@ -9,7 +9,7 @@ cross velocity, so no two are equal). One LocalCluster of 2 workers is started a
 on each worker: the imports and the numba cache load) before it is timed; "1 worker" pins the
 tasks to one of them (the other idles, as in a 1-worker cluster). A round times
 ``client.map(run_task, ...)`` to the last result. The overhead compares one worker's wall time per
-task with the same tasks' :func:`gcs_tools.inprocess.run_scenario` called here one after the
+task with the same tasks' :func:`gcs_tools.runners.inprocess.run_scenario` called here one after the
 other (what a task adds: its scheduling and transfer, the scenario written and loaded, the
 metrics). Each figure is the median over ``rounds`` rounds, alternated (1 worker, 2 workers,
 bare), with the range.
@@ -75,7 +75,7 @@ def _timed_map(client, tasks, workers=None) -> float:
 
 
 def _bare(tasks) -> float:
-    from gcs_tools.inprocess import run_scenario
+    from gcs_tools.runners.inprocess import run_scenario
     from gcs_tools.sweep.expand import scenario_from_data
 
     with tempfile.TemporaryDirectory() as tmp:

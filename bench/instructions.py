@@ -6,7 +6,7 @@ for a bare pymavlink HIL exchange counted the same way.
     .venv/bin/python bench/instructions.py --check bench/instructions_baseline.json   # exit 1 if > +10 %
 
 What is counted. One process holds three identical replicas of the lockstep pair, built as
-``gcs_tools.inprocess`` builds its run (``paper-2a``, the paper's law, 250 Hz exchanges, 1 kHz
+``gcs_tools.runners.inprocess`` builds its run (``paper-2a``, the paper's law, 250 Hz exchanges, 1 kHz
 physics, taken off into the scenario), but joined by the processes' own link code: the
 simulator's :class:`simulator.mavlink_link.SimLink` (``send_state``, truth, battery, ``receive``)
 with the lockstep loop's per-exchange calls, and the autopilot's
@@ -103,7 +103,7 @@ class _Replica:
         from autopilot.loop import Runner, SystemClock
         from autopilot.mavlink.node import AutopilotNode
         from autopilot.mavlink.transport import Link
-        from gcs_tools.inprocess import InMemoryHil, prepare, take_off_into_scenario
+        from gcs_tools.runners.inprocess import InMemoryHil, prepare, take_off_into_scenario
         from simulator.loop import _Publisher
         from simulator.mavlink_link import SimLink
         from simulator.scenario import load_scenario

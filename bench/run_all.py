@@ -5,7 +5,7 @@
 Sections, all in one run so that ratios are measured side by side on the same (noisy) machine:
 
 - ``micro``: one RK4 plant step, one paper-law controller update, one allocation (medians).
-- ``inprocess``: ``paper-2a`` through ``gcs_tools.inprocess.run_scenario`` at the default rates
+- ``inprocess``: ``paper-2a`` through ``gcs_tools.runners.inprocess.run_scenario`` at the default rates
   (250 Hz control, 1 kHz physics), alternated with RotorPy at 1 kHz (when installed).
 - ``floor``: raw UDP round trip and a bare pymavlink HIL exchange between two processes.
 - ``lockstep``: the closed loop through ``sitl-sim`` + ``sitl-autopilot`` at 250/500/1000 Hz.
@@ -163,7 +163,7 @@ def run_micro(res: dict, cfg: dict) -> None:
 def run_inprocess(res: dict, cfg: dict) -> None:
     from rotorpy_baseline import ROTORPY_REQUIREMENT, measure_rotorpy_rtf, rotorpy_version
 
-    from gcs_tools.inprocess import run_scenario
+    from gcs_tools.runners.inprocess import run_scenario
 
     have_rotorpy = rotorpy_version() is not None
     if not have_rotorpy:

@@ -116,8 +116,8 @@ def _progress_line(err: TextIO, label: str, log, wall_s: float) -> None:
 
 
 def _run_one(scenario, controller: str, args, params, err: TextIO, label: str):
-    from gcs_tools.inprocess import run_scenario
     from gcs_tools.metrics import check_complete
+    from gcs_tools.runners.inprocess import run_scenario
 
     t0 = time.perf_counter()
     log = run_scenario(
@@ -142,8 +142,8 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
             raise UsageError("--all needs --report DIR")
         return _run_all(args, params, out, err)
 
-    from gcs_tools.commands.scenario_mavlink import load
     from gcs_tools.report import brief_lines, write_report
+    from gcs_tools.runners.mavlink import load
 
     scenario = load(args.name, args.duration)
     controllers = scenario_controllers(args)
@@ -167,8 +167,8 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
 
 
 def _run_all(args, params, out: TextIO, err: TextIO) -> int:
-    from gcs_tools.commands.scenario_mavlink import ALL_SCENARIOS, load
     from gcs_tools.report import write_comparison, write_report
+    from gcs_tools.runners.mavlink import ALL_SCENARIOS, load
 
     root: Path = args.report
     controllers = args.controller or CONTROLLER_NAMES

@@ -318,7 +318,7 @@ def tlog_to_runlog(
         raise RunLogError(f"{path}: the first logged state is already diverged ({why})")
     t_col = log.column("t_s").copy()
     if scenario is not None:
-        from gcs_tools.scenario_flight import build_trajectory, schedule_positions
+        from gcs_tools.runners.plan import build_trajectory, schedule_positions
 
         log.set_column("x_desired_ned_m", schedule_positions(build_trajectory(scenario), t_col))
     elif upload:

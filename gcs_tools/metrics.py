@@ -280,7 +280,7 @@ def compute_metrics(run_log: RunLog, scenario=None) -> dict[str, Any]:
         m["speed_target_mps"] = 0.0
     samples = None
     if traj is not None and traj.type not in ("circle", "hold"):
-        from gcs_tools.scenario_flight import build_trajectory
+        from gcs_tools.runners.plan import build_trajectory
 
         built = build_trajectory(scenario)
         samples = built.position_ned_m

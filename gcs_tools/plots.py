@@ -183,7 +183,7 @@ def figure_xy(run_log: RunLog, scenario=None, events=()) -> Figure:
         p = np.asarray(traj.position_ned_m, dtype=float)
         ax.plot([p[1]], [p[0]], "+", ms=12, color="0.4", label="hold point")
     elif traj is not None:
-        from gcs_tools.scenario_flight import build_trajectory
+        from gcs_tools.runners.plan import build_trajectory
 
         p = build_trajectory(scenario).position_ned_m
         ax.plot(p[:, 1], p[:, 0], "--", lw=1.0, color="0.6", label=f"path ({traj.type})")
@@ -411,7 +411,7 @@ def plot_overlay(
     samples = None
     traj = getattr(scenario, "trajectory", None)
     if traj is not None and traj.type not in ("circle", "hold"):
-        from gcs_tools.scenario_flight import build_trajectory
+        from gcs_tools.runners.plan import build_trajectory
 
         samples = build_trajectory(scenario).position_ned_m
     signals = [s for s in signals if s != "path_err" or traj is not None]

@@ -1,6 +1,6 @@
 """A columnar record of one run: one row per control period, named arrays with units in names.
 
-Both runners write it: the in-process runner (``gcs_tools.inprocess``) and, later, the MAVLink
+Both runners write it: the in-process runner (``gcs_tools.runners.inprocess``) and, later, the MAVLink
 runner from a recorded log. Metrics, claims, plots and the report are functions of a
 :class:`RunLog` (plus the scenario), never of the objects that produced it, so both runners give
 the same report.

@@ -49,9 +49,9 @@ from simulator.sim_params import (
     SIM_PARAM_NAMES,
     ParamError,
     apply_to_plant,
-    event_changes,
     initial_values,
     make_store,
+    scheduled_changes,
     speed_factor,
 )
 from sitl_common import failures
@@ -510,7 +510,7 @@ def create_session(
         actuator = scenario.actuator
         # the scenario's clock starts after the pre-roll: its events move with it
         hold_s = hold_end_step(scenario.preroll_s, physics_rate_hz, steps) / physics_rate_hz
-        changes = [(hold_s + ev.t_s, name, value) for ev in scenario.events for name, value in event_changes(ev)]
+        changes = scheduled_changes(scenario, hold_s)
     plant.set_actuator(actuator)
     values = initial_values(vehicle, scenario, speed)
     values.update(sensors or {})

@@ -105,45 +105,63 @@ GUST_EVENT = "@gust"
 
 
 def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, float]:
-    """SIM_* values for a run: the vehicle's mass and tether length, the scenario's environment.
+    """SIM_* values for a run: the vehicle's mass and tether length, the scenario's environment
+    (:func:`scenario_values`).
 
     Without a scenario: no drag, no tether, no wind, ground on. ``speed`` 0 = as fast as possible.
     """
     values = {
         "SIM_MASS": vehicle.mass_kg,
-        "SIM_DRAG_MU1": 0.0,
-        "SIM_DRAG_MU2": 0.0,
-        "SIM_TETHER": 0,
         "SIM_TETHER_LEN": vehicle.tether_length_m,
-        "SIM_WIND_N": 0.0,
-        "SIM_WIND_E": 0.0,
-        "SIM_WIND_D": 0.0,
         "SIM_SPEED": speed,
-        "SIM_GROUND": 1,
         "SIM_BAT_ENABLE": 1,
         "SIM_BAT_CAP_AH": 10.0,
         "SIM_BAT_CELLS": 6,
         "SIM_BAT_START": 1.0,
         **{spec.name: spec.default for spec in SENSOR_PARAMS},
-        **dict.fromkeys(COM_NAMES, 0.0),
+        **scenario_values(scenario),
     }
-    if scenario is not None:
-        env = scenario.environment
-        if env.drag is not None:
-            values["SIM_DRAG_MU1"], values["SIM_DRAG_MU2"] = env.drag
-        if env.tether is not None:
-            values["SIM_TETHER"] = TETHER_CODES[env.tether.model]
-            values["SIM_TETHER_LEN"] = env.tether.length_m
-        values["SIM_WIND_N"], values["SIM_WIND_E"], values["SIM_WIND_D"] = (float(w) for w in env.wind_ned_m_s)
-        values["SIM_GROUND"] = 1 if env.ground else 0
-        values.update(getattr(scenario, "sensors", ()))  # (SIM_* name, value) pairs
-        com = getattr(env, "com_offset_frd_m", None)
-        if com is not None:
-            values.update(zip(COM_NAMES, (float(c) for c in com)))
-        turb = getattr(env, "turbulence", None)
-        if turb is not None:
-            values["SIM_WIND_TURB"], values["SIM_WIND_TURB_L"] = turb.intensity_m_s, turb.length_scale_m
-            values["SIM_WIND_SEED"] = turb.seed
+    return values
+
+
+def scenario_values(scenario=None) -> dict[str, float]:
+    """The SIM_* values of a scenario's environment: THE scenario -> SIM_* mapping, used by the
+    simulator at a run's start and by a ground tool that sets an attached simulator over MAVLink.
+
+    Every environment parameter gets a value (drag, tether, wind, ground, centre of mass,
+    turbulence: the scenario's, or none), so that setting them all leaves nothing of an earlier
+    run; the sensors only as the scenario's ``sensors:`` give them; the tether's length only with a
+    tether (else the vehicle's stays). Without a scenario: no drag, tether, wind or turbulence, ground on.
+    """
+    values: dict[str, float] = {
+        "SIM_DRAG_MU1": 0.0,
+        "SIM_DRAG_MU2": 0.0,
+        "SIM_TETHER": 0,
+        "SIM_WIND_N": 0.0,
+        "SIM_WIND_E": 0.0,
+        "SIM_WIND_D": 0.0,
+        "SIM_GROUND": 1,
+        **dict.fromkeys(COM_NAMES, 0.0),
+        "SIM_WIND_TURB": 0.0,
+    }
+    if scenario is None:
+        return values
+    env = scenario.environment
+    if env.drag is not None:
+        values["SIM_DRAG_MU1"], values["SIM_DRAG_MU2"] = env.drag
+    if env.tether is not None:
+        values["SIM_TETHER"] = TETHER_CODES[env.tether.model]
+        values["SIM_TETHER_LEN"] = env.tether.length_m
+    values["SIM_WIND_N"], values["SIM_WIND_E"], values["SIM_WIND_D"] = (float(w) for w in env.wind_ned_m_s)
+    values["SIM_GROUND"] = 1 if env.ground else 0
+    values.update(getattr(scenario, "sensors", ()))  # (SIM_* name, value) pairs
+    com = getattr(env, "com_offset_frd_m", None)
+    if com is not None:
+        values.update(zip(COM_NAMES, (float(c) for c in com)))
+    turb = getattr(env, "turbulence", None)
+    if turb is not None:
+        values["SIM_WIND_TURB"], values["SIM_WIND_TURB_L"] = turb.intensity_m_s, turb.length_scale_m
+        values["SIM_WIND_SEED"] = turb.seed
     return values
 
 
@@ -180,6 +198,12 @@ def event_changes(event) -> list[tuple[str, float]]:
     return changes
 
 
+def scheduled_changes(scenario, t0_s: float = 0.0) -> list[tuple[float, str, object]]:
+    """The scenario's events as (simulated time [s], SIM_* name or FAILURE_EVENT / GUST_EVENT,
+    value), its t = 0 at ``t0_s``: the schedule the session runs and an attached tool sends."""
+    return [(t0_s + ev.t_s, name, value) for ev in scenario.events for name, value in event_changes(ev)]
+
+
 def apply_to_plant(plant, store: ParamStore, names: Iterable[str] = SIM_PARAM_NAMES) -> None:
     """Push the current values of ``names`` into the Plant (the Plant applies them at its next step)."""
     names = set(names)
@@ -210,6 +234,8 @@ __all__ = [
     "TETHER_MODELS",
     "TETHER_CODES",
     "initial_values",
+    "scenario_values",
+    "scheduled_changes",
     "make_store",
     "event_changes",
     "apply_to_plant",

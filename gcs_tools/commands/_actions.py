@@ -45,7 +45,7 @@ def one_shot(name: str, send: Callable, follow: Callable | None = None) -> Calla
     (label, MAV_RESULT): one line on stdout, exit 0 when ACCEPTED, 1 otherwise. With ``follow``
     (a flying command: ``takeoff``, ``goto``) an ACCEPTED command is then watched unless
     ``--no-wait``: ``follow(link, args, say, out)`` prints what the vehicle did and raises
-    :class:`gcs_tools.commands._watch.FlightFailure` (exit 1, the reason) when it crashed,
+    :class:`gcs_tools.link.watch.FlightFailure` (exit 1, the reason) when it crashed,
     flipped, was disarmed by a failsafe or did not reach the target."""
 
     def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:

@@ -19,12 +19,9 @@ from collections.abc import Callable
 from typing import TextIO
 
 from gcs_tools.link import DEFAULT_URL, autopilot_url
+from gcs_tools.usage import UsageError, load_signing_key
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
-
-
-class UsageError(ValueError):
-    """Bad arguments detected after parsing (exit 2)."""
 
 
 def add_connect(p: argparse.ArgumentParser) -> None:
@@ -108,21 +105,6 @@ def signing_key_of(args) -> bytes | None:
     """The key of ``--signing-key`` (None without it); UsageError for a missing, empty or
     malformed file."""
     return load_signing_key(getattr(args, "signing_key", None))
-
-
-def load_signing_key(path) -> bytes | None:
-    """The key in the file ``path`` (None for None); UsageError when it holds none or is bad."""
-    if path is None:
-        return None
-    from sitl_common.signing import KeyFileError, load_key
-
-    try:
-        key = load_key(path)
-    except (KeyFileError, OSError) as exc:
-        raise UsageError(f"--signing-key: {exc}") from None
-    if key is None:
-        raise UsageError(f"--signing-key {path}: no key in it (sitl-gcs keygen {path} writes one)")
-    return key
 
 
 def int_in(lo: int, hi: int, what: str) -> Callable[[str], int]:
@@ -210,10 +192,10 @@ def failure(exc: Exception) -> tuple[str, int]:
     """The one-line message and exit status for an exception a command lets out: bad input
     (arguments, configuration, parameters, logs) is 2, a failed operation 1; an unexpected
     exception (a bug) keeps its type name in the message."""
-    from gcs_tools.inprocess import RunError
     from gcs_tools.link import LinkError
     from gcs_tools.processes import ProcessError
     from gcs_tools.run_log import RunLogError
+    from gcs_tools.runners.inprocess import RunError
     from sitl_common.params import ParamError
     from sitl_common.vehicle_config import ConfigError
 

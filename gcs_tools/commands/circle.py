@@ -19,7 +19,7 @@ reached: it slows down along the circle to a stop and dwells there
 instead. Progress once per second; at the end the tracking result over the circle's second
 half: mean distance to the circle [m] and mean speed [m/s] against r*|w|, and what follows.
 Exit 1 with the reason when the vehicle crashed, flipped or was disarmed by a failsafe on the
-way (``gcs_tools.commands._watch``), or did not fly the circle (mean path error over its second
+way (``gcs_tools.link.watch``), or did not fly the circle (mean path error over its second
 half above :data:`TRACK_FAIL_FRACTION` x the radius).
 """
 
@@ -42,9 +42,9 @@ from gcs_tools.commands._common import (
     open_link,
     positive_float,
 )
-from gcs_tools.commands._watch import VehicleWatch
 from gcs_tools.link import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2
 from gcs_tools.link.tables import Track
+from gcs_tools.link.watch import VehicleWatch
 
 TRACK_FAIL_FRACTION = 0.5  # mean path error over the circle's second half, in radii, that fails it
 
@@ -138,7 +138,7 @@ def default_center(lp, in_air: bool) -> tuple[tuple[float, float, float], str]:
 
 
 def _ensure_airborne(link, ext, altitude_m: float, say, timeout_s: float = 120.0) -> None:
-    from gcs_tools.commands._flight import heartbeat_state, wait_mode
+    from gcs_tools.link.flight import heartbeat_state, wait_mode
 
     landed = ext.landed_state in (mavlink2.MAV_LANDED_STATE_ON_GROUND, mavlink2.MAV_LANDED_STATE_UNDEFINED)
     armed, mode = heartbeat_state(link)
@@ -163,13 +163,8 @@ def _fmt(v) -> str:
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
         from gcs_tools.circle_path import circle_path
-        from gcs_tools.commands._flight import (
-            SimulatorPause,
-            autopilot_time_s,
-            enter_offboard,
-            upload_trajectory,
-            wait_mode,
-        )
+        from gcs_tools.link.flight import SimulatorPause, autopilot_time_s, enter_offboard, upload_trajectory, wait_mode
+        from gcs_tools.runners.plan import upload_samples
 
         def say(text):
             err.write(f"circle: {text}\n")
@@ -227,17 +222,14 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                     now = autopilot_time_s(link)
                     # not paused: upload further ahead; on a whole millisecond, the stamps' grid
                     t0 = math.ceil((now + (0.05 if pause.paused else 2.0)) * 1000.0) / 1000.0
-                    n, _ = upload_trajectory(
-                        link,
-                        traj.t_s,
-                        traj.position_ned_m,
-                        traj.velocity_ned_m_s,
-                        traj.acceleration_ned_m_s2,
-                        traj.yaw_rad,
-                        t0_s=t0,
-                        now_s=now,
-                        progress=_progress(say),
-                    )
+                    try:
+                        samples = upload_samples(
+                            traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s, traj.acceleration_ned_m_s2,
+                            traj.yaw_rad, t0_s=t0, now_s=now,
+                        )  # fmt: skip
+                    except ValueError as exc:
+                        raise LinkError(str(exc)) from None
+                    n, _ = upload_trajectory(link, samples, progress=_progress(say))
                     say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
                     enter_offboard(link)
                     pause.resume()
@@ -285,7 +277,7 @@ def _progress(say, every_s: float = 1.0):
 
 def _then(link, then: str, end_point, out: TextIO) -> None:
     """What follows the circle (``--then``): the autopilot already holds at the end point."""
-    from gcs_tools.commands._flight import wait_mode
+    from gcs_tools.link.flight import wait_mode
 
     if then == "land":
         link.command_long(mavlink2.MAV_CMD_NAV_LAND, (0, 0, 0, math.nan, math.nan, math.nan, math.nan))
@@ -313,7 +305,7 @@ def _follow(link, t0, t_end, center, radius, say, watch) -> None:
 
 
 def _stream(link, traj, args, say, center, watch):
-    from gcs_tools.commands._flight import autopilot_time_s, wait_mode
+    from gcs_tools.link.flight import autopilot_time_s, wait_mode
 
     period = 1.0 / args.rate
     now = autopilot_time_s(link)

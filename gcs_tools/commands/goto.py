@@ -72,7 +72,7 @@ STILL_M_S = 0.5  # ... and slower than this: there
 
 def follow(link, args, say, out):
     """Watch the flight to the point (module docstring)."""
-    from gcs_tools.commands._watch import VehicleWatch, local_position, wait_until
+    from gcs_tools.link.watch import VehicleWatch, local_position, wait_until
 
     watch = VehicleWatch(link, f"goto [{args.north:+.2f} {args.east:+.2f} {args.down:+.2f}]")
     target = (args.north, args.east, args.down)

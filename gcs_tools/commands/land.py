@@ -22,7 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def send(link, args, say):
-    from gcs_tools.commands._watch import VehicleWatch
+    from gcs_tools.link.watch import VehicleWatch
 
     args._watch = VehicleWatch(link, "land")
     params = (0, 0, 0, math.nan, math.nan, math.nan, math.nan)
@@ -31,7 +31,7 @@ def send(link, args, say):
 
 def follow(link, args, say, out):
     """Watch the descent (module docstring): done when disarmed after the autopilot said landed."""
-    from gcs_tools.commands._watch import local_position, wait_until
+    from gcs_tools.link.watch import local_position, wait_until
 
     watch = args._watch
     lp = local_position(link)

@@ -10,7 +10,7 @@ the first item is not a take-off), arming the vehicle first when it is disarmed 
 refuses a disarmed start; as ``takeoff``, the tool arms, then starts at once), then (unless
 ``--no-wait``) watches the flight to its end: exit 0 when the vehicle landed and disarmed, or holds
 after the last item; exit 1 with the reason when it crashed, flipped, was disarmed by a failsafe
-(``gcs_tools.commands._watch``) or did not finish within ``MISSION_BUDGET_S`` of simulated time.
+(``gcs_tools.link.watch``) or did not finish within ``MISSION_BUDGET_S`` of simulated time.
 ``clear`` sends MISSION_CLEAR_ALL.
 """
 
@@ -115,8 +115,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 )
                 out.write(f"mission clear: {ack_name(ack.type)}\n")
                 return EXIT_OK if ack.type == mavlink2.MAV_MISSION_ACCEPTED else EXIT_FAILED
-            from gcs_tools.commands._flight import heartbeat_state
-            from gcs_tools.commands._watch import VehicleWatch
+            from gcs_tools.link.flight import heartbeat_state
+            from gcs_tools.link.watch import VehicleWatch
 
             armed, _ = heartbeat_state(link)
             if not armed:  # as takeoff: arm, then start at once (COM_DISARM_PRFLT would disarm a wait)
@@ -141,8 +141,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
 
 def _follow(link, watch, out: TextIO) -> None:
     """Watch the mission to its end (module docstring)."""
-    from gcs_tools.commands._flight import heartbeat_state
-    from gcs_tools.commands._watch import wait_until
+    from gcs_tools.link.flight import heartbeat_state
+    from gcs_tools.link.watch import wait_until
 
     seen_mission = [False]
 

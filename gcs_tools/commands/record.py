@@ -45,7 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
-        from gcs_tools.commands._flight import request_high_rate
+        from gcs_tools.link.flight import request_high_rate
         from gcs_tools.log_to_runlog import tlog_to_runlog
         from gcs_tools.run_log import RunLogError
 

@@ -21,7 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def send(link, args, say):
-    from gcs_tools.commands._flight import heartbeat_state
+    from gcs_tools.link.flight import heartbeat_state
 
     armed, _ = heartbeat_state(link)
     if not armed:
@@ -29,7 +29,7 @@ def send(link, args, say):
         result = link.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1, 0), check=False)
         if result != mavlink2.MAV_RESULT_ACCEPTED:
             return f"takeoff {args.altitude:g} m: arm", result
-    from gcs_tools.commands._watch import VehicleWatch, local_position
+    from gcs_tools.link.watch import VehicleWatch, local_position
 
     lp = local_position(link)
     if lp is None:  # a fresh link: the position before the climb, for the target's height
@@ -48,8 +48,8 @@ ARRIVED_M = 0.5  # within this of the target altitude, holding: there
 
 def follow(link, args, say, out):
     """Watch the climb (module docstring)."""
-    from gcs_tools.commands._flight import heartbeat_state
-    from gcs_tools.commands._watch import local_position, wait_until
+    from gcs_tools.link.flight import heartbeat_state
+    from gcs_tools.link.watch import local_position, wait_until
 
     watch = args._watch
     target = args._target_z

@@ -157,7 +157,7 @@ def check_runs(spec: SweepSpec, tasks: list[Task]) -> None:
     """Load every distinct swept scenario and build every run's parameter store; SweepSpecError
     naming the key (and the run) on the first invalid one. Nothing is run."""
     from autopilot.param_table import make_param_store
-    from gcs_tools.inprocess import _check_rates
+    from gcs_tools.runners.inprocess import _check_rates
     from sitl_common.params import ParamError
     from sitl_common.vehicle_config import ConfigError
 

@@ -7,8 +7,8 @@ cover the scenario (:func:`gcs_tools.metrics.check_complete`), the error text (`
 with the metrics left null. Success is not decided here: the table decides it
 from the metrics and the sweep file's criteria, so changing the criteria needs no re-run.
 
-Runners: ``in-process`` (:func:`gcs_tools.inprocess.run_scenario`: the real autopilot and
-simulator session in this worker) and ``processes`` (:func:`gcs_tools.commands.scenario_mavlink.run_one`:
+Runners: ``in-process`` (:func:`gcs_tools.runners.inprocess.run_scenario`: the real autopilot and
+simulator session in this worker) and ``processes`` (:func:`gcs_tools.runners.mavlink.run_one`:
 its own ``sitl-sim`` + ``sitl-autopilot`` pair on free ports, flown over MAVLink, metrics from the
 autopilot's .tlog; children are started with ``subprocess.Popen``, which Dask's daemonic workers
 allow). The swept scenario is written to a temporary file (the simulator process reads it) and
@@ -28,7 +28,7 @@ def fly(task: Task, work_dir: str):
     """(RunLog, Scenario) of ``task``; raises whatever the runner raises."""
     scenario = scenario_from_data(task["scenario_data"], task["scenario"], work_dir)
     if task["runner"] == "processes":
-        from gcs_tools.commands.scenario_mavlink import run_one
+        from gcs_tools.runners.mavlink import run_one
 
         if float(task["physics_rate_hz"]) != 1000.0:
             raise ValueError("through the processes the physics rate is the simulator's 1000 Hz")
@@ -36,7 +36,7 @@ def fly(task: Task, work_dir: str):
             scenario, task["controller"], report_dir=None, rate_hz=task["control_rate_hz"], params=task["params"]
         )
         return log, scenario
-    from gcs_tools.inprocess import run_scenario
+    from gcs_tools.runners.inprocess import run_scenario
 
     log = run_scenario(
         scenario,

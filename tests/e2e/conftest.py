@@ -3,7 +3,7 @@ session at --speed max (per-run ports), and its report kept for every test that 
 
 import pytest
 
-from gcs_tools.commands.scenario_mavlink import run_one
+from gcs_tools.runners.mavlink import run_one
 
 
 class Flights:

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs_tools.commands.scenario_mavlink import run_one
-from gcs_tools.inprocess import run_scenario
+from gcs_tools.runners.inprocess import run_scenario
+from gcs_tools.runners.mavlink import run_one
 from simulator.scenario import load_scenario
 
 pytestmark = pytest.mark.timeout(240)

@@ -9,8 +9,8 @@ metrics agree to float32 rounding, not bit for bit.
 import numpy as np
 import pytest
 
-from gcs_tools.inprocess import run_scenario
 from gcs_tools.metrics import METRIC_DOCS, compute_metrics
+from gcs_tools.runners.inprocess import run_scenario
 from simulator.scenario import load_scenario
 
 pytestmark = pytest.mark.timeout(240)
@@ -40,7 +40,7 @@ def test_paper_1_same_flight_both_ways(flown, controller):
 def test_estimator_run_same_flight_both_ways(tmp_path):
     """On the EKF with realistic sensors (HIL_GPS in the exchange) after the 5 s pre-roll: the
     same flight both ways, on the scenario's clock; the estimator's metrics in both reports."""
-    from gcs_tools.commands.scenario_mavlink import load, run_one
+    from gcs_tools.runners.mavlink import load, run_one
 
     scenario = load("circle-gps-loss", 1.5)
     via_processes, _ = run_one(scenario, "lee", report_dir=tmp_path / "run", speed="max", plots=False)

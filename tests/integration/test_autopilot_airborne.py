@@ -11,8 +11,8 @@ import math
 
 import pytest
 
-from gcs_tools.commands._flight import wait_mode
 from gcs_tools.link import AUTOPILOT, mavlink2
+from gcs_tools.link.flight import wait_mode
 from gcs_tools.processes import SitlProcesses, start_paused
 
 pytestmark = pytest.mark.timeout(180)

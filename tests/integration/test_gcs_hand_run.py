@@ -17,8 +17,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from gcs_tools.commands._flight import autopilot_time_s
 from gcs_tools.link import AUTOPILOT, SIMULATOR, mavlink2, open_autopilot
+from gcs_tools.link.flight import autopilot_time_s
 
 from .harness import AUTOPILOT_COMP, EXIT_BOUND_S, HOLD_MODE, REPO, sigint_as_at_a_terminal
 from .test_flight import take_off

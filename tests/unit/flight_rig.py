@@ -1,5 +1,5 @@
 """An in-process vehicle on the ground for flight tests of the commander and the laws: the real
-autopilot core and the real simulator session joined by the in-memory HIL (gcs_tools.inprocess),
+autopilot core and the real simulator session joined by the in-memory HIL (gcs_tools.runners.inprocess),
 with a ground plane; the test acts as the ground station (commander calls). Simulated time only."""
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import yaml
 
 from autopilot.param_table import make_param_store
 from autopilot.vehicle.decisions import Mode
-from gcs_tools.inprocess import InMemoryHil, prepare
-from gcs_tools.scenario_flight import SCENARIO_PARAMS, upload_samples
+from gcs_tools.runners.inprocess import InMemoryHil, prepare
+from gcs_tools.runners.plan import SCENARIO_PARAMS, upload_samples
 from simulator.scenario import load_scenario
 from sitl_common.vehicle_config import DEFAULT_VEHICLE, load_vehicle
 

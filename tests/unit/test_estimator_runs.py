@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from gcs_tools.inprocess import prepare
 from gcs_tools.metrics import compute_metrics
 from gcs_tools.run_log import OPTIONAL_COLUMNS, RunLog, RunLogBuilder, RunLogError
+from gcs_tools.runners.inprocess import prepare
 from simulator.scenario import EST_TYPES, load_scenario
 from sitl_common.vehicle_config import load_vehicle
 

@@ -17,8 +17,8 @@ from autopilot.laws.controllers.paper_adaptive import FF_FULL, FF_OFF, FF_PATH, 
 from autopilot.laws.differential_trajectory import DifferentialTrajectory
 from autopilot.laws.trajectory import Trajectory
 from gcs_tools.claims import evaluate_claims, evaluate_comparisons
-from gcs_tools.inprocess import run_scenario
 from gcs_tools.metrics import compute_metrics, final_mask
+from gcs_tools.runners.inprocess import run_scenario
 from simulator.scenario import load_scenario
 
 K_V = 1.5  # eq. (28), PAP_KV

@@ -15,9 +15,9 @@ import pytest
 from gcs_tools.circle_path import RUNOUT_DECEL_M_S2, circle_path
 from gcs_tools.cli import main
 from gcs_tools.commands import _actions, goto, mode, plot
-from gcs_tools.commands._flight import SimulatorPause
 from gcs_tools.commands.circle import default_center
 from gcs_tools.link import LinkError, mavlink2
+from gcs_tools.link.flight import SimulatorPause
 from gcs_tools.link.tables import StatusTexts
 from simulator.pause_lease import PauseLease
 from sitl_common import px4

@@ -25,7 +25,7 @@ from autopilot.mavlink.hil import HilDecoder
 from autopilot.param_table import make_param_store
 from autopilot.vehicle.decisions import FlightState, Health, Outcome
 from autopilot.vehicle.failsafes import BatteryReport
-from gcs_tools.inprocess import InMemoryHil
+from gcs_tools.runners.inprocess import InMemoryHil
 from simulator.session import MAX_PENDING_CHANGES, create_session
 from simulator.sim_params import ParamError
 from sitl_common import px4

@@ -9,8 +9,8 @@ import pytest
 from test_metrics import circle, make_log
 
 from gcs_tools import cli
-from gcs_tools.commands.scenario_mavlink import load
 from gcs_tools.metrics import MIN_RUN_SAMPLES, IncompleteRun, check_complete, incomplete_reason
+from gcs_tools.runners.mavlink import load
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +47,7 @@ def test_the_sweep_row_of_a_truncated_run_has_the_reason_and_no_metrics(case1, m
 
 
 def test_sitl_gcs_scenario_exits_1_with_the_reason_on_a_truncated_log(case1, monkeypatch):
-    import gcs_tools.inprocess as inprocess
+    import gcs_tools.runners.inprocess as inprocess
 
     monkeypatch.setattr(inprocess, "run_scenario", lambda *a, **k: _log(case1, 0.3))
     out, err = io.StringIO(), io.StringIO()

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from autopilot.param_table import make_param_store
-from gcs_tools.inprocess import RunError, run_scenario
 from gcs_tools.metrics import circle_lag_s, compute_metrics, final_mask
+from gcs_tools.runners.inprocess import RunError, run_scenario
 from simulator.scenario import load_scenario
 
 

@@ -1,6 +1,6 @@
 """Go-to then RTL flown in this process by the time-tracking laws (Lee, PID): the real autopilot
 (commander, flight stack, allocation) and the real simulator session joined by the in-memory
-HIL of gcs_tools.inprocess. The paper's law flies the same through the processes
+HIL of gcs_tools.runners.inprocess. The paper's law flies the same through the processes
 (tests/integration/test_navigation.py).
 
 Criteria: the go-to point is held within 0.05 m (these laws follow x_d(t) and the legs end at
@@ -17,7 +17,7 @@ from autopilot.laws.controllers.registry import ctrl_type_of
 from autopilot.laws.model import VehicleModel
 from autopilot.param_table import make_param_store
 from autopilot.vehicle.decisions import FlightState
-from gcs_tools.inprocess import InMemoryHil
+from gcs_tools.runners.inprocess import InMemoryHil
 from simulator.session import create_session
 from sitl_common.vehicle_config import load_vehicle
 

@@ -25,7 +25,7 @@ from autopilot.vehicle import upload_limits
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Mode, Outcome
 from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointFields
-from gcs_tools.scenario_flight import trajectory_samples, upload_samples
+from gcs_tools.runners.plan import trajectory_samples, upload_samples
 from simulator.scenario import list_scenarios, load_scenario
 
 PERIOD = 0.004

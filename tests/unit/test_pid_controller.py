@@ -272,6 +272,6 @@ def test_within_the_acceleration_limits_the_cascade_is_unchanged_bit_for_bit_and
 
 
 def test_scenario_runs_fly_pid_as_published():
-    from gcs_tools.scenario_flight import SCENARIO_PARAMS
+    from gcs_tools.runners.plan import SCENARIO_PARAMS
 
     assert SCENARIO_PARAMS["PID_ACC_LIMITS"] == 0 and DEFAULTS["PID_ACC_LIMITS"] == 1

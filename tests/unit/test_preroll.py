@@ -15,7 +15,7 @@ import yaml
 import simulator.hil_values as hv
 from autopilot.mavlink.hil import HilDecoder
 from gcs_tools.estimator_match import NOISE_FLOOR, estimator_params, magnetic_field_params
-from gcs_tools.inprocess import InMemoryHil, RunError, prepare, preroll, run_scenario
+from gcs_tools.runners.inprocess import InMemoryHil, RunError, prepare, preroll, run_scenario
 from simulator.scenario import DEFAULT_PREROLL_S, ScenarioError, load_scenario
 from simulator.sensors.params import REALISTIC
 from simulator.session import create_session

@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from gcs_tools.inprocess import run_scenario
 from gcs_tools.report import write_comparison, write_report
 from gcs_tools.run_log import RunLog, RunLogError
+from gcs_tools.runners.inprocess import run_scenario
 from simulator.scenario import load_scenario
 
 REQUIRED_METRICS = (

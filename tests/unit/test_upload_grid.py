@@ -18,7 +18,7 @@ from autopilot.vehicle import upload_limits
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.offboard import MAX_UPLOAD_SAMPLES
 from gcs_tools.circle_path import circle_path
-from gcs_tools.scenario_flight import upload_samples
+from gcs_tools.runners.plan import upload_samples
 
 pytestmark = pytest.mark.unit
 

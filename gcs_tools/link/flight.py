@@ -3,8 +3,8 @@
 Upload rule of the autopilot (``autopilot.vehicle.offboard``): a SET_POSITION_TARGET_LOCAL_NED whose
 ``time_boot_ms`` lies at least 1 ms after the autopilot's clock is an upload sample, executed at
 that time of the autopilot's clock (simulated time in lockstep). Samples at or before ``now``
-cannot be uploaded: :func:`upload_trajectory` drops them (the autopilot holds the first uploaded
-sample until then).
+cannot be uploaded: :func:`gcs_tools.runners.plan.upload_samples` drops them (the autopilot holds
+the first uploaded sample until then); :func:`upload_trajectory` sends what it keeps.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ import time
 from collections.abc import Callable
 
 from gcs_tools.link import PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode
-from gcs_tools.scenario_flight import upload_samples
 
 TELEMETRY_IDS = {
     "LOCAL_POSITION_NED": mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
@@ -142,35 +141,17 @@ def wait_mode(link: GcsLink, armed: bool, mode: str, timeout_s: float = 3.0) -> 
         ) from None
 
 
-def upload_trajectory(
-    link: GcsLink,
-    t_s,
-    position_ned_m,
-    velocity_ned_m_s=None,
-    acceleration_ned_m_s2=None,
-    yaw_rad=None,
-    *,
-    t0_s: float,
-    now_s: float,
-    progress: Callable[[int, int], None] | None = None,
-) -> tuple[int, float]:
-    """Upload samples ``x_d(t)`` executed at autopilot time ``t0_s + t`` [s].
+def upload_trajectory(link: GcsLink, samples, progress: Callable[[int, int], None] | None = None) -> tuple[int, float]:
+    """Send ``samples`` (a :class:`gcs_tools.runners.plan.UploadSamples`: already on the
+    autopilot's millisecond grid, as the message carries them) as SET_POSITION_TARGET_LOCAL_NED.
 
-    Times become integer milliseconds; samples not strictly after ``now`` (the autopilot would
-    take them as live setpoints) or repeating a millisecond are dropped.
-    Returns (samples sent, autopilot time of the first one [s]). LinkError when nothing is left.
+    Returns (samples sent, autopilot time of the first one [s]). LinkError when the autopilot
+    rejects one (its STATUSTEXT).
     """
-    try:
-        up = upload_samples(
-            t_s, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad, t0_s=t0_s, now_s=now_s
-        )
-    except ValueError as exc:
-        raise LinkError(str(exc)) from None
-    ms, pos, vel, acc, yaw = up
-    idx = range(len(ms))
+    ms, pos, vel, acc, yaw = samples
 
     def gen():
-        for i in idx:
+        for i in range(len(ms)):
             yield link.setpoint_msg(
                 int(ms[i]), pos[i], None if vel is None else vel[i], None if acc is None else acc[i], float(yaw[i])
             )
