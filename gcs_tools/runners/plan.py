@@ -44,7 +44,7 @@ from autopilot.laws.trajectory import Trajectory
 #   counts as begun on the ground, and paper-2a-realistic's 80 deg tilt in its first second (the
 #   paper's law, every time) would end the run.
 SCENARIO_PARAMS: dict[str, int] = {"LEE_LIMITS": 0, "PID_ACC_LIMITS": 0, "FD_ACT": 0}
-UPLOAD_TAIL_S = 1.0  # x_d(t) uploaded this long past the scenario's end (the last rows' reference)
+UPLOAD_TAIL_S = 1.0  # a hold point's last sample this long past the scenario's end (trajectory_samples)
 
 
 class UploadSamples(NamedTuple):
