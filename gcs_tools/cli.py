@@ -38,7 +38,6 @@ from typing import TextIO
 
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from gcs_tools.commands._common import (
-    EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
     UsageError,
@@ -47,7 +46,7 @@ from gcs_tools.commands._common import (
     parse_params,
     positive_float,
 )
-from gcs_tools.commands.scenario_compare import controller_list, fly_controllers
+from gcs_tools.commands.scenario_compare import controller_list, fly_controllers, fly_runs
 from gcs_tools.commands.scenario_mavlink import scenario_controllers
 
 PROG = "sitl-gcs"
@@ -150,12 +149,7 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
     if len(controllers) > 1 and args.report is None:
         raise UsageError("several controllers (--all or --controller a,b,...) need --report DIR")
     if len(controllers) > 1:
-
-        def fly(scenario, controller, sub, label):
-            log, _ = _run_one(scenario, controller, args, params, err, label)
-            write_report(log, scenario, sub, plots=not args.no_plots, csv=args.csv)
-            return log
-
+        fly = _fly_and_report(args, params, err)
         return fly_controllers(scenario, controllers, args.report, fly, out, err, plots=not args.no_plots)
     controller = controllers[0]
     log, _ = _run_one(scenario, controller, args, params, err, f"{scenario.name} / {controller}")
@@ -167,35 +161,25 @@ def cmd_scenario(args, out: TextIO, err: TextIO) -> int:
 
 
 def _run_all(args, params, out: TextIO, err: TextIO) -> int:
-    from gcs_tools.report import write_comparison, write_report
+    """--all in process: every scenario with every controller (or ``--controller``'s)."""
     from gcs_tools.runners.mavlink import ALL_SCENARIOS, load
 
-    root: Path = args.report
-    controllers = args.controller or CONTROLLER_NAMES
     scenarios = [load(name, args.duration) for name in ALL_SCENARIOS]
-    runs, failed = [], []
-    total = len(scenarios) * len(controllers)
-    t_all = time.perf_counter()
-    k = 0
-    for scenario in scenarios:
-        for controller in controllers:
-            k += 1
-            label = f"[{k}/{total}] {scenario.name} / {controller}"
-            try:
-                log, wall = _run_one(scenario, controller, args, params, err, label)
-            except Exception as exc:  # one failed run must not lose the others' reports
-                err.write(f"{label}: FAILED: {type(exc).__name__}: {exc}\n")
-                failed.append((scenario.name, controller, f"{type(exc).__name__}: {exc}"))
-                continue
-            sub = root / scenario.name / controller
-            write_report(log, scenario, sub, plots=not args.no_plots, csv=args.csv)
-            runs.append((scenario, controller, log, sub, wall))
-    paths = write_comparison(
-        runs, root, failed=failed, plots=not args.no_plots, wall_time_s=time.perf_counter() - t_all
-    )
-    out.write(f"comparison: {paths['summary']}\n")
-    err.write(f"all runs: {time.perf_counter() - t_all:.1f} s wall\n")
-    return EXIT_FAILED if failed else EXIT_OK
+    runs = [(sc, c) for sc in scenarios for c in (args.controller or CONTROLLER_NAMES)]
+    return fly_runs(runs, args.report, _fly_and_report(args, params, err), out, err, plots=not args.no_plots,
+                    diverged_fails=False)  # fmt: skip
+
+
+def _fly_and_report(args, params, err: TextIO):
+    """``fly`` for :func:`gcs_tools.commands.scenario_compare.fly_runs`: one run in process, its report."""
+    from gcs_tools.report import write_report
+
+    def fly(scenario, controller, sub, label):
+        log, _ = _run_one(scenario, controller, args, params, err, label)
+        write_report(log, scenario, sub, plots=not args.no_plots, csv=args.csv)
+        return log
+
+    return fly
 
 
 def build_parser() -> argparse.ArgumentParser:

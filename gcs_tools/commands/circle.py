@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from typing import TextIO
 
 import numpy as np
@@ -45,6 +44,7 @@ from gcs_tools.commands._common import (
 from gcs_tools.link import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2
 from gcs_tools.link.tables import Track
 from gcs_tools.link.watch import VehicleWatch
+from gcs_tools.runners.plan import upload_samples  # with the module: ~0.6 s of imports in run() = a stale centre
 
 TRACK_FAIL_FRACTION = 0.5  # mean path error over the circle's second half, in radii, that fails it
 
@@ -164,7 +164,6 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
         from gcs_tools.circle_path import circle_path
         from gcs_tools.link.flight import SimulatorPause, autopilot_time_s, enter_offboard, upload_trajectory, wait_mode
-        from gcs_tools.runners.plan import upload_samples
 
         def say(text):
             err.write(f"circle: {text}\n")
@@ -229,7 +228,7 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                         )  # fmt: skip
                     except ValueError as exc:
                         raise LinkError(str(exc)) from None
-                    n, _ = upload_trajectory(link, samples, progress=_progress(say))
+                    n, _ = upload_trajectory(link, samples, progress=_progress(say, link.clock))
                     say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
                     enter_offboard(link)
                     pause.resume()
@@ -263,13 +262,14 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     return guarded("circle", body, out, err)
 
 
-def _progress(say, every_s: float = 1.0):
-    """An upload progress callback that says ``uploading: n / total samples`` at most every ``every_s``."""
-    next_at = [time.monotonic() + every_s]
+def _progress(say, clock, every_s: float = 1.0):
+    """An upload progress callback that says ``uploading: n / total samples`` at most every
+    ``every_s`` of ``clock`` (the link's wall clock)."""
+    next_at = [clock() + every_s]
 
     def progress(n: int, total: int) -> None:
-        if n < total and time.monotonic() >= next_at[0]:
-            next_at[0] = time.monotonic() + every_s
+        if n < total and clock() >= next_at[0]:
+            next_at[0] = clock() + every_s
             say(f"uploading: {n} / {total} samples")
 
     return progress
@@ -288,7 +288,7 @@ def _then(link, then: str, end_point, out: TextIO) -> None:
 
 
 def _follow(link, t0, t_end, center, radius, say, watch) -> None:
-    next_report = time.monotonic() + 1.0
+    next_report = link.clock() + 1.0
     while True:
         link.pump(0.05)
         watch.check()
@@ -296,8 +296,8 @@ def _follow(link, t0, t_end, center, radius, say, watch) -> None:
         t = lp.time_boot_ms * 1e-3 if lp is not None else t0
         if t >= t_end:
             return
-        if time.monotonic() > next_report and lp is not None:
-            next_report = time.monotonic() + 1.0
+        if link.clock() > next_report and lp is not None:
+            next_report = link.clock() + 1.0
             say(
                 f"t = {t - t0:6.2f} s  path error {path_distance((lp.x, lp.y, lp.z), center, radius):.3f} m  "
                 f"speed {math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2):.2f} m/s"
@@ -312,7 +312,7 @@ def _stream(link, traj, args, say, center, watch):
     t0, t_end = now, now + traj.t_end_s
     entered = False
     sent = 0
-    next_report = time.monotonic() + 1.0
+    next_report = link.clock() + 1.0
     while True:
         watch.check()
         lp = link.get("LOCAL_POSITION_NED", link.autopilot)
@@ -327,8 +327,8 @@ def _stream(link, traj, args, say, center, watch):
             wait_mode(link, True, "OFFBOARD", 3.0)
             entered = True
         link.pump(period)
-        if time.monotonic() > next_report and lp is not None:
-            next_report = time.monotonic() + 1.0
+        if link.clock() > next_report and lp is not None:
+            next_report = link.clock() + 1.0
             say(
                 f"t = {t - t0:6.2f} s  path error "
                 f"{path_distance((lp.x, lp.y, lp.z), center, args.radius):.3f} m  "

@@ -140,10 +140,10 @@ def _show(monitor: FleetMonitor, fleet: Fleet, args, out: TextIO) -> None:
     """The status lines until ``--duration`` (or an interrupt)."""
     tty = hasattr(out, "isatty") and out.isatty()
     period = 1.0 / args.refresh if tty else 1.0
-    end = math.inf if args.duration is None else time.monotonic() + args.duration
+    end = math.inf if args.duration is None else monitor.clock() + args.duration
     shown = 0
-    while time.monotonic() < end:
-        monitor.pump(min(period, max(0.0, end - time.monotonic())))
+    while monitor.clock() < end:
+        monitor.pump(min(period, max(0.0, end - monitor.clock())))
         lines = monitor.lines(fleet.exited())
         if tty:  # back to the first line of the block, each line cleared and rewritten
             out.write((f"\x1b[{shown}F" if shown else "") + "".join(f"\x1b[2K{line}\n" for line in lines))

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from pathlib import Path
 from typing import TextIO
 
@@ -60,11 +59,11 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                 pass
             if args.rate:
                 request_high_rate(link, args.rate)
-            end = math.inf if args.duration is None else time.monotonic() + args.duration
+            end = math.inf if args.duration is None else link.clock() + args.duration
             err.write(f"recording to {path} ({'Ctrl-C' if args.duration is None else f'{args.duration:g} s'})\n")
             try:
-                while time.monotonic() < end:
-                    link.pump(min(0.2, max(0.0, end - time.monotonic())))
+                while link.clock() < end:
+                    link.pump(min(0.2, max(0.0, end - link.clock())))
             except KeyboardInterrupt:
                 pass
             n = link.tlog.messages

@@ -27,19 +27,21 @@ def controller_list(text: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(names))
 
 
-def fly_controllers(scenario, controllers, root: Path, fly: Callable, out: TextIO, err: TextIO, *,
-                    plots: bool) -> int:  # fmt: skip
-    """Fly ``scenario`` with each controller (``fly(scenario, controller, report_dir, label)`` ->
-    run log, its report written there), then write the comparison into ``root``. Exit 1 when a
-    run raised or diverged (the others' reports are kept)."""
+def fly_runs(runs_to_fly, root: Path, fly: Callable, out: TextIO, err: TextIO, *, plots: bool,
+             diverged_fails: bool = True, clock: Callable[[], float] = time.perf_counter) -> int:  # fmt: skip
+    """Fly each (scenario, controller) of ``runs_to_fly`` (``fly(scenario, controller, report_dir,
+    label)`` -> run log, its report written there), then write the comparison into ``root``. Exit
+    1 when a run raised, or (``diverged_fails``) diverged; the others' reports are kept. ``clock``:
+    the wall time of each run and of all."""
     from gcs_tools.report import write_comparison
 
+    runs_to_fly = list(runs_to_fly)
     runs, failed = [], []
-    t_all = time.perf_counter()
-    for k, controller in enumerate(controllers, 1):
-        label = f"[{k}/{len(controllers)}] {scenario.name} / {controller}"
+    t_all = clock()
+    for k, (scenario, controller) in enumerate(runs_to_fly, 1):
+        label = f"[{k}/{len(runs_to_fly)}] {scenario.name} / {controller}"
         sub = root / scenario.name / controller
-        t0 = time.perf_counter()
+        t0 = clock()
         try:
             log = fly(scenario, controller, sub, label)
         except KeyboardInterrupt:
@@ -48,10 +50,18 @@ def fly_controllers(scenario, controllers, root: Path, fly: Callable, out: TextI
             err.write(f"{label}: FAILED: {type(exc).__name__}: {exc}\n")
             failed.append((scenario.name, controller, f"{type(exc).__name__}: {exc}"))
             continue
-        runs.append((scenario, controller, log, sub, time.perf_counter() - t0))
-    paths = write_comparison(runs, root, failed=failed, plots=plots, wall_time_s=time.perf_counter() - t_all)
+        runs.append((scenario, controller, log, sub, clock() - t0))
+    wall_s = clock() - t_all
+    paths = write_comparison(runs, root, failed=failed, plots=plots, wall_time_s=wall_s)
     out.write(f"comparison: {paths['summary']}\n")
+    err.write(f"all runs: {wall_s:.1f} s wall\n")
     diverged = [c for _, c, log, _, _ in runs if log.diverged]
     if diverged:
         err.write(f"diverged: {', '.join(diverged)}\n")
-    return EXIT_FAILED if failed or diverged else EXIT_OK
+    return EXIT_FAILED if failed or (diverged_fails and diverged) else EXIT_OK
+
+
+def fly_controllers(scenario, controllers, root: Path, fly: Callable, out: TextIO, err: TextIO, *,
+                    plots: bool) -> int:  # fmt: skip
+    """:func:`fly_runs` of ``scenario`` with each controller (a diverged run fails the command)."""
+    return fly_runs([(scenario, c) for c in controllers], root, fly, out, err, plots=plots)

@@ -12,7 +12,6 @@ scenario with each (:mod:`gcs_tools.commands.scenario_compare`). ``run_one``, ``
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 from typing import TextIO
 
@@ -87,18 +86,8 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
             return say
 
         if args.name and len(controllers) > 1:
-            from gcs_tools.commands.scenario_compare import fly_controllers
-
-            def fly(scenario, controller, sub, label):
-                log, _ = run_one(
-                    scenario, controller, report_dir=sub, rate_hz=args.rate, speed=args.speed, params=params,
-                    plots=not args.no_plots, progress=progress(label),
-                    signing_key_file=getattr(args, "signing_key", None),
-                )  # fmt: skip
-                return log
-
             scenario = load(args.name, args.duration)
-            return fly_controllers(scenario, controllers, args.report, fly, out, err, plots=not args.no_plots)
+            return _run_all(args, params, out, err, progress, (scenario,), controllers, diverged_fails=True)
         if not args.all:
             from gcs_tools.report import brief_lines
 
@@ -130,46 +119,23 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     return guarded("scenario", body, out, err)
 
 
-def _run_all(args, params, out, err, progress) -> int:
-    from gcs_tools.report import write_comparison
+def _run_all(args, params, out, err, progress, scenarios=None, controllers=None, diverged_fails=False) -> int:
+    """Each of ``scenarios`` (default: every one, ``--all``) with each of ``controllers`` (default:
+    ``--controller``'s, else every one), through the processes, and their comparison."""
+    from gcs_tools.commands.scenario_compare import fly_runs
 
-    root: Path = args.report
-    controllers = args.controller or CONTROLLER_NAMES
-    runs, failed = [], []
-    t_all = time.perf_counter()
-    total = len(ALL_SCENARIOS) * len(controllers)
-    k = 0
-    for name in ALL_SCENARIOS:
-        scenario = load(name, args.duration)
-        for controller in controllers:
-            k += 1
-            label = f"[{k}/{total}] {scenario.name} / {controller}"
-            sub = root / scenario.name / controller
-            t0 = time.perf_counter()
-            try:
-                log, _ = run_one(
-                    scenario,
-                    controller,
-                    report_dir=sub,
-                    rate_hz=args.rate,
-                    speed=args.speed,
-                    params=params,
-                    plots=not args.no_plots,
-                    progress=progress(label),
-                    signing_key_file=getattr(args, "signing_key", None),
-                )
-            except KeyboardInterrupt:
-                raise
-            except Exception as exc:  # one failed run must not lose the others' reports
-                err.write(f"{label}: FAILED: {exc}\n")
-                failed.append((scenario.name, controller, str(exc)))
-                continue
-            runs.append((scenario, controller, log, sub, time.perf_counter() - t0))
-    paths = write_comparison(
-        runs, root, failed=failed, plots=not args.no_plots, wall_time_s=time.perf_counter() - t_all
-    )
-    out.write(f"comparison: {paths['summary']}\n")
-    return EXIT_FAILED if failed else EXIT_OK
+    def fly(scenario, controller, sub, label):
+        log, _ = run_one(
+            scenario, controller, report_dir=sub, rate_hz=args.rate, speed=args.speed, params=params,
+            plots=not args.no_plots, progress=progress(label), signing_key_file=getattr(args, "signing_key", None),
+        )  # fmt: skip
+        return log
+
+    controllers = controllers or args.controller or CONTROLLER_NAMES
+    if scenarios is None:
+        scenarios = [load(name, args.duration) for name in ALL_SCENARIOS]
+    runs = [(sc, c) for sc in scenarios for c in controllers]
+    return fly_runs(runs, args.report, fly, out, err, plots=not args.no_plots, diverged_fails=diverged_fails)
 
 
 __all__ = ["add_mavlink_arguments", "run", "run_one", "load", "ALL_SCENARIOS"]

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from typing import TextIO
 
 from gcs_tools.commands._common import EXIT_OK, add_connect, guarded, open_link, positive_float
@@ -27,7 +26,7 @@ def sim_state(link, now_s: float | None = None) -> str:
     seen = getattr(link, "_sim_hb_wall", None)
     if seen is None:
         return ""
-    now_s = time.monotonic() if now_s is None else now_s
+    now_s = link.clock() if now_s is None else now_s
     if now_s - seen > SIM_SILENT_S:
         return "NO SIM"
     hb = link.get("HEARTBEAT", link.simulator)
@@ -59,7 +58,7 @@ def status_line(link, now_s: float | None = None) -> str:
 def _track_named(link):
     def handler(msg):
         if msg.get_type() == "HEARTBEAT" and (msg.get_srcSystem(), msg.get_srcComponent()) == link.simulator:
-            link._sim_hb_wall = time.monotonic()
+            link._sim_hb_wall = link.clock()
         elif msg.get_type() == "NAMED_VALUE_FLOAT":
             name = str(msg.name).rstrip("\x00")
             src = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -89,11 +88,11 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         with open_link(args, "telemetry", err) as link:
             _track_named(link)
             tty = hasattr(out, "isatty") and out.isatty()
-            end = math.inf if args.duration is None else time.monotonic() + args.duration
+            end = math.inf if args.duration is None else link.clock() + args.duration
             try:
                 seen = len(link.statustexts)
-                while time.monotonic() < end:
-                    link.pump(min(1.0 / args.refresh, max(0.0, end - time.monotonic())))
+                while link.clock() < end:
+                    link.pump(min(1.0 / args.refresh, max(0.0, end - link.clock())))
                     for comp, _sev, text, _id in link.statustexts.since(seen):  # the vehicle's messages
                         if comp in (link.autopilot[1], link.simulator[1]):
                             out.write(("\r\x1b[2K" if tty else "") + f"[{comp}] {text}\n")

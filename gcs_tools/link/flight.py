@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import signal
-import time
 from collections.abc import Callable
 
 from gcs_tools.link import PX4_MAIN_OFFBOARD, GcsLink, LinkError, mavlink2, mode_name, px4_mode
@@ -32,7 +31,7 @@ INTERVAL_MARGIN = 0.975
 
 def autopilot_time_s(link: GcsLink, timeout_s: float = 2.0) -> float:
     """The autopilot's clock [s] (simulated time in lockstep), from a TIMESYNC round trip."""
-    ts1 = int(time.monotonic_ns() & 0x7FFFFFFFFFFFFFFF)
+    ts1 = int(link.clock() * 1e9) & 0x7FFFFFFFFFFFFFFF  # a nonce the answer echoes
     for _ in range(4):
         link._send(link.mav.timesync_encode(0, ts1))
         try:

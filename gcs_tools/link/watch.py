@@ -84,25 +84,23 @@ def wait_until(
     on a watched problem, or when ``budget_sim_s`` of simulated time (the vehicle's clock, judged
     on its LOCAL_POSITION_NED stamps) or ``wall_cap_s`` of wall time (a paused simulator) passed
     first (``expect_armed``: a disarmed vehicle is a failure). Returns the last position."""
-    import time
-
     link = watch.link
     lp = local_position(link)
     t_start = None if lp is None else lp.time_boot_ms * 1e-3
-    wall_end = time.monotonic() + wall_cap_s
+    wall_end = link.clock() + wall_cap_s
     while True:
         link.pump(0.05)
         watch.check(expect_armed)
         lp = local_position(link)
         if lp is None:
-            if time.monotonic() > wall_end:
+            if link.clock() > wall_end:
                 watch.fail(f"{what}: no LOCAL_POSITION_NED from the vehicle")
             continue
         if t_start is None:
             t_start = lp.time_boot_ms * 1e-3
         if arrived(lp):
             return lp
-        if lp.time_boot_ms * 1e-3 - t_start > budget_sim_s or time.monotonic() > wall_end:
+        if lp.time_boot_ms * 1e-3 - t_start > budget_sim_s or link.clock() > wall_end:
             watch.fail(
                 f"{what}: not there after {lp.time_boot_ms * 1e-3 - t_start:.1f} s; the vehicle is at N E D "
                 f"[{lp.x:+.2f} {lp.y:+.2f} {lp.z:+.2f}] m"

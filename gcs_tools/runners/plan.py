@@ -27,7 +27,6 @@ from typing import NamedTuple
 import numpy as np
 
 from autopilot.laws import trajectory_shapes as shapes
-from autopilot.laws.controllers.registry import ctrl_type_of
 from autopilot.laws.trajectory import Trajectory
 
 # What a scenario run sets before the user's parameters (``--param``), both ways (in process and
@@ -157,6 +156,7 @@ class ScenarioPlan:
         EST_* matching the sensors before EST_TYPE (its reset reads them); EST_TYPE (skipped on a
         fresh autopilot when it is its default 0, the truth); last the user's ``params``, which win.
         """
+        from autopilot.laws.controllers.registry import ctrl_type_of  # the controllers: a heavy import
         from gcs_tools.estimator_match import estimator_params
         from simulator.scenario import EST_TYPES
 
