@@ -11,7 +11,6 @@ file), :mod:`~gcs_tools.sweep.keys` (where a swept value goes), :mod:`~gcs_tools
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 from typing import TextIO
 
@@ -52,7 +51,7 @@ def run_sweep(
     where = scheduler or ("this process, serially" if workers == 0 else f"LocalCluster, {workers} worker(s)")
     err.write(f"sweep {spec.name}: {len(tasks)} runs ({len(tasks) - len(todo)} already in {out}) on {where}\n")
     progress = Progress(f"sweep {spec.name}", len(tasks), len(tasks) - len(todo), err)
-    t0 = time.perf_counter()
+    t0 = progress.clock()
     log.start(resume)
     interrupted = None
     try:
@@ -63,7 +62,7 @@ def run_sweep(
     finally:
         log.close()
         progress.finish()
-    wall = time.perf_counter() - t0
+    wall = progress.clock() - t0
     rows = build_rows(tasks, log.read(), spec.success)
     paths = write_tables(rows, spec.swept_keys, out)
     history_path = out / "sweep.json"
