@@ -66,15 +66,20 @@ def test_status_lines_name_mode_armed_position_battery_and_link():
     assert _monitor([{}]).lines()[0] == "sys   1 (i0)  starting (4 s)"
 
 
-def test_on_a_terminal_the_block_is_rewritten_in_place(monkeypatch):
+def test_on_a_terminal_the_block_is_rewritten_in_place():
     class Tty(io.StringIO):
         def isatty(self):
             return True
 
     m = _monitor([{}, {}])
     m.pump = lambda s: None
-    ticks = iter([0.0, 0.0, 0.1, 0.1, 0.2, 0.2, 9.0, 9.0, 9.0])
-    monkeypatch.setattr(fleet_cmd.time, "monotonic", lambda: next(ticks))
+    now = [0.0]
+
+    def clock():  # the monitor's clock, which _show reads: 50 ms further at each reading
+        now[0] += 0.05
+        return now[0]
+
+    m.clock = clock
     out = Tty()
     fleet_cmd._show(m, SimpleNamespace(exited=dict), SimpleNamespace(refresh=10.0, duration=1.0), out)
     text = out.getvalue()
