@@ -1,5 +1,5 @@
 """The runner through the processes: a scenario flown by ``sitl-sim`` + ``sitl-autopilot`` over
-MAVLink (``sitl-gcs scenario NAME --mavlink``, ``sitl-gcs sweep --through-processes``).
+MAVLink (``sitl-gcs scenario NAME``, ``sitl-gcs sweep --through-processes``).
 
 :func:`run_one` without ``attach_url``: start ``sitl-sim --scenario FILE`` (paused at simulated
 time 0 before the autopilot exists, see :mod:`gcs_tools.processes`) and ``sitl-autopilot`` as
