@@ -13,6 +13,7 @@ import faulthandler
 import signal
 import socket
 import sys
+import time
 
 from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES, ctrl_type_of
 from autopilot.laws.types import OutputKind
@@ -84,7 +85,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the parameters here at exit and on MAV_CMD_PREFLIGHT_STORAGE param1=1",
     )
     p.add_argument(
-        "--controller", choices=sorted(CTRL_TYPE_NAMES.values()), help="controller (sets CTRL_TYPE; default: CTRL_TYPE)"
+        "--controller",
+        metavar="NAME|MODULE:CLASS",
+        help=f"controller (sets CTRL_TYPE; default: CTRL_TYPE): one of {', '.join(sorted(CTRL_TYPE_NAMES.values()))}, "
+        "an installed plugin's name (entry points of difftraj_sitl.controllers) or package.module:Class "
+        "(docs/plugins.md)",
     )
     p.add_argument(
         "--output",
@@ -152,6 +157,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     # imports here so that --help stays fast
     from autopilot.core import Autopilot
+    from autopilot.laws.controllers import plugins
     from autopilot.laws.model import load_model
     from autopilot.loop import Runner, SystemClock
     from autopilot.mavlink.node import AutopilotNode
@@ -185,12 +191,14 @@ def main(argv=None) -> int:
         )
         return 2
     try:
+        plugins.load_entry_points()  # before the parameter table: plugins' PARAMS and codes are in it
+        controller = plugins.resolve(args.controller) if args.controller else None
         vehicle = load_model(args.vehicle or DEFAULT_VEHICLE)
         params = make_param_store()
         if args.params:
             params.load_yaml(args.params)
-        if args.controller:
-            params.set("CTRL_TYPE", ctrl_type_of(args.controller))
+        if controller:
+            params.set("CTRL_TYPE", ctrl_type_of(controller))
         autopilot = Autopilot(
             vehicle,
             params,
@@ -200,6 +208,7 @@ def main(argv=None) -> int:
             home_alt_amsl_m=args.home[2],
             params_file=args.params,
             save_file=args.save_params,
+            clock=time.perf_counter,
         )
     except (ConfigError, ParamError, ValueError, OSError) as exc:
         print(f"sitl-autopilot: {exc}", file=sys.stderr)

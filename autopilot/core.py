@@ -55,6 +55,7 @@ import numpy as np
 
 from autopilot.estimation.estimator import Estimator
 from autopilot.estimation.samples import imu_sample
+from autopilot.laws.contained import ContainedController
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from autopilot.laws.flight_stack import build_flight_stack
 from autopilot.laws.model import VehicleModel
@@ -63,7 +64,7 @@ from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
 from autopilot.vehicle.attitude_offboard import inner_target
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import Decision, FlightState, Level, Mode, Outcome
-from autopilot.vehicle.failsafes import LAND, RTL, BatteryFailsafe, BatteryReport
+from autopilot.vehicle.failsafes import FAILSAFE_PREFIX, LAND, RTL, BatteryFailsafe, BatteryReport
 from sitl_common.hil import FLAG_IDEAL_WRENCH, FLAG_LOCKSTEP, FLAG_ROTOR_SPEEDS, N_CONTROLS
 from sitl_common.params import ParamError, ParamStore
 
@@ -86,6 +87,8 @@ class Autopilot:
         output_kind: 'motors' or 'ideal-wrench'.
         lockstep: simulated time drives the clock (True) or the wall clock does.
         params_file / save_file: for MAV_CMD_PREFLIGHT_STORAGE read (0) / write (1).
+        clock: wall seconds (injected; e.g. ``time.perf_counter``) timing a plugin controller's
+            calls against the control period (``autopilot.laws.contained``); None: not timed.
     """
 
     def __init__(
@@ -100,6 +103,7 @@ class Autopilot:
         params_file: str | None = None,
         save_file: str | None = None,
         warm_up: bool = True,
+        clock=None,
     ):
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"rate must be a positive number of Hz, got {rate_hz}")
@@ -113,7 +117,8 @@ class Autopilot:
         self.params_file = params_file
         self.save_file = save_file
         self.commander = Commander(params, self.period_s, home_alt_amsl_m)
-        self.stack = build_flight_stack(self.vehicle, params, None, self.output_kind, dt_s=self.period_s)
+        self.clock = clock
+        self.stack = self._build_stack()
         self.state: VehicleState | None = None
         self.command: ActuatorCommand | None = None  # the last command while flying
         self.now_s = 0.0
@@ -140,6 +145,9 @@ class Autopilot:
         self._apply_est_type(force=True)
         if warm_up:
             self.warm_up()
+
+    def _build_stack(self):
+        return build_flight_stack(self.vehicle, self.params, None, self.output_kind, self.period_s, self.clock)
 
     def warm_up(self) -> None:
         """Run every controller once on a dummy hover so that all kernels are compiled (numba)
@@ -334,6 +342,9 @@ class Autopilot:
             if self.stats["control_errors"] in (1, 10, 100, 1000):
                 self.commander.events.append((Level.ERROR, f"control step failed: {exc}"[:120]))
             return
+        ctrl = self.stack.controller
+        if isinstance(ctrl, ContainedController) and ctrl.fault is not None and not ctrl.fault_reported:
+            self._plugin_failed(ctrl, st)
         self.command = cmd
         if cmd.motor_speeds_rad_s is not None:
             speeds = cmd.motor_speeds_rad_s.tolist()
@@ -341,6 +352,16 @@ class Autopilot:
         else:
             tau = cmd.torque_frd_nm
             self.controls = (float(cmd.thrust_n), float(tau[0]), float(tau[1]), float(tau[2])) + _ZERO_CONTROLS[4:]
+
+    def _plugin_failed(self, ctrl: ContainedController, st: VehicleState) -> None:
+        """A plugin controller failed (``laws.contained``): this period held its last good
+        command; say so (the exception's class, not its text) and land on the fallback, as the
+        failsafes land."""
+        ctrl.fault_reported = True
+        self.stats["control_errors"] += 1
+        text = f"{FAILSAFE_PREFIX}controller {ctrl.name} {ctrl.fault}; landing on {ctrl.fallback.name}"
+        self.commander.events.append((Level.CRITICAL, text[:200]))
+        self.commander.land(self.now_s, st)
 
     # ------------------------------------------------------------------ battery
     def on_battery(self, report: BatteryReport, wall_s: float) -> None:
@@ -394,7 +415,7 @@ class Autopilot:
             if name is not None:
                 return
         if name is None or name == "CTRL_TYPE":
-            self.stack = build_flight_stack(self.vehicle, self.params, None, self.output_kind, dt_s=self.period_s)
+            self.stack = self._build_stack()
             self._flying = False
         elif name == "CTRL_MASS":
             ctrl.model = dataclasses.replace(ctrl.model, mass_kg=float(self.params["CTRL_MASS"]))

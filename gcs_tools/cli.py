@@ -80,7 +80,8 @@ def _add_scenario(sub) -> None:
         type=controller_list,
         default=None,
         metavar="C[,C...]|all",
-        help=f"controller(s): one or more of {', '.join(CONTROLLER_NAMES)} separated by commas, or all "
+        help=f"controller(s): one or more of {', '.join(CONTROLLER_NAMES)}, a plugin's name or "
+        "package.module:Class (docs/plugins.md) separated by commas, or all "
         "(default: paper; with --all: every controller); several fly one after the other into one comparison "
         "(needs --report DIR)",
     )

@@ -30,7 +30,8 @@ import numpy as np
 
 import simulator.hil_values as hv
 from autopilot.core import Autopilot
-from autopilot.laws.controllers.registry import CONTROLLER_NAMES, ctrl_type_of
+from autopilot.laws.controllers import plugins
+from autopilot.laws.controllers.registry import ctrl_type_of
 from autopilot.laws.model import VehicleModel
 from autopilot.mavlink.hil import HilDecoder
 from autopilot.mavlink.modes import MAV_SEVERITY, base_mode
@@ -109,9 +110,11 @@ def _check_rates(control_rate_hz: float, physics_rate_hz: float) -> None:
 
 
 def prepare(scenario: Scenario, controller: str, control_rate_hz: float, physics_rate_hz: float,
-            params: Mapping[str, float] | None, vehicle: VehicleConfig) -> tuple[Session, Autopilot]:  # fmt: skip
+            params: Mapping[str, float] | None, vehicle: VehicleConfig,
+            clock: Callable[[], float] | None = None) -> tuple[Session, Autopilot]:  # fmt: skip
     """The simulator session at the scenario's start and the autopilot, disarmed, with its
-    parameters (CTRL_TYPE = ``controller``, then ``params``) set as a ground station sets them."""
+    parameters (CTRL_TYPE = ``controller``, then ``params``) set as a ground station sets them;
+    ``clock`` times a plugin controller's calls (``autopilot.laws.contained``)."""
     try:
         est_type = EST_TYPES[scenario.estimator]  # the scenario's, unless params override it
         est = estimator_params(scenario)  # the EKF told what the sensors are (gcs_tools.estimator_match)
@@ -129,7 +132,7 @@ def prepare(scenario: Scenario, controller: str, control_rate_hz: float, physics
     try:
         ap = Autopilot(
             VehicleModel.from_config(vehicle), store, rate_hz=control_rate_hz, output_kind=scenario.actuator,
-            warm_up=False, home_alt_amsl_m=DEFAULT_HOME[2],  # as sitl-autopilot's default --home
+            warm_up=False, home_alt_amsl_m=DEFAULT_HOME[2], clock=clock,  # as sitl-autopilot's default --home
         )  # fmt: skip
     except ValueError as exc:
         raise RunError(f"cannot build the flight stack: {exc}") from None
@@ -201,7 +204,8 @@ def run_scenario(
 
     Args:
         scenario: a :class:`Scenario`, or a name / path for :func:`load_scenario`.
-        controller: one of :data:`autopilot.laws.controllers.registry.CONTROLLER_NAMES`.
+        controller: a controller name (the built-ins, installed plugins) or a plugin's
+            ``package.module:Class`` (``autopilot.laws.controllers.plugins``).
         control_rate_hz: control (and exchange) rate [Hz]; the paper's dt is its period.
         physics_rate_hz: RK4 rate [Hz], an integer multiple of ``control_rate_hz``.
         params: autopilot parameter overrides (MAVLink names, e.g. ``{'PAP_KP': 2.0}``).
@@ -215,12 +219,14 @@ def run_scenario(
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    if controller not in CONTROLLER_NAMES:
-        raise RunError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLER_NAMES)}")
+    try:
+        controller = plugins.resolve(controller)
+    except ValueError as exc:
+        raise RunError(str(exc)) from None
     _check_rates(control_rate_hz, physics_rate_hz)
     if vehicle is None or isinstance(vehicle, (str, Path)):
         vehicle = load_vehicle(DEFAULT_VEHICLE if vehicle is None else vehicle)
-    session, ap = prepare(scenario, controller, control_rate_hz, physics_rate_hz, params, vehicle)
+    session, ap = prepare(scenario, controller, control_rate_hz, physics_rate_hz, params, vehicle, clock)
     hil = InMemoryHil(estimating=ap.estimating)
     take_off_into_scenario(session, ap, hil, scenario)
     t0_s = session.hold_end_s  # the scenario's t = 0 in simulated time (after the pre-roll)

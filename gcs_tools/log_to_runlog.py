@@ -285,9 +285,9 @@ def tlog_to_runlog(
     meta["geofence_breaches"] = [[t - t_offset_s, why] for t, why in breaches]
     meta["failsafes"] = [[t - t_offset_s, what] for t, what in failsafes]
     if ctrl_type is not None:
-        from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
+        from autopilot.laws.controllers.registry import ctrl_type_names
 
-        meta["controller"] = CTRL_TYPE_NAMES.get(int(ctrl_type), str(ctrl_type))
+        meta["controller"] = ctrl_type_names().get(int(ctrl_type), str(ctrl_type))
     if scenario is not None:
         meta.update(
             scenario=scenario.name,

@@ -10,13 +10,15 @@ Declares the stack's parameters ``CTRL_*``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
 from autopilot.laws.allocation import Allocator
+from autopilot.laws.contained import ContainedController
+from autopilot.laws.controllers import registry
 from autopilot.laws.controllers.base import Controller
-from autopilot.laws.controllers.registry import CONTROLLER_NAMES, CTRL_TYPE_NAMES, controller_name_for, make_controller
+from autopilot.laws.controllers.registry import controller_name_for, make_controller
 from autopilot.laws.inner_loop import InnerLoop, InnerTarget
 from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
@@ -27,17 +29,31 @@ from sitl_common.vehicle_config import VehicleConfig
 # The control period used when the caller gives none [s]: 250 Hz.
 DEFAULT_CONTROL_DT_S = 0.004
 
-PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(
+FALLBACK_CONTROLLER = "paper"  # flies (and lands) when a plugin controller fails (laws.contained)
+
+
+def ctrl_type_spec() -> ParamSpec:
+    """CTRL_TYPE over the controllers installed now (the built-ins and any plugins)."""
+    names = registry.ctrl_type_names()
+    return ParamSpec(
         "CTRL_TYPE",
         0,
-        min(CTRL_TYPE_NAMES),
-        max(CTRL_TYPE_NAMES),
+        min(names),
+        max(names),
         "",
-        "Controller: " + ", ".join(f"{code} = {name}" for code, name in CTRL_TYPE_NAMES.items()) + ".",
+        "Controller: " + ", ".join(f"{code} = {name}" for code, name in names.items()) + ".",
         type="int",
-        values=dict(CTRL_TYPE_NAMES),
-    ),
+        values=names,
+    )
+
+
+def stack_params() -> tuple[ParamSpec, ...]:
+    """The stack's parameters, CTRL_TYPE over the controllers installed now."""
+    return (ctrl_type_spec(), *PARAMS[1:])
+
+
+PARAMS: tuple[ParamSpec, ...] = (
+    ctrl_type_spec(),  # the built-ins' (with plugins: stack_params())
     ParamSpec(
         "CTRL_MASS",
         4.0,
@@ -63,7 +79,7 @@ _SPECS = {s.name: s for s in PARAMS}
 
 
 def _param(params: Mapping[str, float], name: str):
-    return read_param(_SPECS[name], params)
+    return read_param(ctrl_type_spec() if name == "CTRL_TYPE" else _SPECS[name], params)
 
 
 class FlightStack:
@@ -87,7 +103,8 @@ class FlightStack:
         # Laws that predict their own acceleration (Lee's Omega_c) must know whether negative
         # thrust can be realised before the first feedback arrives.
         controller.set_actuator_can_push(self.output_kind is OutputKind.IDEAL_WRENCH)
-        self.inner = InnerLoop(controller)  # the controller's attitude/rate part alone
+        # the controller's attitude/rate part alone (a plugin's: its fallback's, laws.contained)
+        self.inner = InnerLoop(controller.fallback if isinstance(controller, ContainedController) else controller)
 
     def reset(self) -> None:
         self.controller.reset()
@@ -121,6 +138,7 @@ def build_flight_stack(
     controller_name: str | None = None,
     output_kind: OutputKind | str = OutputKind.MOTORS,
     dt_s: float = DEFAULT_CONTROL_DT_S,
+    clock: Callable[[], float] | None = None,
 ) -> FlightStack:
     """The flight stack for the autopilot's :class:`VehicleModel` (or a vehicle file's contents).
 
@@ -128,13 +146,16 @@ def build_flight_stack(
     believes; the simulated mass may differ); the allocator takes the model's airframe and rotor
     speed limits. The controller is ``controller_name`` when given, else the one ``CTRL_TYPE``
     selects. Names absent from ``params`` take their declared defaults. ``dt_s`` is the control
-    period [s].
+    period [s]. A plugin controller (CTRL_TYPE >= 100) flies behind
+    :class:`~autopilot.laws.contained.ContainedController` with :data:`FALLBACK_CONTROLLER` as
+    its fallback; ``clock`` (seconds, injected: pure code reads none) times its calls.
     """
     name = controller_name if controller_name is not None else controller_name_for(_param(params, "CTRL_TYPE"))
-    if name not in CONTROLLER_NAMES:
-        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLER_NAMES)}")
+    cls = registry.controller_class(name)  # ValueError listing the known ones
     model = VehicleModel.of(vehicle).with_mass(_param(params, "CTRL_MASS"))
     _param(params, "CTRL_THR_PROJ")  # validated here so that a bad value fails before any build
     controller = make_controller(name, model, params, dt_s)
+    if registry.is_plugin(cls):
+        controller = ContainedController(controller, make_controller(FALLBACK_CONTROLLER, model, params, dt_s), clock)
     allocator = Allocator(model.airframe, model.max_speed_rad_s, model.min_speed_rad_s)
     return FlightStack(controller, allocator, output_kind)

@@ -12,18 +12,24 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TextIO
 
+from autopilot.laws.controllers import plugins
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from gcs_tools.commands._common import EXIT_FAILED, EXIT_OK
 
 
 def controller_list(text: str) -> tuple[str, ...]:
-    """argparse type: 'paper', 'paper,lee,pid' or 'all' -> the controller names, in order, once each."""
+    """argparse type: 'paper', 'paper,lee,pid' or 'all' (the built-ins) -> the controllers, in
+    order, once each. A plugin is its name (entry points) or ``package.module:Class``, kept as
+    written: the runners install it (``autopilot.laws.controllers.plugins``)."""
     names = CONTROLLER_NAMES if text.strip() == "all" else tuple(n.strip() for n in text.split(",") if n.strip())
-    bad = [n for n in names if n not in CONTROLLER_NAMES]
-    if bad or not names:
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: give one or more of {', '.join(CONTROLLER_NAMES)} separated by commas, or all"
-        )
+    usage = f"{text!r}: give one or more of {', '.join(CONTROLLER_NAMES)} or plugins separated by commas, or all"
+    if not names:
+        raise argparse.ArgumentTypeError(usage)
+    for n in names:
+        try:
+            plugins.resolve(n)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{usage} ({exc})") from None
     return tuple(dict.fromkeys(names))
 
 

@@ -30,6 +30,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TextIO
 
+from autopilot.laws.controllers import plugins
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from gcs_tools.commands._common import (
     EXIT_FAILED,
@@ -197,7 +198,7 @@ def fly(
     progress: Callable[[str], None] | None = None,
 ) -> FlightResult:
     """The flight itself (see the module docstring); the caller owns ``link`` and ``procs``."""
-    from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES
+    from autopilot.laws.controllers.registry import ctrl_type_of
     from gcs_tools.commands._flight import (
         autopilot_time_s,
         enter_offboard,
@@ -221,8 +222,7 @@ def fly(
             "MAVLink); it is the scenario's start only if sitl-sim runs it with --scenario ... --paused"
         )
         link.tlog = TlogSink(work_dir / TLOG_NAME)
-    ctrl_index = {v: k for k, v in CTRL_TYPE_NAMES.items()}[controller]
-    link.param_set("CTRL_TYPE", ctrl_index, is_int=True)
+    link.param_set("CTRL_TYPE", ctrl_type_of(controller), is_int=True)
     if not attach:  # the baselines as published (gcs_tools.scenario_flight.SCENARIO_PARAMS)
         for name, value in SCENARIO_PARAMS.items():
             link.param_set(name, value, is_int=True)
@@ -336,8 +336,10 @@ def run_one(
     from gcs_tools.report import write_report
 
     scenario = load(name_or_scenario) if isinstance(name_or_scenario, (str, Path)) else name_or_scenario
-    if controller not in CONTROLLER_NAMES:
-        raise UsageError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLER_NAMES)}")
+    try:  # a plugin's module:Class is installed here and given to the started autopilot
+        plugin_arg, controller = (controller if ":" in controller else None), plugins.resolve(controller)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     params = dict(params or {})
     tmp = None
     if report_dir is None:
@@ -364,6 +366,7 @@ def run_one(
                 truth_rate_hz=rate_hz,
                 sim_duration_s=preroll_end_s(scenario, rate_hz) + scenario.duration_s + 2.5 / rate_hz,
                 extra_autopilot_args=() if signing_key_file is None else ("--signing-key", str(signing_key_file)),
+                controller=plugin_arg,
             )
             link = start_paused(procs, progress=progress, signing_key=key)
         try:

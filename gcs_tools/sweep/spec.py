@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from autopilot.laws.controllers import plugins
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES
 from gcs_tools.metrics import METRIC_DOCS
 from gcs_tools.sweep.keys import SweepKeyError, is_param, param_name, parse_path
@@ -203,10 +204,14 @@ def _parse(top: ConfigSection, path: Path) -> SweepSpec:
     name = top.string("name")
     controllers = top.raw("controllers")
     if not isinstance(controllers, list) or not controllers:
-        _fail(top, "controllers", f"must be a non-empty list of {', '.join(CONTROLLER_NAMES)}")
+        _fail(top, "controllers", f"must be a non-empty list of {', '.join(CONTROLLER_NAMES)} or plugins")
     for c in controllers:
-        if c not in CONTROLLER_NAMES:
-            _fail(top, "controllers", f"unknown controller {c!r} (known: {', '.join(CONTROLLER_NAMES)})")
+        if not isinstance(c, str):
+            _fail(top, "controllers", f"{c!r} is not a controller name")
+        try:  # a plugin (its name, or package.module:Class) is installed here: its PARAMS are sweep keys
+            plugins.resolve(c)
+        except ValueError as exc:
+            _fail(top, "controllers", f"{c!r}: {exc}")
     if len(set(controllers)) != len(controllers):
         _fail(top, "controllers", f"lists a controller twice: {controllers}")
 
