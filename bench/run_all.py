@@ -15,6 +15,8 @@ Sections, all in one run so that ratios are measured side by side on the same (n
 - ``sweep``: ``sitl-gcs sweep``'s Dask engine: runs/s on 1 and 2 LocalCluster workers and their
   ratio, the per-task overhead against bare in-process runs, runs/s through the processes
   (:mod:`bench_sweep`).
+- ``gym``: the Gymnasium environment (:mod:`gym_env`): steps/s of one env and of vectors of 2
+  (across processes and in one), reset latency, and RotorPy's ``QuadrotorEnv`` when importable.
 
 Writes ``bench/results.json`` (machine, date, every number, the targets and whether they are
 met) and prints a table on stdout; progress lines go to stderr. ``--quick`` runs every section
@@ -43,7 +45,7 @@ for p in (str(REPO), str(BENCH)):
 from sitl_procs import progress  # noqa: E402
 
 RESULTS = BENCH / "results.json"
-SECTIONS = ("micro", "inprocess", "floor", "lockstep", "jitter", "memory", "sweep")
+SECTIONS = ("micro", "inprocess", "floor", "lockstep", "jitter", "memory", "sweep", "gym")
 LOCKSTEP_RATES_HZ = (250.0, 500.0, 1000.0)
 
 # key -> (comparison, bound, unit); a target is met when `value <op> bound`
@@ -55,6 +57,7 @@ TARGETS = {
     "realtime_max_interval_periods": ("<=", 2.0, "periods"),
     "rss_growth_mb": ("<", 5.0, "MB"),
     "sweep_speedup_2_workers": (">=", 1.7, "x"),
+    "gym_reset_ms": ("<", 10.0, "ms"),
     "sweep_task_overhead": ("<", 0.10, ""),
 }
 
@@ -75,6 +78,9 @@ FULL = {
     "sweep_task_sim_s": 15.0,
     "sweep_process_runs": 4,
     "sweep_process_run_s": 3.0,
+    "gym_steps": 1000,
+    "gym_rounds": 3,
+    "gym_resets": 100,
 }
 QUICK = {
     "inprocess_rounds": 1,
@@ -93,6 +99,9 @@ QUICK = {
     "sweep_task_sim_s": 0.5,
     "sweep_process_runs": 0,  # the through-processes run is tests/integration/test_sweep_processes.py's
     "sweep_process_run_s": 0.5,
+    "gym_steps": 20,
+    "gym_rounds": 1,
+    "gym_resets": 5,
 }
 
 
@@ -370,6 +379,15 @@ def run_sweep(res: dict, cfg: dict) -> None:
     res["sweep_details"] = r
 
 
+def run_gym(res: dict, cfg: dict) -> None:
+    from gym_env import measure_all
+
+    progress("gym: the Gymnasium environment's steps/s (1 env, vector of 2), reset latency, RotorPy's QuadrotorEnv")
+    r = measure_all(cfg["gym_steps"], cfg["gym_rounds"], cfg["gym_resets"])
+    res.update({k: v for k, v in r.items() if not k.endswith("_runs")})
+    res["gym_details"] = r
+
+
 RUNNERS = {
     "micro": run_micro,
     "inprocess": run_inprocess,
@@ -378,6 +396,7 @@ RUNNERS = {
     "jitter": run_jitter,
     "memory": run_memory,
     "sweep": run_sweep,
+    "gym": run_gym,
 }
 
 
@@ -450,6 +469,14 @@ ROWS = [
     ("sweep_speedup_2_workers", "x", "2 workers / 1 worker (target >= 1.7)"),
     ("sweep_task_overhead", "", "1 worker's time per task / a bare run - 1 (target < 0.10)"),
     ("sweep_processes_runs_per_s", "runs/s", "sweep through the processes (paper-2a 3 s), 2 workers"),
+    ("gym_steps_per_s", "steps/s", "Hover-v0 setpoint level, 50 Hz steps (5 control periods each)"),
+    ("gym_steps_per_s_motors", "steps/s", "same, motors level (the autopilot only estimates)"),
+    ("gym_vector2_async_steps_per_s", "steps/s", "AsyncVectorEnv of 2 (2 processes), env steps per second"),
+    ("gym_vector2_sync_steps_per_s", "steps/s", "SyncVectorEnv of 2 (one process)"),
+    ("gym_reset_ms", "ms", "reset(seed) median (target < 10)"),
+    ("gym_reset_ms_p90", "ms", "... 90th percentile"),
+    ("gym_reset_ms_ekf", "ms", "reset with estimator=ekf (5 s simulated pre-roll)"),
+    ("rotorpy_env_steps_per_s", "steps/s", "RotorPy QuadrotorEnv cmd_ctbr, 1 drone (needs torch + SB3)"),
 ]
 
 

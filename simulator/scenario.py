@@ -528,20 +528,35 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     """
     try:
         path = scenario_path(name_or_path)
-        top = read_config_file(path)
+        return _build(read_config_file(path), str(path.resolve()), path.stem)
+    except ScenarioError:
+        raise
+    except ConfigError as exc:  # the shared reader's errors, already "FILE: key: reason"
+        raise ScenarioError(str(exc)) from None
+
+
+def scenario_from_mapping(data: dict, shown: str) -> Scenario:
+    """A scenario from already parsed file contents (a mapping as YAML gives it), checked as
+    :func:`load_scenario` checks a file; messages read ``SHOWN: key: reason``. No file is read
+    (the Gymnasium environment builds one per reset)."""
+    return _build(ConfigSection(shown, "", data), f"{shown} (in memory)", shown)
+
+
+def _build(top: ConfigSection, source: str, stem: str) -> Scenario:
+    try:
         _check_keys(top, "")
         file_limits.check_scenario(top)  # sizes and magnitudes, before anything is built
         duration_s = _number(top, "", "duration_s")
         events = [_event(e, duration_s) for e in top.sections("events", default=[])]
         scenario = Scenario(
-            name=top.string("name", default=path.stem),
+            name=top.string("name", default=stem),
             duration_s=duration_s,
             initial=_initial(top.section("initial")),
             trajectory=_trajectory(top.section("trajectory")),
             environment=_environment(top.section("environment") if top.has("environment") else None),
             actuator=top.string("actuator", ACTUATORS, default="motors"),
             events=tuple(sorted(events, key=lambda e: e.t_s)),
-            source=str(path.resolve()),
+            source=source,
             sensors=_sensors(top),
             estimator=top.string("estimator", ESTIMATORS, default="truth"),
             preroll_s=_preroll(top),

@@ -36,7 +36,6 @@ returns the first observation.
 from __future__ import annotations
 
 import math
-import tempfile
 from pathlib import Path
 
 import gymnasium as gym
@@ -47,7 +46,7 @@ from autopilot.core import Autopilot
 from autopilot.laws.controllers import plugins
 from autopilot.laws.controllers.registry import ctrl_type_of
 from autopilot.laws.model import VehicleModel
-from autopilot.param_table import make_param_store
+from autopilot.param_table import all_param_specs
 from autopilot.vehicle.attitude_offboard import IGNORE_ATTITUDE, AttitudeFields
 from autopilot.vehicle.decisions import Mode
 from autopilot.vehicle.offboard import FRAME_LOCAL_NED, IGNORE_AX, IGNORE_AY, IGNORE_AZ, IGNORE_YAW_RATE, SetpointFields
@@ -55,12 +54,13 @@ from gcs_tools.estimator_match import estimator_params
 from gcs_tools.gym_env.tasks import RANDOMIZE, TASKS
 from gcs_tools.inprocess import InMemoryHil, preroll
 from gcs_tools.scenario_flight import SCENARIO_PARAMS, build_trajectory
-from gcs_tools.sweep.expand import draw, read_scenario_data, scenario_from_data
+from gcs_tools.sweep.expand import draw, read_scenario_data
 from gcs_tools.sweep.keys import apply_values
-from simulator.scenario import EST_TYPES, scenario_path
+from simulator.scenario import EST_TYPES, scenario_from_mapping, scenario_path
 from simulator.session import create_session
 from sitl_common.geodesy import DEFAULT_HOME
 from sitl_common.hil import LAYOUT_ROTOR_SPEEDS
+from sitl_common.params import ParamStore
 from sitl_common.vehicle_config import DEFAULT_VEHICLE, load_vehicle
 
 ACTIONS = ("setpoint", "rates", "motors")
@@ -107,7 +107,8 @@ class SitlEnv(gym.Env):
             base, default_random = TASKS[task], RANDOMIZE[task]
         else:
             base, default_random = read_scenario_data(str(scenario_path(task))), {}
-        self.base = dict(base, duration_s=max(float(base.get("duration_s", 0)), self.episode_s + 1.0))
+        # the scenario lasts the episode (at most the loader's 3600 s; x_d(t) holds its end after it)
+        self.base = dict(base, duration_s=min(max(float(base.get("duration_s", 0)), self.episode_s + 1.0), 3600.0))
         if estimator == "ekf":
             self.base.update(
                 estimator="ekf",
@@ -118,7 +119,7 @@ class SitlEnv(gym.Env):
         if estimator == "ekf" and randomize is None:  # the pre-roll holds the vehicle at rest: it starts at rest
             self.randomize = {k: v for k, v in self.randomize.items() if not k.startswith("initial.velocity")}
         self.name = str(base.get("name", task))
-        self._tmp = tempfile.TemporaryDirectory(prefix="sitl-gym-")
+        self._specs = all_param_specs()  # once: a reset builds its store from them
         n_act = self.vehicle.airframe.n_motors if action == "motors" else 4
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
@@ -137,9 +138,9 @@ class SitlEnv(gym.Env):
             data["sensors"]["seed"] = int(rng.integers(1, 10_000_000))
         elif not data["sensors"]:
             data.pop("sensors")
-        self.scenario = scenario_from_data(data, self.name, self._tmp.name)
+        self.scenario = scenario_from_mapping(data, f"{self.name} (randomised)")
         self.trajectory = build_trajectory(self.scenario)
-        store = make_param_store({
+        store = ParamStore(self._specs, {
             "CTRL_TYPE": ctrl_type_of(self.controller), **SCENARIO_PARAMS, **estimator_params(self.scenario),
             "EST_TYPE": EST_TYPES[self.scenario.estimator], **params,
         })  # fmt: skip
@@ -258,6 +259,3 @@ class SitlEnv(gym.Env):
 
     def _info(self, values: dict) -> dict:
         return {"t_s": self.t_us * 1e-6 - self.t0_s, "randomized": values}
-
-    def close(self):
-        self._tmp.cleanup()

@@ -123,6 +123,8 @@ def test_quick_suite_runs_every_section_and_writes_the_keys(tmp_path):
         "lockstep_rtf_500hz",
         "lockstep_rtf_1000hz",
         "sweep_runs_per_s_2_workers",
+        "gym_steps_per_s",
+        "gym_reset_ms",
     ):
         assert on_disk[key] > 0, key  # a measured quantity, not a placeholder
     assert on_disk["lockstep_details"]["500hz_window1"]["armed_at_end"] is True  # the controller was flying

@@ -90,3 +90,11 @@ def test_sync_vector_env_steps_two_and_resets_them_on_their_own():
     obs, r, term, trunc, _ = envs.step(hover)  # Gymnasium's next-step autoreset: a new episode each
     assert not (term.any() or trunc.any()) and (r == 0).all()
     envs.close()
+
+
+def test_a_bad_randomisation_is_refused_naming_the_key():
+    from simulator.scenario import ScenarioError
+
+    env = make(randomize={"environment.wind_ned[0]": {"uniform": [500.0, 600.0]}})
+    with pytest.raises(ScenarioError, match=r"gym-hover \(randomised\): environment.wind_ned"):
+        env.reset(seed=0)
