@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TextIO
 
 from gcs_tools.commands._common import EXIT_FAILED, EXIT_OK, UsageError, guarded
+from gcs_tools.commands.scenario_compare import controller_list
 
 
 def _workers(text: str) -> int:
@@ -51,6 +52,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="each run starts its own sitl-sim + sitl-autopilot pair and flies over MAVLink (default: in process)",
     )
     p.add_argument("--resume", action="store_true", help="skip the runs whose results are already in DIR")
+    p.add_argument(
+        "--controller",
+        type=controller_list,
+        default=None,
+        metavar="C[,C...]",
+        help="fly these controllers instead of the file's `controllers:` (names, plugins' names or "
+        "package.module:Class, docs/plugins.md)",
+    )
 
 
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
@@ -63,8 +72,15 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
         if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://", "inproc://")):
             raise UsageError(f"--scheduler must be an address like tcp://HOST:8786, got {args.scheduler!r}")
         workers = default_workers() if args.workers is None else args.workers
+        spec = args.spec
+        if getattr(args, "controller", None):
+            import dataclasses
+
+            from gcs_tools.sweep.spec import load_spec
+
+            spec = dataclasses.replace(load_spec(spec), controllers=tuple(args.controller))
         result = run_sweep(
-            args.spec,
+            spec,
             args.report,
             workers=workers,
             scheduler=args.scheduler,

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.slow  # ~30 s: 3 flights in process, one through the processes, a 8-run sweep
+pytestmark = pytest.mark.slow  # ~60 s: 2 flights in process, one through the processes, sweeps of 8 and 2 runs
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "plugins.md"
@@ -45,7 +45,7 @@ def fake_install(package: Path, site: Path) -> None:
 
 def test_the_tutorial_commands_run(tmp_path):
     lines = console_lines()
-    assert lines[0] == "pip install docs/examples/my_controller" and len(lines) == 6, lines
+    assert lines[0] == "pip install docs/examples/my_controller" and len(lines) == 7, lines
     work, site = tmp_path / "work", tmp_path / "site"
     work.mkdir()
     site.mkdir()
@@ -67,8 +67,9 @@ def test_the_tutorial_commands_run(tmp_path):
         p = subprocess.run(words, cwd=work, env=run_env, capture_output=True, text=True, timeout=400)
         assert p.returncode == 0, f"{line}\n{p.stdout}\n{p.stderr}"
         outputs.append((line, p.stdout))
-    in_process, processes, _sweep, summary, by_class = (out for _, out in outputs)
+    in_process, processes, _sweep, summary, by_class, sweep_by_class = (out for _, out in outputs)
     assert "diverged=no" in in_process and "diverged=no" in processes and "diverged=no" in by_class
+    assert "2 runs: 2 met the success criteria, 0 failed to fly" in sweep_by_class
     assert (work / "reports/my-pd-figure8/metrics.json").exists()
     for name in ("my-pd", "paper-adaptive", "lee", "pid"):
         assert name in summary

@@ -32,3 +32,16 @@ def test_the_template_plugin_flies_through_the_processes(tmp_path):
     assert report["controller"] == meta["controller"] == "my-pd" and meta["source"] == "mavlink-processes"
     assert meta["params"]["MYPD_KP"] == 5.0  # set over PARAM_SET (refused values raise in the link)
     assert not m["diverged"] and m["track_err_final_m"] < 0.05 and meta["failsafes"] == []
+
+
+def test_sitl_autopilot_refuses_a_colliding_plugin_at_start_naming_both(tmp_path):
+    (tmp_path / "clash.py").write_text(
+        "from my_controller.pd import PdController\n\n\n"
+        "class Clash(PdController):\n    name = 'lee'\n    ctrl_type = 150\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(TEMPLATE)])}
+    ap = Path(sys.executable).with_name("sitl-autopilot")
+    p = subprocess.run([str(ap), "--controller", "clash:Clash", "--no-log"], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert p.returncode == 2, p.stderr
+    assert "controller plugin lee (clash:Clash) and lee (built-in) share the name 'lee'" in p.stderr
