@@ -2,7 +2,7 @@
 
 :class:`ContainedController` calls the plugin and accepts its output only when it is a
 finite :class:`~autopilot.laws.types.ControlOutput` returned within the control period. The
-first fault (an exception, a non-finite or malformed output, :data:`OVERRUN_LIMIT` control periods
+first fault (an exception, a non-finite wrench or a malformed output, :data:`OVERRUN_LIMIT` control periods
 in a row each taking longer than the period, or an exception from a hook) latches:
 
 * that period flies the last good output again (hold; the fallback's when there is none yet);
@@ -31,20 +31,29 @@ from autopilot.laws.types import ControlOutput, VehicleState
 OVERRUN_LIMIT = 3  # periods in a row over dt_s: one late call on a loaded machine is not a fault
 
 
-def _bad_output(out) -> str | None:
-    """Why ``out`` cannot be flown (None: it can)."""
+def _checked(out) -> tuple[ControlOutput | None, str | None]:
+    """(``out`` as float64 arrays of the right shapes, None), or (None, why it cannot be flown).
+    The wrench must be finite; the plotted fields must have their shapes (NaN allowed there)."""
     if not isinstance(out, ControlOutput):
-        return f"returned {type(out).__name__}, not ControlOutput"
+        return None, f"returned {type(out).__name__}, not ControlOutput"
     try:
-        thrust = float(out.thrust_n)
-        tau = np.asarray(out.torque_frd_nm, dtype=float)
+        fields = (
+            float(out.thrust_n),
+            np.asarray(out.torque_frd_nm, dtype=np.float64),
+            np.asarray(out.R_desired, dtype=np.float64),
+            float(out.att_err_rad),
+            np.asarray(out.v_desired_ned_m_s, dtype=np.float64),
+            np.asarray(out.x_ref_ned_m, dtype=np.float64),
+            float(out.t1_s),
+        )
     except (TypeError, ValueError):
-        return "returned a non-numeric wrench"
-    if tau.shape != (3,):
-        return f"returned a torque of shape {tau.shape}"
-    if not (math.isfinite(thrust) and np.isfinite(tau).all()):
-        return "returned NaN"
-    return None
+        return None, "returned a non-numeric ControlOutput"
+    shapes = tuple(np.shape(f) for f in fields)
+    if shapes != ((), (3,), (3, 3), (), (3,), (3,), ()):
+        return None, "returned a ControlOutput of wrong shapes"
+    if not (math.isfinite(fields[0]) and np.isfinite(fields[1]).all()):
+        return None, "returned NaN"
+    return ControlOutput(*fields), None
 
 
 class ContainedController(Controller):
@@ -117,7 +126,7 @@ class ContainedController(Controller):
             out = self.inner.update(state, trajectory)
         except Exception as exc:  # the user's code: anything may come out
             return self._hold(f"raised {type(exc).__name__}", state, trajectory)
-        why = _bad_output(out)
+        out, why = _checked(out)
         if why is not None:
             return self._hold(why, state, trajectory)
         if clock is not None:

@@ -173,3 +173,32 @@ def test_a_failing_plugin_lands_the_vehicle_as_a_failsafe_does(tmp_path, cls, sa
     z = log.position_ned_m[:, 2]
     assert np.all(z < 0.05) and z[-1] > -0.1  # came down onto the ground (z = 0), never fell through it
     assert np.all(np.isfinite(log.thrust_n)) and "landed: disarmed" in log.metadata["diverge_reason"]
+
+
+@pytest.mark.parametrize(
+    ("bad", "said"),
+    [
+        (None, "returned NoneType, not ControlOutput"),
+        ("torque", "returned a ControlOutput of wrong shapes"),
+        ("text", "returned a non-numeric ControlOutput"),
+    ],
+)
+def test_malformed_outputs_are_faults_and_good_ones_are_normalised(bad, said):
+    model = VehicleModel.of(load_vehicle())
+    traj = Trajectory.hold(np.array([0.0, 0.0, -1.0]))
+
+    class Odd(PdController):
+        name, ctrl_type, PARAMS = "odd", 104, ()
+
+        def update(self, state, trajectory):
+            out = super().update(state, trajectory)
+            if state.t_s < 0.5:
+                return out._replace(torque_frd_nm=list(out.torque_frd_nm))  # a list: flown as an array
+            return {None: None, "torque": out._replace(torque_frd_nm=[0.0, 0.0]), "text": out._replace(thrust_n="x")}[
+                bad
+            ]
+
+    c = ContainedController(Odd(model, {}, 0.004), registry.make_controller("paper", model, {}, 0.004))
+    good = c.update(state(0.1), traj)
+    assert isinstance(good.torque_frd_nm, np.ndarray) and good.torque_frd_nm.dtype == np.float64 and c.fault is None
+    assert c.update(state(0.6), traj) is good and c.fault == said
