@@ -27,6 +27,8 @@ def test_mavsdk_flies_the_template_plugin(rig_factory, tmp_path, monkeypatch):
     gcs = rig.gcs
     assert float_as_int32(gcs.get_param("CTRL_TYPE").param_value) == 100  # INT32 params travel bytewise
     assert gcs.get_param("MYPD_KP").param_value == pytest.approx(4.0)
+    assert gcs.set_param("MYPD_KP", 60.0).param_value == pytest.approx(4.0)  # above its max 50: refused
+    assert gcs.set_param("MYPD_KP", 5.0).param_value == pytest.approx(5.0)
     proc = Proc(
         "mavsdk",
         [sys.executable, str(SCRIPT), "--api-port", str(rig.ports.api), "--grpc-port", str(free_tcp_port())],
