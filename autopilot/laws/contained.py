@@ -96,9 +96,17 @@ class ContainedController(Controller):
                 self._latch(f"raised {type(exc).__name__}")
 
     def configure(self, params: Mapping[str, float]) -> None:
-        # errors here go back to the PARAM_SET that caused them (the core rolls the value back)
+        """The first exception of the plugin's ``configure`` refuses the PARAM_SET that caused it
+        (ValueError naming its class; the core rolls the value back) and latches a fault, so that
+        the rollback's own call does not raise again and the plugin flies no more."""
         self.fallback.configure(params)
-        self.inner.configure(params)
+        if self.fault is not None:
+            return
+        try:
+            self.inner.configure(params)
+        except Exception as exc:  # the user's code: anything may come out
+            self._latch(f"raised {type(exc).__name__} in configure")
+            raise ValueError(f"controller {self.name}: configure raised {type(exc).__name__}") from None
 
     def reset(self) -> None:
         self.fallback.reset()

@@ -202,3 +202,20 @@ def test_malformed_outputs_are_faults_and_good_ones_are_normalised(bad, said):
     good = c.update(state(0.1), traj)
     assert isinstance(good.torque_frd_nm, np.ndarray) and good.torque_frd_nm.dtype == np.float64 and c.fault is None
     assert c.update(state(0.6), traj) is good and c.fault == said
+
+
+def test_a_configure_that_raises_refuses_the_param_set_and_the_rollback_does_not_raise():
+    class Touchy(PdController):
+        name, ctrl_type, PARAMS = "touchy", 105, ()
+
+        def configure(self, params):
+            if params.get("NAV_LAND_SPEED", 0.7) != 0.7 and getattr(self, "kp", None) is not None:
+                raise KeyError("secret")
+            super().configure(params)
+
+    registry.install(Touchy)
+    ap = Autopilot(load_vehicle(), make_param_store({"CTRL_TYPE": 105}), warm_up=False)
+    old = ap.params["NAV_LAND_SPEED"]
+    assert ap.set_param("NAV_LAND_SPEED", 1.0) == "controller touchy: configure raised KeyError"
+    assert ap.params["NAV_LAND_SPEED"] == old and ap.stack.controller.fault == "raised KeyError in configure"
+    assert ap.set_param("CTRL_TYPE", 105) is None and ap.stack.controller.fault is None  # set again: a new one
