@@ -154,8 +154,13 @@ def build_flight_stack(
     cls = registry.controller_class(name)  # ValueError listing the known ones
     model = VehicleModel.of(vehicle).with_mass(_param(params, "CTRL_MASS"))
     _param(params, "CTRL_THR_PROJ")  # validated here so that a bad value fails before any build
-    controller = make_controller(name, model, params, dt_s)
     if registry.is_plugin(cls):
-        controller = ContainedController(controller, make_controller(FALLBACK_CONTROLLER, model, params, dt_s), clock)
+        try:
+            plugin = make_controller(name, model, params, dt_s)
+        except Exception as exc:  # the user's constructor: a clear refusal, whatever it raised
+            raise ValueError(f"controller {name}: building it raised {type(exc).__name__}: {exc}"[:200]) from None
+        controller = ContainedController(plugin, make_controller(FALLBACK_CONTROLLER, model, params, dt_s), clock)
+    else:
+        controller = make_controller(name, model, params, dt_s)
     allocator = Allocator(model.airframe, model.max_speed_rad_s, model.min_speed_rad_s)
     return FlightStack(controller, allocator, output_kind)

@@ -219,3 +219,17 @@ def test_a_configure_that_raises_refuses_the_param_set_and_the_rollback_does_not
     assert ap.set_param("NAV_LAND_SPEED", 1.0) == "controller touchy: configure raised KeyError"
     assert ap.params["NAV_LAND_SPEED"] == old and ap.stack.controller.fault == "raised KeyError in configure"
     assert ap.set_param("CTRL_TYPE", 105) is None and ap.stack.controller.fault is None  # set again: a new one
+
+
+def test_a_constructor_that_raises_is_a_value_error_naming_the_plugin():
+    class Broken(PdController):
+        name, ctrl_type, PARAMS = "broken", 106, ()
+
+        def reset(self):
+            raise AttributeError("no")
+
+    registry.install(Broken)
+    with pytest.raises(ValueError, match="controller broken: building it raised AttributeError"):
+        Autopilot(load_vehicle(), make_param_store({"CTRL_TYPE": 106}), warm_up=False)
+    ap = Autopilot(load_vehicle(), make_param_store(), warm_up=False)
+    assert "AttributeError" in ap.set_param("CTRL_TYPE", 106) and ap.params["CTRL_TYPE"] == 0
