@@ -25,7 +25,7 @@ detection is said once per flight, with the measured value, as a CRITICAL event 
 
 Pre-arm and take-off: a vehicle on the ground tilted beyond ``FD_FAIL_TILT`` (upside down after a
 crash) may not arm nor take off (:meth:`CrashDetector.tilt_problem`), unless ``FD_ACT`` is 0.
-Scenario runs set ``FD_ACT`` 0 (``gcs_tools.scenario_flight.SCENARIO_PARAMS``: the detector's
+Scenario runs set ``FD_ACT`` 0 (``gcs_tools.runners.plan.SCENARIO_PARAMS``: the detector's
 texts are in the report, its actions stay out of the results).
 """
 

@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
-from autopilot.laws.controllers.registry import CONTROLLER_NAMES
+from autopilot.laws.controllers import plugins
 from gcs_tools.link import PAUSER_COMPONENT, GcsLink, LinkError, mavlink2, open_autopilot
 from gcs_tools.runners.plan import ScenarioPlan
 from gcs_tools.usage import UsageError, load_signing_key
@@ -316,8 +316,10 @@ def run_one(
     from gcs_tools.report import write_report
 
     scenario = load(name_or_scenario) if isinstance(name_or_scenario, (str, Path)) else name_or_scenario
-    if controller not in CONTROLLER_NAMES:
-        raise UsageError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLER_NAMES)}")
+    try:  # a plugin's module:Class is installed here and given to the started autopilot
+        plugin_arg, controller = (controller if ":" in controller else None), plugins.resolve(controller)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     params = dict(params or {})
     tmp = None
     if report_dir is None:
@@ -344,6 +346,7 @@ def run_one(
                 truth_rate_hz=rate_hz,
                 sim_duration_s=preroll_end_s(scenario, rate_hz) + scenario.duration_s + 2.5 / rate_hz,
                 extra_autopilot_args=() if signing_key_file is None else ("--signing-key", str(signing_key_file)),
+                controller=plugin_arg,
             )
             link = start_paused(procs, progress=progress, signing_key=key)
         try:

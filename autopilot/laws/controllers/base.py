@@ -20,8 +20,9 @@ class Controller(ABC):
     parameters it reads.
     """
 
-    name: ClassVar[str]
-    ctrl_type: ClassVar[int]
+    # class attributes a wrapper instance may shadow (laws.contained names itself after its plugin)
+    name: str
+    ctrl_type: int
     PARAMS: ClassVar[tuple[ParamSpec, ...]] = ()
 
     def __init__(self, model: VehicleModel, params: Mapping[str, float], dt_s: float):
@@ -51,7 +52,6 @@ class Controller(ABC):
         """Whether the actuator realises negative thrust (the ideal-wrench actuator does)."""
         return None
 
-    @classmethod
-    def wants_realised_wrench(cls) -> bool:
+    def wants_realised_wrench(self) -> bool:
         """True when the subclass overrides :meth:`observe_realised_wrench` (the stack then calls it)."""
-        return cls.observe_realised_wrench is not Controller.observe_realised_wrench
+        return type(self).observe_realised_wrench is not Controller.observe_realised_wrench
