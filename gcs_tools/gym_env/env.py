@@ -46,10 +46,18 @@ from autopilot.core import Autopilot
 from autopilot.laws.controllers import plugins
 from autopilot.laws.controllers.registry import ctrl_type_of
 from autopilot.laws.model import VehicleModel
+from autopilot.mavlink.position_target import (
+    FRAME_LOCAL_NED,
+    IGNORE_AX,
+    IGNORE_AY,
+    IGNORE_AZ,
+    IGNORE_YAW_RATE,
+    SetpointFields,
+    decode_setpoint,
+)
 from autopilot.param_table import all_param_specs
 from autopilot.vehicle.attitude_offboard import IGNORE_ATTITUDE, AttitudeFields
 from autopilot.vehicle.decisions import Mode
-from autopilot.vehicle.offboard import FRAME_LOCAL_NED, IGNORE_AX, IGNORE_AY, IGNORE_AZ, IGNORE_YAW_RATE, SetpointFields
 from gcs_tools.estimator_match import estimator_params
 from gcs_tools.gym_env.tasks import RANDOMIZE, TASKS
 from gcs_tools.runners.inprocess import InMemoryHil, preroll
@@ -184,7 +192,7 @@ class SitlEnv(gym.Env):
             v = ref.velocity_ned_m_s
             yaw = math.remainder(ref.yaw_rad + math.pi * float(a[3]), 2 * math.pi)
             f = SetpointFields(0, FRAME_LOCAL_NED, _SETPOINT_MASK, *map(float, p), *map(float, v), yaw=yaw)
-            d = cmd.on_setpoint(f, now_s, now_s, self.ap.state)
+            d = cmd.on_setpoint(decode_setpoint(f), now_s, now_s, self.ap.state)  # as the MAVLink side decodes it
         else:
             w = RATES_MAX_RAD_S * a[1:4].astype(float)
             f = AttitudeFields(IGNORE_ATTITUDE, body_roll_rate=w[0], body_pitch_rate=w[1], body_yaw_rate=w[2],
