@@ -34,6 +34,9 @@ index  name              unit      Plant call
 37     SIM_ENGINE_MUL    -         their thrust multiplier 0..1 (0 = off)
 38-40  SIM_COM_OFS_X/Y/Z m         ``set_com_offset([x, y, z])``: centre of mass from the rotors'
                                    geometric centre, body FRD (the controllers are not told)
+41-42  SIM_ROT_DAMP_XY/Z N m s/rad ``set_rotational_damping([xy, xy, z])`` (0 = off)
+43     SIM_ROTOR_J       kg m2     ``set_rotor_inertia(I_P)``: gyroscopic, reaction torques (0 = off)
+44     SIM_MOTOR_TAU     s         ``set_motor_time_constant(tau)`` (initially the vehicle file's)
 =====  ================  ========  =========================================================
 
 The battery never changes the physics (thrust does not depend on its voltage); the simulator
@@ -94,6 +97,15 @@ SIM_PARAMS += tuple(
     ParamSpec(name, 0.0, -0.3, 0.3, "m", f"Centre-of-mass offset from the rotors' geometric centre, body {axis} (FRD).")
     for name, axis in zip(COM_NAMES, "xyz")
 )
+# Rotor-loss physics (issue 20), each 0 = off by default so that every older run is unchanged;
+# the values docs/rotor-loss.md derives for the paper's vehicle are in its scenarios.
+ROTOR_PHYSICS_NAMES = ("SIM_ROT_DAMP_XY", "SIM_ROT_DAMP_Z", "SIM_ROTOR_J", "SIM_MOTOR_TAU")
+SIM_PARAMS += (
+    ParamSpec("SIM_ROT_DAMP_XY", 0.0, 0.0, 10.0, "N m s/rad", "Rotational aerodynamic damping about body x and y."),
+    ParamSpec("SIM_ROT_DAMP_Z", 0.0, 0.0, 10.0, "N m s/rad", "Rotational aerodynamic damping about body z (yaw)."),
+    ParamSpec("SIM_ROTOR_J", 0.0, 0.0, 0.1, "kg m^2", "Each rotor's inertia: gyroscopic, reaction torques."),
+    ParamSpec("SIM_MOTOR_TAU", 0.0, 0.0, 1.0, "s", "Rotor first-order lag time constant (0 = ideal rotors)."),
+)
 BATTERY_NAMES = ("SIM_BAT_ENABLE", "SIM_BAT_CAP_AH", "SIM_BAT_CELLS", "SIM_BAT_START")
 BATTERY_REPORT_HZ = 2.0  # BATTERY_STATUS to the autopilot per simulated second
 SIM_PARAM_NAMES: tuple[str, ...] = tuple(s.name for s in SIM_PARAMS)
@@ -126,6 +138,10 @@ def initial_values(vehicle, scenario=None, speed: float = 0.0) -> dict[str, floa
         "SIM_BAT_START": 1.0,
         **{spec.name: spec.default for spec in SENSOR_PARAMS},
         **dict.fromkeys(COM_NAMES, 0.0),
+        "SIM_ROT_DAMP_XY": 0.0,
+        "SIM_ROT_DAMP_Z": 0.0,
+        "SIM_ROTOR_J": 0.0,
+        "SIM_MOTOR_TAU": vehicle.motor.time_constant_s,
     }
     if scenario is not None:
         env = scenario.environment
@@ -195,6 +211,13 @@ def apply_to_plant(plant, store: ParamStore, names: Iterable[str] = SIM_PARAM_NA
         plant.set_ground(bool(store["SIM_GROUND"]), 0.0)
     if names & set(COM_NAMES):
         plant.set_com_offset([float(store[n]) for n in COM_NAMES])
+    if names & {"SIM_ROT_DAMP_XY", "SIM_ROT_DAMP_Z"}:
+        xy = float(store["SIM_ROT_DAMP_XY"])
+        plant.set_rotational_damping([xy, xy, float(store["SIM_ROT_DAMP_Z"])])
+    if "SIM_ROTOR_J" in names:
+        plant.set_rotor_inertia(float(store["SIM_ROTOR_J"]))
+    if "SIM_MOTOR_TAU" in names:
+        plant.set_motor_time_constant(float(store["SIM_MOTOR_TAU"]))
 
 
 def speed_factor(store: ParamStore) -> float:

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from simulator.physics.aerodynamics import drag_force
+from simulator.physics.aerodynamics import drag_force, rotational_damping
 from simulator.physics.ground import hold_on_ground, resolve_ground_contact, stays_on_ground
 from simulator.physics.layout import (
     ACTUATOR_MOTORS,
@@ -53,7 +53,7 @@ from simulator.physics.layout import (
     STATUS_NOT_FINITE,
     STATUS_OK,
 )
-from simulator.physics.motors import advance_rotor_speeds, lag_decay, rotor_wrench
+from simulator.physics.motors import advance_rotor_speeds, lag_decay, rotor_momentum, rotor_wrench
 from simulator.physics.rigid_body import (
     angular_acceleration,
     body_z_axis_ned,
@@ -66,11 +66,14 @@ from sitl_common.jit import njit
 
 
 @njit
-def derivative(y, f, tx, ty, tz, tether_on, params, dy):
+def derivative(y, f, tx, ty, tz, h_z, tether_on, params, dy):
     """Eq. (1): writes dy = d/dt [x, v, q, omega] for the rigid-body block y (N_RIGID entries).
 
-    f: thrust [N] along -z body; (tx, ty, tz): torque, body FRD [N m]; tether_on: the
-    constraint rope is engaged over this step (decided at its start, see ``tether``).
+    f: thrust [N] along -z body; (tx, ty, tz): torque, body FRD [N m]; h_z: the rotors' angular
+    momentum along body z [N m s] (``motors.rotor_momentum``; 0 without rotor inertia); tether_on: the
+    constraint rope is engaged over this step (decided at its start, see ``tether``). Adds the
+    rotational aerodynamic damping ``-diag(c) omega`` (``aerodynamics.rotational_damping``) and the
+    rotors' gyroscopic torque ``-omega x h_z e3`` at y's omega.
     Returns (tether tension [N], taut 1.0/0.0) at y.
     """
     px = y[S_POS + 0]
@@ -111,7 +114,8 @@ def derivative(y, f, tx, ty, tz, tether_on, params, dy):
     dy[S_QUAT + 1] = dqx
     dy[S_QUAT + 2] = dqy
     dy[S_QUAT + 3] = dqz
-    dwx, dwy, dwz = angular_acceleration(wx, wy, wz, tx, ty, tz, params)
+    dtx, dty, dtz = rotational_damping(wx, wy, wz, params)
+    dwx, dwy, dwz = angular_acceleration(wx, wy, wz, tx + dtx - wy * h_z, ty + dty + wx * h_z, tz + dtz, params)
     dy[S_OMEGA + 0] = dwx
     dy[S_OMEGA + 1] = dwy
     dy[S_OMEGA + 2] = dwz
@@ -124,6 +128,14 @@ def actuator_wrench(effectiveness, state, params, decay):
     if params[P_ACTUATOR] == ACTUATOR_MOTORS:
         return rotor_wrench(effectiveness, state, params, decay)
     return params[P_WRENCH_CMD + 0], params[P_WRENCH_CMD + 1], params[P_WRENCH_CMD + 2], params[P_WRENCH_CMD + 3]
+
+
+@njit
+def rotor_terms(effectiveness, state, params, decay):
+    """(h_z, r_z) of ``motors.rotor_momentum`` while the rotors act, else (0, 0)."""
+    if params[P_ACTUATOR] == ACTUATOR_MOTORS:
+        return rotor_momentum(effectiveness, state, params, decay)
+    return 0.0, 0.0
 
 
 @njit
@@ -158,23 +170,29 @@ def step(state, params, effectiveness, n_steps):
         f0, tx0, ty0, tz0 = actuator_wrench(effectiveness, state, params, decay_start)
         fh, txh, tyh, tzh = actuator_wrench(effectiveness, state, params, decay_half)
         f1, tx1, ty1, tz1 = actuator_wrench(effectiveness, state, params, decay_end)
+        h0, r0 = rotor_terms(effectiveness, state, params, decay_start)
+        hh, rh = rotor_terms(effectiveness, state, params, decay_half)
+        h1, r1 = rotor_terms(effectiveness, state, params, decay_end)
+        tz0 += r0
+        tzh += rh
+        tz1 += r1
 
         # contact modes (rope taut, resting on ground) are decided here and held over the stages
         tether_on = tether_engaged(state[S_POS + 0], state[S_POS + 1], state[S_POS + 2], params)
-        derivative(state, f0, tx0, ty0, tz0, tether_on, params, k1)
+        derivative(state, f0, tx0, ty0, tz0, h0, tether_on, params, k1)
         if stays_on_ground(state, params, k1[S_VEL + 2]):
             hold_on_ground(state, params)
         else:
             state[S_ON_GROUND] = 0.0
             for i in range(N_RIGID):
                 y[i] = state[i] + half * k1[i]
-            derivative(y, fh, txh, tyh, tzh, tether_on, params, k2)
+            derivative(y, fh, txh, tyh, tzh, hh, tether_on, params, k2)
             for i in range(N_RIGID):
                 y[i] = state[i] + half * k2[i]
-            derivative(y, fh, txh, tyh, tzh, tether_on, params, k3)
+            derivative(y, fh, txh, tyh, tzh, hh, tether_on, params, k3)
             for i in range(N_RIGID):
                 y[i] = state[i] + dt * k3[i]
-            derivative(y, f1, tx1, ty1, tz1, tether_on, params, k4)
+            derivative(y, f1, tx1, ty1, tz1, h1, tether_on, params, k4)
             for i in range(N_RIGID):
                 state[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             renormalise_attitude(state)
@@ -197,9 +215,11 @@ def evaluate_outputs(state, params, effectiveness, out):
     R^T (a - g e3) is then the ground reaction an IMU would measure.
     """
     f, tx, ty, tz = actuator_wrench(effectiveness, state, params, 1.0)  # decay 1: stored speeds
+    h_z, r_z = rotor_terms(effectiveness, state, params, 1.0)
+    tz += r_z
     dy = np.empty(N_RIGID)
     tether_on = tether_engaged(state[S_POS + 0], state[S_POS + 1], state[S_POS + 2], params)
-    tension, taut = derivative(state, f, tx, ty, tz, tether_on, params, dy)
+    tension, taut = derivative(state, f, tx, ty, tz, h_z, tether_on, params, dy)
     ax = dy[S_VEL + 0]
     ay = dy[S_VEL + 1]
     az = dy[S_VEL + 2]

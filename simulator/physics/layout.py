@@ -63,7 +63,10 @@ MAX_ROTORS = 16  # rotors a vehicle may have (the multiplier block below is fixe
 P_MOTOR_MUL = 37  # MAX_ROTORS rotor thrust multipliers, 0..1, 1 = healthy (failed rotors: SIM_ENGINE_*, injection)
 # centre of mass relative to the rotors' geometric centre, body FRD [m], 3 entries (SIM_COM_OFS_*)
 P_COM_OFS = P_MOTOR_MUL + MAX_ROTORS
-P_MOTOR_CMD = P_COM_OFS + 3  # n clipped rotor speed commands [rad/s] follow
+# rotational aerodynamic damping, body FRD [N m s/rad], 3 entries: tau_d = -diag(c) omega (SIM_ROT_DAMP_*; 0 = off)
+P_ROT_DAMP = P_COM_OFS + 3
+P_ROTOR_INERTIA = P_ROT_DAMP + 3  # I_P, each rotor's inertia about its axis [kg m^2] (SIM_ROTOR_J; 0 = off)
+P_MOTOR_CMD = P_ROTOR_INERTIA + 1  # n clipped rotor speed commands [rad/s] follow
 
 
 def param_size(n_motors: int) -> int:

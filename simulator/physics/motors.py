@@ -22,6 +22,20 @@ unchanged; the inertia stays the vehicle file's, about the centre of mass. A zer
 exactly zero.
 f >= 0 always: real rotors cannot push (see the ideal-wrench actuator in ``plant`` for the
 idealised alternative).
+
+Rotor inertia I_P (``layout.P_ROTOR_INERTIA``, ``SIM_ROTOR_J``; 0 = off, the default, and
+then nothing below is evaluated). Rotor i spins about ``a_i = -s_i e3`` (s_i = +1 counter-clockwise
+seen from above, the sign of eq. (7)'s yaw row), so the rotors' angular momentum relative to the
+body is ``h = h_z e3`` with ``h_z = -I_P sum s_i w_i``. Two torques follow (Mueller & D'Andrea,
+ICRA 2014, eq. (3); Sun et al., T-RO 2021, eq. (2)):
+
+- gyroscopic: ``-omega x h = (-omega_y h_z, omega_x h_z, 0)``, added by the integrator's
+  derivative at each stage's omega (``rotor_momentum`` returns h_z);
+- reaction: the motor torque that accelerates rotor i, ``I_P w_i'``, pushes the body the other
+  way: ``+s_i I_P w_i' e3``, with ``w_i' = (c_i - w_i) / tau`` from the first-order lag (ideal
+  rotors, tau = 0, change speed in no time: no finite reaction torque is modelled then).
+
+A lost propeller (multiplier 0) carries no inertia either: its terms are left out.
 """
 
 from __future__ import annotations
@@ -30,7 +44,7 @@ import math
 
 import numpy as np
 
-from simulator.physics.layout import P_COM_OFS, P_MOTOR_CMD, P_MOTOR_MUL, S_MOTOR
+from simulator.physics.layout import P_COM_OFS, P_MOTOR_CMD, P_MOTOR_MUL, P_MOTOR_TAU, P_ROTOR_INERTIA, S_MOTOR
 from sitl_common.jit import njit
 
 
@@ -72,6 +86,32 @@ def rotor_wrench(effectiveness, state, params, decay):
     tx += f * params[P_COM_OFS + 1]
     ty -= f * params[P_COM_OFS]
     return f, tx, ty, tz
+
+
+@njit
+def rotor_momentum(effectiveness, state, params, decay):
+    """The rotors' angular momentum and reaction torque ``decay`` into the hold interval.
+
+    Returns (h_z [N m s], the rotors' angular momentum relative to the body along body z;
+    r_z [N m], the reaction torque of their angular accelerations on the body, body z). Both 0
+    when ``params[P_ROTOR_INERTIA]`` is 0 (module docstring).
+    """
+    inertia = params[P_ROTOR_INERTIA]
+    if inertia == 0.0:
+        return 0.0, 0.0
+    tau = params[P_MOTOR_TAU]
+    h_z = 0.0
+    r_z = 0.0
+    for i in range(effectiveness.shape[1]):
+        if params[P_MOTOR_MUL + i] == 0.0:
+            continue  # a lost propeller: no inertia left
+        spin = 1.0 if effectiveness[3, i] > 0.0 else -1.0
+        command = params[P_MOTOR_CMD + i]
+        w = lagged_speed(state[S_MOTOR + i], command, decay)
+        h_z -= spin * inertia * w
+        if tau > 0.0:
+            r_z += spin * inertia * (command - w) / tau
+    return h_z, r_z
 
 
 @njit

@@ -339,6 +339,39 @@ class Plant:
         self._params[L.P_COM_OFS : L.P_COM_OFS + 3] = _vector(offset_frd_m, 3, "offset_frd_m")
         self._snapshot = None
 
+    @property
+    def rotational_damping_nm_s_per_rad(self) -> np.ndarray:
+        """c of the rotational damping tau_d = -diag(c) omega, body FRD [N m s/rad]."""
+        return self._params[L.P_ROT_DAMP : L.P_ROT_DAMP + 3].copy()
+
+    def set_rotational_damping(self, c_frd_nm_s_per_rad: Sequence[float]) -> None:
+        """Rotational aerodynamic damping tau_d = -diag(c) omega, c >= 0 per body FRD axis [N m s/rad]
+        (``simulator.physics.aerodynamics``; 0 = off, the default)."""
+        c = _vector(c_frd_nm_s_per_rad, 3, "rotational damping")
+        if np.any(c < 0.0):
+            raise ValueError(f"rotational damping must be >= 0, got {c.tolist()}")
+        self._params[L.P_ROT_DAMP : L.P_ROT_DAMP + 3] = c
+        self._snapshot = None
+
+    @property
+    def rotor_inertia_kg_m2(self) -> float:
+        return float(self._params[L.P_ROTOR_INERTIA])
+
+    def set_rotor_inertia(self, inertia_kg_m2: float) -> None:
+        """Each rotor's inertia about its axis I_P [kg m^2]: gyroscopic and reaction torques
+        (``simulator.physics.motors``; 0 = off, the default)."""
+        self._params[L.P_ROTOR_INERTIA] = _scalar(inertia_kg_m2, "rotor inertia", 0.0)
+        self._snapshot = None
+
+    @property
+    def motor_time_constant_s(self) -> float:
+        return float(self._params[L.P_MOTOR_TAU])
+
+    def set_motor_time_constant(self, time_constant_s: float) -> None:
+        """First-order rotor lag tau [s] (0 = ideal rotors); initially the vehicle file's."""
+        self._params[L.P_MOTOR_TAU] = _scalar(time_constant_s, "motor time constant", 0.0)
+        self._snapshot = None
+
     def rotor_thrusts_n(self) -> list:
         """Each rotor's thrust now [N] (c_T k_i w_i^2 at the stored speeds), plain floats: the
         truth a failure test reads."""

@@ -52,6 +52,8 @@ def busy_plant() -> Plant:
     q = np.array([0.9, 0.1, -0.3, 0.2])
     plant.reset((1.2, 1.6, 0.0), (-4.0, 3.0, 0.5), q / np.linalg.norm(q), (0.3, -0.2, 0.5), [800, 900, 850, 700])
     plant.command_motors([1000, 700, 950, 1100])
+    plant.set_rotational_damping((0.01, 0.01, 0.017))  # the rotor-loss terms, on (issue 20)
+    plant.set_rotor_inertia(8e-5)
     return plant
 
 
@@ -117,6 +119,8 @@ def _pure_cases():
         (tether.tether_force, (1.2, 1.6, 0.0, -4.0, 3.0, 0.5, 3.0, -2.0, 1.0, 3.0, -2.0, 0.9, True, p)),
         (ground.stays_on_ground, (s, p, 0.5)),
         (integrator.actuator_wrench, (b, s, p, 0.97)),
+        (motors.rotor_momentum, (b, s, p, 0.97)),
+        (aerodynamics.rotational_damping, (0.3, -0.2, 0.5, p)),
     ]
 
 
@@ -134,7 +138,7 @@ def _inplace_cases():
         (ground.hold_on_ground, lambda s, p, b: (s, p)),
         (ground.resolve_ground_contact, lambda s, p, b: (s + np.r_[0, 0, 3.0, np.zeros(s.size - 3)], p)),
         (integrator.renormalise_attitude, lambda s, p, b: (s * 1.01,)),
-        (integrator.derivative, lambda s, p, b: (s, 30.0, 0.1, -0.2, 0.05, True, p, np.zeros(L.N_RIGID))),
+        (integrator.derivative, lambda s, p, b: (s, 30.0, 0.1, -0.2, 0.05, -0.2, True, p, np.zeros(L.N_RIGID))),
         (integrator.step, lambda s, p, b: (s, p, b, 300)),
         (integrator.evaluate_outputs, lambda s, p, b: (s, p, b, np.zeros(L.N_OUTPUTS))),
     ]

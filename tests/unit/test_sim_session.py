@@ -70,6 +70,10 @@ def test_table_is_complete_and_ordered():
         "SIM_COM_OFS_X",
         "SIM_COM_OFS_Y",
         "SIM_COM_OFS_Z",
+        "SIM_ROT_DAMP_XY",
+        "SIM_ROT_DAMP_Z",
+        "SIM_ROTOR_J",
+        "SIM_MOTOR_TAU",
     )
     assert all(s.min < s.max and s.unit is not None for s in SIM_PARAMS)
 
