@@ -64,6 +64,8 @@ from autopilot.vehicle.attitude_offboard import inner_target
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import Decision, FlightState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, RTL, BatteryFailsafe, BatteryReport
+from sitl_common.failures import TYPE_OFF as FAILURE_TYPE_OFF
+from sitl_common.failures import UNIT_MOTOR as FAILURE_UNIT_MOTOR
 from sitl_common.hil import FLAG_IDEAL_WRENCH, FLAG_LOCKSTEP, FLAG_ROTOR_SPEEDS, N_CONTROLS
 from sitl_common.params import ParamError, ParamStore
 
@@ -301,9 +303,25 @@ class Autopilot:
         self.estimator.reset()
         self.commander.on_clock_reset(now_s)
         self.stack.reset()
+        if self.stack.fault_tolerance is not None:
+            self.stack.fault_tolerance.clear()  # a new session: the rotors are whole again
         self._flying = False
         self.command = None
         self.controls = _ZERO_CONTROLS
+
+    # ------------------------------------------------------------------ rotor loss
+    @property
+    def motor_lost(self) -> int | None:
+        """The rotor the override flies without (1-based), or None (``autopilot.laws.fault_tolerant``)."""
+        ft = self.stack.fault_tolerance
+        return None if ft is None else ft.lost_motor
+
+    def announce_failure(self, unit: int, ftype: int, instance: int) -> None:
+        """A failure the simulator accepted (MAV_CMD_INJECT_FAILURE relayed by us): a motor off
+        goes to the rotor-loss override at once."""
+        ft = self.stack.fault_tolerance
+        if ft is not None and unit == FAILURE_UNIT_MOTOR and ftype == FAILURE_TYPE_OFF:
+            ft.announce(instance)
 
     # ------------------------------------------------------------------ control
     def step(self, wall_s: float) -> None:
@@ -335,6 +353,10 @@ class Autopilot:
                 self.commander.events.append((Level.ERROR, f"control step failed: {exc}"[:120]))
             return
         self.command = cmd
+        ft = self.stack.fault_tolerance
+        if ft is not None and ft.has_news:
+            for text in ft.take_news():
+                self.commander.events.append((Level.CRITICAL, text))
         if cmd.motor_speeds_rad_s is not None:
             speeds = cmd.motor_speeds_rad_s.tolist()
             self.controls = tuple(speeds[:N_CONTROLS]) + _ZERO_CONTROLS[len(speeds) :]
@@ -396,6 +418,8 @@ class Autopilot:
         if name is None or name == "CTRL_TYPE":
             self.stack = build_flight_stack(self.vehicle, self.params, None, self.output_kind, dt_s=self.period_s)
             self._flying = False
+        elif name.startswith("FT_") and self.stack.fault_tolerance is not None:
+            self.stack.fault_tolerance.configure(self.params)
         elif name == "CTRL_MASS":
             ctrl.model = dataclasses.replace(ctrl.model, mass_kg=float(self.params["CTRL_MASS"]))
             ctrl.configure(self.params)

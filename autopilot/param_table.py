@@ -2,14 +2,14 @@
 gathered in a stable order (the MAVLink param_index order): the flight stack's ``CTRL_*``, each
 controller's in CTRL_TYPE order, the commander's, the failsafes', the land detector's, the
 upload limits', the navigator's, Position mode's, failure injection's, the estimator's,
-attitude offboard's, the geofence's, the failure detector's."""
+attitude offboard's, the geofence's, the failure detector's, the rotor-loss override's."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
 from autopilot.estimation import estimator
-from autopilot.laws import flight_stack
+from autopilot.laws import fault_tolerant, flight_stack
 from autopilot.laws.controllers.registry import CONTROLLERS
 from autopilot.vehicle import (
     attitude_offboard,
@@ -34,7 +34,7 @@ def all_param_specs() -> tuple[ParamSpec, ...]:
             groups.append(cls.PARAMS)
     groups += [commander.PARAMS, failsafes.PARAMS, land_detector.PARAMS, upload_limits.PARAMS]
     groups += [navigation.PARAMS, manual.PARAMS, failure_injection.PARAMS, estimator.PARAMS]
-    groups += [attitude_offboard.PARAMS, geofence.PARAMS, crash_detector.PARAMS]
+    groups += [attitude_offboard.PARAMS, geofence.PARAMS, crash_detector.PARAMS, fault_tolerant.PARAMS]
     specs = tuple(s for g in groups for s in g)
     ParamStore(specs)  # raises on a name declared twice
     return specs

@@ -5,6 +5,10 @@ the wrench goes through the saturation-aware allocator and the command reports t
 rotor speeds actually realise; with ``OutputKind.IDEAL_WRENCH`` the controller's (f, tau) is
 passed through unchanged (an idealised actuator; negative thrust allowed).
 
+With rotors, a rotor-loss override (``autopilot.laws.fault_tolerant``, FT_ENABLE) sits between
+the controller's allocated command and the output: it passes the command through until a rotor is
+lost, then flies the same setpoint with the rotor-loss law, whichever controller is selected.
+
 Declares the stack's parameters ``CTRL_*``.
 """
 
@@ -17,6 +21,7 @@ import numpy as np
 from autopilot.laws.allocation import Allocator
 from autopilot.laws.controllers.base import Controller
 from autopilot.laws.controllers.registry import CONTROLLER_NAMES, CTRL_TYPE_NAMES, controller_name_for, make_controller
+from autopilot.laws.fault_tolerant import FaultTolerance, supports
 from autopilot.laws.inner_loop import InnerLoop, InnerTarget
 from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
@@ -75,8 +80,15 @@ class FlightStack:
         output_kind: ``OutputKind.MOTORS`` or ``OutputKind.IDEAL_WRENCH`` (or their strings).
     """
 
-    def __init__(self, controller: Controller, allocator: Allocator | None, output_kind: OutputKind | str):
+    def __init__(
+        self,
+        controller: Controller,
+        allocator: Allocator | None,
+        output_kind: OutputKind | str,
+        fault_tolerance: FaultTolerance | None = None,
+    ):
         self.controller = controller
+        self.fault_tolerance = fault_tolerance  # the rotor-loss override (rotors only), or None
         self.allocator = allocator
         self.output_kind = OutputKind(output_kind)
         if self.output_kind is OutputKind.MOTORS and allocator is None:
@@ -92,15 +104,28 @@ class FlightStack:
     def reset(self) -> None:
         self.controller.reset()
         self.inner.reset()
+        if self.fault_tolerance is not None:
+            self.fault_tolerance.reset()
 
     def update(self, state: VehicleState, trajectory: Trajectory) -> ActuatorCommand:
         """One control period: ValueError (from the controller) on a non-finite state."""
-        return self._realise(self.controller.update(state, trajectory), True)
+        cmd = self._realise(self.controller.update(state, trajectory), True)
+        if self.fault_tolerance is None:
+            return cmd
+
+        def reference():
+            ref = trajectory.sample(state.t_s)
+            return ref.position_ned_m, ref.velocity_ned_m_s, ref.acceleration_ned_m_s2
+
+        return self.fault_tolerance.process(state, reference, cmd)
 
     def update_inner(self, state: VehicleState, target: InnerTarget) -> ActuatorCommand:
         """One control period of the inner loop alone (attitude or rate target + thrust, e.g.
         SET_ATTITUDE_TARGET offboard), through the same allocation."""
-        return self._realise(self.inner.update(state, target), False)
+        cmd = self._realise(self.inner.update(state, target), False)
+        if self.fault_tolerance is None:
+            return cmd
+        return self.fault_tolerance.process(state, None, cmd)
 
     def _realise(self, out, feedback: bool) -> ActuatorCommand:
         if self.output_kind is OutputKind.MOTORS:
@@ -137,4 +162,6 @@ def build_flight_stack(
     _param(params, "CTRL_THR_PROJ")  # validated here so that a bad value fails before any build
     controller = make_controller(name, model, params, dt_s)
     allocator = Allocator(model.airframe, model.max_speed_rad_s, model.min_speed_rad_s)
-    return FlightStack(controller, allocator, output_kind)
+    kind = OutputKind(output_kind)
+    ft = FaultTolerance(model, params, dt_s) if kind is OutputKind.MOTORS and supports(model) else None
+    return FlightStack(controller, allocator, kind, ft)

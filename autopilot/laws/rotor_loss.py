@@ -45,6 +45,14 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("FT_ACC_XY_MAX", 3.0, 0.1, 10.0, "m/s^2", "Rotor-loss flight: horizontal acceleration limit."),
     ParamSpec("FT_LQR_Q_RATE", 1.0, 1e-4, 1e4, "", "Rotor-loss flight: LQR weight of the body rates p, q."),
     ParamSpec("FT_LQR_Q_AXIS", 200.0, 1e-4, 1e4, "", "Rotor-loss flight: LQR weight of the axis error n_x, n_y."),
+    ParamSpec(
+        "FT_DIFF_MAX",
+        1.0,
+        0.01,
+        1.0,
+        "",
+        "Rotor-loss flight: largest thrust difference of the pair, as a share of the weight m g.",
+    ),
     ParamSpec("FT_LQR_R", 0.02, 1e-6, 1e4, "1/N^2", "Rotor-loss flight: LQR weight of the thrust difference."),
     ParamSpec(
         "FT_ROTOR_J",
@@ -217,6 +225,7 @@ class RotorLossLaw:
         p = {name: float(read_param(spec, params)) for name, spec in _SPECS.items()}
         self.kp, self.kd, self.ki = p["FT_POS_P"], p["FT_POS_D"], p["FT_POS_I"]
         self.acc_xy_max = p["FT_ACC_XY_MAX"]
+        self.diff_max_n = p["FT_DIFF_MAX"] * model.mass_kg * model.gravity_m_s2
         self.rotor_inertia = p["FT_ROTOR_J"]
         c_t = model.airframe.thrust_coefficient
         self.thrust_max_n = c_t * model.max_speed_rad_s**2
@@ -256,8 +265,11 @@ class RotorLossLaw:
         p, q, r = (float(w) for w in state.omega_frd_rad_s)
         x = np.array([p, q, d_body[0], d_body[1]])
         u = -float(self.gain(r) @ x)  # T_a - T_b [N]
-        thrust = max(float(F @ (-state.R[:, 2])), 0.0)
-        u = min(max(u, -self.thrust_max_n), self.thrust_max_n)
+        # altitude first: the vertical part of F over the body axis' vertical share (tilt
+        # compensation, at most 2 m g: beyond ~60 deg of tilt nothing holds the height anyway)
+        up = -state.R[:, 2]
+        thrust = max(-F[2] / max(-up[2], 0.5), 0.0) if -up[2] > 0.0 else 0.0
+        u = min(max(u, -self.diff_max_n), self.diff_max_n)
         lim = abs(u)
         thrust = min(max(thrust, lim + 2.0 * self.thrust_min_n), 2.0 * self.thrust_max_n - lim)
         thrusts = np.full(4, self.thrust_min_n)
