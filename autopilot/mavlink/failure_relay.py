@@ -9,8 +9,9 @@ requester gets COMMAND_ACK IN_PROGRESS and the simulator a COMMAND_LONG 420 addr
 and result_param2 unchanged. The simulator's STATUSTEXTs (the reason of a refusal, "failure
 injected: motor 1 off") reach the ground links as all its texts do. No answer within
 ``RELAY_TIMEOUT_S`` of wall time: FAILED (DETAIL_TIMEOUT) with a STATUSTEXT; more than
-``MAX_PENDING`` waiting: TEMPORARILY_REJECTED (DETAIL_BUSY). A sensor failure accepted while
-``EST_TYPE`` is 0 gets a WARNING STATUSTEXT that it has no effect on the flight
+``MAX_PENDING`` waiting: TEMPORARILY_REJECTED (DETAIL_BUSY). An accepted failure is told to the
+autopilot (``announce_failure``: a motor off switches the rotor-loss override on at once). A
+sensor failure accepted while ``EST_TYPE`` is 0 gets a WARNING STATUSTEXT that it has no effect on the flight
 (:func:`autopilot.vehicle.failure_injection.no_effect_reason`).
 """
 
@@ -63,7 +64,8 @@ class FailureRelay:
             self._ack(src, mavlink2.MAV_RESULT_TEMPORARILY_REJECTED, F.DETAIL_BUSY, link)
             node.statustext(f"inject failure {what}: others still waiting for the simulator", link=link)
             return
-        self.book.add((src, link), what, node.wall_s(), unit if ftype != F.TYPE_OK else -1)  # -1: a clearing
+        unit_or_clear = unit if ftype != F.TYPE_OK else -1  # -1: a clearing
+        self.book.add((src, link), what, node.wall_s(), unit_or_clear, (unit, ftype, instance))
         self._ack(src, F.RESULT_IN_PROGRESS, F.DETAIL_NONE, link)
         cmd = node.mav.command_long_encode(
             node.system_id, SIM_COMPONENT_ID, F.MAV_CMD_INJECT_FAILURE, 0, unit, ftype, instance, 0, 0, 0, 0
@@ -83,6 +85,9 @@ class FailureRelay:
         if result not in (F.RESULT_ACCEPTED, F.RESULT_DENIED, F.RESULT_UNSUPPORTED, F.RESULT_FAILED):
             result = F.RESULT_FAILED  # the simulator answers final results only
         if result == F.RESULT_ACCEPTED:
+            announce = getattr(self.host, "announce_failure", None)  # a motor off: the rotor-loss override
+            if announce is not None and pending.request:
+                announce(*pending.request)
             text = no_effect_reason(pending.unit, self.host.params.get("EST_TYPE", 0), pending.what)
             if text:
                 self.node.statustext(text, severity=mavlink2.MAV_SEVERITY_WARNING, link=requester)

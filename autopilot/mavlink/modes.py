@@ -27,6 +27,14 @@ MAV_STATE = {
     Health.CRITICAL: mavlink2.MAV_STATE_CRITICAL,
     Health.DEGRADED: mavlink2.MAV_STATE_CRITICAL,  # PX4's state in a failsafe; SYS_STATUS says which sensors
 }
+
+
+def system_status(health: Health, motor_lost: int | None) -> int:
+    """HEARTBEAT.system_status: MAV_STATE_CRITICAL while flying without a lost rotor (PX4's
+    state in a failsafe: still controlled, not for long), else the health's."""
+    return mavlink2.MAV_STATE_CRITICAL if motor_lost else MAV_STATE[health]
+
+
 MAV_LANDED_STATE = {
     LandedState.ON_GROUND: mavlink2.MAV_LANDED_STATE_ON_GROUND,
     LandedState.IN_AIR: mavlink2.MAV_LANDED_STATE_IN_AIR,

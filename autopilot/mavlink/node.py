@@ -459,7 +459,7 @@ class AutopilotNode:
                 mavlink2.MAV_AUTOPILOT_PX4,
                 modes.base_mode(cmd.armed),
                 modes.custom_mode(cmd),
-                modes.MAV_STATE[cmd.health],
+                modes.system_status(cmd.health, getattr(self.host, "motor_lost", None)),
             )
         )
         self.sim.send(buf if self.hil_auth is None else self.hil_auth.sign(buf))
@@ -491,6 +491,7 @@ class AutopilotNode:
             h.estimator.status(h.now_s) if getattr(h, "estimating", False) else None,
             getattr(cmd, "orbit_status", None),
             getattr(cmd, "fence_status", None),
+            getattr(h, "motor_lost", None),
         )
 
     def build(self, mid: int) -> tuple | None:

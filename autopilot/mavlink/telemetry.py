@@ -134,6 +134,7 @@ class Snapshot(NamedTuple):
     estimator: Any = None  # Estimator.status() with EST_TYPE 1, else None
     orbit: Any = None  # autopilot.vehicle.orbit.OrbitSpec while orbiting, else None
     fence: Any = None  # (a geofence is set, it is breached now): autopilot.vehicle.geofence
+    motor_lost: int | None = None  # the rotor the rotor-loss override flies without (1-based)
 
     @property
     def time_boot_ms(self) -> int:
@@ -211,6 +212,8 @@ def sys_status(e: Encoder, s: Snapshot) -> tuple:
     if s.battery is not None:
         present, enabled = present | _BATTERY, enabled | _BATTERY
         health |= _BATTERY if s.battery_level < 2 else 0
+    if s.motor_lost:
+        health &= ~mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS  # a rotor lost: the outputs are not healthy
     load = min(max(int(s.stats.get("load_permille", 0)), 0), 1000)  # d%: busy share of the wall time
     return (
         e.message(e.mav.sys_status_encode(

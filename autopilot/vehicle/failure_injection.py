@@ -49,6 +49,7 @@ class Pending:
     what: str
     deadline_s: float
     unit: int = -1  # FAILURE_UNIT (-1: unknown, or a clearing 'ok')
+    request: tuple = ()  # (unit, type, instance) as relayed: told to the autopilot once accepted
 
 
 def no_effect_reason(unit: int, est_type: int, what: str) -> str | None:
@@ -76,8 +77,8 @@ class RelayBook:
     def full(self) -> bool:
         return len(self._pending) >= MAX_PENDING
 
-    def add(self, requester, what: str, wall_s: float, unit: int = -1) -> None:
-        self._pending.append(Pending(requester, what, wall_s + RELAY_TIMEOUT_S, unit))
+    def add(self, requester, what: str, wall_s: float, unit: int = -1, request: tuple = ()) -> None:
+        self._pending.append(Pending(requester, what, wall_s + RELAY_TIMEOUT_S, unit, request))
 
     def answered(self) -> Pending | None:
         """The request the simulator's ACK answers (None: an ACK nobody waits for)."""

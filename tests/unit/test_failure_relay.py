@@ -159,3 +159,19 @@ def test_a_sensor_failure_on_the_truth_is_accepted_with_the_reason_it_cannot_act
     assert bool(no_effect) is said
     if said:
         assert "EST_TYPE 0 flies on the simulator's truth" in no_effect[0]
+
+
+def test_an_accepted_motor_off_is_told_to_the_autopilot_a_refused_one_is_not():
+    """Issue 20: the rotor-loss override switches on the announcement, only once the simulator
+    accepted it (a refused or unanswered one says nothing about the rotors)."""
+    node = Node()
+    host = Host()
+    told = []
+    host.announce_failure = lambda unit, ftype, instance: told.append((unit, ftype, instance))
+    relay = FailureRelay(host, node)
+    relay.on_command(_cmd(101, 1, 3), node.gcs)
+    relay.on_ack(_ack(F.RESULT_DENIED, F.DETAIL_BAD_PARAMS), node.sim)
+    assert told == []
+    relay.on_command(_cmd(101, 1, 3), node.gcs)
+    relay.on_ack(_ack(F.RESULT_ACCEPTED), node.sim)
+    assert told == [(101, 1, 3)]
