@@ -34,6 +34,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from autopilot.laws.model import VehicleModel
+from sitl_common.jit import njit
 from sitl_common.params import ParamSpec, read_param
 
 PARAMS: tuple[ParamSpec, ...] = (
@@ -53,6 +54,136 @@ _SPECS = {s.name: s for s in PARAMS}
 MIN_UPRIGHT = 0.5
 
 
+# memory layout of the kernel (one float64 array): what the detector remembers between periods
+_M_HAVE_LAST, _M_T, _M_V, _M_W = 0, 1, 2, 5  # a previous state; its t [s], v NED (3), omega FRD (3)
+_M_HAVE_SPEEDS, _M_HAVE_FILT, _M_FILT = 8, 9, 10  # lag model valid; filter valid; 9 filtered values
+_M_RESIDUAL = 19  # residual of the lagged model (3) [N], for plots and tests
+_M_SPEEDS = 22  # n: the rotor speeds the lag model reached; then n: since when suspect (nan: not)
+# configuration array
+_C_CT, _C_ARM, _C_MASS, _C_G, _C_DECAY, _C_DECAY_HALF, _C_ALPHA, _C_EFF, _C_FIT, _C_PERSIST, _C_MIN_T = range(11)
+_C_J = 11  # J row major (9)
+
+
+@njit
+def _suspect(columns, k, r0, r1, r2, thrust_n, eff, fit, min_t):
+    """Rotor k explains the residual (r0, r1, r2) [N] as a loss of more than (1 - eff) of
+    ``thrust_n`` and not much more than it gave (a rotor cannot lose more than its thrust: a larger
+    deficit is not one rotor, e.g. an estimate that stopped following the vehicle)."""
+    b0, b1, b2 = columns[0, k], columns[1, k], columns[2, k]
+    bb = b0 * b0 + b1 * b1 + b2 * b2
+    change = (b0 * r0 + b1 * r1 + b2 * r2) / bb
+    u0, u1, u2 = r0 - b0 * change, r1 - b1 * change, r2 - b2 * change
+    unexplained = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    return (
+        thrust_n >= min_t
+        and (1.0 - eff) * thrust_n < -change < (2.0 - eff) * thrust_n
+        and unexplained < fit * abs(change) * math.sqrt(bb)
+    )
+
+
+@njit
+def detector_step(mem, cfg, columns, t_s, v, w, r22, r02, r12, cmd, have_cmd):
+    """One period (module docstring); returns the lost rotor (0-based) or -1. ``v``, ``w``: the
+    state's velocity NED and angular velocity FRD; (r02, r12, r22): R e3; ``cmd``: the command
+    flown over the period (``have_cmd`` 0: none)."""
+    n = columns.shape[1]
+    since = _M_SPEEDS + n
+    if mem[_M_HAVE_LAST] != 0.0 and w[0] == mem[_M_W] and w[1] == mem[_M_W + 1] and w[2] == mem[_M_W + 2]:
+        # the same angular velocity twice: a state that did not move (an estimate held over a
+        # gap) says nothing about this period; start again from the next one
+        mem[:] = 0.0
+        for k in range(n):
+            mem[since + k] = math.nan
+        return -1
+    had_last = mem[_M_HAVE_LAST] != 0.0
+    t0 = mem[_M_T]
+    h = t_s - t0
+    v0x, v0y, v0z = mem[_M_V], mem[_M_V + 1], mem[_M_V + 2]
+    w0x, w0y, w0z = mem[_M_W], mem[_M_W + 1], mem[_M_W + 2]
+    mem[_M_HAVE_LAST] = 1.0
+    mem[_M_T] = t_s
+    for i in range(3):
+        mem[_M_V + i] = v[i]
+        mem[_M_W + i] = w[i]
+    if have_cmd == 0:
+        mem[_M_HAVE_SPEEDS] = 0.0
+        return -1
+    # the lag model over the period, and the two thrust bounds: <T_i> (Simpson) and c_T c^2
+    ct = cfg[_C_CT]
+    f_lag0 = 0.0
+    f_lag1 = 0.0
+    f_lag2 = 0.0
+    f_ins0 = 0.0
+    f_ins1 = 0.0
+    f_ins2 = 0.0
+    have_speeds = mem[_M_HAVE_SPEEDS] != 0.0
+    lagged = np.empty(n)
+    instant = np.empty(n)
+    for k in range(n):
+        c = cmd[k]
+        s0 = mem[_M_SPEEDS + k] if have_speeds else c
+        sh = c + (s0 - c) * cfg[_C_DECAY_HALF]
+        s1 = c + (s0 - c) * cfg[_C_DECAY]
+        mem[_M_SPEEDS + k] = s1
+        lagged[k] = ct * (s0 * s0 + 4.0 * sh * sh + s1 * s1) / 6.0
+        instant[k] = ct * c * c
+        f_lag0 += columns[0, k] * lagged[k]
+        f_lag1 += columns[1, k] * lagged[k]
+        f_lag2 += columns[2, k] * lagged[k]
+        f_ins0 += columns[0, k] * instant[k]
+        f_ins1 += columns[1, k] * instant[k]
+        f_ins2 += columns[2, k] * instant[k]
+    mem[_M_HAVE_SPEEDS] = 1.0
+    if not had_last or not h > 0.0:
+        return -1
+    # measured: f = m (g e3 - a) . R e3, tau = J alpha + omega x J omega (midpoint omega)
+    ax, ay, az = (v[0] - v0x) / h, (v[1] - v0y) / h, (v[2] - v0z) / h
+    f_meas = cfg[_C_MASS] * (-ax * r02 - ay * r12 + (cfg[_C_G] - az) * r22)
+    alx, aly, alz = (w[0] - w0x) / h, (w[1] - w0y) / h, (w[2] - w0z) / h
+    ox, oy, oz = 0.5 * (w[0] + w0x), 0.5 * (w[1] + w0y), 0.5 * (w[2] + w0z)
+    j = _C_J
+    hx = cfg[j + 0] * ox + cfg[j + 1] * oy + cfg[j + 2] * oz
+    hy = cfg[j + 3] * ox + cfg[j + 4] * oy + cfg[j + 5] * oz
+    hz = cfg[j + 6] * ox + cfg[j + 7] * oy + cfg[j + 8] * oz
+    tx = cfg[j + 0] * alx + cfg[j + 1] * aly + cfg[j + 2] * alz + (oy * hz - oz * hy)
+    ty = cfg[j + 3] * alx + cfg[j + 4] * aly + cfg[j + 5] * alz + (oz * hx - ox * hz)
+    arm = cfg[_C_ARM]
+    values = (f_meas, tx / arm, ty / arm, f_lag0, f_lag1, f_lag2, f_ins0, f_ins1, f_ins2)
+    a = cfg[_C_ALPHA]
+    for i in range(9):
+        if mem[_M_HAVE_FILT] != 0.0:
+            mem[_M_FILT + i] += a * (values[i] - mem[_M_FILT + i])
+        else:
+            mem[_M_FILT + i] = values[i]
+    mem[_M_HAVE_FILT] = 1.0
+    m0, m1, m2 = mem[_M_FILT], mem[_M_FILT + 1], mem[_M_FILT + 2]
+    mem[_M_RESIDUAL] = m0 - mem[_M_FILT + 3]
+    mem[_M_RESIDUAL + 1] = m1 - mem[_M_FILT + 4]
+    mem[_M_RESIDUAL + 2] = m2 - mem[_M_FILT + 5]
+    if r22 < MIN_UPRIGHT:  # tumbling: nothing the override could save, nothing judged
+        for k in range(n):
+            mem[since + k] = math.nan
+        return -1
+    lost = -1
+    eff, fit, min_t = cfg[_C_EFF], cfg[_C_FIT], cfg[_C_MIN_T]
+    for k in range(n):
+        # a loss only if both rotor models (lagged and instant) see it: a lag the detector
+        # assumes wrong cannot make one
+        seen = _suspect(
+            columns, k, m0 - mem[_M_FILT + 3], m1 - mem[_M_FILT + 4], m2 - mem[_M_FILT + 5], lagged[k], eff, fit, min_t
+        ) and _suspect(
+            columns, k, m0 - mem[_M_FILT + 6], m1 - mem[_M_FILT + 7], m2 - mem[_M_FILT + 8], instant[k], eff, fit, min_t
+        )
+        if not seen:
+            mem[since + k] = math.nan
+            continue
+        if math.isnan(mem[since + k]):
+            mem[since + k] = t0
+        if t_s - mem[since + k] >= cfg[_C_PERSIST] - 1e-9 and lost < 0:
+            lost = k
+    return lost
+
+
 class RotorFailureDetector:
     """``update(state, commanded_speeds_rad_s)`` once per control period (the command that was
     flown over the period ending at ``state``); returns the lost rotor (1-based) or None."""
@@ -61,91 +192,40 @@ class RotorFailureDetector:
         self.model = model
         self.dt_s = float(dt_s)
         p = {name: float(read_param(spec, params)) for name, spec in _SPECS.items()}
-        self.efficiency = p["FT_DET_EFF"]
-        self.fit = p["FT_DET_FIT"]
-        self.persist_s = p["FT_DET_TIME"]
-        self.min_thrust_n = p["FT_DET_MIN_T"]
-        tau = p["FT_DET_TAU"]
-        self._decay = math.exp(-self.dt_s / tau) if tau > 0.0 else 0.0
-        self._decay_half = math.exp(-0.5 * self.dt_s / tau) if tau > 0.0 else 0.0
-        filt = p["FT_DET_FILT"]
-        self._alpha = 1.0 - math.exp(-self.dt_s / filt) if filt > 0.0 else 1.0
+        tau, filt = p["FT_DET_TAU"], p["FT_DET_FILT"]
         af = model.airframe
         pos = af.motor_positions_frd_m()
         d = af.arm_length_m
-        self._columns = np.stack([np.ones(af.n_motors), -pos[:, 1] / d, pos[:, 0] / d])  # (3, n) per newton
-        self._c_t = af.thrust_coefficient
-        self._arm = d
-        self._J = np.array(model.inertia_kg_m2, dtype=float)
+        self._n = af.n_motors
+        self._columns = np.ascontiguousarray(np.stack([np.ones(self._n), -pos[:, 1] / d, pos[:, 0] / d]))
+        cfg = np.zeros(_C_J + 9)
+        cfg[_C_CT], cfg[_C_ARM], cfg[_C_MASS], cfg[_C_G] = af.thrust_coefficient, d, model.mass_kg, model.gravity_m_s2
+        cfg[_C_DECAY] = math.exp(-self.dt_s / tau) if tau > 0.0 else 0.0
+        cfg[_C_DECAY_HALF] = math.exp(-0.5 * self.dt_s / tau) if tau > 0.0 else 0.0
+        cfg[_C_ALPHA] = 1.0 - math.exp(-self.dt_s / filt) if filt > 0.0 else 1.0
+        cfg[_C_EFF], cfg[_C_FIT], cfg[_C_PERSIST] = p["FT_DET_EFF"], p["FT_DET_FIT"], p["FT_DET_TIME"]
+        cfg[_C_MIN_T] = p["FT_DET_MIN_T"]
+        cfg[_C_J : _C_J + 9] = np.asarray(model.inertia_kg_m2, dtype=float).reshape(-1)
+        self._cfg = cfg
+        self._mem = np.zeros(_M_SPEEDS + 2 * self._n)
+        self._none = np.zeros(self._n)
         self.reset()
 
     def reset(self) -> None:
-        self._last = None  # (t, v, omega)
-        self._speeds = None  # the rotor speeds the detector's lag model reached
-        self._filtered = None  # low-passed (measured, expected lagged, expected instant), (3, 3)
-        self._since = [None] * self.model.airframe.n_motors
-        self.residual_n = np.zeros(3)
-        self.thrust_change_n = np.zeros(self.model.airframe.n_motors)
+        self._mem[:] = 0.0
+        self._mem[_M_SPEEDS + self._n :] = math.nan
 
-    def _suspect(self, k: int, residual: np.ndarray, thrust_n: float) -> bool:
-        """Rotor k explains ``residual`` (3,) [N] as a loss of more than (1 - FT_DET_EFF) of ``thrust_n``
-        and not much more than it gave (a rotor cannot lose more than its thrust: a larger deficit is
-        not one rotor, e.g. an estimate that stopped following the vehicle)."""
-        b = self._columns[:, k]
-        bb = float(b @ b)
-        change = float(b @ residual) / bb
-        self.thrust_change_n[k] = change
-        unexplained = float(np.linalg.norm(residual - b * change))
-        return (
-            thrust_n >= self.min_thrust_n
-            and (1.0 - self.efficiency) * thrust_n < -change < (2.0 - self.efficiency) * thrust_n
-            and unexplained < self.fit * abs(change) * math.sqrt(bb)
-        )
+    @property
+    def residual_n(self) -> np.ndarray:
+        """The last residual of the lagged model (f, tau_x / d, tau_y / d) [N]."""
+        return self._mem[_M_RESIDUAL : _M_RESIDUAL + 3].copy()
 
     def update(self, state, commanded_speeds_rad_s) -> int | None:
-        last = self._last
-        if last is not None and np.array_equal(state.omega_frd_rad_s, last[2]):
-            # the same angular velocity twice: a state that did not move (an estimate held over
-            # a gap) says nothing about this period; start again from the next one
-            self.reset()
-            return None
-        self._last = (state.t_s, state.velocity_ned_m_s.copy(), state.omega_frd_rad_s.copy())
-        if commanded_speeds_rad_s is None:
-            self._speeds = None
-            return None
-        c = np.asarray(commanded_speeds_rad_s, dtype=float)
-        w0 = c if self._speeds is None else self._speeds
-        w_half = c + (w0 - c) * self._decay_half
-        w1 = c + (w0 - c) * self._decay
-        self._speeds = w1
-        if last is None or not state.t_s > last[0]:
-            return None
-        h = state.t_s - last[0]
-        lagged = self._c_t * (w0 * w0 + 4.0 * w_half * w_half + w1 * w1) / 6.0  # Simpson's <T_i>
-        instant = self._c_t * c * c  # rotors without lag: the other bound on what they pushed
-        g = self.model.gravity_m_s2
-        accel = (state.velocity_ned_m_s - last[1]) / h
-        alpha = (state.omega_frd_rad_s - last[2]) / h
-        omega = 0.5 * (state.omega_frd_rad_s + last[2])
-        torque = self._J @ alpha + np.cross(omega, self._J @ omega)
-        f_meas = self.model.mass_kg * float((np.array([0.0, 0.0, g]) - accel) @ state.R[:, 2])
-        measured = np.array([f_meas, torque[0] / self._arm, torque[1] / self._arm])
-        values = np.stack([measured, self._columns @ lagged, self._columns @ instant])
-        self._filtered = values if self._filtered is None else self._filtered + self._alpha * (values - self._filtered)
-        meas, exp_lag, exp_inst = self._filtered
-        self.residual_n = meas - exp_lag
-        lost = None
-        if state.R[2, 2] < MIN_UPRIGHT:  # tumbling: nothing the override could save, nothing judged
-            self._since = [None] * len(self._since)
-            return None
-        for k in range(self._columns.shape[1]):
-            # a loss only if both rotor models (lagged and instant) see it: a lag the detector
-            # assumes wrong cannot make one
-            if not (self._suspect(k, meas - exp_lag, lagged[k]) and self._suspect(k, meas - exp_inst, instant[k])):
-                self._since[k] = None
-                continue
-            if self._since[k] is None:
-                self._since[k] = last[0]
-            if state.t_s - self._since[k] >= self.persist_s - 1e-9 and lost is None:
-                lost = k + 1
-        return lost
+        R = state.R
+        have = commanded_speeds_rad_s is not None
+        cmd = np.asarray(commanded_speeds_rad_s, dtype=np.float64) if have else self._none
+        lost = detector_step(
+            self._mem, self._cfg, self._columns, float(state.t_s), state.velocity_ned_m_s, state.omega_frd_rad_s,
+            float(R[2, 2]), float(R[0, 2]), float(R[1, 2]), cmd, 1 if have else 0,
+        )  # fmt: skip
+        return None if lost < 0 else lost + 1
