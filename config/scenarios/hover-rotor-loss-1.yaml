@@ -15,6 +15,7 @@ trajectory:
   yaw_rad: 0.0
 environment:
   ground: false
+  wind_ned: [0.0, 0.0, 0.0]      # still air (the rotor-loss sweep sets 2 m/s north)
 actuator: motors
 events:
   - {t_s: 0.0, set: {SIM_ROT_DAMP_Z: 0.01707, SIM_ROTOR_J: 8.0e-5, SIM_MOTOR_TAU: 0.03}}

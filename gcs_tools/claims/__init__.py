@@ -7,7 +7,7 @@ that compare controllers (Figures 4-6 in case 1, Figures 10-11 in case 3) are in
 :func:`evaluate_comparisons`, which the ``--all`` run calls with every controller's metrics.
 
 Tolerances that the paper leaves implicit ("converges to 0") are stated in each claim's text.
-Each case lives in its own module (``case1``, ``case2``, ``case3``, ``beyond``); ``base`` is what
+Each case lives in its own module (``case1``, ``case2``, ``case3``, ``beyond``, ``rotor_loss``, ...); ``base`` is what
 they share.
 """
 
@@ -25,6 +25,7 @@ from gcs_tools.claims.curves import CASES as CURVE_CASES
 from gcs_tools.claims.disturbed import CASES as DISTURBED_CASES
 from gcs_tools.claims.disturbed import comparisons as _disturbed_comparisons
 from gcs_tools.claims.estimated import CASES as ESTIMATED_CASES
+from gcs_tools.claims.rotor_loss import CASES as ROTOR_LOSS_CASES
 
 __all__ = ["Claim", "evaluate_claims", "evaluate_comparisons", "CIRCLE_WIND_MASS"]
 
@@ -41,6 +42,7 @@ _CASES: dict[str, Callable[[_Builder, Any], None]] = {
     **DISTURBED_CASES,  # hover-turbulence, circle-motor-degraded (issue 11)
     **ESTIMATED_CASES,  # paper-2a-realistic, circle-gps-loss (issue 11: on the EKF)
     **CURVE_CASES,  # figure8, lissajous, min-snap (issue 26)
+    **ROTOR_LOSS_CASES,  # hover-rotor-loss-1..4, circle-rotor-loss (issue 20)
 }
 
 
