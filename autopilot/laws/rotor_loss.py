@@ -42,7 +42,7 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("FT_POS_P", 2.0, 0.0, 20.0, "1/s^2", "Rotor-loss flight: position gain."),
     ParamSpec("FT_POS_D", 2.5, 0.0, 20.0, "1/s", "Rotor-loss flight: velocity gain."),
     ParamSpec("FT_POS_I", 0.0, 0.0, 10.0, "1/s^3", "Rotor-loss flight: position integral gain."),
-    ParamSpec("FT_ACC_XY_MAX", 3.0, 0.1, 10.0, "m/s^2", "Rotor-loss flight: horizontal acceleration limit."),
+    ParamSpec("FT_ACC_XY_MAX", 6.0, 0.1, 10.0, "m/s^2", "Rotor-loss flight: horizontal acceleration limit."),
     ParamSpec("FT_LQR_Q_RATE", 1.0, 1e-4, 1e4, "", "Rotor-loss flight: LQR weight of the body rates p, q."),
     ParamSpec("FT_LQR_Q_AXIS", 200.0, 1e-4, 1e4, "", "Rotor-loss flight: LQR weight of the axis error n_x, n_y."),
     ParamSpec(
