@@ -59,6 +59,8 @@ def test_example_exits_non_zero_with_the_reason_when_the_vehicle_falls(rig_facto
     """Issue 26 row 2: a vehicle that loses a motor during the circle falls and tilts over (a '+'
     quad cannot hold on three rotors); the example says so in one line and exits 1, not 0."""
     rig = rig_factory(sim_args=("--speed", "1"))
+    # the rotor-loss override off (FT_ENABLE 0): with it on the vehicle flies on (issue 20)
+    assert rig.gcs.set_param("FT_ENABLE", 0, param_type=mavlink2.MAV_PARAM_TYPE_INT32).param_value is not None
     url = f"udpout:127.0.0.1:{rig.ports.gcs_local}"
     p = subprocess.Popen([sys.executable, str(EXAMPLE), url], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

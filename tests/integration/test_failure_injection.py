@@ -5,8 +5,9 @@ Criteria: garbage (NaN unit, a fractional type, an out-of-range instance) is DEN
 autopilot with a reason and never reaches the simulator; SYS_FAILURE_EN = 0 is DENIED naming
 it; a sensor unit without a sensor suite is UNSUPPORTED with the simulator's detail code (never
 ACCEPTED-and-nothing); motor 1 OFF in a 2.5 m hover is IN_PROGRESS then ACCEPTED, the simulator
-says "failure injected: motor 1 off" to the ground, and the vehicle, which cannot hover on three
-rotors of a '+' quad at the same yaw, leaves its hover: it drops or tilts beyond what a hover holds.
+says "failure injected: motor 1 off" to the ground, and the vehicle (rotor-loss override off,
+FT_ENABLE 0), which cannot hover on three rotors of a '+' quad at the same yaw, leaves its hover:
+it drops or tilts beyond what a hover holds.
 """
 
 from __future__ import annotations
@@ -63,6 +64,9 @@ def test_inject_failure_is_relayed_and_changes_the_physics(rig):
     gcs.wait_for("STATUSTEXT", lambda m: "SYS_FAILURE_EN is 0" in m.text, 3.0, AUTOPILOT_COMP)
     assert float_as_int32(gcs.set_param("SYS_FAILURE_EN", 1, param_type=int32).param_value) == 1
 
+    # the rotor-loss override off (FT_ENABLE 0): this is the physics' test; with it on the vehicle
+    # flies on (tests/clients/test_mavsdk_rotor_loss.py)
+    assert float_as_int32(gcs.set_param("FT_ENABLE", 0, param_type=int32).param_value) == 0
     assert gcs.arm().result == mavlink2.MAV_RESULT_ACCEPTED
     assert gcs.takeoff(2.5).result == mavlink2.MAV_RESULT_ACCEPTED
     gcs.wait_mode(HOLD_MODE, armed=True, timeout=30.0)

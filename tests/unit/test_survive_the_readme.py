@@ -58,7 +58,9 @@ def test_lee_on_the_step_start_no_longer_flips():
 
 
 def test_a_motor_off_in_flight_is_detected_disarmed_and_the_vehicle_may_not_fly_again():
-    r = FlightRig("paper")
+    # without the rotor-loss override (FT_ENABLE 0); with it (the default) the vehicle flies on:
+    # tests/unit/test_rotor_loss_landing.py
+    r = FlightRig("paper", {"FT_ENABLE": 0})
     r.take_off(3.0)
     assert r.session.inject_failure(UNIT_MOTOR, TYPE_OFF, 1).accepted
     r.run(10.0, until=lambda rig: not rig.cmd.armed)
