@@ -17,8 +17,9 @@ any model error, and every control period of delay costs attitude the law cannot
 single rotor's thrust change dT_k would make: ``D = b_k dT_k``, b_k = (1, -y_k / d, x_k / d) (the
 '+' frame: (1, 0, 1), (1, -1, 0), (1, 0, -1), (1, 1, 0)). For each rotor the least-squares dT_k and
 what it leaves unexplained are computed; rotor k is lost when it explains the residual (the rest
-below FT_DET_FIT of |b_k dT_k|) and ``-dT_k`` lies between (1 - FT_DET_EFF) and (2 - FT_DET_EFF)
-times the thrust expected of it, for FT_DET_TIME in a row. The yaw torque is not used: its lever
+below FT_DET_FIT of |b_k dT_k|), ``-dT_k`` lies between (1 - FT_DET_EFF) and (2 - FT_DET_EFF)
+times the thrust expected of it, and the thrust deficit alone and the torque alone each exceed
+(1 - FT_DET_EFF) of it, for FT_DET_TIME in a row. The yaw torque is not used: its lever
 c_M / c_T = 8 mm is 40 times shorter than the arm, so drag torques nobody models (rotational
 damping) would dominate it.
 
@@ -38,7 +39,7 @@ from sitl_common.jit import njit
 from sitl_common.params import ParamSpec, read_param
 
 PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec("FT_DET_EFF", 0.3, 0.0, 0.9, "", "Rotor-loss detection: a rotor below this share of its thrust is lost."),
+    ParamSpec("FT_DET_EFF", 0.2, 0.0, 0.9, "", "Rotor-loss detection: a rotor below this share of its thrust is lost."),
     ParamSpec("FT_DET_FIT", 0.5, 0.05, 1.0, "", "Rotor-loss detection: residual share a single rotor must explain."),
     ParamSpec("FT_DET_TIME", 0.008, 0.0, 1.0, "s", "Rotor-loss detection: how long the evidence must last."),
     ParamSpec("FT_DET_TAU", 0.03, 0.0, 0.5, "s", "Rotor-loss detection: rotor lag time constant it assumes."),
@@ -74,10 +75,17 @@ def _suspect(columns, k, r0, r1, r2, thrust_n, eff, fit, min_t):
     change = (b0 * r0 + b1 * r1 + b2 * r2) / bb
     u0, u1, u2 = r0 - b0 * change, r1 - b1 * change, r2 - b2 * change
     unexplained = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    # and each part alone: the thrust deficit by itself, and the torque by itself, are the rotor's
+    # (a weak rotor plus a torque from elsewhere, e.g. a centre-of-mass shift, can fit the sum)
+    bt = b1 * b1 + b2 * b2
+    torque_change = (b1 * r1 + b2 * r2) / bt
+    low = (1.0 - eff) * thrust_n
     return (
         thrust_n >= min_t
-        and (1.0 - eff) * thrust_n < -change < (2.0 - eff) * thrust_n
+        and low < -change < (2.0 - eff) * thrust_n
         and unexplained < fit * abs(change) * math.sqrt(bb)
+        and -r0 / b0 > low
+        and -torque_change > low
     )
 
 
