@@ -23,7 +23,7 @@ DT = 0.004
 T_FAIL = 1.0
 
 
-def fly(controller: str, multipliers, duration_s: float = 2.0, announce: int | None = None):
+def fly(controller: str, multipliers, duration_s: float = 2.0, announce: int | None = None, com_offset_m=None):
     """Hover at 5 m on ``controller`` through the flight stack (override on, the default), the
     rotor-loss physics on; at T_FAIL the rotor multipliers change. Returns (stack, heights)."""
     plant = Plant(VEHICLE)
@@ -38,6 +38,8 @@ def fly(controller: str, multipliers, duration_s: float = 2.0, announce: int | N
     for i in range(int(round(duration_s / DT))):
         if i == int(round(T_FAIL / DT)):
             plant.set_thrust_multipliers(multipliers)
+            if com_offset_m is not None:
+                plant.set_com_offset(com_offset_m)
             if announce is not None:
                 stack.fault_tolerance.announce(announce)
         cmd = stack.update(vehicle_state(plant.state), hold)
@@ -73,6 +75,15 @@ def test_an_announced_loss_is_flown_at_the_next_period():
 
 def test_a_weak_rotor_is_not_a_lost_one():
     stack, _ = fly("paper", [0.6, 1.0, 1.0, 1.0], duration_s=4.0)
+    assert stack.fault_tolerance.lost_motor is None
+
+
+@pytest.mark.parametrize("controller", ["paper", "lee"])
+def test_a_weak_rotor_with_a_com_shift_at_once_is_not_a_lost_one(controller):
+    """The when2fail grid's corner: motor 1 at 30 % and the centre of mass 5 cm forward at the same
+    instant: thrust down 0.7 T_1, torque down 0.7 T_1 d + f r_x, which together fit a lost motor 1
+    (the first criteria took it for one); each part alone does not."""
+    stack, _ = fly(controller, [0.3, 1.0, 1.0, 1.0], duration_s=2.0, com_offset_m=[0.05, 0.0, 0.0])
     assert stack.fault_tolerance.lost_motor is None
 
 
