@@ -68,6 +68,8 @@ from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import Decision, FlightState, Health, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import FAILSAFE_PREFIX, LAND, RTL, BatteryFailsafe, BatteryReport
 from autopilot.vehicle.offboard import Setpoint
+from sitl_common.failures import TYPE_OFF as FAILURE_TYPE_OFF
+from sitl_common.failures import UNIT_MOTOR as FAILURE_UNIT_MOTOR
 from sitl_common.hil import FLAG_IDEAL_WRENCH, FLAG_LOCKSTEP, FLAG_ROTOR_SPEEDS, N_CONTROLS
 from sitl_common.params import ParamError, ParamStore
 
@@ -312,9 +314,25 @@ class Autopilot:
         self.estimator.reset()
         self.commander.on_clock_reset(now_s)
         self.stack.reset()
+        if self.stack.fault_tolerance is not None:
+            self.stack.fault_tolerance.clear()  # a new session: the rotors are whole again
         self._flying = False
         self.command = None
         self.controls = _ZERO_CONTROLS
+
+    # ------------------------------------------------------------------ rotor loss
+    @property
+    def motor_lost(self) -> int | None:
+        """The rotor the override flies without (1-based), or None (``autopilot.laws.fault_tolerant``)."""
+        ft = self.stack.fault_tolerance
+        return None if ft is None else ft.lost_motor
+
+    def announce_failure(self, unit: int, ftype: int, instance: int) -> None:
+        """A failure the simulator accepted (MAV_CMD_INJECT_FAILURE relayed by us): a motor off
+        goes to the rotor-loss override at once."""
+        ft = self.stack.fault_tolerance
+        if ft is not None and unit == FAILURE_UNIT_MOTOR and ftype == FAILURE_TYPE_OFF:
+            ft.announce(instance)
 
     # ------------------------------------------------------------------ control
     def step(self, wall_s: float) -> None:
@@ -349,6 +367,10 @@ class Autopilot:
         if isinstance(ctrl, ContainedController) and ctrl.fault is not None and not ctrl.fault_reported:
             self._plugin_failed(ctrl, st)
         self.command = cmd
+        ft = self.stack.fault_tolerance
+        if ft is not None and ft.has_news:
+            for text in ft.take_news():
+                self.commander.events.append((Level.CRITICAL, text))
         if cmd.motor_speeds_rad_s is not None:
             speeds = cmd.motor_speeds_rad_s.tolist()
             self.controls = tuple(speeds[:N_CONTROLS]) + _ZERO_CONTROLS[len(speeds) :]
@@ -473,6 +495,7 @@ class Autopilot:
             c.landed_state, c.health, c.sim_ok and c.state_ok, self.vehicle.max_speed_rad_s,
             self.fresh_battery(), self.battery_failsafe.level,
             self.estimator.status(self.now_s) if self.estimating else None, c.orbit_status, c.fence_status,
+            self.motor_lost,
         )  # fmt: skip
 
     def _plugin_failed(self, ctrl: ContainedController, st: VehicleState) -> None:
@@ -539,6 +562,8 @@ class Autopilot:
         if name is None or name == "CTRL_TYPE":
             self.stack = self._build_stack()
             self._flying = False
+        elif name.startswith("FT_") and self.stack.fault_tolerance is not None:
+            self.stack.fault_tolerance.configure(self.params)
         elif name == "CTRL_MASS":
             ctrl.model = dataclasses.replace(ctrl.model, mass_kg=float(self.params["CTRL_MASS"]))
             ctrl.configure(self.params)

@@ -3,14 +3,14 @@ gathered in a stable order (the MAVLink param_index order): the flight stack's `
 controller's in CTRL_TYPE order (installed plugins last, ``laws.controllers.plugins``), the
 commander's (with its modes'), the failsafes', the land detector's, the upload limits', the navigator's, Position
 mode's, failure injection's, the estimator's, attitude offboard's, the geofence's, the failure
-detector's."""
+detector's, the rotor-loss override's."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
 from autopilot.estimation import estimator
-from autopilot.laws import flight_stack
+from autopilot.laws import fault_tolerant, flight_stack
 from autopilot.laws.controllers import registry
 from autopilot.vehicle import (
     attitude_offboard,
@@ -35,7 +35,7 @@ def all_param_specs() -> tuple[ParamSpec, ...]:
             groups.append(cls.PARAMS)
     groups += [commander.PARAMS, failsafes.PARAMS, land_detector.PARAMS, upload_limits.PARAMS]
     groups += [navigation.PARAMS, position.PARAMS, failure_injection.PARAMS, estimator.PARAMS]
-    groups += [attitude_offboard.PARAMS, geofence.PARAMS, crash_detector.PARAMS]
+    groups += [attitude_offboard.PARAMS, geofence.PARAMS, crash_detector.PARAMS, fault_tolerant.PARAMS]
     specs = tuple(s for g in groups for s in g)
     _check_plugin_names(specs)
     ParamStore(specs)  # raises on a name declared twice

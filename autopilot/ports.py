@@ -48,6 +48,7 @@ class VehicleReport:
         estimator: the estimator's status with EST_TYPE 1, else None.
         orbit: the orbit being flown (``autopilot.vehicle.orbit.OrbitSpec``), else None.
         fence: (a geofence is set, it is breached now).
+        motor_lost: the rotor the rotor-loss override flies without (1-based), else None.
     """
 
     state: VehicleState | None
@@ -66,6 +67,7 @@ class VehicleReport:
     estimator: Any
     orbit: Any
     fence: tuple[bool, bool] | None
+    motor_lost: int | None
 
 
 class ClockPort(Protocol):
@@ -78,6 +80,16 @@ class ClockPort(Protocol):
     def period_s(self) -> float:
         """The control period [s]."""
         ...
+
+
+class FailurePort(Protocol):
+    """What the failure relay needs: the parameters, and where an accepted failure goes."""
+
+    @property
+    def params(self) -> ParamStore: ...
+
+    def announce_failure(self, unit: int, ftype: int, instance: int) -> None:
+        """A failure the simulator accepted (MAV_CMD_INJECT_FAILURE relayed by the autopilot)."""
 
 
 class ParameterPort(Protocol):
@@ -204,6 +216,10 @@ class TelemetryPort(ClockPort, Protocol):
     def health(self) -> Health: ...
 
     @property
+    def motor_lost(self) -> int | None:
+        """The rotor the rotor-loss override flies without (1-based), or None."""
+
+    @property
     def mode_version(self) -> int:
         """Changes with every visible change of armed / mode / state (a HEARTBEAT is due)."""
         ...
@@ -219,5 +235,5 @@ class TelemetryPort(ClockPort, Protocol):
         ...
 
 
-class AutopilotPort(ParameterPort, CommandPort, MissionPort, TelemetryPort, Protocol):
+class AutopilotPort(ParameterPort, FailurePort, CommandPort, MissionPort, TelemetryPort, Protocol):
     """Every port at once: what the node is given (:class:`autopilot.mavlink.node.AutopilotNode`)."""

@@ -461,7 +461,7 @@ class AutopilotNode:
                 mavlink2.MAV_AUTOPILOT_PX4,
                 modes.base_mode(h.armed),
                 modes.px4_mode(h.flight_state, h.offboard_shown),
-                modes.MAV_STATE[h.health],
+                modes.system_status(h.health, h.motor_lost),
             )
         )
         self.sim.send(buf if self.hil_auth is None else self.hil_auth.sign(buf))
@@ -493,6 +493,7 @@ class AutopilotNode:
             r.estimator,
             r.orbit,
             r.fence,
+            r.motor_lost,
         )
 
     def build(self, mid: int) -> tuple | None:
