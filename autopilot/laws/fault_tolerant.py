@@ -80,7 +80,7 @@ class FaultTolerance:
         self.params = dict(params)
         self.mode = int(read_param(ENABLE, params))
         self.detector = RotorFailureDetector(self.model, params, self.dt_s)
-        if self.law is not None:
+        if self.law is not None and self.lost_motor is not None:
             self.law = RotorLossLaw(self.model, self.lost_motor, params, self.dt_s)
 
     def clear(self) -> None:
@@ -149,5 +149,5 @@ class FaultTolerance:
             x_d, v_d, a_d = self._hold_ned_m, np.zeros(3), np.zeros(3)
         speeds = self.law.update(state, x_d, v_d, a_d)
         self._last_speeds = speeds
-        wrench = self.model.airframe.effectiveness() @ (speeds * speeds)
+        wrench = self.model.rotors.effectiveness() @ (speeds * speeds)
         return ActuatorCommand(OutputKind.MOTORS, float(wrench[0]), wrench[1:4], speeds, command.control)

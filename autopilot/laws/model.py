@@ -55,6 +55,14 @@ class VehicleModel:
         """``vehicle`` itself, or the model of a vehicle file's contents."""
         return vehicle if isinstance(vehicle, VehicleModel) else cls.from_config(vehicle)
 
+    @property
+    def rotors(self) -> Airframe:
+        """The airframe, for the laws that cannot do without the rotors (the rotor-loss override:
+        built only for a model with one, ``fault_tolerant.supports``); ValueError without."""
+        if self.airframe is None:
+            raise ValueError("this law needs the vehicle's rotors (an airframe in the vehicle file)")
+        return self.airframe
+
     def with_mass(self, mass_kg: float) -> VehicleModel:
         return dataclasses.replace(self, mass_kg=float(mass_kg))
 

@@ -201,7 +201,7 @@ class RotorFailureDetector:
         self.dt_s = float(dt_s)
         p = {name: float(read_param(spec, params)) for name, spec in _SPECS.items()}
         tau, filt = p["FT_DET_TAU"], p["FT_DET_FILT"]
-        af = model.airframe
+        af = model.rotors
         pos = af.motor_positions_frd_m()
         d = af.arm_length_m
         self._n = af.n_motors

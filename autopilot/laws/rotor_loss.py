@@ -103,13 +103,13 @@ class PairGeometry:
 
 def pair_geometry(model: VehicleModel, lost_motor: int) -> PairGeometry:
     a, b = flying_pair(lost_motor)
-    eff = model.airframe.effectiveness()
-    c_t = model.airframe.thrust_coefficient
+    eff = model.rotors.effectiveness()
+    c_t = model.rotors.thrust_coefficient
     axis = eff[1:4, a - 1].copy() / c_t
     axis[2] = 0.0
     if not np.allclose(eff[1:3, b - 1], -eff[1:3, a - 1]) or np.sign(eff[3, a - 1]) != np.sign(eff[3, b - 1]):
         raise ValueError("the rotor-loss law needs the '+' quadrotor of eq. (7) (opposite rotors, same spin)")
-    return PairGeometry((a, b), axis, int(np.sign(eff[3, a - 1])), model.airframe.moment_coefficient / c_t)
+    return PairGeometry((a, b), axis, int(np.sign(eff[3, a - 1])), model.rotors.moment_coefficient / c_t)
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ def relaxed_hover(model: VehicleModel, lost_motor: int, yaw_damping_nm_s_per_rad
     thrusts = np.zeros(4)
     for m in geo.motors:
         thrusts[m - 1] = weight / 2.0
-    speeds = np.sqrt(thrusts / model.airframe.thrust_coefficient)
+    speeds = np.sqrt(thrusts / model.rotors.thrust_coefficient)
     r = geo.spin * geo.kappa_m * weight / yaw_damping_nm_s_per_rad
     return RelaxedHover(
         lost_motor=lost_motor,
@@ -162,7 +162,9 @@ def relaxed_hover(model: VehicleModel, lost_motor: int, yaw_damping_nm_s_per_rad
     )
 
 
-def reduced_attitude_model(model: VehicleModel, geo: PairGeometry, spin_rate_rad_s: float, h_z: float):
+def reduced_attitude_model(
+    model: VehicleModel, geo: PairGeometry, spin_rate_rad_s: float, h_z: float
+) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the linear model in the module docstring; state (p, q, n_x, n_y), input T_a - T_b [N]."""
     jx, jy, jz = (float(model.inertia_kg_m2[i, i]) for i in range(3))
     r = spin_rate_rad_s
@@ -227,7 +229,7 @@ class RotorLossLaw:
         self.acc_xy_max = p["FT_ACC_XY_MAX"]
         self.diff_max_n = p["FT_DIFF_MAX"] * model.mass_kg * model.gravity_m_s2
         self.rotor_inertia = p["FT_ROTOR_J"]
-        c_t = model.airframe.thrust_coefficient
+        c_t = model.rotors.thrust_coefficient
         self.thrust_max_n = c_t * model.max_speed_rad_s**2
         self.thrust_min_n = c_t * model.min_speed_rad_s**2
         # the pair's angular momentum along body z at hover thrust (the gain table's h_z)
@@ -276,5 +278,5 @@ class RotorLossLaw:
         a, b = self.geo.motors
         thrusts[a - 1] = 0.5 * (thrust + u)
         thrusts[b - 1] = 0.5 * (thrust - u)
-        speeds = np.sqrt(np.clip(thrusts, 0.0, None) / self.model.airframe.thrust_coefficient)
+        speeds = np.sqrt(np.clip(thrusts, 0.0, None) / self.model.rotors.thrust_coefficient)
         return np.clip(speeds, self.model.min_speed_rad_s, self.model.max_speed_rad_s)

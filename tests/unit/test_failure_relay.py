@@ -39,8 +39,14 @@ class Node:
 
 
 class Host:
+    """The relay's FailurePort: the parameters, and the announcements it was given."""
+
     def __init__(self, enabled=1):
         self.params = {"SYS_FAILURE_EN": enabled}
+        self.announced: list[tuple[int, int, int]] = []
+
+    def announce_failure(self, unit, ftype, instance):
+        self.announced.append((unit, ftype, instance))
 
 
 def _cmd(p1, p2, p3):
