@@ -36,12 +36,13 @@ event worth telling the operator is queued in :attr:`Commander.events` as (Level
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle import failsafes, modes, navigation
+from autopilot.vehicle import failsafes, navigation
 from autopilot.vehicle.attitude_offboard import AttitudeFields, AttitudeSetpoint
 from autopilot.vehicle.crash_detector import CrashDetector
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
@@ -50,11 +51,12 @@ from autopilot.vehicle.geofence import FenceGuard
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import StickInput
 from autopilot.vehicle.mission import MissionItem
-from autopilot.vehicle.modes import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes import FlightContext, FlightMode, ModeContext, ModeSet, Switch
+from autopilot.vehicle.modes.base import C, VehicleMode
 from autopilot.vehicle.modes.land import COM_DISARM_LAND, NAV_LAND_SPEED
 from autopilot.vehicle.modes.offboard import COM_OF_LOSS_T, COM_OF_UPL_H
 from autopilot.vehicle.modes.takeoff import MIS_TAKEOFF_ALT, NAV_ACC_RAD, NAV_TKO_SPEED
-from autopilot.vehicle.offboard import OffboardInput, Setpoint
+from autopilot.vehicle.offboard import OffboardInput, Setpoint, SetpointSeries
 from autopilot.vehicle.orbit import OrbitSpec
 from sitl_common.params import ParamSpec, read_param
 
@@ -108,8 +110,8 @@ class Commander(FenceGuard):
         self.home_alt_amsl_m = float(home_alt_amsl_m)
         self.offboard = OffboardInput(params)
         self.sticks = StickInput()
-        self.modes: dict[str, FlightMode] = modes.build_modes(self.offboard, self.sticks)
-        self.mode: FlightMode | None = None  # the active flight mode (None: DISARMED, ARMED)
+        self.modes = ModeSet.build(self.offboard, self.sticks)
+        self.mode: FlightMode[Any] | None = None  # the active flight mode (None: DISARMED, ARMED)
         self.state = FlightState.DISARMED
         self.selected_offboard = False  # OFFBOARD selected while disarmed
         self.home_ned_m = np.zeros(3)
@@ -158,6 +160,10 @@ class Commander(FenceGuard):
             self.navigator, self.land_detector, self._event,
         )  # fmt: skip
 
+    def _fctx(self, now_s: float, v: VehicleState) -> FlightContext:
+        """What a mode that flies from the vehicle's state sees now, ``v`` the latest state."""
+        return self._ctx(now_s, v).with_vehicle(v)
+
     # ------------------------------------------------------------------ the transition table
     def _set_state(self, state: FlightState, now_s: float) -> None:
         self.state = state
@@ -171,9 +177,8 @@ class Commander(FenceGuard):
         self.mode = None
         self._set_state(state, now_s)
 
-    def _switch(self, name: str, ctx: ModeContext) -> None:
-        """Leave the active mode, activate mode ``name`` (and what it asks for at once)."""
-        new = self.modes[name]
+    def _switch(self, new: FlightMode[C], ctx: C) -> None:
+        """Leave the active mode, activate ``new`` (and what it asks for at once)."""
         if self.mode is not None:
             self.mode.deactivate(ctx)
         self.mode = new
@@ -194,15 +199,21 @@ class Commander(FenceGuard):
         self._hold_here(ctx.t_s, ctx.vehicle, switch.position_ned_m, switch.yaw_rad)
 
     def _hold_here(self, now_s: float, vehicle: VehicleState | None, position=None, yaw_rad=None) -> None:
-        self.modes["hold"].at(position, yaw_rad)
-        self._switch("hold", self._ctx(now_s, vehicle))
+        self.modes.hold.at(position, yaw_rad)
+        self._switch(self.modes.hold, self._ctx(now_s, vehicle))
 
-    def _request(self, name: str, now_s: float, vehicle: VehicleState | None, *args, ready=None) -> Decision:
-        """A request for mode ``name``: accepted again while active (unless the mode takes a new
+    def _request(
+        self,
+        mode: VehicleMode,
+        now_s: float,
+        vehicle: VehicleState | None,
+        plan: Callable[[FlightContext], Decision] | None = None,
+        ready: Callable[[VehicleState], Decision | None] | None = None,
+    ) -> Decision:
+        """A request for ``mode``: accepted again while active (unless the mode takes a new
         request), refused from a state it cannot start from, without a vehicle state or when
-        ``ready(v)`` says why; then the mode's ``plan(ctx, *args)``, and the mode is entered (or
-        changed in place)."""
-        mode = self.modes[name]
+        ``ready(v)`` says why; then ``plan(ctx)`` (the mode's, with the request's arguments), and
+        the mode is entered (or changed in place)."""
         if self.mode is mode and mode.retry_accepted:
             return ACCEPTED  # a retry of the request that started it
         refused = mode.refusal(self.state)
@@ -214,12 +225,12 @@ class Commander(FenceGuard):
         refused = None if ready is None else ready(v)
         if refused is not None:
             return refused
-        ctx = self._ctx(now_s, v)
-        d = mode.plan(ctx, *args)
+        ctx = self._fctx(now_s, v)
+        d = ACCEPTED if plan is None else plan(ctx)
         if d.accepted and self.mode is mode and mode.change(ctx):
             self.version += 1
         elif d.accepted:
-            self._switch(name, ctx)
+            self._switch(mode, ctx)
         return d
 
     # ------------------------------------------------------------------ what it shows
@@ -266,34 +277,34 @@ class Commander(FenceGuard):
     @property
     def rtl_landing(self) -> bool:
         """RTL's last phase: the landing path (not a leg)."""
-        return self.state is FlightState.RTL and self.modes["rtl"].landing
+        return self.state is FlightState.RTL and self.modes.rtl.landing
 
     @property
     def orbit_status(self) -> OrbitSpec | None:
         """The orbit being flown (ORBIT_EXECUTION_STATUS), else None."""
-        return self.modes["orbit"].spec if self.state is FlightState.ORBIT else None
+        return self.modes.orbit.spec if self.state is FlightState.ORBIT else None
 
     @property
     def attitude_setpoint(self) -> AttitudeSetpoint | None:
         """The attitude/rate target to fly now (OFFBOARD from SET_ATTITUDE_TARGET), else None."""
-        return self.mode.attitude_setpoint if self.state is FlightState.OFFBOARD else None
+        return self.modes.offboard.attitude_setpoint if self.state is FlightState.OFFBOARD else None
 
     @property
     def mission_items(self) -> list[MissionItem]:
-        return self.modes["mission"].items
+        return self.modes.mission.items
 
     @property
     def mission_current(self) -> int:
-        return self.modes["mission"].current
+        return self.modes.mission.current
 
     @property
     def mission_events(self) -> list[tuple[str, int]]:
         """('current', seq) / ('reached', seq) for MISSION_CURRENT / MISSION_ITEM_REACHED."""
-        return self.modes["mission"].events
+        return self.modes.mission.events
 
     @mission_events.setter
     def mission_events(self, events: list[tuple[str, int]]) -> None:
-        self.modes["mission"].events = events
+        self.modes.mission.events = events
 
     # ------------------------------------------------------------------ arming
     def arm(
@@ -333,7 +344,7 @@ class Commander(FenceGuard):
         self.crash_detector.reset()
         if self.selected_offboard and self._offboard_ok(now_s, wall_s):
             self.selected_offboard = False
-            self._switch("offboard", self._ctx(now_s))
+            self._switch(self.modes.offboard, self._ctx(now_s))
             self._event(Level.INFO, "armed in OFFBOARD")
         elif airborne:
             self.selected_offboard = False
@@ -395,7 +406,10 @@ class Commander(FenceGuard):
             tilted = self.crash_detector.tilt_problem(v.R)
             return Decision(Outcome.DENIED, f"takeoff denied: {tilted}") if tilted else None
 
-        return self._request("takeoff", now_s, vehicle, altitude_m, self.home_alt_amsl_m, ready=ready)
+        takeoff = self.modes.takeoff
+        return self._request(
+            takeoff, now_s, vehicle, lambda ctx: takeoff.plan(ctx, altitude_m, self.home_alt_amsl_m), ready
+        )
 
     def land(self, now_s: float, vehicle: VehicleState | None) -> Decision:
         if self.state is FlightState.LAND:
@@ -412,7 +426,7 @@ class Commander(FenceGuard):
         return ACCEPTED
 
     def _start_land(self, now_s: float, v: VehicleState, why: str, level: Level = Level.INFO) -> None:
-        self._switch("land", self._ctx(now_s, v))
+        self._switch(self.modes.land, self._fctx(now_s, v))
         self._event(level, why)
 
     def hold(self, now_s: float, vehicle: VehicleState | None) -> Decision:
@@ -421,8 +435,8 @@ class Commander(FenceGuard):
                 self.selected_offboard = False
                 self.version += 1
             return ACCEPTED
-        goto = self.modes["goto"]
-        going = self.mode is goto and goto.going(self._ctx(now_s, vehicle))
+        goto = self.modes.goto
+        going = self.mode is goto and goto.going(now_s, self.navigator)
         if self.state is FlightState.ARMED or (self.state is FlightState.HOLD and not going):
             return ACCEPTED  # (Hold during a go-to: stop where it is)
         self._hold_here(now_s, vehicle)
@@ -442,7 +456,7 @@ class Commander(FenceGuard):
             self.version += 1
             return ACCEPTED
         self.failsafes.rearm()
-        self._switch("offboard", self._ctx(now_s, vehicle))
+        self._switch(self.modes.offboard, self._ctx(now_s, vehicle))
         self._event(Level.INFO, "offboard (" + str(self.offboard.source) + ")")
         return ACCEPTED
 
@@ -450,21 +464,26 @@ class Commander(FenceGuard):
         """Return to launch (:mod:`autopilot.vehicle.modes.rtl`) to home or a nearer rally point."""
 
         def ready(v: VehicleState) -> Decision | None:
-            why = "return to launch denied: " + self.modes["rtl"].unready
+            why = "return to launch denied: " + rtl.unready
             return None if self.home_set else Decision(Outcome.TEMPORARILY_REJECTED, why)
 
-        return self._request("rtl", now_s, vehicle, self.rally_ned_m, ready=ready)
+        rtl = self.modes.rtl
+        return self._request(rtl, now_s, vehicle, lambda ctx: rtl.plan(ctx, self.rally_ned_m), ready)
 
     def reposition(self, now_s: float, vehicle, target_ned_m, speed_m_s=None, yaw_rad=None) -> Decision:
         """DO_REPOSITION: go to ``target_ned_m``, then hold (:meth:`GotoMode.plan`)."""
-        return self._request("goto", now_s, vehicle, target_ned_m, speed_m_s, yaw_rad)
+        goto = self.modes.goto
+        return self._request(goto, now_s, vehicle, lambda ctx: goto.plan(ctx, target_ned_m, speed_m_s, yaw_rad))
 
     def orbit(self, now_s: float, vehicle, centre_ned_m, radius_m=None, speed_m_s=None, yaw_behaviour=None) -> Decision:
         """DO_ORBIT: start or change the orbit (:meth:`OrbitMode.plan`)."""
-        return self._request("orbit", now_s, vehicle, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
+        orbit = self.modes.orbit
+        return self._request(
+            orbit, now_s, vehicle, lambda ctx: orbit.plan(ctx, centre_ned_m, radius_m, speed_m_s, yaw_behaviour)
+        )
 
     def position_mode(self, now_s: float, vehicle: VehicleState | None) -> Decision:
-        return self._request("position", now_s, vehicle)
+        return self._request(self.modes.position, now_s, vehicle)
 
     def change_speed(
         self, now_s: float, vehicle: VehicleState | None, speed_type: float | None, speed_m_s: float | None
@@ -486,47 +505,52 @@ class Commander(FenceGuard):
         """A whole uploaded mission (an empty one clears it)."""
         if self.state is FlightState.MISSION:
             return Decision(Outcome.DENIED, "mission upload denied: flying the mission, switch to Hold first")
-        return self.modes["mission"].load(items, self.home_ned_m, self.navigator)
+        return self.modes.mission.load(items, self.home_ned_m, self.navigator)
 
     def clear_mission(self, now_s: float) -> Decision:
         if self.state is FlightState.MISSION:
             self._hold_here(now_s, None)
             self._event(Level.INFO, "mission cleared: holding")
-        return self.modes["mission"].load([], self.home_ned_m, self.navigator)
+        return self.modes.mission.load([], self.home_ned_m, self.navigator)
 
     def set_mission_current(self, now_s: float, vehicle: VehicleState | None, seq: int) -> Decision:
-        mission = self.modes["mission"]
+        mission = self.modes.mission
         d = mission.set_current(seq)
         v = self._vehicle_or(vehicle)
         if d.accepted and self.state is FlightState.MISSION and v is not None:
-            ctx = self._ctx(now_s, v)
+            ctx = self._fctx(now_s, v)
             self._apply(mission.jump(ctx), ctx)
         return d
 
     def start_mission(self, now_s: float, vehicle: VehicleState | None) -> Decision:
-        return self._request("mission", now_s, vehicle, self.state is FlightState.ARMED)
+        mission, from_ground = self.modes.mission, self.state is FlightState.ARMED
+        return self._request(mission, now_s, vehicle, lambda ctx: mission.plan(ctx, from_ground))
 
     # ------------------------------------------------------------------ offboard input
     def _offboard_ok(self, now_s: float, wall_s: float) -> bool:
-        return self.modes["offboard"].source_ok(self._ctx(now_s, None, wall_s))
+        return self.modes.offboard.source_ok(self._ctx(now_s, None, wall_s))
 
     def on_setpoint(self, fields: Setpoint, now_s: float, wall_s: float, vehicle, sender=None) -> Decision:
         """One SET_POSITION_TARGET_LOCAL_NED from ``sender`` (:meth:`OffboardMode.take_setpoint`)."""
         ctx = self._ctx(now_s, vehicle, wall_s)
-        return self.modes["offboard"].take_setpoint(
-            ctx, fields, self.period_s, sender, self.state is FlightState.OFFBOARD
-        )
+        return self.modes.offboard.take_setpoint(ctx, fields, self.period_s, sender, self.state is FlightState.OFFBOARD)
 
     def on_attitude_target(self, fields: AttitudeFields, now_s: float, wall_s: float, vehicle) -> Decision:
         """One SET_ATTITUDE_TARGET (:meth:`OffboardMode.take_attitude`)."""
         ctx = self._ctx(now_s, vehicle, wall_s)
-        return self.modes["offboard"].take_attitude(ctx, fields, self.state is FlightState.OFFBOARD)
+        return self.modes.offboard.take_attitude(ctx, fields, self.state is FlightState.OFFBOARD)
 
-    def upload(self, samples, now_s: float, vehicle: VehicleState | None = None) -> Decision:
-        """A whole upload at once (:meth:`OffboardMode.take_upload`)."""
-        return self.modes["offboard"].take_upload(
-            self._ctx(now_s, vehicle), samples, self.state is FlightState.OFFBOARD
-        )
+    def upload(
+        self,
+        samples: SetpointSeries | tuple[Any, Any, Any, Any, Any],
+        now_s: float,
+        vehicle: VehicleState | None = None,
+    ) -> Decision:
+        """A whole upload at once (:meth:`OffboardMode.take_upload`): a SetpointSeries, or its five
+        fields in order (time_boot_ms, position, velocity, acceleration, yaw), as the in-process
+        runner's UploadSamples holds them."""
+        series = samples if isinstance(samples, SetpointSeries) else SetpointSeries(*samples)
+        return self.modes.offboard.take_upload(self._ctx(now_s, vehicle), series, self.state is FlightState.OFFBOARD)
 
     def on_peer_heartbeat(self, sender, wall_s: float) -> None:
         """A HEARTBEAT from any client ``sender`` ((sysid, compid)): an open upload's uploader is alive."""
@@ -655,9 +679,9 @@ class Commander(FenceGuard):
                 # waits for an operator's takeoff: on both clocks, so that it fires neither early
                 # at a high speed factor nor while simulated time stands still (docs/clocks.md)
                 self._disarm(now_s, f"auto-disarm: no takeoff within {limit:g} s")
-        elif mode is not None and (v is not None or not mode.needs_vehicle):
+        elif mode is not None:
             ctx = self._ctx(now_s, v)
-            switch = mode.update(ctx)
+            switch = mode.step(ctx)  # (a mode that flies from the vehicle's state: only with one)
             if switch is not None:
                 self._apply(switch, ctx)
             elif self.state is FlightState.OFFBOARD:

@@ -402,8 +402,7 @@ class OffboardInput:
         while len(self._senders) > MAX_SENDERS:
             self._senders.pop(next(iter(self._senders)))
 
-    def upload_batch(self, time_boot_ms, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad,
-                     now_s: float, upload_horizon_s: float) -> int:  # fmt: skip
+    def upload_batch(self, series: SetpointSeries, now_s: float, upload_horizon_s: float) -> int:
         """A whole upload at once (the in-process runner, which holds the samples in memory: one
         call per sample would cost more than the flight): :meth:`extend_upload` of these arrays,
         the very rule the samples would meet arriving one by one. Starts a new upload (an
@@ -411,7 +410,6 @@ class OffboardInput:
         changed)."""
         if self.upload is not None:
             raise SetpointError("upload: an upload exists; clear the upload first")
-        series = SetpointSeries(time_boot_ms, position_ned_m, velocity_ned_m_s, acceleration_ned_m_s2, yaw_rad)
         n = self.extend_upload(series, now_s, upload_horizon_s)
         self._upload_sender = None
         self._upload_open = False

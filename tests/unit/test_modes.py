@@ -24,7 +24,7 @@ from autopilot.vehicle.modes.orbit import OrbitMode
 from autopilot.vehicle.modes.position import PositionMode
 from autopilot.vehicle.modes.rtl import RtlMode
 from autopilot.vehicle.modes.takeoff import TakeoffMode
-from autopilot.vehicle.offboard import OffboardInput
+from autopilot.vehicle.offboard import OffboardInput, SetpointSeries
 from autopilot.vehicle.orbit import CHUNK_S, RENEW_BEFORE_S
 from sitl_common.params import ParamStore
 
@@ -155,7 +155,7 @@ def test_goto_checks_the_target_flies_the_leg_and_holds_its_end(w):
     end = m.trajectory.t_end_s
     np.testing.assert_allclose(m.trajectory.sample(end).position_ned_m, [5, 0, -3], atol=1e-9)
     assert w.texts() == ["go to N 5.0 E 0.0 D -3.0 m, then hold"]
-    assert m.going(w.ctx(end / 2, v)) and not m.going(w.ctx(end + 0.1, v))
+    assert m.going(end / 2, w.navigator) and not m.going(end + 0.1, w.navigator)
     assert m.update(w.ctx(end + 0.1, vs((5, 0, -3)))) is None  # done: holds the end
 
 
@@ -163,7 +163,7 @@ def test_offboard_follows_the_upload_and_holds_at_its_last_sample(w):
     ob = OffboardInput()
     t = np.array([1000, 2000, 3000])
     pos = np.array([[0, 0, -2.0], [1, 0, -2.0], [2, 0, -2.0]])
-    ob.upload_batch(t, pos, np.zeros((3, 3)), np.zeros((3, 3)), np.array([0.0, 0.0, 0.3]), 0.5, 300.0)
+    ob.upload_batch(SetpointSeries(t, pos, np.zeros((3, 3)), np.zeros((3, 3)), np.array([0.0, 0.0, 0.3])), 0.5, 300.0)
     m = OffboardMode(ob)
     m.activate(w.ctx(0.9, None))  # judged on the clock alone: no vehicle state needed
     assert m.trajectory is ob.upload and m.attitude_setpoint is None
@@ -296,7 +296,7 @@ def test_offboard_input_needs_a_source_and_an_upload_taken_while_active_is_flown
     assert len(m.trajectory) == 1
     t = np.array([1000, 2000])
     pos = np.array([[0, 0, -2.0], [1, 0, -2.0]])
-    samples = (t, pos, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2))
+    samples = SetpointSeries(t, pos, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2))
     assert m.take_upload(w.ctx(0.5, None), samples, active=True).accepted
     assert m.trajectory is m.offboard.upload and m.source_ok(w.ctx(0.5, None))
     again = m.take_upload(w.ctx(0.5, None), samples, active=True)

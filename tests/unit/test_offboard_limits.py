@@ -27,7 +27,7 @@ from autopilot.vehicle import offboard as ob
 from autopilot.vehicle import upload_limits
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Mode, Outcome
-from autopilot.vehicle.offboard import OffboardInput, SetpointError
+from autopilot.vehicle.offboard import OffboardInput, SetpointError, SetpointSeries
 from gcs_tools.scenario_flight import trajectory_samples, upload_samples
 from simulator.scenario import list_scenarios, load_scenario
 
@@ -83,7 +83,9 @@ def test_a_sample_10_km_away_1_ms_later_is_refused_and_changes_nothing():
     t = np.array([10_100, 10_101])
     pos = np.array([[0.0, 0.0, -3.0], [9_999.0, 0.0, -3.0]])
     with pytest.raises(SetpointError, match="COM_OF_UPL_V"):
-        OffboardInput().upload_batch(t, pos, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2), NOW_S, 300.0)
+        OffboardInput().upload_batch(
+            SetpointSeries(t, pos, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2)), NOW_S, 300.0
+        )
 
 
 def test_an_acceleration_kink_is_refused_though_every_speed_is_fine():
@@ -98,7 +100,9 @@ def test_an_acceleration_kink_is_refused_though_every_speed_is_fine():
     t = np.array([10_100, 10_110, 10_120])
     pos = np.array([[0.0, 0.0, -3.0], [0.1, 0.0, -3.0], [0.0, 0.0, -3.0]])
     with pytest.raises(SetpointError, match="COM_OF_UPL_A"):
-        OffboardInput().upload_batch(t, pos, np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3), NOW_S, 300.0)
+        OffboardInput().upload_batch(
+            SetpointSeries(t, pos, np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)), NOW_S, 300.0
+        )
 
 
 @pytest.mark.parametrize("radius_m", [1.0, 2.0])
@@ -109,7 +113,7 @@ def test_the_papers_10_5_m_s_circle_passes_also_on_a_1_m_radius(radius_m):
     inp = OffboardInput()
     upload_one_by_one(inp, samples)
     assert len(inp.upload) == 3000
-    assert OffboardInput().upload_batch(*samples, NOW_S, 300.0) == 3000
+    assert OffboardInput().upload_batch(SetpointSeries(*samples), NOW_S, 300.0) == 3000
 
 
 @pytest.mark.parametrize("name", list_scenarios())
@@ -118,7 +122,7 @@ def test_every_scenario_upload_passes(name):
     scenario = load_scenario(name)
     up = upload_samples(*trajectory_samples(scenario, scenario.duration_s + 1.0), t0_s=0.0, now_s=0.0)
     params = make_param_store()
-    assert OffboardInput(params).upload_batch(*up, 0.0, 300.0) == len(up.time_boot_ms)
+    assert OffboardInput(params).upload_batch(SetpointSeries(*up), 0.0, 300.0) == len(up.time_boot_ms)
     inp = OffboardInput(params)
     for k in range(min(len(up.time_boot_ms), 1500)):  # one at a time, as over MAVLink
         p, v, a = up.position_ned_m[k], up.velocity_ned_m_s[k], up.acceleration_ned_m_s2[k]
@@ -137,7 +141,9 @@ def test_float32_rounding_far_from_the_origin_is_not_taken_for_motion():
     assert raw.max() > upload_limits.PARAMS[1].default  # the trap is real
     t_ms = 10_001 + np.arange(n)
     vel = np.tile([1.0, 0.0, 0.0], (n, 1))
-    assert OffboardInput().upload_batch(t_ms, pos, vel, np.zeros((n, 3)), np.zeros(n), NOW_S, 300.0) == n
+    assert (
+        OffboardInput().upload_batch(SetpointSeries(t_ms, pos, vel, np.zeros((n, 3)), np.zeros(n)), NOW_S, 300.0) == n
+    )
     upload_one_by_one(OffboardInput(), (t_ms, pos, vel, np.zeros((n, 3)), None))
 
 
@@ -145,7 +151,7 @@ def test_the_limits_are_parameters_and_hold_the_fields_too():
     params = make_param_store({"COM_OF_UPL_V": 5.0})
     samples = circle(2.0, 5.25, 100)  # 10.5 m/s
     with pytest.raises(SetpointError, match="velocity field .* COM_OF_UPL_V = 5"):
-        OffboardInput(params).upload_batch(*samples, NOW_S, 300.0)
+        OffboardInput(params).upload_batch(SetpointSeries(*samples), NOW_S, 300.0)
     inp = OffboardInput(params)
     with pytest.raises(SetpointError, match="COM_OF_UPL_V"):
         upload_one_by_one(inp, samples)

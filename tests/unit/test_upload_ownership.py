@@ -13,7 +13,7 @@ from autopilot.mavlink.position_target import SetpointFields
 from autopilot.param_table import make_param_store
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import FlightState, Level, Mode, Outcome
-from autopilot.vehicle.offboard import UPLOAD_ORPHAN_S
+from autopilot.vehicle.offboard import UPLOAD_ORPHAN_S, SetpointSeries
 
 pytestmark = pytest.mark.unit
 PERIOD = 0.004
@@ -93,9 +93,8 @@ def test_an_open_upload_whose_end_passes_unstarted_is_discarded_and_said(c):
 
 
 def test_a_complete_upload_whose_end_passes_goes_quietly(c):
-    n = c.offboard.upload_batch(
-        np.array([1100, 1200]), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2), 1.0, 300.0
-    )
+    series = SetpointSeries(np.array([1100, 1200]), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2))
+    n = c.offboard.upload_batch(series, 1.0, 300.0)
     assert n == 2
     c.update(1.3, 100.1, vs())
     assert c.offboard.upload is None and not [t for level, t in c.pop_events() if "discarded" in t]

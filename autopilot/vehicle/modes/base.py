@@ -15,13 +15,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Generic, TypeVar
 
 import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, LandedState, Level, Outcome
+from autopilot.vehicle.decisions import Decision, FlightState, LandedState, Level, Outcome
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.navigation import Navigator
 from sitl_common.params import ParamSpec, read_param
@@ -57,6 +57,26 @@ class ModeContext:
         """The live value of ``spec`` (its default when unset), validated."""
         return float(read_param(spec, self.params))
 
+    def with_vehicle(self, v: VehicleState) -> FlightContext:
+        """This context with the vehicle state ``v``, as a :class:`FlightContext`."""
+        return FlightContext(self.t_s, self.wall_s, v, self.params, self.home_ned_m, self.home_on_ground,
+                             self.state_ok, self.navigator, self.land_detector, self.emit)  # fmt: skip
+
+    def flying(self) -> FlightContext | None:
+        """This context as a :class:`FlightContext` (None before the first vehicle state)."""
+        return None if self.vehicle is None else self.with_vehicle(self.vehicle)
+
+
+@dataclass(frozen=True)
+class FlightContext(ModeContext):
+    """A :class:`ModeContext` with a vehicle state: what the modes that fly from the vehicle's
+    position get (:class:`VehicleMode`). The commander enters and steps them only with one."""
+
+    vehicle: VehicleState
+
+
+C = TypeVar("C", bound=ModeContext)  # the context a mode needs: ModeContext, or FlightContext
+
 
 @dataclass(frozen=True)
 class Switch:
@@ -70,17 +90,20 @@ class Switch:
     yaw_rad: float | None = None
 
 
-class FlightMode:
-    """One flight mode (module docstring). Subclasses set :attr:`name` (the registry's key),
-    :attr:`state` (what the commander reports while it is active) and :attr:`PARAMS` (the
-    parameters it reads, declared once here), and override what they need."""
+class FlightMode(Generic[C]):
+    """One flight mode (module docstring), over contexts of type ``C``: :class:`VehicleMode`
+    (a vehicle state is needed) or :class:`AnyStateMode` (Hold and Offboard, which may be entered
+    before the first vehicle state: a forced arm, a failsafe). Subclasses set :attr:`name` (the
+    registry's key), :attr:`state` (what the commander reports while it is active) and
+    :attr:`PARAMS` (the parameters it reads, declared once here), and override what they need. A
+    mode that takes a request's arguments has its own ``plan(ctx, ...)`` (checks them, keeps them
+    for :meth:`activate`; refused: nothing changes), called by the commander before entering it."""
 
     name: ClassVar[str] = ""
     state: ClassVar[FlightState]
     PARAMS: ClassVar[tuple[ParamSpec, ...]] = ()
     word: ClassVar[str] = ""  # the request in the operator's words ("go to"), for refusals
     unready: ClassVar[str] = "no vehicle state"  # the refusal before the first vehicle state
-    needs_vehicle: ClassVar[bool] = True  # update only once a vehicle state exists
     retry_accepted: ClassVar[bool] = True  # asked for again while active: accepted, nothing changes
 
     def __init__(self) -> None:
@@ -96,22 +119,27 @@ class FlightMode:
             return Decision(Outcome.DENIED, f"{self.word} denied: on the ground, take off first")
         return None
 
-    def plan(self, ctx: ModeContext) -> Decision:
-        """Check the request's arguments (subclasses take their own) and keep them for
-        :meth:`activate`; refused: nothing changes."""
-        return ACCEPTED
+    def narrow(self, ctx: ModeContext) -> C | None:
+        """``ctx`` as the context this mode needs, or None when it cannot be had (no vehicle
+        state yet for a :class:`VehicleMode`)."""
+        raise NotImplementedError
 
-    def change(self, ctx: ModeContext) -> bool:
+    def step(self, ctx: ModeContext) -> Switch | None:
+        """:meth:`update` when its context can be had (else nothing is flown from: no step)."""
+        c = self.narrow(ctx)
+        return None if c is None else self.update(c)
+
+    def change(self, ctx: C) -> bool:
         """Asked for again while active (after :meth:`plan`): True when changed in place, False
         to be entered afresh."""
         return False
 
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: C) -> Switch | None:
         """Entered at ``ctx.t_s``: build the setpoint; a Switch when there is nothing to fly."""
         self.since_s = ctx.t_s
         return None
 
-    def update(self, ctx: ModeContext) -> Switch | None:
+    def update(self, ctx: C) -> Switch | None:
         """One control step while active; a Switch to leave."""
         return None
 
@@ -119,16 +147,34 @@ class FlightMode:
         """Left at ``ctx.t_s`` (before the next mode's activation)."""
 
     def replan(self, ctx: ModeContext) -> None:
-        """The navigator's speeds changed (DO_CHANGE_SPEED): a leg of its plan being flown is
-        rebuilt from the vehicle's position and velocity (the modes that fly its legs)."""
-        if ctx.navigator.active(self.trajectory):
-            leg = ctx.navigator.replan(ctx.t_s, ctx.vehicle)
-            if leg is not None:
-                self.trajectory = leg
+        """The navigator's speeds changed (DO_CHANGE_SPEED); this default: nothing to rebuild."""
 
     @property
     def landed_state(self) -> LandedState:
         return LandedState.IN_AIR
+
+
+class VehicleMode(FlightMode[FlightContext]):
+    """A mode that flies from the vehicle's state: entered and stepped only with one."""
+
+    def narrow(self, ctx: ModeContext) -> FlightContext | None:
+        return ctx.flying()
+
+    def replan(self, ctx: ModeContext) -> None:
+        """A leg of the navigator's plan being flown is rebuilt from the vehicle's position and
+        velocity (the modes that fly its legs)."""
+        c = ctx.flying()
+        if c is not None and c.navigator.active(self.trajectory):
+            leg = c.navigator.replan(c.t_s, c.vehicle)
+            if leg is not None:
+                self.trajectory = leg
+
+
+class AnyStateMode(FlightMode[ModeContext]):
+    """A mode that can be entered and stepped before the first vehicle state (Hold, Offboard)."""
+
+    def narrow(self, ctx: ModeContext) -> ModeContext:
+        return ctx
 
 
 def hold_path(ctx: ModeContext, position_ned_m=None, yaw_rad: float | None = None) -> Trajectory:

@@ -9,14 +9,15 @@ import math
 import numpy as np
 
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Level, Outcome
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.base import FlightContext, Switch, VehicleMode
+from autopilot.vehicle.navigation import Navigator
 
 MAX_REPOSITION_M = 10_000.0  # horizontal distance from home a go-to may ask for
 MIN_REPOSITION_ALT_M = 0.5  # above home: lower would fly into the ground
 MAX_REPOSITION_ALT_M = 1000.0  # above home
 
 
-class GotoMode(FlightMode):
+class GotoMode(VehicleMode):
     """State HOLD flying a go-to's leg (module docstring); :meth:`plan` checks the request."""
 
     name = "goto"
@@ -26,10 +27,11 @@ class GotoMode(FlightMode):
 
     def __init__(self) -> None:
         super().__init__()
-        self._request = (np.zeros(3), None, None)
+        # (target [m, NED], speed [m/s], yaw [rad]) of the last accepted plan
+        self._request: tuple[np.ndarray, float | None, float | None] = (np.zeros(3), None, None)
 
     def plan(
-        self, ctx: ModeContext, target_ned_m, speed_m_s: float | None = None, yaw_rad: float | None = None
+        self, ctx: FlightContext, target_ned_m, speed_m_s: float | None = None, yaw_rad: float | None = None
     ) -> Decision:
         """Go to ``target_ned_m`` [m, NED; a NaN component keeps the vehicle's] at ``speed_m_s``
         [m/s] horizontally (None, -1, 0: the cruise speed), turning to ``yaw_rad`` (None: keep).
@@ -56,18 +58,19 @@ class GotoMode(FlightMode):
         self._request = (target, speed_m_s, yaw_rad)
         return ACCEPTED
 
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: FlightContext) -> Switch | None:
         super().activate(ctx)
         target, speed_m_s, yaw_rad = self._request
         self.trajectory = ctx.navigator.reposition(ctx.t_s, ctx.vehicle, target, speed_m_s, yaw_rad)
         ctx.emit(Level.INFO, f"go to N {target[0]:.1f} E {target[1]:.1f} D {target[2]:.1f} m, then hold")
         return None
 
-    def going(self, ctx: ModeContext) -> bool:
-        """The leg is still being flown (a Hold now stops where the vehicle is)."""
-        return ctx.navigator.active(self.trajectory) and ctx.t_s < self.trajectory.t_end_s
+    def going(self, now_s: float, navigator: Navigator) -> bool:
+        """The leg is still being flown at ``now_s`` [s] (a Hold now stops where the vehicle is)."""
+        traj = self.trajectory
+        return traj is not None and navigator.active(traj) and now_s < traj.t_end_s
 
-    def update(self, ctx: ModeContext) -> Switch | None:
+    def update(self, ctx: FlightContext) -> Switch | None:
         nav = ctx.navigator
         if nav.active(self.trajectory):
             leg = nav.advance(ctx.t_s, ctx.vehicle)

@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 
 from autopilot.vehicle.decisions import FlightState
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch, hold_path
+from autopilot.vehicle.modes.base import AnyStateMode, ModeContext, Switch, hold_path
 
 
-class HoldMode(FlightMode):
+class HoldMode(AnyStateMode):
     """State HOLD at :attr:`position_ned_m` [m, NED] facing :attr:`yaw_rad` [rad], given by
     :meth:`at` (None: where the vehicle is, as it faces)."""
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.vehicle.decisions import FlightState, LandedState
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.base import FlightContext, Switch, VehicleMode
 from autopilot.vehicle.paths import ramp_path
 from sitl_common.params import ParamSpec
 from sitl_common.rotation import yaw_of
@@ -29,7 +29,7 @@ LAND_SETTLE_S = 0.5  # a landing younger than this (since the mode's activation)
 LANDED_TEXT = "landed: disarmed"
 
 
-def land_path(ctx: ModeContext, xy_ned_m=None) -> Trajectory:
+def land_path(ctx: FlightContext, xy_ned_m=None) -> Trajectory:
     """Down at NAV_LAND_SPEED from the vehicle (above ``xy_ned_m`` when given) into the ground."""
     v = ctx.vehicle
     p0 = np.array(v.position_ned_m, dtype=float)
@@ -49,9 +49,10 @@ class LandingWatch:
     def reset(self) -> None:
         self.still_since_s = None
 
-    def landed(self, ctx: ModeContext, trajectory: Trajectory, since_s: float) -> bool:
-        """One step of a landing along ``trajectory`` in a mode active since ``since_s`` [s]."""
-        if not ctx.state_ok:  # a frozen last good state looks still: never disarm on it
+    def landed(self, ctx: FlightContext, trajectory: Trajectory | None, since_s: float) -> bool:
+        """One step of a landing along ``trajectory`` (None: no landing path, never landed) in a
+        mode active since ``since_s`` [s]."""
+        if trajectory is None or not ctx.state_ok:  # a frozen last good state looks still: never disarm on it
             self.still_since_s = None
             return False
         v, now_s, ld = ctx.vehicle, ctx.t_s, ctx.land_detector
@@ -68,7 +69,7 @@ class LandingWatch:
         return False
 
 
-class LandMode(FlightMode):
+class LandMode(VehicleMode):
     """State LAND (module docstring). Its activation tells nothing: who asked says why."""
 
     name = "land"
@@ -79,13 +80,13 @@ class LandMode(FlightMode):
         super().__init__()
         self.watch = LandingWatch()
 
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: FlightContext) -> Switch | None:
         super().activate(ctx)
         self.watch.reset()
         self.trajectory = land_path(ctx)
         return None
 
-    def update(self, ctx: ModeContext) -> Switch | None:
+    def update(self, ctx: FlightContext) -> Switch | None:
         if self.watch.landed(ctx, self.trajectory, self.since_s):
             return Switch(FlightState.DISARMED, LANDED_TEXT)
         return None

@@ -19,7 +19,7 @@ from autopilot.laws.types import VehicleState
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, LandedState, Level, Outcome
 from autopilot.vehicle.legs import straight_leg
 from autopilot.vehicle.mission import MAX_ITEMS, ItemKind, MissionItem, item_problem
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.base import FlightContext, Switch, VehicleMode
 from autopilot.vehicle.modes.land import LANDED_TEXT, LandingWatch, land_path
 from autopilot.vehicle.modes.takeoff import MIS_TAKEOFF_ALT
 from autopilot.vehicle.navigation import LEG_GRACE_S, Navigator
@@ -28,7 +28,7 @@ from sitl_common.rotation import yaw_of
 MAX_EVENTS = 64
 
 
-class MissionMode(FlightMode):
+class MissionMode(VehicleMode):
     """State MISSION (module docstring). The plan (:attr:`items`, :attr:`current`) outlives the
     mode's activations; :meth:`plan` says whether it starts on the ground."""
 
@@ -42,7 +42,7 @@ class MissionMode(FlightMode):
         self.current = 0
         self.events: list[tuple[str, int]] = []
         self.phase = ""  # 'climb' (implicit takeoff), 'leg', 'hold', 'land'
-        self.target_ned_m: np.ndarray | None = None  # the current leg's end [m, NED]
+        self.target_ned_m = np.zeros(3)  # the current leg's end [m, NED] (set with each leg)
         self._hold_until_s = 0.0
         self._from_ground = False
         self.watch = LandingWatch()
@@ -76,7 +76,7 @@ class MissionMode(FlightMode):
         self._event("current", seq)
         return ACCEPTED
 
-    def jump(self, ctx: ModeContext) -> Switch | None:
+    def jump(self, ctx: FlightContext) -> Switch | None:
         """While active: fly the current item from where the vehicle is (after :meth:`set_current`)."""
         return self._start_item(ctx, ctx.vehicle.position_ned_m)
 
@@ -87,7 +87,7 @@ class MissionMode(FlightMode):
             return Decision(Outcome.DENIED, "mission denied: disarmed, arm first")
         return None
 
-    def plan(self, ctx: ModeContext, from_ground: bool = False) -> Decision:
+    def plan(self, ctx: FlightContext, from_ground: bool = False) -> Decision:
         """The next activation starts on the ground (armed) or in the air."""
         if self.current >= len(self.items):
             self.current = 0
@@ -95,7 +95,7 @@ class MissionMode(FlightMode):
         return ACCEPTED
 
     # ------------------------------------------------------------------ flying it
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: FlightContext) -> Switch | None:
         super().activate(ctx)
         self.trajectory = None
         self.watch.reset()
@@ -110,14 +110,14 @@ class MissionMode(FlightMode):
             return None
         return self._start_item(ctx, v.position_ned_m)
 
-    def _leg(self, ctx: ModeContext, v: VehicleState, p0, target, yaw) -> None:
+    def _leg(self, ctx: FlightContext, v: VehicleState, p0, target, yaw) -> None:
         self.target_ned_m = np.asarray(target, dtype=float)
         self.trajectory = straight_leg(
             p0, target, ctx.navigator.limits(), ctx.t_s, yaw_of(v.q_wxyz), yaw, v.velocity_ned_m_s
         )
         self.phase = "leg"
 
-    def _start_item(self, ctx: ModeContext, p_from) -> Switch | None:
+    def _start_item(self, ctx: FlightContext, p_from) -> Switch | None:
         """Begin the current item from ``p_from`` (the previous target, or the vehicle)."""
         while self.current < len(self.items):
             item = self.items[self.current]
@@ -149,7 +149,7 @@ class MissionMode(FlightMode):
         self.current += 1
         self._event("current", self.current)
 
-    def update(self, ctx: ModeContext) -> Switch | None:
+    def update(self, ctx: FlightContext) -> Switch | None:
         now_s, v = ctx.t_s, ctx.vehicle
         if self.phase == "land":
             return (
@@ -163,15 +163,16 @@ class MissionMode(FlightMode):
                 self._event("current", self.current)
                 return self._start_item(ctx, self.target_ned_m)
             return None
-        end = self.trajectory.t_end_s
-        if now_s < end:
+        traj = self.trajectory
+        if traj is None or now_s < traj.t_end_s:  # (None: nothing flown yet)
             return None
+        end = traj.t_end_s
         item = self.items[self.current] if self.current < len(self.items) else None
         radius = item.acceptance_m if item is not None and item.acceptance_m > 0 else ctx.navigator.acceptance_m
         near = float(np.linalg.norm(v.position_ned_m - self.target_ned_m)) < radius
         if not (near or now_s > end + LEG_GRACE_S):
             return None
-        if self.phase == "climb":
+        if self.phase == "climb" or item is None:  # (no current item: _start_item ends the mission)
             return self._start_item(ctx, self.target_ned_m)
         if item.kind is ItemKind.LAND:
             self._event("reached", self.current)

@@ -9,8 +9,8 @@ from __future__ import annotations
 from autopilot.laws.trajectory import Trajectory
 from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, AttitudeSetpoint, decode_attitude_target
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Level, Outcome
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch, hold_path
-from autopilot.vehicle.offboard import OffboardInput, Setpoint, SetpointError
+from autopilot.vehicle.modes.base import AnyStateMode, ModeContext, Switch, hold_path
+from autopilot.vehicle.offboard import OffboardInput, Setpoint, SetpointError, SetpointSeries
 from sitl_common.params import ParamSpec
 from sitl_common.rotation import yaw_of
 
@@ -33,13 +33,13 @@ COM_OF_UPL_H = ParamSpec(
 )
 
 
-class OffboardMode(FlightMode):
-    """State OFFBOARD over ``offboard`` (module docstring)."""
+class OffboardMode(AnyStateMode):
+    """State OFFBOARD over ``offboard`` (module docstring); entered and stepped before the first
+    vehicle state too (setpoints may arrive first; an upload's end is judged on the clock)."""
 
     name = "offboard"
     state = FlightState.OFFBOARD
     PARAMS = (COM_OF_LOSS_T, COM_OF_UPL_H)
-    needs_vehicle = False  # an upload's end is judged on the clock alone
 
     def __init__(self, offboard: OffboardInput) -> None:
         super().__init__()
@@ -95,11 +95,11 @@ class OffboardMode(FlightMode):
             self.on_input(ctx, "attitude", was)
         return ACCEPTED
 
-    def take_upload(self, ctx: ModeContext, samples, active: bool) -> Decision:
-        """A whole upload at once (:meth:`OffboardInput.upload_batch`; ``samples`` = (time_boot_ms,
-        position, velocity, acceleration, yaw)); DENIED with the reason when rejected."""
+    def take_upload(self, ctx: ModeContext, series: SetpointSeries, active: bool) -> Decision:
+        """A whole upload at once (:meth:`OffboardInput.upload_batch`); DENIED with the reason
+        when rejected."""
         try:
-            self.offboard.upload_batch(*samples, ctx.t_s, ctx.param(COM_OF_UPL_H))
+            self.offboard.upload_batch(series, ctx.t_s, ctx.param(COM_OF_UPL_H))
         except SetpointError as exc:
             return Decision(Outcome.DENIED, str(exc))
         if active:

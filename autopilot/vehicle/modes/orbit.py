@@ -11,7 +11,7 @@ import numpy as np
 from autopilot.laws.trajectory import Trajectory
 from autopilot.vehicle import navigation
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Level, Outcome
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.base import FlightContext, ModeContext, Switch, VehicleMode
 from autopilot.vehicle.orbit import (
     CHUNK_S,
     DEFAULT_RADIUS_M,
@@ -31,7 +31,7 @@ from autopilot.vehicle.orbit import (
 from sitl_common.rotation import yaw_of
 
 
-class OrbitMode(FlightMode):
+class OrbitMode(VehicleMode):
     """State ORBIT flying :attr:`spec`; :meth:`plan` checks a DO_ORBIT first."""
 
     name = "orbit"
@@ -44,7 +44,7 @@ class OrbitMode(FlightMode):
         self.spec: OrbitSpec | None = None
         self.active = False  # between activate and deactivate
 
-    def change(self, ctx: ModeContext) -> bool:
+    def change(self, ctx: FlightContext) -> bool:
         self.fly(ctx, changed=True)
         return True
 
@@ -53,7 +53,7 @@ class OrbitMode(FlightMode):
 
     def plan(
         self,
-        ctx: ModeContext,
+        ctx: FlightContext,
         centre_ned_m,
         radius_m: float | None = None,
         speed_m_s: float | None = None,
@@ -67,7 +67,7 @@ class OrbitMode(FlightMode):
         self.spec = spec
         return ACCEPTED
 
-    def _spec(self, ctx: ModeContext, old, centre_ned_m, radius_m, speed_m_s, yaw_behaviour) -> OrbitSpec | str:
+    def _spec(self, ctx: FlightContext, old, centre_ned_m, radius_m, speed_m_s, yaw_behaviour) -> OrbitSpec | str:
         v = ctx.vehicle
         if radius_m is None:
             radius_m = old.radius_m if old is not None else DEFAULT_RADIUS_M
@@ -102,15 +102,18 @@ class OrbitMode(FlightMode):
         hold = old.yaw_hold_rad if old is not None else yaw_of(v.q_wxyz)
         return OrbitSpec(centre, float(radius_m), float(speed_m_s), int(yaw_behaviour), hold)
 
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: FlightContext) -> Switch | None:
         super().activate(ctx)
         self.active = True
         self.fly(ctx, changed=False)
         return None
 
-    def fly(self, ctx: ModeContext, changed: bool) -> None:
-        """Fly :attr:`spec` from where the vehicle is (at activation, or ``changed`` while active)."""
+    def fly(self, ctx: FlightContext, changed: bool) -> None:
+        """Fly :attr:`spec` from where the vehicle is (at activation, or ``changed`` while active);
+        without an accepted plan (the commander always plans first) there is no circle."""
         spec = self.spec
+        if spec is None:
+            return
         self.trajectory = orbit_path(spec, ctx.t_s, ctx.vehicle, ctx.navigator.limits())
         c = spec.centre_ned_m
         ctx.emit(
@@ -119,13 +122,13 @@ class OrbitMode(FlightMode):
             f" around N {c[0]:.1f} E {c[1]:.1f} D {c[2]:.1f}",
         )
 
-    def update(self, ctx: ModeContext) -> Switch | None:
+    def update(self, ctx: FlightContext) -> Switch | None:
         """Extend the circle before it ends (same phase and speed)."""
-        traj, now_s = self.trajectory, ctx.t_s
-        if traj is None or now_s < traj.t_end_s - RENEW_BEFORE_S:
+        traj, spec, now_s = self.trajectory, self.spec, ctx.t_s
+        if traj is None or spec is None or now_s < traj.t_end_s - RENEW_BEFORE_S:
             return None
         ref = traj.sample(now_s)
-        theta = phase_of(self.spec, ref.position_ned_m)
+        theta = phase_of(spec, ref.position_ned_m)
         speed = float(np.linalg.norm(ref.velocity_ned_m_s[:2]))
-        self.trajectory = Trajectory.from_arrays(*circle_samples(self.spec, now_s, theta, speed, CHUNK_S))
+        self.trajectory = Trajectory.from_arrays(*circle_samples(spec, now_s, theta, speed, CHUNK_S))
         return None

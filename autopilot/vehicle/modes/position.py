@@ -21,7 +21,7 @@ from autopilot.laws.trajectory import Trajectory
 from autopilot.vehicle import navigation
 from autopilot.vehicle.decisions import Decision, FlightState, Level, Outcome
 from autopilot.vehicle.manual import StickInput
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.base import FlightContext, Switch, VehicleMode
 from sitl_common.params import ParamSpec
 from sitl_common.rotation import yaw_of
 
@@ -45,7 +45,7 @@ def _toward(v: np.ndarray, target: np.ndarray, max_step: float) -> np.ndarray:
     return target.copy() if n <= max_step else v + d * (max_step / n)
 
 
-class PositionMode(FlightMode):
+class PositionMode(VehicleMode):
     """State POSCTL over ``sticks`` (module docstring)."""
 
     name = "position"
@@ -66,7 +66,7 @@ class PositionMode(FlightMode):
         self.yaw_rad = 0.0
         self._t_s = 0.0  # the last step's time [s]
 
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: FlightContext) -> Switch | None:
         super().activate(ctx)
         v = ctx.vehicle
         self.p_ned_m = np.array(v.position_ned_m, dtype=float)
@@ -77,7 +77,7 @@ class PositionMode(FlightMode):
         ctx.emit(Level.INFO, "position mode")
         return None
 
-    def update(self, ctx: ModeContext) -> Switch | None:
+    def update(self, ctx: FlightContext) -> Switch | None:
         """One control step: the sticks -> the setpoint -> the trajectory."""
         p = lambda name: ctx.param(_SPECS[name])  # noqa: E731
         now_s = ctx.t_s

@@ -11,11 +11,11 @@ import numpy as np
 
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, LandedState, Level
 from autopilot.vehicle.geofence import nearest_safe_point
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.base import FlightContext, Switch, VehicleMode
 from autopilot.vehicle.modes.land import LANDED_TEXT, LandingWatch, land_path
 
 
-class RtlMode(FlightMode):
+class RtlMode(VehicleMode):
     """State RTL (module docstring); :meth:`plan` chooses the destination [m, NED]."""
 
     name = "rtl"
@@ -29,13 +29,13 @@ class RtlMode(FlightMode):
         self.watch = LandingWatch()
         self.landing = False
 
-    def plan(self, ctx: ModeContext, rally_ned_m=()) -> Decision:
+    def plan(self, ctx: FlightContext, rally_ned_m=()) -> Decision:
         """Go to the nearest of home and ``rally_ned_m`` [m, NED], at home's height."""
         best = nearest_safe_point(ctx.vehicle.position_ned_m, ctx.home_ned_m, rally_ned_m)
         self.destination_ned_m = np.array([best[0], best[1], ctx.home_ned_m[2]])
         return ACCEPTED
 
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: FlightContext) -> Switch | None:
         super().activate(ctx)
         self.watch.reset()
         self.landing = False  # the last phase: the landing path (no more legs)
@@ -46,7 +46,7 @@ class RtlMode(FlightMode):
         ctx.emit(Level.INFO, f"return to launch: {dist:.1f} m to {to}")
         return None
 
-    def update(self, ctx: ModeContext) -> Switch | None:
+    def update(self, ctx: FlightContext) -> Switch | None:
         nav = ctx.navigator
         if nav.active(self.trajectory):
             leg = nav.advance(ctx.t_s, ctx.vehicle)

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, LandedState, Level, Outcome
-from autopilot.vehicle.modes.base import FlightMode, ModeContext, Switch
+from autopilot.vehicle.modes.base import FlightContext, Switch, VehicleMode
 from autopilot.vehicle.paths import ramp_path
 from sitl_common.params import ParamSpec
 from sitl_common.rotation import yaw_of
@@ -32,7 +32,7 @@ MAX_TAKEOFF_REL_M = 100.0
 TAKEOFF_GRACE_S = 5.0  # after the climb's end, hold even if NAV_ACC_RAD was not reached
 
 
-class TakeoffMode(FlightMode):
+class TakeoffMode(VehicleMode):
     """State TAKEOFF (module docstring); :meth:`plan` checks the altitude first."""
 
     name = "takeoff"
@@ -52,7 +52,7 @@ class TakeoffMode(FlightMode):
             return Decision(Outcome.DENIED, f"takeoff denied: already flying ({state.value})")
         return None
 
-    def plan(self, ctx: ModeContext, altitude_m: float | None, home_alt_amsl_m: float) -> Decision:
+    def plan(self, ctx: FlightContext, altitude_m: float | None, home_alt_amsl_m: float) -> Decision:
         """``altitude_m``: above home [m]; None/NaN = MIS_TAKEOFF_ALT. A value above 100 m that is
         within 100 m above the origin's AMSL altitude ``home_alt_amsl_m`` is read as AMSL
         (QGroundControl/PX4). Refused: nothing changes."""
@@ -71,19 +71,25 @@ class TakeoffMode(FlightMode):
         self.target_ned_m, self._alt_m = target, alt
         return ACCEPTED
 
-    def activate(self, ctx: ModeContext) -> Switch | None:
+    def activate(self, ctx: FlightContext) -> Switch | None:
         super().activate(ctx)
+        target = self.target_ned_m
+        if target is None:  # entered without an accepted plan (the commander always plans first)
+            return Switch(FlightState.HOLD, "takeoff: no target: holding")
         v = ctx.vehicle
         p0 = np.array(v.position_ned_m, dtype=float)
-        self.trajectory = ramp_path(p0, self.target_ned_m, ctx.param(NAV_TKO_SPEED), ctx.t_s, yaw_of(v.q_wxyz))
+        self.trajectory = ramp_path(p0, target, ctx.param(NAV_TKO_SPEED), ctx.t_s, yaw_of(v.q_wxyz))
         ctx.emit(Level.INFO, f"takeoff to {self._alt_m:.1f} m")
         return None
 
-    def update(self, ctx: ModeContext) -> Switch | None:
-        end, now_s = self.trajectory.t_end_s, ctx.t_s
-        reached = abs(ctx.vehicle.position_ned_m[2] - self.target_ned_m[2]) < ctx.param(NAV_ACC_RAD)
+    def update(self, ctx: FlightContext) -> Switch | None:
+        traj, target = self.trajectory, self.target_ned_m
+        if traj is None or target is None:  # not activated with a plan: nothing climbs
+            return None
+        end, now_s = traj.t_end_s, ctx.t_s
+        reached = abs(ctx.vehicle.position_ned_m[2] - target[2]) < ctx.param(NAV_ACC_RAD)
         if now_s >= end and (reached or now_s > end + TAKEOFF_GRACE_S):
-            return Switch(FlightState.HOLD, "takeoff complete: holding", position_ned_m=self.target_ned_m)
+            return Switch(FlightState.HOLD, "takeoff complete: holding", position_ned_m=target)
         return None
 
     @property
