@@ -401,11 +401,11 @@ class Autopilot:
 
     @property
     def mission_current(self) -> int:
-        return self.commander.mission_current
+        return self.commander.modes.mission.current
 
     @property
     def mission_size(self) -> int:
-        return len(self.commander.mission_items)
+        return len(self.commander.modes.mission.items)
 
     def set_mission(self, items: list) -> Decision:
         return self.commander.set_mission(items)
@@ -426,10 +426,10 @@ class Autopilot:
         return self.commander.set_mission_current(self.now_s, self.state, seq)
 
     def pop_mission_events(self) -> list[tuple[str, int]]:
-        c = self.commander
-        events = c.mission_events
+        mission = self.commander.modes.mission
+        events = mission.events
         if events:  # asked every loop iteration: no new list unless something happened
-            c.mission_events = []
+            mission.events = []
         return events
 
     @property

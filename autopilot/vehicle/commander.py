@@ -18,15 +18,13 @@ landed -> DISARMED, a mission's RTL item -> RTL). Automatic: ARMED for COM_DISAR
 and wall time) without takeoff -> DISARMED; ARMED on idle confirmed airborne -> HOLD ('airborne:
 holding'). Disarm only on the ground, unless forced.
 
-Geofence and rally points: :mod:`autopilot.vehicle.geofence` (checked at every step in flight).
-
-Failsafes: offboard live stream silent for COM_OF_LOSS_T (wall) -> COM_OBL_ACT (hold/land); GCS
-heartbeats silent for COM_DL_LOSS_T (wall) while in OFFBOARD -> COM_DLL_ACT (none/hold/land), only
-once a GCS heartbeat has been seen; simulator link lost -> health CRITICAL (the loop detects it
-with COM_SIM_LOSS_T and calls :meth:`Commander.set_sim_link`); simulator state bad (no pose, or
-not finite: the core flies on the last good one and calls :meth:`Commander.set_state_ok`) ->
-health DEGRADED and no arming until good states resume; bad for COM_SIM_BAD_T while flying ->
-LAND from the last good state; the failure detector (:mod:`autopilot.vehicle.crash_detector`).
+Pre-arm checks: :mod:`autopilot.vehicle.preflight`; geofence and rally points:
+:mod:`autopilot.vehicle.geofence` (checked at every step in flight); failsafes (what each asks
+for; the commander arbitrates): :mod:`autopilot.vehicle.failsafes` (offboard stream, GCS link,
+simulator link and state, battery), :mod:`autopilot.vehicle.crash_detector`. A bad simulator
+state (no pose, not finite: the core flies on the last good one and calls
+:meth:`Commander.set_state_ok`) is health DEGRADED and blocks arming; a lost link
+(:meth:`Commander.set_sim_link`, judged by the loop) CRITICAL.
 
 Every decision is a :class:`~autopilot.vehicle.decisions.Decision` (outcome + reason); every
 event worth telling the operator is queued in :attr:`Commander.events` as (Level, text).
@@ -42,11 +40,11 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
-from autopilot.vehicle import failsafes, navigation
+from autopilot.vehicle import navigation
 from autopilot.vehicle.attitude_offboard import AttitudeFields, AttitudeSetpoint
 from autopilot.vehicle.crash_detector import CrashDetector
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
-from autopilot.vehicle.failsafes import LAND, LinkFailsafes
+from autopilot.vehicle.failsafes import COM_SIM_BAD_T, COM_SIM_LOSS_T, LAND, LinkFailsafes, StateFailsafe
 from autopilot.vehicle.geofence import FenceGuard
 from autopilot.vehicle.land_detector import LandDetector
 from autopilot.vehicle.manual import StickInput
@@ -58,40 +56,14 @@ from autopilot.vehicle.modes.offboard import COM_OF_LOSS_T, COM_OF_UPL_H
 from autopilot.vehicle.modes.takeoff import MIS_TAKEOFF_ALT, NAV_ACC_RAD, NAV_TKO_SPEED
 from autopilot.vehicle.offboard import OffboardInput, Setpoint, SetpointSeries
 from autopilot.vehicle.orbit import OrbitSpec
+from autopilot.vehicle.preflight import COM_DISARM_PRFLT, ArmChecks, arm_refusal, disarm_due
 from sitl_common.params import ParamSpec, read_param
 
-_OWN: tuple[ParamSpec, ...] = (
-    ParamSpec(
-        "COM_SIM_LOSS_T",
-        0.5,
-        0.05,
-        10.0,
-        "s",
-        "No HIL_SENSOR for this long (wall clock): simulator link lost, system status CRITICAL.",
-    ),
-    ParamSpec(
-        "COM_SIM_BAD_T",
-        1.0,
-        0.0,
-        60.0,
-        "s",
-        "Flying on an invalid simulator state (no pose, not finite) this long of autopilot time: "
-        "failsafe land from the last good state (as PX4 descends when its estimate is lost, "
-        "COM_POS_FS_DELAY); 0 = never.",
-    ),
-    ParamSpec(
-        "COM_DISARM_PRFLT",
-        10.0,
-        0.0,
-        300.0,
-        "s",
-        "Armed on the ground without takeoff this long (simulated and wall time): disarm; 0 = never.",
-    ),
-)
 # the commander's and its automatic modes', in the param_index order they always had (MAVLink sees it)
-PARAMS: tuple[ParamSpec, ...] = (COM_OF_LOSS_T, COM_OF_UPL_H, *_OWN, COM_DISARM_LAND, MIS_TAKEOFF_ALT, NAV_TKO_SPEED,
-                                 NAV_LAND_SPEED, NAV_ACC_RAD)  # fmt: skip
-_SPECS = {s.name: s for s in _OWN + failsafes.PARAMS}
+PARAMS: tuple[ParamSpec, ...] = (
+    COM_OF_LOSS_T, COM_OF_UPL_H, COM_SIM_LOSS_T, COM_SIM_BAD_T, COM_DISARM_PRFLT, COM_DISARM_LAND, MIS_TAKEOFF_ALT,
+    NAV_TKO_SPEED, NAV_LAND_SPEED, NAV_ACC_RAD,
+)  # fmt: skip
 
 
 class Commander(FenceGuard):
@@ -119,7 +91,7 @@ class Commander(FenceGuard):
         self._home_on_ground = True
         self.sim_ok = False
         self.state_ok = True  # the simulator's latest states were good (set_state_ok)
-        self._state_bad_since_s: float | None = None  # autopilot time the state went bad [s]
+        self._state_failsafe = StateFailsafe(params)
         self.arm_blocker: Callable[[float], str | None] | None = (
             None  # (now_s) -> reason arming is denied, or None (the estimator's, EST_TYPE 1)
         )
@@ -135,9 +107,6 @@ class Commander(FenceGuard):
         self.navigator = navigation.Navigator(params, NAV_ACC_RAD)
 
     # ------------------------------------------------------------------ helpers
-    def _p(self, name: str):
-        return read_param(_SPECS[name], self.params)
-
     def _event(self, level: Level, text: str) -> None:
         self.events.append((level, text))
 
@@ -275,11 +244,6 @@ class Commander(FenceGuard):
         return LandedState.ON_GROUND if self.mode is None else self.mode.landed_state
 
     @property
-    def rtl_landing(self) -> bool:
-        """RTL's last phase: the landing path (not a leg)."""
-        return self.state is FlightState.RTL and self.modes.rtl.landing
-
-    @property
     def orbit_status(self) -> OrbitSpec | None:
         """The orbit being flown (ORBIT_EXECUTION_STATUS), else None."""
         return self.modes.orbit.spec if self.state is FlightState.ORBIT else None
@@ -288,23 +252,6 @@ class Commander(FenceGuard):
     def attitude_setpoint(self) -> AttitudeSetpoint | None:
         """The attitude/rate target to fly now (OFFBOARD from SET_ATTITUDE_TARGET), else None."""
         return self.modes.offboard.attitude_setpoint if self.state is FlightState.OFFBOARD else None
-
-    @property
-    def mission_items(self) -> list[MissionItem]:
-        return self.modes.mission.items
-
-    @property
-    def mission_current(self) -> int:
-        return self.modes.mission.current
-
-    @property
-    def mission_events(self) -> list[tuple[str, int]]:
-        """('current', seq) / ('reached', seq) for MISSION_CURRENT / MISSION_ITEM_REACHED."""
-        return self.modes.mission.events
-
-    @mission_events.setter
-    def mission_events(self, events: list[tuple[str, int]]) -> None:
-        self.modes.mission.events = events
 
     # ------------------------------------------------------------------ arming
     def arm(
@@ -315,26 +262,15 @@ class Commander(FenceGuard):
             return ACCEPTED
         v = self._vehicle_or(vehicle)
         if not force:
-            if not self.sim_ok:
-                return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: simulator link down")
-            if v is None:
-                return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: no vehicle state yet")
-            if not self.state_ok:
-                return Decision(Outcome.TEMPORARILY_REJECTED, "arming denied: simulator state invalid")
-            why = None if self.arm_blocker is None else self.arm_blocker(now_s)
-            if why:
-                return Decision(Outcome.TEMPORARILY_REJECTED, f"arming denied: {why}")
-            why = self.fence_arm_problem(v)
-            if why:
-                return Decision(Outcome.DENIED, f"arming denied: {why}")
-            if self.selected_offboard and not self._offboard_ok(now_s, wall_s):
-                return Decision(Outcome.DENIED, "arming denied: OFFBOARD selected but no setpoint stream or upload")
-            refusal = self.offboard.start_refusal(sender) if self.selected_offboard else None
-            if refusal:
-                return Decision(Outcome.DENIED, refusal.replace("offboard denied", "arming denied"))
-            tilted = None if self.airborne else self.crash_detector.tilt_problem(v.R)
-            if tilted:
-                return Decision(Outcome.DENIED, f"arming denied: {tilted}")
+            selected = self.selected_offboard
+            refused = arm_refusal(v, ArmChecks(
+                self.sim_ok, self.state_ok, None if self.arm_blocker is None else self.arm_blocker(now_s),
+                self.fence_arm_problem, selected and not self._offboard_ok(now_s, wall_s),
+                self.offboard.start_refusal(sender) if selected else None,
+                lambda v: None if self.airborne else self.crash_detector.tilt_problem(v.R),
+            ))  # fmt: skip
+            if refused is not None:
+                return refused
         moving = v is not None and self.land_detector.moving(float(np.linalg.norm(v.velocity_ned_m_s)))
         airborne = self.airborne
         self.home_ned_m = np.array(v.position_ned_m, dtype=float) if v is not None else np.zeros(3)
@@ -612,19 +548,11 @@ class Commander(FenceGuard):
                 return
 
     def _check_state_failsafe(self, now_s: float, v: VehicleState | None) -> None:
-        """COM_SIM_BAD_T of invalid simulator states while flying (not landing already): land from
+        """Invalid simulator states for COM_SIM_BAD_T while flying (not landing already): land from
         the last good state (the descent is flown on that state until good ones come back)."""
-        if self.state_ok:
-            self._state_bad_since_s = None
-            return
-        since = self._state_bad_since_s
-        if since is None:
-            self._state_bad_since_s = since = now_s
-        limit = float(self._p("COM_SIM_BAD_T"))
-        if limit <= 0.0 or v is None or not self.flying or self.state is FlightState.LAND or now_s - since < limit:
-            return
-        text = f"failsafe: simulator state invalid for {now_s - since:.1f} s: landing"
-        self._start_land(now_s, v, text, Level.CRITICAL)
+        text = self._state_failsafe.check(now_s, self.state_ok)
+        if text and v is not None and self.flying and self.state is not FlightState.LAND:
+            self._start_land(now_s, v, text, Level.CRITICAL)
 
     def _failsafe(self, now_s: float, land: bool) -> None:
         v = self._vehicle
@@ -669,15 +597,13 @@ class Commander(FenceGuard):
         self._check_state_failsafe(now_s, v)
         mode = self.mode
         if self.state is FlightState.ARMED:
-            limit = float(self._p("COM_DISARM_PRFLT"))
+            limit = float(read_param(COM_DISARM_PRFLT, self.params))
             if self.land_detector.airborne_confirmed(now_s):
                 # idle motors in the air: falling. Hold here; the ground is unknown below.
                 self._home_on_ground = False
                 self._hold_here(now_s, v)
                 self._event(Level.WARNING, "airborne: holding")
-            elif limit > 0 and now_s - self._since_s > limit and wall_s - self._armed_wall_s > limit:
-                # waits for an operator's takeoff: on both clocks, so that it fires neither early
-                # at a high speed factor nor while simulated time stands still (docs/clocks.md)
+            elif disarm_due(limit, now_s - self._since_s, wall_s - self._armed_wall_s):  # no takeoff came
                 self._disarm(now_s, f"auto-disarm: no takeoff within {limit:g} s")
         elif mode is not None:
             ctx = self._ctx(now_s, v)

@@ -5,6 +5,9 @@ asks the commander to do; and the battery's. Pure: wall times are arguments.
   ``COM_DLL_ACT`` (none / hold / land), announced once until the link comes back;
 - the live setpoint stream silent for ``COM_OF_LOSS_T``: ``COM_OBL_ACT`` (hold / land);
 - no setpoint source at all: hold;
+- the simulator link (the commander's health): no HIL_SENSOR for ``COM_SIM_LOSS_T`` of wall time
+  (the loop judges it) is CRITICAL; invalid simulator states for ``COM_SIM_BAD_T`` of autopilot
+  time while flying land from the last good state (:class:`StateFailsafe`);
 - the battery (:class:`BatteryFailsafe`, PX4's parameters): remaining charge at or below
   ``BAT_LOW_THR`` a warning, ``BAT_CRIT_THR`` critical, ``BAT_EMERGEN_THR`` emergency, each said
   once; ``COM_LOW_BAT_ACT`` says what critical and emergency do while flying (0 warn only, 1 return
@@ -73,6 +76,24 @@ BATTERY_PARAMS: tuple[ParamSpec, ...] = (
     ),
 )
 PARAMS = PARAMS + BATTERY_PARAMS
+COM_SIM_LOSS_T = ParamSpec(
+    "COM_SIM_LOSS_T",
+    0.5,
+    0.05,
+    10.0,
+    "s",
+    "No HIL_SENSOR for this long (wall clock): simulator link lost, system status CRITICAL.",
+)
+COM_SIM_BAD_T = ParamSpec(
+    "COM_SIM_BAD_T",
+    1.0,
+    0.0,
+    60.0,
+    "s",
+    "Flying on an invalid simulator state (no pose, not finite) this long of autopilot time: "
+    "failsafe land from the last good state (as PX4 descends when its estimate is lost, "
+    "COM_POS_FS_DELAY); 0 = never.",
+)
 _SPECS = {s.name: s for s in PARAMS}
 HOLD, LAND, RTL = "hold", "land", "rtl"
 
@@ -105,6 +126,27 @@ class Failsafe(NamedTuple):
 def _failsafe(level: Level, what: str, action: str | None) -> Failsafe:
     """A :class:`Failsafe` whose text is ``what`` after :data:`FAILSAFE_PREFIX`."""
     return Failsafe(level, FAILSAFE_PREFIX + what, action)
+
+
+class StateFailsafe:
+    """COM_SIM_BAD_T of invalid simulator states (module docstring): :meth:`check` each step."""
+
+    def __init__(self, params: Mapping[str, float]) -> None:
+        self.params = params
+        self._bad_since_s: float | None = None  # autopilot time the state went bad [s]
+
+    def check(self, now_s: float, state_ok: bool) -> str | None:
+        """The failsafe's text when the state has been bad for COM_SIM_BAD_T at ``now_s`` [s]
+        (again at every step until it is good), else None; 0 = never."""
+        if state_ok:
+            self._bad_since_s = None
+            return None
+        if self._bad_since_s is None:
+            self._bad_since_s = now_s
+        bad_s, limit = now_s - self._bad_since_s, float(read_param(COM_SIM_BAD_T, self.params))
+        if limit <= 0.0 or bad_s < limit:
+            return None
+        return f"{FAILSAFE_PREFIX}simulator state invalid for {bad_s:.1f} s: landing"
 
 
 class LinkFailsafes:

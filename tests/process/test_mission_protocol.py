@@ -85,7 +85,7 @@ def test_upload_download_current_clear_and_refusals(rig):
     st = Station(rig, sock=rig.gcs_sock)
     ack, _ = upload(rig, st, MISSION)
     assert ack.type == mavlink2.MAV_MISSION_ACCEPTED and ack.target_system == 255
-    items = rig.ap.commander.mission_items
+    items = rig.ap.commander.modes.mission.items
     assert [i.kind for i in items] == [ItemKind.WAYPOINT, ItemKind.LOITER_TIME, ItemKind.RTL]
     assert items[0].position_ned_m == pytest.approx((10.0, 0.0, -5.0), abs=0.01) and items[0].hold_s == 1.0
     assert items[1].position_ned_m == pytest.approx((10.0, 10.0, -6.0), abs=0.01) and items[1].hold_s == 3.0
@@ -112,7 +112,7 @@ def test_upload_download_current_clear_and_refusals(rig):
         ack, texts = upload(rig, st, bad)
         assert ack.type == result
         assert any(why in t for t in texts), texts
-        assert len(rig.ap.commander.mission_items) == 3
+        assert len(rig.ap.commander.modes.mission.items) == 3
 
     # set current: MISSION_CURRENT says so; out of range: a reason
     cur = ask(rig, st, st.mav.mission_set_current_encode(1, 1, 1), "MISSION_CURRENT")
@@ -133,7 +133,7 @@ def test_upload_download_current_clear_and_refusals(rig):
     assert count.count == 0
 
     ack = ask(rig, st, st.mav.mission_clear_all_encode(1, 1, 0), "MISSION_ACK")
-    assert ack.type == mavlink2.MAV_MISSION_ACCEPTED and rig.ap.commander.mission_items == []
+    assert ack.type == mavlink2.MAV_MISSION_ACCEPTED and rig.ap.commander.modes.mission.items == []
     assert ask(rig, st, st.mav.mission_request_list_encode(1, 1, 0), "MISSION_COUNT").count == 0
 
 
@@ -181,5 +181,5 @@ def test_random_mission_traffic_never_raises_and_leaves_a_valid_state(rig):
         rig.run(0.004)
     assert rig.node.stats["handler_errors"] == 0
     cmd = rig.ap.commander
-    assert all(item_problem(i, cmd.home_ned_m) is None for i in cmd.mission_items)
-    assert len(rig.node.mission.raw) == len(cmd.mission_items)
+    assert all(item_problem(i, cmd.home_ned_m) is None for i in cmd.modes.mission.items)
+    assert len(rig.node.mission.raw) == len(cmd.modes.mission.items)

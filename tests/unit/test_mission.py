@@ -60,14 +60,14 @@ def test_a_mission_from_the_ground_climbs_flies_its_items_in_order_and_lands(c):
     assert c.landed_state is LandedState.TAKEOFF
     now, _ = arrive(c, 0.2)
     np.testing.assert_allclose(end_of(c), [5, 0, -3])
-    c.mission_events.clear()
+    c.modes.mission.events.clear()
     now, _ = arrive(c, now)
-    assert c.mission_events == [("reached", 0)] and c.mission_current == 0
+    assert c.modes.mission.events == [("reached", 0)] and c.modes.mission.current == 0
     c.update(now + 1.9, now + 1.9, vs((5, 0, -3)))  # the hold: 2 s
-    assert c.mission_current == 0
+    assert c.modes.mission.current == 0
     c.update(now + 2.1, now + 2.1, vs((5, 0, -3)))
     # the speed item is done at once, then the leg to (5, 5) at its altitude and 2 m/s
-    assert c.mission_current == 2 and ("reached", 1) in c.mission_events
+    assert c.modes.mission.current == 2 and ("reached", 1) in c.modes.mission.events
     np.testing.assert_allclose(end_of(c), [5, 5, -3])
     assert max(np.linalg.norm(c.trajectory.velocity_ned_m_s[:, :2], axis=1)) == pytest.approx(2.0)
     now, _ = arrive(c, now + 2.1)
@@ -76,7 +76,7 @@ def test_a_mission_from_the_ground_climbs_flies_its_items_in_order_and_lands(c):
     assert c.landed_state is LandedState.LANDING and c.state is FlightState.MISSION
     land = c.trajectory
     np.testing.assert_allclose(land.sample(land.t_end_s).position_ned_m, [1, 1, 1.0])
-    assert [e for e in c.mission_events if e[0] == "reached"] == [("reached", k) for k in range(4)]
+    assert [e for e in c.modes.mission.events if e[0] == "reached"] == [("reached", k) for k in range(4)]
     for _ in range(10):
         now += 1.0
         c.update(now, now, vs((1.0, 1.0, 0.0)))
@@ -91,7 +91,7 @@ def test_an_rtl_item_hands_over_to_return_and_the_end_of_a_mission_is_hold(c):
     assert c.start_mission(31.0, vs((0, 0, -2.5))).accepted
     np.testing.assert_allclose(end_of(c), [0, 0, -4])
     arrive(c, 31.0)
-    assert c.state is FlightState.RTL and c.mission_current == 2
+    assert c.state is FlightState.RTL and c.modes.mission.current == 2
     # a mission without an end item: Hold at its last point
     assert c.hold(40.0, vs((0, 0, -4))).accepted
     assert c.set_mission([MissionItem(ItemKind.LOITER_TIME, (2.0, 0.0, -4.0), hold_s=1.0)]).accepted
@@ -112,7 +112,7 @@ def test_bad_missions_are_refused_whole_with_the_item_and_the_reason(c):
     ]:
         d = c.set_mission(items)
         assert d.outcome is Outcome.DENIED and why in d.reason, d.reason
-    assert c.mission_items == good  # unchanged
+    assert c.modes.mission.items == good  # unchanged
     assert c.start_mission(1.0, vs()).outcome is Outcome.DENIED
     assert c.set_mission_current(1.0, vs(), 3).outcome is Outcome.DENIED
     assert c.set_mission([]).accepted
@@ -131,4 +131,4 @@ def test_set_current_restarts_there_and_clear_holds(c):
     np.testing.assert_allclose(end_of(c), [9, 0, -3])
     np.testing.assert_allclose(c.trajectory.sample(32.0).position_ned_m, [1, 0, -3])  # from the vehicle
     assert c.clear_mission(33.0).accepted
-    assert c.state is FlightState.HOLD and c.mission_items == []
+    assert c.state is FlightState.HOLD and c.modes.mission.items == []

@@ -136,7 +136,7 @@ def test_rtl_climbs_flies_home_descends_lands_and_disarms(c):
         now = fly_leg(c, now, p)
     np.testing.assert_allclose(ends, [(20, -10, -6), (0, 0, -6), (0, 0, -3)], atol=1e-9)  # climb, home, descend
     # then the landing path from above home, into the ground
-    assert c.state is FlightState.RTL and c.landed_state is LandedState.LANDING and c.rtl_landing
+    assert c.state is FlightState.RTL and c.landed_state is LandedState.LANDING and c.modes.rtl.landing
     land = c.trajectory
     np.testing.assert_allclose(land.sample(land.t_end_s).position_ned_m, [0, 0, 1.0])
     assert land.sample(now).velocity_ned_m_s[2] == pytest.approx(c.params["NAV_LAND_SPEED"])
