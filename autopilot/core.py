@@ -62,7 +62,7 @@ from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
 from autopilot.ports import Sender, VehicleReport
-from autopilot.vehicle.attitude_offboard import AttitudeFields, inner_target
+from autopilot.vehicle.attitude_offboard import AttitudeSetpoint, inner_target
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import Decision, FlightState, Health, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import LAND, RTL, BatteryFailsafe, BatteryReport
@@ -383,8 +383,8 @@ class Autopilot:
     def on_setpoint(self, setpoint: Setpoint, wall_s: float, sender: Sender | None = None) -> Decision:
         return self.commander.on_setpoint(setpoint, self.now_s, wall_s, self.state, sender=sender)
 
-    def on_attitude_target(self, fields: AttitudeFields, wall_s: float) -> Decision:
-        return self.commander.on_attitude_target(fields, self.now_s, wall_s, self.state)
+    def on_attitude_target(self, setpoint: AttitudeSetpoint, wall_s: float) -> Decision:
+        return self.commander.on_attitude_target(setpoint, self.now_s, wall_s, self.state)
 
     def on_manual_control(self, x: int, y: int, z: int, r: int, wall_s: float) -> Decision:
         return self.commander.on_manual_control(x, y, z, r, wall_s)

@@ -22,7 +22,7 @@ import numpy as np
 
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import ActuatorCommand, VehicleState
-from autopilot.vehicle.attitude_offboard import AttitudeFields
+from autopilot.vehicle.attitude_offboard import AttitudeSetpoint
 from autopilot.vehicle.decisions import Decision, FlightState, Health, LandedState, Level, Mode
 from autopilot.vehicle.failsafes import BatteryReport
 from autopilot.vehicle.offboard import Setpoint
@@ -136,7 +136,7 @@ class CommandPort(ClockPort, Protocol):
         """One decoded offboard setpoint (LOCAL NED; :mod:`autopilot.mavlink.position_target`)."""
         ...
 
-    def on_attitude_target(self, fields: AttitudeFields, wall_s: float) -> Decision: ...
+    def on_attitude_target(self, setpoint: AttitudeSetpoint, wall_s: float) -> Decision: ...
 
     def on_manual_control(self, x: int, y: int, z: int, r: int, wall_s: float) -> Decision: ...
 

@@ -18,11 +18,11 @@ from typing import Protocol
 from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink import modes, nav_commands
+from autopilot.mavlink.attitude_target import AttitudeError, AttitudeFields, decode_attitude_target
 from autopilot.mavlink.position_target import SetpointFields, decode_setpoint
 from autopilot.mavlink.service_port import HandlerLink, NodePort
 from autopilot.mavlink.standard_modes import StandardModes
 from autopilot.ports import CommandPort, MissionPort, ParameterPort, Sender
-from autopilot.vehicle.attitude_offboard import AttitudeFields
 from autopilot.vehicle.decisions import Decision, Outcome
 from autopilot.vehicle.offboard import SetpointError
 from sitl_common.command_params import command_params, param_problem
@@ -42,7 +42,7 @@ class Commands:
     def __init__(self, host: CommandHost, node: NodePort):
         self.host = host
         self.node = node
-        self.rejected_setpoints = 0  # SET_POSITION_TARGET_LOCAL_NED that did not decode
+        self.rejected_setpoints = 0  # SET_POSITION_TARGET_LOCAL_NED, SET_ATTITUDE_TARGET that did not decode
         self._link: HandlerLink | None = None  # the link (a ground link's reply view) of the command being handled
         self.msg = None  # the command being handled (its frame, for the navigation commands)
         self.table = {
@@ -138,14 +138,17 @@ class Commands:
             self.node.statustext(d.reason, link=link)
 
     def on_attitude_target(self, msg, link: HandlerLink) -> None:
-        """SET_ATTITUDE_TARGET (attitude or rate offboard); a refusal gets a STATUSTEXT."""
+        """SET_ATTITUDE_TARGET (attitude or rate offboard), decoded here into the vehicle's
+        AttitudeSetpoint (:mod:`autopilot.mavlink.attitude_target`); a refusal gets a STATUSTEXT."""
         if msg.target_system not in (0, self.node.system_id):
             return
-        f = AttitudeFields(
-            msg.type_mask, tuple(msg.q), msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate, msg.thrust,
-            tuple(getattr(msg, "thrust_body", (0.0, 0.0, 0.0))),
-        )  # fmt: skip
-        d = self.host.on_attitude_target(f, self.node.wall_s())
+        try:
+            sp = decode_attitude_target(AttitudeFields.of(msg))
+        except AttitudeError as exc:
+            self.rejected_setpoints += 1
+            self.node.statustext(str(exc), link=link)
+            return
+        d = self.host.on_attitude_target(sp, self.node.wall_s())
         if d.reason:
             self.node.statustext(d.reason, link=link)
 

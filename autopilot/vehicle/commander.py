@@ -41,7 +41,7 @@ import numpy as np
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import VehicleState
 from autopilot.vehicle import navigation
-from autopilot.vehicle.attitude_offboard import AttitudeFields, AttitudeSetpoint
+from autopilot.vehicle.attitude_offboard import AttitudeSetpoint
 from autopilot.vehicle.crash_detector import CrashDetector
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Health, LandedState, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import COM_SIM_BAD_T, COM_SIM_LOSS_T, LAND, LinkFailsafes, StateFailsafe
@@ -471,10 +471,10 @@ class Commander(FenceGuard):
         ctx = self._ctx(now_s, vehicle, wall_s)
         return self.modes.offboard.take_setpoint(ctx, fields, self.period_s, sender, self.state is FlightState.OFFBOARD)
 
-    def on_attitude_target(self, fields: AttitudeFields, now_s: float, wall_s: float, vehicle) -> Decision:
-        """One SET_ATTITUDE_TARGET (:meth:`OffboardMode.take_attitude`)."""
+    def on_attitude_target(self, sp: AttitudeSetpoint, now_s: float, wall_s: float, vehicle) -> Decision:
+        """One decoded SET_ATTITUDE_TARGET (:meth:`OffboardMode.take_attitude`)."""
         ctx = self._ctx(now_s, vehicle, wall_s)
-        return self.modes.offboard.take_attitude(ctx, fields, self.state is FlightState.OFFBOARD)
+        return self.modes.offboard.take_attitude(ctx, sp, self.state is FlightState.OFFBOARD)
 
     def upload(
         self,

@@ -15,7 +15,7 @@ import pytest
 from setpoints import send_setpoint
 from test_navigation_flight import Flight
 
-from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, decode_attitude_target
+from autopilot.mavlink.attitude_target import AttitudeError, AttitudeFields, decode_attitude_target
 from autopilot.vehicle.decisions import FlightState
 from sitl_common.rotation import euler_zyx
 
@@ -65,22 +65,13 @@ def test_refusals_name_the_reason(fields, words):
     assert words in str(exc.value)
 
 
-def test_refused_target_changes_nothing():
-    f = Flight("paper")
-    c, ap = f.ap.commander, f.ap
-    d = c.on_attitude_target(AttitudeFields(7, (0.0, 0, 0, 0), thrust=0.5), ap.now_s, ap.now_s, ap.state)
-    assert not d.accepted and "norm" in d.reason
-    assert c.offboard.source is None and c.offboard.attitude is None
-    assert not c.start_offboard(ap.now_s, ap.now_s, ap.state).accepted  # no stream: PX4's entry rule
-
-
 def fly_targets(f, fields, seconds):
     """Stream ``fields`` at 20 Hz of simulated time (= the harness's wall time) for ``seconds``."""
     c, ap = f.ap.commander, f.ap
     out = []
     t_end = ap.now_s + seconds
     while ap.now_s < t_end:
-        assert c.on_attitude_target(fields, ap.now_s, ap.now_s, ap.state).accepted
+        assert c.on_attitude_target(decode_attitude_target(fields), ap.now_s, ap.now_s, ap.state).accepted
         for _ in range(int(round(0.05 / ap.period_s))):
             st = f.step()
             out.append((st.t_s, *st.position_ned_m, *st.velocity_ned_m_s, *euler_zyx(st.q_wxyz), *st.omega_frd_rad_s))
@@ -96,7 +87,7 @@ def test_inner_loop_flies_attitude_rate_and_thrust(controller):
     f.run(4.0)
     hover = float(ap.params["MPC_THR_HOVER"])
     level = AttitudeFields(7, (1.0, 0.0, 0.0, 0.0), thrust=hover)
-    assert c.on_attitude_target(level, ap.now_s, ap.now_s, ap.state).accepted
+    assert c.on_attitude_target(decode_attitude_target(level), ap.now_s, ap.now_s, ap.state).accepted
     assert c.start_offboard(ap.now_s, ap.now_s, ap.state).accepted and c.state is FlightState.OFFBOARD
     rec = fly_targets(f, level, 2.0)
     assert np.max(np.abs(rec[-20:, 6])) < 0.5  # vz: the hover thrust holds the height
@@ -119,7 +110,7 @@ def test_position_setpoint_takes_over_from_attitude():
     assert c.takeoff(ap.now_s, ap.state, 3.0).accepted
     f.run(4.0)
     level = AttitudeFields(7, (1.0, 0.0, 0.0, 0.0), thrust=0.5)
-    assert c.on_attitude_target(level, ap.now_s, ap.now_s, ap.state).accepted
+    assert c.on_attitude_target(decode_attitude_target(level), ap.now_s, ap.now_s, ap.state).accepted
     assert c.start_offboard(ap.now_s, ap.now_s, ap.state).accepted
     fly_targets(f, level, 0.5)
     assert c.attitude_setpoint is not None

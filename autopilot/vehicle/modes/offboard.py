@@ -7,7 +7,7 @@ checks. Pure."""
 from __future__ import annotations
 
 from autopilot.laws.trajectory import Trajectory
-from autopilot.vehicle.attitude_offboard import AttitudeError, AttitudeFields, AttitudeSetpoint, decode_attitude_target
+from autopilot.vehicle.attitude_offboard import AttitudeSetpoint
 from autopilot.vehicle.decisions import ACCEPTED, Decision, FlightState, Level, Outcome
 from autopilot.vehicle.modes.base import AnyStateMode, ModeContext, Switch, hold_path
 from autopilot.vehicle.offboard import OffboardInput, Setpoint, SetpointError, SetpointSeries
@@ -81,14 +81,9 @@ class OffboardMode(AnyStateMode):
             self.on_input(ctx, kind, None)
         return ACCEPTED
 
-    def take_attitude(self, ctx: ModeContext, fields: AttitudeFields, active: bool) -> Decision:
-        """One SET_ATTITUDE_TARGET (:mod:`autopilot.vehicle.attitude_offboard`): the newest
-        source; DENIED with the reason when refused (nothing changes)."""
-        try:
-            sp = decode_attitude_target(fields)
-        except AttitudeError as exc:
-            self.offboard.rejected += 1
-            return Decision(Outcome.DENIED, str(exc))
+    def take_attitude(self, ctx: ModeContext, sp: AttitudeSetpoint, active: bool) -> Decision:
+        """One decoded SET_ATTITUDE_TARGET (:mod:`autopilot.mavlink.attitude_target`): the newest
+        source."""
         was = self.offboard.source
         self.offboard.note_attitude(sp, ctx.wall_s)
         if active:
