@@ -43,12 +43,18 @@ def test_attitude_target_edges_then_stream_and_loss(rig_factory):
     for kw, words in BAD:
         attitude_target(gcs, **kw)
         gcs.wait_for("STATUSTEXT", lambda m, w=words: w in m.text, timeout=5.0)
-    n_texts = len(gcs.texts)
+
+    # the link's own notices ("gcs link: new peer ..." at the tool's first heartbeat, which may come
+    # after the refusals above) are not answers to the targets
+    def answers():
+        return [t for t in gcs.texts if not t[2].startswith("gcs link:")]
+
+    n_texts = len(answers())
     attitude_target(gcs, 7, target=42)  # a stranger's target: not ours
     good = bytes(gcs.mav.set_attitude_target_encode(0, 1, AUTOPILOT_COMP, 7, (1, 0, 0, 0), 0, 0, 0, 0.5).pack(gcs.mav))
     gcs.conn.write(good[: len(good) // 2])  # truncated: dropped by the parser
     gcs.drain(0.5)
-    assert len(gcs.texts) == n_texts, gcs.texts[n_texts:]
+    assert len(answers()) == n_texts, answers()[n_texts:]
     gcs.arm()
     gcs.wait_armed(True)
     ack = gcs.command_long(mavlink2.MAV_CMD_DO_SET_MODE, 1, 6, 0)
