@@ -63,7 +63,7 @@ from autopilot.laws.model import VehicleModel
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import ActuatorCommand, OutputKind, VehicleState
 from autopilot.ports import Sender, VehicleReport
-from autopilot.vehicle.attitude_offboard import AttitudeFields, inner_target
+from autopilot.vehicle.attitude_offboard import AttitudeSetpoint, inner_target
 from autopilot.vehicle.commander import Commander
 from autopilot.vehicle.decisions import Decision, FlightState, Health, Level, Mode, Outcome
 from autopilot.vehicle.failsafes import FAILSAFE_PREFIX, LAND, RTL, BatteryFailsafe, BatteryReport
@@ -416,8 +416,8 @@ class Autopilot:
     def on_setpoint(self, setpoint: Setpoint, wall_s: float, sender: Sender | None = None) -> Decision:
         return self.commander.on_setpoint(setpoint, self.now_s, wall_s, self.state, sender=sender)
 
-    def on_attitude_target(self, fields: AttitudeFields, wall_s: float) -> Decision:
-        return self.commander.on_attitude_target(fields, self.now_s, wall_s, self.state)
+    def on_attitude_target(self, setpoint: AttitudeSetpoint, wall_s: float) -> Decision:
+        return self.commander.on_attitude_target(setpoint, self.now_s, wall_s, self.state)
 
     def on_manual_control(self, x: int, y: int, z: int, r: int, wall_s: float) -> Decision:
         return self.commander.on_manual_control(x, y, z, r, wall_s)
@@ -434,11 +434,11 @@ class Autopilot:
 
     @property
     def mission_current(self) -> int:
-        return self.commander.mission_current
+        return self.commander.modes.mission.current
 
     @property
     def mission_size(self) -> int:
-        return len(self.commander.mission_items)
+        return len(self.commander.modes.mission.items)
 
     def set_mission(self, items: list) -> Decision:
         return self.commander.set_mission(items)
@@ -459,10 +459,10 @@ class Autopilot:
         return self.commander.set_mission_current(self.now_s, self.state, seq)
 
     def pop_mission_events(self) -> list[tuple[str, int]]:
-        c = self.commander
-        events = c.mission_events
+        mission = self.commander.modes.mission
+        events = mission.events
         if events:  # asked every loop iteration: no new list unless something happened
-            c.mission_events = []
+            mission.events = []
         return events
 
     @property

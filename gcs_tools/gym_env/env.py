@@ -46,6 +46,7 @@ from autopilot.core import Autopilot
 from autopilot.laws.controllers import plugins
 from autopilot.laws.controllers.registry import ctrl_type_of
 from autopilot.laws.model import VehicleModel
+from autopilot.mavlink.attitude_target import IGNORE_ATTITUDE, AttitudeFields, decode_attitude_target
 from autopilot.mavlink.position_target import (
     FRAME_LOCAL_NED,
     IGNORE_AX,
@@ -56,7 +57,6 @@ from autopilot.mavlink.position_target import (
     decode_setpoint,
 )
 from autopilot.param_table import all_param_specs
-from autopilot.vehicle.attitude_offboard import IGNORE_ATTITUDE, AttitudeFields
 from autopilot.vehicle.decisions import Mode
 from gcs_tools.estimator_match import estimator_params
 from gcs_tools.gym_env.tasks import RANDOMIZE, TASKS
@@ -197,7 +197,7 @@ class SitlEnv(gym.Env):
             w = RATES_MAX_RAD_S * a[1:4].astype(float)
             f = AttitudeFields(IGNORE_ATTITUDE, body_roll_rate=w[0], body_pitch_rate=w[1], body_yaw_rate=w[2],
                                thrust=float(np.clip((a[0] + 1.0) / 2.0, 0.0, 1.0)))  # fmt: skip
-            d = cmd.on_attitude_target(f, now_s, now_s, self.ap.state)
+            d = cmd.on_attitude_target(decode_attitude_target(f), now_s, now_s, self.ap.state)
         if not d.accepted:  # cannot happen for actions in the Box: a bug here, not the agent's
             raise RuntimeError(f"the autopilot refused the action: {d.reason}")
 
