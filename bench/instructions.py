@@ -8,7 +8,7 @@ for a bare pymavlink HIL exchange counted the same way.
 What is counted. One process holds three identical replicas of the lockstep pair, built as
 ``gcs_tools.inprocess`` builds its run (``paper-2a``, the paper's law, 250 Hz exchanges, 1 kHz
 physics, taken off into the scenario), but joined by the processes' own link code: the
-simulator's :class:`simulator.mavlink_link.SimLink` (``send_state``, truth, battery, ``receive``)
+simulator's :class:`simulator.mavlink.link.SimLink` (``send_state``, truth, battery, ``receive``)
 with the lockstep loop's per-exchange calls, and the autopilot's
 :class:`autopilot.mavlink.node.AutopilotNode` with :meth:`autopilot.loop.Runner._service_sim`
 (read the state datagram, decode, estimator / commander / controller / allocation, the
@@ -105,7 +105,7 @@ class _Replica:
         from autopilot.mavlink.transport import Link
         from gcs_tools.inprocess import InMemoryHil, prepare, take_off_into_scenario
         from simulator.loop import _Publisher
-        from simulator.mavlink_link import SimLink
+        from simulator.mavlink.link import SimLink
         from simulator.scenario import load_scenario
         from sitl_common.vehicle_config import DEFAULT_VEHICLE, load_vehicle
 
@@ -116,7 +116,7 @@ class _Replica:
         self.to_sim: list[bytes] = []  # what the autopilot sent the simulator
         self.by_exchange: list[tuple] = []  # (to_ap, to_sim) datagrams of each exchange
         sim_sock = _FakeSocket(SIM_ADDR, self.to_ap)
-        self.link = SimLink(sim_sock)
+        self.link = SimLink(sim_sock, self.session)
         self.link.hil_peer = AP_SIM_ADDR
         links = []
         for name, addr, peer in (("sim", AP_SIM_ADDR, SIM_ADDR), ("gcs", GCS_ADDR, ("127.0.0.1", 14550)),
@@ -143,7 +143,7 @@ class _Replica:
         from simulator.loop import _apply, _drain
 
         session = self.session
-        replies = self.link.receive(0.0, 0.0, session)
+        replies = self.link.receive(0.0, 0.0)
         match = next(r for r in replies if r.time_usec == session.time_usec)
         _apply(self.link, session, match)
         session.advance()

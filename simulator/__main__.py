@@ -1,7 +1,7 @@
 """``sitl-sim`` / ``python -m simulator``: the simulator as a MAVLink 2 process over UDP.
 
 Binds 127.0.0.1:(port + instance), answers whoever writes to it (the autopilot, component 1,
-must write first: its HEARTBEAT pins it as the HIL peer; see ``simulator.mavlink_link``), and
+must write first: its HEARTBEAT pins it as the HIL peer; see ``simulator.mavlink.link``), and
 runs the lockstep loop (default) or the real-time loop (``--realtime``) of ``simulator.loop``.
 SIGINT / SIGTERM: clean exit, code 0.
 Bad configuration: a message naming the file and key, exit code 2.
@@ -215,7 +215,7 @@ def main(argv=None) -> int:
             return 2
 
         from simulator.loop import MonotonicClock, run_lockstep, run_realtime
-        from simulator.mavlink_link import CLIENT_FRAMES_PER_S, SimLink
+        from simulator.mavlink.link import CLIENT_FRAMES_PER_S, SimLink
         from sitl_common.hil_auth import HilAuth, load_pair_key
         from sitl_common.signing import KeyFileError
 
@@ -232,7 +232,7 @@ def main(argv=None) -> int:
                 file=sys.stderr,
             )
         try:
-            link = SimLink.bind("127.0.0.1", port, system_id=args.sysid, auth=auth)
+            link = SimLink.bind("127.0.0.1", port, session, system_id=args.sysid, auth=auth)
         except OSError as exc:
             k = args.instance + 1
             busy = f" (another sitl-sim runs there? give this one -i {k}, and its autopilot -i {k})"

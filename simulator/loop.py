@@ -121,7 +121,7 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
     while not stop():
         now = clock.monotonic()
         if now >= next_heartbeat:
-            link.release_stale_pause(now, session)  # once per wall second, not per exchange
+            link.release_stale_pause(now)  # once per wall second, not per exchange
             link.send_heartbeat(now, session.paused)
             next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
         if fresh:
@@ -141,7 +141,7 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
             sent_at = now
             gc_pacer.maybe_collect(now)  # the autopilot is computing now: our pause costs nothing
         timeout = min(sent_at + interval, next_heartbeat) - now
-        replies = link.receive(max(timeout, 0.0), now, session)
+        replies = link.receive(max(timeout, 0.0), now)
         if not replies:
             continue
         current = session.time_usec
@@ -178,7 +178,7 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
             continue
         while now < target and not stop():
             # Keep serving requests while waiting; a reply here is for no new state: ignore.
-            stats.stale += len(link.receive(min(target - now, IDLE_RESEND_S), now, session))
+            stats.stale += len(link.receive(min(target - now, IDLE_RESEND_S), now))
             now = clock.monotonic()
     _finish(stats, session, start, clock, t_start)
     return stats
@@ -202,7 +202,7 @@ def run_realtime(link, session, clock, stop: Callable[[], bool], *, truth_every:
     while not stop():
         now = clock.monotonic()
         if now >= next_heartbeat:
-            link.release_stale_pause(now, session)  # once per wall second, not per exchange
+            link.release_stale_pause(now)  # once per wall second, not per exchange
             link.send_heartbeat(now, session.paused)
             next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
         if now >= next_tick:
@@ -223,7 +223,7 @@ def run_realtime(link, session, clock, stop: Callable[[], bool], *, truth_every:
                     stats.overruns += 1
                     next_tick = now + period
         timeout = min(next_tick, next_heartbeat) - clock.monotonic()
-        replies = link.receive(max(timeout, 0.0), now, session)
+        replies = link.receive(max(timeout, 0.0), now)
         current = session.time_usec
         newest = None
         for r in replies:

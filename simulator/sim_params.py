@@ -1,6 +1,6 @@
 """The simulator's own parameters (``SIM_*``): the table, initial values, and how each maps onto the Plant.
 
-Pure: no sockets, no clocks. ``simulator.mavlink_link`` serves the table over the MAVLink parameter
+Pure: no sockets, no clocks. ``simulator.mavlink.link`` serves the table over the MAVLink parameter
 protocol (component 25, every value as ``MAV_PARAM_TYPE_REAL32``); ``simulator.session`` validates
 and applies changes, including the scenario's timed events, which are expressed as the same
 parameter changes so that reading a parameter always tells what the physics uses.

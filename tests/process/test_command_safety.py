@@ -21,7 +21,7 @@ from autopilot.core import Autopilot
 from autopilot.mavlink.node import AutopilotNode
 from autopilot.mavlink.transport import Link
 from autopilot.param_table import make_param_store
-from simulator.mavlink_link import SimLink
+from simulator.mavlink.link import SimLink
 from simulator.session import create_session
 from sitl_common.sim_commands import MAV_CMD_DO_PAUSE_CONTINUE, MAV_CMD_SCHEDULE_SIM_CHANGE
 from sitl_common.vehicle_config import load_vehicle
@@ -171,12 +171,12 @@ def test_a_raising_message_handler_says_a_fixed_text(aprig, capsys):
 class SimRig:
     def __init__(self, session=None):
         self.ground = Ground()
-        self.link = SimLink.bind("127.0.0.1", 0)
         self.session = session or create_session(VEHICLE)
+        self.link = SimLink.bind("127.0.0.1", 0, self.session)
 
     def exchange(self, msg) -> list:
         self.ground.sock.sendto(self.ground.frame(msg), self.link.address)
-        self.link.receive(1.0, 0.0, self.session)
+        self.link.receive(1.0, 0.0)
         return self.ground.collect()
 
     def close(self):

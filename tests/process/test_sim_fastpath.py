@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from simulator.__main__ import build_parser
 from simulator.hil_values import clip_int
-from simulator.mavlink_link import SimLink
+from simulator.mavlink.link import SimLink
 from simulator.physics.motors import clip_speed_commands
 from simulator.session import create_session
 from sitl_common.hil import LAYOUT_IDEAL_WRENCH, LAYOUT_NORMALISED, LAYOUT_ROTOR_SPEEDS
@@ -152,7 +152,7 @@ def _pymavlink_frames(link: SimLink, meas, to_autopilot: bool) -> bytes:
 
 def test_state_datagrams_are_pymavlinks_frames():
     s = _flying_session()
-    link = SimLink.bind("127.0.0.1", 0)
+    link = SimLink.bind("127.0.0.1", 0, s)
     peer, tool = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
     for sock in (peer, tool):
         sock.bind(("127.0.0.1", 0))
@@ -190,7 +190,7 @@ class _Session:
 
 
 def test_reply_fast_path_and_fallback():
-    link = SimLink.bind("127.0.0.1", 0)
+    link = SimLink.bind("127.0.0.1", 0, _Session())
     ap = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     ap.bind(("127.0.0.1", 0))
     try:
@@ -198,24 +198,24 @@ def test_reply_fast_path_and_fallback():
         controls = [0.5, 0.25, 0.125, 1.0] + [0.0] * 12
         good = act.pack(0, 4000, 3, *controls, 128)
         replies = []
-        link._datagram(good, ap.getsockname(), 0.0, _Session(), replies)  # not the peer yet: a stranger's
+        link._datagram(good, ap.getsockname(), 0.0, replies)  # not the peer yet: a stranger's
         assert replies == [] and link.stats["strangers"] == 1 and link.hil_peer is None
         mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
         hb = mav.heartbeat_encode(mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_PX4, 0, 0, 3).pack(mav)
-        link._datagram(hb, ap.getsockname(), 0.0, _Session(), replies)  # its heartbeat pins it
-        link._datagram(good, ap.getsockname(), 0.0, _Session(), replies)
+        link._datagram(hb, ap.getsockname(), 0.0, replies)  # its heartbeat pins it
+        link._datagram(good, ap.getsockname(), 0.0, replies)
         (r,) = replies
         assert (r.time_usec, r.controls, r.mode, r.flags) == (4000, controls, 128, 3)
         assert r.layout == LAYOUT_IDEAL_WRENCH
         assert link.hil_peer == ap.getsockname() and link.stats["replies"] == 1
         bad = bytearray(good)
         bad[20] ^= 1
-        link._datagram(bytes(bad), ap.getsockname(), 0.0, _Session(), replies)
+        link._datagram(bytes(bad), ap.getsockname(), 0.0, replies)
         assert len(replies) == 1 and link.stats["dropped"] == 1
         own = codecs(1, 25)["HIL_ACTUATOR_CONTROLS"].pack(0, 1, 0, *controls, 0)
-        link._datagram(own, ap.getsockname(), 0.0, _Session(), replies)  # our own id looped back
+        link._datagram(own, ap.getsockname(), 0.0, replies)  # our own id looped back
         assert len(replies) == 1
-        link._datagram(good + good, ap.getsockname(), 0.0, _Session(), replies)  # two frames: pymavlink
+        link._datagram(good + good, ap.getsockname(), 0.0, replies)  # two frames: pymavlink
         assert [x.time_usec for x in replies[1:]] == [4000, 4000]
     finally:
         link.close()

@@ -23,7 +23,7 @@ from integration.harness import EXIT_BOUND_S
 from pymavlink.dialects.v20 import common as mavlink2
 from test_sim_process import STATE_IDS, FakeAutopilot, Peer, peers, sim  # noqa: F401 (fixtures)
 
-from simulator.mavlink_link import MAX_MESSAGES_PER_POLL
+from simulator.mavlink.link import MAX_MESSAGES_PER_POLL
 from simulator.session import MAX_PENDING_CHANGES
 from sitl_common.sim_commands import MAV_CMD_SCHEDULE_SIM_CHANGE
 

@@ -1,7 +1,7 @@
 """Issue 25, pure parts: the HIL pair's signing (:mod:`sitl_common.hil_auth`), the stream check's
 "no new stream older than the start", strip / CRC helpers, the initial-timestamp clamp, trust on
 first use only while disarmed, within the window and from a peer, the simulator's peer switch
-with and without a pair secret (:class:`simulator.mavlink_link.SimLink` on a real loopback
+with and without a pair secret (:class:`simulator.mavlink.link.SimLink` on a real loopback
 socket, driven by hand), and one signing link id per tool process."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.mavlink.signing import GroundSigning
 from gcs_tools.link.transport import process_link_id
-from simulator.mavlink_link import PEER_SILENCE_S, SimLink
+from simulator.mavlink.link import PEER_SILENCE_S, SimLink
 from sitl_common import signing as sg
 from sitl_common.hil_auth import ENV_VAR, HIL_LINK_ID, HilAuth, load_pair_key
 
@@ -126,7 +126,7 @@ def sim_pair():
     made = []
 
     def make(auth: HilAuth | None):
-        link = SimLink.bind("127.0.0.1", 0, auth=auth)
+        link = SimLink.bind("127.0.0.1", 0, types.SimpleNamespace(**vars(_Session)), auth=auth)
         socks = []
         for _ in range(2):
             s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -150,7 +150,7 @@ def _hb(auth: HilAuth | None) -> bytes:
 
 def _poll(link, now_s: float) -> None:
     for _ in range(5):
-        link.receive(0.05, now_s, types.SimpleNamespace(**vars(_Session)))
+        link.receive(0.05, now_s)
 
 
 def test_with_a_pair_secret_only_a_signed_heartbeat_adopts_and_replays_do_not(sim_pair, capsys):

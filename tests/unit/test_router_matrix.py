@@ -31,7 +31,7 @@ def _command(tsys: int, tcomp: int, command: int = mavlink2.MAV_CMD_COMPONENT_AR
 
 
 def _sim_handles(tsys: int, tcomp: int, command: int) -> bool:
-    """The simulator's own rule (simulator.mavlink_link: commands to component 25, and broadcast
+    """The simulator's own rule (simulator.mavlink.link: commands to component 25, and broadcast
     ones it knows), for what the router hands it."""
     return tsys in (0, 1) and (tcomp == 25 or (tcomp == 0 and command in SIM_COMMANDS))
 

@@ -173,7 +173,7 @@ class FakeLink:
     def send_heartbeat(self, now, paused=False):
         pass
 
-    def release_stale_pause(self, now, session):
+    def release_stale_pause(self, now):
         pass
 
     def send_state(self, meas, to_clients=False):
@@ -192,7 +192,7 @@ class FakeLink:
     def send_statustext(self, text, severity=None, to=None):
         pass
 
-    def receive(self, timeout, now, session):
+    def receive(self, timeout, now):
         if self.unanswered is not None:
             self.clock.t += 100e-6
             t, self.unanswered = self.unanswered, None
