@@ -76,6 +76,7 @@ from sitl_common.hil import (
 from sitl_common.hil_auth import HilAuth
 from sitl_common.hil_codec import split_frames
 from sitl_common.signing import frame_crc_ok
+from sitl_common.statustext import StatusTextChunker
 
 MSGID_HIL_GPS = mavlink2.MAVLINK_MSG_ID_HIL_GPS
 MAX_DATAGRAMS = 32
@@ -172,7 +173,7 @@ class AutopilotNode:
         }
         self.errors = ErrorLog("sitl-autopilot")
         self._text_sent: dict[str, float] = {}
-        self._text_id = 0
+        self._texts = StatusTextChunker()
         self._heartbeat_version = -1
         self._last_hb_wall = -math.inf
 
@@ -243,13 +244,7 @@ class AutopilotNode:
                 self._text_sent.clear()
             self._text_sent[text] = now
         self.stats["statustext"] += 1
-        data = text.encode("ascii", "replace")
-        chunks = [data[i : i + 50] for i in range(0, len(data), 50)] or [b""]
-        tid = 0
-        if len(chunks) > 1:
-            self._text_id = self._text_id % 65535 + 1
-            tid = self._text_id
-        for seq, chunk in enumerate(chunks):
+        for chunk, tid, seq in self._texts.chunks(text):
             self.send_msg(self.mav.statustext_encode(severity, chunk, tid, seq), link)
 
     def _announce(self, text: str, severity: int, link=None) -> None:

@@ -114,6 +114,7 @@ from sitl_common.hil import (
     codecs,
 )
 from sitl_common.hil_auth import HilAuth
+from sitl_common.statustext import StatusTextChunker
 from sitl_common.token_bucket import TokenBucket
 
 __all__ = [
@@ -176,7 +177,7 @@ class SimLink:
         self.clients = ClientTable()
         self._client_frames = TokenBucket(CLIENT_FRAMES_PER_S, CLIENT_FRAMES_BURST)
         self.errors = ErrorLog("sitl-sim")
-        self._statustext_id = 0
+        self._texts = StatusTextChunker()
         self.param_protocol = SimParamProtocol(session, self, self.stats)
         self.commands = SimCommands(session, self, self._handler_error)
         self._prebuild()
@@ -321,13 +322,7 @@ class SimLink:
 
     def send_statustext(self, text: str, severity: int = _SEVERITY_WARNING, to: Address | None = None) -> None:
         """STATUSTEXT to ``to`` (an address) or to everyone; long texts go out in 50-char chunks."""
-        data = text.encode("ascii", "replace")
-        chunks = [data[i : i + 50] for i in range(0, len(data), 50)] or [b""]
-        msg_id = 0
-        if len(chunks) > 1:
-            self._statustext_id = self._statustext_id % 65535 + 1
-            msg_id = self._statustext_id
-        for seq, chunk in enumerate(chunks):
+        for chunk, msg_id, seq in self._texts.chunks(text):
             buf = self.transport.pack(self.mav.statustext_encode(severity, chunk, msg_id, seq))
             if to is None:
                 self._broadcast(buf)
