@@ -17,11 +17,10 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from sitl_common.hil import AUTOPILOT_COMPONENT_ID
+from sitl_common.param_messages import param_lookup, param_value_fields
 from sitl_common.params import ParamError
-from sitl_common.px4 import encode_param_value, param_set_candidates
+from sitl_common.px4 import param_set_candidates
 
 PARAM_BURST = 20  # PARAM_VALUEs per burst() over every list in flight
 LISTS_PER_LINK = 2  # parameter lists in flight per link
@@ -51,16 +50,7 @@ class ParamProtocol:
         self.stats = {"lists_started": 0, "lists_refused": 0, "lists_repeated": 0}
 
     def value_msg(self, index: int):
-        params = self.host.params
-        name = params.name_at(index)
-        is_int = params.spec(name).type == "int"
-        return self.node.mav.param_value_encode(
-            name.encode("ascii"),
-            encode_param_value(params[name], is_int),
-            mavlink2.MAV_PARAM_TYPE_INT32 if is_int else mavlink2.MAV_PARAM_TYPE_REAL32,
-            len(params),
-            index,
-        )
+        return self.node.mav.param_value_encode(*param_value_fields(self.host.params, index))
 
     @staticmethod
     def _key(link) -> tuple:
@@ -118,12 +108,8 @@ class ParamProtocol:
                     self._cursors.remove(cursor)
 
     def _lookup(self, msg) -> int | None:
-        params = self.host.params
         try:
-            if getattr(msg, "param_index", -1) >= 0:
-                params.name_at(msg.param_index)
-                return int(msg.param_index)
-            return params.index(msg.param_id)
+            return param_lookup(self.host.params, getattr(msg, "param_index", -1), msg.param_id)
         except ParamError:
             return None
 

@@ -14,19 +14,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from simulator.mavlink.ports import Address, LinkPort, SessionPort
+from sitl_common.param_messages import param_lookup, param_name, param_value_fields
 from sitl_common.params import ParamError
 from sitl_common.token_bucket import TokenBucket
 
 PARAM_LISTS_PER_S, PARAM_LISTS_BURST = 2.0, 4.0
-
-
-def _param_name(raw: bytes | str) -> str:
-    if isinstance(raw, bytes):
-        raw = raw.decode("ascii", "replace")
-    return raw.rstrip("\x00")
 
 
 class SimParamProtocol:
@@ -40,12 +33,8 @@ class SimParamProtocol:
         self.lists = TokenBucket(PARAM_LISTS_PER_S, PARAM_LISTS_BURST)
 
     def _send(self, index: int, addr: Address) -> None:
-        params = self.session.params
-        name = params.name_at(index)
-        msg = self.link.mav.param_value_encode(
-            name.encode(), float(params[name]), mavlink2.MAV_PARAM_TYPE_REAL32, len(params), index
-        )
-        self.link.reply_msg(msg, addr)
+        fields = param_value_fields(self.session.params, index, ints_bytewise=False)  # SIM_* go as REAL32
+        self.link.reply_msg(self.link.mav.param_value_encode(*fields), addr)
 
     def on_list(self, msg: Any, addr: Address, now_s: float) -> None:
         if not self.link.targets_us(msg.target_system, msg.target_component):
@@ -61,12 +50,8 @@ class SimParamProtocol:
         link = self.link
         if not link.targets_us(msg.target_system, msg.target_component):
             return
-        params = self.session.params
         try:
-            if msg.param_index >= 0:
-                index = params.index(params.name_at(msg.param_index))
-            else:
-                index = params.index(_param_name(msg.param_id))
+            index = param_lookup(self.session.params, msg.param_index, msg.param_id)
         except ParamError as exc:
             if msg.target_component == link.component_id:
                 link.send_statustext(f"{exc}", to=addr)
@@ -77,7 +62,7 @@ class SimParamProtocol:
         link = self.link
         if not link.targets_us(msg.target_system, msg.target_component):
             return
-        name = _param_name(msg.param_id)
+        name = param_name(msg.param_id)
         params = self.session.params
         if name not in params:
             if msg.target_component == link.component_id:
