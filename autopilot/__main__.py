@@ -2,7 +2,7 @@
 
 Ports (each plus ``-i N``, like PX4 instances, except the ground station's 14550, which every
 instance shares): simulator 127.0.0.1:4560 (we send, it answers), GCS link local 18570 -> 14550,
-API link local 14580 -> 14540. System id N + 1 unless ``--sysid``. See :mod:`autopilot.mavlink_link`
+API link local 14580 -> 14540. System id N + 1 unless ``--sysid``. See :mod:`autopilot.mavlink.node`
 for routing and telemetry, :mod:`autopilot.vehicle.commander` for modes and failsafes.
 """
 
@@ -16,6 +16,7 @@ import sys
 
 from autopilot.laws.controllers.registry import CTRL_TYPE_NAMES, ctrl_type_of
 from autopilot.laws.types import OutputKind
+from sitl_common.cli_args import add_process_tuning
 from sitl_common.geodesy import DEFAULT_HOME
 
 MIN_LOG_MB = 0.01  # 10 kB: far above one record (<= 288 bytes)
@@ -131,20 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="exit after S wall-clock seconds (sitl-sim --duration counts simulated seconds)",
     )
-    p.add_argument(
-        "--cpu",
-        default=None,
-        metavar="N|auto",
-        help="pin the process to CPU N; 'auto' picks the CPU from the simulator port, as "
-        "sitl-sim --cpu auto does, so that a lockstep pair shares one CPU (default: no pinning)",
-    )
-    p.add_argument(
-        "--rt-priority",
-        type=int,
-        default=None,
-        metavar="N",
-        help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)",
-    )
+    add_process_tuning(p, "the simulator port", "sitl-sim")
     return p
 
 
@@ -159,7 +147,7 @@ def main(argv=None) -> int:
     from autopilot.mavlink.tlog import TlogWriter, tlog_path
     from autopilot.mavlink.transport import Link
     from autopilot.param_table import make_param_store
-    from sitl_common.hil_auth import HilAuth, load_pair_key
+    from sitl_common.cli_args import hil_auth_from_args
     from sitl_common.params import ParamError
     from sitl_common.signing import KeyFileError, fingerprint, loose_permissions
     from sitl_common.vehicle_config import DEFAULT_VEHICLE, ConfigError
@@ -215,18 +203,12 @@ def main(argv=None) -> int:
     if not args.signing_tofu >= 0.0:
         print(f"sitl-autopilot: --signing-tofu {args.signing_tofu:g}: must be >= 0 (seconds)", file=sys.stderr)
         return 2
-    try:
-        hil_key, hil_key_source = load_pair_key(args.hil_key)
-    except (KeyFileError, OSError) as exc:
-        print(f"sitl-autopilot: --hil-key: {exc}", file=sys.stderr)
+    pair = hil_auth_from_args(
+        "sitl-autopilot", args.hil_key, SystemClock.unix_us, "whatever answers from the simulator's port is believed"
+    )
+    if pair is None:
         return 2
-    hil_auth = None if hil_key is None else HilAuth(hil_key, SystemClock.unix_us)
-    if hil_auth is None:
-        print(
-            "sitl-autopilot: warning: no HIL key (--hil-key FILE or $SITL_HIL_KEY): whatever answers from the "
-            "simulator's port is believed (README, Security)",
-            file=sys.stderr,
-        )
+    hil_auth, hil_key_source = pair
     signing = None
     if args.signing_key:
         try:

@@ -37,17 +37,8 @@ def _speed(text: str) -> float:
     return v
 
 
-def _positive(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return v
-
-
 def build_parser() -> argparse.ArgumentParser:
+    from sitl_common.cli_args import add_process_tuning, positive_float
     from sitl_common.geodesy import DEFAULT_HOME
 
     p = argparse.ArgumentParser(
@@ -66,10 +57,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "-i", "--instance", type=int, default=0, metavar="N", help="instance: binds port + N, system id N + 1"
     )
-    p.add_argument("--rate", type=_positive, default=250.0, help="exchange rate [Hz] (default 250)")
+    p.add_argument("--rate", type=positive_float, default=250.0, help="exchange rate [Hz] (default 250)")
     p.add_argument(
         "--physics-rate",
-        type=_positive,
+        type=positive_float,
         default=1000.0,
         help="physics rate [Hz], an integer multiple of --rate (default 1000)",
     )
@@ -110,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--truth-rate",
-        type=_positive,
+        type=positive_float,
         default=50.0,
         help="rate of truth NAMED_VALUE_FLOAT [Hz of simulated time] (default 50, at most --rate)",
     )
@@ -129,18 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--duration",
-        type=_positive,
+        type=positive_float,
         default=None,
         metavar="S",
         help="exit after S seconds of simulated time (default: run until stopped)",
-    )
-    p.add_argument(
-        "--cpu",
-        default=None,
-        metavar="N|auto",
-        help="pin the process to CPU N; 'auto' picks the CPU from the UDP port, as "
-        "sitl-autopilot --cpu auto does, so that a lockstep pair shares one CPU "
-        "(fastest on virtual machines; default: no pinning)",
     )
     p.add_argument(
         "--hil-key",
@@ -150,13 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
         "the same FILE): the autopilot is authenticated, not only pinned by address, and state "
         "changes are taken only through it. Default: $SITL_HIL_KEY, else unauthenticated (warned)",
     )
-    p.add_argument(
-        "--rt-priority",
-        type=int,
-        default=None,
-        metavar="N",
-        help="run under SCHED_FIFO priority N (needs the permission; default: normal scheduling)",
-    )
+    add_process_tuning(p, "the UDP port", "sitl-autopilot")
     return p
 
 
@@ -216,21 +193,17 @@ def main(argv=None) -> int:
 
         from simulator.loop import MonotonicClock, run_lockstep, run_realtime
         from simulator.mavlink.link import CLIENT_FRAMES_PER_S, SimLink
-        from sitl_common.hil_auth import HilAuth, load_pair_key
-        from sitl_common.signing import KeyFileError
+        from sitl_common.cli_args import hil_auth_from_args
 
-        try:
-            hil_key, key_source = load_pair_key(args.hil_key)
-        except (KeyFileError, OSError) as exc:
-            print(f"sitl-sim: error: --hil-key: {exc}", file=sys.stderr)
+        pair = hil_auth_from_args(
+            "sitl-sim",
+            args.hil_key,
+            MonotonicClock.unix_us,
+            "the autopilot is pinned by address only, anyone on this machine may take its place after 1 s of silence",
+        )
+        if pair is None:
             return 2
-        auth = None if hil_key is None else HilAuth(hil_key, MonotonicClock.unix_us)
-        if auth is None:
-            print(
-                "sitl-sim: warning: no HIL key (--hil-key FILE or $SITL_HIL_KEY): the autopilot is pinned by "
-                "address only, anyone on this machine may take its place after 1 s of silence (README, Security)",
-                file=sys.stderr,
-            )
+        auth, key_source = pair
         try:
             link = SimLink.bind("127.0.0.1", port, session, system_id=args.sysid, auth=auth)
         except OSError as exc:

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from typing import TextIO
 
 from gcs_tools.link import DEFAULT_URL, autopilot_url
+from sitl_common.cli_args import positive_float
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -141,16 +142,6 @@ def int_in(lo: int, hi: int, what: str) -> Callable[[str], int]:
 
 
 sysid_arg = int_in(1, 255, "a system id")
-
-
-def positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
-    return v
 
 
 def parse_params(items) -> dict[str, float]:
