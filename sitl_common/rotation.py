@@ -11,17 +11,69 @@ import math
 
 import numpy as np
 
+from sitl_common.jit import njit
+
+
+@njit
+def rotation_entries(w, x, y, z):
+    """The nine entries (row major: r00, r01, r02, r10, .., r22) of the rotation body -> NED of
+    the unit quaternion [w, x, y, z] (not normalised here). The one place the formula is written:
+    every kernel that needs R of a quaternion (physics, HIL adapter, estimator, laws) calls it."""
+    return (
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+
+
+@njit
+def fill_rotation(w, x, y, z, R):
+    """``R`` (3, 3) in place: the rotation body -> NED of the unit quaternion [w, x, y, z]
+    (not normalised here: for callers that keep it unit, without an allocation)."""
+    r = rotation_entries(w, x, y, z)
+    R[0, 0] = r[0]
+    R[0, 1] = r[1]
+    R[0, 2] = r[2]
+    R[1, 0] = r[3]
+    R[1, 1] = r[4]
+    R[1, 2] = r[5]
+    R[2, 0] = r[6]
+    R[2, 1] = r[7]
+    R[2, 2] = r[8]
+
+
+@njit
+def unit_quat_rotation(q_wxyz):
+    """Rotation matrix body -> NED, shape (3, 3), of a float64 quaternion the caller keeps unit."""
+    R = np.empty((3, 3))
+    fill_rotation(q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3], R)
+    return R
+
+
+@njit
+def rotation_of_quat(q_wxyz):
+    """Rotation matrix body -> NED of a float64 scalar-first quaternion (normalised here), shape (3, 3).
+
+    Raises ValueError when the quaternion has zero or non-finite norm.
+    """
+    nrm = math.sqrt(q_wxyz[0] ** 2 + q_wxyz[1] ** 2 + q_wxyz[2] ** 2 + q_wxyz[3] ** 2)
+    if not (nrm > 0.0 and nrm < math.inf):
+        raise ValueError("quaternion has zero or non-finite norm")
+    R = np.empty((3, 3))
+    fill_rotation(q_wxyz[0] / nrm, q_wxyz[1] / nrm, q_wxyz[2] / nrm, q_wxyz[3] / nrm, R)
+    return R
+
 
 def quat_to_rotation(q_wxyz) -> np.ndarray:
-    """Rotation matrix body -> NED, shape (3, 3), of a scalar-first quaternion (normalised here)."""
-    w, x, y, z = np.asarray(q_wxyz, dtype=float) / np.linalg.norm(q_wxyz)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    """Rotation matrix body -> NED, shape (3, 3), of a scalar-first quaternion given as any
+    sequence of four numbers (normalised here; ValueError for zero or non-finite norm)."""
+    return rotation_of_quat(np.asarray(q_wxyz, dtype=np.float64))
 
 
 def yaw_of(q_wxyz) -> float:

@@ -46,6 +46,7 @@ from collections import deque
 import numpy as np
 
 from autopilot.estimation import kernels
+from sitl_common.rotation import unit_quat_rotation
 
 N_ERR = 15
 P_, V_, TH_, BG_, BA_ = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
@@ -80,17 +81,6 @@ def quat_exp(rotvec) -> np.ndarray:
         return np.array([1.0, 0.5 * rotvec[0], 0.5 * rotvec[1], 0.5 * rotvec[2]])
     s = math.sin(0.5 * a) / a
     return np.array([math.cos(0.5 * a), s * rotvec[0], s * rotvec[1], s * rotvec[2]])
-
-
-def quat_to_R(q) -> np.ndarray:
-    w, x, y, z = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def attitude_error_rad(R_est, R_true) -> np.ndarray:
@@ -177,7 +167,7 @@ class InsEkf:
         x[3:6] = v_ned_m_s
         x[6:10] = np.asarray(q_wxyz, dtype=float) / np.linalg.norm(q_wxyz)
         self.x = x
-        self.R = quat_to_R(x[6:10])
+        self.R = unit_quat_rotation(x[6:10])
         d = [std_p_m**2] * 3 + [std_v_m_s**2] * 3 + [std_att_rad**2] * 3 + [std_bg**2] * 3 + [std_ba**2] * 3
         self.P = np.diag(np.array(d, dtype=float))
         self.m_ned = None if m_ned is None else np.array(m_ned, dtype=float)
@@ -265,7 +255,7 @@ class InsEkf:
             hist.pop()
         t0, (x, P), _ = replay[0]
         self.x, self.P = x.copy(), P.copy()
-        self.R = quat_to_R(self.x[6:10])
+        self.R = unit_quat_rotation(self.x[6:10])
         self.t_s = t0
         self._record(self.t_s, ev)
         ok = self._gps(*ev[1:])

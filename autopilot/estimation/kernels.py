@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from autopilot.laws.so3 import fill_rotation
 from sitl_common.jit import njit
+from sitl_common.rotation import fill_rotation
 
 
 @njit

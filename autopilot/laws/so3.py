@@ -4,7 +4,7 @@ Every function is an njit kernel over float64 numpy arrays (see :mod:`sitl_commo
 ``np.ndarray`` arguments, not lists or tuples. Conventions: a rotation matrix ``R`` maps body FRD
 to NED (``v_ned = R v_frd``); quaternions are scalar first ``[w, x, y, z]`` (MAVLink's order; note
 that ``scipy.spatial.transform.Rotation`` is scalar last); a rotation vector ``phi = axis * angle``
-[rad].
+[rad]. Quaternion -> matrix: :mod:`sitl_common.rotation` (one kernel for both processes).
 
 Paper erratum 2: the printed hat map of eq. (2) has ``w1`` in entry (2, 1); the skew-symmetric
 matrix with ``hat(a) b = a x b`` has ``w3`` there. This module implements the standard one.
@@ -159,35 +159,6 @@ def log_so3(R):
     out[1] = t * a1 / n
     out[2] = t * a2 / n
     return out
-
-
-@njit
-def quat_to_rotation(q_wxyz):
-    """Rotation matrix body -> NED of a scalar-first quaternion (normalised here), shape (3, 3).
-
-    Raises ValueError when the quaternion has zero or non-finite norm.
-    """
-    nrm = math.sqrt(q_wxyz[0] ** 2 + q_wxyz[1] ** 2 + q_wxyz[2] ** 2 + q_wxyz[3] ** 2)
-    if not (nrm > 0.0 and nrm < math.inf):
-        raise ValueError("quaternion has zero or non-finite norm")
-    R = np.empty((3, 3))
-    fill_rotation(q_wxyz[0] / nrm, q_wxyz[1] / nrm, q_wxyz[2] / nrm, q_wxyz[3] / nrm, R)
-    return R
-
-
-@njit
-def fill_rotation(w, x, y, z, R):
-    """``R`` (3, 3) in place: the rotation body -> NED of the unit quaternion [w, x, y, z]
-    (not normalised here: for callers that keep it unit, without an allocation)."""
-    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    R[0, 1] = 2.0 * (x * y - w * z)
-    R[0, 2] = 2.0 * (x * z + w * y)
-    R[1, 0] = 2.0 * (x * y + w * z)
-    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    R[1, 2] = 2.0 * (y * z - w * x)
-    R[2, 0] = 2.0 * (x * z - w * y)
-    R[2, 1] = 2.0 * (y * z + w * x)
-    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
 
 
 @njit

@@ -29,6 +29,7 @@ from autopilot.laws.types import VehicleState
 from sitl_common.geodesy import DEFAULT_HOME, LocalTangentPlane
 from sitl_common.hil import FRAME_BODY_FRD, ODOM_CHILD_FRAME, SENSOR_FIELDS_UPDATED
 from sitl_common.jit import njit
+from sitl_common.rotation import rotation_entries
 
 _STATE_SIZE = 22  # x (3), v (3), q (4), omega (3), R row major (9)
 MAX_GPS_PENDING = 8  # HIL_GPS samples kept between two HIL_SENSORs (10 Hz GPS: one)
@@ -49,15 +50,7 @@ def odometry_to_state(x, y, z, qw, qx, qy, qz, vx, vy, vz, p, q, r, body_velocit
     a = qx / n
     b = qy / n
     c = qz / n
-    r00 = 1.0 - 2.0 * (b * b + c * c)
-    r01 = 2.0 * (a * b - w * c)
-    r02 = 2.0 * (a * c + w * b)
-    r10 = 2.0 * (a * b + w * c)
-    r11 = 1.0 - 2.0 * (a * a + c * c)
-    r12 = 2.0 * (b * c - w * a)
-    r20 = 2.0 * (a * c - w * b)
-    r21 = 2.0 * (b * c + w * a)
-    r22 = 1.0 - 2.0 * (a * a + b * b)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_entries(w, a, b, c)
     out[0] = x
     out[1] = y
     out[2] = z

@@ -28,6 +28,7 @@ import math
 
 from simulator.physics.layout import P_INERTIA, P_INERTIA_INV
 from sitl_common.jit import njit
+from sitl_common.rotation import rotation_entries
 
 
 @njit
@@ -42,15 +43,7 @@ def normalised_quaternion(qw, qx, qy, qz):
 @njit
 def rotate_body_to_ned(qw, qx, qy, qz, ux, uy, uz):
     """R u for the unit quaternion q (body -> NED)."""
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r01 = 2.0 * (qx * qy - qw * qz)
-    r02 = 2.0 * (qx * qz + qw * qy)
-    r10 = 2.0 * (qx * qy + qw * qz)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    r12 = 2.0 * (qy * qz - qw * qx)
-    r20 = 2.0 * (qx * qz - qw * qy)
-    r21 = 2.0 * (qy * qz + qw * qx)
-    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_entries(qw, qx, qy, qz)
     return (
         r00 * ux + r01 * uy + r02 * uz,
         r10 * ux + r11 * uy + r12 * uz,

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.estimation.ins_ekf import quat_to_R
 from autopilot.estimation.samples import GpsSample, ImuSample
+from sitl_common.rotation import unit_quat_rotation
 
 G = 9.81
 M_NED = np.array([0.21, 0.0, 0.42])
@@ -69,8 +69,8 @@ def truth(t, rest_s, h=1e-4):
     p0, pp, pm = position(t, rest_s), position(t + h, rest_s), position(t - h, rest_s)
     v = (pp - pm) / (2 * h)
     a = (pp - 2 * p0 + pm) / (h * h)
-    R = quat_to_R(quat(t, rest_s))
-    Rd = (quat_to_R(quat(t + h, rest_s)) - quat_to_R(quat(t - h, rest_s))) / (2 * h)
+    R = unit_quat_rotation(quat(t, rest_s))
+    Rd = (unit_quat_rotation(quat(t + h, rest_s)) - unit_quat_rotation(quat(t - h, rest_s))) / (2 * h)
     W = R.T @ Rd
     omega = np.array([W[2, 1], W[0, 2], W[1, 0]])
     return Truth(t, p0, v, a, R, omega)

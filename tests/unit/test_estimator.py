@@ -12,9 +12,10 @@ import pytest
 from estimation_sim import SensorSpec, run, truth
 
 from autopilot.estimation.estimator import PARAMS, Estimator
-from autopilot.estimation.ins_ekf import attitude_error_rad, chi2_bounds, quat_to_R
+from autopilot.estimation.ins_ekf import attitude_error_rad, chi2_bounds
 from autopilot.estimation.samples import ImuSample, gps_sample, imu_sample
 from sitl_common.geodesy import LocalTangentPlane
+from sitl_common.rotation import unit_quat_rotation
 
 DEFAULTS = {s.name: s.default for s in PARAMS}
 SKIP_S = 5.0  # the first seconds (alignment, first fixes) are not scored
@@ -93,13 +94,13 @@ def test_converges_from_a_wrong_initial_attitude():
     run(est, 0.05, spec, seed=3, every=1)  # aligned on the true attitude
     # then the attitude is knocked 0.5 rad off (a bad alignment), with an honest covariance
     ekf = est.ekf
-    wrong = quat_to_R(np.array([math.cos(0.25), math.sin(0.25), 0.0, 0.0]))
+    wrong = unit_quat_rotation(np.array([math.cos(0.25), math.sin(0.25), 0.0, 0.0]))
     R_bad = ekf.R @ wrong
     from scipy.spatial.transform import Rotation
 
     q = Rotation.from_matrix(R_bad).as_quat()  # x, y, z, w
     ekf.x[6:10] = [q[3], q[0], q[1], q[2]]
-    ekf.R = quat_to_R(ekf.x[6:10])
+    ekf.R = unit_quat_rotation(ekf.x[6:10])
     ekf.P[6:9, 6:9] = np.eye(3) * 0.5**2
     tr = truth(0.05, 2.0)
     assert np.linalg.norm(attitude_error_rad(ekf.R, tr.R)) > 0.45

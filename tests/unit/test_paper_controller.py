@@ -11,11 +11,12 @@ from autopilot.laws.controllers.paper import PARAMS, PaperController, paper_law
 from autopilot.laws.controllers.registry import make_controller
 from autopilot.laws.flight_stack import build_flight_stack
 from autopilot.laws.model import VehicleModel
-from autopilot.laws.so3 import exp_so3, quat_to_rotation, rotation_angle
+from autopilot.laws.so3 import exp_so3, rotation_angle
 from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import OutputKind, VehicleState
 from simulator.physics.plant import Plant
 from sitl_common.params import ParamError
+from sitl_common.rotation import quat_to_rotation
 from sitl_common.vehicle_config import load_vehicle
 
 VEHICLE = load_vehicle()

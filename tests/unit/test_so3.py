@@ -1,4 +1,5 @@
-"""autopilot.laws.so3: hat/vee (eq. 2 corrected), exp/log (eq. 13-14), quaternions, against scipy."""
+"""autopilot.laws.so3: hat/vee (eq. 2 corrected), exp/log (eq. 13-14), quaternions (and
+sitl_common.rotation's quaternion -> matrix kernels), against scipy."""
 
 import math
 
@@ -7,6 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from autopilot.laws import so3
+from sitl_common import rotation
 from sitl_common.rotation import quat_to_rotation as plain_quat_to_rotation
 
 RNG = np.random.default_rng(20240611)
@@ -103,21 +105,21 @@ def test_quaternions_scalar_first_against_scipy_and_round_trip():
     for rot in rots:
         x, y, z, w = rot.as_quat()  # scipy is scalar last
         q = np.array([w, x, y, z])
-        np.testing.assert_allclose(so3.quat_to_rotation(q), rot.as_matrix(), atol=1e-14)
-        np.testing.assert_allclose(so3.quat_to_rotation(3.0 * q), plain_quat_to_rotation(q), atol=1e-14)
+        np.testing.assert_allclose(rotation.rotation_of_quat(q), rot.as_matrix(), atol=1e-14)
+        np.testing.assert_allclose(rotation.rotation_of_quat(3.0 * q), plain_quat_to_rotation(q), atol=1e-14)
         q2 = so3.rotation_to_quat(rot.as_matrix())
         assert q2[0] >= 0.0
         np.testing.assert_allclose(q2, q * np.sign(q[0]), atol=1e-14)
     # half turns: w = 0, Shepperd's branch for each axis
     for i in range(3):
         R = 2.0 * np.outer(np.eye(3)[i], np.eye(3)[i]) - np.eye(3)
-        np.testing.assert_allclose(so3.quat_to_rotation(so3.rotation_to_quat(R)), R, atol=1e-15)
+        np.testing.assert_allclose(rotation.rotation_of_quat(so3.rotation_to_quat(R)), R, atol=1e-15)
 
 
 @pytest.mark.parametrize("q", [np.zeros(4), np.array([np.nan, 0.0, 0.0, 1.0]), np.array([np.inf, 0, 0, 0])])
 def test_quat_to_rotation_rejects_degenerate_quaternions(q):
     with pytest.raises(ValueError):
-        so3.quat_to_rotation(q)
+        rotation.rotation_of_quat(q)
 
 
 def test_compiled_kernels_equal_python_source():
@@ -134,7 +136,8 @@ def test_compiled_kernels_equal_python_source():
         (so3.log_so3, R_pi),
         (so3.log_so3, np.eye(3)),
         (so3.rotation_angle, R),
-        (so3.quat_to_rotation, q),
+        (rotation.rotation_of_quat, q),
+        (rotation.unit_quat_rotation, q),
         (so3.rotation_to_quat, R),
     ]:
         np.testing.assert_array_equal(np.asarray(fn(arg)), np.asarray(fn.py_func(arg)))
