@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 import select
 import sys
-import time
 from collections.abc import Callable
 
 from autopilot.core import Autopilot
@@ -31,6 +30,7 @@ from autopilot.mavlink.modes import MAV_SEVERITY
 from autopilot.timing import LoopTiming
 from autopilot.vehicle.decisions import Level
 from sitl_common.process_tuning import GcPacer
+from sitl_common.wall_clock import WallClock
 
 TLOG_FLUSH_S = 0.1  # records a SIGKILL may lose [s of wall time]; one write() per flush
 LINK_CHECK_S = 0.02
@@ -38,20 +38,7 @@ SELECT_TIMEOUT_S = 0.01
 GC_SLACK_S = 0.001  # wall-clock mode: collect garbage only when the next deadline is this far off
 
 
-class SystemClock:
-    """The production wall clock."""
-
-    @staticmethod
-    def monotonic() -> float:
-        return time.monotonic()
-
-    @staticmethod
-    def unix_us() -> int:
-        return time.time_ns() // 1000
-
-    @staticmethod
-    def local_time() -> time.struct_time:
-        return time.localtime()
+SystemClock = WallClock  # the production wall clock (sitl_common.wall_clock)
 
 
 class Runner:

@@ -26,15 +26,15 @@ examples:
 
 
 def _speed(text: str) -> float:
+    """--speed: a number > 0, or 'max' (0: as fast as possible)."""
+    from sitl_common.cli_args import positive_float
+
     if text.strip().lower() == "max":
         return 0.0
     try:
-        v = float(text)
-    except ValueError:
+        return positive_float(text)
+    except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"speed must be a number > 0 or 'max', got {text!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise argparse.ArgumentTypeError(f"speed must be a number > 0 or 'max', got {text!r}")
-    return v
 
 
 def build_parser() -> argparse.ArgumentParser:

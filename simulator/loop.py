@@ -32,11 +32,11 @@ shared with ``sitl-autopilot``: :func:`pin_cpu` (``--cpu``), :func:`set_rt_prior
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from sitl_common.process_tuning import GcPacer
+from sitl_common.wall_clock import WallClock
 
 RESEND_S = 0.010  # bounded wait for the reply before re-sending the same state
 MAX_RESEND_S = 0.040  # later re-sends of the same state back off to this
@@ -46,17 +46,7 @@ HEARTBEAT_S = 1.0
 REANCHOR_LAG_S = 0.2  # behind the speed schedule by more than this: do not try to catch up
 
 
-class MonotonicClock:
-    """The wall clock of production runs."""
-
-    @staticmethod
-    def monotonic() -> float:
-        return time.monotonic()
-
-    @staticmethod
-    def unix_us() -> int:
-        """Wall clock [us since the epoch]: signing timestamps of the HIL link (never simulated time)."""
-        return time.time_ns() // 1000
+MonotonicClock = WallClock  # the wall clock of production runs (sitl_common.wall_clock)
 
 
 @dataclass
@@ -105,6 +95,14 @@ def _apply(link, session, reply) -> None:
         link.send_statustext(problem)
 
 
+def _heartbeat(link, session, now: float, due: float) -> float:
+    """The 1 Hz housekeeping of both loops (once per wall second, not per exchange): a pause whose
+    owner went silent ends, HEARTBEAT to everyone; returns when the next one is due."""
+    link.release_stale_pause(now)
+    link.send_heartbeat(now, session.paused)
+    return max(due + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
+
+
 def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every: int = 1) -> LoopStats:
     """Lockstep loop (see module docstring). ``truth_every``: publish truth every N exchanges."""
     stats = LoopStats()
@@ -121,9 +119,7 @@ def run_lockstep(link, session, clock, stop: Callable[[], bool], *, truth_every:
     while not stop():
         now = clock.monotonic()
         if now >= next_heartbeat:
-            link.release_stale_pause(now)  # once per wall second, not per exchange
-            link.send_heartbeat(now, session.paused)
-            next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
+            next_heartbeat = _heartbeat(link, session, now, next_heartbeat)
         if fresh:
             repeats = 0
         if now - last_reply < PEER_ALIVE_S and not session.paused:
@@ -202,9 +198,7 @@ def run_realtime(link, session, clock, stop: Callable[[], bool], *, truth_every:
     while not stop():
         now = clock.monotonic()
         if now >= next_heartbeat:
-            link.release_stale_pause(now)  # once per wall second, not per exchange
-            link.send_heartbeat(now, session.paused)
-            next_heartbeat = max(next_heartbeat + HEARTBEAT_S, now + 0.5 * HEARTBEAT_S)
+            next_heartbeat = _heartbeat(link, session, now, next_heartbeat)
         if now >= next_tick:
             if session.paused:
                 pub.send(False)
