@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 
@@ -42,6 +42,9 @@ TRAJECTORY_TYPES = tuple(s.split(":", 1)[1] for s in schema.SECTIONS if s.starts
 TETHER_MODELS = schema.field("tether", "model").choices
 ACTUATORS = schema.field("", "actuator").choices
 ESTIMATORS = schema.field("", "estimator").choices
+TetherModel = Literal["constraint", "paper"]  # the TETHER_MODELS (the loader checks a value against them)
+Actuator = Literal["motors", "ideal-wrench"]  # the ACTUATORS
+Estimator = Literal["truth", "ekf"]  # the ESTIMATORS
 EST_TYPES = {"truth": 0, "ekf": 1}  # the autopilot's EST_TYPE of each
 TETHER_START_REL_TOL = 1e-6  # as simulator.physics.plant, which rescales a start this close onto the rope
 ORTHONORMAL_TOL = 2e-3  # eq. (32)'s matrix is printed to 4 digits: |R^T R - I| ~ 1.4e-5
@@ -133,7 +136,7 @@ class TetherSpec:
     """Tether of length_m [m]; model 'constraint' (physical, slack allowed) or 'paper' (eq. 6)."""
 
     length_m: float
-    model: Literal["constraint", "paper"]
+    model: TetherModel
 
 
 @dataclass(frozen=True)
@@ -182,11 +185,11 @@ class Scenario:
     initial: InitialState
     trajectory: TrajectorySpec
     environment: Environment
-    actuator: Literal["motors", "ideal-wrench"]
+    actuator: Actuator
     events: tuple[Event, ...]
     source: str
     sensors: tuple[tuple[str, float], ...] = ()  # (SIM_* sensor name, value) of `sensors:`; () = ideal
-    estimator: Literal["truth", "ekf"] = "truth"  # the autopilot's EST_TYPE: EST_TYPES[estimator]
+    estimator: Estimator = "truth"  # the autopilot's EST_TYPE: EST_TYPES[estimator]
     preroll_s: float = 0.0  # held at `initial` this long before t = 0 (simulator.session.Session.hold)
 
 
@@ -219,9 +222,9 @@ def rotation_to_quat(rotation: np.ndarray) -> np.ndarray:
     else:
         s = 2.0 * math.sqrt(1.0 - r[0, 0] - r[1, 1] + r[2, 2])
         q = [(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s]
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return -q if q[0] < 0.0 else q
+    q_arr = np.array(q)
+    q_arr /= np.linalg.norm(q_arr)
+    return -q_arr if q_arr[0] < 0.0 else q_arr
 
 
 def _attitude(sec: ConfigSection, key: str) -> np.ndarray:
@@ -354,7 +357,7 @@ def _tether(sec: ConfigSection, key: str) -> TetherSpec | Literal["off"]:
     _check_keys(tether, "tether")
     return TetherSpec(
         length_m=_number(tether, "tether", "length_m"),
-        model=tether.string("model", TETHER_MODELS, default="constraint"),
+        model=cast(TetherModel, tether.string("model", TETHER_MODELS, default="constraint")),
     )
 
 
@@ -410,7 +413,7 @@ def _gust(sec: ConfigSection, t_s: float) -> Gust:
     g = sec.section("gust")
     _check_keys(g, "gust")
     amp = _vector(g, "gust", "amplitude_ned")
-    return Gust(t_s, _number(g, "gust", "duration_s"), tuple(float(a) for a in amp))
+    return Gust(t_s, _number(g, "gust", "duration_s"), (float(amp[0]), float(amp[1]), float(amp[2])))
 
 
 def _environment(sec: ConfigSection | None) -> Environment:
@@ -539,11 +542,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             initial=_initial(top.section("initial")),
             trajectory=_trajectory(top.section("trajectory")),
             environment=_environment(top.section("environment") if top.has("environment") else None),
-            actuator=top.string("actuator", ACTUATORS, default="motors"),
+            actuator=cast(Actuator, top.string("actuator", ACTUATORS, default="motors")),
             events=tuple(sorted(events, key=lambda e: e.t_s)),
             source=str(path.resolve()),
             sensors=_sensors(top),
-            estimator=top.string("estimator", ESTIMATORS, default="truth"),
+            estimator=cast(Estimator, top.string("estimator", ESTIMATORS, default="truth")),
             preroll_s=_preroll(top),
         )
         _check_tether_start(top, scenario)

@@ -7,7 +7,7 @@ covers. Latitude and longitude in degrees, altitude above mean sea level (AMSL) 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 EARTH_RADIUS_M = 6378137.0
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # lat [deg], lon [deg], alt AMSL [m]: PX4's SITL home
@@ -20,6 +20,7 @@ class LocalTangentPlane:
     lat0_deg: float
     lon0_deg: float
     alt0_m: float
+    _m_per_rad_lon: float = field(init=False, repr=False, compare=False)  # set in __post_init__
 
     @classmethod
     def at(cls, home=DEFAULT_HOME) -> LocalTangentPlane:

@@ -25,13 +25,22 @@ position. Only the processes' MAVLink modules use this; everything else speaks p
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
+from typing import Any
 
 from pymavlink.dialects.v20 import common as _dialect
 
-try:  # the same CRC implementation pymavlink picks when it is installed
-    from fastcrc.crc16 import mcrf4xx as _mcrf4xx
-except ImportError:  # pragma: no cover - fastcrc is a dependency of the project
-    _mcrf4xx = None
+
+def _fast_crc() -> Callable[[Any, int], int] | None:
+    """fastcrc's MCRF4XX, the same CRC implementation pymavlink picks when it is installed."""
+    try:
+        from fastcrc.crc16 import mcrf4xx
+    except ImportError:  # pragma: no cover - fastcrc is a dependency of the project
+        return None
+    return mcrf4xx
+
+
+_mcrf4xx = _fast_crc()
 
 MAGIC_V2 = 0xFD
 HEADER_LEN = 10  # magic + 9 bytes
@@ -251,7 +260,7 @@ class HilCodec:
     def values_of(self, msg) -> tuple:
         """The flat values of a pymavlink message object of this type (e.g. one that arrived in a
         datagram of several frames and was parsed by pymavlink)."""
-        out = []
+        out: list[Any] = []
         for name in self._slots:
             v = getattr(msg, name)
             if isinstance(v, (list, tuple)):
@@ -278,7 +287,7 @@ def split_frames(data, max_frames: int = 1 << 30) -> list[tuple[int, int, int]] 
     can hold ~5000 tiny frames); when the list stops early its last ``end`` is < ``len(data)``
     and the rest of the datagram is unchecked, for the caller to drop."""
     n = len(data)
-    out = []
+    out: list[tuple[int, int, int]] = []
     i = 0
     while i < n:
         if len(out) >= max_frames:

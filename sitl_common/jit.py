@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from types import ModuleType
 
 JIT_DISABLED = os.environ.get("DIFFTRAJ_NO_JIT", "") not in ("", "0")
 
@@ -34,13 +35,19 @@ def _source_cache_dir() -> str:
     return str(root / ".numba_cache" / digest.hexdigest()[:16])
 
 
-try:  # pragma: no cover - exercised by whichever environment runs the suite
+def _load_numba() -> ModuleType | None:
+    """numba, or None when it is missing or switched off (DIFFTRAJ_NO_JIT)."""
     if JIT_DISABLED:
-        raise ImportError("disabled by DIFFTRAJ_NO_JIT")
+        return None
     os.environ.setdefault("NUMBA_CACHE_DIR", _source_cache_dir())
-    import numba as _numba
-except ImportError:
-    _numba = None
+    try:  # pragma: no cover - exercised by whichever environment runs the suite
+        import numba
+    except ImportError:
+        return None
+    return numba
+
+
+_numba = _load_numba()
 
 JIT_ENABLED = _numba is not None
 

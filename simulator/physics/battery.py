@@ -103,7 +103,7 @@ class Battery:
         self.configure(capacity_ah, cells)
         self.set_charge(soc)
 
-    def configure(self, capacity_ah: float, cells: int) -> None:
+    def configure(self, capacity_ah: float, cells: int | float) -> None:
         """A new capacity [Ah] and cell count; the state of charge (fraction) stays."""
         c, n = float(capacity_ah), cells
         if not (math.isfinite(c) and c > 0.0):

@@ -232,7 +232,7 @@ class Plant:
         if abs(qn - 1.0) > QUATERNION_NORM_TOL:
             raise ValueError(f"q_wxyz must be a unit quaternion, got norm {qn}")
         if motor_speeds_rad_s is None:
-            speeds = np.full(self.n_motors, self._min_speed)
+            speeds: np.ndarray | list = np.full(self.n_motors, self._min_speed)
         else:
             speeds = clip_speed_commands(motor_speeds_rad_s, self.n_motors, self._min_speed, self._max_speed)
         p = self._params

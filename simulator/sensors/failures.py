@@ -55,9 +55,12 @@ def _code(value, what: str) -> int | str:
 def check(unit, failure_type, instance) -> tuple[int, int] | str:
     """(unit, type) of a valid injection, or a short reason why it is not one here."""
     u, t, i = _code(unit, "unit"), _code(failure_type, "failure type"), _code(instance, "instance")
-    for code in (u, t, i):
-        if isinstance(code, str):
-            return code
+    if isinstance(u, str):
+        return u
+    if isinstance(t, str):
+        return t
+    if isinstance(i, str):
+        return i
     if u not in UNIT_NAMES:
         return f"unit {u} is not a simulated sensor (gyro 0, accel 1, mag 2, baro 3, gps 4)"
     if t not in TYPE_NAMES:

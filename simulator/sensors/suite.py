@@ -62,15 +62,17 @@ class SensorSuite:
             F.UNIT_BARO: (isa_pressure_hpa(alt0), alt0, isa_temperature_c(alt0)),
             F.UNIT_GPS: None,
         }
+        self._gyro, self._accel, self._mag = gyroscope(), accelerometer(), Magnetometer(home)
+        self._baro, self._gps = Barometer(), GpsReceiver()
         self._models = {
-            F.UNIT_GYRO: gyroscope(),
-            F.UNIT_ACCEL: accelerometer(),
-            F.UNIT_MAG: Magnetometer(home),
-            F.UNIT_BARO: Barometer(),
-            F.UNIT_GPS: GpsReceiver(),
+            F.UNIT_GYRO: self._gyro,
+            F.UNIT_ACCEL: self._accel,
+            F.UNIT_MAG: self._mag,
+            F.UNIT_BARO: self._baro,
+            F.UNIT_GPS: self._gps,
         }
-        self.seed = None
-        self._step = None  # the step sampled last: sample() at the same step again changes nothing
+        self.seed: int | None = None
+        self._step: int | None = None  # the step sampled last: sample() at the same step again changes nothing
         self.channels: dict[int, Channel] = {}
         self.configure(params)
 
@@ -95,12 +97,11 @@ class SensorSuite:
         p = params
         if self.seed != int(p["SIM_SENS_SEED"]):
             self._seed(int(p["SIM_SENS_SEED"]))
-        m = self._models
-        m[F.UNIT_GYRO].configure(p["SIM_GYR_NOISE"], p["SIM_GYR_BIAS_RW"], p["SIM_GYR_SCALE"])
-        m[F.UNIT_ACCEL].configure(p["SIM_ACC_NOISE"], p["SIM_ACC_BIAS_RW"], p["SIM_ACC_SCALE"])
-        m[F.UNIT_MAG].configure(p["SIM_MAG_NOISE"])
-        m[F.UNIT_BARO].configure(p["SIM_BARO_NOISE"], p["SIM_BARO_DRIFT"])
-        m[F.UNIT_GPS].configure(p["SIM_GPS_NOISE_H"], p["SIM_GPS_NOISE_V"], p["SIM_GPS_VNOISE"], p["SIM_GPS_NUMSATS"])
+        self._gyro.configure(p["SIM_GYR_NOISE"], p["SIM_GYR_BIAS_RW"], p["SIM_GYR_SCALE"])
+        self._accel.configure(p["SIM_ACC_NOISE"], p["SIM_ACC_BIAS_RW"], p["SIM_ACC_SCALE"])
+        self._mag.configure(p["SIM_MAG_NOISE"])
+        self._baro.configure(p["SIM_BARO_NOISE"], p["SIM_BARO_DRIFT"])
+        self._gps.configure(p["SIM_GPS_NOISE_H"], p["SIM_GPS_NOISE_V"], p["SIM_GPS_VNOISE"], p["SIM_GPS_NUMSATS"])
         spe = self.steps_per_exchange
         for ch in (self.gyro_ch, self.accel_ch):
             ch.set_rate(self.physics_rate_hz / spe, spe)
