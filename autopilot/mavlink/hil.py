@@ -21,6 +21,7 @@ far from home: dropped and counted in :attr:`HilDecoder.gps_dropped`) and queued
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -85,7 +86,7 @@ class HilDecoder:
     """ODOMETRY values are kept until the HIL_SENSOR that closes the exchange (and used by it
     only: one pose per exchange)."""
 
-    def __init__(self, home=DEFAULT_HOME):
+    def __init__(self, home: tuple[float, float, float] = DEFAULT_HOME) -> None:
         self.ltp = LocalTangentPlane.at(home)
         self.sensor_values: tuple | None = None  # the latest HIL_SENSOR's codec values (unchecked)
         self._gps: list[GpsSample] = []
@@ -125,8 +126,9 @@ class HilDecoder:
         self._gps.append(sample)
         return True
 
-    def pop_gps(self) -> list[GpsSample]:
-        """The HIL_GPS samples received since the last call."""
+    def pop_gps(self) -> Sequence[GpsSample]:
+        """The HIL_GPS samples received since the last call (a shared empty tuple when none: once
+        per exchange, no allocation)."""
         if not self._gps:
             return ()
         out, self._gps = self._gps, []
