@@ -19,7 +19,7 @@ reached: it slows down along the circle to a stop and dwells there
 instead. Progress once per second; at the end the tracking result over the circle's second
 half: mean distance to the circle [m] and mean speed [m/s] against r*|w|, and what follows.
 Exit 1 with the reason when the vehicle crashed, flipped or was disarmed by a failsafe on the
-way (``gcs_tools.commands._watch``), or did not fly the circle (mean path error over its second
+way (``gcs_tools.link.watch``), or did not fly the circle (mean path error over its second
 half above :data:`TRACK_FAIL_FRACTION` x the radius).
 """
 
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 from typing import TextIO
 
 import numpy as np
@@ -42,9 +41,10 @@ from gcs_tools.commands._common import (
     open_link,
     positive_float,
 )
-from gcs_tools.commands._watch import VehicleWatch
 from gcs_tools.link import PX4_MAIN_AUTO, PX4_SUB_AUTO_LOITER, LinkError, mavlink2
 from gcs_tools.link.tables import Track
+from gcs_tools.link.watch import VehicleWatch
+from gcs_tools.runners.plan import upload_samples  # with the module: ~0.6 s of imports in run() = a stale centre
 
 TRACK_FAIL_FRACTION = 0.5  # mean path error over the circle's second half, in radii, that fails it
 
@@ -138,7 +138,7 @@ def default_center(lp, in_air: bool) -> tuple[tuple[float, float, float], str]:
 
 
 def _ensure_airborne(link, ext, altitude_m: float, say, timeout_s: float = 120.0) -> None:
-    from gcs_tools.commands._flight import heartbeat_state, wait_mode
+    from gcs_tools.link.flight import heartbeat_state, wait_mode
 
     landed = ext.landed_state in (mavlink2.MAV_LANDED_STATE_ON_GROUND, mavlink2.MAV_LANDED_STATE_UNDEFINED)
     armed, mode = heartbeat_state(link)
@@ -163,13 +163,7 @@ def _fmt(v) -> str:
 def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     def body(out: TextIO, err: TextIO) -> int:
         from gcs_tools.circle_path import circle_path
-        from gcs_tools.commands._flight import (
-            SimulatorPause,
-            autopilot_time_s,
-            enter_offboard,
-            upload_trajectory,
-            wait_mode,
-        )
+        from gcs_tools.link.flight import SimulatorPause, autopilot_time_s, enter_offboard, upload_trajectory, wait_mode
 
         def say(text):
             err.write(f"circle: {text}\n")
@@ -227,17 +221,14 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
                     now = autopilot_time_s(link)
                     # not paused: upload further ahead; on a whole millisecond, the stamps' grid
                     t0 = math.ceil((now + (0.05 if pause.paused else 2.0)) * 1000.0) / 1000.0
-                    n, _ = upload_trajectory(
-                        link,
-                        traj.t_s,
-                        traj.position_ned_m,
-                        traj.velocity_ned_m_s,
-                        traj.acceleration_ned_m_s2,
-                        traj.yaw_rad,
-                        t0_s=t0,
-                        now_s=now,
-                        progress=_progress(say),
-                    )
+                    try:
+                        samples = upload_samples(
+                            traj.t_s, traj.position_ned_m, traj.velocity_ned_m_s, traj.acceleration_ned_m_s2,
+                            traj.yaw_rad, t0_s=t0, now_s=now,
+                        )  # fmt: skip
+                    except ValueError as exc:
+                        raise LinkError(str(exc)) from None
+                    n, _ = upload_trajectory(link, samples, progress=_progress(say, link.clock))
                     say(f"uploaded {n} samples; OFFBOARD from t = {t0:.2f} s")
                     enter_offboard(link)
                     pause.resume()
@@ -271,13 +262,14 @@ def run(args, out: TextIO | None = None, err: TextIO | None = None) -> int:
     return guarded("circle", body, out, err)
 
 
-def _progress(say, every_s: float = 1.0):
-    """An upload progress callback that says ``uploading: n / total samples`` at most every ``every_s``."""
-    next_at = [time.monotonic() + every_s]
+def _progress(say, clock, every_s: float = 1.0):
+    """An upload progress callback that says ``uploading: n / total samples`` at most every
+    ``every_s`` of ``clock`` (the link's wall clock)."""
+    next_at = [clock() + every_s]
 
     def progress(n: int, total: int) -> None:
-        if n < total and time.monotonic() >= next_at[0]:
-            next_at[0] = time.monotonic() + every_s
+        if n < total and clock() >= next_at[0]:
+            next_at[0] = clock() + every_s
             say(f"uploading: {n} / {total} samples")
 
     return progress
@@ -285,7 +277,7 @@ def _progress(say, every_s: float = 1.0):
 
 def _then(link, then: str, end_point, out: TextIO) -> None:
     """What follows the circle (``--then``): the autopilot already holds at the end point."""
-    from gcs_tools.commands._flight import wait_mode
+    from gcs_tools.link.flight import wait_mode
 
     if then == "land":
         link.command_long(mavlink2.MAV_CMD_NAV_LAND, (0, 0, 0, math.nan, math.nan, math.nan, math.nan))
@@ -296,7 +288,7 @@ def _then(link, then: str, end_point, out: TextIO) -> None:
 
 
 def _follow(link, t0, t_end, center, radius, say, watch) -> None:
-    next_report = time.monotonic() + 1.0
+    next_report = link.clock() + 1.0
     while True:
         link.pump(0.05)
         watch.check()
@@ -304,8 +296,8 @@ def _follow(link, t0, t_end, center, radius, say, watch) -> None:
         t = lp.time_boot_ms * 1e-3 if lp is not None else t0
         if t >= t_end:
             return
-        if time.monotonic() > next_report and lp is not None:
-            next_report = time.monotonic() + 1.0
+        if link.clock() > next_report and lp is not None:
+            next_report = link.clock() + 1.0
             say(
                 f"t = {t - t0:6.2f} s  path error {path_distance((lp.x, lp.y, lp.z), center, radius):.3f} m  "
                 f"speed {math.sqrt(lp.vx**2 + lp.vy**2 + lp.vz**2):.2f} m/s"
@@ -313,14 +305,14 @@ def _follow(link, t0, t_end, center, radius, say, watch) -> None:
 
 
 def _stream(link, traj, args, say, center, watch):
-    from gcs_tools.commands._flight import autopilot_time_s, wait_mode
+    from gcs_tools.link.flight import autopilot_time_s, wait_mode
 
     period = 1.0 / args.rate
     now = autopilot_time_s(link)
     t0, t_end = now, now + traj.t_end_s
     entered = False
     sent = 0
-    next_report = time.monotonic() + 1.0
+    next_report = link.clock() + 1.0
     while True:
         watch.check()
         lp = link.get("LOCAL_POSITION_NED", link.autopilot)
@@ -335,8 +327,8 @@ def _stream(link, traj, args, say, center, watch):
             wait_mode(link, True, "OFFBOARD", 3.0)
             entered = True
         link.pump(period)
-        if time.monotonic() > next_report and lp is not None:
-            next_report = time.monotonic() + 1.0
+        if link.clock() > next_report and lp is not None:
+            next_report = link.clock() + 1.0
             say(
                 f"t = {t - t0:6.2f} s  path error "
                 f"{path_distance((lp.x, lp.y, lp.z), center, args.radius):.3f} m  "
