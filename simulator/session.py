@@ -128,7 +128,7 @@ class Session:
         actuator: str = "motors",
         n_motors: int = 4,
         max_speed_rad_s: float = 1.0,
-        changes: Iterable[tuple[float, str, float]] = (),
+        changes: Iterable[tuple[float, str, object]] = (),  # value: a number, or a failure / gust event
         home=DEFAULT_HOME,
         hold_s: float = 0.0,
     ):

@@ -20,7 +20,7 @@ class LocalTangentPlane:
     lat0_deg: float
     lon0_deg: float
     alt0_m: float
-    _m_per_rad_lon: float = field(init=False, repr=False, compare=False)  # metres per radian of longitude
+    _m_per_rad_lon: float = field(init=False, repr=False, compare=False)  # set in __post_init__
 
     @classmethod
     def at(cls, home=DEFAULT_HOME) -> LocalTangentPlane:

@@ -36,7 +36,7 @@ def _source_cache_dir() -> str:
 
 
 def _load_numba() -> ModuleType | None:
-    """numba, or None when disabled (DIFFTRAJ_NO_JIT) or not installed."""
+    """numba, or None when it is missing or switched off (DIFFTRAJ_NO_JIT)."""
     if JIT_DISABLED:
         return None
     os.environ.setdefault("NUMBA_CACHE_DIR", _source_cache_dir())
