@@ -46,7 +46,36 @@ def test_the_readme_commands_then_a_motor_failure_through_the_tools(rig):
     assert code == 0, out + err
     assert "then: holding at" in out, out
 
-    # goto a point 6 m away, and the motor fails on the way: goto exits 1 with the reason
+    # the motor fails while the vehicle holds: the rotor-loss override (FT_ENABLE 1, the default,
+    # issue 20) keeps it flying, and land brings it down and disarms it. It needs the rotor-loss
+    # physics its scenarios turn on (yaw damping, rotor inertia, motor lag; off by default in
+    # sitl-sim): without them it flips within 0.1 s (docs/rotor-loss.md)
+    for name, value in (("SIM_ROT_DAMP_Z", "0.01707"), ("SIM_ROTOR_J", "8e-5"), ("SIM_MOTOR_TAU", "0.03")):
+        assert gcs(rig, "param", "set", name, value)[0] == 0
+    code, out, err = gcs(rig, "failure", "motor", "off", "-n", "1")
+    assert code == 0, out + err
+    code, out, err = gcs(rig, "land")
+    assert code == 0 and "landed and disarmed" in out, out + err
+    assert gcs(rig, "failure", "motor", "ok", "-n", "1")[0] == 0
+
+    # without the override the failure detector's flip: goto exits 1 saying so, the vehicle is
+    # disarmed, and a take-off from lying tilted is refused
+    assert gcs(rig, "param", "set", "FT_ENABLE", "0")[0] == 0
+    code, out, err = gcs(rig, "takeoff", "3")
+    assert code == 0, out + err
+    code, out, err = _goto_while_motor_1_fails(rig)
+    assert code == 1 and "goto [+6.00 +0.00 -3.00] failed:" in err and "flip detected" in err, err
+    code, out, err = gcs(rig, "disarm")
+    assert code == 0 and "ACCEPTED" in out  # already disarmed by the failure detector
+    code, out, err = gcs(rig, "failure", "motor", "ok", "-n", "1")
+    assert code == 0
+    code, out, err = gcs(rig, "takeoff", "3", "--no-wait")
+    # lying tilted: refused; landed on its feet: it may fly again
+    assert ("vehicle tilted" in out and code == 1) or code == 0, out + err
+
+
+def _goto_while_motor_1_fails(rig) -> tuple[int, str, str]:
+    """``sitl-gcs goto 6 0 -3`` as its own process, motor 1 off once it is on its way."""
     url = f"udpout:127.0.0.1:{rig.ports.gcs_local}"
     p = subprocess.Popen(
         [sys.executable, "-m", "gcs_tools", "goto", "6", "0", "-3", "--connect", url, "--timeout", "10"],
@@ -62,16 +91,7 @@ def test_the_readme_commands_then_a_motor_failure_through_the_tools(rig):
         if p.poll() is None:
             p.kill()
             p.wait()
-    assert p.returncode == 1, first + out + err
-    assert "goto [+6.00 +0.00 -3.00] failed:" in err and "flip detected" in err, err
-    assert "Traceback" not in err
-    code, out, err = gcs(rig, "disarm")
-    assert code == 0 and "ACCEPTED" in out  # already disarmed by the failure detector
-    code, out, err = gcs(rig, "failure", "motor", "ok", "-n", "1")
-    assert code == 0
-    code, out, err = gcs(rig, "takeoff", "3", "--no-wait")
-    # lying tilted: refused; landed on its feet: it may fly again
-    assert ("vehicle tilted" in out and code == 1) or code == 0, out + err
+    return p.returncode, first + out, err
 
 
 @pytest.mark.parametrize("ctrl_type", ["1", "2", "3"])  # paper-adaptive, lee, pid (paper: the test above)
