@@ -114,6 +114,20 @@ def _lt(limit: float) -> Callable[[float | None], bool]:
     return lambda v: v is not None and v < limit
 
 
+def _target(
+    b: _Builder, id: str, text: str, key: str, limit: float | None, unit: str, fig: str = "beyond the paper"
+) -> None:
+    """A target beyond the paper: metric ``key`` below ``limit`` (None: a target with no limit
+    given, which does not hold), said with the measured value when missed."""
+    m = b.m
+
+    def missed() -> str:
+        return f"measured {_fmt(m[key], unit)}; target < {_fmt(limit, unit)}"
+
+    ok = (lambda v: False) if limit is None else _lt(limit)
+    b.add(id, fig, f"target: {text}", f"< {_fmt(limit, unit)}", m[key], unit, ok, missed)
+
+
 def _between(lo: float, hi: float) -> Callable[[float | None], bool]:
     return lambda v: v is not None and lo <= v <= hi
 

@@ -18,21 +18,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from gcs_tools.claims.base import _Builder, _fmt, _lt
+from gcs_tools.claims.base import _Builder, _fmt, _target
 from gcs_tools.claims.beyond import _hold_tilt_limit_deg
 
 FIGURE8, LISSAJOUS, MIN_SNAP = "figure8", "lissajous", "min-snap"
-FIG = "beyond the paper"
-
-
-def _target(b: _Builder, id: str, text: str, key: str, limit: float | None, unit: str) -> None:
-    m = b.m
-
-    def missed() -> str:
-        return f"measured {_fmt(m[key], unit)}; target < {_fmt(limit, unit)}"
-
-    ok = (lambda v: False) if limit is None else _lt(limit)
-    b.add(id, FIG, f"target: {text}", f"< {_fmt(limit, unit)}", m[key], unit, ok, missed)
 
 
 STAYED_NOTE = "the vehicle never tilted past 1 deg: it stayed where it started, which is on the path"

@@ -6,22 +6,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from gcs_tools.claims.base import Claim, _Builder, _fmt, _lt, adaptive_vs_others
+from gcs_tools.claims.base import Claim, _Builder, _target, adaptive_vs_others
 
 HOVER_TURBULENCE = "hover-turbulence"  # config/scenarios/hover-turbulence.yaml
 CIRCLE_MOTOR_DEGRADED = "circle-motor-degraded"  # config/scenarios/circle-motor-degraded.yaml
 HOVER_MOTOR_DEGRADED = "hover-motor-degraded"  # config/scenarios/hover-motor-degraded.yaml (issue 19)
 HOVER_COM_OFFSET = "hover-com-offset"  # config/scenarios/hover-com-offset.yaml (issue 19)
 FIG = "beyond the paper"
-
-
-def _target(b: _Builder, id: str, text: str, key: str, limit: float, unit: str) -> None:
-    m = b.m
-
-    def missed() -> str:
-        return f"measured {_fmt(m[key], unit)}; target < {_fmt(limit, unit)}"
-
-    b.add(id, FIG, f"target: {text}", f"< {_fmt(limit, unit)}", m[key], unit, _lt(limit), missed)
 
 
 def _hover_turbulence(b: _Builder, scenario) -> None:

@@ -5,20 +5,10 @@ motor 1 off mid-circle."""
 
 from __future__ import annotations
 
-from gcs_tools.claims.base import _Builder, _fmt, _lt
+from gcs_tools.claims.base import _Builder, _target
 
 HOVER = tuple(f"hover-rotor-loss-{k}" for k in (1, 2, 3, 4))  # config/scenarios/hover-rotor-loss-k.yaml
 CIRCLE = "circle-rotor-loss"  # config/scenarios/circle-rotor-loss.yaml
-FIG = "beyond the paper"
-
-
-def _target(b: _Builder, id: str, text: str, key: str, limit: float, unit: str) -> None:
-    m = b.m
-
-    def missed() -> str:
-        return f"measured {_fmt(m[key], unit)}; target < {_fmt(limit, unit)}"
-
-    b.add(id, FIG, f"target: {text}", f"< {_fmt(limit, unit)}", m[key], unit, _lt(limit), missed)
 
 
 def _hover(b: _Builder, scenario) -> None:
