@@ -60,7 +60,16 @@ PARAMS: tuple[ParamSpec, ...] = (
         0.0,
         0.1,
         "kg m^2",
-        "Rotor inertia the rotor-loss law assumes (gyroscopic coupling of the pair).",
+        "Largest rotor inertia the rotor-loss law must fly with (gyroscopic coupling of the pair).",
+    ),
+    ParamSpec(
+        "FT_ROTOR_J_MIN",
+        0.0,
+        0.0,
+        0.1,
+        "kg m^2",
+        "Smallest rotor inertia the rotor-loss law must fly with (0: also a plant without any, as "
+        "sitl-sim by default); = FT_ROTOR_J: the law designed for that one value.",
     ),
     ParamSpec(
         "FT_ROT_DAMP_Z",
@@ -75,6 +84,11 @@ _SPECS = {s.name: s for s in PARAMS}
 
 # the spin rates the LQR gain is tabulated over [rad/s] (the measured rate is clamped into it)
 _SPIN_TABLE_RAD_S = np.linspace(-60.0, 60.0, 241)
+# robust table: designs at these shares of [h_min, h_max] and these scalings of the axis weight;
+# each judged on plants at these shares (docs/rotor-loss.md, "Without rotor inertia")
+_DESIGN_SHARES = (0.0, 0.5, 1.0)
+_AXIS_WEIGHT_SCALES = (1.0, 0.1, 0.01)
+_PLANT_SHARES = (0.0, 0.5, 1.0)
 
 
 def opposite_motor(motor: int) -> int:
@@ -196,14 +210,55 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.n
     return r_inv @ B.T @ (0.5 * (P + P.T))
 
 
-def _gain_table(model: VehicleModel, geo: PairGeometry, h_z: float, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """LQR gains over ``_SPIN_TABLE_RAD_S``. Where the model is not stabilisable (a = 0: the spin
-    rate at which the body's gyroscopic coupling cancels the rotors', p and q decouple) the gain
-    is interpolated from the neighbouring rates."""
+def _closed_loop_abscissa(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> float:
+    """The largest real part of the eigenvalues of A - B K [1/s] (> 0: unstable)."""
+    return float(np.linalg.eigvals(A - B @ K).real.max())
+
+
+def _gain_at(
+    model: VehicleModel, geo: PairGeometry, r: float, h_range: tuple[float, float], Q: np.ndarray, R: np.ndarray
+) -> np.ndarray:
+    """The gain at spin rate ``r`` for a rotor momentum anywhere in ``h_range`` (h_z [N m s]).
+
+    One value (h_min = h_max): the LQR of that model. A range: the plant's rotor inertia is not
+    known to the autopilot (sitl-sim has none by default, a real rotor has some); the sign of the
+    coupling ``a`` then differs across the range for small r, and the LQR of one end destabilises
+    the other (docs/rotor-loss.md). Of the LQR designs at ``_DESIGN_SHARES`` of the range with the
+    axis weight scaled by ``_AXIS_WEIGHT_SCALES``, the one whose worst closed loop over plants at
+    ``_PLANT_SHARES`` of the range is the most stable.
+    """
+    h_lo, h_hi = h_range
+    if h_lo == h_hi:
+        return lqr_gain(*reduced_attitude_model(model, geo, r, h_lo), Q, R)[0]
+    plants = [reduced_attitude_model(model, geo, r, h_lo + f * (h_hi - h_lo)) for f in _PLANT_SHARES]
+    best, best_worst = None, math.inf
+    for f in _DESIGN_SHARES:
+        A, B = reduced_attitude_model(model, geo, r, h_lo + f * (h_hi - h_lo))
+        for scale in _AXIS_WEIGHT_SCALES:
+            Qs = Q.copy()
+            Qs[2:, 2:] *= scale
+            try:
+                K = lqr_gain(A, B, Qs, R)
+            except np.linalg.LinAlgError:
+                continue
+            worst = max(_closed_loop_abscissa(Ap, Bp, K) for Ap, Bp in plants)
+            if worst < best_worst:
+                best, best_worst = K[0], worst
+    if best is None:
+        raise np.linalg.LinAlgError("no design stabilisable at this spin rate")
+    return best
+
+
+def _gain_table(
+    model: VehicleModel, geo: PairGeometry, h_range: tuple[float, float], Q: np.ndarray, R: np.ndarray
+) -> np.ndarray:
+    """Gains over ``_SPIN_TABLE_RAD_S`` (``_gain_at``). Where no design is stabilisable (a = 0: the
+    spin rate at which the body's gyroscopic coupling cancels the rotors', p and q decouple) the
+    gain is interpolated from the neighbouring rates."""
     gains = np.full((_SPIN_TABLE_RAD_S.size, 4), np.nan)
     for i, r in enumerate(_SPIN_TABLE_RAD_S):
         try:
-            gains[i] = lqr_gain(*reduced_attitude_model(model, geo, r, h_z), Q, R)[0]
+            gains[i] = _gain_at(model, geo, float(r), h_range, Q, R)
         except np.linalg.LinAlgError:
             continue
     good = np.all(np.isfinite(gains), axis=1)
@@ -229,15 +284,19 @@ class RotorLossLaw:
         self.acc_xy_max = p["FT_ACC_XY_MAX"]
         self.diff_max_n = p["FT_DIFF_MAX"] * model.mass_kg * model.gravity_m_s2
         self.rotor_inertia = p["FT_ROTOR_J"]
+        self.rotor_inertia_min = min(p["FT_ROTOR_J_MIN"], self.rotor_inertia)
         c_t = model.rotors.thrust_coefficient
         self.thrust_max_n = c_t * model.max_speed_rad_s**2
         self.thrust_min_n = c_t * model.min_speed_rad_s**2
-        # the pair's angular momentum along body z at hover thrust (the gain table's h_z)
+        # the pair's angular momentum along body z at hover thrust (the gain table's h_z), over
+        # the range of rotor inertia the law must fly with
         w_hover = math.sqrt(model.mass_kg * model.gravity_m_s2 / (2.0 * c_t))
-        h_z = -self.geo.spin * self.rotor_inertia * 2.0 * w_hover
+        h_range = tuple(
+            sorted(-self.geo.spin * j * 2.0 * w_hover for j in (self.rotor_inertia_min, self.rotor_inertia))
+        )
         Q = np.diag([p["FT_LQR_Q_RATE"]] * 2 + [p["FT_LQR_Q_AXIS"]] * 2)
         R = np.array([[p["FT_LQR_R"]]])
-        self._gains = _gain_table(model, self.geo, h_z, Q, R)
+        self._gains = _gain_table(model, self.geo, h_range, Q, R)
         self.reset()
 
     def reset(self) -> None:
