@@ -47,11 +47,9 @@ def test_the_readme_commands_then_a_motor_failure_through_the_tools(rig):
     assert "then: holding at" in out, out
 
     # the motor fails while the vehicle holds: the rotor-loss override (FT_ENABLE 1, the default,
-    # issue 20) keeps it flying, and land brings it down and disarms it. It needs the rotor-loss
-    # physics its scenarios turn on (yaw damping, rotor inertia, motor lag; off by default in
-    # sitl-sim): without them it flips within 0.1 s (docs/rotor-loss.md)
-    for name, value in (("SIM_ROT_DAMP_Z", "0.01707"), ("SIM_ROTOR_J", "8e-5"), ("SIM_MOTOR_TAU", "0.03")):
-        assert gcs(rig, "param", "set", name, value)[0] == 0
+    # issue 20) keeps it flying, and land brings it down and disarms it, on sitl-sim's defaults
+    # (no yaw damping, no rotor inertia, no motor lag): the law's gain holds a plant with or
+    # without the rotors' gyroscopic coupling (FT_ROTOR_J_MIN; docs/rotor-loss.md)
     code, out, err = gcs(rig, "failure", "motor", "off", "-n", "1")
     assert code == 0, out + err
     code, out, err = gcs(rig, "land")

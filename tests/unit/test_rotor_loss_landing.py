@@ -65,3 +65,31 @@ def test_lose_a_motor_hold_then_land(motor, announced):
     assert touch["v"][2] < 1.0  # vertical speed at contact [m/s]
     assert math.hypot(*(touch["x"] - held)[:2]) < 1.5
     assert not rig.cmd.armed  # the land detector saw it land
+
+
+def test_on_the_default_simulator_a_motor_lost_after_the_circle_is_flown_and_landed():
+    """sitl-sim's defaults (no yaw damping, no rotor inertia, no motor lag): take-off to 3 m, the
+    4 s of `sitl-gcs circle`, hold, motor 1 off (announced), `land`. The gain built for the rotors'
+    gyroscopic coupling alone flipped it within 1 s (tilt 146 deg, disarmed); the robust one keeps
+    it upright (measured 12 deg) while the spin grows without damping, and it lands."""
+    from gcs_tools.circle_path import circle_path
+
+    rig = FlightRig("paper")
+    rig.take_off(3.0, settle_s=1.0)
+    here = rig.position()
+    path = circle_path(2.0, 1.0, here, 4.0, 0.005, start_ned_m=here)
+    rig.fly_upload(path.t_s, path.position_ned_m, path.velocity_ned_m_s, path.acceleration_ned_m_s2, path.yaw_rad)
+    rig.run(path.t_s[-1] + 0.1, until=lambda r: r.cmd.state.value == "hold")
+    rig.run(2.0)
+    hold = rig.position()
+    assert rig.session.inject_failure(F.UNIT_MOTOR, F.TYPE_OFF, 1).accepted
+    rig.ap.announce_failure(F.UNIT_MOTOR, F.TYPE_OFF, 1)
+    rig.max_tilt_rad = 0.0
+    rig.run(4.0, until=lambda r: not r.cmd.armed)
+    assert rig.cmd.armed, rig.texts()[-3:]
+    assert math.degrees(rig.max_tilt_rad) < 30.0
+    assert math.hypot(*(rig.position() - hold)[:2]) < 1.0
+    assert rig.cmd.land(rig.now, rig.state).accepted
+    rig.run(40.0, until=lambda r: not r.cmd.armed)
+    assert "landed: disarmed" in rig.texts(), rig.texts()[-3:]
+    assert not [t for t in rig.texts() if t.startswith("flip detected")]

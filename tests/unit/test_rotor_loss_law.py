@@ -109,3 +109,30 @@ def test_hover_at_5_m_with_a_motor_off(motor):
     # flying on the pair, spinning towards the relaxed-hover rate (time constant J_z / c_z = 8.7 s)
     spin = relaxed_hover(MODEL, motor, C_Z).spin_rate_rad_s
     assert 0.5 * abs(spin) < final.omega_frd_rad_s[2] * math.copysign(1.0, spin) < abs(spin)
+
+
+def _worst_closed_loop(law: RotorLossLaw, h_z: float) -> float:
+    """Largest real part [1/s] of the reduced-attitude closed loop over the gain table's spin
+    rates, the law's gain on the model with rotor momentum ``h_z``."""
+    from autopilot.laws.rotor_loss import _SPIN_TABLE_RAD_S
+
+    worst = -math.inf
+    for r in _SPIN_TABLE_RAD_S:
+        A, B = reduced_attitude_model(MODEL, law.geo, float(r), h_z)
+        worst = max(worst, float(np.linalg.eigvals(A - B @ law.gain(float(r))[None, :]).real.max()))
+    return worst
+
+
+@pytest.mark.parametrize("motor", [1, 2])
+def test_the_gain_holds_a_plant_with_and_without_rotor_inertia(motor):
+    """The autopilot cannot know the plant's rotor inertia (sitl-sim has none by default, the
+    scenarios 8e-5). The gain designed for 8e-5 alone puts the plant without any at +7 /s (spin
+    rate 0.5 rad/s in the build-up direction: flipped within a second); the default table
+    (FT_ROTOR_J_MIN 0 .. FT_ROTOR_J 8e-5) keeps both within +0.6 /s (docs/rotor-loss.md)."""
+    h_nom = -pair_geometry(MODEL, motor).spin * 8e-5 * 2 * 1217.6
+    robust = RotorLossLaw(MODEL, motor, {}, 0.004)
+    one_value = RotorLossLaw(MODEL, motor, {"FT_ROTOR_J_MIN": 8e-5}, 0.004)
+    assert _worst_closed_loop(one_value, 0.0) > 5.0
+    assert _worst_closed_loop(robust, 0.0) < 0.2
+    assert _worst_closed_loop(robust, h_nom) < 0.6
+    assert _worst_closed_loop(one_value, h_nom) < 0.05
