@@ -291,9 +291,8 @@ class RotorLossLaw:
         # the pair's angular momentum along body z at hover thrust (the gain table's h_z), over
         # the range of rotor inertia the law must fly with
         w_hover = math.sqrt(model.mass_kg * model.gravity_m_s2 / (2.0 * c_t))
-        h_range = tuple(
-            sorted(-self.geo.spin * j * 2.0 * w_hover for j in (self.rotor_inertia_min, self.rotor_inertia))
-        )
+        h_ends = sorted(-self.geo.spin * j * 2.0 * w_hover for j in (self.rotor_inertia_min, self.rotor_inertia))
+        h_range = (h_ends[0], h_ends[1])
         Q = np.diag([p["FT_LQR_Q_RATE"]] * 2 + [p["FT_LQR_Q_AXIS"]] * 2)
         R = np.array([[p["FT_LQR_R"]]])
         self._gains = _gain_table(model, self.geo, h_range, Q, R)
