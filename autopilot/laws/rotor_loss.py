@@ -20,7 +20,9 @@ docs/rotor-loss.md; in short:
       n_y' = -r n_x - p
 
   controllable with one torque axis while the body spins (a, r not both 0). An LQR gain on
-  (p, q, n_x, n_y), scheduled on the measured spin rate r, gives ``T_a - T_b``.
+  (p, q, n_x, n_y), scheduled on the measured spin rate r, gives ``T_a - T_b``. The plant's rotor
+  inertia (h_z) is not known: the gain is the design that stays most stable over a range of it,
+  FT_ROTOR_J_MIN..FT_ROTOR_J (0: also sitl-sim's default plant, which has none).
 - Position: a PD (+I) law gives the desired acceleration, hence the thrust vector
   ``F = m (a_cmd - g e3)``, its direction d and the collective thrust ``F . (-R e3)``.
 
