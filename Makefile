@@ -13,12 +13,14 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --no-deps 'MAVProxy>=1.8.75'
 	touch $(STAMP)
 
-# The whole suite, after the code checks: ruff (lint and format) and the import contracts
+# The whole suite, after the code checks: ruff (lint and format), mypy and the import contracts
 # (pyproject.toml [tool.importlinter]: no package cycle, the autopilot's layers, pure laws).
-# Two pytest-xdist workers (one per core), whole files to a worker so a module's fixtures are
-# built once; TEST_WORKERS=0 runs it in this one process. A failed test is run once more and
-# counted as "rerun" in the summary (the known timing-dependent ones: README, Tests).
-TEST_WORKERS ?= 2
+# Three pytest-xdist workers on the 2-core machine: the tests wait on real processes for about
+# 40 % of their wall time, which a third worker fills (7:08 against 9:48 with two, one commit,
+# clean clones); whole files to a worker so a module's fixtures are built once; TEST_WORKERS=0
+# runs it in this one process. A failed test is run once more and counted as "rerun" in the
+# summary (the known timing-dependent ones: README, Tests).
+TEST_WORKERS ?= 3
 test: check
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --reruns 1 --durations=15
 

@@ -14,7 +14,7 @@ from autopilot.laws.trajectory import Trajectory
 from autopilot.laws.types import OutputKind
 from autopilot.mavlink.modes import system_status
 from autopilot.vehicle.decisions import Health
-from gcs_tools.inprocess import run_scenario
+from gcs_tools.runners.inprocess import run_scenario
 from simulator.physics.plant import Plant
 from sitl_common.vehicle_config import load_vehicle
 
