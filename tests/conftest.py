@@ -13,6 +13,7 @@ Network tests send only to 127.0.0.1, on ports the kernel picks.
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -32,6 +33,22 @@ def _own_port_range() -> str:
 
 
 os.environ["SITL_FREE_PORTS"] = _own_port_range()
+
+
+def _default_stop_signals() -> None:
+    """The children start with SIGINT and SIGHUP at their defaults, however this run was started:
+    an ignored signal is inherited across exec, so under ``nohup`` (SIGHUP ignored) or as a
+    shell's background job without job control (SIGINT ignored) the processes would rightly
+    ignore them (sitl-autopilot keeps an inherited SIG_IGN for SIGHUP, as nohup intends; Python
+    installs no KeyboardInterrupt handler for an ignored SIGINT) and the tests that send them
+    would wait for exits that never come."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if signal.getsignal(signal.SIGHUP) == signal.SIG_IGN:
+        signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
+_default_stop_signals()
 
 
 def pytest_collection_modifyitems(config, items):
