@@ -19,7 +19,7 @@ import pytest
 
 from .browser import Watched, browser, screenshot
 from .harness import ARMED_FLAG
-from .view_helpers import start_view
+from .view_helpers import heard_positions, start_view
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]  # ~20 s: a real-time pair and a browser
 
@@ -42,13 +42,7 @@ def _wait(cond, timeout_s: float, what: str, pump=None):
 
 def test_live_view_in_chromium(rig_factory, tmp_path):
     rig = rig_factory(sim_args=("--speed", "1"))
-    heard: dict[int, tuple] = {}
-
-    def note(m):
-        if m.get_type() == "LOCAL_POSITION_NED" and m.get_srcComponent() == 1:
-            heard[m.time_boot_ms] = (m.x, m.y, m.z)
-
-    rig.gcs.observers.append(note)
+    heard = heard_positions(rig)
     view = start_view(tmp_path, [f"udpout:127.0.0.1:{rig.ports.gcs_local}"])
     try:
         with browser(tmp_path / "profile") as ctx:

@@ -23,20 +23,14 @@ import pytest
 from gcs_tools.cli import main
 
 from .harness import ARMED_FLAG, LAND_MODE
-from .view_helpers import sse_events, start_view
+from .view_helpers import heard_positions, sse_events, start_view
 
 pytestmark = pytest.mark.slow  # ~18 s: a real pair, pause and resume on the 1 Hz heartbeat, a take-off
 
 
 def test_view_serves_telemetry_and_guards_commands(rig_factory, tmp_path):
     rig = rig_factory(sim_args=("--speed", "4"))
-    heard: dict[int, tuple] = {}
-
-    def note(m):
-        if m.get_type() == "LOCAL_POSITION_NED" and m.get_srcComponent() == 1:
-            heard[m.time_boot_ms] = (m.x, m.y, m.z)
-
-    rig.gcs.observers.append(note)
+    heard = heard_positions(rig)
     view = start_view(tmp_path, [f"udpout:127.0.0.1:{rig.ports.gcs_local}"])
     try:
         status, page, ctype = view.get("/")

@@ -53,6 +53,19 @@ def _open(req, timeout: float = 30.0) -> tuple[int, bytes, str]:
         return exc.code, exc.read(), exc.headers.get("Content-Type", "")
 
 
+def heard_positions(rig) -> dict[int, tuple[float, float, float]]:
+    """The autopilot's LOCAL_POSITION_NED as this test's ground station hears it, by
+    time_boot_ms: (x, y, z) [m], filled while the station receives."""
+    heard: dict[int, tuple[float, float, float]] = {}
+
+    def note(m) -> None:
+        if m.get_type() == "LOCAL_POSITION_NED" and m.get_srcComponent() == 1:
+            heard[m.time_boot_ms] = (m.x, m.y, m.z)
+
+    rig.gcs.observers.append(note)
+    return heard
+
+
 def start_view(log_dir: Path, urls: list[str], *extra: str, name: str = "view") -> View:
     argv = [sys.executable, "-m", "gcs_tools", "view", "--port", "0", "--timeout", "30"]
     for url in urls:
