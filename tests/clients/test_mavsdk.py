@@ -56,6 +56,11 @@ def free_tcp_port() -> int:
         return s.getsockname()[1]
 
 
+def read_steps(out: str) -> dict[str, dict]:
+    """The ``STEP name {json}`` lines a MAVSDK script printed (``mavsdk_flight.step``), by name."""
+    return {ln.split()[1]: json.loads(ln.split(" ", 2)[2]) for ln in out.splitlines() if ln.startswith("STEP ")}
+
+
 def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
     rig = rig_factory()
     gcs = rig.gcs
@@ -76,9 +81,7 @@ def test_mavsdk_arms_takes_off_flies_offboard_lands(rig_factory, tmp_path):
     except subprocess.TimeoutExpired:
         pytest.fail(f"MAVSDK flight hung\n{proc.tail(4000)}")
     out = proc.stdout_text()
-    steps = {
-        line.split()[1]: json.loads(line.split(" ", 2)[2]) for line in out.splitlines() if line.startswith("STEP ")
-    }
+    steps = read_steps(out)
     assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
     assert list(steps) == STEPS
     assert steps["takeoff_altitude"]["value"] == pytest.approx(2.0)

@@ -25,7 +25,6 @@ Criteria (what each example promises, as PX4 would answer):
 
 from __future__ import annotations
 
-import json
 import math
 import subprocess
 import sys
@@ -35,7 +34,7 @@ from pathlib import Path
 import pytest
 from integration.harness import OFFBOARD_MODE, Proc
 
-from clients.test_mavsdk import free_tcp_port
+from clients.test_mavsdk import free_tcp_port, read_steps
 from sitl_common import px4
 
 pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test extra: pip install mavsdk-grpc)")
@@ -57,7 +56,7 @@ def run_flight(rig, tmp_path, name: str, timeout_s: float = 240.0, seen=None, ex
         if proc.popen.returncode == 0 or "STEP connected" in out or attempt == 2:
             break
         print(f"MAVSDK {name}: not connected (attempt {attempt}), again:\n{proc.tail(2000)}")
-    steps = {ln.split()[1]: json.loads(ln.split(" ", 2)[2]) for ln in out.splitlines() if ln.startswith("STEP ")}
+    steps = read_steps(out)
     assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
     return steps, modes, out
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from integration.harness import Proc
 
-from clients.test_mavsdk import free_tcp_port
+from clients.test_mavsdk import free_tcp_port, read_steps
 
 pytest.importorskip("mavsdk_grpc", reason="mavsdk-grpc is not installed (test extra: pip install mavsdk-grpc)")
 
@@ -45,9 +45,7 @@ def test_mavsdk_injects_a_motor_failure_and_lands(rig_factory, tmp_path):
     except subprocess.TimeoutExpired:
         pytest.fail(f"MAVSDK flight hung\n{proc.tail(4000)}")
     out = proc.stdout_text()
-    steps = {
-        line.split()[1]: json.loads(line.split(" ", 2)[2]) for line in out.splitlines() if line.startswith("STEP ")
-    }
+    steps = read_steps(out)
     assert proc.popen.returncode == 0 and "DONE" in out, f"{proc.tail(4000)}\n{rig.tails()}"
     print("MAVSDK rotor loss:", json.dumps(steps))  # the measured numbers, for the record (pytest -s)
     assert steps["said"]["text"].startswith("motor 2 lost: fault-tolerant flight")

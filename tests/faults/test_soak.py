@@ -35,6 +35,7 @@ import time
 from pathlib import Path
 
 import pytest
+from clients.test_mavsdk import read_steps
 from integration.harness import HOST, SIM_COMP, Proc, start_rig
 
 from autopilot.mavlink.telemetry import DEFAULT_RATES_HZ
@@ -134,7 +135,7 @@ def test_soak_speed_max_mavsdk_and_gcs(tmp_path, figures):
         rig.stop()
     sim_err = rig.sim.stderr_path.read_text()
     ap_err = rig.autopilot.stderr_path.read_text()
-    steps = {ln.split()[1]: json.loads(ln.split(" ", 2)[2]) for ln in out.splitlines() if ln.startswith("STEP ")}
+    steps = read_steps(out)
     window = t_stop - t_start
     rates = {}
     for name, ts in stamped.items():
