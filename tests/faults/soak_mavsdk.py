@@ -22,8 +22,8 @@ import sys
 from mavsdk_grpc import System
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "clients"))
-from mavsdk_flight import EARTH_RADIUS_M, first, run_reported, step  # noqa: E402  (the clients' script helpers)
-from mavsdk_grpc.mission import MissionItem, MissionPlan
+from mavsdk_flight import first, mission_item, run_reported, step  # noqa: E402  (the clients' script helpers)
+from mavsdk_grpc.mission import MissionPlan
 from mavsdk_grpc.offboard import OffboardError, PositionNedYaw, VelocityNedYaw
 from mavsdk_grpc.telemetry import FlightMode
 
@@ -35,18 +35,8 @@ CIRCLE_SPEED_M_S = 1.5
 CIRCLE_LEAD_RAD = 0.3
 
 
-def mission_item(home, north_m: float, east_m: float) -> MissionItem:
-    lat = home.latitude_deg + math.degrees(north_m / EARTH_RADIUS_M)
-    lon = home.longitude_deg + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(home.latitude_deg))))
-    nan = float("nan")
-    return MissionItem(
-        lat, lon, ALT_M, 3.0, False, nan, nan, MissionItem.CameraAction.NONE, nan, nan, nan, nan, nan,
-        MissionItem.VehicleAction.NONE,
-    )  # fmt: skip
-
-
 async def fly_mission(drone, home) -> None:
-    plan = MissionPlan([mission_item(home, n, e) for n, e in MISSION_NE])
+    plan = MissionPlan([mission_item(home, n, e, ALT_M) for n, e in MISSION_NE])
     await asyncio.wait_for(drone.mission.upload_mission(plan), 30)
     await asyncio.wait_for(drone.mission.start_mission(), 10)
     await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.MISSION, 10, "MISSION")
